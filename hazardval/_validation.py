@@ -1,0 +1,74 @@
+"""Input checks shared by every public entry point.
+
+Each check raises a one-line :class:`ValueError` that names the parameter and what is
+allowed, so bad input fails before any numba kernel runs.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+import numpy as np
+
+
+def _fail(name: str, allowed: str, value) -> None:
+    raise ValueError(f"{name} must be {allowed}; got {value!r}")
+
+
+def check_real(name: str, value, *, low=None, high=None, low_open=False, high_open=False) -> float:
+    """Return ``value`` as a float after checking it lies in the stated interval."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(float(value)):
+        _fail(name, "a finite real number", value)
+    value = float(value)
+    left = "(" if low_open or low is None else "["
+    right = ")" if high_open or high is None else "]"
+    interval = f"in {left}{'-inf' if low is None else low}, {'inf' if high is None else high}{right}"
+    if low is not None and (value < low or (low_open and value == low)):
+        _fail(name, interval, value)
+    if high is not None and (value > high or (high_open and value == high)):
+        _fail(name, interval, value)
+    return value
+
+
+def check_probability(name: str, value) -> float:
+    return check_real(name, value, low=0.0, high=1.0)
+
+
+def check_int(name: str, value, *, low=None, high=None) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        _fail(name, "an integer", value)
+    value = int(value)
+    if low is not None and value < low:
+        _fail(name, f"an integer >= {low}", value)
+    if high is not None and value > high:
+        _fail(name, f"an integer <= {high}", value)
+    return value
+
+
+def check_choice(name: str, value, choices) -> str:
+    if value not in choices:
+        _fail(name, "one of " + ", ".join(repr(c) for c in choices), value)
+    return value
+
+
+def check_probability_array(name: str, values) -> np.ndarray:
+    """Return a float64 array after checking every entry is a probability."""
+    try:
+        array = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError):
+        _fail(name, "an array of probabilities in [0, 1]", values)
+    if array.size and (not np.all(np.isfinite(array)) or array.min() < 0.0 or array.max() > 1.0):
+        bad = array[~((array >= 0.0) & (array <= 1.0))]
+        _fail(name, "probabilities in [0, 1]", float(bad.flat[0]) if bad.size else values)
+    return array
+
+
+def check_map(name: str, value, grid_size: int) -> np.ndarray:
+    """A per-cell probability map: a scalar (broadcast) or an (n, n) array."""
+    if np.ndim(value) == 0:
+        return np.full((grid_size, grid_size), check_probability(name, value))
+    array = check_probability_array(name, value)
+    if array.shape != (grid_size, grid_size):
+        _fail(name, f"a scalar or an array of shape ({grid_size}, {grid_size})", f"shape {array.shape}")
+    return array

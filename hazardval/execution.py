@@ -1,0 +1,328 @@
+"""Execution layer: failure-truncated deployments and the per-run metrics.
+
+A run is ``deployments`` deployments. Each plans from the robot's position with the
+exact planner, then executes the chosen path step by step. At every step a malfunction
+happens with probability ``malfunction``; on the first entry of a cell in this path, a
+hazard cell destroys the robot with probability ``l(c)``. Both may strike at once (one
+loss, counted under both causes). A failure stops the deployment: the cell where it
+happened yields no observation and the next deployment starts from the base with a new
+robot; the belief is kept. After a completed path the next deployment starts at its end.
+
+Common random numbers: the three uniforms of a step (malfunction, hazard, observation)
+depend only on ``(scenario, seed, deployment, step)``, so every method meets the same
+world and the same luck.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from . import _kernels as K
+from ._validation import check_int
+from .objectives import Method, parse_method, method as _method
+from .planner import ACTION_NAMES, action_offsets, path_template, _plan
+from .scenario import Scenario
+from .world import World, make_world
+
+METRICS = (
+    "entropy_reduction",
+    "hazard_risk",
+    "total_risk",
+    "losses",
+    "hazard_losses",
+    "malfunction_losses",
+    "noops",
+    "max_distance",
+    "observations",
+    "planned_observations",
+)
+METRIC_UNITS = {
+    "entropy_reduction": "nats",
+    "hazard_risk": "expected hazard failures",
+    "total_risk": "expected failures",
+    "losses": "robots",
+    "hazard_losses": "robots",
+    "malfunction_losses": "robots",
+    "noops": "deployments",
+    "max_distance": "cells (Manhattan)",
+    "observations": "observations",
+    "planned_observations": "observations",
+}
+METRIC_DESCRIPTIONS = {
+    "entropy_reduction": "decrease of the total Shannon hazard-belief entropy over all cells during the run",
+    "hazard_risk": "sum over deployments of the chosen path's R_fail",
+    "total_risk": "sum over deployments of 1 - (1 - R_fail)(1 - malfunction)^H",
+    "losses": "robots lost (a loss with both causes counts once)",
+    "hazard_losses": "robots lost to a hazard",
+    "malfunction_losses": "robots lost to a malfunction",
+    "noops": "deployments whose chosen path enters no cell (the robot stays put)",
+    "max_distance": "largest Manhattan distance from the base of a cell the robot occupied and survived",
+    "observations": "cell observations collected (each unique entered cell of a path, until failure)",
+    "planned_observations": "cell observations the chosen paths would have collected without failures",
+}
+
+# Trace failure causes.
+CAUSE_NONE, CAUSE_HAZARD, CAUSE_MALFUNCTION, CAUSE_BOTH = 0, 1, 2, 3
+CAUSES = ("none", "hazard", "malfunction", "both")
+
+
+@njit(cache=True)
+def _run(hazards, lethality, prior, n, base, p_tp, p_fp, malfunction, deployments, horizon, key,
+         moves, parent, offset, rank, behavioral, alpha, beta, score, params,
+         metrics, trace_cells, trace_steps, trace_cause, trace_obs, trace_info, trace_risk, trace_start,
+         trace_belief, keep_belief):
+    n_cells = n * n
+    n_actions = moves.shape[0]
+    belief = prior.copy()
+    survival = np.empty(n_cells)
+    gains = np.empty(n_cells)
+    for c in range(n_cells):
+        survival[c] = 1.0 - belief[c] * lethality[c]
+    # Gains depend on the belief value only: compute each distinct prior value once.
+    for c in range(n_cells):
+        done = False
+        for d in range(c):
+            if belief[d] == belief[c]:
+                gains[c] = gains[d]
+                done = True
+                break
+        if not done:
+            gains[c] = K.expected_gain(belief[c], p_tp, p_fp, behavioral, alpha, beta)
+    n_sets = parent.size
+    info = np.empty(n_sets)
+    alive = np.empty(n_sets)
+    value = np.empty(n_sets)
+    digits = np.empty(horizon, dtype=np.int64)
+    entered = np.empty(horizon, dtype=np.int64)
+    malfunction_survival = (1.0 - malfunction) ** horizon
+    for m in range(metrics.size):
+        metrics[m] = 0.0
+    base_r = base // n
+    base_c = base % n
+    position = base
+    for d in range(deployments):
+        if keep_belief:
+            trace_belief[d, :] = belief
+        trace_start[d] = position
+        start_r = position // n
+        start_c = position % n
+        node = _plan(gains, survival, n, start_r, start_c, parent, offset, rank, score, params, info, alive, value)
+        risk = 1.0 - alive[node]
+        metrics[1] += risk
+        metrics[2] += 1.0 - (1.0 - risk) * malfunction_survival
+        trace_info[d] = info[node]
+        trace_risk[d] = risk
+        code = rank[node]
+        for k in range(horizon - 1, -1, -1):
+            digits[k] = code % n_actions
+            code //= n_actions
+        # Planned cells of the path (for the trace and planned observations).
+        r = start_r
+        c = start_c
+        n_planned = 0
+        for k in range(horizon):
+            r += moves[digits[k], 0]
+            c += moves[digits[k], 1]
+            cell = r * n + c
+            trace_cells[d, k] = cell
+            new = cell != position
+            for i in range(n_planned):
+                if entered[i] == cell:
+                    new = False
+            if new:
+                entered[n_planned] = cell
+                n_planned += 1
+        metrics[9] += n_planned
+        if n_planned == 0:
+            metrics[6] += 1.0
+        # Execute step by step.
+        trace_cause[d] = CAUSE_NONE
+        trace_steps[d] = horizon
+        lost = False
+        n_seen = 0
+        for k in range(horizon):
+            cell = trace_cells[d, k]
+            trace_obs[d, k] = -1
+            new = cell != position
+            for i in range(n_seen):
+                if entered[i] == cell:
+                    new = False
+            broke = K.counter_uniform(key, d, k, K.STREAM_MALFUNCTION) < malfunction
+            struck = new and hazards[cell] and K.counter_uniform(key, d, k, K.STREAM_HAZARD) < lethality[cell]
+            if broke or struck:
+                metrics[3] += 1.0
+                if struck:
+                    metrics[4] += 1.0
+                if broke:
+                    metrics[5] += 1.0
+                trace_cause[d] = CAUSE_BOTH if (broke and struck) else (CAUSE_HAZARD if struck else CAUSE_MALFUNCTION)
+                trace_steps[d] = k
+                lost = True
+                break
+            if new:
+                entered[n_seen] = cell
+                n_seen += 1
+                rate = p_tp if hazards[cell] else p_fp
+                y = K.counter_uniform(key, d, k, K.STREAM_OBSERVATION) < rate
+                trace_obs[d, k] = 1 if y else 0
+                belief[cell] = K.posterior(belief[cell], y, p_tp, p_fp)
+                survival[cell] = 1.0 - belief[cell] * lethality[cell]
+                gains[cell] = K.expected_gain(belief[cell], p_tp, p_fp, behavioral, alpha, beta)
+                metrics[8] += 1.0
+            distance = abs(cell // n - base_r) + abs(cell % n - base_c)
+            if distance > metrics[7]:
+                metrics[7] = distance
+        position = base if lost else trace_cells[d, horizon - 1]
+    entropy = 0.0
+    for c in range(n_cells):
+        entropy += K.binary_entropy(prior[c]) - K.binary_entropy(belief[c])
+    metrics[0] = entropy
+    return belief
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """The outcome of one run.
+
+    Attributes
+    ----------
+    metrics : dict
+        Every metric of :data:`METRICS` (see :data:`METRIC_DESCRIPTIONS`).
+    final_belief : (n, n) ndarray
+    trace : xarray.Dataset or None
+        Per-deployment trace when requested.
+    world : World
+    """
+
+    metrics: dict
+    final_belief: np.ndarray
+    trace: object
+    world: World
+
+
+class _Runner:
+    """Prepared arrays of one (scenario, method): runs seeds with no per-call set-up."""
+
+    def __init__(self, scenario: Scenario, chosen: Method):
+        self.scenario = scenario
+        self.method = chosen
+        self.template = path_template(scenario.horizon, scenario.connectivity)
+        self.moves = action_offsets(scenario.connectivity)
+        self.prior = scenario.prior_map.ravel()
+        self.base = scenario.base[0] * scenario.grid_size + scenario.base[1]
+        self.behavioral, self.alpha, self.beta = chosen.gain_kind
+        self.params = chosen.param_array
+
+    def run(self, world: World, seed: int, *, keep_belief=False):
+        s = self.scenario
+        D, H, N = s.deployments, s.horizon, s.n_cells
+        metrics = np.empty(len(METRICS))
+        trace = dict(
+            cells=np.empty((D, H), dtype=np.int64),
+            steps=np.empty(D, dtype=np.int64),
+            cause=np.empty(D, dtype=np.int64),
+            obs=np.empty((D, H), dtype=np.int64),
+            info=np.empty(D),
+            risk=np.empty(D),
+            start=np.empty(D, dtype=np.int64),
+            belief=np.empty((D if keep_belief else 1, N)),
+        )
+        belief = _run(
+            world.hazards.ravel(), world.lethality.ravel(), self.prior, s.grid_size, self.base,
+            s.p_tp, s.p_fp, s.malfunction, D, H, s.execution_key(seed),
+            self.moves, self.template.parent, self.template.offset, self.template.rank,
+            self.behavioral, self.alpha, self.beta, self.method.spec.score, self.params,
+            metrics, trace["cells"], trace["steps"], trace["cause"], trace["obs"], trace["info"],
+            trace["risk"], trace["start"], trace["belief"], keep_belief,
+        )
+        return metrics, belief, trace
+
+
+def _check_scenario(scenario):
+    if not isinstance(scenario, Scenario):
+        raise ValueError(f"scenario must be a hazardval.Scenario; got {type(scenario).__name__}")
+    return scenario
+
+
+def _check_method(objective):
+    if isinstance(objective, str):
+        return parse_method(objective)
+    if isinstance(objective, Method):
+        return objective
+    raise ValueError(f"objective must be a method label or a hazardval.Method; got {objective!r}")
+
+
+def simulate(scenario: Scenario, objective, seed: int, *, trace: bool = False) -> RunResult:
+    """Run one failure-truncated run of ``scenario.deployments`` deployments.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    objective : str or Method
+        E.g. ``"shannon"``, ``"behavioral(alpha=0.8,eta=2)"``, ``method("risk_penalized", eta=2)``.
+    seed : int
+        Non-negative; picks the world and the execution draws (common to all methods).
+    trace : bool, default False
+        Also return the per-deployment trace as an :class:`xarray.Dataset`.
+
+    Returns
+    -------
+    RunResult
+    """
+    scenario = _check_scenario(scenario)
+    chosen = _check_method(objective)
+    seed = check_int("seed", seed, low=0)
+    world = make_world(scenario, seed)
+    metrics, belief, raw = _Runner(scenario, chosen).run(world, seed, keep_belief=trace)
+    n = scenario.grid_size
+    return RunResult(
+        metrics={name: float(v) for name, v in zip(METRICS, metrics)},
+        final_belief=belief.reshape(n, n),
+        trace=_trace_dataset(scenario, chosen, seed, world, raw) if trace else None,
+        world=world,
+    )
+
+
+def simulate_seeds(scenario: Scenario, objective, seeds, worlds=None) -> np.ndarray:
+    """Metrics of many seeds for one method: a ``(len(seeds), len(METRICS))`` array.
+
+    ``worlds`` (one per seed) may be passed to share world generation across methods.
+    """
+    scenario = _check_scenario(scenario)
+    chosen = _check_method(objective)
+    seeds = [check_int("seed", s, low=0) for s in seeds]
+    if not seeds:
+        raise ValueError("seeds must not be empty")
+    runner = _Runner(scenario, chosen)
+    out = np.empty((len(seeds), len(METRICS)))
+    for i, seed in enumerate(seeds):
+        world = worlds[i] if worlds is not None else make_world(scenario, seed)
+        out[i] = runner.run(world, seed)[0]
+    return out
+
+
+def _trace_dataset(scenario, chosen, seed, world, raw):
+    import xarray as xr
+
+    n = scenario.grid_size
+    D, H = scenario.deployments, scenario.horizon
+    names = np.array(ACTION_NAMES)
+    return xr.Dataset(
+        {
+            "start": (("deployment",), raw["start"], {"description": "flat index of the start cell"}),
+            "planned_cells": (("deployment", "step"), raw["cells"], {"description": "flat index of the cell after each planned step"}),
+            "executed_steps": (("deployment",), raw["steps"], {"description": "steps completed before failure (H when none)"}),
+            "failure_cause": (("deployment",), np.array(CAUSES)[raw["cause"]], {"description": "none, hazard, malfunction or both"}),
+            "observation": (("deployment", "step"), raw["obs"], {"description": "observation at the step: 1, 0, or -1 for none"}),
+            "planned_information": (("deployment",), raw["info"], {"units": "nats"}),
+            "planned_risk": (("deployment",), raw["risk"], {"description": "R_fail of the chosen path"}),
+            "belief": (("deployment", "row", "col"), raw["belief"].reshape(D, n, n), {"description": "belief at the start of the deployment"}),
+            "hazards": (("row", "col"), world.hazards),
+            "lethality": (("row", "col"), world.lethality),
+        },
+        coords={"deployment": np.arange(D), "step": np.arange(1, H + 1), "row": np.arange(n), "col": np.arange(n)},
+        attrs={"method": chosen.label, "seed": seed, "grid_size": n, "base": list(scenario.base)},
+    )

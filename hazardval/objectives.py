@@ -1,0 +1,202 @@
+"""Valuation layer: the objectives that rank paths, in one small registry.
+
+An objective is one ``@register``-ed ``@njit`` function ``score(information,
+failure_risk, params) -> J``; the planner and simulator never look inside it. Every
+objective must satisfy ``J <= information`` (they only subtract risk, or refuse a path
+with ``-inf``): the planner prunes with that bound.
+
+Adding an objective is one registered function::
+
+    @register("my_objective", information="shannon", parameters={"eta": nonnegative})
+    @njit(cache=True)
+    def my_objective(information, failure_risk, params):
+        return information - params[0] * failure_risk ** 2
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from ._kernels import prelec
+from ._validation import check_real
+
+
+def positive(name, value):
+    return check_real(name, value, low=0.0, low_open=True)
+
+
+def nonnegative(name, value):
+    return check_real(name, value, low=0.0)
+
+
+def probability(name, value):
+    return check_real(name, value, low=0.0, high=1.0)
+
+
+@dataclass(frozen=True)
+class Objective:
+    """A registered objective: its score kernel and how its parameters are checked."""
+
+    name: str
+    score: object  # numba dispatcher (information, failure_risk, params) -> float
+    information: str  # 'shannon' or 'behavioral' (the per-cell gain the score receives)
+    parameters: dict  # name -> check(name, value) -> float, in kernel order
+    defaults: dict  # name -> default (parameters without a default are required)
+    description: str
+
+
+OBJECTIVES: dict[str, Objective] = {}
+
+
+def register(name, *, information, parameters=None, defaults=None):
+    """Register ``score`` as the objective ``name`` (decorator)."""
+
+    def decorator(score):
+        OBJECTIVES[name] = Objective(
+            name=name,
+            score=score,
+            information=information,
+            parameters=dict(parameters or {}),
+            defaults=dict(defaults or {}),
+            description=(score.py_func.__doc__ or "").strip().splitlines()[0],
+        )
+        return score
+
+    return decorator
+
+
+@register("shannon", information="shannon")
+@njit(cache=True)
+def shannon(information, failure_risk, params):
+    """Shannon information gain I_S (eq. shannon_baseline)."""
+    return information
+
+
+@register(
+    "behavioral",
+    information="behavioral",
+    parameters={"alpha": positive, "eta": nonnegative, "beta": positive},
+    defaults={"beta": 1.0},
+)
+@njit(cache=True)
+def behavioral(information, failure_risk, params):
+    """Risk-augmented Behavioral information I_B - eta w_alpha(R_fail) (eq. risk_aug_behavioral)."""
+    return information - params[1] * prelec(failure_risk, params[0], params[2])
+
+
+@register("risk_penalized", information="shannon", parameters={"eta": nonnegative})
+@njit(cache=True)
+def risk_penalized(information, failure_risk, params):
+    """Risk-penalized Shannon I_S - eta R_fail (eq. risk_penalized_shannon)."""
+    return information - params[0] * failure_risk
+
+
+@register("chance_constrained", information="shannon", parameters={"delta": probability})
+@njit(cache=True)
+def chance_constrained(information, failure_risk, params):
+    """Chance-constrained Shannon: I_S subject to R_fail <= delta (eq. chance_shannon)."""
+    if failure_risk <= params[0]:
+        return information
+    return -math.inf
+
+
+def _format_number(value: float) -> str:
+    text = repr(float(value))
+    return text[:-2] if text.endswith(".0") else text
+
+
+@dataclass(frozen=True)
+class Method:
+    """An objective with its parameter values: one column of an experiment.
+
+    Build it with :func:`method` or :func:`parse_method`; ``label`` is canonical and
+    parses back to an equal ``Method``.
+    """
+
+    objective: str
+    params: tuple  # ((name, value), ...) in the objective's declared order
+
+    @property
+    def spec(self) -> Objective:
+        return OBJECTIVES[self.objective]
+
+    @property
+    def label(self) -> str:
+        shown = [(k, v) for k, v in self.params if not (k in self.spec.defaults and v == self.spec.defaults[k])]
+        if not shown:
+            return self.objective
+        return f"{self.objective}(" + ",".join(f"{k}={_format_number(v)}" for k, v in shown) + ")"
+
+    def __str__(self) -> str:
+        return self.label
+
+    def get(self, name, default=math.nan) -> float:
+        return dict(self.params).get(name, default)
+
+    @property
+    def param_array(self) -> np.ndarray:
+        return np.array([v for _, v in self.params], dtype=np.float64)
+
+    @property
+    def gain_kind(self) -> tuple:
+        """``(behavioral, alpha, beta)``: which per-cell gain the score receives."""
+        if self.spec.information == "behavioral":
+            return True, self.get("alpha"), self.get("beta", 1.0)
+        return False, 1.0, 1.0
+
+
+def method(objective, **params) -> Method:
+    """Name an objective with its parameters, e.g. ``method("behavioral", alpha=0.8, eta=2)``.
+
+    Raises
+    ------
+    ValueError
+        Unknown objective, unknown or missing parameter, or a value out of range.
+    """
+    if isinstance(objective, Method):
+        return objective
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective must be one of {', '.join(map(repr, OBJECTIVES))}; got {objective!r}")
+    spec = OBJECTIVES[objective]
+    unknown = set(params) - set(spec.parameters)
+    if unknown:
+        allowed = ", ".join(spec.parameters) or "none"
+        raise ValueError(f"{objective} parameters must be among ({allowed}); got {', '.join(sorted(unknown))}")
+    values = []
+    for name, check in spec.parameters.items():
+        if name in params:
+            values.append((name, check(name, params[name])))
+        elif name in spec.defaults:
+            values.append((name, float(spec.defaults[name])))
+        else:
+            raise ValueError(f"{objective} requires parameter {name}")
+    return Method(objective, tuple(values))
+
+
+_LABEL = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\((.*)\))?\s*$")
+
+
+def parse_method(label) -> Method:
+    """Parse a canonical method label such as ``behavioral(alpha=0.8,eta=2)``."""
+    if isinstance(label, Method):
+        return label
+    match = _LABEL.match(label) if isinstance(label, str) else None
+    if not match:
+        raise ValueError(f"method label must look like 'name' or 'name(key=value,...)'; got {label!r}")
+    name, body = match.groups()
+    params = {}
+    if body is not None and body.strip():
+        for part in body.split(","):
+            key, sep, value = part.partition("=")
+            try:
+                if not sep:
+                    raise ValueError
+                params[key.strip()] = float(value)
+            except ValueError:
+                raise ValueError(f"method label must look like 'name(key=value,...)' with numeric values; got {label!r}") from None
+    return method(name, **params)

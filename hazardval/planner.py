@@ -1,0 +1,387 @@
+"""Planner layer: the exact finite-horizon planner over the full path set.
+
+A path is any sequence of ``H`` actions from {stay, N, S, E, W} (plus the diagonals
+with ``connectivity=8``) that stays on the grid. Information and risk depend only on
+the set of unique cells the path enters (the start cell excluded), so the planner
+works on the *distinct entered-cell sets* instead of the ``A ** H`` sequences:
+
+1. A template, built once per ``(horizon, connectivity)`` and cached, lists every
+   distinct set reachable on an unbounded grid as a tree: each set is its parent set
+   plus one cell offset. It is built by a depth-first search over partial paths that
+   merges partial paths in the same state (entered set, position, depth), the dynamic
+   programme over partial paths. Each set keeps the lexicographically first full action
+   sequence that realises it.
+2. At a decision, one pass over the tree accumulates information and survival
+   probability (one addition and one multiplication per set), dropping sets that leave
+   the grid; a second pass scores only sets whose information can still beat the best
+   value found, since every objective satisfies ``J <= information``.
+
+Ties: among paths whose value is within ``1e-12`` of the maximum, the planner returns
+the first in lexicographic order of action sequences (action order: stay, N, S, E, W,
+NE, NW, SE, SW), exactly what a brute-force scan of ``itertools.product`` does.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit, types
+from numba.typed import Dict
+
+from ._kernels import counter_uniform, splitmix64
+from ._validation import check_int, check_probability_array
+from .objectives import method as _method
+
+TIE_TOLERANCE = 1e-12
+_KEY = types.UniTuple(types.uint64, 2)
+
+ACTION_NAMES = ("stay", "N", "S", "E", "W", "NE", "NW", "SE", "SW")
+_ACTION_OFFSETS = np.array(
+    [(0, 0), (-1, 0), (1, 0), (0, 1), (0, -1), (-1, 1), (-1, -1), (1, 1), (1, -1)], dtype=np.int64
+)
+
+
+def action_offsets(connectivity: int) -> np.ndarray:
+    """``(A, 2)`` array of (d_row, d_col) per action: stay first, then the moves."""
+    if connectivity not in (4, 8) or isinstance(connectivity, bool):
+        raise ValueError(f"connectivity must be 4 or 8; got {connectivity!r}")
+    return _ACTION_OFFSETS[: 1 + connectivity].copy()
+
+
+@dataclass(frozen=True)
+class Template:
+    """The distinct entered-cell sets of all paths of one horizon, as a tree.
+
+    Node 0 is the empty set (all stays). For node ``i > 0``: ``parent[i] < i`` is the
+    set without its last cell, ``offset[i]`` that cell relative to the start,
+    ``rank[i]`` the lexicographic rank of the first action sequence realising the set
+    (its digits in base ``A`` are the actions), ``end[i]`` where that sequence ends,
+    ``size[i]`` the number of cells.
+    """
+
+    horizon: int
+    connectivity: int
+    parent: np.ndarray
+    offset: np.ndarray
+    rank: np.ndarray
+    end: np.ndarray
+    size: np.ndarray
+
+    @property
+    def n_sets(self) -> int:
+        return self.parent.size
+
+    def actions(self, node: int) -> np.ndarray:
+        """The action indices of node ``node``'s action sequence."""
+        return decode_rank(int(self.rank[node]), self.horizon, 1 + self.connectivity)
+
+
+def decode_rank(rank: int, horizon: int, n_actions: int) -> np.ndarray:
+    digits = np.empty(horizon, dtype=np.int64)
+    for k in range(horizon - 1, -1, -1):
+        rank, digits[k] = divmod(rank, n_actions)
+    return digits
+
+
+@njit(cache=True)
+def _build_template(horizon, moves):
+    n_actions = moves.shape[0]
+    span = 2 * horizon + 1
+    n_offsets = span * span
+    zobrist = np.empty((2, n_offsets), dtype=np.uint64)
+    for i in range(n_offsets):
+        zobrist[0, i] = splitmix64(np.uint64(2 * i + 1))
+        zobrist[1, i] = splitmix64(np.uint64(2 * i + 2) ^ np.uint64(0x5851F42D4C957F2D))
+    origin = horizon * span + horizon
+
+    seen = Dict.empty(key_type=_KEY, value_type=types.int64)
+    sets = Dict.empty(key_type=_KEY, value_type=types.int64)
+    # Per found set: rank, end offset, size, last offset and parent key.
+    cap = 1024
+    ranks = np.empty(cap, dtype=np.int64)
+    ends = np.empty(cap, dtype=np.int64)
+    sizes = np.empty(cap, dtype=np.int64)
+    lasts = np.empty(cap, dtype=np.int64)
+    parent_keys = np.empty((cap, 2), dtype=np.uint64)
+    n_sets = 0
+
+    # Depth-first stack; level k holds the state after k actions.
+    pos = np.empty(horizon + 1, dtype=np.int64)
+    h0 = np.empty(horizon + 1, dtype=np.uint64)
+    h1 = np.empty(horizon + 1, dtype=np.uint64)
+    ph0 = np.empty(horizon + 1, dtype=np.uint64)  # key of the set before its last cell
+    ph1 = np.empty(horizon + 1, dtype=np.uint64)
+    last = np.empty(horizon + 1, dtype=np.int64)
+    count = np.empty(horizon + 1, dtype=np.int64)
+    rank = np.empty(horizon + 1, dtype=np.int64)
+    next_action = np.zeros(horizon + 1, dtype=np.int64)
+    cells = np.empty(horizon, dtype=np.int64)  # the entered cells, in order
+
+    pos[0] = origin
+    h0[0] = 0
+    h1[0] = 0
+    ph0[0] = 0
+    ph1[0] = 0
+    last[0] = -1
+    count[0] = 0
+    rank[0] = 0
+    depth = 0
+    while depth >= 0:
+        if depth == horizon:
+            key = (h0[depth], h1[depth])
+            if key not in sets:
+                if n_sets == cap:
+                    cap *= 2
+                    ranks = _grow(ranks, cap)
+                    ends = _grow(ends, cap)
+                    sizes = _grow(sizes, cap)
+                    lasts = _grow(lasts, cap)
+                    grown = np.empty((cap, 2), dtype=np.uint64)
+                    grown[:n_sets] = parent_keys[:n_sets]
+                    parent_keys = grown
+                sets[key] = n_sets
+                ranks[n_sets] = rank[depth]
+                ends[n_sets] = pos[depth]
+                sizes[n_sets] = count[depth]
+                lasts[n_sets] = last[depth]
+                parent_keys[n_sets, 0] = ph0[depth]
+                parent_keys[n_sets, 1] = ph1[depth]
+                n_sets += 1
+            depth -= 1
+            continue
+        a = next_action[depth]
+        if a == n_actions:
+            next_action[depth] = 0
+            depth -= 1
+            continue
+        next_action[depth] = a + 1
+        r = pos[depth] // span + moves[a, 0]
+        c = pos[depth] % span + moves[a, 1]
+        cell = r * span + c
+        child = depth + 1
+        pos[child] = cell
+        rank[child] = rank[depth] * n_actions + a
+        new = cell != origin
+        if new:
+            for i in range(count[depth]):
+                if cells[i] == cell:
+                    new = False
+                    break
+        if new:
+            cells[count[depth]] = cell
+            count[child] = count[depth] + 1
+            h0[child] = h0[depth] ^ zobrist[0, cell]
+            h1[child] = h1[depth] ^ zobrist[1, cell]
+            ph0[child] = h0[depth]
+            ph1[child] = h1[depth]
+            last[child] = cell
+        else:
+            count[child] = count[depth]
+            h0[child] = h0[depth]
+            h1[child] = h1[depth]
+            ph0[child] = ph0[depth]
+            ph1[child] = ph1[depth]
+            last[child] = last[depth]
+        # Merge partial paths in the same state: the first (lexicographically
+        # smallest) one already explored every completion.
+        state = (h0[child] ^ splitmix64(np.uint64(cell * (horizon + 1) + child)), h1[child] + np.uint64(cell * (horizon + 1) + child))
+        if state in seen:
+            continue
+        seen[state] = 1
+        depth = child
+
+    parents = np.full(n_sets, -1, dtype=np.int64)
+    for i in range(n_sets):
+        if sizes[i] > 0:
+            parents[i] = sets[(parent_keys[i, 0], parent_keys[i, 1])]
+    return parents, ranks[:n_sets], ends[:n_sets], sizes[:n_sets], lasts[:n_sets], span
+
+
+@njit(cache=True)
+def _grow(array, cap):
+    out = np.empty(cap, dtype=array.dtype)
+    out[: array.size] = array
+    return out
+
+
+@functools.lru_cache(maxsize=16)
+def path_template(horizon: int, connectivity: int = 4) -> Template:
+    """The cached :class:`Template` of ``(horizon, connectivity)``."""
+    horizon = check_int("horizon", horizon, low=1, high=12)
+    moves = action_offsets(connectivity)
+    parents, ranks, ends, sizes, lasts, span = _build_template(horizon, moves)
+    # Order by set size so that every parent precedes its children; ties by rank.
+    order = np.lexsort((ranks, sizes))
+    new_index = np.empty_like(order)
+    new_index[order] = np.arange(order.size)
+    parent = np.where(parents[order] >= 0, new_index[np.maximum(parents[order], 0)], -1)
+
+    def to_offset(flat):
+        return np.stack([flat // span - horizon, flat % span - horizon], axis=1)
+
+    offset = to_offset(np.where(lasts[order] >= 0, lasts[order], horizon * span + horizon))
+    template = Template(
+        horizon=horizon,
+        connectivity=connectivity,
+        parent=parent.astype(np.int64),
+        offset=offset.astype(np.int64),
+        rank=ranks[order].astype(np.int64),
+        end=to_offset(ends[order]).astype(np.int64),
+        size=sizes[order].astype(np.int64),
+    )
+    for array in (template.parent, template.offset, template.rank, template.end, template.size):
+        array.setflags(write=False)
+    return template
+
+
+@njit(cache=True)
+def _plan(gains, survival, n, start_r, start_c, parent, offset, rank, score, params, info, alive, value):
+    """Index of the chosen set. ``survival[c] = 1 - b(c) l(c)``; ``alive`` holds the
+    probability of surviving the set's cells (-1 marks sets off the grid)."""
+    n_sets = parent.size
+    info[0] = 0.0
+    alive[0] = 1.0
+    best_info = 0.0
+    best_info_node = 0
+    for i in range(1, n_sets):
+        p = parent[i]
+        r = start_r + offset[i, 0]
+        c = start_c + offset[i, 1]
+        if alive[p] < 0.0 or r < 0 or r >= n or c < 0 or c >= n:
+            alive[i] = -1.0
+            continue
+        cell = r * n + c
+        info[i] = info[p] + gains[cell]
+        alive[i] = alive[p] * survival[cell]
+        if info[i] > best_info:
+            best_info = info[i]
+            best_info_node = i
+    # Seed the bound with the empty path and the most informative path.
+    best = score(0.0, 0.0, params)
+    value[0] = best
+    candidate = score(info[best_info_node], 1.0 - alive[best_info_node], params)
+    if candidate > best:
+        best = candidate
+    for i in range(1, n_sets):
+        value[i] = -np.inf
+        if alive[i] < 0.0 or info[i] < best - 1e-12:
+            continue  # off the grid, or J <= information cannot reach a tie with the best
+        v = score(info[i], 1.0 - alive[i], params)
+        value[i] = v
+        if v > best:
+            best = v
+    chosen = -1
+    for i in range(n_sets):
+        if value[i] >= best - 1e-12 and (chosen < 0 or rank[i] < rank[chosen]):
+            chosen = i
+    return chosen
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The planner's choice.
+
+    Attributes
+    ----------
+    actions : tuple of str
+        The ``H`` action names.
+    cells : tuple of int
+        Flat indices of the unique entered cells, in order of entry (start excluded).
+    end : int
+        Flat index of the cell where the path ends.
+    information : float
+        Path information (Shannon or Behavioral, as the objective uses).
+    failure_risk : float
+        ``R_fail`` of the path.
+    value : float
+        Objective value ``J``.
+    """
+
+    actions: tuple
+    cells: tuple
+    end: int
+    information: float
+    failure_risk: float
+    value: float
+
+
+def walk(start, actions, grid_size, connectivity=4):
+    """Cells visited by an action sequence: returns (positions, unique entered cells).
+
+    Raises ``ValueError`` if the path leaves the grid.
+    """
+    moves = action_offsets(connectivity)
+    names = {name: i for i, name in enumerate(ACTION_NAMES[: moves.shape[0]])}
+    r, c = divmod(int(start), grid_size)
+    positions, entered = [], []
+    for action in actions:
+        a = names[action] if isinstance(action, str) else int(action)
+        r, c = r + moves[a, 0], c + moves[a, 1]
+        if not (0 <= r < grid_size and 0 <= c < grid_size):
+            raise ValueError(f"actions must keep the path on the grid; {list(actions)} leaves it")
+        cell = int(r * grid_size + c)
+        positions.append(cell)
+        if cell != start and cell not in entered:
+            entered.append(cell)
+    return positions, entered
+
+
+def plan(belief, lethality, start, objective, *, horizon=5, connectivity=4, p_tp=0.9, p_fp=0.05):
+    """Exact maximiser of the objective over every path of ``horizon`` actions (eq. generic_planning_problem).
+
+    Parameters
+    ----------
+    belief : (n, n) array_like
+        Current hazard marginals.
+    lethality : float or (n, n) array_like
+        Per-cell lethality.
+    start : int or (row, col)
+        Start cell.
+    objective : str or Method
+        A method label (``"behavioral(alpha=0.8,eta=2)"``) or a :class:`Method`.
+    horizon : int, default 5
+    connectivity : {4, 8}, default 4
+    p_tp, p_fp : float
+        Sensor rates (the information gains depend on them).
+
+    Returns
+    -------
+    Plan
+    """
+    from .belief import _check_sensor
+    from .information import cell_gains
+    from .objectives import parse_method
+
+    chosen_method = parse_method(objective) if isinstance(objective, str) else _method(objective)
+    belief = check_probability_array("belief", belief)
+    if belief.ndim != 2 or belief.shape[0] != belief.shape[1] or belief.shape[0] < 3:
+        raise ValueError(f"belief must be a square (n, n) array with n >= 3; got shape {belief.shape}")
+    n = belief.shape[0]
+    lethality = check_probability_array("lethality", np.broadcast_to(lethality, belief.shape))
+    if isinstance(start, (tuple, list)):
+        start = check_int("start row", start[0], low=0, high=n - 1) * n + check_int("start col", start[1], low=0, high=n - 1)
+    start = check_int("start", start, low=0, high=n * n - 1)
+    p_tp, p_fp = _check_sensor(p_tp, p_fp)
+    template = path_template(horizon, connectivity)
+    behavioral, alpha, beta = chosen_method.gain_kind
+    gains = np.empty(n * n)
+    cell_gains(np.ascontiguousarray(belief).ravel(), p_tp, p_fp, behavioral, alpha, beta, gains)
+    survival = 1.0 - belief.ravel() * lethality.ravel()
+    info = np.empty(template.n_sets)
+    alive = np.empty(template.n_sets)
+    value = np.empty(template.n_sets)
+    node = _plan(gains, survival, n, start // n, start % n, template.parent, template.offset, template.rank,
+                 chosen_method.spec.score, chosen_method.param_array, info, alive, value)
+    actions = template.actions(node)
+    _, cells = walk(start, actions, n, connectivity)
+    end_r, end_c = start // n + template.end[node, 0], start % n + template.end[node, 1]
+    return Plan(
+        actions=tuple(ACTION_NAMES[a] for a in actions),
+        cells=tuple(cells),
+        end=int(end_r * n + end_c),
+        information=float(info[node]),
+        failure_risk=float(1.0 - alive[node]),
+        value=float(value[node]),
+    )

@@ -1,0 +1,194 @@
+"""The :class:`Scenario`: every model setting of the SPEC, each a keyword with its default."""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._validation import (
+    check_choice,
+    check_int,
+    check_map,
+    check_probability,
+    check_real,
+)
+
+STRUCTURES = ("clustered", "frontier", "uniform", "gradient")
+CONNECTIVITIES = (4, 8)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One experimental scenario: world, sensor, planner and execution settings.
+
+    Every field is a default from the SPEC and can be overridden by keyword; the
+    constructor validates all of them and raises a one-line ``ValueError`` naming the
+    bad parameter.
+
+    Parameters
+    ----------
+    grid_size : int, default 15
+        Side ``n`` of the square grid; cells are indexed row-major ``c = r * n + col``.
+    base : tuple of int or None, default None
+        Start (base) cell ``(row, col)``; ``None`` means the centre cell.
+    structure : {'clustered', 'frontier', 'uniform', 'gradient'}, default 'clustered'
+        Hazard structure the hazard cells are drawn from.
+    density : float, default 0.10
+        Fraction of cells holding a hazard; exactly ``round(density * n * n)`` hazards.
+    lethality : float or (n, n) array, default 0.7
+        Per-cell probability ``l(c)`` that entering a hazard cell destroys the robot.
+    n_clusters : int, default 3
+        Number of Gaussian blobs of the ``clustered`` structure.
+    cluster_sigma : float, default 1.5
+        Blob standard deviation, in cells.
+    frontier_radius : float or None, default None
+        Manhattan distance of the ``frontier`` band from the base; ``None`` means ``n / 2``.
+    frontier_width : float, default 1.0
+        Standard deviation of the ``frontier`` band, in cells.
+    gradient_power : float, default 1.0
+        ``gradient`` weight is ``distance ** gradient_power``.
+    prior : float or (n, n) array, default 0.5
+        Prior hazard belief ``b_0(c)``; the base cell's prior is always 0.
+    p_tp, p_fp : float, default 0.9, 0.05
+        Sensor true- and false-positive rates, ``p_fp < p_tp``.
+    malfunction : float, default 0.05
+        Probability of a malfunction at every step.
+    horizon : int, default 5
+        Planning horizon ``H`` (actions per deployment).
+    deployments : int, default 40
+        Deployments per run.
+    connectivity : {4, 8}, default 4
+        Moves besides ``stay``: the 4 or the 8 neighbours.
+    """
+
+    grid_size: int = 15
+    base: tuple | None = None
+    structure: str = "clustered"
+    density: float = 0.10
+    lethality: float | np.ndarray = 0.7
+    n_clusters: int = 3
+    cluster_sigma: float = 1.5
+    frontier_radius: float | None = None
+    frontier_width: float = 1.0
+    gradient_power: float = 1.0
+    prior: float | np.ndarray = 0.5
+    p_tp: float = 0.9
+    p_fp: float = 0.05
+    malfunction: float = 0.05
+    horizon: int = 5
+    deployments: int = 40
+    connectivity: int = 4
+    _lethality_map: np.ndarray = field(init=False, repr=False, compare=False)
+    _prior_map: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        n = check_int("grid_size", self.grid_size, low=3)
+        base = (n // 2, n // 2) if self.base is None else self.base
+        if (
+            not isinstance(base, (tuple, list))
+            or len(base) != 2
+            or not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in base)
+            or not (0 <= base[0] < n and 0 <= base[1] < n)
+        ):
+            raise ValueError(f"base must be a (row, col) pair of integers on the {n}x{n} grid; got {self.base!r}")
+        object.__setattr__(self, "base", (int(base[0]), int(base[1])))
+        check_choice("structure", self.structure, STRUCTURES)
+        density = check_probability("density", self.density)
+        capacity = n * n - len(protected_cells(n, self.base))
+        hazards = round(density * n * n)
+        if hazards > capacity:
+            raise ValueError(
+                f"density must leave room for the hazards: round(density * n * n) = {hazards} exceeds "
+                f"the {capacity} cells allowed (the base and its neighbours hold none); got {self.density!r}"
+            )
+        object.__setattr__(self, "_lethality_map", check_map("lethality", self.lethality, n))
+        prior = check_map("prior", self.prior, n).copy()
+        prior[self.base] = 0.0
+        object.__setattr__(self, "_prior_map", prior)
+        check_int("n_clusters", self.n_clusters, low=1)
+        check_real("cluster_sigma", self.cluster_sigma, low=0.0, low_open=True)
+        if self.frontier_radius is not None:
+            check_real("frontier_radius", self.frontier_radius, low=0.0)
+        check_real("frontier_width", self.frontier_width, low=0.0, low_open=True)
+        check_real("gradient_power", self.gradient_power, low=0.0)
+        p_tp = check_probability("p_tp", self.p_tp)
+        p_fp = check_probability("p_fp", self.p_fp)
+        if not p_fp < p_tp:
+            raise ValueError(f"p_fp must be smaller than p_tp (an informative sensor); got p_fp={p_fp!r}, p_tp={p_tp!r}")
+        check_probability("malfunction", self.malfunction)
+        check_int("horizon", self.horizon, low=1, high=12)
+        check_int("deployments", self.deployments, low=1)
+        if self.connectivity not in CONNECTIVITIES or isinstance(self.connectivity, bool):
+            raise ValueError(f"connectivity must be 4 or 8; got {self.connectivity!r}")
+
+    # Derived quantities -------------------------------------------------------------
+    @property
+    def n_cells(self) -> int:
+        return self.grid_size * self.grid_size
+
+    @property
+    def n_hazards(self) -> int:
+        return round(self.density * self.n_cells)
+
+    @property
+    def lethality_map(self) -> np.ndarray:
+        """``l(c)`` as an (n, n) array (a copy)."""
+        return self._lethality_map.copy()
+
+    @property
+    def prior_map(self) -> np.ndarray:
+        """``b_0(c)`` as an (n, n) array, 0 at the base (a copy)."""
+        return self._prior_map.copy()
+
+    @property
+    def effective_frontier_radius(self) -> float:
+        return self.grid_size / 2 if self.frontier_radius is None else float(self.frontier_radius)
+
+    def replace(self, **changes) -> "Scenario":
+        """A copy with some parameters changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def parameters(self) -> dict:
+        """All parameters as JSON-friendly values (maps as nested lists)."""
+        out = {}
+        for f in dataclasses.fields(self):
+            if not f.init:
+                continue
+            value = getattr(self, f.name)
+            if isinstance(value, np.ndarray):
+                value = value.tolist()
+            elif isinstance(value, tuple):
+                value = list(value)
+            elif isinstance(value, (np.floating, np.integer)):
+                value = value.item()
+            out[f.name] = value
+        return out
+
+    # Keys of the counter-based random numbers ---------------------------------------
+    _WORLD_FIELDS = ("grid_size", "base", "structure", "density", "n_clusters", "cluster_sigma",
+                     "frontier_radius", "frontier_width", "gradient_power")
+
+    def world_key(self, seed: int) -> np.uint64:
+        """Key of the world draws: depends on the world parameters and the seed only."""
+        params = self.parameters()
+        return _digest({k: params[k] for k in self._WORLD_FIELDS}, "world", seed)
+
+    def execution_key(self, seed: int) -> np.uint64:
+        """Key of the execution draws: depends on the scenario and the seed only (not the method)."""
+        return _digest(self.parameters(), "execution", seed)
+
+
+def _digest(params: dict, purpose: str, seed: int) -> np.uint64:
+    text = json.dumps({"purpose": purpose, "seed": int(seed), "params": params}, sort_keys=True)
+    return np.uint64(int.from_bytes(hashlib.blake2b(text.encode(), digest_size=8).digest(), "little"))
+
+
+def protected_cells(grid_size: int, base: tuple) -> list:
+    """The base and its on-grid 4-neighbours, which never hold a hazard."""
+    r, c = base
+    cells = [(r, c), (r - 1, c), (r + 1, c), (r, c - 1), (r, c + 1)]
+    return [(i, j) for i, j in cells if 0 <= i < grid_size and 0 <= j < grid_size]
