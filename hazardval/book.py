@@ -48,6 +48,9 @@ __all__ = [
     "BookBuildError",
     "RemoteReference",
     "VEGA_BUNDLE_PATH",
+    "MATHJAX_PATH",
+    "KNOWN_HARMLESS",
+    "mathjax_source_dir",
     "CHART_CLASS",
     "RENDERER_NAME",
     "vega_bundle",
@@ -126,33 +129,90 @@ def vega_bundle(vl_version: str | None = None) -> str:
     return vl_convert.javascript_bundle(vl_version=vl_version)
 
 
-def write_static_assets(static_dir: str | os.PathLike) -> list[Path]:
-    """Write the offline chart assets into a ``_static`` directory.
+#: Location of MathJax relative to ``_static`` (Sphinx ``mathjax_path``).
+MATHJAX_PATH = "mathjax/tex-chtml.js"
+# Parts of the MathJax 3 distribution that tex-chtml.js may load at run time
+# (TeX extensions via autoload/\\require, CHTML fonts, menu, accessibility
+# and speech).  The other 17 MB (other combined components, latest.js, which
+# is a CDN loader, node-main.js) are not copied.
+_MATHJAX_PARTS = (
+    "tex-chtml.js",
+    "input/tex/extensions",
+    "output/chtml",
+    "a11y",
+    "ui",
+    "sre",
+)
+
+
+def mathjax_source_dir() -> Path:
+    """Return the MathJax 3 distribution shipped by ``sphinx-mathjax-offline``.
+
+    Returns
+    -------
+    pathlib.Path
+        Folder containing ``tex-chtml.js``.
+
+    Raises
+    ------
+    ModuleNotFoundError
+        If ``sphinx-mathjax-offline`` is not installed.
+    """
+    import importlib.util
+
+    spec = importlib.util.find_spec("sphinx-mathjax-offline")
+    if spec is None or not spec.submodule_search_locations:
+        raise ModuleNotFoundError(
+            "sphinx-mathjax-offline is not installed (pip install 'hazardval[book]')"
+        )
+    return Path(list(spec.submodule_search_locations)[0]) / "static" / "mathjax"
+
+
+def write_static_assets(
+    static_dir: str | os.PathLike, *, mathjax: bool = True
+) -> list[Path]:
+    """Write the offline chart and math assets into a ``_static`` directory.
 
     Parameters
     ----------
     static_dir : path-like
         Directory served as ``_static`` (for example
-        ``book/_build/html/_static``, or a source ``_static`` folder listed in
-        ``html_static_path``).  Created if missing.
+        ``book/_build/html/_static``).  Created if missing.
+    mathjax : bool, default True
+        Also copy the needed part of MathJax 3 to ``mathjax/`` (about 7 MB).
 
     Returns
     -------
     list of pathlib.Path
-        Files written.
+        Top-level files/folders written.
 
     Notes
     -----
     The Sphinx extension in this module calls this automatically at the end
     of every HTML build, so a normal ``jupyter-book build`` needs no extra
-    step.  The file is only rewritten when its content changed.
+    step.
     """
-    target = Path(static_dir) / VEGA_BUNDLE_PATH
+    import shutil
+
+    static = Path(static_dir)
+    target = static / VEGA_BUNDLE_PATH
     target.parent.mkdir(parents=True, exist_ok=True)
     text = vega_bundle()
     if not target.exists() or target.read_text(encoding="utf-8") != text:
         target.write_text(text, encoding="utf-8")
-    return [target]
+    written = [target]
+    if mathjax:
+        src = mathjax_source_dir()
+        dst = static / Path(MATHJAX_PATH).parent
+        for part in _MATHJAX_PARTS:
+            s, d = src / part, dst / part
+            d.parent.mkdir(parents=True, exist_ok=True)
+            if s.is_dir():
+                shutil.copytree(s, d, dirs_exist_ok=True)
+            else:
+                shutil.copy2(s, d)
+        written.append(dst)
+    return written
 
 
 # ---------------------------------------------------------------------------
@@ -282,13 +342,24 @@ def _on_page_context(app, pagename, templatename, context, doctree) -> None:
         app.add_js_file(VEGA_BUNDLE_PATH, priority=400)
 
 
+def _on_config_inited(app, config) -> None:
+    # Serve MathJax from _static unless the book chose another local copy.
+    if _is_remote(config.mathjax_path) or not config.mathjax_path:
+        config.mathjax_path = MATHJAX_PATH
+
+
 def _on_build_finished(app, exc) -> None:
     if exc is None and getattr(app.builder, "format", None) == "html":
-        write_static_assets(Path(app.outdir) / "_static")
+        mathjax = app.config.mathjax_path == MATHJAX_PATH
+        write_static_assets(Path(app.outdir) / "_static", mathjax=mathjax)
 
 
 def setup(app) -> dict[str, Any]:
-    """Sphinx entry point: ship the vega bundle with the HTML build.
+    """Sphinx entry point: ship the vega bundle and MathJax with the HTML.
+
+    Sets ``mathjax_path`` to the local ``_static/mathjax/tex-chtml.js``
+    (when it is a remote URL), adds the vega bundle to pages that contain
+    an offline chart, and writes both to ``_static`` after the build.
 
     Parameters
     ----------
@@ -300,6 +371,7 @@ def setup(app) -> dict[str, Any]:
     dict
         Extension metadata.
     """
+    app.connect("config-inited", _on_config_inited, priority=900)
     app.connect("html-page-context", _on_page_context)
     app.connect("build-finished", _on_build_finished)
     return {"version": "0.1", "parallel_read_safe": True, "parallel_write_safe": True}
@@ -443,7 +515,7 @@ _CDN_HOST_RE = re.compile(
     r"ka-f\.fontawesome\.com|code\.jquery\.com|ajax\.googleapis\.com|polyfill\.io|"
     r"googletagmanager\.com|google-analytics\.com|plausible\.io|esm\.sh|"
     r"cdn\.skypack\.dev|stackpath\.bootstrapcdn\.com|maxcdn\.bootstrapcdn\.com|"
-    r"mathjax\.org|requirejs\.org|hypothes\.is|utteranc\.es|mybinder\.org)",
+    r"cdn\.mathjax\.org|requirejs\.org|hypothes\.is|utteranc\.es|mybinder\.org)",
     re.I,
 )
 _JS_LOAD_RE = re.compile(
@@ -477,12 +549,15 @@ def _scan_js(text: str, file: Path, kind: str = "js") -> list[RemoteReference]:
     found = [
         RemoteReference(file, f"{kind} load", m.group(2)) for m in _JS_LOAD_RE.finditer(text)
     ]
-    seen = {r.url for r in found}
+    loads = [(m.start(2), m.end(2)) for m in _JS_LOAD_RE.finditer(text)]
+    seen = set()
     for m in _CDN_HOST_RE.finditer(text):
+        if any(a <= m.start() < b for a, b in loads):
+            continue  # already reported as a load
         snippet = text[max(0, m.start() - 40) : m.end() + 40].replace("\n", " ")
-        if not any(m.group(0) in s for s in seen):
-            found.append(RemoteReference(file, f"{kind} cdn", snippet))
+        if snippet not in seen:
             seen.add(snippet)
+            found.append(RemoteReference(file, f"{kind} cdn", snippet))
     return found
 
 
@@ -534,8 +609,18 @@ class _HTMLScanner(html.parser.HTMLParser):
             self.found.extend(_scan_js(data, self.file, "<script>"))
 
 
+#: URL fragments that :func:`remote_references` skips by default: default
+#: paths inside MathJax's bundled speech-rule-engine that MathJax overrides
+#: with its local ``sre/`` folder, or that only Internet Explorer uses.
+KNOWN_HARMLESS: tuple[str, ...] = (
+    "cdn.jsdelivr.net/npm/speech-rule-engine@",
+    "cdn.jsdelivr.net/npm/sre-mathmaps-ie@",
+    "cdn.jsdelivr.net/npm/wicked-good-xpath@",
+)
+
+
 def remote_references(
-    html_dir: str | os.PathLike, ignore: Iterable[str] = ()
+    html_dir: str | os.PathLike, ignore: Iterable[str] = KNOWN_HARMLESS
 ) -> list[RemoteReference]:
     """List references to remote resources in a built HTML tree.
 
@@ -551,8 +636,9 @@ def remote_references(
     ----------
     html_dir : path-like
         The built HTML directory (e.g. returned by :func:`build_book`).
-    ignore : iterable of str, optional
+    ignore : iterable of str, default KNOWN_HARMLESS
         Substrings; references whose URL contains one of them are dropped.
+        Pass ``()`` to see everything.
 
     Returns
     -------

@@ -23,7 +23,7 @@ from numba import njit
 from . import _kernels as K
 from ._validation import check_int
 from .objectives import Method, parse_method, method as _method
-from .planner import ACTION_NAMES, action_offsets, path_template, _plan
+from .planner import ACTION_NAMES, _plan, action_offsets, path_template, penalty_table
 from .scenario import Scenario
 from .world import World, make_world
 
@@ -71,7 +71,7 @@ CAUSES = ("none", "hazard", "malfunction", "both")
 
 @njit(cache=True)
 def _run(hazards, lethality, prior, n, base, p_tp, p_fp, malfunction, deployments, horizon, key,
-         moves, parent, offset, rank, behavioral, alpha, beta, score, params,
+         moves, parent, offset, rank, behavioral, alpha, beta, score, params, penalty,
          metrics, trace_cells, trace_steps, trace_cause, trace_obs, trace_info, trace_risk, trace_start,
          trace_belief, keep_belief):
     n_cells = n * n
@@ -109,7 +109,8 @@ def _run(hazards, lethality, prior, n, base, p_tp, p_fp, malfunction, deployment
         trace_start[d] = position
         start_r = position // n
         start_c = position % n
-        node = _plan(gains, survival, n, start_r, start_c, parent, offset, rank, score, params, info, alive, value)
+        node = _plan(gains, survival, n, start_r, start_c, parent, offset, rank, score, params, penalty,
+                     info, alive, value)
         risk = 1.0 - alive[node]
         metrics[1] += risk
         metrics[2] += 1.0 - (1.0 - risk) * malfunction_survival
@@ -215,6 +216,7 @@ class _Runner:
         self.base = scenario.base[0] * scenario.grid_size + scenario.base[1]
         self.behavioral, self.alpha, self.beta = chosen.gain_kind
         self.params = chosen.param_array
+        self.penalty = penalty_table(chosen)
 
     def run(self, world: World, seed: int, *, keep_belief=False):
         s = self.scenario
@@ -234,7 +236,7 @@ class _Runner:
             world.hazards.ravel(), world.lethality.ravel(), self.prior, s.grid_size, self.base,
             s.p_tp, s.p_fp, s.malfunction, D, H, s.execution_key(seed),
             self.moves, self.template.parent, self.template.offset, self.template.rank,
-            self.behavioral, self.alpha, self.beta, self.method.spec.score, self.params,
+            self.behavioral, self.alpha, self.beta, self.method.spec.score, self.params, self.penalty,
             metrics, trace["cells"], trace["steps"], trace["cause"], trace["obs"], trace["info"],
             trace["risk"], trace["start"], trace["belief"], keep_belief,
         )

@@ -236,10 +236,34 @@ def path_template(horizon: int, connectivity: int = 4) -> Template:
     return template
 
 
+PENALTY_BINS = 1024  # a power of two, so that int(R * bins) / bins <= R exactly
+
+
 @njit(cache=True)
-def _plan(gains, survival, n, start_r, start_c, parent, offset, rank, score, params, info, alive, value):
+def _penalty_table(score, params, bins):
+    """``penalty[j] = -score(0, j / bins)``: the risk penalty on a grid of risks.
+
+    Objectives are ``J = I - penalty(R)`` with ``penalty`` non-decreasing, so
+    ``I - penalty[floor(R * bins)]`` is an exact upper bound of ``J`` that costs no
+    transcendental call.
+    """
+    table = np.empty(bins + 1)
+    for j in range(bins + 1):
+        table[j] = -score(0.0, j / bins, params)
+    return table
+
+
+def penalty_table(chosen_method) -> np.ndarray:
+    return _penalty_table(chosen_method.spec.score, chosen_method.param_array, PENALTY_BINS)
+
+
+@njit(cache=True)
+def _plan(gains, survival, n, start_r, start_c, parent, offset, rank, score, params, penalty,
+          info, alive, value):
     """Index of the chosen set. ``survival[c] = 1 - b(c) l(c)``; ``alive`` holds the
-    probability of surviving the set's cells (-1 marks sets off the grid)."""
+    probability of surviving the set's cells (-1 marks sets off the grid); ``penalty``
+    is :func:`_penalty_table`."""
+    bins = penalty.size - 1
     n_sets = parent.size
     info[0] = 0.0
     alive[0] = 1.0
@@ -268,7 +292,10 @@ def _plan(gains, survival, n, start_r, start_c, parent, offset, rank, score, par
         value[i] = -np.inf
         if alive[i] < 0.0 or info[i] < best - 1e-12:
             continue  # off the grid, or J <= information cannot reach a tie with the best
-        v = score(info[i], 1.0 - alive[i], params)
+        risk = 1.0 - alive[i]
+        if info[i] - penalty[min(int(risk * bins), bins)] < best - 1e-12:
+            continue  # the tabulated penalty bound already rules it out
+        v = score(info[i], risk, params)
         value[i] = v
         if v > best:
             best = v
@@ -373,7 +400,8 @@ def plan(belief, lethality, start, objective, *, horizon=5, connectivity=4, p_tp
     alive = np.empty(template.n_sets)
     value = np.empty(template.n_sets)
     node = _plan(gains, survival, n, start // n, start % n, template.parent, template.offset, template.rank,
-                 chosen_method.spec.score, chosen_method.param_array, info, alive, value)
+                 chosen_method.spec.score, chosen_method.param_array, penalty_table(chosen_method),
+                 info, alive, value)
     actions = template.actions(node)
     _, cells = walk(start, actions, n, connectivity)
     end_r, end_c = start // n + template.end[node, 0], start % n + template.end[node, 1]

@@ -84,6 +84,7 @@ class Scenario:
     connectivity: int = 4
     _lethality_map: np.ndarray = field(init=False, repr=False, compare=False)
     _prior_map: np.ndarray = field(init=False, repr=False, compare=False)
+    _digests: dict = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         n = check_int("grid_size", self.grid_size, low=3)
@@ -124,6 +125,9 @@ class Scenario:
         check_int("deployments", self.deployments, low=1)
         if self.connectivity not in CONNECTIVITIES or isinstance(self.connectivity, bool):
             raise ValueError(f"connectivity must be 4 or 8; got {self.connectivity!r}")
+        params = self.parameters()
+        world = {k: params[k] for k in self._WORLD_FIELDS}
+        object.__setattr__(self, "_digests", {"world": _canonical(world), "execution": _canonical(params)})
 
     # Derived quantities -------------------------------------------------------------
     @property
@@ -174,17 +178,20 @@ class Scenario:
 
     def world_key(self, seed: int) -> np.uint64:
         """Key of the world draws: depends on the world parameters and the seed only."""
-        params = self.parameters()
-        return _digest({k: params[k] for k in self._WORLD_FIELDS}, "world", seed)
+        return _key(self._digests["world"], "world", seed)
 
     def execution_key(self, seed: int) -> np.uint64:
         """Key of the execution draws: depends on the scenario and the seed only (not the method)."""
-        return _digest(self.parameters(), "execution", seed)
+        return _key(self._digests["execution"], "execution", seed)
 
 
-def _digest(params: dict, purpose: str, seed: int) -> np.uint64:
-    text = json.dumps({"purpose": purpose, "seed": int(seed), "params": params}, sort_keys=True)
-    return np.uint64(int.from_bytes(hashlib.blake2b(text.encode(), digest_size=8).digest(), "little"))
+def _canonical(params: dict) -> bytes:
+    return json.dumps(params, sort_keys=True).encode()
+
+
+def _key(digest: bytes, purpose: str, seed: int) -> np.uint64:
+    text = digest + f"|{purpose}|{int(seed)}".encode()
+    return np.uint64(int.from_bytes(hashlib.blake2b(text, digest_size=8).digest(), "little"))
 
 
 def protected_cells(grid_size: int, base: tuple) -> list:

@@ -1,0 +1,91 @@
+"""The paper's experiment stages (Table 1), defined once, as data.
+
+A stage is scenario facets (structures x densities x lethalities, every other
+scenario setting at its default unless overridden), a method list, seeds and
+deployments. :func:`stage` returns a :class:`Stage` with any facet overridden.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+from .objectives import method
+
+_ALPHAS_1 = (0.3, 0.5, 0.65, 0.8, 1.0, 1.25, 1.5, 2.0)
+_ETAS_1 = (0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
+
+STAGE1_METHODS = tuple(
+    [method("shannon").label]
+    + [method("behavioral", alpha=a, eta=e).label for a in _ALPHAS_1 for e in _ETAS_1]
+    + [method("risk_penalized", eta=e).label for e in (0.25, 0.5, 1.0, 2.0, 4.0, 8.0)]
+    + [method("chance_constrained", delta=d).label for d in (0.1, 0.2, 0.35, 0.5, 0.7)]
+)
+
+STAGE2_METHODS = tuple(
+    [method("shannon").label]
+    + [method("risk_penalized", eta=e).label for e in (1.0, 2.0, 4.0)]
+    + [method("chance_constrained", delta=d).label for d in (0.2, 0.35, 0.5)]
+    + [method("behavioral", alpha=a, eta=e).label for a in (0.5, 0.8, 1.0, 1.5) for e in (0.5, 1.0, 2.0)]
+    + [method("behavioral", alpha=0.5, eta=0.0).label]
+)
+
+
+@dataclass(frozen=True)
+class Stage:
+    """A sweep definition: the product of its facets, methods and seeds."""
+
+    name: str
+    structures: tuple
+    densities: tuple
+    lethalities: tuple
+    methods: tuple
+    seeds: tuple
+    scenario: dict = field(default_factory=dict)  # other Scenario keywords (grid_size, horizon, ...)
+
+    @property
+    def n_scenarios(self) -> int:
+        return len(self.structures) * len(self.densities) * len(self.lethalities)
+
+    @property
+    def n_runs(self) -> int:
+        return self.n_scenarios * len(self.methods) * len(self.seeds)
+
+    def with_overrides(self, **changes) -> "Stage":
+        """A copy with facets changed; ``seeds`` may be an int (``range(seeds)``)."""
+        if isinstance(changes.get("seeds"), int):
+            changes["seeds"] = tuple(range(changes["seeds"]))
+        for key in ("structures", "densities", "lethalities", "methods", "seeds"):
+            if key in changes:
+                changes[key] = tuple(changes[key])
+        if "scenario" in changes:
+            changes["scenario"] = {**self.scenario, **changes["scenario"]}
+        return replace(self, **changes)
+
+
+STAGES = {
+    "stage1": Stage(
+        name="stage1",
+        structures=("clustered", "frontier"),
+        densities=(0.10,),
+        lethalities=(0.70,),
+        methods=STAGE1_METHODS,
+        seeds=tuple(range(100)),
+        scenario={"deployments": 40},
+    ),
+    "stage2": Stage(
+        name="stage2",
+        structures=("clustered", "frontier", "uniform", "gradient"),
+        densities=(0.05, 0.10, 0.20),
+        lethalities=(0.5, 0.7, 0.9),
+        methods=STAGE2_METHODS,
+        seeds=tuple(range(50)),
+        scenario={"deployments": 40},
+    ),
+}
+
+
+def stage(name: str, **overrides) -> Stage:
+    """The stage ``'stage1'`` or ``'stage2'``, with optional facet overrides."""
+    if name not in STAGES:
+        raise ValueError(f"stage must be one of {', '.join(map(repr, STAGES))}; got {name!r}")
+    return STAGES[name].with_overrides(**overrides) if overrides else STAGES[name]
