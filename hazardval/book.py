@@ -117,8 +117,9 @@ def vega_bundle(vl_version: str | None = None) -> str:
     Returns
     -------
     str
-        Self-contained JavaScript that defines ``window.vegaEmbed``,
-        ``window.vega`` and ``window.vegaLite`` (about 0.9 MB).
+        Self-contained classic script (wrapped in a function scope) that
+        defines ``window.vegaEmbed``, ``window.vega`` and ``window.vegaLite``
+        (about 0.9 MB).
     """
     import vl_convert
 
@@ -126,7 +127,15 @@ def vega_bundle(vl_version: str | None = None) -> str:
         from altair.utils._importers import vl_version_for_vl_convert
 
         vl_version = vl_version_for_vl_convert()
-    return vl_convert.javascript_bundle(vl_version=vl_version)
+    bundle = vl_convert.javascript_bundle(vl_version=vl_version)
+    # The bundle is written for <script type="module">-like isolation: its
+    # top-level ``const _`` etc. collide with Sphinx's globals (doctools.js
+    # defines ``_``) in a classic script.  A function scope isolates it; it
+    # still publishes window.vegaEmbed / window.vega / window.vegaLite.
+    return (
+        f"/* vega + vega-lite {vl_version} + vega-embed, from vl-convert-python */\n"
+        f"(function () {{\n{bundle}\n}})();\n"
+    )
 
 
 #: Location of MathJax relative to ``_static`` (Sphinx ``mathjax_path``).
@@ -396,8 +405,9 @@ def build_book(
 ) -> Path:
     """Build the Jupyter Book to HTML and return the HTML directory.
 
-    Runs ``jupyter-book build <book_dir> --config <config> -W --keep-going``
-    in a subprocess (with the repository root on ``PYTHONPATH``).  Notebooks
+    Runs ``jupyter-book build <book_dir> --config <config> --path-output
+    <output_dir> -W --keep-going --all`` in a subprocess (with the
+    repository root on ``PYTHONPATH``).  Notebooks
     are not executed (``execute_notebooks: off`` in ``_config.yml``).
 
     Parameters
@@ -409,7 +419,10 @@ def build_book(
     config : path-like, default "_config.yml"
         The Jupyter Book configuration file.
     output_dir : path-like, optional
-        Where ``_build/`` goes; default is inside ``book_dir``.
+        Where ``_build/`` goes; default ``book_dir`` (``book/_build/html``).
+        Note that plain ``jupyter-book build book --config _config.yml``
+        without ``--path-output`` writes ``_build/`` next to the config file
+        (the repo root) instead.
     warnings_as_errors : bool, default True
         Pass ``-W`` so that any Sphinx warning fails the build.
     keep_going : bool, default True
@@ -466,9 +479,12 @@ def build_book(
         cmd.append("-q")
 
     env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join(
-        [str(root)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else [])
-    )
+    # The repo root (for the book's own imports) and the folder holding this
+    # hazardval package (for the hazardval.book Sphinx extension).
+    paths = [str(root), str(Path(__file__).resolve().parents[1])]
+    if env.get("PYTHONPATH"):
+        paths.append(env["PYTHONPATH"])
+    env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys(paths))
     env.setdefault("PYDEVD_DISABLE_FILE_VALIDATION", "1")
     t0 = time.perf_counter()
     try:

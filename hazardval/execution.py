@@ -18,12 +18,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 from . import _kernels as K
 from ._validation import check_int
-from .objectives import Method, parse_method, method as _method
-from .planner import ACTION_NAMES, _plan, action_offsets, path_template, penalty_table
+from .objectives import SCORE_TYPE, Method, parse_method
+from .planner import _F, _I, _I2, ACTION_NAMES, _plan, action_offsets, path_template, penalty_table
 from .scenario import Scenario
 from .world import World, make_world
 
@@ -69,7 +69,15 @@ CAUSE_NONE, CAUSE_HAZARD, CAUSE_MALFUNCTION, CAUSE_BOTH = 0, 1, 2, 3
 CAUSES = ("none", "hazard", "malfunction", "both")
 
 
-@njit(cache=True)
+_RUN_SIGNATURE = _F(
+    types.boolean[::1], _F, _F, types.int64, types.int64, types.float64, types.float64, types.float64,
+    types.int64, types.int64, types.uint64,
+    _I2, _I, _I2, _I, types.boolean, types.float64, types.float64, SCORE_TYPE, _F, _F,
+    _F, _I2, _I, _I, _I2, _F, _F, _I, types.float64[:, ::1], types.boolean,
+)
+
+
+@njit(_RUN_SIGNATURE, cache=True)
 def _run(hazards, lethality, prior, n, base, p_tp, p_fp, malfunction, deployments, horizon, key,
          moves, parent, offset, rank, behavioral, alpha, beta, score, params, penalty,
          metrics, trace_cells, trace_steps, trace_cause, trace_obs, trace_info, trace_risk, trace_start,

@@ -1,14 +1,16 @@
 """Valuation layer: the objectives that rank paths, in one small registry.
 
-An objective is one ``@register``-ed ``@njit`` function ``score(information,
-failure_risk, params) -> J``; the planner and simulator never look inside it. Every
-objective must satisfy ``J <= information`` (they only subtract risk, or refuse a path
-with ``-inf``): the planner prunes with that bound.
+An objective is one ``@register``-ed function ``score(information, failure_risk,
+params) -> J``, compiled with the fixed signature :data:`SCORE_SIGNATURE` so that one
+compiled planner serves every objective (it calls the score through a function
+pointer). The planner and simulator never look inside it. Every objective must have
+the form ``J = information - penalty(failure_risk)`` with ``penalty >= 0`` and
+non-decreasing in the risk (``+inf`` refuses a path): the planner prunes with the
+bounds that form gives.
 
 Adding an objective is one registered function::
 
     @register("my_objective", information="shannon", parameters={"eta": nonnegative})
-    @njit(cache=True)
     def my_objective(information, failure_risk, params):
         return information - params[0] * failure_risk ** 2
 """
@@ -20,7 +22,7 @@ import re
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 from ._kernels import prelec
 from ._validation import check_real
@@ -52,26 +54,44 @@ class Objective:
 
 OBJECTIVES: dict[str, Objective] = {}
 
+SCORE_SIGNATURE = types.float64(types.float64, types.float64, types.float64[::1])
+SCORE_TYPE = types.FunctionType(SCORE_SIGNATURE)
+
 
 def register(name, *, information, parameters=None, defaults=None):
-    """Register ``score`` as the objective ``name`` (decorator)."""
+    """Register ``score`` as the objective ``name`` (decorator; compiles ``score``).
+
+    Parameters
+    ----------
+    name : str
+        The objective's name, the head of its method labels.
+    information : {'shannon', 'behavioral'}
+        Which per-cell information gain the score receives.
+    parameters : dict, optional
+        ``{name: check}`` in the order the score reads ``params``; ``check(name, value)``
+        returns the float or raises ``ValueError``.
+    defaults : dict, optional
+        Default values of optional parameters (omitted from labels when at the default).
+    """
+    if information not in ("shannon", "behavioral"):
+        raise ValueError(f"information must be 'shannon' or 'behavioral'; got {information!r}")
 
     def decorator(score):
+        compiled = njit(SCORE_SIGNATURE, cache=True)(score)
         OBJECTIVES[name] = Objective(
             name=name,
-            score=score,
+            score=compiled,
             information=information,
             parameters=dict(parameters or {}),
             defaults=dict(defaults or {}),
-            description=(score.py_func.__doc__ or "").strip().splitlines()[0],
+            description=(score.__doc__ or "").strip().splitlines()[0] if score.__doc__ else name,
         )
-        return score
+        return compiled
 
     return decorator
 
 
 @register("shannon", information="shannon")
-@njit(cache=True)
 def shannon(information, failure_risk, params):
     """Shannon information gain I_S (eq. shannon_baseline)."""
     return information
@@ -83,21 +103,18 @@ def shannon(information, failure_risk, params):
     parameters={"alpha": positive, "eta": nonnegative, "beta": positive},
     defaults={"beta": 1.0},
 )
-@njit(cache=True)
 def behavioral(information, failure_risk, params):
     """Risk-augmented Behavioral information I_B - eta w_alpha(R_fail) (eq. risk_aug_behavioral)."""
     return information - params[1] * prelec(failure_risk, params[0], params[2])
 
 
 @register("risk_penalized", information="shannon", parameters={"eta": nonnegative})
-@njit(cache=True)
 def risk_penalized(information, failure_risk, params):
     """Risk-penalized Shannon I_S - eta R_fail (eq. risk_penalized_shannon)."""
     return information - params[0] * failure_risk
 
 
 @register("chance_constrained", information="shannon", parameters={"delta": probability})
-@njit(cache=True)
 def chance_constrained(information, failure_risk, params):
     """Chance-constrained Shannon: I_S subject to R_fail <= delta (eq. chance_shannon)."""
     if failure_risk <= params[0]:

@@ -32,7 +32,7 @@ from numba.typed import Dict
 
 from ._kernels import counter_uniform, splitmix64
 from ._validation import check_int, check_probability_array
-from .objectives import method as _method
+from .objectives import SCORE_TYPE
 
 TIE_TOLERANCE = 1e-12
 _KEY = types.UniTuple(types.uint64, 2)
@@ -231,15 +231,18 @@ def path_template(horizon: int, connectivity: int = 4) -> Template:
         end=to_offset(ends[order]).astype(np.int64),
         size=sizes[order].astype(np.int64),
     )
-    for array in (template.parent, template.offset, template.rank, template.end, template.size):
-        array.setflags(write=False)
     return template
 
 
 PENALTY_BINS = 1024  # a power of two, so that int(R * bins) / bins <= R exactly
 
 
-@njit(cache=True)
+_F = types.float64[::1]
+_I = types.int64[::1]
+_I2 = types.int64[:, ::1]
+
+
+@njit(_F(SCORE_TYPE, _F, types.int64), cache=True)
 def _penalty_table(score, params, bins):
     """``penalty[j] = -score(0, j / bins)``: the risk penalty on a grid of risks.
 
@@ -257,7 +260,8 @@ def penalty_table(chosen_method) -> np.ndarray:
     return _penalty_table(chosen_method.spec.score, chosen_method.param_array, PENALTY_BINS)
 
 
-@njit(cache=True)
+@njit(types.int64(_F, _F, types.int64, types.int64, types.int64, _I, _I2, _I, SCORE_TYPE, _F, _F, _F, _F, _F),
+      cache=True)
 def _plan(gains, survival, n, start_r, start_c, parent, offset, rank, score, params, penalty,
           info, alive, value):
     """Index of the chosen set. ``survival[c] = 1 - b(c) l(c)``; ``alive`` holds the
@@ -381,7 +385,7 @@ def plan(belief, lethality, start, objective, *, horizon=5, connectivity=4, p_tp
     from .information import cell_gains
     from .objectives import parse_method
 
-    chosen_method = parse_method(objective) if isinstance(objective, str) else _method(objective)
+    chosen_method = parse_method(objective)
     belief = check_probability_array("belief", belief)
     if belief.ndim != 2 or belief.shape[0] != belief.shape[1] or belief.shape[0] < 3:
         raise ValueError(f"belief must be a square (n, n) array with n >= 3; got shape {belief.shape}")

@@ -1,0 +1,98 @@
+# Jupyter Book 1 configuration for the hazardval companion book.
+#
+# Content lives in book/ (book/_toc.yml). Build from the repo root with
+#   jupyter-book build book --config _config.yml -W --keep-going
+# or  python -c "import hazardval.book as b; b.build_book('.')"
+# Notebooks are stored executed (outputs committed); the build never runs them.
+# The HTML is fully offline: MathJax is served from _static/mathjax
+# (files of the sphinx-mathjax-offline package) and the Vega/Vega-Lite/
+# vega-embed bundle from _static/hazardval/ (hazardval.book Sphinx extension).
+
+title: hazardval
+author: hazardval developers
+copyright: "2025"
+logo: ""
+only_build_toc_files: true
+exclude_patterns:
+  - _build
+  - "**/_build"
+  - Thumbs.db
+  - .DS_Store
+  - "**.ipynb_checkpoints"
+  - notebooks
+  - tests
+  - .ci
+  - .git
+  - .github
+  - "*.egg-info"
+  - README.md
+
+execute:
+  execute_notebooks: "off"
+
+parse:
+  myst_enable_extensions:
+    - amsmath
+    - colon_fence
+    - dollarmath
+    - linkify
+    - substitution
+  myst_dmath_double_inline: true
+
+html:
+  use_edit_page_button: false
+  use_repository_button: false
+  use_issues_button: false
+  home_page_in_navbar: true
+  baseurl: ""
+  analytics:
+    plausible_analytics_domain: ""
+    google_analytics_id: ""
+  comments:
+    hypothesis: false
+    utterances: false
+
+launch_buttons:
+  thebe: false
+  binderhub_url: ""
+  jupyterhub_url: ""
+  colab_url: ""
+  deepnote_url: ""
+
+repository:
+  url: ""
+  path_to_book: book
+  branch: main
+
+latex:
+  latex_engine: xelatex
+  use_jupyterbook_latex: true
+
+sphinx:
+  # Paths in local_extensions are relative to this file: "." puts the repo
+  # root on sys.path so `hazardval.book` is importable without installation.
+  local_extensions:
+    hazardval.book: .
+  config:
+    # Full extension list = Jupyter Book's defaults minus sphinx_thebe (it
+    # puts an unpkg.com URL into every page) plus hazardval.book (serves
+    # MathJax and the Vega bundle from _static).
+    extensions:
+      - sphinx_togglebutton
+      - sphinx_copybutton
+      - myst_nb
+      - jupyter_book
+      - sphinx_comments
+      - sphinx_external_toc
+      - sphinx.ext.intersphinx
+      - sphinx_design
+      - sphinx_book_theme
+      - hazardval.book
+    html_show_copyright: false
+    # pydata-sphinx-theme logs a console error ("Got invalid theme mode")
+    # when default_mode is empty.
+    html_context:
+      default_mode: light
+    # MathJax 3 from _static/mathjax (copied by hazardval.book from the
+    # sphinx-mathjax-offline package); no CDN.
+    mathjax_path: mathjax/tex-chtml.js

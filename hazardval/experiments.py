@@ -1,0 +1,389 @@
+"""Experiments layer: Stage 1 / Stage 2 sweeps as self-describing xarray datasets.
+
+A sweep is cut into chunks of ``(scenario, block of seeds)`` that run every method on
+the same worlds. Chunks run in this process, in local worker processes, or on an
+existing ``dask.distributed`` cluster; every run depends only on its scenario, method
+and seed, so the dataset is bit-identical whatever the backend, worker count or order.
+Finished chunks are checkpointed (one file each, written atomically) in
+``<out>.partial/``; a killed sweep restarted with the same command resumes from them,
+and a checkpoint made with other parameters is refused. The final netCDF file is
+written atomically.
+"""
+
+from __future__ import annotations
+
+import datetime
+import hashlib
+import itertools
+import json
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from ._validation import check_int
+from .execution import METRIC_DESCRIPTIONS, METRIC_UNITS, METRICS, simulate_seeds
+from .objectives import parse_method
+from .scenario import Scenario
+from .stages import Stage, stage as get_stage
+from .world import make_world
+
+SEEDS_PER_CHUNK = 10
+FORMAT_VERSION = 1
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that does not belong to this sweep, or is damaged."""
+
+
+def scenarios_of(sweep: Stage):
+    """The sweep's scenarios, in dataset order: ``[((structure, density, lethality), Scenario)]``."""
+    out = []
+    for structure, density, lethality in itertools.product(sweep.structures, sweep.densities, sweep.lethalities):
+        out.append(((structure, density, lethality),
+                    Scenario(structure=structure, density=density, lethality=lethality, **sweep.scenario)))
+    return out
+
+
+def validate_stage(sweep: Stage) -> Stage:
+    """Check every facet before any work starts (one-line ``ValueError`` otherwise)."""
+    if not isinstance(sweep, Stage):
+        raise ValueError(f"stage must be a hazardval Stage or a stage name; got {sweep!r}")
+    for facet in ("structures", "densities", "lethalities", "methods", "seeds"):
+        values = getattr(sweep, facet)
+        if len(values) == 0:
+            raise ValueError(f"{facet} must not be empty")
+        if len(set(values)) != len(values):
+            raise ValueError(f"{facet} must not repeat values; got {list(values)}")
+    for seed in sweep.seeds:
+        check_int("seeds", seed, low=0)
+    labels = [parse_method(m).label for m in sweep.methods]
+    if len(set(labels)) != len(labels):
+        raise ValueError(f"methods must be distinct; got {list(sweep.methods)}")
+    scenarios_of(sweep)  # validates every scenario parameter
+    return sweep.with_overrides(methods=labels)
+
+
+def fingerprint(sweep: Stage) -> str:
+    """Hash of everything that determines the sweep's numbers."""
+    from . import __version__
+
+    payload = json.dumps({"stage": asdict(sweep), "version": __version__, "format": FORMAT_VERSION},
+                         sort_keys=True, default=str)
+    return hashlib.blake2b(payload.encode(), digest_size=16).hexdigest()
+
+
+def chunks_of(sweep: Stage, seeds_per_chunk: int = SEEDS_PER_CHUNK):
+    """Work units: ``(chunk_id, scenario_index, seed_slice)``."""
+    out = []
+    n_seeds = len(sweep.seeds)
+    for s in range(sweep.n_scenarios):
+        for start in range(0, n_seeds, seeds_per_chunk):
+            stop = min(start + seeds_per_chunk, n_seeds)
+            out.append((f"s{s:03d}_seeds{start:05d}-{stop:05d}", s, start, stop))
+    return out
+
+
+def run_chunk(scenario_kwargs: dict, methods: tuple, seeds: tuple) -> np.ndarray:
+    """Metrics of every method on a block of seeds: ``(methods, seeds, METRICS)``.
+
+    A plain top-level function of plain arguments, so local processes and dask workers
+    can run it.
+    """
+    scenario = Scenario(**scenario_kwargs)
+    worlds = [make_world(scenario, seed) for seed in seeds]
+    out = np.empty((len(methods), len(seeds), len(METRICS)))
+    for m, label in enumerate(methods):
+        out[m] = simulate_seeds(scenario, label, seeds, worlds)
+    return out
+
+
+def _scenario_kwargs(sweep: Stage, index: int) -> dict:
+    structure, density, lethality = list(itertools.product(sweep.structures, sweep.densities, sweep.lethalities))[index]
+    return dict(structure=structure, density=density, lethality=lethality, **sweep.scenario)
+
+
+class Checkpoint:
+    """Finished chunks of one sweep in a folder, one ``.npy`` each, with a manifest."""
+
+    def __init__(self, folder: Path, sweep: Stage):
+        self.folder = Path(folder)
+        self.key = fingerprint(sweep)
+        self.shape = (len(sweep.methods), None, len(METRICS))
+        manifest = self.folder / "manifest.json"
+        if self.folder.exists():
+            try:
+                found = json.loads(manifest.read_text())["fingerprint"]
+            except (OSError, ValueError, KeyError, TypeError):
+                raise CheckpointError(f"checkpoint {self.folder} has no readable manifest; delete it or pass --fresh") from None
+            if found != self.key:
+                raise CheckpointError(f"checkpoint {self.folder} was made with different parameters; delete it or pass --fresh")
+        else:
+            self.folder.mkdir(parents=True)
+            _atomic_write_bytes(manifest, json.dumps({"fingerprint": self.key, "stage": asdict(sweep)}, default=str).encode())
+
+    def path(self, chunk_id: str) -> Path:
+        return self.folder / f"{chunk_id}.npy"
+
+    def load(self, chunk_id: str, n_seeds: int):
+        path = self.path(chunk_id)
+        if not path.exists():
+            return None
+        try:
+            array = np.load(path, allow_pickle=False)
+        except (OSError, ValueError) as error:
+            raise CheckpointError(f"checkpoint file {path} is damaged ({error}); delete it or pass --fresh") from None
+        if array.shape != (self.shape[0], n_seeds, self.shape[2]) or array.dtype != np.float64:
+            raise CheckpointError(f"checkpoint file {path} has the wrong shape {array.shape}; delete it or pass --fresh")
+        return array
+
+    def save(self, chunk_id: str, array: np.ndarray):
+        with tempfile.NamedTemporaryFile(dir=self.folder, suffix=".tmp", delete=False) as handle:
+            np.save(handle, array, allow_pickle=False)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(handle.name, self.path(chunk_id))
+
+
+def _atomic_write_bytes(path: Path, data: bytes):
+    with tempfile.NamedTemporaryFile(dir=path.parent, suffix=".tmp", delete=False) as handle:
+        handle.write(data)
+    os.replace(handle.name, path)
+
+
+def check_writable(out) -> Path:
+    """Fail before any work when ``out`` cannot be written."""
+    out = Path(out)
+    parent = out.parent if str(out.parent) else Path(".")
+    if not parent.is_dir():
+        raise ValueError(f"out must be in an existing folder; {parent} does not exist")
+    if out.is_dir():
+        raise ValueError(f"out must be a file path; {out} is a folder")
+    try:
+        with tempfile.NamedTemporaryFile(dir=parent, suffix=".tmp"):
+            pass
+    except OSError as error:
+        raise ValueError(f"out must be writable; cannot write in {parent} ({error.strerror})") from None
+    return out
+
+
+def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, progress=True,
+              seeds_per_chunk=SEEDS_PER_CHUNK, command=None):
+    """Run a sweep and return its :class:`xarray.Dataset` (also written to ``out``).
+
+    Parameters
+    ----------
+    sweep : Stage or {'stage1', 'stage2'}
+        The sweep definition (see :func:`hazardval.stages.stage` for overrides).
+    out : path, optional
+        netCDF file to write (atomically). Checkpoints go to ``<out>.partial/``; without
+        ``out`` nothing is checkpointed.
+    workers : int, optional
+        Local worker processes; default: all cores. 1 runs in this process.
+    scheduler : str, optional
+        Address of an existing dask scheduler (``tcp://host:port``); runs there instead.
+    fresh : bool, default False
+        Discard an existing checkpoint instead of resuming from it.
+    progress : bool, default True
+        Show a progress bar (runs done, runs per second, time left).
+    seeds_per_chunk : int, default 10
+        Seeds per work unit (and per checkpoint file).
+    command : str, optional
+        The command line recorded in the provenance.
+    """
+    sweep = validate_stage(get_stage(sweep) if isinstance(sweep, str) else sweep)
+    seeds_per_chunk = check_int("seeds_per_chunk", seeds_per_chunk, low=1)
+    if workers is not None:
+        workers = check_int("workers", workers, low=1)
+    if scheduler is not None and (not isinstance(scheduler, str) or "://" not in scheduler):
+        raise ValueError(f"scheduler must be an address like tcp://host:port; got {scheduler!r}")
+    checkpoint = None
+    if out is not None:
+        out = check_writable(out)
+        folder = out.with_name(out.name + ".partial")
+        if fresh and folder.exists():
+            shutil.rmtree(folder)
+        checkpoint = Checkpoint(folder, sweep)
+
+    chunks = chunks_of(sweep, seeds_per_chunk)
+    results = np.full((sweep.n_scenarios, len(sweep.methods), len(sweep.seeds), len(METRICS)), np.nan)
+    todo = []
+    for chunk_id, s, start, stop in chunks:
+        done = checkpoint.load(chunk_id, stop - start) if checkpoint else None
+        if done is None:
+            todo.append((chunk_id, s, start, stop))
+        else:
+            results[s, :, start:stop] = done
+
+    bar = _progress(sweep.n_runs, progress, sweep.name)
+    runs_per_seed = len(sweep.methods)
+    bar.update(sweep.n_runs - sum(stop - start for _, _, start, stop in todo) * runs_per_seed)
+
+    def finish(item, array):
+        chunk_id, s, start, stop = item
+        results[s, :, start:stop] = array
+        if checkpoint:
+            checkpoint.save(chunk_id, array)
+        bar.update((stop - start) * runs_per_seed)
+
+    tasks = [(item, (_scenario_kwargs(sweep, item[1]), tuple(sweep.methods), tuple(sweep.seeds[item[2]:item[3]])))
+             for item in todo]
+    try:
+        if scheduler is not None:
+            _run_dask(tasks, scheduler, finish)
+        elif workers == 1 or (workers is None and (os.cpu_count() or 1) == 1) or len(tasks) <= 1:
+            for item, args in tasks:
+                finish(item, run_chunk(*args))
+        else:
+            _run_local(tasks, workers or os.cpu_count(), finish)
+    finally:
+        bar.close()
+
+    dataset = to_dataset(sweep, results, command=command, backend=_backend(scheduler, workers))
+    if out is not None:
+        write_dataset(dataset, out)
+        shutil.rmtree(checkpoint.folder, ignore_errors=True)
+    return dataset
+
+
+def _backend(scheduler, workers):
+    if scheduler:
+        return f"dask {scheduler}"
+    return f"local, {workers or os.cpu_count()} worker(s)"
+
+
+def _progress(total, enabled, name):
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, unit="run", desc=name, disable=not enabled, smoothing=0.1, dynamic_ncols=True)
+
+
+def _warm_up():
+    # Compile (or load from the cache) every kernel once before forking workers.
+    tiny = Scenario(grid_size=5, deployments=1, horizon=1, density=0.0)
+    for label in ("shannon", "behavioral(alpha=0.5,eta=1)", "risk_penalized(eta=1)", "chance_constrained(delta=0.5)"):
+        simulate_seeds(tiny, label, [0])
+
+
+def _run_local(tasks, workers, finish):
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    _warm_up()
+    context = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        futures = {pool.submit(run_chunk, *args): item for item, args in tasks}
+        try:
+            for future in as_completed(futures):
+                finish(futures[future], future.result())
+        except BaseException:
+            for future in futures:
+                future.cancel()
+            raise
+
+
+def _run_dask(tasks, scheduler, finish):
+    from distributed import Client, as_completed
+
+    with Client(scheduler, timeout="30s") as client:
+        futures = {}
+        for item, args in tasks:
+            futures[client.submit(run_chunk, *args, key=f"hazardval-{item[0]}-{os.getpid()}", pure=False, retries=3)] = item
+        for future in as_completed(list(futures)):
+            finish(futures[future], future.result())
+
+
+def to_dataset(sweep: Stage, results: np.ndarray, *, command=None, backend=None):
+    """Assemble the sweep's results into the documented dataset layout."""
+    import xarray as xr
+
+    from . import __version__
+
+    shape = (len(sweep.structures), len(sweep.densities), len(sweep.lethalities), len(sweep.methods), len(sweep.seeds))
+    methods = [parse_method(m) for m in sweep.methods]
+    data_vars = {}
+    for i, name in enumerate(METRICS):
+        values = results[..., i].reshape(shape)
+        data_vars[name] = (("structure", "density", "lethality", "method", "seed"), values,
+                           {"units": METRIC_UNITS[name], "description": METRIC_DESCRIPTIONS[name]})
+    coords = {
+        "structure": list(sweep.structures),
+        "density": np.array(sweep.densities, dtype=float),
+        "lethality": np.array(sweep.lethalities, dtype=float),
+        "method": [m.label for m in methods],
+        "seed": np.array(sweep.seeds, dtype=np.int64),
+        "objective": ("method", [m.objective for m in methods]),
+        "alpha": ("method", [m.get("alpha") for m in methods]),
+        "eta": ("method", [m.get("eta") for m in methods]),
+        "delta": ("method", [m.get("delta") for m in methods]),
+        "beta": ("method", [m.get("beta") for m in methods]),
+    }
+    base = Scenario(**sweep.scenario)
+    params = base.parameters()
+    for facet in ("structure", "density", "lethality"):
+        params.pop(facet)
+    attrs = {
+        "title": f"hazardval {sweep.name} sweep",
+        "stage": sweep.name,
+        "hazardval_version": __version__,
+        "git_commit": _git_commit(),
+        "numpy_version": np.__version__,
+        "numba_version": _version("numba"),
+        "xarray_version": xr.__version__,
+        "python_version": platform.python_version(),
+        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "command": command or "hazardval.run_sweep(...)",
+        "backend": backend or "",
+        "scenario_parameters": json.dumps(params, sort_keys=True),
+        "fingerprint": fingerprint(sweep),
+        "conventions": "dims structure x density x lethality x method x seed; one run per cell",
+    }
+    for key, value in params.items():
+        attrs[f"scenario_{key}"] = "None" if value is None else (json.dumps(value) if isinstance(value, list) else value)
+    return xr.Dataset(data_vars, coords=coords, attrs=attrs)
+
+
+VOLATILE_ATTRS = ("created", "command", "backend", "git_commit")
+
+
+def write_dataset(dataset, out):
+    """Write ``dataset`` to netCDF atomically (a temporary file, then a rename)."""
+    out = Path(out)
+    handle = tempfile.NamedTemporaryFile(dir=out.parent if str(out.parent) else ".", suffix=".nc.tmp", delete=False)
+    handle.close()
+    try:
+        dataset.to_netcdf(handle.name, engine="h5netcdf")
+        os.replace(handle.name, out)
+    except BaseException:
+        Path(handle.name).unlink(missing_ok=True)
+        raise
+
+
+def load_dataset(path):
+    """Open a sweep dataset (``xr.open_dataset`` is all a reader needs; this loads it into memory)."""
+    import xarray as xr
+
+    with xr.open_dataset(path, engine="h5netcdf") as dataset:
+        return dataset.load()
+
+
+def _version(module):
+    try:
+        return __import__(module).__version__
+    except Exception:  # noqa: BLE001 - provenance is best effort
+        return "unknown"
+
+
+def _git_commit():
+    try:
+        root = Path(__file__).resolve().parent.parent
+        return subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True,
+                              timeout=5, check=True).stdout.strip()
+    except Exception:  # noqa: BLE001
+        return "unknown"

@@ -1,0 +1,297 @@
+"""Headless-Chromium checks of built book pages (helper for the book tests).
+
+Drives Debian's ``chromium`` through ``/usr/bin/chromedriver`` with selenium
+(no browser download).  Pages are served from a loopback ``http.server``;
+every non-loopback host name is made unresolvable inside the browser
+(``--host-resolver-rules``), so a page that tries to fetch anything remote
+shows it as a console error and in ``PageReport.remote_requests``.
+
+Install: ``apt-get install -y chromium chromium-driver`` and
+``pip install selenium``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import http.server
+import json
+import shutil
+import tempfile
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterable, Iterator
+from urllib.parse import urlsplit
+
+CHROMIUM_CANDIDATES = ("/usr/bin/chromium", "/usr/bin/chromium-browser")
+CHROMEDRIVER_CANDIDATES = ("/usr/bin/chromedriver",)
+
+CHROMIUM_FLAGS = (
+    "--headless=new",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-dev-shm-usage",
+    "--disable-quic",
+    "--no-first-run",
+    "--no-default-browser-check",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--disable-extensions",
+    "--disable-default-apps",
+    "--metrics-recording-only",
+    "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE localhost, EXCLUDE 127.0.0.1",
+)
+
+# Chart containers: the offline renderer's div and anything vega-embed drew.
+_MEASURE_JS = r"""
+const charts = new Set([...document.querySelectorAll('.hazardval-vega, .vega-embed')]
+  .filter(el => !el.parentElement || !el.parentElement.closest('.hazardval-vega, .vega-embed')));
+let drawn = 0;
+for (const el of charts) {
+  const m = el.querySelector('svg.marks, canvas.marks');
+  if (m) { const r = m.getBoundingClientRect(); if (r.width > 0 && r.height > 0) drawn++; }
+}
+const maths = [...document.querySelectorAll('.math')];
+const typeset = maths.filter(el => el.querySelector('mjx-container')).length;
+return {
+  charts: charts.size, drawn: drawn,
+  math: maths.length, typeset: typeset,
+  mathjax_loaded: !!(window.MathJax && window.MathJax.startup),
+  height: Math.max(document.body.scrollHeight, document.documentElement.scrollHeight),
+  title: document.title,
+};
+"""
+
+_WAIT_MATHJAX_JS = r"""
+const done = arguments[arguments.length - 1];
+if (window.MathJax && MathJax.startup && MathJax.startup.promise) {
+  MathJax.startup.promise.then(() => done(true), () => done(false));
+} else { done(null); }
+"""
+
+
+@dataclass
+class PageReport:
+    """What headless Chromium saw on one page.
+
+    Attributes
+    ----------
+    page : str
+        Page path relative to the HTML root.
+    charts : int
+        Number of chart containers.
+    charts_drawn : int
+        Containers holding a drawn, non-empty ``svg.marks``/``canvas.marks``.
+    math : int
+        Number of math elements (``.math``).
+    math_typeset : int
+        Math elements containing MathJax output (``mjx-container``).
+    console_errors : list of str
+        Browser console messages of level SEVERE.
+    remote_requests : list of str
+        URLs the page requested from a host other than the loopback server.
+    screenshot : pathlib.Path or None
+        PNG written for the page.
+    """
+
+    page: str
+    charts: int = 0
+    charts_drawn: int = 0
+    math: int = 0
+    math_typeset: int = 0
+    console_errors: list[str] = field(default_factory=list)
+    remote_requests: list[str] = field(default_factory=list)
+    screenshot: Path | None = None
+
+
+def find_chromium() -> tuple[str, str] | None:
+    """Return ``(chromium, chromedriver)`` paths, or None if not installed."""
+    browser = next((p for p in CHROMIUM_CANDIDATES if Path(p).exists()), None)
+    browser = browser or shutil.which("chromium")
+    driver = next((p for p in CHROMEDRIVER_CANDIDATES if Path(p).exists()), None)
+    driver = driver or shutil.which("chromedriver")
+    if browser and driver:
+        return browser, driver
+    return None
+
+
+class _QuietHandler(http.server.SimpleHTTPRequestHandler):
+    def log_message(self, format, *args):  # noqa: A002
+        pass
+
+
+@contextlib.contextmanager
+def serve_directory(root: str | Path) -> Iterator[str]:
+    """Serve ``root`` on 127.0.0.1 (random port) and yield the base URL."""
+    handler = functools.partial(_QuietHandler, directory=str(root))
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    try:
+        yield f"http://127.0.0.1:{server.server_address[1]}/"
+    finally:
+        server.shutdown()
+        server.server_close()
+        thread.join(timeout=5)
+
+
+@contextlib.contextmanager
+def chromium_driver(width: int = 1280, height: int = 900):
+    """Start headless Chromium under selenium; yield the WebDriver."""
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    found = find_chromium()
+    if found is None:
+        raise RuntimeError("chromium / chromedriver not installed")
+    browser, driver_path = found
+    profile = tempfile.mkdtemp(prefix="hazardval-chromium-")
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = browser
+    for flag in CHROMIUM_FLAGS:
+        opts.add_argument(flag)
+    opts.add_argument(f"--user-data-dir={profile}")
+    opts.add_argument(f"--window-size={width},{height}")
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL", "performance": "ALL"})
+    driver = webdriver.Chrome(service=Service(executable_path=driver_path), options=opts)
+    try:
+        driver.set_page_load_timeout(60)
+        driver.set_script_timeout(60)
+        yield driver
+    finally:
+        driver.quit()
+        shutil.rmtree(profile, ignore_errors=True)
+
+
+def _requested_urls(driver) -> list[str]:
+    urls = []
+    for entry in driver.get_log("performance"):
+        try:
+            msg = json.loads(entry["message"])["message"]
+        except (KeyError, ValueError):
+            continue
+        if msg.get("method") == "Network.requestWillBeSent":
+            urls.append(msg["params"]["request"]["url"])
+    return urls
+
+
+def check_pages(
+    html_dir: str | Path,
+    pages: Iterable[str],
+    screenshot_dir: str | Path,
+    *,
+    settle_timeout: float = 30.0,
+    width: int = 1280,
+    max_height: int = 6000,
+) -> list[PageReport]:
+    """Open built pages in headless Chromium and measure what rendered.
+
+    Parameters
+    ----------
+    html_dir : path-like
+        Built HTML root (served over loopback HTTP).
+    pages : iterable of str
+        Page paths relative to ``html_dir`` (e.g. ``"demo_offline.html"``).
+    screenshot_dir : path-like
+        Folder for one full-page PNG per page (created if missing).
+    settle_timeout : float, default 30
+        Seconds to wait for MathJax and for every chart to be drawn.
+    width, max_height : int
+        Screenshot width and height cap in pixels.
+
+    Returns
+    -------
+    list of PageReport
+        One report per page, in order.
+    """
+    shots = Path(screenshot_dir)
+    shots.mkdir(parents=True, exist_ok=True)
+    reports = []
+    with serve_directory(html_dir) as base, chromium_driver(width=width) as driver:
+        local_prefixes = (base, "data:", "blob:", "about:", "chrome")
+        for page in pages:
+            driver.get_log("browser")
+            driver.get_log("performance")  # drop entries of earlier pages
+            driver.set_window_size(width, 900)
+            driver.get(base + page.lstrip("/"))
+            deadline = time.monotonic() + settle_timeout
+            driver.execute_async_script(_WAIT_MATHJAX_JS)
+            while True:
+                m = driver.execute_script(_MEASURE_JS)
+                if m["drawn"] >= m["charts"] and m["typeset"] >= m["math"]:
+                    break
+                if time.monotonic() > deadline:
+                    break
+                time.sleep(0.25)
+            time.sleep(0.5)  # let transitions/fonts finish before the screenshot
+            m = driver.execute_script(_MEASURE_JS)
+            errors = [
+                e["message"]
+                for e in driver.get_log("browser")
+                if e.get("level") == "SEVERE"
+                # Chromium asks the server root for /favicon.ico by itself.
+                and not ("/favicon.ico" in e["message"] and "404" in e["message"])
+            ]
+            remote = [u for u in _requested_urls(driver) if not u.startswith(local_prefixes)]
+            driver.set_window_size(width, min(max(int(m["height"]) + 100, 600), max_height))
+            time.sleep(0.3)
+            shot = shots / (Path(page).with_suffix("").as_posix().replace("/", "__") + ".png")
+            driver.save_screenshot(str(shot))
+            reports.append(
+                PageReport(
+                    page=page,
+                    charts=m["charts"],
+                    charts_drawn=m["drawn"],
+                    math=m["math"],
+                    math_typeset=m["typeset"],
+                    console_errors=errors,
+                    remote_requests=[u for u in remote if urlsplit(u).hostname not in
+                                     ("127.0.0.1", "localhost")],
+                    screenshot=shot,
+                )
+            )
+    return reports
+
+
+def hover_shows_tooltip(html_dir: str | Path, page: str) -> bool:
+    """Hover over the marks of the first chart and report whether a tooltip appears.
+
+    Parameters
+    ----------
+    html_dir : path-like
+        Built HTML root.
+    page : str
+        Page path relative to ``html_dir``.
+
+    Returns
+    -------
+    bool
+        True if vega-tooltip's ``#vg-tooltip-element`` became visible.
+    """
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+
+    with serve_directory(html_dir) as base, chromium_driver() as driver:
+        driver.get(base + page)
+        end = time.monotonic() + 30
+        while not driver.find_elements(By.CSS_SELECTOR, "svg.marks path, canvas.marks"):
+            if time.monotonic() > end:
+                return False
+            time.sleep(0.25)
+        marks = driver.find_elements(By.CSS_SELECTOR, "svg.marks g.mark-symbol path")
+        if not marks:
+            return False
+        for mark in marks[:20]:
+            driver.execute_script("arguments[0].scrollIntoView({block: 'center'});", mark)
+            ActionChains(driver).move_to_element(mark).perform()
+            time.sleep(0.3)
+            visible = driver.execute_script(
+                "const t = document.getElementById('vg-tooltip-element');"
+                "return !!t && t.classList.contains('visible') && t.textContent.length > 0;"
+            )
+            if visible:
+                return True
+        return False
