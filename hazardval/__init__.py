@@ -12,7 +12,7 @@ Valuation for Hazardous Robotic Exploration". One module per layer of the paper:
 """
 
 from .belief import bayes_update, observation_probability
-from .execution import METRICS, RunResult, simulate, simulate_seeds
+from .execution import METRICS, RunResult, execute_path, simulate, simulate_seeds
 from .information import (
     behavioral_entropy,
     behavioral_information_gain,
@@ -23,8 +23,8 @@ from .information import (
     shannon_entropy,
     shannon_information_gain,
 )
-from .objectives import OBJECTIVES, Method, method, parse_method, register
-from .planner import Plan, plan, path_template, walk
+from .objectives import OBJECTIVES, Method, evaluate, method, parse_method, register
+from .planner import Plan, candidate_paths, path_template, plan, walk
 from .scenario import STRUCTURES, Scenario
 from .world import World, make_world
 
@@ -32,7 +32,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "METRICS", "OBJECTIVES", "STRUCTURES", "Method", "Plan", "RunResult", "Scenario", "World",
-    "bayes_update", "behavioral_entropy", "behavioral_information_gain", "exposure_risk",
+    "bayes_update", "behavioral_entropy", "candidate_paths", "evaluate", "execute_path", "behavioral_information_gain", "exposure_risk",
     "failure_risk", "make_world", "method", "observation_probability", "parse_method",
     "path_information", "path_template", "plan", "prelec_weight", "register",
     "shannon_entropy", "shannon_information_gain", "simulate", "simulate_seeds", "walk",

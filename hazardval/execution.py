@@ -69,6 +69,45 @@ CAUSE_NONE, CAUSE_HAZARD, CAUSE_MALFUNCTION, CAUSE_BOTH = 0, 1, 2, 3
 CAUSES = ("none", "hazard", "malfunction", "both")
 
 
+@njit(cache=True)
+def _execute_path(cells, position, deployment, hazards, lethality, n, base, key, malfunction, p_tp, p_fp,
+                  belief, survival, gains, behavioral, alpha, beta, entered, observations):
+    """Execute one planned path (``cells`` after each step) with the deployment's draws.
+
+    Updates ``belief``, ``survival`` and ``gains`` of observed cells in place and writes
+    ``observations`` per step (1, 0, or -1 for none). Returns ``(steps completed, cause,
+    cells observed, farthest Manhattan distance from the base reached alive)``.
+    """
+    n_seen = 0
+    farthest = 0
+    for k in range(cells.size):
+        observations[k] = -1
+    for k in range(cells.size):
+        cell = cells[k]
+        new = cell != position
+        for i in range(n_seen):
+            if entered[i] == cell:
+                new = False
+        broke = K.counter_uniform(key, deployment, k, K.STREAM_MALFUNCTION) < malfunction
+        struck = new and hazards[cell] and K.counter_uniform(key, deployment, k, K.STREAM_HAZARD) < lethality[cell]
+        if broke or struck:
+            cause = CAUSE_BOTH if (broke and struck) else (CAUSE_HAZARD if struck else CAUSE_MALFUNCTION)
+            return k, cause, n_seen, farthest
+        if new:
+            entered[n_seen] = cell
+            n_seen += 1
+            rate = p_tp if hazards[cell] else p_fp
+            y = K.counter_uniform(key, deployment, k, K.STREAM_OBSERVATION) < rate
+            observations[k] = 1 if y else 0
+            belief[cell] = K.posterior(belief[cell], y, p_tp, p_fp)
+            survival[cell] = 1.0 - belief[cell] * lethality[cell]
+            gains[cell] = K.expected_gain(belief[cell], p_tp, p_fp, behavioral, alpha, beta)
+        distance = abs(cell // n - base // n) + abs(cell % n - base % n)
+        if distance > farthest:
+            farthest = distance
+    return cells.size, CAUSE_NONE, n_seen, farthest
+
+
 _RUN_SIGNATURE = _F(
     types.boolean[::1], _F, _F, types.int64, types.int64, types.float64, types.float64, types.float64,
     types.int64, types.int64, types.uint64,
@@ -108,8 +147,6 @@ def _run(hazards, lethality, prior, n, base, p_tp, p_fp, malfunction, deployment
     malfunction_survival = (1.0 - malfunction) ** horizon
     for m in range(metrics.size):
         metrics[m] = 0.0
-    base_r = base // n
-    base_c = base % n
     position = base
     for d in range(deployments):
         if keep_belief:
@@ -148,42 +185,18 @@ def _run(hazards, lethality, prior, n, base, p_tp, p_fp, malfunction, deployment
         if n_planned == 0:
             metrics[6] += 1.0
         # Execute step by step.
-        trace_cause[d] = CAUSE_NONE
-        trace_steps[d] = horizon
-        lost = False
-        n_seen = 0
-        for k in range(horizon):
-            cell = trace_cells[d, k]
-            trace_obs[d, k] = -1
-            new = cell != position
-            for i in range(n_seen):
-                if entered[i] == cell:
-                    new = False
-            broke = K.counter_uniform(key, d, k, K.STREAM_MALFUNCTION) < malfunction
-            struck = new and hazards[cell] and K.counter_uniform(key, d, k, K.STREAM_HAZARD) < lethality[cell]
-            if broke or struck:
-                metrics[3] += 1.0
-                if struck:
-                    metrics[4] += 1.0
-                if broke:
-                    metrics[5] += 1.0
-                trace_cause[d] = CAUSE_BOTH if (broke and struck) else (CAUSE_HAZARD if struck else CAUSE_MALFUNCTION)
-                trace_steps[d] = k
-                lost = True
-                break
-            if new:
-                entered[n_seen] = cell
-                n_seen += 1
-                rate = p_tp if hazards[cell] else p_fp
-                y = K.counter_uniform(key, d, k, K.STREAM_OBSERVATION) < rate
-                trace_obs[d, k] = 1 if y else 0
-                belief[cell] = K.posterior(belief[cell], y, p_tp, p_fp)
-                survival[cell] = 1.0 - belief[cell] * lethality[cell]
-                gains[cell] = K.expected_gain(belief[cell], p_tp, p_fp, behavioral, alpha, beta)
-                metrics[8] += 1.0
-            distance = abs(cell // n - base_r) + abs(cell % n - base_c)
-            if distance > metrics[7]:
-                metrics[7] = distance
+        steps, cause, observed, farthest = _execute_path(
+            trace_cells[d], position, d, hazards, lethality, n, base, key, malfunction, p_tp, p_fp,
+            belief, survival, gains, behavioral, alpha, beta, entered, trace_obs[d])
+        trace_steps[d] = steps
+        trace_cause[d] = cause
+        lost = cause != CAUSE_NONE
+        if lost:
+            metrics[3] += 1.0
+            metrics[4] += cause == CAUSE_HAZARD or cause == CAUSE_BOTH
+            metrics[5] += cause == CAUSE_MALFUNCTION or cause == CAUSE_BOTH
+        metrics[8] += observed
+        metrics[7] = max(metrics[7], farthest)
         position = base if lost else trace_cells[d, horizon - 1]
     entropy = 0.0
     for c in range(n_cells):
@@ -312,6 +325,47 @@ def simulate_seeds(scenario: Scenario, objective, seeds, worlds=None) -> np.ndar
         world = worlds[i] if worlds is not None else make_world(scenario, seed)
         out[i] = runner.run(world, seed)[0]
     return out
+
+
+def execute_path(scenario: Scenario, world: World, belief, start, actions, seed: int, deployment: int):
+    """Execute one action sequence with the draws of ``(scenario, seed, deployment)``.
+
+    The same common random numbers the simulator uses, so two objectives' paths from
+    one belief and start can be compared under the same luck (the case study).
+
+    Returns
+    -------
+    dict
+        ``steps`` completed, failure ``cause`` (none, hazard, malfunction, both),
+        ``observations`` (list of ``(cell, y)``), ``planned`` (unique cells the path
+        would enter), ``observed`` (how many it did), ``belief`` (posterior after it).
+    """
+    from .planner import walk
+
+    scenario = _check_scenario(scenario)
+    seed = check_int("seed", seed, low=0)
+    deployment = check_int("deployment", deployment, low=0)
+    n = scenario.grid_size
+    start = start[0] * n + start[1] if isinstance(start, (tuple, list)) else check_int("start", start, low=0, high=n * n - 1)
+    positions, entered = walk(start, actions, n, scenario.connectivity)
+    belief = np.array(belief, dtype=np.float64).ravel()
+    lethality = world.lethality.ravel()
+    survival = 1.0 - belief * lethality
+    gains = np.zeros(n * n)
+    observations = np.empty(len(positions), dtype=np.int64)
+    base = scenario.base[0] * n + scenario.base[1]
+    steps, cause, observed, _ = _execute_path(
+        np.array(positions, dtype=np.int64), start, deployment, world.hazards.ravel(), lethality, n, base,
+        scenario.execution_key(seed), scenario.malfunction, scenario.p_tp, scenario.p_fp,
+        belief, survival, gains, False, 1.0, 1.0, np.empty(len(positions), dtype=np.int64), observations)
+    return {
+        "steps": int(steps),
+        "cause": CAUSES[cause],
+        "observations": [(positions[k], int(observations[k])) for k in range(len(positions)) if observations[k] >= 0],
+        "planned": len(entered),
+        "observed": int(observed),
+        "belief": belief.reshape(n, n),
+    }
 
 
 def _trace_dataset(scenario, chosen, seed, world, raw):

@@ -217,3 +217,19 @@ def parse_method(label) -> Method:
             except ValueError:
                 raise ValueError(f"method label must look like 'name(key=value,...)' with numeric values; got {label!r}") from None
     return method(name, **params)
+
+
+def evaluate(objective, information, failure_risk):
+    """Objective values ``J`` of paths given their information and failure risk (arrays).
+
+    ``information`` must be the information the objective uses (Behavioral for
+    ``behavioral``, Shannon otherwise).
+    """
+    chosen = parse_method(objective) if isinstance(objective, str) else method(objective)
+    information, failure_risk = np.broadcast_arrays(np.asarray(information, dtype=np.float64),
+                                                    np.asarray(failure_risk, dtype=np.float64))
+    params = chosen.param_array
+    out = np.empty(information.shape)
+    for index in np.ndindex(information.shape):
+        out[index] = chosen.spec.score(float(information[index]), float(failure_risk[index]), params)
+    return out

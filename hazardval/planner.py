@@ -417,3 +417,76 @@ def plan(belief, lethality, start, objective, *, horizon=5, connectivity=4, p_tp
         failure_risk=float(1.0 - alive[node]),
         value=float(value[node]),
     )
+
+
+def candidate_paths(belief, lethality, start, *, horizon=5, connectivity=4, p_tp=0.9, p_fp=0.05,
+                    alpha=None, beta=1.0):
+    """Every distinct candidate path from ``start`` with its information and risk.
+
+    One row per distinct set of entered cells (the planner's path set: paths entering
+    the same cells have the same information and risk), represented by its first
+    action sequence in lexicographic order.
+
+    Parameters
+    ----------
+    belief, lethality, start, horizon, connectivity, p_tp, p_fp
+        As in :func:`plan`.
+    alpha, beta : float, optional
+        Also compute Behavioral information ``I_B`` with Prelec ``w_{alpha,beta}``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``actions`` (comma-joined names), ``cells`` (tuple of flat indices),
+        ``n_cells``, ``end``, ``shannon_information``, ``behavioral_information``
+        (when ``alpha`` is given), ``failure_risk`` (eq. failure_risk) and
+        ``exposure_risk`` (eq. exposure_risk).
+    """
+    import pandas as pd
+
+    from .belief import _check_sensor
+    from .information import cell_gains, check_prelec
+
+    belief = check_probability_array("belief", belief)
+    if belief.ndim != 2 or belief.shape[0] != belief.shape[1] or belief.shape[0] < 3:
+        raise ValueError(f"belief must be a square (n, n) array with n >= 3; got shape {belief.shape}")
+    n = belief.shape[0]
+    lethality = check_probability_array("lethality", np.broadcast_to(lethality, belief.shape)).ravel()
+    if isinstance(start, (tuple, list)):
+        start = check_int("start row", start[0], low=0, high=n - 1) * n + check_int("start col", start[1], low=0, high=n - 1)
+    start = check_int("start", start, low=0, high=n * n - 1)
+    p_tp, p_fp = _check_sensor(p_tp, p_fp)
+    template = path_template(horizon, connectivity)
+    flat = np.ascontiguousarray(belief).ravel()
+    gain_tables = {"shannon_information": (False, 1.0, 1.0)}
+    if alpha is not None:
+        alpha, beta = check_prelec(alpha, beta)
+        gain_tables["behavioral_information"] = (True, alpha, beta)
+    gains = {}
+    for name, kind in gain_tables.items():
+        gains[name] = np.empty(n * n)
+        cell_gains(flat, p_tp, p_fp, *kind, gains[name])
+    hazard = flat * lethality
+    rows = []
+    sets = {0: ()}
+    for i in range(1, template.n_sets):
+        parent = sets.get(int(template.parent[i]))
+        r, c = start // n + template.offset[i, 0], start % n + template.offset[i, 1]
+        if parent is None or not (0 <= r < n and 0 <= c < n):
+            continue
+        sets[i] = parent + (int(r * n + c),)
+    for i, cells in sets.items():
+        idx = np.array(cells, dtype=np.int64)
+        end = (start // n + template.end[i, 0]) * n + start % n + template.end[i, 1]
+        row = {
+            "actions": ",".join(ACTION_NAMES[a] for a in template.actions(i)),
+            "cells": cells,
+            "n_cells": len(cells),
+            "end": int(end),
+        }
+        for name in gain_tables:
+            row[name] = float(gains[name][idx].sum())
+        row["failure_risk"] = float(1.0 - np.prod(1.0 - hazard[idx]))
+        row["exposure_risk"] = float(hazard[idx].sum())
+        rows.append(row)
+    return pd.DataFrame(rows)

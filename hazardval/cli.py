@@ -1,0 +1,207 @@
+"""The ``hazardval`` command line (click).
+
+Errors in arguments print one line naming the argument and exit with status 2.
+"""
+
+from __future__ import annotations
+
+import json
+import shlex
+import sys
+
+import click
+
+from .scenario import Scenario
+
+CONTEXT = {"show_default": True, "help_option_names": ["-h", "--help"], "max_content_width": 100}
+_SCENARIO_KEYS = tuple(f for f in Scenario.__dataclass_fields__ if not f.startswith("_"))
+
+
+def _parse_assignments(values, option="--set"):
+    out = {}
+    for item in values:
+        key, sep, raw = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise click.BadParameter(f"expected key=value; got {item!r}", param_hint=option)
+        if key not in _SCENARIO_KEYS:
+            raise click.BadParameter(f"unknown scenario parameter {key!r}; allowed: {', '.join(_SCENARIO_KEYS)}", param_hint=option)
+        try:
+            value = json.loads(raw)
+        except ValueError:
+            value = raw
+        if isinstance(value, list) and key == "base":
+            value = tuple(value)
+        out[key] = value
+    return out
+
+
+def _floats(text, option):
+    try:
+        return tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise click.BadParameter(f"expected comma-separated numbers; got {text!r}", param_hint=option) from None
+
+
+def _overrides(seeds, structures, densities, lethalities, methods, assignments):
+    changes = {}
+    if seeds is not None:
+        changes["seeds"] = seeds
+    if structures:
+        changes["structures"] = tuple(s.strip() for s in structures.split(","))
+    if densities:
+        changes["densities"] = _floats(densities, "--densities")
+    if lethalities:
+        changes["lethalities"] = _floats(lethalities, "--lethalities")
+    if methods:
+        changes["methods"] = tuple(methods)
+    scenario = _parse_assignments(assignments)
+    if scenario:
+        changes["scenario"] = scenario
+    return changes
+
+
+def _facet_options(function):
+    options = [
+        click.option("--structures", help="Comma-separated hazard structures (default: the stage's)."),
+        click.option("--densities", help="Comma-separated hazard densities (default: the stage's)."),
+        click.option("--lethalities", help="Comma-separated lethalities (default: the stage's)."),
+        click.option("--method", "methods", multiple=True, metavar="LABEL",
+                     help="A method label, e.g. 'behavioral(alpha=0.8,eta=2)'; repeat for several (default: the stage's)."),
+        click.option("--set", "assignments", multiple=True, metavar="KEY=VALUE",
+                     help="Any other scenario parameter, e.g. --set grid_size=21 --set horizon=8; repeatable."),
+    ]
+    for option in reversed(options):
+        function = option(function)
+    return function
+
+
+@click.group(context_settings=CONTEXT)
+@click.version_option(package_name="hazardval")
+def cli():
+    """hazardval: Behavioral valuation for hazardous robotic exploration (paper companion)."""
+
+
+@cli.command(context_settings=CONTEXT)
+@click.argument("stage", metavar="STAGE", type=click.Choice(["stage1", "stage2"]))
+@click.option("--seeds", type=click.IntRange(min=1), help="Number of seeds (0..N-1) (default: the stage's: 100 / 50).")
+@click.option("--workers", type=click.IntRange(min=1), help="Local worker processes (default: all cores).")
+@click.option("--scheduler", metavar="ADDR", help="Address of an existing dask scheduler, e.g. tcp://127.0.0.1:8786.")
+@click.option("--out", type=click.Path(dir_okay=False), help="netCDF output (default: results/<stage>.nc).")
+@click.option("--resume/--fresh", default=True,
+              help="Resume from the checkpoint <out>.partial/ when one exists (the default), or discard it.")
+@click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
+@_facet_options
+def sweep(stage, seeds, workers, scheduler, out, resume, progress, structures, densities, lethalities, methods, assignments):
+    """Run the Stage 1 or Stage 2 sweep and write it as a netCDF dataset."""
+    from pathlib import Path
+
+    from .analysis import aggregate, format_table
+    from .experiments import run_sweep
+    from .stages import stage as get_stage
+
+    definition = get_stage(stage, **_overrides(seeds, structures, densities, lethalities, methods, assignments))
+    out = Path(out or f"results/{stage}.nc")
+    if out.parent and not out.parent.exists() and str(out).startswith("results/"):
+        out.parent.mkdir(parents=True)
+    dataset = run_sweep(definition, out=out, workers=workers, scheduler=scheduler, fresh=not resume,
+                        progress=progress, command=_command())
+    click.echo(f"wrote {out} ({definition.n_runs} runs)")
+    if len(definition.methods) <= 24:
+        click.echo(format_table(aggregate(dataset)).to_string())
+
+
+@cli.command(context_settings=CONTEXT)
+@click.option("--structure", default="clustered", type=click.Choice(["clustered", "frontier", "uniform", "gradient"]))
+@click.option("--density", default=0.10, type=float)
+@click.option("--lethality", default=0.70, type=float)
+@click.option("--seeds", default=20, type=click.IntRange(min=1), help="Number of seeds (0..N-1).")
+@click.option("--method", "methods", multiple=True, metavar="LABEL",
+              default=("shannon", "risk_penalized(eta=2)", "behavioral(alpha=1,eta=2)",
+                       "behavioral(alpha=0.8,eta=2)", "chance_constrained(delta=0.35)"),
+              help="Method labels to compare; repeatable.")
+@click.option("--set", "assignments", multiple=True, metavar="KEY=VALUE", help="Other scenario parameters; repeatable.")
+@click.option("--workers", type=click.IntRange(min=1), help="Local worker processes (default: all cores).")
+def run(structure, density, lethality, seeds, methods, assignments, workers):
+    """Run one scenario for a few methods and print the aggregate table."""
+    from .analysis import aggregate, format_table
+    from .experiments import run_sweep
+    from .stages import Stage
+
+    definition = Stage(name="run", structures=(structure,), densities=(density,), lethalities=(lethality,),
+                       methods=tuple(methods), seeds=tuple(range(seeds)), scenario=_parse_assignments(assignments))
+    dataset = run_sweep(definition, workers=workers, progress=sys.stderr.isatty(), command=_command())
+    click.echo(format_table(aggregate(dataset)).to_string())
+
+
+@cli.command(context_settings=CONTEXT)
+@click.argument("path", type=click.Path(exists=True, dir_okay=False))
+@click.option("--vs-paper", is_flag=True, help="Show the paper's numbers beside ours, with deltas.")
+@click.option("--method", "methods", multiple=True, metavar="LABEL", help="Only these methods; repeatable.")
+def table(path, vs_paper, methods):
+    """Print the aggregate table of a saved sweep dataset."""
+    from .analysis import COLUMN_TITLES, PAPER_COLUMNS, aggregate, compare_with_paper, display_name, format_table
+    from .experiments import load_dataset
+
+    dataset = load_dataset(path)
+    if not vs_paper:
+        click.echo(format_table(aggregate(dataset, list(methods) or None)).to_string())
+        return
+    comparison = compare_with_paper(dataset)
+    import pandas as pd
+
+    shown = pd.DataFrame(index=[display_name(m) for m in comparison.index])
+    for metric in PAPER_COLUMNS:
+        part = comparison[metric]
+        shown[COLUMN_TITLES[metric]] = [f"{o:6.2f} vs {p:6.2f} ({d:+.2f})" for o, p, d in zip(part["ours"], part["paper"], part["delta"])]
+    shown.index.name = "ours vs paper (delta)"
+    click.echo(shown.to_string())
+
+
+@cli.command(context_settings=CONTEXT)
+@click.option("--seeds", default=20, type=click.IntRange(min=1), help="Seeds per method for the numba timings.")
+def bench(seeds):
+    """Benchmark the numba kernels against the NumPy implementation (prints figures)."""
+    from .bench import run_benchmark
+
+    run_benchmark(seeds=seeds)
+
+
+def _command():
+    return "hazardval " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+
+
+def _register_reproduce():
+    try:
+        from .reproduce import reproduce
+    except ImportError:
+        return
+    cli.add_command(reproduce)
+
+
+_register_reproduce()
+
+
+def main(argv=None):
+    """Entry point: one-line errors, exit status 2 for bad arguments."""
+    try:
+        cli.main(args=argv, prog_name="hazardval", standalone_mode=False)
+    except click.exceptions.NoArgsIsHelpError as done:
+        click.echo(done.ctx.get_help() if done.ctx else "", err=True)
+        sys.exit(2)
+    except click.UsageError as error:
+        click.echo(f"hazardval: error: {error.format_message()}", err=True)
+        sys.exit(2)
+    except click.exceptions.Exit as done:
+        sys.exit(done.exit_code)
+    except (click.exceptions.Abort, KeyboardInterrupt):
+        click.echo("hazardval: interrupted; run the same command again to resume", err=True)
+        sys.exit(130)
+    except ValueError as error:
+        click.echo(f"hazardval: error: {str(error).splitlines()[0]}", err=True)
+        sys.exit(2)
+    sys.exit(0)
+
+
+if __name__ == "__main__":
+    main()
