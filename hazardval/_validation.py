@@ -7,13 +7,15 @@ allowed, so bad input fails before any numba kernel runs.
 from __future__ import annotations
 
 import math
+import reprlib
 import numbers
 
 import numpy as np
 
 
 def _fail(name: str, allowed: str, value) -> None:
-    raise ValueError(f"{name} must be {allowed}; got {value!r}")
+    shown = reprlib.repr(value).replace("\n", " ")
+    raise ValueError(f"{name} must be {allowed}; got {shown}")
 
 
 def check_real(name: str, value, *, low=None, high=None, low_open=False, high_open=False) -> float:

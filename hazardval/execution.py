@@ -319,6 +319,14 @@ def simulate_seeds(scenario: Scenario, objective, seeds, worlds=None) -> np.ndar
     seeds = [check_int("seed", s, low=0) for s in seeds]
     if not seeds:
         raise ValueError("seeds must not be empty")
+    if worlds is not None:
+        worlds = list(worlds)
+        if len(worlds) != len(seeds):
+            raise ValueError(f"worlds must hold one World per seed ({len(seeds)}); got {len(worlds)}")
+        shape = (scenario.grid_size, scenario.grid_size)
+        for world in worlds:
+            if not isinstance(world, World) or world.hazards.shape != shape:
+                raise ValueError(f"worlds must be hazardval Worlds of this scenario's {shape[0]}x{shape[1]} grid")
     runner = _Runner(scenario, chosen)
     out = np.empty((len(seeds), len(METRICS)))
     for i, seed in enumerate(seeds):

@@ -93,17 +93,31 @@ def path_information(gains, cells):
     return float(gains[_cells(cells, gains.size)].sum())
 
 
+def _belief_and_lethality(belief, lethality):
+    belief = check_probability_array("belief", belief)
+    lethality = broadcast_lethality(lethality, belief.shape)
+    return belief.ravel(), lethality.ravel()
+
+
+def broadcast_lethality(lethality, shape) -> np.ndarray:
+    """``lethality`` as an array of ``shape``: a scalar, or an array of exactly that shape."""
+    lethality = check_probability_array("lethality", lethality)
+    if lethality.ndim == 0:
+        return np.full(shape, float(lethality))
+    if lethality.shape != tuple(shape):
+        raise ValueError(f"lethality must be a scalar or an array of shape {tuple(shape)}; got shape {lethality.shape}")
+    return lethality
+
+
 def exposure_risk(belief, lethality, cells):
     """Additive expected exposure ``R_exp = sum_c b(c) l(c)`` over unique entered cells (eq. exposure_risk)."""
-    belief = check_probability_array("belief", belief).ravel()
-    lethality = check_probability_array("lethality", np.broadcast_to(lethality, np.shape(belief))).ravel()
+    belief, lethality = _belief_and_lethality(belief, lethality)
     cells = _cells(cells, belief.size)
     return float(np.sum(belief[cells] * lethality[cells]))
 
 
 def failure_risk(belief, lethality, cells):
     """Path failure probability ``R_fail = 1 - prod_c (1 - b(c) l(c))`` over unique entered cells (eq. failure_risk)."""
-    belief = check_probability_array("belief", belief).ravel()
-    lethality = check_probability_array("lethality", np.broadcast_to(lethality, np.shape(belief))).ravel()
+    belief, lethality = _belief_and_lethality(belief, lethality)
     cells = _cells(cells, belief.size)
     return float(1.0 - np.prod(1.0 - belief[cells] * lethality[cells]))

@@ -210,6 +210,8 @@ def parse_method(label) -> Method:
     if body is not None and body.strip():
         for part in body.split(","):
             key, sep, value = part.partition("=")
+            if key.strip() in params:
+                raise ValueError(f"method label must name each parameter once; got {label!r}")
             try:
                 if not sep:
                     raise ValueError

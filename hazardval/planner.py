@@ -348,7 +348,12 @@ def walk(start, actions, grid_size, connectivity=4):
     r, c = divmod(int(start), grid_size)
     positions, entered = [], []
     for action in actions:
-        a = names[action] if isinstance(action, str) else int(action)
+        if isinstance(action, str) and action in names:
+            a = names[action]
+        elif isinstance(action, (int, np.integer)) and not isinstance(action, bool) and 0 <= action < len(names):
+            a = int(action)
+        else:
+            raise ValueError(f"actions must be names in {list(names)} or indices 0..{len(names) - 1}; got {action!r}")
         r, c = r + moves[a, 0], c + moves[a, 1]
         if not (0 <= r < grid_size and 0 <= c < grid_size):
             raise ValueError(f"actions must keep the path on the grid; {list(actions)} leaves it")
@@ -382,7 +387,7 @@ def plan(belief, lethality, start, objective, *, horizon=5, connectivity=4, p_tp
     Plan
     """
     from .belief import _check_sensor
-    from .information import cell_gains
+    from .information import broadcast_lethality, cell_gains
     from .objectives import parse_method
 
     chosen_method = parse_method(objective)
@@ -390,7 +395,7 @@ def plan(belief, lethality, start, objective, *, horizon=5, connectivity=4, p_tp
     if belief.ndim != 2 or belief.shape[0] != belief.shape[1] or belief.shape[0] < 3:
         raise ValueError(f"belief must be a square (n, n) array with n >= 3; got shape {belief.shape}")
     n = belief.shape[0]
-    lethality = check_probability_array("lethality", np.broadcast_to(lethality, belief.shape))
+    lethality = broadcast_lethality(lethality, belief.shape)
     if isinstance(start, (tuple, list)):
         start = check_int("start row", start[0], low=0, high=n - 1) * n + check_int("start col", start[1], low=0, high=n - 1)
     start = check_int("start", start, low=0, high=n * n - 1)
@@ -445,13 +450,13 @@ def candidate_paths(belief, lethality, start, *, horizon=5, connectivity=4, p_tp
     import pandas as pd
 
     from .belief import _check_sensor
-    from .information import cell_gains, check_prelec
+    from .information import broadcast_lethality, cell_gains, check_prelec
 
     belief = check_probability_array("belief", belief)
     if belief.ndim != 2 or belief.shape[0] != belief.shape[1] or belief.shape[0] < 3:
         raise ValueError(f"belief must be a square (n, n) array with n >= 3; got shape {belief.shape}")
     n = belief.shape[0]
-    lethality = check_probability_array("lethality", np.broadcast_to(lethality, belief.shape)).ravel()
+    lethality = broadcast_lethality(lethality, belief.shape).ravel()
     if isinstance(start, (tuple, list)):
         start = check_int("start row", start[0], low=0, high=n - 1) * n + check_int("start col", start[1], low=0, high=n - 1)
     start = check_int("start", start, low=0, high=n * n - 1)

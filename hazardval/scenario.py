@@ -85,6 +85,7 @@ class Scenario:
     _lethality_map: np.ndarray = field(init=False, repr=False, compare=False)
     _prior_map: np.ndarray = field(init=False, repr=False, compare=False)
     _digests: dict = field(init=False, repr=False, compare=False)
+    _default_base: bool = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         n = check_int("grid_size", self.grid_size, low=3)
@@ -96,6 +97,7 @@ class Scenario:
             or not (0 <= base[0] < n and 0 <= base[1] < n)
         ):
             raise ValueError(f"base must be a (row, col) pair of integers on the {n}x{n} grid; got {self.base!r}")
+        object.__setattr__(self, "_default_base", self.base is None)
         object.__setattr__(self, "base", (int(base[0]), int(base[1])))
         check_choice("structure", self.structure, STRUCTURES)
         density = check_probability("density", self.density)
@@ -153,7 +155,12 @@ class Scenario:
         return self.grid_size / 2 if self.frontier_radius is None else float(self.frontier_radius)
 
     def replace(self, **changes) -> "Scenario":
-        """A copy with some parameters changed (validated again)."""
+        """A copy with some parameters changed (validated again).
+
+        A default base (``None``: the centre) stays the centre of the new grid.
+        """
+        if self._default_base and "base" not in changes:
+            changes["base"] = None
         return dataclasses.replace(self, **changes)
 
     def parameters(self) -> dict:

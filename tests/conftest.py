@@ -10,15 +10,8 @@ Markers
 
     Tests carrying it use tiny grids and short horizons.
 
-NUMBA_DISABLE_JIT shim
-----------------------
-With the JIT disabled, ``numba.njit`` returns the plain function, which has no
-``py_func`` attribute; ``hazardval.objectives.register`` reads ``score.py_func`` and the
-package cannot even be imported (see ``test_validation.py::
-test_package_imports_with_jit_disabled``, a strict xfail that documents it). So that the
-kernels can still be exercised in pure Python, when the JIT is disabled this conftest
-wraps ``numba.njit`` *before* ``hazardval`` is imported so that the returned function
-carries ``py_func = itself``. Nothing changes when the JIT is on.
+With the JIT disabled the uint64 arithmetic of the splitmix64 kernels runs on NumPy
+scalars, which warn on the (intended) wrap-around; those warnings are silenced.
 """
 
 from __future__ import annotations
@@ -33,23 +26,6 @@ from hypothesis import HealthCheck, settings
 JIT_DISABLED = bool(numba.config.DISABLE_JIT)
 
 if JIT_DISABLED:
-    _njit = numba.njit
-
-    def _njit_with_py_func(*args, **kwargs):
-        if len(args) == 1 and callable(args[0]) and not kwargs:
-            function = _njit(args[0])
-            function.py_func = function
-            return function
-
-        def decorate(function):
-            function = _njit(**kwargs)(function) if not args else _njit(*args, **kwargs)(function)
-            function.py_func = function
-            return function
-
-        return decorate
-
-    numba.njit = _njit_with_py_func
-    # Plain-Python uint64 arithmetic of the splitmix64 kernels wraps around by design.
     warnings.filterwarnings("ignore", message="overflow encountered", category=RuntimeWarning)
 
 

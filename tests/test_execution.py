@@ -52,10 +52,7 @@ def assert_matches_naive(scenario, label, seed):
     np.testing.assert_allclose(t.planned_information.values, ref.planned_information, atol=1e-12)
     np.testing.assert_allclose(t.planned_risk.values, ref.planned_risk, atol=1e-12)
     np.testing.assert_allclose(t.belief.values.reshape(scenario.deployments, -1), ref.beliefs, atol=1e-12)
-    obs = t.observation.values
-    for d, steps in enumerate(ref.executed_steps):
-        reached = min(steps + 1, scenario.horizon)  # the failure step itself reports -1
-        assert obs[d, :reached].tolist() == ref.observations[d][:reached], (d, context)
+    assert t.observation.values.tolist() == ref.observations, context
     return got, ref
 
 
@@ -68,6 +65,7 @@ def test_simulate_matches_naive_episode(structure, label):
         assert_matches_naive(scenario, label, seed)
 
 
+@pytest.mark.jit_subset
 @pytest.mark.parametrize(
     "changes",
     [
@@ -92,6 +90,7 @@ def test_simulate_matches_naive_variants(changes, label):
         assert_matches_naive(scenario, label, seed)
 
 
+@pytest.mark.jit_subset
 def test_simulate_matches_naive_with_maps():
     rng = np.random.default_rng(7)
     lethality = rng.random((7, 7))
@@ -164,7 +163,7 @@ def test_same_seed_same_result():
         c = hv.simulate(scenario, label, 11)
         assert a.metrics == b.metrics == c.metrics
         assert np.array_equal(a.final_belief, b.final_belief) and np.array_equal(a.final_belief, c.final_belief)
-        assert a.trace.drop_vars("observation").identical(b.trace.drop_vars("observation"))
+        assert a.trace.identical(b.trace)
 
 
 def test_simulate_seeds_matches_simulate_in_any_order_and_with_worlds():
@@ -197,13 +196,19 @@ def test_methods_meet_the_same_world_and_luck():
     # The execution draws are keyed by (scenario, seed) only; the key ignores the method.
     assert scenario.execution_key(4) == scenario.replace().execution_key(4)
     assert scenario.execution_key(4) != scenario.execution_key(5)
-    # Two methods with the same first path meet the same first-deployment fate.
-    traces = [hv.simulate(scenario, label, seed, trace=True).trace
-              for label in ("risk_penalized(eta=0.25)", "shannon") for seed in (4,)]
-    a, b = traces
-    if a.planned_cells.values[0].tolist() == b.planned_cells.values[0].tolist():
-        assert a.executed_steps.values[0] == b.executed_steps.values[0]
-        assert a.failure_cause.values[0] == b.failure_cause.values[0]
+    # Methods whose first path coincides meet the same first-deployment fate (same draws).
+    risky = scenario.replace(malfunction=0.3)
+    fates = set()
+    for seed in range(6):
+        first = {}
+        for label in ("shannon", "risk_penalized(eta=0.25)", "behavioral(alpha=0.5,eta=0)", "behavioral(alpha=2,eta=0)"):
+            t = hv.simulate(risky, label, seed, trace=True).trace
+            path = tuple(t.planned_cells.values[0].tolist())
+            fate = (int(t.executed_steps.values[0]), str(t.failure_cause.values[0]), tuple(t.observation.values[0].tolist()))
+            first.setdefault(path, set()).add(fate)
+        assert all(len(v) == 1 for v in first.values()), first
+        fates |= {f for v in first.values() for f in v}
+    assert len({f[1] for f in fates}) >= 2  # some failures and some completed paths among the seeds
 
 
 # ----------------------------------------------------------------------------- trace consistency
@@ -283,6 +288,7 @@ def check_trace_consistency(scenario, label, seed):
     return result
 
 
+@pytest.mark.jit_subset
 @pytest.mark.parametrize("structure", STRUCTURES)
 @pytest.mark.parametrize("label", ["shannon", "behavioral(alpha=0.8,eta=2)", "behavioral(alpha=0.5,eta=0)",
                                    "chance_constrained(delta=0.2)"])
@@ -293,17 +299,17 @@ def test_trace_is_consistent_with_metrics(structure, label):
     check_trace_consistency(scenario.replace(connectivity=8, horizon=3, grid_size=9), label, 2)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG hazardval/execution.py: _Runner.run allocates trace['obs'] with np.empty and _run writes "
-    "trace_obs[d, k] only up to the failure step, so steps after a failure hold uninitialised memory "
-    "instead of -1 ('no observation')",
-)
+@pytest.mark.jit_subset
 def test_trace_has_no_observation_after_a_failure():
     # malfunction = 1: every deployment fails at step 0; later steps were never executed.
-    scenario = hv.Scenario(grid_size=9, horizon=5, deployments=60, malfunction=1.0)
+    scenario = hv.Scenario(grid_size=5, horizon=4, deployments=30, malfunction=1.0)
     obs = hv.simulate(scenario, "shannon", 0, trace=True).trace.observation.values
     assert (obs == -1).all(), obs[obs != -1][:10]
+    # and in ordinary runs: nothing observed at or after the failure step
+    for seed in range(4):
+        t = hv.simulate(scenario.replace(malfunction=0.3, prior=0.2), "shannon", seed, trace=True).trace
+        for d, steps in enumerate(t.executed_steps.values):
+            assert (t.observation.values[d, steps:] == -1).all()
 
 
 # ----------------------------------------------------------------------------- closed forms
@@ -334,6 +340,7 @@ def test_no_risk_no_loss_closed_form():
     assert m["entropy_reduction"] == pytest.approx(12 * math.log(2), abs=1e-12)
 
 
+@pytest.mark.jit_subset
 def test_staying_put_closed_form():
     # chance_constrained(delta=0) with prior 0.5 and lethality 0.7: no move is feasible.
     scenario = hv.Scenario(grid_size=7, horizon=4, deployments=30, malfunction=0.1)

@@ -219,6 +219,7 @@ def test_shannon_gain_hand_value():
     assert hv.shannon_information_gain(0.3, 1.0, 0.0) == pytest.approx(naive.entropy(0.3), rel=1e-14)
 
 
+@pytest.mark.jit_subset
 @given(q=probabilities, sensor=sensors())
 @settings(max_examples=200)
 def test_shannon_gain_matches_naive_and_mutual_information(q, sensor):
@@ -229,6 +230,7 @@ def test_shannon_gain_matches_naive_and_mutual_information(q, sensor):
     assert -1e-15 <= gain <= naive.entropy(q) + 1e-15
 
 
+@pytest.mark.jit_subset
 @given(q=probabilities, alpha=alphas, beta=betas, sensor=sensors())
 @settings(max_examples=200)
 def test_behavioral_gain_matches_naive(q, alpha, beta, sensor):
@@ -266,6 +268,7 @@ def belief_and_cells(draw, max_cells=5):
     return belief, cells
 
 
+@pytest.mark.jit_subset
 @given(case=belief_and_cells(), sensor=sensors(), behavioral=st.booleans(), alpha=alphas, beta=betas)
 @settings(max_examples=60)
 def test_path_information_matches_joint_enumeration(case, sensor, behavioral, alpha, beta):
@@ -301,11 +304,6 @@ def test_risk_hand_values():
     assert hv.failure_risk(belief.ravel(), leth, [0, 1, 0]) == pytest.approx(1 - 0.65 * 0.9, abs=1e-15)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG hazardval/information.py:99,107: belief is ravelled before np.broadcast_to(lethality, "
-    "np.shape(belief)), so an (n, n) lethality map with an (n, n) belief raises a numpy broadcast error",
-)
 def test_risks_with_lethality_map():
     belief = np.array([[0.5, 0.2], [1.0, 0.0]])
     leth = np.array([[0.7, 0.5], [0.3, 1.0]])

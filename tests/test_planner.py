@@ -8,6 +8,7 @@ whose J is within 1e-12 of the maximum, exactly the SPEC tie rule.
 from __future__ import annotations
 
 import math
+import zlib
 
 import numpy as np
 import pytest
@@ -166,6 +167,7 @@ def test_walk():
         hv.walk(4, ["E"], 5)
 
 
+@pytest.mark.jit_subset
 @pytest.mark.parametrize("horizon,connectivity", [(1, 4), (2, 4), (3, 4), (4, 4), (5, 4), (6, 4), (1, 8), (2, 8), (3, 8)])
 def test_template_lists_every_distinct_set_with_its_first_sequence(horizon, connectivity):
     template = hv.path_template(horizon, connectivity)
@@ -268,9 +270,10 @@ def test_start_as_pair_or_flat_and_method_or_label():
 
 
 # ----------------------------------------------------------------------------- brute force
+@pytest.mark.jit_subset
 @pytest.mark.parametrize("m", METHODS, ids=METHOD_LABELS)
 def test_planner_matches_brute_force_every_family(m):
-    rng = np.random.default_rng(abs(hash(m.label)) % 2**32)
+    rng = np.random.default_rng(zlib.crc32(m.label.encode()))
     for connectivity, horizons in ((4, (1, 2, 3, 4, 5)), (8, (1, 2, 3, 4))):
         for horizon in horizons:
             n = int(rng.integers(5, 8))
@@ -300,6 +303,7 @@ def planning_cases(draw, max_h4=5, max_h8=4, min_h=1, connectivities=(4, 8)):
     return belief, lethality, start, m, horizon, connectivity, p_tp, p_fp
 
 
+@pytest.mark.jit_subset
 @given(case=planning_cases())
 @settings(max_examples=250)
 def test_planner_matches_brute_force_random(case):
@@ -324,6 +328,7 @@ def test_planner_matches_brute_force_tiny(label):
             check_against_brute_force(belief, leth, start, m, horizon, connectivity)
 
 
+@pytest.mark.jit_subset
 @given(case=planning_cases())
 @settings(max_examples=80)
 def test_alpha_one_plans_equal_linear_baselines(case):
