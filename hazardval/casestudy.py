@@ -1,0 +1,345 @@
+"""Case-study layer: searches over real runs for illustrative decision points.
+
+Two searches over the per-deployment traces of :func:`hazardval.simulate`:
+
+- :func:`find_concept_decision`: a belief and start where several objectives choose
+  different paths (the theory notebook's concept figure, paper fig. concept);
+- :func:`find_case_study`: a decision point where, from the same world, belief and
+  start, the Shannon plan fails early under the simulator's common random numbers while
+  a Behavioral plan completes all its planned observations (paper fig.
+  valuation_case_study). Both plans are executed with :func:`hazardval.execute_path`
+  using that deployment's draws, so the comparison meets exactly the same luck.
+
+Nothing is hard-coded: both functions scan the seeds and deployments they are given and
+report what they found (or raise :class:`CaseStudyNotFound` saying what was searched).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .execution import execute_path, simulate
+from .objectives import parse_method
+from .planner import plan
+from .scenario import Scenario
+from .world import World
+
+__all__ = ["CaseStudy", "CaseStudyNotFound", "find_concept_decision", "search_decisions", "find_case_study"]
+
+
+class CaseStudyNotFound(LookupError):
+    """No decision point of the searched seeds and deployments meets the criteria."""
+
+
+def _deployments(scenario, deployments):
+    if deployments is None:
+        return range(scenario.deployments)
+    return [int(d) for d in deployments if 0 <= int(d) < scenario.deployments]
+
+
+def find_concept_decision(scenario: Scenario, methods, seeds, *, source="shannon", deployments=None):
+    """The decision point (belief, start) where ``methods`` choose the most distinct paths.
+
+    Scans the deployments of ``source`` runs for each seed; at each, plans every method
+    from the deployment's belief and start and counts distinct chosen cell sets. The
+    first decision (in seed, then deployment order) with the most distinct choices wins.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    methods : sequence of str or Method
+    seeds : sequence of int
+    source : str or Method, default ``"shannon"``
+        The method whose runs provide the beliefs.
+    deployments : sequence of int, optional
+        Deployments to consider (default all).
+
+    Returns
+    -------
+    dict
+        ``seed``, ``deployment``, ``start`` (flat index), ``belief`` ((n, n) array),
+        ``world`` (:class:`hazardval.World`), ``n_distinct``, ``choices`` (label -> cells),
+        ``searched`` (decisions examined), ``source`` (label).
+    """
+    methods = [parse_method(m) for m in methods]
+    source = parse_method(source)
+    best, searched = None, 0
+    for seed in seeds:
+        run = simulate(scenario, source, int(seed), trace=True)
+        trace = run.trace
+        for d in _deployments(scenario, deployments):
+            belief = trace["belief"].values[d]
+            start = int(trace["start"].values[d])
+            choices = {m.label: plan(belief, run.world.lethality, start, m, horizon=scenario.horizon,
+                                     connectivity=scenario.connectivity, p_tp=scenario.p_tp,
+                                     p_fp=scenario.p_fp).cells for m in methods}
+            searched += 1
+            distinct = len({frozenset(c) for c in choices.values()})
+            if best is None or distinct > best["n_distinct"]:
+                best = {"seed": int(seed), "deployment": int(d), "start": start, "belief": belief.copy(),
+                        "world": run.world, "n_distinct": distinct, "choices": choices}
+            if distinct == len(methods):
+                break
+        if best is not None and best["n_distinct"] == len(methods):
+            break
+    if best is None:
+        raise CaseStudyNotFound("find_concept_decision: no seeds or deployments to search")
+    best["searched"] = searched
+    best["source"] = source.label
+    return best
+
+
+def _plan(scenario, belief, lethality, start, chosen):
+    return plan(belief, lethality, start, chosen, horizon=scenario.horizon, connectivity=scenario.connectivity,
+                p_tp=scenario.p_tp, p_fp=scenario.p_fp)
+
+
+def search_decisions(scenario: Scenario, shannon_method, behavioral_method, seeds, *, sources=("shannon",),
+                     deployments=None):
+    """Plan and execute both objectives at every decision point of the source runs.
+
+    For each seed and each source method's run, and each deployment ``d``: both methods
+    plan from the run's belief and start at ``d``; both plans are executed with
+    :func:`hazardval.execute_path` under the draws of ``(scenario, seed, d)``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per decision: ``seed``, ``source``, ``deployment``, ``start``, and per
+        objective ``x`` in {``shannon``, ``behavioral``}: ``x_planned`` (cells the path
+        would observe), ``x_observed``, ``x_steps``, ``x_cause``, ``x_information``,
+        ``x_risk``; ``same_path`` (equal entered-cell sets).
+    """
+    import pandas as pd
+
+    shannon_method, behavioral_method = parse_method(shannon_method), parse_method(behavioral_method)
+    rows = []
+    for seed in seeds:
+        for source in sources:
+            source = parse_method({"shannon": shannon_method, "behavioral": behavioral_method}.get(source, source))
+            run = simulate(scenario, source, int(seed), trace=True)
+            trace = run.trace
+            for d in _deployments(scenario, deployments):
+                belief = trace["belief"].values[d]
+                start = int(trace["start"].values[d])
+                row = {"seed": int(seed), "source": source.label, "deployment": int(d), "start": start}
+                cells = {}
+                for key, chosen in (("shannon", shannon_method), ("behavioral", behavioral_method)):
+                    p = _plan(scenario, belief, run.world.lethality, start, chosen)
+                    outcome = execute_path(scenario, run.world, belief, start, p.actions, int(seed), int(d))
+                    cells[key] = frozenset(p.cells)
+                    row.update({f"{key}_planned": outcome["planned"], f"{key}_observed": outcome["observed"],
+                                f"{key}_steps": outcome["steps"], f"{key}_cause": outcome["cause"],
+                                f"{key}_information": p.information, f"{key}_risk": p.failure_risk})
+                row["same_path"] = cells["shannon"] == cells["behavioral"]
+                rows.append(row)
+    return pd.DataFrame(rows)
+
+
+@dataclass(frozen=True)
+class CaseStudy:
+    """One decision point where the two objectives' plans meet different fates.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    seed, deployment : int
+        The run and deployment whose belief, start and execution draws are used.
+    source : str
+        Label of the method whose run provided the belief.
+    start : int
+        Flat index of the start cell.
+    belief : (n, n) ndarray
+        The belief at the start of the deployment.
+    world : World
+    plans : dict
+        Objective label -> :class:`hazardval.Plan`.
+    outcomes : dict
+        Objective label -> :func:`hazardval.execute_path` result.
+    methods : tuple of str
+        ``(shannon label, behavioral label)``.
+    candidates : pandas.DataFrame
+        Every decision meeting the criteria (best first).
+    searched : int
+        Number of decision points examined.
+    """
+
+    scenario: Scenario
+    seed: int
+    deployment: int
+    source: str
+    start: int
+    belief: np.ndarray
+    world: World
+    plans: dict
+    outcomes: dict
+    methods: tuple
+    candidates: object = field(repr=False)
+    searched: int = 0
+
+    def summary(self):
+        """A small table: per objective, planned information and risk, k/n observations, failure."""
+        import pandas as pd
+
+        rows = []
+        for label in self.methods:
+            p, o = self.plans[label], self.outcomes[label]
+            failed_at = _failure_cell(self.start, p.actions, o, self.scenario)
+            rows.append({"objective": label, "actions": ",".join(p.actions),
+                         "planned information": p.information, "planned R_fail": p.failure_risk,
+                         "observations": f"{o['observed']}/{o['planned']}", "steps": f"{o['steps']}/{len(p.actions)}",
+                         "failure": o["cause"], "failure cell": failed_at})
+        return pd.DataFrame(rows)
+
+    def to_dataset(self):
+        """The case study as an :class:`xarray.Dataset` (world, belief, both paths, outcomes)."""
+        import xarray as xr
+
+        from .planner import walk
+
+        n = self.scenario.grid_size
+        H = self.scenario.horizon
+        positions = np.full((2, H), -1, dtype=np.int64)
+        entered = np.full((2, H), -1, dtype=np.int64)
+        observation = np.full((2, H), -1, dtype=np.int64)
+        info, risk, steps, observed, planned, failure_cell, cause, actions = [], [], [], [], [], [], [], []
+        for i, label in enumerate(self.methods):
+            p, o = self.plans[label], self.outcomes[label]
+            pos, cells = walk(self.start, p.actions, n, self.scenario.connectivity)
+            positions[i, :len(pos)] = pos
+            entered[i, :len(cells)] = cells
+            seen = dict(o["observations"])
+            for k, c in enumerate(pos):
+                if k < o["steps"] and c in seen and c in cells and pos.index(c) == k:
+                    observation[i, k] = seen[c]
+            info.append(p.information)
+            risk.append(p.failure_risk)
+            steps.append(o["steps"])
+            observed.append(o["observed"])
+            planned.append(o["planned"])
+            failure_cell.append(_failure_cell(self.start, p.actions, o, self.scenario))
+            cause.append(o["cause"])
+            actions.append(",".join(p.actions))
+        dims = ("objective", "step")
+        return xr.Dataset(
+            {
+                "hazards": (("row", "col"), self.world.hazards.astype(np.int8), {"description": "latent hazard Z_c"}),
+                "lethality": (("row", "col"), self.world.lethality),
+                "belief": (("row", "col"), self.belief, {"description": "hazard belief at the decision"}),
+                "path_cells": (dims, positions, {"description": "flat cell after each planned step"}),
+                "entered_cells": (dims, entered, {"description": "unique entered cells in order (-1 pad)"}),
+                "observation": (dims, observation, {"description": "observation at the step: 1, 0, -1 none"}),
+                "planned_information": (("objective",), np.array(info), {"units": "nats"}),
+                "planned_risk": (("objective",), np.array(risk), {"description": "R_fail of the planned path"}),
+                "executed_steps": (("objective",), np.array(steps)),
+                "observed": (("objective",), np.array(observed)),
+                "planned_observations": (("objective",), np.array(planned)),
+                "failure_cell": (("objective",), np.array(failure_cell), {"description": "-1 when none"}),
+                "failure_cause": (("objective",), np.array(cause, dtype=object).astype(str)),
+                "actions": (("objective",), np.array(actions, dtype=object).astype(str)),
+            },
+            coords={"objective": list(self.methods), "step": np.arange(1, H + 1), "row": np.arange(n),
+                    "col": np.arange(n)},
+            attrs={"seed": self.seed, "deployment": self.deployment, "source": self.source,
+                   "start": self.start, "grid_size": n, "searched": self.searched,
+                   "scenario": json.dumps(self.scenario.parameters())},
+        )
+
+
+def _failure_cell(start, actions, outcome, scenario):
+    """Cell where the robot was lost (-1 when it completed the path)."""
+    from .planner import walk
+
+    if outcome["cause"] == "none":
+        return -1
+    positions, _ = walk(start, actions, scenario.grid_size, scenario.connectivity)
+    return int(positions[outcome["steps"]])
+
+
+def find_case_study(scenario: Scenario, shannon_method, behavioral_method, seeds, *, sources=("shannon",),
+                    deployments=None, max_shannon_fraction=0.25, min_shannon_observations=0,
+                    shannon_causes=("hazard", "both"), min_behavioral_observations=None):
+    """Search real runs for a decision where Shannon fails early and Behavioral completes.
+
+    A decision point (seed, source run, deployment) qualifies when, from its belief and
+    start, under the deployment's common random numbers:
+
+    - the Shannon plan fails (cause in ``shannon_causes``) having observed at most
+      ``max_shannon_fraction`` of its planned cells and at least
+      ``min_shannon_observations``;
+    - the Behavioral plan completes every step and observes all its planned cells, at
+      least ``min_behavioral_observations`` of them (default: ``horizon - 1``).
+
+    Among qualifying decisions the best has, in order: the most Behavioral
+    observations, the fewest Shannon observations, the largest Shannon planned risk; ties
+    go to the first found (seed, source, deployment order).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    shannon_method, behavioral_method : str or Method
+    seeds : sequence of int
+    sources : sequence of str, default ``("shannon",)``
+        Whose runs provide the beliefs: ``"shannon"``, ``"behavioral"`` or any label.
+    deployments : sequence of int, optional
+    max_shannon_fraction : float, default 0.25
+    min_shannon_observations : int, default 0
+        E.g. 1 for the paper's "1/8": Shannon observes one cell, then is lost.
+    shannon_causes : sequence of str, default ``("hazard", "both")``
+        Failure causes that count (add ``"malfunction"`` to accept malfunctions).
+    min_behavioral_observations : int, optional
+
+    Returns
+    -------
+    CaseStudy
+
+    Raises
+    ------
+    CaseStudyNotFound
+        No decision qualifies; the message says what was searched and how close it came.
+    """
+    shannon_method, behavioral_method = parse_method(shannon_method), parse_method(behavioral_method)
+    if min_behavioral_observations is None:
+        min_behavioral_observations = max(1, scenario.horizon - 1)
+    seeds = [int(s) for s in seeds]
+    table = search_decisions(scenario, shannon_method, behavioral_method, seeds, sources=sources,
+                             deployments=deployments)
+    if table.empty:
+        raise CaseStudyNotFound("find_case_study: no seeds or deployments to search")
+    shannon_fail = (table["shannon_cause"].isin(list(shannon_causes))
+                    & (table["shannon_observed"] <= max_shannon_fraction * table["shannon_planned"])
+                    & (table["shannon_observed"] >= min_shannon_observations))
+    behavioral_ok = ((table["behavioral_cause"] == "none")
+                     & (table["behavioral_observed"] == table["behavioral_planned"])
+                     & (table["behavioral_observed"] >= min_behavioral_observations))
+    found = table[shannon_fail & behavioral_ok & ~table["same_path"]]
+    if found.empty:
+        raise CaseStudyNotFound(
+            f"find_case_study: no case found among {len(table)} decision points (seeds {seeds}, sources "
+            f"{list(sources)}, horizon {scenario.horizon}): Shannon ({shannon_method.label}) failed early "
+            f"(cause in {list(shannon_causes)}, >= {min_shannon_observations} and <= {max_shannon_fraction:g} of "
+            f"its planned observations) at "
+            f"{int(shannon_fail.sum())}, Behavioral ({behavioral_method.label}) completed >= "
+            f"{min_behavioral_observations} observations at {int(behavioral_ok.sum())}, both at 0. "
+            "Try more seeds, another horizon, or looser criteria.")
+    found = found.assign(_order=np.arange(len(found))).sort_values(
+        ["behavioral_observed", "shannon_observed", "shannon_risk", "_order"],
+        ascending=[False, True, False, True], kind="stable").drop(columns="_order")
+    best = found.iloc[0]
+    source = parse_method(best["source"])
+    seed, d = int(best["seed"]), int(best["deployment"])
+    run = simulate(scenario, source, seed, trace=True)
+    belief = run.trace["belief"].values[d].copy()
+    start = int(run.trace["start"].values[d])
+    plans, outcomes = {}, {}
+    for chosen in (shannon_method, behavioral_method):
+        plans[chosen.label] = _plan(scenario, belief, run.world.lethality, start, chosen)
+        outcomes[chosen.label] = execute_path(scenario, run.world, belief, start, plans[chosen.label].actions,
+                                              seed, d)
+    return CaseStudy(scenario=scenario, seed=seed, deployment=d, source=source.label, start=start, belief=belief,
+                     world=run.world, plans=plans, outcomes=outcomes,
+                     methods=(shannon_method.label, behavioral_method.label), candidates=found.reset_index(drop=True),
+                     searched=len(table))

@@ -1,0 +1,580 @@
+"""Theory layer: the geometry of valuation-induced path selection (paper sec. 5).
+
+Numeric helpers behind the theory notebook, all computed from one real belief and
+start with the package's information and risk functions:
+
+- :func:`rank_paths`: every candidate path with its value and rank under several
+  objectives (paper fig. concept (c));
+- :func:`prelec_curves`: ``w_alpha(p)`` for a few ``alpha`` (fig. prelec_weighting);
+- :func:`pair_values`, :func:`preference_grid`, :func:`switching_curve`: the two-path
+  comparison ``J_1 - J_2 = dB_alpha - eta dW_alpha`` and its switching boundary
+  ``eta*(alpha) = dB_alpha / dW_alpha`` (eqs. delta_b, delta_w, eta_star, Prop. 1);
+- :func:`select_pair`: a deterministic search for an informative pair of real paths;
+- :func:`transformed_points`, :func:`pareto_front`, :func:`supporting_lines`: the
+  transformed tradeoff set ``P_alpha`` of eq. transformed_tradeoff_set, its upper-left
+  Pareto frontier and the maximisers of ``J = b - eta r`` (Prop. 2);
+- :func:`theory_dataset`: all of it as one :class:`xarray.Dataset`.
+
+Ties are broken like the planner: among values within ``1e-12`` of the best, the path
+whose action sequence comes first in lexicographic order (stay, N, S, E, W, ...) wins.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .information import behavioral_information_gain, failure_risk, prelec_weight
+from .objectives import parse_method
+from .planner import ACTION_NAMES, TIE_TOLERANCE, candidate_paths
+
+__all__ = [
+    "method_column",
+    "information_column",
+    "sequence_rank",
+    "rank_paths",
+    "top_paths",
+    "prelec_curves",
+    "pair_values",
+    "preference_grid",
+    "switching_curve",
+    "select_pair",
+    "transformed_points",
+    "pareto_front",
+    "supporting_lines",
+    "transformed_set",
+    "theory_dataset",
+]
+
+
+def method_column(label) -> str:
+    """A column-name friendly version of a method label (``behavioral_alpha0p8_eta2``).
+
+    No dots, brackets or commas, so it is also a valid Vega-Lite field name.
+    """
+    text = parse_method(label).label
+    for old, new in (("(", "_"), (")", ""), (",", "_"), ("=", ""), (".", "p"), ("-", "m")):
+        text = text.replace(old, new)
+    return text
+
+
+def information_column(alpha, beta=1.0) -> str:
+    """Column name of the Behavioral information of ``(alpha, beta)``: ``I_B_alpha0p8``."""
+    name = f"I_B_alpha{float(alpha):g}" + ("" if float(beta) == 1.0 else f"_beta{float(beta):g}")
+    return name.replace(".", "p").replace("-", "m")
+
+
+def sequence_rank(actions) -> int:
+    """Lexicographic rank of an action sequence (comma-joined names or a sequence of names).
+
+    The planner's tie rule: the smallest rank wins among equal values.
+    """
+    if isinstance(actions, str):
+        actions = actions.split(",") if actions else []
+    index = {name: i for i, name in enumerate(ACTION_NAMES)}
+    rank = 0
+    for name in actions:
+        rank = rank * len(ACTION_NAMES) + index[name]
+    return rank
+
+
+def _order(values, ranks):
+    """Indices sorting ``values`` descending with the planner's tie rule (``-inf`` last)."""
+    values = np.asarray(values, dtype=np.float64)
+    ranks = np.asarray(ranks)
+    order = list(np.lexsort((ranks, -values)))
+    # Merge values within the tie tolerance of the group's best: then rank decides.
+    out = []
+    i = 0
+    while i < len(order):
+        j = i
+        head = values[order[i]]
+        while j + 1 < len(order) and np.isfinite(head) and head - values[order[j + 1]] <= TIE_TOLERANCE:
+            j += 1
+        group = sorted(order[i:j + 1], key=lambda k: ranks[k])
+        out.extend(group)
+        i = j + 1
+    return np.array(out, dtype=np.int64)
+
+
+def rank_paths(belief, lethality, start, methods, *, horizon=5, connectivity=4, p_tp=0.9, p_fp=0.05):
+    """Every distinct candidate path with its value and rank under each objective.
+
+    Parameters
+    ----------
+    belief : (n, n) array_like
+        Hazard marginals.
+    lethality : float or (n, n) array_like
+    start : int or (row, col)
+    methods : sequence of str or Method
+        Objectives to rank by (e.g. ``["shannon", "behavioral(alpha=0.8,eta=2)"]``).
+    horizon, connectivity, p_tp, p_fp
+        As in :func:`hazardval.plan`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The columns of :func:`hazardval.candidate_paths` (``behavioral_information`` is
+        dropped), ``path`` (row id), ``sequence_rank``, and per method ``m`` (named by
+        :func:`method_column`): :func:`information_column` for each Behavioral alpha used,
+        ``J_<m>`` (``-inf`` when infeasible), ``rank_<m>`` (1 is the planner's choice;
+        ``NaN`` when infeasible). ``attrs["methods"]`` maps labels to column names.
+    """
+    chosen = [parse_method(m) for m in methods]
+    table = candidate_paths(belief, lethality, start, horizon=horizon, connectivity=connectivity,
+                            p_tp=p_tp, p_fp=p_fp)
+    table.insert(0, "path", np.arange(len(table)))
+    table["sequence_rank"] = [sequence_rank(a) for a in table["actions"]]
+    names = {}
+    for m in chosen:
+        name = method_column(m)
+        names[m.label] = name
+        if m.spec.information == "behavioral":
+            alpha, beta = m.get("alpha"), m.get("beta", 1.0)
+            column = information_column(alpha, beta)
+            if column not in table:
+                table[column] = candidate_paths(
+                    belief, lethality, start, horizon=horizon, connectivity=connectivity, p_tp=p_tp,
+                    p_fp=p_fp, alpha=alpha, beta=beta)["behavioral_information"].to_numpy()
+            information = table[column].to_numpy()
+        else:
+            information = table["shannon_information"].to_numpy()
+        from .objectives import evaluate
+
+        values = evaluate(m, information, table["failure_risk"].to_numpy())
+        order = _order(values, table["sequence_rank"].to_numpy())
+        rank = np.empty(len(table))
+        rank[order] = np.arange(1, len(table) + 1)
+        rank[~np.isfinite(values)] = np.nan
+        table[f"J_{name}"] = values
+        table[f"rank_{name}"] = rank
+    table.attrs["methods"] = names
+    return table
+
+
+def _info_column(m):
+    m = parse_method(m)
+    if m.spec.information != "behavioral":
+        return "shannon_information"
+    return information_column(m.get("alpha"), m.get("beta", 1.0))
+
+
+def top_paths(table, k=3, *, distinct=True, decimals=9):
+    """The ``k`` best paths of each objective of a :func:`rank_paths` table (long format).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        A :func:`rank_paths` table.
+    k : int, default 3
+    distinct : bool, default True
+        Count paths with the same (information, risk) values (to ``decimals``) once:
+        the ``k`` best distinct *values*, each shown by its planner-preferred path, with
+        ``n_tied`` the number of paths sharing it. Otherwise the ``k`` best paths.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``objective``, ``rank`` (1..k), ``path``, ``actions``, ``information``
+        (the one the objective uses), ``shannon_information``, ``failure_risk``, ``J``,
+        ``n_tied``.
+    """
+    import pandas as pd
+
+    rows = []
+    for label, name in table.attrs["methods"].items():
+        info_column = _info_column(label)
+        ordered = table[table[f"rank_{name}"].notna()].sort_values(f"rank_{name}")
+        if distinct:
+            key = list(zip(ordered[info_column].round(decimals), ordered["failure_risk"].round(decimals)))
+            ordered = ordered.assign(_key=key)
+            counts = ordered["_key"].value_counts()
+            ordered = ordered.drop_duplicates("_key")
+        for rank, (_, row) in enumerate(ordered.head(k).iterrows(), start=1):
+            rows.append({
+                "objective": label,
+                "rank": rank,
+                "path": int(row["path"]),
+                "actions": row["actions"],
+                "information": float(row[info_column]),
+                "shannon_information": float(row["shannon_information"]),
+                "failure_risk": float(row["failure_risk"]),
+                "J": float(row[f"J_{name}"]),
+                "n_tied": int(counts[row["_key"]]) if distinct else 1,
+            })
+    return pd.DataFrame(rows)
+
+
+def prelec_curves(alphas, *, beta=1.0, points=201):
+    """``w_{alpha,beta}(p)`` on a grid of ``p`` in [0, 1] for each ``alpha`` (long format).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``alpha``, ``p``, ``w``.
+    """
+    import pandas as pd
+
+    p = np.linspace(0.0, 1.0, int(points))
+    frames = [pd.DataFrame({"alpha": float(a), "p": p, "w": prelec_weight(p, a, beta)}) for a in alphas]
+    return pd.concat(frames, ignore_index=True)
+
+
+def _risk(belief, lethality, cells):
+    # Flat arrays: hazardval.failure_risk does not broadcast an (n, n) lethality map.
+    belief = np.asarray(belief, dtype=np.float64).ravel()
+    lethality = np.broadcast_to(np.asarray(lethality, dtype=np.float64), (belief.size,) if np.ndim(lethality) < 2
+                                else np.shape(lethality)).ravel()
+    return failure_risk(belief, lethality, np.asarray(cells, dtype=np.int64))
+
+
+def _pair_terms(belief, lethality, cells, alpha, beta, p_tp, p_fp):
+    cells = np.unique(np.asarray(cells, dtype=np.int64))
+    gains = np.asarray(behavioral_information_gain(belief, alpha, beta, p_tp, p_fp)).ravel()
+    risk = _risk(belief, lethality, cells)
+    return float(gains[cells].sum()), risk, float(prelec_weight(risk, alpha, beta))
+
+
+def pair_values(belief, lethality, cells1, cells2, alphas, *, beta=1.0, p_tp=0.9, p_fp=0.05):
+    """The two-path terms of Prop. 1 for each ``alpha``.
+
+    Parameters
+    ----------
+    belief, lethality
+        As in :func:`hazardval.plan`.
+    cells1, cells2 : sequence of int
+        The unique entered cells of path 1 (the riskier one) and path 2.
+    alphas : sequence of float
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``alpha``, ``I_B1``, ``I_B2``, ``R1``, ``R2``, ``w1``, ``w2``, ``dB``
+        (eq. delta_b), ``dW`` (eq. delta_w) and ``eta_star = dB / dW`` (eq. eta_star;
+        ``NaN`` where ``dW = 0``). ``eta_star`` is the boundary of Prop. 1 only where
+        ``dB > 0`` and ``dW > 0``; a negative value means path 2 is preferred for every
+        ``eta >= 0``.
+    """
+    import pandas as pd
+
+    belief = np.asarray(belief, dtype=np.float64)
+    rows = []
+    for a in alphas:
+        b1, r1, w1 = _pair_terms(belief, lethality, cells1, a, beta, p_tp, p_fp)
+        b2, r2, w2 = _pair_terms(belief, lethality, cells2, a, beta, p_tp, p_fp)
+        dB, dW = b1 - b2, w1 - w2
+        rows.append({"alpha": float(a), "I_B1": b1, "I_B2": b2, "R1": r1, "R2": r2, "w1": w1, "w2": w2,
+                     "dB": dB, "dW": dW, "eta_star": dB / dW if dW != 0 else math.nan})
+    return pd.DataFrame(rows)
+
+
+def preference_grid(belief, lethality, cells1, cells2, alphas, etas, *, beta=1.0, p_tp=0.9, p_fp=0.05):
+    """``J_{alpha,eta}(path 1) - J_{alpha,eta}(path 2) = dB_alpha - eta dW_alpha`` on a grid.
+
+    Positive: the planner prefers path 1 (more informative, riskier); negative: path 2
+    (paper fig. theory_geometry (a)).
+
+    Returns
+    -------
+    xarray.DataArray
+        ``difference`` over dims ``(alpha, eta)``.
+    """
+    import xarray as xr
+
+    terms = pair_values(belief, lethality, cells1, cells2, alphas, beta=beta, p_tp=p_tp, p_fp=p_fp)
+    etas = np.asarray(etas, dtype=np.float64)
+    values = terms["dB"].to_numpy()[:, None] - etas[None, :] * terms["dW"].to_numpy()[:, None]
+    return xr.DataArray(values, dims=("alpha", "eta"),
+                        coords={"alpha": terms["alpha"].to_numpy(), "eta": etas}, name="difference",
+                        attrs={"description": "J(path 1) - J(path 2) = dB_alpha - eta dW_alpha"})
+
+
+def switching_curve(belief, lethality, cells1, cells2, alphas, **options):
+    """The switching boundary ``eta*(alpha) = dB_alpha / dW_alpha`` (eq. eta_star).
+
+    Same output as :func:`pair_values` with a column ``regime``: ``"switch"`` where
+    ``dB > 0`` and ``dW > 0`` (path 1 below ``eta*``, path 2 above), ``"path 2"`` where
+    path 2 is preferred for every ``eta >= 0`` and ``"path 1"`` where path 1 is.
+    """
+    terms = pair_values(belief, lethality, cells1, cells2, alphas, **options)
+    regime = np.where((terms["dB"] > 0) & (terms["dW"] > 0), "switch",
+                      np.where(terms["dB"] <= 0, "path 2", "path 1"))
+    terms["regime"] = regime
+    return terms
+
+
+def select_pair(belief, lethality, table, alphas, *, eta_max=8.0, information="shannon_information",
+                candidates=None):
+    """Pick a real pair of candidate paths whose preference map is informative.
+
+    Path 1 has more ``information`` and more failure risk than path 2. Among the pairs
+    of ``candidates`` (default: the upper-left Pareto set of ``(failure_risk,
+    information)`` without paths of zero information), a pair scores by, in order: the number of ``alphas`` where the
+    switching boundary ``eta*`` lies inside ``(0, eta_max)``; whether ``eta*(alpha)`` is
+    non-monotone there (an interior extremum exceeding both ends, or below both, by at
+    least 5% of the range of ``eta*``); the range of ``eta*`` (max - min).
+    Ties go to the pair found first. Paths with equal (risk, information) count once
+    (the planner-preferred one).
+
+    Parameters
+    ----------
+    belief, lethality
+        The belief and lethality the table was computed from.
+    table : pandas.DataFrame
+        A :func:`rank_paths` table.
+    alphas : sequence of float
+    eta_max : float, default 8
+    information : str, default ``"shannon_information"``
+        The table column ordering path 1 above path 2.
+    candidates : sequence of int, optional
+        Row ids (``path``) to pair up.
+
+    Returns
+    -------
+    dict
+        ``path1``, ``path2`` (row ids), ``cells1``, ``cells2``, ``inside`` (count of
+        alphas), ``nonmonotone`` (bool), ``spread``.
+    """
+    alphas = np.asarray(alphas, dtype=np.float64)
+    if candidates is None:
+        mask = pareto_front(table["failure_risk"].to_numpy(), table[information].to_numpy())
+        mask &= table[information].to_numpy() > 0  # the all-stay path makes a dull pair
+        front = table.loc[mask].sort_values("sequence_rank")
+        front = front.assign(_r=front["failure_risk"].round(12), _i=front[information].round(12))
+        candidates = front.drop_duplicates(["_r", "_i"])["path"].tolist()
+    rows = table.set_index("path")
+    belief = np.asarray(belief, dtype=np.float64)
+    # Per-alpha gain maps once, then every pair is a sum.
+    gain_maps = [np.asarray(behavioral_information_gain(belief, a)).ravel() for a in alphas]
+    values = {}
+    for p in candidates:
+        cells = np.array(rows.loc[p, "cells"], dtype=np.int64)
+        risk = _risk(belief, lethality, cells)
+        values[p] = (np.array([g[cells].sum() for g in gain_maps]),
+                     np.array([prelec_weight(risk, a) for a in alphas]), risk)
+    best, best_key = None, None
+    for p1 in candidates:
+        for p2 in candidates:
+            if not (rows.loc[p1, information] > rows.loc[p2, information]
+                    and values[p1][2] > values[p2][2]):
+                continue
+            dB = values[p1][0] - values[p2][0]
+            dW = values[p1][1] - values[p2][1]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                eta = np.where(dW > 0, dB / dW, np.nan)
+            inside = np.isfinite(eta) & (eta > 0) & (eta < eta_max)
+            count = int(inside.sum())
+            nonmonotone = False
+            spread = 0.0
+            if count >= 3:
+                e = eta[inside]
+                spread = float(e.max() - e.min())
+                # An interior extremum standing out by >= 5% of the range of eta*.
+                bump = max(e.max() - max(e[0], e[-1]), min(e[0], e[-1]) - e.min())
+                nonmonotone = bool(spread > 0 and bump >= 0.05 * spread)
+            key = (count, nonmonotone, spread)
+            if best_key is None or key > best_key:
+                best, best_key = (p1, p2), key
+    if best is None:
+        raise ValueError("no pair of candidate paths with path 1 more informative and riskier than path 2")
+    p1, p2 = best
+    return {"path1": int(p1), "path2": int(p2), "cells1": tuple(rows.loc[p1, "cells"]),
+            "cells2": tuple(rows.loc[p2, "cells"]), "inside": best_key[0], "nonmonotone": best_key[1],
+            "spread": best_key[2]}
+
+
+def pareto_front(risk, information, *, decimals=12):
+    """Mask of the upper-left Pareto set of points ``(risk, information)``.
+
+    A point is on it when no other point has ``risk' <= risk`` and ``information' >=
+    information`` with one of them strict (less risk, more information). Duplicated
+    points are all kept. Coordinates are compared after rounding to ``decimals`` (None:
+    exactly), so that equal sums added in different orders stay tied, as in the
+    planner's tie rule. ``O(n log n)``: a sweep by increasing risk.
+    """
+    risk = np.asarray(risk, dtype=np.float64)
+    information = np.asarray(information, dtype=np.float64)
+    if decimals is not None:
+        risk, information = np.round(risk, decimals), np.round(information, decimals)
+    order = np.lexsort((-information, risk))
+    mask = np.zeros(risk.size, dtype=bool)
+    best = -np.inf  # best information among strictly less risky points
+    i = 0
+    while i < order.size:
+        j = i
+        while j + 1 < order.size and risk[order[j + 1]] == risk[order[i]]:
+            j += 1
+        group = order[i:j + 1]
+        top = information[group[0]]  # sorted descending within equal risk
+        if top > best:
+            mask[group[information[group] == top]] = True
+        best = max(best, top)
+        i = j + 1
+    return mask
+
+
+def transformed_points(table, alpha, *, beta=1.0):
+    """The transformed tradeoff set ``P_alpha`` (eq. transformed_tradeoff_set) of a path table.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        A :func:`rank_paths` / :func:`hazardval.candidate_paths` table holding the
+        Behavioral information of this ``alpha`` in column :func:`information_column` (or
+        ``behavioral_information``) and ``failure_risk``.
+    alpha, beta : float
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``path``, ``alpha``, ``w_risk`` (``w_alpha(R_fail)``), ``I_B``,
+        ``failure_risk``, ``sequence_rank``, ``pareto`` (upper-left Pareto set of
+        ``(w_risk, I_B)``).
+    """
+    import pandas as pd
+
+    column = information_column(alpha, beta)
+    if column not in table:
+        column = "behavioral_information"
+    w = np.asarray(prelec_weight(table["failure_risk"].to_numpy(), alpha, beta))
+    out = pd.DataFrame({
+        "path": table["path"].to_numpy() if "path" in table else np.arange(len(table)),
+        "alpha": float(alpha),
+        "w_risk": w,
+        "I_B": table[column].to_numpy(),
+        "failure_risk": table["failure_risk"].to_numpy(),
+        "sequence_rank": table["sequence_rank"].to_numpy() if "sequence_rank" in table else
+        [sequence_rank(a) for a in table["actions"]],
+    })
+    out["pareto"] = pareto_front(out["w_risk"].to_numpy(), out["I_B"].to_numpy())
+    return out
+
+
+def supporting_lines(points, etas):
+    """Maximisers of ``J = I_B - eta w_alpha(R)`` over transformed points and their lines.
+
+    Parameters
+    ----------
+    points : pandas.DataFrame
+        A :func:`transformed_points` table (one ``alpha``).
+    etas : sequence of float
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per ``eta``: ``alpha``, ``eta``, ``path`` (the maximiser, planner tie
+        rule), ``w_risk``, ``I_B``, ``J`` (the maximum), and the supporting line ``I_B =
+        J + eta r`` through ``r = 0`` (``y0 = J``) and ``r = 1`` (``y1 = J + eta``).
+    """
+    import pandas as pd
+
+    rows = []
+    b = points["I_B"].to_numpy()
+    r = points["w_risk"].to_numpy()
+    ranks = points["sequence_rank"].to_numpy()
+    for eta in etas:
+        values = b - float(eta) * r
+        k = int(_order(values, ranks)[0])
+        rows.append({"alpha": float(points["alpha"].iloc[0]), "eta": float(eta),
+                     "path": int(points["path"].iloc[k]), "w_risk": float(r[k]), "I_B": float(b[k]),
+                     "J": float(values[k]), "y0": float(values[k]), "y1": float(values[k] + eta)})
+    return pd.DataFrame(rows)
+
+
+def transformed_set(belief, lethality, start, alphas, etas, *, beta=1.0, horizon=5, connectivity=4, p_tp=0.9,
+                    p_fp=0.05):
+    """Transformed points and supporting lines of every candidate path for several alphas.
+
+    Returns
+    -------
+    (pandas.DataFrame, pandas.DataFrame)
+        :func:`transformed_points` rows of all ``alphas`` and the
+        :func:`supporting_lines` of each alpha for ``etas``.
+    """
+    import pandas as pd
+
+    options = dict(horizon=horizon, connectivity=connectivity, p_tp=p_tp, p_fp=p_fp)
+    points, lines = [], []
+    for alpha in alphas:
+        table = candidate_paths(belief, lethality, start, alpha=alpha, beta=beta, **options)
+        table.insert(0, "path", np.arange(len(table)))
+        table["sequence_rank"] = [sequence_rank(a) for a in table["actions"]]
+        pts = transformed_points(table, alpha, beta=beta)
+        points.append(pts)
+        lines.append(supporting_lines(pts, etas))
+    return pd.concat(points, ignore_index=True), pd.concat(lines, ignore_index=True)
+
+
+def theory_dataset(paths, *, belief=None, hazards=None, prelec=None, grid=None, curve=None, points=None,
+                   lines=None, attrs=None):
+    """Collect the theory tables into one :class:`xarray.Dataset` (for netCDF).
+
+    Parameters
+    ----------
+    paths : pandas.DataFrame
+        A :func:`rank_paths` table: variables over dim ``path`` (``cells`` and ``actions``
+        as strings, ``-inf`` objective values kept).
+    belief, hazards : (n, n) array_like, optional
+        Over dims ``(row, col)``.
+    prelec : pandas.DataFrame, optional
+        :func:`prelec_curves` output: ``w`` over ``(prelec_alpha, p)``.
+    grid : xarray.DataArray, optional
+        :func:`preference_grid` output: ``difference`` over ``(alpha, eta)``.
+    curve : pandas.DataFrame, optional
+        :func:`switching_curve` output over ``alpha`` (same alphas as ``grid``).
+    points : pandas.DataFrame, optional
+        :func:`transformed_points` rows of several alphas: over ``(frontier_alpha, path)``.
+    lines : pandas.DataFrame, optional
+        :func:`supporting_lines` rows: over ``(frontier_alpha, frontier_eta)``.
+    attrs : dict, optional
+        Dataset attributes (non-scalar values are stored as JSON).
+    """
+    import json
+
+    import xarray as xr
+
+    data = {}
+    table = paths.set_index("path")
+    for column in table.columns:
+        values = table[column]
+        if column == "cells":
+            values = values.map(lambda c: ",".join(str(int(v)) for v in c))
+        if values.dtype == object:
+            values = values.astype(str)
+        data[column] = (("path",), values.to_numpy())
+    ds = xr.Dataset(data, coords={"path": table.index.to_numpy()})
+    if belief is not None:
+        ds["belief"] = (("row", "col"), np.asarray(belief, dtype=np.float64))
+    if hazards is not None:
+        ds["hazards"] = (("row", "col"), np.asarray(hazards).astype(np.int8))
+    if prelec is not None:
+        w = prelec.set_index(["alpha", "p"])["w"].to_xarray().rename(alpha="prelec_alpha")
+        ds["prelec_w"] = w
+    if grid is not None:
+        ds["preference"] = grid.rename("preference")
+    if curve is not None:
+        c = curve.set_index("alpha")
+        for column in c.columns:
+            values = c[column]
+            ds[f"pair_{column}"] = (("alpha",), values.astype(str).to_numpy() if values.dtype == object
+                                    else values.to_numpy())
+        if grid is None:
+            ds = ds.assign_coords(alpha=c.index.to_numpy())
+    if points is not None:
+        p = points.rename(columns={"alpha": "frontier_alpha"}).set_index(["frontier_alpha", "path"])
+        for column in ("w_risk", "I_B", "pareto"):
+            values = p[column].astype(np.int8) if column == "pareto" else p[column]
+            ds[f"frontier_{column}"] = values.to_xarray()
+    if lines is not None:
+        q = lines.rename(columns={"alpha": "frontier_alpha", "eta": "frontier_eta"}).set_index(
+            ["frontier_alpha", "frontier_eta"])
+        for column in ("path", "w_risk", "I_B", "J"):
+            ds[f"support_{column}"] = q[column].to_xarray()
+    for key, value in (attrs or {}).items():
+        if isinstance(value, (bool, np.bool_)):
+            value = int(value)
+        if not isinstance(value, (int, float, str, np.integer, np.floating)):
+            value = json.dumps(value, default=lambda v: v.tolist() if hasattr(v, "tolist") else str(v))
+        ds.attrs[key] = value
+    return ds
