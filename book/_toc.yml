@@ -1,5 +1,20 @@
 # Table of contents (Jupyter Book 1, sphinx-external-toc format).
+# The notebooks are the executed copies that `hazardval reproduce` writes into book/
+# from notebooks/ (stored there without outputs).
 format: jb-book
 root: intro
-chapters:
-  - file: demo_offline
+parts:
+  - caption: Model
+    chapters:
+      - file: model
+  - caption: Results
+    chapters:
+      - file: 01_theory
+      - file: 02_case_study
+      - file: 03_stage1
+      - file: 04_stage2
+      - file: 05_reproduction_report
+  - caption: Using the companion
+    chapters:
+      - file: rerun
+      - file: cite

@@ -69,7 +69,7 @@ def _facet_options(function):
         click.option("--method", "methods", multiple=True, metavar="LABEL",
                      help="A method label, e.g. 'behavioral(alpha=0.8,eta=2)'; repeat for several (default: the stage's)."),
         click.option("--set", "assignments", multiple=True, metavar="KEY=VALUE",
-                     help="Any other scenario parameter, e.g. --set grid_size=21 --set horizon=8; repeatable."),
+                     help="Any other scenario parameter, e.g. --set grid_size=21 --set horizon=8; repeatable (default: the stage's, else the Scenario defaults)."),
     ]
     for option in reversed(options):
         function = option(function)
@@ -86,7 +86,7 @@ def cli():
 @click.argument("stage", metavar="STAGE", type=click.Choice(["stage1", "stage2"]))
 @click.option("--seeds", type=click.IntRange(min=1), help="Number of seeds (0..N-1) (default: the stage's: 100 / 50).")
 @click.option("--workers", type=click.IntRange(min=1), help="Local worker processes (default: all cores).")
-@click.option("--scheduler", metavar="ADDR", help="Address of an existing dask scheduler, e.g. tcp://127.0.0.1:8786.")
+@click.option("--scheduler", metavar="ADDR", help="Address of an existing dask scheduler, e.g. tcp://127.0.0.1:8786 (default: none, run locally).")
 @click.option("--out", type=click.Path(dir_okay=False), help="netCDF output (default: results/<stage>.nc).")
 @click.option("--resume/--fresh", default=True,
               help="Resume from the checkpoint <out>.partial/ when one exists (the default), or discard it.")
@@ -120,7 +120,7 @@ def sweep(stage, seeds, workers, scheduler, out, resume, progress, structures, d
               default=("shannon", "risk_penalized(eta=2)", "behavioral(alpha=1,eta=2)",
                        "behavioral(alpha=0.8,eta=2)", "chance_constrained(delta=0.35)"),
               help="Method labels to compare; repeatable.")
-@click.option("--set", "assignments", multiple=True, metavar="KEY=VALUE", help="Other scenario parameters; repeatable.")
+@click.option("--set", "assignments", multiple=True, metavar="KEY=VALUE", help="Other scenario parameters, e.g. --set grid_size=21; repeatable (default: the Scenario defaults).")
 @click.option("--workers", type=click.IntRange(min=1), help="Local worker processes (default: all cores).")
 def run(structure, density, lethality, seeds, methods, assignments, workers):
     """Run one scenario for a few methods and print the aggregate table."""
@@ -137,13 +137,19 @@ def run(structure, density, lethality, seeds, methods, assignments, workers):
 @cli.command(context_settings=CONTEXT)
 @click.argument("path", type=click.Path(exists=True, dir_okay=False))
 @click.option("--vs-paper", is_flag=True, help="Show the paper's numbers beside ours, with deltas.")
-@click.option("--method", "methods", multiple=True, metavar="LABEL", help="Only these methods; repeatable.")
+@click.option("--method", "methods", multiple=True, metavar="LABEL", help="Only these methods; repeatable (default: all).")
 def table(path, vs_paper, methods):
     """Print the aggregate table of a saved sweep dataset."""
     from .analysis import COLUMN_TITLES, PAPER_COLUMNS, aggregate, compare_with_paper, display_name, format_table
     from .experiments import load_dataset
 
-    dataset = load_dataset(path)
+    try:
+        dataset = load_dataset(path)
+    except (OSError, ValueError) as error:
+        raise click.BadParameter(f"{path} is not a readable netCDF dataset ({str(error).splitlines()[0]})",
+                                 param_hint="PATH") from None
+    if "method" not in dataset.dims:
+        raise click.BadParameter(f"{path} is not a hazardval sweep dataset (no method dimension)", param_hint="PATH")
     if not vs_paper:
         click.echo(format_table(aggregate(dataset, list(methods) or None)).to_string())
         return
@@ -167,8 +173,12 @@ def bench(seeds):
     run_benchmark(seeds=seeds)
 
 
+_ARGV = None  # the arguments main() was given (sys.argv[1:] unless called with argv)
+
+
 def _command():
-    return "hazardval " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    args = sys.argv[1:] if _ARGV is None else _ARGV
+    return "hazardval " + " ".join(shlex.quote(str(a)) for a in args)
 
 
 def _register_reproduce():
@@ -184,6 +194,8 @@ _register_reproduce()
 
 def main(argv=None):
     """Entry point: one-line errors, exit status 2 for bad arguments."""
+    global _ARGV
+    _ARGV = None if argv is None else list(argv)
     try:
         cli.main(args=argv, prog_name="hazardval", standalone_mode=False)
     except click.exceptions.NoArgsIsHelpError as done:

@@ -137,7 +137,7 @@ class Checkpoint:
             return None
         try:
             array = np.load(path, allow_pickle=False)
-        except (OSError, ValueError) as error:
+        except (OSError, ValueError, EOFError) as error:  # an empty file raises EOFError
             raise CheckpointError(f"checkpoint file {path} is damaged ({error}); delete it or pass --fresh") from None
         if array.shape != (self.shape[0], n_seeds, self.shape[2]) or array.dtype != np.float64:
             raise CheckpointError(f"checkpoint file {path} has the wrong shape {array.shape}; delete it or pass --fresh")
@@ -162,7 +162,7 @@ def check_writable(out) -> Path:
     out = Path(out)
     parent = out.parent if str(out.parent) else Path(".")
     if not parent.is_dir():
-        raise ValueError(f"out must be in an existing folder; {parent} does not exist")
+        raise ValueError(f"out must be in an existing folder; {parent} is not an existing folder")
     if out.is_dir():
         raise ValueError(f"out must be a file path; {out} is a folder")
     try:
@@ -236,7 +236,7 @@ def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, pro
              for item in todo]
     try:
         if scheduler is not None:
-            _run_dask(tasks, scheduler, finish)
+            _run_dask(tasks, scheduler, finish, tag=fingerprint(sweep))
         elif workers == 1 or (workers is None and (os.cpu_count() or 1) == 1) or len(tasks) <= 1:
             for item, args in tasks:
                 finish(item, run_chunk(*args))
@@ -288,14 +288,19 @@ def _run_local(tasks, workers, finish):
             raise
 
 
-def _run_dask(tasks, scheduler, finish):
+def _run_dask(tasks, scheduler, finish, tag=""):
     from distributed import Client, as_completed
 
-    with Client(scheduler, timeout="30s") as client:
+    # Not the default client: the process-wide dask config is left alone (concurrent
+    # sweeps in threads would otherwise leave it pointing at a closed client).
+    with Client(scheduler, timeout="30s", set_as_default=False) as client:
         futures = {}
         for item, args in tasks:
-            futures[client.submit(run_chunk, *args, key=f"hazardval-{item[0]}-{os.getpid()}", pure=False, retries=3)] = item
-        for future in as_completed(list(futures)):
+            # Keys are global on the scheduler: the sweep's fingerprint keeps two sweeps of
+            # this process (e.g. in threads) from sharing the results of same-named chunks.
+            key = f"hazardval-{tag}-{item[0]}-{os.getpid()}"
+            futures[client.submit(run_chunk, *args, key=key, pure=False, retries=3)] = item
+        for future in as_completed(list(futures), loop=client.loop):
             finish(futures[future], future.result())
 
 

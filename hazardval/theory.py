@@ -221,18 +221,10 @@ def prelec_curves(alphas, *, beta=1.0, points=201):
     return pd.concat(frames, ignore_index=True)
 
 
-def _risk(belief, lethality, cells):
-    # Flat arrays: hazardval.failure_risk does not broadcast an (n, n) lethality map.
-    belief = np.asarray(belief, dtype=np.float64).ravel()
-    lethality = np.broadcast_to(np.asarray(lethality, dtype=np.float64), (belief.size,) if np.ndim(lethality) < 2
-                                else np.shape(lethality)).ravel()
-    return failure_risk(belief, lethality, np.asarray(cells, dtype=np.int64))
-
-
 def _pair_terms(belief, lethality, cells, alpha, beta, p_tp, p_fp):
     cells = np.unique(np.asarray(cells, dtype=np.int64))
     gains = np.asarray(behavioral_information_gain(belief, alpha, beta, p_tp, p_fp)).ravel()
-    risk = _risk(belief, lethality, cells)
+    risk = failure_risk(belief, lethality, cells)
     return float(gains[cells].sum()), risk, float(prelec_weight(risk, alpha, beta))
 
 
@@ -350,7 +342,7 @@ def select_pair(belief, lethality, table, alphas, *, eta_max=8.0, information="s
     values = {}
     for p in candidates:
         cells = np.array(rows.loc[p, "cells"], dtype=np.int64)
-        risk = _risk(belief, lethality, cells)
+        risk = failure_risk(belief, lethality, cells)
         values[p] = (np.array([g[cells].sum() for g in gain_maps]),
                      np.array([prelec_weight(risk, a) for a in alphas]), risk)
     best, best_key = None, None
