@@ -364,6 +364,9 @@ def write_dataset(dataset, out):
     handle.close()
     try:
         dataset.to_netcdf(handle.name, engine="h5netcdf")
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(handle.name, 0o666 & ~umask)  # a temporary file is private (0600); the result is not
         os.replace(handle.name, out)
     except BaseException:
         Path(handle.name).unlink(missing_ok=True)

@@ -1,0 +1,133 @@
+"""Shared helpers of the experiments / CLI / analysis tests.
+
+Nothing here computes expected values: those come from the public single-run API
+(``hazardval.simulate``) or are written out by hand in the tests.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from hazardval.experiments import VOLATILE_ATTRS
+
+#: The paper's five Stage 1 methods (the book's headline rows).
+PAPER_METHODS = (
+    "shannon",
+    "risk_penalized(eta=2)",
+    "behavioral(alpha=1,eta=2)",
+    "behavioral(alpha=0.8,eta=2)",
+    "chance_constrained(delta=0.35)",
+)
+
+#: Tiny scenario settings that keep every sweep of the suite fast.
+TINY = {"grid_size": 7, "deployments": 5}
+
+HAZARDVAL = [sys.executable, "-m", "hazardval.cli"]
+
+
+def drop_volatile(dataset: xr.Dataset) -> xr.Dataset:
+    out = dataset.copy()
+    out.attrs = {k: v for k, v in dataset.attrs.items() if k not in VOLATILE_ATTRS}
+    return out
+
+
+def assert_same_dataset(a: xr.Dataset, b: xr.Dataset):
+    """Identical but for the volatile provenance attributes, arrays bit for bit."""
+    a, b = drop_volatile(a), drop_volatile(b)
+    xr.testing.assert_identical(a, b)
+    assert set(a.data_vars) == set(b.data_vars)
+    for name in a.data_vars:
+        x, y = a[name].values, b[name].values
+        assert x.dtype == y.dtype == np.float64, name
+        assert np.array_equal(x.view(np.uint64), y.view(np.uint64)), f"{name} differs bitwise"
+    for name in a.coords:
+        assert np.array_equal(a[name].values, b[name].values, equal_nan=a[name].dtype.kind == "f"), name
+
+
+def env():
+    """Environment of the subprocesses: UTF-8 output, the package importable."""
+    out = dict(os.environ)
+    out["PYTHONIOENCODING"] = "utf-8"
+    root = str(Path(__file__).resolve().parent.parent)
+    out["PYTHONPATH"] = root + (os.pathsep + out["PYTHONPATH"] if out.get("PYTHONPATH") else "")
+    return out
+
+
+def run_cli(args, *, cwd=None, timeout=120):
+    """Run the command line in a subprocess: ``CompletedProcess`` with text output."""
+    return subprocess.run([*HAZARDVAL, *args], cwd=cwd, env=env(), capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def kill_group(process: subprocess.Popen):
+    """SIGKILL a process started with ``start_new_session=True`` and all its children."""
+    if process.poll() is None:
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.killpg(process.pid, signal.SIGKILL)
+    with contextlib.suppress(Exception):
+        process.wait(timeout=10)
+
+
+def chunk_files(folder: Path):
+    return sorted(p for p in Path(folder).glob("*.npy")) if Path(folder).is_dir() else []
+
+
+@contextlib.contextmanager
+def dask_processes(tmp_path: Path, n_workers: int = 2, timeout: float = 60.0):
+    """A ``dask scheduler`` and ``n_workers`` single-threaded ``dask worker`` processes on
+    127.0.0.1 (free ports), each its own process (no nanny, so a SIGKILL really loses the
+    worker). Yields ``(address, [worker Popen, ...])``; everything is killed on exit.
+    """
+    file = tmp_path / "scheduler.json"
+    log = tmp_path / "dask-logs"
+    log.mkdir()
+    started = []
+
+    def spawn(name, args):
+        handle = open(log / f"{name}.log", "wb")
+        process = subprocess.Popen([sys.executable, "-m", *args], stdout=handle, stderr=subprocess.STDOUT,
+                                   env=env(), cwd=tmp_path, start_new_session=True)
+        handle.close()
+        started.append(process)
+        return process
+
+    try:
+        spawn("scheduler", ["distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", "0",
+                            "--no-dashboard", "--scheduler-file", str(file)])
+        workers = [
+            spawn(f"worker{i}", ["distributed.cli.dask_worker", "--scheduler-file", str(file), "--nthreads", "1",
+                                 "--no-nanny", "--no-dashboard", "--host", "127.0.0.1", "--death-timeout", "60",
+                                 "--name", f"w{i}"])
+            for i in range(n_workers)
+        ]
+        deadline = time.monotonic() + timeout
+        address = None
+        while time.monotonic() < deadline:
+            if file.exists():
+                with contextlib.suppress(ValueError):
+                    address = json.loads(file.read_text())["address"]
+                    break
+            time.sleep(0.05)
+        assert address, "dask scheduler did not start:\n" + _logs(log)
+        from distributed import Client
+
+        with Client(address, timeout="30s") as client:
+            client.wait_for_workers(n_workers, timeout=max(1.0, deadline - time.monotonic()))
+        yield address, workers
+    finally:
+        for process in reversed(started):
+            kill_group(process)
+
+
+def _logs(folder: Path) -> str:
+    return "\n".join(f"--- {p.name}\n{p.read_text(errors='replace')[-2000:]}" for p in sorted(folder.glob("*.log")))

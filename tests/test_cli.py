@@ -1,0 +1,240 @@
+"""The ``hazardval`` command line: help, one-line argument errors, run, table, sweep."""
+
+from __future__ import annotations
+
+import click
+import numpy as np
+import pytest
+import xarray as xr
+
+import hazardval
+from hazardval import cli
+from hazardval.experiments import run_sweep
+from hazardval.stages import stage
+
+import sweep_helpers as H
+
+
+def invoke(capsys, *args):
+    """Run ``hazardval ARGS`` in this process: ``(status, stdout, stderr)``."""
+    with pytest.raises(SystemExit) as done:
+        cli.main(list(args))
+    out = capsys.readouterr()
+    return done.value.code, out.out, out.err
+
+
+# --------------------------------------------------------------------------- help
+COMMANDS = ["bench", "run", "sweep", "table"]  # the commands of hazardval.cli
+
+
+def test_every_command_is_listed_in_the_top_level_help(capsys):
+    status, out, _ = invoke(capsys, "--help")
+    assert status == 0
+    for name in COMMANDS:
+        assert name in cli.cli.commands
+        assert name in out
+    for name in set(cli.cli.commands) - set(COMMANDS):  # registered from other modules
+        status, sub, _ = invoke(capsys, name, "--help")
+        assert status == 0 and sub.startswith(f"Usage: hazardval {name}")
+
+
+@pytest.mark.parametrize("name", COMMANDS)
+def test_help_of_every_command_shows_the_defaults(capsys, name):
+    status, out, err = invoke(capsys, name, "--help")
+    assert status == 0 and err == ""
+    assert out.startswith(f"Usage: hazardval {name}")
+    command = cli.cli.commands[name]
+    ctx = click.Context(command, info_name=name, **command.context_settings)
+    for param in command.params:
+        if not isinstance(param, click.Option) or param.name == "help" or (param.is_flag and not param.secondary_opts):
+            continue  # an on/off flag is off unless given
+        names, text = param.get_help_record(ctx)
+        assert "default" in text.lower(), f"{name} {names}: no default shown in {text!r}"
+        assert param.opts[0] in out
+
+
+def test_help_shows_concrete_default_values(capsys):
+    _, out, _ = invoke(capsys, "run", "--help")
+    for shown in ("clustered", "0.1", "0.7", "20", "behavioral(alpha=0.8,eta=2)"):
+        assert shown in out
+    _, out, _ = invoke(capsys, "sweep", "--help")
+    assert "results/<stage>.nc" in out and "default: resume" in out
+
+
+def test_version(capsys):
+    status, out, _ = invoke(capsys, "--version")
+    assert status == 0 and hazardval.__version__ in out
+
+
+# --------------------------------------------------------------------------- argument errors
+BAD = [
+    (["sweep", "stage3"], "STAGE"),
+    (["sweep", "stage1", "--seeds", "x"], "--seeds"),
+    (["sweep", "stage1", "--seeds", "0"], "--seeds"),
+    (["sweep", "stage1", "--set", "bogus=1"], "bogus"),
+    (["sweep", "stage1", "--set", "grid_size"], "--set"),
+    (["sweep", "stage1", "--set", "grid_size=2"], "grid_size"),
+    (["sweep", "stage1", "--set", "deployments=many"], "deployments"),
+    (["sweep", "stage1", "--method", "foo"], "foo"),
+    (["sweep", "stage1", "--method", "behavioral(alpha=-1,eta=1)"], "alpha"),
+    (["sweep", "stage1", "--method", "behavioral(alpha=0.5)"], "eta"),
+    (["sweep", "stage1", "--densities", "a,b"], "--densities"),
+    (["sweep", "stage1", "--structures", "spiral"], "structure"),
+    (["sweep", "stage1", "--workers", "0"], "--workers"),
+    (["sweep", "stage1", "--scheduler", "localhost"], "scheduler"),
+    (["sweep", "stage1", "--out", "{tmp}/no/such/folder/x.nc"], "out"),
+    (["sweep", "stage1", "--bogus"], "--bogus"),
+    (["run", "--seeds", "x"], "--seeds"),
+    (["run", "--structure", "spiral"], "--structure"),
+    (["run", "--method", "foo"], "foo"),
+    (["run", "--set", "horizon=99"], "horizon"),
+    (["run", "--density", "1.5"], "density"),
+    (["table", "{tmp}/missing.nc"], "missing.nc"),
+    (["frobnicate"], "frobnicate"),
+]
+
+
+@pytest.mark.parametrize("args, word", BAD, ids=[" ".join(a) for a, _ in BAD])
+def test_bad_arguments_give_one_line_and_status_2(capsys, tmp_path, monkeypatch, args, word):
+    monkeypatch.chdir(tmp_path)
+    args = [a.replace("{tmp}", str(tmp_path)) for a in args]
+    if args[0] == "sweep" and "--out" not in args:
+        args += ["--out", str(tmp_path / "x.nc")]
+    status, out, err = invoke(capsys, *args)
+    assert status == 2, (status, out, err)
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("hazardval: error:"), lines[0]
+    assert word in lines[0], (word, lines[0])
+    assert "Traceback" not in err
+    assert list(tmp_path.iterdir()) == [], "a failed command left files behind"
+
+
+@pytest.mark.parametrize("args, word", [
+    (["sweep", "stage1", "--seeds", "x"], "--seeds"),
+    (["sweep", "stage1", "--set", "grid_size=2", "--out", "x.nc"], "grid_size"),
+    (["table", "missing.nc"], "missing.nc"),
+])
+def test_bad_arguments_in_a_real_process(tmp_path, args, word):
+    result = H.run_cli(args, cwd=tmp_path)
+    assert result.returncode == 2
+    assert result.stdout == ""
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and word in lines[0], result.stderr
+
+
+def test_table_on_a_file_that_is_not_a_dataset(capsys, tmp_path):
+    junk = tmp_path / "junk.nc"
+    junk.write_text("not netcdf")
+    other = tmp_path / "other.nc"
+    xr.Dataset({"x": ("t", [1.0, 2.0])}).to_netcdf(other, engine="h5netcdf")
+    for path in (junk, other):
+        status, out, err = invoke(capsys, "table", str(path))
+        assert status == 2 and out == ""
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and "PATH" in lines[0] and str(path) in lines[0], err
+
+
+# --------------------------------------------------------------------------- run
+def test_run_prints_the_table_of_independent_single_runs(capsys):
+    status, out, err = invoke(capsys, "run", "--seeds", "3", "--set", "grid_size=7", "--set", "deployments=4")
+    assert status == 0, err
+    lines = out.strip().splitlines()
+    header = lines[0]
+    for title in ("Entropy", "Hazard risk", "Total risk", "Losses", "Hazard loss", "Malf. loss"):
+        assert title in header
+    rows = {line.split("  ")[0].strip(): line for line in lines[2:]}
+    names = {"Shannon": "shannon", "Risk-pen. Shannon (η=2)": "risk_penalized(eta=2)",
+             "Beh. risk (α=1, η=2)": "behavioral(alpha=1,eta=2)", "Beh. risk (α=0.8, η=2)": "behavioral(alpha=0.8,eta=2)",
+             "Chance Shannon (δ=0.35)": "chance_constrained(delta=0.35)"}
+    assert set(rows) == set(names), rows
+    scenario = hazardval.Scenario(structure="clustered", density=0.1, lethality=0.7, grid_size=7, deployments=4)
+    for name, label in names.items():
+        runs = [hazardval.simulate(scenario, label, seed).metrics for seed in range(3)]
+        for metric in ("entropy_reduction", "hazard_risk", "losses"):
+            mean = np.mean([r[metric] for r in runs])
+            assert f"{mean:.2f} [" in rows[name], (name, metric, mean, rows[name])
+
+
+def test_run_with_other_facets_and_methods(capsys):
+    status, out, _ = invoke(capsys, "run", "--structure", "gradient", "--density", "0.2", "--lethality", "0.9",
+                            "--seeds", "2", "--method", "shannon", "--method", "behavioral(alpha=0.5,eta=0)",
+                            "--set", "grid_size=7", "--set", "deployments=4", "--set", "horizon=3")
+    assert status == 0
+    scenario = hazardval.Scenario(structure="gradient", density=0.2, lethality=0.9, grid_size=7, deployments=4, horizon=3)
+    mean = np.mean([hazardval.simulate(scenario, "behavioral(alpha=0.5,eta=0)", s).metrics["hazard_risk"] for s in (0, 1)])
+    row = next(line for line in out.splitlines() if line.startswith("Beh. IG (α=0.5)"))
+    assert f"{mean:.2f} [" in row
+
+
+# --------------------------------------------------------------------------- table
+@pytest.fixture(scope="module")
+def paper_dataset(tmp_path_factory):
+    path = tmp_path_factory.mktemp("table") / "s1.nc"
+    methods = [*H.PAPER_METHODS, "behavioral(alpha=0.5,eta=0)"]
+    dataset = run_sweep(stage("stage1", seeds=3, methods=methods, scenario={"grid_size": 7, "deployments": 6}),
+                        out=path, workers=1, progress=False)
+    return path, dataset
+
+
+def test_table_vs_paper(capsys, paper_dataset):
+    path, ds = paper_dataset
+    status, out, err = invoke(capsys, "table", str(path), "--vs-paper")
+    assert status == 0, err
+    assert "ours vs paper (delta)" in out
+    shannon = next(line for line in out.splitlines() if line.startswith("Shannon"))
+    ours = ds["entropy_reduction"].sel({"method": "shannon"}).values.mean()
+    assert f"{ours:6.2f} vs  41.72 ({ours - 41.72:+.2f})" in shannon
+    ours = ds["malfunction_losses"].sel({"method": "shannon"}).values.mean()
+    assert f"{ours:6.2f} vs   7.36 ({ours - 7.36:+.2f})" in shannon
+    beh = next(line for line in out.splitlines() if line.startswith("Beh. risk (α=0.8, η=2)"))
+    ours = ds["hazard_risk"].sel({"method": "behavioral(alpha=0.8,eta=2)"}).values.mean()
+    assert f"{ours:6.2f} vs   9.49 ({ours - 9.49:+.2f})" in beh
+    assert "Beh. IG" not in out  # not one of the paper's rows
+    assert len(out.strip().splitlines()) == 2 + 5
+
+
+def test_table_plain_and_method_filter(capsys, paper_dataset):
+    path, ds = paper_dataset
+    status, out, _ = invoke(capsys, "table", str(path))
+    assert status == 0
+    assert len(out.strip().splitlines()) == 2 + 6 and "Beh. IG (α=0.5)" in out
+    status, out, _ = invoke(capsys, "table", str(path), "--method", "chance_constrained(delta=0.35)")
+    assert status == 0
+    lines = out.strip().splitlines()
+    assert len(lines) == 3 and lines[2].startswith("Chance Shannon (δ=0.35)")
+    mean = ds["total_risk"].sel({"method": "chance_constrained(delta=0.35)"}).values.mean()
+    assert f"{mean:.2f} [" in lines[2]
+    status, _, err = invoke(capsys, "table", str(path), "--method", "shannon(eta=1)")
+    assert status == 2 and len(err.strip().splitlines()) == 1
+
+
+def test_table_vs_paper_without_paper_methods(capsys, tmp_path):
+    path = tmp_path / "other.nc"
+    run_sweep(stage("stage1", seeds=2, methods=["behavioral(alpha=0.3,eta=8)"], structures=["uniform"], scenario=H.TINY),
+              out=path, workers=1, progress=False)
+    status, _, err = invoke(capsys, "table", str(path), "--vs-paper")
+    assert status == 2
+    assert len(err.strip().splitlines()) == 1 and "paper" in err
+
+
+# --------------------------------------------------------------------------- sweep
+def test_sweep_writes_the_dataset_and_prints_the_table(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    status, out, err = invoke(capsys, "sweep", "stage2", "--seeds", "2", "--structures", "uniform,gradient",
+                              "--densities", "0.05", "--lethalities", "0.5,0.9", "--method", "shannon",
+                              "--method", "risk_penalized(eta=4)", "--set", "grid_size=7", "--set", "deployments=4",
+                              "--no-progress", "--workers", "1")
+    assert status == 0, err
+    path = tmp_path / "results" / "stage2.nc"
+    assert out.splitlines()[0] == f"wrote results/stage2.nc ({2 * 2 * 2 * 2} runs)"
+    assert "Risk-pen. Shannon (η=4)" in out
+    with xr.open_dataset(path) as ds:
+        assert dict(ds.sizes) == {"structure": 2, "density": 1, "lethality": 2, "method": 2, "seed": 2}
+        assert ds.attrs["stage"] == "stage2"
+        assert ds.attrs["command"].startswith("hazardval sweep stage2 --seeds 2")
+        scenario = hazardval.Scenario(structure="gradient", density=0.05, lethality=0.9, grid_size=7, deployments=4)
+        want = hazardval.simulate(scenario, "risk_penalized(eta=4)", 1).metrics["entropy_reduction"]
+        got = ds["entropy_reduction"].sel({"structure": "gradient", "lethality": 0.9,
+                                           "method": "risk_penalized(eta=4)", "seed": 1}).item()
+        assert got == want

@@ -1,0 +1,472 @@
+"""The experiments layer: dataset schema, determinism across backends, checkpoints,
+resume after SIGKILL, and a dask worker lost in the middle of a sweep.
+
+Expected values come from the single-run API (``hazardval.simulate``), an independent
+path through the package; datasets of different backends must agree bit for bit
+(only the provenance attributes in ``VOLATILE_ATTRS`` may differ).
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+import math
+import os
+import re
+import signal
+import subprocess
+import threading
+import time
+
+import numba
+import numpy as np
+import pytest
+import xarray as xr
+
+import hazardval
+from hazardval import experiments
+from hazardval.experiments import VOLATILE_ATTRS, run_sweep
+from hazardval.stages import stage
+
+import sweep_helpers as H
+
+SCHEMA_METHODS = ["shannon", "behavioral(alpha=0.8,eta=2)", "risk_penalized(eta=2)",
+                  "chance_constrained(delta=0.35)", "behavioral(alpha=0.5,eta=0)"]
+# objective, alpha, eta, delta, beta -- written out by hand (NaN where unused).
+NAN = math.nan
+SCHEMA_COORDS = {
+    "shannon": ("shannon", NAN, NAN, NAN, NAN),
+    "behavioral(alpha=0.8,eta=2)": ("behavioral", 0.8, 2.0, NAN, 1.0),
+    "risk_penalized(eta=2)": ("risk_penalized", NAN, 2.0, NAN, NAN),
+    "chance_constrained(delta=0.35)": ("chance_constrained", NAN, NAN, 0.35, NAN),
+    "behavioral(alpha=0.5,eta=0)": ("behavioral", 0.5, 0.0, NAN, 1.0),
+}
+METRIC_NAMES = ("entropy_reduction", "hazard_risk", "total_risk", "losses", "hazard_losses",
+                "malfunction_losses", "noops", "max_distance", "observations", "planned_observations")
+
+
+def tiny(seeds=3, methods=SCHEMA_METHODS, **scenario):
+    return stage("stage1", seeds=seeds, methods=methods, scenario={**H.TINY, **scenario})
+
+
+def _same(a, b):
+    return a == b or (isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b))
+
+
+# --------------------------------------------------------------------------- schema
+@pytest.fixture(scope="module")
+def schema_run(tmp_path_factory):
+    path = tmp_path_factory.mktemp("schema") / "tiny.nc"
+    sweep = stage("stage1", seeds=3, methods=SCHEMA_METHODS, densities=[0.1, 0.2], lethalities=[0.7],
+                  scenario=H.TINY)
+    dataset = run_sweep(sweep, out=path, workers=1, progress=False, command="pytest schema run")
+    return path, dataset
+
+
+def test_schema_dims_and_coords(schema_run):
+    _, ds = schema_run
+    assert dict(ds.sizes) == {"structure": 2, "density": 2, "lethality": 1, "method": 5, "seed": 3}
+    for var in ds.data_vars.values():
+        assert var.dims == ("structure", "density", "lethality", "method", "seed")
+    assert list(ds["structure"].values) == ["clustered", "frontier"]
+    assert ds["density"].values.tolist() == [0.1, 0.2]
+    assert ds["lethality"].values.tolist() == [0.7]
+    assert ds["seed"].values.tolist() == [0, 1, 2]
+    assert list(ds["method"].values) == SCHEMA_METHODS
+    for i, label in enumerate(SCHEMA_METHODS):
+        got = (str(ds["objective"].values[i]), *(float(ds[c].values[i]) for c in ("alpha", "eta", "delta", "beta")))
+        want = SCHEMA_COORDS[label]
+        assert all(_same(g, w) for g, w in zip(got, want)), (label, got, want)
+    for coord in ("objective", "alpha", "eta", "delta", "beta"):
+        assert ds[coord].dims == ("method",)
+
+
+def test_schema_metric_variables_are_described(schema_run):
+    _, ds = schema_run
+    assert set(ds.data_vars) == set(METRIC_NAMES)
+    for name in METRIC_NAMES:
+        attrs = ds[name].attrs
+        assert isinstance(attrs.get("units"), str) and attrs["units"].strip(), name
+        assert isinstance(attrs.get("description"), str) and len(attrs["description"]) > 10, name
+        assert ds[name].dtype == np.float64
+        assert np.isfinite(ds[name].values).all(), name
+    assert ds["entropy_reduction"].attrs["units"] == "nats"
+
+
+def test_schema_provenance(schema_run):
+    _, ds = schema_run
+    a = ds.attrs
+    assert a["hazardval_version"] == hazardval.__version__
+    assert a["numpy_version"] == np.__version__
+    assert a["numba_version"] == numba.__version__
+    assert a["xarray_version"] == xr.__version__
+    assert a["command"] == "pytest schema run"
+    assert a["stage"] == "stage1"
+    assert re.fullmatch(r"[0-9a-f]{40}|unknown", a["git_commit"]), a["git_commit"]
+    created = datetime.datetime.fromisoformat(a["created"])
+    assert created.tzinfo is not None
+    assert abs((datetime.datetime.now(datetime.timezone.utc) - created).total_seconds()) < 3600
+    params = json.loads(a["scenario_parameters"])
+    assert params["grid_size"] == 7 and params["deployments"] == 5
+    # Every other scenario parameter is recorded at its default.
+    assert params["horizon"] == 5 and params["p_tp"] == 0.9 and params["p_fp"] == 0.05
+    assert params["malfunction"] == 0.05 and params["connectivity"] == 4 and params["base"] == [3, 3]
+    assert a["scenario_grid_size"] == 7 and a["scenario_deployments"] == 5 and a["scenario_horizon"] == 5
+    assert set(VOLATILE_ATTRS) <= set(a)
+
+
+def test_schema_file_reads_back_with_plain_xarray(schema_run):
+    path, ds = schema_run
+    assert path.exists()
+    umask = os.umask(0)
+    os.umask(umask)
+    assert path.stat().st_mode & 0o777 == 0o666 & ~umask, oct(path.stat().st_mode)  # not a private temp file
+    assert not list(path.parent.glob("*.tmp")), "temporary files left behind"
+    assert not path.with_name(path.name + ".partial").exists(), "checkpoint not removed after success"
+    with xr.open_dataset(path) as back:
+        xr.testing.assert_identical(back.load(), ds)
+    xr.testing.assert_identical(experiments.load_dataset(path), ds)
+
+
+@pytest.mark.parametrize("structure, density, label, seed", [
+    ("clustered", 0.1, "shannon", 0),
+    ("frontier", 0.2, "behavioral(alpha=0.8,eta=2)", 2),
+    ("clustered", 0.2, "chance_constrained(delta=0.35)", 1),
+    ("frontier", 0.1, "behavioral(alpha=0.5,eta=0)", 1),
+    ("frontier", 0.1, "risk_penalized(eta=2)", 0),
+])
+def test_schema_values_equal_single_runs(schema_run, structure, density, label, seed):
+    _, ds = schema_run
+    scenario = hazardval.Scenario(structure=structure, density=density, lethality=0.7, **H.TINY)
+    want = hazardval.simulate(scenario, label, seed).metrics
+    cell = ds.sel({"structure": structure, "density": density, "lethality": 0.7, "method": label, "seed": seed})
+    for name in METRIC_NAMES:
+        assert float(cell[name]) == want[name], (name, float(cell[name]), want[name])
+
+
+def test_metrics_are_mutually_consistent(schema_run):
+    _, ds = schema_run
+    assert (ds.losses <= ds.hazard_losses + ds.malfunction_losses).all()
+    assert (ds.losses >= np.maximum(ds.hazard_losses, ds.malfunction_losses)).all()
+    assert (ds.total_risk >= ds.hazard_risk).all()
+    assert (ds.observations <= ds.planned_observations).all()
+    assert (ds.noops <= 5).all() and (ds.losses <= 5).all()
+
+
+# --------------------------------------------------------------------------- determinism
+@pytest.fixture(scope="module")
+def local_cluster():
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster:
+        yield cluster.scheduler_address
+
+
+DET = dict(seeds=6, methods=["shannon", "behavioral(alpha=0.8,eta=2)", "chance_constrained(delta=0.2)"],
+           structures=["clustered", "frontier"], lethalities=[0.5, 0.9])
+
+
+def test_same_dataset_whatever_the_backend(tmp_path, local_cluster):
+    sweep = stage("stage1", scenario={"grid_size": 7, "deployments": 6}, **DET)
+    one = run_sweep(sweep, workers=1, progress=False, seeds_per_chunk=4)
+    two = run_sweep(sweep, out=tmp_path / "two.nc", workers=2, progress=False, seeds_per_chunk=1)
+    dask = run_sweep(sweep, out=tmp_path / "dask.nc", scheduler=local_cluster, progress=False, seeds_per_chunk=2)
+    assert one.attrs["backend"] != dask.attrs["backend"]
+    H.assert_same_dataset(one, two)
+    H.assert_same_dataset(one, dask)
+    with xr.open_dataset(tmp_path / "dask.nc") as back:
+        H.assert_same_dataset(one, back.load())
+    # ... and every cell is the single run of the API.
+    scenario = hazardval.Scenario(structure="frontier", density=0.1, lethality=0.9, grid_size=7, deployments=6)
+    want = hazardval.simulate(scenario, "behavioral(alpha=0.8,eta=2)", 5).metrics["hazard_risk"]
+    got = dask["hazard_risk"].sel({"structure": "frontier", "lethality": 0.9, "method": "behavioral(alpha=0.8,eta=2)",
+                                   "seed": 5}).item()
+    assert got == want
+
+
+def test_concurrent_sweeps_on_one_scheduler_do_not_mix(local_cluster, tmp_path):
+    # Two different sweeps with the same chunk names, from one process at the same time
+    # (dask task keys are global on the scheduler).
+    import dask
+
+    scheduler_before = dask.config.get("scheduler", None)
+    a = tiny(seeds=4, methods=["shannon"], deployments=4)
+    b = tiny(seeds=4, methods=["shannon"], deployments=6)
+    results = {}
+
+    def go(name, sweep):
+        results[name] = run_sweep(sweep, scheduler=local_cluster, progress=False, seeds_per_chunk=1)
+
+    threads = [threading.Thread(target=go, args=item) for item in (("a", a), ("b", b))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(120)
+    H.assert_same_dataset(results["a"], run_sweep(a, workers=1, progress=False))
+    H.assert_same_dataset(results["b"], run_sweep(b, workers=1, progress=False))
+    # The sweeps leave the process-wide dask configuration as they found it, so writing
+    # a netCDF file (which asks dask for its scheduler) still works afterwards.
+    assert dask.config.get("scheduler", None) == scheduler_before
+    H.assert_same_dataset(run_sweep(a, out=tmp_path / "after.nc", workers=1, progress=False), results["a"])
+
+
+def test_runs_depend_only_on_scenario_method_and_seed():
+    methods = ["shannon", "risk_penalized(eta=1)"]
+    full = run_sweep(tiny(seeds=5, methods=methods), workers=1, progress=False)
+    part = run_sweep(tiny(seeds=[4, 1], methods=methods[::-1]), workers=1, progress=False)
+    for label in methods:
+        for seed in (4, 1):
+            for name in METRIC_NAMES:
+                assert full[name].sel({"method": label, "seed": seed}).values.tolist() == \
+                    part[name].sel({"method": label, "seed": seed}).values.tolist()
+
+
+def test_bad_sweep_arguments_fail_before_work(tmp_path, monkeypatch):
+    def boom(*args):
+        raise AssertionError("work started")
+
+    monkeypatch.setattr(experiments, "run_chunk", boom)
+    sweep = tiny(seeds=2)
+    for kwargs, word in [
+        (dict(out=tmp_path / "missing" / "x.nc"), "out"),
+        (dict(out=tmp_path), "out"),
+        (dict(workers=0), "workers"),
+        (dict(seeds_per_chunk=0), "seeds_per_chunk"),
+        (dict(scheduler="localhost:8786"), "scheduler"),
+    ]:
+        with pytest.raises(ValueError, match=word):
+            run_sweep(sweep, progress=False, **kwargs)
+    for bad, word in [(tiny(seeds=[1, 1]), "seeds"), (tiny(methods=["shannon", "shannon"]), "methods"),
+                      (tiny(grid_size=2), "grid_size"), (tiny(methods=["nope"]), "objective")]:
+        with pytest.raises(ValueError, match=word):
+            run_sweep(bad, out=tmp_path / "x.nc", workers=1, progress=False)
+    assert list(tmp_path.iterdir()) == []
+
+
+# --------------------------------------------------------------------------- checkpoints
+KILL_ARGS = ["--seeds", "120", "--set", "grid_size=9", "--set", "deployments=20", "--workers", "1", "--no-progress"]
+KILL_STAGE = dict(seeds=120, scenario={"grid_size": 9, "deployments": 20})
+
+
+def _start_sweep(out, extra=()):
+    return subprocess.Popen([*H.HAZARDVAL, "sweep", "stage1", *KILL_ARGS, *extra, "--out", str(out)],
+                            env=H.env(), cwd=out.parent, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            start_new_session=True)
+
+
+def _kill_after(process, folder, n_chunks, timeout=120):
+    deadline = time.monotonic() + timeout
+    try:
+        while len(H.chunk_files(folder)) < n_chunks:
+            assert process.poll() is None, f"sweep ended before it could be killed: {process.communicate()}"
+            assert time.monotonic() < deadline, "no checkpoint chunk appeared"
+            time.sleep(0.01)
+        assert process.poll() is None, "sweep finished before the kill; make it bigger"
+        os.killpg(process.pid, signal.SIGKILL)
+        assert process.wait(30) == -signal.SIGKILL
+    finally:
+        H.kill_group(process)
+
+
+def _snapshot(folder):
+    return {p.name: (p.stat().st_ino, p.stat().st_mtime_ns) for p in H.chunk_files(folder)}
+
+
+@pytest.fixture(scope="module")
+def kill_reference():
+    return run_sweep(stage("stage1", **KILL_STAGE), workers=2, progress=False)
+
+
+def test_sigkill_then_resume_gives_the_uninterrupted_dataset(tmp_path, kill_reference):
+    out = tmp_path / "x.nc"
+    folder = tmp_path / "x.nc.partial"
+    n_chunks = 2 * 12
+
+    process = _start_sweep(out)
+    _kill_after(process, folder, 2)
+    assert not out.exists(), "a final file exists after the kill"
+    assert not list(tmp_path.glob("*.nc*tmp")), "a half-written output file is left"
+    first = _snapshot(folder)
+    assert 2 <= len(first) < n_chunks
+    for path in H.chunk_files(folder):  # every chunk on disk is complete
+        assert np.load(path).shape == (68, 10, len(METRIC_NAMES))
+
+    # Resume, and kill again: the chunks already done are neither rewritten nor lost.
+    process = _start_sweep(out)
+    _kill_after(process, folder, len(first) + 2)
+    second = _snapshot(folder)
+    assert {k: second[k] for k in first} == first, "finished chunks were recomputed"
+    assert len(second) < n_chunks and not out.exists()
+
+    # The same command once more completes the sweep.
+    process = _start_sweep(out)
+    try:
+        stdout, stderr = process.communicate(timeout=180)
+    finally:
+        H.kill_group(process)
+    assert process.returncode == 0, stderr.decode()
+    assert f"wrote {out}" in stdout.decode()
+    assert not folder.exists(), "checkpoint not removed after success"
+    with xr.open_dataset(out) as done:
+        resumed = done.load()
+    H.assert_same_dataset(resumed, kill_reference)
+    assert resumed.attrs["command"].startswith("hazardval sweep stage1")
+
+
+def test_resume_loads_finished_chunks_and_computes_only_the_rest(tmp_path, monkeypatch):
+    sweep = tiny(seeds=7, methods=["shannon", "risk_penalized(eta=4)"])
+    reference = run_sweep(sweep, workers=1, progress=False)
+    out = tmp_path / "r.nc"
+    chunks = experiments.chunks_of(experiments.validate_stage(sweep), 3)
+    assert len(chunks) == 6  # 2 structures x (3 + 3 + 1 seeds)
+    # A checkpoint holding two chunks, made by the chunk runner itself.
+    checkpoint = experiments.Checkpoint(tmp_path / "r.nc.partial", experiments.validate_stage(sweep))
+    done = {chunks[0][0], chunks[4][0]}
+    for chunk_id, s, start, stop in chunks:
+        if chunk_id in done:
+            scenario = experiments._scenario_kwargs(sweep, s)
+            checkpoint.save(chunk_id, experiments.run_chunk(scenario, tuple(sweep.methods), sweep.seeds[start:stop]))
+    calls = []
+    real = experiments.run_chunk
+
+    def spy(scenario, methods, seeds):
+        calls.append((scenario["structure"], tuple(seeds)))
+        return real(scenario, methods, seeds)
+
+    monkeypatch.setattr(experiments, "run_chunk", spy)
+    resumed = run_sweep(sweep, out=out, workers=1, progress=False, seeds_per_chunk=3)
+    assert sorted(calls) == sorted([("clustered", (3, 4, 5)), ("clustered", (6,)),
+                                    ("frontier", (0, 1, 2)), ("frontier", (6,))])
+    H.assert_same_dataset(resumed, reference)
+
+
+def _checkpoint_for_cli(tmp_path, **changes):
+    """A checkpoint folder as the CLI command of ``_tiny_cli`` would make it (or, with
+    ``changes``, for other parameters)."""
+    definition = stage("stage1", seeds=4, methods=["shannon", "risk_penalized(eta=2)"],
+                       scenario={"grid_size": 7, "deployments": 4, **changes})
+    definition = experiments.validate_stage(definition)
+    experiments.Checkpoint(tmp_path / "c.nc.partial", definition)
+    return definition, tmp_path / "c.nc.partial"
+
+
+def _tiny_cli(tmp_path, *extra):
+    return H.run_cli(["sweep", "stage1", "--seeds", "4", "--method", "shannon", "--method", "risk_penalized(eta=2)",
+                      "--set", "grid_size=7", "--set", "deployments=4", "--no-progress", "--out",
+                      str(tmp_path / "c.nc"), *extra], cwd=tmp_path)
+
+
+def _one_line_error(result, *words):
+    assert result.returncode == 2, (result.returncode, result.stderr)
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert "Traceback" not in result.stderr
+    for word in words:
+        assert word in lines[0], (word, lines[0])
+    return lines[0]
+
+
+def test_foreign_checkpoint_is_refused_and_fresh_discards_it(tmp_path):
+    _, folder = _checkpoint_for_cli(tmp_path, deployments=5)  # other parameters
+    result = _tiny_cli(tmp_path)
+    _one_line_error(result, str(folder), "different parameters")
+    assert not (tmp_path / "c.nc").exists()
+    assert (folder / "manifest.json").exists(), "the foreign checkpoint must be left alone"
+
+    result = _tiny_cli(tmp_path, "--fresh")
+    assert result.returncode == 0, result.stderr
+    assert not folder.exists()
+    with xr.open_dataset(tmp_path / "c.nc") as back:
+        expected = run_sweep(stage("stage1", seeds=4, methods=["shannon", "risk_penalized(eta=2)"],
+                                   scenario={"grid_size": 7, "deployments": 4}), workers=1, progress=False)
+        H.assert_same_dataset(back.load(), expected)
+
+
+def test_checkpoint_without_a_readable_manifest_is_refused(tmp_path):
+    folder = tmp_path / "c.nc.partial"
+    folder.mkdir()
+    (folder / "manifest.json").write_text("{not json")
+    _one_line_error(_tiny_cli(tmp_path), str(folder), "manifest")
+
+
+@pytest.mark.parametrize("damage", ["garbage", "empty", "truncated", "wrong_shape"])
+def test_damaged_chunk_is_refused(tmp_path, damage):
+    definition, folder = _checkpoint_for_cli(tmp_path)
+    chunk_id = experiments.chunks_of(definition)[0][0]
+    target = folder / f"{chunk_id}.npy"
+    good = np.zeros((2, 4, len(METRIC_NAMES)))
+    if damage == "garbage":
+        target.write_bytes(b"not a numpy file at all" * 5)
+    elif damage == "empty":
+        target.write_bytes(b"")
+    elif damage == "truncated":
+        np.save(target, good)
+        target.write_bytes(target.read_bytes()[:-40])
+    else:
+        np.save(target, np.zeros((2, 3, len(METRIC_NAMES))))
+    _one_line_error(_tiny_cli(tmp_path), str(target))
+    assert not (tmp_path / "c.nc").exists()
+    assert _tiny_cli(tmp_path, "--fresh").returncode == 0
+
+
+@pytest.mark.parametrize("where", ["missing_folder", "parent_is_a_file"])
+def test_unwritable_output_fails_before_any_work(tmp_path, where):
+    if where == "missing_folder":
+        out = tmp_path / "no" / "such" / "x.nc"
+    else:
+        (tmp_path / "afile").write_text("")
+        out = tmp_path / "afile" / "x.nc"
+    # Paper-scale Stage 1 (13,600 runs): it can only be quick if nothing runs.
+    start = time.monotonic()
+    result = H.run_cli(["sweep", "stage1", "--no-progress", "--out", str(out)], cwd=tmp_path)
+    assert time.monotonic() - start < 60
+    _one_line_error(result, "out")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ([] if where == "missing_folder" else ["afile"])
+
+
+# --------------------------------------------------------------------------- dask worker lost
+def test_dask_worker_killed_mid_sweep_loses_and_duplicates_nothing(tmp_path):
+    from distributed import Client
+
+    # 100 chunks of 2 seeds x 68 methods: long enough to kill a worker mid-way.
+    sweep = stage("stage1", seeds=100, scenario={"grid_size": 9, "deployments": 60})
+    reference = run_sweep(sweep, workers=2, progress=False, seeds_per_chunk=50)
+    out = tmp_path / "dask.nc"
+    folder = tmp_path / "dask.nc.partial"
+    box = {}
+
+    with H.dask_processes(tmp_path, n_workers=2) as (address, workers):
+        with Client(address, timeout="30s") as watcher:
+            pids = watcher.run(os.getpid)  # worker address -> pid
+            victim_address = next(a for a, pid in pids.items() if pid == workers[0].pid)
+
+            def go():
+                try:
+                    box["dataset"] = run_sweep(sweep, out=out, scheduler=address, progress=False, seeds_per_chunk=2)
+                except BaseException as error:  # noqa: BLE001 - reported below
+                    box["error"] = error
+
+            thread = threading.Thread(target=go, daemon=True)
+            thread.start()
+            deadline = time.monotonic() + 120
+            # Kill the victim while it is computing a chunk, once some chunks are done.
+            while True:
+                assert thread.is_alive(), f"sweep ended before the kill: {box}"
+                assert time.monotonic() < deadline, "the sweep did not start"
+                busy = watcher.processing().get(victim_address, ())
+                if len(H.chunk_files(folder)) >= 4 and busy:
+                    break
+                time.sleep(0.01)
+            done_before = len(H.chunk_files(folder))
+            os.kill(workers[0].pid, signal.SIGKILL)
+            assert workers[0].wait(30) == -signal.SIGKILL
+            thread.join(240)
+            assert not thread.is_alive(), "sweep did not finish after the worker was killed"
+            assert done_before < 100, "the whole sweep was done before the kill"
+            assert len(watcher.scheduler_info()["workers"]) == 1
+
+    assert "error" not in box, box.get("error")
+    H.assert_same_dataset(box["dataset"], reference)
+    with xr.open_dataset(out) as back:
+        H.assert_same_dataset(back.load(), reference)
