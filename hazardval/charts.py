@@ -593,7 +593,7 @@ def alpha_eta_regimes(regimes, *, title="Behavioral family: α-η regimes", cell
     ).resolve_scale(color="independent").properties(title=title)
 
 
-def stage2_frequency(membership, *, title="Stage 2: frontier frequency across scenarios", width=420):
+def stage2_frequency(membership, *, title="Stage 2: frontier frequency across scenarios", width=330):
     """How often each method is on the filtered non-degenerate frontier (fig. stage2_nondominated).
 
     Parameters
