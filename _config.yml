@@ -3,7 +3,8 @@
 # Content lives in book/ (book/_toc.yml). Build from the repo root with
 #   jupyter-book build book --config _config.yml -W --keep-going
 # or  python -c "import hazardval.book as b; b.build_book('.')"
-# Notebooks are stored executed (outputs committed); the build never runs them.
+# The executed notebooks in book/ are made by `hazardval reproduce` (papermill);
+# the build never runs them.
 # The HTML is fully offline: MathJax is served from _static/mathjax
 # (files of the sphinx-mathjax-offline package) and the Vega/Vega-Lite/
 # vega-embed bundle from _static/hazardval/ (hazardval.book Sphinx extension).

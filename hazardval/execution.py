@@ -23,7 +23,7 @@ from numba import njit, types
 from . import _kernels as K
 from ._validation import check_int
 from .objectives import SCORE_TYPE, Method, parse_method
-from .planner import _F, _I, _I2, ACTION_NAMES, _plan, action_offsets, path_template, penalty_table
+from .planner import _F, _I, _I2, _plan, action_offsets, path_template, penalty_table
 from .scenario import Scenario
 from .world import World, make_world
 
@@ -381,7 +381,6 @@ def _trace_dataset(scenario, chosen, seed, world, raw):
 
     n = scenario.grid_size
     D, H = scenario.deployments, scenario.horizon
-    names = np.array(ACTION_NAMES)
     return xr.Dataset(
         {
             "start": (("deployment",), raw["start"], {"description": "flat index of the start cell"}),

@@ -259,7 +259,7 @@ def _backend(scheduler, workers):
 
 
 def _progress(total, enabled, name):
-    from tqdm.auto import tqdm
+    from tqdm import tqdm
 
     return tqdm(total=total, unit="run", desc=name, disable=not enabled, smoothing=0.1, dynamic_ncols=True)
 

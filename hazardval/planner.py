@@ -30,7 +30,7 @@ import numpy as np
 from numba import njit, types
 from numba.typed import Dict
 
-from ._kernels import counter_uniform, splitmix64
+from ._kernels import splitmix64
 from ._validation import check_int, check_probability_array
 from .objectives import SCORE_TYPE
 

@@ -14,6 +14,7 @@ from pathlib import Path
 import nbformat
 import pytest
 
+from hazardval import analysis
 from hazardval import reproduce as rp
 from hazardval.analysis import DEGENERACY_DEFAULTS
 from hazardval.cli import main
@@ -86,14 +87,14 @@ def test_report_notebook_tests_every_claim(executed):
 def test_claims_and_settings_are_consistent(executed):
     s1 = load_dataset(executed / "data" / "stage1.nc")
     s2 = load_dataset(executed / "data" / "stage2.nc")
-    claims = rp.paper_claims(s1, s2)
+    claims = analysis.paper_claims(s1, s2)
     assert set(claims["verdict"]) <= {"holds", "does not hold"}
     row = claims[claims["claim"].str.startswith("Beh. risk (α=1, η) equals")].iloc[0]
     assert row["verdict"] == "holds"  # bit for bit, whatever the seeds
-    settings = rp.settings_table(s1, s2)
+    settings = analysis.settings_table(s1, s2)
     assert "0.1 → 22" in settings.loc["Number of hazards", "ours"]  # Python's round(22.5) == 22
     with pytest.raises(ValueError, match="claim thresholds must be among"):
-        rp.paper_claims(s1, s2, high_risk=0.5)
+        analysis.paper_claims(s1, s2, high_risk=0.5)
 
 
 def test_parse_assignments_reads_yaml_values():
