@@ -14,10 +14,25 @@ import numpy as np
 from . import reference
 from .execution import simulate_seeds
 from .objectives import parse_method
-from .planner import _plan, path_template, penalty_table, plan
+from numba import njit, types
+
+from .objectives import SCORE_TYPE
+from .planner import _F, _I, _I2, _plan, path_template, penalty_table, plan
 from .scenario import Scenario
 from .stages import STAGE1_METHODS
 from .world import make_world
+
+
+@njit(types.int64(types.float64[:, ::1], types.float64[:, ::1], types.int64, types.int64, types.int64,
+                  _I, _I2, _I, SCORE_TYPE, _F, _F, _F, _F, _F), cache=True)
+def _plan_batch(gains, survival, n, start_r, start_c, parent, offset, rank, score, params, penalty,
+                info, alive, value):
+    # Decisions inside compiled code, so the figure excludes Python call overhead.
+    total = 0
+    for d in range(gains.shape[0]):
+        total += _plan(gains[d], survival[d], n, start_r, start_c, parent, offset, rank, score, params,
+                       penalty, info, alive, value)
+    return total
 
 
 def _per_call(fn, repeat):
@@ -67,13 +82,12 @@ def run_benchmark(seeds=20, reference_seeds=2, planner_decisions=50, out=print):
             chosen = parse_method(label)
             penalty = penalty_table(chosen)
             info, alive, value = (np.empty(template.n_sets) for _ in range(3))
-            gains = [reference.gains(b.ravel(), 0.9, 0.05, *chosen.gain_kind) for b in beliefs]
-            survival = [1 - 0.7 * b.ravel() for b in beliefs]
+            gains = np.array([reference.gains(b.ravel(), 0.9, 0.05, *chosen.gain_kind) for b in beliefs])
+            survival = np.array([1 - 0.7 * b.ravel() for b in beliefs])
 
             def decide():
-                for g, s in zip(gains, survival):
-                    _plan(g, s, n, n // 2, n // 2, template.parent, template.offset, template.rank,
-                          chosen.spec.score, chosen.param_array, penalty, info, alive, value)
+                _plan_batch(gains, survival, n, n // 2, n // 2, template.parent, template.offset, template.rank,
+                            chosen.spec.score, chosen.param_array, penalty, info, alive, value)
 
             fast = _per_call(decide, 3) / planner_decisions * 1e3
             line = (f"  H={horizon} {connectivity}-conn {label:30s} {template.n_sets:7d} sets "
@@ -87,6 +101,41 @@ def run_benchmark(seeds=20, reference_seeds=2, planner_decisions=50, out=print):
     entry = _per_call(lambda: plan(beliefs[0], 0.7, (n // 2, n // 2), "behavioral(alpha=0.8,eta=2)"), 20) * 1e3
     out(f"public plan() call incl. validation, H=5: {entry:.3f} ms")
     return {"median_ms_per_run": median}
+
+
+def sweep_benchmark(repeats=3, out=print):
+    """Print wall times of the full sweeps: local workers, and 1 vs 2 loopback dask workers."""
+    import os
+
+    from distributed import LocalCluster
+
+    from .experiments import run_sweep
+    from .stages import stage
+
+    for workers in (1, 2):
+        run_sweep(stage("stage1", seeds=1), workers=workers, progress=False)  # warm-up
+        for name in ("stage1", "stage2"):
+            start = time.perf_counter()
+            run_sweep(name, workers=workers, progress=False)
+            out(f"{name}, {workers} local worker(s): {time.perf_counter() - start:6.2f} s "
+                f"({stage(name).n_runs} runs)")
+    best = {}
+    for workers in (1, 2):
+        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                          dashboard_address=None) as cluster:
+            address = cluster.scheduler_address
+            # Warm-up: every worker imports hazardval and loads the compiled kernels.
+            run_sweep(stage("stage2", seeds=2 * workers, densities=[0.1], lethalities=[0.7]),
+                      scheduler=address, progress=False, seeds_per_chunk=1)
+            times = []
+            for _ in range(repeats):
+                start = time.perf_counter()
+                run_sweep("stage2", scheduler=address, progress=False)
+                times.append(time.perf_counter() - start)
+            best[workers] = min(times)
+            out(f"stage2 on {workers} loopback dask worker(s): " + ", ".join(f"{t:.2f}" for t in times)
+                + f" s (load {os.getloadavg()[0]:.1f})")
+    out(f"dask speed-up of 2 workers over 1 (best of {repeats}): {best[1] / best[2]:.2f}x")
 
 
 def main():

@@ -166,11 +166,14 @@ def table(path, vs_paper, methods):
 
 @cli.command(context_settings=CONTEXT)
 @click.option("--seeds", default=20, type=click.IntRange(min=1), help="Seeds per method for the numba timings.")
-def bench(seeds):
+@click.option("--sweeps", is_flag=True, help="Also time the full sweeps locally and on 1 vs 2 loopback dask workers.")
+def bench(seeds, sweeps):
     """Benchmark the numba kernels against the NumPy implementation (prints figures)."""
-    from .bench import run_benchmark
+    from .bench import run_benchmark, sweep_benchmark
 
     run_benchmark(seeds=seeds)
+    if sweeps:
+        sweep_benchmark()
 
 
 _ARGV = None  # the arguments main() was given (sys.argv[1:] unless called with argv)
