@@ -395,3 +395,27 @@ def _git_commit():
                               timeout=5, check=True).stdout.strip()
     except Exception:  # noqa: BLE001
         return "unknown"
+
+
+def run_stage(name, *, data_dir="data", seeds=None, structures=None, densities=None, lethalities=None,
+              methods=None, scenario=None, workers=None, scheduler=None, fresh=False, progress=False,
+              command=None):
+    """Run the stage ``name`` with optional overrides into ``<data_dir>/<name>.nc``.
+
+    ``None`` (or an empty ``scenario``) keeps the stage's own value; this is the call
+    the sweep notebooks make with their parameters.
+
+    Returns
+    -------
+    xarray.Dataset
+    """
+    facets = {"seeds": seeds, "structures": structures, "densities": densities,
+              "lethalities": lethalities, "methods": methods}
+    overrides = {key: value for key, value in facets.items() if value is not None}
+    if scenario:
+        overrides["scenario"] = dict(scenario)
+    sweep = get_stage(name, **overrides)
+    folder = Path(data_dir)
+    folder.mkdir(parents=True, exist_ok=True)
+    return run_sweep(sweep, out=folder / f"{name}.nc", workers=workers, scheduler=scheduler, fresh=fresh,
+                     progress=progress, command=command or f"hazardval.experiments.run_stage({name!r}, **{overrides!r})")
