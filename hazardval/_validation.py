@@ -74,3 +74,37 @@ def check_map(name: str, value, grid_size: int) -> np.ndarray:
     if array.shape != (grid_size, grid_size):
         _fail(name, f"a scalar or an array of shape ({grid_size}, {grid_size})", f"shape {array.shape}")
     return array
+
+
+def check_sensor(p_tp, p_fp) -> tuple:
+    """The sensor rates as floats: probabilities with ``p_fp < p_tp`` (an informative sensor)."""
+    p_tp = check_probability("p_tp", p_tp)
+    p_fp = check_probability("p_fp", p_fp)
+    if not p_fp < p_tp:
+        raise ValueError(f"p_fp must be smaller than p_tp (an informative sensor); got p_fp={p_fp!r}, p_tp={p_tp!r}")
+    return p_tp, p_fp
+
+
+def check_connectivity(connectivity) -> int:
+    if connectivity not in (4, 8) or isinstance(connectivity, bool):
+        _fail("connectivity", "4 or 8", connectivity)
+    return int(connectivity)
+
+
+def check_belief_grid(belief) -> np.ndarray:
+    """A square (n, n) belief of probabilities with n >= 3."""
+    belief = check_probability_array("belief", belief)
+    if belief.ndim != 2 or belief.shape[0] != belief.shape[1] or belief.shape[0] < 3:
+        raise ValueError(f"belief must be a square (n, n) array with n >= 3; got shape {belief.shape}")
+    return belief
+
+
+def check_cell(name: str, cell, grid_size: int) -> int:
+    """A flat cell index, given flat or as a (row, col) pair, on the grid."""
+    if isinstance(cell, (tuple, list, np.ndarray)):
+        if len(cell) != 2:
+            _fail(name, "a flat cell index or a (row, col) pair", cell)
+        row = check_int(f"{name} row", cell[0], low=0, high=grid_size - 1)
+        col = check_int(f"{name} col", cell[1], low=0, high=grid_size - 1)
+        return row * grid_size + col
+    return check_int(name, cell, low=0, high=grid_size * grid_size - 1)

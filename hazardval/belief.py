@@ -6,15 +6,8 @@ import numpy as np
 from numba import njit
 
 from ._kernels import posterior
-from ._validation import check_probability, check_probability_array
-
-
-def _check_sensor(p_tp, p_fp):
-    p_tp = check_probability("p_tp", p_tp)
-    p_fp = check_probability("p_fp", p_fp)
-    if not p_fp < p_tp:
-        raise ValueError(f"p_fp must be smaller than p_tp (an informative sensor); got p_fp={p_fp!r}, p_tp={p_tp!r}")
-    return p_tp, p_fp
+from ._validation import check_probability_array
+from ._validation import check_sensor as _check_sensor
 
 
 @njit(cache=True)

@@ -11,10 +11,9 @@ import sys
 
 import click
 
-from .scenario import Scenario
+from .stages import SCENARIO_KEYS as _SCENARIO_KEYS
 
 CONTEXT = {"show_default": True, "help_option_names": ["-h", "--help"], "max_content_width": 100}
-_SCENARIO_KEYS = tuple(f for f in Scenario.__dataclass_fields__ if not f.startswith("_"))
 
 
 def _parse_assignments(values, option="--set"):
@@ -25,7 +24,9 @@ def _parse_assignments(values, option="--set"):
         if not sep or not key:
             raise click.BadParameter(f"expected key=value; got {item!r}", param_hint=option)
         if key not in _SCENARIO_KEYS:
-            raise click.BadParameter(f"unknown scenario parameter {key!r}; allowed: {', '.join(_SCENARIO_KEYS)}", param_hint=option)
+            hint = " (use --structures, --densities, --lethalities)" if key in ("structure", "density", "lethality") else ""
+            raise click.BadParameter(f"unknown scenario parameter {key!r}{hint}; allowed: {', '.join(_SCENARIO_KEYS)}",
+                                     param_hint=option)
         try:
             value = json.loads(raw)
         except ValueError:

@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit, types
 
 from . import _kernels as K
-from ._validation import check_int
+from ._validation import check_belief_grid, check_cell, check_int
 from .objectives import SCORE_TYPE, Method, parse_method
 from .planner import _F, _I, _I2, _plan, action_offsets, path_template, penalty_table
 from .scenario import Scenario
@@ -128,15 +128,14 @@ def _run(hazards, lethality, prior, n, base, p_tp, p_fp, malfunction, deployment
     gains = np.empty(n_cells)
     for c in range(n_cells):
         survival[c] = 1.0 - belief[c] * lethality[c]
-    # Gains depend on the belief value only: compute each distinct prior value once.
+    # Gains depend on the belief value only; priors are mostly one value, so reuse the
+    # gain of the first cell or of the previous cell when the value repeats.
     for c in range(n_cells):
-        done = False
-        for d in range(c):
-            if belief[d] == belief[c]:
-                gains[c] = gains[d]
-                done = True
-                break
-        if not done:
+        if c > 0 and belief[c] == belief[0]:
+            gains[c] = gains[0]
+        elif c > 0 and belief[c] == belief[c - 1]:
+            gains[c] = gains[c - 1]
+        else:
             gains[c] = K.expected_gain(belief[c], p_tp, p_fp, behavioral, alpha, beta)
     n_sets = parent.size
     info = np.empty(n_sets)
@@ -351,12 +350,17 @@ def execute_path(scenario: Scenario, world: World, belief, start, actions, seed:
     from .planner import walk
 
     scenario = _check_scenario(scenario)
+    n = scenario.grid_size
+    if not isinstance(world, World) or world.hazards.shape != (n, n):
+        raise ValueError(f"world must be a hazardval World of this scenario's {n}x{n} grid")
+    belief = check_belief_grid(belief)
+    if belief.shape != (n, n):
+        raise ValueError(f"belief must have the scenario's shape ({n}, {n}); got {belief.shape}")
     seed = check_int("seed", seed, low=0)
     deployment = check_int("deployment", deployment, low=0)
-    n = scenario.grid_size
-    start = start[0] * n + start[1] if isinstance(start, (tuple, list)) else check_int("start", start, low=0, high=n * n - 1)
+    start = check_cell("start", start, n)
     positions, entered = walk(start, actions, n, scenario.connectivity)
-    belief = np.array(belief, dtype=np.float64).ravel()
+    belief = belief.ravel().copy()
     lethality = world.lethality.ravel()
     survival = 1.0 - belief * lethality
     gains = np.zeros(n * n)

@@ -31,7 +31,8 @@ from ._validation import check_int
 from .execution import METRIC_DESCRIPTIONS, METRIC_UNITS, METRICS, simulate_seeds
 from .objectives import parse_method
 from .scenario import Scenario
-from .stages import Stage, stage as get_stage
+from .stages import Stage, check_scenario_keys
+from .stages import stage as get_stage
 from .world import make_world
 
 SEEDS_PER_CHUNK = 10
@@ -55,6 +56,7 @@ def validate_stage(sweep: Stage) -> Stage:
     """Check every facet before any work starts (one-line ``ValueError`` otherwise)."""
     if not isinstance(sweep, Stage):
         raise ValueError(f"stage must be a hazardval Stage or a stage name; got {sweep!r}")
+    check_scenario_keys(sweep.scenario)
     for facet in ("structures", "densities", "lethalities", "methods", "seeds"):
         values = getattr(sweep, facet)
         if len(values) == 0:
@@ -71,12 +73,26 @@ def validate_stage(sweep: Stage) -> Stage:
 
 
 def fingerprint(sweep: Stage) -> str:
-    """Hash of everything that determines the sweep's numbers."""
-    from . import __version__
+    """Hash of everything that determines the sweep's numbers.
 
-    payload = json.dumps({"stage": asdict(sweep), "version": __version__, "format": FORMAT_VERSION},
-                         sort_keys=True, default=str)
+    Every scenario's canonical parameters, the methods and seeds, and the package's own
+    source code: a checkpoint made by other code is refused rather than mixed in.
+    """
+    payload = json.dumps({
+        "scenarios": [scenario.canonical_parameters() for _, scenario in scenarios_of(sweep)],
+        "methods": [parse_method(m).label for m in sweep.methods],
+        "seeds": [int(s) for s in sweep.seeds],
+        "source": _source_digest(),
+        "format": FORMAT_VERSION,
+    }, sort_keys=True)
     return hashlib.blake2b(payload.encode(), digest_size=16).hexdigest()
+
+
+def _source_digest() -> str:
+    digest = hashlib.blake2b(digest_size=16)
+    for path in sorted(Path(__file__).resolve().parent.glob("*.py")):
+        digest.update(path.name.encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()
 
 
 def chunks_of(sweep: Stage, seeds_per_chunk: int = SEEDS_PER_CHUNK):

@@ -11,7 +11,7 @@ from numba import njit
 
 from . import _kernels as K
 from ._validation import check_probability_array, check_real
-from .belief import _check_sensor
+from ._validation import check_sensor as _check_sensor
 
 
 def check_prelec(alpha, beta):

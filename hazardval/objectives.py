@@ -49,7 +49,6 @@ class Objective:
     information: str  # 'shannon' or 'behavioral' (the per-cell gain the score receives)
     parameters: dict  # name -> check(name, value) -> float, in kernel order
     defaults: dict  # name -> default (parameters without a default are required)
-    description: str
 
 
 OBJECTIVES: dict[str, Objective] = {}
@@ -77,14 +76,16 @@ def register(name, *, information, parameters=None, defaults=None):
         raise ValueError(f"information must be 'shannon' or 'behavioral'; got {information!r}")
 
     def decorator(score):
-        compiled = njit(SCORE_SIGNATURE, cache=True)(score)
+        try:
+            compiled = njit(SCORE_SIGNATURE, cache=True)(score)
+        except RuntimeError:  # no file to cache next to (e.g. code given to python -c)
+            compiled = njit(SCORE_SIGNATURE)(score)
         OBJECTIVES[name] = Objective(
             name=name,
             score=compiled,
             information=information,
             parameters=dict(parameters or {}),
             defaults=dict(defaults or {}),
-            description=(score.__doc__ or "").strip().splitlines()[0] if score.__doc__ else name,
         )
         return compiled
 

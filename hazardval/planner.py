@@ -31,7 +31,13 @@ from numba import njit, types
 from numba.typed import Dict
 
 from ._kernels import splitmix64
-from ._validation import check_int, check_probability_array
+from ._validation import (
+    check_belief_grid,
+    check_cell,
+    check_connectivity,
+    check_int,
+    check_sensor,
+)
 from .objectives import SCORE_TYPE
 
 TIE_TOLERANCE = 1e-12
@@ -45,9 +51,7 @@ _ACTION_OFFSETS = np.array(
 
 def action_offsets(connectivity: int) -> np.ndarray:
     """``(A, 2)`` array of (d_row, d_col) per action: stay first, then the moves."""
-    if connectivity not in (4, 8) or isinstance(connectivity, bool):
-        raise ValueError(f"connectivity must be 4 or 8; got {connectivity!r}")
-    return _ACTION_OFFSETS[: 1 + connectivity].copy()
+    return _ACTION_OFFSETS[: 1 + check_connectivity(connectivity)].copy()
 
 
 @dataclass(frozen=True)
@@ -257,7 +261,23 @@ def _penalty_table(score, params, bins):
 
 
 def penalty_table(chosen_method) -> np.ndarray:
-    return _penalty_table(chosen_method.spec.score, chosen_method.param_array, PENALTY_BINS)
+    """The method's :func:`_penalty_table`, after checking the objective's contract.
+
+    The planner's pruning is exact only for ``J = I - penalty(R)`` with ``penalty >= 0``
+    non-decreasing; an objective that breaks this is refused here, before any planning.
+    """
+    score, params = chosen_method.spec.score, chosen_method.param_array
+    table = _penalty_table(score, params, PENALTY_BINS)
+    finite = table[np.isfinite(table)]
+    separable = all(
+        score(info, risk, params) == info - table[j] or not np.isfinite(table[j])
+        for info in (0.5, 3.0) for j, risk in ((0, 0.0), (PENALTY_BINS // 2, 0.5), (PENALTY_BINS, 1.0))
+    )
+    if (np.any(np.isnan(table)) or np.any(table == -np.inf) or np.any(finite < 0)
+            or np.any(table != np.maximum.accumulate(table)) or not separable):
+        raise ValueError(f"objective {chosen_method.objective} must have the form information - penalty(risk) "
+                         "with a penalty >= 0 that does not decrease with the risk")
+    return table
 
 
 @njit(types.int64(_F, _F, types.int64, types.int64, types.int64, _I, _I2, _I, SCORE_TYPE, _F, _F, _F, _F, _F),
@@ -364,6 +384,17 @@ def walk(start, actions, grid_size, connectivity=4):
     return positions, entered
 
 
+def _check_decision(belief, lethality, start, p_tp, p_fp):
+    """Validated inputs of one decision: (belief, lethality map, flat start, p_tp, p_fp)."""
+    from .information import broadcast_lethality
+
+    belief = check_belief_grid(belief)
+    lethality = broadcast_lethality(lethality, belief.shape)
+    start = check_cell("start", start, belief.shape[0])
+    p_tp, p_fp = check_sensor(p_tp, p_fp)
+    return belief, lethality, start, p_tp, p_fp
+
+
 def plan(belief, lethality, start, objective, *, horizon=5, connectivity=4, p_tp=0.9, p_fp=0.05):
     """Exact maximiser of the objective over every path of ``horizon`` actions (eq. generic_planning_problem).
 
@@ -386,20 +417,12 @@ def plan(belief, lethality, start, objective, *, horizon=5, connectivity=4, p_tp
     -------
     Plan
     """
-    from .belief import _check_sensor
-    from .information import broadcast_lethality, cell_gains
+    from .information import cell_gains
     from .objectives import parse_method
 
     chosen_method = parse_method(objective)
-    belief = check_probability_array("belief", belief)
-    if belief.ndim != 2 or belief.shape[0] != belief.shape[1] or belief.shape[0] < 3:
-        raise ValueError(f"belief must be a square (n, n) array with n >= 3; got shape {belief.shape}")
+    belief, lethality, start, p_tp, p_fp = _check_decision(belief, lethality, start, p_tp, p_fp)
     n = belief.shape[0]
-    lethality = broadcast_lethality(lethality, belief.shape)
-    if isinstance(start, (tuple, list)):
-        start = check_int("start row", start[0], low=0, high=n - 1) * n + check_int("start col", start[1], low=0, high=n - 1)
-    start = check_int("start", start, low=0, high=n * n - 1)
-    p_tp, p_fp = _check_sensor(p_tp, p_fp)
     template = path_template(horizon, connectivity)
     behavioral, alpha, beta = chosen_method.gain_kind
     gains = np.empty(n * n)
@@ -449,18 +472,11 @@ def candidate_paths(belief, lethality, start, *, horizon=5, connectivity=4, p_tp
     """
     import pandas as pd
 
-    from .belief import _check_sensor
-    from .information import broadcast_lethality, cell_gains, check_prelec
+    from .information import cell_gains, check_prelec
 
-    belief = check_probability_array("belief", belief)
-    if belief.ndim != 2 or belief.shape[0] != belief.shape[1] or belief.shape[0] < 3:
-        raise ValueError(f"belief must be a square (n, n) array with n >= 3; got shape {belief.shape}")
+    belief, lethality, start, p_tp, p_fp = _check_decision(belief, lethality, start, p_tp, p_fp)
+    lethality = lethality.ravel()
     n = belief.shape[0]
-    lethality = broadcast_lethality(lethality, belief.shape).ravel()
-    if isinstance(start, (tuple, list)):
-        start = check_int("start row", start[0], low=0, high=n - 1) * n + check_int("start col", start[1], low=0, high=n - 1)
-    start = check_int("start", start, low=0, high=n * n - 1)
-    p_tp, p_fp = _check_sensor(p_tp, p_fp)
     template = path_template(horizon, connectivity)
     flat = np.ascontiguousarray(belief).ravel()
     gain_tables = {"shannon_information": (False, 1.0, 1.0)}

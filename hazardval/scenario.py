@@ -11,14 +11,15 @@ import numpy as np
 
 from ._validation import (
     check_choice,
+    check_connectivity,
     check_int,
     check_map,
     check_probability,
     check_real,
+    check_sensor,
 )
 
 STRUCTURES = ("clustered", "frontier", "uniform", "gradient")
-CONNECTIVITIES = (4, 8)
 
 
 @dataclass(frozen=True)
@@ -112,24 +113,32 @@ class Scenario:
         prior = check_map("prior", self.prior, n).copy()
         prior[self.base] = 0.0
         object.__setattr__(self, "_prior_map", prior)
-        check_int("n_clusters", self.n_clusters, low=1)
-        check_real("cluster_sigma", self.cluster_sigma, low=0.0, low_open=True)
+        p_tp, p_fp = check_sensor(self.p_tp, self.p_fp)
+        # Store scalars in one normal form (1 and 1.0 are the same scenario).
+        normal = {
+            "grid_size": n,
+            "density": density,
+            "n_clusters": check_int("n_clusters", self.n_clusters, low=1),
+            "cluster_sigma": check_real("cluster_sigma", self.cluster_sigma, low=0.0, low_open=True),
+            "frontier_width": check_real("frontier_width", self.frontier_width, low=0.0, low_open=True),
+            "gradient_power": check_real("gradient_power", self.gradient_power, low=0.0),
+            "p_tp": p_tp,
+            "p_fp": p_fp,
+            "malfunction": check_probability("malfunction", self.malfunction),
+            "horizon": check_int("horizon", self.horizon, low=1, high=12),
+            "deployments": check_int("deployments", self.deployments, low=1),
+            "connectivity": check_connectivity(self.connectivity),
+        }
         if self.frontier_radius is not None:
-            check_real("frontier_radius", self.frontier_radius, low=0.0)
-        check_real("frontier_width", self.frontier_width, low=0.0, low_open=True)
-        check_real("gradient_power", self.gradient_power, low=0.0)
-        p_tp = check_probability("p_tp", self.p_tp)
-        p_fp = check_probability("p_fp", self.p_fp)
-        if not p_fp < p_tp:
-            raise ValueError(f"p_fp must be smaller than p_tp (an informative sensor); got p_fp={p_fp!r}, p_tp={p_tp!r}")
-        check_probability("malfunction", self.malfunction)
-        check_int("horizon", self.horizon, low=1, high=12)
-        check_int("deployments", self.deployments, low=1)
-        if self.connectivity not in CONNECTIVITIES or isinstance(self.connectivity, bool):
-            raise ValueError(f"connectivity must be 4 or 8; got {self.connectivity!r}")
-        params = self.parameters()
-        world = {k: params[k] for k in self._WORLD_FIELDS}
-        object.__setattr__(self, "_digests", {"world": _canonical(world), "execution": _canonical(params)})
+            normal["frontier_radius"] = check_real("frontier_radius", self.frontier_radius, low=0.0)
+        for key in ("lethality", "prior"):
+            if np.ndim(getattr(self, key)) == 0:
+                normal[key] = float(getattr(self, key))
+        for key, value in normal.items():
+            object.__setattr__(self, key, value)
+        canonical = self.canonical_parameters()
+        world = {k: canonical[k] for k in self._WORLD_FIELDS}
+        object.__setattr__(self, "_digests", {"world": _canonical(world), "execution": _canonical(canonical)})
 
     # Derived quantities -------------------------------------------------------------
     @property
@@ -162,6 +171,21 @@ class Scenario:
         if self._default_base and "base" not in changes:
             changes["base"] = None
         return dataclasses.replace(self, **changes)
+
+    def canonical_parameters(self) -> dict:
+        """The parameters in one normal form, which the random keys hash.
+
+        Scenarios that behave the same hash the same: a constant map is its scalar, the
+        frontier radius is resolved, numbers are floats or ints.
+        """
+        params = self.parameters()
+        params["frontier_radius"] = self.effective_frontier_radius
+        off_base = np.ones((self.grid_size, self.grid_size), dtype=bool)
+        off_base[self.base] = False  # the base's prior is always 0
+        for key, grid, cells in (("lethality", self._lethality_map, slice(None)), ("prior", self._prior_map, off_base)):
+            values = grid[cells].ravel()
+            params[key] = float(values[0]) if np.all(values == values[0]) else grid.tolist()
+        return params
 
     def parameters(self) -> dict:
         """All parameters as JSON-friendly values (maps as nested lists)."""

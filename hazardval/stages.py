@@ -10,6 +10,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 from .objectives import method
+from .scenario import Scenario
+
+FACETS = ("structures", "densities", "lethalities", "methods", "seeds", "scenario")
+#: Scenario keywords a stage's ``scenario`` may set (the three facets have their own lists).
+SCENARIO_KEYS = tuple(f.name for f in Scenario.__dataclass_fields__.values()
+                      if f.init and f.name not in ("structure", "density", "lethality"))
 
 _ALPHAS_1 = (0.3, 0.5, 0.65, 0.8, 1.0, 1.25, 1.5, 2.0)
 _ETAS_1 = (0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
@@ -52,14 +58,28 @@ class Stage:
 
     def with_overrides(self, **changes) -> "Stage":
         """A copy with facets changed; ``seeds`` may be an int (``range(seeds)``)."""
+        unknown = sorted(set(changes) - set(FACETS) - {"name"})
+        if unknown:
+            raise ValueError(f"stage overrides must be among ({', '.join(FACETS)}); got {', '.join(unknown)}")
         if isinstance(changes.get("seeds"), int):
             changes["seeds"] = tuple(range(changes["seeds"]))
         for key in ("structures", "densities", "lethalities", "methods", "seeds"):
             if key in changes:
                 changes[key] = tuple(changes[key])
         if "scenario" in changes:
+            check_scenario_keys(changes["scenario"])
             changes["scenario"] = {**self.scenario, **changes["scenario"]}
         return replace(self, **changes)
+
+
+def check_scenario_keys(scenario) -> None:
+    """A stage's ``scenario`` settings must be Scenario keywords other than the facets."""
+    if not isinstance(scenario, dict):
+        raise ValueError(f"scenario must be a dict of Scenario settings; got {scenario!r}")
+    unknown = sorted(set(scenario) - set(SCENARIO_KEYS))
+    if unknown:
+        hint = " (use the structures, densities and lethalities facets)" if set(unknown) & {"structure", "density", "lethality"} else ""
+        raise ValueError(f"scenario settings must be among ({', '.join(SCENARIO_KEYS)}){hint}; got {', '.join(unknown)}")
 
 
 STAGES = {

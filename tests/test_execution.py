@@ -197,9 +197,9 @@ def test_methods_meet_the_same_world_and_luck():
     assert scenario.execution_key(4) == scenario.replace().execution_key(4)
     assert scenario.execution_key(4) != scenario.execution_key(5)
     # Methods whose first path coincides meet the same first-deployment fate (same draws).
-    risky = scenario.replace(malfunction=0.3)
+    risky = scenario.replace(malfunction=0.15)
     fates = set()
-    for seed in range(6):
+    for seed in range(12):
         first = {}
         for label in ("shannon", "risk_penalized(eta=0.25)", "behavioral(alpha=0.5,eta=0)", "behavioral(alpha=2,eta=0)"):
             t = hv.simulate(risky, label, seed, trace=True).trace
@@ -371,3 +371,38 @@ def test_metric_bounds_over_many_runs():
         assert np.all(get["hazard_risk"] <= get["total_risk"] + 1e-12)
         assert np.all(get["total_risk"] <= D)
         assert np.all(get["max_distance"] <= D * H)
+
+
+@pytest.mark.parametrize("label", ["shannon", "behavioral(alpha=0.65,eta=1)", "risk_penalized(eta=4)",
+                                   "chance_constrained(delta=0.2)"])
+def test_numpy_reference_model_agrees_with_the_kernels(label):
+    # The benchmark's ratios compare against hazardval.reference: it must be the same model.
+    from hazardval import reference
+
+    scenario = hv.Scenario(grid_size=9, deployments=12, horizon=4, structure="frontier")
+    chosen = hv.parse_method(label)
+    paths = reference.Paths(scenario.horizon, scenario.connectivity)
+    for seed in range(3):
+        slow = reference.simulate(scenario, chosen, seed, paths)
+        fast = np.array([hv.simulate(scenario, label, seed).metrics[m] for m in hv.METRICS])
+        np.testing.assert_allclose(fast, slow, rtol=0, atol=1e-9)
+
+
+def test_execute_path_checks_its_inputs():
+    scenario = hv.Scenario(grid_size=5, deployments=2)
+    world = hv.make_world(scenario, 0)
+    belief = scenario.prior_map
+    cases = [
+        (dict(world=hv.make_world(hv.Scenario(grid_size=7), 0)), "world"),
+        (dict(belief=np.full((4, 4), 0.5)), "belief"),
+        (dict(start=(0, 7)), "start col"),
+        (dict(deployment=-1), "deployment"),
+        (dict(actions=("N", "up")), "actions"),
+    ]
+    for change, name in cases:
+        args = dict(world=world, belief=belief, start=12, actions=("N", "N"), seed=0, deployment=0, **{})
+        args.update(change)
+        with pytest.raises(ValueError, match=name) as info:
+            hv.execute_path(scenario, args["world"], args["belief"], args["start"], args["actions"],
+                            args["seed"], args["deployment"])
+        assert "\n" not in str(info.value)

@@ -470,3 +470,27 @@ def test_dask_worker_killed_mid_sweep_loses_and_duplicates_nothing(tmp_path):
     H.assert_same_dataset(box["dataset"], reference)
     with xr.open_dataset(out) as back:
         H.assert_same_dataset(back.load(), reference)
+
+
+def test_stage_overrides_and_scenario_settings_are_checked():
+    from hazardval.stages import stage
+
+    for kwargs, name in ((dict(seed=3), "stage overrides"), (dict(scenario={"foo": 1}), "scenario"),
+                         (dict(scenario={"density": 0.2}), "scenario")):
+        with pytest.raises(ValueError, match=name) as info:
+            stage("stage1", **kwargs)
+        assert "\n" not in str(info.value)
+
+
+def test_fingerprint_tells_apart_different_prior_maps():
+    from hazardval.experiments import fingerprint
+    from hazardval.stages import stage
+
+    prior_a = np.full((40, 40), 0.5)
+    prior_b = prior_a.copy()
+    prior_b[20, 33] = 0.4  # numpy's abbreviated text of the two arrays is identical
+    a = stage("stage1", seeds=1, scenario={"grid_size": 40, "prior": prior_a})
+    b = stage("stage1", seeds=1, scenario={"grid_size": 40, "prior": prior_b})
+    assert str(prior_a) == str(prior_b)
+    assert fingerprint(a) != fingerprint(b)
+    assert fingerprint(a) == fingerprint(stage("stage1", seeds=1, scenario={"grid_size": 40, "prior": 0.5}))

@@ -353,3 +353,19 @@ def test_longer_horizon_is_at_least_as_good():
         belief, leth = random_case(rng, 9)
         values = [hv.plan(belief, leth, 40, label, horizon=h).value for h in range(1, 9)]
         assert all(b >= a - 1e-12 for a, b in zip(values, values[1:])), (label, values)
+
+
+def test_an_objective_breaking_the_pruning_contract_is_refused():
+    from hazardval.objectives import OBJECTIVES, nonnegative, register
+
+    @register("rewards_risk", information="shannon", parameters={"eta": nonnegative})
+    def rewards_risk(information, failure_risk, params):
+        return information + params[0] * failure_risk
+
+    try:
+        belief = np.full((5, 5), 0.5)
+        with pytest.raises(ValueError, match="rewards_risk must have the form") as info:
+            hv.plan(belief, 0.7, 12, "rewards_risk(eta=1)", horizon=2)
+        assert "\n" not in str(info.value)
+    finally:
+        del OBJECTIVES["rewards_risk"]

@@ -225,3 +225,21 @@ def test_structures_have_their_shape():
     assert clustered[2] < uniform[2] - 0.5
     # a steeper gradient pushes hazards further out
     assert _stats("gradient", gradient_power=3.0)[0] > gradient[0] + 0.3
+
+
+def test_equal_scenarios_share_their_random_keys():
+    # 1 and 1.0, a scalar and the equal constant map, None and the resolved frontier radius.
+    reference = hv.Scenario(lethality=1.0, density=0.1, prior=0.5)
+    n = reference.grid_size
+    same = [
+        hv.Scenario(lethality=1, density=0.1, prior=0.5),
+        hv.Scenario(lethality=np.ones((n, n)), density=0.1, prior=np.full((n, n), 0.5)),
+        hv.Scenario(lethality=1.0, density=0.1, prior=0.5, frontier_radius=n / 2),
+    ]
+    for scenario in same:
+        assert scenario.execution_key(3) == reference.execution_key(3)
+        assert scenario.world_key(3) == reference.world_key(3)
+    different_map = np.ones((n, n))
+    different_map[0, 0] = 0.5
+    assert hv.Scenario(lethality=different_map).execution_key(3) != reference.execution_key(3)
+    assert hv.Scenario(lethality=0.9).world_key(3) == hv.Scenario(lethality=0.7).world_key(3)
