@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._validation import check_int, check_real
 from .execution import execute_path, simulate
 from .objectives import parse_method
 from .planner import plan
@@ -34,10 +35,42 @@ class CaseStudyNotFound(LookupError):
     """No decision point of the searched seeds and deployments meets the criteria."""
 
 
+CAUSES = ("hazard", "malfunction", "both")
+
+
+def _scenario(scenario):
+    if not isinstance(scenario, Scenario):
+        raise ValueError(f"scenario must be a hazardval.Scenario; got {type(scenario).__name__}")
+    return scenario
+
+
+def _ints(name, values, *, low=None, high=None):
+    """A non-empty list of integers, each checked by :func:`check_int`."""
+    given = values
+    try:
+        values = None if isinstance(values, (str, bytes)) else list(values)
+    except TypeError:
+        values = None
+    if values is None or any(isinstance(v, (str, bytes)) or np.ndim(v) != 0 for v in values):
+        raise ValueError(f"{name} must be a sequence of integers; got {given!r}")
+    values = [check_int(f"{name}[{i}]", v, low=low, high=high) for i, v in enumerate(values)]
+    if not values:
+        raise ValueError(f"{name} must not be empty")
+    return values
+
+
+def _labels(name, values):
+    """A non-empty list of method labels or Methods."""
+    values = [values] if isinstance(values, str) else list(values)
+    if not values:
+        raise ValueError(f"{name} must not be empty")
+    return values
+
+
 def _deployments(scenario, deployments):
     if deployments is None:
-        return range(scenario.deployments)
-    return [int(d) for d in deployments if 0 <= int(d) < scenario.deployments]
+        return list(range(scenario.deployments))
+    return _ints("deployments", deployments, low=0, high=scenario.deployments - 1)
 
 
 def find_concept_decision(scenario: Scenario, methods, seeds, *, source="shannon", deployments=None):
@@ -64,13 +97,16 @@ def find_concept_decision(scenario: Scenario, methods, seeds, *, source="shannon
         ``world`` (:class:`hazardval.World`), ``n_distinct``, ``choices`` (label -> cells),
         ``searched`` (decisions examined), ``source`` (label).
     """
-    methods = [parse_method(m) for m in methods]
+    scenario = _scenario(scenario)
+    methods = [parse_method(m) for m in _labels("methods", methods)]
     source = parse_method(source)
+    seeds = _ints("seeds", seeds, low=0)
+    deployments = _deployments(scenario, deployments)
     best, searched = None, 0
     for seed in seeds:
         run = simulate(scenario, source, int(seed), trace=True)
         trace = run.trace
-        for d in _deployments(scenario, deployments):
+        for d in deployments:
             belief = trace["belief"].values[d]
             start = int(trace["start"].values[d])
             choices = {m.label: plan(belief, run.world.lethality, start, m, horizon=scenario.horizon,
@@ -115,14 +151,18 @@ def search_decisions(scenario: Scenario, shannon_method, behavioral_method, seed
     """
     import pandas as pd
 
+    scenario = _scenario(scenario)
     shannon_method, behavioral_method = parse_method(shannon_method), parse_method(behavioral_method)
+    seeds = _ints("seeds", seeds, low=0)
+    sources = [parse_method({"shannon": shannon_method, "behavioral": behavioral_method}.get(s, s))
+               for s in _labels("sources", sources)]
+    deployments = _deployments(scenario, deployments)
     rows = []
     for seed in seeds:
         for source in sources:
-            source = parse_method({"shannon": shannon_method, "behavioral": behavioral_method}.get(source, source))
             run = simulate(scenario, source, int(seed), trace=True)
             trace = run.trace
-            for d in _deployments(scenario, deployments):
+            for d in deployments:
                 belief = trace["belief"].values[d]
                 start = int(trace["start"].values[d])
                 row = {"seed": int(seed), "source": source.label, "deployment": int(d), "start": start}
@@ -301,10 +341,20 @@ def find_case_study(scenario: Scenario, shannon_method, behavioral_method, seeds
     CaseStudyNotFound
         No decision qualifies; the message says what was searched and how close it came.
     """
+    scenario = _scenario(scenario)
     shannon_method, behavioral_method = parse_method(shannon_method), parse_method(behavioral_method)
+    seeds = _ints("seeds", seeds, low=0)
+    max_shannon_fraction = check_real("max_shannon_fraction", max_shannon_fraction, low=0.0, high=1.0)
+    min_shannon_observations = check_int("min_shannon_observations", min_shannon_observations, low=0)
+    shannon_causes = _labels("shannon_causes", shannon_causes)
+    for cause in shannon_causes:
+        if cause not in CAUSES:
+            raise ValueError(f"shannon_causes must hold causes among {', '.join(CAUSES)}; got {cause!r}")
     if min_behavioral_observations is None:
         min_behavioral_observations = max(1, scenario.horizon - 1)
-    seeds = [int(s) for s in seeds]
+    min_behavioral_observations = check_int("min_behavioral_observations", min_behavioral_observations, low=0)
+    sources = _labels("sources", sources)
+    deployments = _deployments(scenario, deployments)
     table = search_decisions(scenario, shannon_method, behavioral_method, seeds, sources=sources,
                              deployments=deployments)
     if table.empty:

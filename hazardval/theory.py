@@ -25,8 +25,9 @@ import math
 
 import numpy as np
 
+from ._validation import check_int, check_real
 from .information import behavioral_information_gain, failure_risk, prelec_weight
-from .objectives import parse_method
+from .objectives import evaluate, parse_method
 from .planner import ACTION_NAMES, TIE_TOLERANCE, candidate_paths
 
 __all__ = [
@@ -61,6 +62,8 @@ def method_column(label) -> str:
 
 def information_column(alpha, beta=1.0) -> str:
     """Column name of the Behavioral information of ``(alpha, beta)``: ``I_B_alpha0p8``."""
+    alpha = check_real("alpha", alpha, low=0.0, low_open=True)
+    beta = check_real("beta", beta, low=0.0, low_open=True)
     name = f"I_B_alpha{float(alpha):g}" + ("" if float(beta) == 1.0 else f"_beta{float(beta):g}")
     return name.replace(".", "p").replace("-", "m")
 
@@ -73,6 +76,9 @@ def sequence_rank(actions) -> int:
     if isinstance(actions, str):
         actions = actions.split(",") if actions else []
     index = {name: i for i, name in enumerate(ACTION_NAMES)}
+    unknown = [name for name in actions if name not in index]
+    if unknown:
+        raise ValueError(f"actions must be names among {', '.join(ACTION_NAMES)}; got {unknown[0]!r}")
     rank = 0
     for name in actions:
         rank = rank * len(ACTION_NAMES) + index[name]
@@ -98,6 +104,36 @@ def _order(values, ranks):
     return np.array(out, dtype=np.int64)
 
 
+def _reals(name, values, *, low=None, low_open=False):
+    """``values`` as a non-empty 1-d float array, each entry checked by :func:`check_real`."""
+    if isinstance(values, str) or np.ndim(values) > 1:
+        raise ValueError(f"{name} must be a sequence of real numbers; got {values!r}")
+    values = list(np.atleast_1d(values)) if np.ndim(values) == 0 else list(values)
+    if not values:
+        raise ValueError(f"{name} must not be empty")
+    return np.array([check_real(f"{name}[{i}]", v, low=low, low_open=low_open) for i, v in enumerate(values)],
+                    dtype=np.float64)
+
+
+def _alphas(values, name="alphas"):
+    return _reals(name, values, low=0.0, low_open=True)
+
+
+def _cell_index(cells, size):
+    """``(paths, max cells)`` index matrix of the paths' entered cells, padded with ``size``."""
+    cells = [np.unique(np.asarray(c, dtype=np.int64)) for c in cells]
+    width = max((c.size for c in cells), default=0)
+    index = np.full((len(cells), max(width, 1)), size, dtype=np.int64)
+    for i, c in enumerate(cells):
+        index[i, :c.size] = c
+    return index
+
+
+def _path_sums(gains, index):
+    """Per-path sums of the per-cell ``gains`` over an index matrix of :func:`_cell_index`."""
+    return np.append(np.asarray(gains, dtype=np.float64).ravel(), 0.0)[index].sum(axis=1)
+
+
 def rank_paths(belief, lethality, start, methods, *, horizon=5, connectivity=4, p_tp=0.9, p_fp=0.05):
     """Every distinct candidate path with its value and rank under each objective.
 
@@ -115,17 +151,24 @@ def rank_paths(belief, lethality, start, methods, *, horizon=5, connectivity=4, 
     Returns
     -------
     pandas.DataFrame
-        The columns of :func:`hazardval.candidate_paths` (``behavioral_information`` is
-        dropped), ``path`` (row id), ``sequence_rank``, and per method ``m`` (named by
+        The columns of :func:`hazardval.candidate_paths` (without
+        ``behavioral_information``), ``path`` (row id), ``sequence_rank``, and per method ``m`` (named by
         :func:`method_column`): :func:`information_column` for each Behavioral alpha used,
         ``J_<m>`` (``-inf`` when infeasible), ``rank_<m>`` (1 is the planner's choice;
-        ``NaN`` when infeasible). ``attrs["methods"]`` maps labels to column names.
+        ``NaN`` when infeasible). ``attrs["methods"]`` maps labels to column names and
+        ``attrs["sensor"]`` records ``p_tp`` and ``p_fp`` (read by :func:`select_pair`).
     """
+    if isinstance(methods, str):
+        methods = [methods]
     chosen = [parse_method(m) for m in methods]
+    if not chosen:
+        raise ValueError("methods must not be empty")
     table = candidate_paths(belief, lethality, start, horizon=horizon, connectivity=connectivity,
                             p_tp=p_tp, p_fp=p_fp)
     table.insert(0, "path", np.arange(len(table)))
     table["sequence_rank"] = [sequence_rank(a) for a in table["actions"]]
+    belief = np.asarray(belief, dtype=np.float64)
+    index = _cell_index(table["cells"], belief.size)
     names = {}
     for m in chosen:
         name = method_column(m)
@@ -134,14 +177,11 @@ def rank_paths(belief, lethality, start, methods, *, horizon=5, connectivity=4, 
             alpha, beta = m.get("alpha"), m.get("beta", 1.0)
             column = information_column(alpha, beta)
             if column not in table:
-                table[column] = candidate_paths(
-                    belief, lethality, start, horizon=horizon, connectivity=connectivity, p_tp=p_tp,
-                    p_fp=p_fp, alpha=alpha, beta=beta)["behavioral_information"].to_numpy()
+                # Per-cell gains once per (alpha, beta); a path's I_B is their sum over its cells.
+                table[column] = _path_sums(behavioral_information_gain(belief, alpha, beta, p_tp, p_fp), index)
             information = table[column].to_numpy()
         else:
             information = table["shannon_information"].to_numpy()
-        from .objectives import evaluate
-
         values = evaluate(m, information, table["failure_risk"].to_numpy())
         order = _order(values, table["sequence_rank"].to_numpy())
         rank = np.empty(len(table))
@@ -150,6 +190,7 @@ def rank_paths(belief, lethality, start, methods, *, horizon=5, connectivity=4, 
         table[f"J_{name}"] = values
         table[f"rank_{name}"] = rank
     table.attrs["methods"] = names
+    table.attrs["sensor"] = {"p_tp": float(p_tp), "p_fp": float(p_fp)}
     return table
 
 
@@ -182,6 +223,10 @@ def top_paths(table, k=3, *, distinct=True, decimals=9):
     """
     import pandas as pd
 
+    k = check_int("k", k, low=1)
+    decimals = check_int("decimals", decimals, low=0)
+    if "methods" not in getattr(table, "attrs", {}):
+        raise ValueError("table must be a rank_paths table (attrs['methods'] is missing)")
     rows = []
     for label, name in table.attrs["methods"].items():
         info_column = _info_column(label)
@@ -216,7 +261,10 @@ def prelec_curves(alphas, *, beta=1.0, points=201):
     """
     import pandas as pd
 
-    p = np.linspace(0.0, 1.0, int(points))
+    alphas = _alphas(alphas)
+    beta = check_real("beta", beta, low=0.0, low_open=True)
+    points = check_int("points", points, low=2)
+    p = np.linspace(0.0, 1.0, points)
     frames = [pd.DataFrame({"alpha": float(a), "p": p, "w": prelec_weight(p, a, beta)}) for a in alphas]
     return pd.concat(frames, ignore_index=True)
 
@@ -250,6 +298,8 @@ def pair_values(belief, lethality, cells1, cells2, alphas, *, beta=1.0, p_tp=0.9
     """
     import pandas as pd
 
+    alphas = _alphas(alphas)
+    beta = check_real("beta", beta, low=0.0, low_open=True)
     belief = np.asarray(belief, dtype=np.float64)
     rows = []
     for a in alphas:
@@ -274,8 +324,8 @@ def preference_grid(belief, lethality, cells1, cells2, alphas, etas, *, beta=1.0
     """
     import xarray as xr
 
+    etas = _reals("etas", etas, low=0.0)
     terms = pair_values(belief, lethality, cells1, cells2, alphas, beta=beta, p_tp=p_tp, p_fp=p_fp)
-    etas = np.asarray(etas, dtype=np.float64)
     values = terms["dB"].to_numpy()[:, None] - etas[None, :] * terms["dW"].to_numpy()[:, None]
     return xr.DataArray(values, dims=("alpha", "eta"),
                         coords={"alpha": terms["alpha"].to_numpy(), "eta": etas}, name="difference",
@@ -296,8 +346,8 @@ def switching_curve(belief, lethality, cells1, cells2, alphas, **options):
     return terms
 
 
-def select_pair(belief, lethality, table, alphas, *, eta_max=8.0, information="shannon_information",
-                candidates=None):
+def select_pair(belief, lethality, table, alphas, *, beta=1.0, p_tp=None, p_fp=None, eta_max=8.0,
+                information="shannon_information", candidates=None):
     """Pick a real pair of candidate paths whose preference map is informative.
 
     Path 1 has more ``information`` and more failure risk than path 2. Among the pairs
@@ -316,6 +366,12 @@ def select_pair(belief, lethality, table, alphas, *, eta_max=8.0, information="s
     table : pandas.DataFrame
         A :func:`rank_paths` table.
     alphas : sequence of float
+    beta : float, default 1
+        Prelec ``beta`` of ``I_B`` and ``w`` (as in :func:`pair_values`).
+    p_tp, p_fp : float, optional
+        Sensor of ``I_B``; default: those the table was computed with
+        (``table.attrs["sensor"]`` of :func:`rank_paths`), else 0.9 and 0.05. Values
+        differing from the table's raise: the table's ``information`` would not match.
     eta_max : float, default 8
     information : str, default ``"shannon_information"``
         The table column ordering path 1 above path 2.
@@ -328,7 +384,21 @@ def select_pair(belief, lethality, table, alphas, *, eta_max=8.0, information="s
         ``path1``, ``path2`` (row ids), ``cells1``, ``cells2``, ``inside`` (count of
         alphas), ``nonmonotone`` (bool), ``spread``.
     """
-    alphas = np.asarray(alphas, dtype=np.float64)
+    alphas = _alphas(alphas)
+    beta = check_real("beta", beta, low=0.0, low_open=True)
+    eta_max = check_real("eta_max", eta_max, low=0.0, low_open=True)
+    for column in ("path", "cells", "sequence_rank", "failure_risk", information):
+        if column not in table:
+            raise ValueError(f"table must be a rank_paths table with column {column!r}")
+    sensor = dict(getattr(table, "attrs", {}).get("sensor", {"p_tp": 0.9, "p_fp": 0.05}))
+    for key, value in (("p_tp", p_tp), ("p_fp", p_fp)):
+        if value is not None:
+            value = check_real(key, value, low=0.0, high=1.0)
+            if "sensor" in table.attrs and value != sensor[key]:
+                raise ValueError(f"{key} must be the table's ({sensor[key]:g}, from rank_paths); got {value:g}")
+            sensor[key] = value
+    if candidates is not None:
+        candidates = [check_int(f"candidates[{i}]", p, low=0, high=len(table) - 1) for i, p in enumerate(candidates)]
     if candidates is None:
         mask = pareto_front(table["failure_risk"].to_numpy(), table[information].to_numpy())
         mask &= table[information].to_numpy() > 0  # the all-stay path makes a dull pair
@@ -338,13 +408,14 @@ def select_pair(belief, lethality, table, alphas, *, eta_max=8.0, information="s
     rows = table.set_index("path")
     belief = np.asarray(belief, dtype=np.float64)
     # Per-alpha gain maps once, then every pair is a sum.
-    gain_maps = [np.asarray(behavioral_information_gain(belief, a)).ravel() for a in alphas]
+    gain_maps = [np.asarray(behavioral_information_gain(belief, a, beta, sensor["p_tp"], sensor["p_fp"])).ravel()
+                 for a in alphas]
     values = {}
     for p in candidates:
         cells = np.array(rows.loc[p, "cells"], dtype=np.int64)
         risk = failure_risk(belief, lethality, cells)
         values[p] = (np.array([g[cells].sum() for g in gain_maps]),
-                     np.array([prelec_weight(risk, a) for a in alphas]), risk)
+                     np.array([prelec_weight(risk, a, beta) for a in alphas]), risk)
     best, best_key = None, None
     for p1 in candidates:
         for p2 in candidates:
@@ -387,7 +458,11 @@ def pareto_front(risk, information, *, decimals=12):
     """
     risk = np.asarray(risk, dtype=np.float64)
     information = np.asarray(information, dtype=np.float64)
+    if risk.ndim != 1 or risk.shape != information.shape:
+        raise ValueError(f"risk and information must be 1-d arrays of one length; got shapes {risk.shape} and "
+                         f"{information.shape}")
     if decimals is not None:
+        decimals = check_int("decimals", decimals, low=0)
         risk, information = np.round(risk, decimals), np.round(information, decimals)
     order = np.lexsort((-information, risk))
     mask = np.zeros(risk.size, dtype=bool)
@@ -426,9 +501,12 @@ def transformed_points(table, alpha, *, beta=1.0):
     """
     import pandas as pd
 
-    column = information_column(alpha, beta)
+    column = information_column(alpha, beta)  # checks alpha and beta
     if column not in table:
         column = "behavioral_information"
+    for needed in (column, "failure_risk"):
+        if needed not in table:
+            raise ValueError(f"table must hold column {needed!r} (the I_B of alpha={alpha:g} and R_fail)")
     w = np.asarray(prelec_weight(table["failure_risk"].to_numpy(), alpha, beta))
     out = pd.DataFrame({
         "path": table["path"].to_numpy() if "path" in table else np.arange(len(table)),
@@ -461,6 +539,9 @@ def supporting_lines(points, etas):
     """
     import pandas as pd
 
+    etas = _reals("etas", etas, low=0.0)
+    if len(points) == 0:
+        raise ValueError("points must not be empty")
     rows = []
     b = points["I_B"].to_numpy()
     r = points["w_risk"].to_numpy()
@@ -486,12 +567,19 @@ def transformed_set(belief, lethality, start, alphas, etas, *, beta=1.0, horizon
     """
     import pandas as pd
 
-    options = dict(horizon=horizon, connectivity=connectivity, p_tp=p_tp, p_fp=p_fp)
+    alphas = _alphas(alphas)
+    etas = _reals("etas", etas, low=0.0)
+    beta = check_real("beta", beta, low=0.0, low_open=True)
+    table = candidate_paths(belief, lethality, start, horizon=horizon, connectivity=connectivity, p_tp=p_tp,
+                            p_fp=p_fp)
+    table.insert(0, "path", np.arange(len(table)))
+    table["sequence_rank"] = [sequence_rank(a) for a in table["actions"]]
+    belief = np.asarray(belief, dtype=np.float64)
+    index = _cell_index(table["cells"], belief.size)
     points, lines = [], []
     for alpha in alphas:
-        table = candidate_paths(belief, lethality, start, alpha=alpha, beta=beta, **options)
-        table.insert(0, "path", np.arange(len(table)))
-        table["sequence_rank"] = [sequence_rank(a) for a in table["actions"]]
+        column = information_column(alpha, beta)
+        table[column] = _path_sums(behavioral_information_gain(belief, alpha, beta, p_tp, p_fp), index)
         pts = transformed_points(table, alpha, beta=beta)
         points.append(pts)
         lines.append(supporting_lines(pts, etas))
@@ -526,6 +614,8 @@ def theory_dataset(paths, *, belief=None, hazards=None, prelec=None, grid=None, 
 
     import xarray as xr
 
+    if "path" not in getattr(paths, "columns", ()):
+        raise ValueError("paths must be a rank_paths table (a DataFrame with column 'path')")
     data = {}
     table = paths.set_index("path")
     for column in table.columns:

@@ -3,8 +3,9 @@
 The helpers are checked against independent computations: the switching boundary
 against a brute-force scan over eta of the objective's choice between the two paths,
 the Pareto mask against a naive O(n^2) dominance check, the supporting-line maximisers
-and rank-1 paths against the exact planner, and the case study's claimed outcome by
-re-planning, re-executing and re-simulating it.
+and rank-1 paths against the exact planner, and the case study's claimed outcome against
+the simulator's own trace of the whole Shannon run (Shannon) and the brute-force planner
+and plain replay of the draws of tests/naive.py (Behavioral). Each notebook runs once.
 """
 
 from __future__ import annotations
@@ -17,6 +18,8 @@ import pytest
 
 import hazardval as hv
 from hazardval import casestudy, theory
+
+import naive  # tests/naive.py: the slow reference implementations
 
 ROOT = Path(__file__).resolve().parents[1]
 METHODS = ["shannon", "risk_penalized(eta=2)", "behavioral(alpha=0.8,eta=2)", "chance_constrained(delta=0.35)"]
@@ -118,6 +121,78 @@ def test_preference_grid_is_the_objective_difference(decision):
             assert math.isclose(float(grid.sel(alpha=alpha, eta=eta)), j[0] - j[1], rel_tol=1e-9, abs_tol=1e-12)
 
 
+def test_rank_paths_behavioral_information_matches_candidate_paths(decision):
+    _, found, _ = decision
+    belief, lethality, start = found["belief"], found["world"].lethality, found["start"]
+    sensor = dict(p_tp=0.8, p_fp=0.1)
+    labels = ["behavioral(alpha=0.8,eta=2)", "behavioral(alpha=1.5,eta=1,beta=0.7)"]
+    table = theory.rank_paths(belief, lethality, start, labels, **sensor)
+    assert table.attrs["sensor"] == sensor
+    for alpha, beta in ((0.8, 1.0), (1.5, 0.7)):
+        reference = hv.candidate_paths(belief, lethality, start, alpha=alpha, beta=beta, **sensor)
+        assert list(reference["actions"]) == list(table["actions"])
+        np.testing.assert_allclose(table[theory.information_column(alpha, beta)], reference["behavioral_information"],
+                                   rtol=1e-12, atol=1e-14)
+
+
+def test_select_pair_uses_the_sensor_and_beta(decision):
+    _, found, _ = decision
+    belief, lethality, start = found["belief"], found["world"].lethality, found["start"]
+    sensor = dict(p_tp=0.8, p_fp=0.1)
+    table = theory.rank_paths(belief, lethality, start, METHODS, **sensor)
+    eta_max = 8.0
+    for beta in (1.0, 0.7):
+        pair = theory.select_pair(belief, lethality, table, ALPHAS, beta=beta, eta_max=eta_max)
+        assert theory.select_pair(belief, lethality, table, ALPHAS, beta=beta, eta_max=eta_max, **sensor) == pair
+        curve = theory.switching_curve(belief, lethality, pair["cells1"], pair["cells2"], ALPHAS, beta=beta, **sensor)
+        inside = (curve["dW"] > 0) & (curve["eta_star"] > 0) & (curve["eta_star"] < eta_max)
+        assert pair["inside"] == int(inside.sum()) > 0
+        rows = table.set_index("path")
+        for alpha in (0.5, 1.7):
+            reference = hv.candidate_paths(belief, lethality, start, alpha=alpha, beta=beta, **sensor).set_index("actions")
+            row = curve.loc[np.isclose(curve["alpha"], alpha)].iloc[0]
+            for k in (1, 2):
+                b = reference.loc[rows.loc[pair[f"path{k}"], "actions"], "behavioral_information"]
+                assert math.isclose(row[f"I_B{k}"], b, rel_tol=1e-9)
+    with pytest.raises(ValueError, match="^p_tp must be the table's"):
+        theory.select_pair(belief, lethality, table, ALPHAS, p_tp=0.9)
+
+
+@pytest.mark.parametrize("call, name", [
+    (lambda: theory.prelec_curves([0.5], points=0), "points"),
+    (lambda: theory.prelec_curves([]), "alphas"),
+    (lambda: theory.prelec_curves([0.5, -1.0]), r"alphas\[1\]"),
+    (lambda: theory.prelec_curves([0.5], beta=0), "beta"),
+    (lambda: theory.pair_values(np.full((5, 5), 0.5), 0.7, [1], [2], []), "alphas"),
+    (lambda: theory.preference_grid(np.full((5, 5), 0.5), 0.7, [1], [2], [1.0], [-1.0]), r"etas\[0\]"),
+    (lambda: theory.transformed_set(np.full((5, 5), 0.5), 0.7, 0, [0.8], []), "etas"),
+    (lambda: theory.information_column(0.0), "alpha"),
+    (lambda: theory.sequence_rank("N,up"), "actions"),
+    (lambda: theory.pareto_front([0.1, 0.2], [1.0]), "risk and information"),
+    (lambda: casestudy.find_case_study(hv.Scenario(), "shannon", "behavioral(alpha=0.8,eta=2)", [0],
+                                       max_shannon_fraction=1.5), "max_shannon_fraction"),
+    (lambda: casestudy.find_case_study(hv.Scenario(), "shannon", "behavioral(alpha=0.8,eta=2)", [0],
+                                       min_shannon_observations=-1), "min_shannon_observations"),
+    (lambda: casestudy.find_case_study(hv.Scenario(), "shannon", "behavioral(alpha=0.8,eta=2)", [0],
+                                       min_behavioral_observations=2.5), "min_behavioral_observations"),
+    (lambda: casestudy.find_case_study(hv.Scenario(), "shannon", "behavioral(alpha=0.8,eta=2)", [0],
+                                       shannon_causes=["lava"]), "shannon_causes"),
+    (lambda: casestudy.find_case_study(hv.Scenario(), "shannon", "behavioral(alpha=0.8,eta=2)", []), "seeds"),
+    (lambda: casestudy.find_case_study(hv.Scenario(), "shannon", "behavioral(alpha=0.8,eta=2)", [-1]), r"seeds\[0\]"),
+    (lambda: casestudy.find_concept_decision(hv.Scenario(), METHODS, [0], deployments=[40]), r"deployments\[0\]"),
+    (lambda: casestudy.find_concept_decision(hv.Scenario(), [], [0]), "methods"),
+])
+def test_bad_inputs_fail_first_with_one_line(call, name, monkeypatch):
+    def no_work(*args, **kwargs):
+        raise AssertionError("validation must come before any work")
+
+    monkeypatch.setattr(casestudy, "simulate", no_work)
+    monkeypatch.setattr(theory, "candidate_paths", no_work)
+    with pytest.raises(ValueError, match=f"^{name} ") as error:
+        call()
+    assert "\n" not in str(error.value)
+
+
 def _naive_pareto(risk, info):
     n = len(risk)
     keep = np.ones(n, dtype=bool)
@@ -157,34 +232,73 @@ def test_supporting_line_maximisers_are_planner_choices_on_the_frontier(decision
         assert np.all(mine["I_B"] - line["eta"] * mine["w_risk"] <= line["J"] + 1e-12)
 
 
+def _naive_replay(scenario, world, belief, start, positions, seed, deployment):
+    """Execute planned positions with plain loops over the counter-based uniforms, as
+    tests/naive.py's run_episode does (streams 0 malfunction, 1 hazard, 2 observation)."""
+    key = scenario.execution_key(seed)
+    hazards = [bool(v) for v in world.hazards.ravel()]
+    lethality = naive.flat(world.lethality)
+    belief = naive.flat(belief)
+    seen, observations = [], []
+    for k, cell in enumerate(positions):
+        new = cell != start and cell not in seen
+        broke = naive.counter_uniform(key, deployment, k, 0) < scenario.malfunction
+        struck = new and hazards[cell] and naive.counter_uniform(key, deployment, k, 1) < lethality[cell]
+        if broke or struck:
+            cause = "both" if broke and struck else ("hazard" if struck else "malfunction")
+            return {"steps": k, "cause": cause, "observations": observations, "cell": cell}
+        if new:
+            seen.append(cell)
+            y = naive.counter_uniform(key, deployment, k, 2) < (scenario.p_tp if hazards[cell] else scenario.p_fp)
+            belief[cell] = naive.posterior(belief[cell], y, scenario.p_tp, scenario.p_fp)
+            observations.append((cell, int(y)))
+    return {"steps": len(positions), "cause": "none", "observations": observations, "cell": -1}
+
+
 def test_case_study_outcome_reverified():
     scenario = hv.Scenario(horizon=8)
-    case = casestudy.find_case_study(scenario, "shannon", "behavioral(alpha=0.8,eta=2)", [20, 21, 22],
+    behavioral_label = "behavioral(alpha=0.8,eta=2)"
+    case = casestudy.find_case_study(scenario, "shannon", behavioral_label, [20, 21, 22],
                                      min_shannon_observations=1)
     shannon, behavioral = case.methods
-    trace = hv.simulate(scenario, case.source, case.seed, trace=True).trace
-    d = case.deployment
+    assert case.source == shannon  # the default source: the Shannon run provides the belief
+    d, H = case.deployment, scenario.horizon
+    ds = case.to_dataset()
+
+    # Shannon: the whole Shannon run, re-simulated, executed exactly this deployment.
+    trace = hv.simulate(scenario, "shannon", case.seed, trace=True).trace
     np.testing.assert_array_equal(trace["belief"].values[d], case.belief)
     assert int(trace["start"].values[d]) == case.start
-    world = hv.make_world(scenario, case.seed)
-    outcomes = {}
-    for label in case.methods:
-        p = hv.plan(case.belief, world.lethality, case.start, label, horizon=8)
-        assert p.actions == case.plans[label].actions
-        outcomes[label] = hv.execute_path(scenario, world, case.belief, case.start, p.actions, case.seed, d)
-        assert outcomes[label]["observed"] == case.outcomes[label]["observed"]
-    # Shannon is the source: its executed deployment in the run is exactly the replay.
-    assert int(trace["executed_steps"].values[d]) == outcomes[shannon]["steps"]
-    assert str(trace["failure_cause"].values[d]) == outcomes[shannon]["cause"]
-    assert outcomes[shannon]["cause"] in ("hazard", "both")
-    assert 1 <= outcomes[shannon]["observed"] <= 0.25 * outcomes[shannon]["planned"]
-    assert outcomes[behavioral]["cause"] == "none"
-    assert outcomes[behavioral]["observed"] == outcomes[behavioral]["planned"] >= 7
-    ds = case.to_dataset()
-    assert list(ds["observed"].values) == [outcomes[shannon]["observed"], outcomes[behavioral]["observed"]]
+    planned = [int(c) for c in trace["planned_cells"].values[d]]
+    assert planned == [int(c) for c in ds["path_cells"].sel(objective=shannon).values]
+    steps, cause = int(trace["executed_steps"].values[d]), str(trace["failure_cause"].values[d])
+    observed = int((trace["observation"].values[d] >= 0).sum())
+    assert (steps, cause, observed) == (case.outcomes[shannon]["steps"], case.outcomes[shannon]["cause"],
+                                        case.outcomes[shannon]["observed"])
+    assert cause in ("hazard", "both") and steps < H
+    assert 1 <= observed <= 0.25 * case.outcomes[shannon]["planned"]
     fail = int(ds["failure_cell"].sel(objective=shannon))
-    assert world.hazards.ravel()[fail] if outcomes[shannon]["cause"] == "hazard" else True
+    assert fail == planned[steps]
+    assert trace["hazards"].values.ravel()[fail]  # "hazard" and "both" both mean the hazard struck
+
+    # Behavioral: the brute-force planner of tests/naive.py and a plain replay of the draws.
+    world = hv.make_world(scenario, case.seed)
+    m = hv.parse_method(behavioral_label)
+    brute = naive.brute_force_plan(case.belief, world.lethality, case.start, m.objective, dict(m.params), H,
+                                   scenario.connectivity, scenario.p_tp, scenario.p_fp)
+    assert brute.action_names == tuple(case.plans[behavioral].actions)
+    assert math.isclose(brute.value, case.plans[behavioral].value, rel_tol=1e-9, abs_tol=1e-12)
+    replay = _naive_replay(scenario, world, case.belief, case.start, brute.positions, case.seed, d)
+    assert replay["cause"] == "none" and replay["steps"] == H
+    assert len(replay["observations"]) == len(brute.cells) >= H - 1
+    assert case.outcomes[behavioral]["cause"] == "none"
+    assert case.outcomes[behavioral]["observed"] == case.outcomes[behavioral]["planned"] == len(brute.cells)
+    assert [tuple(o) for o in case.outcomes[behavioral]["observations"]] == replay["observations"]
     assert int(ds["failure_cell"].sel(objective=behavioral)) == -1
+    # The same replay of the Shannon path agrees with the simulator's run.
+    again = _naive_replay(scenario, world, case.belief, case.start, planned, case.seed, d)
+    assert (again["steps"], again["cause"], again["cell"]) == (steps, cause, fail)
+    assert list(ds["observed"].values) == [observed, len(brute.cells)]
 
 
 def test_case_study_not_found_says_so():
@@ -193,18 +307,41 @@ def test_case_study_not_found_says_so():
                                   min_behavioral_observations=99)
 
 
-@pytest.mark.parametrize("name, parameters, data", [
-    ("01_theory", {"concept_seeds": [1], "alpha_step": 0.25, "eta_step": 1.0, "frontier_alphas": [0.8, 1.0]},
-     "theory.nc"),
-    ("02_case_study", {"seeds": [22], "show_candidates": 3}, "case_study.nc"),
-])
-def test_notebook_runs(tmp_path, name, parameters, data):
+NOTEBOOK_RUNS = {
+    "01_theory": ({"concept_seeds": [1], "alpha_step": 0.25, "eta_step": 1.0, "frontier_alphas": [0.8, 1.0]},
+                  "theory.nc"),
+    "02_case_study": ({"seeds": [22], "show_candidates": 3}, "case_study.nc"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(NOTEBOOK_RUNS))
+def test_notebook_is_stored_clean_with_parameters(name):
+    nbformat = pytest.importorskip("nbformat")
+    nb = nbformat.read(ROOT / "notebooks" / f"{name}.ipynb", as_version=4)
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    assert all(not c.outputs and c.execution_count is None for c in code), "store notebooks without outputs"
+    assert len([c for c in code if "parameters" in c.metadata.get("tags", [])]) == 1
+
+
+@pytest.fixture(scope="module", params=sorted(NOTEBOOK_RUNS))
+def executed_notebook(request, tmp_path_factory):
+    """Each notebook executed once (papermill, tiny parameters, a temporary folder)."""
     papermill = pytest.importorskip("papermill")
+    name = request.param
+    parameters, data = NOTEBOOK_RUNS[name]
+    folder = tmp_path_factory.mktemp(name)
+    papermill.execute_notebook(str(ROOT / "notebooks" / f"{name}.ipynb"), str(folder / f"{name}.ipynb"),
+                               parameters=parameters, cwd=str(folder), kernel_name="python3", progress_bar=False)
+    return name, folder / "data" / data
+
+
+def test_notebook_writes_its_dataset(executed_notebook):
     xr = pytest.importorskip("xarray")
-    out = tmp_path / f"{name}.ipynb"
-    papermill.execute_notebook(str(ROOT / "notebooks" / f"{name}.ipynb"), str(out), parameters=parameters,
-                               cwd=str(tmp_path), kernel_name="python3", progress_bar=False)
-    path = tmp_path / "data" / data
+    name, path = executed_notebook
     assert path.exists()
     with xr.open_dataset(path, engine="h5netcdf") as ds:
         assert "belief" in ds and ds.attrs["seed"] >= 0
+        if name == "01_theory":
+            assert ds.attrs["path1"] != ds.attrs["path2"] and ds.sizes["alpha"] == len(np.arange(0.2, 2.5001, 0.25))
+        else:
+            assert list(ds["failure_cause"].values)[1] == "none"
