@@ -78,13 +78,24 @@ def _methods(dataset, methods):
     return labels
 
 
-def _runs(dataset, metric, label):
-    # Every run of a method, pooled over scenarios and seeds.
-    return dataset[metric].sel({"method": label}).values.ravel()  # sel(method=...) would set the fill method
+def _values(dataset, metric, label):
+    # One method's runs as a (scenario, seed) array, scenarios in dataset order.
+    data = dataset[metric].sel({"method": label})  # sel(method=...) would set the fill method
+    data = data.transpose(*SCENARIO_DIMS, "seed").values
+    return data.reshape(-1, data.shape[-1])
 
 
 def aggregate(dataset, methods=None, metrics=PAPER_COLUMNS, *, confidence=0.95, n_boot=2000, seed=0):
     """Means over all runs (scenarios x seeds) per method with bootstrap confidence intervals.
+
+    The interval is a stratified percentile bootstrap: a sweep is a fixed design of
+    scenarios (Stage 2: 36) with the same seeds in each, so every resample draws, within
+    each scenario independently, as many seeds as it has, with replacement, and averages
+    all the drawn runs. Differences between scenarios are part of the design, not
+    sampling noise, and do not widen the interval; only the seed-to-seed variation within
+    scenarios does. The same resamples (drawn from ``numpy.random.default_rng(seed)``)
+    serve every method and metric, so the methods' intervals share their luck like the
+    runs do (common random numbers).
 
     Parameters
     ----------
@@ -97,8 +108,9 @@ def aggregate(dataset, methods=None, metrics=PAPER_COLUMNS, *, confidence=0.95, 
     confidence : float, default 0.95
         Level of the percentile bootstrap interval.
     n_boot : int, default 2000
-        Bootstrap resamples (of runs, with replacement; the same resamples for every
-        method and metric, drawn from ``numpy.random.default_rng(seed)``).
+        Bootstrap resamples (of seeds within each scenario, see above).
+    seed : int, default 0
+        Seed of the resampling.
 
     Returns
     -------
@@ -112,19 +124,22 @@ def aggregate(dataset, methods=None, metrics=PAPER_COLUMNS, *, confidence=0.95, 
     for metric in metrics:
         if metric not in dataset:
             raise ValueError(f"metrics must be variables of the dataset; got {metric!r}")
-    n_runs = _runs(dataset, metrics[0], labels[0]).size
-    resample = np.random.default_rng(seed).integers(0, n_runs, size=(n_boot, n_runs))
+    n_scenarios = int(np.prod([dataset.sizes[d] for d in SCENARIO_DIMS]))
+    n_seeds = dataset.sizes["seed"]
+    # counts[b, s * n_seeds + k]: how often resample b drew seed k of scenario s.
+    draws = np.random.default_rng(seed).integers(0, n_seeds, size=(n_boot, n_scenarios, n_seeds))
+    flat = (np.arange(n_boot)[:, None, None] * n_scenarios + np.arange(n_scenarios)[None, :, None]) * n_seeds + draws
+    counts = np.bincount(flat.ravel(), minlength=n_boot * n_scenarios * n_seeds).reshape(n_boot, -1).astype(float)
+    columns = [(label, metric) for label in labels for metric in metrics]
+    values = np.column_stack([_values(dataset, metric, label).ravel() for label, metric in columns])
+    boot = (counts @ values) / (n_scenarios * n_seeds)  # (n_boot, column): resampled means
     tail = (1 - confidence) / 2
-    rows = {}
-    for label in labels:
-        row = {}
-        for metric in metrics:
-            runs = _runs(dataset, metric, label)
-            means = runs[resample].mean(axis=1)
-            row[(metric, "mean")] = runs.mean()
-            row[(metric, "low")] = np.quantile(means, tail)
-            row[(metric, "high")] = np.quantile(means, 1 - tail)
-        rows[label] = row
+    low, high = np.quantile(boot, [tail, 1 - tail], axis=0)
+    rows = {label: {} for label in labels}
+    for j, (label, metric) in enumerate(columns):
+        rows[label][(metric, "mean")] = values[:, j].mean()
+        rows[label][(metric, "low")] = low[j]
+        rows[label][(metric, "high")] = high[j]
     table = pd.DataFrame.from_dict(rows, orient="index")
     table.columns = pd.MultiIndex.from_tuples(table.columns, names=["metric", "statistic"])
     table.index.name = "method"
@@ -259,15 +274,11 @@ def frontier_frequency(dataset, **degeneracy):
 # Tables of the Stage 1 / Stage 2 / reproduction-report notebooks
 # ---------------------------------------------------------------------------
 
-FAMILIES = ("Shannon", "Behavioral IG", "Behavioral risk", "Risk-penalized Shannon", "Chance-constrained Shannon")
-REGIMES = ("aggressive", "intermediate", "conservative", "suppressed")
 REGIME_DEFAULTS = {"aggressive_risk_fraction": 0.9, "conservative_risk_fraction": 0.6}
 
 
 def family(label: str) -> str:
     """The method family of a label (pure Behavioral IG, ``eta = 0``, is its own family)."""
-    from .objectives import parse_method
-
     m = parse_method(label)
     if m.objective == "behavioral":
         return "Behavioral IG" if m.get("eta") == 0 else "Behavioral risk"
@@ -295,12 +306,14 @@ def pooled(dataset):
         *SCENARIO_DIMS, "method", "seed")
 
 
-def stage1_points(dataset, **degeneracy):
-    """One row per method: means over all runs, family, and frontier status.
+def pooled_points(dataset, **degeneracy):
+    """One row per method: means pooled over all runs, family, and frontier status.
 
-    ``degenerate`` and ``frontier`` are computed on the pooled means (thresholds as in
-    :func:`hazardval.analysis.degenerate`); ``paper`` marks the methods of the paper's
-    table for the dataset's stage.
+    The means pool every scenario and seed of the dataset (both structures of Stage 1,
+    all 36 scenarios of Stage 2). ``degenerate`` and ``frontier`` are computed on these
+    pooled means (thresholds as in :func:`hazardval.analysis.degenerate`), unlike
+    :func:`nondominated` and :func:`frontier_frequency`, which work per scenario on means
+    over seeds. ``paper`` marks the methods of the paper's table for the dataset's stage.
 
     Returns
     -------
@@ -355,7 +368,7 @@ def behavioral_regimes(dataset, *, aggressive_risk_fraction=REGIME_DEFAULTS["agg
     conservative = float(conservative_risk_fraction)
     if not 0 < conservative < aggressive:
         raise ValueError(f"conservative_risk_fraction must be in (0, aggressive_risk_fraction); got {conservative!r}")
-    points = stage1_points(dataset, **degeneracy)
+    points = pooled_points(dataset, **degeneracy)
     reference = _reference(points)["hazard_risk"]
     table = points[(points["objective"] == "behavioral") & (points["beta"] == 1)].copy()
     table["risk_fraction"] = table["hazard_risk"] / reference
@@ -426,6 +439,27 @@ def _paper_row(stage, label):
     return dict(zip(PAPER_COLUMNS, PAPER_TABLES[stage][label]))
 
 
+def _paper_beats_shannon(stage):
+    # The paper's rows with at least Shannon's entropy reduction and fewer losses.
+    table = "Table 2" if stage == "stage1" else "Table 3"
+    ref = _paper_row(stage, "shannon")
+    rows = [m for m in PAPER_TABLES[stage] if m != "shannon"
+            and _paper_row(stage, m)["entropy_reduction"] >= ref["entropy_reduction"]
+            and _paper_row(stage, m)["losses"] < ref["losses"]]
+    if not rows:
+        return f"no other row of {table} reaches Shannon's {ref['entropy_reduction']:.2f} nats with fewer losses"
+    return f"{table}: " + ", ".join(f"{display_name(m)} {_paper_row(stage, m)['entropy_reduction']:.2f} nats" for m in rows)
+
+
+def _paper_twins(stage):
+    # The paper's rows of Beh. risk (alpha=1, eta=2) and risk-penalized Shannon (eta=2), side by side.
+    table = "Table 2" if stage == "stage1" else "Table 3"
+    a, b = _paper_row(stage, "behavioral(alpha=1,eta=2)"), _paper_row(stage, "risk_penalized(eta=2)")
+    same = all(a[c] == b[c] for c in PAPER_COLUMNS)
+    return (f"{table}: {a['entropy_reduction']:.2f} vs {b['entropy_reduction']:.2f} nats, {a['hazard_risk']:.2f} vs "
+            f"{b['hazard_risk']:.2f} hazard risk ({'identical' if same else 'not identical'})")
+
+
 def _verdict(ok):
     return "holds" if bool(ok) else "does not hold"
 
@@ -467,8 +501,8 @@ def paper_claims(stage1, stage2, *, degeneracy=None, regimes=None, **thresholds)
         missing = [m for m in PAPER_TABLES[stage] if m not in ds["method"].values]
         if missing:
             raise ValueError(f"paper_claims needs the methods of the paper's {stage} table; {stage} lacks {', '.join(missing)}")
-    p1 = stage1_points(stage1, **degeneracy)
-    p2 = stage1_points(stage2, **degeneracy)
+    p1 = pooled_points(stage1, **degeneracy)
+    p2 = pooled_points(stage2, **degeneracy)
     reg = behavioral_regimes(stage1, **{**REGIME_DEFAULTS, **(regimes or {})}, **degeneracy)
     rows = []
 
@@ -487,7 +521,10 @@ def paper_claims(stage1, stage2, *, degeneracy=None, regimes=None, **thresholds)
         f"method's, and its hazard risk ≥ the {t['high_risk_quantile']:.0%} quantile of the non-degenerate methods'",
         f"entropy {s.entropy_reduction:.2f} vs max {top_info:.2f} ({s.entropy_reduction / top_info:.1%}); "
         f"hazard risk {s.hazard_risk:.2f} vs quantile {risk_q:.2f}",
-        f"entropy {paper['entropy_reduction']:.2f}, hazard risk {paper['hazard_risk']:.2f}: the highest of Table 2's rows",
+        f"entropy {paper['entropy_reduction']:.2f}, hazard risk {paper['hazard_risk']:.2f}: "
+        + ("the highest of Table 2's rows" if all(
+            paper[c] >= _paper_row("stage1", m)[c] for m in PAPER_TABLES["stage1"] for c in ("entropy_reduction", "hazard_risk"))
+           else "not the highest of Table 2's rows in both"),
         s.entropy_reduction >= t["high_information_fraction"] * top_info and s.hazard_risk >= risk_q)
 
     # 2. A linear risk penalty reduces hazard exposure with modest loss in entropy reduction.
@@ -561,7 +598,7 @@ def paper_claims(stage1, stage2, *, degeneracy=None, regimes=None, **thresholds)
         f"{len(better)} methods; e.g. " + (", ".join(f"{n} ({e:.2f} nats, {l:.2f} losses)" for n, e, l in
                                                zip(best["name"], best["entropy_reduction"], best["losses"])) or "none")
         + f"; Shannon {s.entropy_reduction:.2f} nats, {s.losses:.2f} losses",
-        "no reported method beats Shannon's 41.72 nats", len(better) > 0)
+        _paper_beats_shannon("stage1"), len(better) > 0)
 
     # 7. Beh(alpha=1, eta) equals risk-penalized Shannon(eta), bit for bit here.
     pairs, ok = [], True
@@ -583,7 +620,7 @@ def paper_claims(stage1, stage2, *, degeneracy=None, regimes=None, **thresholds)
     add("Beh. risk (α=1, η) equals risk-penalized Shannon (η); Beh. IG (α=1) equals Shannon", "sec. 4.3 special cases",
         "every metric of every run identical (bit for bit) for every such pair in both sweeps",
         f"{len(pairs)} pairs compared ({', '.join(dict.fromkeys(pairs))})",
-        "Table 2: 38.89 vs 38.90 nats, 21.19 vs 21.10 hazard risk (close, not identical)",
+        "; ".join(_paper_twins(st) for st in ("stage1", "stage2")),
         ok and len(pairs) > 0)
 
     # 8. Tight risk-aware baselines can avoid exploration altogether (degenerate policies exist).
@@ -620,7 +657,10 @@ def paper_claims(stage1, stage2, *, degeneracy=None, regimes=None, **thresholds)
         "of the largest entropy reduction",
         f"Shannon {s2.entropy_reduction:.2f} nats (max {top2:.2f}), hazard risk {s2.hazard_risk:.2f} (next "
         f"{p2.loc[[m for m in table3 if m != 'shannon'], 'hazard_risk'].max():.2f})",
-        "44.15 nats, hazard risk 30.62 (next 21.79)",
+        f"Shannon {_paper_row('stage2', 'shannon')['entropy_reduction']:.2f} nats (max "
+        f"{max(_paper_row('stage2', m)['entropy_reduction'] for m in PAPER_TABLES['stage2']):.2f}), hazard risk "
+        f"{_paper_row('stage2', 'shannon')['hazard_risk']:.2f} (next "
+        f"{max(_paper_row('stage2', m)['hazard_risk'] for m in PAPER_TABLES['stage2'] if m != 'shannon'):.2f})",
         s2.hazard_risk >= p2.loc[table3, "hazard_risk"].max() and s2.entropy_reduction >= t["high_information_fraction"] * top2)
 
     # 12. Stage 2: Behavioral contributes nearby high-information points and more conservative regimes.
@@ -642,17 +682,77 @@ def paper_claims(stage1, stage2, *, degeneracy=None, regimes=None, **thresholds)
     return table
 
 
-def settings_table(stage1, stage2=None, *, degeneracy=None, regimes=None):
-    """Every setting the paper leaves unstated, and what this implementation chose.
+#: The settings the paper states (Table 1 and sec. 6.2), for the ``paper`` column of
+#: :func:`settings_table`; the paper names only Stage 1's two hazard structures.
+PAPER_SETTINGS = {
+    "grid_size": 15,
+    "p_tp": 0.90,
+    "p_fp": 0.05,
+    "malfunction": 0.05,
+    "deployments": 40,
+    "beta": 1.0,
+    "stage1": {"structures": 2, "structure_names": ("clustered", "frontier"), "densities": (0.10,),
+               "lethalities": (0.70,), "seeds": 100},
+    "stage2": {"structures": 4, "structure_names": None, "densities": (0.05, 0.10, 0.20),
+               "lethalities": (0.5, 0.7, 0.9), "seeds": 50},
+}
 
-    Numbers come from the datasets' recorded scenario parameters, so the table is true
-    of the data it describes.
+
+def _values_text(values, digits=2):
+    return "/".join(f"{v:.{digits}f}" for v in values)
+
+
+def _paper_design(stage):
+    p = PAPER_SETTINGS[stage]
+    names = f" ({', '.join(p['structure_names'])})" if p["structure_names"] else ""
+    digits = 2 if stage == "stage1" else 1  # as Table 1 prints them
+    return (f"{p['structures']} hazard structures{names}, density {_values_text(p['densities'])}, lethality "
+            f"{_values_text(p['lethalities'], digits)}, {p['seeds']} seeds (Table 1)")
+
+
+def _our_design(dataset):
+    if dataset is None:
+        return "no dataset"
+    structures = [str(v) for v in dataset["structure"].values]
+    return (f"{len(structures)} hazard structures ({', '.join(structures)}), density "
+            f"{'/'.join(f'{float(v):g}' for v in dataset['density'].values)}, lethality "
+            f"{'/'.join(f'{float(v):g}' for v in dataset['lethality'].values)}, {dataset.sizes['seed']} seeds")
+
+
+def _map_summary(value):
+    # A scalar, or a per-cell map summarised (never printed cell by cell).
+    grid = np.asarray(value, dtype=float)
+    if grid.ndim == 0:
+        return f"{float(grid):g}"
+    return (f"a {'×'.join(map(str, grid.shape))} per-cell map (min {grid.min():.3g}, mean {grid.mean():.3g}, "
+            f"max {grid.max():.3g})")
+
+
+def settings_table(stage1, stage2=None, *, degeneracy=None, regimes=None, confidence=0.95, n_boot=2000):
+    """Every setting of the experiments: what the paper states, and what this implementation used.
+
+    The ``paper`` column comes from :data:`PAPER_SETTINGS` (the paper's Table 1) and the
+    paper's text only, never from the datasets; the ``ours`` column comes from the
+    datasets' recorded scenario parameters and coordinates and from the analysis
+    parameters passed here, so it is true of the data it describes.
+
+    Parameters
+    ----------
+    stage1, stage2 : xarray.Dataset
+        The Stage 1 sweep and, optionally, the Stage 2 sweep.
+    degeneracy, regimes : dict, optional
+        Thresholds of :func:`degenerate` and fractions of :func:`behavioral_regimes`.
+    confidence, n_boot : float, int
+        Level and resamples of the bootstrap intervals shown with the means.
 
     Returns
     -------
     pandas.DataFrame
-        Columns ``setting``, ``paper`` (what the paper says) and ``ours``.
+        Index ``setting``; columns ``paper`` (what the paper says) and ``ours``.
     """
+    confidence = check_real("confidence", confidence, low=0.0, high=1.0, low_open=True, high_open=True)
+    n_boot = check_int("n_boot", n_boot, low=1)
+    P = PAPER_SETTINGS
     a = stage1.attrs
     params = json.loads(a["scenario_parameters"])
     n = int(params["grid_size"])
@@ -660,19 +760,30 @@ def settings_table(stage1, stage2=None, *, degeneracy=None, regimes=None):
     radius = params["frontier_radius"] if params["frontier_radius"] is not None else n / 2
     deg = _degeneracy(degeneracy or {})
     reg = {**REGIME_DEFAULTS, **(regimes or {})}
-    densities = sorted(set(map(float, stage1["density"].values))
-                       | (set(map(float, stage2["density"].values)) if stage2 is not None else set()))
+    datasets = [("Stage 1", stage1)] + ([("Stage 2", stage2)] if stage2 is not None else [])
+    densities = sorted(set().union(*(map(float, ds["density"].values) for _, ds in datasets)))
     counts = ", ".join(f"{d:g} → {round(d * n * n)}" for d in densities)
     horizon, connectivity = int(params["horizon"]), int(params["connectivity"])
-    actions = "stay, N, S, E, W" + (", NE, NW, SE, SW" if connectivity == 8 else "")
+    from .planner import ACTION_NAMES
+
+    actions = ", ".join(ACTION_NAMES[:1 + connectivity])
+    lethalities = "; ".join(f"{title}: {'/'.join(f'{float(v):g}' for v in ds['lethality'].values)}" for title, ds in datasets)
+    betas = sorted({float(b) for _, ds in datasets for b, o in zip(ds["beta"].values, ds["objective"].values)
+                    if o == "behavioral"})
+    seeds = "; ".join(f"{title}: {ds.sizes['seed']} seeds" for title, ds in datasets)
+    extra = P["stage2"]["structures"] - P["stage1"]["structures"]
     rows = [
-        ("Grid and base", f"{n}×{n} grid (Table 1); base not specified",
-         f"{n}×{n}, cells row-major c = r·n + col; base (start) cell ({base[0]}, {base[1]}) (the centre); the base and its "
+        ("Grid and base", f"{P['grid_size']}×{P['grid_size']} grid (Table 1); base not stated",
+         f"{n}×{n}, cells row-major c = r·n + col; base (start) cell ({base[0]}, {base[1]})"
+         f"{' (the centre)' if list(base) == [n // 2, n // 2] else ''}; the base and its "
          "4-neighbours never hold a hazard"),
-        ("Action set and horizon", "finite-horizon paths over an action set; H not stated",
+        ("Stage 1 design", _paper_design("stage1"), _our_design(stage1)),
+        ("Stage 2 design", _paper_design("stage2"), _our_design(stage2)),
+        ("Action set and horizon", "finite-horizon paths over an action set; actions and H not stated",
          f"H = {horizon} actions from {{{actions}}}; every sequence that stays on the grid is a candidate "
          f"({1 + connectivity}^{horizon} sequences before the grid constraint)"),
-        ("Hazard structures", "clustered, frontier (Stage 1) + two more (Stage 2); not defined",
+        ("Hazard structures", f"{', '.join(P['stage1']['structure_names'])} (Stage 1) and {extra} more (Stage 2); "
+         "none defined",
          f"a weight map per structure, hazards drawn without replacement from it (Efraimidis-Spirakis): clustered = "
          f"{params['n_clusters']} Gaussian blobs (centres uniform over cells, σ = {params['cluster_sigma']:g} cells); "
          f"frontier = Gaussian band in Manhattan distance from the base around radius {radius:g} (σ = "
@@ -680,14 +791,15 @@ def settings_table(stage1, stage2=None, *, degeneracy=None, regimes=None):
          "admissible cell keeps a tiny positive weight so the count is exact"),
         ("Number of hazards", "density only",
          f"exactly round(density·n²) hazard cells with Python's round (half to even): {counts}"),
-        ("Prior belief", "not stated", f"b₀(c) = {params['prior']} for every cell, b₀(base) = 0"),
-        ("Sensor", f"p_TP = {params['p_tp']:g}, p_FP = {params['p_fp']:g} (Table 1)",
-         "one binary observation per unique cell a path enters; exact Bayes update of the per-cell Bernoulli marginal; "
-         "cells independent"),
-        ("Lethality", "0.70 (Stage 1), 0.5/0.7/0.9 (Stage 2)",
-         "a per-cell map, constant over the grid; a hazard strikes with probability l(c) on the first entry of a cell "
-         "in the current path"),
-        ("Malfunction", f"rate {params['malfunction']:g} (Table 1); when not stated",
+        ("Prior belief", "not stated", f"b₀(c) = {_map_summary(params['prior'])} for every cell, b₀(base) = 0"),
+        ("Sensor", f"p_TP = {P['p_tp']:.2f}, p_FP = {P['p_fp']:.2f} (Table 1); observation model not stated",
+         f"p_TP = {params['p_tp']:g}, p_FP = {params['p_fp']:g}; one binary observation per unique cell a path "
+         "enters; exact Bayes update of the per-cell Bernoulli marginal; cells independent"),
+        ("Lethality", f"{_values_text(P['stage1']['lethalities'])} (Stage 1), "
+         f"{_values_text(P['stage2']['lethalities'], 1)} (Stage 2) (Table 1)",
+         f"{lethalities}; constant over the grid; a hazard strikes with probability l(c) on the first entry of a "
+         "cell in the current path"),
+        ("Malfunction", f"rate {P['malfunction']:.2f} (Table 1); at which steps not stated",
          f"probability {params['malfunction']:g} at every step of a path, stay steps included; a hazard and a "
          "malfunction at the same step are one loss counted under both causes"),
         ("Revisits and the start cell", "unique visited cells V(ζ)",
@@ -706,19 +818,21 @@ def settings_table(stage1, stage2=None, *, degeneracy=None, regimes=None):
          "penalty bound"),
         ("Ties", "not stated",
          "values within 1e-12 of the maximum tie; the first path in lexicographic order of action sequences wins "
-         "(action order stay, N, S, E, W)"),
+         f"(action order {actions})"),
         ("Chance constraint infeasible", "not stated",
          "paths with R_fail > δ score −∞; the all-stay path (R_fail = 0) is always feasible, so when nothing else is the "
          "robot stays put: a no-op deployment (a chosen path that enters no cell, for any objective)"),
-        ("Prelec β", "β = 1", "β = 1; at α = β = 1 the weighting is the identity exactly (special-cased), so "
-         "Behavioral valuation with α = 1 reproduces the Shannon baselines bit for bit"),
+        ("Prelec β", f"β = {P['beta']:g}",
+         ("β = " + ", ".join(f"{b:g}" for b in betas) if betas else "no Behavioral method in the datasets")
+         + "; at α = β = 1 the weighting is the identity exactly (special-cased), so Behavioral valuation with "
+         "α = 1 reproduces the Shannon baselines bit for bit"),
         ("Degenerate policies", "near-zero entropy reduction, near-base behaviour, frequent no-ops; no thresholds",
          f"mean entropy reduction < {deg['min_entropy_reduction']:g} nats, or mean farthest distance < "
          f"{deg['min_max_distance']:g} cells, or more than {deg['max_noop_fraction']:.0%} no-op deployments; means over "
-         "seeds per scenario (Stage 2 frontier) or over all runs (Stage 1 figure)"),
+         "seeds per scenario (Stage 2 frontier) or pooled over all runs (Stage 1 figure)"),
         ("Frontier", "filtered non-degenerate frontier",
-         "non-degenerate methods not Pareto-dominated in (entropy reduction ↑, hazard risk ↓); Stage 1 on means over "
-         "all runs, Stage 2 per scenario on means over seeds"),
+         "non-degenerate methods not Pareto-dominated in (entropy reduction ↑, hazard risk ↓); Stage 1 on means "
+         "pooled over all runs (all structures), Stage 2 per scenario on means over seeds"),
         ("Regimes (fig. alpha_eta_efficiency)", "aggressive, intermediate, conservative, suppressed; no rules",
          f"suppressed = degenerate; aggressive = hazard risk ≥ {reg['aggressive_risk_fraction']:.0%} of Shannon's; "
          f"conservative = ≤ {reg['conservative_risk_fraction']:.0%}; intermediate = the rest"),
@@ -727,10 +841,13 @@ def settings_table(stage1, stage2=None, *, degeneracy=None, regimes=None):
          "R_fail (at planning time); total risk = Σ 1 − (1 − R_fail)(1 − malfunction)^H; losses (hazard, malfunction, "
          "both counted once); no-ops; max_distance = largest Manhattan distance from the base of a cell the robot "
          "occupied and survived (0 if it never left); observations collected"),
-        ("Aggregates", "mean values", "means over all runs (scenarios × seeds) with 95% percentile-bootstrap intervals "
-         "(2000 resamples of runs)"),
-        ("Runs", f"{int(params['deployments'])} deployments per run",
-         f"Stage 1: {stage1.sizes['seed']} seeds here; " + (f"Stage 2: {stage2.sizes['seed']} seeds here" if stage2 is not None else "")),
+        ("Aggregates", "mean values; no intervals reported",
+         f"means over all runs (scenarios × seeds) with {confidence:.0%} stratified percentile-bootstrap intervals "
+         f"({n_boot} resamples; each resamples the seeds within every scenario, the same resamples for every method "
+         "and metric)"),
+        ("Runs", f"{P['deployments']} deployments per run; {P['stage1']['seeds']} (Stage 1) and "
+         f"{P['stage2']['seeds']} (Stage 2) seeds (Table 1)",
+         f"{int(params['deployments'])} deployments per run; {seeds}"),
     ]
     return pd.DataFrame(rows, columns=["setting", "paper", "ours"]).set_index("setting")
 

@@ -462,7 +462,7 @@ def stage1_frontier(points, *, title="Stage 1: filtered non-degenerate informati
     Parameters
     ----------
     points : pandas.DataFrame
-        :func:`hazardval.reproduce.stage1_points` (means over all runs, ``family``,
+        :func:`hazardval.analysis.pooled_points` (means pooled over all runs, ``family``,
         ``status``, ``degenerate``, ``frontier``, ``paper``).
     title : str
     width, height : int
@@ -512,7 +512,7 @@ def alpha_eta_regimes(regimes, *, title="Behavioral family: α-η regimes", cell
     Parameters
     ----------
     regimes : pandas.DataFrame
-        :func:`hazardval.reproduce.behavioral_regimes`.
+        :func:`hazardval.analysis.behavioral_regimes`.
     title : str
     cell : int
         Heat-map cell size in pixels.
@@ -599,7 +599,7 @@ def stage2_frequency(membership, *, title="Stage 2: frontier frequency across sc
     Parameters
     ----------
     membership : pandas.DataFrame
-        :func:`hazardval.reproduce.frontier_membership` (one row per scenario and method).
+        :func:`hazardval.analysis.frontier_membership` (one row per scenario and method).
     title : str
     width : int
 

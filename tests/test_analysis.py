@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -9,6 +11,8 @@ import xarray as xr
 
 from hazardval import analysis
 from hazardval.analysis import aggregate, compare_with_paper, degenerate, frontier_frequency, nondominated
+from hazardval.objectives import parse_method
+from hazardval.scenario import Scenario
 
 METRICS = ("entropy_reduction", "hazard_risk", "total_risk", "losses", "hazard_losses", "malfunction_losses",
            "noops", "max_distance", "observations", "planned_observations")
@@ -18,21 +22,35 @@ HEALTHY = {"entropy_reduction": 5.0, "hazard_risk": 2.0, "total_risk": 3.0, "los
            "planned_observations": 12.0}
 
 
-def make(per_method, *, structures=("clustered",), seeds=2, deployments=40, stage="stage1"):
+def make(per_method, *, structures=("clustered",), densities=(0.1,), lethalities=(0.7,), seeds=2, deployments=40,
+         stage="stage1", scenario=None):
     """A sweep-shaped dataset: ``per_method[label][metric]`` is a scalar (same in every
-    run) or an array of shape ``(len(structures), seeds)``; unspecified metrics are HEALTHY."""
+    run) or an array of shape ``(len(structures), seeds)`` (the same for every density
+    and lethality) or of the full scenario shape ``(structures, densities, lethalities,
+    seeds)``; unspecified metrics are HEALTHY. Method coordinates and the recorded
+    scenario parameters are as in a real sweep."""
     labels = list(per_method)
-    shape = (len(structures), 1, 1, len(labels), seeds)
+    full = (len(structures), len(densities), len(lethalities), seeds)
     data = {}
     for metric in METRICS:
-        values = np.empty(shape)
+        values = np.empty((*full[:3], len(labels), seeds))
         for m, label in enumerate(labels):
-            values[:, 0, 0, m, :] = np.broadcast_to(per_method[label].get(metric, HEALTHY[metric]),
-                                                    (len(structures), seeds))
+            given = np.asarray(per_method[label].get(metric, HEALTHY[metric]), dtype=float)
+            if given.ndim == 2:
+                given = given[:, None, None, :]
+            values[:, :, :, m, :] = np.broadcast_to(given, full)
         data[metric] = (("structure", "density", "lethality", "method", "seed"), values)
-    return xr.Dataset(data, coords={"structure": list(structures), "density": [0.1], "lethality": [0.7],
-                                    "method": labels, "seed": np.arange(seeds)},
-                      attrs={"stage": stage, "scenario_deployments": deployments})
+    methods = [parse_method(label) for label in labels]
+    coords = {"structure": list(structures), "density": list(densities), "lethality": list(lethalities),
+              "method": [m.label for m in methods], "seed": np.arange(seeds),
+              "objective": ("method", [m.objective for m in methods])}
+    for name in ("alpha", "eta", "delta", "beta"):
+        coords[name] = ("method", [m.get(name) for m in methods])
+    params = Scenario(deployments=deployments, **(scenario or {})).parameters()
+    for facet in ("structure", "density", "lethality"):
+        params.pop(facet)
+    return xr.Dataset(data, coords=coords, attrs={"stage": stage, "scenario_deployments": deployments,
+                                                  "scenario_parameters": json.dumps(params, sort_keys=True)})
 
 
 # --------------------------------------------------------------------------- aggregate
@@ -48,9 +66,11 @@ def test_aggregate_means_pool_scenarios_and_seeds():
     assert table.loc["shannon", ("hazard_risk", "mean")] == 0.5
     # Constant data: the interval collapses on the mean.
     assert table.loc["shannon", ("hazard_risk", "low")] == table.loc["shannon", ("hazard_risk", "high")] == 0.5
-    for label in table.index:
+    # Seeds are resampled within each structure: a resampled mean is the average of the two
+    # structures' resampled means, so it lies in [(1 + 10) / 2, (3 + 30) / 2] for shannon.
+    for label, scale in (("shannon", 1), ("risk_penalized(eta=2)", 2)):
         low, mean, high = (table.loc[label, ("entropy_reduction", s)] for s in ("low", "mean", "high"))
-        assert 1.0 <= low < mean < high <= 60.0  # inside the range of the data
+        assert 5.5 * scale <= low < mean < high <= 16.5 * scale
     # Only some methods and metrics, in the order asked, with canonical labels.
     part = aggregate(ds, ["risk_penalized(eta=2.0)"], metrics=["noops", "entropy_reduction"])
     assert list(part.index) == ["risk_penalized(eta=2)"]
@@ -61,17 +81,64 @@ def test_aggregate_interval_contains_the_mean_and_shrinks_with_more_data():
     rng = np.random.default_rng(1)
     widths = []
     for seeds in (10, 100, 1000):
-        values = rng.normal(10.0, 3.0, size=(1, seeds))
-        table = aggregate(make({"shannon": {"entropy_reduction": values}}, seeds=seeds), n_boot=1000)
+        # Two scenarios with different means and seed-to-seed spread.
+        values = np.array([[10.0], [30.0]]) + rng.normal(0.0, [[3.0], [1.0]], size=(2, seeds))
+        ds = make({"shannon": {"entropy_reduction": values}}, structures=("clustered", "frontier"), seeds=seeds)
+        table = aggregate(ds, n_boot=1000)
         low, mean, high = (table.loc["shannon", ("entropy_reduction", s)] for s in ("low", "mean", "high"))
         assert mean == pytest.approx(values.mean(), rel=1e-12)
         assert low < mean < high
         widths.append(high - low)
-        # A normal-theory 95% interval for comparison: the bootstrap one is close to it.
-        half = 1.96 * values.std(ddof=1) / np.sqrt(seeds)
+        # A normal-theory 95% interval of the stratified mean for comparison: the bootstrap one is close to it.
+        half = 1.96 * np.sqrt(values.var(axis=1, ddof=1).sum() / seeds) / 2
         assert 0.6 * 2 * half < high - low < 1.4 * 2 * half
     assert widths[0] > widths[1] > widths[2]
     assert widths[0] / widths[2] > 5  # ~ sqrt(100) = 10
+
+
+def test_aggregate_differences_between_scenarios_do_not_widen_the_interval():
+    # Four scenarios, each constant over its seeds but far apart: nothing varies from seed
+    # to seed, so the stratified interval collapses on the mean (a bootstrap of runs pooled
+    # over scenarios would be wide here).
+    per_scenario = np.array([1.0, 10.0, 100.0, 1000.0])
+    values = np.repeat(per_scenario[:, None], 5, axis=1)
+    ds = make({"shannon": {"entropy_reduction": values}}, structures=("clustered", "frontier", "uniform", "gradient"),
+              seeds=5)
+    row = aggregate(ds, metrics=["entropy_reduction"], n_boot=500).loc["shannon", "entropy_reduction"]
+    assert row["mean"] == pytest.approx(1111.0 / 4, rel=1e-12)
+    assert row["low"] == pytest.approx(row["mean"], rel=1e-12)
+    assert row["high"] == pytest.approx(row["mean"], rel=1e-12)
+
+
+def test_aggregate_width_follows_the_within_scenario_spread():
+    # 3 scenarios (means 0, 50, 100; seed-to-seed sd 3) x 200 seeds: the stratified standard
+    # error of the mean is sqrt(sum_s 9 / 200) / 3, far below the pooled runs' sd / sqrt(600).
+    rng = np.random.default_rng(4)
+    seeds = 200
+    values = np.array([0.0, 50.0, 100.0])[:, None] + rng.normal(0.0, 3.0, size=(3, seeds))
+    ds = make({"shannon": {"entropy_reduction": values}}, structures=("clustered", "frontier", "uniform"), seeds=seeds)
+    row = aggregate(ds, metrics=["entropy_reduction"], n_boot=2000).loc["shannon", "entropy_reduction"]
+    assert row["low"] < row["mean"] < row["high"]
+    stratified = np.sqrt(sum(values[s].var(ddof=1) for s in range(3)) / seeds) / 3
+    assert 0.8 * 2 * 1.96 * stratified < row["high"] - row["low"] < 1.2 * 2 * 1.96 * stratified
+
+
+def test_aggregate_uses_the_same_resamples_for_every_method_and_metric():
+    values = np.random.default_rng(5).normal(5.0, 2.0, size=(2, 30))
+    ds = make({"shannon": {"entropy_reduction": values, "losses": 3 * values - 1},
+               "risk_penalized(eta=2)": {"entropy_reduction": 2 * values + 7}}, structures=("clustered", "frontier"),
+              seeds=30)
+    table = aggregate(ds, metrics=["entropy_reduction", "losses"], n_boot=300, seed=9)
+    base = table.loc["shannon", "entropy_reduction"]
+    # An affine map of the runs maps every resampled mean, hence the percentiles, the same way.
+    for (label, metric), (a, b) in {("risk_penalized(eta=2)", "entropy_reduction"): (2, 7),
+                                    ("shannon", "losses"): (3, -1)}.items():
+        for stat in ("mean", "low", "high"):
+            assert table.loc[label, (metric, stat)] == pytest.approx(a * base[stat] + b, rel=1e-10)
+    # The seed of the resampling matters, and nothing else does.
+    other = aggregate(ds, metrics=["entropy_reduction", "losses"], n_boot=300, seed=10)
+    assert other.loc["shannon", ("entropy_reduction", "low")] != base["low"]
+    assert other.loc["shannon", ("entropy_reduction", "mean")] == base["mean"]
 
 
 def test_aggregate_confidence_level_and_reproducibility():
@@ -259,3 +326,242 @@ def test_frontier_frequency_counts():
     assert relaxed.loc["chance_constrained(delta=0.1)", "count"] == 2
     assert relaxed.loc["chance_constrained(delta=0.1)", "degenerate"] == 0
     assert relaxed["count"].sum() == 2
+
+
+# --------------------------------------------------------------------------- pooled points
+def pooled_dataset():
+    # Two structures x two seeds; the pooled means (over all four runs) are in the comments.
+    return make({
+        "shannon": {"entropy_reduction": [[10.0, 12.0], [6.0, 8.0]],              # 9
+                    "hazard_risk": [[5.0, 5.0], [3.0, 3.0]]},                      # 4
+        "risk_penalized(eta=2)": {"entropy_reduction": 8.0,                        # 8
+                                  "hazard_risk": [[2.0, 4.0], [2.0, 4.0]]},        # 3
+        "behavioral(alpha=0.8,eta=2)": {"entropy_reduction": [[7.0, 7.0], [9.0, 9.0]],  # 8: dominated by risk_penalized
+                                        "hazard_risk": [[3.0, 3.0], [4.0, 4.0]]},        # 3.5
+        "chance_constrained(delta=0.1)": {"entropy_reduction": [[0.5, 0.5], [1.8, 1.8]],  # 1.15: not degenerate pooled
+                                          "hazard_risk": 0.1, "noops": [[10.0, 30.0], [20.0, 20.0]]},  # 20 / 40
+        "behavioral(alpha=0.5,eta=0)": {"entropy_reduction": 20.0, "hazard_risk": 1.0,  # best, but
+                                        "max_distance": [[1.0, 1.0], [2.0, 2.0]]},     # 1.5 < 2: degenerate
+    }, structures=("clustered", "frontier"))
+
+
+def test_pooled_points_on_means_over_all_runs():
+    ds = pooled_dataset()
+    points = analysis.pooled_points(ds)
+    assert list(points.index) == list(ds["method"].values)
+    assert points.loc["shannon", "entropy_reduction"] == 9.0
+    assert points.loc["shannon", "hazard_risk"] == 4.0
+    assert points.loc["behavioral(alpha=0.8,eta=2)", "hazard_risk"] == 3.5
+    assert points.loc["chance_constrained(delta=0.1)", "entropy_reduction"] == pytest.approx(1.15)
+    assert points.loc["chance_constrained(delta=0.1)", "noop_fraction"] == 0.5
+    assert points.loc["behavioral(alpha=0.5,eta=0)", "max_distance"] == 1.5
+    assert dict(points["status"]) == {
+        "shannon": "on frontier", "risk_penalized(eta=2)": "on frontier", "behavioral(alpha=0.8,eta=2)": "dominated",
+        "chance_constrained(delta=0.1)": "on frontier", "behavioral(alpha=0.5,eta=0)": "degenerate"}
+    assert list(points["degenerate"]) == [False, False, False, False, True]
+    assert list(points["frontier"]) == [True, True, False, True, False]
+    assert list(points["paper"]) == [True, True, True, False, False]  # rows of the paper's Table 2
+    assert list(points["family"]) == ["Shannon", "Risk-penalized Shannon", "Behavioral risk",
+                                      "Chance-constrained Shannon", "Behavioral IG"]
+    assert points.loc["behavioral(alpha=0.8,eta=2)", "name"] == "Beh. risk (α=0.8, η=2)"
+    assert points.loc["behavioral(alpha=0.8,eta=2)", "alpha"] == 0.8
+    # Per scenario (Stage 2's view), chance_constrained is degenerate on the clustered structure (0.5 nats).
+    per_scenario = degenerate(ds).sel({"method": "chance_constrained(delta=0.1)"})
+    assert list(per_scenario.values.ravel()) == [True, False]
+    # The thresholds are parameters.
+    strict = analysis.pooled_points(ds, min_entropy_reduction=1.2)
+    assert strict.loc["chance_constrained(delta=0.1)", "status"] == "degenerate"
+    assert strict.loc["behavioral(alpha=0.8,eta=2)", "status"] == "dominated"
+    with pytest.raises(ValueError, match="degeneracy thresholds must be among"):
+        analysis.pooled_points(ds, min_entropy=1.0)
+
+
+# --------------------------------------------------------------------------- regimes
+def regimes_dataset(with_shannon=True):
+    reference = {"shannon": {"entropy_reduction": 20.0, "hazard_risk": 10.0}} if with_shannon else {
+        "behavioral(alpha=1,eta=0)": {"entropy_reduction": 20.0, "hazard_risk": 10.0}}
+    return make({
+        **reference,
+        "behavioral(alpha=0.8,eta=0.5)": {"hazard_risk": [[9.0, 10.0]]},     # 9.5 / 10 = 0.95: aggressive
+        "behavioral(alpha=0.8,eta=1)": {"hazard_risk": 9.0},                 # 0.9: aggressive (boundary)
+        "behavioral(alpha=0.8,eta=2)": {"hazard_risk": 7.0, "entropy_reduction": 14.0},  # 0.7: intermediate
+        "behavioral(alpha=0.8,eta=4)": {"hazard_risk": 6.0},                 # 0.6: conservative (boundary)
+        "behavioral(alpha=0.8,eta=8)": {"hazard_risk": 0.5, "entropy_reduction": 0.2},  # degenerate: suppressed
+        "behavioral(alpha=2,eta=8)": {"hazard_risk": 0.0, "entropy_reduction": 3.0},    # 0: conservative
+        "behavioral(alpha=1.5,eta=1,beta=2)": {},                            # beta != 1: not a regime setting
+        "risk_penalized(eta=2)": {},                                         # not Behavioral
+    })
+
+
+def test_behavioral_regimes_rules():
+    table = analysis.behavioral_regimes(regimes_dataset())
+    assert list(table.index) == ["behavioral(alpha=0.8,eta=0.5)", "behavioral(alpha=0.8,eta=1)",
+                                 "behavioral(alpha=0.8,eta=2)", "behavioral(alpha=0.8,eta=4)",
+                                 "behavioral(alpha=0.8,eta=8)", "behavioral(alpha=2,eta=8)"]
+    assert list(table["regime"]) == ["aggressive", "aggressive", "intermediate", "conservative", "suppressed",
+                                     "conservative"]
+    assert list(table["risk_fraction"]) == pytest.approx([0.95, 0.9, 0.7, 0.6, 0.05, 0.0])
+    assert table.loc["behavioral(alpha=0.8,eta=2)", "information_per_risk"] == pytest.approx(2.0)
+    assert table.loc["behavioral(alpha=0.8,eta=1)", "information_per_risk"] == pytest.approx(5.0 / 9.0)
+    assert np.isnan(table.loc["behavioral(alpha=2,eta=8)", "information_per_risk"])  # zero risk
+    assert list(table["alpha"]) == [0.8] * 5 + [2.0]
+    # The fractions and the degeneracy thresholds are parameters.
+    moved = analysis.behavioral_regimes(regimes_dataset(), aggressive_risk_fraction=0.96,
+                                        conservative_risk_fraction=0.7, min_entropy_reduction=0.1)
+    assert list(moved["regime"]) == ["intermediate", "intermediate", "conservative", "conservative", "conservative",
+                                     "conservative"]
+    # Without Shannon, Beh. IG with alpha = 1 (the same objective) is the reference (and a setting itself).
+    alone = analysis.behavioral_regimes(regimes_dataset(with_shannon=False))
+    assert list(alone["regime"]) == ["aggressive"] + list(table["regime"])
+    assert alone.loc["behavioral(alpha=1,eta=0)", "risk_fraction"] == 1.0
+
+
+def test_behavioral_regimes_errors():
+    with pytest.raises(ValueError, match="conservative_risk_fraction"):
+        analysis.behavioral_regimes(regimes_dataset(), aggressive_risk_fraction=0.5, conservative_risk_fraction=0.6)
+    with pytest.raises(ValueError, match="Shannon method"):
+        analysis.behavioral_regimes(make({"behavioral(alpha=0.8,eta=1)": {}}))
+
+
+# --------------------------------------------------------------------------- paper claims
+def claims_datasets(stage1_changes=None):
+    """Stage 1 and 2 sweeps holding the paper's table methods, with hand-picked means."""
+    rp = {"entropy_reduction": 38.0, "hazard_risk": 20.0, "losses": 8.0, "hazard_losses": 4.0}
+    stage1 = {
+        "shannon": {"entropy_reduction": 40.0, "hazard_risk": 30.0, "losses": 10.0, "hazard_losses": 6.0},
+        "risk_penalized(eta=2)": rp,
+        "behavioral(alpha=1,eta=2)": dict(rp),  # the same runs, bit for bit
+        "behavioral(alpha=0.8,eta=2)": {"entropy_reduction": 20.0, "hazard_risk": 9.0, "hazard_losses": 2.0},
+        "chance_constrained(delta=0.35)": {"entropy_reduction": 8.0, "hazard_risk": 5.0, "hazard_losses": 1.0},
+    }
+    for label, changes in (stage1_changes or {}).items():
+        stage1[label] = {**stage1[label], **changes}
+    stage2 = {
+        "shannon": {"entropy_reduction": 44.0, "hazard_risk": 30.0, "hazard_losses": 6.0},
+        "risk_penalized(eta=2)": {"entropy_reduction": 41.0, "hazard_risk": 20.0, "hazard_losses": 4.0},
+        "behavioral(alpha=1,eta=2)": {"entropy_reduction": 41.0, "hazard_risk": 20.0, "hazard_losses": 4.0},
+        "behavioral(alpha=0.5,eta=1)": {"entropy_reduction": 31.0, "hazard_risk": 16.0, "hazard_losses": 3.0},
+    }
+    return make(stage1), make(stage2, structures=("clustered", "frontier", "uniform", "gradient"), stage="stage2")
+
+
+def _claim(claims, start):
+    rows = claims[claims["claim"].str.startswith(start)]
+    assert len(rows) == 1, start
+    return rows.iloc[0]
+
+
+def test_paper_claims_that_hold():
+    claims = analysis.paper_claims(*claims_datasets())
+    assert list(claims.index) == list(range(1, 13))
+    assert set(claims["verdict"]) <= {"holds", "does not hold"}
+    # 2: hazard risk 20 vs 30 is 33.3% lower (>= 10%), entropy 38 vs 40 is 5% lower (<= 10%).
+    linear = _claim(claims, "A linear risk penalty")
+    assert linear["verdict"] == "holds"
+    assert linear["ours"] == "hazard risk 20.00 vs 30.00 (-33.3%); entropy 38.00 vs 40.00 (-5.0%)"
+    # 5: every risk-aware row has fewer hazard losses than Shannon in both stages.
+    assert _claim(claims, "Risk-aware objectives reduce hazard losses")["verdict"] == "holds"
+    # 7: Beh. risk (alpha=1, eta=2) and risk-penalized (eta=2) are identical in both sweeps.
+    twins = _claim(claims, "Beh. risk (α=1, η) equals")
+    assert twins["verdict"] == "holds"
+    assert twins["ours"] == "2 pairs compared (η=2)"
+    # 11: Stage 2 Shannon has the largest hazard risk (30 > 20) and the largest entropy (44).
+    assert _claim(claims, "Stage 2: Shannon achieves")["verdict"] == "holds"
+    # 12: 41 vs 41 nats (0% apart), hazard risk 16 vs 20 (80% <= 80%).
+    nearby = _claim(claims, "Stage 2: Behavioral valuation contributes")
+    assert nearby["verdict"] == "holds"
+    assert nearby["ours"] == "41.00 vs 41.00 nats (0.0% apart); hazard risk 16.00 vs 20.00 (80%)"
+
+
+def test_paper_claims_that_do_not_hold():
+    # Risk-penalized Shannon loses 25% of Shannon's entropy; its Beh. risk twin now differs;
+    # Shannon's hazard losses are the lowest of Stage 1.
+    claims = analysis.paper_claims(*claims_datasets({
+        "risk_penalized(eta=2)": {"entropy_reduction": 30.0},
+        "shannon": {"hazard_losses": 0.5}}))
+    linear = _claim(claims, "A linear risk penalty")
+    assert linear["verdict"] == "does not hold"
+    assert linear["ours"] == "hazard risk 20.00 vs 30.00 (-33.3%); entropy 30.00 vs 40.00 (-25.0%)"
+    assert _claim(claims, "Beh. risk (α=1, η) equals")["verdict"] == "does not hold"
+    assert _claim(claims, "Risk-aware objectives reduce hazard losses")["verdict"] == "does not hold"
+    # A stricter criterion turns claim 12 around too (80% > 75%).
+    strict = analysis.paper_claims(*claims_datasets(), lower_risk_fraction=0.75)
+    assert _claim(strict, "Stage 2: Behavioral valuation contributes")["verdict"] == "does not hold"
+
+
+def test_paper_claims_paper_column_comes_from_the_paper_tables(monkeypatch):
+    s1, s2 = claims_datasets()
+    paper = analysis.paper_claims(s1, s2)["paper"]
+    assert list(analysis.paper_claims(*claims_datasets({"shannon": {"entropy_reduction": 50.0}}))["paper"]) == list(paper)
+    table3 = analysis.PAPER_TABLES["stage2"]
+    assert paper[11] == (f"Shannon {table3['shannon'][0]:.2f} nats (max {table3['shannon'][0]:.2f}), hazard risk "
+                         f"{table3['shannon'][1]:.2f} (next {table3['behavioral(alpha=1,eta=2)'][1]:.2f})")
+    table2 = analysis.PAPER_TABLES["stage1"]
+    assert f"{table2['behavioral(alpha=1,eta=2)'][0]:.2f} vs {table2['risk_penalized(eta=2)'][0]:.2f} nats" in paper[7]
+    # Changing the paper's numbers changes the text: none of them is typed into it.
+    monkeypatch.setitem(analysis.PAPER_TABLES["stage2"], "shannon", (45.0, 31.0, 33.0, 20.0, 13.0, 7.0))
+    monkeypatch.setitem(analysis.PAPER_TABLES["stage1"], "shannon", (30.0, 31.0, 33.0, 20.0, 13.0, 7.0))
+    changed = analysis.paper_claims(s1, s2)["paper"]
+    assert changed[11].startswith("Shannon 45.00 nats (max 45.00), hazard risk 31.00")
+    assert changed[6].startswith("Table 2: ")  # now rows of Table 2 beat Shannon's 30 nats with fewer losses
+    assert changed[7] == paper[7]
+
+
+def test_paper_claims_needs_the_paper_methods():
+    s1, s2 = claims_datasets()
+    with pytest.raises(ValueError, match="stage1 lacks shannon"):
+        analysis.paper_claims(s1.sel({"method": list(s1["method"].values[1:])}), s2)
+
+
+# --------------------------------------------------------------------------- settings table
+def settings_datasets(**scenario):
+    stage1 = make({"shannon": {}, "behavioral(alpha=0.8,eta=2)": {}}, structures=("clustered", "frontier"), seeds=3,
+                  deployments=scenario.pop("deployments", 40), scenario=scenario)
+    stage2 = make({"shannon": {}}, structures=("clustered", "frontier", "uniform", "gradient"),
+                  densities=(0.05, 0.1, 0.2), lethalities=(0.5, 0.7, 0.9), seeds=2, stage="stage2",
+                  deployments=stage1.attrs["scenario_deployments"], scenario=scenario)
+    return stage1, stage2
+
+
+def test_settings_table_paper_column_does_not_follow_our_settings():
+    ours = analysis.settings_table(*settings_datasets())
+    prior = np.linspace(0.2, 0.8, 21 * 21).reshape(21, 21)
+    changed = analysis.settings_table(*settings_datasets(grid_size=21, p_tp=0.8, p_fp=0.1, malfunction=0.1,
+                                                         deployments=30, connectivity=8, prior=prior),
+                                      n_boot=500, confidence=0.9)
+    assert list(changed.columns) == ["paper", "ours"]
+    pd.testing.assert_series_equal(changed["paper"], ours["paper"])
+    paper = ours["paper"]
+    assert paper["Grid and base"].startswith("15×15 grid (Table 1)")
+    assert paper["Sensor"].startswith("p_TP = 0.90, p_FP = 0.05 (Table 1)")
+    assert paper["Malfunction"].startswith("rate 0.05 (Table 1)")
+    assert paper["Runs"] == "40 deployments per run; 100 (Stage 1) and 50 (Stage 2) seeds (Table 1)"
+    assert paper["Stage 1 design"] == ("2 hazard structures (clustered, frontier), density 0.10, lethality 0.70, "
+                                       "100 seeds (Table 1)")
+    assert paper["Stage 2 design"] == ("4 hazard structures, density 0.05/0.10/0.20, lethality 0.5/0.7/0.9, "
+                                       "50 seeds (Table 1)")
+    # Ours: from the datasets and the parameters passed in.
+    mine = changed["ours"]
+    assert mine["Grid and base"].startswith("21×21") and "(10, 10)" in mine["Grid and base"]
+    assert mine["Sensor"].startswith("p_TP = 0.8, p_FP = 0.1;")
+    assert mine["Malfunction"].startswith("probability 0.1 at every step")
+    assert mine["Runs"] == "30 deployments per run; Stage 1: 3 seeds; Stage 2: 2 seeds"
+    assert mine["Stage 1 design"] == "2 hazard structures (clustered, frontier), density 0.1, lethality 0.7, 3 seeds"
+    assert "9^5 sequences" in mine["Action set and horizon"]
+    assert mine["Ties"].endswith("(action order stay, N, S, E, W, NE, NW, SE, SW)")
+    assert mine["Prior belief"] == "b₀(c) = a 21×21 per-cell map (min 0.2, mean 0.5, max 0.8) for every cell, b₀(base) = 0"
+    assert "90% stratified percentile-bootstrap intervals (500 resamples;" in mine["Aggregates"]
+    assert "0.05 → 22, 0.1 → 44, 0.2 → 88" in mine["Number of hazards"]  # round(0.1 * 441) = 44
+    # The defaults.
+    assert ours.loc["Ties", "ours"].endswith("(action order stay, N, S, E, W)")
+    assert ours.loc["Prior belief", "ours"] == "b₀(c) = 0.5 for every cell, b₀(base) = 0"
+    assert "95% stratified percentile-bootstrap intervals (2000 resamples;" in ours.loc["Aggregates", "ours"]
+    assert "0.1 → 22" in ours.loc["Number of hazards", "ours"]  # Python's round(22.5) == 22
+    assert ours.loc["Prelec β", "ours"].startswith("β = 1;")
+    # Without Stage 2.
+    alone = analysis.settings_table(settings_datasets()[0])
+    assert alone.loc["Stage 2 design", "ours"] == "no dataset"
+    assert alone.loc["Runs", "ours"] == "40 deployments per run; Stage 1: 3 seeds"
+    pd.testing.assert_series_equal(alone["paper"], ours["paper"])
+    markdown = analysis.settings_markdown(ours)
+    assert "- **Sensor.** *Paper:* p_TP = 0.90, p_FP = 0.05 (Table 1)" in markdown

@@ -12,29 +12,20 @@ import shutil
 from pathlib import Path
 
 import nbformat
+import numpy as np
 import pytest
 
 from hazardval import analysis
 from hazardval import reproduce as rp
 from hazardval.analysis import DEGENERACY_DEFAULTS
 from hazardval.cli import main
+from hazardval.execution import METRICS
 from hazardval.experiments import load_dataset
+from hazardval.stages import stage
 
 REPO = Path(__file__).resolve().parents[1]
 NOTEBOOKS = REPO / "notebooks"
 OURS = ("03_stage1", "04_stage2", "05_reproduction_report")
-
-
-@pytest.fixture(scope="module")
-def executed(tmp_path_factory):
-    """Run 03, 04 and 05 in order in one folder (1-2 seeds, one worker)."""
-    folder = tmp_path_factory.mktemp("book")
-    tiny = {"03_stage1": {"seeds": 2, "workers": 1, "n_boot": 50},
-            "04_stage2": {"seeds": 1, "workers": 1, "n_boot": 50},
-            "05_reproduction_report": {}}
-    for name in OURS:
-        rp.run_notebook(name, tiny[name], notebooks_dir=NOTEBOOKS, book_dir=folder, progress=False)
-    return folder
 
 
 def _mini_root(tmp_path):
@@ -57,42 +48,91 @@ def test_notebook_is_stored_clean_with_parameters(name):
     assert params["data_dir"] == '"data"'
     for key, value in DEGENERACY_DEFAULTS.items():
         assert float(params[key]) == value, key  # the book states the analysis defaults
+    assert (params["n_boot"], params["confidence"]) == ("2000", "0.95")
+    source = "".join(c.source for c in code)
+    if name != "05_reproduction_report":  # the sweep notebooks call the library, no setup code of their own
+        assert f'run_stage("{name.split("_")[1]}", data_dir=data_dir,' in source
+        assert "run_sweep" not in source
 
 
-def test_stage1_notebook_writes_its_dataset(executed):
-    data = load_dataset(executed / "data" / "stage1.nc")
-    assert data.sizes["seed"] == 2 and data.sizes["method"] == 68 and data.attrs["stage"] == "stage1"
-    out = nbformat.read(executed / "03_stage1.ipynb", as_version=4)
-    html = "".join(str(o.get("data", {}).get("text/html", "")) for c in out.cells if c.cell_type == "code" for o in c.outputs)
-    assert html.count("hazardval-vega") >= 2  # the frontier and the regime map
+DIMS = ("structure", "density", "lethality", "method", "seed")
+
+
+def _check_dataset(data, name, seeds):
+    """A written sweep dataset: the stage's layout, coordinates and plausible values."""
+    sweep = stage(name, seeds=seeds)
+    assert data.attrs["stage"] == name
+    assert dict(data.sizes) == {"structure": len(sweep.structures), "density": len(sweep.densities),
+                                "lethality": len(sweep.lethalities), "method": len(sweep.methods), "seed": seeds}
+    assert list(data.data_vars) == list(METRICS)
+    for metric in METRICS:
+        assert data[metric].dims == DIMS, metric
+        assert np.isfinite(data[metric].values).all(), metric
+    assert list(data["structure"].values) == list(sweep.structures)
+    assert list(data["density"].values) == list(sweep.densities)
+    assert list(data["lethality"].values) == list(sweep.lethalities)
+    assert list(data["method"].values) == list(sweep.methods)
+    assert list(data["seed"].values) == list(range(seeds))
+    for coord in ("objective", "alpha", "eta", "delta", "beta"):
+        assert data[coord].dims == ("method",), coord
+    deployments = data.attrs["scenario_deployments"]
+    assert deployments == 40
+    for metric in ("losses", "noops"):
+        assert ((data[metric] >= 0) & (data[metric] <= deployments)).all(), metric
+    assert (data["hazard_losses"] + data["malfunction_losses"] >= data["losses"]).all()
+    assert (data["entropy_reduction"] >= 0).all()  # from a prior of 0.5 every update lowers a cell's entropy
+
+
+def _outputs(notebook, kind):
+    return "".join(str(o.get("data", {}).get(kind, "")) + (str(o.get("text", "")) if kind == "text" else "")
+                   for c in notebook.cells if c.cell_type == "code" for o in c.outputs)
+
+
+def test_notebooks_run_in_order_and_write_their_datasets(tmp_path):
+    """Run 03, 04 and 05 once, in order, in one folder (1-2 seeds, one worker), then check all three.
+
+    One test (not a shared fixture) so that the notebooks run once even when the suite
+    is spread over several pytest-xdist workers.
+    """
+    tiny = {"03_stage1": {"seeds": 2, "workers": 1, "n_boot": 50},
+            "04_stage2": {"seeds": 1, "workers": 1, "n_boot": 50},
+            "05_reproduction_report": {"n_boot": 50}}
+    for name in OURS:
+        rp.run_notebook(name, tiny[name], notebooks_dir=NOTEBOOKS, book_dir=tmp_path, progress=False)
+
+    # Stage 1: the dataset, the two charts, the download link, the computed statements.
+    s1 = load_dataset(tmp_path / "data" / "stage1.nc")
+    _check_dataset(s1, "stage1", seeds=2)
+    out = nbformat.read(tmp_path / "03_stage1.ipynb", as_version=4)
+    assert _outputs(out, "text/html").count("hazardval-vega") >= 2  # the frontier and the regime map
     assert "{download}`data/stage1.nc`" in "".join(c.source for c in out.cells if c.cell_type == "markdown")
+    text = _outputs(out, "text")
+    assert "272 runs = 2 scenario(s) x 68 methods x 2 seeds, 40 deployments each" in text
+    assert "never leave the base" in text
 
+    # Stage 2.
+    s2 = load_dataset(tmp_path / "data" / "stage2.nc")
+    _check_dataset(s2, "stage2", seeds=1)
+    text = _outputs(nbformat.read(tmp_path / "04_stage2.ipynb", as_version=4), "text")
+    assert "720 runs = 36 scenario(s) x 20 methods x 1 seeds" in text
 
-def test_stage2_notebook_writes_its_dataset(executed):
-    data = load_dataset(executed / "data" / "stage2.nc")
-    assert data.sizes["seed"] == 1 and data.sizes["method"] == 20
-    assert data.sizes["structure"] * data.sizes["density"] * data.sizes["lethality"] == 36
-
-
-def test_report_notebook_tests_every_claim(executed):
-    out = nbformat.read(executed / "05_reproduction_report.ipynb", as_version=4)
-    text = "".join(str(o.get("data", {}).get("text/markdown", "")) + str(o.get("text", ""))
-                   for c in out.cells if c.cell_type == "code" for o in c.outputs)
+    # The report: every claim tested, every setting stated, with the notebook's parameters.
+    out = nbformat.read(tmp_path / "05_reproduction_report.ipynb", as_version=4)
+    text = _outputs(out, "text/markdown") + _outputs(out, "text")
     assert "claims hold on these datasets" in text
     assert "HOLDS" in text or "DOES NOT HOLD" in text
-    for setting in ("Number of hazards", "Ties", "Chance constraint infeasible", "Degenerate policies"):
+    for setting in ("Number of hazards", "Ties", "Chance constraint infeasible", "Degenerate policies", "Stage 2 design"):
         assert setting in text
+    assert "(50 resamples;" in text
 
-
-def test_claims_and_settings_are_consistent(executed):
-    s1 = load_dataset(executed / "data" / "stage1.nc")
-    s2 = load_dataset(executed / "data" / "stage2.nc")
+    # The analysis on the written datasets agrees with itself.
     claims = analysis.paper_claims(s1, s2)
-    assert set(claims["verdict"]) <= {"holds", "does not hold"}
+    assert len(claims) == 12 and set(claims["verdict"]) <= {"holds", "does not hold"}
     row = claims[claims["claim"].str.startswith("Beh. risk (α=1, η) equals")].iloc[0]
     assert row["verdict"] == "holds"  # bit for bit, whatever the seeds
     settings = analysis.settings_table(s1, s2)
     assert "0.1 → 22" in settings.loc["Number of hazards", "ours"]  # Python's round(22.5) == 22
+    assert settings.loc["Runs", "ours"] == "40 deployments per run; Stage 1: 2 seeds; Stage 2: 1 seeds"
     with pytest.raises(ValueError, match="claim thresholds must be among"):
         analysis.paper_claims(s1, s2, high_risk=0.5)
 

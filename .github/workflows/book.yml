@@ -1,17 +1,11 @@
-# Build the companion book with `hazardval reproduce` and publish it on GitHub Pages.
-# The push build uses --quick (few seeds; the same code paths as the full run);
-# start the workflow by hand with "full" to rebuild at the paper's sizes.
+# Build the companion book with `hazardval reproduce` (the paper's full sweeps, then the
+# book with warnings as errors) and publish it on GitHub Pages.
 name: book
 
 on:
   push:
     branches: [main]
   workflow_dispatch:
-    inputs:
-      full:
-        description: "Run the paper's full sweeps instead of --quick"
-        type: boolean
-        default: false
 
 permissions:
   contents: read
@@ -32,11 +26,7 @@ jobs:
           python-version: "3.11"
       - name: Install
         run: pip install -e ".[book]"
-      - name: Run the notebooks (quick) and build the book
-        if: ${{ !inputs.full }}
-        run: hazardval reproduce --quick --no-progress
-      - name: Run the notebooks (full) and build the book
-        if: ${{ inputs.full }}
+      - name: Run the notebooks at the paper's sizes and build the book
         run: hazardval reproduce --no-progress
       - uses: actions/upload-pages-artifact@v3
         with:
