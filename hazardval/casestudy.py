@@ -73,6 +73,18 @@ def _deployments(scenario, deployments):
     return _ints("deployments", deployments, low=0, high=scenario.deployments - 1)
 
 
+def _plan(scenario, belief, lethality, start, chosen):
+    return plan(belief, lethality, start, chosen, horizon=scenario.horizon, connectivity=scenario.connectivity,
+                p_tp=scenario.p_tp, p_fp=scenario.p_fp)
+
+
+def _decisions(scenario, source, seed, deployments):
+    """The decision points of one source run: ``(run, deployment, belief, start)``."""
+    run = simulate(scenario, source, int(seed), trace=True)
+    for d in deployments:
+        yield run, d, run.trace["belief"].values[d], int(run.trace["start"].values[d])
+
+
 def find_concept_decision(scenario: Scenario, methods, seeds, *, source="shannon", deployments=None):
     """The decision point (belief, start) where ``methods`` choose the most distinct paths.
 
@@ -104,14 +116,8 @@ def find_concept_decision(scenario: Scenario, methods, seeds, *, source="shannon
     deployments = _deployments(scenario, deployments)
     best, searched = None, 0
     for seed in seeds:
-        run = simulate(scenario, source, int(seed), trace=True)
-        trace = run.trace
-        for d in deployments:
-            belief = trace["belief"].values[d]
-            start = int(trace["start"].values[d])
-            choices = {m.label: plan(belief, run.world.lethality, start, m, horizon=scenario.horizon,
-                                     connectivity=scenario.connectivity, p_tp=scenario.p_tp,
-                                     p_fp=scenario.p_fp).cells for m in methods}
+        for run, d, belief, start in _decisions(scenario, source, seed, deployments):
+            choices = {m.label: _plan(scenario, belief, run.world.lethality, start, m).cells for m in methods}
             searched += 1
             distinct = len({frozenset(c) for c in choices.values()})
             if best is None or distinct > best["n_distinct"]:
@@ -127,10 +133,6 @@ def find_concept_decision(scenario: Scenario, methods, seeds, *, source="shannon
     best["source"] = source.label
     return best
 
-
-def _plan(scenario, belief, lethality, start, chosen):
-    return plan(belief, lethality, start, chosen, horizon=scenario.horizon, connectivity=scenario.connectivity,
-                p_tp=scenario.p_tp, p_fp=scenario.p_fp)
 
 
 def search_decisions(scenario: Scenario, shannon_method, behavioral_method, seeds, *, sources=("shannon",),
@@ -160,11 +162,7 @@ def search_decisions(scenario: Scenario, shannon_method, behavioral_method, seed
     rows = []
     for seed in seeds:
         for source in sources:
-            run = simulate(scenario, source, int(seed), trace=True)
-            trace = run.trace
-            for d in deployments:
-                belief = trace["belief"].values[d]
-                start = int(trace["start"].values[d])
+            for run, d, belief, start in _decisions(scenario, source, seed, deployments):
                 row = {"seed": int(seed), "source": source.label, "deployment": int(d), "start": start}
                 cells = {}
                 for key, chosen in (("shannon", shannon_method), ("behavioral", behavioral_method)):
