@@ -293,7 +293,7 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, only=
 @click.command(context_settings={"show_default": True, "help_option_names": ["-h", "--help"], "max_content_width": 100})
 @click.option("--quick", is_flag=True, help="Small parameters (6 Stage 1 seeds, 3 Stage 2 seeds, ...): what CI runs.")
 @click.option("--workers", type=click.IntRange(min=1), help="Local worker processes of the sweeps (default: all cores).")
-@click.option("--scheduler", metavar="ADDR", help="Address of an existing dask scheduler for the sweeps, e.g. tcp://127.0.0.1:8786.")
+@click.option("--scheduler", metavar="ADDR", help="Address of an existing dask scheduler for the sweeps, e.g. tcp://127.0.0.1:8786 (default: run locally).")
 @click.option("--only", multiple=True, metavar="NAME", help=f"Run only this notebook; repeatable ({', '.join(NOTEBOOKS)}).")
 @click.option("-p", "--parameter", "parameters", multiple=True, metavar="NOTEBOOK:KEY=VALUE",
               help="A notebook parameter, e.g. -p 03_stage1:seeds=20 (YAML value); repeatable.")
