@@ -8,7 +8,11 @@ Valuation for Hazardous Robotic Exploration". One module per layer of the paper:
 - :mod:`hazardval.information`: entropies, Prelec weighting, information gains, risks;
 - :mod:`hazardval.objectives`: the valuation layer (a registry of objectives);
 - :mod:`hazardval.planner`: the exact finite-horizon planner;
-- :mod:`hazardval.execution`: failure-truncated execution and the run metrics.
+- :mod:`hazardval.execution`: failure-truncated execution and the run metrics;
+- :mod:`hazardval.stages` and :mod:`hazardval.experiments`: the Stage 1 / Stage 2 sweeps as datasets;
+- :mod:`hazardval.analysis`: tables, the paper comparison, degeneracy and the frontier;
+- :mod:`hazardval.theory` and :mod:`hazardval.casestudy`: the paper's theory figures and case study;
+- :mod:`hazardval.charts`: altair charts; :mod:`hazardval.book` and :mod:`hazardval.reproduce`: the book.
 """
 
 from .belief import bayes_update, observation_probability
