@@ -11,7 +11,7 @@ import sys
 
 import click
 
-from .stages import SCENARIO_KEYS as _SCENARIO_KEYS
+from .stages import check_scenario_keys
 
 CONTEXT = {"show_default": True, "help_option_names": ["-h", "--help"], "max_content_width": 100}
 
@@ -23,10 +23,10 @@ def _parse_assignments(values, option="--set"):
         key = key.strip()
         if not sep or not key:
             raise click.BadParameter(f"expected key=value; got {item!r}", param_hint=option)
-        if key not in _SCENARIO_KEYS:
-            hint = " (use --structures, --densities, --lethalities)" if key in ("structure", "density", "lethality") else ""
-            raise click.BadParameter(f"unknown scenario parameter {key!r}{hint}; allowed: {', '.join(_SCENARIO_KEYS)}",
-                                     param_hint=option)
+        try:
+            check_scenario_keys({key: None})
+        except ValueError as error:
+            raise click.BadParameter(str(error), param_hint=option) from None
         try:
             value = json.loads(raw)
         except ValueError:
@@ -103,7 +103,7 @@ def sweep(stage, seeds, workers, scheduler, out, resume, progress, structures, d
 
     definition = get_stage(stage, **_overrides(seeds, structures, densities, lethalities, methods, assignments))
     out = Path(out or f"results/{stage}.nc")
-    if out.parent and not out.parent.exists() and str(out).startswith("results/"):
+    if not out.parent.exists() and str(out).startswith("results/"):
         out.parent.mkdir(parents=True)
     dataset = run_sweep(definition, out=out, workers=workers, scheduler=scheduler, fresh=not resume,
                         progress=progress, command=_command())
@@ -185,15 +185,9 @@ def _command():
     return "hazardval " + " ".join(shlex.quote(str(a)) for a in args)
 
 
-def _register_reproduce():
-    try:
-        from .reproduce import reproduce
-    except ImportError:
-        return
-    cli.add_command(reproduce)
+from .reproduce import reproduce  # noqa: E402 - registered after the group exists
 
-
-_register_reproduce()
+cli.add_command(reproduce)
 
 
 def main(argv=None):

@@ -24,45 +24,28 @@ from . import _kernels as K
 from ._validation import check_belief_grid, check_cell, check_int
 from .objectives import SCORE_TYPE, Method, parse_method
 from .planner import _F, _I, _I2, _plan, action_offsets, path_template, penalty_table
-from .scenario import Scenario
+from .scenario import Scenario, check_scenario
 from .world import World, make_world
 
-METRICS = (
-    "entropy_reduction",
-    "hazard_risk",
-    "total_risk",
-    "losses",
-    "hazard_losses",
-    "malfunction_losses",
-    "noops",
-    "max_distance",
-    "observations",
-    "planned_observations",
-)
-METRIC_UNITS = {
-    "entropy_reduction": "nats",
-    "hazard_risk": "expected hazard failures",
-    "total_risk": "expected failures",
-    "losses": "robots",
-    "hazard_losses": "robots",
-    "malfunction_losses": "robots",
-    "noops": "deployments",
-    "max_distance": "cells (Manhattan)",
-    "observations": "observations",
-    "planned_observations": "observations",
+# name: (units, description), in the order of the metrics array.
+_METRIC_TABLE = {
+    "entropy_reduction": ("nats", "decrease of the total Shannon hazard-belief entropy over all cells during the run"),
+    "hazard_risk": ("expected hazard failures", "sum over deployments of the chosen path's R_fail"),
+    "total_risk": ("expected failures", "sum over deployments of 1 - (1 - R_fail)(1 - malfunction)^H"),
+    "losses": ("robots", "robots lost (a loss with both causes counts once)"),
+    "hazard_losses": ("robots", "robots lost to a hazard"),
+    "malfunction_losses": ("robots", "robots lost to a malfunction"),
+    "noops": ("deployments", "deployments whose chosen path enters no cell (the robot stays put)"),
+    "max_distance": ("cells (Manhattan)", "largest Manhattan distance from the base of a cell the robot occupied and survived"),
+    "observations": ("observations", "cell observations collected (each unique entered cell of a path, until failure)"),
+    "planned_observations": ("observations", "cell observations the chosen paths would have collected without failures"),
 }
-METRIC_DESCRIPTIONS = {
-    "entropy_reduction": "decrease of the total Shannon hazard-belief entropy over all cells during the run",
-    "hazard_risk": "sum over deployments of the chosen path's R_fail",
-    "total_risk": "sum over deployments of 1 - (1 - R_fail)(1 - malfunction)^H",
-    "losses": "robots lost (a loss with both causes counts once)",
-    "hazard_losses": "robots lost to a hazard",
-    "malfunction_losses": "robots lost to a malfunction",
-    "noops": "deployments whose chosen path enters no cell (the robot stays put)",
-    "max_distance": "largest Manhattan distance from the base of a cell the robot occupied and survived",
-    "observations": "cell observations collected (each unique entered cell of a path, until failure)",
-    "planned_observations": "cell observations the chosen paths would have collected without failures",
-}
+METRICS = tuple(_METRIC_TABLE)
+METRIC_UNITS = {name: units for name, (units, _) in _METRIC_TABLE.items()}
+METRIC_DESCRIPTIONS = {name: description for name, (_, description) in _METRIC_TABLE.items()}
+# Positions in the kernel's metrics array.
+(_ENTROPY, _HAZARD_RISK, _TOTAL_RISK, _LOSSES, _HAZARD_LOSSES, _MALFUNCTION_LOSSES, _NOOPS, _DISTANCE,
+ _OBSERVATIONS, _PLANNED) = range(len(METRICS))
 
 # Trace failure causes.
 CAUSE_NONE, CAUSE_HAZARD, CAUSE_MALFUNCTION, CAUSE_BOTH = 0, 1, 2, 3
@@ -111,14 +94,14 @@ def _execute_path(cells, position, deployment, hazards, lethality, n, base, key,
 _RUN_SIGNATURE = _F(
     types.boolean[::1], _F, _F, types.int64, types.int64, types.float64, types.float64, types.float64,
     types.int64, types.int64, types.uint64,
-    _I2, _I, _I2, _I, types.boolean, types.float64, types.float64, SCORE_TYPE, _F, _F,
+    _I2, _I, _I2, _I, _I, types.boolean, types.float64, types.float64, SCORE_TYPE, _F, _F,
     _F, _I2, _I, _I, _I2, _F, _F, _I, types.float64[:, ::1], types.boolean,
 )
 
 
 @njit(_RUN_SIGNATURE, cache=True)
 def _run(hazards, lethality, prior, n, base, p_tp, p_fp, malfunction, deployments, horizon, key,
-         moves, parent, offset, rank, behavioral, alpha, beta, score, params, penalty,
+         moves, parent, offset, rank, size, behavioral, alpha, beta, score, params, penalty,
          metrics, trace_cells, trace_steps, trace_cause, trace_obs, trace_info, trace_risk, trace_start,
          trace_belief, keep_belief):
     n_cells = n * n
@@ -156,33 +139,24 @@ def _run(hazards, lethality, prior, n, base, p_tp, p_fp, malfunction, deployment
         node = _plan(gains, survival, n, start_r, start_c, parent, offset, rank, score, params, penalty,
                      info, alive, value)
         risk = 1.0 - alive[node]
-        metrics[1] += risk
-        metrics[2] += 1.0 - (1.0 - risk) * malfunction_survival
+        metrics[_HAZARD_RISK] += risk
+        metrics[_TOTAL_RISK] += 1.0 - (1.0 - risk) * malfunction_survival
         trace_info[d] = info[node]
         trace_risk[d] = risk
         code = rank[node]
         for k in range(horizon - 1, -1, -1):
             digits[k] = code % n_actions
             code //= n_actions
-        # Planned cells of the path (for the trace and planned observations).
+        # The cell after each planned step; the set's size is the planned observations.
         r = start_r
         c = start_c
-        n_planned = 0
         for k in range(horizon):
             r += moves[digits[k], 0]
             c += moves[digits[k], 1]
-            cell = r * n + c
-            trace_cells[d, k] = cell
-            new = cell != position
-            for i in range(n_planned):
-                if entered[i] == cell:
-                    new = False
-            if new:
-                entered[n_planned] = cell
-                n_planned += 1
-        metrics[9] += n_planned
-        if n_planned == 0:
-            metrics[6] += 1.0
+            trace_cells[d, k] = r * n + c
+        metrics[_PLANNED] += size[node]
+        if size[node] == 0:
+            metrics[_NOOPS] += 1.0
         # Execute step by step.
         steps, cause, observed, farthest = _execute_path(
             trace_cells[d], position, d, hazards, lethality, n, base, key, malfunction, p_tp, p_fp,
@@ -191,16 +165,16 @@ def _run(hazards, lethality, prior, n, base, p_tp, p_fp, malfunction, deployment
         trace_cause[d] = cause
         lost = cause != CAUSE_NONE
         if lost:
-            metrics[3] += 1.0
-            metrics[4] += cause == CAUSE_HAZARD or cause == CAUSE_BOTH
-            metrics[5] += cause == CAUSE_MALFUNCTION or cause == CAUSE_BOTH
-        metrics[8] += observed
-        metrics[7] = max(metrics[7], farthest)
+            metrics[_LOSSES] += 1.0
+            metrics[_HAZARD_LOSSES] += cause == CAUSE_HAZARD or cause == CAUSE_BOTH
+            metrics[_MALFUNCTION_LOSSES] += cause == CAUSE_MALFUNCTION or cause == CAUSE_BOTH
+        metrics[_OBSERVATIONS] += observed
+        metrics[_DISTANCE] = max(metrics[_DISTANCE], farthest)
         position = base if lost else trace_cells[d, horizon - 1]
     entropy = 0.0
     for c in range(n_cells):
         entropy += K.binary_entropy(prior[c]) - K.binary_entropy(belief[c])
-    metrics[0] = entropy
+    metrics[_ENTROPY] = entropy
     return belief
 
 
@@ -233,7 +207,6 @@ class _Runner:
         self.template = path_template(scenario.horizon, scenario.connectivity)
         self.moves = action_offsets(scenario.connectivity)
         self.prior = scenario.prior_map.ravel()
-        self.base = scenario.base[0] * scenario.grid_size + scenario.base[1]
         self.behavioral, self.alpha, self.beta = chosen.gain_kind
         self.params = chosen.param_array
         self.penalty = penalty_table(chosen)
@@ -253,28 +226,14 @@ class _Runner:
             belief=np.empty((D if keep_belief else 1, N)),
         )
         belief = _run(
-            world.hazards.ravel(), world.lethality.ravel(), self.prior, s.grid_size, self.base,
+            world.hazards.ravel(), world.lethality.ravel(), self.prior, s.grid_size, s.base_cell,
             s.p_tp, s.p_fp, s.malfunction, D, H, s.execution_key(seed),
-            self.moves, self.template.parent, self.template.offset, self.template.rank,
+            self.moves, self.template.parent, self.template.offset, self.template.rank, self.template.size,
             self.behavioral, self.alpha, self.beta, self.method.spec.score, self.params, self.penalty,
             metrics, trace["cells"], trace["steps"], trace["cause"], trace["obs"], trace["info"],
             trace["risk"], trace["start"], trace["belief"], keep_belief,
         )
         return metrics, belief, trace
-
-
-def _check_scenario(scenario):
-    if not isinstance(scenario, Scenario):
-        raise ValueError(f"scenario must be a hazardval.Scenario; got {type(scenario).__name__}")
-    return scenario
-
-
-def _check_method(objective):
-    if isinstance(objective, str):
-        return parse_method(objective)
-    if isinstance(objective, Method):
-        return objective
-    raise ValueError(f"objective must be a method label or a hazardval.Method; got {objective!r}")
 
 
 def simulate(scenario: Scenario, objective, seed: int, *, trace: bool = False) -> RunResult:
@@ -294,8 +253,8 @@ def simulate(scenario: Scenario, objective, seed: int, *, trace: bool = False) -
     -------
     RunResult
     """
-    scenario = _check_scenario(scenario)
-    chosen = _check_method(objective)
+    scenario = check_scenario(scenario)
+    chosen = parse_method(objective)
     seed = check_int("seed", seed, low=0)
     world = make_world(scenario, seed)
     metrics, belief, raw = _Runner(scenario, chosen).run(world, seed, keep_belief=trace)
@@ -313,8 +272,8 @@ def simulate_seeds(scenario: Scenario, objective, seeds, worlds=None) -> np.ndar
 
     ``worlds`` (one per seed) may be passed to share world generation across methods.
     """
-    scenario = _check_scenario(scenario)
-    chosen = _check_method(objective)
+    scenario = check_scenario(scenario)
+    chosen = parse_method(objective)
     seeds = [check_int("seed", s, low=0) for s in seeds]
     if not seeds:
         raise ValueError("seeds must not be empty")
@@ -349,7 +308,7 @@ def execute_path(scenario: Scenario, world: World, belief, start, actions, seed:
     """
     from .planner import walk
 
-    scenario = _check_scenario(scenario)
+    scenario = check_scenario(scenario)
     n = scenario.grid_size
     if not isinstance(world, World) or world.hazards.shape != (n, n):
         raise ValueError(f"world must be a hazardval World of this scenario's {n}x{n} grid")
@@ -365,9 +324,8 @@ def execute_path(scenario: Scenario, world: World, belief, start, actions, seed:
     survival = 1.0 - belief * lethality
     gains = np.zeros(n * n)
     observations = np.empty(len(positions), dtype=np.int64)
-    base = scenario.base[0] * n + scenario.base[1]
     steps, cause, observed, _ = _execute_path(
-        np.array(positions, dtype=np.int64), start, deployment, world.hazards.ravel(), lethality, n, base,
+        np.array(positions, dtype=np.int64), start, deployment, world.hazards.ravel(), lethality, n, scenario.base_cell,
         scenario.execution_key(seed), scenario.malfunction, scenario.p_tp, scenario.p_fp,
         belief, survival, gains, False, 1.0, 1.0, np.empty(len(positions), dtype=np.int64), observations)
     return {

@@ -43,13 +43,15 @@ class CheckpointError(ValueError):
     """A checkpoint that does not belong to this sweep, or is damaged."""
 
 
-def scenarios_of(sweep: Stage):
-    """The sweep's scenarios, in dataset order: ``[((structure, density, lethality), Scenario)]``."""
-    out = []
-    for structure, density, lethality in itertools.product(sweep.structures, sweep.densities, sweep.lethalities):
-        out.append(((structure, density, lethality),
-                    Scenario(structure=structure, density=density, lethality=lethality, **sweep.scenario)))
-    return out
+def _scenario_settings(sweep: Stage) -> list:
+    """Keywords of the sweep's scenarios, in dataset order (structure x density x lethality)."""
+    return [dict(structure=structure, density=density, lethality=lethality, **sweep.scenario)
+            for structure, density, lethality in itertools.product(sweep.structures, sweep.densities, sweep.lethalities)]
+
+
+def scenarios_of(sweep: Stage) -> list:
+    """The sweep's :class:`Scenario` objects, in dataset order."""
+    return [Scenario(**settings) for settings in _scenario_settings(sweep)]
 
 
 def validate_stage(sweep: Stage) -> Stage:
@@ -79,7 +81,7 @@ def fingerprint(sweep: Stage) -> str:
     source code: a checkpoint made by other code is refused rather than mixed in.
     """
     payload = json.dumps({
-        "scenarios": [scenario.canonical_parameters() for _, scenario in scenarios_of(sweep)],
+        "scenarios": [scenario.canonical_parameters() for scenario in scenarios_of(sweep)],
         "methods": [parse_method(m).label for m in sweep.methods],
         "seeds": [int(s) for s in sweep.seeds],
         "source": _source_digest(),
@@ -121,17 +123,16 @@ def run_chunk(scenario_kwargs: dict, methods: tuple, seeds: tuple) -> np.ndarray
 
 
 def _scenario_kwargs(sweep: Stage, index: int) -> dict:
-    structure, density, lethality = list(itertools.product(sweep.structures, sweep.densities, sweep.lethalities))[index]
-    return dict(structure=structure, density=density, lethality=lethality, **sweep.scenario)
+    return _scenario_settings(sweep)[index]
 
 
 class Checkpoint:
     """Finished chunks of one sweep in a folder, one ``.npy`` each, with a manifest."""
 
-    def __init__(self, folder: Path, sweep: Stage):
+    def __init__(self, folder: Path, sweep: Stage, key: str | None = None):
         self.folder = Path(folder)
-        self.key = fingerprint(sweep)
-        self.shape = (len(sweep.methods), None, len(METRICS))
+        self.key = key or fingerprint(sweep)
+        self.n_methods = len(sweep.methods)
         manifest = self.folder / "manifest.json"
         if self.folder.exists():
             try:
@@ -142,7 +143,8 @@ class Checkpoint:
                 raise CheckpointError(f"checkpoint {self.folder} was made with different parameters; delete it or pass --fresh")
         else:
             self.folder.mkdir(parents=True)
-            _atomic_write_bytes(manifest, json.dumps({"fingerprint": self.key, "stage": asdict(sweep)}, default=str).encode())
+            text = json.dumps({"fingerprint": self.key, "stage": asdict(sweep)}, default=str)
+            _atomic_write(manifest, lambda name: Path(name).write_text(text))
 
     def path(self, chunk_id: str) -> Path:
         return self.folder / f"{chunk_id}.npy"
@@ -155,28 +157,44 @@ class Checkpoint:
             array = np.load(path, allow_pickle=False)
         except (OSError, ValueError, EOFError) as error:  # an empty file raises EOFError
             raise CheckpointError(f"checkpoint file {path} is damaged ({error}); delete it or pass --fresh") from None
-        if array.shape != (self.shape[0], n_seeds, self.shape[2]) or array.dtype != np.float64:
+        if array.shape != (self.n_methods, n_seeds, len(METRICS)) or array.dtype != np.float64:
             raise CheckpointError(f"checkpoint file {path} has the wrong shape {array.shape}; delete it or pass --fresh")
         return array
 
     def save(self, chunk_id: str, array: np.ndarray):
-        with tempfile.NamedTemporaryFile(dir=self.folder, suffix=".tmp", delete=False) as handle:
-            np.save(handle, array, allow_pickle=False)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(handle.name, self.path(chunk_id))
+        def write(name):
+            with open(name, "wb") as handle:
+                np.save(handle, array, allow_pickle=False)
+                handle.flush()
+                os.fsync(handle.fileno())
+
+        _atomic_write(self.path(chunk_id), write)
 
 
-def _atomic_write_bytes(path: Path, data: bytes):
-    with tempfile.NamedTemporaryFile(dir=path.parent, suffix=".tmp", delete=False) as handle:
-        handle.write(data)
-    os.replace(handle.name, path)
+def _atomic_write(path: Path, write) -> None:
+    """``write(temporary name)`` next to ``path``, then rename it over ``path``.
+
+    A reader never sees a half-written file; the temporary file is removed on failure
+    and gets the usual permissions (``0666 & ~umask``) rather than a temporary's 0600.
+    """
+    path = Path(path)
+    handle = tempfile.NamedTemporaryFile(dir=path.parent, prefix=f"{path.name}.", suffix=".tmp", delete=False)
+    handle.close()
+    try:
+        write(handle.name)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(handle.name, 0o666 & ~umask)
+        os.replace(handle.name, path)
+    except BaseException:
+        Path(handle.name).unlink(missing_ok=True)
+        raise
 
 
 def check_writable(out) -> Path:
     """Fail before any work when ``out`` cannot be written."""
     out = Path(out)
-    parent = out.parent if str(out.parent) else Path(".")
+    parent = out.parent
     if not parent.is_dir():
         raise ValueError(f"out must be in an existing folder; {parent} is not an existing folder")
     if out.is_dir():
@@ -219,13 +237,14 @@ def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, pro
         workers = check_int("workers", workers, low=1)
     if scheduler is not None and (not isinstance(scheduler, str) or "://" not in scheduler):
         raise ValueError(f"scheduler must be an address like tcp://host:port; got {scheduler!r}")
+    key = fingerprint(sweep)
     checkpoint = None
     if out is not None:
         out = check_writable(out)
         folder = out.with_name(out.name + ".partial")
         if fresh and folder.exists():
             shutil.rmtree(folder)
-        checkpoint = Checkpoint(folder, sweep)
+        checkpoint = Checkpoint(folder, sweep, key)
 
     chunks = chunks_of(sweep, seeds_per_chunk)
     results = np.full((sweep.n_scenarios, len(sweep.methods), len(sweep.seeds), len(METRICS)), np.nan)
@@ -252,7 +271,7 @@ def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, pro
              for item in todo]
     try:
         if scheduler is not None:
-            _run_dask(tasks, scheduler, finish, tag=fingerprint(sweep))
+            _run_dask(tasks, scheduler, finish, tag=key)
         elif workers == 1 or (workers is None and (os.cpu_count() or 1) == 1) or len(tasks) <= 1:
             for item, args in tasks:
                 finish(item, run_chunk(*args))
@@ -261,7 +280,7 @@ def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, pro
     finally:
         bar.close()
 
-    dataset = to_dataset(sweep, results, command=command, backend=_backend(scheduler, workers))
+    dataset = to_dataset(sweep, results, command=command, backend=_backend(scheduler, workers), key=key)
     if out is not None:
         write_dataset(dataset, out)
         shutil.rmtree(checkpoint.folder, ignore_errors=True)
@@ -320,7 +339,7 @@ def _run_dask(tasks, scheduler, finish, tag=""):
             finish(futures[future], future.result())
 
 
-def to_dataset(sweep: Stage, results: np.ndarray, *, command=None, backend=None):
+def to_dataset(sweep: Stage, results: np.ndarray, *, command=None, backend=None, key=None):
     """Assemble the sweep's results into the documented dataset layout."""
     import xarray as xr
 
@@ -362,7 +381,7 @@ def to_dataset(sweep: Stage, results: np.ndarray, *, command=None, backend=None)
         "command": command or "hazardval.run_sweep(...)",
         "backend": backend or "",
         "scenario_parameters": json.dumps(params, sort_keys=True),
-        "fingerprint": fingerprint(sweep),
+        "fingerprint": key or fingerprint(sweep),
         "conventions": "dims structure x density x lethality x method x seed; one run per cell",
     }
     for key, value in params.items():
@@ -375,18 +394,7 @@ VOLATILE_ATTRS = ("created", "command", "backend", "git_commit")
 
 def write_dataset(dataset, out):
     """Write ``dataset`` to netCDF atomically (a temporary file, then a rename)."""
-    out = Path(out)
-    handle = tempfile.NamedTemporaryFile(dir=out.parent if str(out.parent) else ".", suffix=".nc.tmp", delete=False)
-    handle.close()
-    try:
-        dataset.to_netcdf(handle.name, engine="h5netcdf")
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(handle.name, 0o666 & ~umask)  # a temporary file is private (0600); the result is not
-        os.replace(handle.name, out)
-    except BaseException:
-        Path(handle.name).unlink(missing_ok=True)
-        raise
+    _atomic_write(out, lambda name: dataset.to_netcdf(name, engine="h5netcdf"))
 
 
 def load_dataset(path):

@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit, types
 
 from ._kernels import prelec
-from ._validation import check_real
+from ._validation import check_probability_array, check_real
 
 
 def positive(name, value):
@@ -203,7 +203,9 @@ def parse_method(label) -> Method:
     """Parse a canonical method label such as ``behavioral(alpha=0.8,eta=2)``."""
     if isinstance(label, Method):
         return label
-    match = _LABEL.match(label) if isinstance(label, str) else None
+    if not isinstance(label, str):
+        raise ValueError(f"objective must be a method label or a hazardval.Method; got {label!r}")
+    match = _LABEL.match(label)
     if not match:
         raise ValueError(f"method label must look like 'name' or 'name(key=value,...)'; got {label!r}")
     name, body = match.groups()
@@ -228,9 +230,9 @@ def evaluate(objective, information, failure_risk):
     ``information`` must be the information the objective uses (Behavioral for
     ``behavioral``, Shannon otherwise).
     """
-    chosen = parse_method(objective) if isinstance(objective, str) else method(objective)
+    chosen = parse_method(objective)
     information, failure_risk = np.broadcast_arrays(np.asarray(information, dtype=np.float64),
-                                                    np.asarray(failure_risk, dtype=np.float64))
+                                                    check_probability_array("failure_risk", failure_risk))
     params = chosen.param_array
     out = np.empty(information.shape)
     for index in np.ndindex(information.shape):

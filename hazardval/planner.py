@@ -77,6 +77,11 @@ class Template:
     def n_sets(self) -> int:
         return self.parent.size
 
+    def end_cell(self, node: int, start: int, grid_size: int) -> int:
+        """Flat index where node ``node``'s action sequence from ``start`` ends."""
+        row, col = divmod(start, grid_size)
+        return int((row + self.end[node, 0]) * grid_size + col + self.end[node, 1])
+
     def actions(self, node: int) -> np.ndarray:
         """The action indices of node ``node``'s action sequence."""
         return decode_rank(int(self.rank[node]), self.horizon, 1 + self.connectivity)
@@ -226,7 +231,7 @@ def path_template(horizon: int, connectivity: int = 4) -> Template:
         return np.stack([flat // span - horizon, flat % span - horizon], axis=1)
 
     offset = to_offset(np.where(lasts[order] >= 0, lasts[order], horizon * span + horizon))
-    template = Template(
+    return Template(
         horizon=horizon,
         connectivity=connectivity,
         parent=parent.astype(np.int64),
@@ -235,7 +240,6 @@ def path_template(horizon: int, connectivity: int = 4) -> Template:
         end=to_offset(ends[order]).astype(np.int64),
         size=sizes[order].astype(np.int64),
     )
-    return template
 
 
 PENALTY_BINS = 1024  # a power of two, so that int(R * bins) / bins <= R exactly
@@ -260,11 +264,13 @@ def _penalty_table(score, params, bins):
     return table
 
 
+@functools.lru_cache(maxsize=256)
 def penalty_table(chosen_method) -> np.ndarray:
     """The method's :func:`_penalty_table`, after checking the objective's contract.
 
     The planner's pruning is exact only for ``J = I - penalty(R)`` with ``penalty >= 0``
     non-decreasing; an objective that breaks this is refused here, before any planning.
+    Cached per method: the table is shared, do not modify it.
     """
     score, params = chosen_method.spec.score, chosen_method.param_array
     table = _penalty_table(score, params, PENALTY_BINS)
@@ -314,10 +320,10 @@ def _plan(gains, survival, n, start_r, start_c, parent, offset, rank, score, par
         best = candidate
     for i in range(1, n_sets):
         value[i] = -np.inf
-        if alive[i] < 0.0 or info[i] < best - 1e-12:
+        if alive[i] < 0.0 or info[i] < best - TIE_TOLERANCE:
             continue  # off the grid, or J <= information cannot reach a tie with the best
         risk = 1.0 - alive[i]
-        if info[i] - penalty[min(int(risk * bins), bins)] < best - 1e-12:
+        if info[i] - penalty[min(int(risk * bins), bins)] < best - TIE_TOLERANCE:
             continue  # the tabulated penalty bound already rules it out
         v = score(info[i], risk, params)
         value[i] = v
@@ -325,7 +331,7 @@ def _plan(gains, survival, n, start_r, start_c, parent, offset, rank, score, par
             best = v
     chosen = -1
     for i in range(n_sets):
-        if value[i] >= best - 1e-12 and (chosen < 0 or rank[i] < rank[chosen]):
+        if value[i] >= best - TIE_TOLERANCE and (chosen < 0 or rank[i] < rank[chosen]):
             chosen = i
     return chosen
 
@@ -436,19 +442,30 @@ def plan(belief, lethality, start, objective, *, horizon=5, connectivity=4, p_tp
                  info, alive, value)
     actions = template.actions(node)
     _, cells = walk(start, actions, n, connectivity)
-    end_r, end_c = start // n + template.end[node, 0], start % n + template.end[node, 1]
     return Plan(
         actions=tuple(ACTION_NAMES[a] for a in actions),
         cells=tuple(cells),
-        end=int(end_r * n + end_c),
+        end=template.end_cell(node, start, n),
         information=float(info[node]),
         failure_risk=float(1.0 - alive[node]),
         value=float(value[node]),
     )
 
 
+def information_column(alpha, beta=1.0) -> str:
+    """Column name of the Behavioral information of ``(alpha, beta)``: ``I_B_alpha0p8``.
+
+    No dots, so it is also a valid Vega-Lite field name.
+    """
+    from .information import check_prelec
+
+    alpha, beta = check_prelec(alpha, beta)
+    name = f"I_B_alpha{alpha:g}" + ("" if beta == 1.0 else f"_beta{beta:g}")
+    return name.replace(".", "p").replace("-", "m")
+
+
 def candidate_paths(belief, lethality, start, *, horizon=5, connectivity=4, p_tp=0.9, p_fp=0.05,
-                    alpha=None, beta=1.0):
+                    alpha=None, beta=1.0, behavioral=()):
     """Every distinct candidate path from ``start`` with its information and risk.
 
     One row per distinct set of entered cells (the planner's path set: paths entering
@@ -461,14 +478,18 @@ def candidate_paths(belief, lethality, start, *, horizon=5, connectivity=4, p_tp
         As in :func:`plan`.
     alpha, beta : float, optional
         Also compute Behavioral information ``I_B`` with Prelec ``w_{alpha,beta}``.
+    behavioral : iterable of (alpha, beta), optional
+        Also compute ``I_B`` for each pair, in columns named :func:`information_column`.
 
     Returns
     -------
     pandas.DataFrame
-        Columns ``actions`` (comma-joined names), ``cells`` (tuple of flat indices),
-        ``n_cells``, ``end``, ``shannon_information``, ``behavioral_information``
-        (when ``alpha`` is given), ``failure_risk`` (eq. failure_risk) and
-        ``exposure_risk`` (eq. exposure_risk).
+        Columns ``actions`` (comma-joined names), ``sequence_rank`` (lexicographic rank of
+        the action sequence: the planner's tie rule prefers the smallest), ``cells``
+        (tuple of flat indices), ``n_cells``, ``end``, ``shannon_information``,
+        ``behavioral_information`` (when ``alpha`` is given), one column per
+        ``behavioral`` pair, ``failure_risk`` (eq. failure_risk) and ``exposure_risk``
+        (eq. exposure_risk).
     """
     import pandas as pd
 
@@ -483,6 +504,8 @@ def candidate_paths(belief, lethality, start, *, horizon=5, connectivity=4, p_tp
     if alpha is not None:
         alpha, beta = check_prelec(alpha, beta)
         gain_tables["behavioral_information"] = (True, alpha, beta)
+    for pair_alpha, pair_beta in behavioral:
+        gain_tables[information_column(pair_alpha, pair_beta)] = (True, *check_prelec(pair_alpha, pair_beta))
     gains = {}
     for name, kind in gain_tables.items():
         gains[name] = np.empty(n * n)
@@ -498,12 +521,12 @@ def candidate_paths(belief, lethality, start, *, horizon=5, connectivity=4, p_tp
         sets[i] = parent + (int(r * n + c),)
     for i, cells in sets.items():
         idx = np.array(cells, dtype=np.int64)
-        end = (start // n + template.end[i, 0]) * n + start % n + template.end[i, 1]
         row = {
             "actions": ",".join(ACTION_NAMES[a] for a in template.actions(i)),
+            "sequence_rank": int(template.rank[i]),
             "cells": cells,
             "n_cells": len(cells),
-            "end": int(end),
+            "end": template.end_cell(i, start, n),
         }
         for name in gain_tables:
             row[name] = float(gains[name][idx].sum())

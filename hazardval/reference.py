@@ -12,7 +12,7 @@ import itertools
 import numpy as np
 
 from ._kernels import STREAM_HAZARD, STREAM_MALFUNCTION, STREAM_OBSERVATION, counter_uniform
-from .planner import action_offsets
+from .planner import TIE_TOLERANCE, action_offsets
 from .world import make_world
 
 
@@ -83,7 +83,7 @@ class Paths:
         information = np.sum(np.where(new, gain[cells], 0.0), axis=1)
         risk = 1.0 - np.prod(np.where(new, survival[cells], 1.0), axis=1)
         values = np.where(valid, objective_values(method, information, risk), -np.inf)
-        best = np.flatnonzero(values >= values.max() - 1e-12)[0]
+        best = np.flatnonzero(values >= values.max() - TIE_TOLERANCE)[0]
         return cells[best], new[best], information[best], risk[best]
 
 
@@ -98,7 +98,7 @@ def simulate(scenario, method, seed, paths=None):
     belief = prior.copy()
     key = scenario.execution_key(seed)
     behavioral, alpha, beta = method.gain_kind
-    base = scenario.base[0] * n + scenario.base[1]
+    base = scenario.base_cell
     metrics = np.zeros(10)
     position = base
     for d in range(scenario.deployments):

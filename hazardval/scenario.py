@@ -146,6 +146,11 @@ class Scenario:
         return self.grid_size * self.grid_size
 
     @property
+    def base_cell(self) -> int:
+        """Flat index of the base cell."""
+        return self.base[0] * self.grid_size + self.base[1]
+
+    @property
     def n_hazards(self) -> int:
         return round(self.density * self.n_cells)
 
@@ -223,6 +228,12 @@ def _canonical(params: dict) -> bytes:
 def _key(digest: bytes, purpose: str, seed: int) -> np.uint64:
     text = digest + f"|{purpose}|{int(seed)}".encode()
     return np.uint64(int.from_bytes(hashlib.blake2b(text, digest_size=8).digest(), "little"))
+
+
+def check_scenario(scenario) -> Scenario:
+    if not isinstance(scenario, Scenario):
+        raise ValueError(f"scenario must be a hazardval.Scenario; got {type(scenario).__name__}")
+    return scenario
 
 
 def protected_cells(grid_size: int, base: tuple) -> list:

@@ -15,7 +15,7 @@ from numba import njit
 
 from ._kernels import counter_uniform
 from ._validation import check_int
-from .scenario import Scenario, protected_cells
+from .scenario import Scenario, check_scenario, protected_cells
 
 
 @dataclass(frozen=True)
@@ -108,9 +108,7 @@ def make_world(scenario: Scenario, seed: int) -> World:
     -------
     World
     """
-    if not isinstance(scenario, Scenario):
-        raise ValueError(f"scenario must be a hazardval.Scenario; got {type(scenario).__name__}")
-    weights = structure_weights(scenario, seed)
+    weights = structure_weights(check_scenario(scenario), seed)
     n = scenario.grid_size
     chosen = _weighted_sample_without_replacement(weights.ravel(), scenario.n_hazards, scenario.world_key(seed))
     return World(

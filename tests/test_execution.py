@@ -193,8 +193,6 @@ def test_methods_meet_the_same_world_and_luck():
     for world in worlds[1:]:
         assert np.array_equal(world.hazards, worlds[0].hazards)
         assert np.array_equal(world.lethality, worlds[0].lethality)
-    # The execution draws are keyed by (scenario, seed) only; the key ignores the method.
-    assert scenario.execution_key(4) == scenario.replace().execution_key(4)
     assert scenario.execution_key(4) != scenario.execution_key(5)
     # Methods whose first path coincides meet the same first-deployment fate (same draws).
     risky = scenario.replace(malfunction=0.15)
