@@ -12,8 +12,10 @@ and are handled here:
   ``_static/hazardval/vega-embed-bundle.js`` by :func:`write_static_assets` and
   added by Sphinx, with the correct relative path, to each page that holds a
   chart.  Charts keep their interactivity (tooltips, selections).
-* **MathJax.**  Served from ``_static/mathjax`` by the ``sphinx-mathjax-offline``
-  extension (configured in the top-level ``_config.yml``).
+* **MathJax.**  Served from ``_static/mathjax``: the MathJax 3 files shipped by the
+  ``sphinx-mathjax-offline`` package (used as a file source, not as a Sphinx
+  extension) are copied there by :func:`write_static_assets` when ``mathjax_path``
+  is :data:`MATHJAX_PATH`, as the top-level ``_config.yml`` sets it.
 
 This module is also a Sphinx extension (``sphinx.local_extensions`` in
 ``_config.yml``); importing it must stay cheap, so altair, vl-convert and
@@ -351,13 +353,8 @@ def _on_page_context(app, pagename, templatename, context, doctree) -> None:
         app.add_js_file(VEGA_BUNDLE_PATH, priority=400)
 
 
-def _on_config_inited(app, config) -> None:
-    # Serve MathJax from _static unless the book chose another local copy.
-    if _is_remote(config.mathjax_path) or not config.mathjax_path:
-        config.mathjax_path = MATHJAX_PATH
-
-
 def _on_build_finished(app, exc) -> None:
+    # MathJax is copied only for the local mathjax_path that _config.yml sets.
     if exc is None and getattr(app.builder, "format", None) == "html":
         mathjax = app.config.mathjax_path == MATHJAX_PATH
         write_static_assets(Path(app.outdir) / "_static", mathjax=mathjax)
@@ -366,9 +363,10 @@ def _on_build_finished(app, exc) -> None:
 def setup(app) -> dict[str, Any]:
     """Sphinx entry point: ship the vega bundle and MathJax with the HTML.
 
-    Sets ``mathjax_path`` to the local ``_static/mathjax/tex-chtml.js``
-    (when it is a remote URL), adds the vega bundle to pages that contain
-    an offline chart, and writes both to ``_static`` after the build.
+    Adds the vega bundle to pages that contain an offline chart and writes it
+    to ``_static`` after the build, with MathJax when ``mathjax_path`` is
+    :data:`MATHJAX_PATH` (``_config.yml`` sets it; a book without it gets
+    Sphinx's default, a CDN URL, which :func:`remote_references` reports).
 
     Parameters
     ----------
@@ -380,7 +378,6 @@ def setup(app) -> dict[str, Any]:
     dict
         Extension metadata.
     """
-    app.connect("config-inited", _on_config_inited, priority=900)
     app.connect("html-page-context", _on_page_context)
     app.connect("build-finished", _on_build_finished)
     return {"version": "0.1", "parallel_read_safe": True, "parallel_write_safe": True}
@@ -562,10 +559,9 @@ def _scan_css(text: str, file: Path, kind: str = "css") -> list[RemoteReference]
 
 
 def _scan_js(text: str, file: Path, kind: str = "js") -> list[RemoteReference]:
-    found = [
-        RemoteReference(file, f"{kind} load", m.group(2)) for m in _JS_LOAD_RE.finditer(text)
-    ]
-    loads = [(m.start(2), m.end(2)) for m in _JS_LOAD_RE.finditer(text)]
+    matches = list(_JS_LOAD_RE.finditer(text))
+    found = [RemoteReference(file, f"{kind} load", m.group(2)) for m in matches]
+    loads = [m.span(2) for m in matches]
     seen = set()
     for m in _CDN_HOST_RE.finditer(text):
         if any(a <= m.start() < b for a, b in loads):

@@ -11,9 +11,9 @@ import sys
 
 import click
 
+from ._click import CONTEXT
 from .stages import check_scenario_keys
 
-CONTEXT = {"show_default": True, "help_option_names": ["-h", "--help"], "max_content_width": 100}
 
 
 def _parse_assignments(values, option="--set"):

@@ -11,12 +11,13 @@
 
 from __future__ import annotations
 
-import logging
 import sys
 import time
 from pathlib import Path
 
 import click
+
+from ._click import CONTEXT
 
 
 #: The book's notebooks, in the order they run.
@@ -39,8 +40,11 @@ class ParameterError(click.UsageError):
     """A notebook parameter that is malformed or not in the notebook's parameters cell."""
 
 
-class NotebookFailed(RuntimeError):
+class NotebookFailed(RuntimeError, ValueError):
     """A notebook raised during execution.
+
+    Also a ``ValueError``, so that :func:`hazardval.cli.main` reports it as one line
+    ``hazardval: error: ...`` with exit status 2.
 
     Attributes
     ----------
@@ -79,17 +83,10 @@ def notebook_parameters(path) -> dict:
     import ast
 
     import nbformat
-    import papermill
 
-    logger = logging.getLogger("papermill")
-    level = logger.level
-    logger.setLevel(logging.ERROR)  # its "Unable to parse line" warnings are handled below
-    try:
-        found = {name: info["default"] for name, info in papermill.inspect_notebook(str(path)).items()}
-    finally:
-        logger.setLevel(level)
-    # papermill's line parser skips assignments with more than one "=" (e.g. a method
-    # label such as "behavioral(alpha=0.8,eta=2)"); Python's parser does not.
+    # Python's parser, not papermill's line parser: that one skips assignments with more
+    # than one "=" (e.g. a method label such as "behavioral(alpha=0.8,eta=2)").
+    found = {}
     notebook = nbformat.read(str(path), as_version=4)
     for cell in notebook.cells:
         if cell.cell_type == "code" and "parameters" in cell.get("metadata", {}).get("tags", []):
@@ -98,7 +95,12 @@ def notebook_parameters(path) -> dict:
             except SyntaxError:
                 break
             for node in tree.body:
-                targets = node.targets if isinstance(node, ast.Assign) else [getattr(node, "target", None)]
+                if isinstance(node, ast.Assign):
+                    targets = node.targets
+                elif isinstance(node, ast.AnnAssign) and node.value is not None:
+                    targets = [node.target]
+                else:
+                    continue
                 for target in targets:
                     if isinstance(target, ast.Name) and target.id not in found:
                         found[target.id] = ast.get_source_segment(cell.source, node.value)
@@ -136,7 +138,7 @@ def parse_assignments(items) -> dict:
     return out
 
 
-def validate_parameters(plan, notebooks_dir) -> None:
+def validate_parameters(plan, notebooks_dir) -> dict:
     """Check every planned parameter against its notebook's parameters cell.
 
     Parameters
@@ -146,21 +148,29 @@ def validate_parameters(plan, notebooks_dir) -> None:
     notebooks_dir : path-like
         Folder holding ``<name>.ipynb``.
 
+    Returns
+    -------
+    dict
+        ``{notebook name: its parameters}`` (see :func:`notebook_parameters`); each
+        notebook is read once.
+
     Raises
     ------
     ParameterError
         One line naming the notebook and the parameter and listing the allowed ones,
         or naming a missing notebook.
     """
+    found = {}
     for name, params in plan:
         path = Path(notebooks_dir) / f"{name}.ipynb"
         if not path.is_file():
             raise ParameterError(f"notebook {name} not found: {path} is missing")
-        allowed = notebook_parameters(path)
+        allowed = found[name] = notebook_parameters(path)
         for key in params:
             if key not in allowed:
                 listed = ", ".join(allowed) or "none"
                 raise ParameterError(f"notebook {name} has no parameter {key!r}; allowed: {listed}")
+    return found
 
 
 def plan_runs(notebooks_dir, *, quick=False, workers=None, scheduler=None, only=(), assignments=None):
@@ -173,7 +183,8 @@ def plan_runs(notebooks_dir, *, quick=False, workers=None, scheduler=None, only=
     quick : bool, default False
         Start from :data:`QUICK_PARAMETERS`.
     workers, scheduler : optional
-        Passed to every notebook that has a ``workers`` / ``scheduler`` parameter.
+        Passed to every notebook that has a ``workers`` / ``scheduler`` parameter
+        (:data:`ENGINE_PARAMETERS`).
     only : sequence of str
         Run only these notebooks (default: all of :data:`NOTEBOOKS`).
     assignments : dict, optional
@@ -192,18 +203,15 @@ def plan_runs(notebooks_dir, *, quick=False, workers=None, scheduler=None, only=
         if only and name not in only:
             raise ParameterError(f"-p sets parameters of {name}, which --only leaves out")
     chosen = [n for n in NOTEBOOKS if not only or n in only]
-    plan = []
-    for name in chosen:
-        path = Path(notebooks_dir) / f"{name}.ipynb"
-        params = dict(QUICK_PARAMETERS.get(name, {})) if quick else {}
-        engine = {"workers": workers, "scheduler": scheduler}
-        if path.is_file():
-            allowed = notebook_parameters(path)
-            params.update({k: v for k, v in engine.items() if v is not None and k in allowed})
-        params.update(assignments.get(name, {}))
-        plan.append((name, params))
-    validate_parameters(plan, notebooks_dir)
-    return plan
+    base = {name: dict(QUICK_PARAMETERS.get(name, {})) if quick else {} for name in chosen}
+    # The engine parameters need no check: each goes only to the notebooks that have it.
+    allowed = validate_parameters([(name, {**base[name], **assignments.get(name, {})}) for name in chosen],
+                                  notebooks_dir)
+    given = {"workers": workers, "scheduler": scheduler}
+    engine = {key: given[key] for key in ENGINE_PARAMETERS if given[key] is not None}
+    return [(name, {**base[name], **{k: v for k, v in engine.items() if k in allowed[name]},
+                    **assignments.get(name, {})})
+            for name in chosen]
 
 
 # ---------------------------------------------------------------------------
@@ -211,7 +219,7 @@ def plan_runs(notebooks_dir, *, quick=False, workers=None, scheduler=None, only=
 # ---------------------------------------------------------------------------
 
 
-def run_notebook(name, parameters, *, notebooks_dir, book_dir, progress=True, kernel_name=None):
+def run_notebook(name, parameters, *, notebooks_dir, book_dir, progress=True):
     """Execute one notebook with papermill into ``book_dir/<name>.ipynb`` (cwd ``book_dir``).
 
     Raises
@@ -226,7 +234,7 @@ def run_notebook(name, parameters, *, notebooks_dir, book_dir, progress=True, ke
     output = Path(book_dir) / f"{name}.ipynb"
     try:
         papermill.execute_notebook(str(source), str(output), parameters=dict(parameters), cwd=str(book_dir),
-                                   progress_bar=progress, kernel_name=kernel_name, log_output=False)
+                                   progress_bar=progress, log_output=False)
     except PapermillExecutionError as error:
         raise NotebookFailed(name, error.ename, error.evalue, output) from None
     return output
@@ -290,13 +298,13 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, only=
     return {"seconds": seconds, "total": total, "html": html}
 
 
-@click.command(context_settings={"show_default": True, "help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.command(context_settings=CONTEXT)
 @click.option("--quick", is_flag=True, help="Small parameters (6 Stage 1 seeds, 3 Stage 2 seeds, ...): what CI runs.")
 @click.option("--workers", type=click.IntRange(min=1), help="Local worker processes of the sweeps (default: all cores).")
 @click.option("--scheduler", metavar="ADDR", help="Address of an existing dask scheduler for the sweeps, e.g. tcp://127.0.0.1:8786 (default: run locally).")
-@click.option("--only", multiple=True, metavar="NAME", help=f"Run only this notebook; repeatable ({', '.join(NOTEBOOKS)}).")
+@click.option("--only", multiple=True, metavar="NAME", help=f"Run only this notebook; repeatable ({', '.join(NOTEBOOKS)}) (default: all, in this order).")
 @click.option("-p", "--parameter", "parameters", multiple=True, metavar="NOTEBOOK:KEY=VALUE",
-              help="A notebook parameter, e.g. -p 03_stage1:seeds=20 (YAML value); repeatable.")
+              help="A notebook parameter, e.g. -p 03_stage1:seeds=20 (YAML value); repeatable (default: the notebook's own, or --quick's).")
 @click.option("--build/--no-build", default=True, help="Build book/_build/html after the notebooks.")
 @click.option("--root", type=click.Path(file_okay=False), default=".", help="Repository root.")
 @click.option("--progress/--no-progress", default=True, help="Show progress bars.")
@@ -312,11 +320,12 @@ def reproduce(quick, workers, scheduler, only, parameters, build, root, progress
         result = reproduce_book(root, quick=quick, workers=workers, scheduler=scheduler, only=only,
                                 assignments=parse_assignments(parameters), build=build, progress=progress,
                                 echo=click.echo)
-    except (NotebookFailed, BookBuildError) as error:
+    except BookBuildError as error:
+        # hazardval.cli.main reports ParameterError and NotebookFailed (one line, exit 2);
+        # a failed build also shows its warnings and the tail of its log.
         lines = str(error).strip().splitlines()
         click.echo(f"hazardval: error: {lines[0]}", err=True)
-        if isinstance(error, BookBuildError):
-            click.echo("\n".join(lines[1:]), err=True)
+        click.echo("\n".join(lines[1:]), err=True)
         sys.exit(2)
     for name, value in result["seconds"].items():
         click.echo(f"  {name:<24s} {value:8.1f} s")

@@ -8,6 +8,9 @@ shows it as a console error and in ``PageReport.remote_requests``.
 
 Install: ``apt-get install -y chromium chromium-driver`` and
 ``pip install selenium``.
+
+The book tests use :func:`require_chromium`, :func:`assert_pages_ok` and
+:func:`assert_offline`.
 """
 
 from __future__ import annotations
@@ -24,6 +27,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Iterator
 from urllib.parse import urlsplit
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+#: Smallest size of a page screenshot that shows something (a blank page is smaller).
+MIN_SCREENSHOT_BYTES = 10_000
 
 CHROMIUM_CANDIDATES = ("/usr/bin/chromium", "/usr/bin/chromium-browser")
 CHROMEDRIVER_CANDIDATES = ("/usr/bin/chromedriver",)
@@ -116,6 +123,36 @@ def find_chromium() -> tuple[str, str] | None:
     if browser and driver:
         return browser, driver
     return None
+
+
+def require_chromium() -> None:
+    """Skip the calling test (saying why on stdout) when chromium / chromedriver are missing."""
+    import pytest
+
+    if find_chromium() is None:
+        reason = "chromium/chromedriver not installed (apt-get install chromium chromium-driver)"
+        print(f"SKIP: {reason}")
+        pytest.skip(reason)
+
+
+def assert_pages_ok(reports: Iterable[PageReport]) -> None:
+    """Every page drew each chart, typeset each equation, logged no console error,
+    requested nothing remote and has a non-blank PNG screenshot."""
+    for r in reports:
+        assert r.charts_drawn == r.charts, r
+        assert r.math_typeset == r.math, r
+        assert r.console_errors == [], r
+        assert r.remote_requests == [], r
+        data = Path(r.screenshot).read_bytes()
+        assert data.startswith(PNG_SIGNATURE) and len(data) > MIN_SCREENSHOT_BYTES, (r, len(data))
+
+
+def assert_offline(html_dir: str | Path) -> None:
+    """The built HTML references nothing remote (:func:`hazardval.book.remote_references`)."""
+    from hazardval.book import remote_references
+
+    remote = remote_references(html_dir)
+    assert remote == [], "\n".join(f"{r.file}: {r.kind}: {r.url}" for r in remote)
 
 
 class _QuietHandler(http.server.SimpleHTTPRequestHandler):
@@ -211,7 +248,7 @@ def check_pages(
     shots.mkdir(parents=True, exist_ok=True)
     reports = []
     with serve_directory(html_dir) as base, chromium_driver(width=width) as driver:
-        local_prefixes = (base, "data:", "blob:", "about:", "chrome")
+        local_schemes = ("data:", "blob:", "about:", "chrome")
         for page in pages:
             driver.get_log("browser")
             driver.get_log("performance")  # drop entries of earlier pages
@@ -235,7 +272,8 @@ def check_pages(
                 # Chromium asks the server root for /favicon.ico by itself.
                 and not ("/favicon.ico" in e["message"] and "404" in e["message"])
             ]
-            remote = [u for u in _requested_urls(driver) if not u.startswith(local_prefixes)]
+            remote = [u for u in _requested_urls(driver) if not u.startswith(local_schemes)
+                      and urlsplit(u).hostname not in ("127.0.0.1", "localhost")]
             driver.set_window_size(width, min(max(int(m["height"]) + 100, 600), max_height))
             time.sleep(0.3)
             shot = shots / (Path(page).with_suffix("").as_posix().replace("/", "__") + ".png")
@@ -248,8 +286,7 @@ def check_pages(
                     math=m["math"],
                     math_typeset=m["typeset"],
                     console_errors=errors,
-                    remote_requests=[u for u in remote if urlsplit(u).hostname not in
-                                     ("127.0.0.1", "localhost")],
+                    remote_requests=remote,
                     screenshot=shot,
                 )
             )

@@ -18,16 +18,11 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from hazardval.analysis import PAPER_TABLES
 from hazardval.experiments import VOLATILE_ATTRS
 
-#: The paper's five Stage 1 methods (the book's headline rows).
-PAPER_METHODS = (
-    "shannon",
-    "risk_penalized(eta=2)",
-    "behavioral(alpha=1,eta=2)",
-    "behavioral(alpha=0.8,eta=2)",
-    "chance_constrained(delta=0.35)",
-)
+#: The paper's five Stage 1 methods (the book's headline rows); test input only.
+PAPER_METHODS = tuple(PAPER_TABLES["stage1"])
 
 #: Tiny scenario settings that keep every sweep of the suite fast.
 TINY = {"grid_size": 7, "deployments": 5}
@@ -44,14 +39,28 @@ def drop_volatile(dataset: xr.Dataset) -> xr.Dataset:
 def assert_same_dataset(a: xr.Dataset, b: xr.Dataset):
     """Identical but for the volatile provenance attributes, arrays bit for bit."""
     a, b = drop_volatile(a), drop_volatile(b)
-    xr.testing.assert_identical(a, b)
-    assert set(a.data_vars) == set(b.data_vars)
-    for name in a.data_vars:
+    xr.testing.assert_identical(a, b)  # same variables, coordinates, attributes and values
+    for name in a.data_vars:  # ... and the metrics bit for bit (-0.0 vs 0.0, NaN payloads)
         x, y = a[name].values, b[name].values
         assert x.dtype == y.dtype == np.float64, name
         assert np.array_equal(x.view(np.uint64), y.view(np.uint64)), f"{name} differs bitwise"
-    for name in a.coords:
-        assert np.array_equal(a[name].values, b[name].values, equal_nan=a[name].dtype.kind == "f"), name
+
+
+def one_line_error_text(stderr: str, *words) -> str:
+    """``stderr`` is one ``hazardval: error:`` line, no traceback, naming every word; the line."""
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1, stderr
+    assert "Traceback" not in stderr
+    assert lines[0].startswith("hazardval: error:"), lines[0]
+    for word in words:
+        assert word in lines[0], (word, lines[0])
+    return lines[0]
+
+
+def one_line_error(result: subprocess.CompletedProcess, *words) -> str:
+    """A command that failed with status 2 and :func:`one_line_error_text` on stderr."""
+    assert result.returncode == 2, (result.returncode, result.stderr)
+    return one_line_error_text(result.stderr, *words)
 
 
 def env():

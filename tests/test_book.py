@@ -11,16 +11,13 @@ from __future__ import annotations
 
 import re
 import shutil
-import sys
 from pathlib import Path
 
 import pytest
 
-from hazardval.book import remote_references
 from hazardval.cli import main
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import browser  # noqa: E402  (tests/browser.py)
+import browser  # tests/browser.py
 
 REPO = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.slow
@@ -44,9 +41,7 @@ def quick_book(tmp_path_factory):
     with pytest.raises(SystemExit) as done:
         main(["reproduce", "--quick", "--workers", "2", "--no-progress", "--root", str(root)])
     assert done.value.code == 0
-    html = root / "book" / "_build" / "html"
-    assert (html / "index.html").is_file()
-    return root, html
+    return root, root / "book" / "_build" / "html"
 
 
 def test_quick_book_is_complete_and_offline(quick_book):
@@ -55,25 +50,16 @@ def test_quick_book_is_complete_and_offline(quick_book):
         assert (html / page).is_file(), page
     for name in ("stage1.nc", "stage2.nc"):
         assert list((html / "_downloads").rglob(name)), f"{name} is not downloadable from the book"
-    remote = remote_references(html)
-    assert remote == [], "\n".join(f"{r.file}: {r.kind}: {r.url}" for r in remote)
+    browser.assert_offline(html)
 
 
 def test_quick_book_renders_in_chromium(quick_book, tmp_path):
-    if browser.find_chromium() is None:
-        reason = "chromium/chromedriver not installed (apt-get install chromium chromium-driver)"
-        print(f"SKIP: {reason}")
-        pytest.skip(reason)
+    browser.require_chromium()
     root, html = quick_book
     reports = browser.check_pages(html, _pages(root), tmp_path)
     by_page = {r.page: r for r in reports}
     assert by_page["03_stage1.html"].charts >= 2
     assert by_page["04_stage2.html"].charts >= 1
     assert by_page["model.html"].math >= 10
-    for r in reports:
-        assert r.charts_drawn == r.charts, r
-        assert r.math_typeset == r.math, r
-        assert r.console_errors == [], r
-        assert r.remote_requests == [], r
-        assert r.screenshot is not None and r.screenshot.stat().st_size > 10_000, r
+    browser.assert_pages_ok(reports)
     print(f"screenshots in {tmp_path}")

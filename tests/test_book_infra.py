@@ -10,7 +10,6 @@ only when Debian's chromium/chromium-driver are not installed.
 from __future__ import annotations
 
 import shutil
-import sys
 import textwrap
 from pathlib import Path
 
@@ -18,8 +17,7 @@ import pytest
 
 from hazardval import book as hb
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import browser  # noqa: E402  (tests/browser.py)
+import browser  # tests/browser.py
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -153,15 +151,13 @@ def test_remote_references_detects(tmp_path):
 @pytest.mark.slow
 def test_book_builds_offline(built_book):
     html = built_book
-    assert (html / "index.html").is_file()
     assert (html / "demo.html").is_file()
     assert (html / "_static" / hb.VEGA_BUNDLE_PATH).is_file()
     assert (html / "_static" / hb.MATHJAX_PATH).is_file()
     demo = (html / "demo.html").read_text()
     assert hb.VEGA_BUNDLE_PATH in demo and hb.MATHJAX_PATH in demo
     assert hb.VEGA_BUNDLE_PATH not in (html / "intro.html").read_text()
-    remote = hb.remote_references(html)
-    assert remote == [], "\n".join(f"{r.file}: {r.kind}: {r.url}" for r in remote)
+    browser.assert_offline(html)
 
 
 @pytest.mark.slow
@@ -177,19 +173,11 @@ def test_build_fails_on_warning(tmp_path):
 
 @pytest.mark.slow
 def test_book_renders_in_chromium(built_book, tmp_path):
-    if browser.find_chromium() is None:
-        reason = "chromium/chromedriver not installed (apt-get install chromium chromium-driver)"
-        print(f"SKIP: {reason}")
-        pytest.skip(reason)
+    browser.require_chromium()
     reports = browser.check_pages(built_book, ["intro.html", "demo.html"], tmp_path)
     by_page = {r.page: r for r in reports}
     demo = by_page["demo.html"]
     assert demo.charts == 1
     assert demo.math >= 2
-    for r in reports:
-        assert r.charts_drawn == r.charts, r
-        assert r.math_typeset == r.math, r
-        assert r.console_errors == [], r
-        assert r.remote_requests == [], r
-        assert r.screenshot is not None and r.screenshot.stat().st_size > 10_000
+    browser.assert_pages_ok(reports)
     assert browser.hover_shows_tooltip(built_book, "demo.html")

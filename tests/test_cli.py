@@ -24,7 +24,7 @@ def invoke(capsys, *args):
 
 
 # --------------------------------------------------------------------------- help
-COMMANDS = ["bench", "run", "sweep", "table"]  # the commands of hazardval.cli
+COMMANDS = ["bench", "reproduce", "run", "sweep", "table"]  # the commands of hazardval.cli
 
 
 def test_every_command_is_listed_in_the_top_level_help(capsys):
@@ -102,11 +102,7 @@ def test_bad_arguments_give_one_line_and_status_2(capsys, tmp_path, monkeypatch,
         args += ["--out", str(tmp_path / "x.nc")]
     status, out, err = invoke(capsys, *args)
     assert status == 2, (status, out, err)
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    assert lines[0].startswith("hazardval: error:"), lines[0]
-    assert word in lines[0], (word, lines[0])
-    assert "Traceback" not in err
+    H.one_line_error_text(err, word)
     assert list(tmp_path.iterdir()) == [], "a failed command left files behind"
 
 
@@ -117,10 +113,8 @@ def test_bad_arguments_give_one_line_and_status_2(capsys, tmp_path, monkeypatch,
 ])
 def test_bad_arguments_in_a_real_process(tmp_path, args, word):
     result = H.run_cli(args, cwd=tmp_path)
-    assert result.returncode == 2
+    H.one_line_error(result, word)
     assert result.stdout == ""
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and word in lines[0], result.stderr
 
 
 def test_table_on_a_file_that_is_not_a_dataset(capsys, tmp_path):
@@ -131,8 +125,7 @@ def test_table_on_a_file_that_is_not_a_dataset(capsys, tmp_path):
     for path in (junk, other):
         status, out, err = invoke(capsys, "table", str(path))
         assert status == 2 and out == ""
-        lines = err.strip().splitlines()
-        assert len(lines) == 1 and "PATH" in lines[0] and str(path) in lines[0], err
+        H.one_line_error_text(err, "PATH", str(path))
 
 
 # --------------------------------------------------------------------------- run
@@ -206,7 +199,8 @@ def test_table_plain_and_method_filter(capsys, paper_dataset):
     mean = ds["total_risk"].sel({"method": "chance_constrained(delta=0.35)"}).values.mean()
     assert f"{mean:.2f} [" in lines[2]
     status, _, err = invoke(capsys, "table", str(path), "--method", "shannon(eta=1)")
-    assert status == 2 and len(err.strip().splitlines()) == 1
+    assert status == 2
+    H.one_line_error_text(err)
 
 
 def test_table_vs_paper_without_paper_methods(capsys, tmp_path):
@@ -215,7 +209,7 @@ def test_table_vs_paper_without_paper_methods(capsys, tmp_path):
               out=path, workers=1, progress=False)
     status, _, err = invoke(capsys, "table", str(path), "--vs-paper")
     assert status == 2
-    assert len(err.strip().splitlines()) == 1 and "paper" in err
+    H.one_line_error_text(err, "paper")
 
 
 # --------------------------------------------------------------------------- sweep

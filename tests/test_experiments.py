@@ -9,6 +9,7 @@ path through the package; datasets of different backends must agree bit for bit
 from __future__ import annotations
 
 import datetime
+import importlib.metadata
 import json
 import math
 import os
@@ -18,17 +19,17 @@ import subprocess
 import threading
 import time
 
-import numba
 import numpy as np
 import pytest
 import xarray as xr
 
 import hazardval
 from hazardval import experiments
-from hazardval.experiments import VOLATILE_ATTRS, run_sweep
+from hazardval.experiments import VOLATILE_ATTRS, fingerprint, run_sweep
 from hazardval.stages import stage
 
 import sweep_helpers as H
+from naive import METRICS as METRIC_NAMES  # tests/naive.py: written out from the paper
 
 SCHEMA_METHODS = ["shannon", "behavioral(alpha=0.8,eta=2)", "risk_penalized(eta=2)",
                   "chance_constrained(delta=0.35)", "behavioral(alpha=0.5,eta=0)"]
@@ -41,8 +42,6 @@ SCHEMA_COORDS = {
     "chance_constrained(delta=0.35)": ("chance_constrained", NAN, NAN, 0.35, NAN),
     "behavioral(alpha=0.5,eta=0)": ("behavioral", 0.5, 0.0, NAN, 1.0),
 }
-METRIC_NAMES = ("entropy_reduction", "hazard_risk", "total_risk", "losses", "hazard_losses",
-                "malfunction_losses", "noops", "max_distance", "observations", "planned_observations")
 
 
 def tiny(seeds=3, methods=SCHEMA_METHODS, **scenario):
@@ -96,10 +95,8 @@ def test_schema_metric_variables_are_described(schema_run):
 def test_schema_provenance(schema_run):
     _, ds = schema_run
     a = ds.attrs
-    assert a["hazardval_version"] == hazardval.__version__
-    assert a["numpy_version"] == np.__version__
-    assert a["numba_version"] == numba.__version__
-    assert a["xarray_version"] == xr.__version__
+    for package in ("hazardval", "numpy", "numba", "xarray"):  # the installed distributions
+        assert a[f"{package}_version"] == importlib.metadata.version(package), package
     assert a["command"] == "pytest schema run"
     assert a["stage"] == "stage1"
     assert re.fullmatch(r"[0-9a-f]{40}|unknown", a["git_commit"]), a["git_commit"]
@@ -318,10 +315,11 @@ def test_resume_loads_finished_chunks_and_computes_only_the_rest(tmp_path, monke
     sweep = tiny(seeds=7, methods=["shannon", "risk_penalized(eta=4)"])
     reference = run_sweep(sweep, workers=1, progress=False)
     out = tmp_path / "r.nc"
-    chunks = experiments.chunks_of(experiments.validate_stage(sweep), 3)
+    definition = experiments.validate_stage(sweep)
+    chunks = experiments.chunks_of(definition, 3)
     assert len(chunks) == 6  # 2 structures x (3 + 3 + 1 seeds)
     # A checkpoint holding two chunks, made by the chunk runner itself.
-    checkpoint = experiments.Checkpoint(tmp_path / "r.nc.partial", experiments.validate_stage(sweep))
+    checkpoint = experiments.Checkpoint(tmp_path / "r.nc.partial", definition)
     done = {chunks[0][0], chunks[4][0]}
     for chunk_id, s, start, stop in chunks:
         if chunk_id in done:
@@ -357,20 +355,10 @@ def _tiny_cli(tmp_path, *extra):
                       str(tmp_path / "c.nc"), *extra], cwd=tmp_path)
 
 
-def _one_line_error(result, *words):
-    assert result.returncode == 2, (result.returncode, result.stderr)
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1, result.stderr
-    assert "Traceback" not in result.stderr
-    for word in words:
-        assert word in lines[0], (word, lines[0])
-    return lines[0]
-
-
 def test_foreign_checkpoint_is_refused_and_fresh_discards_it(tmp_path):
     _, folder = _checkpoint_for_cli(tmp_path, deployments=5)  # other parameters
     result = _tiny_cli(tmp_path)
-    _one_line_error(result, str(folder), "different parameters")
+    H.one_line_error(result, str(folder), "different parameters")
     assert not (tmp_path / "c.nc").exists()
     assert (folder / "manifest.json").exists(), "the foreign checkpoint must be left alone"
 
@@ -387,7 +375,7 @@ def test_checkpoint_without_a_readable_manifest_is_refused(tmp_path):
     folder = tmp_path / "c.nc.partial"
     folder.mkdir()
     (folder / "manifest.json").write_text("{not json")
-    _one_line_error(_tiny_cli(tmp_path), str(folder), "manifest")
+    H.one_line_error(_tiny_cli(tmp_path), str(folder), "manifest")
 
 
 @pytest.mark.parametrize("damage", ["garbage", "empty", "truncated", "wrong_shape"])
@@ -405,7 +393,7 @@ def test_damaged_chunk_is_refused(tmp_path, damage):
         target.write_bytes(target.read_bytes()[:-40])
     else:
         np.save(target, np.zeros((2, 3, len(METRIC_NAMES))))
-    _one_line_error(_tiny_cli(tmp_path), str(target))
+    H.one_line_error(_tiny_cli(tmp_path), str(target))
     assert not (tmp_path / "c.nc").exists()
     assert _tiny_cli(tmp_path, "--fresh").returncode == 0
 
@@ -421,7 +409,7 @@ def test_unwritable_output_fails_before_any_work(tmp_path, where):
     start = time.monotonic()
     result = H.run_cli(["sweep", "stage1", "--no-progress", "--out", str(out)], cwd=tmp_path)
     assert time.monotonic() - start < 60
-    _one_line_error(result, "out")
+    H.one_line_error(result, "out")
     assert sorted(p.name for p in tmp_path.iterdir()) == ([] if where == "missing_folder" else ["afile"])
 
 
@@ -473,8 +461,6 @@ def test_dask_worker_killed_mid_sweep_loses_and_duplicates_nothing(tmp_path):
 
 
 def test_stage_overrides_and_scenario_settings_are_checked():
-    from hazardval.stages import stage
-
     for kwargs, name in ((dict(seed=3), "stage overrides"), (dict(scenario={"foo": 1}), "scenario"),
                          (dict(scenario={"density": 0.2}), "scenario")):
         with pytest.raises(ValueError, match=name) as info:
@@ -483,9 +469,6 @@ def test_stage_overrides_and_scenario_settings_are_checked():
 
 
 def test_fingerprint_tells_apart_different_prior_maps():
-    from hazardval.experiments import fingerprint
-    from hazardval.stages import stage
-
     prior_a = np.full((40, 40), 0.5)
     prior_b = prior_a.copy()
     prior_b[20, 33] = 0.4  # numpy's abbreviated text of the two arrays is identical
