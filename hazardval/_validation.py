@@ -108,3 +108,24 @@ def check_cell(name: str, cell, grid_size: int) -> int:
         col = check_int(f"{name} col", cell[1], low=0, high=grid_size - 1)
         return row * grid_size + col
     return check_int(name, cell, low=0, high=grid_size * grid_size - 1)
+
+
+def check_values(name, values, check, *, kind, scalar=False, **bounds) -> list:
+    """A non-empty list of scalars, entry ``i`` checked by ``check(f"{name}[{i}]", v, **bounds)``.
+
+    ``check`` is :func:`check_int` or :func:`check_real` and ``kind``
+    names what it accepts (``"integers"``). A string, a non-sequence or a nested sequence
+    fails as a whole; with ``scalar`` one number stands for a one-entry list.
+    """
+    given = values
+    if scalar and not isinstance(values, (str, bytes)) and np.ndim(values) == 0:
+        values = [values]
+    try:
+        values = None if isinstance(values, (str, bytes)) else list(values)
+    except TypeError:
+        values = None
+    if values is None or any(isinstance(v, (str, bytes)) or np.ndim(v) != 0 for v in values):
+        raise ValueError(f"{name} must be a sequence of {kind}; got {given!r}")
+    if not values:
+        raise ValueError(f"{name} must not be empty")
+    return [check(f"{name}[{i}]", v, **bounds) for i, v in enumerate(values)]

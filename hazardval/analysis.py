@@ -14,7 +14,7 @@ import pandas as pd
 import xarray as xr
 
 from ._validation import check_int, check_real
-from .objectives import parse_method
+from .objectives import method, parse_method
 
 SCENARIO_DIMS = ("structure", "density", "lethality")
 
@@ -46,6 +46,9 @@ PAPER_TABLES = {
     },
 }
 
+#: Per stage: its display name, the paper's table and that table's short name.
+STAGE_NAMES = {"stage1": ("Stage 1", "Table 2", "S1"), "stage2": ("Stage 2", "Table 3", "S2")}
+
 # Degeneracy thresholds (paper sec. 6.2 names the criteria, not the numbers).
 DEGENERACY_DEFAULTS = {"min_entropy_reduction": 1.0, "min_max_distance": 2.0, "max_noop_fraction": 0.5}
 
@@ -76,6 +79,16 @@ def _methods(dataset, methods):
     if missing:
         raise ValueError(f"methods must be in the dataset; missing {', '.join(missing)}")
     return labels
+
+
+def _n_scenarios(dataset) -> int:
+    """Number of scenarios of a sweep (structures x densities x lethalities)."""
+    return int(np.prod([dataset.sizes[d] for d in SCENARIO_DIMS]))
+
+
+def _noop_fraction(noops, dataset):
+    """No-op deployments as a fraction of the deployments of each run of ``dataset``."""
+    return noops / float(dataset.attrs.get("scenario_deployments", 40))
 
 
 def _values(dataset, metric, label):
@@ -124,7 +137,7 @@ def aggregate(dataset, methods=None, metrics=PAPER_COLUMNS, *, confidence=0.95, 
     for metric in metrics:
         if metric not in dataset:
             raise ValueError(f"metrics must be variables of the dataset; got {metric!r}")
-    n_scenarios = int(np.prod([dataset.sizes[d] for d in SCENARIO_DIMS]))
+    n_scenarios = _n_scenarios(dataset)
     n_seeds = dataset.sizes["seed"]
     # counts[b, s * n_seeds + k]: how often resample b drew seed k of scenario s.
     draws = np.random.default_rng(seed).integers(0, n_seeds, size=(n_boot, n_scenarios, n_seeds))
@@ -194,6 +207,40 @@ def scenario_means(dataset):
     return dataset.mean("seed", keep_attrs=True)
 
 
+def _thresholds(*, min_entropy_reduction=DEGENERACY_DEFAULTS["min_entropy_reduction"],
+                min_max_distance=DEGENERACY_DEFAULTS["min_max_distance"],
+                max_noop_fraction=DEGENERACY_DEFAULTS["max_noop_fraction"]):
+    """The checked degeneracy thresholds of :func:`degenerate` as a dict."""
+    return {"min_entropy_reduction": check_real("min_entropy_reduction", min_entropy_reduction),
+            "min_max_distance": check_real("min_max_distance", min_max_distance),
+            "max_noop_fraction": check_real("max_noop_fraction", max_noop_fraction, low=0.0, high=1.0)}
+
+
+def _frontier(dataset, options):
+    """``(means, degenerate, frontier)`` per (scenario, method) of a sweep.
+
+    ``means``: :func:`scenario_means`; ``options``: thresholds of :func:`_thresholds`;
+    the two flags as in :func:`degenerate` and :func:`nondominated`.
+    """
+    means = scenario_means(dataset)
+    bad = (
+        (means["entropy_reduction"] < options["min_entropy_reduction"])
+        | (means["max_distance"] < options["min_max_distance"])
+        | (_noop_fraction(means["noops"], dataset) > options["max_noop_fraction"])
+    )
+    bad.name = "degenerate"
+    dims = (*SCENARIO_DIMS, "method")
+    gain = means["entropy_reduction"].transpose(*dims).values
+    risk = means["hazard_risk"].transpose(*dims).values
+    ok = ~bad.transpose(*dims).values
+    # dominated[..., i, j]: method j dominates method i.
+    better_or_equal = (gain[..., None, :] >= gain[..., :, None]) & (risk[..., None, :] <= risk[..., :, None])
+    strictly = (gain[..., None, :] > gain[..., :, None]) | (risk[..., None, :] < risk[..., :, None])
+    dominated = np.any(better_or_equal & strictly & ok[..., None, :], axis=-1)
+    front = xr.DataArray(ok & ~dominated, coords=bad.transpose(*dims).coords, dims=dims, name="nondominated")
+    return means, bad, front
+
+
 def degenerate(dataset, *, min_entropy_reduction=DEGENERACY_DEFAULTS["min_entropy_reduction"],
                min_max_distance=DEGENERACY_DEFAULTS["min_max_distance"],
                max_noop_fraction=DEGENERACY_DEFAULTS["max_noop_fraction"]):
@@ -208,18 +255,9 @@ def degenerate(dataset, *, min_entropy_reduction=DEGENERACY_DEFAULTS["min_entrop
     -------
     xarray.DataArray of bool, dims (structure, density, lethality, method)
     """
-    min_entropy_reduction = check_real("min_entropy_reduction", min_entropy_reduction)
-    min_max_distance = check_real("min_max_distance", min_max_distance)
-    max_noop_fraction = check_real("max_noop_fraction", max_noop_fraction, low=0.0, high=1.0)
-    means = scenario_means(dataset)
-    deployments = float(dataset.attrs.get("scenario_deployments", 40))
-    flag = (
-        (means["entropy_reduction"] < min_entropy_reduction)
-        | (means["max_distance"] < min_max_distance)
-        | (means["noops"] / deployments > max_noop_fraction)
-    )
-    flag.name = "degenerate"
-    return flag
+    options = _thresholds(min_entropy_reduction=min_entropy_reduction, min_max_distance=min_max_distance,
+                          max_noop_fraction=max_noop_fraction)
+    return _frontier(dataset, options)[1]
 
 
 def nondominated(dataset, **degeneracy):
@@ -233,22 +271,20 @@ def nondominated(dataset, **degeneracy):
     -------
     xarray.DataArray of bool, dims (structure, density, lethality, method)
     """
-    means = scenario_means(dataset)
-    bad = degenerate(dataset, **degeneracy)
-    gain = means["entropy_reduction"].transpose(*SCENARIO_DIMS, "method").values
-    risk = means["hazard_risk"].transpose(*SCENARIO_DIMS, "method").values
-    ok = ~bad.transpose(*SCENARIO_DIMS, "method").values
-    # dominated[..., i, j]: method j dominates method i.
-    better_or_equal = (gain[..., None, :] >= gain[..., :, None]) & (risk[..., None, :] <= risk[..., :, None])
-    strictly = (gain[..., None, :] > gain[..., :, None]) | (risk[..., None, :] < risk[..., :, None])
-    dominated = np.any(better_or_equal & strictly & ok[..., None, :], axis=-1)
-    front = xr.DataArray(ok & ~dominated, coords=bad.transpose(*SCENARIO_DIMS, "method").coords,
-                         dims=(*SCENARIO_DIMS, "method"), name="nondominated")
-    return front
+    return _frontier(dataset, _thresholds(**degeneracy))[2]
 
 
-def frontier_frequency(dataset, **degeneracy):
+def frontier_frequency(dataset, *, membership=None, **degeneracy):
     """How often each method is on the filtered non-degenerate frontier, over scenarios.
+
+    Parameters
+    ----------
+    dataset : xarray.Dataset
+    membership : pandas.DataFrame, optional
+        :func:`frontier_membership` of ``dataset``, whose frontier is reused (then pass
+        the thresholds to it, not here).
+    **degeneracy
+        Thresholds of :func:`degenerate`.
 
     Returns
     -------
@@ -256,15 +292,26 @@ def frontier_frequency(dataset, **degeneracy):
         Index: method; columns ``count``, ``scenarios``, ``frequency``, ``degenerate``
         (scenarios where the method was filtered out), sorted by frequency.
     """
-    front = nondominated(dataset, **degeneracy)
-    bad = degenerate(dataset, **degeneracy)
-    n_scenarios = int(np.prod([front.sizes[d] for d in SCENARIO_DIMS]))
-    count = front.sum(SCENARIO_DIMS).to_series()
+    n_scenarios = _n_scenarios(dataset)
+    if membership is None:
+        _, bad, front = _frontier(dataset, _thresholds(**degeneracy))
+        count = front.sum(SCENARIO_DIMS).to_series()
+        filtered = bad.sum(SCENARIO_DIMS).to_series()
+    else:
+        if degeneracy:
+            raise ValueError("degeneracy thresholds must go to frontier_membership when membership is given")
+        if len(membership) != n_scenarios * dataset.sizes["method"]:
+            raise ValueError("membership must be the frontier_membership table of dataset (one row per scenario "
+                             "and method)")
+        by_method = membership.groupby("method", sort=False)
+        labels = [str(m) for m in dataset["method"].values]
+        count = by_method["frontier"].sum().reindex(labels)
+        filtered = by_method["degenerate"].sum().reindex(labels)
     table = pd.DataFrame({
         "count": count.astype(int),
         "scenarios": n_scenarios,
         "frequency": count / n_scenarios,
-        "degenerate": bad.sum(SCENARIO_DIMS).to_series().astype(int),
+        "degenerate": filtered.astype(int),
     })
     table.index.name = "method"
     return table.sort_values(["frequency", "count"], ascending=False, kind="mergesort")
@@ -320,18 +367,18 @@ def pooled_points(dataset, **degeneracy):
     pandas.DataFrame
         Index: method label.
     """
-    options = _degeneracy(degeneracy)
+    options = _thresholds(**_degeneracy(degeneracy))
     data = pooled(dataset)
     table = data.isel(structure=0, density=0, lethality=0, seed=0, drop=True).to_dataframe()
     table = table[[v for v in dataset.data_vars]]
-    table["degenerate"] = degenerate(data, **options).values.ravel()
-    table["frontier"] = nondominated(data, **options).values.ravel()
+    _, bad, front = _frontier(data, options)
+    table["degenerate"] = bad.values.ravel()
+    table["frontier"] = front.values.ravel()
     for coord in ("objective", "alpha", "eta", "delta", "beta"):
         table[coord] = dataset[coord].values
     table["name"] = [display_name(m) for m in table.index]
     table["family"] = [family(m) for m in table.index]
-    deployments = float(dataset.attrs.get("scenario_deployments", 40))
-    table["noop_fraction"] = table["noops"] / deployments
+    table["noop_fraction"] = _noop_fraction(table["noops"], dataset)
     table["paper"] = [m in PAPER_TABLES.get(dataset.attrs.get("stage"), {}) for m in table.index]
     table["status"] = np.where(table["degenerate"], "degenerate", np.where(table["frontier"], "on frontier", "dominated"))
     table.index.name = "method"
@@ -346,8 +393,12 @@ def _reference(points):
 
 
 def behavioral_regimes(dataset, *, aggressive_risk_fraction=REGIME_DEFAULTS["aggressive_risk_fraction"],
-                       conservative_risk_fraction=REGIME_DEFAULTS["conservative_risk_fraction"], **degeneracy):
+                       conservative_risk_fraction=REGIME_DEFAULTS["conservative_risk_fraction"], points=None,
+                       **degeneracy):
     """The regime of every Behavioral setting (``beta = 1``) of a sweep.
+
+    ``points``: the :func:`pooled_points` of ``dataset``, reused when given (then pass
+    the degeneracy thresholds to it, not here).
 
     Rules, on means over all runs, with Shannon's mean hazard risk as the reference:
 
@@ -368,7 +419,10 @@ def behavioral_regimes(dataset, *, aggressive_risk_fraction=REGIME_DEFAULTS["agg
     conservative = float(conservative_risk_fraction)
     if not 0 < conservative < aggressive:
         raise ValueError(f"conservative_risk_fraction must be in (0, aggressive_risk_fraction); got {conservative!r}")
-    points = pooled_points(dataset, **degeneracy)
+    if points is None:
+        points = pooled_points(dataset, **degeneracy)
+    elif degeneracy:
+        raise ValueError("degeneracy thresholds must go to pooled_points when points are given")
     reference = _reference(points)["hazard_risk"]
     table = points[(points["objective"] == "behavioral") & (points["beta"] == 1)].copy()
     table["risk_fraction"] = table["hazard_risk"] / reference
@@ -391,10 +445,10 @@ def frontier_membership(dataset, **degeneracy):
         ``lethality``, ``frontier`` and ``degenerate`` (0/1), ``entropy_reduction`` and
         ``hazard_risk`` (means over seeds).
     """
-    options = _degeneracy(degeneracy)
-    front = nondominated(dataset, **options).to_dataframe()["nondominated"]
-    bad = degenerate(dataset, **options).to_dataframe()["degenerate"]
-    means = dataset[["entropy_reduction", "hazard_risk"]].mean("seed").to_dataframe()
+    means, bad, front = _frontier(dataset, _thresholds(**_degeneracy(degeneracy)))
+    front = front.to_dataframe()["nondominated"]
+    bad = bad.to_dataframe()["degenerate"]
+    means = means[["entropy_reduction", "hazard_risk"]].to_dataframe()
     table = pd.DataFrame({"frontier": front.astype(int), "degenerate": bad.astype(int)}).join(means).reset_index()
     table["name"] = [display_name(m) for m in table["method"]]
     table["family"] = [family(m) for m in table["method"]]
@@ -441,7 +495,7 @@ def _paper_row(stage, label):
 
 def _paper_beats_shannon(stage):
     # The paper's rows with at least Shannon's entropy reduction and fewer losses.
-    table = "Table 2" if stage == "stage1" else "Table 3"
+    table = STAGE_NAMES[stage][1]
     ref = _paper_row(stage, "shannon")
     rows = [m for m in PAPER_TABLES[stage] if m != "shannon"
             and _paper_row(stage, m)["entropy_reduction"] >= ref["entropy_reduction"]
@@ -453,7 +507,7 @@ def _paper_beats_shannon(stage):
 
 def _paper_twins(stage):
     # The paper's rows of Beh. risk (alpha=1, eta=2) and risk-penalized Shannon (eta=2), side by side.
-    table = "Table 2" if stage == "stage1" else "Table 3"
+    table = STAGE_NAMES[stage][1]
     a, b = _paper_row(stage, "behavioral(alpha=1,eta=2)"), _paper_row(stage, "risk_penalized(eta=2)")
     same = all(a[c] == b[c] for c in PAPER_COLUMNS)
     return (f"{table}: {a['entropy_reduction']:.2f} vs {b['entropy_reduction']:.2f} nats, {a['hazard_risk']:.2f} vs "
@@ -503,7 +557,7 @@ def paper_claims(stage1, stage2, *, degeneracy=None, regimes=None, **thresholds)
             raise ValueError(f"paper_claims needs the methods of the paper's {stage} table; {stage} lacks {', '.join(missing)}")
     p1 = pooled_points(stage1, **degeneracy)
     p2 = pooled_points(stage2, **degeneracy)
-    reg = behavioral_regimes(stage1, **{**REGIME_DEFAULTS, **(regimes or {})}, **degeneracy)
+    reg = behavioral_regimes(stage1, **{**REGIME_DEFAULTS, **(regimes or {})}, points=p1)
     rows = []
 
     def add(claim, where, criterion, ours, paper, ok):
@@ -512,7 +566,7 @@ def paper_claims(stage1, stage2, *, degeneracy=None, regimes=None, **thresholds)
 
     # 1. Shannon occupies the high-information / high-risk region (Stage 1).
     ok1 = p1[~p1["degenerate"]]
-    s = p1.loc["shannon"]
+    s = _reference(p1)
     top_info = ok1["entropy_reduction"].max()
     risk_q = ok1["hazard_risk"].quantile(t["high_risk_quantile"])
     paper = _paper_row("stage1", "shannon")
@@ -572,16 +626,16 @@ def paper_claims(stage1, stage2, *, degeneracy=None, regimes=None, **thresholds)
     # 5. Risk-aware objectives reduce hazard losses (Tables 2 and 3 rows).
     parts, ok = [], True
     for stage, points in (("stage1", p1), ("stage2", p2)):
-        ref = points.loc["shannon", "hazard_losses"]
+        ref = _reference(points)["hazard_losses"]
         for label in PAPER_TABLES[stage]:
             if label == "shannon" or label not in points.index:
                 continue
             value = points.loc[label, "hazard_losses"]
             ok &= value < ref
         rows_ = [f"{display_name(m)} {points.loc[m, 'hazard_losses']:.2f}" for m in PAPER_TABLES[stage] if m in points.index]
-        parts.append(f"{'Stage 1' if stage == 'stage1' else 'Stage 2'}: " + "; ".join(rows_))
+        parts.append(f"{STAGE_NAMES[stage][0]}: " + "; ".join(rows_))
     paper_text = "; ".join(
-        f"{'S1' if st == 'stage1' else 'S2'} " + ", ".join(f"{_paper_row(st, m)['hazard_losses']:.2f}" for m in PAPER_TABLES[st])
+        f"{STAGE_NAMES[st][2]} " + ", ".join(f"{_paper_row(st, m)['hazard_losses']:.2f}" for m in PAPER_TABLES[st])
         for st in ("stage1", "stage2"))
     add("Risk-aware objectives reduce hazard losses", "abstract, sec. 7.1, Tables 2-3",
         "Stages 1 and 2: every risk-aware method of the paper's tables has lower mean hazard losses than Shannon",
@@ -608,7 +662,7 @@ def paper_claims(stage1, stage2, *, degeneracy=None, regimes=None, **thresholds)
             if not label.startswith("risk_penalized("):
                 continue
             eta = float(ds["eta"].sel({"method": label}))
-            twin = f"behavioral(alpha=1,eta={eta:g})"
+            twin = method("behavioral", alpha=1, eta=eta).label
             same = _same_runs(ds, twin, label)
             if same is not None:
                 pairs.append(f"η={eta:g}")
@@ -650,7 +704,7 @@ def paper_claims(stage1, stage2, *, degeneracy=None, regimes=None, **thresholds)
 
     # 11. Stage 2: Shannon high entropy with high hazard exposure.
     table3 = [m for m in PAPER_TABLES["stage2"] if m in p2.index]
-    s2 = p2.loc["shannon"]
+    s2 = _reference(p2)
     top2 = p2.loc[table3, "entropy_reduction"].max()
     add("Stage 2: Shannon achieves high entropy reduction with high hazard exposure", "sec. 7.2, Table 3",
         f"Stage 2: among Table 3's methods Shannon has the largest hazard risk and ≥ {t['high_information_fraction']:.0%} "
@@ -699,7 +753,8 @@ PAPER_SETTINGS = {
 
 
 def _values_text(values, digits=2):
-    return "/".join(f"{v:.{digits}f}" for v in values)
+    """Values joined by ``/``: with ``digits`` decimals, or in ``g`` format when ``digits`` is None."""
+    return "/".join(f"{float(v):g}" if digits is None else f"{v:.{digits}f}" for v in values)
 
 
 def _paper_design(stage):
@@ -715,8 +770,8 @@ def _our_design(dataset):
         return "no dataset"
     structures = [str(v) for v in dataset["structure"].values]
     return (f"{len(structures)} hazard structures ({', '.join(structures)}), density "
-            f"{'/'.join(f'{float(v):g}' for v in dataset['density'].values)}, lethality "
-            f"{'/'.join(f'{float(v):g}' for v in dataset['lethality'].values)}, {dataset.sizes['seed']} seeds")
+            f"{_values_text(dataset['density'].values, None)}, lethality "
+            f"{_values_text(dataset['lethality'].values, None)}, {dataset.sizes['seed']} seeds")
 
 
 def _map_summary(value):
@@ -767,7 +822,7 @@ def settings_table(stage1, stage2=None, *, degeneracy=None, regimes=None, confid
     from .planner import ACTION_NAMES
 
     actions = ", ".join(ACTION_NAMES[:1 + connectivity])
-    lethalities = "; ".join(f"{title}: {'/'.join(f'{float(v):g}' for v in ds['lethality'].values)}" for title, ds in datasets)
+    lethalities = "; ".join(f"{title}: {_values_text(ds['lethality'].values, None)}" for title, ds in datasets)
     betas = sorted({float(b) for _, ds in datasets for b, o in zip(ds["beta"].values, ds["objective"].values)
                     if o == "behavioral"})
     seeds = "; ".join(f"{title}: {ds.sizes['seed']} seeds" for title, ds in datasets)
@@ -863,7 +918,7 @@ def dataset_summary(datasets) -> pd.DataFrame:
     rows = {}
     for title, ds in datasets.items():
         a = ds.attrs
-        n_scenarios = int(np.prod([ds.sizes[d] for d in SCENARIO_DIMS]))
+        n_scenarios = _n_scenarios(ds)
         rows[title] = {
             "runs": n_scenarios * ds.sizes["method"] * ds.sizes["seed"],
             "scenarios": n_scenarios,

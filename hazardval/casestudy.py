@@ -21,11 +21,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validation import check_int, check_real
-from .execution import execute_path, simulate
+from ._validation import check_int, check_real, check_values
+from .execution import CAUSES, execute_path, simulate
 from .objectives import parse_method
-from .planner import plan
-from .scenario import Scenario
+from .planner import plan, walk
+from .scenario import Scenario, check_scenario
+
 from .world import World
 
 __all__ = ["CaseStudy", "CaseStudyNotFound", "find_concept_decision", "search_decisions", "find_case_study"]
@@ -35,28 +36,13 @@ class CaseStudyNotFound(LookupError):
     """No decision point of the searched seeds and deployments meets the criteria."""
 
 
-CAUSES = ("hazard", "malfunction", "both")
-
-
-def _scenario(scenario):
-    if not isinstance(scenario, Scenario):
-        raise ValueError(f"scenario must be a hazardval.Scenario; got {type(scenario).__name__}")
-    return scenario
+#: The failure causes of :func:`hazardval.execute_path` (every cause but ``"none"``).
+FAILURE_CAUSES = tuple(cause for cause in CAUSES if cause != "none")
 
 
 def _ints(name, values, *, low=None, high=None):
     """A non-empty list of integers, each checked by :func:`check_int`."""
-    given = values
-    try:
-        values = None if isinstance(values, (str, bytes)) else list(values)
-    except TypeError:
-        values = None
-    if values is None or any(isinstance(v, (str, bytes)) or np.ndim(v) != 0 for v in values):
-        raise ValueError(f"{name} must be a sequence of integers; got {given!r}")
-    values = [check_int(f"{name}[{i}]", v, low=low, high=high) for i, v in enumerate(values)]
-    if not values:
-        raise ValueError(f"{name} must not be empty")
-    return values
+    return check_values(name, values, check_int, kind="integers", low=low, high=high)
 
 
 def _labels(name, values):
@@ -85,6 +71,22 @@ def _decisions(scenario, source, seed, deployments):
         yield run, d, run.trace["belief"].values[d], int(run.trace["start"].values[d])
 
 
+def _most_distinct(scenario, methods, source, seeds, deployments):
+    """``(best decision, decisions searched)``: stops at the first where every method differs."""
+    best, searched = None, 0
+    for seed in seeds:
+        for run, d, belief, start in _decisions(scenario, source, seed, deployments):
+            choices = {m.label: _plan(scenario, belief, run.world.lethality, start, m).cells for m in methods}
+            searched += 1
+            distinct = len({frozenset(c) for c in choices.values()})
+            if best is None or distinct > best["n_distinct"]:
+                best = {"seed": int(seed), "deployment": int(d), "start": start, "belief": belief.copy(),
+                        "world": run.world, "n_distinct": distinct, "choices": choices}
+            if distinct == len(methods):
+                return best, searched
+    return best, searched
+
+
 def find_concept_decision(scenario: Scenario, methods, seeds, *, source="shannon", deployments=None):
     """The decision point (belief, start) where ``methods`` choose the most distinct paths.
 
@@ -109,30 +111,17 @@ def find_concept_decision(scenario: Scenario, methods, seeds, *, source="shannon
         ``world`` (:class:`hazardval.World`), ``n_distinct``, ``choices`` (label -> cells),
         ``searched`` (decisions examined), ``source`` (label).
     """
-    scenario = _scenario(scenario)
+    scenario = check_scenario(scenario)
     methods = [parse_method(m) for m in _labels("methods", methods)]
     source = parse_method(source)
     seeds = _ints("seeds", seeds, low=0)
     deployments = _deployments(scenario, deployments)
-    best, searched = None, 0
-    for seed in seeds:
-        for run, d, belief, start in _decisions(scenario, source, seed, deployments):
-            choices = {m.label: _plan(scenario, belief, run.world.lethality, start, m).cells for m in methods}
-            searched += 1
-            distinct = len({frozenset(c) for c in choices.values()})
-            if best is None or distinct > best["n_distinct"]:
-                best = {"seed": int(seed), "deployment": int(d), "start": start, "belief": belief.copy(),
-                        "world": run.world, "n_distinct": distinct, "choices": choices}
-            if distinct == len(methods):
-                break
-        if best is not None and best["n_distinct"] == len(methods):
-            break
+    best, searched = _most_distinct(scenario, methods, source, seeds, deployments)
     if best is None:
         raise CaseStudyNotFound("find_concept_decision: no seeds or deployments to search")
     best["searched"] = searched
     best["source"] = source.label
     return best
-
 
 
 def search_decisions(scenario: Scenario, shannon_method, behavioral_method, seeds, *, sources=("shannon",),
@@ -151,30 +140,38 @@ def search_decisions(scenario: Scenario, shannon_method, behavioral_method, seed
         would observe), ``x_observed``, ``x_steps``, ``x_cause``, ``x_information``,
         ``x_risk``; ``same_path`` (equal entered-cell sets).
     """
+    return _search(scenario, shannon_method, behavioral_method, seeds, sources, deployments)[0]
+
+
+def _search(scenario, shannon_method, behavioral_method, seeds, sources, deployments):
+    """:func:`search_decisions` and, keyed by ``(seed, source label, deployment)``, each
+    decision's ``(run, belief, start, plans, outcomes)`` (plans and outcomes by method label)."""
     import pandas as pd
 
-    scenario = _scenario(scenario)
+    scenario = check_scenario(scenario)
     shannon_method, behavioral_method = parse_method(shannon_method), parse_method(behavioral_method)
     seeds = _ints("seeds", seeds, low=0)
     sources = [parse_method({"shannon": shannon_method, "behavioral": behavioral_method}.get(s, s))
                for s in _labels("sources", sources)]
     deployments = _deployments(scenario, deployments)
-    rows = []
+    rows, decisions = [], {}
     for seed in seeds:
         for source in sources:
             for run, d, belief, start in _decisions(scenario, source, seed, deployments):
                 row = {"seed": int(seed), "source": source.label, "deployment": int(d), "start": start}
-                cells = {}
+                cells, plans, outcomes = {}, {}, {}
                 for key, chosen in (("shannon", shannon_method), ("behavioral", behavioral_method)):
                     p = _plan(scenario, belief, run.world.lethality, start, chosen)
                     outcome = execute_path(scenario, run.world, belief, start, p.actions, int(seed), int(d))
                     cells[key] = frozenset(p.cells)
+                    plans[chosen.label], outcomes[chosen.label] = p, outcome
                     row.update({f"{key}_planned": outcome["planned"], f"{key}_observed": outcome["observed"],
                                 f"{key}_steps": outcome["steps"], f"{key}_cause": outcome["cause"],
                                 f"{key}_information": p.information, f"{key}_risk": p.failure_risk})
                 row["same_path"] = cells["shannon"] == cells["behavioral"]
                 rows.append(row)
-    return pd.DataFrame(rows)
+                decisions[(int(seed), source.label, int(d))] = (run, belief, start, plans, outcomes)
+    return pd.DataFrame(rows), decisions
 
 
 @dataclass(frozen=True)
@@ -218,14 +215,20 @@ class CaseStudy:
     candidates: object = field(repr=False)
     searched: int = 0
 
+    def _walks(self):
+        """Objective label -> (positions after each step, unique entered cells) of its plan."""
+        return {label: walk(self.start, self.plans[label].actions, self.scenario.grid_size, self.scenario.connectivity)
+                for label in self.methods}
+
     def summary(self):
         """A small table: per objective, planned information and risk, k/n observations, failure."""
         import pandas as pd
 
         rows = []
+        walks = self._walks()
         for label in self.methods:
             p, o = self.plans[label], self.outcomes[label]
-            failed_at = _failure_cell(self.start, p.actions, o, self.scenario)
+            failed_at = _failure_cell(walks[label][0], o)
             rows.append({"objective": label, "actions": ",".join(p.actions),
                          "planned information": p.information, "planned R_fail": p.failure_risk,
                          "observations": f"{o['observed']}/{o['planned']}", "steps": f"{o['steps']}/{len(p.actions)}",
@@ -236,17 +239,16 @@ class CaseStudy:
         """The case study as an :class:`xarray.Dataset` (world, belief, both paths, outcomes)."""
         import xarray as xr
 
-        from .planner import walk
-
         n = self.scenario.grid_size
         H = self.scenario.horizon
         positions = np.full((2, H), -1, dtype=np.int64)
         entered = np.full((2, H), -1, dtype=np.int64)
         observation = np.full((2, H), -1, dtype=np.int64)
         info, risk, steps, observed, planned, failure_cell, cause, actions = [], [], [], [], [], [], [], []
+        walks = self._walks()
         for i, label in enumerate(self.methods):
             p, o = self.plans[label], self.outcomes[label]
-            pos, cells = walk(self.start, p.actions, n, self.scenario.connectivity)
+            pos, cells = walks[label]
             positions[i, :len(pos)] = pos
             entered[i, :len(cells)] = cells
             seen = dict(o["observations"])
@@ -258,7 +260,7 @@ class CaseStudy:
             steps.append(o["steps"])
             observed.append(o["observed"])
             planned.append(o["planned"])
-            failure_cell.append(_failure_cell(self.start, p.actions, o, self.scenario))
+            failure_cell.append(_failure_cell(pos, o))
             cause.append(o["cause"])
             actions.append(",".join(p.actions))
         dims = ("objective", "step")
@@ -287,13 +289,10 @@ class CaseStudy:
         )
 
 
-def _failure_cell(start, actions, outcome, scenario):
-    """Cell where the robot was lost (-1 when it completed the path)."""
-    from .planner import walk
-
+def _failure_cell(positions, outcome):
+    """Cell where the robot was lost (-1 when it completed the path); ``positions`` of :func:`hazardval.walk`."""
     if outcome["cause"] == "none":
         return -1
-    positions, _ = walk(start, actions, scenario.grid_size, scenario.connectivity)
     return int(positions[outcome["steps"]])
 
 
@@ -339,22 +338,21 @@ def find_case_study(scenario: Scenario, shannon_method, behavioral_method, seeds
     CaseStudyNotFound
         No decision qualifies; the message says what was searched and how close it came.
     """
-    scenario = _scenario(scenario)
+    scenario = check_scenario(scenario)
     shannon_method, behavioral_method = parse_method(shannon_method), parse_method(behavioral_method)
     seeds = _ints("seeds", seeds, low=0)
     max_shannon_fraction = check_real("max_shannon_fraction", max_shannon_fraction, low=0.0, high=1.0)
     min_shannon_observations = check_int("min_shannon_observations", min_shannon_observations, low=0)
     shannon_causes = _labels("shannon_causes", shannon_causes)
     for cause in shannon_causes:
-        if cause not in CAUSES:
-            raise ValueError(f"shannon_causes must hold causes among {', '.join(CAUSES)}; got {cause!r}")
+        if cause not in FAILURE_CAUSES:
+            raise ValueError(f"shannon_causes must hold causes among {', '.join(FAILURE_CAUSES)}; got {cause!r}")
     if min_behavioral_observations is None:
         min_behavioral_observations = max(1, scenario.horizon - 1)
     min_behavioral_observations = check_int("min_behavioral_observations", min_behavioral_observations, low=0)
     sources = _labels("sources", sources)
     deployments = _deployments(scenario, deployments)
-    table = search_decisions(scenario, shannon_method, behavioral_method, seeds, sources=sources,
-                             deployments=deployments)
+    table, decisions = _search(scenario, shannon_method, behavioral_method, seeds, sources, deployments)
     if table.empty:
         raise CaseStudyNotFound("find_case_study: no seeds or deployments to search")
     shannon_fail = (table["shannon_cause"].isin(list(shannon_causes))
@@ -377,17 +375,9 @@ def find_case_study(scenario: Scenario, shannon_method, behavioral_method, seeds
         ["behavioral_observed", "shannon_observed", "shannon_risk", "_order"],
         ascending=[False, True, False, True], kind="stable").drop(columns="_order")
     best = found.iloc[0]
-    source = parse_method(best["source"])
-    seed, d = int(best["seed"]), int(best["deployment"])
-    run = simulate(scenario, source, seed, trace=True)
-    belief = run.trace["belief"].values[d].copy()
-    start = int(run.trace["start"].values[d])
-    plans, outcomes = {}, {}
-    for chosen in (shannon_method, behavioral_method):
-        plans[chosen.label] = _plan(scenario, belief, run.world.lethality, start, chosen)
-        outcomes[chosen.label] = execute_path(scenario, run.world, belief, start, plans[chosen.label].actions,
-                                              seed, d)
-    return CaseStudy(scenario=scenario, seed=seed, deployment=d, source=source.label, start=start, belief=belief,
+    seed, source, d = int(best["seed"]), str(best["source"]), int(best["deployment"])
+    run, belief, start, plans, outcomes = decisions[(seed, source, d)]
+    return CaseStudy(scenario=scenario, seed=seed, deployment=d, source=source, start=start, belief=belief.copy(),
                      world=run.world, plans=plans, outcomes=outcomes,
                      methods=(shannon_method.label, behavioral_method.label), candidates=found.reset_index(drop=True),
                      searched=len(table))

@@ -27,15 +27,15 @@ def _grid_frame(values, name):
 
 
 def _info_field(label):
+    """The information column objective ``label`` scores and its axis title."""
     from .objectives import parse_method
+    from .theory import method_information_column
 
     m = parse_method(label)
-    if m.spec.information != "behavioral":
-        return "shannon_information", "Shannon information I_S (nats)"
-    from .theory import information_column
-
-    alpha, beta = m.get("alpha"), m.get("beta", 1.0)
-    return information_column(alpha, beta), f"Behavioral information I_B (alpha={alpha:g}, nats)"
+    column = method_information_column(m)
+    if column == "shannon_information":
+        return column, "Shannon information I_S (nats)"
+    return column, f"Behavioral information I_B (alpha={m.gain_kind[1]:g}, nats)"
 
 
 def concept_chart(table, top=None, *, methods=None, width=230, height=210):
@@ -92,9 +92,8 @@ def concept_chart(table, top=None, *, methods=None, width=230, height=210):
         infeasible = base.transform_filter(f"!{feasible}").mark_circle(opacity=0.5, color="#cccccc", size=24).encode(
             tooltip=tooltip[:4])
         cloud = infeasible + cloud
-        mine = top[top["objective"] == label].copy()
-        mine["x"] = table.set_index("path").loc[mine["path"], x_field].to_numpy()
-        marks = alt.Chart(mine).encode(x="x:Q", y="failure_risk:Q", tooltip=[
+        mine = top[top["objective"] == label]  # its information is the x_field column
+        marks = alt.Chart(mine).encode(x="information:Q", y="failure_risk:Q", tooltip=[
             alt.Tooltip("rank:Q"), alt.Tooltip("actions:N"), alt.Tooltip("information:Q", format=".3f"),
             alt.Tooltip("failure_risk:Q", title="R_fail", format=".3f"), alt.Tooltip("J:Q", format=".3f"),
             alt.Tooltip("n_tied:Q", title="paths with these values")])
@@ -317,10 +316,10 @@ def transformed_frontier_chart(points, lines, *, alpha=None, eta=None, eta_range
     import numpy as np
     import pandas as pd
 
-    data = points.assign(_w=points["w_risk"].round(9), _b=points["I_B"].round(9))
-    counts = data.groupby(["alpha", "_w", "_b"])["path"].transform("size")
-    data = data.assign(paths=counts).sort_values("sequence_rank").drop_duplicates(["alpha", "_w", "_b"])
-    data = data.drop(columns=["_w", "_b"])
+    from .theory import distinct_rows
+
+    data = distinct_rows(points.sort_values("sequence_rank"), ["w_risk", "I_B"], decimals=9, by=["alpha"])
+    data = data.rename(columns={"n_tied": "paths"})
     if len(data) > max_rows:  # keep the frontier, thin the dominated interior
         front = data[data["pareto"]]
         rest = data[~data["pareto"]]
@@ -428,13 +427,18 @@ REGIME_COLORS = {
     "conservative": "#1f77b4",
     "suppressed": "#b0b0b0",
 }
-_DEGENERATE_GREY = "#b0b0b0"
 
 
 def _family_scale():
     import altair as alt
 
     return alt.Scale(domain=list(FAMILY_COLORS), range=list(FAMILY_COLORS.values()))
+
+
+def _regime_scale():
+    import altair as alt
+
+    return alt.Scale(domain=list(REGIME_COLORS), range=list(REGIME_COLORS.values()))
 
 
 def _method_tooltip():
@@ -487,7 +491,7 @@ def stage1_frontier(points, *, title="Stage 1: filtered non-degenerate informati
         color="black", strokeDash=[6, 3], strokeWidth=1.5, point=False).encode(x=x, y=y, order="hazard_risk:Q")
     marks = base.mark_point(size=90, filled=True, strokeWidth=2).encode(
         x=x, y=y,
-        color=alt.condition("datum.degenerate", alt.value(_DEGENERATE_GREY),
+        color=alt.condition("datum.degenerate", alt.value(REGIME_COLORS["suppressed"]),
                             alt.Color("family:N", scale=_family_scale(), title="family (click to highlight)")),
         shape=alt.Shape("status:N", title="status",
                         scale=alt.Scale(domain=["on frontier", "dominated", "degenerate"],
@@ -532,8 +536,6 @@ def alpha_eta_regimes(regimes, *, title="Behavioral family: α-η regimes", cell
                  "information_per_risk", "regime", "frontier", "degenerate"]].copy()
     data["alpha_label"] = [f"{a:g}" for a in data["alpha"]]
     data["eta_label"] = [f"{e:g}" for e in data["eta"]]
-    data["short"] = [{"aggressive": "A", "intermediate": "I", "conservative": "C", "suppressed": "S"}[r]
-                     for r in data["regime"]]
     etas = [f"{e:g}" for e in sorted(data["eta"].unique())]
     alphas = [f"{a:g}" for a in sorted(data["alpha"].unique())]
     pick = alt.selection_point(fields=["eta_label"], on="click", clear="dblclick",
@@ -564,7 +566,7 @@ def alpha_eta_regimes(regimes, *, title="Behavioral family: α-η regimes", cell
     info = heat("entropy_reduction", "viridis", "entropy reduction (nats)")
     risk = heat("hazard_risk", "orangered", "hazard risk")
     regime = base.mark_rect(strokeWidth=1.5).encode(
-        color=alt.Color("regime:N", scale=alt.Scale(domain=list(REGIME_COLORS), range=list(REGIME_COLORS.values())),
+        color=alt.Color("regime:N", scale=_regime_scale(),
                         legend=alt.Legend(orient="bottom", columns=2, title="regime")),
         **highlight).properties(title="regime (label: nats per unit risk)", **size)
     text = base.transform_filter("isValid(datum.information_per_risk)").mark_text(fontSize=9).encode(
@@ -578,7 +580,7 @@ def alpha_eta_regimes(regimes, *, title="Behavioral family: α-η regimes", cell
         x=plane_x, y=plane_y, detail="alpha_label:N", order="eta:Q")
     dots = plane.mark_point(filled=True).encode(
         x=plane_x, y=plane_y, tooltip=tooltip,
-        color=alt.Color("regime:N", scale=alt.Scale(domain=list(REGIME_COLORS), range=list(REGIME_COLORS.values())),
+        color=alt.Color("regime:N", scale=_regime_scale(),
                         legend=None),
         size=alt.condition(pick, alt.value(160), alt.value(40)),
         opacity=alt.condition(pick, alt.value(1.0), alt.value(0.35)),

@@ -25,14 +25,16 @@ import math
 
 import numpy as np
 
-from ._validation import check_int, check_real
+from ._validation import check_int, check_real, check_values
 from .information import behavioral_information_gain, failure_risk, prelec_weight
 from .objectives import evaluate, parse_method
-from .planner import ACTION_NAMES, TIE_TOLERANCE, candidate_paths
+from .planner import ACTION_NAMES, TIE_TOLERANCE, candidate_paths, information_column
 
 __all__ = [
     "method_column",
     "information_column",
+    "method_information_column",
+    "distinct_rows",
     "sequence_rank",
     "rank_paths",
     "top_paths",
@@ -60,18 +62,35 @@ def method_column(label) -> str:
     return text
 
 
-def information_column(alpha, beta=1.0) -> str:
-    """Column name of the Behavioral information of ``(alpha, beta)``: ``I_B_alpha0p8``."""
-    alpha = check_real("alpha", alpha, low=0.0, low_open=True)
-    beta = check_real("beta", beta, low=0.0, low_open=True)
-    name = f"I_B_alpha{float(alpha):g}" + ("" if float(beta) == 1.0 else f"_beta{float(beta):g}")
-    return name.replace(".", "p").replace("-", "m")
+def method_information_column(m) -> str:
+    """The candidate-path column holding the information objective ``m`` scores.
+
+    ``"shannon_information"``, or :func:`information_column` of its ``(alpha, beta)``
+    for an objective valuing Behavioral information (:attr:`hazardval.Method.gain_kind`).
+    """
+    behavioral, alpha, beta = parse_method(m).gain_kind
+    return information_column(alpha, beta) if behavioral else "shannon_information"
+
+
+def distinct_rows(frame, columns, *, decimals, by=()):
+    """The first row (in ``frame``'s order) of each distinct rounded value of ``columns``.
+
+    Values are compared after rounding to ``decimals``, within each group of the ``by``
+    columns. Column ``n_tied`` counts the rows sharing each kept row's values.
+    """
+    keys = [f"_distinct{i}" for i in range(len(columns))]
+    frame = frame.assign(**{k: frame[c].round(decimals) for k, c in zip(keys, columns)})
+    keys = [*by, *keys]
+    frame = frame.assign(n_tied=frame.groupby(keys, sort=False, dropna=False)[keys[0]].transform("size"))
+    return frame.drop_duplicates(keys).drop(columns=keys[len(by):])
 
 
 def sequence_rank(actions) -> int:
     """Lexicographic rank of an action sequence (comma-joined names or a sequence of names).
 
-    The planner's tie rule: the smallest rank wins among equal values.
+    The planner's tie rule: the smallest rank wins among equal values. Candidate-path
+    tables carry the template's rank (column ``sequence_rank``, same order); this ranks
+    sequences of tables without it (:func:`transformed_points`).
     """
     if isinstance(actions, str):
         actions = actions.split(",") if actions else []
@@ -105,33 +124,13 @@ def _order(values, ranks):
 
 
 def _reals(name, values, *, low=None, low_open=False):
-    """``values`` as a non-empty 1-d float array, each entry checked by :func:`check_real`."""
-    if isinstance(values, str) or np.ndim(values) > 1:
-        raise ValueError(f"{name} must be a sequence of real numbers; got {values!r}")
-    values = list(np.atleast_1d(values)) if np.ndim(values) == 0 else list(values)
-    if not values:
-        raise ValueError(f"{name} must not be empty")
-    return np.array([check_real(f"{name}[{i}]", v, low=low, low_open=low_open) for i, v in enumerate(values)],
-                    dtype=np.float64)
+    """``values`` (a sequence or one number) as a non-empty 1-d float array, entries checked."""
+    return np.array(check_values(name, values, check_real, kind="real numbers", scalar=True, low=low,
+                                 low_open=low_open), dtype=np.float64)
 
 
 def _alphas(values, name="alphas"):
     return _reals(name, values, low=0.0, low_open=True)
-
-
-def _cell_index(cells, size):
-    """``(paths, max cells)`` index matrix of the paths' entered cells, padded with ``size``."""
-    cells = [np.unique(np.asarray(c, dtype=np.int64)) for c in cells]
-    width = max((c.size for c in cells), default=0)
-    index = np.full((len(cells), max(width, 1)), size, dtype=np.int64)
-    for i, c in enumerate(cells):
-        index[i, :c.size] = c
-    return index
-
-
-def _path_sums(gains, index):
-    """Per-path sums of the per-cell ``gains`` over an index matrix of :func:`_cell_index`."""
-    return np.append(np.asarray(gains, dtype=np.float64).ravel(), 0.0)[index].sum(axis=1)
 
 
 def rank_paths(belief, lethality, start, methods, *, horizon=5, connectivity=4, p_tp=0.9, p_fp=0.05):
@@ -151,39 +150,31 @@ def rank_paths(belief, lethality, start, methods, *, horizon=5, connectivity=4, 
     Returns
     -------
     pandas.DataFrame
-        The columns of :func:`hazardval.candidate_paths` (without
-        ``behavioral_information``), ``path`` (row id), ``sequence_rank``, and per method ``m`` (named by
-        :func:`method_column`): :func:`information_column` for each Behavioral alpha used,
-        ``J_<m>`` (``-inf`` when infeasible), ``rank_<m>`` (1 is the planner's choice;
-        ``NaN`` when infeasible). ``attrs["methods"]`` maps labels to column names and
-        ``attrs["sensor"]`` records ``p_tp`` and ``p_fp`` (read by :func:`select_pair`).
+        ``path`` (row id), the columns of :func:`hazardval.candidate_paths` (with
+        ``sequence_rank``, without ``behavioral_information``) with one
+        :func:`information_column` per Behavioral ``(alpha, beta)`` used, and per method
+        ``m`` (named by :func:`method_column`): ``J_<m>`` (``-inf`` when infeasible),
+        ``rank_<m>`` (1 is the planner's choice; ``NaN`` when infeasible).
+        ``attrs["methods"]`` maps labels to column names and ``attrs["sensor"]`` records
+        ``p_tp`` and ``p_fp`` (read by :func:`select_pair`).
     """
     if isinstance(methods, str):
         methods = [methods]
     chosen = [parse_method(m) for m in methods]
     if not chosen:
         raise ValueError("methods must not be empty")
+    # One Behavioral-information column per (alpha, beta) used, in the methods' order.
+    pairs = list(dict.fromkeys(tuple(m.gain_kind[1:]) for m in chosen if m.gain_kind[0]))
     table = candidate_paths(belief, lethality, start, horizon=horizon, connectivity=connectivity,
-                            p_tp=p_tp, p_fp=p_fp)
+                            p_tp=p_tp, p_fp=p_fp, behavioral=pairs)
     table.insert(0, "path", np.arange(len(table)))
-    table["sequence_rank"] = [sequence_rank(a) for a in table["actions"]]
-    belief = np.asarray(belief, dtype=np.float64)
-    index = _cell_index(table["cells"], belief.size)
+    ranks = table["sequence_rank"].to_numpy()
     names = {}
     for m in chosen:
         name = method_column(m)
         names[m.label] = name
-        if m.spec.information == "behavioral":
-            alpha, beta = m.get("alpha"), m.get("beta", 1.0)
-            column = information_column(alpha, beta)
-            if column not in table:
-                # Per-cell gains once per (alpha, beta); a path's I_B is their sum over its cells.
-                table[column] = _path_sums(behavioral_information_gain(belief, alpha, beta, p_tp, p_fp), index)
-            information = table[column].to_numpy()
-        else:
-            information = table["shannon_information"].to_numpy()
-        values = evaluate(m, information, table["failure_risk"].to_numpy())
-        order = _order(values, table["sequence_rank"].to_numpy())
+        values = evaluate(m, table[method_information_column(m)].to_numpy(), table["failure_risk"].to_numpy())
+        order = _order(values, ranks)
         rank = np.empty(len(table))
         rank[order] = np.arange(1, len(table) + 1)
         rank[~np.isfinite(values)] = np.nan
@@ -192,13 +183,6 @@ def rank_paths(belief, lethality, start, methods, *, horizon=5, connectivity=4, 
     table.attrs["methods"] = names
     table.attrs["sensor"] = {"p_tp": float(p_tp), "p_fp": float(p_fp)}
     return table
-
-
-def _info_column(m):
-    m = parse_method(m)
-    if m.spec.information != "behavioral":
-        return "shannon_information"
-    return information_column(m.get("alpha"), m.get("beta", 1.0))
 
 
 def top_paths(table, k=3, *, distinct=True, decimals=9):
@@ -229,13 +213,10 @@ def top_paths(table, k=3, *, distinct=True, decimals=9):
         raise ValueError("table must be a rank_paths table (attrs['methods'] is missing)")
     rows = []
     for label, name in table.attrs["methods"].items():
-        info_column = _info_column(label)
+        info_column = method_information_column(label)
         ordered = table[table[f"rank_{name}"].notna()].sort_values(f"rank_{name}")
         if distinct:
-            key = list(zip(ordered[info_column].round(decimals), ordered["failure_risk"].round(decimals)))
-            ordered = ordered.assign(_key=key)
-            counts = ordered["_key"].value_counts()
-            ordered = ordered.drop_duplicates("_key")
+            ordered = distinct_rows(ordered, [info_column, "failure_risk"], decimals=decimals)
         for rank, (_, row) in enumerate(ordered.head(k).iterrows(), start=1):
             rows.append({
                 "objective": label,
@@ -246,7 +227,7 @@ def top_paths(table, k=3, *, distinct=True, decimals=9):
                 "shannon_information": float(row["shannon_information"]),
                 "failure_risk": float(row["failure_risk"]),
                 "J": float(row[f"J_{name}"]),
-                "n_tied": int(counts[row["_key"]]) if distinct else 1,
+                "n_tied": int(row["n_tied"]) if distinct else 1,
             })
     return pd.DataFrame(rows)
 
@@ -269,11 +250,17 @@ def prelec_curves(alphas, *, beta=1.0, points=201):
     return pd.concat(frames, ignore_index=True)
 
 
-def _pair_terms(belief, lethality, cells, alpha, beta, p_tp, p_fp):
-    cells = np.unique(np.asarray(cells, dtype=np.int64))
-    gains = np.asarray(behavioral_information_gain(belief, alpha, beta, p_tp, p_fp)).ravel()
-    risk = failure_risk(belief, lethality, cells)
-    return float(gains[cells].sum()), risk, float(prelec_weight(risk, alpha, beta))
+def _behavioral_terms(belief, cells, risks, alphas, beta, p_tp, p_fp):
+    """``(I_B, w)``, each ``(paths, alphas)``, of paths given by their cells and failure risks.
+
+    One per-cell gain map per alpha (a path's ``I_B`` sums it over its cells) and one
+    Prelec weighting per alpha of all the risks at once.
+    """
+    gain_maps = [np.asarray(behavioral_information_gain(belief, a, beta, p_tp, p_fp)).ravel() for a in alphas]
+    info = np.array([[g[c].sum() for g in gain_maps] for c in cells], dtype=np.float64).reshape(len(cells), len(alphas))
+    risks = np.asarray(risks, dtype=np.float64)
+    w = np.array([np.asarray(prelec_weight(risks, a, beta)) for a in alphas], dtype=np.float64).reshape(len(alphas), -1)
+    return info, w.T
 
 
 def pair_values(belief, lethality, cells1, cells2, alphas, *, beta=1.0, p_tp=0.9, p_fp=0.05):
@@ -301,21 +288,29 @@ def pair_values(belief, lethality, cells1, cells2, alphas, *, beta=1.0, p_tp=0.9
     alphas = _alphas(alphas)
     beta = check_real("beta", beta, low=0.0, low_open=True)
     belief = np.asarray(belief, dtype=np.float64)
+    cells = [np.unique(np.asarray(c, dtype=np.int64)) for c in (cells1, cells2)]
+    risks = [failure_risk(belief, lethality, c) for c in cells]
+    info, w = _behavioral_terms(belief, cells, risks, alphas, beta, p_tp, p_fp)
     rows = []
-    for a in alphas:
-        b1, r1, w1 = _pair_terms(belief, lethality, cells1, a, beta, p_tp, p_fp)
-        b2, r2, w2 = _pair_terms(belief, lethality, cells2, a, beta, p_tp, p_fp)
+    for j, a in enumerate(alphas):
+        b1, b2, w1, w2 = float(info[0, j]), float(info[1, j]), float(w[0, j]), float(w[1, j])
         dB, dW = b1 - b2, w1 - w2
-        rows.append({"alpha": float(a), "I_B1": b1, "I_B2": b2, "R1": r1, "R2": r2, "w1": w1, "w2": w2,
+        rows.append({"alpha": float(a), "I_B1": b1, "I_B2": b2, "R1": risks[0], "R2": risks[1], "w1": w1, "w2": w2,
                      "dB": dB, "dW": dW, "eta_star": dB / dW if dW != 0 else math.nan})
     return pd.DataFrame(rows)
 
 
-def preference_grid(belief, lethality, cells1, cells2, alphas, etas, *, beta=1.0, p_tp=0.9, p_fp=0.05):
+def preference_grid(belief, lethality, cells1, cells2, alphas, etas, *, beta=1.0, p_tp=0.9, p_fp=0.05, terms=None):
     """``J_{alpha,eta}(path 1) - J_{alpha,eta}(path 2) = dB_alpha - eta dW_alpha`` on a grid.
 
     Positive: the planner prefers path 1 (more informative, riskier); negative: path 2
     (paper fig. theory_geometry (a)).
+
+    Parameters
+    ----------
+    terms : pandas.DataFrame, optional
+        The :func:`pair_values` (or :func:`switching_curve`) table of these inputs, reused
+        instead of computed again; its ``alpha`` column must be ``alphas``.
 
     Returns
     -------
@@ -325,7 +320,10 @@ def preference_grid(belief, lethality, cells1, cells2, alphas, etas, *, beta=1.0
     import xarray as xr
 
     etas = _reals("etas", etas, low=0.0)
-    terms = pair_values(belief, lethality, cells1, cells2, alphas, beta=beta, p_tp=p_tp, p_fp=p_fp)
+    if terms is None:
+        terms = pair_values(belief, lethality, cells1, cells2, alphas, beta=beta, p_tp=p_tp, p_fp=p_fp)
+    elif not np.array_equal(terms["alpha"].to_numpy(dtype=np.float64), _alphas(alphas)):
+        raise ValueError("terms must be the pair_values table of these alphas (its alpha column differs)")
     values = terms["dB"].to_numpy()[:, None] - etas[None, :] * terms["dW"].to_numpy()[:, None]
     return xr.DataArray(values, dims=("alpha", "eta"),
                         coords={"alpha": terms["alpha"].to_numpy(), "eta": etas}, name="difference",
@@ -403,19 +401,14 @@ def select_pair(belief, lethality, table, alphas, *, beta=1.0, p_tp=None, p_fp=N
         mask = pareto_front(table["failure_risk"].to_numpy(), table[information].to_numpy())
         mask &= table[information].to_numpy() > 0  # the all-stay path makes a dull pair
         front = table.loc[mask].sort_values("sequence_rank")
-        front = front.assign(_r=front["failure_risk"].round(12), _i=front[information].round(12))
-        candidates = front.drop_duplicates(["_r", "_i"])["path"].tolist()
+        candidates = distinct_rows(front, ["failure_risk", information], decimals=12)["path"].tolist()
     rows = table.set_index("path")
     belief = np.asarray(belief, dtype=np.float64)
-    # Per-alpha gain maps once, then every pair is a sum.
-    gain_maps = [np.asarray(behavioral_information_gain(belief, a, beta, sensor["p_tp"], sensor["p_fp"])).ravel()
-                 for a in alphas]
-    values = {}
-    for p in candidates:
-        cells = np.array(rows.loc[p, "cells"], dtype=np.int64)
-        risk = failure_risk(belief, lethality, cells)
-        values[p] = (np.array([g[cells].sum() for g in gain_maps]),
-                     np.array([prelec_weight(risk, a, beta) for a in alphas]), risk)
+    # Per-alpha gain maps once, then every path's I_B is a sum; the risks are the table's.
+    risks = rows.loc[candidates, "failure_risk"].to_numpy(dtype=np.float64)
+    info, w = _behavioral_terms(belief, [np.array(rows.loc[p, "cells"], dtype=np.int64) for p in candidates], risks,
+                                alphas, beta, sensor["p_tp"], sensor["p_fp"])
+    values = {p: (info[i], w[i], risks[i]) for i, p in enumerate(candidates)}
     best, best_key = None, None
     for p1 in candidates:
         for p2 in candidates:
@@ -571,15 +564,10 @@ def transformed_set(belief, lethality, start, alphas, etas, *, beta=1.0, horizon
     etas = _reals("etas", etas, low=0.0)
     beta = check_real("beta", beta, low=0.0, low_open=True)
     table = candidate_paths(belief, lethality, start, horizon=horizon, connectivity=connectivity, p_tp=p_tp,
-                            p_fp=p_fp)
+                            p_fp=p_fp, behavioral=[(alpha, beta) for alpha in alphas])
     table.insert(0, "path", np.arange(len(table)))
-    table["sequence_rank"] = [sequence_rank(a) for a in table["actions"]]
-    belief = np.asarray(belief, dtype=np.float64)
-    index = _cell_index(table["cells"], belief.size)
     points, lines = [], []
     for alpha in alphas:
-        column = information_column(alpha, beta)
-        table[column] = _path_sums(behavioral_information_gain(belief, alpha, beta, p_tp, p_fp), index)
         pts = transformed_points(table, alpha, beta=beta)
         points.append(pts)
         lines.append(supporting_lines(pts, etas))

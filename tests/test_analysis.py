@@ -14,8 +14,8 @@ from hazardval.analysis import aggregate, compare_with_paper, degenerate, fronti
 from hazardval.objectives import parse_method
 from hazardval.scenario import Scenario
 
-METRICS = ("entropy_reduction", "hazard_risk", "total_risk", "losses", "hazard_losses", "malfunction_losses",
-           "noops", "max_distance", "observations", "planned_observations")
+from naive import METRICS  # tests/naive.py: the independent restatement of the metrics
+
 # Values of a healthy, non-degenerate policy.
 HEALTHY = {"entropy_reduction": 5.0, "hazard_risk": 2.0, "total_risk": 3.0, "losses": 1.0, "hazard_losses": 1.0,
            "malfunction_losses": 0.0, "noops": 0.0, "max_distance": 4.0, "observations": 10.0,
@@ -326,6 +326,13 @@ def test_frontier_frequency_counts():
     assert relaxed.loc["chance_constrained(delta=0.1)", "count"] == 2
     assert relaxed.loc["chance_constrained(delta=0.1)", "degenerate"] == 0
     assert relaxed["count"].sum() == 2
+    # The frontier of frontier_membership gives the same table, without computing it again.
+    for options in ({}, {"max_noop_fraction": 1.0}):
+        membership = analysis.frontier_membership(frontier_dataset(), **options)
+        pd.testing.assert_frame_equal(frontier_frequency(frontier_dataset(), membership=membership),
+                                      frontier_frequency(frontier_dataset(), **options))
+    with pytest.raises(ValueError, match="^degeneracy thresholds must go to frontier_membership"):
+        frontier_frequency(frontier_dataset(), membership=membership, max_noop_fraction=1.0)
 
 
 # --------------------------------------------------------------------------- pooled points
@@ -414,6 +421,13 @@ def test_behavioral_regimes_rules():
     alone = analysis.behavioral_regimes(regimes_dataset(with_shannon=False))
     assert list(alone["regime"]) == ["aggressive"] + list(table["regime"])
     assert alone.loc["behavioral(alpha=1,eta=0)", "risk_fraction"] == 1.0
+    # Precomputed pooled points give the same table.
+    points = analysis.pooled_points(regimes_dataset(), min_entropy_reduction=0.1)
+    pd.testing.assert_frame_equal(
+        analysis.behavioral_regimes(regimes_dataset(), aggressive_risk_fraction=0.96, conservative_risk_fraction=0.7,
+                                    points=points), moved)
+    with pytest.raises(ValueError, match="^degeneracy thresholds must go to pooled_points"):
+        analysis.behavioral_regimes(regimes_dataset(), points=points, min_entropy_reduction=0.1)
 
 
 def test_behavioral_regimes_errors():

@@ -19,9 +19,10 @@ from hazardval import analysis
 from hazardval import reproduce as rp
 from hazardval.analysis import DEGENERACY_DEFAULTS
 from hazardval.cli import main
-from hazardval.execution import METRICS
 from hazardval.experiments import load_dataset
 from hazardval.stages import stage
+
+from naive import METRICS  # tests/naive.py: the independent restatement of the metrics
 
 REPO = Path(__file__).resolve().parents[1]
 NOTEBOOKS = REPO / "notebooks"
@@ -36,7 +37,7 @@ def _mini_root(tmp_path):
     return tmp_path
 
 
-@pytest.mark.parametrize("name", OURS)
+@pytest.mark.parametrize("name", rp.NOTEBOOKS)
 def test_notebook_is_stored_clean_with_parameters(name):
     nb = nbformat.read(NOTEBOOKS / f"{name}.ipynb", as_version=4)
     code = [c for c in nb.cells if c.cell_type == "code"]
@@ -44,6 +45,12 @@ def test_notebook_is_stored_clean_with_parameters(name):
     assert "enable_offline_altair()" in code[0].source
     tagged = [c for c in code if "parameters" in c.metadata.get("tags", [])]
     assert len(tagged) == 1
+
+
+@pytest.mark.parametrize("name", OURS)
+def test_sweep_notebook_parameters_state_the_defaults(name):
+    nb = nbformat.read(NOTEBOOKS / f"{name}.ipynb", as_version=4)
+    code = [c for c in nb.cells if c.cell_type == "code"]
     params = rp.notebook_parameters(NOTEBOOKS / f"{name}.ipynb")
     assert params["data_dir"] == '"data"'
     for key, value in DEGENERACY_DEFAULTS.items():

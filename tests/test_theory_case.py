@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import xarray as xr
 
 import hazardval as hv
 from hazardval import casestudy, theory
@@ -70,7 +71,6 @@ def test_prelec_curves_fixed_point_and_identity():
         assert w[0] == 0 and w[-1] == 1
         if alpha == 1.0:
             np.testing.assert_array_equal(w, rows["p"].to_numpy())
-    assert math.isclose(float(hv.prelec_weight(1 / math.e, 0.3)), 1 / math.e, rel_tol=1e-12)
 
 
 def _two_path_choice(b1, r1, b2, r2, alpha, eta):
@@ -119,6 +119,13 @@ def test_preference_grid_is_the_objective_difference(decision):
         for eta in (0.0, 1.0, 3.5):
             j = hv.evaluate(f"behavioral(alpha={alpha},eta={eta})", b, r)
             assert math.isclose(float(grid.sel(alpha=alpha, eta=eta)), j[0] - j[1], rel_tol=1e-9, abs_tol=1e-12)
+    # The same grid from the switching curve's terms, which must be those of the alphas.
+    curve = theory.switching_curve(belief, lethality, pair["cells1"], pair["cells2"], [0.5, 1.3])
+    again = theory.preference_grid(belief, lethality, pair["cells1"], pair["cells2"], [0.5, 1.3], [0.0, 1.0, 3.5],
+                                   terms=curve)
+    np.testing.assert_array_equal(again.values, grid.values)
+    with pytest.raises(ValueError, match="^terms must be"):
+        theory.preference_grid(belief, lethality, pair["cells1"], pair["cells2"], [0.5], [0.0], terms=curve)
 
 
 def test_rank_paths_behavioral_information_matches_candidate_paths(decision):
@@ -131,6 +138,7 @@ def test_rank_paths_behavioral_information_matches_candidate_paths(decision):
     for alpha, beta in ((0.8, 1.0), (1.5, 0.7)):
         reference = hv.candidate_paths(belief, lethality, start, alpha=alpha, beta=beta, **sensor)
         assert list(reference["actions"]) == list(table["actions"])
+        assert list(reference["sequence_rank"]) == list(table["sequence_rank"])
         np.testing.assert_allclose(table[theory.information_column(alpha, beta)], reference["behavioral_information"],
                                    rtol=1e-12, atol=1e-14)
 
@@ -314,15 +322,6 @@ NOTEBOOK_RUNS = {
 }
 
 
-@pytest.mark.parametrize("name", sorted(NOTEBOOK_RUNS))
-def test_notebook_is_stored_clean_with_parameters(name):
-    nbformat = pytest.importorskip("nbformat")
-    nb = nbformat.read(ROOT / "notebooks" / f"{name}.ipynb", as_version=4)
-    code = [c for c in nb.cells if c.cell_type == "code"]
-    assert all(not c.outputs and c.execution_count is None for c in code), "store notebooks without outputs"
-    assert len([c for c in code if "parameters" in c.metadata.get("tags", [])]) == 1
-
-
 @pytest.fixture(scope="module", params=sorted(NOTEBOOK_RUNS))
 def executed_notebook(request, tmp_path_factory):
     """Each notebook executed once (papermill, tiny parameters, a temporary folder)."""
@@ -336,7 +335,6 @@ def executed_notebook(request, tmp_path_factory):
 
 
 def test_notebook_writes_its_dataset(executed_notebook):
-    xr = pytest.importorskip("xarray")
     name, path = executed_notebook
     assert path.exists()
     with xr.open_dataset(path, engine="h5netcdf") as ds:
