@@ -7,7 +7,7 @@
 # the build never runs them.
 # The HTML is fully offline: MathJax is served from _static/mathjax
 # (files of the sphinx-mathjax-offline package) and the Vega/Vega-Lite/
-# vega-embed bundle from _static/hazardval/ (hazardval.book Sphinx extension).
+# vega-embed bundle from _static/hazardval/ (hazardval.book.sphinx_ext).
 
 title: hazardval
 author: hazardval developers
@@ -71,9 +71,9 @@ latex:
 
 sphinx:
   # Paths in local_extensions are relative to this file: "." puts the repo
-  # root on sys.path so `hazardval.book` is importable without installation.
+  # root on sys.path so `hazardval.book.sphinx_ext` is importable without installation.
   local_extensions:
-    hazardval.book: .
+    hazardval.book.sphinx_ext: .
   config:
     # Full extension list = Jupyter Book's defaults minus sphinx_thebe (it
     # puts an unpkg.com URL into every page) plus hazardval.book (serves
@@ -88,7 +88,7 @@ sphinx:
       - sphinx.ext.intersphinx
       - sphinx_design
       - sphinx_book_theme
-      - hazardval.book
+      - hazardval.book.sphinx_ext
     html_show_copyright: false
     # pydata-sphinx-theme logs a console error ("Got invalid theme mode")
     # when default_mode is empty.

@@ -1,23 +1,26 @@
 """hazardval: behavioral valuation for hazardous robotic exploration.
 
 The reproducible companion to "When Information is Worth the Risk: Behavioral
-Valuation for Hazardous Robotic Exploration". One module per layer of the paper:
+Valuation for Hazardous Robotic Exploration". The subpackages follow the paper's layers:
 
-- :mod:`hazardval.scenario` and :mod:`hazardval.world`: settings, hazard structures, worlds;
-- :mod:`hazardval.belief`: the noisy binary sensor and the exact Bayes update;
-- :mod:`hazardval.information`: entropies, Prelec weighting, information gains, risks;
-- :mod:`hazardval.objectives`: the valuation layer (a registry of objectives);
-- :mod:`hazardval.planner`: the exact finite-horizon planner;
-- :mod:`hazardval.execution`: failure-truncated execution and the run metrics;
-- :mod:`hazardval.stages` and :mod:`hazardval.experiments`: the Stage 1 / Stage 2 sweeps as datasets;
-- :mod:`hazardval.analysis`: tables, the paper comparison, degeneracy and the frontier;
-- :mod:`hazardval.theory` and :mod:`hazardval.casestudy`: the paper's theory figures and case study;
-- :mod:`hazardval.charts`: altair charts; :mod:`hazardval.book` and :mod:`hazardval.reproduce`: the book.
+- :mod:`hazardval.model`: the model, one module per layer: ``scenario`` and ``world``
+  (settings, hazard structures), ``belief`` (sensor, Bayes update), ``information``
+  (entropies, Prelec weighting, gains, risks), ``objectives`` (the valuation layer: a
+  registry, one function per objective), ``planner`` (exact), ``execution``
+  (failure-truncated runs), with the shared ``kernels`` and ``validation``;
+- :mod:`hazardval.experiments`: the Stage 1 / Stage 2 sweeps (``stages``, ``sweep``) as datasets;
+- :mod:`hazardval.analysis`: tables, the paper comparison, degeneracy, the frontier, the
+  claims, the theory figures and the case study;
+- :mod:`hazardval.book`: charts, the offline book assets, the Sphinx extension, the build, ``reproduce``;
+- :mod:`hazardval.reference` (a plain NumPy version of the model) and :mod:`hazardval.bench`.
+
+The everyday API is flat: ``import hazardval as hv``; ``hv.Scenario``, ``hv.simulate``, ``hv.plan``.
 """
 
-from .belief import bayes_update, observation_probability
-from .execution import METRICS, RunResult, execute_path, simulate, simulate_seeds
-from .information import (
+from .errors import HazardvalError
+from .model.belief import bayes_update, observation_probability
+from .model.execution import METRICS, RunResult, execute_path, simulate, simulate_seeds
+from .model.information import (
     behavioral_entropy,
     behavioral_information_gain,
     exposure_risk,
@@ -27,17 +30,17 @@ from .information import (
     shannon_entropy,
     shannon_information_gain,
 )
-from .objectives import OBJECTIVES, Method, evaluate, method, parse_method, register
-from .planner import Plan, candidate_paths, path_template, plan, walk
-from .scenario import STRUCTURES, Scenario
-from .world import World, make_world
+from .model.objectives import OBJECTIVES, Method, evaluate, method, parse_method, register
+from .model.planner import Plan, candidate_paths, path_template, plan, walk
+from .model.scenario import STRUCTURES, Scenario
+from .model.world import World, make_world
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "METRICS", "OBJECTIVES", "STRUCTURES", "Method", "Plan", "RunResult", "Scenario", "World",
-    "bayes_update", "behavioral_entropy", "candidate_paths", "evaluate", "execute_path", "behavioral_information_gain", "exposure_risk",
-    "failure_risk", "make_world", "method", "observation_probability", "parse_method",
-    "path_information", "path_template", "plan", "prelec_weight", "register",
+    "HazardvalError", "METRICS", "OBJECTIVES", "STRUCTURES", "Method", "Plan", "RunResult", "Scenario", "World",
+    "bayes_update", "behavioral_entropy", "behavioral_information_gain", "candidate_paths", "evaluate",
+    "execute_path", "exposure_risk", "failure_risk", "make_world", "method", "observation_probability",
+    "parse_method", "path_information", "path_template", "plan", "prelec_weight", "register",
     "shannon_entropy", "shannon_information_gain", "simulate", "simulate_seeds", "walk",
 ]

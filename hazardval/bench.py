@@ -12,15 +12,15 @@ import time
 import numpy as np
 
 from . import reference
-from .execution import simulate_seeds
-from .objectives import parse_method
+from .model.execution import simulate_seeds
+from .model.objectives import parse_method
 from numba import njit, types
 
-from .objectives import SCORE_TYPE
-from .planner import _F, _I, _I2, _plan, path_template, penalty_table, plan
-from .scenario import Scenario
-from .stages import STAGE1_METHODS
-from .world import make_world
+from .model.objectives import SCORE_TYPE
+from .model.planner import _F, _I, _I2, _plan, path_template, penalty_table, plan
+from .model.scenario import Scenario
+from .experiments.stages import STAGE1_METHODS
+from .model.world import make_world
 
 
 @njit(types.int64(types.float64[:, ::1], types.float64[:, ::1], types.int64, types.int64, types.int64,
@@ -109,8 +109,8 @@ def sweep_benchmark(repeats=3, out=print):
 
     from distributed import LocalCluster
 
-    from .experiments import run_sweep
-    from .stages import stage
+    from .experiments.sweep import run_sweep
+    from .experiments.stages import stage
 
     for workers in (1, 2):
         run_sweep(stage("stage1", seeds=1), workers=workers, progress=False)  # warm-up

@@ -12,7 +12,8 @@ import sys
 import click
 
 from ._click import CONTEXT
-from .stages import check_scenario_keys
+from .errors import HazardvalError
+from .experiments.stages import check_scenario_keys
 
 
 
@@ -97,9 +98,9 @@ def sweep(stage, seeds, workers, scheduler, out, resume, progress, structures, d
     """Run the Stage 1 or Stage 2 sweep and write it as a netCDF dataset."""
     from pathlib import Path
 
-    from .analysis import aggregate, format_table
-    from .experiments import run_sweep
-    from .stages import stage as get_stage
+    from .analysis.tables import aggregate, format_table
+    from .experiments.sweep import run_sweep
+    from .experiments.stages import stage as get_stage
 
     definition = get_stage(stage, **_overrides(seeds, structures, densities, lethalities, methods, assignments))
     out = Path(out or f"results/{stage}.nc")
@@ -125,9 +126,9 @@ def sweep(stage, seeds, workers, scheduler, out, resume, progress, structures, d
 @click.option("--workers", type=click.IntRange(min=1), help="Local worker processes (default: all cores).")
 def run(structure, density, lethality, seeds, methods, assignments, workers):
     """Run one scenario for a few methods and print the aggregate table."""
-    from .analysis import aggregate, format_table
-    from .experiments import run_sweep
-    from .stages import Stage
+    from .analysis.tables import aggregate, format_table
+    from .experiments.sweep import run_sweep
+    from .experiments.stages import Stage
 
     definition = Stage(name="run", structures=(structure,), densities=(density,), lethalities=(lethality,),
                        methods=tuple(methods), seeds=tuple(range(seeds)), scenario=_parse_assignments(assignments))
@@ -141,8 +142,8 @@ def run(structure, density, lethality, seeds, methods, assignments, workers):
 @click.option("--method", "methods", multiple=True, metavar="LABEL", help="Only these methods; repeatable (default: all).")
 def table(path, vs_paper, methods):
     """Print the aggregate table of a saved sweep dataset."""
-    from .analysis import COLUMN_TITLES, PAPER_COLUMNS, aggregate, compare_with_paper, display_name, format_table
-    from .experiments import load_dataset
+    from .analysis.tables import COLUMN_TITLES, PAPER_COLUMNS, aggregate, compare_with_paper, display_name, format_table
+    from .experiments.sweep import load_dataset
 
     try:
         dataset = load_dataset(path)
@@ -185,7 +186,7 @@ def _command():
     return "hazardval " + " ".join(shlex.quote(str(a)) for a in args)
 
 
-from .reproduce import reproduce  # noqa: E402 - registered after the group exists
+from .book.reproduce import reproduce  # noqa: E402 - registered after the group exists
 
 cli.add_command(reproduce)
 
@@ -207,7 +208,7 @@ def main(argv=None):
     except (click.exceptions.Abort, KeyboardInterrupt):
         click.echo("hazardval: interrupted; run the same command again to resume", err=True)
         sys.exit(130)
-    except ValueError as error:
+    except HazardvalError as error:  # a user-facing check; anything else is a bug and keeps its traceback
         click.echo(f"hazardval: error: {str(error).splitlines()[0]}", err=True)
         sys.exit(2)
     sys.exit(0)

@@ -11,9 +11,10 @@ import itertools
 
 import numpy as np
 
-from ._kernels import STREAM_HAZARD, STREAM_MALFUNCTION, STREAM_OBSERVATION, counter_uniform
-from .planner import TIE_TOLERANCE, action_offsets
-from .world import make_world
+from .errors import HazardvalError
+from .model.kernels import STREAM_HAZARD, STREAM_MALFUNCTION, STREAM_OBSERVATION, counter_uniform
+from .model.planner import TIE_TOLERANCE, action_offsets
+from .model.world import make_world
 
 
 def _entropy(q):
@@ -58,7 +59,7 @@ def objective_values(method, information, risk):
         return np.where(risk <= p["delta"], information, -np.inf)
     if name == "behavioral":
         return information - p["eta"] * _prelec(risk, p["alpha"], p["beta"])
-    raise ValueError(f"objective must be one the reference implements; got {name!r}")
+    raise HazardvalError(f"objective must be one the reference implements; got {name!r}")
 
 
 class Paths:
@@ -88,7 +89,7 @@ class Paths:
 
 
 def simulate(scenario, method, seed, paths=None):
-    """Metrics of one run (the order of :data:`hazardval.execution.METRICS`)."""
+    """Metrics of one run (the order of :data:`hazardval.model.execution.METRICS`)."""
     n, H = scenario.grid_size, scenario.horizon
     world = make_world(scenario, seed)
     paths = paths or Paths(H, scenario.connectivity)

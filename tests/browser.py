@@ -149,7 +149,7 @@ def assert_pages_ok(reports: Iterable[PageReport]) -> None:
 
 def assert_offline(html_dir: str | Path) -> None:
     """The built HTML references nothing remote (:func:`hazardval.book.remote_references`)."""
-    from hazardval.book import remote_references
+    from html_audit import remote_references
 
     remote = remote_references(html_dir)
     assert remote == [], "\n".join(f"{r.file}: {r.kind}: {r.url}" for r in remote)

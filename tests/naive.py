@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hazardval._kernels import counter_uniform
+from hazardval.model.kernels import counter_uniform
 
 TIE = 1e-12
 ACTIONS = ("stay", "N", "S", "E", "W", "NE", "NW", "SE", "SW")

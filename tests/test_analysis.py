@@ -11,8 +11,8 @@ import xarray as xr
 
 from hazardval import analysis
 from hazardval.analysis import aggregate, compare_with_paper, degenerate, frontier_frequency, nondominated
-from hazardval.objectives import parse_method
-from hazardval.scenario import Scenario
+from hazardval.model.objectives import parse_method
+from hazardval.model.scenario import Scenario
 
 from naive import METRICS  # tests/naive.py: the independent restatement of the metrics
 

@@ -18,6 +18,7 @@ import pytest
 from hazardval import book as hb
 
 import browser  # tests/browser.py
+from html_audit import remote_references  # tests/html_audit.py
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -131,7 +132,7 @@ def test_remote_references_detects(tmp_path):
         "@font-face{src:url('https://example.org/f.woff2')}"
     )
     (tmp_path / "m.js").write_text('import("https://esm.sh/x"); const a = "local";')
-    kinds = sorted((r.file.name, r.kind) for r in hb.remote_references(tmp_path))
+    kinds = sorted((r.file.name, r.kind) for r in remote_references(tmp_path))
     assert kinds == [
         ("a.html", "img[src]"),
         ("a.html", "link[stylesheet]"),

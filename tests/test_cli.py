@@ -10,7 +10,7 @@ import xarray as xr
 import hazardval
 from hazardval import cli
 from hazardval.experiments import run_sweep
-from hazardval.stages import stage
+from hazardval.experiments.stages import stage
 
 import sweep_helpers as H
 

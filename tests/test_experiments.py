@@ -24,9 +24,9 @@ import pytest
 import xarray as xr
 
 import hazardval
-from hazardval import experiments
+from hazardval.experiments import sweep as experiments
 from hazardval.experiments import VOLATILE_ATTRS, fingerprint, run_sweep
-from hazardval.stages import stage
+from hazardval.experiments.stages import stage
 
 import sweep_helpers as H
 from naive import METRICS as METRIC_NAMES  # tests/naive.py: written out from the paper

@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 
 from hazardval import analysis
-from hazardval import reproduce as rp
+from hazardval.book import reproduce as rp
 from hazardval.analysis import DEGENERACY_DEFAULTS
 from hazardval.cli import main
 from hazardval.experiments import load_dataset
-from hazardval.stages import stage
+from hazardval.experiments.stages import stage
 
 from naive import METRICS  # tests/naive.py: the independent restatement of the metrics
 
@@ -182,7 +182,7 @@ def test_cli_failing_notebook_exits_2_and_keeps_it(tmp_path, capsys):
     assert done.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1
-    assert "notebook 03_stage1 failed: ValueError: seeds must not be empty" in err[0]
+    assert "notebook 03_stage1 failed: HazardvalError: seeds must not be empty" in err[0]
     assert (root / "book" / "03_stage1.ipynb").is_file()
 
 

@@ -356,7 +356,7 @@ def test_longer_horizon_is_at_least_as_good():
 
 
 def test_an_objective_breaking_the_pruning_contract_is_refused():
-    from hazardval.objectives import OBJECTIVES, nonnegative, register
+    from hazardval.model.objectives import OBJECTIVES, nonnegative, register
 
     @register("rewards_risk", information="shannon", parameters={"eta": nonnegative})
     def rewards_risk(information, failure_risk, params):

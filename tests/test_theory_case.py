@@ -1,4 +1,4 @@
-"""Tests of hazardval.theory, hazardval.casestudy and the two book notebooks.
+"""Tests of hazardval.analysis.theory, hazardval.analysis.casestudy and the two book notebooks.
 
 The helpers are checked against independent computations: the switching boundary
 against a brute-force scan over eta of the objective's choice between the two paths,
@@ -18,7 +18,7 @@ import pytest
 import xarray as xr
 
 import hazardval as hv
-from hazardval import casestudy, theory
+from hazardval.analysis import casestudy, theory
 
 import naive  # tests/naive.py: the slow reference implementations
 

@@ -1,7 +1,7 @@
 """Information and risk layer: entropies, Prelec weighting, information gains, path risks.
 
 Every function takes NumPy arrays, validates them, and dispatches to the scalar kernels
-in :mod:`hazardval._kernels` (the same kernels the planner and simulator use).
+in :mod:`hazardval.model.kernels` (the same kernels the planner and simulator use).
 """
 
 from __future__ import annotations
@@ -9,9 +9,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from . import _kernels as K
-from ._validation import check_probability_array, check_real
-from ._validation import check_sensor as _check_sensor
+from ..errors import HazardvalError
+from . import kernels as K
+from .validation import check_probability_array, check_real
+from .validation import check_sensor as _check_sensor
 
 
 def check_prelec(alpha, beta):
@@ -83,7 +84,7 @@ def behavioral_information_gain(belief, alpha, beta=1.0, p_tp=0.9, p_fp=0.05):
 def _cells(cells, size):
     cells = np.unique(np.asarray(cells, dtype=np.int64).ravel())
     if cells.size and (cells.min() < 0 or cells.max() >= size):
-        raise ValueError(f"cells must be flat cell indices in [0, {size}); got {cells.tolist()}")
+        raise HazardvalError(f"cells must be flat cell indices in [0, {size}); got {cells.tolist()}")
     return cells
 
 
@@ -105,7 +106,7 @@ def broadcast_lethality(lethality, shape) -> np.ndarray:
     if lethality.ndim == 0:
         return np.full(shape, float(lethality))
     if lethality.shape != tuple(shape):
-        raise ValueError(f"lethality must be a scalar or an array of shape {tuple(shape)}; got shape {lethality.shape}")
+        raise HazardvalError(f"lethality must be a scalar or an array of shape {tuple(shape)}; got shape {lethality.shape}")
     return lethality
 
 

@@ -9,8 +9,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
-from .objectives import method
-from .scenario import Scenario
+from ..errors import HazardvalError
+from ..model.objectives import method
+from ..model.scenario import Scenario
 
 FACETS = ("structures", "densities", "lethalities", "methods", "seeds", "scenario")
 #: Scenario keywords a stage's ``scenario`` may set (the three facets have their own lists).
@@ -60,7 +61,7 @@ class Stage:
         """A copy with facets changed; ``seeds`` may be an int (``range(seeds)``)."""
         unknown = sorted(set(changes) - set(FACETS) - {"name"})
         if unknown:
-            raise ValueError(f"stage overrides must be among ({', '.join(FACETS)}); got {', '.join(unknown)}")
+            raise HazardvalError(f"stage overrides must be among ({', '.join(FACETS)}); got {', '.join(unknown)}")
         if isinstance(changes.get("seeds"), int):
             changes["seeds"] = tuple(range(changes["seeds"]))
         for key in ("structures", "densities", "lethalities", "methods", "seeds"):
@@ -75,11 +76,11 @@ class Stage:
 def check_scenario_keys(scenario) -> None:
     """A stage's ``scenario`` settings must be Scenario keywords other than the facets."""
     if not isinstance(scenario, dict):
-        raise ValueError(f"scenario must be a dict of Scenario settings; got {scenario!r}")
+        raise HazardvalError(f"scenario must be a dict of Scenario settings; got {scenario!r}")
     unknown = sorted(set(scenario) - set(SCENARIO_KEYS))
     if unknown:
         hint = " (use the structures, densities and lethalities facets)" if set(unknown) & {"structure", "density", "lethality"} else ""
-        raise ValueError(f"scenario settings must be among ({', '.join(SCENARIO_KEYS)}){hint}; got {', '.join(unknown)}")
+        raise HazardvalError(f"scenario settings must be among ({', '.join(SCENARIO_KEYS)}){hint}; got {', '.join(unknown)}")
 
 
 STAGES = {
@@ -107,5 +108,5 @@ STAGES = {
 def stage(name: str, **overrides) -> Stage:
     """The stage ``'stage1'`` or ``'stage2'``, with optional facet overrides."""
     if name not in STAGES:
-        raise ValueError(f"stage must be one of {', '.join(map(repr, STAGES))}; got {name!r}")
+        raise HazardvalError(f"stage must be one of {', '.join(map(repr, STAGES))}; got {name!r}")
     return STAGES[name].with_overrides(**overrides) if overrides else STAGES[name]

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ._kernels import counter_uniform
-from ._validation import check_int
+from .kernels import counter_uniform
+from .validation import check_int
 from .scenario import Scenario, check_scenario, protected_cells
 
 

@@ -25,10 +25,11 @@ import math
 
 import numpy as np
 
-from ._validation import check_int, check_real, check_values
-from .information import behavioral_information_gain, failure_risk, prelec_weight
-from .objectives import evaluate, parse_method
-from .planner import ACTION_NAMES, TIE_TOLERANCE, candidate_paths, information_column
+from ..errors import HazardvalError
+from ..model.validation import check_int, check_real, check_values
+from ..model.information import behavioral_information_gain, failure_risk, prelec_weight
+from ..model.objectives import evaluate, parse_method
+from ..model.planner import ACTION_NAMES, TIE_TOLERANCE, candidate_paths, information_column
 
 __all__ = [
     "method_column",
@@ -97,7 +98,7 @@ def sequence_rank(actions) -> int:
     index = {name: i for i, name in enumerate(ACTION_NAMES)}
     unknown = [name for name in actions if name not in index]
     if unknown:
-        raise ValueError(f"actions must be names among {', '.join(ACTION_NAMES)}; got {unknown[0]!r}")
+        raise HazardvalError(f"actions must be names among {', '.join(ACTION_NAMES)}; got {unknown[0]!r}")
     rank = 0
     for name in actions:
         rank = rank * len(ACTION_NAMES) + index[name]
@@ -162,7 +163,7 @@ def rank_paths(belief, lethality, start, methods, *, horizon=5, connectivity=4, 
         methods = [methods]
     chosen = [parse_method(m) for m in methods]
     if not chosen:
-        raise ValueError("methods must not be empty")
+        raise HazardvalError("methods must not be empty")
     # One Behavioral-information column per (alpha, beta) used, in the methods' order.
     pairs = list(dict.fromkeys(tuple(m.gain_kind[1:]) for m in chosen if m.gain_kind[0]))
     table = candidate_paths(belief, lethality, start, horizon=horizon, connectivity=connectivity,
@@ -210,7 +211,7 @@ def top_paths(table, k=3, *, distinct=True, decimals=9):
     k = check_int("k", k, low=1)
     decimals = check_int("decimals", decimals, low=0)
     if "methods" not in getattr(table, "attrs", {}):
-        raise ValueError("table must be a rank_paths table (attrs['methods'] is missing)")
+        raise HazardvalError("table must be a rank_paths table (attrs['methods'] is missing)")
     rows = []
     for label, name in table.attrs["methods"].items():
         info_column = method_information_column(label)
@@ -323,7 +324,7 @@ def preference_grid(belief, lethality, cells1, cells2, alphas, etas, *, beta=1.0
     if terms is None:
         terms = pair_values(belief, lethality, cells1, cells2, alphas, beta=beta, p_tp=p_tp, p_fp=p_fp)
     elif not np.array_equal(terms["alpha"].to_numpy(dtype=np.float64), _alphas(alphas)):
-        raise ValueError("terms must be the pair_values table of these alphas (its alpha column differs)")
+        raise HazardvalError("terms must be the pair_values table of these alphas (its alpha column differs)")
     values = terms["dB"].to_numpy()[:, None] - etas[None, :] * terms["dW"].to_numpy()[:, None]
     return xr.DataArray(values, dims=("alpha", "eta"),
                         coords={"alpha": terms["alpha"].to_numpy(), "eta": etas}, name="difference",
@@ -387,13 +388,13 @@ def select_pair(belief, lethality, table, alphas, *, beta=1.0, p_tp=None, p_fp=N
     eta_max = check_real("eta_max", eta_max, low=0.0, low_open=True)
     for column in ("path", "cells", "sequence_rank", "failure_risk", information):
         if column not in table:
-            raise ValueError(f"table must be a rank_paths table with column {column!r}")
+            raise HazardvalError(f"table must be a rank_paths table with column {column!r}")
     sensor = dict(getattr(table, "attrs", {}).get("sensor", {"p_tp": 0.9, "p_fp": 0.05}))
     for key, value in (("p_tp", p_tp), ("p_fp", p_fp)):
         if value is not None:
             value = check_real(key, value, low=0.0, high=1.0)
             if "sensor" in table.attrs and value != sensor[key]:
-                raise ValueError(f"{key} must be the table's ({sensor[key]:g}, from rank_paths); got {value:g}")
+                raise HazardvalError(f"{key} must be the table's ({sensor[key]:g}, from rank_paths); got {value:g}")
             sensor[key] = value
     if candidates is not None:
         candidates = [check_int(f"candidates[{i}]", p, low=0, high=len(table) - 1) for i, p in enumerate(candidates)]
@@ -433,7 +434,7 @@ def select_pair(belief, lethality, table, alphas, *, beta=1.0, p_tp=None, p_fp=N
             if best_key is None or key > best_key:
                 best, best_key = (p1, p2), key
     if best is None:
-        raise ValueError("no pair of candidate paths with path 1 more informative and riskier than path 2")
+        raise HazardvalError("no pair of candidate paths with path 1 more informative and riskier than path 2")
     p1, p2 = best
     return {"path1": int(p1), "path2": int(p2), "cells1": tuple(rows.loc[p1, "cells"]),
             "cells2": tuple(rows.loc[p2, "cells"]), "inside": best_key[0], "nonmonotone": best_key[1],
@@ -452,7 +453,7 @@ def pareto_front(risk, information, *, decimals=12):
     risk = np.asarray(risk, dtype=np.float64)
     information = np.asarray(information, dtype=np.float64)
     if risk.ndim != 1 or risk.shape != information.shape:
-        raise ValueError(f"risk and information must be 1-d arrays of one length; got shapes {risk.shape} and "
+        raise HazardvalError(f"risk and information must be 1-d arrays of one length; got shapes {risk.shape} and "
                          f"{information.shape}")
     if decimals is not None:
         decimals = check_int("decimals", decimals, low=0)
@@ -499,7 +500,7 @@ def transformed_points(table, alpha, *, beta=1.0):
         column = "behavioral_information"
     for needed in (column, "failure_risk"):
         if needed not in table:
-            raise ValueError(f"table must hold column {needed!r} (the I_B of alpha={alpha:g} and R_fail)")
+            raise HazardvalError(f"table must hold column {needed!r} (the I_B of alpha={alpha:g} and R_fail)")
     w = np.asarray(prelec_weight(table["failure_risk"].to_numpy(), alpha, beta))
     out = pd.DataFrame({
         "path": table["path"].to_numpy() if "path" in table else np.arange(len(table)),
@@ -534,7 +535,7 @@ def supporting_lines(points, etas):
 
     etas = _reals("etas", etas, low=0.0)
     if len(points) == 0:
-        raise ValueError("points must not be empty")
+        raise HazardvalError("points must not be empty")
     rows = []
     b = points["I_B"].to_numpy()
     r = points["w_risk"].to_numpy()
@@ -603,7 +604,7 @@ def theory_dataset(paths, *, belief=None, hazards=None, prelec=None, grid=None, 
     import xarray as xr
 
     if "path" not in getattr(paths, "columns", ()):
-        raise ValueError("paths must be a rank_paths table (a DataFrame with column 'path')")
+        raise HazardvalError("paths must be a rank_paths table (a DataFrame with column 'path')")
     data = {}
     table = paths.set_index("path")
     for column in table.columns:

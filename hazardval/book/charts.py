@@ -3,15 +3,15 @@
 Every function takes data (belief maps, candidate-path tables, sweep datasets or the
 analysis tables) and returns an ``altair`` chart with tooltips; charts with parameters
 a reader would want to slide (alpha, eta, delta) carry interactive selections. No
-model code lives here: values come from :mod:`hazardval.information`,
-:mod:`hazardval.planner` and :mod:`hazardval.analysis`.
+model code lives here: values come from :mod:`hazardval.model.information`,
+:mod:`hazardval.model.planner` and :mod:`hazardval.analysis`.
 """
 
 from __future__ import annotations
 
 # --- theory and case study charts -------------------------------------------------
 # Charts of notebooks/01_theory.ipynb and notebooks/02_case_study.ipynb. Inputs come
-# from hazardval.theory and hazardval.casestudy; altair is imported lazily.
+# from hazardval.analysis.theory and hazardval.analysis.casestudy; altair is imported lazily.
 
 _OBJECTIVE_COLORS = ("#4c78a8", "#f58518", "#54a24b", "#b279a2", "#e45756", "#72b7b2")
 
@@ -28,8 +28,8 @@ def _grid_frame(values, name):
 
 def _info_field(label):
     """The information column objective ``label`` scores and its axis title."""
-    from .objectives import parse_method
-    from .theory import method_information_column
+    from ..model.objectives import parse_method
+    from ..analysis.theory import method_information_column
 
     m = parse_method(label)
     column = method_information_column(m)
@@ -49,16 +49,16 @@ def concept_chart(table, top=None, *, methods=None, width=230, height=210):
     Parameters
     ----------
     table : pandas.DataFrame
-        A :func:`hazardval.theory.rank_paths` table.
+        A :func:`hazardval.analysis.theory.rank_paths` table.
     top : pandas.DataFrame, optional
-        :func:`hazardval.theory.top_paths` of ``table`` (default: computed, k=3).
+        :func:`hazardval.analysis.theory.top_paths` of ``table`` (default: computed, k=3).
     methods : dict, optional
         Label -> column name (default ``table.attrs["methods"]``).
     """
     import altair as alt
     import numpy as np
 
-    from .theory import top_paths
+    from ..analysis.theory import top_paths
 
     methods = dict(methods or table.attrs["methods"])
     if top is None:
@@ -197,7 +197,7 @@ def prelec_chart(curves, *, alpha=0.8, alpha_range=(0.1, 3.0)):
     Parameters
     ----------
     curves : pandas.DataFrame
-        :func:`hazardval.theory.prelec_curves` output (columns alpha, p, w).
+        :func:`hazardval.analysis.theory.prelec_curves` output (columns alpha, p, w).
     alpha : float
         Initial slider value.
     """
@@ -234,9 +234,9 @@ def preference_map_chart(grid, curve, *, title=None):
     Parameters
     ----------
     grid : xarray.DataArray
-        :func:`hazardval.theory.preference_grid` output.
+        :func:`hazardval.analysis.theory.preference_grid` output.
     curve : pandas.DataFrame
-        :func:`hazardval.theory.switching_curve` output (drawn where inside the map).
+        :func:`hazardval.analysis.theory.switching_curve` output (drawn where inside the map).
     """
     import altair as alt
     import numpy as np
@@ -301,10 +301,10 @@ def transformed_frontier_chart(points, lines, *, alpha=None, eta=None, eta_range
     Parameters
     ----------
     points : pandas.DataFrame
-        :func:`hazardval.theory.transformed_points` rows for one or more alphas.
+        :func:`hazardval.analysis.theory.transformed_points` rows for one or more alphas.
         Points with equal coordinates (per alpha) are drawn once (``paths`` counts them).
     lines : pandas.DataFrame
-        :func:`hazardval.theory.supporting_lines` rows for the same alphas: the lines
+        :func:`hazardval.analysis.theory.supporting_lines` rows for the same alphas: the lines
         ``I_B = J* + eta r`` (dashed) and their maximisers (diamonds).
     alpha : float, optional
         Initially shown alpha (radio buttons choose among the alphas of ``points``).
@@ -316,7 +316,7 @@ def transformed_frontier_chart(points, lines, *, alpha=None, eta=None, eta_range
     import numpy as np
     import pandas as pd
 
-    from .theory import distinct_rows
+    from ..analysis.theory import distinct_rows
 
     data = distinct_rows(points.sort_values("sequence_rank"), ["w_risk", "I_B"], decimals=9, by=["alpha"])
     data = data.rename(columns={"n_tied": "paths"})
@@ -381,7 +381,7 @@ def case_study_chart(dataset, *, size=260):
     Parameters
     ----------
     dataset : xarray.Dataset
-        :meth:`hazardval.casestudy.CaseStudy.to_dataset` output.
+        :meth:`hazardval.analysis.casestudy.CaseStudy.to_dataset` output.
     """
     import altair as alt
     import numpy as np

@@ -21,13 +21,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validation import check_int, check_real, check_values
-from .execution import CAUSES, execute_path, simulate
-from .objectives import parse_method
-from .planner import plan, walk
-from .scenario import Scenario, check_scenario
+from ..errors import HazardvalError
+from ..model.validation import check_int, check_real, check_values
+from ..model.execution import CAUSES, execute_path, simulate
+from ..model.objectives import parse_method
+from ..model.planner import plan, walk
+from ..model.scenario import Scenario, check_scenario
 
-from .world import World
+from ..model.world import World
 
 __all__ = ["CaseStudy", "CaseStudyNotFound", "find_concept_decision", "search_decisions", "find_case_study"]
 
@@ -49,7 +50,7 @@ def _labels(name, values):
     """A non-empty list of method labels or Methods."""
     values = [values] if isinstance(values, str) else list(values)
     if not values:
-        raise ValueError(f"{name} must not be empty")
+        raise HazardvalError(f"{name} must not be empty")
     return values
 
 
@@ -346,7 +347,7 @@ def find_case_study(scenario: Scenario, shannon_method, behavioral_method, seeds
     shannon_causes = _labels("shannon_causes", shannon_causes)
     for cause in shannon_causes:
         if cause not in FAILURE_CAUSES:
-            raise ValueError(f"shannon_causes must hold causes among {', '.join(FAILURE_CAUSES)}; got {cause!r}")
+            raise HazardvalError(f"shannon_causes must hold causes among {', '.join(FAILURE_CAUSES)}; got {cause!r}")
     if min_behavioral_observations is None:
         min_behavioral_observations = max(1, scenario.horizon - 1)
     min_behavioral_observations = check_int("min_behavioral_observations", min_behavioral_observations, low=0)

@@ -9,7 +9,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validation import (
+from ..errors import HazardvalError
+from .validation import (
     check_choice,
     check_connectivity,
     check_int,
@@ -97,7 +98,7 @@ class Scenario:
             or not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in base)
             or not (0 <= base[0] < n and 0 <= base[1] < n)
         ):
-            raise ValueError(f"base must be a (row, col) pair of integers on the {n}x{n} grid; got {self.base!r}")
+            raise HazardvalError(f"base must be a (row, col) pair of integers on the {n}x{n} grid; got {self.base!r}")
         object.__setattr__(self, "_default_base", self.base is None)
         object.__setattr__(self, "base", (int(base[0]), int(base[1])))
         check_choice("structure", self.structure, STRUCTURES)
@@ -105,7 +106,7 @@ class Scenario:
         capacity = n * n - len(protected_cells(n, self.base))
         hazards = round(density * n * n)
         if hazards > capacity:
-            raise ValueError(
+            raise HazardvalError(
                 f"density must leave room for the hazards: round(density * n * n) = {hazards} exceeds "
                 f"the {capacity} cells allowed (the base and its neighbours hold none); got {self.density!r}"
             )
@@ -232,7 +233,7 @@ def _key(digest: bytes, purpose: str, seed: int) -> np.uint64:
 
 def check_scenario(scenario) -> Scenario:
     if not isinstance(scenario, Scenario):
-        raise ValueError(f"scenario must be a hazardval.Scenario; got {type(scenario).__name__}")
+        raise HazardvalError(f"scenario must be a hazardval.Scenario; got {type(scenario).__name__}")
     return scenario
 
 

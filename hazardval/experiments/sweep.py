@@ -27,19 +27,20 @@ from pathlib import Path
 
 import numpy as np
 
-from ._validation import check_int
-from .execution import METRIC_DESCRIPTIONS, METRIC_UNITS, METRICS, simulate_seeds
-from .objectives import parse_method
-from .scenario import Scenario
+from ..errors import HazardvalError
+from ..model.validation import check_int
+from ..model.execution import METRIC_DESCRIPTIONS, METRIC_UNITS, METRICS, simulate_seeds
+from ..model.objectives import parse_method
+from ..model.scenario import Scenario
 from .stages import Stage, check_scenario_keys
 from .stages import stage as get_stage
-from .world import make_world
+from ..model.world import make_world
 
 SEEDS_PER_CHUNK = 10
 FORMAT_VERSION = 1
 
 
-class CheckpointError(ValueError):
+class CheckpointError(HazardvalError):
     """A checkpoint that does not belong to this sweep, or is damaged."""
 
 
@@ -57,19 +58,19 @@ def scenarios_of(sweep: Stage) -> list:
 def validate_stage(sweep: Stage) -> Stage:
     """Check every facet before any work starts (one-line ``ValueError`` otherwise)."""
     if not isinstance(sweep, Stage):
-        raise ValueError(f"stage must be a hazardval Stage or a stage name; got {sweep!r}")
+        raise HazardvalError(f"stage must be a hazardval Stage or a stage name; got {sweep!r}")
     check_scenario_keys(sweep.scenario)
     for facet in ("structures", "densities", "lethalities", "methods", "seeds"):
         values = getattr(sweep, facet)
         if len(values) == 0:
-            raise ValueError(f"{facet} must not be empty")
+            raise HazardvalError(f"{facet} must not be empty")
         if len(set(values)) != len(values):
-            raise ValueError(f"{facet} must not repeat values; got {list(values)}")
+            raise HazardvalError(f"{facet} must not repeat values; got {list(values)}")
     for seed in sweep.seeds:
         check_int("seeds", seed, low=0)
     labels = [parse_method(m).label for m in sweep.methods]
     if len(set(labels)) != len(labels):
-        raise ValueError(f"methods must be distinct; got {list(sweep.methods)}")
+        raise HazardvalError(f"methods must be distinct; got {list(sweep.methods)}")
     scenarios_of(sweep)  # validates every scenario parameter
     return sweep.with_overrides(methods=labels)
 
@@ -92,8 +93,9 @@ def fingerprint(sweep: Stage) -> str:
 
 def _source_digest() -> str:
     digest = hashlib.blake2b(digest_size=16)
-    for path in sorted(Path(__file__).resolve().parent.glob("*.py")):
-        digest.update(path.name.encode() + b"\0" + path.read_bytes())
+    package = Path(__file__).resolve().parents[1]
+    for path in sorted(package.rglob("*.py")):
+        digest.update(path.relative_to(package).as_posix().encode() + b"\0" + path.read_bytes())
     return digest.hexdigest()
 
 
@@ -196,14 +198,14 @@ def check_writable(out) -> Path:
     out = Path(out)
     parent = out.parent
     if not parent.is_dir():
-        raise ValueError(f"out must be in an existing folder; {parent} is not an existing folder")
+        raise HazardvalError(f"out must be in an existing folder; {parent} is not an existing folder")
     if out.is_dir():
-        raise ValueError(f"out must be a file path; {out} is a folder")
+        raise HazardvalError(f"out must be a file path; {out} is a folder")
     try:
         with tempfile.NamedTemporaryFile(dir=parent, suffix=".tmp"):
             pass
     except OSError as error:
-        raise ValueError(f"out must be writable; cannot write in {parent} ({error.strerror})") from None
+        raise HazardvalError(f"out must be writable; cannot write in {parent} ({error.strerror})") from None
     return out
 
 
@@ -214,7 +216,7 @@ def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, pro
     Parameters
     ----------
     sweep : Stage or {'stage1', 'stage2'}
-        The sweep definition (see :func:`hazardval.stages.stage` for overrides).
+        The sweep definition (see :func:`hazardval.experiments.stages.stage` for overrides).
     out : path, optional
         netCDF file to write (atomically). Checkpoints go to ``<out>.partial/``; without
         ``out`` nothing is checkpointed.
@@ -236,7 +238,7 @@ def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, pro
     if workers is not None:
         workers = check_int("workers", workers, low=1)
     if scheduler is not None and (not isinstance(scheduler, str) or "://" not in scheduler):
-        raise ValueError(f"scheduler must be an address like tcp://host:port; got {scheduler!r}")
+        raise HazardvalError(f"scheduler must be an address like tcp://host:port; got {scheduler!r}")
     key = fingerprint(sweep)
     checkpoint = None
     if out is not None:
@@ -343,7 +345,7 @@ def to_dataset(sweep: Stage, results: np.ndarray, *, command=None, backend=None,
     """Assemble the sweep's results into the documented dataset layout."""
     import xarray as xr
 
-    from . import __version__
+    from .. import __version__
 
     shape = (len(sweep.structures), len(sweep.densities), len(sweep.lethalities), len(sweep.methods), len(sweep.seeds))
     methods = [parse_method(m) for m in sweep.methods]
@@ -414,7 +416,7 @@ def _version(module):
 
 def _git_commit():
     try:
-        root = Path(__file__).resolve().parent.parent
+        root = Path(__file__).resolve().parents[2]
         return subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True,
                               timeout=5, check=True).stdout.strip()
     except Exception:  # noqa: BLE001

@@ -13,8 +13,9 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from ._validation import check_int, check_real
-from .objectives import method, parse_method
+from ..errors import HazardvalError
+from ..model.validation import check_int, check_real
+from ..model.objectives import method, parse_method
 
 SCENARIO_DIMS = ("structure", "density", "lethality")
 
@@ -77,7 +78,7 @@ def _methods(dataset, methods):
     labels = [parse_method(m).label for m in methods]
     missing = [m for m in labels if m not in available]
     if missing:
-        raise ValueError(f"methods must be in the dataset; missing {', '.join(missing)}")
+        raise HazardvalError(f"methods must be in the dataset; missing {', '.join(missing)}")
     return labels
 
 
@@ -136,7 +137,7 @@ def aggregate(dataset, methods=None, metrics=PAPER_COLUMNS, *, confidence=0.95, 
     metrics = list(metrics)
     for metric in metrics:
         if metric not in dataset:
-            raise ValueError(f"metrics must be variables of the dataset; got {metric!r}")
+            raise HazardvalError(f"metrics must be variables of the dataset; got {metric!r}")
     n_scenarios = _n_scenarios(dataset)
     n_seeds = dataset.sizes["seed"]
     # counts[b, s * n_seeds + k]: how often resample b drew seed k of scenario s.
@@ -179,12 +180,12 @@ def compare_with_paper(dataset, stage=None, **aggregate_options):
     """
     stage = stage or dataset.attrs.get("stage")
     if stage not in PAPER_TABLES:
-        raise ValueError(f"stage must be one of {', '.join(PAPER_TABLES)}; got {stage!r}")
+        raise HazardvalError(f"stage must be one of {', '.join(PAPER_TABLES)}; got {stage!r}")
     paper = PAPER_TABLES[stage]
     available = set(dataset["method"].values)
     labels = [m for m in paper if m in available]
     if not labels:
-        raise ValueError(f"dataset must contain at least one of the paper's methods: {', '.join(paper)}")
+        raise HazardvalError(f"dataset must contain at least one of the paper's methods: {', '.join(paper)}")
     ours = aggregate(dataset, labels, **aggregate_options)
     rows = {}
     for label in labels:
@@ -299,9 +300,9 @@ def frontier_frequency(dataset, *, membership=None, **degeneracy):
         filtered = bad.sum(SCENARIO_DIMS).to_series()
     else:
         if degeneracy:
-            raise ValueError("degeneracy thresholds must go to frontier_membership when membership is given")
+            raise HazardvalError("degeneracy thresholds must go to frontier_membership when membership is given")
         if len(membership) != n_scenarios * dataset.sizes["method"]:
-            raise ValueError("membership must be the frontier_membership table of dataset (one row per scenario "
+            raise HazardvalError("membership must be the frontier_membership table of dataset (one row per scenario "
                              "and method)")
         by_method = membership.groupby("method", sort=False)
         labels = [str(m) for m in dataset["method"].values]
@@ -337,7 +338,7 @@ def _degeneracy(options):
     options = dict(options)
     unknown = set(options) - set(DEGENERACY_DEFAULTS)
     if unknown:
-        raise ValueError(f"degeneracy thresholds must be among ({', '.join(DEGENERACY_DEFAULTS)}); got {', '.join(sorted(unknown))}")
+        raise HazardvalError(f"degeneracy thresholds must be among ({', '.join(DEGENERACY_DEFAULTS)}); got {', '.join(sorted(unknown))}")
     return {**DEGENERACY_DEFAULTS, **options}
 
 
@@ -389,7 +390,7 @@ def _reference(points):
     for label in ("shannon", "behavioral(alpha=1,eta=0)"):
         if label in points.index:
             return points.loc[label]
-    raise ValueError("dataset must contain the Shannon method (shannon or behavioral(alpha=1,eta=0)) as the risk reference")
+    raise HazardvalError("dataset must contain the Shannon method (shannon or behavioral(alpha=1,eta=0)) as the risk reference")
 
 
 def behavioral_regimes(dataset, *, aggressive_risk_fraction=REGIME_DEFAULTS["aggressive_risk_fraction"],
@@ -418,11 +419,11 @@ def behavioral_regimes(dataset, *, aggressive_risk_fraction=REGIME_DEFAULTS["agg
     aggressive = float(aggressive_risk_fraction)
     conservative = float(conservative_risk_fraction)
     if not 0 < conservative < aggressive:
-        raise ValueError(f"conservative_risk_fraction must be in (0, aggressive_risk_fraction); got {conservative!r}")
+        raise HazardvalError(f"conservative_risk_fraction must be in (0, aggressive_risk_fraction); got {conservative!r}")
     if points is None:
         points = pooled_points(dataset, **degeneracy)
     elif degeneracy:
-        raise ValueError("degeneracy thresholds must go to pooled_points when points are given")
+        raise HazardvalError("degeneracy thresholds must go to pooled_points when points are given")
     reference = _reference(points)["hazard_risk"]
     table = points[(points["objective"] == "behavioral") & (points["beta"] == 1)].copy()
     table["risk_fraction"] = table["hazard_risk"] / reference
@@ -548,13 +549,13 @@ def paper_claims(stage1, stage2, *, degeneracy=None, regimes=None, **thresholds)
     """
     unknown = set(thresholds) - set(CLAIM_DEFAULTS)
     if unknown:
-        raise ValueError(f"claim thresholds must be among ({', '.join(CLAIM_DEFAULTS)}); got {', '.join(sorted(unknown))}")
+        raise HazardvalError(f"claim thresholds must be among ({', '.join(CLAIM_DEFAULTS)}); got {', '.join(sorted(unknown))}")
     t = {**CLAIM_DEFAULTS, **thresholds}
     degeneracy = _degeneracy(degeneracy or {})
     for stage, ds in (("stage1", stage1), ("stage2", stage2)):
         missing = [m for m in PAPER_TABLES[stage] if m not in ds["method"].values]
         if missing:
-            raise ValueError(f"paper_claims needs the methods of the paper's {stage} table; {stage} lacks {', '.join(missing)}")
+            raise HazardvalError(f"paper_claims needs the methods of the paper's {stage} table; {stage} lacks {', '.join(missing)}")
     p1 = pooled_points(stage1, **degeneracy)
     p2 = pooled_points(stage2, **degeneracy)
     reg = behavioral_regimes(stage1, **{**REGIME_DEFAULTS, **(regimes or {})}, points=p1)
@@ -819,7 +820,7 @@ def settings_table(stage1, stage2=None, *, degeneracy=None, regimes=None, confid
     densities = sorted(set().union(*(map(float, ds["density"].values) for _, ds in datasets)))
     counts = ", ".join(f"{d:g} → {round(d * n * n)}" for d in densities)
     horizon, connectivity = int(params["horizon"]), int(params["connectivity"])
-    from .planner import ACTION_NAMES
+    from ..model.planner import ACTION_NAMES
 
     actions = ", ".join(ACTION_NAMES[:1 + connectivity])
     lethalities = "; ".join(f"{title}: {_values_text(ds['lethality'].values, None)}" for title, ds in datasets)

@@ -20,8 +20,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, types
 
-from . import _kernels as K
-from ._validation import check_belief_grid, check_cell, check_int
+from ..errors import HazardvalError
+from . import kernels as K
+from .validation import check_belief_grid, check_cell, check_int
 from .objectives import SCORE_TYPE, Method, parse_method
 from .planner import _F, _I, _I2, _plan, action_offsets, path_template, penalty_table
 from .scenario import Scenario, check_scenario
@@ -276,15 +277,15 @@ def simulate_seeds(scenario: Scenario, objective, seeds, worlds=None) -> np.ndar
     chosen = parse_method(objective)
     seeds = [check_int("seed", s, low=0) for s in seeds]
     if not seeds:
-        raise ValueError("seeds must not be empty")
+        raise HazardvalError("seeds must not be empty")
     if worlds is not None:
         worlds = list(worlds)
         if len(worlds) != len(seeds):
-            raise ValueError(f"worlds must hold one World per seed ({len(seeds)}); got {len(worlds)}")
+            raise HazardvalError(f"worlds must hold one World per seed ({len(seeds)}); got {len(worlds)}")
         shape = (scenario.grid_size, scenario.grid_size)
         for world in worlds:
             if not isinstance(world, World) or world.hazards.shape != shape:
-                raise ValueError(f"worlds must be hazardval Worlds of this scenario's {shape[0]}x{shape[1]} grid")
+                raise HazardvalError(f"worlds must be hazardval Worlds of this scenario's {shape[0]}x{shape[1]} grid")
     runner = _Runner(scenario, chosen)
     out = np.empty((len(seeds), len(METRICS)))
     for i, seed in enumerate(seeds):
@@ -311,10 +312,10 @@ def execute_path(scenario: Scenario, world: World, belief, start, actions, seed:
     scenario = check_scenario(scenario)
     n = scenario.grid_size
     if not isinstance(world, World) or world.hazards.shape != (n, n):
-        raise ValueError(f"world must be a hazardval World of this scenario's {n}x{n} grid")
+        raise HazardvalError(f"world must be a hazardval World of this scenario's {n}x{n} grid")
     belief = check_belief_grid(belief)
     if belief.shape != (n, n):
-        raise ValueError(f"belief must have the scenario's shape ({n}, {n}); got {belief.shape}")
+        raise HazardvalError(f"belief must have the scenario's shape ({n}, {n}); got {belief.shape}")
     seed = check_int("seed", seed, low=0)
     deployment = check_int("deployment", deployment, low=0)
     start = check_cell("start", start, n)

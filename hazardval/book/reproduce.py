@@ -17,7 +17,8 @@ from pathlib import Path
 
 import click
 
-from ._click import CONTEXT
+from .._click import CONTEXT
+from ..errors import HazardvalError
 
 
 #: The book's notebooks, in the order they run.
@@ -40,11 +41,12 @@ class ParameterError(click.UsageError):
     """A notebook parameter that is malformed or not in the notebook's parameters cell."""
 
 
-class NotebookFailed(RuntimeError, ValueError):
+class NotebookFailed(HazardvalError):
     """A notebook raised during execution.
 
-    Also a ``ValueError``, so that :func:`hazardval.cli.main` reports it as one line
-    ``hazardval: error: ...`` with exit status 2.
+    A user-facing failure (the notebook, its cell and the error are named), so
+    :func:`hazardval.cli.main` reports it as one line ``hazardval: error: ...`` with exit
+    status 2.
 
     Attributes
     ----------
@@ -288,7 +290,7 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, only=
     bar.close()
     html = None
     if build:
-        from .book import build_book
+        from .build import build_book
 
         echo("building the book (warnings are errors)")
         t0 = time.perf_counter()
@@ -314,7 +316,7 @@ def reproduce(quick, workers, scheduler, only, parameters, build, root, progress
     A bad parameter fails before any work; a failing notebook stops the command with its
     name and error (exit 2) and stays in book/ to inspect.
     """
-    from .book import BookBuildError
+    from .build import BookBuildError
 
     try:
         result = reproduce_book(root, quick=quick, workers=workers, scheduler=scheduler, only=only,

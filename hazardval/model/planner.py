@@ -30,8 +30,9 @@ import numpy as np
 from numba import njit, types
 from numba.typed import Dict
 
-from ._kernels import splitmix64
-from ._validation import (
+from ..errors import HazardvalError
+from .kernels import splitmix64
+from .validation import (
     check_belief_grid,
     check_cell,
     check_connectivity,
@@ -281,7 +282,7 @@ def penalty_table(chosen_method) -> np.ndarray:
     )
     if (np.any(np.isnan(table)) or np.any(table == -np.inf) or np.any(finite < 0)
             or np.any(table != np.maximum.accumulate(table)) or not separable):
-        raise ValueError(f"objective {chosen_method.objective} must have the form information - penalty(risk) "
+        raise HazardvalError(f"objective {chosen_method.objective} must have the form information - penalty(risk) "
                          "with a penalty >= 0 that does not decrease with the risk")
     return table
 
@@ -379,10 +380,10 @@ def walk(start, actions, grid_size, connectivity=4):
         elif isinstance(action, (int, np.integer)) and not isinstance(action, bool) and 0 <= action < len(names):
             a = int(action)
         else:
-            raise ValueError(f"actions must be names in {list(names)} or indices 0..{len(names) - 1}; got {action!r}")
+            raise HazardvalError(f"actions must be names in {list(names)} or indices 0..{len(names) - 1}; got {action!r}")
         r, c = r + moves[a, 0], c + moves[a, 1]
         if not (0 <= r < grid_size and 0 <= c < grid_size):
-            raise ValueError(f"actions must keep the path on the grid; {list(actions)} leaves it")
+            raise HazardvalError(f"actions must keep the path on the grid; {list(actions)} leaves it")
         cell = int(r * grid_size + c)
         positions.append(cell)
         if cell != start and cell not in entered:

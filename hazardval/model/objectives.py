@@ -24,8 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, types
 
-from ._kernels import prelec
-from ._validation import check_probability_array, check_real
+from ..errors import HazardvalError
+from .kernels import prelec
+from .validation import check_probability_array, check_real
 
 
 def positive(name, value):
@@ -73,7 +74,7 @@ def register(name, *, information, parameters=None, defaults=None):
         Default values of optional parameters (omitted from labels when at the default).
     """
     if information not in ("shannon", "behavioral"):
-        raise ValueError(f"information must be 'shannon' or 'behavioral'; got {information!r}")
+        raise HazardvalError(f"information must be 'shannon' or 'behavioral'; got {information!r}")
 
     def decorator(score):
         try:
@@ -173,18 +174,18 @@ def method(objective, **params) -> Method:
 
     Raises
     ------
-    ValueError
+    HazardvalError
         Unknown objective, unknown or missing parameter, or a value out of range.
     """
     if isinstance(objective, Method):
         return objective
     if objective not in OBJECTIVES:
-        raise ValueError(f"objective must be one of {', '.join(map(repr, OBJECTIVES))}; got {objective!r}")
+        raise HazardvalError(f"objective must be one of {', '.join(map(repr, OBJECTIVES))}; got {objective!r}")
     spec = OBJECTIVES[objective]
     unknown = set(params) - set(spec.parameters)
     if unknown:
         allowed = ", ".join(spec.parameters) or "none"
-        raise ValueError(f"{objective} parameters must be among ({allowed}); got {', '.join(sorted(unknown))}")
+        raise HazardvalError(f"{objective} parameters must be among ({allowed}); got {', '.join(sorted(unknown))}")
     values = []
     for name, check in spec.parameters.items():
         if name in params:
@@ -192,7 +193,7 @@ def method(objective, **params) -> Method:
         elif name in spec.defaults:
             values.append((name, float(spec.defaults[name])))
         else:
-            raise ValueError(f"{objective} requires parameter {name}")
+            raise HazardvalError(f"{objective} requires parameter {name}")
     return Method(objective, tuple(values))
 
 
@@ -204,23 +205,23 @@ def parse_method(label) -> Method:
     if isinstance(label, Method):
         return label
     if not isinstance(label, str):
-        raise ValueError(f"objective must be a method label or a hazardval.Method; got {label!r}")
+        raise HazardvalError(f"objective must be a method label or a hazardval.Method; got {label!r}")
     match = _LABEL.match(label)
     if not match:
-        raise ValueError(f"method label must look like 'name' or 'name(key=value,...)'; got {label!r}")
+        raise HazardvalError(f"method label must look like 'name' or 'name(key=value,...)'; got {label!r}")
     name, body = match.groups()
     params = {}
     if body is not None and body.strip():
         for part in body.split(","):
             key, sep, value = part.partition("=")
             if key.strip() in params:
-                raise ValueError(f"method label must name each parameter once; got {label!r}")
+                raise HazardvalError(f"method label must name each parameter once; got {label!r}")
             try:
                 if not sep:
                     raise ValueError
                 params[key.strip()] = float(value)
             except ValueError:
-                raise ValueError(f"method label must look like 'name(key=value,...)' with numeric values; got {label!r}") from None
+                raise HazardvalError(f"method label must look like 'name(key=value,...)' with numeric values; got {label!r}") from None
     return method(name, **params)
 
 
