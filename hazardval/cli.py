@@ -143,15 +143,15 @@ def run(structure, density, lethality, seeds, methods, assignments, workers):
 def table(path, vs_paper, methods):
     """Print the aggregate table of a saved sweep dataset."""
     from .analysis.tables import COLUMN_TITLES, PAPER_COLUMNS, aggregate, compare_with_paper, display_name, format_table
-    from .experiments.sweep import load_dataset
+    from .experiments.schema import METHOD_DIM, load_dataset
 
     try:
         dataset = load_dataset(path)
     except (OSError, ValueError) as error:
         raise click.BadParameter(f"{path} is not a readable netCDF dataset ({str(error).splitlines()[0]})",
                                  param_hint="PATH") from None
-    if "method" not in dataset.dims:
-        raise click.BadParameter(f"{path} is not a hazardval sweep dataset (no method dimension)", param_hint="PATH")
+    if METHOD_DIM not in dataset.dims:
+        raise click.BadParameter(f"{path} is not a hazardval sweep dataset (no {METHOD_DIM} dimension)", param_hint="PATH")
     if not vs_paper:
         click.echo(format_table(aggregate(dataset, list(methods) or None)).to_string())
         return

@@ -39,18 +39,17 @@ def make(per_method, *, structures=("clustered",), densities=(0.1,), lethalities
             if given.ndim == 2:
                 given = given[:, None, None, :]
             values[:, :, :, m, :] = np.broadcast_to(given, full)
-        data[metric] = (("structure", "density", "lethality", "method", "seed"), values)
+        data[metric] = (("structure", "density", "lethality", "valuation", "seed"), values)
     methods = [parse_method(label) for label in labels]
     coords = {"structure": list(structures), "density": list(densities), "lethality": list(lethalities),
-              "method": [m.label for m in methods], "seed": np.arange(seeds),
-              "objective": ("method", [m.objective for m in methods])}
+              "valuation": [m.label for m in methods], "seed": np.arange(seeds),
+              "objective": ("valuation", [m.objective for m in methods])}
     for name in ("alpha", "eta", "delta", "beta"):
-        coords[name] = ("method", [m.get(name) for m in methods])
+        coords[name] = ("valuation", [m.get(name) for m in methods])
     params = Scenario(deployments=deployments, **(scenario or {})).parameters()
     for facet in ("structure", "density", "lethality"):
         params.pop(facet)
-    return xr.Dataset(data, coords=coords, attrs={"stage": stage, "scenario_deployments": deployments,
-                                                  "scenario_parameters": json.dumps(params, sort_keys=True)})
+    return xr.Dataset(data, coords=coords, attrs={"stage": stage, "scenario_parameters": json.dumps(params, sort_keys=True)})
 
 
 # --------------------------------------------------------------------------- aggregate
@@ -218,9 +217,9 @@ def degeneracy_dataset(deployments=40):
 
 
 def _flags(result):
-    assert result.dims == ("structure", "density", "lethality", "method")
+    assert result.dims == ("structure", "density", "lethality", "valuation")
     assert result.dtype == bool
-    return dict(zip(result["method"].values, result.values[0, 0, 0]))
+    return dict(zip(result["valuation"].values, result.values[0, 0, 0]))
 
 
 def test_degenerate_each_criterion_with_default_thresholds():
@@ -279,8 +278,8 @@ def frontier_dataset():
 
 
 def _front(result):
-    assert result.dims == ("structure", "density", "lethality", "method")
-    return {s: {m for m, on in zip(result["method"].values, result.sel(structure=s).values[0, 0]) if on}
+    assert result.dims == ("structure", "density", "lethality", "valuation")
+    return {s: {m for m, on in zip(result["valuation"].values, result.sel(structure=s).values[0, 0]) if on}
             for s in result["structure"].values}
 
 
@@ -355,7 +354,7 @@ def pooled_dataset():
 def test_pooled_points_on_means_over_all_runs():
     ds = pooled_dataset()
     points = analysis.pooled_points(ds)
-    assert list(points.index) == list(ds["method"].values)
+    assert list(points.index) == list(ds["valuation"].values)
     assert points.loc["shannon", "entropy_reduction"] == 9.0
     assert points.loc["shannon", "hazard_risk"] == 4.0
     assert points.loc["behavioral(alpha=0.8,eta=2)", "hazard_risk"] == 3.5
@@ -373,7 +372,7 @@ def test_pooled_points_on_means_over_all_runs():
     assert points.loc["behavioral(alpha=0.8,eta=2)", "name"] == "Beh. risk (α=0.8, η=2)"
     assert points.loc["behavioral(alpha=0.8,eta=2)", "alpha"] == 0.8
     # Per scenario (Stage 2's view), chance_constrained is degenerate on the clustered structure (0.5 nats).
-    per_scenario = degenerate(ds).sel({"method": "chance_constrained(delta=0.1)"})
+    per_scenario = degenerate(ds).sel({"valuation": "chance_constrained(delta=0.1)"})
     assert list(per_scenario.values.ravel()) == [True, False]
     # The thresholds are parameters.
     strict = analysis.pooled_points(ds, min_entropy_reduction=1.2)
@@ -524,7 +523,7 @@ def test_paper_claims_paper_column_comes_from_the_paper_tables(monkeypatch):
 def test_paper_claims_needs_the_paper_methods():
     s1, s2 = claims_datasets()
     with pytest.raises(ValueError, match="stage1 lacks shannon"):
-        analysis.paper_claims(s1.sel({"method": list(s1["method"].values[1:])}), s2)
+        analysis.paper_claims(s1.sel({"valuation": list(s1["valuation"].values[1:])}), s2)
 
 
 # --------------------------------------------------------------------------- settings table
@@ -533,7 +532,7 @@ def settings_datasets(**scenario):
                   deployments=scenario.pop("deployments", 40), scenario=scenario)
     stage2 = make({"shannon": {}}, structures=("clustered", "frontier", "uniform", "gradient"),
                   densities=(0.05, 0.1, 0.2), lethalities=(0.5, 0.7, 0.9), seeds=2, stage="stage2",
-                  deployments=stage1.attrs["scenario_deployments"], scenario=scenario)
+                  deployments=json.loads(stage1.attrs["scenario_parameters"])["deployments"], scenario=scenario)
     return stage1, stage2
 
 

@@ -25,7 +25,7 @@ import xarray as xr
 
 import hazardval
 from hazardval.experiments import sweep as experiments
-from hazardval.experiments import VOLATILE_ATTRS, fingerprint, run_sweep
+from hazardval.experiments import VOLATILE_ATTRS, fingerprint, load_dataset, run_sweep
 from hazardval.experiments.stages import stage
 
 import sweep_helpers as H
@@ -64,20 +64,20 @@ def schema_run(tmp_path_factory):
 
 def test_schema_dims_and_coords(schema_run):
     _, ds = schema_run
-    assert dict(ds.sizes) == {"structure": 2, "density": 2, "lethality": 1, "method": 5, "seed": 3}
+    assert dict(ds.sizes) == {"structure": 2, "density": 2, "lethality": 1, "valuation": 5, "seed": 3}
     for var in ds.data_vars.values():
-        assert var.dims == ("structure", "density", "lethality", "method", "seed")
+        assert var.dims == ("structure", "density", "lethality", "valuation", "seed")
     assert list(ds["structure"].values) == ["clustered", "frontier"]
     assert ds["density"].values.tolist() == [0.1, 0.2]
     assert ds["lethality"].values.tolist() == [0.7]
     assert ds["seed"].values.tolist() == [0, 1, 2]
-    assert list(ds["method"].values) == SCHEMA_METHODS
+    assert list(ds["valuation"].values) == SCHEMA_METHODS
     for i, label in enumerate(SCHEMA_METHODS):
         got = (str(ds["objective"].values[i]), *(float(ds[c].values[i]) for c in ("alpha", "eta", "delta", "beta")))
         want = SCHEMA_COORDS[label]
         assert all(_same(g, w) for g, w in zip(got, want)), (label, got, want)
     for coord in ("objective", "alpha", "eta", "delta", "beta"):
-        assert ds[coord].dims == ("method",)
+        assert ds[coord].dims == ("valuation",)
 
 
 def test_schema_metric_variables_are_described(schema_run):
@@ -86,7 +86,7 @@ def test_schema_metric_variables_are_described(schema_run):
     for name in METRIC_NAMES:
         attrs = ds[name].attrs
         assert isinstance(attrs.get("units"), str) and attrs["units"].strip(), name
-        assert isinstance(attrs.get("description"), str) and len(attrs["description"]) > 10, name
+        assert isinstance(attrs.get("long_name"), str) and len(attrs["long_name"]) > 10, name
         assert ds[name].dtype == np.float64
         assert np.isfinite(ds[name].values).all(), name
     assert ds["entropy_reduction"].attrs["units"] == "nats"
@@ -108,8 +108,36 @@ def test_schema_provenance(schema_run):
     # Every other scenario parameter is recorded at its default.
     assert params["horizon"] == 5 and params["p_tp"] == 0.9 and params["p_fp"] == 0.05
     assert params["malfunction"] == 0.05 and params["connectivity"] == 4 and params["base"] == [3, 3]
-    assert a["scenario_grid_size"] == 7 and a["scenario_deployments"] == 5 and a["scenario_horizon"] == 5
+    assert not [name for name in a if name.startswith("scenario_") and name != "scenario_parameters"]  # no repeats
     assert set(VOLATILE_ATTRS) <= set(a)
+
+
+def test_schema_cf_attributes_on_every_variable(schema_run):
+    _, ds = schema_run
+    for name, variable in ds.variables.items():
+        assert variable.attrs.get("long_name"), name
+        if variable.dtype.kind in "fiu":  # CF units apply to numbers; string coordinates have none
+            assert variable.attrs.get("units"), name
+    assert ds["entropy_reduction"].attrs["units"] == "nats"
+    assert ds["losses"].attrs["units"] == "1"
+
+
+def test_schema_method_dimension_does_not_shadow_sel_arguments(schema_run):
+    _, ds = schema_run
+    assert "method" not in ds.dims  # ds.sel(method=...) is xarray's interpolation argument
+    one = ds.sel(valuation="shannon")
+    assert "valuation" not in one["losses"].dims
+    assert one["losses"].shape == (ds.sizes["structure"], ds.sizes["density"], ds.sizes["lethality"], ds.sizes["seed"])
+
+
+def test_load_dataset_reads_the_layout_written_before_the_rename(schema_run, tmp_path):
+    _, ds = schema_run
+    legacy = ds.rename({"valuation": "method"})  # format 1 named the dimension "method"
+    legacy.to_netcdf(tmp_path / "legacy.nc", engine="h5netcdf")
+    loaded = load_dataset(tmp_path / "legacy.nc")
+    assert loaded.sizes["valuation"] == ds.sizes["valuation"] and "method" not in loaded.dims
+    assert loaded["hazard_risk"].sel(valuation="shannon").values.tolist() == \
+        ds["hazard_risk"].sel(valuation="shannon").values.tolist()
 
 
 def test_schema_file_reads_back_with_plain_xarray(schema_run):
@@ -122,7 +150,7 @@ def test_schema_file_reads_back_with_plain_xarray(schema_run):
     assert not path.with_name(path.name + ".partial").exists(), "checkpoint not removed after success"
     with xr.open_dataset(path) as back:
         xr.testing.assert_identical(back.load(), ds)
-    xr.testing.assert_identical(experiments.load_dataset(path), ds)
+    xr.testing.assert_identical(load_dataset(path), ds)
 
 
 @pytest.mark.parametrize("structure, density, label, seed", [
@@ -136,7 +164,7 @@ def test_schema_values_equal_single_runs(schema_run, structure, density, label, 
     _, ds = schema_run
     scenario = hazardval.Scenario(structure=structure, density=density, lethality=0.7, **H.TINY)
     want = hazardval.simulate(scenario, label, seed).metrics
-    cell = ds.sel({"structure": structure, "density": density, "lethality": 0.7, "method": label, "seed": seed})
+    cell = ds.sel({"structure": structure, "density": density, "lethality": 0.7, "valuation": label, "seed": seed})
     for name in METRIC_NAMES:
         assert float(cell[name]) == want[name], (name, float(cell[name]), want[name])
 
@@ -177,7 +205,7 @@ def test_same_dataset_whatever_the_backend(tmp_path, local_cluster):
     # ... and every cell is the single run of the API.
     scenario = hazardval.Scenario(structure="frontier", density=0.1, lethality=0.9, grid_size=7, deployments=6)
     want = hazardval.simulate(scenario, "behavioral(alpha=0.8,eta=2)", 5).metrics["hazard_risk"]
-    got = dask["hazard_risk"].sel({"structure": "frontier", "lethality": 0.9, "method": "behavioral(alpha=0.8,eta=2)",
+    got = dask["hazard_risk"].sel({"structure": "frontier", "lethality": 0.9, "valuation": "behavioral(alpha=0.8,eta=2)",
                                    "seed": 5}).item()
     assert got == want
 
@@ -215,8 +243,8 @@ def test_runs_depend_only_on_scenario_method_and_seed():
     for label in methods:
         for seed in (4, 1):
             for name in METRIC_NAMES:
-                assert full[name].sel({"method": label, "seed": seed}).values.tolist() == \
-                    part[name].sel({"method": label, "seed": seed}).values.tolist()
+                assert full[name].sel({"valuation": label, "seed": seed}).values.tolist() == \
+                    part[name].sel({"valuation": label, "seed": seed}).values.tolist()
 
 
 def test_bad_sweep_arguments_fail_before_work(tmp_path, monkeypatch):

@@ -8,6 +8,7 @@ a failing notebook must stop the command with its name and error (exit 2).
 
 from __future__ import annotations
 
+import json
 import shutil
 from pathlib import Path
 
@@ -62,7 +63,7 @@ def test_sweep_notebook_parameters_state_the_defaults(name):
         assert "run_sweep" not in source
 
 
-DIMS = ("structure", "density", "lethality", "method", "seed")
+DIMS = ("structure", "density", "lethality", "valuation", "seed")
 
 
 def _check_dataset(data, name, seeds):
@@ -70,7 +71,7 @@ def _check_dataset(data, name, seeds):
     sweep = stage(name, seeds=seeds)
     assert data.attrs["stage"] == name
     assert dict(data.sizes) == {"structure": len(sweep.structures), "density": len(sweep.densities),
-                                "lethality": len(sweep.lethalities), "method": len(sweep.methods), "seed": seeds}
+                                "lethality": len(sweep.lethalities), "valuation": len(sweep.methods), "seed": seeds}
     assert list(data.data_vars) == list(METRICS)
     for metric in METRICS:
         assert data[metric].dims == DIMS, metric
@@ -78,11 +79,11 @@ def _check_dataset(data, name, seeds):
     assert list(data["structure"].values) == list(sweep.structures)
     assert list(data["density"].values) == list(sweep.densities)
     assert list(data["lethality"].values) == list(sweep.lethalities)
-    assert list(data["method"].values) == list(sweep.methods)
+    assert list(data["valuation"].values) == list(sweep.methods)
     assert list(data["seed"].values) == list(range(seeds))
     for coord in ("objective", "alpha", "eta", "delta", "beta"):
-        assert data[coord].dims == ("method",), coord
-    deployments = data.attrs["scenario_deployments"]
+        assert data[coord].dims == ("valuation",), coord
+    deployments = json.loads(data.attrs["scenario_parameters"])["deployments"]
     assert deployments == 40
     for metric in ("losses", "noops"):
         assert ((data[metric] >= 0) & (data[metric] <= deployments)).all(), metric

@@ -15,9 +15,9 @@ import xarray as xr
 
 from ..errors import HazardvalError
 from ..model.validation import check_int, check_real
+from ..experiments.schema import METHOD_DIM, SCENARIO_DIMS, scenario_parameters
 from ..model.objectives import method, parse_method
 
-SCENARIO_DIMS = ("structure", "density", "lethality")
 
 # The paper's column order (Tables 2 and 3).
 PAPER_COLUMNS = ("entropy_reduction", "hazard_risk", "total_risk", "losses", "hazard_losses", "malfunction_losses")
@@ -72,7 +72,7 @@ def display_name(label: str) -> str:
 
 
 def _methods(dataset, methods):
-    available = list(dataset["method"].values)
+    available = list(dataset[METHOD_DIM].values)
     if methods is None:
         return available
     labels = [parse_method(m).label for m in methods]
@@ -89,12 +89,12 @@ def _n_scenarios(dataset) -> int:
 
 def _noop_fraction(noops, dataset):
     """No-op deployments as a fraction of the deployments of each run of ``dataset``."""
-    return noops / float(dataset.attrs.get("scenario_deployments", 40))
+    return noops / float(scenario_parameters(dataset)["deployments"])
 
 
 def _values(dataset, metric, label):
     # One method's runs as a (scenario, seed) array, scenarios in dataset order.
-    data = dataset[metric].sel({"method": label})  # sel(method=...) would set the fill method
+    data = dataset[metric].sel({METHOD_DIM: label})
     data = data.transpose(*SCENARIO_DIMS, "seed").values
     return data.reshape(-1, data.shape[-1])
 
@@ -182,7 +182,7 @@ def compare_with_paper(dataset, stage=None, **aggregate_options):
     if stage not in PAPER_TABLES:
         raise HazardvalError(f"stage must be one of {', '.join(PAPER_TABLES)}; got {stage!r}")
     paper = PAPER_TABLES[stage]
-    available = set(dataset["method"].values)
+    available = set(dataset[METHOD_DIM].values)
     labels = [m for m in paper if m in available]
     if not labels:
         raise HazardvalError(f"dataset must contain at least one of the paper's methods: {', '.join(paper)}")
@@ -230,7 +230,7 @@ def _frontier(dataset, options):
         | (_noop_fraction(means["noops"], dataset) > options["max_noop_fraction"])
     )
     bad.name = "degenerate"
-    dims = (*SCENARIO_DIMS, "method")
+    dims = (*SCENARIO_DIMS, METHOD_DIM)
     gain = means["entropy_reduction"].transpose(*dims).values
     risk = means["hazard_risk"].transpose(*dims).values
     ok = ~bad.transpose(*dims).values
@@ -301,11 +301,11 @@ def frontier_frequency(dataset, *, membership=None, **degeneracy):
     else:
         if degeneracy:
             raise HazardvalError("degeneracy thresholds must go to frontier_membership when membership is given")
-        if len(membership) != n_scenarios * dataset.sizes["method"]:
+        if len(membership) != n_scenarios * dataset.sizes[METHOD_DIM]:
             raise HazardvalError("membership must be the frontier_membership table of dataset (one row per scenario "
                              "and method)")
         by_method = membership.groupby("method", sort=False)
-        labels = [str(m) for m in dataset["method"].values]
+        labels = [str(m) for m in dataset[METHOD_DIM].values]
         count = by_method["frontier"].sum().reindex(labels)
         filtered = by_method["degenerate"].sum().reindex(labels)
     table = pd.DataFrame({
@@ -351,7 +351,7 @@ def pooled(dataset):
     dims = (*SCENARIO_DIMS, "seed")
     means = dataset.mean(dims, keep_attrs=True)
     return means.expand_dims(structure=["pooled"], density=[np.nan], lethality=[np.nan], seed=[0]).transpose(
-        *SCENARIO_DIMS, "method", "seed")
+        *SCENARIO_DIMS, METHOD_DIM, "seed")
 
 
 def pooled_points(dataset, **degeneracy):
@@ -451,6 +451,7 @@ def frontier_membership(dataset, **degeneracy):
     bad = bad.to_dataframe()["degenerate"]
     means = means[["entropy_reduction", "hazard_risk"]].to_dataframe()
     table = pd.DataFrame({"frontier": front.astype(int), "degenerate": bad.astype(int)}).join(means).reset_index()
+    table = table.rename(columns={METHOD_DIM: "method"})
     table["name"] = [display_name(m) for m in table["method"]]
     table["family"] = [family(m) for m in table["method"]]
     return table
@@ -520,9 +521,9 @@ def _verdict(ok):
 
 
 def _same_runs(dataset, a, b):
-    if a not in dataset["method"].values or b not in dataset["method"].values:
+    if a not in dataset[METHOD_DIM].values or b not in dataset[METHOD_DIM].values:
         return None
-    return all(np.array_equal(dataset[v].sel({"method": a}).values, dataset[v].sel({"method": b}).values)
+    return all(np.array_equal(dataset[v].sel({METHOD_DIM: a}).values, dataset[v].sel({METHOD_DIM: b}).values)
                for v in dataset.data_vars)
 
 
@@ -553,7 +554,7 @@ def paper_claims(stage1, stage2, *, degeneracy=None, regimes=None, **thresholds)
     t = {**CLAIM_DEFAULTS, **thresholds}
     degeneracy = _degeneracy(degeneracy or {})
     for stage, ds in (("stage1", stage1), ("stage2", stage2)):
-        missing = [m for m in PAPER_TABLES[stage] if m not in ds["method"].values]
+        missing = [m for m in PAPER_TABLES[stage] if m not in ds[METHOD_DIM].values]
         if missing:
             raise HazardvalError(f"paper_claims needs the methods of the paper's {stage} table; {stage} lacks {', '.join(missing)}")
     p1 = pooled_points(stage1, **degeneracy)
@@ -658,11 +659,11 @@ def paper_claims(stage1, stage2, *, degeneracy=None, regimes=None, **thresholds)
     # 7. Beh(alpha=1, eta) equals risk-penalized Shannon(eta), bit for bit here.
     pairs, ok = [], True
     for ds in (stage1, stage2):
-        for label in ds["method"].values:
+        for label in ds[METHOD_DIM].values:
             label = str(label)
             if not label.startswith("risk_penalized("):
                 continue
-            eta = float(ds["eta"].sel({"method": label}))
+            eta = float(ds["eta"].sel({METHOD_DIM: label}))
             twin = method("behavioral", alpha=1, eta=eta).label
             same = _same_runs(ds, twin, label)
             if same is not None:
@@ -687,7 +688,7 @@ def paper_claims(stage1, stage2, *, degeneracy=None, regimes=None, **thresholds)
     # 9. Behavioral settings repeatedly appear on the Stage 2 frontier.
     freq = frontier_frequency(stage2, **degeneracy)
     labels = list(freq.index)
-    beh = freq[[family(m) == "Behavioral risk" and float(stage2["alpha"].sel({"method": m})) != 1 for m in labels]]
+    beh = freq[[family(m) == "Behavioral risk" and float(stage2["alpha"].sel({METHOD_DIM: m})) != 1 for m in labels]]
     repeated = beh[beh["frequency"] >= t["repeated_frequency"]]
     add("Risk-augmented Behavioral settings repeatedly appear on the Stage 2 frontier",
         "sec. 7.2, fig. stage2_nondominated",
@@ -921,11 +922,11 @@ def dataset_summary(datasets) -> pd.DataFrame:
         a = ds.attrs
         n_scenarios = _n_scenarios(ds)
         rows[title] = {
-            "runs": n_scenarios * ds.sizes["method"] * ds.sizes["seed"],
+            "runs": n_scenarios * ds.sizes[METHOD_DIM] * ds.sizes["seed"],
             "scenarios": n_scenarios,
-            "methods": ds.sizes["method"],
+            "methods": ds.sizes[METHOD_DIM],
             "seeds": ds.sizes["seed"],
-            "deployments per run": a.get("scenario_deployments"),
+            "deployments per run": scenario_parameters(ds)["deployments"],
             "hazardval": a.get("hazardval_version"),
             "git commit": a.get("git_commit"),
             "created": a.get("created"),

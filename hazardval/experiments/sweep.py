@@ -12,16 +12,12 @@ written atomically.
 
 from __future__ import annotations
 
-import datetime
 import hashlib
 import itertools
 import json
 import os
-import platform
 import shutil
-import subprocess
 import sys
-import tempfile
 from dataclasses import asdict
 from pathlib import Path
 
@@ -29,15 +25,16 @@ import numpy as np
 
 from ..errors import HazardvalError
 from ..model.validation import check_int
-from ..model.execution import METRIC_DESCRIPTIONS, METRIC_UNITS, METRICS, simulate_seeds
+from ..model.execution import METRICS, simulate_seeds
 from ..model.objectives import parse_method
 from ..model.scenario import Scenario
+from .files import atomic_write, check_writable
+from .schema import FORMAT_VERSION, to_dataset, write_dataset
 from .stages import Stage, check_scenario_keys
 from .stages import stage as get_stage
 from ..model.world import make_world
 
 SEEDS_PER_CHUNK = 10
-FORMAT_VERSION = 1
 
 
 class CheckpointError(HazardvalError):
@@ -146,7 +143,7 @@ class Checkpoint:
         else:
             self.folder.mkdir(parents=True)
             text = json.dumps({"fingerprint": self.key, "stage": asdict(sweep)}, default=str)
-            _atomic_write(manifest, lambda name: Path(name).write_text(text))
+            atomic_write(manifest, lambda name: Path(name).write_text(text))
 
     def path(self, chunk_id: str) -> Path:
         return self.folder / f"{chunk_id}.npy"
@@ -170,43 +167,7 @@ class Checkpoint:
                 handle.flush()
                 os.fsync(handle.fileno())
 
-        _atomic_write(self.path(chunk_id), write)
-
-
-def _atomic_write(path: Path, write) -> None:
-    """``write(temporary name)`` next to ``path``, then rename it over ``path``.
-
-    A reader never sees a half-written file; the temporary file is removed on failure
-    and gets the usual permissions (``0666 & ~umask``) rather than a temporary's 0600.
-    """
-    path = Path(path)
-    handle = tempfile.NamedTemporaryFile(dir=path.parent, prefix=f"{path.name}.", suffix=".tmp", delete=False)
-    handle.close()
-    try:
-        write(handle.name)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(handle.name, 0o666 & ~umask)
-        os.replace(handle.name, path)
-    except BaseException:
-        Path(handle.name).unlink(missing_ok=True)
-        raise
-
-
-def check_writable(out) -> Path:
-    """Fail before any work when ``out`` cannot be written."""
-    out = Path(out)
-    parent = out.parent
-    if not parent.is_dir():
-        raise HazardvalError(f"out must be in an existing folder; {parent} is not an existing folder")
-    if out.is_dir():
-        raise HazardvalError(f"out must be a file path; {out} is a folder")
-    try:
-        with tempfile.NamedTemporaryFile(dir=parent, suffix=".tmp"):
-            pass
-    except OSError as error:
-        raise HazardvalError(f"out must be writable; cannot write in {parent} ({error.strerror})") from None
-    return out
+        atomic_write(self.path(chunk_id), write)
 
 
 def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, progress=True,
@@ -282,7 +243,7 @@ def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, pro
     finally:
         bar.close()
 
-    dataset = to_dataset(sweep, results, command=command, backend=_backend(scheduler, workers), key=key)
+    dataset = to_dataset(sweep, results, fingerprint=key, command=command, backend=_backend(scheduler, workers))
     if out is not None:
         write_dataset(dataset, out)
         shutil.rmtree(checkpoint.folder, ignore_errors=True)
@@ -339,88 +300,6 @@ def _run_dask(tasks, scheduler, finish, tag=""):
             futures[client.submit(run_chunk, *args, key=key, pure=False, retries=3)] = item
         for future in as_completed(list(futures), loop=client.loop):
             finish(futures[future], future.result())
-
-
-def to_dataset(sweep: Stage, results: np.ndarray, *, command=None, backend=None, key=None):
-    """Assemble the sweep's results into the documented dataset layout."""
-    import xarray as xr
-
-    from .. import __version__
-
-    shape = (len(sweep.structures), len(sweep.densities), len(sweep.lethalities), len(sweep.methods), len(sweep.seeds))
-    methods = [parse_method(m) for m in sweep.methods]
-    data_vars = {}
-    for i, name in enumerate(METRICS):
-        values = results[..., i].reshape(shape)
-        data_vars[name] = (("structure", "density", "lethality", "method", "seed"), values,
-                           {"units": METRIC_UNITS[name], "description": METRIC_DESCRIPTIONS[name]})
-    coords = {
-        "structure": list(sweep.structures),
-        "density": np.array(sweep.densities, dtype=float),
-        "lethality": np.array(sweep.lethalities, dtype=float),
-        "method": [m.label for m in methods],
-        "seed": np.array(sweep.seeds, dtype=np.int64),
-        "objective": ("method", [m.objective for m in methods]),
-        "alpha": ("method", [m.get("alpha") for m in methods]),
-        "eta": ("method", [m.get("eta") for m in methods]),
-        "delta": ("method", [m.get("delta") for m in methods]),
-        "beta": ("method", [m.get("beta") for m in methods]),
-    }
-    base = Scenario(**sweep.scenario)
-    params = base.parameters()
-    for facet in ("structure", "density", "lethality"):
-        params.pop(facet)
-    attrs = {
-        "title": f"hazardval {sweep.name} sweep",
-        "stage": sweep.name,
-        "hazardval_version": __version__,
-        "git_commit": _git_commit(),
-        "numpy_version": np.__version__,
-        "numba_version": _version("numba"),
-        "xarray_version": xr.__version__,
-        "python_version": platform.python_version(),
-        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "command": command or "hazardval.run_sweep(...)",
-        "backend": backend or "",
-        "scenario_parameters": json.dumps(params, sort_keys=True),
-        "fingerprint": key or fingerprint(sweep),
-        "conventions": "dims structure x density x lethality x method x seed; one run per cell",
-    }
-    for key, value in params.items():
-        attrs[f"scenario_{key}"] = "None" if value is None else (json.dumps(value) if isinstance(value, list) else value)
-    return xr.Dataset(data_vars, coords=coords, attrs=attrs)
-
-
-VOLATILE_ATTRS = ("created", "command", "backend", "git_commit")
-
-
-def write_dataset(dataset, out):
-    """Write ``dataset`` to netCDF atomically (a temporary file, then a rename)."""
-    _atomic_write(out, lambda name: dataset.to_netcdf(name, engine="h5netcdf"))
-
-
-def load_dataset(path):
-    """Open a sweep dataset (``xr.open_dataset`` is all a reader needs; this loads it into memory)."""
-    import xarray as xr
-
-    with xr.open_dataset(path, engine="h5netcdf") as dataset:
-        return dataset.load()
-
-
-def _version(module):
-    try:
-        return __import__(module).__version__
-    except Exception:  # noqa: BLE001 - provenance is best effort
-        return "unknown"
-
-
-def _git_commit():
-    try:
-        root = Path(__file__).resolve().parents[2]
-        return subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True,
-                              timeout=5, check=True).stdout.strip()
-    except Exception:  # noqa: BLE001
-        return "unknown"
 
 
 def run_stage(name, *, data_dir="data", seeds=None, structures=None, densities=None, lethalities=None,

@@ -1,0 +1,151 @@
+"""The sweep dataset: its layout, its CF attributes and its provenance.
+
+One run per cell of ``structure x density x lethality x valuation x seed``; one data
+variable per metric. The method dimension is called ``valuation`` (the paper's word for
+what differs between methods); it must not be ``method``, which ``Dataset.sel`` takes as
+its interpolation argument (``ds.sel(method="shannon")`` would silently select nothing).
+Its coordinates ``objective``, ``alpha``, ``eta``, ``delta`` and ``beta`` give each
+method's objective and parameters (NaN where the objective has no such parameter).
+
+:func:`load_dataset` also reads datasets written before the rename (dimension ``method``).
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+import platform
+import subprocess
+from pathlib import Path
+
+import numpy as np
+
+from ..model.execution import METRIC_DESCRIPTIONS, METRIC_UNITS, METRICS
+from ..model.objectives import parse_method
+from ..model.scenario import Scenario
+from .files import atomic_write
+
+#: The method dimension (see the module docstring for why it is not ``method``).
+METHOD_DIM = "valuation"
+#: The dimension datasets written before format 2 used instead of :data:`METHOD_DIM`.
+LEGACY_METHOD_DIM = "method"
+SCENARIO_DIMS = ("structure", "density", "lethality")
+DIMS = (*SCENARIO_DIMS, METHOD_DIM, "seed")
+#: Format of the layout; 2 renamed the method dimension and dropped the flat ``scenario_*`` attrs.
+FORMAT_VERSION = 2
+#: Attributes that differ between two runs of the same sweep (time, command line, machine).
+VOLATILE_ATTRS = ("created", "command", "backend", "git_commit")
+
+# CF attributes of the coordinates: name -> (long_name, units or None for strings).
+COORDINATE_ATTRS = {
+    "structure": ("hazard structure", None),
+    "density": ("hazard density (fraction of cells holding a hazard)", "1"),
+    "lethality": ("lethality l(c) of a hazard cell", "1"),
+    METHOD_DIM: ("valuation method (canonical label)", None),
+    "seed": ("seed of the world and execution draws", "1"),
+    "objective": ("objective of the valuation layer", None),
+    "alpha": ("Prelec alpha of Behavioral valuation (NaN: not used)", "1"),
+    "eta": ("risk-penalty weight eta (NaN: not used)", "1"),
+    "delta": ("chance-constraint bound delta on R_fail (NaN: not used)", "1"),
+    "beta": ("Prelec beta of Behavioral valuation (NaN: not used)", "1"),
+}
+
+# CF units of the metrics: counts are dimensionless ("1"); the quantity is the long_name.
+_CF_UNITS = {"nats": "nats"}
+
+
+def _metric_attrs(name: str) -> dict:
+    return {"long_name": METRIC_DESCRIPTIONS[name], "units": _CF_UNITS.get(METRIC_UNITS[name], "1"),
+            "quantity": METRIC_UNITS[name]}
+
+
+def _coordinate_attrs(name: str) -> dict:
+    long_name, units = COORDINATE_ATTRS[name]
+    return {"long_name": long_name} if units is None else {"long_name": long_name, "units": units}
+
+
+def to_dataset(sweep, results: np.ndarray, *, fingerprint: str, command=None, backend=None):
+    """Assemble a sweep's results, ``(scenarios, methods, seeds, METRICS)``, into the documented layout."""
+    import xarray as xr
+
+    from .. import __version__
+
+    shape = (len(sweep.structures), len(sweep.densities), len(sweep.lethalities), len(sweep.methods), len(sweep.seeds))
+    methods = [parse_method(m) for m in sweep.methods]
+    data_vars = {name: (DIMS, results[..., i].reshape(shape), _metric_attrs(name)) for i, name in enumerate(METRICS)}
+    coords = {
+        "structure": list(sweep.structures),
+        "density": np.array(sweep.densities, dtype=float),
+        "lethality": np.array(sweep.lethalities, dtype=float),
+        METHOD_DIM: [m.label for m in methods],
+        "seed": np.array(sweep.seeds, dtype=np.int64),
+        "objective": (METHOD_DIM, [m.objective for m in methods]),
+        **{name: (METHOD_DIM, [m.get(name) for m in methods]) for name in ("alpha", "eta", "delta", "beta")},
+    }
+    params = Scenario(**sweep.scenario).parameters()
+    for facet in SCENARIO_DIMS:
+        params.pop(facet)
+    attrs = {
+        "title": f"hazardval {sweep.name} sweep",
+        "Conventions": "CF-1.10",
+        "stage": sweep.name,
+        "format_version": FORMAT_VERSION,
+        "hazardval_version": __version__,
+        "git_commit": _git_commit(),
+        "numpy_version": np.__version__,
+        "numba_version": _version("numba"),
+        "xarray_version": xr.__version__,
+        "python_version": platform.python_version(),
+        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "command": command or "hazardval.experiments.run_sweep(...)",
+        "backend": backend or "",
+        "scenario_parameters": json.dumps(params, sort_keys=True),
+        "fingerprint": fingerprint,
+        "layout": f"dims {' x '.join(DIMS)}; one run per cell",
+    }
+    dataset = xr.Dataset(data_vars, coords=coords, attrs=attrs)
+    for name in COORDINATE_ATTRS:
+        dataset[name].attrs.update(_coordinate_attrs(name))
+    return dataset
+
+
+def scenario_parameters(dataset) -> dict:
+    """The shared scenario parameters a sweep dataset records (all but its facets)."""
+    return json.loads(dataset.attrs["scenario_parameters"])
+
+
+def upgrade(dataset):
+    """A dataset in the current layout: renames the legacy ``method`` dimension."""
+    if LEGACY_METHOD_DIM in dataset.dims and METHOD_DIM not in dataset.dims:
+        dataset = dataset.rename({LEGACY_METHOD_DIM: METHOD_DIM})
+        dataset[METHOD_DIM].attrs.update(_coordinate_attrs(METHOD_DIM))
+    return dataset
+
+
+def write_dataset(dataset, out):
+    """Write ``dataset`` to netCDF atomically (a temporary file, then a rename)."""
+    atomic_write(out, lambda name: dataset.to_netcdf(name, engine="h5netcdf"))
+
+
+def load_dataset(path):
+    """Open a sweep dataset into memory, in the current layout (older datasets are upgraded)."""
+    import xarray as xr
+
+    with xr.open_dataset(path, engine="h5netcdf") as dataset:
+        return upgrade(dataset.load())
+
+
+def _version(module):
+    try:
+        return __import__(module).__version__
+    except Exception:  # noqa: BLE001 - provenance is best effort
+        return "unknown"
+
+
+def _git_commit():
+    try:
+        root = Path(__file__).resolve().parents[2]
+        return subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True,
+                              timeout=5, check=True).stdout.strip()
+    except Exception:  # noqa: BLE001 - provenance is best effort
+        return "unknown"
