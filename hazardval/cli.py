@@ -78,6 +78,27 @@ def _facet_options(function):
     return function
 
 
+def _limit_options(function):
+    return click.option(
+        "--limit", "limits", multiple=True, metavar="NAME=VALUE",
+        help="Raise a cost limit checked before any work: sets (path sets per decision, default 5000000), memory "
+             "(e.g. 16GiB; default half of this machine's), runs (default 10000000), core_hours (default 24); "
+             "repeatable.")(function)
+
+
+def _dask_timeout_option(function):
+    from .experiments.sweep import DASK_TIMEOUT
+
+    return click.option(
+        "--dask-timeout", type=click.FloatRange(min=0, min_open=True), default=DASK_TIMEOUT, metavar="SECONDS",
+        help="With --scheduler: stop (keeping the checkpoint) when the cluster cannot be reached, or has no "
+             "workers, for this long.")(function)
+
+
+def _report(line):
+    click.echo(line, err=True)
+
+
 @click.group(context_settings=CONTEXT)
 @click.version_option(package_name="hazardval")
 def cli():
@@ -92,13 +113,22 @@ def cli():
 @click.option("--out", type=click.Path(dir_okay=False), help="netCDF output (default: results/<stage>.nc).")
 @click.option("--resume/--fresh", default=True,
               help="Resume from the checkpoint <out>.partial/ when one exists (the default), or discard it.")
-@click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
+@click.option("--progress/--no-progress", default=True,
+              help="Report progress: a bar on a terminal, a line per tenth of the runs in a log.")
+@_limit_options
+@_dask_timeout_option
 @_facet_options
-def sweep(stage, seeds, workers, scheduler, out, resume, progress, structures, densities, lethalities, methods, assignments):
-    """Run the Stage 1 or Stage 2 sweep and write it as a netCDF dataset."""
+def sweep(stage, seeds, workers, scheduler, out, resume, progress, limits, dask_timeout, structures, densities,
+          lethalities, methods, assignments):
+    """Run the Stage 1 or Stage 2 sweep and write it as a netCDF dataset.
+
+    Before any work the sweep's cost (runs, path sets per decision, memory, compute) is
+    printed and checked against the limits; the output is locked while the sweep runs.
+    """
     from pathlib import Path
 
     from .analysis.tables import aggregate, format_table
+    from .experiments.cost import CLI_HINT
     from .experiments.sweep import run_sweep
     from .experiments.stages import stage as get_stage
 
@@ -107,7 +137,8 @@ def sweep(stage, seeds, workers, scheduler, out, resume, progress, structures, d
     if not out.parent.exists() and str(out).startswith("results/"):
         out.parent.mkdir(parents=True)
     dataset = run_sweep(definition, out=out, workers=workers, scheduler=scheduler, fresh=not resume,
-                        progress=progress, command=_command())
+                        progress=progress, command=_command(), limits=limits, dask_timeout=dask_timeout,
+                        report=_report, fresh_hint="pass --fresh", limit_hint=CLI_HINT)
     click.echo(f"wrote {out} ({definition.n_runs} runs)")
     if len(definition.methods) <= 24:
         click.echo(format_table(aggregate(dataset)).to_string())
@@ -124,15 +155,18 @@ def sweep(stage, seeds, workers, scheduler, out, resume, progress, structures, d
               help="Method labels to compare; repeatable.")
 @click.option("--set", "assignments", multiple=True, metavar="KEY=VALUE", help="Other scenario parameters, e.g. --set grid_size=21; repeatable (default: the Scenario defaults).")
 @click.option("--workers", type=click.IntRange(min=1), help="Local worker processes (default: all cores).")
-def run(structure, density, lethality, seeds, methods, assignments, workers):
+@_limit_options
+def run(structure, density, lethality, seeds, methods, assignments, workers, limits):
     """Run one scenario for a few methods and print the aggregate table."""
     from .analysis.tables import aggregate, format_table
+    from .experiments.cost import CLI_HINT
     from .experiments.sweep import run_sweep
     from .experiments.stages import Stage
 
     definition = Stage(name="run", structures=(structure,), densities=(density,), lethalities=(lethality,),
                        methods=tuple(methods), seeds=tuple(range(seeds)), scenario=_parse_assignments(assignments))
-    dataset = run_sweep(definition, workers=workers, progress=sys.stderr.isatty(), command=_command())
+    dataset = run_sweep(definition, workers=workers, progress=sys.stderr.isatty(), command=_command(), limits=limits,
+                        limit_hint=CLI_HINT)
     click.echo(format_table(aggregate(dataset)).to_string())
 
 
@@ -186,9 +220,10 @@ def _command():
     return "hazardval " + " ".join(shlex.quote(str(a)) for a in args)
 
 
-from .book.reproduce import reproduce  # noqa: E402 - registered after the group exists
+from .book.reproduce import build, reproduce  # noqa: E402 - registered after the group exists
 
 cli.add_command(reproduce)
+cli.add_command(build)
 
 
 def main(argv=None):

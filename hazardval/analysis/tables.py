@@ -323,6 +323,25 @@ def frontier_frequency(dataset, *, membership=None, **degeneracy):
 # ---------------------------------------------------------------------------
 
 REGIME_DEFAULTS = {"aggressive_risk_fraction": 0.9, "conservative_risk_fraction": 0.6}
+#: The analysis parameters a stage notebook records in its dataset, with their defaults.
+ANALYSIS_DEFAULTS = {"n_boot": 2000, "confidence": 0.95, **DEGENERACY_DEFAULTS, **REGIME_DEFAULTS}
+
+
+def recorded_analysis(dataset) -> dict:
+    """The analysis parameters recorded with a sweep dataset, over :data:`ANALYSIS_DEFAULTS`.
+
+    The stage notebooks record what they used (``run_stage(..., analysis=...)``, attribute
+    ``analysis_parameters``); a dataset without the record (e.g. from ``hazardval sweep``)
+    gets the defaults, and ``recorded`` says which case it is.
+    """
+    text = dataset.attrs.get("analysis_parameters")
+    found = json.loads(text) if text else {}
+    return {**ANALYSIS_DEFAULTS, **{k: v for k, v in found.items() if k in ANALYSIS_DEFAULTS},
+            "recorded": bool(found)}
+
+
+def _pick(options, names):
+    return {name: options[name] for name in names}
 
 
 def family(label: str) -> str:
@@ -535,9 +554,10 @@ def paper_claims(stage1, stage2, *, degeneracy=None, regimes=None, **thresholds)
     stage1, stage2 : xarray.Dataset
         The Stage 1 and Stage 2 sweeps (any seeds).
     degeneracy : dict, optional
-        Thresholds of :func:`hazardval.analysis.degenerate`.
+        Thresholds of :func:`hazardval.analysis.degenerate` for both stages (default: the
+        thresholds each stage recorded, see :func:`recorded_analysis`).
     regimes : dict, optional
-        Fractions of :func:`behavioral_regimes`.
+        Fractions of :func:`behavioral_regimes` (default: what Stage 1 recorded).
     **thresholds
         The numeric criteria (:data:`CLAIM_DEFAULTS`).
 
@@ -552,13 +572,16 @@ def paper_claims(stage1, stage2, *, degeneracy=None, regimes=None, **thresholds)
     if unknown:
         raise HazardvalError(f"claim thresholds must be among ({', '.join(CLAIM_DEFAULTS)}); got {', '.join(sorted(unknown))}")
     t = {**CLAIM_DEFAULTS, **thresholds}
-    degeneracy = _degeneracy(degeneracy or {})
+    deg1, deg2 = (_degeneracy(degeneracy if degeneracy is not None
+                              else _pick(recorded_analysis(ds), DEGENERACY_DEFAULTS)) for ds in (stage1, stage2))
+    if regimes is None:
+        regimes = _pick(recorded_analysis(stage1), REGIME_DEFAULTS)
     for stage, ds in (("stage1", stage1), ("stage2", stage2)):
         missing = [m for m in PAPER_TABLES[stage] if m not in ds[METHOD_DIM].values]
         if missing:
             raise HazardvalError(f"paper_claims needs the methods of the paper's {stage} table; {stage} lacks {', '.join(missing)}")
-    p1 = pooled_points(stage1, **degeneracy)
-    p2 = pooled_points(stage2, **degeneracy)
+    p1 = pooled_points(stage1, **deg1)
+    p2 = pooled_points(stage2, **deg2)
     reg = behavioral_regimes(stage1, **{**REGIME_DEFAULTS, **(regimes or {})}, points=p1)
     rows = []
 
@@ -686,7 +709,7 @@ def paper_claims(stage1, stage2, *, degeneracy=None, regimes=None, **thresholds)
         ", ".join(tight["name"]) or "none", "not quantified", len(tight) > 0)
 
     # 9. Behavioral settings repeatedly appear on the Stage 2 frontier.
-    freq = frontier_frequency(stage2, **degeneracy)
+    freq = frontier_frequency(stage2, **deg2)
     labels = list(freq.index)
     beh = freq[[family(m) == "Behavioral risk" and float(stage2["alpha"].sel({METHOD_DIM: m})) != 1 for m in labels]]
     repeated = beh[beh["frequency"] >= t["repeated_frequency"]]
@@ -785,80 +808,121 @@ def _map_summary(value):
             f"max {grid.max():.3g})")
 
 
-def settings_table(stage1, stage2=None, *, degeneracy=None, regimes=None, confidence=0.95, n_boot=2000):
+def _per_stage(texts: dict) -> str:
+    """One text when every stage has the same, else ``Stage 1: ...; Stage 2: ...``."""
+    values = list(texts.values())
+    if all(v == values[0] for v in values):
+        return values[0]
+    return "; ".join(f"{title}: {text}" for title, text in texts.items())
+
+
+def _stage_settings(ds, options) -> dict:
+    """The ``ours`` entries that depend on one stage's recorded parameters."""
+    from ..model.planner import ACTION_NAMES
+
+    params = json.loads(ds.attrs["scenario_parameters"])
+    n = int(params["grid_size"])
+    base = params["base"] or [n // 2, n // 2]
+    radius = params["frontier_radius"] if params["frontier_radius"] is not None else n / 2
+    horizon, connectivity = int(params["horizon"]), int(params["connectivity"])
+    actions = ", ".join(ACTION_NAMES[:1 + connectivity])
+    counts = ", ".join(f"{d:g} → {round(d * n * n)}" for d in sorted(map(float, ds["density"].values)))
+    source = "" if options["recorded"] else " (not recorded with the dataset: the defaults)"
+    return {
+        "Grid and base": f"{n}×{n}, cells row-major c = r·n + col; base (start) cell ({base[0]}, {base[1]})"
+                         f"{' (the centre)' if list(base) == [n // 2, n // 2] else ''}; the base and its "
+                         "4-neighbours never hold a hazard",
+        "Action set and horizon": f"H = {horizon} actions from {{{actions}}}; every sequence that stays on the grid "
+                                  f"is a candidate ({1 + connectivity}^{horizon} sequences before the grid constraint)",
+        "Hazard structures": "a weight map per structure, hazards drawn without replacement from it "
+                             f"(Efraimidis-Spirakis): clustered = {params['n_clusters']} Gaussian blobs (centres uniform "
+                             f"over cells, σ = {params['cluster_sigma']:g} cells); frontier = Gaussian band in Manhattan "
+                             f"distance from the base around radius {radius:g} (σ = {params['frontier_width']:g}); "
+                             f"uniform = constant; gradient = distance^{params['gradient_power']:g}; every admissible "
+                             "cell keeps a tiny positive weight so the count is exact",
+        "Number of hazards": f"exactly round(density·n²) hazard cells with Python's round (half to even): {counts}",
+        "Prior belief": f"b₀(c) = {_map_summary(params['prior'])} for every cell, b₀(base) = 0",
+        "Sensor": f"p_TP = {params['p_tp']:g}, p_FP = {params['p_fp']:g}; one binary observation per unique cell a path "
+                  "enters; exact Bayes update of the per-cell Bernoulli marginal; cells independent",
+        "Malfunction": f"probability {params['malfunction']:g} at every step of a path, stay steps included; a hazard "
+                       "and a malfunction at the same step are one loss counted under both causes",
+        "Ties": "values within 1e-12 of the maximum tie; the first path in lexicographic order of action sequences "
+                f"wins (action order {actions})",
+        "Degenerate policies": f"mean entropy reduction < {options['min_entropy_reduction']:g} nats, or mean farthest "
+                               f"distance < {options['min_max_distance']:g} cells, or more than "
+                               f"{options['max_noop_fraction']:.0%} no-op deployments{source}; means over seeds per "
+                               "scenario (Stage 2 frontier) or pooled over all runs (Stage 1 figure)",
+        "Aggregates": f"means over all runs (scenarios × seeds) with {options['confidence']:.0%} stratified "
+                      f"percentile-bootstrap intervals ({options['n_boot']} resamples; each resamples the seeds within "
+                      f"every scenario, the same resamples for every method and metric){source}",
+        "Deployments": f"{int(params['deployments'])} deployments per run",
+    }
+
+
+def settings_table(stage1, stage2=None, *, degeneracy=None, regimes=None, confidence=None, n_boot=None):
     """Every setting of the experiments: what the paper states, and what this implementation used.
 
     The ``paper`` column comes from :data:`PAPER_SETTINGS` (the paper's Table 1) and the
-    paper's text only, never from the datasets; the ``ours`` column comes from the
-    datasets' recorded scenario parameters and coordinates and from the analysis
-    parameters passed here, so it is true of the data it describes.
+    paper's text only, never from the datasets; the ``ours`` column comes from each
+    dataset's recorded scenario parameters, coordinates and analysis parameters (the
+    bootstrap and degeneracy settings its stage notebook used, :func:`recorded_analysis`),
+    so it is true of the data it describes. A setting on which the stages differ is given
+    per stage.
 
     Parameters
     ----------
     stage1, stage2 : xarray.Dataset
         The Stage 1 sweep and, optionally, the Stage 2 sweep.
     degeneracy, regimes : dict, optional
-        Thresholds of :func:`degenerate` and fractions of :func:`behavioral_regimes`.
-    confidence, n_boot : float, int
-        Level and resamples of the bootstrap intervals shown with the means.
+        Override the recorded thresholds of :func:`degenerate` and fractions of
+        :func:`behavioral_regimes` (for every stage).
+    confidence, n_boot : float, int, optional
+        Override the recorded level and resamples of the bootstrap intervals.
 
     Returns
     -------
     pandas.DataFrame
         Index ``setting``; columns ``paper`` (what the paper says) and ``ours``.
     """
-    confidence = check_real("confidence", confidence, low=0.0, high=1.0, low_open=True, high_open=True)
-    n_boot = check_int("n_boot", n_boot, low=1)
     P = PAPER_SETTINGS
-    a = stage1.attrs
-    params = json.loads(a["scenario_parameters"])
-    n = int(params["grid_size"])
-    base = params["base"] or [n // 2, n // 2]
-    radius = params["frontier_radius"] if params["frontier_radius"] is not None else n / 2
-    deg = _degeneracy(degeneracy or {})
-    reg = {**REGIME_DEFAULTS, **(regimes or {})}
     datasets = [("Stage 1", stage1)] + ([("Stage 2", stage2)] if stage2 is not None else [])
-    densities = sorted(set().union(*(map(float, ds["density"].values) for _, ds in datasets)))
-    counts = ", ".join(f"{d:g} → {round(d * n * n)}" for d in densities)
-    horizon, connectivity = int(params["horizon"]), int(params["connectivity"])
-    from ..model.planner import ACTION_NAMES
-
-    actions = ", ".join(ACTION_NAMES[:1 + connectivity])
+    given = {**(degeneracy or {}), **(regimes or {})}
+    _degeneracy(degeneracy or {})  # known threshold names only
+    if confidence is not None:
+        given["confidence"] = check_real("confidence", confidence, low=0.0, high=1.0, low_open=True, high_open=True)
+    if n_boot is not None:
+        given["n_boot"] = check_int("n_boot", n_boot, low=1)
+    per_stage = {}
+    for title, ds in datasets:
+        options = recorded_analysis(ds)
+        if given:  # stated by the caller
+            options.update(given, recorded=True)
+        per_stage[title] = (options, _stage_settings(ds, options))
+    ours = {key: _per_stage({title: rows[key] for title, (_, rows) in per_stage.items()})
+            for key in per_stage["Stage 1"][1]}
+    reg = per_stage["Stage 1"][0]  # the regimes are a Stage 1 analysis
     lethalities = "; ".join(f"{title}: {_values_text(ds['lethality'].values, None)}" for title, ds in datasets)
     betas = sorted({float(b) for _, ds in datasets for b, o in zip(ds["beta"].values, ds["objective"].values)
                     if o == "behavioral"})
     seeds = "; ".join(f"{title}: {ds.sizes['seed']} seeds" for title, ds in datasets)
     extra = P["stage2"]["structures"] - P["stage1"]["structures"]
     rows = [
-        ("Grid and base", f"{P['grid_size']}×{P['grid_size']} grid (Table 1); base not stated",
-         f"{n}×{n}, cells row-major c = r·n + col; base (start) cell ({base[0]}, {base[1]})"
-         f"{' (the centre)' if list(base) == [n // 2, n // 2] else ''}; the base and its "
-         "4-neighbours never hold a hazard"),
+        ("Grid and base", f"{P['grid_size']}×{P['grid_size']} grid (Table 1); base not stated", ours["Grid and base"]),
         ("Stage 1 design", _paper_design("stage1"), _our_design(stage1)),
         ("Stage 2 design", _paper_design("stage2"), _our_design(stage2)),
         ("Action set and horizon", "finite-horizon paths over an action set; actions and H not stated",
-         f"H = {horizon} actions from {{{actions}}}; every sequence that stays on the grid is a candidate "
-         f"({1 + connectivity}^{horizon} sequences before the grid constraint)"),
+         ours["Action set and horizon"]),
         ("Hazard structures", f"{', '.join(P['stage1']['structure_names'])} (Stage 1) and {extra} more (Stage 2); "
-         "none defined",
-         f"a weight map per structure, hazards drawn without replacement from it (Efraimidis-Spirakis): clustered = "
-         f"{params['n_clusters']} Gaussian blobs (centres uniform over cells, σ = {params['cluster_sigma']:g} cells); "
-         f"frontier = Gaussian band in Manhattan distance from the base around radius {radius:g} (σ = "
-         f"{params['frontier_width']:g}); uniform = constant; gradient = distance^{params['gradient_power']:g}; every "
-         "admissible cell keeps a tiny positive weight so the count is exact"),
-        ("Number of hazards", "density only",
-         f"exactly round(density·n²) hazard cells with Python's round (half to even): {counts}"),
-        ("Prior belief", "not stated", f"b₀(c) = {_map_summary(params['prior'])} for every cell, b₀(base) = 0"),
+         "none defined", ours["Hazard structures"]),
+        ("Number of hazards", "density only", ours["Number of hazards"]),
+        ("Prior belief", "not stated", ours["Prior belief"]),
         ("Sensor", f"p_TP = {P['p_tp']:.2f}, p_FP = {P['p_fp']:.2f} (Table 1); observation model not stated",
-         f"p_TP = {params['p_tp']:g}, p_FP = {params['p_fp']:g}; one binary observation per unique cell a path "
-         "enters; exact Bayes update of the per-cell Bernoulli marginal; cells independent"),
+         ours["Sensor"]),
         ("Lethality", f"{_values_text(P['stage1']['lethalities'])} (Stage 1), "
          f"{_values_text(P['stage2']['lethalities'], 1)} (Stage 2) (Table 1)",
          f"{lethalities}; constant over the grid; a hazard strikes with probability l(c) on the first entry of a "
          "cell in the current path"),
-        ("Malfunction", f"rate {P['malfunction']:.2f} (Table 1); at which steps not stated",
-         f"probability {params['malfunction']:g} at every step of a path, stay steps included; a hazard and a "
-         "malfunction at the same step are one loss counted under both causes"),
+        ("Malfunction", f"rate {P['malfunction']:.2f} (Table 1); at which steps not stated", ours["Malfunction"]),
         ("Revisits and the start cell", "unique visited cells V(ζ)",
          "a cell entered several times in one path counts once (information, risk, observation, hazard draw); the "
          "path's start cell is excluded"),
@@ -873,9 +937,7 @@ def settings_table(stage1, stage2=None, *, degeneracy=None, regimes=None, confid
          "exact maximiser of J over the whole path set, computed on the distinct entered-cell sets (a cached template "
          "built by dynamic programming over partial paths) with pruning by J ≤ information and a tabulated risk "
          "penalty bound"),
-        ("Ties", "not stated",
-         "values within 1e-12 of the maximum tie; the first path in lexicographic order of action sequences wins "
-         f"(action order {actions})"),
+        ("Ties", "not stated", ours["Ties"]),
         ("Chance constraint infeasible", "not stated",
          "paths with R_fail > δ score −∞; the all-stay path (R_fail = 0) is always feasible, so when nothing else is the "
          "robot stays put: a no-op deployment (a chosen path that enters no cell, for any objective)"),
@@ -884,27 +946,21 @@ def settings_table(stage1, stage2=None, *, degeneracy=None, regimes=None, confid
          + "; at α = β = 1 the weighting is the identity exactly (special-cased), so Behavioral valuation with "
          "α = 1 reproduces the Shannon baselines bit for bit"),
         ("Degenerate policies", "near-zero entropy reduction, near-base behaviour, frequent no-ops; no thresholds",
-         f"mean entropy reduction < {deg['min_entropy_reduction']:g} nats, or mean farthest distance < "
-         f"{deg['min_max_distance']:g} cells, or more than {deg['max_noop_fraction']:.0%} no-op deployments; means over "
-         "seeds per scenario (Stage 2 frontier) or pooled over all runs (Stage 1 figure)"),
+         ours["Degenerate policies"]),
         ("Frontier", "filtered non-degenerate frontier",
          "non-degenerate methods not Pareto-dominated in (entropy reduction ↑, hazard risk ↓); Stage 1 on means "
          "pooled over all runs (all structures), Stage 2 per scenario on means over seeds"),
         ("Regimes (fig. alpha_eta_efficiency)", "aggressive, intermediate, conservative, suppressed; no rules",
          f"suppressed = degenerate; aggressive = hazard risk ≥ {reg['aggressive_risk_fraction']:.0%} of Shannon's; "
-         f"conservative = ≤ {reg['conservative_risk_fraction']:.0%}; intermediate = the rest"),
+         f"conservative = ≤ {reg['conservative_risk_fraction']:.0%}; intermediate = the rest (Stage 1)"),
         ("Metrics", "entropy reduction (nats, summed, not normalised), expected hazard and total risk, losses",
          "entropy reduction = Σ_c H(b₀(c)) − H(b_final(c)); hazard risk = Σ over deployments of the chosen path's "
          "R_fail (at planning time); total risk = Σ 1 − (1 − R_fail)(1 − malfunction)^H; losses (hazard, malfunction, "
          "both counted once); no-ops; max_distance = largest Manhattan distance from the base of a cell the robot "
          "occupied and survived (0 if it never left); observations collected"),
-        ("Aggregates", "mean values; no intervals reported",
-         f"means over all runs (scenarios × seeds) with {confidence:.0%} stratified percentile-bootstrap intervals "
-         f"({n_boot} resamples; each resamples the seeds within every scenario, the same resamples for every method "
-         "and metric)"),
+        ("Aggregates", "mean values; no intervals reported", ours["Aggregates"]),
         ("Runs", f"{P['deployments']} deployments per run; {P['stage1']['seeds']} (Stage 1) and "
-         f"{P['stage2']['seeds']} (Stage 2) seeds (Table 1)",
-         f"{int(params['deployments'])} deployments per run; {seeds}"),
+         f"{P['stage2']['seeds']} (Stage 2) seeds (Table 1)", f"{ours['Deployments']}; {seeds}"),
     ]
     return pd.DataFrame(rows, columns=["setting", "paper", "ours"]).set_index("setting")
 

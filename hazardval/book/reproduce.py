@@ -1,16 +1,26 @@
 """Reproduce the paper: run the book's notebooks in order, then build the book.
 
 * The ``hazardval reproduce`` command (:func:`reproduce`) and its Python form
-  :func:`reproduce_book`: every notebook of ``notebooks/`` runs under papermill into
-  ``book/<name>.ipynb`` (working directory ``book/``, so datasets land in
-  ``book/data/``), then :func:`hazardval.book.build_book` builds ``book/_build/html``
-  with warnings as errors. Notebook parameters are checked against each notebook's
-  ``parameters`` cell before any work starts.
-* The tables the notebooks show live in :mod:`hazardval.analysis`.
+  :func:`reproduce_book`. Before any work: every ``-p`` value is parsed by its declared
+  type and checked (:mod:`hazardval.book.parameters`), the notebooks that read a dataset
+  a rerun notebook rewrites are added to the run, and every page the book needs must
+  exist and be up to date.
+* The run happens in a staging copy of ``book/`` (``.book-staging/``, hard links):
+  notebooks execute there under papermill (working directory: the copy, so datasets land
+  in its ``data/``), then the book is built from the copy. Only when everything
+  succeeded are the new notebooks, datasets and HTML moved into ``book/``. A failing
+  notebook stops the run with its name, cell and error; its executed copy is kept as
+  ``book/NN.failed.ipynb`` beside the last good ``book/NN.ipynb``, which is unchanged,
+  and the sweeps' checkpoints are kept for a resume.
+* The ``hazardval build`` command (:func:`build`) builds the HTML from the executed
+  notebooks already in ``book/`` (e.g. after plain ``papermill`` runs), refusing missing
+  or stale pages.
 """
 
 from __future__ import annotations
 
+import os
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -19,6 +29,7 @@ import click
 
 from .._click import CONTEXT
 from ..errors import HazardvalError
+from . import parameters as P
 
 
 #: The book's notebooks, in the order they run.
@@ -36,9 +47,18 @@ QUICK_PARAMETERS = {
 #: Parameters the command itself passes to every notebook that has them.
 ENGINE_PARAMETERS = ("workers", "scheduler")
 
+#: Datasets each notebook writes and reads, relative to its ``data_dir`` parameter.
+WRITES = {"01_theory": ("theory.nc",), "02_case_study": ("case_study.nc",), "03_stage1": ("stage1.nc",),
+          "04_stage2": ("stage2.nc",)}
+READS = {"05_reproduction_report": ("stage1.nc", "stage2.nc")}
+
+#: The staging copy of ``book/`` (in the repository root), and the lock of a run.
+STAGING = ".book-staging"
+
 
 class ParameterError(click.UsageError):
-    """A notebook parameter that is malformed or not in the notebook's parameters cell."""
+    """A notebook parameter that is malformed or not in the notebook's parameters cell,
+    or a run that cannot make a complete, up-to-date book."""
 
 
 class NotebookFailed(HazardvalError):
@@ -52,16 +72,25 @@ class NotebookFailed(HazardvalError):
     ----------
     notebook : str
         The notebook's name.
+    cell : int or None
+        Index of the failing cell in the source notebook.
     ename, evalue : str
         The failing cell's exception name and value.
     output : pathlib.Path
-        The partly executed notebook, kept for inspection.
+        The executed notebook, kept for inspection (``book/NN.failed.ipynb``).
     """
 
-    def __init__(self, notebook, ename, evalue, output):
+    def __init__(self, notebook, ename, evalue, output, cell=None, line="", note=""):
         self.notebook, self.ename, self.evalue, self.output = notebook, ename, evalue, Path(output)
+        self.cell, self.line = cell, line
         first = (str(evalue).strip().splitlines() or [""])[0]
-        super().__init__(f"notebook {notebook} failed: {ename}: {first} (executed notebook kept in {output})")
+        where = f" in cell {cell} ({line!r})" if cell is not None else ""
+        super().__init__(f"notebook {notebook} failed{where}: {ename}: {first} (executed notebook kept in {output}"
+                         f"{note})")
+
+
+class Text(str):
+    """A parameter value as typed on the command line (parsed by the declared type)."""
 
 
 # ---------------------------------------------------------------------------
@@ -70,59 +99,21 @@ class NotebookFailed(HazardvalError):
 
 
 def notebook_parameters(path) -> dict:
-    """The parameters of a notebook's ``parameters`` cell.
-
-    Parameters
-    ----------
-    path : path-like
-        The notebook.
-
-    Returns
-    -------
-    dict
-        ``{name: default as written}``, in the cell's order.
-    """
-    import ast
-
-    import nbformat
-
-    # Python's parser, not papermill's line parser: that one skips assignments with more
-    # than one "=" (e.g. a method label such as "behavioral(alpha=0.8,eta=2)").
-    found = {}
-    notebook = nbformat.read(str(path), as_version=4)
-    for cell in notebook.cells:
-        if cell.cell_type == "code" and "parameters" in cell.get("metadata", {}).get("tags", []):
-            try:
-                tree = ast.parse(cell.source)
-            except SyntaxError:
-                break
-            for node in tree.body:
-                if isinstance(node, ast.Assign):
-                    targets = node.targets
-                elif isinstance(node, ast.AnnAssign) and node.value is not None:
-                    targets = [node.target]
-                else:
-                    continue
-                for target in targets:
-                    if isinstance(target, ast.Name) and target.id not in found:
-                        found[target.id] = ast.get_source_segment(cell.source, node.value)
-            break
-    return found
+    """The parameters of a notebook's ``parameters`` cell: ``{name: default as written}``."""
+    return {name: p.default_source for name, p in P.declared(P.notebook_cell(path)).items()}
 
 
 def parse_assignments(items) -> dict:
-    """Parse ``-p NOTEBOOK:KEY=VALUE`` options into ``{notebook: {key: value}}``.
+    """Split ``-p NOTEBOOK:KEY=VALUE`` options into ``{notebook: {key: Text(value)}}``.
 
-    Values are YAML (``20`` is an int, ``[1, 2]`` a list, ``{grid_size: 21}`` a dict,
-    ``null`` None); anything else stays a string.
+    The values stay text here; :func:`plan_runs` parses each by the type its notebook
+    declares (nothing is guessed: ``010`` is not 8 and ``no`` is not False).
 
     Raises
     ------
     ParameterError
         Malformed item or unknown notebook.
     """
-    import yaml
-
     out: dict[str, dict] = {}
     for item in items:
         target, sep, value = item.partition("=")
@@ -132,29 +123,17 @@ def parse_assignments(items) -> dict:
             raise ParameterError(f"-p expects NOTEBOOK:KEY=VALUE; got {item!r}")
         if name not in NOTEBOOKS:
             raise ParameterError(f"-p names an unknown notebook {name!r}; allowed: {', '.join(NOTEBOOKS)}")
-        try:
-            parsed = yaml.safe_load(value)
-        except yaml.YAMLError:
-            parsed = value
-        out.setdefault(name, {})[key] = parsed
+        out.setdefault(name, {})[key] = Text(value)
     return out
 
 
 def validate_parameters(plan, notebooks_dir) -> dict:
-    """Check every planned parameter against its notebook's parameters cell.
-
-    Parameters
-    ----------
-    plan : list of (str, dict)
-        ``(notebook name, parameters)`` pairs.
-    notebooks_dir : path-like
-        Folder holding ``<name>.ipynb``.
+    """Check every planned parameter name against its notebook's parameters cell.
 
     Returns
     -------
     dict
-        ``{notebook name: its parameters}`` (see :func:`notebook_parameters`); each
-        notebook is read once.
+        ``{notebook name: {name: Parameter}}``; each notebook is read once.
 
     Raises
     ------
@@ -167,7 +146,7 @@ def validate_parameters(plan, notebooks_dir) -> dict:
         path = Path(notebooks_dir) / f"{name}.ipynb"
         if not path.is_file():
             raise ParameterError(f"notebook {name} not found: {path} is missing")
-        allowed = found[name] = notebook_parameters(path)
+        allowed = found[name] = P.declared(P.notebook_cell(path))
         for key in params:
             if key not in allowed:
                 listed = ", ".join(allowed) or "none"
@@ -175,8 +154,49 @@ def validate_parameters(plan, notebooks_dir) -> dict:
     return found
 
 
-def plan_runs(notebooks_dir, *, quick=False, workers=None, scheduler=None, only=(), assignments=None):
-    """The notebooks to run and their parameters, validated.
+def _typed(name, key, value, parameter):
+    if isinstance(value, Text) or (isinstance(value, str) and parameter.kind.base != "str"):
+        return P.parse_text(key, value, parameter.kind, notebook=name)
+    return P.check_type(key, value, parameter.kind, notebook=name)
+
+
+def _limit_hint(name):
+    return "-p " + name + ':limits={{"{name}": "{value}"}}'
+
+
+def _typed_values(name, params, declared):
+    """The given parameters of one notebook, parsed and checked with its defaults."""
+    try:
+        given = {key: _typed(name, key, value, declared[key]) for key, value in params.items()}
+        values = {key: p.default for key, p in declared.items()} | given
+        P.check_values(name, declared, values, limit_hint=_limit_hint(name))
+    except HazardvalError as error:
+        raise ParameterError(str(error)) from None
+    data_dir = values.get("data_dir")
+    if data_dir is not None and (Path(data_dir).is_absolute() or ".." in Path(data_dir).parts):
+        raise ParameterError(f"notebook {name}: parameter data_dir must be a folder inside book/; got {data_dir!r}")
+    return given, values
+
+
+def _data(name, values, table):
+    return [str(Path(values.get("data_dir", "data")) / file) for file in table.get(name, ())]
+
+
+def _dependents(chosen, values):
+    """``chosen`` plus the notebooks that read what a chosen one writes, in book order."""
+    written = {path for name in chosen for path in _data(name, values[name], WRITES)}
+    added = {}
+    for name in NOTEBOOKS:
+        if name not in chosen:
+            reads = [path for path in _data(name, values[name], READS) if path in written]
+            if reads:
+                added[name] = reads
+    return [n for n in NOTEBOOKS if n in chosen or n in added], added
+
+
+def plan_runs(notebooks_dir, *, quick=False, workers=None, scheduler=None, only=(), assignments=None,
+              added=None, values=None):
+    """The notebooks to run and their parameters, parsed and checked before any work.
 
     Parameters
     ----------
@@ -188,14 +208,20 @@ def plan_runs(notebooks_dir, *, quick=False, workers=None, scheduler=None, only=
         Passed to every notebook that has a ``workers`` / ``scheduler`` parameter
         (:data:`ENGINE_PARAMETERS`).
     only : sequence of str
-        Run only these notebooks (default: all of :data:`NOTEBOOKS`).
+        Run only these notebooks (default: all of :data:`NOTEBOOKS`), plus the notebooks
+        that read a dataset one of them writes (they would be stale otherwise).
     assignments : dict, optional
         ``{notebook: {key: value}}`` overrides (see :func:`parse_assignments`); they
         win over ``quick``, ``workers`` and ``scheduler``.
+    added : dict, optional
+        Filled with ``{added notebook: [datasets it reads]}``.
+    values : dict, optional
+        Filled with ``{notebook: every parameter's value}`` for the planned notebooks.
 
     Returns
     -------
     list of (str, dict)
+        The notebooks in order, each with the parameters to pass (typed values).
     """
     assignments = assignments or {}
     for name in only:
@@ -204,16 +230,62 @@ def plan_runs(notebooks_dir, *, quick=False, workers=None, scheduler=None, only=
     for name in assignments:
         if only and name not in only:
             raise ParameterError(f"-p sets parameters of {name}, which --only leaves out")
-    chosen = [n for n in NOTEBOOKS if not only or n in only]
-    base = {name: dict(QUICK_PARAMETERS.get(name, {})) if quick else {} for name in chosen}
-    # The engine parameters need no check: each goes only to the notebooks that have it.
-    allowed = validate_parameters([(name, {**base[name], **assignments.get(name, {})}) for name in chosen],
-                                  notebooks_dir)
+    base = {name: dict(QUICK_PARAMETERS.get(name, {})) if quick else {} for name in NOTEBOOKS}
+    # The engine parameters need no name check: each goes only to the notebooks that have it.
+    declared = validate_parameters([(name, {**base[name], **assignments.get(name, {})}) for name in NOTEBOOKS],
+                                   notebooks_dir)
     given = {"workers": workers, "scheduler": scheduler}
     engine = {key: given[key] for key in ENGINE_PARAMETERS if given[key] is not None}
-    return [(name, {**base[name], **{k: v for k, v in engine.items() if k in allowed[name]},
-                    **assignments.get(name, {})})
-            for name in chosen]
+    requested = {name: {**base[name], **{k: v for k, v in engine.items() if k in declared[name]},
+                        **assignments.get(name, {})} for name in NOTEBOOKS}
+    typed = {name: _typed_values(name, requested[name], declared[name]) for name in NOTEBOOKS}
+    chosen = [n for n in NOTEBOOKS if not only or n in only]
+    names, extra = _dependents(chosen, {name: values for name, (_, values) in typed.items()})
+    if added is not None:
+        added.update(extra)
+    if values is not None:
+        values.update({name: typed[name][1] for name in names})
+    return [(name, typed[name][0]) for name in names]
+
+
+def check_prerequisites(plan, values, book_dir, *, build=True):
+    """Refuse, before any work, a run that would fail or leave the book incomplete or stale.
+
+    * every dataset a planned notebook reads is written by an earlier one or is in ``book/``;
+    * with ``build``, every page not rerun exists in ``book/`` and is up to date
+      (:func:`hazardval.book.provenance.stale_pages`).
+
+    Parameters
+    ----------
+    plan : list of (str, dict)
+    values : dict
+        ``{notebook: every parameter's value}`` (see :func:`plan_runs`).
+    book_dir : path-like
+    build : bool, default True
+    """
+    from .provenance import stale_pages
+
+    book_dir = Path(book_dir)
+    names = [name for name, _ in plan]
+    written = {}
+    for name in names:
+        for path in _data(name, values[name], READS):
+            if path not in written and not (book_dir / path).is_file():
+                writer = next((n for n in NOTEBOOKS if Path(path).name in WRITES.get(n, ())), None)
+                also = f"; run {writer} too (add --only {writer})" if writer else ""
+                raise ParameterError(f"{name} reads {path}, which is not in {book_dir}{also}")
+        written.update({path: name for path in _data(name, values[name], WRITES)})
+    if not build:
+        return
+    others = [n for n in NOTEBOOKS if n not in names]
+    missing = [n for n in others if not (book_dir / f"{n}.ipynb").is_file()]
+    if missing:
+        raise ParameterError(f"the book needs {book_dir / (missing[0] + '.ipynb')}, which is missing; add --only "
+                             f"{missing[0]} (or drop --only to run every notebook)")
+    stale = stale_pages(book_dir, others)
+    if stale:
+        name, reasons = next(iter(stale.items()))
+        raise ParameterError(f"{book_dir / (name + '.ipynb')} is stale ({reasons[0]}); add --only {name} to rerun it")
 
 
 # ---------------------------------------------------------------------------
@@ -221,25 +293,158 @@ def plan_runs(notebooks_dir, *, quick=False, workers=None, scheduler=None, only=
 # ---------------------------------------------------------------------------
 
 
-def run_notebook(name, parameters, *, notebooks_dir, book_dir, progress=True):
-    """Execute one notebook with papermill into ``book_dir/<name>.ipynb`` (cwd ``book_dir``).
+def _kernel_manager_class():
+    """Kernels over IPC sockets: nothing on TCP (ipykernel warns about unencrypted TCP)."""
+    from jupyter_client.manager import AsyncKernelManager
+
+    class IPCKernelManager(AsyncKernelManager):
+        def __init__(self, **kwargs):
+            kwargs.setdefault("transport", "ipc")
+            super().__init__(**kwargs)
+
+    return IPCKernelManager
+
+
+def _failed_cell(executed, index):
+    """``(index in the source notebook, first source line)`` of the executed cell ``index``."""
+    cells = executed.cells
+    injected = sum(1 for cell in cells[:index] if "injected-parameters" in cell.get("metadata", {}).get("tags", []))
+    source = cells[index].source if 0 <= index < len(cells) else ""
+    return index - injected, (source.strip().splitlines() or [""])[0]
+
+
+def run_notebook(name, parameters, *, notebooks_dir, book_dir, output=None, progress=True):
+    """Execute one notebook with papermill into ``output`` (default ``book_dir/<name>.ipynb``),
+    working directory ``book_dir``.
 
     Raises
     ------
     NotebookFailed
-        When a cell raises; the partly executed notebook stays in ``book_dir``.
+        When a cell raises; the executed notebook stays at ``output``.
     """
+    import nbformat
     import papermill
     from papermill.exceptions import PapermillExecutionError
 
     source = Path(notebooks_dir) / f"{name}.ipynb"
-    output = Path(book_dir) / f"{name}.ipynb"
+    output = Path(output) if output is not None else Path(book_dir) / f"{name}.ipynb"
+    bar = {"desc": name, "file": sys.stderr} if progress and sys.stderr.isatty() else False
     try:
         papermill.execute_notebook(str(source), str(output), parameters=dict(parameters), cwd=str(book_dir),
-                                   progress_bar=progress, log_output=False)
+                                   progress_bar=bar, log_output=False,
+                                   kernel_manager_class=_kernel_manager_class())
     except PapermillExecutionError as error:
-        raise NotebookFailed(name, error.ename, error.evalue, output) from None
+        cell, line = _failed_cell(nbformat.read(str(output), as_version=4), error.cell_index)
+        raise NotebookFailed(name, error.ename, error.evalue, output, cell=cell, line=line) from None
     return output
+
+
+def _link_or_copy(source, target):
+    try:
+        os.link(source, target)
+    except OSError:
+        shutil.copy2(source, target)
+
+
+class Staging:
+    """The staging copy of ``book/`` a run works in (see the module docstring)."""
+
+    def __init__(self, root: Path):
+        self.root, self.book = root, root / "book"
+        self.folder = root / STAGING
+        self.copy, self.out = self.folder / "book", self.folder / "out"
+
+    def prepare(self):
+        """Recover the checkpoints of a killed run, then make a fresh linked copy of ``book/``."""
+        if self.copy.is_dir():
+            self.salvage_checkpoints()
+        shutil.rmtree(self.folder, ignore_errors=True)
+        self.folder.mkdir()
+        shutil.copytree(self.book, self.copy, copy_function=_link_or_copy, symlinks=True,
+                        ignore=shutil.ignore_patterns("_build", "*.failed.ipynb", ".*"))
+
+    def salvage_checkpoints(self):
+        """Move the sweeps' checkpoints (``*.partial``) of the copy back into ``book/``."""
+        for partial in sorted(self.copy.rglob("*.partial")):
+            if partial.is_dir() and not partial.is_symlink():
+                target = self.book / partial.relative_to(self.copy)
+                target.parent.mkdir(parents=True, exist_ok=True)
+                shutil.rmtree(target, ignore_errors=True)
+                os.replace(partial, target)
+
+    def notebook(self, name) -> Path:
+        # papermill rewrites its output in place: never through a link to book/.
+        path = self.copy / f"{name}.ipynb"
+        path.unlink(missing_ok=True)
+        return path
+
+    def keep_failed(self, name) -> Path:
+        kept = self.book / f"{name}.failed.ipynb"
+        source = self.copy / f"{name}.ipynb"
+        if source.is_file():
+            os.replace(source, kept)
+        return kept
+
+    def publish(self, names, data_dirs, built):
+        """Move the run's results into ``book/``: notebooks, datasets, then the HTML."""
+        from .build import swap_in
+
+        for name in names:
+            os.replace(self.copy / f"{name}.ipynb", self.book / f"{name}.ipynb")
+            (self.book / f"{name}.failed.ipynb").unlink(missing_ok=True)
+        for data_dir in sorted(set(data_dirs)):
+            _mirror(self.copy / data_dir, self.book / data_dir)
+        if built:
+            swap_in(self.out / "_build", self.book / "_build")
+
+    def close(self):
+        shutil.rmtree(self.folder, ignore_errors=True)
+
+
+def _mirror(new: Path, old: Path):
+    """Make the folder ``old`` hold what ``new`` holds (``new`` began as a linked copy of it)."""
+    if not new.is_dir():
+        return
+    old.mkdir(parents=True, exist_ok=True)
+    for entry in new.iterdir():
+        if entry.name.startswith("."):
+            continue  # lock files of the run
+        target = old / entry.name
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.rmtree(target, ignore_errors=True)
+        os.replace(entry, target)
+    present = {entry.name for entry in new.iterdir()}
+    for entry in list(old.iterdir()):
+        if entry.name not in present and not entry.name.startswith(".") and entry.name.endswith(".partial"):
+            shutil.rmtree(entry, ignore_errors=True)  # a checkpoint the run consumed
+
+
+def _run_all(plan, staging, notebooks_dir, progress, echo):
+    seconds = {}
+    for name, params in plan:
+        shown = ", ".join(f"{k}={v!r}" for k, v in params.items()) or "defaults"
+        echo(f"running {name} ({shown})")
+        t0 = time.perf_counter()
+        try:
+            run_notebook(name, params, notebooks_dir=notebooks_dir, book_dir=staging.copy,
+                         output=staging.notebook(name), progress=progress)
+        except NotebookFailed as error:
+            raise _kept_failure(error, staging, name) from None
+        seconds[name] = time.perf_counter() - t0
+    return seconds
+
+
+def _kept_failure(error, staging, name):
+    """The failure as the user sees it: the failed run kept beside the last good page."""
+    from ..experiments.sweep import PYTHON_FRESH_HINT
+
+    kept = staging.keep_failed(name)
+    last = staging.book / f"{name}.ipynb"
+    unchanged = f"; {last} is unchanged" if last.is_file() else ""
+    # The notebook ran in the copy of book/; a checkpoint is discarded with its parameter.
+    evalue = str(error.evalue).replace(PYTHON_FRESH_HINT, f"pass -p {name}:fresh=true")
+    return NotebookFailed(name, error.ename, evalue, kept, cell=error.cell, line=error.line,
+                          note=f"{unchanged}; paths in the error are relative to book/")
 
 
 def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, only=(), assignments=None,
@@ -255,7 +460,7 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, only=
     build : bool, default True
         Build ``book/_build/html`` (warnings are errors) after the notebooks.
     progress : bool, default True
-        Progress bars (notebooks, and papermill's cells).
+        Show papermill's cell progress on a terminal (plain status lines otherwise).
     echo : callable
         Where status lines go.
 
@@ -268,53 +473,79 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, only=
     ------
     ParameterError, NotebookFailed, hazardval.book.BookBuildError
     """
-    from tqdm.auto import tqdm
+    from ..experiments.files import output_lock
 
     root = Path(root).resolve()
     notebooks_dir, book_dir = root / "notebooks", root / "book"
     if not notebooks_dir.is_dir() or not book_dir.is_dir() or not (root / "_config.yml").is_file():
         raise ParameterError(f"{root} is not the repository root (needs notebooks/, book/ and _config.yml); "
                              "run from the root or pass --root")
+    added, values = {}, {}
     plan = plan_runs(notebooks_dir, quick=quick, workers=workers, scheduler=scheduler, only=only,
-                     assignments=assignments)
-    start = time.perf_counter()
-    seconds = {}
-    bar = tqdm(plan, desc="notebooks", unit="notebook", disable=not progress, position=0, leave=True)
-    for name, params in bar:
-        bar.set_postfix_str(name)
-        shown = ", ".join(f"{k}={v!r}" for k, v in params.items()) or "defaults"
-        (tqdm.write if progress else echo)(f"running {name} ({shown})")
-        t0 = time.perf_counter()
-        run_notebook(name, params, notebooks_dir=notebooks_dir, book_dir=book_dir, progress=progress)
-        seconds[name] = time.perf_counter() - t0
-    bar.close()
-    html = None
-    if build:
-        from .build import build_book
+                     assignments=assignments, added=added, values=values)
+    for name, reads in added.items():
+        echo(f"also running {name}: it reads {', '.join(reads)}, which this run rewrites")
+    with output_lock(book_dir, name="book"):
+        check_prerequisites(plan, values, book_dir, build=build)
+        data_dirs = [values[name].get("data_dir", "data") for name, _ in plan]
+        return _reproduce_staged(root, plan, data_dirs, notebooks_dir, build, progress, echo)
 
-        echo("building the book (warnings are errors)")
-        t0 = time.perf_counter()
-        html = build_book(root)
-        seconds["build"] = time.perf_counter() - t0
-    total = time.perf_counter() - start
-    return {"seconds": seconds, "total": total, "html": html}
+
+def _reproduce_staged(root, plan, data_dirs, notebooks_dir, build, progress, echo):
+    staging = Staging(root)
+    staging.prepare()
+    start = time.perf_counter()
+    published = False
+    try:
+        seconds = _run_all(plan, staging, notebooks_dir, progress, echo)
+        html = None
+        if build:
+            from .build import run_build
+
+            echo("building the book (warnings are errors)")
+            t0 = time.perf_counter()
+            run_build(root, source_dir=staging.copy, config=root / "_config.yml", output_base=staging.out)
+            seconds["build"] = time.perf_counter() - t0
+            html = staging.book / "_build" / "html"
+        staging.publish([name for name, _ in plan], data_dirs, built=build)
+        published = True
+    finally:
+        if not published:
+            staging.salvage_checkpoints()
+        staging.close()
+    return {"seconds": seconds, "total": time.perf_counter() - start, "html": html}
+
+
+def _echo_build_error(error):
+    # hazardval.cli.main reports ParameterError and NotebookFailed (one line, exit 2);
+    # a failed build also shows its warnings and the tail of its log.
+    lines = str(error).strip().splitlines()
+    click.echo(f"hazardval: error: {lines[0]}", err=True)
+    click.echo("\n".join(lines[1:]), err=True)
+    sys.exit(2)
 
 
 @click.command(context_settings=CONTEXT)
 @click.option("--quick", is_flag=True, help="Small parameters (6 Stage 1 seeds, 3 Stage 2 seeds, ...): what CI runs.")
 @click.option("--workers", type=click.IntRange(min=1), help="Local worker processes of the sweeps (default: all cores).")
 @click.option("--scheduler", metavar="ADDR", help="Address of an existing dask scheduler for the sweeps, e.g. tcp://127.0.0.1:8786 (default: run locally).")
-@click.option("--only", multiple=True, metavar="NAME", help=f"Run only this notebook; repeatable ({', '.join(NOTEBOOKS)}) (default: all, in this order).")
+@click.option("--only", multiple=True, metavar="NAME",
+              help=f"Run only this notebook, and those that read what it writes; repeatable ({', '.join(NOTEBOOKS)}) "
+                   "(default: all, in this order).")
 @click.option("-p", "--parameter", "parameters", multiple=True, metavar="NOTEBOOK:KEY=VALUE",
-              help="A notebook parameter, e.g. -p 03_stage1:seeds=20 (YAML value); repeatable (default: the notebook's own, or --quick's).")
+              help="A notebook parameter, e.g. -p 03_stage1:seeds=20, parsed by the type the notebook declares "
+                   "(lists as a,b or JSON, dicts as JSON, null for None); repeatable (default: the notebook's own, "
+                   "or --quick's).")
 @click.option("--build/--no-build", default=True, help="Build book/_build/html after the notebooks.")
 @click.option("--root", type=click.Path(file_okay=False), default=".", help="Repository root.")
-@click.option("--progress/--no-progress", default=True, help="Show progress bars.")
+@click.option("--progress/--no-progress", default=True, help="Show papermill's cell progress on a terminal.")
 def reproduce(quick, workers, scheduler, only, parameters, build, root, progress):
-    """Run every notebook in order with papermill into book/, then build the book.
+    """Run every notebook in order with papermill, then build the book; book/ changes only on success.
 
-    A bad parameter fails before any work; a failing notebook stops the command with its
-    name and error (exit 2) and stays in book/ to inspect.
+    A bad parameter, a missing input or a page left stale fails before any work. A failing
+    notebook stops the command with its name, cell and error (exit 2); its executed copy
+    is kept as book/NN.failed.ipynb beside the last good page, and the sweeps' checkpoints
+    are kept, so the same command resumes.
     """
     from .build import BookBuildError
 
@@ -323,13 +554,60 @@ def reproduce(quick, workers, scheduler, only, parameters, build, root, progress
                                 assignments=parse_assignments(parameters), build=build, progress=progress,
                                 echo=click.echo)
     except BookBuildError as error:
-        # hazardval.cli.main reports ParameterError and NotebookFailed (one line, exit 2);
-        # a failed build also shows its warnings and the tail of its log.
-        lines = str(error).strip().splitlines()
-        click.echo(f"hazardval: error: {lines[0]}", err=True)
-        click.echo("\n".join(lines[1:]), err=True)
-        sys.exit(2)
+        _echo_build_error(error)
     for name, value in result["seconds"].items():
         click.echo(f"  {name:<24s} {value:8.1f} s")
     where = f"; book in {result['html']}" if result["html"] else ""
     click.echo(f"reproduced in {result['total']:.1f} s{where}")
+
+
+def build_existing(root=".", *, allow_stale=False, echo=print) -> Path:
+    """Build the book from the executed notebooks in ``book/`` (the Python form of ``hazardval build``).
+
+    Raises
+    ------
+    ParameterError
+        A page is missing, or stale (unless ``allow_stale``).
+    hazardval.book.BookBuildError
+    """
+    from ..experiments.files import output_lock
+    from .build import build_book
+    from .provenance import stale_pages
+
+    root = Path(root).resolve()
+    book_dir = root / "book"
+    if not book_dir.is_dir() or not (root / "_config.yml").is_file():
+        raise ParameterError(f"{root} is not the repository root (needs book/ and _config.yml); run from the root "
+                             "or pass --root")
+    with output_lock(book_dir, name="book"):
+        missing = [n for n in NOTEBOOKS if not (book_dir / f"{n}.ipynb").is_file()]
+        if missing:
+            raise ParameterError(
+                f"{book_dir / (missing[0] + '.ipynb')} is missing; run it first, e.g. hazardval reproduce --only "
+                f"{missing[0]}, or from book/: papermill ../notebooks/{missing[0]}.ipynb {missing[0]}.ipynb")
+        for name, reasons in stale_pages(book_dir, NOTEBOOKS).items():
+            if not allow_stale:
+                raise ParameterError(f"{book_dir / (name + '.ipynb')} is stale ({reasons[0]}); rerun it "
+                                     f"(hazardval reproduce --only {name}) or pass --allow-stale")
+            echo(f"warning: {name} is stale ({reasons[0]})")
+        return build_book(root)
+
+
+@click.command(context_settings=CONTEXT)
+@click.option("--root", type=click.Path(file_okay=False), default=".", help="Repository root.")
+@click.option("--allow-stale", is_flag=True, help="Build even when a page used datasets that have changed since.")
+def build(root, allow_stale):
+    """Build book/_build/html from the executed notebooks already in book/.
+
+    For notebooks run with plain papermill (from book/: papermill ../notebooks/NN.ipynb
+    NN.ipynb). Every page must exist and match the datasets it used; the HTML is built
+    in a staging folder and replaces book/_build only on success.
+    """
+    from .build import BookBuildError
+
+    t0 = time.perf_counter()
+    try:
+        html = build_existing(root, allow_stale=allow_stale, echo=click.echo)
+    except BookBuildError as error:
+        _echo_build_error(error)
+    click.echo(f"built in {time.perf_counter() - t0:.1f} s; book in {html}")

@@ -123,8 +123,13 @@ def upgrade(dataset):
 
 
 def write_dataset(dataset, out):
-    """Write ``dataset`` to netCDF atomically (a temporary file, then a rename)."""
-    atomic_write(out, lambda name: dataset.to_netcdf(name, engine="h5netcdf"))
+    """Write ``dataset`` to netCDF atomically (see :func:`~hazardval.experiments.files.atomic_write`).
+
+    The file is made in memory first: HDF5 writing straight onto a full disk can crash
+    the process, while the bytes are then written with the disk-full check of
+    ``atomic_write`` (one-line :class:`~hazardval.experiments.files.WriteError`).
+    """
+    atomic_write(out, dataset.to_netcdf(engine="h5netcdf"))
 
 
 def load_dataset(path):

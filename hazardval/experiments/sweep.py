@@ -2,12 +2,17 @@
 
 A sweep is cut into chunks of ``(scenario, block of seeds)`` that run every method on
 the same worlds. Chunks run in this process, in local worker processes, or on an
-existing ``dask.distributed`` cluster; every run depends only on its scenario, method
-and seed, so the dataset is bit-identical whatever the backend, worker count or order.
-Finished chunks are checkpointed (one file each, written atomically) in
-``<out>.partial/``; a killed sweep restarted with the same command resumes from them,
-and a checkpoint made with other parameters is refused. The final netCDF file is
-written atomically.
+existing ``dask.distributed`` cluster (:mod:`~hazardval.experiments.backends`); every run
+depends only on its scenario, method and seed, so the dataset is bit-identical whatever
+the backend, worker count or order.
+
+Before any work the sweep is checked (parameters, then its cost against
+:class:`~hazardval.experiments.cost.Limits`) and its output path (a regular file or a new
+path, in a writable folder). The output is locked for the whole sweep. Finished chunks
+are checkpointed (one file each, written atomically, its checksum in the manifest) in
+``<out>.partial/``; a killed sweep restarted with the same command resumes from them, a
+checkpoint made with other parameters is refused, and a chunk that changed after it was
+written is refused, never merged. The final netCDF file is written atomically.
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ import itertools
 import json
 import os
 import shutil
-import sys
+import time
 from dataclasses import asdict
 from pathlib import Path
 
@@ -28,13 +33,24 @@ from ..model.validation import check_int
 from ..model.execution import METRICS, simulate_seeds
 from ..model.objectives import parse_method
 from ..model.scenario import Scenario
-from .files import atomic_write, check_writable
+from . import cost as costs
+from .backends import run_dask, run_local
+from .files import atomic_write, check_writable, describe, output_lock, remove_stale_temporaries
+from .progress import progress as progress_reporter
 from .schema import FORMAT_VERSION, to_dataset, write_dataset
 from .stages import Stage, check_scenario_keys
 from .stages import stage as get_stage
 from ..model.world import make_world
 
 SEEDS_PER_CHUNK = 10
+#: Default seconds a dask cluster may be unreachable, or without workers, before the sweep stops.
+DASK_TIMEOUT = 30.0
+#: How the error messages tell a Python caller to discard a checkpoint.
+PYTHON_FRESH_HINT = "pass fresh=True"
+#: Attribute of the dataset holding the analysis parameters a stage notebook used (JSON).
+ANALYSIS_ATTR = "analysis_parameters"
+#: Seconds between two rewrites of the checkpoint manifest (it is also written at the end).
+MANIFEST_INTERVAL = 1.0
 
 
 class CheckpointError(HazardvalError):
@@ -52,15 +68,21 @@ def scenarios_of(sweep: Stage) -> list:
     return [Scenario(**settings) for settings in _scenario_settings(sweep)]
 
 
-def validate_stage(sweep: Stage) -> Stage:
-    """Check every facet before any work starts (one-line ``ValueError`` otherwise)."""
+def _check_shape(sweep) -> None:
+    """The checks that cost nothing: the type, the scenario keys, no empty facet."""
     if not isinstance(sweep, Stage):
         raise HazardvalError(f"stage must be a hazardval Stage or a stage name; got {sweep!r}")
     check_scenario_keys(sweep.scenario)
     for facet in ("structures", "densities", "lethalities", "methods", "seeds"):
-        values = getattr(sweep, facet)
-        if len(values) == 0:
+        if len(getattr(sweep, facet)) == 0:
             raise HazardvalError(f"{facet} must not be empty")
+
+
+def validate_stage(sweep: Stage) -> Stage:
+    """Check every facet before any work starts (one-line ``HazardvalError`` otherwise)."""
+    _check_shape(sweep)
+    for facet in ("structures", "densities", "lethalities", "methods", "seeds"):
+        values = getattr(sweep, facet)
         if len(set(values)) != len(values):
             raise HazardvalError(f"{facet} must not repeat values; got {list(values)}")
     for seed in sweep.seeds:
@@ -68,8 +90,31 @@ def validate_stage(sweep: Stage) -> Stage:
     labels = [parse_method(m).label for m in sweep.methods]
     if len(set(labels)) != len(labels):
         raise HazardvalError(f"methods must be distinct; got {list(sweep.methods)}")
-    scenarios_of(sweep)  # validates every scenario parameter
+    for scenario in scenarios_of(sweep):  # validates every scenario parameter
+        costs.check_world_weights(scenario)
     return sweep.with_overrides(methods=labels)
+
+
+def estimate_cost(sweep, *, workers=None, scheduler=None, seeds_per_chunk=SEEDS_PER_CHUNK, limits=None,
+                  hint=costs.PYTHON_HINT):
+    """The sweep's :class:`~hazardval.experiments.cost.Estimate`, checked against ``limits``.
+
+    Cheap whatever the sweep's size: the grid is checked before any scenario (and its
+    per-cell maps) exists, then the estimate needs only the scenarios and the sizes.
+
+    Raises
+    ------
+    HazardvalError
+        When a parameter is invalid or the cost exceeds a limit (one line with the numbers).
+    """
+    sweep = get_stage(sweep) if isinstance(sweep, str) else sweep
+    _check_shape(sweep)
+    grid = sweep.scenario.get("grid_size", Scenario.__dataclass_fields__["grid_size"].default)
+    costs.check_grid(grid, sweep.n_scenarios, limits, hint=hint)
+    processes = 1 if scheduler is not None else _local_workers(workers, sweep.n_scenarios * len(sweep.seeds))
+    estimate = costs.estimate(scenarios_of(sweep), len(sweep.methods), len(sweep.seeds), processes=processes,
+                              seeds_per_chunk=seeds_per_chunk)
+    return costs.check(estimate, limits, hint=hint)
 
 
 def fingerprint(sweep: Stage) -> str:
@@ -125,53 +170,111 @@ def _scenario_kwargs(sweep: Stage, index: int) -> dict:
     return _scenario_settings(sweep)[index]
 
 
-class Checkpoint:
-    """Finished chunks of one sweep in a folder, one ``.npy`` each, with a manifest."""
+def _digest(data) -> str:
+    return hashlib.blake2b(data, digest_size=16).hexdigest()
 
-    def __init__(self, folder: Path, sweep: Stage, key: str | None = None):
+
+class Checkpoint:
+    """Finished chunks of one sweep in a folder, one ``.npy`` each, with a manifest.
+
+    The manifest (``manifest.json``) holds the sweep's fingerprint and the checksum of
+    every chunk written. A chunk file without a recorded checksum (the process was killed
+    between writing it and recording it) is computed again; a chunk whose bytes do not
+    match its checksum is refused.
+    """
+
+    def __init__(self, folder: Path, sweep: Stage, key: str | None = None, fresh_hint: str = PYTHON_FRESH_HINT):
         self.folder = Path(folder)
         self.key = key or fingerprint(sweep)
         self.n_methods = len(sweep.methods)
-        manifest = self.folder / "manifest.json"
-        if self.folder.exists():
-            try:
-                found = json.loads(manifest.read_text())["fingerprint"]
-            except (OSError, ValueError, KeyError, TypeError):
-                raise CheckpointError(f"checkpoint {self.folder} has no readable manifest; delete it or pass --fresh") from None
-            if found != self.key:
-                raise CheckpointError(f"checkpoint {self.folder} was made with different parameters; delete it or pass --fresh")
-        else:
+        self.fresh_hint = fresh_hint
+        self.manifest = self.folder / "manifest.json"
+        kind = describe(self.folder)
+        if kind not in (None, "a folder"):
+            raise CheckpointError(f"checkpoint {self.folder} must be a folder; it is {kind}")
+        if kind is None:
             self.folder.mkdir(parents=True)
-            text = json.dumps({"fingerprint": self.key, "stage": asdict(sweep)}, default=str)
-            atomic_write(manifest, lambda name: Path(name).write_text(text))
+            self.chunks = {}
+            self._header = {"fingerprint": self.key, "stage": json.loads(json.dumps(asdict(sweep), default=str))}
+            self.flush()
+        else:
+            manifest = self._read_manifest()
+            self.chunks = dict(manifest.get("chunks") or {})
+            self._header = {k: v for k, v in manifest.items() if k != "chunks"}
+            self._flushed = time.monotonic()
+            for leftover in self.folder.glob(".*.tmp"):  # of a killed writer (the output is locked)
+                leftover.unlink(missing_ok=True)
+
+    def _refuse(self, problem):
+        raise CheckpointError(f"{problem}; delete it or {self.fresh_hint}")
+
+    def _read_manifest(self) -> dict:
+        try:
+            manifest = json.loads(self.manifest.read_text())
+            found = manifest["fingerprint"]
+            if not isinstance(manifest.get("chunks") or {}, dict):
+                raise TypeError("chunks")
+        except (OSError, ValueError, KeyError, TypeError, AttributeError):
+            self._refuse(f"checkpoint {self.folder} has no readable manifest")
+        if found != self.key:
+            self._refuse(f"checkpoint {self.folder} was made with different parameters")
+        return manifest
+
+    def flush(self):
+        """Rewrite the manifest (atomically) with every checksum recorded so far."""
+        text = json.dumps({**self._header, "chunks": self.chunks}, sort_keys=True)
+        atomic_write(self.manifest, text.encode())
+        self._flushed = time.monotonic()
 
     def path(self, chunk_id: str) -> Path:
         return self.folder / f"{chunk_id}.npy"
 
     def load(self, chunk_id: str, n_seeds: int):
+        """The chunk's array, or None when it must be computed."""
+        import io
+
         path = self.path(chunk_id)
-        if not path.exists():
+        recorded = self.chunks.get(chunk_id)
+        if recorded is None or not path.exists():
             return None
         try:
-            array = np.load(path, allow_pickle=False)
+            data = path.read_bytes()
+        except OSError as error:
+            self._refuse(f"checkpoint file {path} cannot be read ({error.strerror})")
+        if _digest(data) != recorded:
+            self._refuse(f"checkpoint file {path} does not match the checksum in the manifest (it changed after it "
+                         "was written)")
+        try:
+            array = np.load(io.BytesIO(data), allow_pickle=False)
         except (OSError, ValueError, EOFError) as error:  # an empty file raises EOFError
-            raise CheckpointError(f"checkpoint file {path} is damaged ({error}); delete it or pass --fresh") from None
+            self._refuse(f"checkpoint file {path} is damaged ({error})")
         if array.shape != (self.n_methods, n_seeds, len(METRICS)) or array.dtype != np.float64:
-            raise CheckpointError(f"checkpoint file {path} has the wrong shape {array.shape}; delete it or pass --fresh")
+            self._refuse(f"checkpoint file {path} has the wrong shape {array.shape}")
         return array
 
     def save(self, chunk_id: str, array: np.ndarray):
-        def write(name):
-            with open(name, "wb") as handle:
-                np.save(handle, array, allow_pickle=False)
-                handle.flush()
-                os.fsync(handle.fileno())
+        """Write the chunk atomically, then record its checksum (the manifest is rewritten
+        at most every :data:`MANIFEST_INTERVAL` seconds, and by :meth:`flush`)."""
+        import io
 
-        atomic_write(self.path(chunk_id), write)
+        buffer = io.BytesIO()
+        np.save(buffer, np.ascontiguousarray(array, dtype=np.float64), allow_pickle=False)
+        data = buffer.getvalue()
+        atomic_write(self.path(chunk_id), data)
+        self.chunks[chunk_id] = _digest(data)
+        if time.monotonic() - self._flushed >= MANIFEST_INTERVAL:
+            self.flush()
+
+
+def _local_workers(workers, n_units):
+    if workers is not None:
+        return workers
+    return max(1, min(os.cpu_count() or 1, n_units))
 
 
 def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, progress=True,
-              seeds_per_chunk=SEEDS_PER_CHUNK, command=None):
+              seeds_per_chunk=SEEDS_PER_CHUNK, command=None, limits=None, dask_timeout=DASK_TIMEOUT,
+              attrs=None, report=None, fresh_hint=PYTHON_FRESH_HINT, limit_hint=costs.PYTHON_HINT):
     """Run a sweep and return its :class:`xarray.Dataset` (also written to ``out``).
 
     Parameters
@@ -179,8 +282,8 @@ def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, pro
     sweep : Stage or {'stage1', 'stage2'}
         The sweep definition (see :func:`hazardval.experiments.stages.stage` for overrides).
     out : path, optional
-        netCDF file to write (atomically). Checkpoints go to ``<out>.partial/``; without
-        ``out`` nothing is checkpointed.
+        netCDF file to write (atomically); a regular file or a new path. Checkpoints go to
+        ``<out>.partial/``; without ``out`` nothing is checkpointed.
     workers : int, optional
         Local worker processes; default: all cores. 1 runs in this process.
     scheduler : str, optional
@@ -188,26 +291,70 @@ def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, pro
     fresh : bool, default False
         Discard an existing checkpoint instead of resuming from it.
     progress : bool, default True
-        Show a progress bar (runs done, runs per second, time left).
+        Report progress (a bar on a terminal, plain lines otherwise).
     seeds_per_chunk : int, default 10
         Seeds per work unit (and per checkpoint file).
     command : str, optional
         The command line recorded in the provenance.
+    limits : dict, optional
+        Raised cost limits, e.g. ``{"memory": "16GiB", "sets": 2e7}``
+        (:class:`~hazardval.experiments.cost.Limits`; default: its defaults).
+    dask_timeout : float, default 30
+        Seconds a dask scheduler may take to answer, or stay without workers, before the
+        sweep stops with one line (the checkpoint is kept for a resume).
+    attrs : dict, optional
+        Extra attributes of the dataset (e.g. the analysis parameters of a notebook).
+    report : callable, optional
+        Receives the one-line cost estimate before the work starts.
+    fresh_hint, limit_hint : str
+        How messages tell the caller to discard a checkpoint / raise a limit.
+
+    Raises
+    ------
+    HazardvalError
+        Every user-facing failure, in one line: bad parameters, a cost over the limits,
+        an unusable output, a locked output, a foreign or changed checkpoint, a full disk,
+        a failed dask cluster.
     """
-    sweep = validate_stage(get_stage(sweep) if isinstance(sweep, str) else sweep)
+    sweep = get_stage(sweep) if isinstance(sweep, str) else sweep
     seeds_per_chunk = check_int("seeds_per_chunk", seeds_per_chunk, low=1)
     if workers is not None:
         workers = check_int("workers", workers, low=1)
     if scheduler is not None and (not isinstance(scheduler, str) or "://" not in scheduler):
         raise HazardvalError(f"scheduler must be an address like tcp://host:port; got {scheduler!r}")
+    dask_timeout = _positive_seconds("dask_timeout", dask_timeout)
+    estimate = estimate_cost(sweep, workers=workers, scheduler=scheduler, seeds_per_chunk=seeds_per_chunk,
+                             limits=limits, hint=limit_hint)
+    sweep = validate_stage(sweep)
+    if out is None:
+        return _compute(sweep, None, workers, scheduler, progress, seeds_per_chunk, dask_timeout, estimate, report,
+                        command, attrs, fresh_hint)
+    out = check_writable(out)
+    with output_lock(out):
+        remove_stale_temporaries(out)
+        return _compute(sweep, out, workers, scheduler, progress, seeds_per_chunk, dask_timeout, estimate, report,
+                        command, attrs, fresh_hint, fresh=fresh)
+
+
+def _positive_seconds(name, value):
+    import numbers
+
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not value > 0 or not np.isfinite(value):
+        raise HazardvalError(f"{name} must be a positive number of seconds; got {value!r}")
+    return float(value)
+
+
+def _compute(sweep, out, workers, scheduler, progress, seeds_per_chunk, dask_timeout, estimate, report, command,
+             attrs, fresh_hint, fresh=False):
     key = fingerprint(sweep)
     checkpoint = None
     if out is not None:
-        out = check_writable(out)
         folder = out.with_name(out.name + ".partial")
-        if fresh and folder.exists():
+        if fresh and describe(folder) == "a folder":
             shutil.rmtree(folder)
-        checkpoint = Checkpoint(folder, sweep, key)
+        checkpoint = Checkpoint(folder, sweep, key, fresh_hint=fresh_hint)
+    if report is not None:
+        report(estimate.summary())
 
     chunks = chunks_of(sweep, seeds_per_chunk)
     results = np.full((sweep.n_scenarios, len(sweep.methods), len(sweep.seeds), len(METRICS)), np.nan)
@@ -219,35 +366,51 @@ def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, pro
         else:
             results[s, :, start:stop] = done
 
-    bar = _progress(sweep.n_runs, progress, sweep.name)
+    bar = progress_reporter(sweep.n_runs, enabled=progress, desc=sweep.name, unit="run")
     runs_per_seed = len(sweep.methods)
     bar.update(sweep.n_runs - sum(stop - start for _, _, start, stop in todo) * runs_per_seed)
+    finished = [len(chunks) - len(todo)]
 
     def finish(item, array):
         chunk_id, s, start, stop = item
         results[s, :, start:stop] = array
         if checkpoint:
             checkpoint.save(chunk_id, array)
+        finished[0] += 1
         bar.update((stop - start) * runs_per_seed)
+
+    def kept():
+        where = f"checkpointed in {checkpoint.folder}; run the same command again to resume" if checkpoint \
+            else "nothing was kept (no output file)"
+        return f"{finished[0]} of {len(chunks)} chunks done, {where}"
 
     tasks = [(item, (_scenario_kwargs(sweep, item[1]), tuple(sweep.methods), tuple(sweep.seeds[item[2]:item[3]])))
              for item in todo]
     try:
-        if scheduler is not None:
-            _run_dask(tasks, scheduler, finish, tag=key)
-        elif workers == 1 or (workers is None and (os.cpu_count() or 1) == 1) or len(tasks) <= 1:
-            for item, args in tasks:
-                finish(item, run_chunk(*args))
-        else:
-            _run_local(tasks, workers or os.cpu_count(), finish)
+        _dispatch(tasks, sweep, scheduler, workers, finish, key, dask_timeout, kept)
     finally:
         bar.close()
+        if checkpoint:
+            checkpoint.flush()
 
     dataset = to_dataset(sweep, results, fingerprint=key, command=command, backend=_backend(scheduler, workers))
+    dataset.attrs.update(attrs or {})
     if out is not None:
         write_dataset(dataset, out)
         shutil.rmtree(checkpoint.folder, ignore_errors=True)
     return dataset
+
+
+def _dispatch(tasks, sweep, scheduler, workers, finish, key, dask_timeout, kept):
+    # run_chunk is looked up here, at call time, so that tests can wrap it.
+    if scheduler is not None:
+        run_dask(tasks, scheduler, finish, run_chunk, tag=key, timeout=dask_timeout, describe=kept)
+    elif workers == 1 or (workers is None and (os.cpu_count() or 1) == 1) or len(tasks) <= 1:
+        for item, args in tasks:
+            finish(item, run_chunk(*args))
+    else:
+        _warm_up(sweep)
+        run_local(tasks, workers or os.cpu_count(), finish, run_chunk)
 
 
 def _backend(scheduler, workers):
@@ -256,71 +419,52 @@ def _backend(scheduler, workers):
     return f"local, {workers or os.cpu_count()} worker(s)"
 
 
-def _progress(total, enabled, name):
-    from tqdm import tqdm
+def _warm_up(sweep):
+    """Compile (or load) every kernel and build the sweep's path templates before forking,
+    so that the workers share them instead of each building its own."""
+    from ..model.planner import path_template
 
-    return tqdm(total=total, unit="run", desc=name, disable=not enabled, smoothing=0.1, dynamic_ncols=True)
-
-
-def _warm_up():
-    # Compile (or load from the cache) every kernel once before forking workers.
     tiny = Scenario(grid_size=5, deployments=1, horizon=1, density=0.0)
     for label in ("shannon", "behavioral(alpha=0.5,eta=1)", "risk_penalized(eta=1)", "chance_constrained(delta=0.5)"):
         simulate_seeds(tiny, label, [0])
-
-
-def _run_local(tasks, workers, finish):
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
-    _warm_up()
-    context = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        futures = {pool.submit(run_chunk, *args): item for item, args in tasks}
-        try:
-            for future in as_completed(futures):
-                finish(futures[future], future.result())
-        except BaseException:
-            for future in futures:
-                future.cancel()
-            raise
-
-
-def _run_dask(tasks, scheduler, finish, tag=""):
-    from distributed import Client, as_completed
-
-    # Not the default client: the process-wide dask config is left alone (concurrent
-    # sweeps in threads would otherwise leave it pointing at a closed client).
-    with Client(scheduler, timeout="30s", set_as_default=False) as client:
-        futures = {}
-        for item, args in tasks:
-            # Keys are global on the scheduler: the sweep's fingerprint keeps two sweeps of
-            # this process (e.g. in threads) from sharing the results of same-named chunks.
-            key = f"hazardval-{tag}-{item[0]}-{os.getpid()}"
-            futures[client.submit(run_chunk, *args, key=key, pure=False, retries=3)] = item
-        for future in as_completed(list(futures), loop=client.loop):
-            finish(futures[future], future.result())
+    for horizon, connectivity in {(s.horizon, s.connectivity) for s in scenarios_of(sweep)}:
+        path_template(horizon, connectivity)
 
 
 def run_stage(name, *, data_dir="data", seeds=None, structures=None, densities=None, lethalities=None,
               methods=None, scenario=None, workers=None, scheduler=None, fresh=False, progress=False,
-              command=None):
+              command=None, limits=None, analysis=None):
     """Run the stage ``name`` with optional overrides into ``<data_dir>/<name>.nc``.
 
     ``None`` (or an empty ``scenario``) keeps the stage's own value; this is the call
     the sweep notebooks make with their parameters.
 
+    Parameters
+    ----------
+    seeds : int or sequence of int, optional
+        A count ``N >= 1`` (seeds ``0..N-1``) or the seeds themselves.
+    limits : dict, optional
+        Raised cost limits (see :func:`run_sweep`).
+    analysis : dict, optional
+        The analysis parameters of the calling notebook (bootstrap, degeneracy
+        thresholds, ...), recorded in the dataset's ``analysis_parameters`` attribute
+        so that later pages read what this stage used.
+
     Returns
     -------
     xarray.Dataset
     """
+    if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool):
+        check_int("seeds", seeds, low=1)
     facets = {"seeds": seeds, "structures": structures, "densities": densities,
               "lethalities": lethalities, "methods": methods}
     overrides = {key: value for key, value in facets.items() if value is not None}
     if scenario:
         overrides["scenario"] = dict(scenario)
     sweep = get_stage(name, **overrides)
+    attrs = {ANALYSIS_ATTR: json.dumps(dict(analysis), sort_keys=True)} if analysis else None
     folder = Path(data_dir)
     folder.mkdir(parents=True, exist_ok=True)
     return run_sweep(sweep, out=folder / f"{name}.nc", workers=workers, scheduler=scheduler, fresh=fresh,
-                     progress=progress, command=command or f"hazardval.experiments.run_stage({name!r}, **{overrides!r})")
+                     progress=progress, limits=limits, attrs=attrs,
+                     command=command or f"hazardval.experiments.run_stage({name!r}, **{overrides!r})")

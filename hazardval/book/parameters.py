@@ -1,0 +1,456 @@
+"""Notebook parameters: declared with types, parsed without guessing, checked twice.
+
+Each notebook's ``parameters`` cell starts with :data:`MARKER` and declares every
+parameter with a type annotation and a default, e.g. ``seeds: int | None = None``.
+
+* ``hazardval reproduce -p NOTEBOOK:KEY=VALUE`` parses ``VALUE`` by the declared type
+  (:func:`parse_text`), in the parent process, before any kernel starts: ``010`` is
+  refused for an int and stays the string ``"010"`` for a str, ``no`` is not False,
+  ``1e3`` is not an int; nothing is YAML. :func:`check_values` then checks the values
+  (ranges, and what each notebook builds from them: a stage, a scenario, their cost).
+* The cell after the parameters cell calls :func:`check_notebook`, so the same checks
+  run in the kernel whatever started it: a misspelt or ill-typed parameter given to plain
+  ``papermill`` stops the notebook there, before any work.
+
+Annotations understood: ``int``, ``float``, ``bool``, ``str``, ``dict``, ``list[T]``
+for those scalars, and ``Optional[T]`` (or ``T | None``). The notebooks write
+``Optional[T]``: papermill's own parameter reader does not understand ``|``.
+"""
+
+from __future__ import annotations
+
+import ast
+import json
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import HazardvalError
+
+#: First line of every notebook's parameters cell (how the kernel-side check finds it).
+MARKER = "# Page parameters"
+#: First line of the cell papermill injects after the parameters cell.
+INJECTED_MARKER = "# Parameters"
+
+
+# --------------------------------------------------------------------------- types
+@dataclass(frozen=True)
+class Kind:
+    """A declared parameter type: ``base`` in int/float/bool/str/dict/list, ``item`` for lists."""
+
+    base: str
+    item: str | None = None
+    optional: bool = False
+
+    def __str__(self):
+        text = f"list[{self.item}]" if self.base == "list" else self.base
+        return f"{text} | None" if self.optional else text
+
+    def allowed(self) -> str:
+        words = {"int": "an integer", "float": "a number", "bool": "true or false", "str": "a string",
+                 "dict": 'a JSON object such as {"grid_size": 21}'}
+        text = words.get(self.base) or f"a list of {words[self.item].split(' ', 1)[1]}s"
+        return text + (" or null" if self.optional else "")
+
+
+_SCALARS = ("int", "float", "bool", "str")
+
+
+def parse_annotation(node) -> Kind:
+    """The :class:`Kind` of an annotation's AST (raises ValueError for anything else)."""
+    if isinstance(node, ast.BinOp) and isinstance(node.op, ast.BitOr):
+        sides = [node.left, node.right]
+        nones = [s for s in sides if isinstance(s, ast.Constant) and s.value is None]
+        if len(nones) == 1:
+            inner = parse_annotation(next(s for s in sides if s not in nones))
+            return Kind(inner.base, inner.item, optional=True)
+    if isinstance(node, ast.Subscript) and isinstance(node.value, ast.Name) and node.value.id == "Optional":
+        inner = parse_annotation(node.slice)
+        return Kind(inner.base, inner.item, optional=True)
+    if isinstance(node, ast.Name) and node.id in (*_SCALARS, "dict"):
+        return Kind(node.id)
+    if (isinstance(node, ast.Subscript) and isinstance(node.value, ast.Name) and node.value.id == "list"
+            and isinstance(node.slice, ast.Name) and node.slice.id in _SCALARS):
+        return Kind("list", node.slice.id)
+    raise ValueError(f"unsupported parameter annotation {ast.unparse(node)!r}")
+
+
+@dataclass(frozen=True)
+class Parameter:
+    name: str
+    kind: Kind
+    default_source: str
+
+    @property
+    def default(self):
+        """The default's value (a literal, or ``list(range(N))``)."""
+        try:
+            return ast.literal_eval(self.default_source)
+        except ValueError:
+            return eval(self.default_source, {"__builtins__": {}, "list": list, "range": range})  # noqa: S307 - our cell
+
+
+def declared(source: str) -> dict:
+    """``{name: Parameter}`` of a parameters cell's source, in order.
+
+    Raises
+    ------
+    ValueError
+        A parameter without a supported type annotation (a bug of the notebook).
+    """
+    tree = ast.parse(source)
+    out = {}
+    for node in tree.body:
+        if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name) and node.value is not None:
+            out[node.target.id] = Parameter(node.target.id, parse_annotation(node.annotation),
+                                            ast.get_source_segment(source, node.value))
+        elif isinstance(node, (ast.Assign, ast.AugAssign, ast.AnnAssign)):
+            raise ValueError(f"parameter {ast.unparse(node).split('=')[0].strip()} needs a type annotation "
+                             "(name: type = default)")
+    return out
+
+
+def notebook_cell(path) -> str:
+    """The source of the ``parameters``-tagged cell of a notebook file."""
+    import nbformat
+
+    notebook = nbformat.read(str(path), as_version=4)
+    for cell in notebook.cells:
+        if cell.cell_type == "code" and "parameters" in cell.get("metadata", {}).get("tags", []):
+            return cell.source
+    return ""
+
+
+# --------------------------------------------------------------------------- text -> value
+_INT = re.compile(r"[+-]?(0|[1-9][0-9]*)")
+_NULLS = ("null", "none")
+
+
+def _fail(notebook, name, kind, shown):
+    where = f"notebook {notebook}: " if notebook else ""
+    raise HazardvalError(f"{where}parameter {name} must be {kind.allowed()}; got {shown!r}")
+
+
+def _scalar_text(text: str, base: str):
+    """A scalar from its text, or raise ValueError."""
+    if base == "int":
+        if not _INT.fullmatch(text.strip()):
+            raise ValueError
+        return int(text)
+    if base == "float":
+        value = float(text)
+        if not math.isfinite(value):
+            raise ValueError
+        return value
+    if base == "bool":
+        lowered = text.strip().lower()
+        if lowered not in ("true", "false"):
+            raise ValueError
+        return lowered == "true"
+    stripped = text.strip()  # str
+    if len(stripped) >= 2 and stripped[0] == stripped[-1] and stripped[0] in "\"'":
+        return ast.literal_eval(stripped)
+    return text
+
+
+def _split_top_level(text: str) -> list:
+    """Split at commas outside brackets: ``behavioral(alpha=0.8,eta=2),shannon`` is two items."""
+    items, depth, current = [], 0, []
+    for char in text:
+        if char in "([{":
+            depth += 1
+        elif char in ")]}":
+            depth -= 1
+        if char == "," and depth == 0:
+            items.append("".join(current))
+            current = []
+        else:
+            current.append(char)
+    items.append("".join(current))
+    return [item.strip() for item in items if item.strip()]
+
+
+def _literal(text):
+    try:
+        return json.loads(text)
+    except ValueError:
+        return ast.literal_eval(text)
+
+
+def parse_text(name, text: str, kind: Kind, notebook=None):
+    """The value of ``-p NOTEBOOK:NAME=TEXT`` for a parameter of type ``kind``.
+
+    Raises
+    ------
+    HazardvalError
+        One line naming the notebook and the parameter and saying what is allowed.
+    """
+    stripped = text.strip()
+    if kind.optional and stripped.lower() in _NULLS:
+        return None
+    try:
+        if kind.base in _SCALARS:
+            return _scalar_text(text, kind.base)
+        if kind.base == "dict":
+            value = _literal(stripped)
+            if not isinstance(value, dict):
+                raise ValueError
+            return value
+        if stripped.startswith("["):
+            return [_convert_item(v, kind.item) for v in _literal(stripped)]
+        return [_scalar_text(item, kind.item) for item in _split_top_level(stripped)]
+    except (ValueError, SyntaxError, TypeError, MemoryError, RecursionError):
+        _fail(notebook, name, kind, text)
+
+
+def _convert_item(value, base):
+    if base == "str" and isinstance(value, str):
+        return value
+    if base in ("int", "float") and isinstance(value, bool):
+        raise ValueError
+    if base == "int" and isinstance(value, int):
+        return value
+    if base == "float" and isinstance(value, (int, float)) and math.isfinite(value):
+        return float(value) if isinstance(value, float) else value
+    if base == "bool" and isinstance(value, bool):
+        return value
+    raise ValueError
+
+
+def check_type(name, value, kind: Kind, notebook=None):
+    """``value`` (a Python object, e.g. injected by papermill) must be of type ``kind``."""
+    if value is None and kind.optional:
+        return value
+    try:
+        if kind.base in _SCALARS:
+            return _convert_item(value, kind.base)
+        if kind.base == "dict" and isinstance(value, dict) and all(isinstance(k, str) for k in value):
+            return value
+        if kind.base == "list" and isinstance(value, (list, tuple)):
+            return [_convert_item(v, kind.item) for v in value]
+    except ValueError:
+        pass
+    _fail(notebook, name, kind, value)
+
+
+# --------------------------------------------------------------------------- value checks
+def _at_least(low):
+    def check(name, value):
+        if value < low:
+            raise HazardvalError(f"parameter {name} must be at least {low}; got {value!r}")
+    return check
+
+
+def _between(low, high, open_low=False):
+    def check(name, value):
+        if not (low < value if open_low else low <= value) or not value <= high:
+            interval = f"{'(' if open_low else '['}{low:g}, {high:g}]"
+            raise HazardvalError(f"parameter {name} must be in {interval}; got {value!r}")
+    return check
+
+
+def _open_unit(name, value):
+    if not 0 < value < 1:
+        raise HazardvalError(f"parameter {name} must be in (0, 1); got {value!r}")
+
+
+def _address(name, value):
+    if "://" not in value:
+        raise HazardvalError(f"parameter {name} must be an address like tcp://host:port; got {value!r}")
+
+
+def _nonempty(name, value):
+    if not value:
+        raise HazardvalError(f"parameter {name} must not be empty")
+
+
+_FRACTION = _between(0.0, 1.0)
+#: Range checks by parameter name, applied to scalars and to every item of a list.
+RANGE_CHECKS = {
+    "seeds": _at_least(1), "workers": _at_least(1), "n_boot": _at_least(1), "top_k": _at_least(1),
+    "prelec_points": _at_least(2), "show_candidates": _at_least(0), "concept_seeds": _at_least(0),
+    "concept_deployments": _at_least(1), "min_shannon_observations": _at_least(0),
+    "min_behavioral_observations": _at_least(0), "confidence": _open_unit, "scheduler": _address,
+    "alpha_step": _between(0.0, math.inf, open_low=True), "eta_step": _between(0.0, math.inf, open_low=True),
+    "aggressive_risk_fraction": _between(0.0, math.inf, open_low=True),
+    "conservative_risk_fraction": _between(0.0, math.inf, open_low=True),
+    **{name: _FRACTION for name in ("max_noop_fraction", "high_information_fraction", "high_risk_quantile",
+                                    "min_risk_reduction", "max_information_loss", "repeated_frequency",
+                                    "nearby_fraction", "lower_risk_fraction", "max_shannon_fraction")},
+}
+#: Parameters that must not be empty (strings and lists).
+NONEMPTY = ("data_dir", "methods", "structures", "prelec_alphas", "frontier_alphas", "frontier_etas", "sources",
+            "shannon_causes", "concept_seeds")
+_LIST_ITEM_CHECKS = {"seeds": _at_least(0)}  # a list of seeds holds seeds (>= 0), a count is >= 1
+
+
+def _check_ranges(name, value):
+    if value is None:
+        return
+    if name in NONEMPTY and isinstance(value, (str, list)):
+        _nonempty(name, value)
+    check = RANGE_CHECKS.get(name)
+    if isinstance(value, list):
+        check = _LIST_ITEM_CHECKS.get(name, check)
+        for item in value:
+            if check is not None and not isinstance(item, str):
+                check(name, item)
+    elif check is not None and not isinstance(value, (dict, bool)):
+        check(name, value)
+
+
+# --------------------------------------------------------------------------- what each notebook builds
+def _stage_check(stage_name):
+    def check(values, limit_hint):
+        from ..experiments.sweep import estimate_cost, validate_stage
+        from ..experiments.stages import stage
+
+        facets = {key: values[key] for key in ("seeds", "structures", "methods") if values.get(key) is not None}
+        if values.get("scenario"):
+            facets["scenario"] = dict(values["scenario"])
+        sweep = stage(stage_name, **facets)
+        estimate_cost(sweep, workers=values.get("workers"), scheduler=values.get("scheduler"),
+                      limits=values.get("limits") or None, hint=limit_hint)
+        validate_stage(sweep)
+    return check
+
+
+def _scenario_check(values, limit_hint):
+    from ..experiments import cost
+    from ..model.objectives import parse_method
+    from ..model.scenario import Scenario
+
+    settings = dict(grid_size=values["grid_size"], structure=values["structure"], density=values["density"],
+                    lethality=values["lethality"], horizon=values["horizon"], deployments=values["deployments"],
+                    **values.get("scenario_options", {}))
+    cost.check_grid(settings["grid_size"], 1, None, hint=limit_hint)
+    scenario = Scenario(**settings)
+    cost.check_world_weights(scenario)
+    n_seeds = len(values.get("seeds") or values.get("concept_seeds") or [0])
+    labels = [m for key in ("methods", "shannon_method", "behavioral_method", "source_method") if key in values
+              for m in (values[key] if isinstance(values[key], list) else [values[key]])]
+    for label in labels:
+        parse_method(label)
+    cost.check(cost.estimate([scenario], max(len(labels), 1), n_seeds), None, hint=limit_hint)
+
+
+#: Checks of what a notebook builds from its parameters, by notebook.
+NOTEBOOK_CHECKS = {
+    "01_theory": _scenario_check,
+    "02_case_study": _scenario_check,
+    "03_stage1": _stage_check("stage1"),
+    "04_stage2": _stage_check("stage2"),
+}
+
+
+def check_values(notebook, parameters: dict, values: dict, *, limit_hint=None) -> dict:
+    """Check a notebook's complete parameter values (defaults merged with the given ones).
+
+    Parameters
+    ----------
+    notebook : str
+        The notebook's name (for the messages and its own checks).
+    parameters : dict
+        ``{name: Parameter}`` (see :func:`declared`).
+    values : dict
+        ``{name: value}`` for every declared parameter.
+    limit_hint : str, optional
+        How a cost message tells the caller to raise a limit.
+
+    Raises
+    ------
+    HazardvalError
+        One line naming the notebook and the parameter.
+    """
+    from ..experiments.cost import PYTHON_HINT
+
+    checked = {}
+    for name, parameter in parameters.items():
+        checked[name] = check_type(name, values[name], parameter.kind, notebook)
+        try:
+            _check_ranges(name, checked[name])
+        except HazardvalError as error:
+            raise HazardvalError(f"notebook {notebook}: {error}") from None
+    deep = NOTEBOOK_CHECKS.get(notebook)
+    if deep is not None:
+        try:
+            deep(checked, limit_hint or PYTHON_HINT)
+        except HazardvalError as error:
+            raise HazardvalError(f"notebook {notebook}: {str(error).splitlines()[0]}") from None
+    return checked
+
+
+# --------------------------------------------------------------------------- in the kernel
+@dataclass(frozen=True)
+class PageParameters:
+    """A notebook's parameter values as checked in its kernel."""
+
+    notebook: str
+    values: dict
+    defaults: dict
+
+    def non_default(self) -> dict:
+        """The parameters whose value differs from the notebook's default."""
+        return {k: v for k, v in self.values.items() if v != self.defaults.get(k)}
+
+
+def _history(namespace):
+    history = namespace.get("In")
+    return list(history) if isinstance(history, list) else None
+
+
+def _declared_and_injected(namespace, notebook):
+    """The parameters cell's and papermill's injected cell's sources, from IPython's input
+    history (the cells this kernel ran), else from the repository's notebook file."""
+    history = _history(namespace)
+    if history:
+        injected = ""
+        for source in reversed(history[:-1]):  # the last entry is the calling cell
+            if source.startswith(INJECTED_MARKER + "\n") and not injected:
+                injected = source
+            elif source.startswith(MARKER):
+                return source, injected
+    path = Path(__file__).resolve().parents[2] / "notebooks" / f"{notebook}.ipynb"
+    return (notebook_cell(path) if path.is_file() else ""), ""
+
+
+def check_notebook(namespace, notebook) -> PageParameters:
+    """Check a running notebook's parameters (the call of the cell after the parameters cell).
+
+    Parameters
+    ----------
+    namespace : dict
+        The notebook's ``globals()``.
+    notebook : str
+        The notebook's name.
+
+    Returns
+    -------
+    PageParameters
+
+    Raises
+    ------
+    HazardvalError
+        An unknown parameter (e.g. misspelt on papermill's command line), a value of the
+        wrong type, out of range, or a stage or scenario that would fail or cost too much.
+    """
+    source, injected = _declared_and_injected(namespace, notebook)
+    parameters = declared(source)
+    given = _assigned_names(injected)
+    unknown = [name for name in given if name not in parameters]
+    if unknown:
+        raise HazardvalError(f"notebook {notebook} has no parameter {unknown[0]!r}; allowed: {', '.join(parameters)}")
+    values = {name: namespace[name] for name in parameters if name in namespace}
+    missing = [name for name in parameters if name not in values]
+    if missing:
+        raise HazardvalError(f"notebook {notebook}: parameter {missing[0]} is not defined; run the parameters cell")
+    checked = check_values(notebook, parameters, values)
+    return PageParameters(notebook, checked, {name: p.default for name, p in parameters.items()})
+
+
+def _assigned_names(source: str) -> list:
+    if not source:
+        return []
+    return [target.id for node in ast.parse(source).body if isinstance(node, ast.Assign)
+            for target in node.targets if isinstance(target, ast.Name)]
