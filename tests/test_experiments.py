@@ -406,24 +406,50 @@ def test_checkpoint_without_a_readable_manifest_is_refused(tmp_path):
     H.one_line_error(_tiny_cli(tmp_path), str(folder), "manifest")
 
 
-@pytest.mark.parametrize("damage", ["garbage", "empty", "truncated", "wrong_shape"])
-def test_damaged_chunk_is_refused(tmp_path, damage):
+def _recorded_chunk(tmp_path):
+    """A checkpoint as ``_tiny_cli`` makes it, holding its first chunk (checksum recorded)."""
     definition, folder = _checkpoint_for_cli(tmp_path)
-    chunk_id = experiments.chunks_of(definition)[0][0]
-    target = folder / f"{chunk_id}.npy"
-    good = np.zeros((2, 4, len(METRIC_NAMES)))
+    chunk_id, s, start, stop = experiments.chunks_of(definition)[0]
+    checkpoint = experiments.Checkpoint(folder, definition)
+    checkpoint.save(chunk_id, experiments.run_chunk(experiments._scenario_kwargs(definition, s),
+                                                    tuple(definition.methods), definition.seeds[start:stop]))
+    return folder / f"{chunk_id}.npy"
+
+
+@pytest.mark.parametrize("damage", ["garbage", "empty", "truncated", "wrong_shape", "zeros", "nan"])
+def test_changed_chunk_is_refused_never_merged(tmp_path, damage):
+    target = _recorded_chunk(tmp_path)
+    shape = np.load(target).shape
     if damage == "garbage":
         target.write_bytes(b"not a numpy file at all" * 5)
     elif damage == "empty":
         target.write_bytes(b"")
     elif damage == "truncated":
-        np.save(target, good)
         target.write_bytes(target.read_bytes()[:-40])
-    else:
+    elif damage == "wrong_shape":
         np.save(target, np.zeros((2, 3, len(METRIC_NAMES))))
-    H.one_line_error(_tiny_cli(tmp_path), str(target))
+    else:  # a well-formed array of the right shape and dtype, other numbers
+        np.save(target, np.zeros(shape) if damage == "zeros" else np.full(shape, np.nan))
+    line = H.one_line_error(_tiny_cli(tmp_path), str(target))
+    assert "checksum" in line and "delete it or pass --fresh" in line
     assert not (tmp_path / "c.nc").exists()
     assert _tiny_cli(tmp_path, "--fresh").returncode == 0
+
+
+def test_unrecorded_chunk_file_is_computed_again(tmp_path):
+    # A chunk file without a checksum in the manifest (a writer killed between the two)
+    # is not trusted: it is computed again, and the dataset is the uninterrupted one.
+    target = _recorded_chunk(tmp_path)
+    other = target.with_name(experiments.chunks_of(experiments.validate_stage(stage(
+        "stage1", seeds=4, methods=["shannon", "risk_penalized(eta=2)"],
+        scenario={"grid_size": 7, "deployments": 4})))[1][0] + ".npy")
+    np.save(other, np.zeros(np.load(target).shape))  # right shape, wrong numbers, no checksum
+    result = _tiny_cli(tmp_path)
+    assert result.returncode == 0, result.stderr
+    with xr.open_dataset(tmp_path / "c.nc") as back:
+        expected = run_sweep(stage("stage1", seeds=4, methods=["shannon", "risk_penalized(eta=2)"],
+                                   scenario={"grid_size": 7, "deployments": 4}), workers=1, progress=False)
+        H.assert_same_dataset(back.load(), expected)
 
 
 @pytest.mark.parametrize("where", ["missing_folder", "parent_is_a_file"])

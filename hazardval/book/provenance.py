@@ -3,8 +3,8 @@
 Every notebook ends with :func:`page_provenance`: a table of the page's non-default
 parameters and of the datasets it read or wrote (file, fingerprint, the sweep settings
 that differ from the stage's, the analysis parameters recorded with it). The same facts
-go into the cell's output as JSON (mime type :data:`MIME`), which :func:`stale_pages`
-reads back from the executed notebooks: a page is stale when a dataset it used has been
+go into the output's metadata (key :data:`METADATA_KEY`; the book does not render
+metadata), which :func:`stale_pages` reads back from the executed notebooks: a page is stale when a dataset it used has been
 rewritten since (e.g. Stage 2 rerun with other seeds while the report still shows the
 old verdicts). ``hazardval reproduce`` reruns the pages that depend on a rerun one, and
 ``hazardval build`` refuses stale pages.
@@ -16,8 +16,8 @@ import hashlib
 import json
 from pathlib import Path
 
-#: Mime type of the machine-readable provenance in a notebook's outputs.
-MIME = "application/vnd.hazardval.provenance+json"
+#: Key of the machine-readable provenance in the metadata of a notebook's output.
+METADATA_KEY = "hazardval_provenance"
 
 
 def _load(dataset):
@@ -94,7 +94,7 @@ def _shown(value) -> str:
 
 
 class Provenance:
-    """The provenance of one page; displays as a Markdown table (plus JSON for tools)."""
+    """The provenance of one page; displays as a Markdown table (plus metadata for tools)."""
 
     def __init__(self, notebook, parameters, datasets):
         self.notebook, self.parameters, self.datasets = notebook, parameters, datasets
@@ -115,7 +115,7 @@ class Provenance:
         return "\n".join(lines)
 
     def _repr_mimebundle_(self, include=None, exclude=None):
-        return {"text/markdown": self.markdown(), MIME: self.record()}
+        return {"text/markdown": self.markdown()}, {METADATA_KEY: self.record()}
 
 
 def page_provenance(page, *, read=(), written=()) -> Provenance:
@@ -145,9 +145,8 @@ def recorded(notebook_path) -> dict | None:
     notebook = nbformat.read(str(notebook_path), as_version=4)
     for cell in reversed(notebook.cells):
         for output in cell.get("outputs", []) if cell.cell_type == "code" else []:
-            data = output.get("data", {})
-            if MIME in data:
-                value = data[MIME]
+            value = output.get("metadata", {}).get(METADATA_KEY)
+            if value is not None:
                 return json.loads(value) if isinstance(value, str) else dict(value)
     return None
 

@@ -49,8 +49,11 @@ DASK_TIMEOUT = 30.0
 PYTHON_FRESH_HINT = "pass fresh=True"
 #: Attribute of the dataset holding the analysis parameters a stage notebook used (JSON).
 ANALYSIS_ATTR = "analysis_parameters"
-#: Seconds between two rewrites of the checkpoint manifest (it is also written at the end).
-MANIFEST_INTERVAL = 1.0
+#: The manifest is rewritten after every chunk while it records at most this many chunks;
+#: beyond (huge sweeps of tiny chunks), only when the rewrite costs at most
+#: :data:`MANIFEST_OVERHEAD` of the time since the last one. It is always written at the end.
+MANIFEST_EVERY_CHUNK = 2000
+MANIFEST_OVERHEAD = 0.1
 
 
 class CheckpointError(HazardvalError):
@@ -201,7 +204,7 @@ class Checkpoint:
             manifest = self._read_manifest()
             self.chunks = dict(manifest.get("chunks") or {})
             self._header = {k: v for k, v in manifest.items() if k != "chunks"}
-            self._flushed = time.monotonic()
+            self._flushed, self._flush_seconds = time.monotonic(), 0.0
             for leftover in self.folder.glob(".*.tmp"):  # of a killed writer (the output is locked)
                 leftover.unlink(missing_ok=True)
 
@@ -222,9 +225,11 @@ class Checkpoint:
 
     def flush(self):
         """Rewrite the manifest (atomically) with every checksum recorded so far."""
+        start = time.monotonic()
         text = json.dumps({**self._header, "chunks": self.chunks}, sort_keys=True)
         atomic_write(self.manifest, text.encode())
         self._flushed = time.monotonic()
+        self._flush_seconds = self._flushed - start
 
     def path(self, chunk_id: str) -> Path:
         return self.folder / f"{chunk_id}.npy"
@@ -253,17 +258,21 @@ class Checkpoint:
         return array
 
     def save(self, chunk_id: str, array: np.ndarray):
-        """Write the chunk atomically, then record its checksum (the manifest is rewritten
-        at most every :data:`MANIFEST_INTERVAL` seconds, and by :meth:`flush`)."""
+        """Write the chunk atomically, then record its checksum in the manifest (see
+        :data:`MANIFEST_OVERHEAD`)."""
         import io
 
         buffer = io.BytesIO()
         np.save(buffer, np.ascontiguousarray(array, dtype=np.float64), allow_pickle=False)
         data = buffer.getvalue()
-        atomic_write(self.path(chunk_id), data)
+        # Checksum first: a chunk file on disk is recorded (unless the manifest was not
+        # rewritten, then the chunk is computed again); a recorded chunk that never got
+        # its file is computed again.
         self.chunks[chunk_id] = _digest(data)
-        if time.monotonic() - self._flushed >= MANIFEST_INTERVAL:
+        if (len(self.chunks) <= MANIFEST_EVERY_CHUNK
+                or self._flush_seconds <= MANIFEST_OVERHEAD * (time.monotonic() - self._flushed)):
             self.flush()
+        atomic_write(self.path(chunk_id), data)
 
 
 def _local_workers(workers, n_units):
@@ -353,8 +362,6 @@ def _compute(sweep, out, workers, scheduler, progress, seeds_per_chunk, dask_tim
         if fresh and describe(folder) == "a folder":
             shutil.rmtree(folder)
         checkpoint = Checkpoint(folder, sweep, key, fresh_hint=fresh_hint)
-    if report is not None:
-        report(estimate.summary())
 
     chunks = chunks_of(sweep, seeds_per_chunk)
     results = np.full((sweep.n_scenarios, len(sweep.methods), len(sweep.seeds), len(METRICS)), np.nan)
@@ -366,6 +373,8 @@ def _compute(sweep, out, workers, scheduler, progress, seeds_per_chunk, dask_tim
         else:
             results[s, :, start:stop] = done
 
+    if report is not None:  # every check passed: the work starts now
+        report(estimate.summary())
     bar = progress_reporter(sweep.n_runs, enabled=progress, desc=sweep.name, unit="run")
     runs_per_seed = len(sweep.methods)
     bar.update(sweep.n_runs - sum(stop - start for _, _, start, stop in todo) * runs_per_seed)
