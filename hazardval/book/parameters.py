@@ -324,7 +324,7 @@ def _scenario_check(values, limit_hint):
     settings = dict(grid_size=values["grid_size"], structure=values["structure"], density=values["density"],
                     lethality=values["lethality"], horizon=values["horizon"], deployments=values["deployments"],
                     **values.get("scenario_options", {}))
-    cost.check_grid(settings["grid_size"], 1, None, hint=limit_hint)
+    cost.check_grid(settings["grid_size"], 1, None, hint=limit_hint)  # before the scenario allocates its maps
     scenario = Scenario(**settings)
     cost.check_world_weights(scenario)
     n_seeds = len(values.get("seeds") or values.get("concept_seeds") or [0])
@@ -374,8 +374,9 @@ def check_values(notebook, parameters: dict, values: dict, *, limit_hint=None) -
             raise HazardvalError(f"notebook {notebook}: {error}") from None
     deep = NOTEBOOK_CHECKS.get(notebook)
     if deep is not None:
+        hint = (limit_hint or PYTHON_HINT) if "limits" in parameters else None  # no limits parameter to raise
         try:
-            deep(checked, limit_hint or PYTHON_HINT)
+            deep(checked, hint)
         except HazardvalError as error:
             raise HazardvalError(f"notebook {notebook}: {str(error).splitlines()[0]}") from None
     return checked

@@ -305,12 +305,20 @@ def _kernel_manager_class():
     return IPCKernelManager
 
 
-def _failed_cell(executed, index):
-    """``(index in the source notebook, first source line)`` of the executed cell ``index``."""
-    cells = executed.cells
-    injected = sum(1 for cell in cells[:index] if "injected-parameters" in cell.get("metadata", {}).get("tags", []))
-    source = cells[index].source if 0 <= index < len(cells) else ""
-    return index - injected, (source.strip().splitlines() or [""])[0]
+#: Cells papermill adds to an executed notebook (not in the source notebook).
+_ADDED_TAGS = ("injected-parameters", "papermill-error-cell-tag")
+
+
+def _failed_cell(executed):
+    """``(index in the source notebook, first source line)`` of the cell that raised."""
+    index = 0
+    for cell in executed.cells:
+        if any(tag in cell.get("metadata", {}).get("tags", []) for tag in _ADDED_TAGS):
+            continue
+        if any(output.get("output_type") == "error" for output in cell.get("outputs", [])):
+            return index, (cell.source.strip().splitlines() or [""])[0]
+        index += 1
+    return None, ""
 
 
 def run_notebook(name, parameters, *, notebooks_dir, book_dir, output=None, progress=True):
@@ -334,7 +342,7 @@ def run_notebook(name, parameters, *, notebooks_dir, book_dir, output=None, prog
                                    progress_bar=bar, log_output=False,
                                    kernel_manager_class=_kernel_manager_class())
     except PapermillExecutionError as error:
-        cell, line = _failed_cell(nbformat.read(str(output), as_version=4), error.cell_index)
+        cell, line = _failed_cell(nbformat.read(str(output), as_version=4))
         raise NotebookFailed(name, error.ename, error.evalue, output, cell=cell, line=line) from None
     return output
 

@@ -193,10 +193,6 @@ class Estimate:
                 f"connectivity {self.connectivity}), peak memory ~{format_bytes(self.peak_memory)}, "
                 f"~{_hours(self.core_hours)} of compute")
 
-    def largest(self, parts: dict) -> str:
-        name = max(parts, key=parts.get)
-        return name
-
 
 def _hours(hours: float) -> str:
     seconds = hours * 3600
@@ -262,24 +258,26 @@ def estimate(scenarios, n_methods: int, n_seeds: int, *, processes: int = 1, see
                     horizon=widest[0], connectivity=widest[1], memory=memory, core_seconds=seconds)
 
 
-def _raise_hint(hint: str, name: str, value: str) -> str:
-    return hint.format(name=name, value=value)
+def _or_raise(hint, name: str, value: str) -> str:
+    """``", or raise the limit with ..."`` (nothing when the caller cannot raise limits)."""
+    return "" if hint is None else f", or raise the limit with {hint.format(name=name, value=value)}"
 
 
 #: How to raise a limit, from Python (the command line passes its own ``--limit`` form).
-PYTHON_HINT = "limits={{'{name}': {value}}}"
+PYTHON_HINT = "limits={{'{name}': '{value}'}}"
 CLI_HINT = "--limit {name}={value}"
 
 
-def check(cost: Estimate, limits=None, *, hint: str = PYTHON_HINT) -> Estimate:
+def check(cost: Estimate, limits=None, *, hint: str | None = PYTHON_HINT) -> Estimate:
     """Refuse ``cost`` when it exceeds ``limits``: one line with the numbers and the remedy.
 
     Parameters
     ----------
     cost : Estimate
     limits : Limits, dict or list of "name=value", optional
-    hint : str
-        How to raise a limit, with ``{name}`` and ``{value}`` placeholders.
+    hint : str or None
+        How to raise a limit, with ``{name}`` and ``{value}`` placeholders (None: the
+        caller cannot raise limits, and the message does not offer it).
 
     Raises
     ------
@@ -292,27 +290,30 @@ def check(cost: Estimate, limits=None, *, hint: str = PYTHON_HINT) -> Estimate:
         raise HazardvalError(
             f"the path template of {what} has ~{cost.sets:,} sets (about {build:,.0f} s and "
             f"{format_bytes(cost.sets * BYTES_PER_TEMPLATE_SET_BUILD)} to build), more than the limit "
-            f"sets={limits.sets:,}; lower horizon or connectivity, or raise the limit with "
-            f"{_raise_hint(hint, 'sets', _round_up(cost.sets))}")
+            f"sets={limits.sets:,}; lower horizon or connectivity{_or_raise(hint, 'sets', _round_up(cost.sets))}")
     if cost.runs > limits.runs:
         raise HazardvalError(
             f"the sweep has {cost.runs:,} runs ({cost.scenarios} scenario(s) x {cost.methods} methods x "
-            f"{cost.seeds:,} seeds), more than the limit runs={limits.runs:,}; use fewer seeds or methods, or raise "
-            f"the limit with {_raise_hint(hint, 'runs', _round_up(cost.runs))}")
+            f"{cost.seeds:,} seeds), more than the limit runs={limits.runs:,}; use fewer seeds or methods"
+            f"{_or_raise(hint, 'runs', _round_up(cost.runs))}")
     if cost.peak_memory > limits.memory:
-        part = cost.largest(cost.memory)
+        part = _largest(cost.memory)
         raise HazardvalError(
             f"the sweep needs ~{format_bytes(cost.peak_memory)} of memory ({part}: "
             f"{format_bytes(cost.memory[part])}), more than the limit memory={format_bytes(limits.memory)}; "
-            f"raise it with {_raise_hint(hint, 'memory', _round_up_bytes(cost.peak_memory))}")
+            f"use smaller settings{_or_raise(hint, 'memory', _round_up_bytes(cost.peak_memory))}")
     if cost.core_hours > limits.core_hours:
-        part = cost.largest(cost.core_seconds)
+        part = _largest(cost.core_seconds)
         raise HazardvalError(
             f"the sweep needs ~{_hours(cost.core_hours)} of compute ({part}: {_hours(cost.core_seconds[part] / 3600)}; "
             f"{cost.runs:,} runs, {cost.sets:,} path sets per decision), more than the limit "
-            f"core_hours={limits.core_hours:g}; raise it with "
-            f"{_raise_hint(hint, 'core_hours', _round_up(cost.core_hours))}")
+            f"core_hours={limits.core_hours:g}; use smaller settings"
+            f"{_or_raise(hint, 'core_hours', _round_up(cost.core_hours))}")
     return cost
+
+
+def _largest(parts: dict) -> str:
+    return max(parts, key=parts.get)
 
 
 def _round_up(value: float) -> str:
@@ -330,7 +331,7 @@ def _round_up_bytes(n: int) -> str:
     return f"{math.ceil(n / 2**30)}GiB"
 
 
-def check_grid(grid_size, n_scenarios: int = 1, limits=None, *, hint: str = PYTHON_HINT) -> int:
+def check_grid(grid_size, n_scenarios: int = 1, limits=None, *, hint: str | None = PYTHON_HINT) -> int:
     """Refuse a grid whose per-cell arrays alone exceed the memory limit.
 
     Runs before any :class:`~hazardval.model.scenario.Scenario` is made (a scenario
@@ -342,8 +343,7 @@ def check_grid(grid_size, n_scenarios: int = 1, limits=None, *, hint: str = PYTH
     if need > limits.memory:
         raise HazardvalError(
             f"grid_size={n} needs ~{format_bytes(need)} of per-cell arrays ({n * n:,} cells), more than the limit "
-            f"memory={format_bytes(limits.memory)}; use a smaller grid or raise the limit with "
-            f"{_raise_hint(hint, 'memory', _round_up_bytes(need))}")
+            f"memory={format_bytes(limits.memory)}; use a smaller grid{_or_raise(hint, 'memory', _round_up_bytes(need))}")
     return n
 
 
