@@ -54,13 +54,18 @@ def test_sweep_notebook_parameters_state_the_defaults(name):
     code = [c for c in nb.cells if c.cell_type == "code"]
     params = rp.notebook_parameters(NOTEBOOKS / f"{name}.ipynb")
     assert params["data_dir"] == '"data"'
+    source = "".join(c.source for c in code)
+    if name == "05_reproduction_report":
+        # The report re-declares none of the stages' analysis settings: it reads what they recorded.
+        assert not set(params) & {"n_boot", "confidence", *DEGENERACY_DEFAULTS}
+        return
     for key, value in DEGENERACY_DEFAULTS.items():
         assert float(params[key]) == value, key  # the book states the analysis defaults
     assert (params["n_boot"], params["confidence"]) == ("2000", "0.95")
-    source = "".join(c.source for c in code)
-    if name != "05_reproduction_report":  # the sweep notebooks call the library, no setup code of their own
-        assert f'run_stage("{name.split("_")[1]}", data_dir=data_dir,' in source
-        assert "run_sweep" not in source
+    # The sweep notebooks call the library, no setup code of their own, and record their analysis.
+    assert f'run_stage("{name.split("_")[1]}", data_dir=data_dir,' in source
+    assert "analysis=analysis)" in source
+    assert "run_sweep" not in source
 
 
 DIMS = ("structure", "density", "lethality", "valuation", "seed")
@@ -104,7 +109,7 @@ def test_notebooks_run_in_order_and_write_their_datasets(tmp_path):
     """
     tiny = {"03_stage1": {"seeds": 2, "workers": 1, "n_boot": 50},
             "04_stage2": {"seeds": 1, "workers": 1, "n_boot": 50},
-            "05_reproduction_report": {"n_boot": 50}}
+            "05_reproduction_report": {}}  # reads n_boot from what the stages recorded
     for name in OURS:
         rp.run_notebook(name, tiny[name], notebooks_dir=NOTEBOOKS, book_dir=tmp_path, progress=False)
 
@@ -145,9 +150,13 @@ def test_notebooks_run_in_order_and_write_their_datasets(tmp_path):
         analysis.paper_claims(s1, s2, high_risk=0.5)
 
 
-def test_parse_assignments_reads_yaml_values():
-    got = rp.parse_assignments(["03_stage1:seeds=20", "03_stage1:scenario={grid_size: 21}", "04_stage2:scheduler=null"])
-    assert got == {"03_stage1": {"seeds": 20, "scenario": {"grid_size": 21}}, "04_stage2": {"scheduler": None}}
+def test_parse_assignments_keeps_text_for_the_typed_parsing():
+    got = rp.parse_assignments(["03_stage1:seeds=20", '03_stage1:scenario={"grid_size": 21}', "04_stage2:scheduler=null"])
+    assert got == {"03_stage1": {"seeds": "20", "scenario": '{"grid_size": 21}'}, "04_stage2": {"scheduler": "null"}}
+    assert all(isinstance(v, rp.Text) for values in got.values() for v in values.values())
+    plan = rp.plan_runs(NOTEBOOKS, only=["03_stage1", "04_stage2"], assignments=got)
+    assert dict(plan)["03_stage1"] == {"seeds": 20, "scenario": {"grid_size": 21}}
+    assert dict(plan)["04_stage2"] == {"scheduler": None}
     with pytest.raises(rp.ParameterError, match="NOTEBOOK:KEY=VALUE"):
         rp.parse_assignments(["03_stage1seeds=20"])
     with pytest.raises(rp.ParameterError, match="unknown notebook '06_more'; allowed: 01_theory"):
@@ -175,16 +184,15 @@ def test_cli_unknown_parameter_exits_2(tmp_path, capsys):
     assert list((root / "book").iterdir()) == []  # nothing ran
 
 
-def test_cli_failing_notebook_exits_2_and_keeps_it(tmp_path, capsys):
+def test_cli_bad_value_exits_2_before_any_kernel(tmp_path, capsys):
     root = _mini_root(tmp_path)
     with pytest.raises(SystemExit) as done:
         main(["reproduce", "--root", str(root), "--no-progress", "--no-build", "--only", "03_stage1",
               "-p", "03_stage1:seeds=0"])
     assert done.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1
-    assert "notebook 03_stage1 failed: HazardvalError: seeds must not be empty" in err[0]
-    assert (root / "book" / "03_stage1.ipynb").is_file()
+    assert err == ["hazardval: error: notebook 03_stage1: parameter seeds must be at least 1; got 0"]
+    assert list((root / "book").iterdir()) == []
 
 
 def test_toc_lists_every_notebook():

@@ -182,20 +182,33 @@ def _data(name, values, table):
     return [str(Path(values.get("data_dir", "data")) / file) for file in table.get(name, ())]
 
 
-def _dependents(chosen, values):
-    """``chosen`` plus the notebooks that read what a chosen one writes, in book order."""
+def _dependents(chosen, values, book_dir=None):
+    """``chosen`` plus the notebooks that read what a chosen one writes, in book order.
+
+    A reader whose other inputs are neither written by the run nor in ``book_dir`` is
+    not added (it could not run); it is returned in ``skipped`` with what it lacks.
+    """
     written = {path for name in chosen for path in _data(name, values[name], WRITES)}
-    added = {}
+    added, skipped = {}, {}
     for name in NOTEBOOKS:
-        if name not in chosen:
-            reads = [path for path in _data(name, values[name], READS) if path in written]
-            if reads:
-                added[name] = reads
-    return [n for n in NOTEBOOKS if n in chosen or n in added], added
+        if name in chosen:
+            continue
+        reads = _data(name, values[name], READS)
+        rewritten = [path for path in reads if path in written]
+        if not rewritten:
+            continue
+        lacking = [path for path in reads if path not in written and book_dir is not None
+                   and not (Path(book_dir) / path).is_file()]
+        if lacking:
+            skipped[name] = lacking
+        else:
+            added[name] = rewritten
+            written.update(_data(name, values[name], WRITES))
+    return [n for n in NOTEBOOKS if n in chosen or n in added], added, skipped
 
 
 def plan_runs(notebooks_dir, *, quick=False, workers=None, scheduler=None, only=(), assignments=None,
-              added=None, values=None):
+              added=None, values=None, book_dir=None, skipped=None):
     """The notebooks to run and their parameters, parsed and checked before any work.
 
     Parameters
@@ -217,6 +230,9 @@ def plan_runs(notebooks_dir, *, quick=False, workers=None, scheduler=None, only=
         Filled with ``{added notebook: [datasets it reads]}``.
     values : dict, optional
         Filled with ``{notebook: every parameter's value}`` for the planned notebooks.
+    book_dir : path-like, optional
+        Where the datasets of the notebooks not run are; a reader whose other inputs are
+        missing there is not added, and goes into ``skipped`` (``{name: [missing]}``).
 
     Returns
     -------
@@ -240,9 +256,11 @@ def plan_runs(notebooks_dir, *, quick=False, workers=None, scheduler=None, only=
                         **assignments.get(name, {})} for name in NOTEBOOKS}
     typed = {name: _typed_values(name, requested[name], declared[name]) for name in NOTEBOOKS}
     chosen = [n for n in NOTEBOOKS if not only or n in only]
-    names, extra = _dependents(chosen, {name: values for name, (_, values) in typed.items()})
+    names, extra, lacking = _dependents(chosen, {name: v for name, (_, v) in typed.items()}, book_dir)
     if added is not None:
         added.update(extra)
+    if skipped is not None:
+        skipped.update(lacking)
     if values is not None:
         values.update({name: typed[name][1] for name in names})
     return [(name, typed[name][0]) for name in names]
@@ -488,11 +506,14 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, only=
     if not notebooks_dir.is_dir() or not book_dir.is_dir() or not (root / "_config.yml").is_file():
         raise ParameterError(f"{root} is not the repository root (needs notebooks/, book/ and _config.yml); "
                              "run from the root or pass --root")
-    added, values = {}, {}
+    added, values, skipped = {}, {}, {}
     plan = plan_runs(notebooks_dir, quick=quick, workers=workers, scheduler=scheduler, only=only,
-                     assignments=assignments, added=added, values=values)
+                     assignments=assignments, added=added, values=values, book_dir=book_dir, skipped=skipped)
     for name, reads in added.items():
         echo(f"also running {name}: it reads {', '.join(reads)}, which this run rewrites")
+    for name, lacking in skipped.items():
+        echo(f"not running {name} (it also reads {', '.join(lacking)}, which is missing); its page, if any, "
+             "will be stale")
     with output_lock(book_dir, name="book"):
         check_prerequisites(plan, values, book_dir, build=build)
         data_dirs = [values[name].get("data_dir", "data") for name, _ in plan]

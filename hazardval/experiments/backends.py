@@ -82,14 +82,20 @@ def run_local(tasks, workers, finish, function):
 # --------------------------------------------------------------------------- dask
 @contextlib.contextmanager
 def _quiet_distributed():
-    """Silence distributed's own log (reconnection tracebacks) while a failed client closes."""
-    logger = logging.getLogger("distributed")
-    level = logger.level
-    logger.setLevel(logging.CRITICAL)
+    """Silence distributed's own log (reconnection tracebacks) while a failed client closes.
+
+    distributed configures levels on its child loggers too, so each is silenced.
+    """
+    names = ["distributed"] + [name for name in logging.root.manager.loggerDict if name.startswith("distributed.")]
+    loggers = [logging.getLogger(name) for name in names]
+    levels = [logger.level for logger in loggers]
+    for logger in loggers:
+        logger.setLevel(logging.CRITICAL + 1)
     try:
         yield
     finally:
-        logger.setLevel(level)
+        for logger, level in zip(loggers, levels):
+            logger.setLevel(level)
 
 
 def connect(scheduler, timeout):

@@ -1,0 +1,151 @@
+"""Notebook parameters: typed parsing without YAML guessing, checked in the parent before any
+kernel starts and again by each notebook's own first cell (issue 8 item 9)."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import nbformat
+import pytest
+
+from hazardval.book import parameters as P
+from hazardval.book import reproduce as rp
+from hazardval.cli import main
+from hazardval.errors import HazardvalError
+
+import sweep_helpers as H
+
+REPO = Path(__file__).resolve().parents[1]
+NOTEBOOKS = REPO / "notebooks"
+
+INT, OPT_INT = P.Kind("int"), P.Kind("int", optional=True)
+STR, BOOL, FLOAT = P.Kind("str"), P.Kind("bool"), P.Kind("float")
+STRS, FLOATS, DICT = P.Kind("list", "str"), P.Kind("list", "float"), P.Kind("dict")
+
+
+@pytest.mark.parametrize("text, kind, value", [
+    ("20", INT, 20), ("-3", INT, -3), ("null", OPT_INT, None), ("None", OPT_INT, None),
+    ("010", STR, "010"), ("no", STR, "no"), ('"null"', P.Kind("str", optional=True), "null"),
+    ("tcp://127.0.0.1:8786", STR, "tcp://127.0.0.1:8786"), ("true", BOOL, True), ("False", BOOL, False),
+    ("1e3", FLOAT, 1000.0), ("0.5", FLOAT, 0.5), ("2", FLOAT, 2.0),
+    ("clustered,frontier", STRS, ["clustered", "frontier"]),
+    ("behavioral(alpha=0.8,eta=2),shannon", STRS, ["behavioral(alpha=0.8,eta=2)", "shannon"]),
+    ('["a", "b"]', STRS, ["a", "b"]), ("[0.5, 1]", FLOATS, [0.5, 1]),
+    ('{"grid_size": 21, "horizon": 8}', DICT, {"grid_size": 21, "horizon": 8}),
+    ("{'grid_size': 21}", DICT, {"grid_size": 21}),
+])
+def test_text_is_parsed_by_the_declared_type(text, kind, value):
+    got = P.parse_text("x", text, kind)
+    assert got == value and type(got) is type(value)
+
+
+@pytest.mark.parametrize("text, kind", [
+    ("2.5", INT), ("1e3", INT), ("010", INT), ("ten", INT), ("", INT), ("null", INT), ("true", INT),
+    ("no", BOOL), ("yes", BOOL), ("1", BOOL), ("nan", FLOAT), ("inf", FLOAT),
+    ("{grid_size: 21}", DICT), ("&a [*a]", DICT), ("[1, 2]", DICT), ("[1, true]", FLOATS), ("[1", FLOATS),
+])
+def test_malformed_text_is_one_line_naming_the_parameter(text, kind):
+    with pytest.raises(HazardvalError) as error:
+        P.parse_text("seeds", text, kind, notebook="03_stage1")
+    message = str(error.value)
+    assert "\n" not in message
+    assert message.startswith(f"notebook 03_stage1: parameter seeds must be {kind.allowed()}; got {text!r}")
+
+
+@pytest.mark.parametrize("name", rp.NOTEBOOKS)
+def test_every_parameter_is_declared_with_a_type_and_its_default_fits(name):
+    source = P.notebook_cell(NOTEBOOKS / f"{name}.ipynb")
+    assert source.startswith(P.MARKER)
+    declared = P.declared(source)
+    assert declared
+    values = {key: p.default for key, p in declared.items()}
+    assert P.check_values(name, declared, values) == values  # the defaults pass every check
+
+
+def test_a_parameter_without_annotation_is_a_notebook_bug():
+    with pytest.raises(ValueError, match="needs a type annotation"):
+        P.declared("x: int = 1\ny = 2\n")
+
+
+# --------------------------------------------------------------------------- before any kernel
+@pytest.mark.parametrize("item, words", [
+    ("03_stage1:seeds=2.5", ["parameter seeds must be an integer or null; got '2.5'"]),
+    ("03_stage1:seeds=1e3", ["parameter seeds must be an integer or null; got '1e3'"]),
+    ("03_stage1:seeds=-1", ["parameter seeds must be at least 1; got -1"]),
+    ("03_stage1:seeds=010", ["got '010'"]),
+    ("03_stage1:fresh=no", ["parameter fresh must be true or false; got 'no'"]),
+    ("03_stage1:scenario=&a [*a]", ["parameter scenario must be a JSON object"]),
+    ("03_stage1:scenario={\"horizon\": 99}", ["horizon must be an integer <= 12"]),
+    ("03_stage1:scenario={\"connectivity\": 8, \"horizon\": 9}",
+     ["11,965,435 sets", '-p 03_stage1:limits={"sets": "12000000"}']),
+    ("03_stage1:methods=nope", ["objective"]),
+    ("03_stage1:confidence=1.5", ["parameter confidence must be in (0, 1)"]),
+    ("03_stage1:data_dir=/tmp", ["data_dir must be a folder inside book/"]),
+    ("01_theory:grid_size=30000", ["grid_size=30000", "use a smaller grid"]),
+    ("02_case_study:seeds=-2", ["parameter seeds must be at least 0"]),
+])
+def test_bad_values_fail_in_the_parent_before_any_kernel(tmp_path, capsys, monkeypatch, item, words):
+    def no_kernel(*args, **kwargs):
+        raise AssertionError("a notebook started")
+
+    monkeypatch.setattr(rp, "run_notebook", no_kernel)
+    root = tmp_path / "repo"
+    shutil.copytree(NOTEBOOKS, root / "notebooks")
+    (root / "book").mkdir()
+    shutil.copy2(REPO / "_config.yml", root / "_config.yml")
+    start = time.monotonic()
+    with pytest.raises(SystemExit) as done:
+        main(["reproduce", "--root", str(root), "--no-build", "--no-progress", "--only", item.split(":")[0], "-p", item])
+    assert time.monotonic() - start < 10
+    assert done.value.code == 2
+    err = capsys.readouterr().err
+    line = H.one_line_error_text(err, *words)
+    assert "YAML" not in line
+    assert sorted(p.name for p in root.iterdir()) == ["_config.yml", "book", "notebooks"]
+    assert list((root / "book").iterdir()) == []
+
+
+def test_the_same_values_pass_through_typed(tmp_path):
+    plan = rp.plan_runs(NOTEBOOKS, only=["03_stage1"], assignments=rp.parse_assignments(
+        ["03_stage1:seeds=20", "03_stage1:data_dir=010", "03_stage1:structures=clustered",
+         '03_stage1:scenario={"grid_size": 9}', "03_stage1:scheduler=null", "03_stage1:fresh=true"]))
+    assert plan[0] == ("03_stage1", {"seeds": 20, "data_dir": "010", "structures": ["clustered"],
+                                     "scenario": {"grid_size": 9}, "scheduler": None, "fresh": True})
+
+
+# --------------------------------------------------------------------------- in the kernel
+def _papermill(tmp_path, name, *args):
+    output = tmp_path / f"{name}.ipynb"
+    return subprocess.run([sys.executable, "-m", "papermill", str(NOTEBOOKS / f"{name}.ipynb"), str(output),
+                           "--cwd", str(tmp_path), "--no-progress-bar", *args], env=H.env(), capture_output=True,
+                          text=True, timeout=300), output
+
+
+def _error_cell(output):
+    notebook = nbformat.read(str(output), as_version=4)
+    for cell in notebook.cells:
+        for out in cell.get("outputs", []):
+            if out.get("output_type") == "error":
+                return cell.source, out
+    return None, None
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("args, words", [
+    (["-p", "seed", "2"], "notebook 03_stage1 has no parameter 'seed'; allowed: seeds"),  # misspelt
+    (["-p", "seeds", "2.5"], "parameter seeds must be an integer or null; got 2.5"),
+    (["-y", 'scenario: {"connectivity": 8, "horizon": 9}'], "11,965,435 sets"),  # too costly
+])
+def test_plain_papermill_stops_in_the_check_cell(tmp_path, args, words):
+    start = time.monotonic()
+    result, output = _papermill(tmp_path, "03_stage1", *args)
+    assert time.monotonic() - start < 120  # no sweep ran
+    assert result.returncode != 0
+    source, error = _error_cell(output)
+    assert source.startswith("from hazardval.book.parameters import check_notebook")
+    assert error["ename"] == "HazardvalError" and words in error["evalue"], error["evalue"]
+    assert not (tmp_path / "data").exists()

@@ -1,0 +1,233 @@
+"""Reruns never leave stale or broken pages (issue 8 items 8 and 10).
+
+* ``reproduce`` works in a staging copy: a failing notebook leaves ``book/`` as it was,
+  keeps its executed copy as ``book/NN.failed.ipynb`` and names the cell;
+* a run that would leave the book incomplete or stale is refused before any work;
+* the notebooks that read a rerun one's dataset are rerun too, and every page records the
+  fingerprints of the datasets it used; ``hazardval build`` refuses stale pages;
+* the HTML is built in a staging folder and swapped in only on success.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import nbformat
+import pytest
+
+from hazardval.book import provenance
+from hazardval.book import reproduce as rp
+from hazardval.book.build import BookBuildError, build_book
+from hazardval.cli import main
+from hazardval.experiments import run_sweep
+from hazardval.experiments.stages import stage
+
+import sweep_helpers as H
+
+REPO = Path(__file__).resolve().parents[1]
+NOTEBOOKS = REPO / "notebooks"
+
+
+def _mini_root(tmp_path, *, sources=False):
+    root = tmp_path / "repo"
+    shutil.copytree(NOTEBOOKS, root / "notebooks")
+    if sources:  # the book's own pages too (for a real build)
+        shutil.copytree(REPO / "book", root / "book", ignore=shutil.ignore_patterns("_build", "data", "[0-9][0-9]_*"))
+    else:
+        (root / "book").mkdir()
+    shutil.copy2(REPO / "_config.yml", root / "_config.yml")
+    return root
+
+
+def _tiny_data(book):
+    """Small stage datasets in ``book/data`` (as the stage notebooks would write them)."""
+    data = book / "data"
+    data.mkdir(parents=True, exist_ok=True)
+    for name in ("stage1", "stage2"):
+        run_sweep(stage(name, seeds=1, structures=["uniform"], densities=[0.1], lethalities=[0.7],
+                        scenario=H.TINY), out=data / f"{name}.nc", workers=1, progress=False)
+
+
+def _no_kernel(monkeypatch):
+    def refuse(*args, **kwargs):
+        raise AssertionError("a notebook started")
+
+    monkeypatch.setattr(rp, "run_notebook", refuse)
+
+
+def _invoke(capsys, *args):
+    with pytest.raises(SystemExit) as done:
+        main(list(args))
+    captured = capsys.readouterr()
+    return done.value.code, captured.out, captured.err
+
+
+# --------------------------------------------------------------------------- before any work
+def test_a_rerun_notebook_brings_its_readers_along():
+    added = {}
+    plan = rp.plan_runs(NOTEBOOKS, only=["04_stage2"], added=added)
+    assert [name for name, _ in plan] == ["04_stage2", "05_reproduction_report"]
+    assert added == {"05_reproduction_report": ["data/stage2.nc"]}
+    # ... unless the reader lacks another input: then it is named, not run.
+    skipped = {}
+    plan = rp.plan_runs(NOTEBOOKS, only=["04_stage2"], book_dir=REPO / "no-such-book", skipped=skipped)
+    assert [name for name, _ in plan] == ["04_stage2"]
+    assert skipped == {"05_reproduction_report": ["data/stage1.nc"]}
+
+
+def test_a_missing_page_is_refused_before_any_work(tmp_path, capsys, monkeypatch):
+    _no_kernel(monkeypatch)
+    root = _mini_root(tmp_path)
+    book = root / "book"
+    _tiny_data(book)
+    for name in ("01_theory", "02_case_study", "03_stage1"):  # 04_stage2 is missing
+        shutil.copy2(NOTEBOOKS / f"{name}.ipynb", book / f"{name}.ipynb")
+    before = sorted(p.name for p in book.rglob("*"))
+    status, _, err = _invoke(capsys, "reproduce", "--root", str(root), "--only", "05_reproduction_report",
+                             "--no-progress")
+    assert status == 2
+    H.one_line_error_text(err, "the book needs", "04_stage2.ipynb, which is missing", "--only 04_stage2")
+    assert sorted(p.name for p in book.rglob("*")) == before
+    assert not (root / rp.STAGING).exists()
+
+
+def test_a_missing_input_is_refused_before_any_work(tmp_path, capsys, monkeypatch):
+    _no_kernel(monkeypatch)
+    root = _mini_root(tmp_path)
+    status, _, err = _invoke(capsys, "reproduce", "--root", str(root), "--only", "05_reproduction_report",
+                             "--no-build", "--no-progress")
+    assert status == 2
+    H.one_line_error_text(err, "05_reproduction_report reads data/stage1.nc", "add --only 03_stage1")
+
+
+def _page_with_provenance(book, name, read):
+    """An executed page whose last output records the datasets it read (as page_provenance does)."""
+    notebook = nbformat.read(str(NOTEBOOKS / f"{name}.ipynb"), as_version=4)
+    record = {"notebook": name, "parameters": {},
+              "datasets": {path: {"role": "read", "identity": provenance.dataset_identity(book / path)}
+                           for path in read}}
+    notebook.cells[-1].outputs = [nbformat.v4.new_output("display_data", data={"text/markdown": "provenance"},
+                                                         metadata={provenance.METADATA_KEY: record})]
+    nbformat.write(notebook, str(book / f"{name}.ipynb"))
+
+
+def test_build_refuses_a_stale_page_and_says_which(tmp_path, capsys, monkeypatch):
+    root = _mini_root(tmp_path)
+    book = root / "book"
+    _tiny_data(book)
+    for name in rp.NOTEBOOKS[:-1]:
+        shutil.copy2(NOTEBOOKS / f"{name}.ipynb", book / f"{name}.ipynb")
+    _page_with_provenance(book, "05_reproduction_report", ["data/stage1.nc", "data/stage2.nc"])
+    assert provenance.stale_pages(book, rp.NOTEBOOKS) == {}
+    # Stage 2 rerun with other seeds (e.g. by plain papermill): the report is now stale.
+    run_sweep(stage("stage2", seeds=2, structures=["uniform"], densities=[0.1], lethalities=[0.7], scenario=H.TINY),
+              out=book / "data" / "stage2.nc", workers=1, progress=False)
+    stale = provenance.stale_pages(book, rp.NOTEBOOKS)
+    assert list(stale) == ["05_reproduction_report"] and "data/stage2.nc" in stale["05_reproduction_report"][0]
+
+    built = []
+    monkeypatch.setattr("hazardval.book.build.build_book", lambda root: built.append(root) or Path(root) / "html")
+    status, out, err = _invoke(capsys, "build", "--root", str(root))
+    assert status == 2 and built == []
+    H.one_line_error_text(err, "05_reproduction_report.ipynb is stale", "data/stage2.nc",
+                          "hazardval reproduce --only 05_reproduction_report", "--allow-stale")
+    # ... and reproduce refuses to leave it stale: rerunning Stage 2 alone brings the report along.
+    assert "05_reproduction_report" in dict(rp.plan_runs(NOTEBOOKS, only=["04_stage2"]))
+    status, out, err = _invoke(capsys, "build", "--root", str(root), "--allow-stale")
+    assert status == 0 and built == [root.resolve()]
+    assert "warning: 05_reproduction_report is stale" in out
+
+
+def test_build_names_a_missing_page(tmp_path, capsys):
+    root = _mini_root(tmp_path)
+    status, _, err = _invoke(capsys, "build", "--root", str(root))
+    assert status == 2
+    H.one_line_error_text(err, "01_theory.ipynb is missing", "hazardval reproduce --only 01_theory", "papermill")
+
+
+# --------------------------------------------------------------------------- staged HTML
+@pytest.mark.slow
+def test_a_failed_build_leaves_the_previous_html(tmp_path):
+    root = _mini_root(tmp_path, sources=True)
+    old = root / "book" / "_build" / "html"
+    old.mkdir(parents=True)
+    (old / "index.html").write_text("the last good book")
+    (root / "book" / "_toc.yml").write_text("format: jb-book\nroot: intro\nchapters:\n  - file: no_such_page\n")
+    with pytest.raises(BookBuildError):
+        build_book(root)
+    assert (old / "index.html").read_text() == "the last good book"
+    assert sorted(p.name for p in root.iterdir()) == ["_config.yml", "book", "notebooks"]  # no staging left
+    assert sorted(p.name for p in (root / "book" / "_build").iterdir()) == ["html"]
+
+
+# --------------------------------------------------------------------------- real notebooks
+TINY = ["-p", "03_stage1:seeds=1", "-p", "03_stage1:workers=1", "-p", "03_stage1:n_boot=50",
+        "-p", "04_stage2:seeds=1", "-p", "04_stage2:workers=1", "-p", "04_stage2:n_boot=60"]
+
+
+def _text(notebook_path):
+    notebook = nbformat.read(str(notebook_path), as_version=4)
+    return "".join(str(o.get("data", {}).get("text/markdown", "")) + str(o.get("text", ""))
+                   for c in notebook.cells if c.cell_type == "code" for o in c.outputs)
+
+
+@pytest.mark.slow
+def test_rerunning_stage2_reruns_the_report_and_every_page_states_its_data(tmp_path, capsys):
+    root = _mini_root(tmp_path)
+    book = root / "book"
+    status, _, err = _invoke(capsys, "reproduce", "--root", str(root), "--no-build", "--no-progress",
+                             "--only", "03_stage1", "--only", "04_stage2", "--only", "05_reproduction_report", *TINY)
+    assert status == 0, err
+    report = _text(book / "05_reproduction_report.ipynb")
+    # The report reads what each stage recorded: the bootstrap of each (50 and 60 resamples).
+    assert "Stage 1: means over all runs" in report and "(50 resamples;" in report and "(60 resamples;" in report
+    assert "H = 5 actions" in report
+
+    # Stage 2 alone, with another horizon: the report is rerun with it and says so per stage.
+    status, out, err = _invoke(capsys, "reproduce", "--root", str(root), "--no-build", "--no-progress",
+                               "--only", "04_stage2", "-p", "04_stage2:seeds=1", "-p", "04_stage2:workers=1",
+                               "-p", '04_stage2:scenario={"horizon": 3}')
+    assert status == 0, err
+    assert "also running 05_reproduction_report: it reads data/stage2.nc" in out
+    report = _text(book / "05_reproduction_report.ipynb")
+    assert "Stage 1: H = 5 actions" in report and "Stage 2: H = 3 actions" in report
+    assert provenance.stale_pages(book, rp.NOTEBOOKS) == {}
+    record = provenance.recorded(book / "05_reproduction_report.ipynb")
+    assert record["datasets"]["data/stage2.nc"]["identity"] == provenance.dataset_identity(book / "data/stage2.nc")
+    stage2_page = _text(book / "04_stage2.ipynb")
+    assert "`data/stage2.nc` | written |" in stage2_page and "horizon = 3" in stage2_page
+    assert "Page parameters that differ from the defaults:** `seeds = 1`" in stage2_page
+
+
+@pytest.mark.slow
+def test_a_failing_notebook_leaves_book_unchanged_and_names_the_cell(tmp_path, capsys):
+    root = _mini_root(tmp_path)
+    book = root / "book"
+    status, _, err = _invoke(capsys, "reproduce", "--root", str(root), "--no-build", "--no-progress",
+                             "--only", "03_stage1", *TINY[:6])
+    assert status == 0, err
+    good_page = (book / "03_stage1.ipynb").read_bytes()
+    good_data = (book / "data" / "stage1.nc").read_bytes()
+    # Two methods, neither Behavioral: the sweep runs, a later cell fails.
+    status, _, err = _invoke(capsys, "reproduce", "--root", str(root), "--no-build", "--no-progress",
+                             "--only", "03_stage1", "-p", "03_stage1:seeds=1", "-p", "03_stage1:workers=1",
+                             "-p", "03_stage1:methods=shannon,risk_penalized(eta=2)")
+    assert status == 2
+    line = H.one_line_error_text(err, "notebook 03_stage1 failed in cell", "03_stage1.failed.ipynb",
+                                 "03_stage1.ipynb is unchanged")
+    assert (book / "03_stage1.ipynb").read_bytes() == good_page
+    assert (book / "data" / "stage1.nc").read_bytes() == good_data
+    assert not (root / rp.STAGING).exists()
+    # The named cell is the one that raised, found here by its source.
+    failed = nbformat.read(str(book / "03_stage1.failed.ipynb"), as_version=4)
+    raised = next(c for c in failed.cells if any(o.get("output_type") == "error" for o in c.get("outputs", [])))
+    source = [c.source for c in nbformat.read(str(NOTEBOOKS / "03_stage1.ipynb"), as_version=4).cells]
+    index = source.index(raised.source)
+    assert f"failed in cell {index} ({raised.source.splitlines()[0]!r})" in line
+    # A later good run replaces the page and removes the failed copy.
+    status, _, err = _invoke(capsys, "reproduce", "--root", str(root), "--no-build", "--no-progress",
+                             "--only", "03_stage1", *TINY[:6])
+    assert status == 0, err
+    assert not (book / "03_stage1.failed.ipynb").exists()
