@@ -1,10 +1,12 @@
 # Jupyter Book 1 configuration for the hazardval companion book.
 #
 # Content lives in book/ (book/_toc.yml). Build from the repo root with
-#   jupyter-book build book --config _config.yml -W --keep-going
-# or  python -c "import hazardval.book as b; b.build_book('.')"
-# The executed notebooks in book/ are made by `hazardval reproduce` (papermill);
-# the build never runs them.
+#   hazardval build
+# (book/_build/html from the executed notebooks in book/, warnings are errors, built in
+# a staging folder and swapped in on success; missing or stale pages are refused).
+# The executed notebooks in book/ are made by `hazardval reproduce` (papermill, then
+# this build) or by plain papermill runs from book/; the build never runs them.
+# A plain `jupyter-book build book` checks none of this and writes ./_build (ignored).
 # The HTML is fully offline: MathJax is served from _static/mathjax
 # (files of the sphinx-mathjax-offline package) and the Vega/Vega-Lite/
 # vega-embed bundle from _static/hazardval/ (hazardval.book.sphinx_ext).
