@@ -109,23 +109,24 @@ def test_second_sweep_onto_a_locked_output_stops_with_a_clear_message(tmp_path):
 
 def test_concurrent_sweeps_onto_one_output(tmp_path):
     out = tmp_path / "x.nc"
-    slow = ["sweep", "stage1", "--seeds", "100", "--set", "grid_size=9", "--workers", "1", "--no-progress",
+    slow = ["sweep", "stage1", "--seeds", "3000", "--set", "grid_size=9", "--workers", "1", "--no-progress",
             "--out", str(out)]
     first = subprocess.Popen([*H.HAZARDVAL, *slow], env=H.env(), cwd=tmp_path, stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + 120
         while not H.chunk_files(tmp_path / "x.nc.partial"):
             assert first.poll() is None and time.monotonic() < deadline, first.communicate()
             time.sleep(0.02)
         second = H.run_cli(slow, cwd=tmp_path)
+        assert first.poll() is None, "the first sweep ended before the second one tried; make it longer"
         H.one_line_error(second, "is in use by another hazardval process")
-        assert first.poll() is None, "the second sweep disturbed the first"
     finally:
         H.kill_group(first)
-    # The stale lock file of the killed sweep is not held: the sweep resumes.
-    result = H.run_cli(slow, cwd=tmp_path, timeout=300)
-    assert result.returncode == 0, result.stderr
+    # The lock file the killed sweep left is not held: another sweep takes the output (it
+    # gets as far as the checkpoint, made with other parameters, then starts afresh).
+    H.one_line_error(H.run_cli([*TINY_ARGS, "--out", str(out)], cwd=tmp_path), "different parameters")
+    assert H.run_cli([*TINY_ARGS, "--fresh", "--out", str(out)], cwd=tmp_path).returncode == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["x.nc"]
 
 

@@ -66,15 +66,13 @@ def _invoke(capsys, *args):
 
 # --------------------------------------------------------------------------- before any work
 def test_a_rerun_notebook_brings_its_readers_along():
-    added = {}
-    plan = rp.plan_runs(NOTEBOOKS, only=["04_stage2"], added=added)
-    assert [name for name, _ in plan] == ["04_stage2", "05_reproduction_report"]
-    assert added == {"05_reproduction_report": ["data/stage2.nc"]}
+    plan = rp.make_plan(NOTEBOOKS, only=["04_stage2"])
+    assert [name for name, _ in plan.runs] == ["04_stage2", "05_reproduction_report"]
+    assert plan.added == {"05_reproduction_report": ["data/stage2.nc"]}
     # ... unless the reader lacks another input: then it is named, not run.
-    skipped = {}
-    plan = rp.plan_runs(NOTEBOOKS, only=["04_stage2"], book_dir=REPO / "no-such-book", skipped=skipped)
-    assert [name for name, _ in plan] == ["04_stage2"]
-    assert skipped == {"05_reproduction_report": ["data/stage1.nc"]}
+    plan = rp.make_plan(NOTEBOOKS, only=["04_stage2"], book_dir=REPO / "no-such-book")
+    assert [name for name, _ in plan.runs] == ["04_stage2"]
+    assert plan.skipped == {"05_reproduction_report": ["data/stage1.nc"]}
 
 
 def test_a_missing_page_is_refused_before_any_work(tmp_path, capsys, monkeypatch):
@@ -145,6 +143,28 @@ def test_build_names_a_missing_page(tmp_path, capsys):
     status, _, err = _invoke(capsys, "build", "--root", str(root))
     assert status == 2
     H.one_line_error_text(err, "01_theory.ipynb is missing", "hazardval reproduce --only 01_theory", "papermill")
+
+
+def test_a_killed_run_leaves_book_alone_and_its_checkpoints_are_recovered(tmp_path):
+    root = _mini_root(tmp_path)
+    book = root / "book"
+    (book / "data" / "stage1.nc.partial").mkdir(parents=True)
+    (book / "data" / "stage1.nc.partial" / "manifest.json").write_text("old")
+    (book / "03_stage1.ipynb").write_text("the last good page")
+    staging = rp.Staging(root)
+    staging.prepare()
+    # What a run killed mid-sweep leaves: its copy, with a newer checkpoint.
+    copy = staging.copy / "data" / "stage1.nc.partial"
+    (copy / "manifest.json").unlink()  # a linked file: replaced, never written in place
+    (copy / "manifest.json").write_text("newer")
+    (copy / "s000.npy").write_text("chunk")
+    staging.notebook("03_stage1").write_text("half-run page")
+    assert (book / "03_stage1.ipynb").read_text() == "the last good page"
+    rp.Staging(root).prepare()  # the next run
+    assert (book / "data" / "stage1.nc.partial" / "manifest.json").read_text() == "newer"
+    assert (book / "data" / "stage1.nc.partial" / "s000.npy").read_text() == "chunk"
+    assert (book / "03_stage1.ipynb").read_text() == "the last good page"
+    assert sorted(p.name for p in (root / rp.STAGING / "book").iterdir()) == ["03_stage1.ipynb", "data"]
 
 
 # --------------------------------------------------------------------------- staged HTML

@@ -4,7 +4,10 @@
 - :mod:`~hazardval.book.assets`: the offline vega bundle, MathJax and the altair renderer;
 - :mod:`~hazardval.book.sphinx_ext`: the Sphinx extension that ships those assets;
 - :mod:`~hazardval.book.build`: ``jupyter-book build`` as a function;
-- :mod:`~hazardval.book.reproduce`: the ``hazardval reproduce`` command (papermill, then the build).
+- :mod:`~hazardval.book.reproduce`: the ``hazardval reproduce`` and ``hazardval build`` commands
+  (papermill in a staging copy of ``book/``, then the build);
+- :mod:`~hazardval.book.parameters`: the notebooks' typed parameters and their checks;
+- :mod:`~hazardval.book.provenance`: what each page used, and which pages are stale.
 
 Importing this package stays cheap (it is loaded by Sphinx): altair, vl-convert and papermill
 are imported lazily.

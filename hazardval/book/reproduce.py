@@ -23,6 +23,7 @@ import os
 import shutil
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import click
@@ -207,8 +208,30 @@ def _dependents(chosen, values, book_dir=None):
     return [n for n in NOTEBOOKS if n in chosen or n in added], added, skipped
 
 
-def plan_runs(notebooks_dir, *, quick=False, workers=None, scheduler=None, only=(), assignments=None,
-              added=None, values=None, book_dir=None, skipped=None):
+@dataclass(frozen=True)
+class Plan:
+    """What a run will do, decided and checked before any work.
+
+    Attributes
+    ----------
+    runs : list of (str, dict)
+        The notebooks in order, each with the parameters to pass (typed values).
+    values : dict
+        ``{notebook: every parameter's value}`` of the planned notebooks.
+    added : dict
+        ``{notebook: [datasets]}``: readers of a rewritten dataset, added to the run.
+    skipped : dict
+        ``{notebook: [datasets]}``: readers not added because those inputs are missing.
+    """
+
+    runs: list
+    values: dict
+    added: dict
+    skipped: dict
+
+
+def make_plan(notebooks_dir, *, quick=False, workers=None, scheduler=None, only=(), assignments=None,
+              book_dir=None) -> Plan:
     """The notebooks to run and their parameters, parsed and checked before any work.
 
     Parameters
@@ -226,18 +249,13 @@ def plan_runs(notebooks_dir, *, quick=False, workers=None, scheduler=None, only=
     assignments : dict, optional
         ``{notebook: {key: value}}`` overrides (see :func:`parse_assignments`); they
         win over ``quick``, ``workers`` and ``scheduler``.
-    added : dict, optional
-        Filled with ``{added notebook: [datasets it reads]}``.
-    values : dict, optional
-        Filled with ``{notebook: every parameter's value}`` for the planned notebooks.
     book_dir : path-like, optional
         Where the datasets of the notebooks not run are; a reader whose other inputs are
-        missing there is not added, and goes into ``skipped`` (``{name: [missing]}``).
+        missing there is not added (:attr:`Plan.skipped`).
 
     Returns
     -------
-    list of (str, dict)
-        The notebooks in order, each with the parameters to pass (typed values).
+    Plan
     """
     assignments = assignments or {}
     for name in only:
@@ -256,14 +274,14 @@ def plan_runs(notebooks_dir, *, quick=False, workers=None, scheduler=None, only=
                         **assignments.get(name, {})} for name in NOTEBOOKS}
     typed = {name: _typed_values(name, requested[name], declared[name]) for name in NOTEBOOKS}
     chosen = [n for n in NOTEBOOKS if not only or n in only]
-    names, extra, lacking = _dependents(chosen, {name: v for name, (_, v) in typed.items()}, book_dir)
-    if added is not None:
-        added.update(extra)
-    if skipped is not None:
-        skipped.update(lacking)
-    if values is not None:
-        values.update({name: typed[name][1] for name in names})
-    return [(name, typed[name][0]) for name in names]
+    names, added, skipped = _dependents(chosen, {name: v for name, (_, v) in typed.items()}, book_dir)
+    return Plan(runs=[(name, typed[name][0]) for name in names], values={name: typed[name][1] for name in names},
+                added=added, skipped=skipped)
+
+
+def plan_runs(notebooks_dir, **options):
+    """The :attr:`Plan.runs` of :func:`make_plan` (same options)."""
+    return make_plan(notebooks_dir, **options).runs
 
 
 def check_prerequisites(plan, values, book_dir, *, build=True):
@@ -285,14 +303,14 @@ def check_prerequisites(plan, values, book_dir, *, build=True):
 
     book_dir = Path(book_dir)
     names = [name for name, _ in plan]
-    written = {}
+    written = set()
     for name in names:
         for path in _data(name, values[name], READS):
             if path not in written and not (book_dir / path).is_file():
                 writer = next((n for n in NOTEBOOKS if Path(path).name in WRITES.get(n, ())), None)
                 also = f"; run {writer} too (add --only {writer})" if writer else ""
                 raise ParameterError(f"{name} reads {path}, which is not in {book_dir}{also}")
-        written.update({path: name for path in _data(name, values[name], WRITES)})
+        written.update(_data(name, values[name], WRITES))
     if not build:
         return
     others = [n for n in NOTEBOOKS if n not in names]
@@ -506,18 +524,17 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, only=
     if not notebooks_dir.is_dir() or not book_dir.is_dir() or not (root / "_config.yml").is_file():
         raise ParameterError(f"{root} is not the repository root (needs notebooks/, book/ and _config.yml); "
                              "run from the root or pass --root")
-    added, values, skipped = {}, {}, {}
-    plan = plan_runs(notebooks_dir, quick=quick, workers=workers, scheduler=scheduler, only=only,
-                     assignments=assignments, added=added, values=values, book_dir=book_dir, skipped=skipped)
-    for name, reads in added.items():
+    plan = make_plan(notebooks_dir, quick=quick, workers=workers, scheduler=scheduler, only=only,
+                     assignments=assignments, book_dir=book_dir)
+    for name, reads in plan.added.items():
         echo(f"also running {name}: it reads {', '.join(reads)}, which this run rewrites")
-    for name, lacking in skipped.items():
+    for name, lacking in plan.skipped.items():
         echo(f"not running {name} (it also reads {', '.join(lacking)}, which is missing); its page, if any, "
              "will be stale")
     with output_lock(book_dir, name="book"):
-        check_prerequisites(plan, values, book_dir, build=build)
-        data_dirs = [values[name].get("data_dir", "data") for name, _ in plan]
-        return _reproduce_staged(root, plan, data_dirs, notebooks_dir, build, progress, echo)
+        check_prerequisites(plan.runs, plan.values, book_dir, build=build)
+        data_dirs = [plan.values[name].get("data_dir", "data") for name, _ in plan.runs]
+        return _reproduce_staged(root, plan.runs, data_dirs, notebooks_dir, build, progress, echo)
 
 
 def _reproduce_staged(root, plan, data_dirs, notebooks_dir, build, progress, echo):
