@@ -31,7 +31,8 @@ from .model.information import (
     shannon_information_gain,
 )
 from .model.objectives import OBJECTIVES, Method, evaluate, method, parse_method, register
-from .model.planner import Plan, candidate_paths, path_template, plan, walk
+from .model.planner import Plan, path_template, plan, sequence_rank, walk
+from .analysis.paths import candidate_paths
 from .model.scenario import STRUCTURES, Scenario
 from .model.world import World, make_world
 
@@ -42,5 +43,5 @@ __all__ = [
     "bayes_update", "behavioral_entropy", "behavioral_information_gain", "candidate_paths", "evaluate",
     "execute_path", "exposure_risk", "failure_risk", "make_world", "method", "observation_probability",
     "parse_method", "path_information", "path_template", "plan", "prelec_weight", "register",
-    "shannon_entropy", "shannon_information_gain", "simulate", "simulate_seeds", "walk",
+    "sequence_rank", "shannon_entropy", "shannon_information_gain", "simulate", "simulate_seeds", "walk",
 ]

@@ -11,27 +11,33 @@ import time
 
 import numpy as np
 
-from . import reference
-from .model.execution import simulate_seeds
-from .model.objectives import parse_method
 from numba import njit, types
 
-from .model.objectives import SCORE_TYPE
-from .model.planner import _F, _I, _I2, _plan, path_template, penalty_table, plan
-from .model.scenario import Scenario
+from . import reference
 from .experiments.stages import STAGE1_METHODS
+from .model.execution import simulate_seeds
+from .model.objectives import SCORE_TYPE, parse_method
+from .model.planner import (
+    PATH_SETS_TYPE,
+    SCRATCH_TYPE,
+    VALUATION_TYPE,
+    choose_set,
+    path_template,
+    plan,
+    plan_scratch,
+    valuation,
+)
+from .model.scenario import Scenario
 from .model.world import make_world
 
 
-@njit(types.int64(types.float64[:, ::1], types.float64[:, ::1], types.int64, types.int64, types.int64,
-                  _I, _I2, _I, SCORE_TYPE, _F, _F, _F, _F, _F), cache=True)
-def _plan_batch(gains, survival, n, start_r, start_c, parent, offset, rank, score, params, penalty,
-                info, alive, value):
+@njit(types.int64(PATH_SETS_TYPE, types.float64[:, ::1], types.float64[:, ::1], types.int64, types.int64, SCORE_TYPE,
+                  VALUATION_TYPE, SCRATCH_TYPE), cache=True)
+def _plan_batch(sets, gains, survival, n, start, score, valued, scratch):
     # Decisions inside compiled code, so the figure excludes Python call overhead.
     total = 0
     for d in range(gains.shape[0]):
-        total += _plan(gains[d], survival[d], n, start_r, start_c, parent, offset, rank, score, params,
-                       penalty, info, alive, value)
+        total += choose_set(sets, gains[d], survival[d], n, start, False, score, valued, scratch)
     return total
 
 
@@ -80,14 +86,12 @@ def run_benchmark(seeds=20, reference_seeds=2, planner_decisions=50, out=print):
         build = (time.perf_counter() - start) * 1e3
         for label in ("shannon", "behavioral(alpha=0.8,eta=2)"):
             chosen = parse_method(label)
-            penalty = penalty_table(chosen)
-            info, alive, value = (np.empty(template.n_sets) for _ in range(3))
+            valued, scratch = valuation(chosen), plan_scratch(template)
             gains = np.array([reference.gains(b.ravel(), 0.9, 0.05, *chosen.gain_kind) for b in beliefs])
             survival = np.array([1 - 0.7 * b.ravel() for b in beliefs])
 
             def decide():
-                _plan_batch(gains, survival, n, n // 2, n // 2, template.parent, template.offset, template.rank,
-                            chosen.spec.score, chosen.param_array, penalty, info, alive, value)
+                _plan_batch(template.sets, gains, survival, n, (n // 2) * n + n // 2, chosen.spec.score, valued, scratch)
 
             fast = _per_call(decide, 3) / planner_decisions * 1e3
             line = (f"  H={horizon} {connectivity}-conn {label:30s} {template.n_sets:7d} sets "

@@ -14,6 +14,7 @@ import numpy as np
 from .errors import HazardvalError
 from .model.kernels import STREAM_HAZARD, STREAM_MALFUNCTION, STREAM_OBSERVATION, counter_uniform
 from .model.planner import TIE_TOLERANCE, action_offsets
+from .model.scenario import READINGS
 from .model.world import make_world
 
 
@@ -89,7 +90,11 @@ class Paths:
 
 
 def simulate(scenario, method, seed, paths=None):
-    """Metrics of one run (the order of :data:`hazardval.model.execution.METRICS`)."""
+    """Metrics of one run (the order of :data:`hazardval.model.execution.METRICS`), SPEC readings only."""
+    changed = [name for name, (default, _) in READINGS.items() if getattr(scenario, name) != default]
+    if changed:
+        raise HazardvalError(f"{changed[0]} must be at its SPEC default for the NumPy reference (it implements the "
+                             "SPEC's readings only; tests/naive.py implements all of them)")
     n, H = scenario.grid_size, scenario.horizon
     world = make_world(scenario, seed)
     paths = paths or Paths(H, scenario.connectivity)

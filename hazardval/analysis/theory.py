@@ -29,7 +29,8 @@ from ..errors import HazardvalError
 from ..model.validation import check_int, check_real, check_values
 from ..model.information import behavioral_information_gain, failure_risk, prelec_weight
 from ..model.objectives import evaluate, parse_method
-from ..model.planner import ACTION_NAMES, TIE_TOLERANCE, candidate_paths, information_column
+from ..model.planner import ACTION_NAMES, TIE_TOLERANCE
+from .paths import candidate_paths, information_column
 
 __all__ = [
     "method_column",

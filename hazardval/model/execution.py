@@ -15,6 +15,7 @@ world and the same luck.
 
 from __future__ import annotations
 
+from collections import namedtuple
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,10 +23,19 @@ from numba import njit, types
 
 from ..errors import HazardvalError
 from . import kernels as K
-from .validation import check_belief_grid, check_cell, check_int
+from .kernels import F1, I1, I2, RB1, RF1, decode_rank, frozen, walk_positions
 from .objectives import SCORE_TYPE, Method, parse_method
-from .planner import _F, _I, _I2, _plan, action_offsets, path_template, penalty_table
+from .planner import (
+    PATH_SETS_TYPE,
+    VALUATION_TYPE,
+    PlanScratch,
+    choose_set,
+    scenario_template,
+    valuation,
+    walk,
+)
 from .scenario import Scenario, check_scenario
+from .validation import check_belief_grid, check_cell, check_int
 from .world import World, make_world
 
 # name: (units, description), in the order of the metrics array.
@@ -53,65 +63,109 @@ CAUSE_NONE, CAUSE_HAZARD, CAUSE_MALFUNCTION, CAUSE_BOTH = 0, 1, 2, 3
 CAUSES = ("none", "hazard", "malfunction", "both")
 
 
+#: The world a run meets: latent hazards, lethality and the prior belief (flat).
+WorldArrays = namedtuple("WorldArrays", "hazards lethality prior")
+WORLD_TYPE = types.NamedTuple((RB1, RF1, RF1), WorldArrays)
+#: The scalar settings of a run: the scenario's numbers and readings as the kernels read them.
+RunSettings = namedtuple("RunSettings", (
+    "n base p_tp p_fp malfunction deployments horizon key "
+    "start_in_path infeasible_stays restart_at_base strikes_every_visit failure_observed malfunction_per_cell "
+    "keep_trace keep_belief"))
+SETTINGS_TYPE = types.NamedTuple(
+    (types.int64, types.int64, types.float64, types.float64, types.float64, types.int64, types.int64, types.uint64)
+    + (types.boolean,) * 8, RunSettings)
+#: The belief and the two per-cell tables the planner reads, updated in place on each observation.
+BeliefState = namedtuple("BeliefState", "belief survival gains")
+BELIEF_TYPE = types.NamedUniTuple(F1, 3, BeliefState)
+#: Per-deployment trace arrays (one row when no trace is kept).
+Trace = namedtuple("Trace", "cells steps cause obs info risk start belief")
+TRACE_TYPE = types.NamedTuple((I2, I1, I1, I2, F1, F1, I1, types.float64[:, ::1]), Trace)
+
+
+def run_settings(scenario: Scenario, seed: int, *, keep_trace=False, keep_belief=False) -> RunSettings:
+    """The :class:`RunSettings` of one run of ``scenario`` with ``seed``."""
+    s = scenario
+    return RunSettings(
+        int(s.grid_size), int(s.base_cell), float(s.p_tp), float(s.p_fp), float(s.malfunction), int(s.deployments),
+        int(s.horizon), s.execution_key(seed), bool(s.start_in_path), s.infeasible == "stay", s.restart == "base",
+        s.hazard_strikes == "every_visit", bool(s.failure_observed), s.malfunction_per == "cell",
+        bool(keep_trace), bool(keep_belief))
+
+
 @njit(cache=True)
-def _execute_path(cells, position, deployment, hazards, lethality, n, base, key, malfunction, p_tp, p_fp,
-                  belief, survival, gains, behavioral, alpha, beta, entered, observations):
+def _observe(cell, k, deployment, world, settings, state, valued):
+    """Draw the observation of ``cell`` and update the belief state; returns y."""
+    rate = settings.p_tp if world.hazards[cell] else settings.p_fp
+    stream = K.STREAM_OBSERVATION if k >= 0 else K.STREAM_START_OBSERVATION
+    y = K.counter_uniform(settings.key, deployment, max(k, 0), stream) < rate
+    state.belief[cell] = K.posterior(state.belief[cell], y, settings.p_tp, settings.p_fp)
+    state.survival[cell] = 1.0 - state.belief[cell] * world.lethality[cell]
+    state.gains[cell] = K.expected_gain(state.belief[cell], settings.p_tp, settings.p_fp, valued.behavioral,
+                                        valued.alpha, valued.beta)
+    return y
+
+
+@njit(cache=True)
+def _execute_path(cells, position, deployment, world, settings, state, valued, entered, observations):
     """Execute one planned path (``cells`` after each step) with the deployment's draws.
 
-    Updates ``belief``, ``survival`` and ``gains`` of observed cells in place and writes
-    ``observations`` per step (1, 0, or -1 for none). Returns ``(steps completed, cause,
-    cells observed, farthest Manhattan distance from the base reached alive)``.
+    Updates the belief state of observed cells in place and writes ``observations`` per
+    step (1, 0, or -1 for none). Returns ``(steps completed, cause, cells observed,
+    farthest Manhattan distance from the base reached alive)``.
     """
+    key = settings.key
+    n = settings.n
+    base = settings.base
     n_seen = 0
     farthest = 0
     for k in range(cells.size):
         observations[k] = -1
+    if settings.start_in_path:
+        # The start is in the path's visited set: the robot can be struck where it stands,
+        # and it observes the start again.
+        entered[0] = position
+        n_seen = 1
+        if world.hazards[position] and K.counter_uniform(key, deployment, 0, K.STREAM_START_HAZARD) < world.lethality[position]:
+            if settings.failure_observed:
+                _observe(position, -1, deployment, world, settings, state, valued)
+                return 0, CAUSE_HAZARD, 1, farthest
+            return 0, CAUSE_HAZARD, 0, farthest
+        _observe(position, -1, deployment, world, settings, state, valued)
     for k in range(cells.size):
         cell = cells[k]
         new = cell != position
         for i in range(n_seen):
             if entered[i] == cell:
                 new = False
-        broke = K.counter_uniform(key, deployment, k, K.STREAM_MALFUNCTION) < malfunction
-        struck = new and hazards[cell] and K.counter_uniform(key, deployment, k, K.STREAM_HAZARD) < lethality[cell]
+        broke = False
+        if new or not settings.malfunction_per_cell:
+            broke = K.counter_uniform(key, deployment, k, K.STREAM_MALFUNCTION) < settings.malfunction
+        exposed = new or settings.strikes_every_visit
+        struck = exposed and world.hazards[cell] and K.counter_uniform(key, deployment, k, K.STREAM_HAZARD) < world.lethality[cell]
         if broke or struck:
             cause = CAUSE_BOTH if (broke and struck) else (CAUSE_HAZARD if struck else CAUSE_MALFUNCTION)
+            if settings.failure_observed and new:
+                observations[k] = 1 if _observe(cell, k, deployment, world, settings, state, valued) else 0
+                return k, cause, n_seen + 1, farthest
             return k, cause, n_seen, farthest
         if new:
             entered[n_seen] = cell
             n_seen += 1
-            rate = p_tp if hazards[cell] else p_fp
-            y = K.counter_uniform(key, deployment, k, K.STREAM_OBSERVATION) < rate
-            observations[k] = 1 if y else 0
-            belief[cell] = K.posterior(belief[cell], y, p_tp, p_fp)
-            survival[cell] = 1.0 - belief[cell] * lethality[cell]
-            gains[cell] = K.expected_gain(belief[cell], p_tp, p_fp, behavioral, alpha, beta)
+            observations[k] = 1 if _observe(cell, k, deployment, world, settings, state, valued) else 0
         distance = abs(cell // n - base // n) + abs(cell % n - base % n)
         if distance > farthest:
             farthest = distance
     return cells.size, CAUSE_NONE, n_seen, farthest
 
 
-_RUN_SIGNATURE = _F(
-    types.boolean[::1], _F, _F, types.int64, types.int64, types.float64, types.float64, types.float64,
-    types.int64, types.int64, types.uint64,
-    _I2, _I, _I2, _I, _I, types.boolean, types.float64, types.float64, SCORE_TYPE, _F, _F,
-    _F, _I2, _I, _I, _I2, _F, _F, _I, types.float64[:, ::1], types.boolean,
-)
-
-
-@njit(_RUN_SIGNATURE, cache=True)
-def _run(hazards, lethality, prior, n, base, p_tp, p_fp, malfunction, deployments, horizon, key,
-         moves, parent, offset, rank, size, behavioral, alpha, beta, score, params, penalty,
-         metrics, trace_cells, trace_steps, trace_cause, trace_obs, trace_info, trace_risk, trace_start,
-         trace_belief, keep_belief):
-    n_cells = n * n
-    n_actions = moves.shape[0]
-    belief = prior.copy()
+@njit(cache=True)
+def _initial_state(world, settings, valued):
+    belief = world.prior.copy()
+    n_cells = belief.size
     survival = np.empty(n_cells)
     gains = np.empty(n_cells)
     for c in range(n_cells):
-        survival[c] = 1.0 - belief[c] * lethality[c]
+        survival[c] = 1.0 - belief[c] * world.lethality[c]
     # Gains depend on the belief value only; priors are mostly one value, so reuse the
     # gain of the first cell or of the previous cell when the value repeats.
     for c in range(n_cells):
@@ -120,50 +174,67 @@ def _run(hazards, lethality, prior, n, base, p_tp, p_fp, malfunction, deployment
         elif c > 0 and belief[c] == belief[c - 1]:
             gains[c] = gains[c - 1]
         else:
-            gains[c] = K.expected_gain(belief[c], p_tp, p_fp, behavioral, alpha, beta)
-    n_sets = parent.size
-    info = np.empty(n_sets)
-    alive = np.empty(n_sets)
-    value = np.empty(n_sets)
+            gains[c] = K.expected_gain(belief[c], settings.p_tp, settings.p_fp, valued.behavioral, valued.alpha,
+                                       valued.beta)
+    return BeliefState(belief, survival, gains)
+
+
+@njit(F1(SCORE_TYPE, WORLD_TYPE, SETTINGS_TYPE, PATH_SETS_TYPE, I2, VALUATION_TYPE, F1, TRACE_TYPE), cache=True)
+def _run(score, world, settings, sets, moves, valued, metrics, trace):
+    """One run of ``settings.deployments`` deployments; fills ``metrics`` and returns the final belief."""
+    n = settings.n
+    horizon = settings.horizon
+    state = _initial_state(world, settings, valued)
+    n_sets = sets.parent.size
+    scratch = PlanScratch(np.empty(n_sets), np.empty(n_sets), np.empty(n_sets))
     digits = np.empty(horizon, dtype=np.int64)
-    entered = np.empty(horizon, dtype=np.int64)
-    malfunction_survival = (1.0 - malfunction) ** horizon
+    entered = np.empty(horizon + 1, dtype=np.int64)
+    malfunction_survival = (1.0 - settings.malfunction) ** horizon
     for m in range(metrics.size):
         metrics[m] = 0.0
-    position = base
-    for d in range(deployments):
-        if keep_belief:
-            trace_belief[d, :] = belief
-        trace_start[d] = position
-        start_r = position // n
-        start_c = position % n
-        node = _plan(gains, survival, n, start_r, start_c, parent, offset, rank, score, params, penalty,
-                     info, alive, value)
-        risk = 1.0 - alive[node]
-        metrics[_HAZARD_RISK] += risk
-        metrics[_TOTAL_RISK] += 1.0 - (1.0 - risk) * malfunction_survival
-        trace_info[d] = info[node]
-        trace_risk[d] = risk
-        code = rank[node]
-        for k in range(horizon - 1, -1, -1):
-            digits[k] = code % n_actions
-            code //= n_actions
-        # The cell after each planned step; the set's size is the planned observations.
-        r = start_r
-        c = start_c
-        for k in range(horizon):
-            r += moves[digits[k], 0]
-            c += moves[digits[k], 1]
-            trace_cells[d, k] = r * n + c
-        metrics[_PLANNED] += size[node]
-        if size[node] == 0:
+    head = 1 if settings.start_in_path else 0
+    position = settings.base
+    for d in range(settings.deployments):
+        row = d if settings.keep_trace else 0
+        if settings.keep_belief:
+            trace.belief[d, :] = state.belief
+        trace.start[row] = position
+        path = trace.cells[row]
+        node = choose_set(sets, state.gains, state.survival, n, position, settings.start_in_path, score, valued, scratch)
+        if node >= 0:
+            risk = 1.0 - scratch.alive[node]
+            info = scratch.info[node]
+            decode_rank(sets.rank[node], moves.shape[0], digits)
+            walk_positions(position, digits, n, moves, path)
+            size = sets.size[node]
+        else:  # no feasible path: the robot stays (its start still in V when start_in_path)
+            risk = 1.0 - state.survival[position] if settings.start_in_path else 0.0
+            info = state.gains[position] if settings.start_in_path else 0.0
+            for k in range(horizon):
+                path[k] = position
+            size = 0
+        skip = node < 0 and not settings.infeasible_stays
+        if not skip:
+            survive_malfunction = malfunction_survival
+            if settings.malfunction_per_cell:  # one malfunction draw per entered cell
+                survive_malfunction = (1.0 - settings.malfunction) ** size
+            metrics[_HAZARD_RISK] += risk
+            metrics[_TOTAL_RISK] += 1.0 - (1.0 - risk) * survive_malfunction
+            metrics[_PLANNED] += size + head
+        trace.info[row] = info if not skip else 0.0
+        trace.risk[row] = risk if not skip else 0.0
+        if size == 0:
             metrics[_NOOPS] += 1.0
-        # Execute step by step.
-        steps, cause, observed, farthest = _execute_path(
-            trace_cells[d], position, d, hazards, lethality, n, base, key, malfunction, p_tp, p_fp,
-            belief, survival, gains, behavioral, alpha, beta, entered, trace_obs[d])
-        trace_steps[d] = steps
-        trace_cause[d] = cause
+        if skip:
+            trace.steps[row] = 0
+            trace.cause[row] = CAUSE_NONE
+            for k in range(horizon):
+                trace.obs[row, k] = -1
+            continue
+        steps, cause, observed, farthest = _execute_path(path, position, d, world, settings, state, valued, entered,
+                                                         trace.obs[row])
+        trace.steps[row] = steps
+        trace.cause[row] = cause
         lost = cause != CAUSE_NONE
         if lost:
             metrics[_LOSSES] += 1.0
@@ -171,12 +242,12 @@ def _run(hazards, lethality, prior, n, base, p_tp, p_fp, malfunction, deployment
             metrics[_MALFUNCTION_LOSSES] += cause == CAUSE_MALFUNCTION or cause == CAUSE_BOTH
         metrics[_OBSERVATIONS] += observed
         metrics[_DISTANCE] = max(metrics[_DISTANCE], farthest)
-        position = base if lost else trace_cells[d, horizon - 1]
+        position = settings.base if lost or settings.restart_at_base else path[horizon - 1]
     entropy = 0.0
-    for c in range(n_cells):
-        entropy += K.binary_entropy(prior[c]) - K.binary_entropy(belief[c])
+    for c in range(n * n):
+        entropy += K.binary_entropy(world.prior[c]) - K.binary_entropy(state.belief[c])
     metrics[_ENTROPY] = entropy
-    return belief
+    return state.belief
 
 
 @dataclass(frozen=True)
@@ -205,35 +276,29 @@ class _Runner:
     def __init__(self, scenario: Scenario, chosen: Method):
         self.scenario = scenario
         self.method = chosen
-        self.template = path_template(scenario.horizon, scenario.connectivity)
-        self.moves = action_offsets(scenario.connectivity)
-        self.prior = scenario.prior_map.ravel()
-        self.behavioral, self.alpha, self.beta = chosen.gain_kind
-        self.params = chosen.param_array
-        self.penalty = penalty_table(chosen)
+        self.template = scenario_template(scenario)
+        self.prior = frozen(scenario.prior_map.ravel())
+        self.valued = valuation(chosen, scenario)
 
-    def run(self, world: World, seed: int, *, keep_belief=False):
+    def run(self, world: World, seed: int, *, keep_trace=False, keep_belief=False):
         s = self.scenario
         D, H, N = s.deployments, s.horizon, s.n_cells
+        rows = D if keep_trace else 1
         metrics = np.empty(len(METRICS))
-        trace = dict(
-            cells=np.empty((D, H), dtype=np.int64),
-            steps=np.empty(D, dtype=np.int64),
-            cause=np.empty(D, dtype=np.int64),
-            obs=np.empty((D, H), dtype=np.int64),
-            info=np.empty(D),
-            risk=np.empty(D),
-            start=np.empty(D, dtype=np.int64),
+        trace = Trace(
+            cells=np.empty((rows, H), dtype=np.int64),
+            steps=np.empty(rows, dtype=np.int64),
+            cause=np.empty(rows, dtype=np.int64),
+            obs=np.empty((rows, H), dtype=np.int64),
+            info=np.empty(rows),
+            risk=np.empty(rows),
+            start=np.empty(rows, dtype=np.int64),
             belief=np.empty((D if keep_belief else 1, N)),
         )
-        belief = _run(
-            world.hazards.ravel(), world.lethality.ravel(), self.prior, s.grid_size, s.base_cell,
-            s.p_tp, s.p_fp, s.malfunction, D, H, s.execution_key(seed),
-            self.moves, self.template.parent, self.template.offset, self.template.rank, self.template.size,
-            self.behavioral, self.alpha, self.beta, self.method.spec.score, self.params, self.penalty,
-            metrics, trace["cells"], trace["steps"], trace["cause"], trace["obs"], trace["info"],
-            trace["risk"], trace["start"], trace["belief"], keep_belief,
-        )
+        arrays = WorldArrays(frozen(world.hazards.ravel()), frozen(world.lethality.ravel(), np.float64), self.prior)
+        settings = run_settings(s, seed, keep_trace=keep_trace, keep_belief=keep_belief)
+        belief = _run(self.method.spec.score, arrays, settings, self.template.sets, self.template.moves, self.valued,
+                      metrics, trace)
         return metrics, belief, trace
 
 
@@ -258,7 +323,7 @@ def simulate(scenario: Scenario, objective, seed: int, *, trace: bool = False) -
     chosen = parse_method(objective)
     seed = check_int("seed", seed, low=0)
     world = make_world(scenario, seed)
-    metrics, belief, raw = _Runner(scenario, chosen).run(world, seed, keep_belief=trace)
+    metrics, belief, raw = _Runner(scenario, chosen).run(world, seed, keep_trace=trace, keep_belief=trace)
     n = scenario.grid_size
     return RunResult(
         metrics={name: float(v) for name, v in zip(METRICS, metrics)},
@@ -307,8 +372,6 @@ def execute_path(scenario: Scenario, world: World, belief, start, actions, seed:
         ``observations`` (list of ``(cell, y)``), ``planned`` (unique cells the path
         would enter), ``observed`` (how many it did), ``belief`` (posterior after it).
     """
-    from .planner import walk
-
     scenario = check_scenario(scenario)
     n = scenario.grid_size
     if not isinstance(world, World) or world.hazards.shape != (n, n):
@@ -319,23 +382,23 @@ def execute_path(scenario: Scenario, world: World, belief, start, actions, seed:
     seed = check_int("seed", seed, low=0)
     deployment = check_int("deployment", deployment, low=0)
     start = check_cell("start", start, n)
-    positions, entered = walk(start, actions, n, scenario.connectivity)
-    belief = belief.ravel().copy()
-    lethality = world.lethality.ravel()
-    survival = 1.0 - belief * lethality
-    gains = np.zeros(n * n)
+    positions, entered = walk(start, actions, n, scenario.connectivity, scenario.allow_stay)
+    lethality = np.ascontiguousarray(world.lethality.ravel(), dtype=np.float64)
+    flat = belief.ravel().copy()
+    state = BeliefState(flat, 1.0 - flat * lethality, np.zeros(n * n))
+    arrays = WorldArrays(frozen(world.hazards.ravel()), frozen(lethality), frozen(flat.copy()))
+    shannon = valuation("shannon")  # the gains it updates are not read here
     observations = np.empty(len(positions), dtype=np.int64)
     steps, cause, observed, _ = _execute_path(
-        np.array(positions, dtype=np.int64), start, deployment, world.hazards.ravel(), lethality, n, scenario.base_cell,
-        scenario.execution_key(seed), scenario.malfunction, scenario.p_tp, scenario.p_fp,
-        belief, survival, gains, False, 1.0, 1.0, np.empty(len(positions), dtype=np.int64), observations)
+        np.array(positions, dtype=np.int64), start, deployment, arrays, run_settings(scenario, seed), state, shannon,
+        np.empty(len(positions) + 1, dtype=np.int64), observations)
     return {
         "steps": int(steps),
         "cause": CAUSES[cause],
         "observations": [(positions[k], int(observations[k])) for k in range(len(positions)) if observations[k] >= 0],
-        "planned": len(entered),
+        "planned": len(entered) + (1 if scenario.start_in_path else 0),
         "observed": int(observed),
-        "belief": belief.reshape(n, n),
+        "belief": flat.reshape(n, n),
     }
 
 
@@ -346,14 +409,14 @@ def _trace_dataset(scenario, chosen, seed, world, raw):
     D, H = scenario.deployments, scenario.horizon
     return xr.Dataset(
         {
-            "start": (("deployment",), raw["start"], {"description": "flat index of the start cell"}),
-            "planned_cells": (("deployment", "step"), raw["cells"], {"description": "flat index of the cell after each planned step"}),
-            "executed_steps": (("deployment",), raw["steps"], {"description": "steps completed before failure (H when none)"}),
-            "failure_cause": (("deployment",), np.array(CAUSES)[raw["cause"]], {"description": "none, hazard, malfunction or both"}),
-            "observation": (("deployment", "step"), raw["obs"], {"description": "observation at the step: 1, 0, or -1 for none"}),
-            "planned_information": (("deployment",), raw["info"], {"units": "nats"}),
-            "planned_risk": (("deployment",), raw["risk"], {"description": "R_fail of the chosen path"}),
-            "belief": (("deployment", "row", "col"), raw["belief"].reshape(D, n, n), {"description": "belief at the start of the deployment"}),
+            "start": (("deployment",), raw.start, {"description": "flat index of the start cell"}),
+            "planned_cells": (("deployment", "step"), raw.cells, {"description": "flat index of the cell after each planned step"}),
+            "executed_steps": (("deployment",), raw.steps, {"description": "steps completed before failure (H when none)"}),
+            "failure_cause": (("deployment",), np.array(CAUSES)[raw.cause], {"description": "none, hazard, malfunction or both"}),
+            "observation": (("deployment", "step"), raw.obs, {"description": "observation at the step: 1, 0, or -1 for none"}),
+            "planned_information": (("deployment",), raw.info, {"units": "nats"}),
+            "planned_risk": (("deployment",), raw.risk, {"description": "R_fail of the chosen path"}),
+            "belief": (("deployment", "row", "col"), raw.belief.reshape(D, n, n), {"description": "belief at the start of the deployment"}),
             "hazards": (("row", "col"), world.hazards),
             "lethality": (("row", "col"), world.lethality),
         },

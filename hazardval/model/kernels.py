@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _MIX1 = np.uint64(0xBF58476D1CE4E5B9)
@@ -22,6 +22,9 @@ _TWO_POW_53_INV = 1.0 / 9007199254740992.0
 STREAM_MALFUNCTION = 0
 STREAM_HAZARD = 1
 STREAM_OBSERVATION = 2
+# Draws at the start cell, when the path's visited set holds its start (step 0).
+STREAM_START_HAZARD = 3
+STREAM_START_OBSERVATION = 4
 
 
 @njit(cache=True, inline="always")
@@ -109,3 +112,53 @@ def expected_gain(q, p_tp, p_fp, behavioral, alpha, beta):
     if p_positive < 1.0:
         expected += (1.0 - p_positive) * cell_entropy(posterior(q, False, p_tp, p_fp), behavioral, alpha, beta)
     return prior_entropy - expected
+
+
+# Array types of the compiled signatures (C-contiguous); the R* ones are read-only inputs.
+F1 = types.float64[::1]
+I1 = types.int64[::1]
+I2 = types.int64[:, ::1]
+B1 = types.boolean[::1]
+RF1 = types.Array(types.float64, 1, "C", readonly=True)
+RI1 = types.Array(types.int64, 1, "C", readonly=True)
+RI2 = types.Array(types.int64, 2, "C", readonly=True)
+RB1 = types.Array(types.boolean, 1, "C", readonly=True)
+
+
+def frozen(array, dtype=None):
+    """A read-only C-contiguous view (or copy, when the dtype or layout must change) of ``array``.
+
+    The kernels' input bundles are typed read-only, so every array in them goes through this.
+    """
+    view = np.ascontiguousarray(array, dtype=dtype).view()
+    view.setflags(write=False)
+    return view
+
+
+@njit(cache=True)
+def decode_rank(rank, n_actions, digits):
+    """Write the action indices of the sequence of lexicographic rank ``rank`` into ``digits``.
+
+    The rank of a sequence ``(a_0, ..., a_{H-1})`` over an alphabet of ``n_actions``
+    actions is ``sum a_k n_actions^(H-1-k)``: the planner's tie rule prefers the smallest.
+    """
+    for k in range(digits.size - 1, -1, -1):
+        digits[k] = rank % n_actions
+        rank //= n_actions
+
+
+@njit(cache=True)
+def walk_positions(start, digits, n, moves, positions):
+    """Flat cells after each action of ``digits`` from ``start`` into ``positions``.
+
+    Returns False (and stops) when the walk leaves the ``n x n`` grid.
+    """
+    r = start // n
+    c = start % n
+    for k in range(digits.size):
+        r += moves[digits[k], 0]
+        c += moves[digits[k], 1]
+        if r < 0 or r >= n or c < 0 or c >= n:
+            return False
+        positions[k] = r * n + c
+    return True

@@ -41,15 +41,20 @@ def probability(name, value):
     return check_real(name, value, low=0.0, high=1.0)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Objective:
-    """A registered objective: its score kernel and how its parameters are checked."""
+    """A registered objective: its score kernel and how its parameters are checked.
+
+    Compared by identity: a replaced objective is a new record, so caches keyed by it
+    (the planner's penalty tables) never serve the one it replaced.
+    """
 
     name: str
     score: object  # numba dispatcher (information, failure_risk, params) -> float
     information: str  # 'shannon' or 'behavioral' (the per-cell gain the score receives)
     parameters: dict  # name -> check(name, value) -> float, in kernel order
     defaults: dict  # name -> default (parameters without a default are required)
+    bind: object = None  # (values tuple, scenario or None) -> kernel params; None: the values
 
 
 OBJECTIVES: dict[str, Objective] = {}
@@ -58,7 +63,7 @@ SCORE_SIGNATURE = types.float64(types.float64, types.float64, types.float64[::1]
 SCORE_TYPE = types.FunctionType(SCORE_SIGNATURE)
 
 
-def register(name, *, information, parameters=None, defaults=None):
+def register(name, *, information, parameters=None, defaults=None, bind=None, replace=False):
     """Register ``score`` as the objective ``name`` (decorator; compiles ``score``).
 
     Parameters
@@ -72,9 +77,17 @@ def register(name, *, information, parameters=None, defaults=None):
         returns the float or raises ``ValueError``.
     defaults : dict, optional
         Default values of optional parameters (omitted from labels when at the default).
+    bind : callable, optional
+        ``bind(values, scenario)`` returns the parameter array the score receives, for an
+        objective that reads one of the scenario's readings (``scenario`` is None for the
+        SPEC's); by default the values themselves.
+    replace : bool, default False
+        Allow replacing an objective of the same name (refused otherwise).
     """
     if information not in ("shannon", "behavioral"):
         raise HazardvalError(f"information must be 'shannon' or 'behavioral'; got {information!r}")
+    if name in OBJECTIVES and not replace:
+        raise HazardvalError(f"name must not be a registered objective ({name!r} is; pass replace=True to replace it)")
 
     def decorator(score):
         try:
@@ -87,6 +100,7 @@ def register(name, *, information, parameters=None, defaults=None):
             information=information,
             parameters=dict(parameters or {}),
             defaults=dict(defaults or {}),
+            bind=bind,
         )
         return compiled
 
@@ -116,10 +130,28 @@ def risk_penalized(information, failure_risk, params):
     return information - params[0] * failure_risk
 
 
-@register("chance_constrained", information="shannon", parameters={"delta": probability})
+def _bind_chance(values, scenario):
+    """Kernel parameters ``(bound on R_fail, strict)`` under the scenario's chance readings.
+
+    On the total risk, ``1 - (1 - R)(1 - m)^H <= delta`` is ``R <= 1 - (1 - delta) / (1 - m)^H``.
+    """
+    (delta,) = values
+    if scenario is None:
+        return np.array([delta, 0.0])
+    bound = delta
+    if scenario.chance_risk == "total":
+        survive = (1.0 - scenario.malfunction) ** scenario.horizon
+        bound = 1.0 - (1.0 - delta) / survive if survive > 0.0 else -1.0
+    return np.array([bound, 1.0 if scenario.chance_comparison == "<" else 0.0])
+
+
+@register("chance_constrained", information="shannon", parameters={"delta": probability}, bind=_bind_chance)
 def chance_constrained(information, failure_risk, params):
-    """Chance-constrained Shannon: I_S subject to R_fail <= delta (eq. chance_shannon)."""
-    if failure_risk <= params[0]:
+    """Chance-constrained Shannon: I_S subject to R_fail <= delta (eq. chance_shannon).
+
+    ``params`` is ``(bound, strict)``: the bound on R_fail, and 1 for ``<`` instead of ``<=``.
+    """
+    if failure_risk < params[0] or (params[1] == 0.0 and failure_risk == params[0]):
         return information
     return -math.inf
 
@@ -159,7 +191,8 @@ class Method:
 
     @property
     def param_array(self) -> np.ndarray:
-        return np.array([v for _, v in self.params], dtype=np.float64)
+        """The parameter array the score receives under the SPEC's readings (:func:`bind_parameters`)."""
+        return bind_parameters(self)
 
     @property
     def gain_kind(self) -> tuple:
@@ -225,6 +258,14 @@ def parse_method(label) -> Method:
     return method(name, **params)
 
 
+def bind_parameters(chosen: Method, scenario=None) -> np.ndarray:
+    """The parameter array the objective's score receives under a scenario's readings."""
+    values = tuple(v for _, v in chosen.params)
+    if chosen.spec.bind is None:
+        return np.array(values, dtype=np.float64)
+    return np.ascontiguousarray(chosen.spec.bind(values, scenario), dtype=np.float64)
+
+
 def evaluate(objective, information, failure_risk):
     """Objective values ``J`` of paths given their information and failure risk (arrays).
 
@@ -234,7 +275,7 @@ def evaluate(objective, information, failure_risk):
     chosen = parse_method(objective)
     information, failure_risk = np.broadcast_arrays(np.asarray(information, dtype=np.float64),
                                                     check_probability_array("failure_risk", failure_risk))
-    params = chosen.param_array
+    params = bind_parameters(chosen)
     out = np.empty(information.shape)
     for index in np.ndindex(information.shape):
         out[index] = chosen.spec.score(float(information[index]), float(failure_risk[index]), params)

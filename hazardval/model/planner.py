@@ -1,9 +1,11 @@
 """Planner layer: the exact finite-horizon planner over the full path set.
 
 A path is any sequence of ``H`` actions from {stay, N, S, E, W} (plus the diagonals
-with ``connectivity=8``) that stays on the grid. Information and risk depend only on
-the set of unique cells the path enters (the start cell excluded), so the planner
-works on the *distinct entered-cell sets* instead of the ``A ** H`` sequences:
+with ``connectivity=8``; without ``stay`` when ``allow_stay=False``; with no move back
+into a visited cell when ``self_avoiding=True``) that stays on the grid. Information and
+risk depend only on the set of unique cells the path enters (plus its start when
+``start_in_path``: a constant of the decision), so the planner works on the *distinct
+entered-cell sets* instead of the ``A ** H`` sequences:
 
 1. A template, built once per ``(horizon, connectivity)`` and cached, lists every
    distinct set reachable on an unbounded grid as a tree: each set is its parent set
@@ -18,12 +20,14 @@ works on the *distinct entered-cell sets* instead of the ``A ** H`` sequences:
 
 Ties: among paths whose value is within ``1e-12`` of the maximum, the planner returns
 the first in lexicographic order of action sequences (action order: stay, N, S, E, W,
-NE, NW, SE, SW), exactly what a brute-force scan of ``itertools.product`` does.
+NE, NW, SE, SW, without the actions the scenario does not allow), exactly what a
+brute-force scan of ``itertools.product`` does. :func:`sequence_rank` is that order's rank.
 """
 
 from __future__ import annotations
 
 import functools
+from collections import namedtuple
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,15 +35,9 @@ from numba import njit, types
 from numba.typed import Dict
 
 from ..errors import HazardvalError
-from .kernels import splitmix64
-from .validation import (
-    check_belief_grid,
-    check_cell,
-    check_connectivity,
-    check_int,
-    check_sensor,
-)
-from .objectives import SCORE_TYPE
+from .kernels import F1, RF1, RI1, RI2, decode_rank, splitmix64, walk_positions
+from .objectives import SCORE_TYPE, bind_parameters, parse_method
+from .validation import check_belief_grid, check_cell, check_connectivity, check_int, check_sensor
 
 TIE_TOLERANCE = 1e-12
 _KEY = types.UniTuple(types.uint64, 2)
@@ -50,24 +48,62 @@ _ACTION_OFFSETS = np.array(
 )
 
 
-def action_offsets(connectivity: int) -> np.ndarray:
-    """``(A, 2)`` array of (d_row, d_col) per action: stay first, then the moves."""
-    return _ACTION_OFFSETS[: 1 + check_connectivity(connectivity)].copy()
+def action_names(connectivity: int = 4, allow_stay: bool = True) -> tuple:
+    """The action alphabet, in the tie rule's order: stay (if allowed), N, S, E, W, then the diagonals."""
+    names = ACTION_NAMES[: 1 + check_connectivity(connectivity)]
+    return names if allow_stay else names[1:]
+
+
+def action_offsets(connectivity: int = 4, allow_stay: bool = True) -> np.ndarray:
+    """``(A, 2)`` array of (d_row, d_col) per action of :func:`action_names`."""
+    offsets = _ACTION_OFFSETS[: 1 + check_connectivity(connectivity)]
+    return (offsets if allow_stay else offsets[1:]).copy()
+
+
+def sequence_rank(actions, connectivity: int = 4, allow_stay: bool = True) -> int:
+    """Lexicographic rank of an action sequence over :func:`action_names` (the tie rule's order).
+
+    ``actions`` are names (``"N"``) or comma-joined names (``"stay,N,E"``).
+    """
+    if isinstance(actions, str):
+        actions = actions.split(",") if actions else []
+    alphabet = action_names(connectivity, allow_stay)
+    rank = 0
+    for action in actions:
+        if action not in alphabet:
+            raise HazardvalError(f"actions must be names in {list(alphabet)}; got {action!r}")
+        rank = rank * len(alphabet) + alphabet.index(action)
+    return rank
+
+
+#: The arrays of a :class:`Template` the kernels read.
+PathSets = namedtuple("PathSets", "parent offset rank size")
+PATH_SETS_TYPE = types.NamedTuple((RI1, RI2, RI1, RI1), PathSets)
+#: Per-set work arrays of one decision: information, survival probability, value.
+PlanScratch = namedtuple("PlanScratch", "info alive value")
+SCRATCH_TYPE = types.NamedUniTuple(F1, 3, PlanScratch)
+#: An objective bound for the kernels: its parameter array and tabulated penalty, and the
+#: per-cell gain it values (Behavioral with Prelec ``alpha``, ``beta``, or Shannon).
+Valuation = namedtuple("Valuation", "params penalty behavioral alpha beta")
+VALUATION_TYPE = types.NamedTuple((F1, RF1, types.boolean, types.float64, types.float64), Valuation)
 
 
 @dataclass(frozen=True)
 class Template:
     """The distinct entered-cell sets of all paths of one horizon, as a tree.
 
-    Node 0 is the empty set (all stays). For node ``i > 0``: ``parent[i] < i`` is the
-    set without its last cell, ``offset[i]`` that cell relative to the start,
-    ``rank[i]`` the lexicographic rank of the first action sequence realising the set
-    (its digits in base ``A`` are the actions), ``end[i]`` where that sequence ends,
-    ``size[i]`` the number of cells.
+    Node 0 is the empty set (all stays). Sets that no full action sequence realises
+    (possible without stays) are kept as inner nodes with ``rank = -1``. For node ``i > 0``: ``parent[i] < i`` is the set without its
+    last cell, ``offset[i]`` that cell relative to the start, ``rank[i]`` the
+    lexicographic rank of the first action sequence realising the set (its digits in base
+    ``A`` index :func:`action_names`), ``end[i]`` where that sequence ends, ``size[i]`` the
+    number of cells. The arrays are read-only (the template is cached and shared).
     """
 
     horizon: int
     connectivity: int
+    allow_stay: bool
+    self_avoiding: bool
     parent: np.ndarray
     offset: np.ndarray
     rank: np.ndarray
@@ -78,6 +114,18 @@ class Template:
     def n_sets(self) -> int:
         return self.parent.size
 
+    @property
+    def names(self) -> tuple:
+        return action_names(self.connectivity, self.allow_stay)
+
+    @property
+    def moves(self) -> np.ndarray:
+        return action_offsets(self.connectivity, self.allow_stay)
+
+    @property
+    def sets(self) -> PathSets:
+        return PathSets(self.parent, self.offset, self.rank, self.size)
+
     def end_cell(self, node: int, start: int, grid_size: int) -> int:
         """Flat index where node ``node``'s action sequence from ``start`` ends."""
         row, col = divmod(start, grid_size)
@@ -85,18 +133,25 @@ class Template:
 
     def actions(self, node: int) -> np.ndarray:
         """The action indices of node ``node``'s action sequence."""
-        return decode_rank(int(self.rank[node]), self.horizon, 1 + self.connectivity)
+        digits = np.empty(self.horizon, dtype=np.int64)
+        decode_rank(int(self.rank[node]), len(self.names), digits)
+        return digits
 
-
-def decode_rank(rank: int, horizon: int, n_actions: int) -> np.ndarray:
-    digits = np.empty(horizon, dtype=np.int64)
-    for k in range(horizon - 1, -1, -1):
-        rank, digits[k] = divmod(rank, n_actions)
-    return digits
+    def realised(self, node: int) -> bool:
+        """Whether some full action sequence realises node ``node`` (without stays, some sets only
+        appear as prefixes of longer ones)."""
+        return bool(self.rank[node] >= 0)
 
 
 @njit(cache=True)
-def _build_template(horizon, moves):
+def _build_template(horizon, moves, self_avoiding):
+    """Depth-first search over partial paths: every entered-cell set met on the way.
+
+    A set is registered when a partial path first reaches it (so every set's parent, the
+    set before its last cell, is registered too); its rank and end are those of the first
+    full action sequence that realises it, or -1 when none does (possible without stays).
+    Depth-first order is lexicographic order, so "first" is the tie rule's first.
+    """
     n_actions = moves.shape[0]
     span = 2 * horizon + 1
     n_offsets = span * span
@@ -108,22 +163,25 @@ def _build_template(horizon, moves):
 
     seen = Dict.empty(key_type=_KEY, value_type=types.int64)
     sets = Dict.empty(key_type=_KEY, value_type=types.int64)
-    # Per found set: rank, end offset, size, last offset and parent key.
+    # Per set: rank and end of its first full sequence, size, last offset and parent key.
     cap = 1024
-    ranks = np.empty(cap, dtype=np.int64)
-    ends = np.empty(cap, dtype=np.int64)
+    ranks = np.full(cap, -1, dtype=np.int64)
+    ends = np.full(cap, origin, dtype=np.int64)
     sizes = np.empty(cap, dtype=np.int64)
     lasts = np.empty(cap, dtype=np.int64)
     parent_keys = np.empty((cap, 2), dtype=np.uint64)
-    n_sets = 0
+    # The empty set (the root) is node 0.
+    sets[(np.uint64(0), np.uint64(0))] = 0
+    sizes[0] = 0
+    lasts[0] = -1
+    parent_keys[0, 0] = 0
+    parent_keys[0, 1] = 0
+    n_sets = 1
 
     # Depth-first stack; level k holds the state after k actions.
     pos = np.empty(horizon + 1, dtype=np.int64)
     h0 = np.empty(horizon + 1, dtype=np.uint64)
     h1 = np.empty(horizon + 1, dtype=np.uint64)
-    ph0 = np.empty(horizon + 1, dtype=np.uint64)  # key of the set before its last cell
-    ph1 = np.empty(horizon + 1, dtype=np.uint64)
-    last = np.empty(horizon + 1, dtype=np.int64)
     count = np.empty(horizon + 1, dtype=np.int64)
     rank = np.empty(horizon + 1, dtype=np.int64)
     next_action = np.zeros(horizon + 1, dtype=np.int64)
@@ -132,33 +190,15 @@ def _build_template(horizon, moves):
     pos[0] = origin
     h0[0] = 0
     h1[0] = 0
-    ph0[0] = 0
-    ph1[0] = 0
-    last[0] = -1
     count[0] = 0
     rank[0] = 0
     depth = 0
     while depth >= 0:
         if depth == horizon:
-            key = (h0[depth], h1[depth])
-            if key not in sets:
-                if n_sets == cap:
-                    cap *= 2
-                    ranks = _grow(ranks, cap)
-                    ends = _grow(ends, cap)
-                    sizes = _grow(sizes, cap)
-                    lasts = _grow(lasts, cap)
-                    grown = np.empty((cap, 2), dtype=np.uint64)
-                    grown[:n_sets] = parent_keys[:n_sets]
-                    parent_keys = grown
-                sets[key] = n_sets
-                ranks[n_sets] = rank[depth]
-                ends[n_sets] = pos[depth]
-                sizes[n_sets] = count[depth]
-                lasts[n_sets] = last[depth]
-                parent_keys[n_sets, 0] = ph0[depth]
-                parent_keys[n_sets, 1] = ph1[depth]
-                n_sets += 1
+            node = sets[(h0[depth], h1[depth])]
+            if ranks[node] < 0:
+                ranks[node] = rank[depth]
+                ends[node] = pos[depth]
             depth -= 1
             continue
         a = next_action[depth]
@@ -170,30 +210,43 @@ def _build_template(horizon, moves):
         r = pos[depth] // span + moves[a, 0]
         c = pos[depth] % span + moves[a, 1]
         cell = r * span + c
-        child = depth + 1
-        pos[child] = cell
-        rank[child] = rank[depth] * n_actions + a
         new = cell != origin
         if new:
             for i in range(count[depth]):
                 if cells[i] == cell:
                     new = False
                     break
+        if self_avoiding and not new and cell != pos[depth]:
+            continue  # a move back into a visited cell (the start included)
+        child = depth + 1
+        pos[child] = cell
+        rank[child] = rank[depth] * n_actions + a
         if new:
             cells[count[depth]] = cell
             count[child] = count[depth] + 1
             h0[child] = h0[depth] ^ zobrist[0, cell]
             h1[child] = h1[depth] ^ zobrist[1, cell]
-            ph0[child] = h0[depth]
-            ph1[child] = h1[depth]
-            last[child] = cell
+            key = (h0[child], h1[child])
+            if key not in sets:
+                if n_sets == cap:
+                    cap *= 2
+                    ranks = _grow(ranks, cap, -1)
+                    ends = _grow(ends, cap, origin)
+                    sizes = _grow(sizes, cap, 0)
+                    lasts = _grow(lasts, cap, 0)
+                    grown = np.empty((cap, 2), dtype=np.uint64)
+                    grown[:n_sets] = parent_keys[:n_sets]
+                    parent_keys = grown
+                sets[key] = n_sets
+                sizes[n_sets] = count[child]
+                lasts[n_sets] = cell
+                parent_keys[n_sets, 0] = h0[depth]
+                parent_keys[n_sets, 1] = h1[depth]
+                n_sets += 1
         else:
             count[child] = count[depth]
             h0[child] = h0[depth]
             h1[child] = h1[depth]
-            ph0[child] = ph0[depth]
-            ph1[child] = ph1[depth]
-            last[child] = last[depth]
         # Merge partial paths in the same state: the first (lexicographically
         # smallest) one already explored every completion.
         state = (h0[child] ^ splitmix64(np.uint64(cell * (horizon + 1) + child)), h1[child] + np.uint64(cell * (horizon + 1) + child))
@@ -203,25 +256,24 @@ def _build_template(horizon, moves):
         depth = child
 
     parents = np.full(n_sets, -1, dtype=np.int64)
-    for i in range(n_sets):
-        if sizes[i] > 0:
-            parents[i] = sets[(parent_keys[i, 0], parent_keys[i, 1])]
+    for i in range(1, n_sets):
+        parents[i] = sets[(parent_keys[i, 0], parent_keys[i, 1])]
     return parents, ranks[:n_sets], ends[:n_sets], sizes[:n_sets], lasts[:n_sets], span
 
 
 @njit(cache=True)
-def _grow(array, cap):
-    out = np.empty(cap, dtype=array.dtype)
+def _grow(array, cap, fill):
+    out = np.full(cap, fill, dtype=array.dtype)
     out[: array.size] = array
     return out
 
 
-@functools.lru_cache(maxsize=16)
-def path_template(horizon: int, connectivity: int = 4) -> Template:
-    """The cached :class:`Template` of ``(horizon, connectivity)``."""
+@functools.lru_cache(maxsize=32)
+def path_template(horizon: int, connectivity: int = 4, allow_stay: bool = True, self_avoiding: bool = False) -> Template:
+    """The cached :class:`Template` of ``(horizon, connectivity, allow_stay, self_avoiding)``."""
     horizon = check_int("horizon", horizon, low=1, high=12)
-    moves = action_offsets(connectivity)
-    parents, ranks, ends, sizes, lasts, span = _build_template(horizon, moves)
+    moves = action_offsets(connectivity, allow_stay)
+    parents, ranks, ends, sizes, lasts, span = _build_template(horizon, moves, bool(self_avoiding))
     # Order by set size so that every parent precedes its children; ties by rank.
     order = np.lexsort((ranks, sizes))
     new_index = np.empty_like(order)
@@ -232,26 +284,26 @@ def path_template(horizon: int, connectivity: int = 4) -> Template:
         return np.stack([flat // span - horizon, flat % span - horizon], axis=1)
 
     offset = to_offset(np.where(lasts[order] >= 0, lasts[order], horizon * span + horizon))
-    return Template(
-        horizon=horizon,
-        connectivity=connectivity,
-        parent=parent.astype(np.int64),
-        offset=offset.astype(np.int64),
-        rank=ranks[order].astype(np.int64),
-        end=to_offset(ends[order]).astype(np.int64),
-        size=sizes[order].astype(np.int64),
-    )
+    arrays = {
+        "parent": parent, "offset": offset, "rank": ranks[order], "end": to_offset(ends[order]), "size": sizes[order],
+    }
+    for name, array in arrays.items():
+        array = np.ascontiguousarray(array, dtype=np.int64)
+        array.setflags(write=False)
+        arrays[name] = array
+    return Template(horizon=horizon, connectivity=check_connectivity(connectivity), allow_stay=bool(allow_stay),
+                    self_avoiding=bool(self_avoiding), **arrays)
+
+
+def scenario_template(scenario) -> Template:
+    """The :class:`Template` of a scenario's horizon, connectivity and action readings."""
+    return path_template(scenario.horizon, scenario.connectivity, scenario.allow_stay, scenario.self_avoiding)
 
 
 PENALTY_BINS = 1024  # a power of two, so that int(R * bins) / bins <= R exactly
 
 
-_F = types.float64[::1]
-_I = types.int64[::1]
-_I2 = types.int64[:, ::1]
-
-
-@njit(_F(SCORE_TYPE, _F, types.int64), cache=True)
+@njit(F1(SCORE_TYPE, F1, types.int64), cache=True)
 def _penalty_table(score, params, bins):
     """``penalty[j] = -score(0, j / bins)``: the risk penalty on a grid of risks.
 
@@ -266,40 +318,71 @@ def _penalty_table(score, params, bins):
 
 
 @functools.lru_cache(maxsize=256)
-def penalty_table(chosen_method) -> np.ndarray:
-    """The method's :func:`_penalty_table`, after checking the objective's contract.
-
-    The planner's pruning is exact only for ``J = I - penalty(R)`` with ``penalty >= 0``
-    non-decreasing; an objective that breaks this is refused here, before any planning.
-    Cached per method: the table is shared, do not modify it.
-    """
-    score, params = chosen_method.spec.score, chosen_method.param_array
-    table = _penalty_table(score, params, PENALTY_BINS)
+def _penalty(spec, params: tuple) -> np.ndarray:
+    # Keyed by the Objective record itself (identity), so a replaced objective never
+    # meets the penalty table of the one it replaced.
+    score, array = spec.score, np.array(params, dtype=np.float64)
+    table = _penalty_table(score, array, PENALTY_BINS)
     finite = table[np.isfinite(table)]
     separable = all(
-        score(info, risk, params) == info - table[j] or not np.isfinite(table[j])
+        score(info, risk, array) == info - table[j] or not np.isfinite(table[j])
         for info in (0.5, 3.0) for j, risk in ((0, 0.0), (PENALTY_BINS // 2, 0.5), (PENALTY_BINS, 1.0))
     )
     if (np.any(np.isnan(table)) or np.any(table == -np.inf) or np.any(finite < 0)
             or np.any(table != np.maximum.accumulate(table)) or not separable):
-        raise HazardvalError(f"objective {chosen_method.objective} must have the form information - penalty(risk) "
-                         "with a penalty >= 0 that does not decrease with the risk")
+        raise HazardvalError(f"objective {spec.name} must have the form information - penalty(risk) "
+                             "with a penalty >= 0 that does not decrease with the risk")
+    table.setflags(write=False)
     return table
 
 
-@njit(types.int64(_F, _F, types.int64, types.int64, types.int64, _I, _I2, _I, SCORE_TYPE, _F, _F, _F, _F, _F),
-      cache=True)
-def _plan(gains, survival, n, start_r, start_c, parent, offset, rank, score, params, penalty,
-          info, alive, value):
-    """Index of the chosen set. ``survival[c] = 1 - b(c) l(c)``; ``alive`` holds the
-    probability of surviving the set's cells (-1 marks sets off the grid); ``penalty``
-    is :func:`_penalty_table`."""
+def valuation(objective, scenario=None) -> Valuation:
+    """The objective bound for the kernels, under a scenario's readings (default: the SPEC's).
+
+    Checks the objective's contract (``J = I - penalty(R)``, penalty >= 0 non-decreasing)
+    before any planning; the planner's pruning is exact only then.
+    """
+    chosen = parse_method(objective)
+    params = bind_parameters(chosen, scenario)
+    behavioral, alpha, beta = chosen.gain_kind
+    # params stays writable: the score's compiled signature takes a plain array (a fresh copy here).
+    return Valuation(params, _penalty(chosen.spec, tuple(params.tolist())), bool(behavioral), float(alpha), float(beta))
+
+
+def penalty_table(objective, scenario=None) -> np.ndarray:
+    """The tabulated penalty of an objective (see :func:`valuation`); read-only."""
+    return valuation(objective, scenario).penalty
+
+
+def plan_scratch(template: Template) -> PlanScratch:
+    """Work arrays for :func:`choose_set` on ``template``."""
+    return PlanScratch(np.empty(template.n_sets), np.empty(template.n_sets), np.empty(template.n_sets))
+
+
+@njit(types.int64(PATH_SETS_TYPE, F1, F1, types.int64, types.int64, types.boolean, SCORE_TYPE, VALUATION_TYPE,
+                  SCRATCH_TYPE), cache=True)
+def choose_set(sets, gains, survival, n, start, start_in_path, score, valued, scratch):
+    """Index of the chosen set, or -1 when no path is feasible.
+
+    ``survival[c] = 1 - b(c) l(c)``; ``scratch.alive`` receives the probability of
+    surviving each set's cells (-1 marks sets off the grid or not realisable). With
+    ``start_in_path`` every set also holds the start cell.
+    """
+    parent, offset, rank = sets.parent, sets.offset, sets.rank
+    info, alive, value = scratch.info, scratch.alive, scratch.value
+    penalty = valued.penalty
+    params = valued.params
     bins = penalty.size - 1
     n_sets = parent.size
-    info[0] = 0.0
-    alive[0] = 1.0
-    best_info = 0.0
-    best_info_node = 0
+    start_r = start // n
+    start_c = start % n
+    info[0] = gains[start] if start_in_path else 0.0
+    alive[0] = survival[start] if start_in_path else 1.0
+    best_info = -np.inf
+    best_info_node = -1
+    if rank[0] >= 0:
+        best_info = info[0]
+        best_info_node = 0
     for i in range(1, n_sets):
         p = parent[i]
         r = start_r + offset[i, 0]
@@ -310,19 +393,23 @@ def _plan(gains, survival, n, start_r, start_c, parent, offset, rank, score, par
         cell = r * n + c
         info[i] = info[p] + gains[cell]
         alive[i] = alive[p] * survival[cell]
-        if info[i] > best_info:
+        if rank[i] >= 0 and info[i] > best_info:
             best_info = info[i]
             best_info_node = i
+    if best_info_node < 0:
+        return -1
     # Seed the bound with the empty path and the most informative path.
-    best = score(0.0, 0.0, params)
+    best = -np.inf
+    if rank[0] >= 0:
+        best = score(info[0], 1.0 - alive[0], params)
     value[0] = best
     candidate = score(info[best_info_node], 1.0 - alive[best_info_node], params)
     if candidate > best:
         best = candidate
     for i in range(1, n_sets):
         value[i] = -np.inf
-        if alive[i] < 0.0 or info[i] < best - TIE_TOLERANCE:
-            continue  # off the grid, or J <= information cannot reach a tie with the best
+        if rank[i] < 0 or alive[i] < 0.0 or info[i] < best - TIE_TOLERANCE:
+            continue  # no path, off the grid, or J <= information cannot reach a tie with the best
         risk = 1.0 - alive[i]
         if info[i] - penalty[min(int(risk * bins), bins)] < best - TIE_TOLERANCE:
             continue  # the tabulated penalty bound already rules it out
@@ -330,6 +417,8 @@ def _plan(gains, survival, n, start_r, start_c, parent, offset, rank, score, par
         value[i] = v
         if v > best:
             best = v
+    if best == -np.inf:
+        return -1
     chosen = -1
     for i in range(n_sets):
         if value[i] >= best - TIE_TOLERANCE and (chosen < 0 or rank[i] < rank[chosen]):
@@ -344,9 +433,10 @@ class Plan:
     Attributes
     ----------
     actions : tuple of str
-        The ``H`` action names.
+        The ``H`` action names (empty when no path is feasible).
     cells : tuple of int
-        Flat indices of the unique entered cells, in order of entry (start excluded).
+        Flat indices of the path's visited set ``V`` in order of entry: the start first when
+        ``start_in_path``, then the unique entered cells.
     end : int
         Flat index of the cell where the path ends.
     information : float
@@ -354,7 +444,9 @@ class Plan:
     failure_risk : float
         ``R_fail`` of the path.
     value : float
-        Objective value ``J``.
+        Objective value ``J`` (``-inf`` when no path is feasible).
+    feasible : bool
+        Whether some path is feasible.
     """
 
     actions: tuple
@@ -363,35 +455,35 @@ class Plan:
     information: float
     failure_risk: float
     value: float
+    feasible: bool = True
 
 
-def walk(start, actions, grid_size, connectivity=4):
+def walk(start, actions, grid_size, connectivity=4, allow_stay=True):
     """Cells visited by an action sequence: returns (positions, unique entered cells).
 
-    Raises ``ValueError`` if the path leaves the grid.
+    The entered cells exclude the start. Raises :class:`HazardvalError` if the path leaves
+    the grid or names an action the alphabet does not hold.
     """
-    moves = action_offsets(connectivity)
-    names = {name: i for i, name in enumerate(ACTION_NAMES[: moves.shape[0]])}
-    r, c = divmod(int(start), grid_size)
-    positions, entered = [], []
-    for action in actions:
+    names = action_names(connectivity, allow_stay)
+    digits = np.empty(len(actions), dtype=np.int64)
+    for k, action in enumerate(actions):
         if isinstance(action, str) and action in names:
-            a = names[action]
+            digits[k] = names.index(action)
         elif isinstance(action, (int, np.integer)) and not isinstance(action, bool) and 0 <= action < len(names):
-            a = int(action)
+            digits[k] = int(action)
         else:
             raise HazardvalError(f"actions must be names in {list(names)} or indices 0..{len(names) - 1}; got {action!r}")
-        r, c = r + moves[a, 0], c + moves[a, 1]
-        if not (0 <= r < grid_size and 0 <= c < grid_size):
-            raise HazardvalError(f"actions must keep the path on the grid; {list(actions)} leaves it")
-        cell = int(r * grid_size + c)
-        positions.append(cell)
+    positions = np.empty(len(actions), dtype=np.int64)
+    if not walk_positions(int(start), digits, int(grid_size), action_offsets(connectivity, allow_stay), positions):
+        raise HazardvalError(f"actions must keep the path on the grid; {list(actions)} leaves it")
+    entered = []
+    for cell in positions.tolist():
         if cell != start and cell not in entered:
             entered.append(cell)
-    return positions, entered
+    return positions.tolist(), entered
 
 
-def _check_decision(belief, lethality, start, p_tp, p_fp):
+def check_decision(belief, lethality, start, p_tp, p_fp):
     """Validated inputs of one decision: (belief, lethality map, flat start, p_tp, p_fp)."""
     from .information import broadcast_lethality
 
@@ -402,7 +494,7 @@ def _check_decision(belief, lethality, start, p_tp, p_fp):
     return belief, lethality, start, p_tp, p_fp
 
 
-def plan(belief, lethality, start, objective, *, horizon=5, connectivity=4, p_tp=0.9, p_fp=0.05):
+def plan(belief, lethality, start, objective, *, horizon=5, connectivity=4, p_tp=0.9, p_fp=0.05, scenario=None):
     """Exact maximiser of the objective over every path of ``horizon`` actions (eq. generic_planning_problem).
 
     Parameters
@@ -419,119 +511,46 @@ def plan(belief, lethality, start, objective, *, horizon=5, connectivity=4, p_tp
     connectivity : {4, 8}, default 4
     p_tp, p_fp : float
         Sensor rates (the information gains depend on them).
+    scenario : Scenario, optional
+        Take the horizon, connectivity, sensor and every reading (``start_in_path``,
+        ``allow_stay``, ``self_avoiding``, the chance readings) from this scenario; the four
+        keywords above must then stay at their defaults.
 
     Returns
     -------
     Plan
     """
     from .information import cell_gains
-    from .objectives import parse_method
 
-    chosen_method = parse_method(objective)
-    belief, lethality, start, p_tp, p_fp = _check_decision(belief, lethality, start, p_tp, p_fp)
+    if scenario is not None:
+        given = {"horizon": horizon, "connectivity": connectivity, "p_tp": p_tp, "p_fp": p_fp}
+        changed = [k for k, v in given.items() if v != {"horizon": 5, "connectivity": 4, "p_tp": 0.9, "p_fp": 0.05}[k]]
+        if changed:
+            raise HazardvalError(f"{changed[0]} must not be given with scenario (the scenario sets it)")
+        horizon, connectivity, p_tp, p_fp = scenario.horizon, scenario.connectivity, scenario.p_tp, scenario.p_fp
+        template, start_in_path = scenario_template(scenario), scenario.start_in_path
+    else:
+        template, start_in_path = path_template(horizon, connectivity), False
+    valued = valuation(objective, scenario)
+    belief, lethality, start, p_tp, p_fp = check_decision(belief, lethality, start, p_tp, p_fp)
     n = belief.shape[0]
-    template = path_template(horizon, connectivity)
-    behavioral, alpha, beta = chosen_method.gain_kind
     gains = np.empty(n * n)
-    cell_gains(np.ascontiguousarray(belief).ravel(), p_tp, p_fp, behavioral, alpha, beta, gains)
+    cell_gains(np.ascontiguousarray(belief).ravel(), p_tp, p_fp, valued.behavioral, valued.alpha, valued.beta, gains)
     survival = 1.0 - belief.ravel() * lethality.ravel()
-    info = np.empty(template.n_sets)
-    alive = np.empty(template.n_sets)
-    value = np.empty(template.n_sets)
-    node = _plan(gains, survival, n, start // n, start % n, template.parent, template.offset, template.rank,
-                 chosen_method.spec.score, chosen_method.param_array, penalty_table(chosen_method),
-                 info, alive, value)
+    scratch = plan_scratch(template)
+    node = choose_set(template.sets, gains, survival, n, start, start_in_path, parse_method(objective).spec.score,
+                      valued, scratch)
+    head = (start,) if start_in_path else ()
+    if node < 0:
+        return Plan(actions=(), cells=head, end=start, information=float(gains[start]) if start_in_path else 0.0,
+                    failure_risk=float(1.0 - survival[start]) if start_in_path else 0.0, value=-np.inf, feasible=False)
     actions = template.actions(node)
-    _, cells = walk(start, actions, n, connectivity)
+    _, cells = walk(start, actions, n, connectivity, template.allow_stay)
     return Plan(
-        actions=tuple(ACTION_NAMES[a] for a in actions),
-        cells=tuple(cells),
+        actions=tuple(template.names[a] for a in actions),
+        cells=head + tuple(cells),
         end=template.end_cell(node, start, n),
-        information=float(info[node]),
-        failure_risk=float(1.0 - alive[node]),
-        value=float(value[node]),
+        information=float(scratch.info[node]),
+        failure_risk=float(1.0 - scratch.alive[node]),
+        value=float(scratch.value[node]),
     )
-
-
-def information_column(alpha, beta=1.0) -> str:
-    """Column name of the Behavioral information of ``(alpha, beta)``: ``I_B_alpha0p8``.
-
-    No dots, so it is also a valid Vega-Lite field name.
-    """
-    from .information import check_prelec
-
-    alpha, beta = check_prelec(alpha, beta)
-    name = f"I_B_alpha{alpha:g}" + ("" if beta == 1.0 else f"_beta{beta:g}")
-    return name.replace(".", "p").replace("-", "m")
-
-
-def candidate_paths(belief, lethality, start, *, horizon=5, connectivity=4, p_tp=0.9, p_fp=0.05,
-                    alpha=None, beta=1.0, behavioral=()):
-    """Every distinct candidate path from ``start`` with its information and risk.
-
-    One row per distinct set of entered cells (the planner's path set: paths entering
-    the same cells have the same information and risk), represented by its first
-    action sequence in lexicographic order.
-
-    Parameters
-    ----------
-    belief, lethality, start, horizon, connectivity, p_tp, p_fp
-        As in :func:`plan`.
-    alpha, beta : float, optional
-        Also compute Behavioral information ``I_B`` with Prelec ``w_{alpha,beta}``.
-    behavioral : iterable of (alpha, beta), optional
-        Also compute ``I_B`` for each pair, in columns named :func:`information_column`.
-
-    Returns
-    -------
-    pandas.DataFrame
-        Columns ``actions`` (comma-joined names), ``sequence_rank`` (lexicographic rank of
-        the action sequence: the planner's tie rule prefers the smallest), ``cells``
-        (tuple of flat indices), ``n_cells``, ``end``, ``shannon_information``,
-        ``behavioral_information`` (when ``alpha`` is given), one column per
-        ``behavioral`` pair, ``failure_risk`` (eq. failure_risk) and ``exposure_risk``
-        (eq. exposure_risk).
-    """
-    import pandas as pd
-
-    from .information import cell_gains, check_prelec
-
-    belief, lethality, start, p_tp, p_fp = _check_decision(belief, lethality, start, p_tp, p_fp)
-    lethality = lethality.ravel()
-    n = belief.shape[0]
-    template = path_template(horizon, connectivity)
-    flat = np.ascontiguousarray(belief).ravel()
-    gain_tables = {"shannon_information": (False, 1.0, 1.0)}
-    if alpha is not None:
-        alpha, beta = check_prelec(alpha, beta)
-        gain_tables["behavioral_information"] = (True, alpha, beta)
-    for pair_alpha, pair_beta in behavioral:
-        gain_tables[information_column(pair_alpha, pair_beta)] = (True, *check_prelec(pair_alpha, pair_beta))
-    gains = {}
-    for name, kind in gain_tables.items():
-        gains[name] = np.empty(n * n)
-        cell_gains(flat, p_tp, p_fp, *kind, gains[name])
-    hazard = flat * lethality
-    rows = []
-    sets = {0: ()}
-    for i in range(1, template.n_sets):
-        parent = sets.get(int(template.parent[i]))
-        r, c = start // n + template.offset[i, 0], start % n + template.offset[i, 1]
-        if parent is None or not (0 <= r < n and 0 <= c < n):
-            continue
-        sets[i] = parent + (int(r * n + c),)
-    for i, cells in sets.items():
-        idx = np.array(cells, dtype=np.int64)
-        row = {
-            "actions": ",".join(ACTION_NAMES[a] for a in template.actions(i)),
-            "sequence_rank": int(template.rank[i]),
-            "cells": cells,
-            "n_cells": len(cells),
-            "end": template.end_cell(i, start, n),
-        }
-        for name in gain_tables:
-            row[name] = float(gains[name][idx].sum())
-        row["failure_risk"] = float(1.0 - np.prod(1.0 - hazard[idx]))
-        row["exposure_risk"] = float(hazard[idx].sum())
-        rows.append(row)
-    return pd.DataFrame(rows)

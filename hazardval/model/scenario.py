@@ -23,7 +23,7 @@ from .validation import (
 STRUCTURES = ("clustered", "frontier", "uniform", "gradient")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Scenario:
     """One experimental scenario: world, sensor, planner and execution settings.
 
@@ -53,7 +53,7 @@ class Scenario:
         Standard deviation of the ``frontier`` band, in cells.
     gradient_power : float, default 1.0
         ``gradient`` weight is ``distance ** gradient_power``.
-    prior : float or (n, n) array, default 0.5
+    prior : float, (n, n) array or 'density', default 0.5
         Prior hazard belief ``b_0(c)``; the base cell's prior is always 0.
     p_tp, p_fp : float, default 0.9, 0.05
         Sensor true- and false-positive rates, ``p_fp < p_tp``.
@@ -65,6 +65,45 @@ class Scenario:
         Deployments per run.
     connectivity : {4, 8}, default 4
         Moves besides ``stay``: the 4 or the 8 neighbours.
+
+    The paper leaves the following readings unstated; each default is the SPEC's (the
+    ``spec`` profile) and :data:`READINGS` lists the alternatives.
+
+    start_in_path : bool, default False
+        Whether the path's visited set ``V`` holds its start ``x_t`` (the paper writes a path
+        as ``(x_t, ..., x_{t+H})``): the start is then observed again, its ``b l`` enters the
+        risk, and the robot can be struck where it stands.
+    infeasible : {'stay', 'skip'}, default 'stay'
+        A deployment with no feasible path: the robot stays for ``H`` steps and still faces
+        malfunction (and its start cell, when ``start_in_path``), or nothing happens.
+    chance_risk : {'hazard', 'total'}, default 'hazard'
+        What the chance constraint bounds: the hazard risk ``R_fail`` (eq. chance_shannon as
+        written) or the deployment's total risk ``1 - (1 - R_fail)(1 - malfunction)^H``.
+    chance_comparison : {'<=', '<'}, default '<='
+        The chance constraint's comparison.
+    restart : {'end', 'base'}, default 'end'
+        Where the next deployment starts after a completed path.
+    hazard_strikes : {'first_entry', 'every_visit'}, default 'first_entry'
+        A hazard cell can strike on the first entry of the cell in the path, or at every step
+        the robot is in it (stays included).
+    failure_observed : bool, default False
+        Whether the cell in which the robot fails still yields its observation.
+    malfunction_per : {'step', 'cell'}, default 'step'
+        Malfunction risk at every step, or only at steps that enter a new cell.
+    allow_stay : bool, default True
+        Whether ``stay`` is an action.
+    self_avoiding : bool, default False
+        Whether a path may move into a cell it already visited (its start included).
+    hazard_count : {'exact', 'bernoulli'}, default 'exact'
+        Exactly ``round(density n^2)`` hazards, or each admissible cell a hazard with a
+        probability proportional to the structure's weight (the expected count the same).
+    protected : {'base_and_neighbours', 'base'}, default 'base_and_neighbours'
+        The cells that never hold a hazard.
+    prior : float, (n, n) array or 'density', default 0.5
+        ``'density'`` sets the prior to the hazard density.
+
+    Scenarios are values: array fields are stored as read-only copies, and ``==`` and
+    ``hash`` compare the canonical parameters (two scenarios that behave the same are equal).
     """
 
     grid_size: int = 15
@@ -84,6 +123,18 @@ class Scenario:
     horizon: int = 5
     deployments: int = 40
     connectivity: int = 4
+    start_in_path: bool = False
+    infeasible: str = "stay"
+    chance_risk: str = "hazard"
+    chance_comparison: str = "<="
+    restart: str = "end"
+    hazard_strikes: str = "first_entry"
+    failure_observed: bool = False
+    malfunction_per: str = "step"
+    allow_stay: bool = True
+    self_avoiding: bool = False
+    hazard_count: str = "exact"
+    protected: str = "base_and_neighbours"
     _lethality_map: np.ndarray = field(init=False, repr=False, compare=False)
     _prior_map: np.ndarray = field(init=False, repr=False, compare=False)
     _digests: dict = field(init=False, repr=False, compare=False)
@@ -102,20 +153,25 @@ class Scenario:
         object.__setattr__(self, "_default_base", self.base is None)
         object.__setattr__(self, "base", (int(base[0]), int(base[1])))
         check_choice("structure", self.structure, STRUCTURES)
+        readings = {name: _check_reading(name, getattr(self, name)) for name in READINGS}
         density = check_probability("density", self.density)
-        capacity = n * n - len(protected_cells(n, self.base))
+        capacity = n * n - len(protected_cells(n, self.base, readings["protected"]))
         hazards = round(density * n * n)
         if hazards > capacity:
             raise HazardvalError(
                 f"density must leave room for the hazards: round(density * n * n) = {hazards} exceeds "
-                f"the {capacity} cells allowed (the base and its neighbours hold none); got {self.density!r}"
+                f"the {capacity} cells allowed (the protected cells hold none); got {self.density!r}"
             )
-        object.__setattr__(self, "_lethality_map", check_map("lethality", self.lethality, n))
-        prior = check_map("prior", self.prior, n).copy()
+        lethality = _read_only(check_map("lethality", self.lethality, n))
+        prior_value = density if isinstance(self.prior, str) and self.prior == "density" else self.prior
+        if isinstance(prior_value, str):
+            raise HazardvalError(f"prior must be a probability, an (n, n) array of them, or 'density'; got {self.prior!r}")
+        prior = check_map("prior", prior_value, n).copy()
         prior[self.base] = 0.0
-        object.__setattr__(self, "_prior_map", prior)
+        object.__setattr__(self, "_lethality_map", lethality)
+        object.__setattr__(self, "_prior_map", _read_only(prior))
         p_tp, p_fp = check_sensor(self.p_tp, self.p_fp)
-        # Store scalars in one normal form (1 and 1.0 are the same scenario).
+        # Store scalars in one normal form (1 and 1.0 are the same scenario); arrays as read-only copies.
         normal = {
             "grid_size": n,
             "density": density,
@@ -129,17 +185,32 @@ class Scenario:
             "horizon": check_int("horizon", self.horizon, low=1, high=12),
             "deployments": check_int("deployments", self.deployments, low=1),
             "connectivity": check_connectivity(self.connectivity),
+            **readings,
         }
+        if readings["chance_risk"] == "total" and readings["malfunction_per"] != "step":
+            raise HazardvalError("chance_risk='total' needs malfunction_per='step' (the total risk of a path "
+                                 f"then depends on the horizon only); got malfunction_per={self.malfunction_per!r}")
         if self.frontier_radius is not None:
             normal["frontier_radius"] = check_real("frontier_radius", self.frontier_radius, low=0.0)
         for key in ("lethality", "prior"):
-            if np.ndim(getattr(self, key)) == 0:
-                normal[key] = float(getattr(self, key))
+            value = getattr(self, key)
+            if isinstance(value, str):
+                continue
+            # The caller's map, as a read-only copy (mutating theirs must not change this scenario).
+            normal[key] = float(value) if np.ndim(value) == 0 else _read_only(value)
         for key, value in normal.items():
             object.__setattr__(self, key, value)
         canonical = self.canonical_parameters()
-        world = {k: canonical[k] for k in self._WORLD_FIELDS}
+        world = {k: canonical[k] for k in self._WORLD_FIELDS if k in canonical}
         object.__setattr__(self, "_digests", {"world": _canonical(world), "execution": _canonical(canonical)})
+
+    def __eq__(self, other):
+        if not isinstance(other, Scenario):
+            return NotImplemented
+        return self._digests["execution"] == other._digests["execution"]
+
+    def __hash__(self):
+        return hash(self._digests["execution"])
 
     # Derived quantities -------------------------------------------------------------
     @property
@@ -157,13 +228,18 @@ class Scenario:
 
     @property
     def lethality_map(self) -> np.ndarray:
-        """``l(c)`` as an (n, n) array (a copy)."""
-        return self._lethality_map.copy()
+        """``l(c)`` as a read-only (n, n) array."""
+        return self._lethality_map
 
     @property
     def prior_map(self) -> np.ndarray:
-        """``b_0(c)`` as an (n, n) array, 0 at the base (a copy)."""
-        return self._prior_map.copy()
+        """``b_0(c)`` as a read-only (n, n) array, 0 at the base."""
+        return self._prior_map
+
+    @property
+    def readings(self) -> dict:
+        """The values of the readings of :data:`READINGS`."""
+        return {name: getattr(self, name) for name in READINGS}
 
     @property
     def effective_frontier_radius(self) -> float:
@@ -186,6 +262,11 @@ class Scenario:
         """
         params = self.parameters()
         params["frontier_radius"] = self.effective_frontier_radius
+        # Readings at their defaults are left out, so that adding a reading keeps every
+        # earlier scenario's random keys (and so its results) unchanged.
+        for name, (default, _) in READINGS.items():
+            if params[name] == default:
+                del params[name]
         off_base = np.ones((self.grid_size, self.grid_size), dtype=bool)
         off_base[self.base] = False  # the base's prior is always 0
         for key, grid, cells in (("lethality", self._lethality_map, slice(None)), ("prior", self._prior_map, off_base)):
@@ -211,7 +292,7 @@ class Scenario:
 
     # Keys of the counter-based random numbers ---------------------------------------
     _WORLD_FIELDS = ("grid_size", "base", "structure", "density", "n_clusters", "cluster_sigma",
-                     "frontier_radius", "frontier_width", "gradient_power")
+                     "frontier_radius", "frontier_width", "gradient_power", "hazard_count", "protected")
 
     def world_key(self, seed: int) -> np.uint64:
         """Key of the world draws: depends on the world parameters and the seed only."""
@@ -237,8 +318,42 @@ def check_scenario(scenario) -> Scenario:
     return scenario
 
 
-def protected_cells(grid_size: int, base: tuple) -> list:
-    """The base and its on-grid 4-neighbours, which never hold a hazard."""
+def protected_cells(grid_size: int, base: tuple, protected: str = "base_and_neighbours") -> list:
+    """The cells that never hold a hazard: the base and its on-grid 4-neighbours, or the base only."""
     r, c = base
+    if protected == "base":
+        return [(r, c)]
     cells = [(r, c), (r - 1, c), (r + 1, c), (r, c - 1), (r, c + 1)]
     return [(i, j) for i, j in cells if 0 <= i < grid_size and 0 <= j < grid_size]
+
+
+#: The readings of what the paper leaves unstated: name -> (default, allowed values).
+READINGS = {
+    "start_in_path": (False, (False, True)),
+    "infeasible": ("stay", ("stay", "skip")),
+    "chance_risk": ("hazard", ("hazard", "total")),
+    "chance_comparison": ("<=", ("<=", "<")),
+    "restart": ("end", ("end", "base")),
+    "hazard_strikes": ("first_entry", ("first_entry", "every_visit")),
+    "failure_observed": (False, (False, True)),
+    "malfunction_per": ("step", ("step", "cell")),
+    "allow_stay": (True, (True, False)),
+    "self_avoiding": (False, (False, True)),
+    "hazard_count": ("exact", ("exact", "bernoulli")),
+    "protected": ("base_and_neighbours", ("base_and_neighbours", "base")),
+}
+
+
+def _check_reading(name, value):
+    allowed = READINGS[name][1]
+    if isinstance(allowed[0], bool):
+        if not isinstance(value, (bool, np.bool_)):
+            raise HazardvalError(f"{name} must be True or False; got {value!r}")
+        return bool(value)
+    return check_choice(name, value, allowed)
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    array = np.array(array, dtype=np.float64, copy=True)
+    array.setflags(write=False)
+    return array

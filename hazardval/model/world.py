@@ -1,7 +1,9 @@
 """World layer: hazard structures and seeded hazard maps.
 
 A world is a set of exactly ``round(density * n * n)`` hazard cells drawn without
-replacement from a structure-specific weight map, plus a per-cell lethality map.
+replacement from a structure-specific weight map (or, with ``hazard_count='bernoulli'``,
+each cell a hazard with a probability proportional to that weight), plus a per-cell
+lethality map.
 Draws use the counter-based generator keyed by :meth:`Scenario.world_key`, so a world
 depends on the world parameters and the seed only.
 """
@@ -75,9 +77,38 @@ def structure_weights(scenario: Scenario, seed: int) -> np.ndarray:
     else:  # gradient
         weights = distance**scenario.gradient_power
     weights = np.maximum(weights, 1e-12 * max(weights.max(), 1.0))
-    for cell in protected_cells(n, scenario.base):
+    for cell in protected_cells(n, scenario.base, scenario.protected):
         weights[cell] = 0.0
     return weights
+
+
+def hazard_probabilities(weights: np.ndarray, expected: int) -> np.ndarray:
+    """Per-cell hazard probabilities proportional to ``weights`` that sum to ``expected``.
+
+    Probabilities are capped at 1 and the rest rescaled (water filling), so the expected
+    hazard count equals the exact count of ``hazard_count='exact'``.
+    """
+    p = np.zeros_like(weights, dtype=np.float64)
+    free = weights > 0
+    remaining = float(expected)
+    while remaining > 0 and free.any():
+        p[free] = weights[free] * (remaining / weights[free].sum())
+        over = free & (p >= 1.0)
+        if not over.any():
+            break
+        p[over] = 1.0
+        free &= ~over
+        remaining = expected - float(p[~free & (weights > 0)].sum())
+    return p
+
+
+@njit(cache=True)
+def _bernoulli_hazards(probabilities, key):
+    chosen = np.zeros(probabilities.size, dtype=np.bool_)
+    for c in range(probabilities.size):
+        if probabilities[c] > 0.0:
+            chosen[c] = counter_uniform(key, 3, c, 0) < probabilities[c]
+    return chosen
 
 
 @njit(cache=True)
@@ -110,7 +141,11 @@ def make_world(scenario: Scenario, seed: int) -> World:
     """
     weights = structure_weights(check_scenario(scenario), seed)
     n = scenario.grid_size
-    chosen = _weighted_sample_without_replacement(weights.ravel(), scenario.n_hazards, scenario.world_key(seed))
+    key = scenario.world_key(seed)
+    if scenario.hazard_count == "exact":
+        chosen = _weighted_sample_without_replacement(weights.ravel(), scenario.n_hazards, key)
+    else:
+        chosen = _bernoulli_hazards(hazard_probabilities(weights.ravel(), scenario.n_hazards), key)
     return World(
         hazards=chosen.reshape(n, n),
         lethality=scenario.lethality_map,
