@@ -12,6 +12,11 @@ equations of sections 3-4 of the paper and the SPEC literally:
 - a brute-force planner over ``itertools.product`` of the actions with the SPEC tie rule;
 - a naive episode loop producing the run metrics.
 
+Every reading of :data:`hazardval.model.scenario.READINGS` (what the paper leaves
+unstated) is implemented here the obvious way, from its one-sentence description, in the
+``readings`` dict the planner and the episode take (missing keys: the SPEC's defaults,
+:data:`DEFAULT_READINGS`, restated here on purpose).
+
 NumPy is used for nothing but converting inputs to plain Python lists.
 """
 
@@ -28,6 +33,11 @@ from hazardval.model.kernels import counter_uniform
 TIE = 1e-12
 ACTIONS = ("stay", "N", "S", "E", "W", "NE", "NW", "SE", "SW")
 MOVES = ((0, 0), (-1, 0), (1, 0), (0, 1), (0, -1), (-1, 1), (-1, -1), (1, 1), (1, -1))
+DEFAULT_READINGS = {
+    "start_in_path": False, "infeasible": "stay", "chance_risk": "hazard", "chance_comparison": "<=",
+    "restart": "end", "hazard_strikes": "first_entry", "failure_observed": False, "malfunction_per": "step",
+    "allow_stay": True, "self_avoiding": False, "hazard_count": "exact", "protected": "base_and_neighbours",
+}
 METRICS = (
     "entropy_reduction",
     "hazard_risk",
@@ -181,8 +191,23 @@ def _lethality_list(lethality, belief):
 
 
 # --------------------------------------------------------------------------- objectives
-def objective_value(name, params, shannon_info, behavioral_info, risk):
-    """J of the four objectives (sec. 4.3 and the baselines of sec. 4.4)."""
+def readings_of(readings=None):
+    out = dict(DEFAULT_READINGS)
+    out.update(readings or {})
+    return out
+
+
+def objective_value(name, params, shannon_info, behavioral_info, risk, readings=None, *, malfunction=0.05, horizon=5):
+    """J of the four objectives (sec. 4.3 and the baselines of sec. 4.4).
+
+    The chance constraint reads ``readings``: on the hazard risk or the deployment's total
+    risk ``1 - (1 - R)(1 - malfunction)^horizon``, with ``<=`` or ``<``.
+    """
+    if name == "chance_constrained":
+        r = readings_of(readings)
+        bounded = risk if r["chance_risk"] == "hazard" else 1.0 - (1.0 - risk) * (1.0 - malfunction) ** horizon
+        ok = bounded < params["delta"] if r["chance_comparison"] == "<" else bounded <= params["delta"]
+        return shannon_info if ok else -math.inf
     if name == "shannon":
         return shannon_info
     if name == "behavioral":
@@ -232,10 +257,24 @@ class BrutePlan:
     n_candidates: int
 
 
+def self_avoiding(start, positions):
+    """No move into a cell visited before (the start included); a stay is not a move."""
+    visited = [start]
+    previous = start
+    for p in positions:
+        if p != previous and p in visited:
+            return False
+        visited.append(p)
+        previous = p
+    return True
+
+
 def brute_force_plan(belief, lethality, start, name, params, horizon, connectivity=4,
-                     p_tp=0.9, p_fp=0.05, tie=TIE):
+                     p_tp=0.9, p_fp=0.05, tie=TIE, readings=None, malfunction=0.05):
     """Score every action sequence of length ``horizon`` that stays on the grid; return
-    the first (in itertools.product order) whose J is within ``tie`` of the maximum."""
+    the first (in itertools.product order) whose J is within ``tie`` of the maximum, or
+    None when no sequence is feasible (every J is -inf, or no sequence exists)."""
+    r = readings_of(readings)
     belief = flat(belief)
     size = len(belief)
     n = math.isqrt(size)
@@ -245,19 +284,25 @@ def brute_force_plan(belief, lethality, start, name, params, horizon, connectivi
         start = start[0] * n + start[1]
     alpha, beta = information_kind(name, params)
     gains = [cell_gain(q, p_tp, p_fp, alpha, beta) for q in belief]
+    alphabet = [a for a in range(1 + connectivity) if r["allow_stay"] or a != 0]
     candidates = []
-    for actions in itertools.product(range(1 + connectivity), repeat=horizon):
+    for actions in itertools.product(alphabet, repeat=horizon):
         positions = walk(start, actions, n)
         if positions is None:
             continue
-        cells = entered_cells(start, positions)
+        if r["self_avoiding"] and not self_avoiding(start, positions):
+            continue
+        cells = ([start] if r["start_in_path"] else []) + entered_cells(start, positions)
         information = sum(gains[c] for c in cells)
         survive = 1.0
         for c in cells:
             survive *= 1.0 - belief[c] * lethality[c]
         risk = 1.0 - survive
-        value = objective_value(name, params, information, information, risk)
+        value = objective_value(name, params, information, information, risk, r, malfunction=malfunction,
+                                horizon=horizon)
         candidates.append((actions, positions, cells, information, risk, value))
+    if not candidates or max(v[-1] for v in candidates) == -math.inf:
+        return None
     best = max(v[-1] for v in candidates)
     for actions, positions, cells, information, risk, value in candidates:
         if value >= best - tie:
@@ -305,9 +350,12 @@ class NaiveRun:
 
 
 def run_episode(hazards, lethality, prior, base, key, name, params, *, horizon, deployments,
-                connectivity=4, p_tp=0.9, p_fp=0.05, malfunction=0.05):
+                connectivity=4, p_tp=0.9, p_fp=0.05, malfunction=0.05, readings=None):
     """One failure-truncated run with plain loops, the brute-force planner and the
-    counter-based uniforms ``counter_uniform(key, deployment, step, stream)``."""
+    counter-based uniforms ``counter_uniform(key, deployment, step, stream)``: streams 0
+    malfunction, 1 hazard, 2 observation at each step; 3 hazard and 4 observation of the
+    start (step 0) when the start is in the path."""
+    r = readings_of(readings)
     hazards = [bool(v) for v in np.asarray(hazards).ravel()]
     belief = flat(prior)
     prior = list(belief)
@@ -318,48 +366,82 @@ def run_episode(hazards, lethality, prior, base, key, name, params, *, horizon, 
     base_r, base_c = divmod(base, n)
     m = dict.fromkeys(METRICS, 0.0)
     out = NaiveRun(m, None, [], [], [], [], [], [], [], [])
+
+    def observe(cell, step, stream):
+        y = counter_uniform(key, d, step, stream) < (p_tp if hazards[cell] else p_fp)
+        belief[cell] = posterior(belief[cell], y, p_tp, p_fp)
+        m["observations"] += 1
+        return int(y)
+
     position = base
     for d in range(deployments):
         out.beliefs.append(list(belief))
         out.starts.append(position)
-        chosen = brute_force_plan(belief, lethality, position, name, params, horizon, connectivity, p_tp, p_fp)
-        risk = chosen.failure_risk
-        m["hazard_risk"] += risk
-        m["total_risk"] += 1.0 - (1.0 - risk) * (1.0 - malfunction) ** horizon
-        m["planned_observations"] += len(chosen.cells)
-        if not chosen.cells:
-            m["noops"] += 1
-        out.planned_cells.append(list(chosen.positions))
-        out.planned_information.append(chosen.information)
+        chosen = brute_force_plan(belief, lethality, position, name, params, horizon, connectivity, p_tp, p_fp,
+                                  readings=r, malfunction=malfunction)
+        if chosen is None:  # no feasible path: the robot stays put
+            positions, entered = [position] * horizon, []
+            visited = [position] if r["start_in_path"] else []
+            risk = 1.0 - (1.0 - belief[position] * lethality[position]) if r["start_in_path"] else 0.0
+            alpha, beta = information_kind(name, params)
+            information = cell_gain(belief[position], p_tp, p_fp, alpha, beta) if r["start_in_path"] else 0.0
+        else:
+            positions, visited = chosen.positions, chosen.cells
+            entered = [c for c in visited if not (r["start_in_path"] and c == position)]
+            risk, information = chosen.failure_risk, chosen.information
+        m["noops"] += not entered
+        out.planned_cells.append(list(positions))
+        if chosen is None and r["infeasible"] == "skip":  # nothing happens
+            out.planned_information.append(0.0)
+            out.planned_risk.append(0.0)
+            out.executed_steps.append(0)
+            out.causes.append("none")
+            out.observations.append([-1] * horizon)
+            continue
+        out.planned_information.append(information)
         out.planned_risk.append(risk)
+        m["hazard_risk"] += risk
+        draws = len(entered) if r["malfunction_per"] == "cell" else horizon
+        m["total_risk"] += 1.0 - (1.0 - risk) * (1.0 - malfunction) ** draws
+        m["planned_observations"] += len(visited)
         seen = []
         steps, cause, obs = horizon, "none", []
-        for k, cell in enumerate(chosen.positions):
-            new = cell != position and cell not in seen
-            broke = counter_uniform(key, d, k, 0) < malfunction
-            struck = new and hazards[cell] and counter_uniform(key, d, k, 1) < lethality[cell]
-            if broke or struck:
-                m["losses"] += 1
-                m["hazard_losses"] += struck
-                m["malfunction_losses"] += broke
-                cause = "both" if broke and struck else ("hazard" if struck else "malfunction")
-                steps = k
-                break
-            if new:
-                seen.append(cell)
-                y = counter_uniform(key, d, k, 2) < (p_tp if hazards[cell] else p_fp)
-                belief[cell] = posterior(belief[cell], y, p_tp, p_fp)
-                m["observations"] += 1
-                obs.append(int(y))
+        if r["start_in_path"]:
+            seen.append(position)
+            if hazards[position] and counter_uniform(key, d, 0, 3) < lethality[position]:
+                steps, cause = 0, "hazard"
+                if r["failure_observed"]:
+                    observe(position, 0, 4)
             else:
-                obs.append(-1)
-            r, c = divmod(cell, n)
-            m["max_distance"] = max(m["max_distance"], abs(r - base_r) + abs(c - base_c))
+                observe(position, 0, 4)
+        if cause == "none":
+            for k, cell in enumerate(positions):
+                new = cell != position and cell not in seen
+                broke = (new or r["malfunction_per"] == "step") and counter_uniform(key, d, k, 0) < malfunction
+                exposed = new or r["hazard_strikes"] == "every_visit"
+                struck = exposed and hazards[cell] and counter_uniform(key, d, k, 1) < lethality[cell]
+                if broke or struck:
+                    cause = "both" if broke and struck else ("hazard" if struck else "malfunction")
+                    steps = k
+                    if r["failure_observed"] and new:
+                        obs.append(observe(cell, k, 2))
+                    break
+                if new:
+                    seen.append(cell)
+                    obs.append(observe(cell, k, 2))
+                else:
+                    obs.append(-1)
+                row, col = divmod(cell, n)
+                m["max_distance"] = max(m["max_distance"], abs(row - base_r) + abs(col - base_c))
+        if cause != "none":
+            m["losses"] += 1
+            m["hazard_losses"] += cause in ("hazard", "both")
+            m["malfunction_losses"] += cause in ("malfunction", "both")
         obs += [-1] * (horizon - len(obs))
         out.executed_steps.append(steps)
         out.causes.append(cause)
         out.observations.append(obs)
-        position = base if cause != "none" else chosen.positions[-1]
+        position = base if cause != "none" or r["restart"] == "base" else positions[-1]
     m["entropy_reduction"] = sum(entropy(q) for q in prior) - sum(entropy(q) for q in belief)
     out.final_belief = belief
     return out
