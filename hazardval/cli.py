@@ -63,6 +63,14 @@ def _overrides(seeds, structures, densities, lethalities, methods, assignments):
     return changes
 
 
+def _profile_option(function):
+    from .experiments.profiles import PROFILES
+
+    return click.option("--profile", type=click.Choice(PROFILES), default="spec", show_default=True,
+                        help="The reading of the paper's unstated settings to start from: spec (the SPEC's "
+                             "defaults) or calibrated (fitted to the paper's Table 2).")(function)
+
+
 def _facet_options(function):
     options = [
         click.option("--structures", help="Comma-separated hazard structures (default: the stage's)."),
@@ -93,16 +101,19 @@ def cli():
 @click.option("--resume/--fresh", default=True,
               help="Resume from the checkpoint <out>.partial/ when one exists (the default), or discard it.")
 @click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
+@_profile_option
 @_facet_options
-def sweep(stage, seeds, workers, scheduler, out, resume, progress, structures, densities, lethalities, methods, assignments):
+def sweep(stage, seeds, workers, scheduler, out, resume, progress, profile, structures, densities, lethalities, methods,
+          assignments):
     """Run the Stage 1 or Stage 2 sweep and write it as a netCDF dataset."""
     from pathlib import Path
 
-    from .analysis.tables import aggregate, format_table
-    from .experiments.sweep import run_sweep
+    from .analysis import aggregate, format_table
     from .experiments.stages import stage as get_stage
+    from .experiments.sweep import run_sweep
 
-    definition = get_stage(stage, **_overrides(seeds, structures, densities, lethalities, methods, assignments))
+    definition = get_stage(stage, profile=profile,
+                           **_overrides(seeds, structures, densities, lethalities, methods, assignments))
     out = Path(out or f"results/{stage}.nc")
     if not out.parent.exists() and str(out).startswith("results/"):
         out.parent.mkdir(parents=True)
@@ -124,14 +135,17 @@ def sweep(stage, seeds, workers, scheduler, out, resume, progress, structures, d
               help="Method labels to compare; repeatable.")
 @click.option("--set", "assignments", multiple=True, metavar="KEY=VALUE", help="Other scenario parameters, e.g. --set grid_size=21; repeatable (default: the Scenario defaults).")
 @click.option("--workers", type=click.IntRange(min=1), help="Local worker processes (default: all cores).")
-def run(structure, density, lethality, seeds, methods, assignments, workers):
+@_profile_option
+def run(structure, density, lethality, seeds, methods, assignments, workers, profile):
     """Run one scenario for a few methods and print the aggregate table."""
-    from .analysis.tables import aggregate, format_table
-    from .experiments.sweep import run_sweep
+    from .analysis import aggregate, format_table
+    from .experiments.profiles import profile_setting
     from .experiments.stages import Stage
+    from .experiments.sweep import run_sweep
 
+    scenario = {**profile_setting(profile), **_parse_assignments(assignments)}
     definition = Stage(name="run", structures=(structure,), densities=(density,), lethalities=(lethality,),
-                       methods=tuple(methods), seeds=tuple(range(seeds)), scenario=_parse_assignments(assignments))
+                       methods=tuple(methods), seeds=tuple(range(seeds)), scenario=scenario, profile=profile)
     dataset = run_sweep(definition, workers=workers, progress=sys.stderr.isatty(), command=_command())
     click.echo(format_table(aggregate(dataset)).to_string())
 
@@ -140,10 +154,16 @@ def run(structure, density, lethality, seeds, methods, assignments, workers):
 @click.argument("path", type=click.Path(exists=True, dir_okay=False))
 @click.option("--vs-paper", is_flag=True, help="Show the paper's numbers beside ours, with deltas.")
 @click.option("--method", "methods", multiple=True, metavar="LABEL", help="Only these methods; repeatable (default: all).")
-def table(path, vs_paper, methods):
+@click.option("--profile", metavar="NAME", help="Refuse a dataset made under another profile (spec, calibrated) "
+              "(default: any; the table names the dataset's profile).")
+def table(path, vs_paper, methods, profile):
     """Print the aggregate table of a saved sweep dataset."""
-    from .analysis.tables import COLUMN_TITLES, PAPER_COLUMNS, aggregate, compare_with_paper, display_name, format_table
+    from .analysis import COLUMN_TITLES, PAPER_COLUMNS, aggregate, compare_with_paper, display_name, format_table
+    from .experiments.profiles import PROFILES
     from .experiments.schema import METHOD_DIM, load_dataset
+
+    if profile is not None and profile not in PROFILES:
+        raise click.BadParameter(f"must be one of {', '.join(PROFILES)}; got {profile!r}", param_hint="--profile")
 
     try:
         dataset = load_dataset(path)
@@ -152,6 +172,10 @@ def table(path, vs_paper, methods):
                                  param_hint="PATH") from None
     if METHOD_DIM not in dataset.dims:
         raise click.BadParameter(f"{path} is not a hazardval sweep dataset (no {METHOD_DIM} dimension)", param_hint="PATH")
+    made_under = dataset.attrs.get("profile", "spec")
+    if profile is not None and made_under != profile:
+        raise click.BadParameter(f"{path} was made under profile {made_under!r}, not {profile!r}", param_hint="PATH")
+    click.echo(f"profile: {made_under}")
     if not vs_paper:
         click.echo(format_table(aggregate(dataset, list(methods) or None)).to_string())
         return
@@ -164,6 +188,39 @@ def table(path, vs_paper, methods):
         shown[COLUMN_TITLES[metric]] = [f"{o:6.2f} vs {p:6.2f} ({d:+.2f})" for o, p, d in zip(part["ours"], part["paper"], part["delta"])]
     shown.index.name = "ours vs paper (delta)"
     click.echo(shown.to_string())
+
+
+@cli.command(context_settings=CONTEXT)
+@click.option("--budget", default=500, show_default=True, type=click.IntRange(min=1, max=100_000),
+              help="Settings to evaluate.")
+@click.option("--seeds", default=100, show_default=True, type=click.IntRange(min=1, max=100_000),
+              help="Seeds per structure of each evaluation (Stage 1 has 100).")
+@click.option("--batch", default=16, show_default=True, type=click.IntRange(min=1, max=1024),
+              help="Settings asked of the sampler at once (part of the result's identity; workers are not).")
+@click.option("--seed", "sampler_seed", default=0, show_default=True, type=click.IntRange(min=0),
+              help="Seed of the TPE sampler.")
+@click.option("--out", type=click.Path(dir_okay=False), help="netCDF output (default: results/calibration.nc).")
+@click.option("--workers", type=click.IntRange(min=1), help="Local worker processes (default: all cores).")
+@click.option("--scheduler", metavar="ADDR", help="Address of an existing dask scheduler (default: none, run locally).")
+@click.option("--resume/--fresh", default=True, help="Resume from <out>.partial/ when it exists (the default), or discard it.")
+@click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
+def calibrate(budget, seeds, batch, sampler_seed, out, workers, scheduler, resume, progress):
+    """Search the readings of the paper's unstated settings for the best fit to its Table 2 (Table 3 held out)."""
+    from pathlib import Path
+
+    from .experiments.calibration import calibrate as run_calibration
+
+    out = Path(out or "results/calibration.nc")
+    if not out.parent.exists() and str(out).startswith("results/"):
+        out.parent.mkdir(parents=True)
+    dataset = run_calibration(budget=budget, seeds=seeds, batch=batch, seed=sampler_seed, out=out, workers=workers,
+                              scheduler=scheduler, fresh=not resume, progress=progress, command=_command())
+    best = dataset.sel(trial=dataset.attrs["best_trial"])
+    spec = dataset.isel(trial=0)
+    click.echo(f"wrote {out} ({dataset.sizes['trial']} settings)")
+    click.echo(f"Table 2 mean |relative error|: spec {float(spec.mean_relative_error):.3f}, "
+               f"best {float(best.mean_relative_error):.3f} (worst cell {float(best.max_relative_error):.3f})")
+    click.echo(f"best setting: {dataset.attrs['best_setting']}")
 
 
 @cli.command(context_settings=CONTEXT)

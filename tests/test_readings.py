@@ -78,12 +78,15 @@ def test_every_reading_matches_the_naive_episode(changes, label):
 
 
 def test_the_readings_change_what_happens():
-    """Each run-time reading changes some metric on some seed (the option is not a no-op)."""
+    """Each run-time reading changes some metric on some seed (the option is not a no-op).
+
+    A deployment can only be infeasible when the start is in the path (or stays are not
+    allowed), so ``infeasible`` is tried with ``start_in_path``."""
     runtime = [c for c in SINGLE if not set(c) & {"hazard_count", "protected"}]
-    base = hv.Scenario(structure="frontier", **SMALL)
     for changes in runtime:
+        base = hv.Scenario(structure="clustered", **{**SMALL, "horizon": 5}, start_in_path="infeasible" in changes)
         changed = False
-        for label, seed in itertools.product(LABELS, range(6)):
+        for seed, label in itertools.product(range(40), LABELS):  # some readings matter only on rare events
             a = hv.simulate(base, label, seed).metrics
             b = hv.simulate(base.replace(**changes), label, seed).metrics
             if a != b:
@@ -164,14 +167,17 @@ def test_protected_and_hazard_count_readings_of_the_world():
         assert not hv.make_world(scenario, seed).hazards[scenario.base]
 
 
-def test_readings_default_to_the_spec_and_keep_the_random_keys():
-    """Readings at their defaults leave the canonical parameters (so every random key) as before."""
+def test_readings_default_to_the_spec_and_share_the_random_keys():
+    """Readings at their defaults leave the canonical parameters as before; no reading changes the
+    random keys (common random numbers across readings), but every reading changes the scenario."""
     spec = hv.Scenario()
     assert spec.readings == {name: default for name, (default, _) in READINGS.items()}
     assert not set(READINGS) & set(spec.canonical_parameters())
-    assert hv.Scenario(start_in_path=True).execution_key(3) != spec.execution_key(3)
-    assert hv.Scenario(start_in_path=True).world_key(3) == spec.world_key(3)  # the world does not depend on it
-    assert hv.Scenario(protected="base").world_key(3) != spec.world_key(3)
+    for changes in SINGLE:
+        other = spec.replace(**changes)
+        assert other.execution_key(3) == spec.execution_key(3) and other.world_key(3) == spec.world_key(3), changes
+        assert other != spec and set(changes) <= set(other.canonical_parameters()), changes
+    assert hv.Scenario(frontier_width=1.5).world_key(3) != spec.world_key(3)  # a shape is not a reading
 
 
 @pytest.mark.parametrize("name", list(READINGS))

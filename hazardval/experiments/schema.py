@@ -89,6 +89,7 @@ def to_dataset(sweep, results: np.ndarray, *, fingerprint: str, command=None, ba
         "title": f"hazardval {sweep.name} sweep",
         "Conventions": "CF-1.10",
         "stage": sweep.name,
+        "profile": sweep.profile,
         "format_version": FORMAT_VERSION,
         "hazardval_version": __version__,
         "git_commit": _git_commit(),

@@ -48,6 +48,7 @@ class Stage:
     methods: tuple
     seeds: tuple
     scenario: dict = field(default_factory=dict)  # other Scenario keywords (grid_size, horizon, ...)
+    profile: str = "spec"  # the named reading of the paper's unstated settings the scenario starts from
 
     @property
     def n_scenarios(self) -> int:
@@ -59,7 +60,7 @@ class Stage:
 
     def with_overrides(self, **changes) -> "Stage":
         """A copy with facets changed; ``seeds`` may be an int (``range(seeds)``)."""
-        unknown = sorted(set(changes) - set(FACETS) - {"name"})
+        unknown = sorted(set(changes) - set(FACETS) - {"name", "profile"})
         if unknown:
             raise HazardvalError(f"stage overrides must be among ({', '.join(FACETS)}); got {', '.join(unknown)}")
         if isinstance(changes.get("seeds"), int):
@@ -105,8 +106,17 @@ STAGES = {
 }
 
 
-def stage(name: str, **overrides) -> Stage:
-    """The stage ``'stage1'`` or ``'stage2'``, with optional facet overrides."""
+def stage(name: str, *, profile: str = "spec", **overrides) -> Stage:
+    """The stage ``'stage1'`` or ``'stage2'`` under a profile, with optional facet overrides.
+
+    ``profile`` (:func:`hazardval.experiments.profiles.profile`) sets the readings and shapes
+    the scenario starts from; a ``scenario`` override is applied on top of it.
+    """
+    from .profiles import profile_setting
+
     if name not in STAGES:
         raise HazardvalError(f"stage must be one of {', '.join(map(repr, STAGES))}; got {name!r}")
-    return STAGES[name].with_overrides(**overrides) if overrides else STAGES[name]
+    base = STAGES[name]
+    if profile != "spec":
+        base = replace(base, scenario={**profile_setting(profile), **base.scenario}, profile=profile)
+    return base.with_overrides(**overrides) if overrides else base

@@ -233,13 +233,7 @@ def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, pro
     tasks = [(item, (_scenario_kwargs(sweep, item[1]), tuple(sweep.methods), tuple(sweep.seeds[item[2]:item[3]])))
              for item in todo]
     try:
-        if scheduler is not None:
-            _run_dask(tasks, scheduler, finish, tag=key)
-        elif workers == 1 or (workers is None and (os.cpu_count() or 1) == 1) or len(tasks) <= 1:
-            for item, args in tasks:
-                finish(item, run_chunk(*args))
-        else:
-            _run_local(tasks, workers or os.cpu_count(), finish)
+        run_tasks(tasks, finish, workers=workers, scheduler=scheduler, tag=key)
     finally:
         bar.close()
 
@@ -248,6 +242,22 @@ def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, pro
         write_dataset(dataset, out)
         shutil.rmtree(checkpoint.folder, ignore_errors=True)
     return dataset
+
+
+def run_tasks(tasks, finish, *, workers=None, scheduler=None, tag=""):
+    """Run :func:`run_chunk` on each ``(item, args)`` of ``tasks``; ``finish(item, result)`` as each ends.
+
+    In this process (one worker, or a single task), on local worker processes, or on the
+    dask scheduler at ``scheduler``. Results arrive in completion order; callers that need
+    determinism store them by ``item``.
+    """
+    if scheduler is not None:
+        _run_dask(tasks, scheduler, finish, tag=tag)
+    elif workers == 1 or (workers is None and (os.cpu_count() or 1) == 1) or len(tasks) <= 1:
+        for item, args in tasks:
+            finish(item, run_chunk(*args))
+    else:
+        _run_local(tasks, workers or os.cpu_count(), finish)
 
 
 def _backend(scheduler, workers):
@@ -303,9 +313,9 @@ def _run_dask(tasks, scheduler, finish, tag=""):
 
 
 def run_stage(name, *, data_dir="data", seeds=None, structures=None, densities=None, lethalities=None,
-              methods=None, scenario=None, workers=None, scheduler=None, fresh=False, progress=False,
+              methods=None, scenario=None, profile="spec", workers=None, scheduler=None, fresh=False, progress=False,
               command=None):
-    """Run the stage ``name`` with optional overrides into ``<data_dir>/<name>.nc``.
+    """Run the stage ``name`` under ``profile`` with optional overrides into ``<data_dir>/<name>.nc``.
 
     ``None`` (or an empty ``scenario``) keeps the stage's own value; this is the call
     the sweep notebooks make with their parameters.
@@ -319,8 +329,8 @@ def run_stage(name, *, data_dir="data", seeds=None, structures=None, densities=N
     overrides = {key: value for key, value in facets.items() if value is not None}
     if scenario:
         overrides["scenario"] = dict(scenario)
-    sweep = get_stage(name, **overrides)
+    sweep = get_stage(name, profile=profile, **overrides)
     folder = Path(data_dir)
     folder.mkdir(parents=True, exist_ok=True)
     return run_sweep(sweep, out=folder / f"{name}.nc", workers=workers, scheduler=scheduler, fresh=fresh,
-                     progress=progress, command=command or f"hazardval.experiments.run_stage({name!r}, **{overrides!r})")
+                     progress=progress, command=command or f"hazardval.experiments.run_stage({name!r}, profile={profile!r}, **{overrides!r})")

@@ -201,16 +201,20 @@ class Scenario:
         for key, value in normal.items():
             object.__setattr__(self, key, value)
         canonical = self.canonical_parameters()
-        world = {k: canonical[k] for k in self._WORLD_FIELDS if k in canonical}
-        object.__setattr__(self, "_digests", {"world": _canonical(world), "execution": _canonical(canonical)})
+        # The random keys leave the readings out: scenarios that differ only in a reading meet
+        # the same worlds and the same luck (common random numbers across readings).
+        luck = {k: v for k, v in canonical.items() if k not in READINGS}
+        world = {k: luck[k] for k in self._WORLD_FIELDS if k in luck}
+        object.__setattr__(self, "_digests", {"world": _canonical(world), "execution": _canonical(luck),
+                                              "identity": _canonical(canonical)})
 
     def __eq__(self, other):
         if not isinstance(other, Scenario):
             return NotImplemented
-        return self._digests["execution"] == other._digests["execution"]
+        return self._digests["identity"] == other._digests["identity"]
 
     def __hash__(self):
-        return hash(self._digests["execution"])
+        return hash(self._digests["identity"])
 
     # Derived quantities -------------------------------------------------------------
     @property
@@ -292,7 +296,7 @@ class Scenario:
 
     # Keys of the counter-based random numbers ---------------------------------------
     _WORLD_FIELDS = ("grid_size", "base", "structure", "density", "n_clusters", "cluster_sigma",
-                     "frontier_radius", "frontier_width", "gradient_power", "hazard_count", "protected")
+                     "frontier_radius", "frontier_width", "gradient_power")
 
     def world_key(self, seed: int) -> np.uint64:
         """Key of the world draws: depends on the world parameters and the seed only."""

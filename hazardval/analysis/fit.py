@@ -1,0 +1,124 @@
+"""How well a sweep reproduces the paper's Table 2 or Table 3: per-cell errors with bootstrap CIs.
+
+A *cell* is one (method, metric) of the paper's table. Its relative error is
+``|ours - paper| / paper``; the paper's number is *outside* when it lies outside our
+bootstrap interval of the mean. The table's error is the mean relative error over its
+cells, with a bootstrap interval from the same stratified resampling of seeds as
+:func:`hazardval.analysis.aggregate` (seeds drawn with replacement within each scenario).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from ..errors import HazardvalError
+from ..experiments.schema import METHOD_DIM, SCENARIO_DIMS
+from ..model.validation import check_int, check_real
+
+
+def _paper(stage):
+    from . import PAPER_COLUMNS, PAPER_TABLES
+
+    if stage not in PAPER_TABLES:
+        raise HazardvalError(f"stage must be one of {', '.join(PAPER_TABLES)}; got {stage!r}")
+    return PAPER_TABLES[stage], PAPER_COLUMNS
+
+
+def _runs(dataset, labels, metrics) -> np.ndarray:
+    """``(methods, metrics, scenarios, seeds)`` values of every run."""
+    values = []
+    for label in labels:
+        one = dataset.sel({METHOD_DIM: label})
+        values.append([one[m].transpose(*SCENARIO_DIMS, "seed").values.reshape(-1, dataset.sizes["seed"])
+                       for m in metrics])
+    return np.array(values)
+
+
+def paper_cells(dataset, stage=None, *, confidence=0.95, n_boot=2000, seed=0) -> pd.DataFrame:
+    """One row per cell of the paper's table that the dataset holds.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``method``, ``metric``, ``paper``, ``ours``, ``low``, ``high`` (the bootstrap
+        interval of our mean), ``relative_error`` and ``outside`` (the paper's number lies
+        outside ``[low, high]``).
+    """
+    stage = stage or dataset.attrs.get("stage")
+    paper, metrics = _paper(stage)
+    confidence = check_real("confidence", confidence, low=0.0, high=1.0, low_open=True, high_open=True)
+    n_boot = check_int("n_boot", n_boot, low=1)
+    labels = [m for m in paper if m in set(dataset[METHOD_DIM].values)]
+    if not labels:
+        raise HazardvalError(f"dataset must contain at least one of the paper's methods: {', '.join(paper)}")
+    runs = _runs(dataset, labels, metrics)
+    means = runs.mean(axis=(2, 3))
+    boot = _bootstrap_means(runs, n_boot, seed)
+    tail = (1 - confidence) / 2
+    low, high = np.quantile(boot, [tail, 1 - tail], axis=0)
+    rows = []
+    for i, label in enumerate(labels):
+        for j, metric in enumerate(metrics):
+            reported = paper[label][j]
+            rows.append({"method": label, "metric": metric, "paper": reported, "ours": means[i, j],
+                         "low": low[i, j], "high": high[i, j],
+                         "relative_error": abs(means[i, j] - reported) / abs(reported),
+                         "outside": not (low[i, j] <= reported <= high[i, j])})
+    table = pd.DataFrame(rows)
+    table.attrs.update({"stage": stage, "confidence": confidence, "n_boot": n_boot, "seed": seed,
+                        "profile": dataset.attrs.get("profile", "spec")})
+    return table
+
+
+def _bootstrap_means(runs, n_boot, seed) -> np.ndarray:
+    """``(n_boot, methods, metrics)`` means of stratified resamples of seeds within each scenario."""
+    rng = np.random.default_rng(seed)
+    n_scenarios, n_seeds = runs.shape[2], runs.shape[3]
+    out = np.empty((n_boot, runs.shape[0], runs.shape[1]))
+    scenario_index = np.arange(n_scenarios)[:, None]
+    for b in range(n_boot):
+        draw = rng.integers(0, n_seeds, size=(n_scenarios, n_seeds))
+        out[b] = runs[:, :, scenario_index, draw].mean(axis=(2, 3))
+    return out
+
+
+def fit_summary(dataset, stage=None, *, confidence=0.95, n_boot=2000, seed=0) -> dict:
+    """The table's mean and largest relative error, the mean's bootstrap interval, and the worst cell."""
+    stage = stage or dataset.attrs.get("stage")
+    paper, metrics = _paper(stage)
+    cells = paper_cells(dataset, stage, confidence=confidence, n_boot=n_boot, seed=seed)
+    labels = list(dict.fromkeys(cells["method"]))
+    reported = np.array([paper[label] for label in labels])
+    boot = _bootstrap_means(_runs(dataset, labels, metrics), n_boot, seed)
+    boot_error = (np.abs(boot - reported) / np.abs(reported)).mean(axis=(1, 2))
+    tail = (1 - confidence) / 2
+    worst = cells.loc[cells["relative_error"].idxmax()]
+    return {
+        "stage": stage,
+        "profile": dataset.attrs.get("profile", "spec"),
+        "cells": len(cells),
+        "mean_relative_error": float(cells["relative_error"].mean()),
+        "mean_low": float(np.quantile(boot_error, tail)),
+        "mean_high": float(np.quantile(boot_error, 1 - tail)),
+        "max_relative_error": float(worst["relative_error"]),
+        "worst_cell": f"{worst['method']} / {worst['metric']}",
+        "outside": int(cells["outside"].sum()),
+    }
+
+
+def wide_cells(tables: dict) -> pd.DataFrame:
+    """Cells of several profiles side by side: ``{profile: paper_cells table}`` -> one row per cell.
+
+    Columns: ``paper``, then per profile ``ours``, ``low``, ``high``, ``relative_error`` and
+    ``outside`` (a MultiIndex ``(profile, value)``).
+    """
+    parts = {}
+    paper = None
+    for name, cells in tables.items():
+        indexed = cells.set_index(["method", "metric"])
+        paper = indexed["paper"] if paper is None else paper
+        parts[name] = indexed[["ours", "low", "high", "relative_error", "outside"]]
+    joined = pd.concat(parts, axis=1)
+    joined.insert(0, ("paper", "paper"), paper)
+    return joined

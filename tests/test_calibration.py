@@ -1,0 +1,114 @@
+"""The calibration search: its objective against an independent sweep, determinism, resume, profiles."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import hazardval as hv
+from hazardval.experiments import calibration, profiles, run_sweep, stage
+from hazardval.experiments.calibration import TABLE2, TABLE2_COLUMNS, calibrate, spec_setting
+
+SMALL = dict(budget=6, seeds=3, batch=3)
+
+
+@pytest.fixture(scope="module")
+def small_run():
+    return calibrate(**SMALL, workers=1, progress=False)
+
+
+def test_first_setting_is_the_spec_and_its_error_is_the_paper_comparison(small_run):
+    ds = small_run
+    first = ds.isel(trial=0)
+    for name, value in spec_setting().items():
+        assert str(first[name].values) == str(value) or float(first[name]) == pytest.approx(value), name
+    # Independent: the same runs through the ordinary sweep, means by plain numpy, errors by hand.
+    sweep = stage("stage1", seeds=3, methods=list(TABLE2))
+    plain = run_sweep(sweep, workers=1, progress=False)
+    for r, label in enumerate(TABLE2):
+        for c, metric in enumerate(TABLE2_COLUMNS):
+            ours = plain[metric].sel(valuation=label).values.mean()
+            paper = TABLE2[label][c]
+            assert float(first.means[r, c]) == pytest.approx(ours, abs=1e-12)
+            assert float(first.relative_error[r, c]) == pytest.approx(abs(ours - paper) / paper, abs=1e-12)
+    assert float(first.mean_relative_error) == pytest.approx(float(first.relative_error.mean()))
+
+
+def test_table2_is_the_papers(small_run):
+    # The paper's Table 2 (Stage 1), restated from the SPEC's list of reported numbers.
+    assert TABLE2["shannon"] == (41.72, 30.96, 33.00, 21.21, 14.62, 7.36)
+    assert TABLE2["chance_constrained(delta=0.35)"] == (8.18, 5.20, 13.07, 9.96, 1.27, 8.76)
+    np.testing.assert_array_equal(small_run.paper.values, np.array(list(TABLE2.values())))
+
+
+def test_every_setting_is_a_valid_scenario_and_all_differ(small_run):
+    ds = small_run
+    assert ds.sizes["trial"] == SMALL["budget"]
+    seen = set()
+    for t in range(ds.sizes["trial"]):
+        setting = {name: ds[name].values[t].item() for name in calibration.search_space()}
+        seen.add(json.dumps(setting, sort_keys=True, default=str))
+    assert len(seen) == SMALL["budget"]
+    best = json.loads(ds.attrs["best_setting"])
+    hv.Scenario(**best)  # a usable scenario
+    assert ds.attrs["best_trial"] == int(ds.trial[int(np.argmin(ds.mean_relative_error.values))])
+
+
+@pytest.mark.slow
+def test_same_dataset_on_two_workers_and_after_a_resume(small_run, tmp_path):
+    two = calibrate(**SMALL, workers=2, progress=False)
+    xr.testing.assert_identical(two.drop_attrs(), small_run.drop_attrs())
+    # Interrupt during the second batch, then resume with the same command.
+    out = tmp_path / "c.nc"
+    real = calibration._evaluate
+    calls = []
+
+    def interrupted(settings, *args, **kwargs):
+        calls.append(sorted(settings))
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(settings, *args, **kwargs)
+
+    calibration._evaluate = interrupted
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            calibrate(**SMALL, workers=1, progress=False, out=out)
+        assert not out.exists() and out.with_name(out.name + ".partial").is_dir()
+        calls.clear()
+        resumed = calibrate(**SMALL, workers=1, progress=False, out=out)
+    finally:
+        calibration._evaluate = real
+    assert calls == [[3, 4, 5]]  # the stored first batch was not evaluated again
+    assert not out.with_name(out.name + ".partial").exists()
+    np.testing.assert_array_equal(resumed.means.values, small_run.means.values)
+    np.testing.assert_array_equal(xr.load_dataset(out).means.values, small_run.means.values)
+
+
+def test_foreign_checkpoint_is_refused(tmp_path):
+    out = tmp_path / "c.nc"
+    folder = out.with_name(out.name + ".partial")
+    calibration.CalibrationStore(folder, "another calibration")
+    with pytest.raises(hv.HazardvalError, match="different parameters"):
+        calibrate(**SMALL, workers=1, progress=False, out=out)
+
+
+@pytest.mark.parametrize("bad, name", [({"budget": 0}, "budget"), ({"seeds": -1}, "seeds"), ({"batch": 2.5}, "batch")])
+def test_bad_calibration_arguments_fail_in_one_line(bad, name):
+    with pytest.raises(hv.HazardvalError, match=f"^{name} must be"):
+        calibrate(**{**SMALL, **bad}, progress=False)
+
+
+def test_profiles_are_scenarios_and_recorded_in_the_stage():
+    assert profiles.profile_setting("spec") == {}
+    calibrated = profiles.profile_setting("calibrated")
+    hv.Scenario(**calibrated)  # every key is a Scenario keyword with an allowed value
+    assert set(calibrated) <= set(calibration.search_space())
+    s1 = stage("stage1", profile="calibrated")
+    assert s1.profile == "calibrated" and s1.scenario == {**calibrated, "deployments": 40}
+    provenance = profiles.profile_provenance("calibrated")
+    assert {"command", "calibration_fingerprint", "table2_mean_relative_error"} <= set(provenance)
+    with pytest.raises(hv.HazardvalError, match="^profile must be one of"):
+        stage("stage1", profile="tuned")
