@@ -112,3 +112,24 @@ def test_profiles_are_scenarios_and_recorded_in_the_stage():
     assert {"command", "calibration_fingerprint", "table2_mean_relative_error"} <= set(provenance)
     with pytest.raises(hv.HazardvalError, match="^profile must be one of"):
         stage("stage1", profile="tuned")
+
+
+def test_every_searched_setting_has_the_papers_sentence():
+    from hazardval.analysis.readings import READING_NOTES, readings_table
+
+    assert set(READING_NOTES) == set(calibration.search_space())
+    table = readings_table({"spec": {}, "calibrated": profiles.profile_setting("calibrated")})
+    assert list(table.index) == list(READING_NOTES)
+    assert table.loc["start_in_path", "spec"] == "False"
+    assert table.loc["frontier_radius", "spec"] == "7.5"
+
+
+def test_variants_flip_one_setting_each():
+    setting = spec_setting()
+    for label, changed in calibration.variants(setting).items():
+        differing = [k for k in setting if str(changed[k]) != str(setting[k])]
+        assert differing == [label.split("=")[0]], label
+        hv.Scenario(**changed)
+    assert "start_in_path=True" in calibration.variants(setting)
+    assert "chance_risk=total" in calibration.variants(setting)
+    assert "chance_risk=total" not in calibration.variants({**setting, "malfunction_per": "cell"})

@@ -338,3 +338,21 @@ def reading_effects(setting: dict, *, seeds=100, workers=None, scheduler=None):
                                  {"long_name": "mean |relative error| over Table 2", "units": "1"})},
         coords={"variant": labels, "row": list(TABLE2), "column": list(TABLE2_COLUMNS)},
         attrs={"setting": json.dumps(_jsonable(setting), sort_keys=True), "seeds": seeds})
+
+
+#: The chance constraint's bounds of the delta-sensitivity sweep: 0.20 to 0.60 in steps of 0.01.
+DELTA_GRID = tuple(round(0.2 + 0.01 * i, 2) for i in range(41))
+
+
+def chance_delta_sweep(profile="spec", *, deltas=DELTA_GRID, seeds=100, workers=None, scheduler=None,
+                       progress=False):
+    """Stage 1 runs of ``chance_constrained(delta)`` for each delta of ``deltas`` under ``profile``.
+
+    The knife edge of the paper's delta = 0.35 = b0 * l (a fresh cell's risk under the
+    SPEC's prior) shows as a step in every metric.
+    """
+    from .sweep import run_sweep
+
+    methods = [f"chance_constrained(delta={float(d)!r})" for d in deltas]
+    return run_sweep(get_stage("stage1", profile=profile, methods=methods, seeds=seeds), workers=workers,
+                     scheduler=scheduler, progress=progress, command=f"chance_delta_sweep({profile!r})")
