@@ -1,41 +1,87 @@
-"""Analysis: the paper's tables, the frontier, the theory figures and the case study.
+"""Analysis: the paper's tables, the frontier, the claims, the theory figures and the case study.
 
-- :mod:`~hazardval.analysis.tables`: aggregates with bootstrap CIs, the paper's numbers and the
-  comparison, degeneracy, the Pareto frontier, the claims and the settings table;
+One concern per module, imported in this order (each reads only those above it):
+
+- :mod:`~hazardval.analysis.paper`: the paper's data (Tables 1-3: numbers, settings,
+  column and method names);
+- :mod:`~hazardval.analysis.statistics`: means with stratified bootstrap intervals,
+  scenario and pooled means, the readers of a sweep the other modules share;
+- :mod:`~hazardval.analysis.comparison`: our means beside the paper's tables;
+- :mod:`~hazardval.analysis.frontier`: degenerate policies, the filtered non-degenerate
+  Pareto frontier, pooled points and the Behavioral regimes;
+- :mod:`~hazardval.analysis.claims`: the paper's claims, one function per claim
+  (registry :data:`CLAIMS`) returning a :class:`Claim` record;
+- :mod:`~hazardval.analysis.report`: the settings table (a template fed from the
+  recorded :class:`~hazardval.Scenario`) and the dataset summary;
 - :mod:`~hazardval.analysis.theory`: the theory figures (Prelec curves, candidate paths, switching);
 - :mod:`~hazardval.analysis.casestudy`: the case-study search.
+
+Every public name of the first six is importable from here (``hazardval.analysis.X``).
 """
 
-from . import casestudy, theory
-from .tables import (
+from ..experiments.schema import SCENARIO_DIMS
+from . import casestudy, claims, comparison, frontier, paper, report, statistics, theory
+from .claims import (
+    CLAIM_COLUMNS,
     CLAIM_DEFAULTS,
-    COLUMN_TITLES,
-    DEGENERACY_DEFAULTS,
-    PAPER_COLUMNS,
-    PAPER_SETTINGS,
-    PAPER_TABLES,
-    REGIME_DEFAULTS,
-    SCENARIO_DIMS,
-    STAGE_NAMES,
-    aggregate,
-    behavioral_regimes,
+    CLAIMS,
+    Claim,
+    ClaimData,
+    claim_data,
+    claim_thresholds,
+    claims_frame,
     claims_markdown,
-    compare_with_paper,
-    dataset_summary,
+    evaluate_claims,
+    paper_claims,
+)
+from .comparison import compare_with_paper, format_comparison
+from .frontier import (
+    DEGENERACY_DEFAULTS,
+    REGIME_DEFAULTS,
+    SHANNON_LABELS,
+    behavioral_regimes,
+    degeneracy_thresholds,
     degenerate,
-    display_name,
     family,
-    format_comparison,
-    format_table,
     frontier_frequency,
     frontier_membership,
+    noop_fraction,
     nondominated,
-    paper_claims,
-    pooled,
     pooled_points,
+    regime_fractions,
+    shannon_reference,
+)
+from .paper import COLUMN_TITLES, PAPER_COLUMNS, PAPER_SETTINGS, PAPER_TABLES, STAGE_NAMES, display_name, paper_row
+from .report import SETTINGS_TEMPLATE, dataset_summary, settings_markdown, settings_table
+from .statistics import (
+    aggregate,
+    format_table,
+    method_labels,
+    n_scenarios,
+    pooled,
+    recorded_parameters,
+    recorded_scenario,
+    run_values,
     scenario_means,
-    settings_markdown,
-    settings_table,
 )
 
-__all__ = ["casestudy", "theory", 'CLAIM_DEFAULTS', 'COLUMN_TITLES', 'DEGENERACY_DEFAULTS', 'PAPER_COLUMNS', 'PAPER_SETTINGS', 'PAPER_TABLES', 'REGIME_DEFAULTS', 'SCENARIO_DIMS', 'STAGE_NAMES', 'aggregate', 'behavioral_regimes', 'claims_markdown', 'compare_with_paper', 'dataset_summary', 'degenerate', 'display_name', 'family', 'format_comparison', 'format_table', 'frontier_frequency', 'frontier_membership', 'nondominated', 'paper_claims', 'pooled', 'pooled_points', 'scenario_means', 'settings_markdown', 'settings_table']
+__all__ = [
+    # modules
+    "casestudy", "claims", "comparison", "frontier", "paper", "report", "statistics", "theory",
+    # paper
+    "COLUMN_TITLES", "PAPER_COLUMNS", "PAPER_SETTINGS", "PAPER_TABLES", "STAGE_NAMES", "display_name", "paper_row",
+    # statistics
+    "SCENARIO_DIMS", "aggregate", "format_table", "method_labels", "n_scenarios", "pooled", "recorded_parameters",
+    "recorded_scenario", "run_values", "scenario_means",
+    # comparison
+    "compare_with_paper", "format_comparison",
+    # frontier
+    "DEGENERACY_DEFAULTS", "REGIME_DEFAULTS", "SHANNON_LABELS", "behavioral_regimes", "degeneracy_thresholds",
+    "degenerate", "family", "frontier_frequency", "frontier_membership", "noop_fraction", "nondominated",
+    "pooled_points", "regime_fractions", "shannon_reference",
+    # claims
+    "CLAIM_COLUMNS", "CLAIM_DEFAULTS", "CLAIMS", "Claim", "ClaimData", "claim_data", "claim_thresholds",
+    "claims_frame", "claims_markdown", "evaluate_claims", "paper_claims",
+    # report
+    "SETTINGS_TEMPLATE", "dataset_summary", "settings_markdown", "settings_table",
+]

@@ -15,8 +15,9 @@ start with the package's information and risk functions:
   Pareto frontier and the maximisers of ``J = b - eta r`` (Prop. 2);
 - :func:`theory_dataset`: all of it as one :class:`xarray.Dataset`.
 
-Ties are broken like the planner: among values within ``1e-12`` of the best, the path
-whose action sequence comes first in lexicographic order (stay, N, S, E, W, ...) wins.
+Ties are broken like the planner: among values within
+:data:`hazardval.model.planner.TIE_TOLERANCE` of the best, the path whose action sequence
+comes first in lexicographic order (stay, N, S, E, W, ...) wins.
 """
 
 from __future__ import annotations
@@ -91,8 +92,8 @@ def sequence_rank(actions) -> int:
     """Lexicographic rank of an action sequence (comma-joined names or a sequence of names).
 
     The planner's tie rule: the smallest rank wins among equal values. Candidate-path
-    tables carry the template's rank (column ``sequence_rank``, same order); this ranks
-    sequences of tables without it (:func:`transformed_points`).
+    tables carry the template's rank (column ``sequence_rank``, the same order); this
+    ranks sequences given by their action names.
     """
     if isinstance(actions, str):
         actions = actions.split(",") if actions else []
@@ -346,6 +347,26 @@ def switching_curve(belief, lethality, cells1, cells2, alphas, **options):
     return terms
 
 
+def _table_sensor(table, *, p_tp=None, p_fp=None):
+    """``{"p_tp", "p_fp"}`` of a :func:`rank_paths` table: its recorded sensor, checked against the given one.
+
+    Without a recorded sensor both values must be given: no sensor is assumed.
+    """
+    given = {key: None if value is None else check_real(key, value, low=0.0, high=1.0)
+             for key, value in (("p_tp", p_tp), ("p_fp", p_fp))}
+    recorded = getattr(table, "attrs", {}).get("sensor")
+    if recorded is None:
+        missing = [key for key, value in given.items() if value is None]
+        if missing:
+            raise HazardvalError(f"{' and '.join(missing)} must be given: the table records no sensor "
+                                 "(attrs['sensor'] of rank_paths is missing)")
+        return given
+    for key, value in given.items():
+        if value is not None and value != recorded[key]:
+            raise HazardvalError(f"{key} must be the table's ({recorded[key]:g}, from rank_paths); got {value:g}")
+    return {"p_tp": recorded["p_tp"], "p_fp": recorded["p_fp"]}
+
+
 def select_pair(belief, lethality, table, alphas, *, beta=1.0, p_tp=None, p_fp=None, eta_max=8.0,
                 information="shannon_information", candidates=None):
     """Pick a real pair of candidate paths whose preference map is informative.
@@ -370,8 +391,9 @@ def select_pair(belief, lethality, table, alphas, *, beta=1.0, p_tp=None, p_fp=N
         Prelec ``beta`` of ``I_B`` and ``w`` (as in :func:`pair_values`).
     p_tp, p_fp : float, optional
         Sensor of ``I_B``; default: those the table was computed with
-        (``table.attrs["sensor"]`` of :func:`rank_paths`), else 0.9 and 0.05. Values
-        differing from the table's raise: the table's ``information`` would not match.
+        (``table.attrs["sensor"]`` of :func:`rank_paths`). Values differing from the
+        table's raise: the table's ``information`` would not match. A table without
+        ``attrs["sensor"]`` (pandas drops ``attrs`` in some operations) needs both.
     eta_max : float, default 8
     information : str, default ``"shannon_information"``
         The table column ordering path 1 above path 2.
@@ -390,13 +412,7 @@ def select_pair(belief, lethality, table, alphas, *, beta=1.0, p_tp=None, p_fp=N
     for column in ("path", "cells", "sequence_rank", "failure_risk", information):
         if column not in table:
             raise HazardvalError(f"table must be a rank_paths table with column {column!r}")
-    sensor = dict(getattr(table, "attrs", {}).get("sensor", {"p_tp": 0.9, "p_fp": 0.05}))
-    for key, value in (("p_tp", p_tp), ("p_fp", p_fp)):
-        if value is not None:
-            value = check_real(key, value, low=0.0, high=1.0)
-            if "sensor" in table.attrs and value != sensor[key]:
-                raise HazardvalError(f"{key} must be the table's ({sensor[key]:g}, from rank_paths); got {value:g}")
-            sensor[key] = value
+    sensor = _table_sensor(table, p_tp=p_tp, p_fp=p_fp)
     if candidates is not None:
         candidates = [check_int(f"candidates[{i}]", p, low=0, high=len(table) - 1) for i, p in enumerate(candidates)]
     if candidates is None:
@@ -482,9 +498,9 @@ def transformed_points(table, alpha, *, beta=1.0):
     Parameters
     ----------
     table : pandas.DataFrame
-        A :func:`rank_paths` / :func:`hazardval.candidate_paths` table holding the
-        Behavioral information of this ``alpha`` in column :func:`information_column` (or
-        ``behavioral_information``) and ``failure_risk``.
+        A :func:`rank_paths` table (or a :func:`hazardval.candidate_paths` table with a
+        ``path`` column) holding the Behavioral information of this ``(alpha, beta)`` in
+        column :func:`information_column`, ``failure_risk`` and ``sequence_rank``.
     alpha, beta : float
 
     Returns
@@ -498,19 +514,20 @@ def transformed_points(table, alpha, *, beta=1.0):
 
     column = information_column(alpha, beta)  # checks alpha and beta
     if column not in table:
-        column = "behavioral_information"
-    for needed in (column, "failure_risk"):
+        # Never another column (such as behavioral_information, whose alpha the table does not record).
+        raise HazardvalError(f"table must hold column {column!r} (the I_B of alpha={alpha:g}, beta={beta:g}: "
+                             f"candidate_paths(..., behavioral=[({alpha:g}, {beta:g})]) or rank_paths computes it)")
+    for needed in ("path", "failure_risk", "sequence_rank"):
         if needed not in table:
-            raise HazardvalError(f"table must hold column {needed!r} (the I_B of alpha={alpha:g} and R_fail)")
+            raise HazardvalError(f"table must be a rank_paths table with column {needed!r}")
     w = np.asarray(prelec_weight(table["failure_risk"].to_numpy(), alpha, beta))
     out = pd.DataFrame({
-        "path": table["path"].to_numpy() if "path" in table else np.arange(len(table)),
+        "path": table["path"].to_numpy(),
         "alpha": float(alpha),
         "w_risk": w,
         "I_B": table[column].to_numpy(),
         "failure_risk": table["failure_risk"].to_numpy(),
-        "sequence_rank": table["sequence_rank"].to_numpy() if "sequence_rank" in table else
-        [sequence_rank(a) for a in table["actions"]],
+        "sequence_rank": table["sequence_rank"].to_numpy(),
     })
     out["pareto"] = pareto_front(out["w_risk"].to_numpy(), out["I_B"].to_numpy())
     return out

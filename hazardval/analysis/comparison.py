@@ -1,0 +1,76 @@
+"""Our means beside the paper's Tables 2 and 3.
+
+Apart from :mod:`~hazardval.analysis.paper` (the paper's numbers, which
+:mod:`~hazardval.analysis.statistics` also reads for its column order and names) so
+that the two modules do not import each other.
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from ..errors import HazardvalError
+from ..experiments.schema import METHOD_DIM
+from .paper import COLUMN_TITLES, PAPER_COLUMNS, PAPER_TABLES, display_name
+from .statistics import aggregate
+
+
+def compare_with_paper(dataset, stage=None, **aggregate_options):
+    """Our means beside the paper's Table 2 (stage1) or Table 3 (stage2), with deltas.
+
+    ``stage`` defaults to the dataset's ``attrs['stage']``; ``aggregate_options`` go to
+    :func:`~hazardval.analysis.aggregate`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Indexed by method label (the paper's methods the dataset holds, in the paper's
+        order) with columns ``(metric, 'ours' | 'paper' | 'delta' | 'low' | 'high')``;
+        ``delta = ours - paper``.
+    """
+    stage = stage or dataset.attrs.get("stage")
+    if stage not in PAPER_TABLES:
+        raise HazardvalError(f"stage must be one of {', '.join(PAPER_TABLES)}; got {stage!r}")
+    paper = PAPER_TABLES[stage]
+    available = set(dataset[METHOD_DIM].values)
+    labels = [m for m in paper if m in available]
+    if not labels:
+        raise HazardvalError(f"dataset must contain at least one of the paper's methods: {', '.join(paper)}")
+    ours = aggregate(dataset, labels, **aggregate_options)
+    rows = {}
+    for label in labels:
+        row = {}
+        for i, metric in enumerate(PAPER_COLUMNS):
+            row[(metric, "ours")] = ours.loc[label, (metric, "mean")]
+            row[(metric, "low")] = ours.loc[label, (metric, "low")]
+            row[(metric, "high")] = ours.loc[label, (metric, "high")]
+            row[(metric, "paper")] = paper[label][i]
+            row[(metric, "delta")] = row[(metric, "ours")] - paper[label][i]
+        rows[label] = row
+    table = pd.DataFrame.from_dict(rows, orient="index")
+    table.columns = pd.MultiIndex.from_tuples(table.columns, names=["metric", "value"])
+    table.index.name = "method"
+    return table
+
+
+def format_comparison(comparison, digits=2, confidence=0.95):
+    """Display form of :func:`hazardval.analysis.compare_with_paper`, one row per (method, metric).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``(Method, Metric)`` with the paper's names and column titles; columns
+        ``ours`` (mean), ``95% CI``, ``paper`` and ``Δ = ours - paper``, as strings.
+    """
+    rows, index = [], []
+    for label in comparison.index:
+        for metric in PAPER_COLUMNS:
+            part = comparison.loc[label, metric]
+            index.append((display_name(label), COLUMN_TITLES[metric]))
+            rows.append({
+                "ours": f"{part['ours']:.{digits}f}",
+                f"{confidence:.0%} CI": f"[{part['low']:.{digits}f}, {part['high']:.{digits}f}]",
+                "paper": f"{part['paper']:.{digits}f}",
+                "Δ = ours − paper": f"{part['delta']:+.{digits}f}",
+            })
+    return pd.DataFrame(rows, index=pd.MultiIndex.from_tuples(index, names=["Method", "Metric"]))

@@ -1,0 +1,255 @@
+"""The report's text about the experiments: every setting (the paper's and ours) and the datasets.
+
+:data:`SETTINGS_TEMPLATE` is the prose of :func:`settings_table`, one ``(setting, paper,
+ours)`` triple of :meth:`str.format` templates. The ``paper`` templates read
+:data:`~hazardval.analysis.PAPER_SETTINGS` (``{paper[...]}``) only. The ``ours``
+templates read the :class:`~hazardval.Scenario` the datasets record (``{scenario.field}``,
+its properties such as ``{scenario.effective_frontier_radius}``), the model's constants
+(``{tie_tolerance}``, the action names), the datasets' coordinates and the analysis
+parameters; nothing in them is derived again or typed twice.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from ..errors import HazardvalError
+from ..experiments.schema import METHOD_DIM
+from ..model.planner import ACTION_NAMES, TIE_TOLERANCE, action_offsets
+from ..model.validation import check_int, check_real
+from .frontier import degeneracy_thresholds, regime_fractions
+from .paper import PAPER_SETTINGS
+from .statistics import n_scenarios, recorded_parameters, recorded_scenario
+
+#: The settings table's prose: ``(setting, paper template, ours template)`` per row (see the module docstring).
+SETTINGS_TEMPLATE = (
+    ("Grid and base",
+     "{paper[grid_size]}×{paper[grid_size]} grid (Table 1); base not stated",
+     "{scenario.grid_size}×{scenario.grid_size}, cells row-major c = r·n + col; base (start) cell "
+     "({scenario.base[0]}, {scenario.base[1]}){centre}; the base and its 4-neighbours never hold a hazard"),
+    ("Stage 1 design", "{paper_design[stage1]}", "{our_design[stage1]}"),
+    ("Stage 2 design", "{paper_design[stage2]}", "{our_design[stage2]}"),
+    ("Action set and horizon",
+     "finite-horizon paths over an action set; actions and H not stated",
+     "H = {scenario.horizon} actions from {{{actions}}}; every sequence that stays on the grid is a candidate "
+     "({n_actions}^{scenario.horizon} sequences before the grid constraint)"),
+    ("Hazard structures",
+     "{paper_structures} (Stage 1) and {paper_extra_structures} more (Stage 2); none defined",
+     "a weight map per structure, hazards drawn without replacement from it (Efraimidis-Spirakis): clustered = "
+     "{scenario.n_clusters} Gaussian blobs (centres uniform over cells, σ = {scenario.cluster_sigma:g} cells); "
+     "frontier = Gaussian band in Manhattan distance from the base around radius "
+     "{scenario.effective_frontier_radius:g} (σ = {scenario.frontier_width:g}); uniform = constant; gradient = "
+     "distance^{scenario.gradient_power:g}; every admissible cell keeps a tiny positive weight so the count is exact"),
+    ("Number of hazards", "density only",
+     "exactly round(density·n²) hazard cells with Python's round (half to even): {hazard_counts}"),
+    ("Prior belief", "not stated", "b₀(c) = {prior} for every cell, b₀(base) = 0"),
+    ("Sensor",
+     "p_TP = {paper[p_tp]:.2f}, p_FP = {paper[p_fp]:.2f} (Table 1); observation model not stated",
+     "p_TP = {scenario.p_tp:g}, p_FP = {scenario.p_fp:g}; one binary observation per unique cell a path enters; exact "
+     "Bayes update of the per-cell Bernoulli marginal; cells independent"),
+    ("Lethality",
+     "{paper_lethalities[stage1]} (Stage 1), {paper_lethalities[stage2]} (Stage 2) (Table 1)",
+     "{lethalities}; constant over the grid; a hazard strikes with probability l(c) on the first entry of a cell in "
+     "the current path"),
+    ("Malfunction",
+     "rate {paper[malfunction]:.2f} (Table 1); at which steps not stated",
+     "probability {scenario.malfunction:g} at every step of a path, stay steps included; a hazard and a malfunction "
+     "at the same step are one loss counted under both causes"),
+    ("Revisits and the start cell", "unique visited cells V(ζ)",
+     "a cell entered several times in one path counts once (information, risk, observation, hazard draw); the path's "
+     "start cell is excluded"),
+    ("Failure", "execution stops, later cells are not observed, restart from the base",
+     "the cell where the robot fails yields no observation; the next deployment starts from the base with a new robot "
+     "and the belief is kept; after a completed path the next deployment starts where it ended"),
+    ("Random numbers", "not stated",
+     "common random numbers: the world depends on (world parameters, seed); every execution draw (malfunction, "
+     "hazard, observation streams) on (scenario, seed, deployment, step) only, from a counter-based generator, so "
+     "every method meets the same world and luck and results do not depend on worker count or order"),
+    ("Planner", "finite-horizon dynamic-programming planner",
+     "exact maximiser of J over the whole path set, computed on the distinct entered-cell sets (a cached template "
+     "built by dynamic programming over partial paths) with pruning by J ≤ information and a tabulated risk penalty "
+     "bound"),
+    ("Ties", "not stated",
+     "values within {tie_tolerance:g} of the maximum tie; the first path in lexicographic order of action sequences "
+     "wins (action order {actions})"),
+    ("Chance constraint infeasible", "not stated",
+     "paths with R_fail > δ score −∞; the all-stay path (R_fail = 0) is always feasible, so when nothing else is the "
+     "robot stays put: a no-op deployment (a chosen path that enters no cell, for any objective)"),
+    ("Prelec β", "β = {paper[beta]:g}",
+     "{betas}; at α = β = 1 the weighting is the identity exactly (special-cased), so Behavioral valuation with "
+     "α = 1 reproduces the Shannon baselines bit for bit"),
+    ("Degenerate policies", "near-zero entropy reduction, near-base behaviour, frequent no-ops; no thresholds",
+     "mean entropy reduction < {degeneracy[min_entropy_reduction]:g} nats, or mean farthest distance < "
+     "{degeneracy[min_max_distance]:g} cells, or more than {degeneracy[max_noop_fraction]:.0%} no-op deployments; "
+     "means over seeds per scenario (Stage 2 frontier) or pooled over all runs (Stage 1 figure)"),
+    ("Frontier", "filtered non-degenerate frontier",
+     "non-degenerate methods not Pareto-dominated in (entropy reduction ↑, hazard risk ↓); Stage 1 on means pooled "
+     "over all runs (all structures), Stage 2 per scenario on means over seeds"),
+    ("Regimes (fig. alpha_eta_efficiency)", "aggressive, intermediate, conservative, suppressed; no rules",
+     "suppressed = degenerate; aggressive = hazard risk ≥ {regimes[aggressive_risk_fraction]:.0%} of Shannon's; "
+     "conservative = ≤ {regimes[conservative_risk_fraction]:.0%}; intermediate = the rest"),
+    ("Metrics", "entropy reduction (nats, summed, not normalised), expected hazard and total risk, losses",
+     "entropy reduction = Σ_c H(b₀(c)) − H(b_final(c)); hazard risk = Σ over deployments of the chosen path's "
+     "R_fail (at planning time); total risk = Σ 1 − (1 − R_fail)(1 − malfunction)^H; losses (hazard, malfunction, "
+     "both counted once); no-ops; max_distance = largest Manhattan distance from the base of a cell the robot "
+     "occupied and survived (0 if it never left); observations collected"),
+    ("Aggregates", "mean values; no intervals reported",
+     "means over all runs (scenarios × seeds) with {confidence:.0%} stratified percentile-bootstrap intervals "
+     "({n_boot} resamples; each resamples the seeds within every scenario, the same resamples for every method and "
+     "metric)"),
+    ("Runs",
+     "{paper[deployments]} deployments per run; {paper[stage1][seeds]} (Stage 1) and {paper[stage2][seeds]} "
+     "(Stage 2) seeds (Table 1)",
+     "{scenario.deployments} deployments per run; {seeds}"),
+)
+
+
+def _values_text(values, digits=2):
+    """Values joined by ``/``: with ``digits`` decimals, or in ``g`` format when ``digits`` is None."""
+    return "/".join(f"{float(v):g}" if digits is None else f"{v:.{digits}f}" for v in values)
+
+
+# Decimals of the paper's Table 1 lethalities, per stage (as the table prints them).
+_PAPER_LETHALITY_DIGITS = {"stage1": 2, "stage2": 1}
+
+
+def _paper_design(stage):
+    p = PAPER_SETTINGS[stage]
+    names = f" ({', '.join(p['structure_names'])})" if p["structure_names"] else ""
+    return (f"{p['structures']} hazard structures{names}, density {_values_text(p['densities'])}, lethality "
+            f"{_values_text(p['lethalities'], _PAPER_LETHALITY_DIGITS[stage])}, {p['seeds']} seeds (Table 1)")
+
+
+def _our_design(dataset):
+    if dataset is None:
+        return "no dataset"
+    structures = [str(v) for v in dataset["structure"].values]
+    return (f"{len(structures)} hazard structures ({', '.join(structures)}), density "
+            f"{_values_text(dataset['density'].values, None)}, lethality "
+            f"{_values_text(dataset['lethality'].values, None)}, {dataset.sizes['seed']} seeds")
+
+
+def _map_summary(value):
+    """A scalar, or a per-cell map summarised (never printed cell by cell)."""
+    grid = np.asarray(value, dtype=float)
+    if grid.ndim == 0:
+        return f"{float(grid):g}"
+    return (f"a {'×'.join(map(str, grid.shape))} per-cell map (min {grid.min():.3g}, mean {grid.mean():.3g}, "
+            f"max {grid.max():.3g})")
+
+
+def _shared_scenario(stage1, stage2):
+    """The Scenario both sweeps record; they must record the same one (the table has one ``ours`` column)."""
+    scenario = recorded_scenario(stage1)
+    if stage2 is not None:
+        ours, theirs = recorded_parameters(stage1), recorded_parameters(stage2)
+        differ = sorted(k for k in set(ours) | set(theirs) if ours.get(k) != theirs.get(k))
+        if differ:
+            raise HazardvalError(f"stage2 must record stage1's scenario parameters (one settings column describes "
+                                 f"both); they differ in {', '.join(differ)}")
+    return scenario
+
+
+def _behavioral_betas(datasets):
+    betas = sorted({float(b) for _, ds in datasets for b, o in zip(ds["beta"].values, ds["objective"].values)
+                    if o == "behavioral"})
+    return "β = " + ", ".join(f"{b:g}" for b in betas) if betas else "no Behavioral method in the datasets"
+
+
+def _template_values(stage1, stage2, *, degeneracy, regimes, confidence, n_boot):
+    """The values :data:`SETTINGS_TEMPLATE` reads (see the module docstring)."""
+    scenario = _shared_scenario(stage1, stage2)
+    datasets = [("Stage 1", stage1)] + ([("Stage 2", stage2)] if stage2 is not None else [])
+    actions = ", ".join(ACTION_NAMES[:len(action_offsets(scenario.connectivity))])
+    densities = sorted(set().union(*(map(float, ds["density"].values) for _, ds in datasets)))
+    return {
+        "paper": PAPER_SETTINGS,
+        "paper_design": {stage: _paper_design(stage) for stage in ("stage1", "stage2")},
+        "paper_structures": ", ".join(PAPER_SETTINGS["stage1"]["structure_names"]),
+        "paper_extra_structures": PAPER_SETTINGS["stage2"]["structures"] - PAPER_SETTINGS["stage1"]["structures"],
+        "paper_lethalities": {stage: _values_text(PAPER_SETTINGS[stage]["lethalities"], digits)
+                              for stage, digits in _PAPER_LETHALITY_DIGITS.items()},
+        "scenario": scenario,
+        "centre": " (the centre)" if scenario.base == scenario.replace(base=None).base else "",
+        "our_design": {"stage1": _our_design(stage1), "stage2": _our_design(stage2)},
+        "actions": actions,
+        "n_actions": len(action_offsets(scenario.connectivity)),
+        "hazard_counts": ", ".join(f"{d:g} → {scenario.replace(density=d).n_hazards}" for d in densities),
+        "prior": _map_summary(scenario.prior),
+        "lethalities": "; ".join(f"{title}: {_values_text(ds['lethality'].values, None)}" for title, ds in datasets),
+        "tie_tolerance": TIE_TOLERANCE,
+        "betas": _behavioral_betas(datasets),
+        "degeneracy": degeneracy,
+        "regimes": regimes,
+        "confidence": confidence,
+        "n_boot": n_boot,
+        "seeds": "; ".join(f"{title}: {ds.sizes['seed']} seeds" for title, ds in datasets),
+    }
+
+
+def settings_table(stage1, stage2=None, *, degeneracy=None, regimes=None, confidence=0.95, n_boot=2000):
+    """Every setting of the experiments: what the paper states, and what this implementation used.
+
+    The ``paper`` column comes from :data:`PAPER_SETTINGS` (the paper's Table 1) and the
+    paper's text only, never from the datasets; the ``ours`` column comes from the
+    :class:`~hazardval.Scenario` the datasets record, their coordinates, the model's
+    constants and the analysis parameters passed here, so it is true of the data it
+    describes. The prose is :data:`SETTINGS_TEMPLATE`.
+
+    Parameters
+    ----------
+    stage1, stage2 : xarray.Dataset
+        The Stage 1 sweep and, optionally, the Stage 2 sweep (which must record the same
+        scenario parameters).
+    degeneracy, regimes : dict, optional
+        Thresholds of :func:`degenerate` and fractions of :func:`behavioral_regimes`.
+    confidence, n_boot : float, int
+        Level and resamples of the bootstrap intervals shown with the means.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``setting``; columns ``paper`` (what the paper says) and ``ours``.
+    """
+    confidence = check_real("confidence", confidence, low=0.0, high=1.0, low_open=True, high_open=True)
+    n_boot = check_int("n_boot", n_boot, low=1)
+    values = _template_values(stage1, stage2, degeneracy=degeneracy_thresholds(degeneracy),
+                              regimes=regime_fractions(regimes), confidence=confidence, n_boot=n_boot)
+    rows = [(setting, paper.format(**values), ours.format(**values)) for setting, paper, ours in SETTINGS_TEMPLATE]
+    return pd.DataFrame(rows, columns=["setting", "paper", "ours"]).set_index("setting")
+
+
+def settings_markdown(settings) -> str:
+    """The table of :func:`settings_table` as Markdown, one item per setting."""
+    return "\n".join(f"- **{name}.** *Paper:* {row['paper']}. *Ours:* {row['ours']}."
+                     for name, row in settings.iterrows())
+
+
+def dataset_summary(datasets) -> pd.DataFrame:
+    """Size and provenance of sweep datasets, one column per dataset.
+
+    Parameters
+    ----------
+    datasets : dict
+        ``{title: xarray.Dataset}``.
+    """
+    rows = {}
+    for title, ds in datasets.items():
+        a = ds.attrs
+        scenarios = n_scenarios(ds)
+        rows[title] = {
+            "runs": scenarios * ds.sizes[METHOD_DIM] * ds.sizes["seed"],
+            "scenarios": scenarios,
+            "methods": ds.sizes[METHOD_DIM],
+            "seeds": ds.sizes["seed"],
+            "deployments per run": recorded_parameters(ds, "deployments")["deployments"],
+            # Provenance is shown as recorded; a dataset written without it shows None.
+            "hazardval": a.get("hazardval_version"),
+            "git commit": a.get("git_commit"),
+            "created": a.get("created"),
+            "backend": a.get("backend"),
+            "command": a.get("command"),
+            "fingerprint": a.get("fingerprint"),
+        }
+    return pd.DataFrame(rows)

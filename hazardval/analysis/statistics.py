@@ -1,0 +1,180 @@
+"""Statistics of sweep datasets: means with stratified bootstrap intervals, scenario and pooled means.
+
+Also the small readers of a sweep the other analysis modules share (its methods, its
+number of scenarios, the scenario parameters it records); each raises
+:class:`~hazardval.HazardvalError` when the dataset lacks what it reads.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from ..errors import HazardvalError
+from ..experiments.schema import METHOD_DIM, SCENARIO_DIMS, scenario_parameters
+from ..experiments.stages import SCENARIO_KEYS
+from ..model.objectives import parse_method
+from ..model.scenario import Scenario
+from ..model.validation import check_int, check_real
+from .paper import COLUMN_TITLES, PAPER_COLUMNS, display_name
+
+
+def method_labels(dataset, methods=None) -> list:
+    """Canonical labels of ``methods`` (default: every method of ``dataset``, in its order).
+
+    Raises when a requested method is not in the dataset.
+    """
+    available = list(dataset[METHOD_DIM].values)
+    if methods is None:
+        return available
+    labels = [parse_method(m).label for m in methods]
+    missing = [m for m in labels if m not in available]
+    if missing:
+        raise HazardvalError(f"methods must be in the dataset; missing {', '.join(missing)}")
+    return labels
+
+
+def n_scenarios(dataset) -> int:
+    """Number of scenarios of a sweep (structures x densities x lethalities)."""
+    return int(np.prod([dataset.sizes[d] for d in SCENARIO_DIMS]))
+
+
+def recorded_parameters(dataset, *required) -> dict:
+    """The shared scenario parameters a sweep records (``attrs['scenario_parameters']``).
+
+    Parameters
+    ----------
+    dataset : xarray.Dataset
+    *required : str
+        Parameters that must be among them.
+
+    Raises
+    ------
+    HazardvalError
+        The dataset records no parameters, or not one of ``required``.
+    """
+    if "scenario_parameters" not in dataset.attrs:
+        raise HazardvalError("dataset must record its scenario parameters (attrs['scenario_parameters'], as a sweep "
+                             "writes them)")
+    params = scenario_parameters(dataset)
+    missing = [name for name in required if name not in params]
+    if missing:
+        raise HazardvalError(f"dataset must record the scenario parameter(s) {', '.join(missing)} in "
+                             "attrs['scenario_parameters']")
+    return params
+
+
+def recorded_scenario(dataset) -> Scenario:
+    """The :class:`~hazardval.Scenario` of a sweep's shared settings.
+
+    Built from every recorded parameter (none may be missing: no setting falls back to
+    a default); its facets (structure, density, lethality) are the Scenario defaults,
+    the dataset's coordinates hold the swept ones.
+    """
+    params = recorded_parameters(dataset, *SCENARIO_KEYS)
+    unknown = sorted(set(params) - set(SCENARIO_KEYS))
+    if unknown:
+        raise HazardvalError(f"dataset's scenario parameters must be Scenario settings ({', '.join(SCENARIO_KEYS)}); "
+                             f"got {', '.join(unknown)}")
+    return Scenario(**params)
+
+
+def run_values(dataset, metric, label) -> np.ndarray:
+    """One method's runs of ``metric`` as a ``(scenario, seed)`` array, scenarios in dataset order."""
+    data = dataset[metric].sel({METHOD_DIM: label})
+    data = data.transpose(*SCENARIO_DIMS, "seed").values
+    return data.reshape(-1, data.shape[-1])
+
+
+def _seed_resample_counts(n_boot, n_scenarios_, n_seeds, seed):
+    """``counts[b, s * n_seeds + k]``: how often resample ``b`` drew seed ``k`` of scenario ``s``."""
+    draws = np.random.default_rng(seed).integers(0, n_seeds, size=(n_boot, n_scenarios_, n_seeds))
+    flat = ((np.arange(n_boot)[:, None, None] * n_scenarios_ + np.arange(n_scenarios_)[None, :, None]) * n_seeds
+            + draws)
+    return np.bincount(flat.ravel(), minlength=n_boot * n_scenarios_ * n_seeds).reshape(n_boot, -1).astype(float)
+
+
+def aggregate(dataset, methods=None, metrics=PAPER_COLUMNS, *, confidence=0.95, n_boot=2000, seed=0):
+    """Means over all runs (scenarios x seeds) per method with bootstrap confidence intervals.
+
+    The interval is a stratified percentile bootstrap: a sweep is a fixed design of
+    scenarios (Stage 2: 36) with the same seeds in each, so every resample draws, within
+    each scenario independently, as many seeds as it has, with replacement, and averages
+    all the drawn runs. Differences between scenarios are part of the design, not
+    sampling noise, and do not widen the interval; only the seed-to-seed variation within
+    scenarios does. The same resamples (drawn from ``numpy.random.default_rng(seed)``)
+    serve every method and metric, so the methods' intervals share their luck like the
+    runs do (common random numbers).
+
+    Parameters
+    ----------
+    dataset : xarray.Dataset
+        A sweep dataset.
+    methods : list of str, optional
+        Method labels (default: all, in dataset order).
+    metrics : sequence of str
+        Columns, in order (default: the paper's).
+    confidence : float, default 0.95
+        Level of the percentile bootstrap interval.
+    n_boot : int, default 2000
+        Bootstrap resamples (of seeds within each scenario, see above).
+    seed : int, default 0
+        Seed of the resampling.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index: method labels; columns: ``(metric, 'mean' | 'low' | 'high')``.
+    """
+    confidence = check_real("confidence", confidence, low=0.0, high=1.0, low_open=True, high_open=True)
+    n_boot = check_int("n_boot", n_boot, low=1)
+    labels = method_labels(dataset, methods)
+    metrics = list(metrics)
+    for metric in metrics:
+        if metric not in dataset:
+            raise HazardvalError(f"metrics must be variables of the dataset; got {metric!r}")
+    scenarios, n_seeds = n_scenarios(dataset), dataset.sizes["seed"]
+    counts = _seed_resample_counts(n_boot, scenarios, n_seeds, seed)
+    columns = [(label, metric) for label in labels for metric in metrics]
+    values = np.column_stack([run_values(dataset, metric, label).ravel() for label, metric in columns])
+    boot = (counts @ values) / (scenarios * n_seeds)  # (n_boot, column): resampled means
+    tail = (1 - confidence) / 2
+    low, high = np.quantile(boot, [tail, 1 - tail], axis=0)
+    rows = {label: {} for label in labels}
+    for j, (label, metric) in enumerate(columns):
+        rows[label][(metric, "mean")] = values[:, j].mean()
+        rows[label][(metric, "low")] = low[j]
+        rows[label][(metric, "high")] = high[j]
+    table = pd.DataFrame.from_dict(rows, orient="index")
+    table.columns = pd.MultiIndex.from_tuples(table.columns, names=["metric", "statistic"])
+    table.index.name = "method"
+    return table
+
+
+def format_table(table, digits=2):
+    """A display table: one ``mean [low, high]`` string per metric, paper column titles."""
+    out = pd.DataFrame(index=[display_name(m) for m in table.index])
+    for metric in table.columns.get_level_values(0).unique():
+        cols = table[metric]
+        out[COLUMN_TITLES.get(metric, metric)] = [
+            f"{m:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]" for m, lo, hi in zip(cols["mean"], cols["low"], cols["high"])
+        ]
+    out.index.name = "Method"
+    return out
+
+
+def scenario_means(dataset):
+    """Means over seeds: one value per (scenario, method)."""
+    return dataset.mean("seed", keep_attrs=True)
+
+
+def pooled(dataset):
+    """Means over all runs (every scenario and seed) as a one-scenario, one-seed dataset.
+
+    The analysis functions (:func:`~hazardval.analysis.degenerate`,
+    :func:`~hazardval.analysis.nondominated`) then apply to the pooled means.
+    """
+    dims = (*SCENARIO_DIMS, "seed")
+    means = dataset.mean(dims, keep_attrs=True)
+    return means.expand_dims(structure=["pooled"], density=[np.nan], lethality=[np.nan], seed=[0]).transpose(
+        *SCENARIO_DIMS, METHOD_DIM, "seed")
