@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -10,6 +11,7 @@ import pytest
 import xarray as xr
 
 from hazardval import analysis
+from hazardval.errors import HazardvalError
 from hazardval.analysis import aggregate, compare_with_paper, degenerate, frontier_frequency, nondominated
 from hazardval.model.objectives import parse_method
 from hazardval.model.scenario import Scenario
@@ -437,8 +439,19 @@ def test_behavioral_regimes_errors():
 
 
 # --------------------------------------------------------------------------- paper claims
-def claims_datasets(stage1_changes=None):
-    """Stage 1 and 2 sweeps holding the paper's table methods, with hand-picked means."""
+def claims_datasets(stage1_changes=None, stage2_changes=None):
+    """Stage 1 and 2 sweeps holding the paper's table methods, with hand-picked means.
+
+    Every run of a method has the same values (HEALTHY where not given), so every mean,
+    pooled or per scenario, is the value given; ``*_changes`` update or add methods.
+
+    Stage 1 (one scenario), (entropy, hazard risk, losses, hazard losses): Shannon (40, 30,
+    10, 6); risk-pen. (eta=2) and its twin Beh. risk (1, 2) (38, 20, 8, 4); Beh. risk (0.8,
+    2) (20, 9, 1, 2); chance (0.35) (8, 5, 1, 1). None degenerate, all five on the pooled
+    frontier. Stage 2 (four scenarios): Shannon (44, 30, hazard losses 6); risk-pen. (2)
+    and Beh. risk (1, 2) (41, 20, 4); Beh. risk (0.5, 1) (31, 16, 3); all on every
+    scenario's frontier.
+    """
     rp = {"entropy_reduction": 38.0, "hazard_risk": 20.0, "losses": 8.0, "hazard_losses": 4.0}
     stage1 = {
         "shannon": {"entropy_reduction": 40.0, "hazard_risk": 30.0, "losses": 10.0, "hazard_losses": 6.0},
@@ -447,14 +460,15 @@ def claims_datasets(stage1_changes=None):
         "behavioral(alpha=0.8,eta=2)": {"entropy_reduction": 20.0, "hazard_risk": 9.0, "hazard_losses": 2.0},
         "chance_constrained(delta=0.35)": {"entropy_reduction": 8.0, "hazard_risk": 5.0, "hazard_losses": 1.0},
     }
-    for label, changes in (stage1_changes or {}).items():
-        stage1[label] = {**stage1[label], **changes}
     stage2 = {
         "shannon": {"entropy_reduction": 44.0, "hazard_risk": 30.0, "hazard_losses": 6.0},
         "risk_penalized(eta=2)": {"entropy_reduction": 41.0, "hazard_risk": 20.0, "hazard_losses": 4.0},
         "behavioral(alpha=1,eta=2)": {"entropy_reduction": 41.0, "hazard_risk": 20.0, "hazard_losses": 4.0},
         "behavioral(alpha=0.5,eta=1)": {"entropy_reduction": 31.0, "hazard_risk": 16.0, "hazard_losses": 3.0},
     }
+    for table, changes in ((stage1, stage1_changes), (stage2, stage2_changes)):
+        for label, values in (changes or {}).items():
+            table[label] = {**table.get(label, {}), **values}
     return make(stage1), make(stage2, structures=("clustered", "frontier", "uniform", "gradient"), stage="stage2")
 
 
@@ -467,7 +481,24 @@ def _claim(claims, start):
 def test_paper_claims_that_hold():
     claims = analysis.paper_claims(*claims_datasets())
     assert list(claims.index) == list(range(1, 13))
-    assert set(claims["verdict"]) <= {"holds", "does not hold"}
+    # Worked out by hand from the means of claims_datasets (its docstring):
+    expected = {
+        "shannon_high_information_high_risk": True,  # 40 = max entropy; risk 30 >= 75% quantile of (5, 9, 20, 20, 30) = 20
+        "linear_penalty_modest_loss": True,  # risk -33%, entropy -5%
+        "behavioral_nonlinear_regimes": False,  # Beh. (0.8, 2): 9/30 = 0.3 is conservative; no intermediate setting
+        "behavioral_beyond_linear_penalty": True,  # Beh. (0.8, 2) on the frontier at 9 < 20, the only linear penalty
+        "risk_aware_fewer_hazard_losses": True,  # (4, 4, 2, 1) < 6 and (4, 4, 3) < 6
+        "risk_awareness_preserves_information": False,  # nothing reaches Shannon's 40 nats
+        "special_cases_identical": True,  # risk-pen. (2) and Beh. (1, 2) identical in both sweeps
+        "tight_baselines_degenerate": False,  # nothing degenerate
+        "behavioral_repeatedly_on_frontier": True,  # Beh. (0.5, 1) on all 4 frontiers
+        "risk_penalized_strong_baseline": True,  # risk-pen. (2) on all 4
+        "stage2_shannon_high_information_high_risk": True,  # 44 nats and risk 30, both the largest
+        "stage2_behavioral_nearby_and_conservative": True,  # 41 vs 41 nats; risk 16 / 20 = 80% <= 80%
+    }
+    assert list(claims["key"]) == list(expected)
+    assert list(claims["holds"]) == list(expected.values())
+    assert list(claims["verdict"]) == ["holds" if v else "does not hold" for v in expected.values()]
     # 2: hazard risk 20 vs 30 is 33.3% lower (>= 10%), entropy 38 vs 40 is 5% lower (<= 10%).
     linear = _claim(claims, "A linear risk penalty")
     assert linear["verdict"] == "holds"
@@ -526,6 +557,141 @@ def test_paper_claims_needs_the_paper_methods():
         analysis.paper_claims(s1.sel({"valuation": list(s1["valuation"].values[1:])}), s2)
 
 
+
+# --------------------------------------------------------------------------- one claim at a time
+def _evaluate(key, stage1_changes=None, stage2_changes=None, **thresholds):
+    data = analysis.claim_data(*claims_datasets(stage1_changes, stage2_changes), **thresholds)
+    claim = analysis.CLAIMS[key](data)
+    assert isinstance(claim, analysis.Claim) and claim.key == key
+    assert claim.verdict == ("holds" if claim.holds else "does not hold")
+    return claim
+
+
+# key -> (changes under which it holds, changes under which it fails, {evidence: value when it holds}),
+# each change a (stage1 changes, stage2 changes, thresholds) triple; the values are worked out by hand.
+CLAIM_CASES = {
+    "shannon_high_information_high_risk": (
+        ({}, {}, {}),
+        ({"shannon": {"hazard_risk": 15.0}}, {}, {}),  # 15 < 75% quantile of (15, 20, 20, 9, 5) = 20
+        {"hazard_risk_quantile": 20.0, "max_entropy_reduction": 40.0}),
+    "linear_penalty_modest_loss": (
+        ({}, {}, {}),
+        ({"risk_penalized(eta=2)": {"entropy_reduction": 30.0}}, {}, {}),  # 25% less entropy > 10%
+        {"hazard_risk_reduction": 1 / 3, "entropy_reduction_loss": 0.05}),
+    "behavioral_nonlinear_regimes": (
+        ({"behavioral(alpha=0.5,eta=1)": {"entropy_reduction": 30.0, "hazard_risk": 24.0}}, {}, {}),  # 24/30: intermediate
+        ({}, {}, {}),
+        {"intermediate": 1, "conservative": 1, "on_frontier": 1}),  # only Beh. (0.8, 2) on the frontier
+    "behavioral_beyond_linear_penalty": (
+        ({}, {}, {}),
+        ({"risk_penalized(eta=8)": {"entropy_reduction": 10.0, "hazard_risk": 4.0}}, {}, {}),  # 4 < Beh.'s 9
+        {"lowest_linear_hazard_risk": 20.0, "below": 1}),
+    "risk_aware_fewer_hazard_losses": (
+        ({}, {}, {}),
+        ({}, {"behavioral(alpha=0.5,eta=1)": {"hazard_losses": 7.0}}, {}),  # Stage 2: 7 > Shannon's 6
+        {"stage1 shannon": 6.0, "stage1 chance_constrained(delta=0.35)": 1.0, "stage2 behavioral(alpha=0.5,eta=1)": 3.0}),
+    "risk_awareness_preserves_information": (
+        ({"risk_penalized(eta=2)": {"entropy_reduction": 41.0}}, {}, {}),  # 41 >= 40 nats with 8 < 10 losses
+        ({}, {}, {}),
+        {"methods": 1, "shannon_losses": 10.0}),
+    "special_cases_identical": (
+        ({"behavioral(alpha=1,eta=0)": {"entropy_reduction": 40.0, "hazard_risk": 30.0, "losses": 10.0,
+                                        "hazard_losses": 6.0}}, {}, {}),  # Shannon's twin too
+        ({"behavioral(alpha=1,eta=2)": {"hazard_risk": 20.5}}, {}, {}),  # the Stage 1 twins differ
+        {"pairs_compared": 3, "pairs_identical": 3}),
+    "tight_baselines_degenerate": (
+        ({"chance_constrained(delta=0.1)": {"noops": 30.0}}, {}, {}),  # 30 of 40 deployments are no-ops
+        ({}, {}, {}),
+        {"degenerate": 1}),
+    "behavioral_repeatedly_on_frontier": (
+        # On the frontier in 1 of the 4 scenarios (elsewhere dominated by risk-pen. (2) at 41 nats, risk 20):
+        ({}, {"behavioral(alpha=0.5,eta=1)": {"hazard_risk": [[16.0] * 2, [21.0] * 2, [21.0] * 2, [21.0] * 2]}},
+         {"repeated_frequency": 0.25}),
+        ({}, {"behavioral(alpha=0.5,eta=1)": {"hazard_risk": [[16.0] * 2, [21.0] * 2, [21.0] * 2, [21.0] * 2]}}, {}),
+        {"settings": 1, "max_frequency": 0.25}),
+    "risk_penalized_strong_baseline": (
+        ({}, {}, {}),
+        ({}, {"risk_penalized(eta=2)": {"hazard_risk": 25.0}}, {}),  # dominated by Beh. (1, 2) everywhere
+        {"max_frequency": 1.0}),
+    "stage2_shannon_high_information_high_risk": (
+        ({}, {}, {}),
+        ({}, {"shannon": {"hazard_risk": 19.0}}, {}),  # below risk-pen. (2)'s 20
+        {"shannon_hazard_risk": 30.0, "next_hazard_risk": 20.0, "max_entropy_reduction": 44.0}),
+    "stage2_behavioral_nearby_and_conservative": (
+        ({}, {}, {}),
+        ({}, {"behavioral(alpha=1,eta=2)": {"entropy_reduction": 38.0}}, {}),  # 38 / 41 - 1 = -7.3%: not within 5%
+        {"entropy_gap": 0.0, "hazard_risk_ratio": 0.8}),
+}
+
+
+def test_every_registered_claim_has_cases():
+    assert list(CLAIM_CASES) == list(analysis.CLAIMS)
+
+
+@pytest.mark.parametrize("key", list(CLAIM_CASES))
+def test_claim_holds_and_fails(key):
+    holding, failing, evidence = CLAIM_CASES[key]
+    held = _evaluate(key, *holding[:2], **holding[2])
+    assert held.holds is True
+    for name, value in evidence.items():
+        assert held.evidence[name] == pytest.approx(value, rel=1e-12), name
+    failed = _evaluate(key, *failing[:2], **failing[2])
+    assert failed.holds is False
+    # The fixed text is the claim's, whatever the data.
+    assert (failed.statement, failed.where, failed.quote) == (held.statement, held.where, held.quote)
+
+
+def test_claim_texts_name_what_was_found():
+    claim = _evaluate("tight_baselines_degenerate", {"chance_constrained(delta=0.1)": {"noops": 30.0}})
+    assert claim.ours == "Chance Shannon (δ=0.1)"
+    twins = _evaluate("special_cases_identical", CLAIM_CASES["special_cases_identical"][0][0])
+    assert twins.ours == "3 pairs compared (η=2, η=0 vs Shannon)"
+    below = _evaluate("behavioral_beyond_linear_penalty")
+    assert below.ours == ("lowest non-degenerate risk-penalized hazard risk 20.00; below it on the frontier: "
+                          "Beh. risk (α=0.8, η=2) (9.00)")
+
+
+def test_claim_records_are_values():
+    claim = _evaluate("linear_penalty_modest_loss")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        claim.holds = False
+    with pytest.raises(TypeError):
+        claim.evidence["hazard_risk_reduction"] = 0.0
+    assert type(claim.holds) is bool and hash(claim) == hash(_evaluate("linear_penalty_modest_loss"))
+    assert claim == _evaluate("linear_penalty_modest_loss")
+
+
+def test_evaluate_claims_and_the_table_come_from_the_registry():
+    data = analysis.claim_data(*claims_datasets())
+    records = analysis.evaluate_claims(data)
+    assert [c.key for c in records] == list(analysis.CLAIMS)
+    table = analysis.claims_frame(records)
+    assert list(table.columns) == list(analysis.CLAIM_COLUMNS)
+    pd.testing.assert_frame_equal(table, analysis.paper_claims(*claims_datasets()))
+    two = analysis.evaluate_claims(data, ["tight_baselines_degenerate", "linear_penalty_modest_loss"])
+    assert [c.key for c in two] == ["tight_baselines_degenerate", "linear_penalty_modest_loss"]
+    with pytest.raises(HazardvalError, match="^claim keys must be among"):
+        analysis.evaluate_claims(data, ["nope"])
+
+
+@pytest.mark.parametrize("options, message", [
+    (dict(high_risk_quantile=1.5), "^high_risk_quantile must be"),
+    (dict(nearby_fraction=-0.1), "^nearby_fraction must be"),
+    (dict(high_risk=0.5), "^claim thresholds must be among"),
+    (dict(regimes={"aggressive": 0.9}), "^regime fractions must be among"),
+    (dict(regimes={"conservative_risk_fraction": 0.95}), "^conservative_risk_fraction must be in"),
+    (dict(degeneracy={"min_entropy": 1.0}), "^degeneracy thresholds must be among"),
+])
+def test_claim_inputs_are_checked_before_any_work(options, message, monkeypatch):
+    def no_work(*args, **kwargs):
+        raise AssertionError("validation must come before any work")
+
+    monkeypatch.setattr(analysis.claims, "pooled_points", no_work)
+    with pytest.raises(HazardvalError, match=message) as error:
+        analysis.claim_data(*claims_datasets(), **options)
+    assert "\n" not in str(error.value)
+
+
 # --------------------------------------------------------------------------- settings table
 def settings_datasets(**scenario):
     stage1 = make({"shannon": {}, "behavioral(alpha=0.8,eta=2)": {}}, structures=("clustered", "frontier"), seeds=3,
@@ -578,3 +744,88 @@ def test_settings_table_paper_column_does_not_follow_our_settings():
     pd.testing.assert_series_equal(alone["paper"], ours["paper"])
     markdown = analysis.settings_markdown(ours)
     assert "- **Sensor.** *Paper:* p_TP = 0.90, p_FP = 0.05 (Table 1)" in markdown
+
+
+def test_settings_ours_column_is_fed_from_the_recorded_scenario():
+    # Every shared setting away from its default; the expected text is worked out from these numbers.
+    scenario = dict(grid_size=11, base=(2, 3), frontier_radius=4.5, n_clusters=5, cluster_sigma=2.5, frontier_width=0.5,
+                    gradient_power=2.0, horizon=4, connectivity=8, p_tp=0.8, p_fp=0.1, malfunction=0.02, prior=0.3)
+    stage1 = make({"shannon": {}, "behavioral(alpha=0.8,eta=2,beta=0.7)": {}}, structures=("clustered", "frontier"),
+                  densities=(0.1, 0.2), deployments=12, scenario=scenario)
+    mine = analysis.settings_table(stage1)["ours"]
+    assert mine["Grid and base"] == ("11×11, cells row-major c = r·n + col; base (start) cell (2, 3); the base and its "
+                                     "4-neighbours never hold a hazard")
+    assert mine["Action set and horizon"] == ("H = 4 actions from {stay, N, S, E, W, NE, NW, SE, SW}; every sequence "
+                                              "that stays on the grid is a candidate (9^4 sequences before the grid "
+                                              "constraint)")
+    hazards = mine["Hazard structures"]
+    for part in ("clustered = 5 Gaussian blobs", "σ = 2.5 cells", "around radius 4.5 (σ = 0.5)", "gradient = distance^2;"):
+        assert part in hazards, part
+    assert mine["Number of hazards"].endswith(": 0.1 → 12, 0.2 → 24")  # round(12.1), round(24.2) of 121 cells
+    assert mine["Prior belief"] == "b₀(c) = 0.3 for every cell, b₀(base) = 0"
+    assert mine["Sensor"].startswith("p_TP = 0.8, p_FP = 0.1;")
+    assert mine["Malfunction"].startswith("probability 0.02 at every step")
+    assert mine["Prelec β"].startswith("β = 0.7;")
+    assert mine["Ties"] == ("values within 1e-12 of the maximum tie; the first path in lexicographic order of action "
+                            "sequences wins (action order stay, N, S, E, W, NE, NW, SE, SW)")
+    assert mine["Runs"] == "12 deployments per run; Stage 1: 2 seeds"
+    assert mine["Stage 1 design"] == "2 hazard structures (clustered, frontier), density 0.1/0.2, lethality 0.7, 2 seeds"
+    # Without a radius the band lies at n / 2 = 5.5; a base given at the centre is the centre.
+    centred = make({"shannon": {}}, scenario={**scenario, "frontier_radius": None, "base": (5, 5)})
+    again = analysis.settings_table(centred)["ours"]
+    assert "around radius 5.5 (σ = 0.5)" in again["Hazard structures"]
+    assert "base (start) cell (5, 5) (the centre);" in again["Grid and base"]
+    # No template field is left unfilled (the only braces are the action set's).
+    for text in (*mine, *analysis.settings_table(stage1)["paper"]):
+        assert "{" not in text.replace("{stay, N, S, E, W, NE, NW, SE, SW}", "")
+
+
+def test_settings_template_rows_are_the_table_rows():
+    table = analysis.settings_table(*settings_datasets())
+    assert list(table.index) == [setting for setting, _, _ in analysis.SETTINGS_TEMPLATE]
+
+
+def test_settings_table_needs_one_scenario_for_both_stages():
+    stage1, _ = settings_datasets()
+    _, other = settings_datasets(horizon=6, malfunction=0.1)
+    with pytest.raises(HazardvalError, match="^stage2 must record stage1's scenario parameters.*horizon, malfunction$"):
+        analysis.settings_table(stage1, other)
+
+
+# --------------------------------------------------------------------------- missing inputs raise
+def _without_parameter(dataset, name):
+    params = json.loads(dataset.attrs["scenario_parameters"])
+    del params[name]
+    return dataset.assign_attrs(scenario_parameters=json.dumps(params))
+
+
+def test_missing_deployments_raise_instead_of_a_default():
+    ds = _without_parameter(degeneracy_dataset(deployments=50), "deployments")
+    for call in (degenerate, nondominated, frontier_frequency, analysis.pooled_points, analysis.frontier_membership):
+        with pytest.raises(HazardvalError, match=r"^dataset must record the scenario parameter\(s\) deployments"):
+            call(ds)
+    with pytest.raises(HazardvalError, match="deployments"):
+        analysis.dataset_summary({"x": ds})
+    bare = degeneracy_dataset().assign_attrs(scenario_parameters=None)
+    del bare.attrs["scenario_parameters"]
+    with pytest.raises(HazardvalError, match=r"^dataset must record its scenario parameters \(attrs"):
+        degenerate(bare)
+
+
+def test_settings_need_every_scenario_parameter():
+    stage1, _ = settings_datasets()
+    with pytest.raises(HazardvalError, match=r"scenario parameter\(s\) horizon"):
+        analysis.settings_table(_without_parameter(stage1, "horizon"))
+    extra = stage1.assign_attrs(scenario_parameters=json.dumps({**json.loads(stage1.attrs["scenario_parameters"]),
+                                                                "speed": 2}))
+    with pytest.raises(HazardvalError, match="got speed$"):
+        analysis.settings_table(extra)
+
+
+def test_pooled_points_need_the_stage():
+    ds = pooled_dataset()
+    del ds.attrs["stage"]
+    with pytest.raises(HazardvalError, match=r"^dataset must record its stage"):
+        analysis.pooled_points(ds)
+    # A stage the paper does not report has no paper rows (not an error).
+    assert not analysis.pooled_points(pooled_dataset().assign_attrs(stage="custom"))["paper"].any()

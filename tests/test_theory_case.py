@@ -128,19 +128,48 @@ def test_preference_grid_is_the_objective_difference(decision):
         theory.preference_grid(belief, lethality, pair["cells1"], pair["cells2"], [0.5], [0.0], terms=curve)
 
 
-def test_rank_paths_behavioral_information_matches_candidate_paths(decision):
+def test_rank_paths_columns_match_the_naive_definitions(decision):
+    # Each row against tests/naive.py: the cells its actions enter, their Behavioral
+    # information (a sum of per-cell gains, cells being independent), its failure risk
+    # and each objective's value; and the ranks against a sort by (-J, sequence order).
     _, found, _ = decision
     belief, lethality, start = found["belief"], found["world"].lethality, found["start"]
     sensor = dict(p_tp=0.8, p_fp=0.1)
-    labels = ["behavioral(alpha=0.8,eta=2)", "behavioral(alpha=1.5,eta=1,beta=0.7)"]
+    labels = ["behavioral(alpha=0.8,eta=2)", "behavioral(alpha=1.5,eta=1,beta=0.7)", "risk_penalized(eta=2)"]
     table = theory.rank_paths(belief, lethality, start, labels, **sensor)
     assert table.attrs["sensor"] == sensor
-    for alpha, beta in ((0.8, 1.0), (1.5, 0.7)):
-        reference = hv.candidate_paths(belief, lethality, start, alpha=alpha, beta=beta, **sensor)
-        assert list(reference["actions"]) == list(table["actions"])
-        assert list(reference["sequence_rank"]) == list(table["sequence_rank"])
-        np.testing.assert_allclose(table[theory.information_column(alpha, beta)], reference["behavioral_information"],
-                                   rtol=1e-12, atol=1e-14)
+    n = belief.shape[0]
+    q, risk_lethality = naive.flat(belief), float(np.asarray(lethality).ravel()[0])
+    assert np.all(np.asarray(lethality) == risk_lethality)
+    index = {name: i for i, name in enumerate(naive.ACTIONS)}
+    rng = np.random.default_rng(0)
+    rows = sorted(set(rng.choice(len(table), size=min(150, len(table)), replace=False)) | {0, len(table) - 1})
+    for i in rows:
+        row = table.iloc[i]
+        actions = [index[a] for a in row["actions"].split(",")] if row["actions"] else []
+        cells = naive.entered_cells(start, naive.walk(start, actions, n))
+        assert set(row["cells"]) == set(cells)
+        risk = naive.failure_risk(belief, lethality, cells)
+        assert math.isclose(row["failure_risk"], risk, rel_tol=1e-12, abs_tol=1e-15)
+        shannon = sum(naive.cell_gain(q[c], **sensor) for c in cells)
+        for alpha, beta in ((0.8, 1.0), (1.5, 0.7)):
+            gain = sum(naive.cell_gain(q[c], alpha=alpha, beta=beta, **sensor) for c in cells)
+            assert math.isclose(row[theory.information_column(alpha, beta)], gain, rel_tol=1e-10, abs_tol=1e-13)
+        for label in labels:
+            m = hv.parse_method(label)
+            info = sum(naive.cell_gain(q[c], alpha=m.get("alpha"), beta=m.get("beta"), **sensor) for c in cells) \
+                if m.objective == "behavioral" else shannon
+            want = naive.objective_value(m.objective, dict(m.params), shannon, info, risk)
+            assert math.isclose(row[f"J_{table.attrs['methods'][label]}"], want, rel_tol=1e-10, abs_tol=1e-12)
+    # Rank 1..N per objective, the planner's order: J descending, ties (1e-12) to the earlier sequence.
+    for label in labels:
+        name = table.attrs["methods"][label]
+        ranked = table.sort_values(f"rank_{name}")
+        assert list(ranked[f"rank_{name}"]) == list(range(1, len(table) + 1))
+        values = ranked[f"J_{name}"].to_numpy()
+        assert np.all(np.diff(values) <= naive.TIE)
+        tied = np.abs(np.diff(values)) <= naive.TIE
+        assert np.all(np.diff(ranked["sequence_rank"].to_numpy())[tied] > 0)
 
 
 def test_select_pair_uses_the_sensor_and_beta(decision):
@@ -164,6 +193,36 @@ def test_select_pair_uses_the_sensor_and_beta(decision):
                 assert math.isclose(row[f"I_B{k}"], b, rel_tol=1e-9)
     with pytest.raises(ValueError, match="^p_tp must be the table's"):
         theory.select_pair(belief, lethality, table, ALPHAS, p_tp=0.9)
+
+
+def test_select_pair_without_a_recorded_sensor_needs_both_values(decision):
+    _, found, table = decision
+    belief, lethality = found["belief"], found["world"].lethality
+    bare = table.copy()
+    bare.attrs = {}
+    with pytest.raises(hv.HazardvalError, match="^p_tp and p_fp must be given: the table records no sensor"):
+        theory.select_pair(belief, lethality, bare, ALPHAS)
+    with pytest.raises(hv.HazardvalError, match="^p_fp must be given"):
+        theory.select_pair(belief, lethality, bare, ALPHAS, p_tp=0.9)
+    # Stated explicitly, the table's own sensor gives the table's pair.
+    assert theory.select_pair(belief, lethality, bare, ALPHAS, p_tp=0.9, p_fp=0.05) == \
+        theory.select_pair(belief, lethality, table, ALPHAS)
+
+
+def test_transformed_points_needs_the_information_of_its_alpha(decision):
+    _, found, _ = decision
+    belief, lethality, start = found["belief"], found["world"].lethality, found["start"]
+    table = hv.candidate_paths(belief, lethality, start, alpha=0.8, behavioral=[(0.5, 1.0)])
+    table.insert(0, "path", np.arange(len(table)))
+    # behavioral_information holds alpha = 0.8, but nothing records it: it is never used.
+    with pytest.raises(hv.HazardvalError, match=r"^table must hold column 'I_B_alpha0p8' \(the I_B of alpha=0.8, beta=1"):
+        theory.transformed_points(table, 0.8)
+    with pytest.raises(hv.HazardvalError, match=r"^table must hold column 'I_B_alpha0p5_beta0p7'"):
+        theory.transformed_points(table, 0.5, beta=0.7)
+    points = theory.transformed_points(table, 0.5)
+    np.testing.assert_array_equal(points["I_B"], table["I_B_alpha0p5"])
+    with pytest.raises(hv.HazardvalError, match="^table must be a rank_paths table with column 'path'"):
+        theory.transformed_points(table.drop(columns="path"), 0.5)
 
 
 @pytest.mark.parametrize("call, name", [
