@@ -829,3 +829,53 @@ def test_pooled_points_need_the_stage():
         analysis.pooled_points(ds)
     # A stage the paper does not report has no paper rows (not an error).
     assert not analysis.pooled_points(pooled_dataset().assign_attrs(stage="custom"))["paper"].any()
+
+
+def test_settings_follow_the_scenario_readings():
+    # Every reading away from its default (chance_risk='total' needs malfunction_per='step': a second sweep).
+    readings = dict(protected="base", self_avoiding=True, hazard_count="bernoulli", hazard_strikes="every_visit",
+                    malfunction_per="cell", start_in_path=True, failure_observed=True, restart="base",
+                    chance_comparison="<", infeasible="skip", allow_stay=False, prior="density")
+    mine = analysis.settings_table(make({"shannon": {}}, scenario=readings))["ours"]
+    assert mine["Grid and base"].endswith("(7, 7) (the centre); only the base never holds a hazard")
+    assert mine["Action set and horizon"] == (
+        "H = 5 actions from {N, S, E, W}; every sequence that stays on the grid and never moves back into a cell it "
+        "visited (its start included) is a candidate (4^5 sequences before the grid constraint)")
+    assert mine["Ties"].endswith("(action order N, S, E, W)")
+    assert "each admissible cell a hazard independently" in mine["Hazard structures"]
+    assert mine["Number of hazards"].startswith("round(density·n²) hazard cells expected")
+    assert mine["Prior belief"] == "b₀(c) = the scenario's hazard density (0.1) for every cell, b₀(base) = 0"
+    assert mine["Lethality"].endswith("a hazard strikes with probability l(c) at every step the robot is in the cell, "
+                                      "stays included")
+    assert mine["Malfunction"].startswith("probability 0.05 at the steps of a path that enter a new cell only;")
+    assert mine["Revisits and the start cell"].endswith("the path's start cell is included (observed again, in the "
+                                                        "risk, and the robot can be struck where it stands)")
+    assert mine["Failure"].startswith("the cell where the robot fails still yields its observation;")
+    assert mine["Failure"].endswith("after a completed path the next deployment starts from the base too")
+    assert mine["Chance constraint infeasible"].startswith(
+        "paths with R_fail ≥ δ score −∞; when no path is feasible the deployment is skipped (no step, no draw): a no-op")
+    assert "(1 − malfunction)^(entered cells)" in mine["Metrics"]
+    total = analysis.settings_table(make({"shannon": {}}, scenario=dict(chance_risk="total")))["ours"]
+    assert total["Chance constraint infeasible"].startswith(
+        "paths with total risk 1 − (1 − R_fail)(1 − malfunction)^H > δ score −∞; when no path is feasible the robot "
+        "stays put for H steps (still facing malfunction): a no-op")
+
+
+def test_every_reading_has_its_prose():
+    from hazardval.analysis import report
+    from hazardval.model.scenario import READINGS
+
+    assert set(report.READING_PHRASES) | set(report.READINGS_IN_ACTIONS) == set(READINGS)
+    for name, phrases in report.READING_PHRASES.items():
+        assert set(phrases) == set(READINGS[name][1]), name
+
+
+def test_settings_of_a_dataset_written_before_the_readings():
+    # Such datasets ran every reading at its default: the same prose as a dataset recording the defaults.
+    stage1, stage2 = settings_datasets()
+    from hazardval.model.scenario import READINGS
+
+    old = [stage1, stage2]
+    for name in READINGS:
+        old = [_without_parameter(ds, name) for ds in old]
+    pd.testing.assert_frame_equal(analysis.settings_table(*old), analysis.settings_table(stage1, stage2))

@@ -55,6 +55,18 @@ def test_concept_decision_choices_are_the_planners(decision):
     assert len(chosen) == found["n_distinct"] >= 2
 
 
+def test_concept_decision_plans_with_the_scenario_readings():
+    # The case-study searches plan as the simulator does: with the scenario's readings.
+    scenario = hv.Scenario(start_in_path=True, allow_stay=False, self_avoiding=True)
+    found = casestudy.find_concept_decision(scenario, METHODS, [1], deployments=range(3, 6))
+    trace = hv.simulate(scenario, found["source"], found["seed"], trace=True).trace
+    belief = trace["belief"].values[found["deployment"]]
+    for label in METHODS:
+        p = hv.plan(belief, found["world"].lethality, found["start"], label, scenario=scenario)
+        assert found["choices"][label] == p.cells
+        assert p.cells[0] == found["start"] and "stay" not in p.actions
+
+
 def test_top_paths_are_sorted_and_distinct(decision):
     _, _, table = decision
     top = theory.top_paths(table, 3)

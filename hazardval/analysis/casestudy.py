@@ -61,8 +61,8 @@ def _deployments(scenario, deployments):
 
 
 def _plan(scenario, belief, lethality, start, chosen):
-    return plan(belief, lethality, start, chosen, horizon=scenario.horizon, connectivity=scenario.connectivity,
-                p_tp=scenario.p_tp, p_fp=scenario.p_fp)
+    # The scenario's readings too (start in the path, stays, self-avoidance, chance readings), as the simulator plans.
+    return plan(belief, lethality, start, chosen, scenario=scenario)
 
 
 def _decisions(scenario, source, seed, deployments):
@@ -218,7 +218,8 @@ class CaseStudy:
 
     def _walks(self):
         """Objective label -> (positions after each step, unique entered cells) of its plan."""
-        return {label: walk(self.start, self.plans[label].actions, self.scenario.grid_size, self.scenario.connectivity)
+        return {label: walk(self.start, self.plans[label].actions, self.scenario.grid_size, self.scenario.connectivity,
+                            self.scenario.allow_stay)
                 for label in self.methods}
 
     def summary(self):

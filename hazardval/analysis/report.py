@@ -4,9 +4,11 @@
 ours)`` triple of :meth:`str.format` templates. The ``paper`` templates read
 :data:`~hazardval.analysis.PAPER_SETTINGS` (``{paper[...]}``) only. The ``ours``
 templates read the :class:`~hazardval.Scenario` the datasets record (``{scenario.field}``,
-its properties such as ``{scenario.effective_frontier_radius}``), the model's constants
-(``{tie_tolerance}``, the action names), the datasets' coordinates and the analysis
-parameters; nothing in them is derived again or typed twice.
+its properties such as ``{scenario.effective_frontier_radius}``), the phrase of each of its
+readings of what the paper leaves unstated (``{reading[name]}``, from
+:data:`READING_PHRASES`), the model's constants (``{tie_tolerance}``, the action names),
+the datasets' coordinates and the analysis parameters; nothing in them is derived again
+or typed twice.
 """
 
 from __future__ import annotations
@@ -16,7 +18,8 @@ import pandas as pd
 
 from ..errors import HazardvalError
 from ..experiments.schema import METHOD_DIM
-from ..model.planner import ACTION_NAMES, TIE_TOLERANCE, action_offsets
+from ..model.planner import TIE_TOLERANCE, action_names
+from ..model.scenario import READINGS
 from ..model.validation import check_int, check_real
 from .frontier import degeneracy_thresholds, regime_fractions
 from .paper import PAPER_SETTINGS
@@ -27,22 +30,23 @@ SETTINGS_TEMPLATE = (
     ("Grid and base",
      "{paper[grid_size]}×{paper[grid_size]} grid (Table 1); base not stated",
      "{scenario.grid_size}×{scenario.grid_size}, cells row-major c = r·n + col; base (start) cell "
-     "({scenario.base[0]}, {scenario.base[1]}){centre}; the base and its 4-neighbours never hold a hazard"),
+     "({scenario.base[0]}, {scenario.base[1]}){centre}; {reading[protected]}"),
     ("Stage 1 design", "{paper_design[stage1]}", "{our_design[stage1]}"),
     ("Stage 2 design", "{paper_design[stage2]}", "{our_design[stage2]}"),
     ("Action set and horizon",
      "finite-horizon paths over an action set; actions and H not stated",
-     "H = {scenario.horizon} actions from {{{actions}}}; every sequence that stays on the grid is a candidate "
+     "H = {scenario.horizon} actions from {{{actions}}}; {reading[self_avoiding]} "
      "({n_actions}^{scenario.horizon} sequences before the grid constraint)"),
     ("Hazard structures",
      "{paper_structures} (Stage 1) and {paper_extra_structures} more (Stage 2); none defined",
-     "a weight map per structure, hazards drawn without replacement from it (Efraimidis-Spirakis): clustered = "
+     "a weight map per structure, {reading[hazard_count][draw]}: clustered = "
      "{scenario.n_clusters} Gaussian blobs (centres uniform over cells, σ = {scenario.cluster_sigma:g} cells); "
      "frontier = Gaussian band in Manhattan distance from the base around radius "
      "{scenario.effective_frontier_radius:g} (σ = {scenario.frontier_width:g}); uniform = constant; gradient = "
-     "distance^{scenario.gradient_power:g}; every admissible cell keeps a tiny positive weight so the count is exact"),
+     "distance^{scenario.gradient_power:g}; every admissible cell keeps a tiny positive weight "
+     "{reading[hazard_count][floor]}"),
     ("Number of hazards", "density only",
-     "exactly round(density·n²) hazard cells with Python's round (half to even): {hazard_counts}"),
+     "{reading[hazard_count][count]}: {hazard_counts}"),
     ("Prior belief", "not stated", "b₀(c) = {prior} for every cell, b₀(base) = 0"),
     ("Sensor",
      "p_TP = {paper[p_tp]:.2f}, p_FP = {paper[p_fp]:.2f} (Table 1); observation model not stated",
@@ -50,18 +54,17 @@ SETTINGS_TEMPLATE = (
      "Bayes update of the per-cell Bernoulli marginal; cells independent"),
     ("Lethality",
      "{paper_lethalities[stage1]} (Stage 1), {paper_lethalities[stage2]} (Stage 2) (Table 1)",
-     "{lethalities}; constant over the grid; a hazard strikes with probability l(c) on the first entry of a cell in "
-     "the current path"),
+     "{lethalities}; constant over the grid; a hazard strikes with probability l(c) {reading[hazard_strikes][when]}"),
     ("Malfunction",
      "rate {paper[malfunction]:.2f} (Table 1); at which steps not stated",
-     "probability {scenario.malfunction:g} at every step of a path, stay steps included; a hazard and a malfunction "
-     "at the same step are one loss counted under both causes"),
+     "probability {scenario.malfunction:g} {reading[malfunction_per][when]}; a hazard and a malfunction at the same "
+     "step are one loss counted under both causes"),
     ("Revisits and the start cell", "unique visited cells V(ζ)",
-     "a cell entered several times in one path counts once (information, risk, observation, hazard draw); the path's "
-     "start cell is excluded"),
+     "a cell entered several times in one path counts once {reading[hazard_strikes][once]}; "
+     "{reading[start_in_path]}"),
     ("Failure", "execution stops, later cells are not observed, restart from the base",
-     "the cell where the robot fails yields no observation; the next deployment starts from the base with a new robot "
-     "and the belief is kept; after a completed path the next deployment starts where it ended"),
+     "{reading[failure_observed]}; the next deployment starts from the base with a new robot and the belief is kept; "
+     "{reading[restart]}"),
     ("Random numbers", "not stated",
      "common random numbers: the world depends on (world parameters, seed); every execution draw (malfunction, "
      "hazard, observation streams) on (scenario, seed, deployment, step) only, from a counter-based generator, so "
@@ -74,8 +77,8 @@ SETTINGS_TEMPLATE = (
      "values within {tie_tolerance:g} of the maximum tie; the first path in lexicographic order of action sequences "
      "wins (action order {actions})"),
     ("Chance constraint infeasible", "not stated",
-     "paths with R_fail > δ score −∞; the all-stay path (R_fail = 0) is always feasible, so when nothing else is the "
-     "robot stays put: a no-op deployment (a chosen path that enters no cell, for any objective)"),
+     "paths with {reading[chance_risk]} {reading[chance_comparison]} δ score −∞; {infeasible}: a no-op deployment "
+     "(a chosen path that enters no cell, for any objective)"),
     ("Prelec β", "β = {paper[beta]:g}",
      "{betas}; at α = β = 1 the weighting is the identity exactly (special-cased), so Behavioral valuation with "
      "α = 1 reproduces the Shannon baselines bit for bit"),
@@ -91,7 +94,8 @@ SETTINGS_TEMPLATE = (
      "conservative = ≤ {regimes[conservative_risk_fraction]:.0%}; intermediate = the rest"),
     ("Metrics", "entropy reduction (nats, summed, not normalised), expected hazard and total risk, losses",
      "entropy reduction = Σ_c H(b₀(c)) − H(b_final(c)); hazard risk = Σ over deployments of the chosen path's "
-     "R_fail (at planning time); total risk = Σ 1 − (1 − R_fail)(1 − malfunction)^H; losses (hazard, malfunction, "
+     "R_fail (at planning time); total risk = Σ 1 − (1 − R_fail)(1 − malfunction)^{reading[malfunction_per][power]}; "
+     "losses (hazard, malfunction, "
      "both counted once); no-ops; max_distance = largest Manhattan distance from the base of a cell the robot "
      "occupied and survived (0 if it never left); observations collected"),
     ("Aggregates", "mean values; no intervals reported",
@@ -103,6 +107,59 @@ SETTINGS_TEMPLATE = (
      "(Stage 2) seeds (Table 1)",
      "{scenario.deployments} deployments per run; {seeds}"),
 )
+
+
+#: The prose of each reading of :data:`hazardval.model.scenario.READINGS`, per value: a phrase,
+#: or a dict of the phrases of the rows that reading changes (``{reading[name][part]}``).
+READING_PHRASES = {
+    "protected": {"base_and_neighbours": "the base and its 4-neighbours never hold a hazard",
+                  "base": "only the base never holds a hazard"},
+    "self_avoiding": {False: "every sequence that stays on the grid is a candidate",
+                      True: "every sequence that stays on the grid and never moves back into a cell it visited (its "
+                            "start included) is a candidate"},
+    "hazard_count": {
+        "exact": {"draw": "hazards drawn without replacement from it (Efraimidis-Spirakis)",
+                  "floor": "so the count is exact",
+                  "count": "exactly round(density·n²) hazard cells with Python's round (half to even)"},
+        "bernoulli": {"draw": "each admissible cell a hazard independently, with a probability proportional to its "
+                              "weight (capped at 1, the rest rescaled)",
+                      "floor": "so it can hold a hazard",
+                      "count": "round(density·n²) hazard cells expected, with Python's round (half to even); the "
+                               "count itself is random"}},
+    "hazard_strikes": {
+        "first_entry": {"when": "on the first entry of a cell in the current path",
+                        "once": "(information, risk, observation, hazard draw)"},
+        "every_visit": {"when": "at every step the robot is in the cell, stays included",
+                        "once": "(information, risk, observation), but its hazard can strike at every step in it"}},
+    "malfunction_per": {"step": {"when": "at every step of a path, stay steps included", "power": "H"},
+                        "cell": {"when": "at the steps of a path that enter a new cell only",
+                                 "power": "(entered cells)"}},
+    "start_in_path": {False: "the path's start cell is excluded",
+                      True: "the path's start cell is included (observed again, in the risk, and the robot can be "
+                            "struck where it stands)"},
+    "failure_observed": {False: "the cell where the robot fails yields no observation",
+                         True: "the cell where the robot fails still yields its observation"},
+    "restart": {"end": "after a completed path the next deployment starts where it ended",
+                "base": "after a completed path the next deployment starts from the base too"},
+    "chance_risk": {"hazard": "R_fail", "total": "total risk 1 − (1 − R_fail)(1 − malfunction)^H"},
+    "chance_comparison": {"<=": ">", "<": "≥"},  # the infeasible side of the constraint
+    "infeasible": {"stay": "the robot stays put for H steps (still facing malfunction)",
+                   "skip": "the deployment is skipped (no step, no draw)"},
+}
+
+#: The readings the prose shows through the action set (``{actions}``) instead of a phrase.
+READINGS_IN_ACTIONS = ("allow_stay",)
+
+
+def _infeasible_text(scenario):
+    """When no path satisfies the constraint: the default case states why it never happens."""
+    defaults = {name: default for name, (default, _) in READINGS.items()}
+    # The all-stay path enters no cell: R_fail = 0 passes "R_fail <= delta" whatever delta is.
+    always_feasible = all(scenario.readings[name] == defaults[name]
+                          for name in ("allow_stay", "start_in_path", "chance_risk", "chance_comparison"))
+    if always_feasible:
+        return "the all-stay path (R_fail = 0) is always feasible, so when nothing else is the robot stays put"
+    return f"when no path is feasible {READING_PHRASES['infeasible'][scenario.infeasible]}"
 
 
 def _values_text(values, digits=2):
@@ -139,6 +196,13 @@ def _map_summary(value):
             f"max {grid.max():.3g})")
 
 
+def _prior_text(prior, densities):
+    """The prior: a number, a map's summary, or the hazard density of each scenario (``prior='density'``)."""
+    if isinstance(prior, str):
+        return f"the scenario's hazard density ({_values_text(densities, None)})"
+    return _map_summary(prior)
+
+
 def _shared_scenario(stage1, stage2):
     """The Scenario both sweeps record; they must record the same one (the table has one ``ours`` column)."""
     scenario = recorded_scenario(stage1)
@@ -161,7 +225,7 @@ def _template_values(stage1, stage2, *, degeneracy, regimes, confidence, n_boot)
     """The values :data:`SETTINGS_TEMPLATE` reads (see the module docstring)."""
     scenario = _shared_scenario(stage1, stage2)
     datasets = [("Stage 1", stage1)] + ([("Stage 2", stage2)] if stage2 is not None else [])
-    actions = ", ".join(ACTION_NAMES[:len(action_offsets(scenario.connectivity))])
+    actions = action_names(scenario.connectivity, scenario.allow_stay)
     densities = sorted(set().union(*(map(float, ds["density"].values) for _, ds in datasets)))
     return {
         "paper": PAPER_SETTINGS,
@@ -173,10 +237,12 @@ def _template_values(stage1, stage2, *, degeneracy, regimes, confidence, n_boot)
         "scenario": scenario,
         "centre": " (the centre)" if scenario.base == scenario.replace(base=None).base else "",
         "our_design": {"stage1": _our_design(stage1), "stage2": _our_design(stage2)},
-        "actions": actions,
-        "n_actions": len(action_offsets(scenario.connectivity)),
+        "reading": {name: phrases[scenario.readings[name]] for name, phrases in READING_PHRASES.items()},
+        "infeasible": _infeasible_text(scenario),
+        "actions": ", ".join(actions),
+        "n_actions": len(actions),
         "hazard_counts": ", ".join(f"{d:g} → {scenario.replace(density=d).n_hazards}" for d in densities),
-        "prior": _map_summary(scenario.prior),
+        "prior": _prior_text(scenario.prior, densities),
         "lethalities": "; ".join(f"{title}: {_values_text(ds['lethality'].values, None)}" for title, ds in datasets),
         "tie_tolerance": TIE_TOLERANCE,
         "betas": _behavioral_betas(datasets),

@@ -14,7 +14,7 @@ from ..errors import HazardvalError
 from ..experiments.schema import METHOD_DIM, SCENARIO_DIMS, scenario_parameters
 from ..experiments.stages import SCENARIO_KEYS
 from ..model.objectives import parse_method
-from ..model.scenario import Scenario
+from ..model.scenario import READINGS, Scenario
 from ..model.validation import check_int, check_real
 from .paper import COLUMN_TITLES, PAPER_COLUMNS, display_name
 
@@ -67,11 +67,15 @@ def recorded_parameters(dataset, *required) -> dict:
 def recorded_scenario(dataset) -> Scenario:
     """The :class:`~hazardval.Scenario` of a sweep's shared settings.
 
-    Built from every recorded parameter (none may be missing: no setting falls back to
-    a default); its facets (structure, density, lethality) are the Scenario defaults,
-    the dataset's coordinates hold the swept ones.
+    Built from the recorded parameters; every model setting must be recorded (none falls
+    back to a default). A reading of :data:`hazardval.model.scenario.READINGS` a dataset
+    does not record is at its default: datasets written before the readings existed ran
+    them so (which is also why the random keys leave default readings out). The facets
+    (structure, density, lethality) are the Scenario defaults; the dataset's coordinates
+    hold the swept ones.
     """
-    params = recorded_parameters(dataset, *SCENARIO_KEYS)
+    params = recorded_parameters(dataset, *(name for name in SCENARIO_KEYS if name not in READINGS))
+    params = {**{name: default for name, (default, _) in READINGS.items()}, **params}
     unknown = sorted(set(params) - set(SCENARIO_KEYS))
     if unknown:
         raise HazardvalError(f"dataset's scenario parameters must be Scenario settings ({', '.join(SCENARIO_KEYS)}); "

@@ -30,7 +30,7 @@ from ..errors import HazardvalError
 from ..model.validation import check_int, check_real, check_values
 from ..model.information import behavioral_information_gain, failure_risk, prelec_weight
 from ..model.objectives import evaluate, parse_method
-from ..model.planner import ACTION_NAMES, TIE_TOLERANCE
+from ..model.planner import TIE_TOLERANCE, sequence_rank  # sequence_rank: one rank, the planner's
 from .paths import candidate_paths, information_column
 
 __all__ = [
@@ -86,25 +86,6 @@ def distinct_rows(frame, columns, *, decimals, by=()):
     keys = [*by, *keys]
     frame = frame.assign(n_tied=frame.groupby(keys, sort=False, dropna=False)[keys[0]].transform("size"))
     return frame.drop_duplicates(keys).drop(columns=keys[len(by):])
-
-
-def sequence_rank(actions) -> int:
-    """Lexicographic rank of an action sequence (comma-joined names or a sequence of names).
-
-    The planner's tie rule: the smallest rank wins among equal values. Candidate-path
-    tables carry the template's rank (column ``sequence_rank``, the same order); this
-    ranks sequences given by their action names.
-    """
-    if isinstance(actions, str):
-        actions = actions.split(",") if actions else []
-    index = {name: i for i, name in enumerate(ACTION_NAMES)}
-    unknown = [name for name in actions if name not in index]
-    if unknown:
-        raise HazardvalError(f"actions must be names among {', '.join(ACTION_NAMES)}; got {unknown[0]!r}")
-    rank = 0
-    for name in actions:
-        rank = rank * len(ACTION_NAMES) + index[name]
-    return rank
 
 
 def _order(values, ranks):
