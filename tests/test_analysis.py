@@ -879,3 +879,5 @@ def test_settings_of_a_dataset_written_before_the_readings():
     for name in READINGS:
         old = [_without_parameter(ds, name) for ds in old]
     pd.testing.assert_frame_equal(analysis.settings_table(*old), analysis.settings_table(stage1, stage2))
+    # An old Stage 2 beside a new Stage 1 records the same scenario.
+    pd.testing.assert_frame_equal(analysis.settings_table(stage1, old[1]), analysis.settings_table(stage1, stage2))

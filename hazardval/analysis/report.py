@@ -207,8 +207,8 @@ def _shared_scenario(stage1, stage2):
     """The Scenario both sweeps record; they must record the same one (the table has one ``ours`` column)."""
     scenario = recorded_scenario(stage1)
     if stage2 is not None:
-        ours, theirs = recorded_parameters(stage1), recorded_parameters(stage2)
-        differ = sorted(k for k in set(ours) | set(theirs) if ours.get(k) != theirs.get(k))
+        ours, theirs = scenario.parameters(), recorded_scenario(stage2).parameters()
+        differ = sorted(k for k in ours if ours[k] != theirs[k])
         if differ:
             raise HazardvalError(f"stage2 must record stage1's scenario parameters (one settings column describes "
                                  f"both); they differ in {', '.join(differ)}")
