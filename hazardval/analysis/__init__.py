@@ -14,13 +14,15 @@ One concern per module, imported in this order (each reads only those above it):
 - :mod:`~hazardval.analysis.report`: the settings table (a template fed from the
   recorded :class:`~hazardval.Scenario`) and the dataset summary;
 - :mod:`~hazardval.analysis.theory`: the theory figures (Prelec curves, candidate paths, switching);
-- :mod:`~hazardval.analysis.casestudy`: the case-study search.
+- :mod:`~hazardval.analysis.casestudy`: the case-study search;
+- :mod:`~hazardval.analysis.paths`: every candidate path of one decision as a table;
+- :mod:`~hazardval.analysis.fit`: per-cell errors of a sweep against the paper's tables.
 
 Every public name of the first six is importable from here (``hazardval.analysis.X``).
 """
 
 from ..experiments.schema import SCENARIO_DIMS
-from . import casestudy, claims, comparison, frontier, paper, report, statistics, theory
+from . import casestudy, claims, comparison, fit, frontier, paper, paths, report, statistics, theory
 from .claims import (
     CLAIM_COLUMNS,
     CLAIM_DEFAULTS,
@@ -67,7 +69,7 @@ from .statistics import (
 
 __all__ = [
     # modules
-    "casestudy", "claims", "comparison", "frontier", "paper", "report", "statistics", "theory",
+    "casestudy", "claims", "comparison", "fit", "frontier", "paper", "paths", "report", "statistics", "theory",
     # paper
     "COLUMN_TITLES", "PAPER_COLUMNS", "PAPER_SETTINGS", "PAPER_TABLES", "STAGE_NAMES", "display_name", "paper_row",
     # statistics
