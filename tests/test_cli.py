@@ -184,22 +184,30 @@ def test_table_vs_paper(capsys, paper_dataset):
     ours = ds["hazard_risk"].sel({"valuation": "behavioral(alpha=0.8,eta=2)"}).values.mean()
     assert f"{ours:6.2f} vs   9.49 ({ours - 9.49:+.2f})" in beh
     assert "Beh. IG" not in out  # not one of the paper's rows
-    assert len(out.strip().splitlines()) == 2 + 5
+    assert out.splitlines()[0] == "profile: spec"  # the profile the dataset records
+    assert len(out.strip().splitlines()) == 1 + 2 + 5
 
 
 def test_table_plain_and_method_filter(capsys, paper_dataset):
     path, ds = paper_dataset
     status, out, _ = invoke(capsys, "table", str(path))
     assert status == 0
-    assert len(out.strip().splitlines()) == 2 + 6 and "Beh. IG (α=0.5)" in out
+    assert len(out.strip().splitlines()) == 1 + 2 + 6 and "Beh. IG (α=0.5)" in out
     status, out, _ = invoke(capsys, "table", str(path), "--method", "chance_constrained(delta=0.35)")
     assert status == 0
-    lines = out.strip().splitlines()
+    lines = out.strip().splitlines()[1:]  # after the profile line
     assert len(lines) == 3 and lines[2].startswith("Chance Shannon (δ=0.35)")
     mean = ds["total_risk"].sel({"valuation": "chance_constrained(delta=0.35)"}).values.mean()
     assert f"{mean:.2f} [" in lines[2]
     status, _, err = invoke(capsys, "table", str(path), "--method", "shannon(eta=1)")
     assert status == 2
+    H.one_line_error_text(err)
+
+
+def test_table_refuses_a_dataset_of_another_profile(capsys, paper_dataset):
+    path, _ = paper_dataset
+    status, _, err = invoke(capsys, "table", str(path), "--profile", "calibrated")
+    assert status == 2 and "was made under profile 'spec', not 'calibrated'" in err
     H.one_line_error_text(err)
 
 
