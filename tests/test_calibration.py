@@ -133,3 +133,41 @@ def test_variants_flip_one_setting_each():
     assert "start_in_path=True" in calibration.variants(setting)
     assert "chance_risk=total" in calibration.variants(setting)
     assert "chance_risk=total" not in calibration.variants({**setting, "malfunction_per": "cell"})
+
+
+def test_setting_of_round_trips_the_searched_values(small_run):
+    for t in small_run.trial.values:
+        setting = calibration.setting_of(small_run, int(t))
+        hv.Scenario(**setting)
+        assert isinstance(setting["start_in_path"], bool) and isinstance(setting["n_clusters"], int)
+        assert setting["prior"] in (0.5, "density")
+    assert calibration.setting_of(small_run, 0) == spec_setting()
+
+
+def test_near_best_keeps_the_qualifying_trials_spread_over_their_ranks():
+    errors = np.array([0.30, 0.10, 0.12, 0.50, 0.14, 0.16, 0.149, 0.2])
+    ds = xr.Dataset({"mean_relative_error": (("trial",), errors)}, coords={"trial": np.arange(10, 18)})
+    # within 1.5 x 0.10: 0.10 (11), 0.12 (12), 0.14 (14), 0.149 (16)
+    assert calibration.near_best(ds, factor=1.5, max_settings=10) == [11, 12, 14, 16]
+    assert calibration.near_best(ds, factor=1.5, max_settings=2) == [11, 16]  # the best and the worst qualifying
+    assert calibration.near_best(ds, factor=1.0, max_settings=5) == [11]
+
+
+@pytest.mark.slow
+def test_claims_robustness_is_the_claims_of_each_settings_own_sweeps(small_run):
+    from hazardval.analysis import claim_data, evaluate_claims
+    from hazardval.analysis.robustness import claims_robustness, robustness_summary
+
+    table = claims_robustness(small_run, factor=10.0, max_settings=2, seeds_stage1=2, seeds_stage2=2, workers=1)
+    trials = calibration.near_best(small_run, factor=10.0, max_settings=2)
+    assert sorted(set(table["trial"])) == sorted(trials)
+    for trial in trials:
+        setting = calibration.setting_of(small_run, trial)
+        s1 = run_sweep(stage("stage1", seeds=2, scenario=setting), workers=1, progress=False)
+        s2 = run_sweep(stage("stage2", seeds=2, scenario=setting), workers=1, progress=False)
+        expected = {r.key: bool(r.holds) for r in evaluate_claims(claim_data(s1, s2))}
+        got = dict(zip(table[table["trial"] == trial]["claim"], table[table["trial"] == trial]["holds"]))
+        assert got == expected
+    summary = robustness_summary(table)
+    assert (summary["settings"] == len(trials)).all()
+    assert summary["fraction"].between(0, 1).all()

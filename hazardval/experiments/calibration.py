@@ -356,3 +356,31 @@ def chance_delta_sweep(profile="spec", *, deltas=DELTA_GRID, seeds=100, workers=
     methods = [f"chance_constrained(delta={float(d)!r})" for d in deltas]
     return run_sweep(get_stage("stage1", profile=profile, methods=methods, seeds=seeds), workers=workers,
                      scheduler=scheduler, progress=progress, command=f"chance_delta_sweep({profile!r})")
+
+
+def setting_of(dataset, trial: int) -> dict:
+    """The setting of ``trial`` in a calibration dataset, with its values' own types back."""
+    setting = {}
+    for name, choices in search_space().items():
+        value = dataset[name].sel(trial=trial).values.item()
+        if isinstance(choices[0], str) and choices[0] in ("int", "float"):
+            setting[name] = int(round(value)) if choices[0] == "int" else float(value)
+        else:
+            setting[name] = next(c for c in choices if str(c) == str(value))
+    return setting
+
+
+def near_best(dataset, *, factor=1.5, max_settings=24) -> list:
+    """Trials whose Table 2 error is within ``factor`` times the best, at most ``max_settings`` of them.
+
+    When more qualify, the ones kept are spread evenly over the qualifying trials ranked by
+    error (the best and the worst qualifying trial always among them), so the sample spans
+    the whole near-best set.
+    """
+    errors = dataset["mean_relative_error"].to_series().sort_values(kind="mergesort")
+    eligible = errors[errors <= factor * errors.iloc[0]]
+    max_settings = check_int("max_settings", max_settings, low=1)
+    if len(eligible) <= max_settings:
+        return [int(t) for t in eligible.index]
+    picks = np.unique(np.round(np.linspace(0, len(eligible) - 1, max_settings)).astype(int))
+    return [int(eligible.index[i]) for i in picks]
