@@ -12,7 +12,7 @@ import hazardval as hv
 from hazardval.experiments import calibration, profiles, run_sweep, stage
 from hazardval.experiments.calibration import TABLE2, TABLE2_COLUMNS, calibrate, spec_setting
 
-SMALL = dict(budget=6, seeds=3, batch=3)
+SMALL = dict(budget=6, seeds=3, batch=3, validate=2)
 
 
 @pytest.fixture(scope="module")
@@ -54,7 +54,16 @@ def test_every_setting_is_a_valid_scenario_and_all_differ(small_run):
     assert len(seen) == SMALL["budget"]
     best = json.loads(ds.attrs["best_setting"])
     hv.Scenario(**best)  # a usable scenario
-    assert ds.attrs["best_trial"] == int(ds.trial[int(np.argmin(ds.mean_relative_error.values))])
+    # The search's best two are validated on fresh seeds 3..5, and the best there is the result.
+    ranked = [int(t) for t in ds.trial[np.argsort(ds.mean_relative_error.values, kind="stable")][:2]]
+    assert sorted(int(t) for t in ds.trial[np.isfinite(ds.validation_error.values)]) == sorted(ranked)
+    assert ds.attrs["best_trial"] == min(ranked, key=lambda t: float(ds.validation_error.sel(trial=t)))
+    assert ds.attrs["search_best_trial"] == ranked[0]
+    fresh = run_sweep(stage("stage1", seeds=(3, 4, 5), methods=list(TABLE2),
+                            scenario=calibration.setting_of(ds, ranked[0])), workers=1, progress=False)
+    np.testing.assert_allclose(ds.validation_means.sel(trial=ranked[0]).values,
+                               [[fresh[m].sel(valuation=r).values.mean() for m in TABLE2_COLUMNS] for r in TABLE2],
+                               rtol=0, atol=1e-12)
 
 
 @pytest.mark.slow
@@ -66,9 +75,11 @@ def test_same_dataset_on_two_workers_and_after_a_resume(small_run, tmp_path):
     real = calibration._evaluate
     calls = []
 
+    interrupt = [True]
+
     def interrupted(settings, *args, **kwargs):
         calls.append(sorted(settings))
-        if len(calls) == 2:
+        if interrupt[0] and len(calls) == 2:
             raise KeyboardInterrupt
         return real(settings, *args, **kwargs)
 
@@ -78,10 +89,11 @@ def test_same_dataset_on_two_workers_and_after_a_resume(small_run, tmp_path):
             calibrate(**SMALL, workers=1, progress=False, out=out)
         assert not out.exists() and out.with_name(out.name + ".partial").is_dir()
         calls.clear()
+        interrupt[0] = False
         resumed = calibrate(**SMALL, workers=1, progress=False, out=out)
     finally:
         calibration._evaluate = real
-    assert calls == [[3, 4, 5]]  # the stored first batch was not evaluated again
+    assert calls[0] == [3, 4, 5]  # the stored first batch was not evaluated again (then: the validation)
     assert not out.with_name(out.name + ".partial").exists()
     np.testing.assert_array_equal(resumed.means.values, small_run.means.values)
     np.testing.assert_array_equal(xr.load_dataset(out).means.values, small_run.means.values)
@@ -95,7 +107,8 @@ def test_foreign_checkpoint_is_refused(tmp_path):
         calibrate(**SMALL, workers=1, progress=False, out=out)
 
 
-@pytest.mark.parametrize("bad, name", [({"budget": 0}, "budget"), ({"seeds": -1}, "seeds"), ({"batch": 2.5}, "batch")])
+@pytest.mark.parametrize("bad, name", [({"budget": 0}, "budget"), ({"seeds": -1}, "seeds"), ({"batch": 2.5}, "batch"),
+                                       ({"validate": 7}, "validate")])
 def test_bad_calibration_arguments_fail_in_one_line(bad, name):
     with pytest.raises(hv.HazardvalError, match=f"^{name} must be"):
         calibrate(**{**SMALL, **bad}, progress=False)

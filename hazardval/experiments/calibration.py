@@ -109,8 +109,8 @@ class CalibrationStore:
             self.folder.mkdir(parents=True)
             atomic_write(manifest, lambda name: Path(name).write_text(json.dumps({"fingerprint": key})))
 
-    def load(self, number: int):
-        path = self.folder / f"trial_{number:05d}.json"
+    def load(self, number: int, kind: str = "trial"):
+        path = self.folder / f"{kind}_{number:05d}.json"
         if not path.exists():
             return None
         try:
@@ -119,24 +119,25 @@ class CalibrationStore:
         except (OSError, ValueError, KeyError, TypeError) as error:
             raise HazardvalError(f"checkpoint file {path} is damaged ({error}); delete it or pass --fresh") from None
 
-    def save(self, number: int, setting: dict, means: np.ndarray):
+    def save(self, number: int, setting: dict, means: np.ndarray, kind: str = "trial"):
         text = json.dumps({"setting": setting, "means": means.tolist()})
-        atomic_write(self.folder / f"trial_{number:05d}.json", lambda name: Path(name).write_text(text))
+        atomic_write(self.folder / f"{kind}_{number:05d}.json", lambda name: Path(name).write_text(text))
 
 
-def _table2_sweep(setting: dict, seeds: int):
-    """The Stage 1 sweep of the Table 2 methods under ``setting``."""
-    return get_stage("stage1", seeds=seeds, methods=list(TABLE2), scenario=dict(setting))
+def _table2_sweep(setting: dict, seeds: int, first_seed: int = 0):
+    """The Stage 1 sweep of the Table 2 methods under ``setting``, on seeds ``first_seed, ...``."""
+    return get_stage("stage1", seeds=tuple(range(first_seed, first_seed + seeds)), methods=list(TABLE2),
+                     scenario=dict(setting))
 
 
-def _evaluate(settings: dict, seeds: int, *, workers, scheduler, tag) -> dict:
+def _evaluate(settings: dict, seeds: int, *, workers, scheduler, tag, first_seed=0) -> dict:
     """``{trial: (rows, columns) means over every run}`` of each setting, on the sweep engine."""
     from .sweep import SEEDS_PER_CHUNK, chunks_of, scenarios_of
 
     columns = [METRICS.index(name) for name in TABLE2_COLUMNS]
     tasks, order = [], {}
     for number, setting in settings.items():
-        sweep = _table2_sweep(setting, seeds)
+        sweep = _table2_sweep(setting, seeds, first_seed)
         kwargs = [s.parameters() for s in scenarios_of(sweep)]
         order[number] = []
         for chunk_id, s, start, stop in chunks_of(sweep, SEEDS_PER_CHUNK):
@@ -154,15 +155,15 @@ def _evaluate(settings: dict, seeds: int, *, workers, scheduler, tag) -> dict:
             for number in settings}
 
 
-def _key(budget, seeds, batch, seed) -> str:
-    payload = json.dumps({"budget": budget, "seeds": seeds, "batch": batch, "seed": seed,
+def _key(budget, seeds, batch, seed, validate) -> str:
+    payload = json.dumps({"budget": budget, "seeds": seeds, "batch": batch, "seed": seed, "validate": validate,
                           "space": {k: list(map(str, v)) for k, v in search_space().items()},
                           "table2": TABLE2, "stage": stage_fingerprint(_table2_sweep({}, seeds))}, sort_keys=True)
     return hashlib.blake2b(payload.encode(), digest_size=16).hexdigest()
 
 
-def calibrate(*, budget=500, seeds=100, batch=16, seed=0, out=None, workers=None, scheduler=None, fresh=False,
-              progress=True, command=None):
+def calibrate(*, budget=500, seeds=100, batch=16, seed=0, validate=16, out=None, workers=None, scheduler=None,
+              fresh=False, progress=True, command=None):
     """Search the readings and shapes for the setting that best reproduces Table 2.
 
     Parameters
@@ -177,6 +178,10 @@ def calibrate(*, budget=500, seeds=100, batch=16, seed=0, out=None, workers=None
         identity (like the sampler ``seed``); the number of workers is not.
     seed : int, default 0
         Seed of the TPE sampler.
+    validate : int, default 16
+        The best this many settings of the search are evaluated again on fresh seeds
+        (``seeds, ..., 2 seeds - 1``) and the best of them *there* is the result: the search's
+        own minimum is biased low (it is the luckiest of many noisy evaluations).
     out : path, optional
         netCDF file of every evaluated setting (written atomically); checkpoints go to
         ``<out>.partial/`` and an interrupted calibration resumes from them.
@@ -193,10 +198,11 @@ def calibrate(*, budget=500, seeds=100, batch=16, seed=0, out=None, workers=None
     from tqdm import tqdm
 
     budget = check_int("budget", budget, low=1, high=100_000)
+    validate = check_int("validate", validate, low=1, high=budget)
     seeds = check_int("seeds", seeds, low=1, high=100_000)
     batch = check_int("batch", batch, low=1, high=1024)
     seed = check_int("seed", seed, low=0)
-    key = _key(budget, seeds, batch, seed)
+    key = _key(budget, seeds, batch, seed, validate)
     store = None
     if out is not None:
         out = check_writable(out)
@@ -237,16 +243,35 @@ def calibrate(*, budget=500, seeds=100, batch=16, seed=0, out=None, workers=None
                 study.tell(trial, float(table2_cells(means[trial.number]).mean()))
                 settings[trial.number] = proposed[trial.number]
             bar.update(len(asked))
+        validation = _validate(settings, means, validate, seeds, store, workers=workers, scheduler=scheduler, tag=key)
     finally:
         bar.close()
-    dataset = calibration_dataset(settings, means, key=key, budget=budget, seeds=seeds, batch=batch, seed=seed,
-                                  command=command)
+    dataset = calibration_dataset(settings, means, validation, key=key, budget=budget, seeds=seeds, batch=batch,
+                                  seed=seed, command=command)
     if out is not None:
         from .schema import write_dataset
 
         write_dataset(dataset, out)
         shutil.rmtree(store.folder, ignore_errors=True)
     return dataset
+
+
+def _validate(settings, means, count, seeds, store, **engine) -> dict:
+    """Means on fresh seeds of the ``count`` best settings of the search: ``{trial: means}``."""
+    ranked = sorted(settings, key=lambda number: (float(table2_cells(means[number]).mean()), number))[:count]
+    out, todo = {}, {}
+    for number in ranked:
+        stored = store.load(number, "validation") if store else None
+        if stored is None:
+            todo[number] = settings[number]
+        else:
+            out[number] = stored[1]
+    if todo:
+        for number, found in _evaluate(todo, seeds, first_seed=seeds, **engine).items():
+            out[number] = found
+            if store:
+                store.save(number, _jsonable(settings[number]), found, "validation")
+    return out
 
 
 def _optuna_params(setting: dict) -> dict:
@@ -260,8 +285,13 @@ def _jsonable(setting: dict) -> dict:
     return {k: (v.item() if isinstance(v, np.generic) else v) for k, v in setting.items()}
 
 
-def calibration_dataset(settings: dict, means: dict, *, key, budget, seeds, batch, seed, command=None):
-    """Every evaluated setting with its Table 2 cells, as an xarray Dataset (dims trial x row x column)."""
+def calibration_dataset(settings: dict, means: dict, validation: dict, *, key, budget, seeds, batch, seed,
+                        command=None):
+    """Every evaluated setting with its Table 2 cells, as an xarray Dataset (dims trial x row x column).
+
+    ``validation`` holds the fresh-seed means of the settings validated; the best of those
+    (smallest fresh-seed error) is ``attrs['best_trial']``.
+    """
     import xarray as xr
 
     from .. import __version__
@@ -286,10 +316,22 @@ def calibration_dataset(settings: dict, means: dict, *, key, budget, seeds, batc
                                {"long_name": "largest |relative error| of a Table 2 cell", "units": "1"}),
         "paper": (("row", "column"), np.array(list(TABLE2.values())), {"long_name": "the paper's Table 2", "units": "1"}),
     }
-    best = int(trials[int(np.argmin(errors.mean(axis=(1, 2))))])
+    fresh = np.full_like(stacked, np.nan)
+    for i, number in enumerate(trials):
+        if number in validation:
+            fresh[i] = validation[number]
+    fresh_error = table2_cells(fresh).mean(axis=(1, 2))
+    data["validation_means"] = (("trial", "row", "column"), fresh,
+                                {"long_name": "the Table 2 cell's mean on fresh seeds (NaN: not validated)", "units": "1"})
+    data["validation_error"] = (("trial",), fresh_error,
+                                {"long_name": "mean |relative error| of Table 2 on fresh seeds (NaN: not validated)",
+                                 "units": "1"})
+    best = int(trials[int(np.nanargmin(fresh_error))])
+    search_best = int(trials[int(np.argmin(errors.mean(axis=(1, 2))))])
     attrs = {"title": "hazardval calibration against the paper's Table 2", "Conventions": "CF-1.10",
              "fingerprint": key, "budget": budget, "seeds": seeds, "batch": batch, "sampler_seed": seed,
-             "best_trial": best, "best_setting": json.dumps(_jsonable(settings[best]), sort_keys=True),
+             "validated": len(validation), "best_trial": best, "search_best_trial": search_best,
+             "best_setting": json.dumps(_jsonable(settings[best]), sort_keys=True),
              "hazardval_version": __version__, "command": command or "hazardval.experiments.calibrate(...)"}
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
