@@ -199,12 +199,14 @@ def table(path, vs_paper, methods, profile):
               help="Settings asked of the sampler at once (part of the result's identity; workers are not).")
 @click.option("--seed", "sampler_seed", default=0, show_default=True, type=click.IntRange(min=0),
               help="Seed of the TPE sampler.")
+@click.option("--validate", default=16, show_default=True, type=click.IntRange(min=1),
+              help="The search's best settings evaluated again on fresh seeds; the best there is the result.")
 @click.option("--out", type=click.Path(dir_okay=False), help="netCDF output (default: results/calibration.nc).")
 @click.option("--workers", type=click.IntRange(min=1), help="Local worker processes (default: all cores).")
 @click.option("--scheduler", metavar="ADDR", help="Address of an existing dask scheduler (default: none, run locally).")
 @click.option("--resume/--fresh", default=True, help="Resume from <out>.partial/ when it exists (the default), or discard it.")
 @click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
-def calibrate(budget, seeds, batch, sampler_seed, out, workers, scheduler, resume, progress):
+def calibrate(budget, seeds, batch, sampler_seed, validate, out, workers, scheduler, resume, progress):
     """Search the readings of the paper's unstated settings for the best fit to its Table 2 (Table 3 held out)."""
     from pathlib import Path
 
@@ -213,13 +215,17 @@ def calibrate(budget, seeds, batch, sampler_seed, out, workers, scheduler, resum
     out = Path(out or "results/calibration.nc")
     if not out.parent.exists() and str(out).startswith("results/"):
         out.parent.mkdir(parents=True)
-    dataset = run_calibration(budget=budget, seeds=seeds, batch=batch, seed=sampler_seed, out=out, workers=workers,
-                              scheduler=scheduler, fresh=not resume, progress=progress, command=_command())
+    if validate > budget:
+        raise click.BadParameter(f"must be at most --budget ({budget}); got {validate}", param_hint="--validate")
+    dataset = run_calibration(budget=budget, seeds=seeds, batch=batch, seed=sampler_seed, validate=validate, out=out,
+                              workers=workers, scheduler=scheduler, fresh=not resume, progress=progress,
+                              command=_command())
     best = dataset.sel(trial=dataset.attrs["best_trial"])
     spec = dataset.isel(trial=0)
     click.echo(f"wrote {out} ({dataset.sizes['trial']} settings)")
-    click.echo(f"Table 2 mean |relative error|: spec {float(spec.mean_relative_error):.3f}, "
-               f"best {float(best.mean_relative_error):.3f} (worst cell {float(best.max_relative_error):.3f})")
+    click.echo(f"Table 2 mean |relative error| on the search's seeds: spec {float(spec.mean_relative_error):.3f}, "
+               f"best {float(best.mean_relative_error):.3f} (worst cell {float(best.max_relative_error):.3f}); "
+               f"best on fresh seeds {float(best.validation_error):.3f}")
     click.echo(f"best setting: {dataset.attrs['best_setting']}")
 
 

@@ -168,3 +168,22 @@ def joint_reach(calibration) -> pd.DataFrame:
                      "best_mean_error": float(mean.min()),
                      "trial": int(calibration["trial"].values[int(np.argmin(worst.values))])})
     return pd.DataFrame(rows).set_index("row")
+
+
+def format_wide_cells(wide: pd.DataFrame, digits=2) -> pd.DataFrame:
+    """:func:`wide_cells` as text in the paper's layout: one row per (method, metric),
+    ``paper`` then per profile ``mean [low, high]`` with ``⚑`` where the paper's number lies
+    outside the interval, and the relative error."""
+    from . import COLUMN_TITLES, display_name
+
+    out = pd.DataFrame(index=pd.MultiIndex.from_tuples(
+        [(display_name(m), COLUMN_TITLES[c]) for m, c in wide.index], names=["method", "metric"]))
+    out["paper"] = [f"{v:.{digits}f}" for v in wide[("paper", "paper")]]
+    for profile in wide.columns.get_level_values(0).unique():
+        if profile == "paper":
+            continue
+        part = wide[profile]
+        out[profile] = [f"{o:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]" + (" ⚑" if flag else "")
+                        for o, lo, hi, flag in zip(part["ours"], part["low"], part["high"], part["outside"])]
+        out[f"{profile} error"] = [f"{e:.0%}" for e in part["relative_error"]]
+    return out
