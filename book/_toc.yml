@@ -14,6 +14,7 @@ parts:
       - file: 03_stage1
       - file: 04_stage2
       - file: 05_reproduction_report
+      - file: 06_calibration
   - caption: Using the companion
     chapters:
       - file: rerun

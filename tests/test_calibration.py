@@ -122,7 +122,9 @@ def test_profiles_are_scenarios_and_recorded_in_the_stage():
     s1 = stage("stage1", profile="calibrated")
     assert s1.profile == "calibrated" and s1.scenario == {**calibrated, "deployments": 40}
     provenance = profiles.profile_provenance("calibrated")
-    assert {"command", "calibration_fingerprint", "table2_mean_relative_error"} <= set(provenance)
+    assert {"command", "calibration_fingerprint", "table2_mean_relative_error", "table3_mean_relative_error"} <= set(provenance)
+    errors = profiles.held_out_errors()
+    assert profiles.book_profile() == min(errors, key=errors.get)
     with pytest.raises(hv.HazardvalError, match="^profile must be one of"):
         stage("stage1", profile="tuned")
 

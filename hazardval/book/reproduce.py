@@ -22,7 +22,7 @@ from ..errors import HazardvalError
 
 
 #: The book's notebooks, in the order they run.
-NOTEBOOKS = ("01_theory", "02_case_study", "03_stage1", "04_stage2", "05_reproduction_report")
+NOTEBOOKS = ("01_theory", "02_case_study", "03_stage1", "04_stage2", "05_reproduction_report", "06_calibration")
 
 #: Parameters of ``--quick`` (what CI runs): few seeds, same code paths.
 QUICK_PARAMETERS = {
@@ -31,10 +31,13 @@ QUICK_PARAMETERS = {
     "03_stage1": {"seeds": 6},
     "04_stage2": {"seeds": 3},
     "05_reproduction_report": {},
+    "06_calibration": {"budget": 8, "seeds": 4, "batch": 4, "validate": 2, "stage1_seeds": 6, "stage2_seeds": 3,
+                       "effects_seeds": 4, "delta_seeds": 4, "robustness_settings": 2, "robustness_seeds_stage1": 3,
+                       "robustness_seeds_stage2": 2, "n_boot": 200},
 }
 
 #: Parameters the command itself passes to every notebook that has them.
-ENGINE_PARAMETERS = ("workers", "scheduler")
+ENGINE_PARAMETERS = ("workers", "scheduler", "profile")
 
 
 class ParameterError(click.UsageError):
@@ -175,7 +178,7 @@ def validate_parameters(plan, notebooks_dir) -> dict:
     return found
 
 
-def plan_runs(notebooks_dir, *, quick=False, workers=None, scheduler=None, only=(), assignments=None):
+def plan_runs(notebooks_dir, *, quick=False, workers=None, scheduler=None, profile=None, only=(), assignments=None):
     """The notebooks to run and their parameters, validated.
 
     Parameters
@@ -184,9 +187,9 @@ def plan_runs(notebooks_dir, *, quick=False, workers=None, scheduler=None, only=
         Folder of the source notebooks.
     quick : bool, default False
         Start from :data:`QUICK_PARAMETERS`.
-    workers, scheduler : optional
-        Passed to every notebook that has a ``workers`` / ``scheduler`` parameter
-        (:data:`ENGINE_PARAMETERS`).
+    workers, scheduler, profile : optional
+        Passed to every notebook that has a ``workers`` / ``scheduler`` / ``profile``
+        parameter (:data:`ENGINE_PARAMETERS`); ``profile`` None keeps the book's.
     only : sequence of str
         Run only these notebooks (default: all of :data:`NOTEBOOKS`).
     assignments : dict, optional
@@ -209,7 +212,7 @@ def plan_runs(notebooks_dir, *, quick=False, workers=None, scheduler=None, only=
     # The engine parameters need no check: each goes only to the notebooks that have it.
     allowed = validate_parameters([(name, {**base[name], **assignments.get(name, {})}) for name in chosen],
                                   notebooks_dir)
-    given = {"workers": workers, "scheduler": scheduler}
+    given = {"workers": workers, "scheduler": scheduler, "profile": profile}
     engine = {key: given[key] for key in ENGINE_PARAMETERS if given[key] is not None}
     return [(name, {**base[name], **{k: v for k, v in engine.items() if k in allowed[name]},
                     **assignments.get(name, {})})
@@ -242,7 +245,7 @@ def run_notebook(name, parameters, *, notebooks_dir, book_dir, progress=True):
     return output
 
 
-def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, only=(), assignments=None,
+def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, profile=None, only=(), assignments=None,
                    build=True, progress=True, echo=print):
     """Run the notebooks in order, then build the book (the Python form of ``hazardval reproduce``).
 
@@ -250,7 +253,7 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, only=
     ----------
     root : path-like, default "."
         Repository root: holds ``notebooks/``, ``book/`` and ``_config.yml``.
-    quick, workers, scheduler, only, assignments
+    quick, workers, scheduler, profile, only, assignments
         See :func:`plan_runs`.
     build : bool, default True
         Build ``book/_build/html`` (warnings are errors) after the notebooks.
@@ -275,7 +278,7 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, only=
     if not notebooks_dir.is_dir() or not book_dir.is_dir() or not (root / "_config.yml").is_file():
         raise ParameterError(f"{root} is not the repository root (needs notebooks/, book/ and _config.yml); "
                              "run from the root or pass --root")
-    plan = plan_runs(notebooks_dir, quick=quick, workers=workers, scheduler=scheduler, only=only,
+    plan = plan_runs(notebooks_dir, quick=quick, workers=workers, scheduler=scheduler, profile=profile, only=only,
                      assignments=assignments)
     start = time.perf_counter()
     seconds = {}
@@ -307,10 +310,13 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, only=
 @click.option("--only", multiple=True, metavar="NAME", help=f"Run only this notebook; repeatable ({', '.join(NOTEBOOKS)}) (default: all, in this order).")
 @click.option("-p", "--parameter", "parameters", multiple=True, metavar="NOTEBOOK:KEY=VALUE",
               help="A notebook parameter, e.g. -p 03_stage1:seeds=20 (YAML value); repeatable (default: the notebook's own, or --quick's).")
+@click.option("--profile", type=click.Choice(["spec", "calibrated"]),
+              help="The profile of the Stage 1 and Stage 2 pages (default: the book's, the one that fits the held-out "
+                   "Table 3 best).")
 @click.option("--build/--no-build", default=True, help="Build book/_build/html after the notebooks.")
 @click.option("--root", type=click.Path(file_okay=False), default=".", help="Repository root.")
 @click.option("--progress/--no-progress", default=True, help="Show progress bars.")
-def reproduce(quick, workers, scheduler, only, parameters, build, root, progress):
+def reproduce(quick, workers, scheduler, only, parameters, profile, build, root, progress):
     """Run every notebook in order with papermill into book/, then build the book.
 
     A bad parameter fails before any work; a failing notebook stops the command with its
@@ -319,7 +325,7 @@ def reproduce(quick, workers, scheduler, only, parameters, build, root, progress
     from .build import BookBuildError
 
     try:
-        result = reproduce_book(root, quick=quick, workers=workers, scheduler=scheduler, only=only,
+        result = reproduce_book(root, quick=quick, workers=workers, scheduler=scheduler, profile=profile, only=only,
                                 assignments=parse_assignments(parameters), build=build, progress=progress,
                                 echo=click.echo)
     except BookBuildError as error:

@@ -39,3 +39,26 @@ def profile_setting(name: str) -> dict:
 def profile_provenance(name: str) -> dict:
     """How profile ``name`` was made (command, calibration fingerprint, errors)."""
     return dict(_record(name)["provenance"])
+
+
+def held_out_errors() -> dict:
+    """Table 3 (never searched) mean |relative error| of each profile, as the calibration recorded it."""
+    held_out = _record("calibrated")["provenance"]["table3_mean_relative_error"]
+    return {name: float(held_out[name]) for name in PROFILES}
+
+
+def book_profile() -> str:
+    """The profile the book's Stage 1 and Stage 2 pages use: the one that fits the held-out Table 3 best."""
+    errors = held_out_errors()
+    return min(PROFILES, key=lambda name: (errors[name], PROFILES.index(name)))
+
+
+def profile_statement(profile=None) -> str:
+    """One paragraph for the top of a page: which profile it uses, why, and how to switch."""
+    chosen = profile or book_profile()
+    errors = held_out_errors()
+    other = next(name for name in PROFILES if name != chosen)
+    why = (f"the book's choice: it fits the held-out Table 3 best ({chosen} {errors[chosen]:.1%} mean relative error, "
+           f"{other} {errors[other]:.1%}; see the calibration chapter)") if profile is None else "set by the parameter"
+    return (f"Profile: {chosen} ({why}). The other profile is one parameter away: "
+            f"profile = \"{other}\", e.g. hazardval reproduce --profile {other}.")
