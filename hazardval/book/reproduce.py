@@ -32,7 +32,7 @@ QUICK_PARAMETERS = {
     "04_stage2": {"seeds": 3},
     "05_reproduction_report": {},
     "06_calibration": {"budget": 8, "seeds": 4, "batch": 4, "validate": 2, "stage1_seeds": 6, "stage2_seeds": 3,
-                       "effects_seeds": 4, "delta_seeds": 4, "robustness_settings": 2, "robustness_seeds_stage1": 3,
+                       "case_seeds": 10, "effects_seeds": 4, "delta_seeds": 4, "robustness_settings": 2, "robustness_seeds_stage1": 3,
                        "robustness_seeds_stage2": 2, "n_boot": 200},
 }
 
