@@ -27,7 +27,7 @@ REFUSED = [
     (dict(scenario={"connectivity": 8, "horizon": 9}), ["11,965,435 sets", "sets=5,000,000", "--limit sets="]),
     (dict(scenario={"connectivity": 8, "horizon": 12}), ["sets", "horizon 12", "--limit sets="]),
     (dict(scenario={"grid_size": 30000}), ["grid_size=30000", "900,000,000 cells", "--limit memory="]),
-    (dict(scenario={"deployments": 10**9}), ["memory", "per-run arrays", "--limit memory="]),
+    (dict(scenario={"deployments": 10**9}), ["core-hours", "runs", "--limit core_hours="]),
     (dict(seeds=10**7), ["1,360,000,000 runs", "runs=10,000,000", "--limit runs="]),
     (dict(scenario={"n_clusters": 10**9}), ["core-hours", "worlds", "--limit core_hours="]),
     (dict(structures=["gradient"], scenario={"gradient_power": 1e6}), ["gradient_power must be at most", "row 0"]),
@@ -132,7 +132,8 @@ def test_the_estimate_grows_with_what_costs():
     base = estimate()
     assert base.runs == 2 * 68 * 10 and base.sets == 583
     assert estimate(horizon=8).core_hours > 20 * base.core_hours  # 18,529 sets instead of 583
-    assert estimate(deployments=400).peak_memory > base.peak_memory
+    assert estimate(deployments=400).core_hours > 9 * base.core_hours
+    assert estimate(deployments=400).peak_memory == base.peak_memory  # no trace is kept
     assert estimate(n_clusters=1000).core_seconds["worlds"] > 50 * base.core_seconds["worlds"]
     assert estimate(grid_size=101).memory["per-run arrays"] > 20 * base.memory["per-run arrays"]  # 45x the cells
 
@@ -152,7 +153,8 @@ def test_gradient_power_is_bounded_where_the_weights_would_overflow():
     # What the bound prevents: every weight overflows, the draw ties everywhere and the
     # hazards fill the first cells in row-major order (row 0, then row 1), whatever the seed.
     for seed in (0, 1):
-        broken = make_world(Scenario(structure="gradient", gradient_power=1e6), seed)
+        with np.errstate(over="ignore"):  # distance ** 1e6 overflows: that is the point
+            broken = make_world(Scenario(structure="gradient", gradient_power=1e6), seed)
         first = np.flatnonzero(broken.weights.ravel() > 0)[:broken.hazards.sum()]
         assert np.array_equal(np.flatnonzero(broken.hazards.ravel()), first)
         assert set(np.nonzero(broken.hazards)[0].tolist()) == {0, 1}

@@ -115,8 +115,9 @@ def test_build_refuses_a_stale_page_and_says_which(tmp_path, capsys, monkeypatch
     root = _mini_root(tmp_path)
     book = root / "book"
     _tiny_data(book)
-    for name in rp.NOTEBOOKS[:-1]:
-        shutil.copy2(NOTEBOOKS / f"{name}.ipynb", book / f"{name}.ipynb")
+    for name in rp.NOTEBOOKS:
+        if name != "05_reproduction_report":
+            shutil.copy2(NOTEBOOKS / f"{name}.ipynb", book / f"{name}.ipynb")
     _page_with_provenance(book, "05_reproduction_report", ["data/stage1.nc", "data/stage2.nc"])
     assert provenance.stale_pages(book, rp.NOTEBOOKS) == {}
     # Stage 2 rerun with other seeds (e.g. by plain papermill): the report is now stale.
@@ -155,7 +156,6 @@ def test_a_killed_run_leaves_book_alone_and_its_checkpoints_are_recovered(tmp_pa
     staging.prepare()
     # What a run killed mid-sweep leaves: its copy, with a newer checkpoint.
     copy = staging.copy / "data" / "stage1.nc.partial"
-    (copy / "manifest.json").unlink()  # a linked file: replaced, never written in place
     (copy / "manifest.json").write_text("newer")
     (copy / "s000.npy").write_text("chunk")
     staging.notebook("03_stage1").write_text("half-run page")

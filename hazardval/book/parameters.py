@@ -260,6 +260,13 @@ def _address(name, value):
         raise HazardvalError(f"parameter {name} must be an address like tcp://host:port; got {value!r}")
 
 
+def _profile(name, value):
+    from ..experiments.profiles import PROFILES
+
+    if value not in PROFILES:
+        raise HazardvalError(f"parameter {name} must be one of {', '.join(map(repr, PROFILES))} or null; got {value!r}")
+
+
 def _nonempty(name, value):
     if not value:
         raise HazardvalError(f"parameter {name} must not be empty")
@@ -271,6 +278,10 @@ RANGE_CHECKS = {
     "seeds": _at_least(1), "workers": _at_least(1), "n_boot": _at_least(1), "top_k": _at_least(1),
     "prelec_points": _at_least(2), "show_candidates": _at_least(0), "concept_seeds": _at_least(0),
     "concept_deployments": _at_least(1), "min_shannon_observations": _at_least(0),
+    **{name: _at_least(1) for name in ("budget", "batch", "validate", "stage1_seeds", "stage2_seeds", "case_seeds",
+                                       "effects_seeds", "delta_seeds", "robustness_settings",
+                                       "robustness_seeds_stage1", "robustness_seeds_stage2")},
+    "sampler_seed": _at_least(0), "robustness_factor": _between(1.0, math.inf), "profile": _profile,
     "min_behavioral_observations": _at_least(0), "confidence": _open_unit, "scheduler": _address,
     "alpha_step": _between(0.0, math.inf, open_low=True), "eta_step": _between(0.0, math.inf, open_low=True),
     "aggressive_risk_fraction": _between(0.0, math.inf, open_low=True),
@@ -306,10 +317,12 @@ def _stage_check(stage_name):
         from ..experiments.sweep import estimate_cost, validate_stage
         from ..experiments.stages import stage
 
+        from ..experiments.profiles import book_profile
+
         facets = {key: values[key] for key in ("seeds", "structures", "methods") if values.get(key) is not None}
         if values.get("scenario"):
             facets["scenario"] = dict(values["scenario"])
-        sweep = stage(stage_name, **facets)
+        sweep = stage(stage_name, profile=values.get("profile") or book_profile(), **facets)
         estimate_cost(sweep, workers=values.get("workers"), scheduler=values.get("scheduler"),
                       limits=values.get("limits") or None, hint=limit_hint)
         validate_stage(sweep)

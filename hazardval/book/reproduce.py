@@ -5,7 +5,7 @@
   type and checked (:mod:`hazardval.book.parameters`), the notebooks that read a dataset
   a rerun notebook rewrites are added to the run, and every page the book needs must
   exist and be up to date.
-* The run happens in a staging copy of ``book/`` (``.book-staging/``, hard links):
+* The run happens in a staging copy of ``book/`` (``.book-staging/``):
   notebooks execute there under papermill (working directory: the copy, so datasets land
   in its ``data/``), then the book is built from the copy. Only when everything
   succeeded are the new notebooks, datasets and HTML moved into ``book/``. A failing
@@ -34,7 +34,7 @@ from . import parameters as P
 
 
 #: The book's notebooks, in the order they run.
-NOTEBOOKS = ("01_theory", "02_case_study", "03_stage1", "04_stage2", "05_reproduction_report")
+NOTEBOOKS = ("01_theory", "02_case_study", "03_stage1", "04_stage2", "05_reproduction_report", "06_calibration")
 
 #: Parameters of ``--quick`` (what CI runs): few seeds, same code paths.
 QUICK_PARAMETERS = {
@@ -43,14 +43,20 @@ QUICK_PARAMETERS = {
     "03_stage1": {"seeds": 6},
     "04_stage2": {"seeds": 3},
     "05_reproduction_report": {},
+    "06_calibration": {"budget": 8, "seeds": 4, "batch": 4, "validate": 2, "stage1_seeds": 6, "stage2_seeds": 3,
+                       "case_seeds": 10, "effects_seeds": 4, "delta_seeds": 4, "robustness_settings": 2, "robustness_seeds_stage1": 3,
+                       "robustness_seeds_stage2": 2, "n_boot": 200},
 }
 
 #: Parameters the command itself passes to every notebook that has them.
-ENGINE_PARAMETERS = ("workers", "scheduler")
+ENGINE_PARAMETERS = ("workers", "scheduler", "profile")
 
 #: Datasets each notebook writes and reads, relative to its ``data_dir`` parameter.
 WRITES = {"01_theory": ("theory.nc",), "02_case_study": ("case_study.nc",), "03_stage1": ("stage1.nc",),
-          "04_stage2": ("stage2.nc",)}
+          "04_stage2": ("stage2.nc",),
+          "06_calibration": ("calibration.nc", "calibration_spec_stage1.nc", "calibration_spec_stage2.nc",
+                             "calibration_calibrated_stage1.nc", "calibration_calibrated_stage2.nc",
+                             "calibration_effects.nc", "claims_robustness.csv")}
 READS = {"05_reproduction_report": ("stage1.nc", "stage2.nc")}
 
 #: The staging copy of ``book/`` (in the repository root), and the lock of a run.
@@ -230,7 +236,7 @@ class Plan:
     skipped: dict
 
 
-def make_plan(notebooks_dir, *, quick=False, workers=None, scheduler=None, only=(), assignments=None,
+def make_plan(notebooks_dir, *, quick=False, workers=None, scheduler=None, profile=None, only=(), assignments=None,
               book_dir=None) -> Plan:
     """The notebooks to run and their parameters, parsed and checked before any work.
 
@@ -240,9 +246,9 @@ def make_plan(notebooks_dir, *, quick=False, workers=None, scheduler=None, only=
         Folder of the source notebooks.
     quick : bool, default False
         Start from :data:`QUICK_PARAMETERS`.
-    workers, scheduler : optional
-        Passed to every notebook that has a ``workers`` / ``scheduler`` parameter
-        (:data:`ENGINE_PARAMETERS`).
+    workers, scheduler, profile : optional
+        Passed to every notebook that has a ``workers`` / ``scheduler`` / ``profile``
+        parameter (:data:`ENGINE_PARAMETERS`); ``profile`` None keeps the book's.
     only : sequence of str
         Run only these notebooks (default: all of :data:`NOTEBOOKS`), plus the notebooks
         that read a dataset one of them writes (they would be stale otherwise).
@@ -268,7 +274,7 @@ def make_plan(notebooks_dir, *, quick=False, workers=None, scheduler=None, only=
     # The engine parameters need no name check: each goes only to the notebooks that have it.
     declared = validate_parameters([(name, {**base[name], **assignments.get(name, {})}) for name in NOTEBOOKS],
                                    notebooks_dir)
-    given = {"workers": workers, "scheduler": scheduler}
+    given = {"workers": workers, "scheduler": scheduler, "profile": profile}
     engine = {key: given[key] for key in ENGINE_PARAMETERS if given[key] is not None}
     requested = {name: {**base[name], **{k: v for k, v in engine.items() if k in declared[name]},
                         **assignments.get(name, {})} for name in NOTEBOOKS}
@@ -383,13 +389,6 @@ def run_notebook(name, parameters, *, notebooks_dir, book_dir, output=None, prog
     return output
 
 
-def _link_or_copy(source, target):
-    try:
-        os.link(source, target)
-    except OSError:
-        shutil.copy2(source, target)
-
-
 class Staging:
     """The staging copy of ``book/`` a run works in (see the module docstring)."""
 
@@ -404,7 +403,9 @@ class Staging:
             self.salvage_checkpoints()
         shutil.rmtree(self.folder, ignore_errors=True)
         self.folder.mkdir()
-        shutil.copytree(self.book, self.copy, copy_function=_link_or_copy, symlinks=True,
+        # Copies, not hard links: a notebook may rewrite a file in place (pandas.to_csv,
+        # xarray.to_netcdf), which through a link would change book/ itself.
+        shutil.copytree(self.book, self.copy, symlinks=True,
                         ignore=shutil.ignore_patterns("_build", "*.failed.ipynb", ".*"))
 
     def salvage_checkpoints(self):
@@ -417,7 +418,7 @@ class Staging:
                 os.replace(partial, target)
 
     def notebook(self, name) -> Path:
-        # papermill rewrites its output in place: never through a link to book/.
+        """Where the run writes the executed notebook ``name`` (its old copy removed first)."""
         path = self.copy / f"{name}.ipynb"
         path.unlink(missing_ok=True)
         return path
@@ -491,7 +492,7 @@ def _kept_failure(error, staging, name):
                           note=f"{unchanged}; paths in the error are relative to book/")
 
 
-def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, only=(), assignments=None,
+def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, profile=None, only=(), assignments=None,
                    build=True, progress=True, echo=print):
     """Run the notebooks in order, then build the book (the Python form of ``hazardval reproduce``).
 
@@ -499,8 +500,8 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, only=
     ----------
     root : path-like, default "."
         Repository root: holds ``notebooks/``, ``book/`` and ``_config.yml``.
-    quick, workers, scheduler, only, assignments
-        See :func:`plan_runs`.
+    quick, workers, scheduler, profile, only, assignments
+        See :func:`make_plan`.
     build : bool, default True
         Build ``book/_build/html`` (warnings are errors) after the notebooks.
     progress : bool, default True
@@ -524,7 +525,7 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, only=
     if not notebooks_dir.is_dir() or not book_dir.is_dir() or not (root / "_config.yml").is_file():
         raise ParameterError(f"{root} is not the repository root (needs notebooks/, book/ and _config.yml); "
                              "run from the root or pass --root")
-    plan = make_plan(notebooks_dir, quick=quick, workers=workers, scheduler=scheduler, only=only,
+    plan = make_plan(notebooks_dir, quick=quick, workers=workers, scheduler=scheduler, profile=profile, only=only,
                      assignments=assignments, book_dir=book_dir)
     for name, reads in plan.added.items():
         echo(f"also running {name}: it reads {', '.join(reads)}, which this run rewrites")
@@ -582,10 +583,13 @@ def _echo_build_error(error):
               help="A notebook parameter, e.g. -p 03_stage1:seeds=20, parsed by the type the notebook declares "
                    "(lists as a,b or JSON, dicts as JSON, null for None); repeatable (default: the notebook's own, "
                    "or --quick's).")
+@click.option("--profile", type=click.Choice(["spec", "calibrated"]),
+              help="The profile of the Stage 1 and Stage 2 pages (default: the book's, the one that fits the held-out "
+                   "Table 3 best).")
 @click.option("--build/--no-build", default=True, help="Build book/_build/html after the notebooks.")
 @click.option("--root", type=click.Path(file_okay=False), default=".", help="Repository root.")
 @click.option("--progress/--no-progress", default=True, help="Show papermill's cell progress on a terminal.")
-def reproduce(quick, workers, scheduler, only, parameters, build, root, progress):
+def reproduce(quick, workers, scheduler, only, parameters, profile, build, root, progress):
     """Run every notebook in order with papermill, then build the book; book/ changes only on success.
 
     A bad parameter, a missing input or a page left stale fails before any work. A failing
@@ -596,7 +600,7 @@ def reproduce(quick, workers, scheduler, only, parameters, build, root, progress
     from .build import BookBuildError
 
     try:
-        result = reproduce_book(root, quick=quick, workers=workers, scheduler=scheduler, only=only,
+        result = reproduce_book(root, quick=quick, workers=workers, scheduler=scheduler, profile=profile, only=only,
                                 assignments=parse_assignments(parameters), build=build, progress=progress,
                                 echo=click.echo)
     except BookBuildError as error:

@@ -1,9 +1,10 @@
 """What a sweep will cost, estimated before any work, and the limits it must stay within.
 
 Some settings pass every parameter check and still cannot finish: an 8-neighbour planner
-with horizon 9 has about twelve million distinct path sets (a minute and 3.5 GB to build
-them), ``grid_size=30000`` needs hundreds of GB of per-cell arrays, ``deployments=1e9``
-or ``n_clusters=1e9`` run for days, ``--seeds 10000000`` fills memory with results.
+with horizon 9 has about twelve million distinct path sets (3.5 GB to build them), with
+horizon 12 billions; ``grid_size=30000`` needs hundreds of GB of per-cell arrays,
+``deployments=1e9`` or ``n_clusters=1e9`` run for centuries, ``--seeds 10000000`` fills
+memory with results.
 :func:`estimate` computes, from the settings alone, the number of runs, the path-template
 sets per decision, the peak memory and the compute time; :func:`check` compares them
 with :class:`Limits` and refuses with one line that prints the numbers and says how to
@@ -31,7 +32,8 @@ from ..model.execution import METRICS
 from ..model.validation import check_int
 
 #: Distinct entered-cell sets of the planner's path template per horizon 1, 2, ...,
-#: measured with ``hazardval.model.planner.path_template(h, c).n_sets``.
+#: measured with ``hazardval.model.planner.path_template(h, c).n_sets`` (stays allowed,
+#: revisits allowed; without stays or self-avoiding there are at most as many).
 TEMPLATE_SETS = {
     4: (5, 17, 55, 187, 583, 1885, 5880, 18529, 57423, 178863, 550679, 1702097),
     8: (9, 53, 321, 1926, 11214, 64856, 371495, 2113927, 11965435),
@@ -44,7 +46,7 @@ SECONDS_PER_RUN_CELL = 40e-9  # per cell and run: belief set-up and final entrop
 SECONDS_PER_WORLD_CELL = 200e-9  # per cell and world: weights and the weighted draw
 SECONDS_PER_CLUSTER = 5e-6  # per cluster and world (clustered structure) ...
 SECONDS_PER_CLUSTER_CELL = 25e-9  # ... plus this per cell
-SECONDS_PER_TEMPLATE_SET = 8e-6  # building the template, per set
+SECONDS_PER_TEMPLATE_SET = 3e-6  # building the template, per set
 BYTES_PER_TEMPLATE_SET_BUILD = 320  # peak while building it (hash maps of states and sets)
 BYTES_PER_TEMPLATE_SET = 56 + 24  # the kept template, and the planner's per-set arrays
 BYTES_PER_GRID_CELL = 200  # per process: world, belief, gains and planner arrays of one run
@@ -234,9 +236,8 @@ def estimate(scenarios, n_methods: int, n_seeds: int, *, processes: int = 1, see
     sets = {key: template_sets(*key) for key in templates}
     widest = max(sets, key=sets.get)
     cells = max(s.n_cells for s in scenarios)
-    worst_run = max(
-        # Trace buffers: model.execution allocates them for every run, trace or not.
-        s.deployments * (s.horizon * 16 + 40) + s.n_cells * 8 for s in scenarios)
+    # A run without a trace keeps one row of trace buffers and one belief.
+    worst_run = max(s.n_cells * 8 + s.horizon * 64 for s in scenarios)
     per_process = (sets[widest] * BYTES_PER_TEMPLATE_SET + cells * BYTES_PER_GRID_CELL
                    + min(seeds_per_chunk, n_seeds) * cells * BYTES_PER_WORLD_CELL + worst_run)
     memory = {

@@ -396,7 +396,8 @@ def _compute(sweep, out, workers, scheduler, progress, seeds_per_chunk, dask_tim
     tasks = [(item, (_scenario_kwargs(sweep, item[1]), tuple(sweep.methods), tuple(sweep.seeds[item[2]:item[3]])))
              for item in todo]
     try:
-        _dispatch(tasks, sweep, scheduler, workers, finish, key, dask_timeout, kept)
+        run_tasks(tasks, finish, workers=workers, scheduler=scheduler, tag=key, dask_timeout=dask_timeout,
+                  describe=kept)
     finally:
         bar.close()
         if checkpoint:
@@ -410,15 +411,23 @@ def _compute(sweep, out, workers, scheduler, progress, seeds_per_chunk, dask_tim
     return dataset
 
 
-def _dispatch(tasks, sweep, scheduler, workers, finish, key, dask_timeout, kept):
+def run_tasks(tasks, finish, *, workers=None, scheduler=None, tag="", dask_timeout=DASK_TIMEOUT,
+              describe=lambda: "nothing was kept"):
+    """Run :func:`run_chunk` on each ``(item, args)`` of ``tasks``; ``finish(item, result)`` as each ends.
+
+    In this process (one worker, or a single task), on local worker processes (they die
+    with this process), or on the dask scheduler at ``scheduler`` (failures end within
+    ``dask_timeout`` seconds, the message ending with ``describe()``). Results arrive in
+    completion order; callers that need determinism store them by ``item``.
+    """
     # run_chunk is looked up here, at call time, so that tests can wrap it.
     if scheduler is not None:
-        run_dask(tasks, scheduler, finish, run_chunk, tag=key, timeout=dask_timeout, describe=kept)
+        run_dask(tasks, scheduler, finish, run_chunk, tag=tag, timeout=dask_timeout, describe=describe)
     elif workers == 1 or (workers is None and (os.cpu_count() or 1) == 1) or len(tasks) <= 1:
         for item, args in tasks:
             finish(item, run_chunk(*args))
     else:
-        _warm_up(sweep)
+        _warm_up(tasks)
         run_local(tasks, workers or os.cpu_count(), finish, run_chunk)
 
 
@@ -428,22 +437,22 @@ def _backend(scheduler, workers):
     return f"local, {workers or os.cpu_count()} worker(s)"
 
 
-def _warm_up(sweep):
-    """Compile (or load) every kernel and build the sweep's path templates before forking,
+def _warm_up(tasks):
+    """Compile (or load) every kernel and build the tasks' path templates before forking,
     so that the workers share them instead of each building its own."""
     from ..model.planner import path_template
 
     tiny = Scenario(grid_size=5, deployments=1, horizon=1, density=0.0)
     for label in ("shannon", "behavioral(alpha=0.5,eta=1)", "risk_penalized(eta=1)", "chance_constrained(delta=0.5)"):
         simulate_seeds(tiny, label, [0])
-    for horizon, connectivity in {(s.horizon, s.connectivity) for s in scenarios_of(sweep)}:
+    for horizon, connectivity in {(s.horizon, s.connectivity) for s in (Scenario(**args[0]) for _, args in tasks)}:
         path_template(horizon, connectivity)
 
 
 def run_stage(name, *, data_dir="data", seeds=None, structures=None, densities=None, lethalities=None,
-              methods=None, scenario=None, workers=None, scheduler=None, fresh=False, progress=False,
+              methods=None, scenario=None, profile="spec", workers=None, scheduler=None, fresh=False, progress=False,
               command=None, limits=None, analysis=None):
-    """Run the stage ``name`` with optional overrides into ``<data_dir>/<name>.nc``.
+    """Run the stage ``name`` under ``profile`` with optional overrides into ``<data_dir>/<name>.nc``.
 
     ``None`` (or an empty ``scenario``) keeps the stage's own value; this is the call
     the sweep notebooks make with their parameters.
@@ -470,10 +479,10 @@ def run_stage(name, *, data_dir="data", seeds=None, structures=None, densities=N
     overrides = {key: value for key, value in facets.items() if value is not None}
     if scenario:
         overrides["scenario"] = dict(scenario)
-    sweep = get_stage(name, **overrides)
+    sweep = get_stage(name, profile=profile, **overrides)
     attrs = {ANALYSIS_ATTR: json.dumps(dict(analysis), sort_keys=True)} if analysis else None
     folder = Path(data_dir)
     folder.mkdir(parents=True, exist_ok=True)
     return run_sweep(sweep, out=folder / f"{name}.nc", workers=workers, scheduler=scheduler, fresh=fresh,
                      progress=progress, limits=limits, attrs=attrs,
-                     command=command or f"hazardval.experiments.run_stage({name!r}, **{overrides!r})")
+                     command=command or f"hazardval.experiments.run_stage({name!r}, profile={profile!r}, **{overrides!r})")
