@@ -77,8 +77,6 @@ def regime_fractions(options=None, /, **fractions) -> dict:
 
 #: The analysis parameters a stage notebook records in its dataset, with their defaults.
 ANALYSIS_DEFAULTS = {"n_boot": 2000, "confidence": 0.95, **DEGENERACY_DEFAULTS, **REGIME_DEFAULTS}
-#: The attribute holding them (JSON), written by ``hazardval.experiments.run_stage(..., analysis=...)``.
-ANALYSIS_ATTR = "analysis_parameters"
 
 
 def recorded_analysis(dataset) -> dict:
@@ -90,6 +88,8 @@ def recorded_analysis(dataset) -> dict:
     ``recorded`` says which case it is.
     """
     import json
+
+    from ..experiments.schema import ANALYSIS_ATTR
 
     text = dataset.attrs.get(ANALYSIS_ATTR)
     found = json.loads(text) if text else {}

@@ -1,7 +1,7 @@
 """Notebook parameters: declared with types, parsed without guessing, checked twice.
 
 Each notebook's ``parameters`` cell starts with :data:`MARKER` and declares every
-parameter with a type annotation and a default, e.g. ``seeds: int | None = None``.
+parameter with a type annotation and a default, e.g. ``seeds: Optional[int] = None``.
 
 * ``hazardval reproduce -p NOTEBOOK:KEY=VALUE`` parses ``VALUE`` by the declared type
   (:func:`parse_text`), in the parent process, before any kernel starts: ``010`` is
@@ -78,6 +78,8 @@ def parse_annotation(node) -> Kind:
 
 @dataclass(frozen=True)
 class Parameter:
+    """One declared parameter: its name, :class:`Kind` and default as written in the cell."""
+
     name: str
     kind: Kind
     default_source: str

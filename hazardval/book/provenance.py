@@ -36,14 +36,14 @@ def dataset_identity(dataset) -> str:
     ----------
     dataset : xarray.Dataset or path-like
     """
-    from ..experiments.schema import VOLATILE_ATTRS
+    from ..experiments.schema import ANALYSIS_ATTR, VOLATILE_ATTRS
 
     dataset = _load(dataset)
     attrs = dataset.attrs
     digest = hashlib.blake2b(digest_size=8)
     if "fingerprint" in attrs:
         digest.update(str(attrs["fingerprint"]).encode())
-        digest.update(str(attrs.get("analysis_parameters", "")).encode())
+        digest.update(str(attrs.get(ANALYSIS_ATTR, "")).encode())
         return f"{attrs['fingerprint'][:12]}-{digest.hexdigest()[:8]}"
     for name in sorted(dataset.variables):
         variable = dataset[name]
@@ -84,7 +84,9 @@ def sweep_settings(dataset) -> dict:
 
 def analysis_settings(dataset) -> dict:
     """The analysis parameters a stage notebook recorded with its dataset (or {})."""
-    text = _load(dataset).attrs.get("analysis_parameters")
+    from ..experiments.schema import ANALYSIS_ATTR
+
+    text = _load(dataset).attrs.get(ANALYSIS_ATTR)
     return json.loads(text) if text else {}
 
 

@@ -33,6 +33,9 @@ SCENARIO_DIMS = ("structure", "density", "lethality")
 DIMS = (*SCENARIO_DIMS, METHOD_DIM, "seed")
 #: Format of the layout; 2 renamed the method dimension and dropped the flat ``scenario_*`` attrs.
 FORMAT_VERSION = 2
+#: Attribute with the analysis parameters (JSON) a stage notebook used with the dataset,
+#: recorded by ``run_stage(..., analysis=...)`` so that later pages read them back.
+ANALYSIS_ATTR = "analysis_parameters"
 #: Attributes that differ between two runs of the same sweep (time, command line, machine).
 VOLATILE_ATTRS = ("created", "command", "backend", "git_commit")
 

@@ -37,7 +37,7 @@ from . import cost as costs
 from .backends import run_dask, run_local
 from .files import atomic_write, check_writable, describe, output_lock, remove_stale_temporaries
 from .progress import progress as progress_reporter
-from .schema import FORMAT_VERSION, to_dataset, write_dataset
+from .schema import ANALYSIS_ATTR, FORMAT_VERSION, to_dataset, write_dataset
 from .stages import Stage, check_scenario_keys
 from .stages import stage as get_stage
 from ..model.world import make_world
@@ -47,8 +47,6 @@ SEEDS_PER_CHUNK = 10
 DASK_TIMEOUT = 30.0
 #: How the error messages tell a Python caller to discard a checkpoint.
 PYTHON_FRESH_HINT = "pass fresh=True"
-#: Attribute of the dataset holding the analysis parameters a stage notebook used (JSON).
-ANALYSIS_ATTR = "analysis_parameters"
 #: The manifest is rewritten after every chunk while it records at most this many chunks;
 #: beyond (huge sweeps of tiny chunks), only when the rewrite costs at most
 #: :data:`MANIFEST_OVERHEAD` of the time since the last one. It is always written at the end.
