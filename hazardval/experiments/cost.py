@@ -156,14 +156,11 @@ def template_sets(horizon: int, connectivity: int) -> int:
 
 
 def format_bytes(n: float) -> str:
+    """``n`` bytes as ``"3.6 GiB"``."""
     for unit, size in (("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20)):
         if n >= size:
             return f"{n / size:.1f} {unit}"
     return f"{n / 2**10:.1f} KiB"
-
-
-def _format_count(n: float) -> str:
-    return f"{n:,.0f}" if n < 1e12 else f"{n:.2g}"
 
 
 @dataclass(frozen=True)
