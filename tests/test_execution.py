@@ -32,14 +32,14 @@ def naive_run(scenario, label, seed):
         world.hazards, scenario.lethality_map, scenario.prior_map, scenario.base, scenario.execution_key(seed),
         m.objective, dict(m.params), horizon=scenario.horizon, deployments=scenario.deployments,
         connectivity=scenario.connectivity, p_tp=scenario.p_tp, p_fp=scenario.p_fp,
-        malfunction=scenario.malfunction,
+        malfunction=scenario.malfunction, readings=dict(scenario.readings),
     )
 
 
 def assert_matches_naive(scenario, label, seed):
     got = hv.simulate(scenario, label, seed, trace=True)
     ref = naive_run(scenario, label, seed)
-    context = f"{label} seed={seed} {scenario.structure}"
+    context = f"{label} seed={seed} {scenario.structure} {scenario.readings}"
     assert set(got.metrics) == set(hv.METRICS) == set(naive.METRICS)
     for name in hv.METRICS:
         assert got.metrics[name] == pytest.approx(ref.metrics[name], abs=1e-9), (name, context)

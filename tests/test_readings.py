@@ -20,7 +20,7 @@ import hazardval as hv
 import naive  # tests/naive.py
 from hazardval.model.scenario import READINGS
 
-from test_execution import assert_matches_naive  # noqa: F401 - the shared trace comparison
+from test_execution import assert_matches_naive  # the shared run-for-run, trace-for-trace comparison
 
 LABELS = ["shannon", "behavioral(alpha=0.8,eta=2)", "risk_penalized(eta=2)", "chance_constrained(delta=0.35)",
           "chance_constrained(delta=0.1)"]
@@ -38,35 +38,7 @@ COMBINED = [
 
 
 def naive_readings(scenario):
-    return {name: getattr(scenario, name) for name in READINGS}
-
-
-def run_naive(scenario, label, seed):
-    world = hv.make_world(scenario, seed)
-    m = hv.parse_method(label)
-    return naive.run_episode(
-        world.hazards, scenario.lethality_map, scenario.prior_map, scenario.base, scenario.execution_key(seed),
-        m.objective, dict(m.params), horizon=scenario.horizon, deployments=scenario.deployments,
-        connectivity=scenario.connectivity, p_tp=scenario.p_tp, p_fp=scenario.p_fp,
-        malfunction=scenario.malfunction, readings=naive_readings(scenario))
-
-
-def assert_run_matches(scenario, label, seed):
-    got = hv.simulate(scenario, label, seed, trace=True)
-    ref = run_naive(scenario, label, seed)
-    context = f"{label} seed={seed} {scenario.readings}"
-    for name in hv.METRICS:
-        assert got.metrics[name] == pytest.approx(ref.metrics[name], abs=1e-9), (name, context)
-    np.testing.assert_allclose(got.final_belief.ravel(), ref.final_belief, rtol=0, atol=1e-12, err_msg=context)
-    t = got.trace
-    assert t.start.values.tolist() == ref.starts, context
-    assert t.planned_cells.values.tolist() == ref.planned_cells, context
-    assert t.executed_steps.values.tolist() == ref.executed_steps, context
-    assert t.failure_cause.values.tolist() == ref.causes, context
-    assert t.observation.values.tolist() == ref.observations, context
-    np.testing.assert_allclose(t.planned_information.values, ref.planned_information, atol=1e-12, err_msg=context)
-    np.testing.assert_allclose(t.planned_risk.values, ref.planned_risk, atol=1e-12, err_msg=context)
-    return got, ref
+    return dict(scenario.readings)
 
 
 @pytest.mark.parametrize("changes", SINGLE + COMBINED, ids=lambda c: ",".join(f"{k}={v}" for k, v in c.items()))
@@ -74,7 +46,7 @@ def assert_run_matches(scenario, label, seed):
 def test_every_reading_matches_the_naive_episode(changes, label):
     for structure, seed in (("clustered", 0), ("frontier", 1), ("uniform", 2)):
         scenario = hv.Scenario(structure=structure, **SMALL, **changes)
-        assert_run_matches(scenario, label, seed)
+        assert_matches_naive(scenario, label, seed)
 
 
 def test_the_readings_change_what_happens():
