@@ -96,6 +96,39 @@ def _outputs(notebook, kind):
                    for c in notebook.cells if c.cell_type == "code" for o in c.outputs)
 
 
+# The methods of the paper's Tables 2 and 3 other than Shannon, written out by hand.
+RISK_AWARE_ROWS = {
+    "stage1": ("risk_penalized(eta=2)", "behavioral(alpha=1,eta=2)", "behavioral(alpha=0.8,eta=2)",
+               "chance_constrained(delta=0.35)"),
+    "stage2": ("risk_penalized(eta=2)", "behavioral(alpha=1,eta=2)", "behavioral(alpha=0.5,eta=1)"),
+}
+
+
+def _independent_verdicts(s1, s2):
+    """Claims 2, 5 and 8 of the report from plain means over all runs (default thresholds).
+
+    Written from the criteria as the report states them, not from ``hazardval.analysis``.
+    """
+    def mean(ds, metric, label):
+        return float(ds[metric].sel(valuation=label).mean())
+
+    cut = 1 - mean(s1, "hazard_risk", "risk_penalized(eta=2)") / mean(s1, "hazard_risk", "shannon")
+    loss = 1 - mean(s1, "entropy_reduction", "risk_penalized(eta=2)") / mean(s1, "entropy_reduction", "shannon")
+    fewer_losses = all(mean(ds, "hazard_losses", label) < mean(ds, "hazard_losses", "shannon")
+                       for ds, stage_name in ((s1, "stage1"), (s2, "stage2")) for label in RISK_AWARE_ROWS[stage_name])
+    tight = [str(label) for label in s1["valuation"].values
+             if str(label).startswith(("risk_penalized(", "chance_constrained("))]
+    degenerate = [label for label in tight
+                  if mean(s1, "entropy_reduction", label) < 1.0 or mean(s1, "max_distance", label) < 2.0
+                  or mean(s1, "noops", label) / 40 > 0.5]
+    return {
+        "A linear risk penalty reduces hazard exposure": cut >= 0.10 and loss <= 0.10,
+        "Risk-aware objectives reduce hazard losses": fewer_losses,
+        "Tight risk-aware baselines can avoid exploration": len(degenerate) > 0,
+    }
+
+
+@pytest.mark.slow  # papermill runs three notebooks with real sweeps
 def test_notebooks_run_in_order_and_write_their_datasets(tmp_path):
     """Run 03, 04 and 05 once, in order, in one folder (1-2 seeds, one worker), then check all three.
 
@@ -127,17 +160,21 @@ def test_notebooks_run_in_order_and_write_their_datasets(tmp_path):
     # The report: every claim tested, every setting stated, with the notebook's parameters.
     out = nbformat.read(tmp_path / "05_reproduction_report.ipynb", as_version=4)
     text = _outputs(out, "text/markdown") + _outputs(out, "text")
-    assert "claims hold on these datasets" in text
-    assert "HOLDS" in text or "DOES NOT HOLD" in text
     for setting in ("Number of hazards", "Ties", "Chance constraint infeasible", "Degenerate policies", "Stage 2 design"):
         assert setting in text
     assert "(50 resamples;" in text
 
-    # The analysis on the written datasets agrees with itself.
+    # The claims, recomputed on the written datasets; three verdicts against plain means.
     claims = analysis.paper_claims(s1, s2)
-    assert len(claims) == 12 and set(claims["verdict"]) <= {"holds", "does not hold"}
+    assert len(claims) == 12
+    assert f"{(claims['verdict'] == 'holds').sum()} of 12 claims hold on these datasets" in text
     row = claims[claims["claim"].str.startswith("Beh. risk (α=1, η) equals")].iloc[0]
     assert row["verdict"] == "holds"  # bit for bit, whatever the seeds
+    for start, holds in _independent_verdicts(s1, s2).items():
+        row = claims[claims["claim"].str.startswith(start)].iloc[0]
+        assert row["verdict"] == ("holds" if holds else "does not hold"), start
+        shown = f"{row['claim']}** ({row['where']}): **{'HOLDS' if holds else 'DOES NOT HOLD'}**"
+        assert shown in text, start  # the report shows the verdict of the datasets it read
     settings = analysis.settings_table(s1, s2)
     assert "0.1 → 22" in settings.loc["Number of hazards", "ours"]  # Python's round(22.5) == 22
     assert settings.loc["Runs", "ours"] == "40 deployments per run; Stage 1: 2 seeds; Stage 2: 1 seeds"
@@ -175,6 +212,7 @@ def test_cli_unknown_parameter_exits_2(tmp_path, capsys):
     assert list((root / "book").iterdir()) == []  # nothing ran
 
 
+@pytest.mark.slow  # papermill starts a kernel and runs the notebook until it fails
 def test_cli_failing_notebook_exits_2_and_keeps_it(tmp_path, capsys):
     root = _mini_root(tmp_path)
     with pytest.raises(SystemExit) as done:

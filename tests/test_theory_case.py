@@ -334,6 +334,7 @@ def _naive_replay(scenario, world, belief, start, positions, seed, deployment):
     return {"steps": len(positions), "cause": "none", "observations": observations, "cell": -1}
 
 
+@pytest.mark.slow  # ~4 s: a case-study search over three seeds at horizon 8
 def test_case_study_outcome_reverified():
     scenario = hv.Scenario(horizon=8)
     behavioral_label = "behavioral(alpha=0.8,eta=2)"
@@ -405,6 +406,7 @@ def executed_notebook(request, tmp_path_factory):
     return name, folder / "data" / data
 
 
+@pytest.mark.slow  # runs the notebooks (papermill)
 def test_notebook_writes_its_dataset(executed_notebook):
     name, path = executed_notebook
     assert path.exists()
