@@ -198,10 +198,12 @@ def readings_of(readings=None):
 
 
 def objective_value(name, params, shannon_info, behavioral_info, risk, readings=None, *, malfunction=0.05, horizon=5):
-    """J of the four objectives (sec. 4.3 and the baselines of sec. 4.4).
+    """J of the four objectives (sec. 4.3 and the baselines of sec. 4.4); KeyError for any other.
 
     The chance constraint reads ``readings``: on the hazard risk or the deployment's total
     risk ``1 - (1 - R)(1 - malfunction)^horizon``, with ``<=`` or ``<``.
+    ``tests/test_objective_contract.py`` fails while a registered objective has no
+    formula here.
     """
     if name == "chance_constrained":
         r = readings_of(readings)
@@ -214,8 +216,6 @@ def objective_value(name, params, shannon_info, behavioral_info, risk, readings=
         return behavioral_info - params["eta"] * prelec(risk, params["alpha"], params.get("beta", 1.0))
     if name == "risk_penalized":
         return shannon_info - params["eta"] * risk
-    if name == "chance_constrained":
-        return shannon_info if risk <= params["delta"] else -math.inf
     raise KeyError(name)
 
 
@@ -270,10 +270,16 @@ def self_avoiding(start, positions):
 
 
 def brute_force_plan(belief, lethality, start, name, params, horizon, connectivity=4,
-                     p_tp=0.9, p_fp=0.05, tie=TIE, readings=None, malfunction=0.05):
+                     p_tp=0.9, p_fp=0.05, tie=TIE, readings=None, malfunction=0.05, *, score=None, kind=None):
     """Score every action sequence of length ``horizon`` that stays on the grid; return
     the first (in itertools.product order) whose J is within ``tie`` of the maximum, or
-    None when no sequence is feasible (every J is -inf, or no sequence exists)."""
+    None when no sequence is feasible (every J is -inf, or no sequence exists).
+
+    J is :func:`objective_value` of ``name``, or ``score(information, risk)`` when given
+    (the registry-driven contract tests pass a registered objective's own score, so that
+    an objective this module does not know is still searched by brute force); ``kind``
+    is then the ``(alpha, beta)`` of its entropy (alpha None for Shannon).
+    """
     r = readings_of(readings)
     belief = flat(belief)
     size = len(belief)
@@ -282,7 +288,11 @@ def brute_force_plan(belief, lethality, start, name, params, horizon, connectivi
     lethality = _lethality_list(lethality, belief)
     if isinstance(start, (tuple, list)):
         start = start[0] * n + start[1]
-    alpha, beta = information_kind(name, params)
+    alpha, beta = information_kind(name, params) if kind is None else kind
+    if score is None:
+        def score(information, risk):
+            return objective_value(name, params, information, information, risk, r, malfunction=malfunction,
+                                   horizon=horizon)
     gains = [cell_gain(q, p_tp, p_fp, alpha, beta) for q in belief]
     alphabet = [a for a in range(1 + connectivity) if r["allow_stay"] or a != 0]
     candidates = []
@@ -298,8 +308,7 @@ def brute_force_plan(belief, lethality, start, name, params, horizon, connectivi
         for c in cells:
             survive *= 1.0 - belief[c] * lethality[c]
         risk = 1.0 - survive
-        value = objective_value(name, params, information, information, risk, r, malfunction=malfunction,
-                                horizon=horizon)
+        value = score(information, risk)
         candidates.append((actions, positions, cells, information, risk, value))
     if not candidates or max(v[-1] for v in candidates) == -math.inf:
         return None

@@ -30,12 +30,10 @@ COMMANDS = ["bench", "reproduce", "run", "sweep", "table"]  # the commands of ha
 def test_every_command_is_listed_in_the_top_level_help(capsys):
     status, out, _ = invoke(capsys, "--help")
     assert status == 0
-    for name in COMMANDS:
-        assert name in cli.cli.commands
-        assert name in out
-    for name in set(cli.cli.commands) - set(COMMANDS):  # registered from other modules
-        status, sub, _ = invoke(capsys, name, "--help")
-        assert status == 0 and sub.startswith(f"Usage: hazardval {name}")
+    # Exactly these: a new command must join COMMANDS, and so the help tests below.
+    assert sorted(cli.cli.commands) == COMMANDS
+    listed = [line.split()[0] for line in out.split("Commands:", 1)[1].splitlines() if line.strip()]
+    assert listed == COMMANDS
 
 
 @pytest.mark.parametrize("name", COMMANDS)
@@ -106,6 +104,7 @@ def test_bad_arguments_give_one_line_and_status_2(capsys, tmp_path, monkeypatch,
     assert list(tmp_path.iterdir()) == [], "a failed command left files behind"
 
 
+@pytest.mark.slow  # each starts a Python process (the in-process twins above are in the everyday tier)
 @pytest.mark.parametrize("args, word", [
     (["sweep", "stage1", "--seeds", "x"], "--seeds"),
     (["sweep", "stage1", "--set", "grid_size=2", "--out", "x.nc"], "grid_size"),

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import statistics
 
 import numpy as np
 import pytest
@@ -135,15 +136,30 @@ def test_uniform_and_gradient_weights(base):
 
 
 def test_frontier_weights_band():
+    """A Gaussian band in Manhattan distance around the radius, checked against the
+    standard library's normal density and the parabola of the log-weights (vertex at the
+    radius, curvature -1 / width^2), not against a retyped formula."""
     for radius, width in ((None, 1.0), (3.0, 0.5), (6.0, 2.0)):
         scenario = hv.Scenario(grid_size=13, structure="frontier", frontier_radius=radius, frontier_width=width)
-        r = 13 / 2 if radius is None else radius
-        distance = manhattan(13, scenario.base)
-        expected = np.exp(-((distance - r) ** 2) / (2 * width**2))
-        expected = np.maximum(expected, 1e-12 * max(expected.max(), 1.0))
+        band = statistics.NormalDist(mu=13 / 2 if radius is None else radius, sigma=width)
         mask = _admissible(13, scenario.base)
         weights = hv.make_world(scenario, 0).weights
-        np.testing.assert_allclose(weights[mask], expected[mask], rtol=1e-12)
+        distance = manhattan(13, scenario.base)
+        on_band = []
+        for d in np.unique(distance[mask]):
+            at_d = weights[mask & (distance == d)]
+            assert np.all(at_d == at_d[0]), d  # the weight depends on the distance only
+            relative = band.pdf(float(d)) / band.pdf(band.mean)  # 1 at the radius
+            if relative > 1e-9:
+                assert at_d[0] == pytest.approx(relative, rel=1e-9), (radius, width, d)
+                on_band.append((float(d), math.log(at_d[0])))
+            else:
+                assert 0.0 < at_d[0] <= 1e-9, (radius, width, d)  # far cells keep a tiny positive weight
+        d, log_weight = np.array(on_band).T
+        curvature, slope, _ = np.polyfit(d, log_weight, 2)
+        assert curvature == pytest.approx(-1 / (2 * width**2), rel=1e-6)
+        assert -slope / (2 * curvature) == pytest.approx(band.mean, rel=1e-6)
+        assert np.all(weights[~mask] == 0.0)
 
 
 def test_clustered_weights_are_gaussian_blobs():
