@@ -78,6 +78,22 @@ def run_cli(args, *, cwd=None, timeout=120):
                           timeout=timeout)
 
 
+def run_cli_in_process(args, capsys):
+    """Run the command line in this process (``hazardval.cli.main``), its output caught by
+    pytest's ``capsys``: a ``CompletedProcess`` as :func:`run_cli` returns, without the
+    second or two a new Python process takes to import the package."""
+    from hazardval import cli
+
+    capsys.readouterr()  # drop anything printed before
+    try:
+        cli.main(list(args))
+        status = 0
+    except SystemExit as done:
+        status = done.code if isinstance(done.code, int) else (0 if done.code is None else 1)
+    out = capsys.readouterr()
+    return subprocess.CompletedProcess([*HAZARDVAL, *args], status, out.out, out.err)
+
+
 def kill_group(process: subprocess.Popen):
     """SIGKILL a process started with ``start_new_session=True`` and all its children."""
     if process.poll() is None:

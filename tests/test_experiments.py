@@ -192,6 +192,7 @@ DET = dict(seeds=6, methods=["shannon", "behavioral(alpha=0.8,eta=2)", "chance_c
            structures=["clustered", "frontier"], lethalities=[0.5, 0.9])
 
 
+@pytest.mark.slow  # a Dask LocalCluster and a pool of local worker processes
 def test_same_dataset_whatever_the_backend(tmp_path, local_cluster):
     sweep = stage("stage1", scenario={"grid_size": 7, "deployments": 6}, **DET)
     one = run_sweep(sweep, workers=1, progress=False, seeds_per_chunk=4)
@@ -210,6 +211,7 @@ def test_same_dataset_whatever_the_backend(tmp_path, local_cluster):
     assert got == want
 
 
+@pytest.mark.slow  # Dask
 def test_concurrent_sweeps_on_one_scheduler_do_not_mix(local_cluster, tmp_path):
     # Two different sweeps with the same chunk names, from one process at the same time
     # (dask task keys are global on the scheduler).
@@ -303,6 +305,7 @@ def kill_reference():
     return run_sweep(stage("stage1", **KILL_STAGE), workers=2, progress=False)
 
 
+@pytest.mark.slow  # SIGKILL of real sweep processes, three times
 def test_sigkill_then_resume_gives_the_uninterrupted_dataset(tmp_path, kill_reference):
     out = tmp_path / "x.nc"
     folder = tmp_path / "x.nc.partial"
@@ -377,20 +380,22 @@ def _checkpoint_for_cli(tmp_path, **changes):
     return definition, tmp_path / "c.nc.partial"
 
 
-def _tiny_cli(tmp_path, *extra):
-    return H.run_cli(["sweep", "stage1", "--seeds", "4", "--method", "shannon", "--method", "risk_penalized(eta=2)",
-                      "--set", "grid_size=7", "--set", "deployments=4", "--no-progress", "--out",
-                      str(tmp_path / "c.nc"), *extra], cwd=tmp_path)
+def _tiny_cli(tmp_path, capsys, *extra):
+    """``hazardval sweep`` of a tiny sweep into ``tmp_path / "c.nc"``, in this process (one
+    worker); the SIGKILL test above runs the command as a real process."""
+    return H.run_cli_in_process(["sweep", "stage1", "--seeds", "4", "--method", "shannon", "--method",
+                                 "risk_penalized(eta=2)", "--set", "grid_size=7", "--set", "deployments=4",
+                                 "--workers", "1", "--no-progress", "--out", str(tmp_path / "c.nc"), *extra], capsys)
 
 
-def test_foreign_checkpoint_is_refused_and_fresh_discards_it(tmp_path):
+def test_foreign_checkpoint_is_refused_and_fresh_discards_it(tmp_path, capsys):
     _, folder = _checkpoint_for_cli(tmp_path, deployments=5)  # other parameters
-    result = _tiny_cli(tmp_path)
+    result = _tiny_cli(tmp_path, capsys)
     H.one_line_error(result, str(folder), "different parameters")
     assert not (tmp_path / "c.nc").exists()
     assert (folder / "manifest.json").exists(), "the foreign checkpoint must be left alone"
 
-    result = _tiny_cli(tmp_path, "--fresh")
+    result = _tiny_cli(tmp_path, capsys, "--fresh")
     assert result.returncode == 0, result.stderr
     assert not folder.exists()
     with xr.open_dataset(tmp_path / "c.nc") as back:
@@ -399,15 +404,15 @@ def test_foreign_checkpoint_is_refused_and_fresh_discards_it(tmp_path):
         H.assert_same_dataset(back.load(), expected)
 
 
-def test_checkpoint_without_a_readable_manifest_is_refused(tmp_path):
+def test_checkpoint_without_a_readable_manifest_is_refused(tmp_path, capsys):
     folder = tmp_path / "c.nc.partial"
     folder.mkdir()
     (folder / "manifest.json").write_text("{not json")
-    H.one_line_error(_tiny_cli(tmp_path), str(folder), "manifest")
+    H.one_line_error(_tiny_cli(tmp_path, capsys), str(folder), "manifest")
 
 
 @pytest.mark.parametrize("damage", ["garbage", "empty", "truncated", "wrong_shape"])
-def test_damaged_chunk_is_refused(tmp_path, damage):
+def test_damaged_chunk_is_refused(tmp_path, capsys, damage):
     definition, folder = _checkpoint_for_cli(tmp_path)
     chunk_id = experiments.chunks_of(definition)[0][0]
     target = folder / f"{chunk_id}.npy"
@@ -421,13 +426,17 @@ def test_damaged_chunk_is_refused(tmp_path, damage):
         target.write_bytes(target.read_bytes()[:-40])
     else:
         np.save(target, np.zeros((2, 3, len(METRIC_NAMES))))
-    H.one_line_error(_tiny_cli(tmp_path), str(target))
+    H.one_line_error(_tiny_cli(tmp_path, capsys), str(target))
     assert not (tmp_path / "c.nc").exists()
-    assert _tiny_cli(tmp_path, "--fresh").returncode == 0
+    assert _tiny_cli(tmp_path, capsys, "--fresh").returncode == 0
 
 
 @pytest.mark.parametrize("where", ["missing_folder", "parent_is_a_file"])
-def test_unwritable_output_fails_before_any_work(tmp_path, where):
+def test_unwritable_output_fails_before_any_work(tmp_path, capsys, monkeypatch, where):
+    def boom(*args):
+        raise AssertionError("work started")
+
+    monkeypatch.setattr(experiments, "run_chunk", boom)
     if where == "missing_folder":
         out = tmp_path / "no" / "such" / "x.nc"
     else:
@@ -435,13 +444,14 @@ def test_unwritable_output_fails_before_any_work(tmp_path, where):
         out = tmp_path / "afile" / "x.nc"
     # Paper-scale Stage 1 (13,600 runs): it can only be quick if nothing runs.
     start = time.monotonic()
-    result = H.run_cli(["sweep", "stage1", "--no-progress", "--out", str(out)], cwd=tmp_path)
+    result = H.run_cli_in_process(["sweep", "stage1", "--no-progress", "--out", str(out)], capsys)
     assert time.monotonic() - start < 60
     H.one_line_error(result, "out")
     assert sorted(p.name for p in tmp_path.iterdir()) == ([] if where == "missing_folder" else ["afile"])
 
 
 # --------------------------------------------------------------------------- dask worker lost
+@pytest.mark.slow  # Dask scheduler and worker processes, one SIGKILLed
 def test_dask_worker_killed_mid_sweep_loses_and_duplicates_nothing(tmp_path):
     from distributed import Client
 
