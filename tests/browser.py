@@ -126,11 +126,19 @@ def find_chromium() -> tuple[str, str] | None:
 
 
 def require_chromium() -> None:
-    """Skip the calling test (saying why on stdout) when chromium / chromedriver are missing."""
+    """Skip the calling test (saying why on stdout) when chromium / chromedriver are missing.
+
+    Under CI (``CI`` set, as ``.ci/run`` and GitHub Actions run), where ``.ci/run`` has
+    installed them, a missing browser fails the test instead: a skip would hide it.
+    """
+    import os
+
     import pytest
 
     if find_chromium() is None:
         reason = "chromium/chromedriver not installed (apt-get install chromium chromium-driver)"
+        if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
+            pytest.fail(f"{reason}, under CI")
         print(f"SKIP: {reason}")
         pytest.skip(reason)
 

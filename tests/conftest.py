@@ -1,14 +1,19 @@
 """Shared test configuration for the core suite.
 
-Markers
--------
+Tiers and markers (registered in ``pyproject.toml``, ``--strict-markers``)
+----------------------------------------------------------------------------
+``slow``
+    Left out of the everyday tier ``python -m pytest -n 2 -m "not slow"``: the Dask,
+    SIGKILL, notebook, book-build and browser tests, the tests that start a Python
+    process, and any other test over ~3 s. ``python -m pytest -n 2`` (and ``.ci/run``)
+    runs both tiers.
 ``jit_subset``
-    A small, fast subset meant to be rerun with the numba JIT switched off, so the
-    kernels also run (and are checked) as plain Python::
+    A small subset on tiny grids and short horizons for a quick check of the kernels as
+    plain Python (seconds)::
 
-        NUMBA_DISABLE_JIT=1 python -m pytest -m jit_subset tests
+        NUMBA_DISABLE_JIT=1 python -m pytest -m jit_subset
 
-    Tests carrying it use tiny grids and short horizons.
+    ``.ci/run`` runs the whole everyday tier that way, under coverage.
 
 With the JIT disabled the uint64 arithmetic of the splitmix64 kernels runs on NumPy
 scalars, which warn on the (intended) wrap-around; those warnings are silenced.
@@ -45,10 +50,6 @@ settings.load_profile(os.environ.get("HAZARDVAL_HYPOTHESIS", "hazardval"))
 
 
 def pytest_configure(config):
-    config.addinivalue_line(
-        "markers",
-        "jit_subset: small fast subset to rerun with NUMBA_DISABLE_JIT=1 (pure-Python kernels)",
-    )
     if JIT_DISABLED:
         warnings.filterwarnings("ignore", message="overflow encountered", category=RuntimeWarning)
         config.addinivalue_line("filterwarnings", "ignore:overflow encountered:RuntimeWarning")

@@ -1,5 +1,7 @@
-# Build the companion book with `hazardval reproduce` (the paper's full sweeps, then the
-# book with warnings as errors) and publish it on GitHub Pages.
+# Run every test with .ci/run (both tiers, then the pure-Python rerun under coverage), then
+# build the companion book with `hazardval reproduce` (the paper's full sweeps, then the
+# book with warnings as errors) and publish it on GitHub Pages. Nothing is built or
+# published unless the tests pass.
 name: book
 
 on:
@@ -17,7 +19,21 @@ concurrency:
   cancel-in-progress: false
 
 jobs:
+  test:
+    runs-on: ubuntu-latest
+    # Debian, as root: .ci/run installs Debian's chromium and chromium-driver with apt-get
+    # for the browser tests, and a virtual environment from this repository's files.
+    container: python:3.11-bookworm
+    timeout-minutes: 60
+    steps:
+      - uses: actions/checkout@v4
+      - name: Every test (.ci/run)
+        run: bash .ci/run
+        env:
+          CI: "true"
+
   build:
+    needs: test
     runs-on: ubuntu-latest
     steps:
       - uses: actions/checkout@v4
