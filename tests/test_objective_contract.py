@@ -27,7 +27,6 @@ import numpy as np
 import pytest
 
 import hazardval as hv
-from hazardval.model import planner
 from hazardval.model.objectives import nonnegative, positive
 
 import naive
@@ -181,15 +180,17 @@ def test_every_registered_objective_and_parameter_value_is_covered():
 
 @contextlib.contextmanager
 def registered(name, score, **options):
-    """Register ``score`` as objective ``name`` for the duration of a block, then remove it
-    (and the penalty tables cached for it)."""
+    """Register ``score`` as objective ``name`` for the duration of a block, then remove it.
+
+    The planner's cached penalty tables are keyed by the ``Objective`` record itself, so
+    none of them can serve a later objective of the same name.
+    """
     assert name not in hv.OBJECTIVES
     try:
         hv.register(name, **options)(score)
         yield hv.OBJECTIVES[name]
     finally:
         hv.OBJECTIVES.pop(name, None)
-        planner.penalty_table.cache_clear()
 
 
 def quadratic_penalty(information, failure_risk, params):
