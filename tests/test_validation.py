@@ -247,6 +247,7 @@ def test_run_inputs():
     raises_named("scenario", hv.make_world, "default", 0)
 
 
+@pytest.mark.slow  # starts a Python process (.ci/run reruns the everyday tier with the JIT off anyway)
 def test_package_imports_with_jit_disabled():
     """The jit_subset reruns under NUMBA_DISABLE_JIT=1: the package must import there."""
     env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
