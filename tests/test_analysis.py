@@ -785,11 +785,37 @@ def test_settings_template_rows_are_the_table_rows():
     assert list(table.index) == [setting for setting, _, _ in analysis.SETTINGS_TEMPLATE]
 
 
-def test_settings_table_needs_one_scenario_for_both_stages():
+def test_settings_table_states_per_stage_what_each_stage_recorded():
     stage1, _ = settings_datasets()
-    _, other = settings_datasets(horizon=6, malfunction=0.1)
-    with pytest.raises(HazardvalError, match="^stage2 must record stage1's scenario parameters.*horizon, malfunction$"):
-        analysis.settings_table(stage1, other)
+    _, stage2 = settings_datasets(horizon=6, malfunction=0.1)
+    stage1 = stage1.assign_attrs(analysis_parameters=json.dumps({"n_boot": 50, "confidence": 0.9,
+                                                                 "max_noop_fraction": 0.25}))
+    stage2 = stage2.assign_attrs(analysis_parameters=json.dumps({"n_boot": 60}))
+    mine = analysis.settings_table(stage1, stage2)["ours"]
+    one, two = mine["Action set and horizon"].split("; Stage 2: ")
+    assert one.startswith("Stage 1: H = 5 actions") and two.startswith("H = 6 actions")
+    one, two = mine["Malfunction"].split("; Stage 2: ")
+    assert one.startswith("Stage 1: probability 0.05 ") and two.startswith("probability 0.1 ")
+    one, two = mine["Aggregates"].split("; Stage 2: ")
+    assert "90% stratified percentile-bootstrap intervals (50 resamples;" in one
+    assert "95% stratified percentile-bootstrap intervals (60 resamples;" in two
+    one, two = mine["Degenerate policies"].split("; Stage 2: ")
+    assert "more than 25% no-op deployments" in one and "more than 50% no-op deployments" in two
+    assert not mine["Sensor"].startswith("Stage 1:")  # the same for both stages: said once
+    assert mine["Regimes (fig. alpha_eta_efficiency)"].startswith("suppressed = degenerate;")  # a Stage 1 analysis
+    # Given here, a parameter applies to both stages.
+    forced = analysis.settings_table(stage1, stage2, n_boot=7, confidence=0.8)["ours"]["Aggregates"]
+    assert not forced.startswith("Stage 1:") and "80% stratified percentile-bootstrap intervals (7 resamples;" in forced
+
+
+def test_claims_read_each_stage_recorded_thresholds():
+    stage1, stage2 = claims_datasets()
+    strict = stage1.assign_attrs(analysis_parameters=json.dumps({"min_entropy_reduction": 1e9}))
+    data = analysis.claim_data(strict, stage2)
+    assert data.points1["degenerate"].all()  # Stage 1's own thresholds ...
+    assert not data.points2["degenerate"].all()  # ... and Stage 2's (the defaults: nothing recorded)
+    again = analysis.claim_data(strict, stage2, degeneracy={"min_entropy_reduction": 1.0})  # given: for both
+    assert not again.points1["degenerate"].all()
 
 
 # --------------------------------------------------------------------------- missing inputs raise

@@ -35,6 +35,8 @@ from .frontier import (
     family,
     frontier_frequency,
     pooled_points,
+    recorded_degeneracy,
+    recorded_regimes,
     regime_fractions,
     shannon_reference,
 )
@@ -160,24 +162,26 @@ def claim_data(stage1, stage2, *, degeneracy=None, regimes=None, **thresholds) -
         The Stage 1 and Stage 2 sweeps (any seeds); each must hold the methods of the
         paper's table of its stage.
     degeneracy : dict, optional
-        Thresholds of :func:`hazardval.analysis.degenerate`.
+        Thresholds of :func:`hazardval.analysis.degenerate` for both stages (default: the
+        thresholds each stage recorded, :func:`~hazardval.analysis.frontier.recorded_analysis`).
     regimes : dict, optional
-        Fractions of :func:`hazardval.analysis.behavioral_regimes`.
+        Fractions of :func:`hazardval.analysis.behavioral_regimes` (default: what Stage 1 recorded).
     **thresholds
         The numeric criteria (:data:`CLAIM_DEFAULTS`).
     """
     criteria = claim_thresholds(**thresholds)
-    degeneracy = degeneracy_thresholds(degeneracy)
-    regimes = regime_fractions(regimes)
+    degeneracy1, degeneracy2 = (degeneracy_thresholds(degeneracy if degeneracy is not None else recorded_degeneracy(ds))
+                                for ds in (stage1, stage2))
+    regimes = regime_fractions(regimes if regimes is not None else recorded_regimes(stage1))
     for stage, ds in (("stage1", stage1), ("stage2", stage2)):
         missing = [m for m in PAPER_TABLES[stage] if m not in ds[METHOD_DIM].values]
         if missing:
             raise HazardvalError(f"paper_claims needs the methods of the paper's {stage} table; {stage} lacks "
                                  f"{', '.join(missing)}")
-    points1 = pooled_points(stage1, **degeneracy)
-    return ClaimData(stage1=stage1, stage2=stage2, points1=points1, points2=pooled_points(stage2, **degeneracy),
+    points1 = pooled_points(stage1, **degeneracy1)
+    return ClaimData(stage1=stage1, stage2=stage2, points1=points1, points2=pooled_points(stage2, **degeneracy2),
                      regimes1=behavioral_regimes(stage1, **regimes, points=points1),
-                     frequency2=frontier_frequency(stage2, **degeneracy),
+                     frequency2=frontier_frequency(stage2, **degeneracy2),
                      thresholds=types.MappingProxyType(criteria))
 
 
@@ -539,9 +543,9 @@ def paper_claims(stage1, stage2, *, degeneracy=None, regimes=None, **thresholds)
     stage1, stage2 : xarray.Dataset
         The Stage 1 and Stage 2 sweeps (any seeds).
     degeneracy : dict, optional
-        Thresholds of :func:`hazardval.analysis.degenerate`.
+        Thresholds of :func:`hazardval.analysis.degenerate` (default: each stage's recorded ones).
     regimes : dict, optional
-        Fractions of :func:`behavioral_regimes`.
+        Fractions of :func:`behavioral_regimes` (default: Stage 1's recorded ones).
     **thresholds
         The numeric criteria (:data:`CLAIM_DEFAULTS`).
 

@@ -75,6 +75,38 @@ def regime_fractions(options=None, /, **fractions) -> dict:
     return {"aggressive_risk_fraction": aggressive, "conservative_risk_fraction": conservative}
 
 
+#: The analysis parameters a stage notebook records in its dataset, with their defaults.
+ANALYSIS_DEFAULTS = {"n_boot": 2000, "confidence": 0.95, **DEGENERACY_DEFAULTS, **REGIME_DEFAULTS}
+
+
+def recorded_analysis(dataset) -> dict:
+    """The analysis parameters recorded with a sweep dataset, over :data:`ANALYSIS_DEFAULTS`.
+
+    The stage notebooks record what they used (bootstrap, degeneracy thresholds, regime
+    fractions), so later pages read them instead of declaring them again; a dataset
+    without the record (e.g. from ``hazardval sweep``) gets the defaults, and the key
+    ``recorded`` says which case it is.
+    """
+    import json
+
+    from ..experiments.schema import ANALYSIS_ATTR
+
+    text = dataset.attrs.get(ANALYSIS_ATTR)
+    found = json.loads(text) if text else {}
+    return {**ANALYSIS_DEFAULTS, **{k: v for k, v in found.items() if k in ANALYSIS_DEFAULTS},
+            "recorded": bool(found)}
+
+
+def recorded_degeneracy(dataset) -> dict:
+    """The degeneracy thresholds recorded with a sweep (see :func:`recorded_analysis`)."""
+    return {name: recorded_analysis(dataset)[name] for name in DEGENERACY_DEFAULTS}
+
+
+def recorded_regimes(dataset) -> dict:
+    """The regime fractions recorded with a sweep (see :func:`recorded_analysis`)."""
+    return {name: recorded_analysis(dataset)[name] for name in REGIME_DEFAULTS}
+
+
 def noop_fraction(noops, dataset):
     """No-op deployments as a fraction of the deployments of each run of ``dataset``.
 

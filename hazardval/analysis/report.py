@@ -16,12 +16,17 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..errors import HazardvalError
 from ..experiments.schema import METHOD_DIM
 from ..model.planner import TIE_TOLERANCE, action_names
 from ..model.scenario import READINGS
 from ..model.validation import check_int, check_real
-from .frontier import degeneracy_thresholds, regime_fractions
+from .frontier import (
+    DEGENERACY_DEFAULTS,
+    REGIME_DEFAULTS,
+    degeneracy_thresholds,
+    recorded_analysis,
+    regime_fractions,
+)
 from .paper import PAPER_SETTINGS
 from .statistics import n_scenarios, recorded_parameters, recorded_scenario
 
@@ -203,28 +208,20 @@ def _prior_text(prior, densities):
     return _map_summary(prior)
 
 
-def _shared_scenario(stage1, stage2):
-    """The Scenario both sweeps record; they must record the same one (the table has one ``ours`` column)."""
-    scenario = recorded_scenario(stage1)
-    if stage2 is not None:
-        ours, theirs = scenario.parameters(), recorded_scenario(stage2).parameters()
-        differ = sorted(k for k in ours if ours[k] != theirs[k])
-        if differ:
-            raise HazardvalError(f"stage2 must record stage1's scenario parameters (one settings column describes "
-                                 f"both); they differ in {', '.join(differ)}")
-    return scenario
-
-
 def _behavioral_betas(datasets):
     betas = sorted({float(b) for _, ds in datasets for b, o in zip(ds["beta"].values, ds["objective"].values)
                     if o == "behavioral"})
     return "β = " + ", ".join(f"{b:g}" for b in betas) if betas else "no Behavioral method in the datasets"
 
 
-def _template_values(stage1, stage2, *, degeneracy, regimes, confidence, n_boot):
-    """The values :data:`SETTINGS_TEMPLATE` reads (see the module docstring)."""
-    scenario = _shared_scenario(stage1, stage2)
-    datasets = [("Stage 1", stage1)] + ([("Stage 2", stage2)] if stage2 is not None else [])
+def _template_values(dataset, datasets, options):
+    """The values :data:`SETTINGS_TEMPLATE` reads for one stage (see the module docstring).
+
+    ``dataset`` is the stage's sweep, ``datasets`` every ``(title, sweep)`` of the table
+    (for the rows about all stages), ``options`` the stage's analysis parameters.
+    """
+    scenario = recorded_scenario(dataset)
+    by_stage = dict((ds.attrs.get("stage"), ds) for _, ds in datasets)
     actions = action_names(scenario.connectivity, scenario.allow_stay)
     densities = sorted(set().union(*(map(float, ds["density"].values) for _, ds in datasets)))
     return {
@@ -236,7 +233,8 @@ def _template_values(stage1, stage2, *, degeneracy, regimes, confidence, n_boot)
                               for stage, digits in _PAPER_LETHALITY_DIGITS.items()},
         "scenario": scenario,
         "centre": " (the centre)" if scenario.base == scenario.replace(base=None).base else "",
-        "our_design": {"stage1": _our_design(stage1), "stage2": _our_design(stage2)},
+        "our_design": {"stage1": _our_design(by_stage.get("stage1", datasets[0][1])),
+                       "stage2": _our_design(by_stage.get("stage2"))},
         "reading": {name: phrases[scenario.readings[name]] for name, phrases in READING_PHRASES.items()},
         "infeasible": _infeasible_text(scenario),
         "actions": ", ".join(actions),
@@ -246,43 +244,66 @@ def _template_values(stage1, stage2, *, degeneracy, regimes, confidence, n_boot)
         "lethalities": "; ".join(f"{title}: {_values_text(ds['lethality'].values, None)}" for title, ds in datasets),
         "tie_tolerance": TIE_TOLERANCE,
         "betas": _behavioral_betas(datasets),
-        "degeneracy": degeneracy,
-        "regimes": regimes,
-        "confidence": confidence,
-        "n_boot": n_boot,
+        "degeneracy": degeneracy_thresholds({k: options[k] for k in DEGENERACY_DEFAULTS}),
+        "regimes": regime_fractions({k: options[k] for k in REGIME_DEFAULTS}),
+        "confidence": options["confidence"],
+        "n_boot": options["n_boot"],
         "seeds": "; ".join(f"{title}: {ds.sizes['seed']} seeds" for title, ds in datasets),
     }
 
 
-def settings_table(stage1, stage2=None, *, degeneracy=None, regimes=None, confidence=0.95, n_boot=2000):
+def _per_stage(texts: dict) -> str:
+    """One text when every stage has the same, else ``Stage 1: ...; Stage 2: ...``."""
+    values = list(texts.values())
+    if all(v == values[0] for v in values):
+        return values[0]
+    return "; ".join(f"{title}: {text}" for title, text in texts.items())
+
+
+#: Rows about Stage 1's analysis only (the regimes are a Stage 1 figure).
+_STAGE1_ROWS = ("Regimes (fig. alpha_eta_efficiency)",)
+
+
+def settings_table(stage1, stage2=None, *, degeneracy=None, regimes=None, confidence=None, n_boot=None):
     """Every setting of the experiments: what the paper states, and what this implementation used.
 
     The ``paper`` column comes from :data:`PAPER_SETTINGS` (the paper's Table 1) and the
     paper's text only, never from the datasets; the ``ours`` column comes from the
-    :class:`~hazardval.Scenario` the datasets record, their coordinates, the model's
-    constants and the analysis parameters passed here, so it is true of the data it
-    describes. The prose is :data:`SETTINGS_TEMPLATE`.
+    :class:`~hazardval.Scenario` each dataset records, their coordinates, the model's
+    constants and the analysis parameters each stage's notebook recorded with it
+    (:func:`~hazardval.analysis.frontier.recorded_analysis`), so it is true of the data it
+    describes. A setting on which the stages differ is given per stage (``Stage 1: ...;
+    Stage 2: ...``). The prose is :data:`SETTINGS_TEMPLATE`.
 
     Parameters
     ----------
     stage1, stage2 : xarray.Dataset
-        The Stage 1 sweep and, optionally, the Stage 2 sweep (which must record the same
-        scenario parameters).
+        The Stage 1 sweep and, optionally, the Stage 2 sweep.
     degeneracy, regimes : dict, optional
-        Thresholds of :func:`degenerate` and fractions of :func:`behavioral_regimes`.
-    confidence, n_boot : float, int
-        Level and resamples of the bootstrap intervals shown with the means.
+        Override the recorded thresholds of :func:`degenerate` and fractions of
+        :func:`behavioral_regimes` (for every stage).
+    confidence, n_boot : float, int, optional
+        Override the recorded level and resamples of the bootstrap intervals.
 
     Returns
     -------
     pandas.DataFrame
         Index ``setting``; columns ``paper`` (what the paper says) and ``ours``.
     """
-    confidence = check_real("confidence", confidence, low=0.0, high=1.0, low_open=True, high_open=True)
-    n_boot = check_int("n_boot", n_boot, low=1)
-    values = _template_values(stage1, stage2, degeneracy=degeneracy_thresholds(degeneracy),
-                              regimes=regime_fractions(regimes), confidence=confidence, n_boot=n_boot)
-    rows = [(setting, paper.format(**values), ours.format(**values)) for setting, paper, ours in SETTINGS_TEMPLATE]
+    given = {**(degeneracy_thresholds(degeneracy) if degeneracy else {}),
+             **(regime_fractions(regimes) if regimes else {})}
+    if confidence is not None:
+        given["confidence"] = check_real("confidence", confidence, low=0.0, high=1.0, low_open=True, high_open=True)
+    if n_boot is not None:
+        given["n_boot"] = check_int("n_boot", n_boot, low=1)
+    datasets = [("Stage 1", stage1)] + ([("Stage 2", stage2)] if stage2 is not None else [])
+    values = {title: _template_values(ds, datasets, {**recorded_analysis(ds), **given}) for title, ds in datasets}
+    first = values["Stage 1"]
+    rows = []
+    for setting, paper, ours in SETTINGS_TEMPLATE:
+        stages = {"Stage 1": first} if setting in _STAGE1_ROWS else values
+        rows.append((setting, paper.format(**first),
+                     _per_stage({title: ours.format(**v) for title, v in stages.items()})))
     return pd.DataFrame(rows, columns=["setting", "paper", "ours"]).set_index("setting")
 
 

@@ -33,6 +33,9 @@ SCENARIO_DIMS = ("structure", "density", "lethality")
 DIMS = (*SCENARIO_DIMS, METHOD_DIM, "seed")
 #: Format of the layout; 2 renamed the method dimension and dropped the flat ``scenario_*`` attrs.
 FORMAT_VERSION = 2
+#: Attribute with the analysis parameters (JSON) a stage notebook used with the dataset,
+#: recorded by ``run_stage(..., analysis=...)`` so that later pages read them back.
+ANALYSIS_ATTR = "analysis_parameters"
 #: Attributes that differ between two runs of the same sweep (time, command line, machine).
 VOLATILE_ATTRS = ("created", "command", "backend", "git_commit")
 
@@ -124,8 +127,19 @@ def upgrade(dataset):
 
 
 def write_dataset(dataset, out):
-    """Write ``dataset`` to netCDF atomically (a temporary file, then a rename)."""
-    atomic_write(out, lambda name: dataset.to_netcdf(name, engine="h5netcdf"))
+    """Write ``dataset`` to netCDF atomically (see :func:`~hazardval.experiments.files.atomic_write`).
+
+    The file is made in memory first: HDF5 writing straight onto a full disk can crash
+    the process, while the bytes are then written with the disk-full check of
+    ``atomic_write`` (one-line :class:`~hazardval.experiments.files.WriteError`).
+    """
+    import dask
+
+    # The data are in memory: no dask scheduler is involved, in particular not a default
+    # distributed client (xarray would ask it for a lock on the in-memory target).
+    with dask.config.set(scheduler="synchronous"):
+        data = dataset.to_netcdf(engine="h5netcdf")
+    atomic_write(out, data)
 
 
 def load_dataset(path):
