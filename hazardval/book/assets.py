@@ -26,14 +26,17 @@ from typing import Any
 
 #: Location of the vega/vega-lite/vega-embed bundle, relative to ``_static``.
 VEGA_BUNDLE_PATH = "hazardval/vega-embed-bundle.js"
+#: Location of the script that fits each chart to its column, relative to ``_static``.
+CHARTS_SCRIPT_PATH = "hazardval/charts.js"
 #: CSS class of every chart container produced by the offline renderer.
 CHART_CLASS = "hazardval-vega"
 #: Name under which the offline renderer is registered in ``alt.renderers``.
 RENDERER_NAME = "hazardval_offline"
 
 _DEFAULT_EMBED_OPTIONS: dict[str, Any] = {
-    # No "Open in Vega Editor" (an external site); export/source stay.
-    "actions": {"export": True, "source": True, "compiled": False, "editor": False},
+    # No action menu: "Open in Vega Editor" is an external site, and every figure links
+    # its SVG and PNG below it; the menu's button would also take width from the chart.
+    "actions": False,
 }
 
 
@@ -148,6 +151,9 @@ def write_static_assets(
     if not target.exists() or target.read_text(encoding="utf-8") != text:
         target.write_text(text, encoding="utf-8")
     written = [target]
+    script = static / CHARTS_SCRIPT_PATH
+    shutil.copy2(Path(__file__).with_name("resources") / "charts.js", script)
+    written.append(script)
     if mathjax:
         src = mathjax_source_dir()
         dst = static / Path(MATHJAX_PATH).parent
@@ -179,6 +185,10 @@ _CHART_TEMPLATE = """\
       el.innerHTML = '<p style="color:#b00">Chart not shown: the offline Vega ' +
         'bundle (_static/{bundle}) is not loaded on this page. Build the ' +
         'book with hazardval.book.build_book.</p>';
+      return;
+    }}
+    if (typeof window.hazardvalDraw === "function") {{
+      window.hazardvalDraw(el, spec, embedOpt);  // fits the chart to its column
       return;
     }}
     window.vegaEmbed(el, spec, embedOpt).catch(function (err) {{

@@ -5,15 +5,189 @@ analysis tables) and returns an ``altair`` chart with tooltips; charts with para
 a reader would want to slide (alpha, eta, delta) carry interactive selections. No
 model code lives here: values come from :mod:`hazardval.model.information`,
 :mod:`hazardval.model.planner` and :mod:`hazardval.analysis`.
+
+Every chart fits its column at any width: its ``usermeta.hazardval_fit`` tells the
+book's script (``_static/hazardval/charts.js``) how to shrink a single view or how many
+panels of a grid to put side by side (:func:`fit_single`, :func:`fit_grid`). The sizes
+given here are the desktop layout, which the static export (SVG/PNG, the PDF) shows.
+Legends sit below the plots so that they never take width from them, every colour
+encoding has one, and symbols use the paper's notation (ζ, Ω_H, I_S, B_α, w_α, R).
 """
 
 from __future__ import annotations
 
-# --- theory and case study charts -------------------------------------------------
-# Charts of notebooks/01_theory.ipynb and notebooks/02_case_study.ipynb. Inputs come
-# from hazardval.analysis.theory and hazardval.analysis.casestudy; altair is imported lazily.
+#: Width (CSS pixels) the static export and the PDF are laid out for.
+DESKTOP_WIDTH = 800
 
 _OBJECTIVE_COLORS = ("#4c78a8", "#f58518", "#54a24b", "#b279a2", "#e45756", "#72b7b2")
+
+
+# --- fitting charts to their column ---------------------------------------------------
+
+
+def fit_single(chart, *, width, height, min_width=200, overhead=60, aspect=None):
+    """Give a single-view (or layered) chart a desktop size and let the page shrink it.
+
+    Parameters
+    ----------
+    chart : altair.Chart or altair.LayerChart
+    width, height : int
+        Desktop size of the plot area (pixels).
+    min_width : int
+        The plot area never gets narrower than this.
+    overhead : int
+        Pixels beside the plot area (axis labels and titles).
+    aspect : float, optional
+        Height / width, kept when the plot shrinks (square maps: 1).
+    """
+    fit = {"mode": "single", "width": width, "min_width": min_width, "overhead": overhead, "aspect": aspect}
+    return chart.properties(width=width, height=height, usermeta={"hazardval_fit": fit})
+
+
+def _columns_that_fit(columns, panel, overhead, gap, available):
+    for c in columns:
+        if c * (panel + overhead) + (c - 1) * gap <= available:
+            return c
+    return 1
+
+
+def fit_grid(panels, *, panel, height, columns=(2, 1), overhead=60, gap=20, min_width=160, aspect=None,
+             title=None):
+    """Lay out panels as a grid whose column count follows the page width.
+
+    Parameters
+    ----------
+    panels : list of altair charts
+        Single or layered views (their own ``width``/``height`` are replaced).
+    panel : int
+        Desktop width of each plot area.
+    height : int
+        Height of each plot area (scaled with the width when ``aspect`` is given).
+    columns : sequence of int
+        Column counts to try, widest first (the last should be 1).
+    overhead, gap, min_width, aspect
+        As in :func:`fit_single`; ``gap`` is the space between panels.
+    title : str or altair.TitleParams, optional
+
+    Returns
+    -------
+    altair.ConcatChart
+        Laid out for :data:`DESKTOP_WIDTH` (the static export); the page re-lays it out.
+    """
+    import altair as alt
+
+    sized = [p.properties(width=panel, height=height) for p in panels]
+    static = _columns_that_fit(columns, panel, overhead, gap, DESKTOP_WIDTH)
+    fit = {"mode": "grid", "panel": panel, "columns": list(columns), "overhead": overhead, "gap": gap,
+           "min_width": min_width, "aspect": aspect}
+    chart = alt.concat(*sized, columns=static, spacing=gap).properties(usermeta={"hazardval_fit": fit})
+    return chart.properties(title=title) if title is not None else chart
+
+
+def _bottom_legend(title, **options):
+    import altair as alt
+
+    return alt.Legend(title=title, orient="bottom", **options)
+
+
+# --- Fig. 1(b): the fixed layers and the swapped valuation layer --------------------------
+
+#: The layers of Fig. 1(b), top to bottom: (name, what it is in the paper's notation, fixed?).
+VALUATION_LAYERS = (
+    ("Sensor model", "binary Y_c, p_TP and p_FP", True),
+    ("Bayesian belief update", "b_t+1 = τ(b_t, ζ, Y_ζ)   Eq. (2)", True),
+    ("Physical risk model", "R(ζ; b_t) = R_fail   Eq. (7)", True),
+    ("Candidate paths", "ζ ∈ Ω_H(x_t)   Eq. (1)", True),
+    ("Valuation layer J", "", False),
+    ("Planner", "ζ* ∈ argmax J(ζ; b_t)   Eq. (8)", True),
+    ("Failure-truncated execution", "a failure stops the path and its sensing", True),
+)
+
+#: The objectives the valuation layer can hold (Fig. 1(b)): label and equation.
+VALUATION_OBJECTIVES = (
+    ("Shannon", "J_S = I_S   (12)"),
+    ("Risk-penalized Shannon", "J_S,η = I_S − ηR   (13)"),
+    ("Behavioral risk", "J_α,η = B_α − η w_α(R)   (11)"),
+    ("Chance-constrained Shannon", "max I_S s.t. R ≤ δ   (14)"),
+)
+_CHIP_COLORS = ("#c6dbef", "#fdd0a2", "#c7e9c0", "#dadaeb")
+
+
+def valuation_layers_chart(*, width=520, title="The valuation layer is the only part that changes"):
+    """Fig. 1(b), drawn: the fixed layers of the planning loop and the swapped valuation layer.
+
+    One box per layer (grey: the same for every method), the valuation layer holding the
+    four objectives the experiments compare (coloured), arrows in the order of one
+    decision, and the loop back from execution to the belief update.
+
+    Parameters
+    ----------
+    width : int
+        Desktop width (the page shrinks it to the column).
+    title : str
+
+    Returns
+    -------
+    altair.LayerChart
+    """
+    import altair as alt
+    import pandas as pd
+
+    rows, chips = [], []
+    row_h, gap = 1.0, 0.45
+    y = 0.0
+    for name, detail, fixed in VALUATION_LAYERS:
+        height = row_h * (2.6 if not fixed else 1.0)
+        rows.append({"name": name, "detail": detail, "kind": "fixed (same for every method)" if fixed
+                     else "valuation layer (swapped between methods)", "y0": y, "y1": y + height,
+                     "x0": 0.0, "x1": 1.0, "ty": y + (0.5 if fixed else 0.35) * row_h})
+        if not fixed:
+            for i, (label, eq) in enumerate(VALUATION_OBJECTIVES):
+                cx, cy = (i % 2) * 0.5, y + 0.7 * row_h + (i // 2) * 0.95 * row_h
+                chips.append({"objective": label, "eq": eq, "x0": cx + 0.03, "x1": cx + 0.47, "y0": cy,
+                              "y1": cy + 0.85 * row_h, "tx": cx + 0.25, "ty": cy + 0.42 * row_h})
+        y += height + gap
+    boxes, objectives = pd.DataFrame(rows), pd.DataFrame(chips)
+    arrows = pd.DataFrame([{"y0": r["y1"], "y1": n["y0"], "x": 0.5} for r, n in zip(rows, rows[1:])])
+    total = y - gap
+    xs = alt.Scale(domain=[0, 1], nice=False, padding=0)
+    ys = alt.Scale(domain=[-0.1, total + 0.1], reverse=True, nice=False, zero=False, padding=0)
+    x = dict(scale=xs, axis=None)
+    kinds = ["fixed (same for every method)", "valuation layer (swapped between methods)"]
+    base = alt.Chart(boxes)
+    rects = base.mark_rect(cornerRadius=6, stroke="#444444", strokeWidth=1).encode(
+        x=alt.X("x0:Q", **x), x2="x1:Q", y=alt.Y("y0:Q", scale=ys, axis=None), y2="y1:Q",
+        color=alt.Color("kind:N", scale=alt.Scale(domain=kinds, range=["#e7e7e7", "#fde9c9"]),
+                        legend=_bottom_legend(None, direction="vertical", labelLimit=320)),
+        tooltip=[alt.Tooltip("name:N", title="layer"), alt.Tooltip("detail:N", title="in the paper")])
+    names = base.transform_calculate(cx="0.5").mark_text(fontWeight="bold", fontSize=12, dy=-7).encode(
+        x=alt.X("cx:Q", scale=xs), y=alt.Y("ty:Q", scale=ys), text="name:N")
+    details = base.transform_calculate(cx="0.5").mark_text(fontSize=11, dy=8, color="#333333").encode(
+        x=alt.X("cx:Q", scale=xs), y=alt.Y("ty:Q", scale=ys), text="detail:N")
+    chip = alt.Chart(objectives)
+    chip_rects = chip.mark_rect(cornerRadius=4, stroke="#444444", strokeWidth=0.8).encode(
+        x=alt.X("x0:Q", scale=xs), x2="x1:Q", y=alt.Y("y0:Q", scale=ys), y2="y1:Q",
+        fill=alt.Fill("objective:N", scale=alt.Scale(domain=[o for o, _ in VALUATION_OBJECTIVES],
+                                                     range=list(_CHIP_COLORS)),
+                      legend=_bottom_legend("objective in the valuation layer", direction="vertical")),
+        tooltip=[alt.Tooltip("objective:N"), alt.Tooltip("eq:N", title="objective (equation)")])
+    chip_name = chip.mark_text(fontSize=10, fontWeight="bold", dy=-7).encode(
+        x=alt.X("tx:Q", scale=xs), y=alt.Y("ty:Q", scale=ys), text="objective:N")
+    chip_text = chip.mark_text(fontSize=10, dy=7).encode(x=alt.X("tx:Q", scale=xs), y=alt.Y("ty:Q", scale=ys),
+                                                         text="eq:N")
+    arrow_line = alt.Chart(arrows).mark_rule(strokeWidth=1.5).encode(
+        x=alt.X("x:Q", scale=xs), y=alt.Y("y0:Q", scale=ys), y2="y1:Q")
+    heads = alt.Chart(arrows).mark_point(shape="triangle-down", filled=True, size=60, color="black",
+                                         yOffset=-4).encode(x=alt.X("x:Q", scale=xs), y=alt.Y("y1:Q", scale=ys))
+    chart = alt.layer(rects, names, details, chip_rects, chip_name, chip_text, arrow_line, heads).resolve_scale(
+        color="independent", fill="independent").properties(title=alt.TitleParams(
+            title, subtitle="a decision runs top to bottom; the belief update then takes the executed observations"))
+    return fit_single(chart, width=width, height=int(46 * total), min_width=260, overhead=10)
+
+
+# --- theory and case study charts -------------------------------------------------------
+# Charts of notebooks/01_theory.ipynb and notebooks/02_case_study.ipynb. Inputs come
+# from hazardval.analysis.theory and hazardval.analysis.casestudy; altair is imported lazily.
 
 
 def _grid_frame(values, name):
@@ -27,7 +201,7 @@ def _grid_frame(values, name):
 
 
 def _info_field(label):
-    """The information column objective ``label`` scores and its axis title."""
+    """The information column objective ``label`` scores and its axis title (paper symbols)."""
     from ..model.objectives import parse_method
     from ..analysis.theory import method_information_column
 
@@ -35,16 +209,16 @@ def _info_field(label):
     column = method_information_column(m)
     if column == "shannon_information":
         return column, "Shannon information I_S (nats)"
-    return column, f"Behavioral information I_B (alpha={m.gain_kind[1]:g}, nats)"
+    return column, f"Behavioral information B_α, α = {m.gain_kind[1]:g} (nats)"
 
 
-def concept_chart(table, top=None, *, methods=None, width=230, height=210):
-    """Candidate paths by information and failure risk, as each objective ranks them.
+def concept_chart(table, top=None, *, methods=None, panel=240, height=210):
+    """Fig. 1(a, c): candidate paths by information and failure risk, as each objective ranks them.
 
-    One panel per objective (paper fig. concept (a, c)): every distinct candidate path
-    of one decision at ``(information the objective uses, R_fail)``, coloured by its
-    objective value (light grey: infeasible), the objective's choice as a large diamond and
-    its top-3 distinct values numbered. Hovering a path highlights it in every panel.
+    One panel per objective: every distinct candidate path of one decision at
+    ``(information the objective uses, R)``, coloured by its objective value ``J`` (a
+    legend per panel; light grey: infeasible), the objective's choice as a large diamond
+    and its top-3 distinct values numbered. Hovering a path highlights it in every panel.
 
     Parameters
     ----------
@@ -54,10 +228,13 @@ def concept_chart(table, top=None, *, methods=None, width=230, height=210):
         :func:`hazardval.analysis.theory.top_paths` of ``table`` (default: computed, k=3).
     methods : dict, optional
         Label -> column name (default ``table.attrs["methods"]``).
+    panel, height : int
+        Desktop size of each panel.
     """
     import altair as alt
     import numpy as np
 
+    from ..analysis import display_name
     from ..analysis.theory import top_paths
 
     methods = dict(methods or table.attrs["methods"])
@@ -75,58 +252,72 @@ def concept_chart(table, top=None, *, methods=None, width=230, height=210):
     panels = []
     for i, (label, name) in enumerate(methods.items()):
         x_field, x_title = _info_field(label)
-        tooltip = [alt.Tooltip("path:Q"), alt.Tooltip("actions:N"), alt.Tooltip(f"{x_field}:Q", title=x_field, format=".3f"),
-                   alt.Tooltip("failure_risk:Q", title="R_fail", format=".3f"),
+        tooltip = [alt.Tooltip("path:Q"), alt.Tooltip("actions:N"), alt.Tooltip(f"{x_field}:Q", title=x_title,
+                                                                                 format=".3f"),
+                   alt.Tooltip("failure_risk:Q", title="R", format=".3f"),
                    alt.Tooltip(f"J_{name}:Q", title="J", format=".3f"), alt.Tooltip(f"rank_{name}:Q", title="rank")]
         base = alt.Chart(data).encode(
             x=alt.X(f"{x_field}:Q", title=x_title),
-            y=alt.Y("failure_risk:Q", title="failure risk R_fail", scale=alt.Scale(domain=[0, 1])),
+            y=alt.Y("failure_risk:Q", title="failure risk R = R_fail", scale=alt.Scale(domain=[0, 1])),
         )
         feasible = f"isValid(datum['J_{name}'])"
-        cloud = base.transform_filter(feasible).mark_circle(opacity=0.55).encode(
-            color=alt.Color(f"J_{name}:Q", scale=alt.Scale(scheme="viridis"), legend=None),
+        layers = []
+        if data[f"J_{name}"].isna().any():  # an empty layer would make Vega warn about its extent
+            layers.append(base.transform_filter(f"!{feasible}").mark_circle(opacity=0.5, color="#cccccc", size=24)
+                          .encode(tooltip=tooltip[:4]))
+        layers.append(base.transform_filter(feasible).mark_circle(opacity=0.6).encode(
+            color=alt.Color(f"J_{name}:Q", scale=alt.Scale(scheme="viridis"),
+                            legend=_bottom_legend("objective value J (grey: infeasible)" if len(layers) else
+                                                  "objective value J", gradientLength=160)),
             size=alt.condition(hover, alt.value(160), alt.value(28)),
             stroke=alt.condition(hover, alt.value("black"), alt.value(None)),
             tooltip=tooltip,
-        ).add_params(hover)
-        infeasible = base.transform_filter(f"!{feasible}").mark_circle(opacity=0.5, color="#cccccc", size=24).encode(
-            tooltip=tooltip[:4])
-        cloud = infeasible + cloud
+        ).add_params(hover))
         mine = top[top["objective"] == label]  # its information is the x_field column
         marks = alt.Chart(mine).encode(x="information:Q", y="failure_risk:Q", tooltip=[
             alt.Tooltip("rank:Q"), alt.Tooltip("actions:N"), alt.Tooltip("information:Q", format=".3f"),
-            alt.Tooltip("failure_risk:Q", title="R_fail", format=".3f"), alt.Tooltip("J:Q", format=".3f"),
+            alt.Tooltip("failure_risk:Q", title="R", format=".3f"), alt.Tooltip("J:Q", format=".3f"),
             alt.Tooltip("n_tied:Q", title="paths with these values")])
         chosen = marks.transform_filter("datum.rank == 1").mark_point(
             shape="diamond", size=260, filled=True, color=_OBJECTIVE_COLORS[i % 6], stroke="black", strokeWidth=1)
         ring = marks.mark_point(size=150, color="black", strokeWidth=1.2)
         text = marks.mark_text(dx=9, dy=-9, fontWeight="bold").encode(text="rank:Q")
-        panels.append((cloud + ring + chosen + text).properties(width=width, height=height, title=label))
-    return alt.concat(*panels, columns=2).resolve_scale(color="independent").properties(
-        title="Candidate paths of one decision, ranked by each objective")
+        panels.append(alt.layer(*layers, ring, chosen, text).properties(title=display_name(label)))
+    return fit_grid(panels, panel=panel, height=height, columns=(4, 2, 1), overhead=70,
+                    title="Candidate paths of one decision, ranked by each objective").resolve_scale(
+        color="independent")
 
 
-def paths_on_belief_chart(belief, start, paths, *, hazards=None, failures=None, observed=None, title="",
-                          size=260, colors=None, value_title="belief b(c)", scheme="greys"):
-    """The belief as a heatmap with paths drawn on it, the start marked.
+def paths_on_belief_chart(belief, start, path=None, *, hazards=None, failure=None, observed=None, title="",
+                          color=_OBJECTIVE_COLORS[0], value_title="belief b_t(c)", scheme="greys", domain=(0, 1),
+                          legend=True):
+    """The belief as a heat map with one path drawn on it and the start marked.
 
     Parameters
     ----------
     belief : (n, n) array_like
     start : int
         Flat index of the start cell.
-    paths : dict
-        Label -> list of flat cells after each step (the start is prepended).
+    path : list of int, optional
+        Flat cells after each step (the start is prepended); None draws the map only.
     hazards : (n, n) bool array_like, optional
-        True hazards, drawn as small black crosses.
-    failures : dict, optional
-        Label -> flat cell where that path's robot was lost (-1 or None: none).
-    observed : dict, optional
-        Label -> list of flat cells observed (filled); other entered cells are hollow.
-    colors : sequence of str, optional
-        One colour per path (a legend is drawn only for several paths).
-    value_title, scheme : str
-        Legend title and colour scheme of the heatmap.
+        True hazards, drawn as small red crosses.
+    failure : int, optional
+        Flat cell where the robot was lost (-1 or None: none), a large red cross.
+    observed : list of int, optional
+        Cells observed (filled circles); other entered cells are hollow.
+    title : str or altair.TitleParams
+    color : str
+        The path's colour.
+    value_title, scheme, domain
+        Legend title, colour scheme and domain of the heat map.
+    legend : bool
+        Draw the heat map's legend (below the map).
+
+    Returns
+    -------
+    altair.LayerChart
+        Without a size (the caller's layout sets it).
     """
     import altair as alt
     import numpy as np
@@ -134,65 +325,85 @@ def paths_on_belief_chart(belief, start, paths, *, hazards=None, failures=None, 
 
     belief = np.asarray(belief, dtype=float)
     n = belief.shape[0]
-    colors = list(colors or _OBJECTIVE_COLORS)
     grid = _grid_frame(belief, "belief")
-    x = alt.X("col:O", title="col", axis=alt.Axis(values=list(range(0, n, 2))))
-    y = alt.Y("row:O", title="row", axis=alt.Axis(values=list(range(0, n, 2))))
+    ticks = list(range(0, n, 2))
+    x = alt.X("col:O", title="col", axis=alt.Axis(values=ticks, labelAngle=0))
+    y = alt.Y("row:O", title="row", axis=alt.Axis(values=ticks))
     heat = alt.Chart(grid).mark_rect().encode(
-        x=x, y=y, color=alt.Color("belief:Q", scale=alt.Scale(scheme=scheme, domain=[0, 1]),
-                                  legend=alt.Legend(title=value_title)),
+        x=x, y=y, color=alt.Color("belief:Q", scale=alt.Scale(scheme=scheme, domain=list(domain)),
+                                  legend=_bottom_legend(value_title, gradientLength=140) if legend else None),
         tooltip=["row:O", "col:O", "cell:Q", alt.Tooltip("belief:Q", title=value_title, format=".3f")])
     layers = [heat]
     if hazards is not None:
         hz = _grid_frame(np.asarray(hazards).astype(int), "hazard")
         hz = hz[hz["hazard"] == 1]
-        layers.append(alt.Chart(hz).mark_point(shape="cross", size=55, color="#d62728", filled=True, opacity=0.9)
-                      .encode(x=x, y=y, tooltip=["row:O", "col:O", alt.Tooltip("hazard:Q", title="true hazard")]))
-    if not paths:
-        home = pd.DataFrame([{"row": int(start) // n, "col": int(start) % n, "cell": int(start), "what": "start"}])
-        layers.append(alt.Chart(home).mark_point(shape="square", size=200, color="#ffbf00", filled=True,
-                                                 stroke="black").encode(x=x, y=y, tooltip=["what:N", "row:O", "col:O"]))
-        return alt.layer(*layers).properties(width=size, height=size, title=title)
-    rows = []
-    for i, (label, cells) in enumerate(paths.items()):
-        seen = set(observed.get(label, [])) if observed else None
-        for step, c in enumerate([int(start)] + [int(v) for v in cells]):
-            rows.append({"path": label, "step": step, "row": c // n, "col": c % n, "cell": c,
-                         "observed": "start" if step == 0 else ("yes" if seen is None or c in seen else "no")})
-    steps = pd.DataFrame(rows)
-    domain = list(paths)
-    legend = alt.Legend(title="path", orient="bottom", direction="vertical") if len(domain) > 1 else None
-    color = alt.Color("path:N", scale=alt.Scale(domain=domain, range=colors[:len(domain)]), legend=legend)
-    plain = alt.Color("path:N", scale=alt.Scale(domain=domain, range=colors[:len(domain)]), legend=None)
-    tip = ["path:N", "step:Q", "row:O", "col:O", "observed:N"]
-    for i, label in enumerate(domain):
-        # Identical paths would hide each other: shift each by a few pixels.
-        shift = (i - (len(domain) - 1) / 2) * 4.0
-        mine = steps[steps["path"] == label]
-        layers.append(alt.Chart(mine).mark_line(strokeWidth=3, opacity=0.85, xOffset=shift, yOffset=shift).encode(
-            x=x, y=y, color=color if i == 0 else plain, order="step:Q"))
-        layers.append(alt.Chart(mine[mine["step"] > 0]).mark_point(size=70, strokeWidth=2, xOffset=shift,
-                                                                   yOffset=shift).encode(
-            x=x, y=y, color=plain, fill=alt.condition("datum.observed == 'yes'", plain, alt.value("white")),
+        if len(hz):
+            layers.append(alt.Chart(hz).mark_point(shape="cross", size=55, color="#d62728", filled=True, opacity=0.9)
+                          .encode(x=x, y=y, tooltip=["row:O", "col:O", alt.Tooltip("hazard:Q", title="true hazard")]))
+    cells = [int(start)] + [int(v) for v in (path or [])]
+    seen = set(observed) if observed is not None else None
+    steps = pd.DataFrame([{"step": k, "row": c // n, "col": c % n, "cell": c,
+                           "observed": "start" if k == 0 else ("yes" if seen is None or c in seen else "no")}
+                          for k, c in enumerate(cells)])
+    tip = ["step:Q", "row:O", "col:O", "observed:N"]
+    if path:
+        layers.append(alt.Chart(steps).mark_line(strokeWidth=3, opacity=0.9, color=color).encode(
+            x=x, y=y, order="step:Q"))
+        layers.append(alt.Chart(steps[steps["step"] > 0]).mark_point(size=80, strokeWidth=2, color=color).encode(
+            x=x, y=y, fill=alt.condition("datum.observed == 'yes'", alt.value(color), alt.value("white")),
             tooltip=tip))
-    layers.append(alt.Chart(steps[steps["step"] == 0].drop_duplicates("cell")).mark_point(
+    layers.append(alt.Chart(steps[steps["step"] == 0]).mark_point(
         shape="square", size=200, color="#ffbf00", filled=True, stroke="black").encode(x=x, y=y, tooltip=tip))
-    if failures:
-        fail = pd.DataFrame([{"path": k, "row": v // n, "col": v % n, "cell": v} for k, v in failures.items()
-                             if v is not None and v >= 0])
-        if not fail.empty:
-            layers.append(alt.Chart(fail).mark_point(shape="cross", size=420, color="#d62728", strokeWidth=2,
-                                                     filled=False, angle=45).encode(
-                x=x, y=y, tooltip=["path:N", "row:O", "col:O", alt.Tooltip("cell:Q", title="failure cell")]))
-            layers.append(alt.Chart(fail).mark_text(dy=-17, fontWeight="bold", color="#d62728", text="lost").encode(x=x, y=y))
-    return alt.layer(*layers).properties(width=size, height=size, title=title)
+    if failure is not None and failure >= 0:
+        fail = pd.DataFrame([{"row": failure // n, "col": failure % n, "cell": failure}])
+        layers.append(alt.Chart(fail).mark_point(shape="cross", size=420, color="#d62728", strokeWidth=2,
+                                                 filled=False, angle=45).encode(
+            x=x, y=y, tooltip=["row:O", "col:O", alt.Tooltip("cell:Q", title="failure cell")]))
+        layers.append(alt.Chart(fail).mark_text(dy=-17, fontWeight="bold", color="#d62728", text="lost").encode(
+            x=x, y=y))
+    return alt.layer(*layers).properties(title=title)
+
+
+def chosen_paths_chart(belief, start, paths, *, hazards=None, panel=220,
+                       title="The path each objective chooses at this decision"):
+    """The chosen path of each objective, one panel each, on the same belief.
+
+    Objectives that choose the same path say so in their panel's title (drawn on one
+    map they would hide each other); a path that enters a single cell stays visible.
+
+    Parameters
+    ----------
+    belief : (n, n) array_like
+    start : int
+    paths : dict
+        Objective label -> flat cells after each step.
+    hazards : (n, n) bool array_like, optional
+    panel : int
+        Desktop width of each (square) panel.
+    """
+    import altair as alt
+
+    from ..analysis import display_name
+
+    panels = []
+    for i, (label, cells) in enumerate(paths.items()):
+        twins = [display_name(o) for o, c in paths.items() if o != label and list(c) == list(cells)]
+        entered = len(set(cells) - {int(start)})
+        subtitle = [f"enters {entered} cell{'s' if entered != 1 else ''}"]
+        if twins:
+            subtitle.append("same path as " + ", ".join(twins))
+        panels.append(paths_on_belief_chart(
+            belief, start, list(cells), hazards=hazards, color=_OBJECTIVE_COLORS[i % 6], legend=i == 0,
+            title=alt.TitleParams(display_name(label), subtitle=subtitle, fontSize=12)))
+    return fit_grid(panels, panel=panel, height=panel, columns=(4, 2, 1), overhead=50, aspect=1,
+                    title=title).resolve_scale(color="shared")
 
 
 def prelec_chart(curves, *, alpha=0.8, alpha_range=(0.1, 3.0)):
-    """Prelec weighting ``w_alpha(p)`` for several alphas (paper fig. prelec_weighting).
+    """Fig. 2: the Prelec weighting ``w_α(p)`` for several α.
 
-    Lines per alpha, the identity (dashed), the fixed point ``p = 1/e`` and a slider
-    (``alpha``) drawing one more curve, computed in the page.
+    Lines per α (legend below), the identity (dashed; α = 1), the fixed point
+    ``p = 1/e`` and a slider (``alpha``) drawing one more curve, computed in the page.
 
     Parameters
     ----------
@@ -208,12 +419,14 @@ def prelec_chart(curves, *, alpha=0.8, alpha_range=(0.1, 3.0)):
     import pandas as pd
 
     slider = alt.param(name="alpha_slider", value=alpha,
-                       bind=alt.binding_range(min=alpha_range[0], max=alpha_range[1], step=0.05, name="alpha "))
-    x = alt.X("p:Q", title="physical probability p (e.g. path risk R_fail)")
-    y = alt.Y("w:Q", title="weighted probability w_alpha(p)")
+                       bind=alt.binding_range(min=alpha_range[0], max=alpha_range[1], step=0.05, name="α "))
+    x = alt.X("p:Q", title="physical probability p (e.g. path risk R)")
+    y = alt.Y("w:Q", title="weighted probability w_α(p)")
     lines = alt.Chart(curves).mark_line(strokeWidth=1.8).encode(
-        x=x, y=y, color=alt.Color("alpha:O", scale=alt.Scale(scheme="plasma"), title="alpha"),
-        tooltip=[alt.Tooltip("alpha:Q"), alt.Tooltip("p:Q", format=".3f"), alt.Tooltip("w:Q", format=".3f")])
+        x=x, y=y, color=alt.Color("alpha:O", scale=alt.Scale(scheme="plasma"),
+                                  legend=_bottom_legend("α", columns=8, symbolType="stroke")),
+        tooltip=[alt.Tooltip("alpha:Q", title="α"), alt.Tooltip("p:Q", format=".3f"),
+                 alt.Tooltip("w:Q", format=".3f")])
     identity = alt.Chart(pd.DataFrame({"p": [0.0, 1.0], "w": [0.0, 1.0]})).mark_line(
         strokeDash=[5, 4], color="black").encode(x=x, y=y)
     fixed = alt.Chart(pd.DataFrame({"p": [1 / math.e], "w": [1 / math.e], "label": ["fixed point p = 1/e"]})).encode(
@@ -222,14 +435,16 @@ def prelec_chart(curves, *, alpha=0.8, alpha_range=(0.1, 3.0)):
     live = alt.Chart(grid).transform_calculate(
         w="datum.p <= 0 ? 0 : (datum.p >= 1 ? 1 : exp(-pow(-log(datum.p), alpha_slider)))").mark_line(
         color="black", strokeWidth=3.5, opacity=0.45).encode(x=x, y=y, tooltip=[
-            alt.Tooltip("p:Q", format=".3f"), alt.Tooltip("w:Q", title="w (slider alpha)", format=".3f")]).add_params(slider)
+            alt.Tooltip("p:Q", format=".3f"), alt.Tooltip("w:Q", title="w (slider α)", format=".3f")]).add_params(slider)
     chart = lines + identity + live + fixed.mark_point(size=110, color="black", filled=True) + fixed.mark_text(
         dx=10, dy=14, align="left").encode(text="label:N")
-    return chart.properties(width=380, height=330, title="Prelec weighting w_alpha(p) = exp(-(-log p)^alpha), beta = 1")
+    chart = chart.properties(title=alt.TitleParams("Prelec weighting w_α(p) = exp(−(−log p)^α), β = 1",
+                                                   subtitle="grey: the slider's α; dashed: the identity (α = 1)"))
+    return fit_single(chart, width=400, height=320, min_width=240, overhead=60)
 
 
 def preference_map_chart(grid, curve, *, title=None):
-    """Preference regions ``J_1 - J_2 = dB_alpha - eta dW_alpha`` over (alpha, eta) (fig. theory_geometry (a)).
+    """Fig. 3(a): preference regions ``J_1 − J_2 = ΔB_α − η ΔW_α`` over (α, η).
 
     Parameters
     ----------
@@ -249,26 +464,34 @@ def preference_map_chart(grid, curve, *, title=None):
     heat = alt.Chart(data).transform_calculate(
         alpha_lo=f"datum.alpha - {da / 2}", alpha_hi=f"datum.alpha + {da / 2}",
         eta_lo=f"datum.eta - {de / 2}", eta_hi=f"datum.eta + {de / 2}",
-        prefers="datum.difference > 0 ? 'path 1 (more information, riskier)' : 'path 2 (safer)'",
+        prefers="datum.difference > 0 ? 'ζ₁ (more information, riskier)' : 'ζ₂ (safer)'",
     ).mark_rect().encode(
-        x=alt.X("alpha_lo:Q", title="Prelec curvature alpha", scale=alt.Scale(domain=[alphas[0] - da / 2, alphas[-1] + da / 2], nice=False)),
+        x=alt.X("alpha_lo:Q", title="Prelec curvature α",
+                scale=alt.Scale(domain=[alphas[0] - da / 2, alphas[-1] + da / 2], nice=False)),
         x2="alpha_hi:Q",
-        y=alt.Y("eta_lo:Q", title="risk sensitivity eta", scale=alt.Scale(domain=[etas[0] - de / 2, etas[-1] + de / 2], nice=False)),
+        y=alt.Y("eta_lo:Q", title="risk sensitivity η",
+                scale=alt.Scale(domain=[etas[0] - de / 2, etas[-1] + de / 2], nice=False)),
         y2="eta_hi:Q",
-        color=alt.Color("difference:Q", title="J1 - J2", scale=alt.Scale(scheme="redblue", domain=[-bound, bound], reverse=True)),
-        tooltip=[alt.Tooltip("alpha:Q", format=".2f"), alt.Tooltip("eta:Q", format=".2f"),
-                 alt.Tooltip("difference:Q", title="J1 - J2", format=".4f"), "prefers:N"])
+        color=alt.Color("difference:Q", scale=alt.Scale(scheme="redblue", domain=[-bound, bound], reverse=True),
+                        legend=_bottom_legend("J(ζ₁) − J(ζ₂)  (red: ζ₁ preferred, blue: ζ₂)", gradientLength=200)),
+        tooltip=[alt.Tooltip("alpha:Q", title="α", format=".2f"), alt.Tooltip("eta:Q", title="η", format=".2f"),
+                 alt.Tooltip("difference:Q", title="J(ζ₁) − J(ζ₂)", format=".4f"), alt.Tooltip("prefers:N")])
+    layers = [heat]
     inside = curve[(curve["eta_star"] >= etas[0]) & (curve["eta_star"] <= etas[-1]) & (curve["regime"] == "switch")]
-    line = alt.Chart(inside).mark_line(color="black", strokeWidth=2.5).encode(
-        x="alpha:Q", y="eta_star:Q",
-        tooltip=[alt.Tooltip("alpha:Q", format=".2f"), alt.Tooltip("eta_star:Q", title="eta*", format=".3f")])
-    return (heat + line).properties(width=360, height=300, title=title or "Preference regions: J(path 1) - J(path 2)")
+    if len(inside):
+        layers.append(alt.Chart(inside).mark_line(color="black", strokeWidth=2.5).encode(
+            x="alpha:Q", y="eta_star:Q",
+            tooltip=[alt.Tooltip("alpha:Q", title="α", format=".2f"),
+                     alt.Tooltip("eta_star:Q", title="η*", format=".3f")]))
+    chart = alt.layer(*layers).properties(title=alt.TitleParams(
+        title or "Preference regions J(ζ₁) − J(ζ₂)", subtitle="black: the switching boundary η*(α), Eq. (17)"))
+    return fit_single(chart, width=380, height=300, min_width=220, overhead=60)
 
 
 def switching_curve_chart(curve, *, eta_max=None, title=None):
-    """The switching boundary ``eta*(alpha) = dB_alpha / dW_alpha`` (eq. eta_star, fig. theory_geometry (b)).
+    """Fig. 3(b): the switching boundary ``η*(α) = ΔB_α / ΔW_α`` (Eq. (17)).
 
-    Below the curve the planner prefers path 1, above it path 2. A rule marks alpha = 1
+    Below the curve the planner prefers ζ₁, above it ζ₂. A dashed rule marks α = 1
     (linear risk weighting).
     """
     import altair as alt
@@ -278,25 +501,27 @@ def switching_curve_chart(curve, *, eta_max=None, title=None):
     top = float(eta_max if eta_max is not None else max(1.0, 1.1 * data["eta_star"].max()))
     data["eta_star_shown"] = data["eta_star"].clip(upper=top)
     data["top"] = top
-    x = alt.X("alpha:Q", title="Prelec curvature alpha")
-    y = alt.Y("eta_star_shown:Q", title="switching risk sensitivity eta*(alpha)", scale=alt.Scale(domain=[0, top]))
-    tip = [alt.Tooltip("alpha:Q", format=".2f"), alt.Tooltip("eta_star:Q", title="eta*", format=".3f"),
-           alt.Tooltip("dB:Q", title="dB_alpha", format=".4f"), alt.Tooltip("dW:Q", title="dW_alpha", format=".4f")]
-    below = alt.Chart(data).mark_area(color="#d6604d", opacity=0.25).encode(x=x, y=y)
-    above = alt.Chart(data).mark_area(color="#4393c3", opacity=0.25).encode(x=x, y="eta_star_shown:Q", y2="top:Q")
+    x = alt.X("alpha:Q", title="Prelec curvature α")
+    y = alt.Y("eta_star_shown:Q", title="switching risk sensitivity η*(α)", scale=alt.Scale(domain=[0, top]))
+    tip = [alt.Tooltip("alpha:Q", title="α", format=".2f"), alt.Tooltip("eta_star:Q", title="η*", format=".3f"),
+           alt.Tooltip("dB:Q", title="ΔB_α", format=".4f"), alt.Tooltip("dW:Q", title="ΔW_α", format=".4f")]
+    regions = ["ζ₁ preferred (η < η*)", "ζ₂ preferred (η > η*)"]
+    region = alt.Color("region:N", scale=alt.Scale(domain=regions, range=["#d6604d", "#4393c3"]),
+                       legend=_bottom_legend(None, direction="vertical"))
+    below = alt.Chart(data).transform_calculate(region=f"'{regions[0]}'").mark_area(opacity=0.25).encode(
+        x=x, y=y, color=region)
+    above = alt.Chart(data).transform_calculate(region=f"'{regions[1]}'").mark_area(opacity=0.25).encode(
+        x=x, y="eta_star_shown:Q", y2="top:Q", color=region)
     line = alt.Chart(data).mark_line(color="black", strokeWidth=2.5, point=alt.OverlayMarkDef(size=18)).encode(
         x=x, y=y, tooltip=tip)
-    labels = alt.Chart(pd.DataFrame({"alpha": [data["alpha"].min(), data["alpha"].min()],
-                                     "eta": [0.04 * top, 0.96 * top],
-                                     "text": ["path 1 preferred", "path 2 preferred"]})).mark_text(
-        align="left", dx=4, fontWeight="bold").encode(x="alpha:Q", y="eta:Q", text="text:N")
     one = alt.Chart(pd.DataFrame({"alpha": [1.0]})).mark_rule(strokeDash=[4, 4]).encode(x="alpha:Q")
-    return (below + above + line + one + labels).properties(width=360, height=300,
-                                                            title=title or "Switching curve eta*(alpha)")
+    chart = (below + above + line + one).properties(title=alt.TitleParams(
+        title or "Switching curve η*(α)", subtitle="dashed: α = 1, where w_α is the identity"))
+    return fit_single(chart, width=380, height=300, min_width=220, overhead=60)
 
 
 def transformed_frontier_chart(points, lines, *, alpha=None, eta=None, eta_range=(0.0, 8.0), max_rows=1800):
-    """The transformed tradeoff set ``(w_alpha(R), I_B)``, its frontier and supporting lines (Prop. 2).
+    """Fig. 3(c): the transformed tradeoff set ``P_α`` (Eq. (19)), its frontier and supporting lines.
 
     Parameters
     ----------
@@ -305,7 +530,7 @@ def transformed_frontier_chart(points, lines, *, alpha=None, eta=None, eta_range
         Points with equal coordinates (per alpha) are drawn once (``paths`` counts them).
     lines : pandas.DataFrame
         :func:`hazardval.analysis.theory.supporting_lines` rows for the same alphas: the lines
-        ``I_B = J* + eta r`` (dashed) and their maximisers (diamonds).
+        ``B_α = J* + η r`` (dashed) and their maximisers (diamonds).
     alpha : float, optional
         Initially shown alpha (radio buttons choose among the alphas of ``points``).
     eta : float, optional
@@ -325,35 +550,39 @@ def transformed_frontier_chart(points, lines, *, alpha=None, eta=None, eta_range
         rest = data[~data["pareto"]]
         step = int(np.ceil(len(rest) / max(1, max_rows - len(front))))
         data = pd.concat([front, rest.iloc[::step]])
+    data["set"] = np.where(data["pareto"], "Pareto frontier (upper left)", "dominated")
     alphas = sorted(float(a) for a in data["alpha"].unique())
     alpha = alphas[len(alphas) // 2] if alpha is None else float(alpha)
     eta = float(lines["eta"].median()) if eta is None else float(eta)
-    pick = alt.param(name="frontier_alpha", value=alpha, bind=alt.binding_radio(options=alphas, name="alpha "))
+    pick = alt.param(name="frontier_alpha", value=alpha, bind=alt.binding_radio(options=alphas, name="α "))
     slide = alt.param(name="frontier_eta", value=eta,
-                      bind=alt.binding_range(min=eta_range[0], max=eta_range[1], step=0.05, name="eta "))
+                      bind=alt.binding_range(min=eta_range[0], max=eta_range[1], step=0.05, name="η "))
     keep = "datum.alpha == frontier_alpha"
     y_top = float(data["I_B"].max()) * 1.05 + 1e-9
-    x = alt.X("w_risk:Q", title="perceived risk w_alpha(R_fail)", scale=alt.Scale(domain=[0, 1]))
-    y = alt.Y("I_B:Q", title="Behavioral information I_B (nats)", scale=alt.Scale(domain=[0, y_top]))
-    tip = [alt.Tooltip("path:Q"), alt.Tooltip("w_risk:Q", format=".3f"), alt.Tooltip("I_B:Q", format=".3f"),
-           alt.Tooltip("failure_risk:Q", title="R_fail", format=".3f"), alt.Tooltip("paths:Q", title="paths here"),
-           alt.Tooltip("pareto:N")]
+    x = alt.X("w_risk:Q", title="perceived risk w_α(R)", scale=alt.Scale(domain=[0, 1]))
+    y = alt.Y("I_B:Q", title="Behavioral information B_α (nats)", scale=alt.Scale(domain=[0, y_top]))
+    tip = [alt.Tooltip("path:Q"), alt.Tooltip("w_risk:Q", title="w_α(R)", format=".3f"),
+           alt.Tooltip("I_B:Q", title="B_α", format=".3f"), alt.Tooltip("failure_risk:Q", title="R", format=".3f"),
+           alt.Tooltip("paths:Q", title="paths here"), alt.Tooltip("set:N")]
     base = alt.Chart(data).transform_filter(keep)
-    cloud = base.mark_circle(size=26, opacity=0.5).encode(
-        x=x, y=y, color=alt.Color("pareto:N", scale=alt.Scale(domain=[False, True], range=["#9ecae1", "#08519c"]),
-                                  legend=alt.Legend(title="Pareto (upper-left)")), tooltip=tip)
+    sets = ["dominated", "Pareto frontier (upper left)"]
+    cloud = base.mark_circle(size=26, opacity=0.6).encode(
+        x=x, y=y, color=alt.Color("set:N", scale=alt.Scale(domain=sets, range=["#9ecae1", "#08519c"]),
+                                  legend=_bottom_legend("candidate paths", direction="vertical")), tooltip=tip)
     front = base.transform_filter("datum.pareto").mark_line(interpolate="step-after", color="#08519c").encode(
         x=x, y=y, order="w_risk:Q")
     fixed = alt.Chart(lines).transform_filter(keep).transform_calculate(r0="0", r1="1")
     eta_scale = alt.Scale(scheme="goldred")
     rules = fixed.mark_rule(strokeDash=[6, 4], strokeWidth=1.6, clip=True).encode(
         x="r0:Q", x2="r1:Q", y="y0:Q", y2="y1:Q",
-        color=alt.Color("eta:O", scale=eta_scale, legend=alt.Legend(title="supporting line, eta")),
-        tooltip=[alt.Tooltip("eta:Q"), alt.Tooltip("J:Q", title="max J", format=".3f"), alt.Tooltip("path:Q")])
+        color=alt.Color("eta:O", scale=eta_scale, legend=_bottom_legend("supporting line and maximiser, η",
+                                                                         direction="horizontal")),
+        tooltip=[alt.Tooltip("eta:Q", title="η"), alt.Tooltip("J:Q", title="max J", format=".3f"),
+                 alt.Tooltip("path:Q")])
     fixed_best = fixed.mark_point(shape="diamond", size=170, filled=True, stroke="black").encode(
-        x="w_risk:Q", y="I_B:Q", color=alt.Color("eta:O", scale=eta_scale, legend=None),
-        tooltip=[alt.Tooltip("eta:Q"), alt.Tooltip("path:Q"), alt.Tooltip("w_risk:Q", format=".3f"),
-                 alt.Tooltip("I_B:Q", format=".3f"), alt.Tooltip("J:Q", format=".3f")])
+        x="w_risk:Q", y="I_B:Q", color=alt.Color("eta:O", scale=eta_scale),
+        tooltip=[alt.Tooltip("eta:Q", title="η"), alt.Tooltip("path:Q"), alt.Tooltip("w_risk:Q", format=".3f"),
+                 alt.Tooltip("I_B:Q", title="B_α", format=".3f"), alt.Tooltip("J:Q", format=".3f")])
     live = base.transform_calculate(J="datum.I_B - frontier_eta * datum.w_risk").transform_window(
         order="rank()", sort=[alt.SortField("J", order="descending"), alt.SortField("sequence_rank")]
     ).transform_filter("datum.order == 1").transform_calculate(
@@ -361,17 +590,19 @@ def transformed_frontier_chart(points, lines, *, alpha=None, eta=None, eta_range
     live_rule = live.mark_rule(color="black", strokeWidth=2, clip=True).encode(
         x=alt.X("r0:Q"), x2="r1:Q", y=alt.Y("y0:Q"), y2="y1:Q")
     live_best = live.mark_point(shape="diamond", size=300, filled=True, color="black").encode(
-        x="w_risk:Q", y="I_B:Q", tooltip=[alt.Tooltip("path:Q", title="maximiser (slider eta)"),
+        x="w_risk:Q", y="I_B:Q", tooltip=[alt.Tooltip("path:Q", title="maximiser (slider η)"),
                                           alt.Tooltip("J:Q", format=".3f"), alt.Tooltip("w_risk:Q", format=".3f"),
-                                          alt.Tooltip("I_B:Q", format=".3f")])
+                                          alt.Tooltip("I_B:Q", title="B_α", format=".3f")])
     chart = alt.layer(alt.layer(cloud, front), alt.layer(rules, fixed_best), live_rule, live_best).add_params(
         pick, slide).resolve_scale(color="independent")
-    return chart.properties(width=420, height=340,
-                            title="Transformed tradeoff set P_alpha and supporting lines J = I_B - eta w_alpha(R)")
+    chart = chart.properties(title=alt.TitleParams(
+        "Transformed tradeoff set P_α and supporting lines J = B_α − η w_α(R)",
+        subtitle="black: the slider's η and its maximiser; buttons choose α"))
+    return fit_single(chart, width=420, height=340, min_width=240, overhead=60)
 
 
-def case_study_chart(dataset, *, size=260):
-    """The case study (paper fig. valuation_case_study) from its dataset.
+def case_study_chart(dataset, *, panel=210):
+    """Fig. 4: the case study from its dataset.
 
     Three panels: the world's true hazards with the start; then, per objective, the
     belief with the planned path (cells in order; filled: observed, hollow: not), the
@@ -382,32 +613,40 @@ def case_study_chart(dataset, *, size=260):
     ----------
     dataset : xarray.Dataset
         :meth:`hazardval.analysis.casestudy.CaseStudy.to_dataset` output.
+    panel : int
+        Desktop width of each (square) map.
     """
     import altair as alt
     import numpy as np
 
+    from ..analysis import display_name
+
     start = int(dataset.attrs["start"])
     hazards = dataset["hazards"].values
     n = hazards.shape[0]
-    world = paths_on_belief_chart(np.asarray(hazards, dtype=float), start, {}, title="World: true hazards",
-                                  size=size, value_title="hazard Z_c", scheme="reds")
+    world = paths_on_belief_chart(np.asarray(hazards, dtype=float), start, None, title=alt.TitleParams(
+        "World: true hazards Z_c", subtitle=["unknown to the robot", "yellow: the start"], fontSize=12),
+        value_title="true hazard Z_c (1: hazard)", scheme="reds")
     panels = [world]
     for i, label in enumerate(dataset["objective"].values):
         d = dataset.sel(objective=label)
         cells = [int(c) for c in d["path_cells"].values if c >= 0]
         steps = int(d["executed_steps"])
         observed = [c for k, c in enumerate(cells) if k < steps and d["observation"].values[k] >= 0]
-        title = [f"{label}", f"observed {int(d['observed'])}/{int(d['planned_observations'])}, "
-                 f"I = {float(d['planned_information']):.2f} nats, R_fail = {float(d['planned_risk']):.2f}",
-                 f"outcome: {str(d['failure_cause'].values)} after {steps}/{len(cells)} steps"]
+        symbol = "I_S" if str(label).startswith("shannon") else "B_α"
+        outcome = str(d["failure_cause"].values)
+        subtitle = [f"observed {int(d['observed'])}/{int(d['planned_observations'])} planned cells",
+                    f"{symbol} = {float(d['planned_information']):.2f} nats, R = {float(d['planned_risk']):.2f}",
+                    f"{outcome} after {steps}/{len(cells)} steps"]
         panels.append(paths_on_belief_chart(
-            dataset["belief"].values, start, {str(label): cells}, hazards=hazards,
-            failures={str(label): int(d["failure_cell"])}, observed={str(label): observed},
-            title=alt.TitleParams(title, fontSize=11), size=size, colors=[_OBJECTIVE_COLORS[i % 6]]))
-    return alt.hconcat(*panels).resolve_scale(color="independent", fill="independent").properties(
-        title=f"Same world, belief and start (seed {dataset.attrs['seed']}, deployment {dataset.attrs['deployment']}, "
-              f"{n}x{n})")
-
+            dataset["belief"].values, start, cells, hazards=hazards, failure=int(d["failure_cell"]),
+            observed=observed, legend=i == 0, color=_OBJECTIVE_COLORS[i % 6],
+            title=alt.TitleParams(display_name(str(label)), subtitle=subtitle, fontSize=12)))
+    title = alt.TitleParams(
+        f"Same world, belief b_t and start (seed {dataset.attrs['seed']}, deployment {dataset.attrs['deployment']}, "
+        f"{n}×{n})", subtitle="filled circles: observed; hollow: planned, not observed; red crosses: true hazards")
+    return fit_grid(panels, panel=panel, height=panel, columns=(3, 2, 1), overhead=45, aspect=1,
+                    title=title).resolve_scale(color="independent")
 
 
 # --- Stage 1 / Stage 2 charts -----------------------------------------------------
@@ -427,6 +666,8 @@ REGIME_COLORS = {
     "conservative": "#1f77b4",
     "suppressed": "#b0b0b0",
 }
+#: Colour of degenerate methods in the Stage 1 frontier.
+DEGENERATE_COLOR = "#7f7f7f"
 
 
 def _family_scale():
@@ -446,7 +687,6 @@ def _method_tooltip():
 
     return [
         alt.Tooltip("name:N", title="method"),
-        alt.Tooltip("method:N", title="label"),
         alt.Tooltip("family:N"),
         alt.Tooltip("status:N"),
         alt.Tooltip("entropy_reduction:Q", title="entropy reduction (nats)", format=".2f"),
@@ -459,9 +699,39 @@ def _method_tooltip():
     ]
 
 
+def _padded(values, fraction=0.04):
+    """A linear scale starting a little below zero, so that points at zero clear the axis."""
+    import altair as alt
+
+    top = max(float(values.max()), 1e-9)
+    return alt.Scale(domain=[-fraction * top, top * (1 + fraction)], nice=False)
+
+
+def _positive_axis():
+    """An axis that labels and grids only values >= 0 (the padding below zero stays blank)."""
+    import altair as alt
+
+    hidden = {"condition": {"test": "datum.value < 0", "value": 0}, "value": 1}
+    return alt.Axis(labelExpr="datum.value < 0 ? '' : datum.label", gridOpacity=hidden, tickOpacity=hidden)
+
+
+def _callouts(shown, *, y_max, height, x_anchor=150, line_px=30):
+    """Label positions for the paper's methods: a column in the empty upper left of the plot.
+
+    In an information-risk plot nothing lies above the frontier at low risk, so the
+    labels go there, one below the other in the order of their points' entropy, each
+    joined to its point by a leader line: labels cannot overlap one another or a marker.
+    """
+    shown = shown.sort_values("entropy_reduction", ascending=False).reset_index(drop=True)
+    step = y_max * line_px / height
+    shown["label_y"] = [y_max - (i + 0.5) * step for i in range(len(shown))]
+    shown["anchor_px"] = x_anchor
+    return shown
+
+
 def stage1_frontier(points, *, title="Stage 1: filtered non-degenerate information-risk frontier",
-                    width=430, height=360):
-    """Entropy reduction against hazard risk per method, with the Pareto frontier (fig. stage1_pareto).
+                    width=560, height=380):
+    """Fig. 5(a): entropy reduction against hazard risk per method, with the Pareto frontier.
 
     Parameters
     ----------
@@ -470,48 +740,74 @@ def stage1_frontier(points, *, title="Stage 1: filtered non-degenerate informati
         ``status``, ``degenerate``, ``frontier``, ``paper``).
     title : str
     width, height : int
+        Desktop size of the plot area.
 
     Returns
     -------
     altair.LayerChart
-        Points coloured by family (degenerate methods grey crosses), the frontier as a
-        dashed line, the paper's table methods labelled; click the legend to highlight a
-        family, hover for numbers, drag/scroll to pan and zoom.
+        Points coloured by family (legend) and shaped by status (legend); degenerate
+        methods grey crosses, those at the same position drawn once with their count;
+        the frontier as a dashed line; the paper's Table 2 methods drawn on top and
+        labelled in the empty upper left with leader lines. Click the family legend to
+        highlight a family, hover for numbers, drag/scroll to pan and zoom.
     """
     import altair as alt
 
     data = points.reset_index()
     data = data[["method", "name", "family", "status", "degenerate", "frontier", "paper", "entropy_reduction",
-                 "hazard_risk", "total_risk", "losses", "hazard_losses", "noop_fraction", "max_distance"]]
+                 "hazard_risk", "total_risk", "losses", "hazard_losses", "noop_fraction", "max_distance"]].copy()
     pick = alt.selection_point(fields=["family"], bind="legend")
-    x = alt.X("hazard_risk:Q", title="expected hazard risk (sum of R_fail over deployments)")
-    y = alt.Y("entropy_reduction:Q", title="entropy reduction (nats)")
-    base = alt.Chart(data)
-    frontier = base.transform_filter("datum.frontier").mark_line(
-        color="black", strokeDash=[6, 3], strokeWidth=1.5, point=False).encode(x=x, y=y, order="hazard_risk:Q")
-    marks = base.mark_point(size=90, filled=True, strokeWidth=2).encode(
-        x=x, y=y,
-        color=alt.condition("datum.degenerate", alt.value(REGIME_COLORS["suppressed"]),
-                            alt.Color("family:N", scale=_family_scale(), title="family (click to highlight)")),
-        shape=alt.Shape("status:N", title="status",
-                        scale=alt.Scale(domain=["on frontier", "dominated", "degenerate"],
-                                        range=["diamond", "circle", "cross"])),
-        opacity=alt.condition(pick, alt.value(0.9), alt.value(0.12)),
-        tooltip=_method_tooltip(),
-    ).add_params(pick)
-    # One label per position (methods with identical means share it), left of points near the right edge.
+    x = alt.X("hazard_risk:Q", title="expected hazard risk (Σ R over deployments)",
+              scale=_padded(data["hazard_risk"]), axis=_positive_axis())
+    y = alt.Y("entropy_reduction:Q", title="entropy reduction (nats)", scale=_padded(data["entropy_reduction"]),
+              axis=_positive_axis())
+    shapes = alt.Scale(domain=["on frontier", "dominated", "degenerate"], range=["diamond", "circle", "cross"])
+    family = alt.Color("family:N", scale=_family_scale(), legend=_bottom_legend(
+        "family (click to highlight)", direction="vertical"))
+    shape = alt.Shape("status:N", scale=shapes, legend=_bottom_legend("status", direction="vertical"))
+    live = data[~data["degenerate"]]
+    layers = []
+    if data["frontier"].any():
+        layers.append(alt.Chart(data).transform_filter("datum.frontier").mark_line(
+            color="black", strokeDash=[6, 3], strokeWidth=1.5).encode(x=x, y=y, order="hazard_risk:Q"))
+    layers.append(alt.Chart(live).mark_point(size=80, filled=True, strokeWidth=2).encode(
+        x=x, y=y, color=family, shape=shape, opacity=alt.condition(pick, alt.value(0.85), alt.value(0.12)),
+        tooltip=_method_tooltip()).add_params(pick))
+    stuck = data[data["degenerate"]]
+    if len(stuck):
+        grouped = stuck.groupby(["entropy_reduction", "hazard_risk"], as_index=False).agg(
+            count=("name", "size"), names=("name", ", ".join), status=("status", "first"),
+            family=("family", "first"))
+        grouped["text"] = [f"{c} degenerate" if c > 1 else "degenerate" for c in grouped["count"]]
+        marks = alt.Chart(grouped).encode(x=x, y=y)
+        layers.append(marks.mark_point(size=140, strokeWidth=2.5, color=DEGENERATE_COLOR).encode(
+            shape=shape, tooltip=[alt.Tooltip("count:Q", title="degenerate methods here"),
+                                  alt.Tooltip("names:N", title="methods"),
+                                  alt.Tooltip("entropy_reduction:Q", format=".2f"),
+                                  alt.Tooltip("hazard_risk:Q", format=".2f")]))
+        layers.append(marks.mark_text(align="left", dx=10, dy=-10, fontSize=10, color=DEGENERATE_COLOR).encode(
+            text="text:N"))
     shown = data[data["paper"]].groupby(["entropy_reduction", "hazard_risk"], as_index=False).agg(
-        text=("name", " = ".join), family=("family", "first"))
-    shown["right"] = shown["hazard_risk"] > 0.6 * max(data["hazard_risk"].max(), 1e-12)
-    text = alt.Chart(shown).encode(x=x, y=y, text="text:N",
-                                   opacity=alt.condition(pick, alt.value(1.0), alt.value(0.2)))
-    labels = (text.transform_filter("!datum.right").mark_text(align="left", dx=8, dy=-8, fontSize=10)
-              + text.transform_filter("datum.right").mark_text(align="right", dx=-8, dy=-8, fontSize=10))
-    return (frontier + marks + labels).properties(title=title, width=width, height=height).interactive()
+        text=("name", "\n= ".join), family=("family", "first"), status=("status", "first"))
+    if len(shown):
+        y_max = float(data["entropy_reduction"].max()) or 1.0
+        labels = _callouts(shown, y_max=y_max, height=height)
+        anchor = int(labels["anchor_px"].iloc[0])
+        layers.append(alt.Chart(labels).mark_rule(color="#555555", strokeWidth=0.8).encode(
+            x=x, x2=alt.value(anchor + 4), y=y, y2=alt.Y2("label_y:Q")))
+        # The paper's methods on top of the cloud, outlined, so that none is buried.
+        layers.append(alt.Chart(labels).mark_point(size=150, filled=True, stroke="black", strokeWidth=1.2).encode(
+            x=x, y=y, color=family, shape=shape, tooltip=[alt.Tooltip("text:N", title="paper's Table 2 method")]))
+        layers.append(alt.Chart(labels).mark_text(align="right", baseline="middle", fontSize=10,
+                                                  lineBreak="\n").encode(
+            x=alt.value(anchor), y=alt.Y("label_y:Q"), text="text:N"))
+    chart = alt.layer(*layers).properties(title=alt.TitleParams(
+        title, subtitle="dashed: the frontier; labelled: the paper's Table 2 methods")).interactive()
+    return fit_single(chart, width=width, height=height, min_width=260, overhead=60)
 
 
 def alpha_eta_regimes(regimes, *, title="Behavioral family: α-η regimes", cell=30):
-    """The alpha x eta map of the Behavioral family (fig. alpha_eta_efficiency).
+    """Fig. 5(b): the α × η map of the Behavioral family.
 
     Parameters
     ----------
@@ -523,11 +819,12 @@ def alpha_eta_regimes(regimes, *, title="Behavioral family: α-η regimes", cell
 
     Returns
     -------
-    altair.VConcatChart
-        Heat maps of entropy reduction and hazard risk; below, the regime map (cells
-        labelled with information per unit risk) beside the settings in the
-        information-risk plane, one line per alpha. Choosing an eta (radio buttons, or
-        clicking a cell of the entropy map) highlights it everywhere; double-click clears.
+    altair.ConcatChart
+        Four panels (two side by side where they fit): heat maps of entropy reduction
+        and hazard risk, the regime map (cells labelled with information per unit risk)
+        and the settings in the information-risk plane, one line per α; every colour
+        has its legend below its panel. Choosing an η (radio buttons, or clicking a cell
+        of the entropy map) highlights it everywhere; double-click clears.
     """
     import altair as alt
 
@@ -550,25 +847,23 @@ def alpha_eta_regimes(regimes, *, title="Behavioral family: α-η regimes", cell
         alt.Tooltip("losses:Q", format=".2f"),
         alt.Tooltip("frontier:N", title="on the frontier"),
     ]
-    x = alt.X("eta_label:O", title="η", sort=etas)
+    x = alt.X("eta_label:O", title="η", sort=etas, axis=alt.Axis(labelAngle=0))
     y = alt.Y("alpha_label:O", title="α", sort=alphas[::-1])
-    size = dict(width=cell * len(etas), height=cell * len(alphas))
     base = alt.Chart(data).encode(x=x, y=y, tooltip=tooltip)
     highlight = dict(opacity=alt.condition(pick, alt.value(1.0), alt.value(0.35)),
                      stroke=alt.condition(pick, alt.value("black"), alt.value(None)))
 
     def heat(field, scheme, label):
         return base.mark_rect(strokeWidth=1.5).encode(
-            color=alt.Color(f"{field}:Q", scale=alt.Scale(scheme=scheme), title=label,
-                            legend=alt.Legend(orient="bottom", direction="horizontal", gradientLength=cell * len(etas) - 20)),
-            **highlight).properties(title=label, **size)
+            color=alt.Color(f"{field}:Q", scale=alt.Scale(scheme=scheme),
+                            legend=_bottom_legend(label, direction="horizontal", gradientLength=cell * len(etas) - 20)),
+            **highlight).properties(title=label)
 
-    info = heat("entropy_reduction", "viridis", "entropy reduction (nats)")
+    info = heat("entropy_reduction", "viridis", "entropy reduction (nats)").add_params(pick)
     risk = heat("hazard_risk", "orangered", "hazard risk")
     regime = base.mark_rect(strokeWidth=1.5).encode(
-        color=alt.Color("regime:N", scale=_regime_scale(),
-                        legend=alt.Legend(orient="bottom", columns=2, title="regime")),
-        **highlight).properties(title="regime (label: nats per unit risk)", **size)
+        color=alt.Color("regime:N", scale=_regime_scale(), legend=_bottom_legend("regime", columns=2)),
+        **highlight)
     text = base.transform_filter("isValid(datum.information_per_risk)").mark_text(fontSize=9).encode(
         text=alt.Text("information_per_risk:Q", format=".2f"),
         color=alt.condition("datum.regime == 'conservative' || datum.regime == 'aggressive'",
@@ -580,23 +875,22 @@ def alpha_eta_regimes(regimes, *, title="Behavioral family: α-η regimes", cell
         x=plane_x, y=plane_y, detail="alpha_label:N", order="eta:Q")
     dots = plane.mark_point(filled=True).encode(
         x=plane_x, y=plane_y, tooltip=tooltip,
-        color=alt.Color("regime:N", scale=_regime_scale(),
-                        legend=None),
+        color=alt.Color("regime:N", scale=_regime_scale(), legend=_bottom_legend("regime", columns=2)),
         size=alt.condition(pick, alt.value(160), alt.value(40)),
         opacity=alt.condition(pick, alt.value(1.0), alt.value(0.35)),
-        shape=alt.condition("datum.frontier", alt.value("diamond"), alt.value("circle")))
-    scatter = (lines + dots).properties(
-        title=alt.TitleParams("information-risk plane", subtitle=["one grey line per α (η increasing)",
-                                                                  "diamonds: on the frontier"]),
-        width=cell * len(etas) + 40, height=cell * len(alphas))
-    return alt.vconcat(
-        alt.hconcat(info.add_params(pick), risk).resolve_scale(color="independent"),
-        alt.hconcat(regime + text, scatter).resolve_scale(color="shared"),
-    ).resolve_scale(color="independent").properties(title=title)
+        shape=alt.Shape("on_frontier:N", scale=alt.Scale(domain=["on the frontier", "not on it"],
+                                                          range=["diamond", "circle"]),
+                        legend=_bottom_legend("Stage 1 frontier", direction="vertical")))
+    scatter = alt.layer(lines, dots.transform_calculate(
+        on_frontier="datum.frontier ? 'on the frontier' : 'not on it'")).properties(
+        title=alt.TitleParams("information-risk plane", subtitle="one grey line per α (η increasing)"))
+    panels = [info, risk, alt.layer(regime, text).properties(title="regime (label: nats per unit risk)"), scatter]
+    return fit_grid(panels, panel=cell * len(etas), height=cell * len(alphas), columns=(4, 2, 1), overhead=60,
+                    title=title).resolve_scale(color="independent", shape="independent")
 
 
 def stage2_frequency(membership, *, title="Stage 2: frontier frequency across scenarios", width=330):
-    """How often each method is on the filtered non-degenerate frontier (fig. stage2_nondominated).
+    """Fig. 6: how often each method is on the filtered non-degenerate frontier.
 
     Parameters
     ----------
@@ -604,15 +898,17 @@ def stage2_frequency(membership, *, title="Stage 2: frontier frequency across sc
         :func:`hazardval.analysis.frontier_membership` (one row per scenario and method).
     title : str
     width : int
+        Desktop width of the plots.
 
     Returns
     -------
-    altair.VConcatChart
+    altair.ConcatChart
         Bars of the frontier frequency over the scenarios chosen with the structure,
-        density and lethality drop-downs (default: all 36), coloured by family; below,
-        the breakdown by structure, by density and by lethality as heat maps.
+        density and lethality drop-downs (default: all 36), coloured by family (legend);
+        below, the breakdown by structure, by density and by lethality as one heat map.
     """
     import altair as alt
+    import pandas as pd
 
     data = membership[["method", "name", "family", "structure", "density", "lethality", "frontier",
                        "degenerate", "entropy_reduction", "hazard_risk"]].copy()
@@ -625,35 +921,42 @@ def stage2_frequency(membership, *, title="Stage 2: frontier frequency across sc
             options=[None] + values, labels=["all"] + [f"{v:g}" if isinstance(v, float) else str(v) for v in values],
             name=f"{label} "))
 
-    structure, density, lethality = dropdown("structure", "structure"), dropdown("density", "density"), dropdown("lethality", "lethality")
-    bars = alt.Chart(data).transform_filter(structure).transform_filter(density).transform_filter(lethality).transform_aggregate(
+    structure, density, lethality = dropdown("structure", "structure"), dropdown("density", "density"), dropdown(
+        "lethality", "lethality")
+    bars = alt.Chart(data).transform_filter(structure).transform_filter(density).transform_filter(
+        lethality).transform_aggregate(
         frequency="mean(frontier)", count="sum(frontier)", scenarios="count()", degenerate="sum(degenerate)",
         entropy="mean(entropy_reduction)", risk="mean(hazard_risk)", groupby=["method", "name", "family"],
     ).mark_bar().encode(
-        x=alt.X("frequency:Q", title="fraction of the chosen scenarios with the method on the frontier",
+        x=alt.X("frequency:Q", title="fraction of the chosen scenarios on the frontier",
                 scale=alt.Scale(domain=[0, 1]), axis=alt.Axis(format="%")),
         y=alt.Y("name:N", sort=order, title=None),
-        color=alt.Color("family:N", scale=_family_scale(), title="family"),
-        tooltip=[alt.Tooltip("name:N", title="method"), alt.Tooltip("method:N", title="label"),
+        color=alt.Color("family:N", scale=_family_scale(), legend=_bottom_legend("family", direction="vertical")),
+        tooltip=[alt.Tooltip("name:N", title="method"),
                  alt.Tooltip("frequency:Q", format=".0%"), alt.Tooltip("count:Q", title="on the frontier"),
                  alt.Tooltip("scenarios:Q"), alt.Tooltip("degenerate:Q", title="degenerate in"),
                  alt.Tooltip("entropy:Q", title="mean entropy reduction", format=".2f"),
                  alt.Tooltip("risk:Q", title="mean hazard risk", format=".2f")],
-    ).add_params(structure, density, lethality).properties(width=width, title=title)
-
-    def breakdown(field, label):
-        return alt.Chart(data).transform_aggregate(
-            frequency="mean(frontier)", count="sum(frontier)", scenarios="count()", groupby=["name", field],
-        ).mark_rect().encode(
-            x=alt.X(f"{field}:O", title=label),
-            y=alt.Y("name:N", sort=order, title=None, axis=alt.Axis(labels=field == "structure")),
-            color=alt.Color("frequency:Q", scale=alt.Scale(scheme="blues", domain=[0, 1]), title="frequency",
-                            legend=alt.Legend(format="%")),
-            tooltip=[alt.Tooltip("name:N", title="method"), alt.Tooltip(f"{field}:O", title=label),
-                     alt.Tooltip("frequency:Q", format=".0%"), alt.Tooltip("count:Q", title="on the frontier"),
-                     alt.Tooltip("scenarios:Q")],
-        ).properties(width=28 * data[field].nunique(), title=f"by {label}")
-
-    detail = alt.hconcat(breakdown("structure", "structure"), breakdown("density", "density"),
-                         breakdown("lethality", "lethality"), spacing=6)
-    return alt.vconcat(bars, detail.properties(title="breakdown: frequency over the scenarios of each facet value"))
+    ).add_params(structure, density, lethality).properties(title=title)
+    facets = []
+    for field, label in (("structure", "structure"), ("density", "density"), ("lethality", "lethality")):
+        part = data.groupby(["name", field], as_index=False)["frontier"].agg(frequency="mean", count="sum",
+                                                                             scenarios="size")
+        part["facet"] = label
+        part["value"] = [f"{v:g}" if isinstance(v, float) else str(v) for v in part[field]]
+        part["column"] = [f"{label} {v}" for v in part["value"]]
+        facets.append(part.drop(columns=[field]))
+    breakdown = pd.concat(facets, ignore_index=True)
+    columns = list(dict.fromkeys(breakdown["column"]))
+    heat = alt.Chart(breakdown).mark_rect().encode(
+        x=alt.X("column:O", sort=columns, title="scenarios with this structure, density or lethality",
+                axis=alt.Axis(labelAngle=-50)),
+        y=alt.Y("name:N", sort=order, title=None),
+        color=alt.Color("frequency:Q", scale=alt.Scale(scheme="blues", domain=[0, 1]),
+                        legend=_bottom_legend("frequency on the frontier", format="%", gradientLength=160)),
+        tooltip=[alt.Tooltip("name:N", title="method"), alt.Tooltip("facet:N"), alt.Tooltip("value:N"),
+                 alt.Tooltip("frequency:Q", format=".0%"), alt.Tooltip("count:Q", title="on the frontier"),
+                 alt.Tooltip("scenarios:Q")],
+    ).properties(title="breakdown: frequency over the scenarios of each facet value")
+    return fit_grid([bars, heat], panel=width, height=18 * len(order), columns=(1,), overhead=190,
+                    min_width=150).resolve_scale(color="independent")

@@ -8,7 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from .assets import CHART_CLASS, MATHJAX_PATH, VEGA_BUNDLE_PATH, write_static_assets
+from .assets import CHART_CLASS, CHARTS_SCRIPT_PATH, MATHJAX_PATH, VEGA_BUNDLE_PATH, write_static_assets
 
 
 def _on_page_context(app, pagename, templatename, context, doctree) -> None:
@@ -17,6 +17,7 @@ def _on_page_context(app, pagename, templatename, context, doctree) -> None:
     # right relative path ("../_static/..." for nested pages).
     if CHART_CLASS in (context.get("body") or ""):
         app.add_js_file(VEGA_BUNDLE_PATH, priority=400)
+        app.add_js_file(CHARTS_SCRIPT_PATH, priority=401)
 
 
 def _on_build_finished(app, exc) -> None:
@@ -44,6 +45,9 @@ def setup(app) -> dict[str, Any]:
     dict
         Extension metadata.
     """
+    from . import directives
+
+    directives.setup(app)
     app.connect("html-page-context", _on_page_context)
     app.connect("build-finished", _on_build_finished)
     return {"version": "0.1", "parallel_read_safe": True, "parallel_write_safe": True}

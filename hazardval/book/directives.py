@@ -1,0 +1,108 @@
+"""The book's Sphinx directives: wide tables with spanning headers, and BibTeX from CITATION.cff.
+
+``hazardval-table``
+    A table given as JSON (header rows whose cells may span columns and rows, body rows,
+    column alignment). It becomes an ordinary docutils table, so the HTML and the PDF
+    builders both typeset it; in HTML it sits in its own labelled box that scrolls
+    sideways when the table is wider than the column. Cells are MyST inline markup.
+    Notebooks emit it through :func:`hazardval.book.figures.table`.
+
+``hazardval-bibtex``
+    The BibTeX entry of the paper (``paper``) or of this companion (``software``),
+    generated at build time from the repository's ``CITATION.cff`` by
+    :mod:`hazardval.book.citation`, so the cite page cannot drift from the file.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+from pathlib import Path
+
+from docutils import nodes
+from docutils.parsers.rst import directives
+from sphinx.util.docutils import SphinxDirective
+
+
+def _cell(text, directive):
+    """``(nodes, colspan, rowspan)`` of one cell given as text or ``[text, colspan, rowspan]``."""
+    if isinstance(text, list):
+        text, cols, rows = (text + [1, 1])[:3]
+    else:
+        cols, rows = 1, 1
+    parsed, messages = directive.state.inline_text(str(text), directive.lineno)
+    return parsed + messages, int(cols), int(rows)
+
+
+def _row(cells, directive, align):
+    row = nodes.row()
+    column = 0
+    for text in cells:
+        content, cols, rows = _cell(text, directive)
+        entry = nodes.entry()
+        if cols > 1:
+            entry["morecols"] = cols - 1
+        if rows > 1:
+            entry["morerows"] = rows - 1
+        if align and column < len(align) and align[column] != "left":
+            entry["classes"].append(f"text-{align[column]}")
+        entry += nodes.paragraph("", "", *content)
+        row += entry
+        column += cols
+    return row
+
+
+class HazardvalTable(SphinxDirective):
+    """A table from JSON ``{"header": [...rows], "body": [...rows], "align": [...]}``."""
+
+    has_content = True
+    option_spec = {"label": directives.unchanged, "class": directives.class_option}
+
+    def run(self):
+        spec = json.loads("\n".join(self.content))
+        header, body, align = spec.get("header", []), spec["body"], spec.get("align")
+        columns = sum(_cell(c, self)[1] for c in header[0]) if header else len(body[0])
+        table = nodes.table(classes=["hazardval-table"] + self.options.get("class", []))
+        group = nodes.tgroup(cols=columns)
+        table += group
+        for _ in range(columns):
+            group += nodes.colspec(colwidth=1)
+        if header:
+            head = nodes.thead()
+            head.extend(_row(r, self, None) for r in header)
+            group += head
+        rows = nodes.tbody()
+        rows.extend(_row(r, self, align) for r in body)
+        group += rows
+        label = self.options.get("label", "table")
+        # The scrolling box is HTML only; the PDF builder ignores raw HTML.
+        opening = nodes.raw("", f'<div class="hazardval-table-box" role="region" tabindex="0" '
+                                f'aria-label="{html.escape(label, quote=True)}">', format="html")
+        closing = nodes.raw("", "</div>", format="html")
+        return [opening, table, closing]
+
+
+class HazardvalBibtex(SphinxDirective):
+    """The BibTeX entry ``paper`` or ``software`` generated from ``CITATION.cff``."""
+
+    required_arguments = 1
+    option_spec = {"key": directives.unchanged}
+
+    def run(self):
+        from .citation import bibtex_entries, load_citation
+
+        which = self.arguments[0]
+        path = (Path(self.env.srcdir) / self.config.hazardval_citation_file).resolve()
+        self.env.note_dependency(str(path))
+        entries = bibtex_entries(load_citation(path))
+        if which not in entries:
+            raise self.error(f"hazardval-bibtex takes one of {', '.join(entries)}; got {which!r}")
+        block = nodes.literal_block(entries[which], entries[which], language="bibtex")
+        return [block]
+
+
+def setup(app):
+    """Register the directives (called from :mod:`hazardval.book.sphinx_ext`)."""
+    app.add_config_value("hazardval_citation_file", "../CITATION.cff", "env")
+    app.add_directive("hazardval-table", HazardvalTable)
+    app.add_directive("hazardval-bibtex", HazardvalBibtex)

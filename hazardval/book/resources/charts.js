@@ -1,0 +1,86 @@
+/* hazardval: draw the book's Vega-Lite charts so that they fit their column.
+ *
+ * A chart may carry usermeta.hazardval_fit, written by hazardval.book.charts:
+ *   {mode: "single", width, height, min_width, aspect, overhead}
+ *       one view: its width shrinks to the column (never below min_width); with an
+ *       aspect ratio the height follows the width;
+ *   {mode: "grid", panel, height, columns: [4, 2, 1], overhead, gap, min_width, aspect}
+ *       a flat concat of panels: the largest column count that fits is used, and a
+ *       single column shrinks its panels to the column width.
+ * "overhead" is the width of axes and labels beside each plot area. The chart is drawn
+ * again (only) when a window resize changes the layout. After a successful draw the
+ * enclosing .hazardval-figure gets the class hazardval-drawn, which hides its static
+ * image on screen (the static image stays for print and where scripts do not run).
+ */
+(function () {
+  "use strict";
+
+  function layout(fit, available) {
+    var overhead = fit.overhead || 0, gap = fit.gap || 20;
+    var min = fit.min_width || 160;
+    if (fit.mode === "grid") {
+      var options = fit.columns || [1];
+      for (var i = 0; i < options.length; i++) {
+        var c = options[i];
+        if (c * (fit.panel + overhead) + (c - 1) * gap <= available) {
+          return {columns: c, width: fit.panel};
+        }
+      }
+      return {columns: 1, width: Math.max(min, Math.min(fit.panel, available - overhead))};
+    }
+    return {columns: 0, width: Math.max(min, Math.min(fit.width, available - overhead))};
+  }
+
+  function height(fit, base, width) {
+    return fit.aspect ? Math.round(width * fit.aspect) : base;
+  }
+
+  function sized(spec, fit, chosen) {
+    var out = Object.assign({}, spec);
+    if (fit.mode === "grid") {
+      out.columns = chosen.columns;
+      out.concat = spec.concat.map(function (panel) {
+        var p = Object.assign({}, panel);
+        p.width = chosen.width;
+        p.height = height(fit, panel.height, chosen.width);
+        return p;
+      });
+    } else {
+      out.width = chosen.width;
+      out.height = height(fit, spec.height, chosen.width);
+    }
+    return out;
+  }
+
+  function draw(el, spec, options) {
+    var fit = (spec.usermeta || {}).hazardval_fit;
+    var current = null, view = null;
+    function render() {
+      var available = el.parentElement ? el.parentElement.clientWidth : el.clientWidth;
+      var chosen = fit ? layout(fit, available) : null;
+      var key = chosen ? chosen.columns + ":" + chosen.width : "fixed";
+      if (key === current) { return; }
+      current = key;
+      if (view) { view.finalize(); }
+      var drawn = chosen ? sized(spec, fit, chosen) : spec;
+      window.vegaEmbed(el, drawn, options).then(function (result) {
+        view = result.view;
+        var figure = el.closest(".hazardval-figure");
+        if (figure) { figure.classList.add("hazardval-drawn"); }
+      }).catch(function (err) {
+        el.innerHTML = '<p style="color:#b00">Chart error: ' + err.message + "</p>";
+        console.error(err);
+      });
+    }
+    render();
+    if (fit) {
+      var timer = null;
+      window.addEventListener("resize", function () {
+        clearTimeout(timer);
+        timer = setTimeout(render, 150);
+      });
+    }
+  }
+
+  window.hazardvalDraw = draw;
+})();
