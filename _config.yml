@@ -5,6 +5,8 @@
 # or  python -c "import hazardval.book as b; b.build_book('.')"
 # The executed notebooks in book/ are made by `hazardval reproduce` (papermill);
 # the build never runs them.
+# `hazardval reproduce` also typesets the whole book as one PDF with rinohtype
+# (hazardval.book.pdf), linked from the intro page.
 # The HTML is fully offline: MathJax is served from _static/mathjax
 # (files of the sphinx-mathjax-offline package) and the Vega/Vega-Lite/
 # vega-embed bundle from _static/hazardval/ (hazardval.book.sphinx_ext).
@@ -89,6 +91,10 @@ sphinx:
       - sphinx_design
       - sphinx_book_theme
       - hazardval.book.sphinx_ext
+      # The PDF supplement (hazardval reproduce): rinohtype's builder and the book's
+      # PDF-only doctree changes (hazardval.book.pdf); the HTML build ignores both.
+      - rinoh.frontend.sphinx
+      - hazardval.book.pdf
     html_show_copyright: false
     # pydata-sphinx-theme logs a console error ("Got invalid theme mode")
     # when default_mode is empty.
@@ -97,3 +103,10 @@ sphinx:
     # MathJax 3 from _static/mathjax (copied by hazardval.book from the
     # sphinx-mathjax-offline package); no CDN.
     mathjax_path: mathjax/tex-chtml.js
+    # Figures and tables are notebook outputs in MyST Markdown (hazardval.book.figures):
+    # parse them as MyST, and let the PDF builder take them (then a PNG, then text).
+    nb_render_markdown_format: myst
+    nb_mime_priority_overrides:
+      - [rinoh, text/markdown, 10]
+      - [rinoh, image/png, 20]
+      - [rinoh, text/plain, 30]

@@ -288,7 +288,7 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, only=
         run_notebook(name, params, notebooks_dir=notebooks_dir, book_dir=book_dir, progress=progress)
         seconds[name] = time.perf_counter() - t0
     bar.close()
-    html = None
+    html = pdf = None
     if build:
         from .build import build_book
 
@@ -296,8 +296,21 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, only=
         t0 = time.perf_counter()
         html = build_book(root)
         seconds["build"] = time.perf_counter() - t0
+        pdf = _pdf_supplement(root, html, echo, seconds)
     total = time.perf_counter() - start
-    return {"seconds": seconds, "total": total, "html": html}
+    return {"seconds": seconds, "total": total, "html": html, "pdf": pdf}
+
+
+def _pdf_supplement(root, html, echo, seconds):
+    # The whole book as one PDF beside the HTML (hazardval.book.pdf); a failure is one line.
+    from .pdf import publish_pdf
+
+    echo("typesetting the PDF supplement")
+    made = publish_pdf(root, html, echo=echo)
+    if made is None:
+        return None
+    seconds["pdf"] = made["seconds"]
+    return made["pdf"]
 
 
 @click.command(context_settings=CONTEXT)
@@ -332,4 +345,5 @@ def reproduce(quick, workers, scheduler, only, parameters, build, root, progress
     for name, value in result["seconds"].items():
         click.echo(f"  {name:<24s} {value:8.1f} s")
     where = f"; book in {result['html']}" if result["html"] else ""
+    where += f"; PDF {result['pdf']}" if result.get("pdf") else ""
     click.echo(f"reproduced in {result['total']:.1f} s{where}")
