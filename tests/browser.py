@@ -63,9 +63,22 @@ for (const el of charts) {
 }
 const maths = [...document.querySelectorAll('.math')];
 const typeset = maths.filter(el => el.querySelector('mjx-container')).length;
+// A chart sticks out of its column when its drawing is wider than its container (the column).
+const outside = [];
+for (const el of charts) {
+  const m = el.querySelector('svg.marks, canvas.marks');
+  if (!m) continue;
+  const box = el.getBoundingClientRect(), r = m.getBoundingClientRect();
+  if (r.right > box.right + 1 || r.left < box.left - 1) outside.push(el.id + ': ' + Math.round(r.width) +
+      ' px in ' + Math.round(box.width) + ' px');
+}
+const root = document.documentElement;
 return {
-  charts: charts.size, drawn: drawn,
+  charts: charts.size, drawn: drawn, outside: outside,
   math: maths.length, typeset: typeset,
+  backslashes: document.querySelectorAll('mjx-container mjx-c.mjx-c5C').length,
+  scroll_x: Math.max(0, root.scrollWidth - root.clientWidth),
+  text: document.body.innerText,
   mathjax_loaded: !!(window.MathJax && window.MathJax.startup),
   height: Math.max(document.body.scrollHeight, document.documentElement.scrollHeight),
   title: document.title,
@@ -98,6 +111,18 @@ class PageReport:
         Math elements containing MathJax output (``mjx-container``).
     console_errors : list of str
         Browser console messages of level SEVERE.
+    console_warnings : list of str
+        Browser console messages of level WARNING (e.g. Vega's "Infinite extent").
+    charts_outside : list of str
+        Charts whose drawing is wider than their column.
+    scroll_x : int
+        How far the page scrolls sideways (0: not at all).
+    math_backslashes : int
+        Backslashes typeset by MathJax (``mjx-c5C``): a literal ``\\`` in an equation.
+    width : int
+        Window width of the check.
+    text : str
+        The page's visible text.
     remote_requests : list of str
         URLs the page requested from a host other than the loopback server.
     screenshot : pathlib.Path or None
@@ -112,6 +137,12 @@ class PageReport:
     console_errors: list[str] = field(default_factory=list)
     remote_requests: list[str] = field(default_factory=list)
     screenshot: Path | None = None
+    width: int = 0
+    console_warnings: list[str] = field(default_factory=list)
+    charts_outside: list[str] = field(default_factory=list)
+    scroll_x: int = 0
+    math_backslashes: int = 0
+    text: str = ""
 
 
 def find_chromium() -> tuple[str, str] | None:
@@ -223,6 +254,7 @@ def check_pages(
     settle_timeout: float = 30.0,
     width: int = 1280,
     max_height: int = 6000,
+    per_width: bool = False,
 ) -> list[PageReport]:
     """Open built pages in headless Chromium and measure what rendered.
 
@@ -238,6 +270,8 @@ def check_pages(
         Seconds to wait for MathJax and for every chart to be drawn.
     width, max_height : int
         Screenshot width and height cap in pixels.
+    per_width : bool
+        Name screenshots ``<page>@<width>.png``.
 
     Returns
     -------
@@ -265,18 +299,21 @@ def check_pages(
                 time.sleep(0.25)
             time.sleep(0.5)  # let transitions/fonts finish before the screenshot
             m = driver.execute_script(_MEASURE_JS)
+            logged = driver.get_log("browser")
             errors = [
                 e["message"]
-                for e in driver.get_log("browser")
+                for e in logged
                 if e.get("level") == "SEVERE"
                 # Chromium asks the server root for /favicon.ico by itself.
                 and not ("/favicon.ico" in e["message"] and "404" in e["message"])
             ]
+            warnings = [e["message"] for e in logged if e.get("level") == "WARNING"]
             remote = [u for u in _requested_urls(driver) if not u.startswith(local_schemes)
                       and urlsplit(u).hostname not in ("127.0.0.1", "localhost")]
             driver.set_window_size(width, min(max(int(m["height"]) + 100, 600), max_height))
             time.sleep(0.3)
-            shot = shots / (Path(page).with_suffix("").as_posix().replace("/", "__") + ".png")
+            name = Path(page).with_suffix("").as_posix().replace("/", "__")
+            shot = shots / (f"{name}@{width}.png" if per_width else f"{name}.png")
             driver.save_screenshot(str(shot))
             reports.append(
                 PageReport(
@@ -288,9 +325,73 @@ def check_pages(
                     console_errors=errors,
                     remote_requests=remote,
                     screenshot=shot,
+                    width=width,
+                    console_warnings=warnings,
+                    charts_outside=m["outside"],
+                    scroll_x=int(m["scroll_x"]),
+                    math_backslashes=int(m["backslashes"]),
+                    text=m["text"],
                 )
             )
     return reports
+
+
+#: The window widths of the layout checks: desktop, laptop, tablet, phone.
+WIDTHS = (1400, 1024, 768, 390)
+
+
+def check_widths(html_dir, pages, screenshot_dir, widths=WIDTHS, **options) -> list[PageReport]:
+    """:func:`check_pages` at each width (screenshots ``<page>@<width>.png``), then a gallery.
+
+    Returns
+    -------
+    list of PageReport
+        One per page and width; ``screenshot_dir/index.html`` shows them all.
+    """
+    reports = []
+    for width in widths:
+        reports += check_pages(html_dir, pages, screenshot_dir, width=width, per_width=True, **options)
+    write_gallery(reports, screenshot_dir)
+    return reports
+
+
+def write_gallery(reports, screenshot_dir) -> Path:
+    """An ``index.html`` of the screenshots, one row per page, one column per width."""
+    import html
+
+    shots = Path(screenshot_dir)
+    rows = {}
+    for r in reports:
+        rows.setdefault(r.page, []).append(r)
+    parts = ["<!doctype html><meta charset='utf-8'><title>hazardval book screenshots</title>",
+             "<style>td{vertical-align:top;padding:4px}img{width:300px;border:1px solid #ccc}</style><table>"]
+    for page, shown in rows.items():
+        cells = "".join(f"<td>{r.width} px<br><a href='{html.escape(Path(r.screenshot).name)}'>"
+                        f"<img src='{html.escape(Path(r.screenshot).name)}'></a></td>" for r in shown)
+        parts.append(f"<tr><th>{html.escape(page)}</th>{cells}</tr>")
+    parts.append("</table>")
+    index = shots / "index.html"
+    index.write_text("\n".join(parts), encoding="utf-8")
+    return index
+
+
+def assert_layout_ok(reports) -> None:
+    """At every width: charts drawn inside their column, no sideways page scroll, no
+    console error or warning, no backslash typeset in math."""
+    problems = []
+    for r in reports:
+        where = f"{r.page} @ {r.width} px"
+        if r.charts_drawn != r.charts:
+            problems.append(f"{where}: {r.charts_drawn} of {r.charts} charts drawn")
+        problems += [f"{where}: chart wider than its column: {c}" for c in r.charts_outside]
+        if r.scroll_x:
+            problems.append(f"{where}: the page scrolls sideways by {r.scroll_x} px")
+        problems += [f"{where}: console: {m}" for m in r.console_errors + r.console_warnings]
+        if r.math_backslashes:
+            problems.append(f"{where}: {r.math_backslashes} backslashes typeset in math")
+        if r.math_typeset != r.math:
+            problems.append(f"{where}: {r.math_typeset} of {r.math} equations typeset")
+    assert not problems, "\n".join(problems)
 
 
 def hover_shows_tooltip(html_dir: str | Path, page: str) -> bool:

@@ -84,14 +84,12 @@ class PdfDoctree(SphinxPostTransform):
             block.replace_self(equation)
 
 
-def _rinoh_documents(app, config):
-    """The PDF's title page and template, unless ``_config.yml`` sets ``rinoh_documents``."""
-    if config.rinoh_documents:
-        return
+def _rinoh_documents(app):
+    """The PDF's title page and template (set once the builder knows the book's root page)."""
     from .. import __version__
 
-    config.rinoh_documents = [{
-        "doc": config.root_doc,
+    app.config.rinoh_documents = [{
+        "doc": app.config.root_doc,
         "target": PDF_NAME,
         "title": "When Information is Worth the Risk: supplementary material",
         "subtitle": f"The hazardval companion book, version {__version__}",
@@ -100,17 +98,18 @@ def _rinoh_documents(app, config):
     }]
 
 
-def _register_rinoh_nodes(app):
+def _prepare_rinoh(app):
     if app.builder.name == "rinoh":
         from . import _rinoh_nodes  # noqa: F401  (defines the rinohtype mapping of paper_equation)
+
+        _rinoh_documents(app)
 
 
 def setup(app):
     """Sphinx entry point: the PDF-only doctree changes and the PDF's template."""
     app.add_node(paper_equation)
     app.add_post_transform(PdfDoctree)
-    app.connect("config-inited", _rinoh_documents)
-    app.connect("builder-inited", _register_rinoh_nodes)
+    app.connect("builder-inited", _prepare_rinoh)
     return {"version": "0.1", "parallel_read_safe": True, "parallel_write_safe": True}
 
 
@@ -161,9 +160,10 @@ def build_pdf(repo_root=".", *, book_dir="book", config="_config.yml", output_di
         raise PdfBuildError(f"the PDF build timed out after {timeout} s") from error
     pdf = out_base / "_build" / "rinoh" / f"{PDF_NAME}.pdf"
     if done.returncode != 0 or not pdf.is_file():
-        tail = "\n".join(((done.stdout or "") + (done.stderr or "")).splitlines()[-30:])
-        raise PdfBuildError(f"the PDF build failed (exit {done.returncode}, {time.perf_counter() - start:.0f} s)\n"
-                            f"{tail}")
+        log = ((done.stdout or "") + (done.stderr or "")).splitlines()
+        causes = [line.strip() for line in log if re.match(r"\s*\w*(Error|Exception)\b.*:", line)][:1]
+        raise PdfBuildError(f"the PDF build failed (exit {done.returncode}, {time.perf_counter() - start:.0f} s)"
+                            f"{': ' + causes[0] if causes else ''}\n" + "\n".join(log[-30:]))
     return pdf
 
 
