@@ -157,9 +157,9 @@ def valuation_layers_chart(*, width=520, title="The valuation layer is the only 
     base = alt.Chart(boxes)
     rects = base.mark_rect(cornerRadius=6, stroke="#444444", strokeWidth=1).encode(
         x=alt.X("x0:Q", **x), x2="x1:Q", y=alt.Y("y0:Q", scale=ys, axis=None), y2="y1:Q",
-        color=alt.Color("kind:N", scale=alt.Scale(domain=kinds, range=["#e7e7e7", "#fde9c9"]),
-                        legend=_bottom_legend(None, direction="vertical", labelLimit=320)),
-        tooltip=[alt.Tooltip("name:N", title="layer"), alt.Tooltip("detail:N", title="in the paper")])
+        color=alt.condition(f"datum.kind == '{kinds[0]}'", alt.value("#e7e7e7"), alt.value("#fde9c9")),
+        tooltip=[alt.Tooltip("name:N", title="layer"), alt.Tooltip("detail:N", title="in the paper"),
+                 alt.Tooltip("kind:N")])
     names = base.transform_calculate(cx="0.5").mark_text(fontWeight="bold", fontSize=12, dy=-7).encode(
         x=alt.X("cx:Q", scale=xs), y=alt.Y("ty:Q", scale=ys), text="name:N")
     details = base.transform_calculate(cx="0.5").mark_text(fontSize=11, dy=8, color="#333333").encode(
@@ -180,8 +180,9 @@ def valuation_layers_chart(*, width=520, title="The valuation layer is the only 
     heads = alt.Chart(arrows).mark_point(shape="triangle-down", filled=True, size=60, color="black",
                                          yOffset=-4).encode(x=alt.X("x:Q", scale=xs), y=alt.Y("y1:Q", scale=ys))
     chart = alt.layer(rects, names, details, chip_rects, chip_name, chip_text, arrow_line, heads).resolve_scale(
-        color="independent", fill="independent").properties(title=alt.TitleParams(
-            title, subtitle="a decision runs top to bottom; the belief update then takes the executed observations"))
+        fill="independent").properties(title=alt.TitleParams(
+            title, subtitle=["grey: fixed, the same for every method;", "orange: the valuation layer, swapped",
+                             "(a decision runs top to bottom)"]))
     return fit_single(chart, width=width, height=int(46 * total), min_width=260, overhead=10)
 
 
@@ -284,7 +285,7 @@ def concept_chart(table, top=None, *, methods=None, panel=240, height=210):
         text = marks.mark_text(dx=9, dy=-9, fontWeight="bold").encode(text="rank:Q")
         panels.append(alt.layer(*layers, ring, chosen, text).properties(title=display_name(label)))
     return fit_grid(panels, panel=panel, height=height, columns=(4, 2, 1), overhead=70,
-                    title="Candidate paths of one decision, ranked by each objective").resolve_scale(
+                    title=alt.TitleParams(["Candidate paths of one decision,", "ranked by each objective"])).resolve_scale(
         color="independent")
 
 
@@ -365,7 +366,7 @@ def paths_on_belief_chart(belief, start, path=None, *, hazards=None, failure=Non
 
 
 def chosen_paths_chart(belief, start, paths, *, hazards=None, panel=220,
-                       title="The path each objective chooses at this decision"):
+                       title=("The path each objective", "chooses at this decision")):
     """The chosen path of each objective, one panel each, on the same belief.
 
     Objectives that choose the same path say so in their panel's title (drawn on one
@@ -393,10 +394,11 @@ def chosen_paths_chart(belief, start, paths, *, hazards=None, panel=220,
         if twins:
             subtitle.append("same path as " + ", ".join(twins))
         panels.append(paths_on_belief_chart(
-            belief, start, list(cells), hazards=hazards, color=_OBJECTIVE_COLORS[i % 6], legend=i == 0,
+            belief, start, list(cells), hazards=hazards, color=_OBJECTIVE_COLORS[i % 6],
             title=alt.TitleParams(display_name(label), subtitle=subtitle, fontSize=12)))
     return fit_grid(panels, panel=panel, height=panel, columns=(4, 2, 1), overhead=50, aspect=1,
-                    title=title).resolve_scale(color="shared")
+                    title=alt.TitleParams(list(title) if not isinstance(title, str) else title)).resolve_scale(
+        color="shared")
 
 
 def prelec_chart(curves, *, alpha=0.8, alpha_range=(0.1, 3.0)):
@@ -424,7 +426,7 @@ def prelec_chart(curves, *, alpha=0.8, alpha_range=(0.1, 3.0)):
     y = alt.Y("w:Q", title="weighted probability w_α(p)")
     lines = alt.Chart(curves).mark_line(strokeWidth=1.8).encode(
         x=x, y=y, color=alt.Color("alpha:O", scale=alt.Scale(scheme="plasma"),
-                                  legend=_bottom_legend("α", columns=8, symbolType="stroke")),
+                                  legend=_bottom_legend("α", columns=4, symbolType="stroke")),
         tooltip=[alt.Tooltip("alpha:Q", title="α"), alt.Tooltip("p:Q", format=".3f"),
                  alt.Tooltip("w:Q", format=".3f")])
     identity = alt.Chart(pd.DataFrame({"p": [0.0, 1.0], "w": [0.0, 1.0]})).mark_line(
@@ -438,8 +440,8 @@ def prelec_chart(curves, *, alpha=0.8, alpha_range=(0.1, 3.0)):
             alt.Tooltip("p:Q", format=".3f"), alt.Tooltip("w:Q", title="w (slider α)", format=".3f")]).add_params(slider)
     chart = lines + identity + live + fixed.mark_point(size=110, color="black", filled=True) + fixed.mark_text(
         dx=10, dy=14, align="left").encode(text="label:N")
-    chart = chart.properties(title=alt.TitleParams("Prelec weighting w_α(p) = exp(−(−log p)^α), β = 1",
-                                                   subtitle="grey: the slider's α; dashed: the identity (α = 1)"))
+    chart = chart.properties(title=alt.TitleParams(["Prelec weighting", "w_α(p) = exp(−(−log p)^α), β = 1"],
+                                                   subtitle=["grey: the slider's α;", "dashed: the identity (α = 1)"]))
     return fit_single(chart, width=400, height=320, min_width=240, overhead=60)
 
 
@@ -473,7 +475,7 @@ def preference_map_chart(grid, curve, *, title=None):
                 scale=alt.Scale(domain=[etas[0] - de / 2, etas[-1] + de / 2], nice=False)),
         y2="eta_hi:Q",
         color=alt.Color("difference:Q", scale=alt.Scale(scheme="redblue", domain=[-bound, bound], reverse=True),
-                        legend=_bottom_legend("J(ζ₁) − J(ζ₂)  (red: ζ₁ preferred, blue: ζ₂)", gradientLength=200)),
+                        legend=_bottom_legend(["J(ζ₁) − J(ζ₂)", "(red: ζ₁ preferred, blue: ζ₂)"], gradientLength=180)),
         tooltip=[alt.Tooltip("alpha:Q", title="α", format=".2f"), alt.Tooltip("eta:Q", title="η", format=".2f"),
                  alt.Tooltip("difference:Q", title="J(ζ₁) − J(ζ₂)", format=".4f"), alt.Tooltip("prefers:N")])
     layers = [heat]
@@ -484,7 +486,7 @@ def preference_map_chart(grid, curve, *, title=None):
             tooltip=[alt.Tooltip("alpha:Q", title="α", format=".2f"),
                      alt.Tooltip("eta_star:Q", title="η*", format=".3f")]))
     chart = alt.layer(*layers).properties(title=alt.TitleParams(
-        title or "Preference regions J(ζ₁) − J(ζ₂)", subtitle="black: the switching boundary η*(α), Eq. (17)"))
+        title or "Preference regions J(ζ₁) − J(ζ₂)", subtitle=["black: the switching boundary", "η*(α), Eq. (17)"]))
     return fit_single(chart, width=380, height=300, min_width=220, overhead=60)
 
 
@@ -568,15 +570,14 @@ def transformed_frontier_chart(points, lines, *, alpha=None, eta=None, eta_range
     sets = ["dominated", "Pareto frontier (upper left)"]
     cloud = base.mark_circle(size=26, opacity=0.6).encode(
         x=x, y=y, color=alt.Color("set:N", scale=alt.Scale(domain=sets, range=["#9ecae1", "#08519c"]),
-                                  legend=_bottom_legend("candidate paths", direction="vertical")), tooltip=tip)
+                                  legend=_bottom_legend("paths", direction="vertical")), tooltip=tip)
     front = base.transform_filter("datum.pareto").mark_line(interpolate="step-after", color="#08519c").encode(
         x=x, y=y, order="w_risk:Q")
     fixed = alt.Chart(lines).transform_filter(keep).transform_calculate(r0="0", r1="1")
     eta_scale = alt.Scale(scheme="goldred")
     rules = fixed.mark_rule(strokeDash=[6, 4], strokeWidth=1.6, clip=True).encode(
         x="r0:Q", x2="r1:Q", y="y0:Q", y2="y1:Q",
-        color=alt.Color("eta:O", scale=eta_scale, legend=_bottom_legend("supporting line and maximiser, η",
-                                                                         direction="horizontal")),
+        color=alt.Color("eta:O", scale=eta_scale, legend=_bottom_legend("η of the line", direction="vertical")),
         tooltip=[alt.Tooltip("eta:Q", title="η"), alt.Tooltip("J:Q", title="max J", format=".3f"),
                  alt.Tooltip("path:Q")])
     fixed_best = fixed.mark_point(shape="diamond", size=170, filled=True, stroke="black").encode(
@@ -596,8 +597,8 @@ def transformed_frontier_chart(points, lines, *, alpha=None, eta=None, eta_range
     chart = alt.layer(alt.layer(cloud, front), alt.layer(rules, fixed_best), live_rule, live_best).add_params(
         pick, slide).resolve_scale(color="independent")
     chart = chart.properties(title=alt.TitleParams(
-        "Transformed tradeoff set P_α and supporting lines J = B_α − η w_α(R)",
-        subtitle="black: the slider's η and its maximiser; buttons choose α"))
+        ["Transformed tradeoff set P_α", "and supporting lines J = B_α − η w_α(R)"],
+        subtitle=["black: the slider's η and its maximiser;", "buttons choose α"]))
     return fit_single(chart, width=420, height=340, min_width=240, overhead=60)
 
 
@@ -640,11 +641,11 @@ def case_study_chart(dataset, *, panel=210):
                     f"{outcome} after {steps}/{len(cells)} steps"]
         panels.append(paths_on_belief_chart(
             dataset["belief"].values, start, cells, hazards=hazards, failure=int(d["failure_cell"]),
-            observed=observed, legend=i == 0, color=_OBJECTIVE_COLORS[i % 6],
+            observed=observed, color=_OBJECTIVE_COLORS[i % 6],
             title=alt.TitleParams(display_name(str(label)), subtitle=subtitle, fontSize=12)))
     title = alt.TitleParams(
-        f"Same world, belief b_t and start (seed {dataset.attrs['seed']}, deployment {dataset.attrs['deployment']}, "
-        f"{n}×{n})", subtitle="filled circles: observed; hollow: planned, not observed; red crosses: true hazards")
+        ["Same world, belief b_t and start", f"seed {dataset.attrs['seed']}, deployment {dataset.attrs['deployment']}, "
+         f"{n}×{n}"], subtitle=["filled circles: observed; hollow: not observed;", "red crosses: true hazards"])
     return fit_grid(panels, panel=panel, height=panel, columns=(3, 2, 1), overhead=45, aspect=1,
                     title=title).resolve_scale(color="independent")
 
@@ -729,7 +730,7 @@ def _callouts(shown, *, y_max, height, x_anchor=150, line_px=30):
     return shown
 
 
-def stage1_frontier(points, *, title="Stage 1: filtered non-degenerate information-risk frontier",
+def stage1_frontier(points, *, title=("Stage 1: filtered non-degenerate", "information-risk frontier"),
                     width=560, height=380):
     """Fig. 5(a): entropy reduction against hazard risk per method, with the Pareto frontier.
 
@@ -802,7 +803,8 @@ def stage1_frontier(points, *, title="Stage 1: filtered non-degenerate informati
                                                   lineBreak="\n").encode(
             x=alt.value(anchor), y=alt.Y("label_y:Q"), text="text:N"))
     chart = alt.layer(*layers).properties(title=alt.TitleParams(
-        title, subtitle="dashed: the frontier; labelled: the paper's Table 2 methods")).interactive()
+        list(title) if not isinstance(title, str) else title,
+        subtitle=["dashed: the frontier;", "labelled: the paper's Table 2 methods"])).interactive()
     return fit_single(chart, width=width, height=height, min_width=260, overhead=60)
 
 
@@ -889,7 +891,7 @@ def alpha_eta_regimes(regimes, *, title="Behavioral family: α-η regimes", cell
                     title=title).resolve_scale(color="independent", shape="independent")
 
 
-def stage2_frequency(membership, *, title="Stage 2: frontier frequency across scenarios", width=330):
+def stage2_frequency(membership, *, title=("Stage 2: frontier frequency", "across scenarios"), width=330):
     """Fig. 6: how often each method is on the filtered non-degenerate frontier.
 
     Parameters
@@ -928,7 +930,7 @@ def stage2_frequency(membership, *, title="Stage 2: frontier frequency across sc
         frequency="mean(frontier)", count="sum(frontier)", scenarios="count()", degenerate="sum(degenerate)",
         entropy="mean(entropy_reduction)", risk="mean(hazard_risk)", groupby=["method", "name", "family"],
     ).mark_bar().encode(
-        x=alt.X("frequency:Q", title="fraction of the chosen scenarios on the frontier",
+        x=alt.X("frequency:Q", title=["fraction of the chosen", "scenarios on the frontier"],
                 scale=alt.Scale(domain=[0, 1]), axis=alt.Axis(format="%")),
         y=alt.Y("name:N", sort=order, title=None),
         color=alt.Color("family:N", scale=_family_scale(), legend=_bottom_legend("family", direction="vertical")),
@@ -937,7 +939,7 @@ def stage2_frequency(membership, *, title="Stage 2: frontier frequency across sc
                  alt.Tooltip("scenarios:Q"), alt.Tooltip("degenerate:Q", title="degenerate in"),
                  alt.Tooltip("entropy:Q", title="mean entropy reduction", format=".2f"),
                  alt.Tooltip("risk:Q", title="mean hazard risk", format=".2f")],
-    ).add_params(structure, density, lethality).properties(title=title)
+    ).add_params(structure, density, lethality).properties(title=alt.TitleParams(title, limit=300))
     facets = []
     for field, label in (("structure", "structure"), ("density", "density"), ("lethality", "lethality")):
         part = data.groupby(["name", field], as_index=False)["frontier"].agg(frequency="mean", count="sum",
@@ -949,7 +951,7 @@ def stage2_frequency(membership, *, title="Stage 2: frontier frequency across sc
     breakdown = pd.concat(facets, ignore_index=True)
     columns = list(dict.fromkeys(breakdown["column"]))
     heat = alt.Chart(breakdown).mark_rect().encode(
-        x=alt.X("column:O", sort=columns, title="scenarios with this structure, density or lethality",
+        x=alt.X("column:O", sort=columns, title=["scenarios with this structure,", "density or lethality"],
                 axis=alt.Axis(labelAngle=-50)),
         y=alt.Y("name:N", sort=order, title=None),
         color=alt.Color("frequency:Q", scale=alt.Scale(scheme="blues", domain=[0, 1]),
@@ -957,6 +959,6 @@ def stage2_frequency(membership, *, title="Stage 2: frontier frequency across sc
         tooltip=[alt.Tooltip("name:N", title="method"), alt.Tooltip("facet:N"), alt.Tooltip("value:N"),
                  alt.Tooltip("frequency:Q", format=".0%"), alt.Tooltip("count:Q", title="on the frontier"),
                  alt.Tooltip("scenarios:Q")],
-    ).properties(title="breakdown: frequency over the scenarios of each facet value")
+    ).properties(title=alt.TitleParams(["breakdown: frequency over the", "scenarios of each facet value"]))
     return fit_grid([bars, heat], panel=width, height=18 * len(order), columns=(1,), overhead=190,
                     min_width=150).resolve_scale(color="independent")

@@ -52,11 +52,18 @@
     return out;
   }
 
+  // The width the drawing really takes beside its plot areas (axes, legends, titles),
+  // learnt from a first drawing that came out wider than the column.
+  function learnedOverhead(fit, chosen, drawnWidth) {
+    var gap = fit.gap || 20, columns = Math.max(1, chosen.columns);
+    return Math.ceil((drawnWidth - (columns - 1) * gap) / columns - chosen.width);
+  }
+
   function draw(el, spec, options) {
     var fit = (spec.usermeta || {}).hazardval_fit;
-    var current = null, view = null;
+    var current = null, view = null, passes = 0;
     function render() {
-      var available = el.parentElement ? el.parentElement.clientWidth : el.clientWidth;
+      var available = el.clientWidth;
       var chosen = fit ? layout(fit, available) : null;
       var key = chosen ? chosen.columns + ":" + chosen.width : "fixed";
       if (key === current) { return; }
@@ -65,6 +72,14 @@
       var drawn = chosen ? sized(spec, fit, chosen) : spec;
       window.vegaEmbed(el, drawn, options).then(function (result) {
         view = result.view;
+        var marks = el.querySelector(".marks");
+        var width = marks ? marks.getBoundingClientRect().width : 0;
+        if (chosen && width > available + 1 && passes < 2) {
+          passes += 1;  // too wide: lay out again with the overhead it really has
+          fit = Object.assign({}, fit, {overhead: Math.max(fit.overhead || 0, learnedOverhead(fit, chosen, width))});
+          render();
+          return;
+        }
         var figure = el.closest(".hazardval-figure");
         if (figure) { figure.classList.add("hazardval-drawn"); }
       }).catch(function (err) {
@@ -77,7 +92,7 @@
       var timer = null;
       window.addEventListener("resize", function () {
         clearTimeout(timer);
-        timer = setTimeout(render, 150);
+        timer = setTimeout(function () { passes = 0; render(); }, 150);
       });
     }
   }
