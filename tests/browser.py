@@ -253,7 +253,7 @@ def check_pages(
     *,
     settle_timeout: float = 30.0,
     width: int = 1280,
-    max_height: int = 6000,
+    max_height: int = 16000,
     per_width: bool = False,
 ) -> list[PageReport]:
     """Open built pages in headless Chromium and measure what rendered.
