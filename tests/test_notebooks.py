@@ -112,7 +112,7 @@ def test_notebooks_run_in_order_and_write_their_datasets(tmp_path):
     s1 = load_dataset(tmp_path / "data" / "stage1.nc")
     _check_dataset(s1, "stage1", seeds=2)
     out = nbformat.read(tmp_path / "03_stage1.ipynb", as_version=4)
-    assert _outputs(out, "text/html").count("hazardval-vega") >= 2  # the frontier and the regime map
+    assert _outputs(out, "text/markdown").count("hazardval-vega") >= 2  # the frontier and the regime map (figures)
     assert "{download}`data/stage1.nc`" in "".join(c.source for c in out.cells if c.cell_type == "markdown")
     text = _outputs(out, "text")
     assert "272 runs = 2 scenario(s) x 68 methods x 2 seeds, 40 deployments each" in text

@@ -118,15 +118,30 @@ def bibtex_entries(citation: dict) -> dict:
     return {"paper": _entry(kind, paper), "software": _entry("software", citation)}
 
 
-def reproduction_note(datasets, *, citation="../CITATION.cff") -> str:
+def find_citation_file(start=".") -> Path:
+    """``CITATION.cff`` of the repository: in ``start`` or a parent folder, else beside the package.
+
+    Raises
+    ------
+    HazardvalError
+        If there is none.
+    """
+    start = Path(start).resolve()
+    for folder in (start, *start.parents, Path(__file__).resolve().parents[2]):
+        if (folder / "CITATION.cff").is_file():
+            return folder / "CITATION.cff"
+    raise HazardvalError(f"citation file must exist; no CITATION.cff in {start}, its parents or beside hazardval")
+
+
+def reproduction_note(datasets, *, citation=None) -> str:
     """How to cite one exact reproduction: version, commit and dataset fingerprints (Markdown).
 
     Parameters
     ----------
     datasets : dict
         ``{title: xarray.Dataset}`` of the sweeps the reproduction rests on.
-    citation : path-like
-        The ``CITATION.cff`` file (default: beside the book folder, where the notebooks run).
+    citation : path-like, optional
+        The ``CITATION.cff`` file (default: :func:`find_citation_file` from the working folder).
 
     Returns
     -------
@@ -140,7 +155,7 @@ def reproduction_note(datasets, *, citation="../CITATION.cff") -> str:
     versions = sorted({str(v) for v in summary.loc["hazardval"]})
     commits = sorted({str(v) for v in summary.loc["git commit"]})
     prints = [f"{title}: {summary.loc['fingerprint', title]}" for title in summary.columns]
-    cff = load_citation(citation)
+    cff = load_citation(citation if citation is not None else find_citation_file())
     note = f"commit {', '.join(commits)}; datasets {'; '.join(prints)}"
     entry = _entry("software", {**cff, "version": ", ".join(versions)}, extra=[("note", note)])
     lines = [f"- **hazardval version:** {', '.join(versions)}", f"- **commit:** `{', '.join(commits)}`"]
