@@ -44,6 +44,7 @@ def quick_book(tmp_path_factory):
     for page in (REPO / "book").iterdir():
         if page.suffix in (".md", ".yml"):
             shutil.copy2(page, root / "book" / page.name)
+    shutil.copytree(REPO / "book" / "_static", root / "book" / "_static")  # the book's CSS
     with pytest.raises(SystemExit) as done:
         main(["reproduce", "--quick", "--workers", "2", "--no-progress", "--root", str(root)])
     assert done.value.code == 0
