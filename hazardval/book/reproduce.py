@@ -543,6 +543,7 @@ def _reproduce_staged(root, plan, data_dirs, notebooks_dir, build, progress, ech
     staging.prepare()
     start = time.perf_counter()
     published = False
+    pdf = None
     try:
         seconds = _run_all(plan, staging, notebooks_dir, progress, echo)
         html = None
@@ -554,13 +555,27 @@ def _reproduce_staged(root, plan, data_dirs, notebooks_dir, build, progress, ech
             run_build(root, source_dir=staging.copy, config=root / "_config.yml", output_base=staging.out)
             seconds["build"] = time.perf_counter() - t0
             html = staging.book / "_build" / "html"
+            pdf = _pdf_supplement(root, staging, echo, seconds)
         staging.publish([name for name, _ in plan], data_dirs, built=build)
         published = True
     finally:
         if not published:
             staging.salvage_checkpoints()
         staging.close()
-    return {"seconds": seconds, "total": time.perf_counter() - start, "html": html}
+    return {"seconds": seconds, "total": time.perf_counter() - start, "html": html,
+            "pdf": html / pdf.name if pdf is not None else None}
+
+
+def _pdf_supplement(root, staging, echo, seconds):
+    # The whole book as one PDF beside the staged HTML (hazardval.book.pdf); a failure is one line.
+    from .pdf import publish_pdf
+
+    echo("typesetting the PDF supplement")
+    made = publish_pdf(root, staging.out / "_build" / "html", book_dir=staging.copy, output_dir=staging.out, echo=echo)
+    if made is None:
+        return None
+    seconds["pdf"] = made["seconds"]
+    return made["pdf"]
 
 
 def _echo_build_error(error):
@@ -608,6 +623,7 @@ def reproduce(quick, workers, scheduler, only, parameters, profile, build, root,
     for name, value in result["seconds"].items():
         click.echo(f"  {name:<24s} {value:8.1f} s")
     where = f"; book in {result['html']}" if result["html"] else ""
+    where += f"; PDF {result['pdf']}" if result.get("pdf") else ""
     click.echo(f"reproduced in {result['total']:.1f} s{where}")
 
 
