@@ -1,8 +1,9 @@
 """Charts of the calibration chapter: the search, which reading moves which cell, the chance knife edge.
 
 Every chart takes the datasets or tables that :mod:`hazardval.experiments.calibration` and
-:mod:`hazardval.analysis.fit` produce; no model code lives here. Widths stay below 340 px
-per panel so that the charts fit a phone's column; panels stack vertically.
+:mod:`hazardval.analysis.fit` produce; no model code lives here. They fit their column as
+the other charts do (:func:`hazardval.book.charts.fit_single` and
+:func:`~hazardval.book.charts.fit_grid`), with their legends below the plots.
 """
 
 from __future__ import annotations
@@ -10,7 +11,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-_WIDTH = 320
+from .charts import fit_grid, fit_single
+
+_WIDTH = 480
 _SHORT = {"entropy_reduction": "entropy", "hazard_risk": "hazard risk", "total_risk": "total risk",
           "losses": "losses", "hazard_losses": "hazard loss", "malfunction_losses": "malf. loss"}
 
@@ -33,7 +36,8 @@ def search_progress(calibration):
         y=alt.Y("error:Q", title="Table 2 mean |relative error|", scale=alt.Scale(zero=False)),
         tooltip=["trial:Q", alt.Tooltip("error:Q", format=".3f")])
     best = base.mark_line(color="#e45756", strokeWidth=2).encode(y="best so far:Q")
-    return (points + best).properties(width=_WIDTH, height=220, title="The search (red: best so far)")
+    return fit_single((points + best).properties(title="The search (red: best so far)"), width=_WIDTH, height=220,
+                      overhead=70)
 
 
 def reading_effects_chart(effects):
@@ -54,17 +58,19 @@ def reading_effects_chart(effects):
     heat = alt.Chart(frame).mark_rect().encode(
         x=alt.X("cell:N", title=None, sort=None, axis=alt.Axis(labelAngle=-60, labelLimit=160)),
         y=alt.Y("variant:N", title="setting changed", sort=list(order.index)),
-        color=alt.Color("change:Q", title="Δ |rel. error|",
-                        scale=alt.Scale(scheme="redblue", reverse=True, domain=[-limit, limit])),
+        color=alt.Color("change:Q", title="Δ |rel. error| (blue: closer to the paper)",
+                        scale=alt.Scale(scheme="redblue", domain=[limit, -limit]),
+                        legend=alt.Legend(orient="bottom", gradientLength=200)),
         tooltip=["variant:N", "cell:N", alt.Tooltip("change:Q", format="+.3f")],
-    ).properties(width=_WIDTH, height=14 * len(order), title="Which setting moves which Table 2 cell")
+    ).properties(title="Which setting moves which Table 2 cell")
     bars = alt.Chart(order.rename("change").reset_index()).mark_bar().encode(
         x=alt.X("change:Q", title="Δ mean |relative error| of Table 2"),
         y=alt.Y("variant:N", title="setting changed", sort=list(order.index)),
         color=alt.condition(alt.datum.change < 0, alt.value("#4c78a8"), alt.value("#e45756")),
         tooltip=["variant:N", alt.Tooltip("change:Q", format="+.4f")],
-    ).properties(width=_WIDTH, height=14 * len(order), title="Effect on the table's mean error")
-    return alt.vconcat(heat, bars).resolve_scale(color="independent")
+    ).properties(title="Effect on the table's mean error (blue: closer)")
+    return fit_grid([heat, bars], panel=_WIDTH, height=14 * len(order), columns=(1,), overhead=190,
+                    min_width=140).resolve_scale(color="independent")
 
 
 def delta_sensitivity_chart(sweeps: dict, paper_row):
@@ -94,12 +100,11 @@ def delta_sensitivity_chart(sweeps: dict, paper_row):
         lines = alt.Chart(data[data["metric"] == metric]).mark_line(point=alt.OverlayMarkDef(size=12)).encode(
             x=alt.X("delta:Q", title="δ (chance-constraint bound)"),
             y=alt.Y("mean:Q", title=f"mean {metric}"),
-            color=alt.Color("profile:N", title="profile"),
+            color=alt.Color("profile:N", title="profile", legend=alt.Legend(orient="bottom")),
             tooltip=["profile:N", alt.Tooltip("delta:Q", format=".2f"), alt.Tooltip("mean:Q", format=".2f")])
         mark = alt.Chart(paper[paper["metric"] == metric]).mark_point(
             shape="diamond", size=140, filled=True, color="black").encode(
             x="delta:Q", y="mean:Q", tooltip=[alt.Tooltip("mean:Q", title="paper", format=".2f")])
         rule = alt.Chart(pd.DataFrame({"delta": [0.35]})).mark_rule(strokeDash=[4, 4], color="grey").encode(x="delta:Q")
-        charts.append((rule + lines + mark).properties(width=_WIDTH, height=180,
-                                                       title=f"{metric} (black diamond: the paper at δ = 0.35)"))
-    return alt.vconcat(*charts)
+        charts.append((rule + lines + mark).properties(title=[metric, "black diamond: the paper at δ = 0.35"]))
+    return fit_grid(charts, panel=360, height=180, columns=(2, 1), overhead=70)

@@ -89,10 +89,12 @@ class HazardvalBibtex(SphinxDirective):
     option_spec = {"key": directives.unchanged}
 
     def run(self):
-        from .citation import bibtex_entries, load_citation
+        from .citation import bibtex_entries, find_citation_file, load_citation
 
         which = self.arguments[0]
         path = (Path(self.env.srcdir) / self.config.hazardval_citation_file).resolve()
+        if not path.is_file():  # a staged copy of book/ (hazardval reproduce): the repository's, above it
+            path = find_citation_file(self.env.srcdir)
         self.env.note_dependency(str(path))
         entries = bibtex_entries(load_citation(path))
         if which not in entries:
