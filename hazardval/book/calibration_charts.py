@@ -37,7 +37,7 @@ def search_progress(calibration):
         tooltip=["trial:Q", alt.Tooltip("error:Q", format=".3f")])
     best = base.mark_line(color="#e45756", strokeWidth=2).encode(y="best so far:Q")
     return fit_single((points + best).properties(title="The search (red: best so far)"), width=_WIDTH, height=220,
-                      overhead=70)
+                      overhead=100, min_width=150)
 
 
 def reading_effects_chart(effects):
@@ -56,21 +56,21 @@ def reading_effects_chart(effects):
         variant="as is").to_series().sort_values()
     limit = float(np.nanmax(np.abs(frame["change"]))) or 1.0
     heat = alt.Chart(frame).mark_rect().encode(
-        x=alt.X("cell:N", title=None, sort=None, axis=alt.Axis(labelAngle=-60, labelLimit=160)),
-        y=alt.Y("variant:N", title="setting changed", sort=list(order.index)),
-        color=alt.Color("change:Q", title="Δ |rel. error| (blue: closer to the paper)",
+        x=alt.X("cell:N", title=None, sort=None, axis=alt.Axis(labelAngle=-90, labelLimit=160)),
+        y=alt.Y("variant:N", title="setting changed", sort=list(order.index), axis=alt.Axis(labelLimit=130)),
+        color=alt.Color("change:Q", title="Δ error",
                         scale=alt.Scale(scheme="redblue", domain=[limit, -limit]),
-                        legend=alt.Legend(orient="bottom", gradientLength=200)),
+                        legend=alt.Legend(orient="bottom", gradientLength=110)),
         tooltip=["variant:N", "cell:N", alt.Tooltip("change:Q", format="+.3f")],
-    ).properties(title="Which setting moves which Table 2 cell")
+    ).properties(title=["Which setting moves which Table 2 cell", "(blue: closer to the paper)"])
     bars = alt.Chart(order.rename("change").reset_index()).mark_bar().encode(
         x=alt.X("change:Q", title="Δ mean |relative error| of Table 2"),
-        y=alt.Y("variant:N", title="setting changed", sort=list(order.index)),
+        y=alt.Y("variant:N", title="setting changed", sort=list(order.index), axis=alt.Axis(labelLimit=130)),
         color=alt.condition(alt.datum.change < 0, alt.value("#4c78a8"), alt.value("#e45756")),
         tooltip=["variant:N", alt.Tooltip("change:Q", format="+.4f")],
-    ).properties(title="Effect on the table's mean error (blue: closer)")
-    return fit_grid([heat, bars], panel=_WIDTH, height=14 * len(order), columns=(1,), overhead=190,
-                    min_width=140).resolve_scale(color="independent")
+    ).properties(title=["Effect on the table's mean error", "(blue: closer)"])
+    return fit_grid([heat, bars], panel=_WIDTH, height=14 * len(order), columns=(1,), overhead=240,
+                    min_width=60).resolve_scale(color="independent")
 
 
 def delta_sensitivity_chart(sweeps: dict, paper_row):
@@ -107,4 +107,4 @@ def delta_sensitivity_chart(sweeps: dict, paper_row):
             x="delta:Q", y="mean:Q", tooltip=[alt.Tooltip("mean:Q", title="paper", format=".2f")])
         rule = alt.Chart(pd.DataFrame({"delta": [0.35]})).mark_rule(strokeDash=[4, 4], color="grey").encode(x="delta:Q")
         charts.append((rule + lines + mark).properties(title=[metric, "black diamond: the paper at δ = 0.35"]))
-    return fit_grid(charts, panel=360, height=180, columns=(2, 1), overhead=70)
+    return fit_grid(charts, panel=360, height=180, columns=(2, 1), overhead=100, min_width=120)

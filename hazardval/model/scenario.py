@@ -28,7 +28,7 @@ class Scenario:
     """One experimental scenario: world, sensor, planner and execution settings.
 
     Every field is a default from the SPEC and can be overridden by keyword; the
-    constructor validates all of them and raises a one-line ``ValueError`` naming the
+    constructor validates all of them and raises a one-line ``HazardvalError`` naming the
     bad parameter.
 
     Parameters

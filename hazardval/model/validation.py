@@ -1,6 +1,6 @@
 """Input checks shared by every public entry point.
 
-Each check raises a one-line :class:`ValueError` that names the parameter and what is
+Each check raises a one-line :class:`hazardval.HazardvalError` (a ValueError) that names the parameter and what is
 allowed, so bad input fails before any numba kernel runs.
 """
 
