@@ -15,7 +15,7 @@ _PATH = ("A candidate path is denoted by Π = (x_t, x_{t+1}, …, x_{t+H}) … L
 _FAILURE = ("At each visited cell, failure may occur due to the true hazard and lethality, or independently due to "
             "a mechanical malfunction. If failure occurs, execution stops, later cells on the planned path are not "
             "observed, and the next deployment restarts from the base. (sec. 6.1)")
-_CHANCE = ("Π* ∈ argmax I_S(Π; b_t) s.t. R(Π; b_t) ≤ δ (eq. chance_shannon); the experiments use R_fail over "
+_CHANCE = ("Π* ∈ argmax I_S(Π; b_t) s.t. R(Π; b_t) ≤ δ (Eq. (14)); the experiments use R_fail over "
            "unique visited cells as the hazard-risk term. (sec. 4.4)")
 _DYNAMICS = ("Π(x_t) = {(x_t, …, x_{t+H}) : x_{k+1} ∈ f(x_k, u_k), u_k ∈ U}, where f encodes the robot dynamics "
              "and grid constraints, and U is the action set. (sec. 3)")
