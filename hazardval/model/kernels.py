@@ -9,9 +9,16 @@ for, never on the order in which runs are scheduled.
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
-from numba import njit, types
+from numba import config, njit, types
+
+if config.DISABLE_JIT:
+    # As plain Python (NUMBA_DISABLE_JIT=1) the uint64 arithmetic of splitmix64 runs on NumPy
+    # scalars, which warn on the wrap-around that the hash relies on; compiled, it is silent.
+    warnings.filterwarnings("ignore", message="overflow encountered in scalar", category=RuntimeWarning,
+                            module=__name__)
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _MIX1 = np.uint64(0xBF58476D1CE4E5B9)
