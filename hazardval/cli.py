@@ -245,11 +245,11 @@ def calibrate(budget, seeds, batch, sampler_seed, validate, out, workers, schedu
 
     from .experiments.calibration import calibrate as run_calibration
 
+    if validate > budget:  # before anything is made, the default results/ folder included
+        raise click.BadParameter(f"must be at most --budget ({budget}); got {validate}", param_hint="--validate")
     out = Path(out or "results/calibration.nc")
     if not out.parent.exists() and str(out).startswith("results/"):
         out.parent.mkdir(parents=True)
-    if validate > budget:
-        raise click.BadParameter(f"must be at most --budget ({budget}); got {validate}", param_hint="--validate")
     dataset = run_calibration(budget=budget, seeds=seeds, batch=batch, seed=sampler_seed, validate=validate, out=out,
                               workers=workers, scheduler=scheduler, fresh=not resume, progress=progress,
                               command=_command())
