@@ -8,11 +8,12 @@ count of distinct entered-cell sets written out here.
 
 from __future__ import annotations
 
-import itertools
 import time
 
 import numpy as np
 import pytest
+
+import naive  # tests/naive.py
 
 from hazardval.errors import HazardvalError
 from hazardval.experiments import cost, run_sweep
@@ -98,18 +99,8 @@ def test_bad_limits_are_one_line_errors():
 
 
 def _distinct_sets(horizon, connectivity):
-    """Brute force: the distinct sets of cells entered (start excluded) by all action sequences."""
-    moves = [(0, 0), (-1, 0), (1, 0), (0, 1), (0, -1), (-1, 1), (-1, -1), (1, 1), (1, -1)][:1 + connectivity]
-    found = set()
-    for actions in itertools.product(range(len(moves)), repeat=horizon):
-        r = c = 0
-        cells = set()
-        for a in actions:
-            r, c = r + moves[a][0], c + moves[a][1]
-            if (r, c) != (0, 0):
-                cells.add((r, c))
-        found.add(frozenset(cells))
-    return len(found)
+    """Brute force: the number of distinct sets of cells entered (start excluded) by all action sequences."""
+    return len(naive.distinct_entered_sets(horizon, connectivity))
 
 
 @pytest.mark.parametrize("horizon, connectivity", [(1, 4), (3, 4), (5, 4), (1, 8), (3, 8), (4, 8)])

@@ -63,6 +63,11 @@ def search_space() -> dict:
     return space
 
 
+def is_range(choices) -> bool:
+    """Whether a :func:`search_space` entry is a range ``(kind, low, high)`` rather than choices."""
+    return isinstance(choices[0], str) and choices[0] in ("int", "float")
+
+
 def spec_setting() -> dict:
     """The SPEC's value of every searched setting (the ``spec`` profile)."""
     scenario = Scenario()
@@ -341,7 +346,7 @@ def variants(setting: dict) -> dict:
     shape moved to an end of its searched range."""
     out = {}
     for name, choices in search_space().items():
-        if isinstance(choices[0], str) and choices[0] in ("int", "float"):
+        if is_range(choices):
             candidates = [choices[1], choices[2]]
         else:
             candidates = [c for c in choices if str(c) != str(setting[name])]
@@ -405,7 +410,7 @@ def setting_of(dataset, trial: int) -> dict:
     setting = {}
     for name, choices in search_space().items():
         value = dataset[name].sel(trial=trial).values.item()
-        if isinstance(choices[0], str) and choices[0] in ("int", "float"):
+        if is_range(choices):
             setting[name] = int(round(value)) if choices[0] == "int" else float(value)
         else:
             setting[name] = next(c for c in choices if str(c) == str(value))
