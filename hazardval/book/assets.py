@@ -279,6 +279,9 @@ def enable_offline_altair(embed_options: dict | None = None) -> str:
     """
     import altair as alt
 
+    from .charts import enable_theme
+
+    enable_theme()  # the book's one chart theme
     if RENDERER_NAME not in alt.renderers.names():
         alt.renderers.register(RENDERER_NAME, _offline_renderer)
     options = {"embed_options": embed_options} if embed_options else {}

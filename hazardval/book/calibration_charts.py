@@ -36,15 +36,21 @@ def search_progress(calibration):
         y=alt.Y("error:Q", title="Table 2 mean |relative error|", scale=alt.Scale(zero=False)),
         tooltip=["trial:Q", alt.Tooltip("error:Q", format=".3f")])
     best = base.mark_line(color="#e45756", strokeWidth=2).encode(y="best so far:Q")
-    return fit_single((points + best).properties(title="The search (red: best so far)"), width=_WIDTH, height=220,
+    return fit_single((points + best).properties(title="The search (red: best so far)"), width=_WIDTH, height=240,
                       overhead=100, min_width=150)
 
 
-def reading_effects_chart(effects):
+#: Quantile of |change| at which the "which reading moves which cell" colour scale is clipped.
+EFFECTS_CLIP_QUANTILE = 0.9
+
+
+def reading_effects_chart(effects, *, clip_quantile=EFFECTS_CLIP_QUANTILE):
     """Change of each Table 2 cell's error when one setting is changed from the calibrated one.
 
     A heatmap (setting changed x cell, blue: closer to the paper) above a bar chart of the
-    change of the table's mean error.
+    change of the table's mean error. The diverging colour scale is centred at 0 and
+    clipped at the ``clip_quantile`` quantile of |change| (stated in the legend), so
+    that one large cell does not wash out the others; the tooltip gives every value.
     """
     import altair as alt
 
@@ -54,22 +60,27 @@ def reading_effects_chart(effects):
     frame["cell"] = [f"{_row_name(r)}: {_SHORT[c]}" for r, c in zip(frame["row"], frame["column"])]
     order = (effects["mean_relative_error"] - effects["mean_relative_error"].sel(variant="as is")).drop_sel(
         variant="as is").to_series().sort_values()
-    limit = float(np.nanmax(np.abs(frame["change"]))) or 1.0
+    magnitude = np.abs(frame["change"].to_numpy(dtype=float))
+    magnitude = magnitude[np.isfinite(magnitude)]
+    limit = float(np.quantile(magnitude, clip_quantile)) if magnitude.size else 0.0
+    limit = limit or float(magnitude.max(initial=0.0)) or 1.0
+    frame["shown"] = frame["change"].clip(-limit, limit)
     heat = alt.Chart(frame).mark_rect().encode(
-        x=alt.X("cell:N", title=None, sort=None, axis=alt.Axis(labelAngle=-90, labelLimit=160)),
-        y=alt.Y("variant:N", title="setting changed", sort=list(order.index), axis=alt.Axis(labelLimit=130)),
-        color=alt.Color("change:Q", title="Δ error",
-                        scale=alt.Scale(scheme="redblue", domain=[limit, -limit]),
-                        legend=alt.Legend(orient="bottom", gradientLength=110)),
-        tooltip=["variant:N", "cell:N", alt.Tooltip("change:Q", format="+.3f")],
+        x=alt.X("cell:N", title=None, sort=None, axis=alt.Axis(labelAngle=-60, labelLimit=320)),
+        y=alt.Y("variant:N", title="setting changed", sort=list(order.index), axis=alt.Axis(labelLimit=320)),
+        color=alt.Color("shown:Q", title=[f"Δ relative error (clipped at ±{limit:.2g},",
+                                          f"the {clip_quantile:.0%} quantile of |Δ|)"],
+                        scale=alt.Scale(scheme="redblue", domain=[limit, -limit], domainMid=0),
+                        legend=alt.Legend(orient="bottom", gradientLength=200)),
+        tooltip=["variant:N", "cell:N", alt.Tooltip("change:Q", title="Δ relative error", format="+.3f")],
     ).properties(title=["Which setting moves which Table 2 cell", "(blue: closer to the paper)"])
     bars = alt.Chart(order.rename("change").reset_index()).mark_bar().encode(
         x=alt.X("change:Q", title="Δ mean |relative error| of Table 2"),
-        y=alt.Y("variant:N", title="setting changed", sort=list(order.index), axis=alt.Axis(labelLimit=130)),
+        y=alt.Y("variant:N", title="setting changed", sort=list(order.index), axis=alt.Axis(labelLimit=320)),
         color=alt.condition(alt.datum.change < 0, alt.value("#4c78a8"), alt.value("#e45756")),
         tooltip=["variant:N", alt.Tooltip("change:Q", format="+.4f")],
     ).properties(title=["Effect on the table's mean error", "(blue: closer)"])
-    return fit_grid([heat, bars], panel=_WIDTH, height=14 * len(order), columns=(1,), overhead=240,
+    return fit_grid([heat, bars], panel=_WIDTH, height=18 * len(order), columns=(1,), overhead=240,
                     min_width=60).resolve_scale(color="independent")
 
 
@@ -87,8 +98,9 @@ def delta_sensitivity_chart(sweeps: dict, paper_row):
 
     rows = []
     for profile, dataset in sweeps.items():
-        for label, delta in zip(dataset["valuation"].values, dataset["delta"].values):
-            one = dataset.sel(valuation=label)
+        dim = "objective" if "objective" in dataset.dims else "valuation"  # format 3 names it objective
+        for label, delta in zip(dataset[dim].values, dataset["delta"].values):
+            one = dataset.sel({dim: label})
             for metric in ("entropy_reduction", "hazard_risk"):
                 rows.append({"profile": profile, "delta": float(delta), "metric": _SHORT[metric],
                              "mean": float(one[metric].mean())})
@@ -98,7 +110,8 @@ def delta_sensitivity_chart(sweeps: dict, paper_row):
     charts = []
     for metric in ("entropy", "hazard risk"):
         lines = alt.Chart(data[data["metric"] == metric]).mark_line(point=alt.OverlayMarkDef(size=12)).encode(
-            x=alt.X("delta:Q", title="δ (chance-constraint bound)"),
+            x=alt.X("delta:Q", title="δ (chance-constraint bound)",
+                    axis=alt.Axis(format=".2f", tickMinStep=0.05, labelOverlap="greedy", labelFlush=True)),
             y=alt.Y("mean:Q", title=f"mean {metric}"),
             color=alt.Color("profile:N", title="profile", legend=alt.Legend(orient="bottom")),
             tooltip=["profile:N", alt.Tooltip("delta:Q", format=".2f"), alt.Tooltip("mean:Q", format=".2f")])

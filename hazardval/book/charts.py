@@ -11,13 +11,50 @@ book's script (``_static/hazardval/charts.js``) how to shrink a single view or h
 panels of a grid to put side by side (:func:`fit_single`, :func:`fit_grid`). The sizes
 given here are the desktop layout, which the static export (SVG/PNG, the PDF) shows.
 Legends sit below the plots so that they never take width from them, every colour
-encoding has one, and symbols use the paper's notation (ζ, Ω_H, I_S, B_α, w_α, R).
+encoding has one, and symbols use the paper's notation written with Unicode symbols and subscripts (ζ, Ωₕ, Iₛ, Bα, wα, R), never underscores; one theme (:data:`THEME`) sets every font.
 """
 
 from __future__ import annotations
 
 #: Width (CSS pixels) the static export and the PDF are laid out for.
 DESKTOP_WIDTH = 800
+
+#: The book's one chart theme (registered with altair as :data:`THEME_NAME`): every
+#: text at least 11 px, titles left-aligned, legends and axes in the same sizes.
+THEME_NAME = "hazardval"
+THEME = {
+    "config": {
+        "font": "DejaVu Sans, Helvetica, Arial, sans-serif",
+        "title": {"fontSize": 15, "subtitleFontSize": 12, "subtitleColor": "#444444", "anchor": "start",
+                  "offset": 8, "limit": 0},
+        "axis": {"labelFontSize": 12, "titleFontSize": 13, "titleFontWeight": "normal", "labelLimit": 260,
+                 "titlePadding": 8},
+        "legend": {"labelFontSize": 12, "titleFontSize": 12, "titleFontWeight": "normal", "labelLimit": 320,
+                   "titleLimit": 400, "columnPadding": 14, "rowPadding": 4},
+        "header": {"labelFontSize": 12, "titleFontSize": 13},
+        "text": {"fontSize": 12},
+        "concat": {"spacing": 24},
+        "view": {"stroke": "#dddddd"},
+    }
+}
+#: The smallest font size (px) of any chart text.
+MIN_FONT_PX = 11
+
+
+def enable_theme():
+    """Register and enable :data:`THEME` (idempotent); every chart of the book uses it.
+
+    Returns
+    -------
+    str
+        :data:`THEME_NAME`.
+    """
+    import altair as alt
+
+    if THEME_NAME not in alt.theme.names():
+        alt.theme.register(THEME_NAME, enable=False)(lambda: THEME)
+    alt.theme.enable(THEME_NAME)
+    return THEME_NAME
 
 _OBJECTIVE_COLORS = ("#4c78a8", "#f58518", "#54a24b", "#b279a2", "#e45756", "#72b7b2")
 
@@ -94,21 +131,21 @@ def _bottom_legend(title, **options):
 
 #: The layers of Fig. 1(b), top to bottom: (name, what it is in the paper's notation, fixed?).
 VALUATION_LAYERS = (
-    ("Sensor model", "binary Y_c, p_TP and p_FP", True),
-    ("Bayesian belief update", "b_t+1 = τ(b_t, ζ, Y_ζ)   Eq. (2)", True),
-    ("Physical risk model", "R(ζ; b_t) = R_fail   Eq. (7)", True),
-    ("Candidate paths", "ζ ∈ Ω_H(x_t)   Eq. (1)", True),
+    ("Sensor model", "binary reading Y(c), true- and false-positive rates", True),
+    ("Bayesian belief update", "bₜ₊₁ = τ(bₜ, ζ, Yζ)   Eq. (2)", True),
+    ("Physical risk model", "R(ζ; bₜ) = failure risk   Eq. (7)", True),
+    ("Candidate paths", "ζ ∈ Ωₕ(xₜ)   Eq. (1)", True),
     ("Valuation layer J", "", False),
-    ("Planner", "ζ* ∈ argmax J(ζ; b_t)   Eq. (8)", True),
+    ("Planner", "ζ* ∈ argmax J(ζ; bₜ)   Eq. (8)", True),
     ("Failure-truncated execution", "a failure stops the path and its sensing", True),
 )
 
 #: The objectives the valuation layer can hold (Fig. 1(b)): label and equation.
 VALUATION_OBJECTIVES = (
-    ("Shannon", "J_S = I_S   (12)"),
-    ("Risk-penalized Shannon", "J_S,η = I_S − ηR   (13)"),
-    ("Behavioral risk", "J_α,η = B_α − η w_α(R)   (11)"),
-    ("Chance-constrained Shannon", "max I_S s.t. R ≤ δ   (14)"),
+    ("Shannon", "Jₛ = Iₛ   (12)"),
+    ("Risk-penalized Shannon", "Jₛ,η = Iₛ − ηR   (13)"),
+    ("Behavioral risk", "Jα,η = Bα − η wα(R)   (11)"),
+    ("Chance-constrained Shannon", "max Iₛ s.t. R ≤ δ   (14)"),
 )
 _CHIP_COLORS = ("#c6dbef", "#fdd0a2", "#c7e9c0", "#dadaeb")
 
@@ -171,9 +208,9 @@ def valuation_layers_chart(*, width=520, title="The valuation layer is the only 
                                                      range=list(_CHIP_COLORS)),
                       legend=_bottom_legend("objective in the valuation layer", direction="vertical")),
         tooltip=[alt.Tooltip("objective:N"), alt.Tooltip("eq:N", title="objective (equation)")])
-    chip_name = chip.mark_text(fontSize=10, fontWeight="bold", dy=-7).encode(
+    chip_name = chip.mark_text(fontSize=12, fontWeight="bold", dy=-8).encode(
         x=alt.X("tx:Q", scale=xs), y=alt.Y("ty:Q", scale=ys), text="objective:N")
-    chip_text = chip.mark_text(fontSize=10, dy=7).encode(x=alt.X("tx:Q", scale=xs), y=alt.Y("ty:Q", scale=ys),
+    chip_text = chip.mark_text(fontSize=11, dy=8).encode(x=alt.X("tx:Q", scale=xs), y=alt.Y("ty:Q", scale=ys),
                                                          text="eq:N")
     arrow_line = alt.Chart(arrows).mark_rule(strokeWidth=1.5).encode(
         x=alt.X("x:Q", scale=xs), y=alt.Y("y0:Q", scale=ys), y2="y1:Q")
@@ -209,8 +246,8 @@ def _info_field(label):
     m = parse_method(label)
     column = method_information_column(m)
     if column == "shannon_information":
-        return column, "Shannon information I_S (nats)"
-    return column, f"Behavioral information B_α, α = {m.gain_kind[1]:g} (nats)"
+        return column, "Shannon information Iₛ (nats)"
+    return column, f"Behavioral information Bα, α = {m.gain_kind[1]:g} (nats)"
 
 
 def concept_chart(table, top=None, *, methods=None, panel=240, height=210):
@@ -259,7 +296,7 @@ def concept_chart(table, top=None, *, methods=None, panel=240, height=210):
                    alt.Tooltip(f"J_{name}:Q", title="J", format=".3f"), alt.Tooltip(f"rank_{name}:Q", title="rank")]
         base = alt.Chart(data).encode(
             x=alt.X(f"{x_field}:Q", title=x_title),
-            y=alt.Y("failure_risk:Q", title="failure risk R = R_fail", scale=alt.Scale(domain=[0, 1])),
+            y=alt.Y("failure_risk:Q", title="failure risk R", scale=alt.Scale(domain=[0, 1])),
         )
         feasible = f"isValid(datum['J_{name}'])"
         layers = []
@@ -290,7 +327,7 @@ def concept_chart(table, top=None, *, methods=None, panel=240, height=210):
 
 
 def paths_on_belief_chart(belief, start, path=None, *, hazards=None, failure=None, observed=None, title="",
-                          color=_OBJECTIVE_COLORS[0], value_title="belief b_t(c)", scheme="greys", domain=(0, 1),
+                          color=_OBJECTIVE_COLORS[0], value_title="belief bₜ(c)", scheme="greys", domain=(0, 1),
                           legend=True):
     """The belief as a heat map with one path drawn on it and the start marked.
 
@@ -421,9 +458,9 @@ def prelec_chart(curves, *, alpha=0.8, alpha_range=(0.1, 3.0)):
     import pandas as pd
 
     slider = alt.param(name="alpha_slider", value=alpha,
-                       bind=alt.binding_range(min=alpha_range[0], max=alpha_range[1], step=0.05, name="α "))
+                       bind=alt.binding_range(min=alpha_range[0], max=alpha_range[1], step=0.05, name="α (Prelec curvature): "))
     x = alt.X("p:Q", title="physical probability p (e.g. path risk R)")
-    y = alt.Y("w:Q", title="weighted probability w_α(p)")
+    y = alt.Y("w:Q", title="weighted probability wα(p)")
     lines = alt.Chart(curves).mark_line(strokeWidth=1.8).encode(
         x=x, y=y, color=alt.Color("alpha:O", scale=alt.Scale(scheme="plasma"),
                                   legend=_bottom_legend("α", columns=4, symbolType="stroke")),
@@ -440,7 +477,7 @@ def prelec_chart(curves, *, alpha=0.8, alpha_range=(0.1, 3.0)):
             alt.Tooltip("p:Q", format=".3f"), alt.Tooltip("w:Q", title="w (slider α)", format=".3f")]).add_params(slider)
     chart = lines + identity + live + fixed.mark_point(size=110, color="black", filled=True) + fixed.mark_text(
         dx=10, dy=14, align="left").encode(text="label:N")
-    chart = chart.properties(title=alt.TitleParams(["Prelec weighting", "w_α(p) = exp(−(−log p)^α), β = 1"],
+    chart = chart.properties(title=alt.TitleParams(["Prelec weighting", "wα(p) = exp(−(−log p)^α), β = 1"],
                                                    subtitle=["grey: the slider's α;", "dashed: the identity (α = 1)"]))
     return fit_single(chart, width=400, height=320, min_width=240, overhead=60)
 
@@ -506,7 +543,7 @@ def switching_curve_chart(curve, *, eta_max=None, title=None):
     x = alt.X("alpha:Q", title="Prelec curvature α")
     y = alt.Y("eta_star_shown:Q", title="switching risk sensitivity η*(α)", scale=alt.Scale(domain=[0, top]))
     tip = [alt.Tooltip("alpha:Q", title="α", format=".2f"), alt.Tooltip("eta_star:Q", title="η*", format=".3f"),
-           alt.Tooltip("dB:Q", title="ΔB_α", format=".4f"), alt.Tooltip("dW:Q", title="ΔW_α", format=".4f")]
+           alt.Tooltip("dB:Q", title="ΔBα", format=".4f"), alt.Tooltip("dW:Q", title="ΔWα", format=".4f")]
     regions = ["ζ₁ preferred (η < η*)", "ζ₂ preferred (η > η*)"]
     region = alt.Color("region:N", scale=alt.Scale(domain=regions, range=["#d6604d", "#4393c3"]),
                        legend=_bottom_legend(None, direction="vertical"))
@@ -518,7 +555,7 @@ def switching_curve_chart(curve, *, eta_max=None, title=None):
         x=x, y=y, tooltip=tip)
     one = alt.Chart(pd.DataFrame({"alpha": [1.0]})).mark_rule(strokeDash=[4, 4]).encode(x="alpha:Q")
     chart = (below + above + line + one).properties(title=alt.TitleParams(
-        title or "Switching curve η*(α)", subtitle="dashed: α = 1, where w_α is the identity"))
+        title or "Switching curve η*(α)", subtitle="dashed: α = 1, where wα is the identity"))
     return fit_single(chart, width=380, height=300, min_width=220, overhead=60)
 
 
@@ -556,15 +593,15 @@ def transformed_frontier_chart(points, lines, *, alpha=None, eta=None, eta_range
     alphas = sorted(float(a) for a in data["alpha"].unique())
     alpha = alphas[len(alphas) // 2] if alpha is None else float(alpha)
     eta = float(lines["eta"].median()) if eta is None else float(eta)
-    pick = alt.param(name="frontier_alpha", value=alpha, bind=alt.binding_radio(options=alphas, name="α "))
+    pick = alt.param(name="frontier_alpha", value=alpha, bind=alt.binding_radio(options=alphas, name="α (Prelec curvature): "))
     slide = alt.param(name="frontier_eta", value=eta,
-                      bind=alt.binding_range(min=eta_range[0], max=eta_range[1], step=0.05, name="η "))
+                      bind=alt.binding_range(min=eta_range[0], max=eta_range[1], step=0.05, name="η (risk sensitivity): "))
     keep = "datum.alpha == frontier_alpha"
     y_top = float(data["I_B"].max()) * 1.05 + 1e-9
-    x = alt.X("w_risk:Q", title="perceived risk w_α(R)", scale=alt.Scale(domain=[0, 1]))
-    y = alt.Y("I_B:Q", title="Behavioral information B_α (nats)", scale=alt.Scale(domain=[0, y_top]))
-    tip = [alt.Tooltip("path:Q"), alt.Tooltip("w_risk:Q", title="w_α(R)", format=".3f"),
-           alt.Tooltip("I_B:Q", title="B_α", format=".3f"), alt.Tooltip("failure_risk:Q", title="R", format=".3f"),
+    x = alt.X("w_risk:Q", title="perceived risk wα(R)", scale=alt.Scale(domain=[0, 1]))
+    y = alt.Y("I_B:Q", title="Behavioral information Bα (nats)", scale=alt.Scale(domain=[0, y_top]))
+    tip = [alt.Tooltip("path:Q"), alt.Tooltip("w_risk:Q", title="wα(R)", format=".3f"),
+           alt.Tooltip("I_B:Q", title="Bα", format=".3f"), alt.Tooltip("failure_risk:Q", title="R", format=".3f"),
            alt.Tooltip("paths:Q", title="paths here"), alt.Tooltip("set:N")]
     base = alt.Chart(data).transform_filter(keep)
     sets = ["dominated", "Pareto frontier (upper left)"]
@@ -583,7 +620,7 @@ def transformed_frontier_chart(points, lines, *, alpha=None, eta=None, eta_range
     fixed_best = fixed.mark_point(shape="diamond", size=170, filled=True, stroke="black").encode(
         x="w_risk:Q", y="I_B:Q", color=alt.Color("eta:O", scale=eta_scale),
         tooltip=[alt.Tooltip("eta:Q", title="η"), alt.Tooltip("path:Q"), alt.Tooltip("w_risk:Q", format=".3f"),
-                 alt.Tooltip("I_B:Q", title="B_α", format=".3f"), alt.Tooltip("J:Q", format=".3f")])
+                 alt.Tooltip("I_B:Q", title="Bα", format=".3f"), alt.Tooltip("J:Q", format=".3f")])
     live = base.transform_calculate(J="datum.I_B - frontier_eta * datum.w_risk").transform_window(
         order="rank()", sort=[alt.SortField("J", order="descending"), alt.SortField("sequence_rank")]
     ).transform_filter("datum.order == 1").transform_calculate(
@@ -593,11 +630,11 @@ def transformed_frontier_chart(points, lines, *, alpha=None, eta=None, eta_range
     live_best = live.mark_point(shape="diamond", size=300, filled=True, color="black").encode(
         x="w_risk:Q", y="I_B:Q", tooltip=[alt.Tooltip("path:Q", title="maximiser (slider η)"),
                                           alt.Tooltip("J:Q", format=".3f"), alt.Tooltip("w_risk:Q", format=".3f"),
-                                          alt.Tooltip("I_B:Q", title="B_α", format=".3f")])
+                                          alt.Tooltip("I_B:Q", title="Bα", format=".3f")])
     chart = alt.layer(alt.layer(cloud, front), alt.layer(rules, fixed_best), live_rule, live_best).add_params(
         pick, slide).resolve_scale(color="independent")
     chart = chart.properties(title=alt.TitleParams(
-        ["Transformed tradeoff set P_α", "and supporting lines J = B_α − η w_α(R)"],
+        ["Transformed tradeoff set Pα", "and supporting lines J = Bα − η wα(R)"],
         subtitle=["black: the slider's η and its maximiser;", "buttons choose α"]))
     return fit_single(chart, width=420, height=340, min_width=240, overhead=60)
 
@@ -626,15 +663,15 @@ def case_study_chart(dataset, *, panel=210):
     hazards = dataset["hazards"].values
     n = hazards.shape[0]
     world = paths_on_belief_chart(np.asarray(hazards, dtype=float), start, None, title=alt.TitleParams(
-        "World: true hazards Z_c", subtitle=["unknown to the robot", "yellow: the start"], fontSize=12),
-        value_title="true hazard Z_c (1: hazard)", scheme="reds")
+        "World: the true hazards", subtitle=["unknown to the robot", "yellow: the start"], fontSize=12),
+        value_title="true hazard (1: hazard)", scheme="reds")
     panels = [world]
     for i, label in enumerate(dataset["objective"].values):
         d = dataset.sel(objective=label)
         cells = [int(c) for c in d["path_cells"].values if c >= 0]
         steps = int(d["executed_steps"])
         observed = [c for k, c in enumerate(cells) if k < steps and d["observation"].values[k] >= 0]
-        symbol = "I_S" if str(label).startswith("shannon") else "B_α"
+        symbol = "Iₛ" if str(label).startswith("shannon") else "Bα"
         outcome = str(d["failure_cause"].values)
         subtitle = [f"observed {int(d['observed'])}/{int(d['planned_observations'])} planned cells",
                     f"{symbol} = {float(d['planned_information']):.2f} nats, R = {float(d['planned_risk']):.2f}",
@@ -644,7 +681,7 @@ def case_study_chart(dataset, *, panel=210):
             observed=observed, color=_OBJECTIVE_COLORS[i % 6],
             title=alt.TitleParams(display_name(str(label)), subtitle=subtitle, fontSize=12)))
     title = alt.TitleParams(
-        ["Same world, belief b_t and start", f"seed {dataset.attrs['seed']}, deployment {dataset.attrs['deployment']}, "
+        ["Same world, belief bₜ and start", f"seed {dataset.attrs['seed']}, deployment {dataset.attrs['deployment']}, "
          f"{n}×{n}"], subtitle=["filled circles: observed; hollow: not observed;", "red crosses: true hazards"])
     return fit_grid(panels, panel=panel, height=panel, columns=(3, 2, 1), overhead=45, aspect=1,
                     title=title).resolve_scale(color="independent")
@@ -786,7 +823,7 @@ def stage1_frontier(points, *, title=("Stage 1: filtered non-degenerate", "infor
                                   alt.Tooltip("names:N", title="methods"),
                                   alt.Tooltip("entropy_reduction:Q", format=".2f"),
                                   alt.Tooltip("hazard_risk:Q", format=".2f")]))
-        layers.append(marks.mark_text(align="left", dx=10, dy=-10, fontSize=10, color=DEGENERATE_COLOR).encode(
+        layers.append(marks.mark_text(align="left", dx=10, dy=-10, fontSize=11, color=DEGENERATE_COLOR).encode(
             text="text:N"))
     shown = data[data["paper"]].groupby(["entropy_reduction", "hazard_risk"], as_index=False).agg(
         text=("name", "\n= ".join), family=("family", "first"), status=("status", "first"))
@@ -799,7 +836,7 @@ def stage1_frontier(points, *, title=("Stage 1: filtered non-degenerate", "infor
         # The paper's methods on top of the cloud, outlined, so that none is buried.
         layers.append(alt.Chart(labels).mark_point(size=150, filled=True, stroke="black", strokeWidth=1.2).encode(
             x=x, y=y, color=family, shape=shape, tooltip=[alt.Tooltip("text:N", title="paper's Table 2 method")]))
-        layers.append(alt.Chart(labels).mark_text(align="right", baseline="middle", fontSize=10,
+        layers.append(alt.Chart(labels).mark_text(align="right", baseline="middle", fontSize=11,
                                                   lineBreak="\n").encode(
             x=alt.value(anchor), y=alt.Y("label_y:Q"), text="text:N"))
     chart = alt.layer(*layers).properties(title=alt.TitleParams(
@@ -838,7 +875,7 @@ def alpha_eta_regimes(regimes, *, title="Behavioral family: α-η regimes", cell
     etas = [f"{e:g}" for e in sorted(data["eta"].unique())]
     alphas = [f"{a:g}" for a in sorted(data["alpha"].unique())]
     pick = alt.selection_point(fields=["eta_label"], on="click", clear="dblclick",
-                               bind=alt.binding_radio(options=etas, name="highlight η "))
+                               bind=alt.binding_radio(options=etas, name="highlight η: "))
     tooltip = [
         alt.Tooltip("name:N", title="method"),
         alt.Tooltip("regime:N"),
@@ -866,7 +903,7 @@ def alpha_eta_regimes(regimes, *, title="Behavioral family: α-η regimes", cell
     regime = base.mark_rect(strokeWidth=1.5).encode(
         color=alt.Color("regime:N", scale=_regime_scale(), legend=_bottom_legend("regime", columns=2)),
         **highlight)
-    text = base.transform_filter("isValid(datum.information_per_risk)").mark_text(fontSize=9).encode(
+    text = base.transform_filter("isValid(datum.information_per_risk)").mark_text(fontSize=11).encode(
         text=alt.Text("information_per_risk:Q", format=".2f"),
         color=alt.condition("datum.regime == 'conservative' || datum.regime == 'aggressive'",
                             alt.value("white"), alt.value("black")))

@@ -72,7 +72,9 @@ def export_chart(chart, stem, *, scale=2.0):
     import vl_convert
 
     from ..experiments.files import atomic_write
+    from .charts import enable_theme
 
+    enable_theme()  # the static export uses the book's theme, as the page does
     stem = Path(stem)
     stem.parent.mkdir(parents=True, exist_ok=True)
     spec = chart.to_dict()

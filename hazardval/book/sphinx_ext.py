@@ -1,12 +1,18 @@
 """The book's Sphinx extension (``sphinx.local_extensions`` in ``_config.yml``).
 
-It ships the vega bundle and MathJax with the HTML; importing it stays cheap.
+It ships the vega bundle and MathJax with the HTML, and folds the source of every code
+cell (one click shows it), so that a page reads figures first; the notebooks carry no
+tags for it. A parameters cell is folded under a one-line summary of its values.
+Importing it stays cheap.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Any
+
+from docutils import nodes
+from sphinx.transforms.post_transforms import SphinxPostTransform
 
 from .assets import CHART_CLASS, CHARTS_SCRIPT_PATH, MATHJAX_PATH, VEGA_BUNDLE_PATH, write_static_assets
 
@@ -20,6 +26,67 @@ def _on_page_context(app, pagename, templatename, context, doctree) -> None:
         app.add_js_file(CHARTS_SCRIPT_PATH, priority=401)
 
 
+#: The fold's label of a code cell, closed and open.
+SHOW_CODE, HIDE_CODE = "Show code", "Hide code"
+#: Cells whose source is the page's settings (papermill's tags).
+SETTINGS_TAGS = ("tag_parameters", "tag_injected-parameters")
+
+
+def settings_summary(source: str, *, limit: int = 8) -> str:
+    """One line naming the values a parameters cell assigns, e.g. ``seeds 6, profile None, …``.
+
+    Parameters
+    ----------
+    source : str
+        The cell's Python source (top-level assignments, annotated or not).
+    limit : int
+        Values named before "and N more".
+
+    Returns
+    -------
+    str
+    """
+    import ast
+
+    try:
+        tree = ast.parse(source)
+    except SyntaxError:
+        return ""
+    values = {}
+    for statement in tree.body:
+        target = statement.target if isinstance(statement, ast.AnnAssign) else (
+            statement.targets[0] if isinstance(statement, ast.Assign) and len(statement.targets) == 1 else None)
+        if isinstance(target, ast.Name) and statement.value is not None:
+            text = ast.get_source_segment(source, statement.value) or ""
+            values[target.id] = text if len(text) <= 24 else text[:21] + "…"
+    shown = [f"{name} = {text}" for name, text in list(values.items())[:limit]]
+    more = len(values) - len(shown)
+    return ", ".join(shown) + (f" and {more} more" if more > 0 else "")
+
+
+class FoldCodeCells(SphinxPostTransform):
+    """Fold the source of every code cell in the HTML (before myst-nb wraps hidden cells)."""
+
+    default_priority = 150  # myst-nb's HideInputCells runs at 199
+    formats = ("html",)
+
+    def run(self, **kwargs):
+        for cell in self.document.findall(nodes.container):
+            if cell.get("nb_element") != "cell_code" or cell.get("hide_mode") or not cell.children:
+                continue
+            if cell.children[0].get("nb_element") != "cell_code_source":
+                continue  # the source is removed already
+            show, hide = SHOW_CODE, HIDE_CODE
+            if set(cell.get("classes", [])) & set(SETTINGS_TAGS):
+                summary = settings_summary(cell.children[0].astext())
+                injected = "tag_injected-parameters" in cell.get("classes", [])
+                show = (f"{'Settings of this run' if injected else 'Settings'}: {summary} (show the cell)"
+                        if summary else "Show the settings")
+                hide = "Hide the settings"
+            cell["hide_mode"] = "input"
+            cell["prompt_show"], cell["prompt_hide"] = show, hide
+
+
 def _on_build_finished(app, exc) -> None:
     # MathJax is copied only for the local mathjax_path that _config.yml sets.
     if exc is None and getattr(app.builder, "format", None) == "html":
@@ -28,7 +95,7 @@ def _on_build_finished(app, exc) -> None:
 
 
 def setup(app) -> dict[str, Any]:
-    """Sphinx entry point: ship the vega bundle and MathJax with the HTML.
+    """Sphinx entry point: ship the vega bundle and MathJax with the HTML, fold code cells.
 
     Adds the vega bundle to pages that contain an offline chart and writes it
     to ``_static`` after the build, with MathJax when ``mathjax_path`` is
@@ -48,6 +115,7 @@ def setup(app) -> dict[str, Any]:
     from . import directives
 
     directives.setup(app)
+    app.add_post_transform(FoldCodeCells)
     app.connect("html-page-context", _on_page_context)
     app.connect("build-finished", _on_build_finished)
     return {"version": "0.1", "parallel_read_safe": True, "parallel_write_safe": True}

@@ -2,11 +2,11 @@
  *
  * A chart may carry usermeta.hazardval_fit, written by hazardval.book.charts:
  *   {mode: "single", width, height, min_width, aspect, overhead}
- *       one view: its width shrinks to the column (never below min_width); with an
+ *       one view: its width fills the column (never below min_width); with an
  *       aspect ratio the height follows the width;
  *   {mode: "grid", panel, height, columns: [4, 2, 1], overhead, gap, min_width, aspect}
- *       a flat concat of panels: the largest column count that fits is used, and a
- *       single column shrinks its panels to the column width.
+ *       a flat concat of panels: the largest column count whose panels keep 3/4 of
+ *       their desktop width is used, and the panels share the column width.
  * "overhead" is the width of axes and labels beside each plot area. The chart is drawn
  * again (only) when a window resize changes the layout. After a successful draw the
  * enclosing .hazardval-figure gets the class hazardval-drawn, which hides its static
@@ -15,6 +15,8 @@
 (function () {
   "use strict";
 
+  // The plot areas grow (or shrink) so that the drawing fills the column: a grid takes
+  // the most columns whose panels stay at least 3/4 of their desktop width.
   function layout(fit, available) {
     var overhead = fit.overhead || 0, gap = fit.gap || 20;
     var min = fit.min_width || 160;
@@ -22,17 +24,21 @@
       var options = fit.columns || [1];
       for (var i = 0; i < options.length; i++) {
         var c = options[i];
-        if (c * (fit.panel + overhead) + (c - 1) * gap <= available) {
-          return {columns: c, width: fit.panel};
+        if (c === 1 || c * (0.75 * fit.panel + overhead) + (c - 1) * gap <= available) {
+          var w = Math.floor((available - (c - 1) * gap) / c - overhead);
+          return {columns: c, width: Math.max(min, w)};
         }
       }
-      return {columns: 1, width: Math.max(min, Math.min(fit.panel, available - overhead))};
     }
-    return {columns: 0, width: Math.max(min, Math.min(fit.width, available - overhead))};
+    return {columns: 0, width: Math.max(min, Math.floor(available - overhead))};
   }
 
+  // Heights follow the width: exactly with an aspect ratio, within 0.75-1.4 times otherwise.
   function height(fit, base, width) {
-    return fit.aspect ? Math.round(width * fit.aspect) : base;
+    if (fit.aspect) { return Math.round(width * fit.aspect); }
+    var desktop = fit.mode === "grid" ? fit.panel : fit.width;
+    var ratio = Math.min(1.4, Math.max(0.75, width / (desktop || width)));
+    return Math.round(base * ratio);
   }
 
   function sized(spec, fit, chosen) {
@@ -53,10 +59,10 @@
   }
 
   // The width the drawing really takes beside its plot areas (axes, legends, titles),
-  // learnt from a first drawing that came out wider than the column.
+  // learnt from a first drawing that came out wider or narrower than the column.
   function learnedOverhead(fit, chosen, drawnWidth) {
     var gap = fit.gap || 20, columns = Math.max(1, chosen.columns);
-    return Math.ceil((drawnWidth - (columns - 1) * gap) / columns - chosen.width);
+    return Math.max(0, Math.ceil((drawnWidth - (columns - 1) * gap) / columns - chosen.width));
   }
 
   function draw(el, spec, options) {
@@ -74,9 +80,11 @@
         view = result.view;
         var marks = el.querySelector(".marks");
         var width = marks ? marks.getBoundingClientRect().width : 0;
-        if (chosen && width > available + 1 && passes < 2) {
-          passes += 1;  // too wide: lay out again with the overhead it really has
-          fit = Object.assign({}, fit, {overhead: Math.max(fit.overhead || 0, learnedOverhead(fit, chosen, width))});
+        var off = chosen && (width > available + 1 || width < 0.95 * available);
+        if (off && passes < 3 && chosen.width > (fit.min_width || 160)) {
+          passes += 1;  // too wide or too narrow: lay out again with the overhead it really has
+          fit = Object.assign({}, fit, {overhead: learnedOverhead(fit, chosen, width)});
+          current = null;
           render();
           return;
         }
