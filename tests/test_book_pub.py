@@ -205,21 +205,23 @@ def _comparison(paper_values, means, half):
     return table
 
 
-def test_wide_tables_flag_paper_numbers_outside_our_interval():
+def test_tables_two_and_three_show_ours_the_paper_and_the_relative_error():
     import json
 
     from hazardval.book.paper_tables import comparison_table
 
-    # Shannon: the paper's 10 is 0.5 from our mean 10.5 (interval +-1): inside;
-    # risk-penalized: the paper's 10 is 3 from 13: outside, in all six metrics.
+    # Shannon: ours 10.5 against the paper's 10: +5%; risk-penalized: 13 against 10: +30%.
     out = comparison_table(_comparison((10.0, 10.0), (10.5, 13.0), 1.0), number=2)
     text = out._repr_mimebundle_()["text/markdown"]
     spec = json.loads(re.search(r"\{\"header\".*\}", text).group(0))
-    assert len(spec["header"]) == 2 and len(spec["header"][1]) == 18  # paper | ours [CI] | in CI, six times
-    flags = [[row[3 * k + 3] for k in range(6)] for row in spec["body"]]
-    assert flags == [[""] * 6, ["**no**"] * 6]
-    assert spec["body"][1][1:3] == ["10.00", "13.00 [12.00, 14.00]"]
-    assert "(6 of 12 cells)" in text and text.startswith("**Table 2.** Stage 1 aggregate results.")
+    assert spec["header"] == [["Method", "Entropy", "Hazard risk", "Total risk", "Losses", "Hazard loss",
+                               "Malf. loss"]]
+    assert [row[0] for row in spec["body"]] == ["Shannon", "RP η=2"]  # short names, legend below
+    shannon, penalized = spec["body"][0][1], spec["body"][1][1]
+    assert shannon["text"] == "10.5 [9.5, 11.5]\npaper 10.0 · +5%" and "err-small" in shannon["class"]
+    assert penalized["text"] == "13.0 [12.0, 14.0]\npaper 10.0 · +30%" and "err-large" in penalized["class"]
+    assert "RP: risk-penalized Shannon" in text and text.startswith("**Table 2.** Stage 1 aggregate results.")
+    assert out.item["kind"] == "table" and out.item["body"] == spec["body"]  # the PDF's copy
 
 
 def test_table_one_counts_planner_evaluations_per_deployment():

@@ -25,28 +25,37 @@ from sphinx.util.docutils import SphinxDirective
 
 
 def _cell(text, directive):
-    """``(nodes, colspan, rowspan)`` of one cell given as text or ``[text, colspan, rowspan]``."""
-    if isinstance(text, list):
+    """``(lines, colspan, rowspan, classes)`` of one cell given as text, ``[text, colspan, rowspan]``
+    or ``{"text": ..., "class": ...}``; each line of the text is a list of inline nodes."""
+    classes = []
+    if isinstance(text, dict):
+        classes = str(text.get("class", "")).split()
+        text, cols, rows = text.get("text", ""), text.get("cols", 1), text.get("rows", 1)
+    elif isinstance(text, list):
         text, cols, rows = (text + [1, 1])[:3]
     else:
         cols, rows = 1, 1
-    parsed, messages = directive.state.inline_text(str(text), directive.lineno)
-    return parsed + messages, int(cols), int(rows)
+    lines = []
+    for line in str(text).split("\n"):
+        parsed, messages = directive.state.inline_text(line, directive.lineno)
+        lines.append(parsed + messages)
+    return lines, int(cols), int(rows), classes
 
 
 def _row(cells, directive, align):
     row = nodes.row()
     column = 0
     for text in cells:
-        content, cols, rows = _cell(text, directive)
-        entry = nodes.entry()
+        lines, cols, rows, classes = _cell(text, directive)
+        entry = nodes.entry(classes=classes)
         if cols > 1:
             entry["morecols"] = cols - 1
         if rows > 1:
             entry["morerows"] = rows - 1
         if align and column < len(align) and align[column] != "left":
             entry["classes"].append(f"text-{align[column]}")
-        entry += nodes.paragraph("", "", *content)
+        for content in lines:
+            entry += nodes.paragraph("", "", *content)
         row += entry
         column += cols
     return row

@@ -8,8 +8,9 @@ dataset and the notebook. :func:`table` does the same for a table (the paper's n
 and caption, a line on what differs, the table in its own labelled box).
 
 Both return a small display object whose only rich output is MyST Markdown, which
-``myst-nb`` parses with the page (``nb_render_markdown_format: myst`` in ``_config.yml``),
-so the HTML and the PDF builders get the same content.
+``myst-nb`` parses with the page (``nb_render_markdown_format: myst`` in ``_config.yml``).
+The output's metadata (key :data:`ITEM_KEY`) holds the same item as data (number, caption,
+static image, table cells), which the PDF supplement (:mod:`hazardval.book.pdf`) typesets.
 """
 
 from __future__ import annotations
@@ -23,6 +24,8 @@ from .paper import figure_item, table_item
 
 #: Width (CSS pixels) of a static image that fills the PDF's text column.
 FULL_WIDTH_PX = 760
+#: Key of the item (figure or table as data) in a notebook output's metadata.
+ITEM_KEY = "hazardval"
 
 
 class BookOutput:
@@ -34,14 +37,22 @@ class BookOutput:
         MyST Markdown (directives allowed).
     text : str
         Plain-text form (shown where Markdown is not rendered).
+    item : dict, optional
+        The figure or table as data, stored in the output's metadata for the PDF.
     """
 
-    def __init__(self, markdown: str, text: str):
+    def __init__(self, markdown: str, text: str, item: dict | None = None):
         self.markdown = markdown
         self.text = text
+        self.item = item
 
     def _repr_mimebundle_(self, include=None, exclude=None):
         return {"text/markdown": self.markdown, "text/plain": self.text}
+
+    def _ipython_display_(self):
+        from IPython.display import display
+
+        display(self._repr_mimebundle_(), metadata={ITEM_KEY: self.item} if self.item else None, raw=True)
 
     def __repr__(self):
         return self.text
@@ -105,6 +116,11 @@ def _links(files, *, notebook):
             "```{only} not html\n" + f"Files (folder `book/data/` of the companion): {listed}{where}.\n```\n")
 
 
+def text_of(number, panels, caption):
+    """The caption of a figure: the paper's for one of its figures, else ``caption``."""
+    return figure_item(number).full_caption(panels) if number is not None else caption
+
+
 def _heading(number, panels, caption, differs):
     if number is not None:
         item = figure_item(number)
@@ -166,10 +182,13 @@ def figure(chart, name, *, number=None, panels=None, caption=None, differs=None,
         f"```{{image}} {rel}/{name}.*\n:alt: {alt} (static image)\n:class: hazardval-static\n:width: {width}%\n```\n\n"
         f"{text}\n\n{_links(files, notebook=notebook)}\n:::\n"
     )
-    return BookOutput(markdown, f"{title or name}: {rel}/{name}.svg")
+    item = {"kind": "figure", "name": name, "title": title, "caption": text_of(number, panels, caption),
+            "differs": differs, "image": f"{rel}/{name}.svg", "dataset": dataset}
+    return BookOutput(markdown, f"{title or name}: {rel}/{name}.svg", item)
 
 
-def table(rows, *, number=None, caption=None, differs=None, header=None, align=None, label=None, notes=None):
+def table(rows, *, number=None, caption=None, differs=None, header=None, align=None, label=None, notes=None,
+          name=None):
     """Show a table in the book: the paper's number and caption, the table in a labelled box.
 
     Parameters
@@ -191,6 +210,11 @@ def table(rows, *, number=None, caption=None, differs=None, header=None, align=N
         Accessible name of the scrolling box (default: the table's number or caption).
     notes : str, optional
         A line under the table (e.g. what a flag means).
+    name : str, optional
+        A short identifier of the table (its item's ``name`` for the PDF).
+
+    Body cells are text, ``[text, colspan, rowspan]`` or ``{"text": ..., "class": ...}``
+    (a newline in ``text`` starts a new line of the cell).
 
     Returns
     -------
@@ -203,7 +227,7 @@ def table(rows, *, number=None, caption=None, differs=None, header=None, align=N
         body = [[str(i)] + [str(v) for v in r] for i, r in zip(frame.index, frame.itertuples(index=False))]
         header = header or [[frame.index.name or ""] + [str(c) for c in frame.columns]]
     else:
-        body = [[str(v) for v in r] for r in rows]
+        body = [[v if isinstance(v, dict) else str(v) for v in r] for r in rows]
     if number is not None:
         item = table_item(number)
         title, text = item.name(), item.caption
@@ -221,5 +245,8 @@ def table(rows, *, number=None, caption=None, differs=None, header=None, align=N
     parts.append(f"{fence}{{hazardval-table}}\n:label: {name}\n{spec}\n{fence}")
     if notes:
         parts.append(notes)
-    plain = pd.DataFrame(body).to_string(index=False, header=False)
-    return BookOutput("\n\n".join(parts) + "\n", f"{title or caption}\n{plain}")
+    plain = pd.DataFrame([[c["text"] if isinstance(c, dict) else c for c in r] for r in body]).to_string(
+        index=False, header=False)
+    item = {"kind": "table", "name": name, "title": title, "caption": text if number is not None else caption,
+            "differs": differs, "header": header or [], "body": body, "align": align, "notes": notes}
+    return BookOutput("\n\n".join(parts) + "\n", f"{title or caption}\n{plain}", item)

@@ -2,9 +2,9 @@
 
 * :func:`stages_table` -- Table 1 (the two stages, with the runs and the planner
   evaluations), the paper's column beside this build's for each stage;
-* :func:`comparison_table` -- Tables 2 and 3 in the paper's wide layout: one row per
-  method, per metric the paper's number, ours with its confidence interval and a flag
-  where the paper's number lies outside our interval.
+* :func:`comparison_table` -- Tables 2 and 3: one row per method (short names, a legend
+  below), per metric ours with its confidence interval, the paper's number and the
+  relative error in %, the cell coloured by the size of that error.
 
 The numbers come from :mod:`hazardval.analysis` (through its flat API); only the layout
 lives here.
@@ -13,6 +13,8 @@ lives here.
 from __future__ import annotations
 
 import json
+
+import numpy as np
 
 from .figures import table
 
@@ -97,15 +99,86 @@ def stages_table(stage1, stage2):
     differs = ("the columns *this build* are read from the datasets this book was built from (\"same\": equal to "
                "the paper's entry); a `hazardval reproduce --quick` build runs fewer seeds, hence fewer runs and "
                "planner evaluations (one per deployment of every run).")
-    return table(body, number=1, header=header, align=["left"] + ["right"] * 4, differs=differs)
+    return table(body, number=1, header=header, align=["left"] + ["right"] * 4, differs=differs, name="table1")
 
 
-def _flag(paper, low, high):
-    return "" if low <= paper <= high else "**no**"
+#: Short method names of Tables 2 and 3 (prefix of the display name -> abbreviation), and their legend.
+SHORT_NAMES = (("Beh. risk (", "BR "), ("Beh. IG (", "BIG "), ("Risk-pen. Shannon (", "RP "),
+               ("Chance Shannon (", "CC "))
+SHORT_LEGEND = ("BR: Behavioral risk $J_{\\alpha,\\eta} = B_\\alpha - \\eta\\, w_\\alpha(R)$ (Eq. (11)); "
+                "BIG: Behavioral information $B_\\alpha$ alone ($\\eta = 0$); "
+                "RP: risk-penalized Shannon $I_{\\mathrm{S}} - \\eta R$ (Eq. (13)); "
+                "CC: chance-constrained Shannon, $R \\le \\delta$ (Eq. (14)).")
+#: Upper bounds of |relative error| for the cell colours (the last class is everything above).
+ERROR_CLASSES = ((0.10, "err-small"), (0.25, "err-mid"), (0.50, "err-large"))
 
 
-def comparison_table(comparison, *, number, confidence=0.95, digits=2):
-    """Table 2 or 3 in the paper's wide layout, from :func:`hazardval.analysis.compare_with_paper`.
+def short_name(label) -> str:
+    """A method's short name in Tables 2 and 3, e.g. ``BR α=0.8, η=2`` (legend: :data:`SHORT_LEGEND`)."""
+    from ..analysis import display_name
+
+    name = display_name(label)
+    for prefix, short in SHORT_NAMES:
+        if name.startswith(prefix) and name.endswith(")"):
+            return short + name[len(prefix):-1]
+    return name
+
+
+def rounded(value, like=None) -> str:
+    """A number rounded for people: three significant digits (of ``like``, default ``value``), at most two decimals."""
+    value = float(value)
+    if not np.isfinite(value):
+        return "—"
+    size = abs(float(value if like is None else like))
+    digits = 0 if size >= 100 else 1 if size >= 10 else 2
+    return f"{value:.{digits}f}"
+
+
+def relative_error(ours, paper) -> float:
+    """``(ours − paper) / |paper|`` (NaN when the paper's number is 0)."""
+    return (float(ours) - float(paper)) / abs(float(paper)) if float(paper) != 0 else float("nan")
+
+
+def error_class(error) -> str:
+    """The colour class of a cell with this relative error (:data:`ERROR_CLASSES`)."""
+    if not np.isfinite(error):
+        return ""
+    for bound, name in ERROR_CLASSES:
+        if abs(error) <= bound:
+            return name
+    return "err-huge"
+
+
+def comparison_cells(comparison):
+    """Tables 2 and 3 as cells: ``{short name: {metric: (ours [CI], paper, relative error)}}``.
+
+    Parameters
+    ----------
+    comparison : pandas.DataFrame
+        :func:`hazardval.analysis.compare_with_paper` output.
+
+    Returns
+    -------
+    dict
+        Per method (short name, in the table's order) and metric: the text ``ours [low, high]``,
+        the paper's number as text and the relative error (a float).
+    """
+    from ..analysis import PAPER_COLUMNS
+
+    cells = {}
+    for label in comparison.index:
+        row = {}
+        for metric in PAPER_COLUMNS:
+            part = comparison.loc[label, metric]
+            ours = part["ours"]
+            row[metric] = (f"{rounded(ours)} [{rounded(part['low'], ours)}, {rounded(part['high'], ours)}]",
+                           rounded(part["paper"]), relative_error(part["ours"], part["paper"]))
+        cells[short_name(label)] = row
+    return cells
+
+
+def comparison_table(comparison, *, number, confidence=0.95):
+    """Table 2 or 3, compact, from :func:`hazardval.analysis.compare_with_paper`.
 
     Parameters
     ----------
@@ -114,34 +187,33 @@ def comparison_table(comparison, *, number, confidence=0.95, digits=2):
     number : {2, 3}
         The paper's table.
     confidence : float
-        Level of the intervals (for the header).
-    digits : int
-        Decimals shown.
+        Level of the intervals (for the caption).
 
     Returns
     -------
     hazardval.book.figures.BookOutput
-        One row per method; per metric three columns: the paper's number, ours with its
-        interval, and *in CI* ("no" where the paper's number lies outside our interval).
+        One row per method (short names, legend below); per metric one cell: ours with its
+        interval on one line, the paper's number and the relative error in % below, the
+        cell coloured by the size of that error.
     """
-    from ..analysis import COLUMN_TITLES, PAPER_COLUMNS, display_name
+    from ..analysis import COLUMN_TITLES, PAPER_COLUMNS
 
-    header = [[["Method", 1, 2]] + [[COLUMN_TITLES[m], 3, 1] for m in PAPER_COLUMNS],
-              [cell for _ in PAPER_COLUMNS for cell in ("paper", f"ours [{confidence:.0%} CI]", "in CI")]]
-    body, outside, total = [], 0, 0
-    for label in comparison.index:
-        cells = [display_name(label)]
+    header = [["Method"] + [COLUMN_TITLES[m] for m in PAPER_COLUMNS]]
+    body, errors = [], []
+    for name, row in comparison_cells(comparison).items():
+        cells = [name]
         for metric in PAPER_COLUMNS:
-            part = comparison.loc[label, metric]
-            flag = _flag(part["paper"], part["low"], part["high"])
-            outside += bool(flag)
-            total += 1
-            cells += [f"{part['paper']:.{digits}f}",
-                      f"{part['ours']:.{digits}f} [{part['low']:.{digits}f}, {part['high']:.{digits}f}]", flag]
+            ours, paper, error = row[metric]
+            errors.append(error)
+            shown = f"{error:+.0%}" if np.isfinite(error) else "—"
+            cells.append({"text": f"{ours}\npaper {paper} · {shown}", "class": f"compare {error_class(error)}"})
         body.append(cells)
-    align = ["left"] + ["right", "right", "center"] * len(PAPER_COLUMNS)
-    notes = (f"*in CI*: **no** where the paper's number lies outside our {confidence:.0%} interval "
-             f"({outside} of {total} cells).")
-    return table(body, number=number, header=header, align=align, notes=notes,
+    finite = np.abs(np.array([e for e in errors if np.isfinite(e)]))
+    bands = ", ".join(f"≤ {bound:.0%}" for bound, _ in ERROR_CLASSES)
+    notes = (f"Each cell: ours [{confidence:.0%} CI] over *paper · relative error* (ours − paper) / |paper|; "
+             f"colour by |relative error| ({bands}, more). Median |relative error| "
+             f"{np.median(finite):.0%} over {finite.size} cells; {int((finite <= 0.10).sum())} within 10%.\n\n"
+             f"{SHORT_LEGEND}")
+    return table(body, number=number, header=header, align=["left"] + ["right"] * len(PAPER_COLUMNS), notes=notes,
                  differs="our means over all runs with stratified percentile-bootstrap intervals beside the paper's "
-                         "numbers (the paper reports means only).")
+                         "numbers (the paper reports means only).", name=f"table{number}")
