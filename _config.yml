@@ -7,8 +7,9 @@
 # The executed notebooks in book/ are made by `hazardval reproduce` (papermill, then
 # this build) or by plain papermill runs from book/; the build never runs them.
 # A plain `jupyter-book build book` checks none of this and writes ./_build (ignored).
-# `hazardval reproduce` also typesets the whole book as one PDF with rinohtype
-# (hazardval.book.pdf), linked from the intro page.
+# `hazardval reproduce` also typesets a concise PDF supplement with Typst from the
+# executed pages (hazardval.book.pdf), linked from the intro page.
+# Every code cell's source is folded in the HTML (hazardval.book.sphinx_ext).
 # The HTML is fully offline: MathJax is served from _static/mathjax
 # (files of the sphinx-mathjax-offline package) and the Vega/Vega-Lite/
 # vega-embed bundle from _static/hazardval/ (hazardval.book.sphinx_ext).
@@ -69,9 +70,6 @@ repository:
   path_to_book: book
   branch: main
 
-latex:
-  latex_engine: xelatex
-  use_jupyterbook_latex: true
 
 sphinx:
   # Paths in local_extensions are relative to this file: "." puts the repo
@@ -93,11 +91,10 @@ sphinx:
       - sphinx_design
       - sphinx_book_theme
       - hazardval.book.sphinx_ext
-      # The PDF supplement (hazardval reproduce): rinohtype's builder and the book's
-      # PDF-only doctree changes (hazardval.book.pdf); the HTML build ignores both.
-      - rinoh.frontend.sphinx
-      - hazardval.book.pdf
     html_show_copyright: false
+    # No general index page (the book defines no index entries; it would be empty).
+    html_use_index: false
+    html_domain_indices: false
     # pydata-sphinx-theme logs a console error ("Got invalid theme mode")
     # when default_mode is empty.
     html_context:
@@ -105,10 +102,5 @@ sphinx:
     # MathJax 3 from _static/mathjax (copied by hazardval.book from the
     # sphinx-mathjax-offline package); no CDN.
     mathjax_path: mathjax/tex-chtml.js
-    # Figures and tables are notebook outputs in MyST Markdown (hazardval.book.figures):
-    # parse them as MyST, and let the PDF builder take them (then a PNG, then text).
+    # Figures and tables are notebook outputs in MyST Markdown (hazardval.book.figures).
     nb_render_markdown_format: myst
-    nb_mime_priority_overrides:
-      - [rinoh, text/markdown, 10]
-      - [rinoh, image/png, 20]
-      - [rinoh, text/plain, 30]

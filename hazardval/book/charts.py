@@ -478,7 +478,7 @@ def prelec_chart(curves, *, alpha=0.8, alpha_range=(0.1, 3.0)):
     chart = lines + identity + live + fixed.mark_point(size=110, color="black", filled=True) + fixed.mark_text(
         dx=10, dy=14, align="left").encode(text="label:N")
     chart = chart.properties(title=alt.TitleParams(["Prelec weighting", "wα(p) = exp(−(−log p)^α), β = 1"],
-                                                   subtitle=["grey: the slider's α;", "dashed: the identity (α = 1)"]))
+                                                   subtitle=["thick grey: one more α (chosen below the chart);", "dashed: the identity (α = 1)"]))
     return fit_single(chart, width=400, height=320, min_width=240, overhead=60)
 
 
@@ -635,7 +635,7 @@ def transformed_frontier_chart(points, lines, *, alpha=None, eta=None, eta_range
         pick, slide).resolve_scale(color="independent")
     chart = chart.properties(title=alt.TitleParams(
         ["Transformed tradeoff set Pα", "and supporting lines J = Bα − η wα(R)"],
-        subtitle=["black: the slider's η and its maximiser;", "buttons choose α"]))
+        subtitle=["black: the line of the chosen η and its maximiser", "(α and η are chosen below the chart)"]))
     return fit_single(chart, width=420, height=340, min_width=240, overhead=60)
 
 
@@ -801,7 +801,7 @@ def stage1_frontier(points, *, title=("Stage 1: filtered non-degenerate", "infor
               axis=_positive_axis())
     shapes = alt.Scale(domain=["on frontier", "dominated", "degenerate"], range=["diamond", "circle", "cross"])
     family = alt.Color("family:N", scale=_family_scale(), legend=_bottom_legend(
-        "family (click to highlight)", direction="vertical"))
+        "family", direction="vertical"))
     shape = alt.Shape("status:N", scale=shapes, legend=_bottom_legend("status", direction="vertical"))
     live = data[~data["degenerate"]]
     layers = []

@@ -1,169 +1,482 @@
-"""The PDF supplement: the whole book as one PDF, typeset by rinohtype (pure Python).
+"""The PDF supplement: a concise document generated from the executed book and typeset by Typst.
 
-:func:`build_pdf` runs the book's Sphinx build with rinohtype's ``rinoh`` builder over the
-same pages and executed notebooks as the HTML: figures come from their static PNG
-export (:mod:`hazardval.book.figures`), tables are the same docutils tables, equations
-are typeset by rinohtype (ziamath, with cairosvg for the glyphs) under the paper's
-numbers, and the claims and settings are the report's Markdown. Nothing is fetched.
+The PDF is not the HTML printed. :func:`supplement_source` writes one Typst source from
+what the book's pages hold: a title page (the paper, its authors, this package's version,
+the commit and the date), contents, the model page (its equations converted to Typst math
+by :mod:`hazardval.book.typst_markup`, under the paper's numbers), then per chapter its
+lead, every figure at text width from its static SVG export and every table (the items
+:func:`hazardval.book.figures.figure` and :func:`~hazardval.book.figures.table` store in
+the notebook outputs' metadata; a chart shown without them is exported from its
+Vega-Lite spec), the claims with their verdicts and the settings the report lists; and
+two appendices: the settings of each page in this build and the fingerprints of the
+datasets. It holds no code, no JSON and no words about controls a print does not have.
 
-Why rinohtype: it is installed by ``pip install -e ".[book]"`` like the rest of the
-book, so every machine that builds the HTML also builds the PDF; LaTeX (texlive, about
-a gigabyte of Debian packages) or Chromium's print-to-PDF would need system packages.
+Why Typst: the ``typst`` package (a wheel with the compiler inside, installed by
+``pip install -e ".[book]"``) typesets this document in well under a second of CPU per
+page, where rinohtype needed 77-180 s for the Sphinx build of the whole book; nothing
+is fetched and no system package is needed.
 
-As a Sphinx extension (``_config.yml``) this module adapts the doctree for the PDF only:
-code cells show their outputs, not their source (except the parameters cells), cells
-tagged ``pdf-hide`` (dataset previews) are left out, and ``\\tag{N}`` in a display
-equation becomes the equation's printed number.
+The entry points keep their signatures: :func:`build_pdf` (returns the PDF's path) and
+:func:`publish_pdf` (copies it beside the HTML pages, which link it).
 """
 
 from __future__ import annotations
 
-import os
+import ast
+import hashlib
+import json
 import re
-import subprocess
-import sys
+import shutil
 import time
+from datetime import datetime, timezone
 from pathlib import Path
 
-from docutils import nodes
-from sphinx.transforms.post_transforms import SphinxPostTransform
+from ..errors import BuildError
+from .typst_markup import blocks, escape, inline
 
 #: File name (without suffix) of the PDF.
 PDF_NAME = "hazardval-supplement"
-#: The template (and, beside it, the stylesheet) of the PDF.
-TEMPLATE = Path(__file__).with_name("resources") / "supplement.rtt"
-#: Code cells whose source the PDF keeps: the settings of each notebook.
-KEPT_INPUTS = ("tag_parameters", "tag_injected-parameters")
+#: The layout (preamble) of the Typst source.
+TEMPLATE = Path(__file__).with_name("resources") / "supplement.typ"
+#: Pages of the table of contents the PDF leaves out (the introduction, the how-to pages
+#: and the explorer, whose controls a print does not have).
+LEFT_OUT = ("intro", "rerun", "cite", "07_explorer")
+#: Sections of a chapter the PDF leaves out (their content is in the appendices or is code).
+LEFT_OUT_SECTIONS = ("Provenance", "Data", "Settings", "The sweep")
+#: Words about controls of the HTML page; a sentence holding one is left out of the PDF.
+INTERACTION_WORDS = re.compile(r"\b(hover\w*|click\w*|drag\w*|slider\w*|buttons?|zoom\w*|scroll\w*|"
+                               r"double-click\w*|drop-downs?|tooltips?)\b", re.I)
+#: Columns of a table beyond which it gets a landscape page when its text is wide.
+WIDE_COLUMNS = 6
+#: Fill colours of the error classes of Tables 2 and 3 (:data:`hazardval.book.paper_tables.ERROR_CLASSES`).
+CELL_FILLS = {"err-small": "#e5f5e0", "err-mid": "#fff7bc", "err-large": "#fdd0a2", "err-huge": "#fcbba1"}
 
-_TAG = re.compile(r"\\tag\{([^}]*)\}")
+
+class PdfBuildError(BuildError):
+    """The PDF could not be typeset; the message says why."""
 
 
-class PdfBuildError(RuntimeError):
-    """The PDF build failed; the message holds the tail of its log."""
+# --------------------------------------------------------------------------- text
 
 
-class paper_equation(nodes.General, nodes.Element):
-    """A display equation printed with the paper's number (or none), for rinohtype."""
+def without_interaction(text: str) -> str:
+    """``text`` without the sentences that speak of the page's controls (hover, click, sliders...)."""
+    if not text or not INTERACTION_WORDS.search(text):
+        return text or ""
+    sentences = re.split(r"(?<=[.;])\s+(?=[A-Z(*])", text)
+    kept = [s for s in sentences if not INTERACTION_WORDS.search(s)]
+    return " ".join(kept)
 
 
-def math_support() -> str | None:
-    """Why rinohtype cannot typeset equations here, or None when it can.
+def _markup(text: str) -> str:
+    return inline(without_interaction(text))
 
-    rinohtype renders math with ziamath and converts it with cairosvg, which needs the
-    cairo library (Debian: ``libcairo2``).
+
+def _cell_text(cell):
+    if isinstance(cell, dict):
+        return str(cell.get("text", "")), int(cell.get("cols", 1)), int(cell.get("rows", 1)), cell.get("class", "")
+    if isinstance(cell, list):
+        text, cols, rows = (list(cell) + [1, 1])[:3]
+        return str(text), int(cols), int(rows), ""
+    return str(cell), 1, 1, ""
+
+
+def _typst_cell(cell, *, header=False):
+    text, cols, rows, classes = _cell_text(cell)
+    body = " \\ ".join(inline(line) for line in text.split("\n"))
+    if header:
+        body = f"#strong[{body}]"
+    options = []
+    if cols > 1:
+        options.append(f"colspan: {cols}")
+    if rows > 1:
+        options.append(f"rowspan: {rows}")
+    fill = next((CELL_FILLS[c] for c in str(classes).split() if c in CELL_FILLS), None)
+    if fill:
+        options.append(f'fill: rgb("{fill}")')
+    return f"table.cell({', '.join(options)})[{body}]" if options else f"[{body}]"
+
+
+def _plain_width(cell) -> int:
+    text = _cell_text(cell)[0]
+    text = re.sub(r"\$[^$]*\$", "xxxx", re.sub(r"[*`]", "", text))
+    return max((len(line) for line in text.split("\n")), default=0)
+
+
+def table_source(item) -> tuple[str, bool]:
+    """A table item as Typst: ``(source, landscape)``.
+
+    Columns get widths from their longest line; a table of more than :data:`WIDE_COLUMNS`
+    columns whose text does not fit the portrait text width gets a landscape page.
+    Body text is 8 pt in tables of 6 columns or more, else 9 pt.
     """
-    try:
-        import cairosvg  # noqa: F401
-        import ziamath  # noqa: F401
-    except (ImportError, OSError) as error:
-        return f"{error}"
-    return None
+    header, body = item.get("header") or [], item.get("body") or []
+    columns = sum(_cell_text(c)[1] for c in header[0]) if header else max((len(r) for r in body), default=1)
+    widths = [1] * columns
+    for row in body:
+        at = 0
+        for cell in row:
+            span = _cell_text(cell)[1]
+            if span == 1 and at < columns:
+                widths[at] = max(widths[at], min(_plain_width(cell), 60))
+            at += span
+    size = 8 if columns >= 6 else 9
+    estimate = sum(widths) * size * 0.5 + columns * 6  # points, at about half an em per character
+    landscape = columns >= WIDE_COLUMNS and estimate > 480
+    fits = estimate <= (760 if landscape else 480)
+    spec = ", ".join("auto" if fits else f"{max(w, 4)}fr" for w in widths)
+    align = item.get("align") or []
+    aligns = ", ".join({"right": "right", "center": "center"}.get(a, "left") for a in align) if align else ""
+    lines = [f"#text(size: {size}pt, table(columns: ({spec},)" + (f", align: ({aligns},)" if aligns else ""),
+             ", fill: (x, y) => if y < " + str(len(header)) + " { luma(235) },"]
+    if header:
+        lines.append("  table.header(" + ", ".join(_typst_cell(c, header=True) for row in header for c in row) + "),")
+    for row in body:
+        lines.append("  " + ", ".join(_typst_cell(c) for c in row) + ",")
+    lines.append("))")
+    return "\n".join(lines), landscape
 
 
-class PdfDoctree(SphinxPostTransform):
-    """Adapt the doctree for the PDF (rinoh builder only)."""
-
-    default_priority = 5  # before the builder-independent post-transforms
-    builders = ("rinoh",)
-
-    def run(self, **kwargs):
-        for cell in list(self.document.findall(nodes.container)):
-            classes = set(cell.get("classes", []))
-            if "cell" in classes and "tag_pdf-hide" in classes:
-                cell.parent.remove(cell)
-        for source in list(self.document.findall(nodes.container)):
-            if "cell_input" in source.get("classes", []):
-                cell = source.parent
-                if not set(cell.get("classes", [])) & set(KEPT_INPUTS):
-                    cell.remove(source)
-        for block in list(self.document.findall(nodes.math_block)):
-            latex = block.astext()
-            tag = _TAG.search(latex)
-            equation = paper_equation(latex=_TAG.sub("", latex).strip(), number=tag.group(1) if tag else None)
-            equation["ids"] = block.get("ids", [])
-            block.replace_self(equation)
+def _caption(item):
+    title, caption, differs = item.get("title"), item.get("caption") or "", item.get("differs")
+    text = f"#strong[{escape(title)}.] {_markup(caption)}" if title else _markup(caption)
+    if differs and without_interaction(differs):
+        text += f" #emph[Here:] {_markup(differs)}"
+    return f"[{text}]"
 
 
-def _rinoh_documents(app):
-    """The PDF's title page and template (set once the builder knows the book's root page)."""
-    from .. import __version__
-
-    app.config.rinoh_documents = [{
-        "doc": app.config.root_doc,
-        "target": PDF_NAME,
-        "title": "When Information is Worth the Risk: supplementary material",
-        "subtitle": f"The hazardval companion book, version {__version__}",
-        "author": "hazardval developers, for the paper by A. K. Srivastava, A. Suresh, C. Nieto-Granda and P. Dames",
-        "template": str(TEMPLATE),
-    }]
+# --------------------------------------------------------------------------- pages
 
 
-def _prepare_rinoh(app):
-    if app.builder.name == "rinoh":
-        from . import _rinoh_nodes  # noqa: F401  (defines the rinohtype mapping of paper_equation)
+def _toc_files(book_dir: Path) -> list[str]:
+    import yaml
 
-        _rinoh_documents(app)
-
-
-def setup(app):
-    """Sphinx entry point: the PDF-only doctree changes and the PDF's template."""
-    app.add_node(paper_equation)
-    app.add_post_transform(PdfDoctree)
-    app.connect("builder-inited", _prepare_rinoh)
-    return {"version": "0.1", "parallel_read_safe": True, "parallel_write_safe": True}
+    toc = yaml.safe_load((book_dir / "_toc.yml").read_text(encoding="utf-8"))
+    files = [toc["root"]]
+    for part in toc.get("parts", []):
+        files += [chapter["file"] for chapter in part.get("chapters", [])]
+    files += [chapter["file"] for chapter in toc.get("chapters", [])]
+    return [str(Path(f).with_suffix("")) for f in files]
 
 
-def build_pdf(repo_root=".", *, book_dir="book", config="_config.yml", output_dir=None, timeout=1800) -> Path:
-    """Typeset the book as one PDF with rinohtype.
+def _cell_source(cell):
+    source = cell.get("source", "")
+    return "".join(source) if isinstance(source, list) else source
 
-    Runs ``jupyter-book build <book_dir> --builder custom --custom-builder rinoh`` in a
-    subprocess (the repository root on ``PYTHONPATH``); the notebooks are not executed.
+
+def _output_text(output, mime):
+    value = output.get("data", {}).get(mime)
+    return "".join(value) if isinstance(value, list) else value
+
+
+class _Chapter:
+    """The Typst blocks of one notebook page, written lazily per section."""
+
+    def __init__(self, work: Path, book_dir: Path, page: str):
+        self.work, self.book_dir, self.page = work, book_dir, page
+        self.out, self.section, self.pending, self.skip = [], None, None, False
+        self.charts = 0
+
+    def heading(self, text):
+        self.pending = text
+        self.skip = any(text.strip().startswith(s) for s in LEFT_OUT_SECTIONS)
+
+    def emit(self, block):
+        if self.skip:
+            return
+        if self.pending is not None:
+            self.out.append("== " + inline(self.pending) + "\n")
+            self.pending = None
+        self.out.append(block)
+
+    def image(self, relative) -> str:
+        source = (self.book_dir / relative).resolve()
+        target = self.work / "img" / f"{self.page}-{source.name}"
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(source, target)
+        return f"img/{target.name}"
+
+    def chart(self, html) -> str | None:
+        """The static SVG of a chart shown without :func:`hazardval.book.figures.figure`."""
+        import vl_convert
+
+        from .figures import _vl_version
+
+        found = re.search(r"var spec = (\{.*?\});\n", html, re.S)
+        if not found:
+            return None
+        self.charts += 1
+        spec = json.loads(found.group(1).replace("<\\/", "</").replace("<\\!--", "<!--"))
+        target = self.work / "img" / f"{self.page}-chart{self.charts}.svg"
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_text(vl_convert.vegalite_to_svg(spec, vl_version=_vl_version()), encoding="utf-8")
+        return f"img/{target.name}"
+
+    def item(self, item):
+        if item["kind"] == "figure":
+            self.emit(f'#item-figure("{self.image(item["image"])}", {_caption(item)})\n')
+            return
+        source, landscape = table_source(item)
+        notes = f"[{_markup(item['notes'])}]" if item.get("notes") else "none"
+        block = f"#item-table({_caption(item)}, [\n{source}\n], {notes})\n"
+        self.emit(f"#page(flipped: true)[\n{block}]\n" if landscape else block)
+
+
+def notebook_chapter(path: Path, book_dir: Path, work: Path) -> list[str]:
+    """The Typst blocks of one executed notebook: title, lead, and each section's items.
 
     Parameters
     ----------
-    repo_root : path-like, default "."
-    book_dir, config : path-like
-        Relative to ``repo_root``.
-    output_dir : path-like, optional
-        Where ``_build/`` goes (default: ``book_dir``, so ``book/_build/rinoh``).
-    timeout : float, default 1800
-        Seconds before the build is stopped.
+    path : pathlib.Path
+        The executed notebook (``book/NN_name.ipynb``).
+    book_dir : pathlib.Path
+        The book folder (the items' images are relative to it).
+    work : pathlib.Path
+        Where the images the Typst source uses are copied or exported.
+
+    Returns
+    -------
+    list of str
+    """
+    from .figures import ITEM_KEY
+
+    notebook = json.loads(path.read_text(encoding="utf-8"))
+    chapter = _Chapter(work, book_dir, path.stem)
+    title = None
+    for cell in notebook.get("cells", []):
+        if cell.get("cell_type") == "markdown":
+            text = _cell_source(cell)
+            if title is None:
+                found = re.search(r"^#\s+(.+)$", text, re.M)
+                title = found.group(1) if found else path.stem
+                chapter.out.append("= " + inline(title) + "\n")
+                lead = re.split(r"\n\s*\n", text[found.end():].strip() if found else text, maxsplit=2)
+                for paragraph in lead[:2]:
+                    if paragraph.strip() and not paragraph.lstrip().startswith(("*", "-", "$$", "(")):
+                        chapter.out += blocks(without_interaction(paragraph.replace("\n", " ")))
+                continue
+            for heading in re.findall(r"^##\s+(.+)$", text, re.M):
+                chapter.heading(heading)
+            continue
+        if cell.get("cell_type") != "code":
+            continue
+        for output in cell.get("outputs", []):
+            item = output.get("metadata", {}).get(ITEM_KEY)
+            html = _output_text(output, "text/html") or ""
+            markdown = _output_text(output, "text/markdown")
+            if item:
+                chapter.item(item)
+            elif "hazardval-vega" in html:
+                image = chapter.chart(html)
+                if image:
+                    name = chapter.pending or chapter.section or "Chart"
+                    chapter.emit(f'#item-figure("{image}", [#emph[{inline(name)}.]])\n')
+            elif markdown and output.get("output_type") in ("execute_result", "display_data"):
+                for block in blocks(without_interaction(markdown)):
+                    chapter.emit(block)
+    return chapter.out
+
+
+def settings_of(path: Path) -> dict:
+    """The settings of one executed notebook: its parameters cell, with papermill's injected values over it."""
+    notebook = json.loads(path.read_text(encoding="utf-8"))
+    values = {}
+    for tag in ("parameters", "injected-parameters"):
+        for cell in notebook.get("cells", []):
+            if tag in cell.get("metadata", {}).get("tags", []):
+                source = _cell_source(cell)
+                try:
+                    tree = ast.parse(source)
+                except SyntaxError:
+                    continue
+                for statement in tree.body:
+                    target = statement.target if isinstance(statement, ast.AnnAssign) else (
+                        statement.targets[0] if isinstance(statement, ast.Assign) else None)
+                    if isinstance(target, ast.Name) and getattr(statement, "value", None) is not None:
+                        values[target.id] = ast.get_source_segment(source, statement.value) or ""
+    return values
+
+
+def _short(text, limit=48):
+    text = " ".join(str(text).split())
+    return text if len(text) <= limit else text[:limit - 1] + "…"
+
+
+def settings_appendix(pages: list[Path]) -> list[str]:
+    """Appendix: every page's settings in this build (name and value, four columns)."""
+    out = ["= Settings of this build\n",
+           "Every page of the book is a notebook run with these settings (its defaults, with the values this "
+           "build passed over them).\n"]
+    for path in pages:
+        values = settings_of(path)
+        if not values:
+            continue
+        cells = [f"[{escape(k.replace('_', ' '))}], [{escape(_short(v))}]" for k, v in values.items()]
+        out.append(f"== {escape(path.stem.split('_', 1)[-1].replace('_', ' ').capitalize())}\n"
+                   f"#text(size: 8pt, table(columns: (auto, 1fr, auto, 1fr), stroke: 0.3pt + luma(200),\n"
+                   + ",\n".join(cells) + "))\n")
+    return out
+
+
+def _file_digest(path: Path) -> str:
+    digest = hashlib.sha256()
+    with path.open("rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()[:16]
+
+
+def fingerprints(data_dir: Path) -> list[dict]:
+    """Per dataset of the build: file, stage, sweep fingerprint, identity and the file's SHA-256 (16 hex)."""
+    import xarray as xr
+
+    from .provenance import dataset_identity
+
+    rows = []
+    for path in sorted(data_dir.glob("*.nc")):
+        with xr.open_dataset(path) as dataset:
+            rows.append({"file": path.name, "stage": str(dataset.attrs.get("stage", "")),
+                         "fingerprint": str(dataset.attrs.get("fingerprint", "—")),
+                         "identity": dataset_identity(dataset), "sha256": _file_digest(path),
+                         "commit": str(dataset.attrs.get("git_commit", ""))})
+    return rows
+
+
+def fingerprint_appendix(rows) -> list[str]:
+    cells = [", ".join(f"[{escape(r[k])}]" if k != "fingerprint" else f"[#raw(\"{r[k]}\")]"
+                       for k in ("file", "stage", "fingerprint", "sha256")) for r in rows]
+    return ["= Dataset fingerprints\n",
+            "The datasets behind every number of this document. The fingerprint of a sweep is the hash of "
+            "every setting and of the code that made it; SHA-256 is that of the file (first 16 hex digits).\n",
+            "#text(size: 8pt, table(columns: (auto, auto, auto, auto), table.header([*file*], [*stage*], "
+            "[*fingerprint*], [*SHA-256*]),\n" + ",\n".join(cells) + "))\n"]
+
+
+# --------------------------------------------------------------------------- the document
+
+
+def _commit(rows, repo_root) -> str:
+    commits = sorted({r["commit"] for r in rows if r["commit"]})
+    if commits:
+        return ", ".join(c[:12] for c in commits)
+    import subprocess
+
+    try:
+        done = subprocess.run(["git", "-C", str(repo_root), "rev-parse", "HEAD"], capture_output=True, text=True,
+                              timeout=10)
+        return done.stdout.strip()[:12] or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def _meta(repo_root, rows):
+    from .. import __version__
+    from .citation import find_citation_file, load_citation
+
+    try:
+        cff = load_citation(find_citation_file(repo_root))
+        paper = cff.get("preferred-citation", {})
+        authors = [f"{a.get('given-names', '')} {a.get('family-names', '')}".strip() for a in paper.get("authors", [])]
+        title = paper.get("title") or cff.get("title")
+    except (OSError, BuildError, ValueError, KeyError):
+        authors, title = [], None
+    return {"title": title or "When Information is Worth the Risk: Behavioral Valuation for Hazardous Robotic "
+                              "Exploration",
+            "short_title": "When Information is Worth the Risk: supplementary material",
+            "authors": authors or ["A. K. Srivastava", "A. Suresh", "C. Nieto-Granda", "P. Dames"],
+            "version": __version__, "commit": _commit(rows, repo_root),
+            "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+            "datasets": f"{len(rows)} netCDF files (fingerprints in the last appendix)",
+            "note": "Generated by hazardval from the executed notebooks of the companion book; the interactive "
+                    "book (HTML) holds the same figures with their data, and the code of every figure."}
+
+
+def supplement_source(book_dir, work_dir, *, repo_root=".", data_dir="data") -> Path:
+    """Write the Typst source of the supplement (and its images) into ``work_dir``.
+
+    Parameters
+    ----------
+    book_dir : path-like
+        The executed book (``book/`` or a staging copy): ``_toc.yml``, the pages, ``data/``.
+    work_dir : path-like
+        Folder for ``supplement.typ``, ``meta.json`` and ``img/`` (created).
+    repo_root : path-like
+        The repository (``CITATION.cff``, the commit when no dataset records one).
+    data_dir : str
+        The datasets' folder inside ``book_dir``.
 
     Returns
     -------
     pathlib.Path
-        The PDF (``<output_dir>/_build/rinoh/hazardval-supplement.pdf``).
+        The Typst source.
+    """
+    book, work = Path(book_dir).resolve(), Path(work_dir).resolve()
+    if work.exists():
+        shutil.rmtree(work)
+    (work / "img").mkdir(parents=True)
+    rows = fingerprints(book / data_dir)
+    (work / "meta.json").write_text(json.dumps(_meta(repo_root, rows), ensure_ascii=False), encoding="utf-8")
+    parts = [TEMPLATE.read_text(encoding="utf-8")]
+    notebooks = []
+    for page in _toc_files(book):
+        if page in LEFT_OUT:
+            continue
+        markdown, notebook = book / f"{page}.md", book / f"{page}.ipynb"
+        if notebook.is_file():
+            notebooks.append(notebook)
+            parts += notebook_chapter(notebook, book, work)
+        elif markdown.is_file():
+            parts += blocks(without_interaction(markdown.read_text(encoding="utf-8")))
+    parts.append("#counter(heading).update(0)\n#set heading(numbering: \"A.1\")\n")
+    parts += settings_appendix(notebooks)
+    parts += fingerprint_appendix(rows)
+    source = work / "supplement.typ"
+    source.write_text("\n".join(parts), encoding="utf-8")
+    return source
+
+
+def build_pdf(repo_root=".", *, book_dir="book", config="_config.yml", output_dir=None, timeout=1800) -> Path:
+    """Typeset the supplement with Typst from the executed book.
+
+    Parameters
+    ----------
+    repo_root : path-like, default "."
+    book_dir : path-like
+        The executed book, relative to ``repo_root`` (or absolute).
+    config : path-like
+        Unused (kept for the callers: the PDF no longer goes through Sphinx).
+    output_dir : path-like, optional
+        Where ``_build/pdf/`` goes (default: ``book_dir``).
+    timeout : float
+        Unused (Typst runs in this process, in seconds).
+
+    Returns
+    -------
+    pathlib.Path
+        The PDF (``<output_dir>/_build/pdf/hazardval-supplement.pdf``).
 
     Raises
     ------
     PdfBuildError
-        If rinohtype cannot typeset math here, the build fails or writes no PDF.
+        When Typst is not installed or the source does not compile (its first error).
     """
-    missing = math_support()
-    if missing:
-        raise PdfBuildError(f"rinohtype cannot typeset equations ({missing}); install the cairo library "
-                            "(Debian: apt-get install libcairo2) and pip install 'hazardval[book]'")
+    try:
+        import typst
+    except ImportError as error:
+        raise PdfBuildError(f"typst is not installed ({error})",
+                            remedy="pip install -e \".[book]\" (the typst package)") from None
     root = Path(repo_root).resolve()
     book = (root / book_dir).resolve()
     out_base = Path(output_dir).resolve() if output_dir is not None else book
-    command = [sys.executable, "-c", "import sys; from jupyter_book.cli.main import main; sys.exit(main())",
-               "build", str(book), "--config", str((root / config).resolve()), "--toc", str(book / "_toc.yml"),
-               "--path-output", str(out_base), "--builder", "custom", "--custom-builder", "rinoh", "--all", "-q"]
-    env = dict(os.environ)
-    paths = [str(root), str(Path(__file__).resolve().parents[2])] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH")
-                                                                     else [])
-    env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys(paths))
-    start = time.perf_counter()
+    work = out_base / "_build" / "pdf"
+    source = supplement_source(book, work / "source", repo_root=root)
+    pdf = work / f"{PDF_NAME}.pdf"
     try:
-        done = subprocess.run(command, cwd=root, env=env, capture_output=True, text=True, timeout=timeout)
-    except subprocess.TimeoutExpired as error:
-        raise PdfBuildError(f"the PDF build timed out after {timeout} s") from error
-    pdf = out_base / "_build" / "rinoh" / f"{PDF_NAME}.pdf"
-    if done.returncode != 0 or not pdf.is_file():
-        log = ((done.stdout or "") + (done.stderr or "")).splitlines()
-        causes = [line.strip() for line in log if re.match(r"\s*\w*(Error|Exception)\b.*:", line)][:1]
-        raise PdfBuildError(f"the PDF build failed (exit {done.returncode}, {time.perf_counter() - start:.0f} s)"
-                            f"{': ' + causes[0] if causes else ''}\n" + "\n".join(log[-30:]))
+        typst.compile(str(source), output=str(pdf), root=str(source.parent))
+    except Exception as error:  # typst.TypstError and its build errors
+        first = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+        raise PdfBuildError(f"Typst could not typeset the supplement: {first}",
+                            remedy=f"see {source}") from None
     return pdf
 
 
@@ -188,8 +501,6 @@ def publish_pdf(repo_root=".", html_dir=None, *, book_dir="book", output_dir=Non
     dict or None
         ``{"pdf": Path, "seconds": float, "pages": int}``, or None.
     """
-    import shutil
-
     from pypdf import PdfReader
 
     from ..experiments.files import atomic_write
@@ -200,7 +511,7 @@ def publish_pdf(repo_root=".", html_dir=None, *, book_dir="book", output_dir=Non
     try:
         pdf = build_pdf(root, book_dir=book_dir, output_dir=output_dir)
     except PdfBuildError as error:
-        echo(f"PDF supplement not written: {str(error).splitlines()[0]}")
+        echo(f"PDF supplement not written: {error.one_line() if hasattr(error, 'one_line') else error}")
         return None
     target = html_dir / pdf.name
     atomic_write(target, lambda name: shutil.copyfile(pdf, name))
