@@ -15,6 +15,7 @@ parts:
       - file: 04_stage2
       - file: 05_reproduction_report
       - file: 06_calibration
+      - file: 07_explorer
   - caption: Using the companion
     chapters:
       - file: rerun

@@ -34,7 +34,8 @@ from . import parameters as P
 
 
 #: The book's notebooks, in the order they run.
-NOTEBOOKS = ("01_theory", "02_case_study", "03_stage1", "04_stage2", "05_reproduction_report", "06_calibration")
+NOTEBOOKS = ("01_theory", "02_case_study", "03_stage1", "04_stage2", "05_reproduction_report", "06_calibration",
+             "07_explorer")
 
 #: Parameters of ``--quick`` (what CI runs): few seeds, same code paths.
 QUICK_PARAMETERS = {
@@ -46,6 +47,7 @@ QUICK_PARAMETERS = {
     "06_calibration": {"budget": 8, "seeds": 4, "batch": 4, "validate": 2, "stage1_seeds": 6, "stage2_seeds": 3,
                        "case_seeds": 10, "effects_seeds": 4, "delta_seeds": 4, "robustness_settings": 2, "robustness_seeds_stage1": 3,
                        "robustness_seeds_stage2": 2, "n_boot": 200},
+    "07_explorer": {"n_boot": 200},
 }
 
 #: Parameters the command itself passes to every notebook that has them.
@@ -57,7 +59,7 @@ WRITES = {"01_theory": ("theory.nc",), "02_case_study": ("case_study.nc",), "03_
           "06_calibration": ("calibration.nc", "calibration_spec_stage1.nc", "calibration_spec_stage2.nc",
                              "calibration_calibrated_stage1.nc", "calibration_calibrated_stage2.nc",
                              "calibration_effects.nc", "claims_robustness.csv")}
-READS = {"05_reproduction_report": ("stage1.nc", "stage2.nc")}
+READS = {"05_reproduction_report": ("stage1.nc", "stage2.nc"), "07_explorer": ("stage1.nc", "stage2.nc")}
 
 #: The staging copy of ``book/`` (in the repository root), and the lock of a run.
 STAGING = ".book-staging"
