@@ -37,6 +37,8 @@ _DEFAULT_EMBED_OPTIONS: dict[str, Any] = {
     # No action menu: "Open in Vega Editor" is an external site, and every figure links
     # its SVG and PNG below it; the menu's button would also take width from the chart.
     "actions": False,
+    # SVG: sharp at any zoom, and its text is in the page (the browser tests read its sizes).
+    "renderer": "svg",
 }
 
 

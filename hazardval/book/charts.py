@@ -150,7 +150,7 @@ VALUATION_OBJECTIVES = (
 _CHIP_COLORS = ("#c6dbef", "#fdd0a2", "#c7e9c0", "#dadaeb")
 
 
-def valuation_layers_chart(*, width=520, title="The valuation layer is the only part that changes"):
+def valuation_layers_chart(*, width=520, title=("The valuation layer is", "the only part that changes")):
     """Fig. 1(b), drawn: the fixed layers of the planning loop and the swapped valuation layer.
 
     One box per layer (grey: the same for every method), the valuation layer holding the
@@ -218,7 +218,7 @@ def valuation_layers_chart(*, width=520, title="The valuation layer is the only 
                                          yOffset=-4).encode(x=alt.X("x:Q", scale=xs), y=alt.Y("y1:Q", scale=ys))
     chart = alt.layer(rects, names, details, chip_rects, chip_name, chip_text, arrow_line, heads).resolve_scale(
         fill="independent").properties(title=alt.TitleParams(
-            title, subtitle=["grey: fixed, the same for every method;", "orange: the valuation layer, swapped",
+            list(title) if not isinstance(title, str) else title, subtitle=["grey: fixed, the same for every method;", "orange: the valuation layer, swapped",
                              "(a decision runs top to bottom)"]))
     return fit_single(chart, width=width, height=int(46 * total), min_width=260, overhead=10)
 
@@ -998,4 +998,4 @@ def stage2_frequency(membership, *, title=("Stage 2: frontier frequency", "acros
                  alt.Tooltip("scenarios:Q")],
     ).properties(title=alt.TitleParams(["breakdown: frequency over the", "scenarios of each facet value"]))
     return fit_grid([bars, heat], panel=width, height=18 * len(order), columns=(1,), overhead=190,
-                    min_width=150).resolve_scale(color="independent")
+                    min_width=110).resolve_scale(color="independent")
