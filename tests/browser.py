@@ -441,3 +441,143 @@ def hover_shows_tooltip(html_dir: str | Path, page: str) -> bool:
             if visible:
                 return True
         return False
+
+
+# --- what a reader sees: folded code, chart widths and fonts, equations, the explorer ------
+
+_READER_JS = r"""
+const column = el => el.getBoundingClientRect().width;
+const charts = [...document.querySelectorAll('.hazardval-vega')];
+const widths = [], fonts = [];
+for (const el of charts) {
+  const svg = el.querySelector('svg.marks');
+  if (!svg) continue;
+  const box = svg.getBoundingClientRect();
+  widths.push([el.id, box.width / column(el)]);
+  const scale = box.width / (parseFloat(svg.getAttribute('width')) || box.width);
+  let smallest = Infinity;
+  for (const t of svg.querySelectorAll('text')) {
+    if (!t.textContent.trim()) continue;
+    const size = parseFloat(getComputedStyle(t).fontSize) * scale;
+    if (size < smallest) smallest = size;
+  }
+  fonts.push([el.id, smallest]);
+}
+const inputs = [...document.querySelectorAll('div.cell_input')];
+const folded = inputs.filter(i => { const d = i.closest('details'); return d && !d.open; }).length;
+const clipped = [];
+for (const m of document.querySelectorAll('mjx-container[display="true"]')) {
+  const math = m.querySelector('mjx-math');
+  if (!math) continue;
+  const box = m.getBoundingClientRect(), r = math.getBoundingClientRect();
+  const style = getComputedStyle(m);
+  const scrolls = m.scrollWidth > m.clientWidth + 1;
+  if (r.left < box.left - 1 || (scrolls && !['auto', 'scroll'].includes(style.overflowX))
+      || (!scrolls && r.right > box.right + 1)) {
+    clipped.push(m.textContent.slice(0, 40));
+  }
+}
+const text = [...document.querySelectorAll('.vega-embed svg text')].map(t => t.textContent);
+return {widths: widths, fonts: fonts, inputs: inputs.length, folded: folded, clipped: clipped,
+        chart_text: text, search_boxes: [...document.querySelectorAll('input[type="search"], .search-button-field, form.bd-search')]
+          .filter(e => e.getBoundingClientRect().width > 0 && getComputedStyle(e).visibility !== 'hidden').length};
+"""
+
+
+@dataclass
+class ReaderReport:
+    """What a reader sees on one page at one width (see :func:`reader_view`)."""
+
+    page: str
+    width: int
+    widths: list = field(default_factory=list)
+    fonts: list = field(default_factory=list)
+    inputs: int = 0
+    folded: int = 0
+    clipped: list = field(default_factory=list)
+    chart_text: list = field(default_factory=list)
+    search_boxes: int = 0
+    text: str = ""
+    html: str = ""
+
+
+def _settle(driver, timeout=30.0):
+    deadline = time.monotonic() + timeout
+    driver.execute_async_script(_WAIT_MATHJAX_JS)
+    while time.monotonic() < deadline:
+        m = driver.execute_script(_MEASURE_JS)
+        if m["drawn"] >= m["charts"] and m["typeset"] >= m["math"]:
+            break
+        time.sleep(0.25)
+    time.sleep(0.8)  # a chart's second layout pass (charts.js) after its first drawing
+
+
+def reader_view(html_dir, pages, widths=WIDTHS) -> list[ReaderReport]:
+    """Open each page at each width and measure what :class:`ReaderReport` holds.
+
+    ``widths``/``fonts``: per chart its drawing's width over its column's, and its
+    smallest text in CSS pixels as drawn; ``inputs``/``folded``: code cells and how many
+    are folded; ``clipped``: display equations cut off at the left or right.
+    """
+    reports = []
+    with serve_directory(html_dir) as base, chromium_driver() as driver:
+        for width in widths:
+            for page in pages:
+                driver.set_window_size(width, 900)
+                driver.get(base + page)
+                _settle(driver)
+                m = driver.execute_script(_READER_JS)
+                reports.append(ReaderReport(page=page, width=width, widths=m["widths"], fonts=m["fonts"],
+                                            inputs=m["inputs"], folded=m["folded"], clipped=m["clipped"],
+                                            chart_text=m["chart_text"], search_boxes=m["search_boxes"],
+                                            text=driver.execute_script("return document.body.innerText;"),
+                                            html=driver.page_source))
+    return reports
+
+
+_CHART_TEXT_JS = r"""
+const el = document.getElementById(arguments[0]);
+return [...el.querySelectorAll('svg text')].map(t => t.textContent).join('|');
+"""
+
+_SET_CONTROL_JS = r"""
+const el = document.getElementById(arguments[0]);
+const controls = [...el.querySelectorAll(arguments[1])];
+const control = controls[arguments[2]];
+if (!control) return false;
+if (control.type === 'radio') { control.checked = true; control.dispatchEvent(new Event('change', {bubbles: true})); }
+else { control.value = arguments[3]; control.dispatchEvent(new Event('input', {bubbles: true}));
+       control.dispatchEvent(new Event('change', {bubbles: true})); }
+return true;
+"""
+
+
+def control_changes_chart(html_dir, page, chart_id, selector, index, value, width=1400) -> tuple[str, str]:
+    """The text of a chart before and after setting one of its controls.
+
+    Parameters
+    ----------
+    html_dir : path-like
+    page : str
+    chart_id : str
+        Id of the chart's container (``hazardval-chart-<name>``).
+    selector : str
+        CSS selector of the controls (e.g. ``input[type="range"]``, ``select``).
+    index : int
+        Which of the matching controls.
+    value : str
+        The value set (ignored for a radio button, which is checked).
+
+    Returns
+    -------
+    tuple of str
+        The chart's SVG text before and after.
+    """
+    with serve_directory(html_dir) as base, chromium_driver(width=width) as driver:
+        driver.get(base + page)
+        _settle(driver)
+        before = driver.execute_script(_CHART_TEXT_JS, chart_id)
+        assert driver.execute_script(_SET_CONTROL_JS, chart_id, selector, index, value), (selector, index)
+        time.sleep(1.0)
+        after = driver.execute_script(_CHART_TEXT_JS, chart_id)
+    return before, after

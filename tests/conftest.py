@@ -58,3 +58,59 @@ def pytest_configure(config):
 @pytest.fixture(scope="session")
 def jit_disabled():
     return JIT_DISABLED
+
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def book_pages(root) -> list:
+    """The HTML pages of the book's table of contents, in order (``intro.html``, ``model.html``, ...)."""
+    import re
+    from pathlib import Path
+
+    toc = (Path(root) / "book" / "_toc.yml").read_text()
+    return [f"{f}.html" for f in re.findall(r"^\s*(?:root|-\s*file):\s*(\S+)", toc, flags=re.M)]
+
+
+@pytest.fixture(scope="session")
+def quick_book(tmp_path_factory):
+    """``hazardval reproduce --quick`` into a copy of the repo, built once for every test process.
+
+    The copy holds the repo's notebooks, book pages, table of contents, configuration,
+    ``CITATION.cff`` and the book's CSS. Under pytest-xdist the first worker builds it
+    (a file lock in the shared temporary folder) and the others reuse it.
+
+    Returns
+    -------
+    tuple
+        ``(root, html)``: the copy and its ``book/_build/html``.
+    """
+    import shutil
+    from pathlib import Path
+
+    from filelock import FileLock
+
+    from hazardval.cli import main
+
+    base = tmp_path_factory.getbasetemp()
+    shared = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base  # this run's, shared by its workers
+    root, done = shared / "quick_book", shared / "quick_book.done"
+    with FileLock(str(shared / "quick_book.lock")):
+        if not done.exists():
+            if root.exists():
+                shutil.rmtree(root)
+            repo = Path(REPO)
+            root.mkdir()
+            shutil.copytree(repo / "notebooks", root / "notebooks")
+            shutil.copy2(repo / "_config.yml", root / "_config.yml")
+            shutil.copy2(repo / "CITATION.cff", root / "CITATION.cff")
+            (root / "book").mkdir()
+            for page in (repo / "book").iterdir():
+                if page.suffix in (".md", ".yml"):
+                    shutil.copy2(page, root / "book" / page.name)
+            shutil.copytree(repo / "book" / "_static", root / "book" / "_static")
+            with pytest.raises(SystemExit) as finished:
+                main(["reproduce", "--quick", "--workers", "2", "--no-progress", "--root", str(root)])
+            assert finished.value.code == 0
+            done.write_text("built\n")
+    return root, root / "book" / "_build" / "html"

@@ -15,12 +15,9 @@ from __future__ import annotations
 
 import os
 import re
-import shutil
 from pathlib import Path
 
 import pytest
-
-from hazardval.cli import main
 
 import browser  # tests/browser.py
 
@@ -28,27 +25,7 @@ REPO = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.slow
 
 
-def _pages(root: Path) -> list[str]:
-    toc = (root / "book" / "_toc.yml").read_text()
-    files = re.findall(r"^\s*(?:root|-\s*file):\s*(\S+)", toc, flags=re.M)
-    return [f"{f}.html" for f in files]
-
-
-@pytest.fixture(scope="module")
-def quick_book(tmp_path_factory):
-    root = tmp_path_factory.mktemp("repo")
-    shutil.copytree(REPO / "notebooks", root / "notebooks")
-    shutil.copy2(REPO / "_config.yml", root / "_config.yml")
-    shutil.copy2(REPO / "CITATION.cff", root / "CITATION.cff")
-    (root / "book").mkdir()
-    for page in (REPO / "book").iterdir():
-        if page.suffix in (".md", ".yml"):
-            shutil.copy2(page, root / "book" / page.name)
-    shutil.copytree(REPO / "book" / "_static", root / "book" / "_static")  # the book's CSS
-    with pytest.raises(SystemExit) as done:
-        main(["reproduce", "--quick", "--workers", "2", "--no-progress", "--root", str(root)])
-    assert done.value.code == 0
-    return root, root / "book" / "_build" / "html"
+from conftest import book_pages as _pages  # noqa: E402  (the quick_book fixture is in conftest.py)
 
 
 def test_quick_book_is_complete_and_offline(quick_book):
@@ -109,7 +86,7 @@ def test_quick_book_pdf_holds_every_figure_and_table(quick_book):
     for numbers in NUMBERS.values():
         for number in numbers:
             assert f"{number}." in text, number
-    assert len(reader.pages) >= 20
+    assert 15 <= len(reader.pages) <= 35
     assert 'href="hazardval-supplement.pdf"' in (html / "intro.html").read_text()
 
 

@@ -639,7 +639,7 @@ def transformed_frontier_chart(points, lines, *, alpha=None, eta=None, eta_range
     return fit_single(chart, width=420, height=340, min_width=240, overhead=60)
 
 
-def case_study_chart(dataset, *, panel=210):
+def case_study_chart(dataset, *, panel=200):
     """Fig. 4: the case study from its dataset.
 
     Three panels: the world's true hazards with the start; then, per objective, the

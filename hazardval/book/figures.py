@@ -134,7 +134,7 @@ def _heading(number, panels, caption, differs):
 
 
 def figure(chart, name, *, number=None, panels=None, caption=None, differs=None, dataset=None,
-           notebook=None, data_dir="data"):
+           notebook=None, data_dir="data", pdf=True):
     """Show an altair chart as a book figure, with its static export, caption and links.
 
     Parameters
@@ -157,6 +157,8 @@ def figure(chart, name, *, number=None, panels=None, caption=None, differs=None,
         The page's notebook name (``03_stage1``), linked under the figure.
     data_dir : path-like, default "data"
         Folder of the exported images, relative to the working directory (the book folder).
+    pdf : bool, default True
+        Also in the PDF supplement (False: an auxiliary figure of the HTML page only).
 
     Returns
     -------
@@ -183,12 +185,13 @@ def figure(chart, name, *, number=None, panels=None, caption=None, differs=None,
         f"{text}\n\n{_links(files, notebook=notebook)}\n:::\n"
     )
     item = {"kind": "figure", "name": name, "title": title, "caption": text_of(number, panels, caption),
-            "differs": differs, "image": f"{rel}/{name}.svg", "dataset": dataset}
+            "differs": differs, "image": f"{rel}/{name}.svg", "dataset": dataset, "pdf": bool(pdf),
+            "width_px": exported["width"]}
     return BookOutput(markdown, f"{title or name}: {rel}/{name}.svg", item)
 
 
 def table(rows, *, number=None, caption=None, differs=None, header=None, align=None, label=None, notes=None,
-          name=None):
+          name=None, pdf=True):
     """Show a table in the book: the paper's number and caption, the table in a labelled box.
 
     Parameters
@@ -212,6 +215,8 @@ def table(rows, *, number=None, caption=None, differs=None, header=None, align=N
         A line under the table (e.g. what a flag means).
     name : str, optional
         A short identifier of the table (its item's ``name`` for the PDF).
+    pdf : bool, default True
+        Also in the PDF supplement (False: an auxiliary table of the HTML page only).
 
     Body cells are text, ``[text, colspan, rowspan]`` or ``{"text": ..., "class": ...}``
     (a newline in ``text`` starts a new line of the cell).
@@ -248,5 +253,6 @@ def table(rows, *, number=None, caption=None, differs=None, header=None, align=N
     plain = pd.DataFrame([[c["text"] if isinstance(c, dict) else c for c in r] for r in body]).to_string(
         index=False, header=False)
     item = {"kind": "table", "name": name, "title": title, "caption": text if number is not None else caption,
-            "differs": differs, "header": header or [], "body": body, "align": align, "notes": notes}
+            "differs": differs, "header": header or [], "body": body, "align": align, "notes": notes,
+            "pdf": bool(pdf)}
     return BookOutput("\n\n".join(parts) + "\n", f"{title or caption}\n{plain}", item)

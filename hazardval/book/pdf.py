@@ -4,10 +4,11 @@ The PDF is not the HTML printed. :func:`supplement_source` writes one Typst sour
 what the book's pages hold: a title page (the paper, its authors, this package's version,
 the commit and the date), contents, the model page (its equations converted to Typst math
 by :mod:`hazardval.book.typst_markup`, under the paper's numbers), then per chapter its
-lead, every figure at text width from its static SVG export and every table (the items
+lead, every figure from its static SVG export (at text width, a narrow chart in proportion
+to its export, never taller than 60% of the page) and every table (the items
 :func:`hazardval.book.figures.figure` and :func:`~hazardval.book.figures.table` store in
 the notebook outputs' metadata; a chart shown without them is exported from its
-Vega-Lite spec), the claims with their verdicts and the settings the report lists; and
+Vega-Lite spec), among them the claims with their verdicts and the calibration summary; and
 two appendices: the settings of each page in this build and the fingerprints of the
 datasets. It holds no code, no JSON and no words about controls a print does not have.
 
@@ -137,6 +138,16 @@ def table_source(item) -> tuple[str, bool]:
     return "\n".join(lines), landscape
 
 
+def figure_width(width_px) -> str:
+    """The printed width of a figure: the text width for a full-width export, else in
+    proportion to it (a narrow chart keeps its text at the size of the others)."""
+    from .figures import FULL_WIDTH_PX
+
+    if not width_px or width_px >= 0.8 * FULL_WIDTH_PX:
+        return "100%"
+    return f"{max(45, round(100 * float(width_px) / FULL_WIDTH_PX))}%"
+
+
 def _caption(item):
     title, caption, differs = item.get("title"), item.get("caption") or "", item.get("differs")
     text = f"#strong[{escape(title)}.] {_markup(caption)}" if title else _markup(caption)
@@ -213,8 +224,11 @@ class _Chapter:
         return f"img/{target.name}"
 
     def item(self, item):
+        if not item.get("pdf", True):
+            return  # an auxiliary item of the HTML page
         if item["kind"] == "figure":
-            self.emit(f'#item-figure("{self.image(item["image"])}", {_caption(item)})\n')
+            self.emit(f'#item-figure("{self.image(item["image"])}", {_caption(item)}, '
+                      f'{figure_width(item.get("width_px"))})\n')
             return
         source, landscape = table_source(item)
         notes = f"[{_markup(item['notes'])}]" if item.get("notes") else "none"
@@ -263,17 +277,13 @@ def notebook_chapter(path: Path, book_dir: Path, work: Path) -> list[str]:
         for output in cell.get("outputs", []):
             item = output.get("metadata", {}).get(ITEM_KEY)
             html = _output_text(output, "text/html") or ""
-            markdown = _output_text(output, "text/markdown")
             if item:
                 chapter.item(item)
             elif "hazardval-vega" in html:
                 image = chapter.chart(html)
                 if image:
                     name = chapter.pending or chapter.section or "Chart"
-                    chapter.emit(f'#item-figure("{image}", [#emph[{inline(name)}.]])\n')
-            elif markdown and output.get("output_type") in ("execute_result", "display_data"):
-                for block in blocks(without_interaction(markdown)):
-                    chapter.emit(block)
+                    chapter.emit(f'#item-figure("{image}", [#emph[{inline(name)}.]], 100%)\n')
     return chapter.out
 
 

@@ -18,9 +18,13 @@
 #show raw: set text(size: 0.9em)
 #set table(stroke: 0.4pt + luma(170), inset: (x: 3pt, y: 2.5pt))
 
-// A figure: its static image at text width, the paper's number and caption below.
-#let item-figure(path, caption) = block(breakable: false, width: 100%, above: 1.2em, below: 1.4em)[
-  #align(center, image(path, width: 100%))
+// A figure: its static image (at most 60% of the page tall), the number and caption below.
+#let item-figure(path, caption, width) = block(breakable: false, width: 100%, above: 1.2em, below: 1.4em)[
+  #align(center, layout(size => {
+    let img = image(path, width: width)
+    let natural = measure(img, width: size.width)
+    if natural.height > 0.6 * 25.7cm { image(path, height: 0.6 * 25.7cm) } else { img }
+  }))
   #v(0.3em)
   #set text(size: 9pt)
   #caption
