@@ -24,6 +24,18 @@ def _row_name(label):
     return display_name(label)
 
 
+def _setting_name(variant):
+    """A changed setting in words: ``frontier_width=2.0`` -> ``frontier width = 2``."""
+    name, _, value = str(variant).partition("=")
+    if value:
+        try:
+            value = f"{float(value):g}"
+        except ValueError:
+            pass
+        return f"{name.replace('_', ' ')} = {value.replace('_', ' ')}"
+    return name.replace("_", " ")
+
+
 def search_progress(calibration):
     """Each evaluated setting's Table 2 error in the order of evaluation, and the best so far."""
     import altair as alt
@@ -58,8 +70,10 @@ def reading_effects_chart(effects, *, clip_quantile=EFFECTS_CLIP_QUANTILE):
     delta = (effects["relative_error"] - base_error).drop_sel(variant="as is")
     frame = delta.to_dataframe(name="change").reset_index()
     frame["cell"] = [f"{_row_name(r)}: {_SHORT[c]}" for r, c in zip(frame["row"], frame["column"])]
+    frame["variant"] = [_setting_name(v) for v in frame["variant"]]
     order = (effects["mean_relative_error"] - effects["mean_relative_error"].sel(variant="as is")).drop_sel(
         variant="as is").to_series().sort_values()
+    order.index = [_setting_name(v) for v in order.index]
     magnitude = np.abs(frame["change"].to_numpy(dtype=float))
     magnitude = magnitude[np.isfinite(magnitude)]
     limit = float(np.quantile(magnitude, clip_quantile)) if magnitude.size else 0.0
@@ -74,7 +88,7 @@ def reading_effects_chart(effects, *, clip_quantile=EFFECTS_CLIP_QUANTILE):
                         legend=alt.Legend(orient="bottom", gradientLength=200)),
         tooltip=["variant:N", "cell:N", alt.Tooltip("change:Q", title="Δ relative error", format="+.3f")],
     ).properties(title=["Which setting moves which Table 2 cell", "(blue: closer to the paper)"])
-    bars = alt.Chart(order.rename("change").reset_index()).mark_bar().encode(
+    bars = alt.Chart(order.rename("change").rename_axis("variant").reset_index()).mark_bar().encode(
         x=alt.X("change:Q", title="Δ mean |relative error| of Table 2"),
         y=alt.Y("variant:N", title="setting changed", sort=list(order.index), axis=alt.Axis(labelLimit=320)),
         color=alt.condition(alt.datum.change < 0, alt.value("#4c78a8"), alt.value("#e45756")),

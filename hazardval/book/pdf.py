@@ -122,7 +122,7 @@ def table_source(item) -> tuple[str, bool]:
                 widths[at] = max(widths[at], min(_plain_width(cell), 60))
             at += span
     size = 8 if columns >= 6 else 9
-    estimate = sum(widths) * size * 0.5 + columns * 6  # points, at about half an em per character
+    estimate = sum(widths) * size * 0.45 + columns * 6  # points, at about 0.45 em per character (digits)
     landscape = columns >= WIDE_COLUMNS and estimate > 480
     fits = estimate <= (760 if landscape else 480)
     spec = ", ".join("auto" if fits else f"{max(w, 4)}fr" for w in widths)

@@ -78,8 +78,9 @@
       var drawn = chosen ? sized(spec, fit, chosen) : spec;
       window.vegaEmbed(el, drawn, options).then(function (result) {
         view = result.view;
+        // The drawing's own width (the CSS of the page may scale an SVG down to its column).
         var marks = el.querySelector(".marks");
-        var width = marks ? marks.getBoundingClientRect().width : 0;
+        var width = marks ? (parseFloat(marks.getAttribute("width")) || marks.getBoundingClientRect().width) : 0;
         var off = chosen && (width > available + 1 || width < 0.95 * available);
         if (off && passes < 3 && chosen.width > (fit.min_width || 160)) {
           passes += 1;  // too wide or too narrow: lay out again with the overhead it really has
