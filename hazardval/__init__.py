@@ -30,18 +30,39 @@ from .model.information import (
     shannon_entropy,
     shannon_information_gain,
 )
-from .model.objectives import OBJECTIVES, Method, evaluate, method, parse_method, register
+from .model.objectives import OBJECTIVES, Objective, evaluate, make_objective, parse_objective, register
 from .model.planner import Plan, path_template, plan, sequence_rank, walk
-from .analysis.paths import candidate_paths
 from .model.scenario import STRUCTURES, Scenario
 from .model.world import World, make_world
 
 __version__ = "0.1.0"
 
+# Re-exports from the heavier layers, imported on first use so that ``import hazardval``
+# stays light (no pandas, xarray, dask or the analysis and book layers): name -> module.
+_LAZY = {"candidate_paths": "hazardval.analysis.paths"}
+#: Names of the previous release, kept one release as deprecated aliases: old name -> new name.
+_DEPRECATED = {"Method": "Objective", "method": "make_objective", "parse_method": "parse_objective"}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    if name in _DEPRECATED:
+        import warnings
+
+        warnings.warn(f"hazardval.{name} is deprecated; use hazardval.{_DEPRECATED[name]}", DeprecationWarning,
+                      stacklevel=2)
+        return globals()[_DEPRECATED[name]]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 __all__ = [
-    "HazardvalError", "METRICS", "OBJECTIVES", "STRUCTURES", "Method", "Plan", "RunResult", "Scenario", "World",
+    "HazardvalError", "METRICS", "OBJECTIVES", "STRUCTURES", "Objective", "Plan", "RunResult", "Scenario", "World",
     "bayes_update", "behavioral_entropy", "behavioral_information_gain", "candidate_paths", "evaluate",
-    "execute_path", "exposure_risk", "failure_risk", "make_world", "method", "observation_probability",
-    "parse_method", "path_information", "path_template", "plan", "prelec_weight", "register",
+    "execute_path", "exposure_risk", "failure_risk", "make_objective", "make_world", "observation_probability",
+    "parse_objective", "path_information", "path_template", "plan", "prelec_weight", "register",
     "sequence_rank", "shannon_entropy", "shannon_information_gain", "simulate", "simulate_seeds", "walk",
 ]

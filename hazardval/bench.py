@@ -14,25 +14,25 @@ import numpy as np
 from numba import njit, types
 
 from . import reference
-from .experiments.stages import STAGE1_METHODS
+from .experiments.stages import STAGE1_OBJECTIVES
 from .model.execution import simulate_seeds
-from .model.objectives import SCORE_TYPE, parse_method
+from .model.objectives import SCORE_TYPE, parse_objective
 from .model.planner import (
     PATH_SETS_TYPE,
     SCRATCH_TYPE,
-    VALUATION_TYPE,
+    BOUND_OBJECTIVE_TYPE,
     choose_set,
     path_template,
     plan,
     plan_scratch,
-    valuation,
+    bind_objective,
 )
 from .model.scenario import Scenario
 from .model.world import make_world
 
 
 @njit(types.int64(PATH_SETS_TYPE, types.float64[:, ::1], types.float64[:, ::1], types.int64, types.int64, SCORE_TYPE,
-                  VALUATION_TYPE, SCRATCH_TYPE), cache=True)
+                  BOUND_OBJECTIVE_TYPE, SCRATCH_TYPE), cache=True)
 def _plan_batch(sets, gains, survival, n, start, score, valued, scratch):
     # Decisions inside compiled code, so the figure excludes Python call overhead.
     total = 0
@@ -62,18 +62,18 @@ def run_benchmark(seeds=20, reference_seeds=2, planner_decisions=50, out=print):
     paths = reference.Paths(scenario.horizon, scenario.connectivity)
     for label in families:
         fast = _per_call(lambda: simulate_seeds(scenario, label, seed_list, worlds), 3) / seeds * 1e3
-        chosen = parse_method(label)
+        chosen = parse_objective(label)
         slow = _per_call(lambda: [reference.simulate(scenario, chosen, s, paths) for s in range(reference_seeds)], 1)
         slow = slow / reference_seeds * 1e3
         out(f"{label:34s} {fast:13.3f} {slow:13.2f} {slow / fast:7.0f}x")
     per_method = []
-    for label in STAGE1_METHODS:
+    for label in STAGE1_OBJECTIVES:
         simulate_seeds(scenario, label, seed_list[:1], worlds[:1])
         start = time.perf_counter()
         simulate_seeds(scenario, label, seed_list, worlds)
         per_method.append((time.perf_counter() - start) / seeds * 1e3)
     median = statistics.median(per_method)
-    out(f"median over the {len(STAGE1_METHODS)} Stage 1 methods: {median:.3f} ms/run "
+    out(f"median over the {len(STAGE1_OBJECTIVES)} Stage 1 methods: {median:.3f} ms/run "
         f"(max {max(per_method):.3f}); Stage 1 at paper scale = {median * 13600 / 1e3:.1f} s on one core")
 
     out("planner, one decision from the centre of a random belief:")
@@ -85,8 +85,8 @@ def run_benchmark(seeds=20, reference_seeds=2, planner_decisions=50, out=print):
         template = path_template(horizon, connectivity)
         build = (time.perf_counter() - start) * 1e3
         for label in ("shannon", "behavioral(alpha=0.8,eta=2)"):
-            chosen = parse_method(label)
-            valued, scratch = valuation(chosen), plan_scratch(template)
+            chosen = parse_objective(label)
+            valued, scratch = bind_objective(chosen), plan_scratch(template)
             gains = np.array([reference.gains(b.ravel(), 0.9, 0.05, *chosen.gain_kind) for b in beliefs])
             survival = np.array([1 - 0.7 * b.ravel() for b in beliefs])
 

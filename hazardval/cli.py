@@ -5,6 +5,7 @@ Errors in arguments print one line naming the argument and exit with status 2.
 
 from __future__ import annotations
 
+import functools
 import json
 import shlex
 import sys
@@ -45,7 +46,7 @@ def _floats(text, option):
         raise click.BadParameter(f"expected comma-separated numbers; got {text!r}", param_hint=option) from None
 
 
-def _overrides(seeds, structures, densities, lethalities, methods, assignments):
+def _overrides(seeds, structures, densities, lethalities, objectives, assignments):
     changes = {}
     if seeds is not None:
         changes["seeds"] = seeds
@@ -55,8 +56,8 @@ def _overrides(seeds, structures, densities, lethalities, methods, assignments):
         changes["densities"] = _floats(densities, "--densities")
     if lethalities:
         changes["lethalities"] = _floats(lethalities, "--lethalities")
-    if methods:
-        changes["methods"] = tuple(methods)
+    if objectives:
+        changes["objectives"] = tuple(objectives)
     scenario = _parse_assignments(assignments)
     if scenario:
         changes["scenario"] = scenario
@@ -76,14 +77,27 @@ def _facet_options(function):
         click.option("--structures", help="Comma-separated hazard structures (default: the stage's)."),
         click.option("--densities", help="Comma-separated hazard densities (default: the stage's)."),
         click.option("--lethalities", help="Comma-separated lethalities (default: the stage's)."),
-        click.option("--method", "methods", multiple=True, metavar="LABEL",
-                     help="A method label, e.g. 'behavioral(alpha=0.8,eta=2)'; repeat for several (default: the stage's)."),
         click.option("--set", "assignments", multiple=True, metavar="KEY=VALUE",
                      help="Any other scenario parameter, e.g. --set grid_size=21 --set horizon=8; repeatable (default: the stage's, else the Scenario defaults)."),
     ]
     for option in reversed(options):
         function = option(function)
     return function
+
+
+def _objective_options(help, default=()):
+    """``--objective LABEL`` (repeatable) and its hidden deprecated alias ``--method``, as ``objectives``."""
+    def decorate(function):
+        @functools.wraps(function)
+        def wrapper(*args, objectives=(), deprecated_methods=(), **kwargs):
+            if deprecated_methods:
+                click.echo("hazardval: note: --method is deprecated; use --objective", err=True)
+            return function(*args, objectives=tuple(objectives) + tuple(deprecated_methods) or tuple(default),
+                            **kwargs)
+
+        wrapper = click.option("--method", "deprecated_methods", multiple=True, hidden=True)(wrapper)
+        return click.option("--objective", "objectives", multiple=True, metavar="LABEL", help=help)(wrapper)
+    return decorate
 
 
 def _limit_options(function):
@@ -127,8 +141,9 @@ def cli():
 @_limit_options
 @_dask_timeout_option
 @_facet_options
+@_objective_options("An objective label, e.g. 'behavioral(alpha=0.8,eta=2)'; repeat for several (default: the stage's).")
 def sweep(stage, seeds, workers, scheduler, out, resume, progress, profile, limits, dask_timeout, structures, densities,
-          lethalities, methods, assignments):
+          lethalities, objectives, assignments):
     """Run the Stage 1 or Stage 2 sweep and write it as a netCDF dataset.
 
     Before any work the sweep's cost (runs, path sets per decision, memory, compute) is
@@ -142,7 +157,7 @@ def sweep(stage, seeds, workers, scheduler, out, resume, progress, profile, limi
     from .experiments.sweep import run_sweep
 
     definition = get_stage(stage, profile=profile,
-                           **_overrides(seeds, structures, densities, lethalities, methods, assignments))
+                           **_overrides(seeds, structures, densities, lethalities, objectives, assignments))
     out = Path(out or f"results/{stage}.nc")
     if not out.parent.exists() and str(out).startswith("results/"):
         out.parent.mkdir(parents=True)
@@ -150,7 +165,7 @@ def sweep(stage, seeds, workers, scheduler, out, resume, progress, profile, limi
                         progress=progress, command=_command(), limits=limits, dask_timeout=dask_timeout,
                         report=_report, fresh_hint="pass --fresh", limit_hint=CLI_HINT)
     click.echo(f"wrote {out} ({definition.n_runs} runs)")
-    if len(definition.methods) <= 24:
+    if len(definition.objectives) <= 24:
         click.echo(format_table(aggregate(dataset)).to_string())
 
 
@@ -159,16 +174,16 @@ def sweep(stage, seeds, workers, scheduler, out, resume, progress, profile, limi
 @click.option("--density", default=0.10, type=float)
 @click.option("--lethality", default=0.70, type=float)
 @click.option("--seeds", default=20, type=click.IntRange(min=1), help="Number of seeds (0..N-1).")
-@click.option("--method", "methods", multiple=True, metavar="LABEL",
-              default=("shannon", "risk_penalized(eta=2)", "behavioral(alpha=1,eta=2)",
-                       "behavioral(alpha=0.8,eta=2)", "chance_constrained(delta=0.35)"),
-              help="Method labels to compare; repeatable.")
+@_objective_options("Objective labels to compare; repeatable (default: shannon, risk_penalized(eta=2), "
+                    "behavioral(alpha=1,eta=2), behavioral(alpha=0.8,eta=2), chance_constrained(delta=0.35)).",
+                    default=("shannon", "risk_penalized(eta=2)", "behavioral(alpha=1,eta=2)",
+                             "behavioral(alpha=0.8,eta=2)", "chance_constrained(delta=0.35)"))
 @click.option("--set", "assignments", multiple=True, metavar="KEY=VALUE", help="Other scenario parameters, e.g. --set grid_size=21; repeatable (default: the Scenario defaults).")
 @click.option("--workers", type=click.IntRange(min=1), help="Local worker processes (default: all cores).")
 @_profile_option
 @_limit_options
-def run(structure, density, lethality, seeds, methods, assignments, workers, profile, limits):
-    """Run one scenario for a few methods and print the aggregate table."""
+def run(structure, density, lethality, seeds, objectives, assignments, workers, profile, limits):
+    """Run one scenario for a few objectives and print the aggregate table."""
     from .analysis import aggregate, format_table
     from .experiments.cost import CLI_HINT
     from .experiments.profiles import profile_setting
@@ -177,7 +192,7 @@ def run(structure, density, lethality, seeds, methods, assignments, workers, pro
 
     scenario = {**profile_setting(profile), **_parse_assignments(assignments)}
     definition = Stage(name="run", structures=(structure,), densities=(density,), lethalities=(lethality,),
-                       methods=tuple(methods), seeds=tuple(range(seeds)), scenario=scenario, profile=profile)
+                       objectives=tuple(objectives), seeds=tuple(range(seeds)), scenario=scenario, profile=profile)
     dataset = run_sweep(definition, workers=workers, progress=sys.stderr.isatty(), command=_command(), limits=limits,
                         limit_hint=CLI_HINT)
     click.echo(format_table(aggregate(dataset)).to_string())
@@ -186,14 +201,14 @@ def run(structure, density, lethality, seeds, methods, assignments, workers, pro
 @cli.command(context_settings=CONTEXT)
 @click.argument("path", type=click.Path(exists=True, dir_okay=False))
 @click.option("--vs-paper", is_flag=True, help="Show the paper's numbers beside ours, with deltas.")
-@click.option("--method", "methods", multiple=True, metavar="LABEL", help="Only these methods; repeatable (default: all).")
+@_objective_options("Only these objectives; repeatable (default: all).")
 @click.option("--profile", metavar="NAME", help="Refuse a dataset made under another profile (spec, calibrated) "
               "(default: any; the table names the dataset's profile).")
-def table(path, vs_paper, methods, profile):
+def table(path, vs_paper, objectives, profile):
     """Print the aggregate table of a saved sweep dataset."""
     from .analysis import COLUMN_TITLES, PAPER_COLUMNS, aggregate, compare_with_paper, display_name, format_table
     from .experiments.profiles import PROFILES
-    from .experiments.schema import METHOD_DIM, load_dataset
+    from .experiments.schema import OBJECTIVE_DIM, load_dataset
 
     if profile is not None and profile not in PROFILES:
         raise click.BadParameter(f"must be one of {', '.join(PROFILES)}; got {profile!r}", param_hint="--profile")
@@ -203,14 +218,14 @@ def table(path, vs_paper, methods, profile):
     except (OSError, ValueError) as error:
         raise click.BadParameter(f"{path} is not a readable netCDF dataset ({str(error).splitlines()[0]})",
                                  param_hint="PATH") from None
-    if METHOD_DIM not in dataset.dims:
-        raise click.BadParameter(f"{path} is not a hazardval sweep dataset (no {METHOD_DIM} dimension)", param_hint="PATH")
+    if OBJECTIVE_DIM not in dataset.dims:
+        raise click.BadParameter(f"{path} is not a hazardval sweep dataset (no {OBJECTIVE_DIM} dimension)", param_hint="PATH")
     made_under = dataset.attrs.get("profile", "spec")
     if profile is not None and made_under != profile:
         raise click.BadParameter(f"{path} was made under profile {made_under!r}, not {profile!r}", param_hint="PATH")
     click.echo(f"profile: {made_under}")
     if not vs_paper:
-        click.echo(format_table(aggregate(dataset, list(methods) or None)).to_string())
+        click.echo(format_table(aggregate(dataset, list(objectives) or None)).to_string())
         return
     comparison = compare_with_paper(dataset)
     import pandas as pd
@@ -306,7 +321,8 @@ def main(argv=None):
         click.echo("hazardval: interrupted; run the same command again to resume", err=True)
         sys.exit(130)
     except HazardvalError as error:  # a user-facing check; anything else is a bug and keeps its traceback
-        click.echo(f"hazardval: error: {str(error).splitlines()[0]}", err=True)
+        first = HazardvalError(str(error).splitlines()[0] if str(error) else "", remedy=error.remedy)
+        click.echo(f"hazardval: error: {first.one_line()}", err=True)
         sys.exit(2)
     sys.exit(0)
 

@@ -50,8 +50,8 @@ def gains(belief, p_tp, p_fp, behavioral=False, alpha=1.0, beta=1.0):
     )
 
 
-def objective_values(method, information, risk):
-    name, p = method.objective, dict(method.params)
+def objective_values(objective, information, risk):
+    name, p = objective.family, dict(objective.params)
     if name == "shannon":
         return information
     if name == "risk_penalized":
@@ -73,7 +73,7 @@ class Paths:
         self.offsets = np.cumsum(moves[sequences], axis=1)  # (P, H, 2)
         self.horizon = horizon
 
-    def choose(self, start, n, gain, survival, method):
+    def choose(self, start, n, gain, survival, objective):
         r = start // n + self.offsets[..., 0]
         c = start % n + self.offsets[..., 1]
         valid = np.all((r >= 0) & (r < n) & (c >= 0) & (c < n), axis=1)
@@ -84,12 +84,12 @@ class Paths:
         new = (cells != start) & ~repeat
         information = np.sum(np.where(new, gain[cells], 0.0), axis=1)
         risk = 1.0 - np.prod(np.where(new, survival[cells], 1.0), axis=1)
-        values = np.where(valid, objective_values(method, information, risk), -np.inf)
+        values = np.where(valid, objective_values(objective, information, risk), -np.inf)
         best = np.flatnonzero(values >= values.max() - TIE_TOLERANCE)[0]
         return cells[best], new[best], information[best], risk[best]
 
 
-def simulate(scenario, method, seed, paths=None):
+def simulate(scenario, objective, seed, paths=None):
     """Metrics of one run (the order of :data:`hazardval.model.execution.METRICS`), SPEC readings only."""
     changed = [name for name, (default, _) in READINGS.items() if getattr(scenario, name) != default]
     if changed:
@@ -103,13 +103,13 @@ def simulate(scenario, method, seed, paths=None):
     prior = scenario.prior_map.ravel()
     belief = prior.copy()
     key = scenario.execution_key(seed)
-    behavioral, alpha, beta = method.gain_kind
+    behavioral, alpha, beta = objective.gain_kind
     base = scenario.base_cell
     metrics = np.zeros(10)
     position = base
     for d in range(scenario.deployments):
         gain = gains(belief, scenario.p_tp, scenario.p_fp, behavioral, alpha, beta)
-        cells, new, _, risk = paths.choose(position, n, gain, 1.0 - belief * lethality, method)
+        cells, new, _, risk = paths.choose(position, n, gain, 1.0 - belief * lethality, objective)
         metrics[1] += risk
         metrics[2] += 1.0 - (1.0 - risk) * (1.0 - scenario.malfunction) ** H
         metrics[9] += new.sum()

@@ -13,7 +13,7 @@ import xarray as xr
 from hazardval import analysis
 from hazardval.errors import HazardvalError
 from hazardval.analysis import aggregate, compare_with_paper, degenerate, frontier_frequency, nondominated
-from hazardval.model.objectives import parse_method
+from hazardval.model.objectives import parse_objective
 from hazardval.model.scenario import Scenario
 
 from naive import METRICS  # tests/naive.py: the independent restatement of the metrics
@@ -29,7 +29,7 @@ def make(per_method, *, structures=("clustered",), densities=(0.1,), lethalities
     """A sweep-shaped dataset: ``per_method[label][metric]`` is a scalar (same in every
     run) or an array of shape ``(len(structures), seeds)`` (the same for every density
     and lethality) or of the full scenario shape ``(structures, densities, lethalities,
-    seeds)``; unspecified metrics are HEALTHY. Method coordinates and the recorded
+    seeds)``; unspecified metrics are HEALTHY. Objective coordinates and the recorded
     scenario parameters are as in a real sweep."""
     labels = list(per_method)
     full = (len(structures), len(densities), len(lethalities), seeds)
@@ -41,13 +41,13 @@ def make(per_method, *, structures=("clustered",), densities=(0.1,), lethalities
             if given.ndim == 2:
                 given = given[:, None, None, :]
             values[:, :, :, m, :] = np.broadcast_to(given, full)
-        data[metric] = (("structure", "density", "lethality", "valuation", "seed"), values)
-    methods = [parse_method(label) for label in labels]
+        data[metric] = (("structure", "density", "lethality", "objective", "seed"), values)
+    methods = [parse_objective(label) for label in labels]
     coords = {"structure": list(structures), "density": list(densities), "lethality": list(lethalities),
-              "valuation": [m.label for m in methods], "seed": np.arange(seeds),
-              "objective": ("valuation", [m.objective for m in methods])}
+              "objective": [m.label for m in methods], "seed": np.arange(seeds),
+              "family": ("objective", [m.family for m in methods])}
     for name in ("alpha", "eta", "delta", "beta"):
-        coords[name] = ("valuation", [m.get(name) for m in methods])
+        coords[name] = ("objective", [m.get(name) for m in methods])
     params = Scenario(deployments=deployments, **(scenario or {})).parameters()
     for facet in ("structure", "density", "lethality"):
         params.pop(facet)
@@ -151,7 +151,7 @@ def test_aggregate_confidence_level_and_reproducibility():
     assert wide.loc["shannon", ("losses", "high")] > narrow.loc["shannon", ("losses", "high")]
     pd.testing.assert_frame_equal(aggregate(ds, seed=3), aggregate(ds, seed=3))
     for bad in [dict(confidence=1.0), dict(confidence=0), dict(n_boot=0), dict(metrics=["nope"]),
-                dict(methods=["behavioral(alpha=0.3,eta=1)"])]:
+                dict(objectives=["behavioral(alpha=0.3,eta=1)"])]:
         with pytest.raises(ValueError):
             aggregate(ds, **bad)
 
@@ -219,9 +219,9 @@ def degeneracy_dataset(deployments=40):
 
 
 def _flags(result):
-    assert result.dims == ("structure", "density", "lethality", "valuation")
+    assert result.dims == ("structure", "density", "lethality", "objective")
     assert result.dtype == bool
-    return dict(zip(result["valuation"].values, result.values[0, 0, 0]))
+    return dict(zip(result["objective"].values, result.values[0, 0, 0]))
 
 
 def test_degenerate_each_criterion_with_default_thresholds():
@@ -280,8 +280,8 @@ def frontier_dataset():
 
 
 def _front(result):
-    assert result.dims == ("structure", "density", "lethality", "valuation")
-    return {s: {m for m, on in zip(result["valuation"].values, result.sel(structure=s).values[0, 0]) if on}
+    assert result.dims == ("structure", "density", "lethality", "objective")
+    return {s: {m for m, on in zip(result["objective"].values, result.sel(structure=s).values[0, 0]) if on}
             for s in result["structure"].values}
 
 
@@ -356,7 +356,7 @@ def pooled_dataset():
 def test_pooled_points_on_means_over_all_runs():
     ds = pooled_dataset()
     points = analysis.pooled_points(ds)
-    assert list(points.index) == list(ds["valuation"].values)
+    assert list(points.index) == list(ds["objective"].values)
     assert points.loc["shannon", "entropy_reduction"] == 9.0
     assert points.loc["shannon", "hazard_risk"] == 4.0
     assert points.loc["behavioral(alpha=0.8,eta=2)", "hazard_risk"] == 3.5
@@ -374,7 +374,7 @@ def test_pooled_points_on_means_over_all_runs():
     assert points.loc["behavioral(alpha=0.8,eta=2)", "name"] == "Beh. risk (α=0.8, η=2)"
     assert points.loc["behavioral(alpha=0.8,eta=2)", "alpha"] == 0.8
     # Per scenario (Stage 2's view), chance_constrained is degenerate on the clustered structure (0.5 nats).
-    per_scenario = degenerate(ds).sel({"valuation": "chance_constrained(delta=0.1)"})
+    per_scenario = degenerate(ds).sel({"objective": "chance_constrained(delta=0.1)"})
     assert list(per_scenario.values.ravel()) == [True, False]
     # The thresholds are parameters.
     strict = analysis.pooled_points(ds, min_entropy_reduction=1.2)
@@ -554,7 +554,7 @@ def test_paper_claims_paper_column_comes_from_the_paper_tables(monkeypatch):
 def test_paper_claims_needs_the_paper_methods():
     s1, s2 = claims_datasets()
     with pytest.raises(ValueError, match="stage1 lacks shannon"):
-        analysis.paper_claims(s1.sel({"valuation": list(s1["valuation"].values[1:])}), s2)
+        analysis.paper_claims(s1.sel({"objective": list(s1["objective"].values[1:])}), s2)
 
 
 

@@ -17,7 +17,7 @@ import pytest
 import yaml
 
 from hazardval.errors import HazardvalError
-from hazardval.book import figures, paper
+from hazardval.book import figures, paper_numbering as paper
 from hazardval.book.citation import bibtex_entries, load_citation
 
 REPO = Path(__file__).resolve().parents[1]
@@ -235,7 +235,7 @@ def test_stage_design_is_read_from_the_dataset(tmp_path):
     from hazardval.book.paper_tables import stage_design
     from hazardval.experiments import run_stage
 
-    data = run_stage("stage1", data_dir=tmp_path, seeds=2, structures=["clustered"], methods=["shannon"],
+    data = run_stage("stage1", data_dir=tmp_path, seeds=2, structures=["clustered"], objectives=["shannon"],
                      workers=1)
     design = stage_design(data)
     # 1 structure x 1 density x 1 lethality x 1 method x 2 seeds, 40 deployments each.

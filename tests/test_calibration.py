@@ -26,11 +26,11 @@ def test_first_setting_is_the_spec_and_its_error_is_the_paper_comparison(small_r
     for name, value in spec_setting().items():
         assert str(first[name].values) == str(value) or float(first[name]) == pytest.approx(value), name
     # Independent: the same runs through the ordinary sweep, means by plain numpy, errors by hand.
-    sweep = stage("stage1", seeds=3, methods=list(TABLE2))
+    sweep = stage("stage1", seeds=3, objectives=list(TABLE2))
     plain = run_sweep(sweep, workers=1, progress=False)
     for r, label in enumerate(TABLE2):
         for c, metric in enumerate(TABLE2_COLUMNS):
-            ours = plain[metric].sel(valuation=label).values.mean()
+            ours = plain[metric].sel(objective=label).values.mean()
             paper = TABLE2[label][c]
             assert float(first.means[r, c]) == pytest.approx(ours, abs=1e-12)
             assert float(first.relative_error[r, c]) == pytest.approx(abs(ours - paper) / paper, abs=1e-12)
@@ -59,10 +59,10 @@ def test_every_setting_is_a_valid_scenario_and_all_differ(small_run):
     assert sorted(int(t) for t in ds.trial[np.isfinite(ds.validation_error.values)]) == sorted(ranked)
     assert ds.attrs["best_trial"] == min(ranked, key=lambda t: float(ds.validation_error.sel(trial=t)))
     assert ds.attrs["search_best_trial"] == ranked[0]
-    fresh = run_sweep(stage("stage1", seeds=(3, 4, 5), methods=list(TABLE2),
+    fresh = run_sweep(stage("stage1", seeds=(3, 4, 5), objectives=list(TABLE2),
                             scenario=calibration.setting_of(ds, ranked[0])), workers=1, progress=False)
     np.testing.assert_allclose(ds.validation_means.sel(trial=ranked[0]).values,
-                               [[fresh[m].sel(valuation=r).values.mean() for m in TABLE2_COLUMNS] for r in TABLE2],
+                               [[fresh[m].sel(objective=r).values.mean() for m in TABLE2_COLUMNS] for r in TABLE2],
                                rtol=0, atol=1e-12)
 
 

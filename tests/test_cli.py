@@ -164,7 +164,7 @@ def test_run_with_other_facets_and_methods(capsys):
 def paper_dataset(tmp_path_factory):
     path = tmp_path_factory.mktemp("table") / "s1.nc"
     methods = [*H.PAPER_METHODS, "behavioral(alpha=0.5,eta=0)"]
-    dataset = run_sweep(stage("stage1", seeds=3, methods=methods, scenario={"grid_size": 7, "deployments": 6}),
+    dataset = run_sweep(stage("stage1", seeds=3, objectives=methods, scenario={"grid_size": 7, "deployments": 6}),
                         out=path, workers=1, progress=False)
     return path, dataset
 
@@ -175,12 +175,12 @@ def test_table_vs_paper(capsys, paper_dataset):
     assert status == 0, err
     assert "ours vs paper (delta)" in out
     shannon = next(line for line in out.splitlines() if line.startswith("Shannon"))
-    ours = ds["entropy_reduction"].sel({"valuation": "shannon"}).values.mean()
+    ours = ds["entropy_reduction"].sel({"objective": "shannon"}).values.mean()
     assert f"{ours:6.2f} vs  41.72 ({ours - 41.72:+.2f})" in shannon
-    ours = ds["malfunction_losses"].sel({"valuation": "shannon"}).values.mean()
+    ours = ds["malfunction_losses"].sel({"objective": "shannon"}).values.mean()
     assert f"{ours:6.2f} vs   7.36 ({ours - 7.36:+.2f})" in shannon
     beh = next(line for line in out.splitlines() if line.startswith("Beh. risk (α=0.8, η=2)"))
-    ours = ds["hazard_risk"].sel({"valuation": "behavioral(alpha=0.8,eta=2)"}).values.mean()
+    ours = ds["hazard_risk"].sel({"objective": "behavioral(alpha=0.8,eta=2)"}).values.mean()
     assert f"{ours:6.2f} vs   9.49 ({ours - 9.49:+.2f})" in beh
     assert "Beh. IG" not in out  # not one of the paper's rows
     assert out.splitlines()[0] == "profile: spec"  # the profile the dataset records
@@ -196,7 +196,7 @@ def test_table_plain_and_method_filter(capsys, paper_dataset):
     assert status == 0
     lines = out.strip().splitlines()[1:]  # after the profile line
     assert len(lines) == 3 and lines[2].startswith("Chance Shannon (δ=0.35)")
-    mean = ds["total_risk"].sel({"valuation": "chance_constrained(delta=0.35)"}).values.mean()
+    mean = ds["total_risk"].sel({"objective": "chance_constrained(delta=0.35)"}).values.mean()
     assert f"{mean:.2f} [" in lines[2]
     status, _, err = invoke(capsys, "table", str(path), "--method", "shannon(eta=1)")
     assert status == 2
@@ -212,7 +212,7 @@ def test_table_refuses_a_dataset_of_another_profile(capsys, paper_dataset):
 
 def test_table_vs_paper_without_paper_methods(capsys, tmp_path):
     path = tmp_path / "other.nc"
-    run_sweep(stage("stage1", seeds=2, methods=["behavioral(alpha=0.3,eta=8)"], structures=["uniform"], scenario=H.TINY),
+    run_sweep(stage("stage1", seeds=2, objectives=["behavioral(alpha=0.3,eta=8)"], structures=["uniform"], scenario=H.TINY),
               out=path, workers=1, progress=False)
     status, _, err = invoke(capsys, "table", str(path), "--vs-paper")
     assert status == 2
@@ -231,11 +231,11 @@ def test_sweep_writes_the_dataset_and_prints_the_table(capsys, tmp_path, monkeyp
     assert out.splitlines()[0] == f"wrote results/stage2.nc ({2 * 2 * 2 * 2} runs)"
     assert "Risk-pen. Shannon (η=4)" in out
     with xr.open_dataset(path) as ds:
-        assert dict(ds.sizes) == {"structure": 2, "density": 1, "lethality": 2, "valuation": 2, "seed": 2}
+        assert dict(ds.sizes) == {"structure": 2, "density": 1, "lethality": 2, "objective": 2, "seed": 2}
         assert ds.attrs["stage"] == "stage2"
         assert ds.attrs["command"].startswith("hazardval sweep stage2 --seeds 2")
         scenario = hazardval.Scenario(structure="gradient", density=0.05, lethality=0.9, grid_size=7, deployments=4)
         want = hazardval.simulate(scenario, "risk_penalized(eta=4)", 1).metrics["entropy_reduction"]
         got = ds["entropy_reduction"].sel({"structure": "gradient", "lethality": 0.9,
-                                           "valuation": "risk_penalized(eta=4)", "seed": 1}).item()
+                                           "objective": "risk_penalized(eta=4)", "seed": 1}).item()
         assert got == want

@@ -72,7 +72,7 @@ def test_costly_settings_in_a_real_process(tmp_path, overrides, words):
 
 
 def test_a_flag_raises_the_limit(tmp_path):
-    tiny = stage("stage1", seeds=2, methods=["shannon"], scenario={"grid_size": 7, "deployments": 3, "horizon": 7})
+    tiny = stage("stage1", seeds=2, objectives=["shannon"], scenario={"grid_size": 7, "deployments": 3, "horizon": 7})
     with pytest.raises(HazardvalError, match="5,880 sets.*sets=1,000"):
         run_sweep(tiny, workers=1, progress=False, limits={"sets": 1000})
     assert run_sweep(tiny, workers=1, progress=False, limits={"sets": 6000}).sizes["seed"] == 2

@@ -27,10 +27,10 @@ SMALL = dict(grid_size=7, horizon=3, deployments=8, density=0.2, malfunction=0.1
 
 def naive_run(scenario, label, seed):
     world = hv.make_world(scenario, seed)
-    m = hv.parse_method(label)
+    m = hv.parse_objective(label)
     return naive.run_episode(
         world.hazards, scenario.lethality_map, scenario.prior_map, scenario.base, scenario.execution_key(seed),
-        m.objective, dict(m.params), horizon=scenario.horizon, deployments=scenario.deployments,
+        m.family, dict(m.params), horizon=scenario.horizon, deployments=scenario.deployments,
         connectivity=scenario.connectivity, p_tp=scenario.p_tp, p_fp=scenario.p_fp,
         malfunction=scenario.malfunction, readings=dict(scenario.readings),
     )
@@ -178,7 +178,7 @@ def test_simulate_seeds_matches_simulate_in_any_order_and_with_worlds():
     assert np.array_equal(hv.simulate_seeds(scenario, label, seeds[::-1]), rows[::-1])
     worlds = [hv.make_world(scenario, s) for s in seeds]
     assert np.array_equal(hv.simulate_seeds(scenario, label, seeds, worlds=worlds), rows)
-    assert np.array_equal(hv.simulate_seeds(scenario, hv.parse_method(label), seeds), rows)
+    assert np.array_equal(hv.simulate_seeds(scenario, hv.parse_objective(label), seeds), rows)
 
 
 def test_different_seeds_differ():
@@ -222,7 +222,7 @@ def check_trace_consistency(scenario, label, seed):
     start = t.start.values
     beliefs = t.belief.values.reshape(D, n * n)
     hazards = result.world.hazards.ravel()
-    assert t.attrs["method"] == hv.parse_method(label).label and t.attrs["seed"] == seed
+    assert t.attrs["method"] == hv.parse_objective(label).label and t.attrs["seed"] == seed
     assert np.array_equal(t.hazards.values, result.world.hazards)
     assert all((s == H) == (c == "none") for s, c in zip(steps, cause))
     assert m["losses"] == sum(c != "none" for c in cause)
@@ -270,8 +270,8 @@ def check_trace_consistency(scenario, label, seed):
         after = beliefs[d + 1] if d + 1 < D else result.final_belief.ravel()
         np.testing.assert_allclose(after, expected, atol=1e-15)
         # planned information is the path information at the deployment's belief
-        m_ = hv.parse_method(label)
-        alpha, beta = naive.information_kind(m_.objective, dict(m_.params))
+        m_ = hv.parse_objective(label)
+        alpha, beta = naive.information_kind(m_.family, dict(m_.params))
         info = sum(naive.cell_gain(beliefs[d][c], scenario.p_tp, scenario.p_fp, alpha, beta) for c in entered)
         assert t.planned_information.values[d] == pytest.approx(info, abs=1e-12)
         assert t.planned_risk.values[d] == pytest.approx(naive.failure_risk(beliefs[d], scenario.lethality_map, entered), abs=1e-12)
@@ -378,7 +378,7 @@ def test_numpy_reference_model_agrees_with_the_kernels(label):
     from hazardval import reference
 
     scenario = hv.Scenario(grid_size=9, deployments=12, horizon=4, structure="frontier")
-    chosen = hv.parse_method(label)
+    chosen = hv.parse_objective(label)
     paths = reference.Paths(scenario.horizon, scenario.connectivity)
     for seed in range(3):
         slow = reference.simulate(scenario, chosen, seed, paths)

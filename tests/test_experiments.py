@@ -44,8 +44,8 @@ SCHEMA_COORDS = {
 }
 
 
-def tiny(seeds=3, methods=SCHEMA_METHODS, **scenario):
-    return stage("stage1", seeds=seeds, methods=methods, scenario={**H.TINY, **scenario})
+def tiny(seeds=3, objectives=SCHEMA_METHODS, **scenario):
+    return stage("stage1", seeds=seeds, objectives=objectives, scenario={**H.TINY, **scenario})
 
 
 def _same(a, b):
@@ -56,7 +56,7 @@ def _same(a, b):
 @pytest.fixture(scope="module")
 def schema_run(tmp_path_factory):
     path = tmp_path_factory.mktemp("schema") / "tiny.nc"
-    sweep = stage("stage1", seeds=3, methods=SCHEMA_METHODS, densities=[0.1, 0.2], lethalities=[0.7],
+    sweep = stage("stage1", seeds=3, objectives=SCHEMA_METHODS, densities=[0.1, 0.2], lethalities=[0.7],
                   scenario=H.TINY)
     dataset = run_sweep(sweep, out=path, workers=1, progress=False, command="pytest schema run")
     return path, dataset
@@ -64,20 +64,20 @@ def schema_run(tmp_path_factory):
 
 def test_schema_dims_and_coords(schema_run):
     _, ds = schema_run
-    assert dict(ds.sizes) == {"structure": 2, "density": 2, "lethality": 1, "valuation": 5, "seed": 3}
+    assert dict(ds.sizes) == {"structure": 2, "density": 2, "lethality": 1, "objective": 5, "seed": 3}
     for var in ds.data_vars.values():
-        assert var.dims == ("structure", "density", "lethality", "valuation", "seed")
+        assert var.dims == ("structure", "density", "lethality", "objective", "seed")
     assert list(ds["structure"].values) == ["clustered", "frontier"]
     assert ds["density"].values.tolist() == [0.1, 0.2]
     assert ds["lethality"].values.tolist() == [0.7]
     assert ds["seed"].values.tolist() == [0, 1, 2]
-    assert list(ds["valuation"].values) == SCHEMA_METHODS
+    assert list(ds["objective"].values) == SCHEMA_METHODS
     for i, label in enumerate(SCHEMA_METHODS):
-        got = (str(ds["objective"].values[i]), *(float(ds[c].values[i]) for c in ("alpha", "eta", "delta", "beta")))
+        got = (str(ds["family"].values[i]), *(float(ds[c].values[i]) for c in ("alpha", "eta", "delta", "beta")))
         want = SCHEMA_COORDS[label]
         assert all(_same(g, w) for g, w in zip(got, want)), (label, got, want)
-    for coord in ("objective", "alpha", "eta", "delta", "beta"):
-        assert ds[coord].dims == ("valuation",)
+    for coord in ("family", "alpha", "eta", "delta", "beta"):
+        assert ds[coord].dims == ("objective",)
 
 
 def test_schema_metric_variables_are_described(schema_run):
@@ -125,19 +125,29 @@ def test_schema_cf_attributes_on_every_variable(schema_run):
 def test_schema_method_dimension_does_not_shadow_sel_arguments(schema_run):
     _, ds = schema_run
     assert "method" not in ds.dims  # ds.sel(method=...) is xarray's interpolation argument
-    one = ds.sel(valuation="shannon")
-    assert "valuation" not in one["losses"].dims
+    one = ds.sel(objective="shannon")
+    assert "objective" not in one["losses"].dims
     assert one["losses"].shape == (ds.sizes["structure"], ds.sizes["density"], ds.sizes["lethality"], ds.sizes["seed"])
 
 
-def test_load_dataset_reads_the_layout_written_before_the_rename(schema_run, tmp_path):
+@pytest.mark.parametrize("version, dimension", [(1, "method"), (2, "valuation")])
+def test_load_dataset_upgrades_formats_1_and_2(schema_run, tmp_path, version, dimension):
+    # Built by hand from the current layout: formats 1 and 2 named the objective dimension
+    # "method" / "valuation" and the family coordinate "objective".
     _, ds = schema_run
-    legacy = ds.rename({"valuation": "method"})  # format 1 named the dimension "method"
+    legacy = ds.rename({"objective": dimension}).rename({"family": "objective"})
+    legacy.attrs["format_version"] = version
+    assert set(legacy.dims) == {"structure", "density", "lethality", dimension, "seed"}
     legacy.to_netcdf(tmp_path / "legacy.nc", engine="h5netcdf")
     loaded = load_dataset(tmp_path / "legacy.nc")
-    assert loaded.sizes["valuation"] == ds.sizes["valuation"] and "method" not in loaded.dims
-    assert loaded["hazard_risk"].sel(valuation="shannon").values.tolist() == \
-        ds["hazard_risk"].sel(valuation="shannon").values.tolist()
+    assert dict(loaded.sizes) == dict(ds.sizes) and dimension not in loaded.dims
+    assert loaded.attrs["format_version"] == 3
+    assert list(loaded["objective"].values) == SCHEMA_METHODS
+    assert list(loaded["family"].values) == [label.split("(")[0] for label in SCHEMA_METHODS]
+    for name in ds.data_vars:
+        np.testing.assert_array_equal(loaded[name].values, ds[name].values)
+    assert loaded["hazard_risk"].sel(objective="shannon").values.tolist() == \
+        ds["hazard_risk"].sel(objective="shannon").values.tolist()
 
 
 def test_schema_file_reads_back_with_plain_xarray(schema_run):
@@ -164,7 +174,7 @@ def test_schema_values_equal_single_runs(schema_run, structure, density, label, 
     _, ds = schema_run
     scenario = hazardval.Scenario(structure=structure, density=density, lethality=0.7, **H.TINY)
     want = hazardval.simulate(scenario, label, seed).metrics
-    cell = ds.sel({"structure": structure, "density": density, "lethality": 0.7, "valuation": label, "seed": seed})
+    cell = ds.sel({"structure": structure, "density": density, "lethality": 0.7, "objective": label, "seed": seed})
     for name in METRIC_NAMES:
         assert float(cell[name]) == want[name], (name, float(cell[name]), want[name])
 
@@ -188,7 +198,7 @@ def local_cluster():
         yield cluster.scheduler_address
 
 
-DET = dict(seeds=6, methods=["shannon", "behavioral(alpha=0.8,eta=2)", "chance_constrained(delta=0.2)"],
+DET = dict(seeds=6, objectives=["shannon", "behavioral(alpha=0.8,eta=2)", "chance_constrained(delta=0.2)"],
            structures=["clustered", "frontier"], lethalities=[0.5, 0.9])
 
 
@@ -206,7 +216,7 @@ def test_same_dataset_whatever_the_backend(tmp_path, local_cluster):
     # ... and every cell is the single run of the API.
     scenario = hazardval.Scenario(structure="frontier", density=0.1, lethality=0.9, grid_size=7, deployments=6)
     want = hazardval.simulate(scenario, "behavioral(alpha=0.8,eta=2)", 5).metrics["hazard_risk"]
-    got = dask["hazard_risk"].sel({"structure": "frontier", "lethality": 0.9, "valuation": "behavioral(alpha=0.8,eta=2)",
+    got = dask["hazard_risk"].sel({"structure": "frontier", "lethality": 0.9, "objective": "behavioral(alpha=0.8,eta=2)",
                                    "seed": 5}).item()
     assert got == want
 
@@ -218,8 +228,8 @@ def test_concurrent_sweeps_on_one_scheduler_do_not_mix(local_cluster, tmp_path):
     import dask
 
     scheduler_before = dask.config.get("scheduler", None)
-    a = tiny(seeds=4, methods=["shannon"], deployments=4)
-    b = tiny(seeds=4, methods=["shannon"], deployments=6)
+    a = tiny(seeds=4, objectives=["shannon"], deployments=4)
+    b = tiny(seeds=4, objectives=["shannon"], deployments=6)
     results = {}
 
     def go(name, sweep):
@@ -240,13 +250,13 @@ def test_concurrent_sweeps_on_one_scheduler_do_not_mix(local_cluster, tmp_path):
 
 def test_runs_depend_only_on_scenario_method_and_seed():
     methods = ["shannon", "risk_penalized(eta=1)"]
-    full = run_sweep(tiny(seeds=5, methods=methods), workers=1, progress=False)
-    part = run_sweep(tiny(seeds=[4, 1], methods=methods[::-1]), workers=1, progress=False)
+    full = run_sweep(tiny(seeds=5, objectives=methods), workers=1, progress=False)
+    part = run_sweep(tiny(seeds=[4, 1], objectives=methods[::-1]), workers=1, progress=False)
     for label in methods:
         for seed in (4, 1):
             for name in METRIC_NAMES:
-                assert full[name].sel({"valuation": label, "seed": seed}).values.tolist() == \
-                    part[name].sel({"valuation": label, "seed": seed}).values.tolist()
+                assert full[name].sel({"objective": label, "seed": seed}).values.tolist() == \
+                    part[name].sel({"objective": label, "seed": seed}).values.tolist()
 
 
 def test_bad_sweep_arguments_fail_before_work(tmp_path, monkeypatch):
@@ -264,8 +274,8 @@ def test_bad_sweep_arguments_fail_before_work(tmp_path, monkeypatch):
     ]:
         with pytest.raises(ValueError, match=word):
             run_sweep(sweep, progress=False, **kwargs)
-    for bad, word in [(tiny(seeds=[1, 1]), "seeds"), (tiny(methods=["shannon", "shannon"]), "methods"),
-                      (tiny(grid_size=2), "grid_size"), (tiny(methods=["nope"]), "objective")]:
+    for bad, word in [(tiny(seeds=[1, 1]), "seeds"), (tiny(objectives=["shannon", "shannon"]), "objectives"),
+                      (tiny(grid_size=2), "grid_size"), (tiny(objectives=["nope"]), "objective")]:
         with pytest.raises(ValueError, match=word):
             run_sweep(bad, out=tmp_path / "x.nc", workers=1, progress=False)
     assert list(tmp_path.iterdir()) == []
@@ -343,7 +353,7 @@ def test_sigkill_then_resume_gives_the_uninterrupted_dataset(tmp_path, kill_refe
 
 
 def test_resume_loads_finished_chunks_and_computes_only_the_rest(tmp_path, monkeypatch):
-    sweep = tiny(seeds=7, methods=["shannon", "risk_penalized(eta=4)"])
+    sweep = tiny(seeds=7, objectives=["shannon", "risk_penalized(eta=4)"])
     reference = run_sweep(sweep, workers=1, progress=False)
     out = tmp_path / "r.nc"
     definition = experiments.validate_stage(sweep)
@@ -355,7 +365,7 @@ def test_resume_loads_finished_chunks_and_computes_only_the_rest(tmp_path, monke
     for chunk_id, s, start, stop in chunks:
         if chunk_id in done:
             scenario = experiments._scenario_kwargs(sweep, s)
-            checkpoint.save(chunk_id, experiments.run_chunk(scenario, tuple(sweep.methods), sweep.seeds[start:stop]))
+            checkpoint.save(chunk_id, experiments.run_chunk(scenario, tuple(sweep.objectives), sweep.seeds[start:stop]))
     calls = []
     real = experiments.run_chunk
 
@@ -373,7 +383,7 @@ def test_resume_loads_finished_chunks_and_computes_only_the_rest(tmp_path, monke
 def _checkpoint_for_cli(tmp_path, **changes):
     """A checkpoint folder as the CLI command of ``_tiny_cli`` would make it (or, with
     ``changes``, for other parameters)."""
-    definition = stage("stage1", seeds=4, methods=["shannon", "risk_penalized(eta=2)"],
+    definition = stage("stage1", seeds=4, objectives=["shannon", "risk_penalized(eta=2)"],
                        scenario={"grid_size": 7, "deployments": 4, **changes})
     definition = experiments.validate_stage(definition)
     experiments.Checkpoint(tmp_path / "c.nc.partial", definition)
@@ -399,7 +409,7 @@ def test_foreign_checkpoint_is_refused_and_fresh_discards_it(tmp_path, capsys):
     assert result.returncode == 0, result.stderr
     assert not folder.exists()
     with xr.open_dataset(tmp_path / "c.nc") as back:
-        expected = run_sweep(stage("stage1", seeds=4, methods=["shannon", "risk_penalized(eta=2)"],
+        expected = run_sweep(stage("stage1", seeds=4, objectives=["shannon", "risk_penalized(eta=2)"],
                                    scenario={"grid_size": 7, "deployments": 4}), workers=1, progress=False)
         H.assert_same_dataset(back.load(), expected)
 
@@ -417,7 +427,7 @@ def _recorded_chunk(tmp_path):
     chunk_id, s, start, stop = experiments.chunks_of(definition)[0]
     checkpoint = experiments.Checkpoint(folder, definition)
     checkpoint.save(chunk_id, experiments.run_chunk(experiments._scenario_kwargs(definition, s),
-                                                    tuple(definition.methods), definition.seeds[start:stop]))
+                                                    tuple(definition.objectives), definition.seeds[start:stop]))
     return folder / f"{chunk_id}.npy"
 
 
@@ -446,13 +456,13 @@ def test_unrecorded_chunk_file_is_computed_again(tmp_path, capsys):
     # is not trusted: it is computed again, and the dataset is the uninterrupted one.
     target = _recorded_chunk(tmp_path)
     other = target.with_name(experiments.chunks_of(experiments.validate_stage(stage(
-        "stage1", seeds=4, methods=["shannon", "risk_penalized(eta=2)"],
+        "stage1", seeds=4, objectives=["shannon", "risk_penalized(eta=2)"],
         scenario={"grid_size": 7, "deployments": 4})))[1][0] + ".npy")
     np.save(other, np.zeros(np.load(target).shape))  # right shape, wrong numbers, no checksum
     result = _tiny_cli(tmp_path, capsys)
     assert result.returncode == 0, result.stderr
     with xr.open_dataset(tmp_path / "c.nc") as back:
-        expected = run_sweep(stage("stage1", seeds=4, methods=["shannon", "risk_penalized(eta=2)"],
+        expected = run_sweep(stage("stage1", seeds=4, objectives=["shannon", "risk_penalized(eta=2)"],
                                    scenario={"grid_size": 7, "deployments": 4}), workers=1, progress=False)
         H.assert_same_dataset(back.load(), expected)
 

@@ -14,14 +14,14 @@ METRICS = ("entropy_reduction", "hazard_risk", "total_risk", "losses", "hazard_l
 
 @pytest.fixture(scope="module")
 def stage1():
-    return run_sweep(stage("stage1", seeds=4, methods=list(PAPER_TABLES["stage1"])), workers=1, progress=False)
+    return run_sweep(stage("stage1", seeds=4, objectives=list(PAPER_TABLES["stage1"])), workers=1, progress=False)
 
 
 def test_cells_are_plain_means_against_the_papers_numbers(stage1):
     cells = paper_cells(stage1, n_boot=200)
     assert len(cells) == 30
     for _, row in cells.iterrows():
-        runs = stage1[row["metric"]].sel(valuation=row["method"]).values
+        runs = stage1[row["metric"]].sel(objective=row["method"]).values
         paper = PAPER_TABLES["stage1"][row["method"]][METRICS.index(row["metric"])]
         assert row["ours"] == pytest.approx(runs.mean(), abs=1e-12)
         assert row["paper"] == paper

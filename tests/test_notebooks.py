@@ -68,7 +68,7 @@ def test_sweep_notebook_parameters_state_the_defaults(name):
     assert "run_sweep" not in source
 
 
-DIMS = ("structure", "density", "lethality", "valuation", "seed")
+DIMS = ("structure", "density", "lethality", "objective", "seed")
 
 
 def _check_dataset(data, name, seeds):
@@ -76,7 +76,7 @@ def _check_dataset(data, name, seeds):
     sweep = stage(name, seeds=seeds)
     assert data.attrs["stage"] == name
     assert dict(data.sizes) == {"structure": len(sweep.structures), "density": len(sweep.densities),
-                                "lethality": len(sweep.lethalities), "valuation": len(sweep.methods), "seed": seeds}
+                                "lethality": len(sweep.lethalities), "objective": len(sweep.objectives), "seed": seeds}
     assert list(data.data_vars) == list(METRICS)
     for metric in METRICS:
         assert data[metric].dims == DIMS, metric
@@ -84,10 +84,10 @@ def _check_dataset(data, name, seeds):
     assert list(data["structure"].values) == list(sweep.structures)
     assert list(data["density"].values) == list(sweep.densities)
     assert list(data["lethality"].values) == list(sweep.lethalities)
-    assert list(data["valuation"].values) == list(sweep.methods)
+    assert list(data["objective"].values) == list(sweep.objectives)
     assert list(data["seed"].values) == list(range(seeds))
-    for coord in ("objective", "alpha", "eta", "delta", "beta"):
-        assert data[coord].dims == ("valuation",), coord
+    for coord in ("family", "alpha", "eta", "delta", "beta"):
+        assert data[coord].dims == ("objective",), coord
     deployments = json.loads(data.attrs["scenario_parameters"])["deployments"]
     assert deployments == 40
     for metric in ("losses", "noops"):
@@ -115,13 +115,13 @@ def _independent_verdicts(s1, s2):
     Written from the criteria as the report states them, not from ``hazardval.analysis``.
     """
     def mean(ds, metric, label):
-        return float(ds[metric].sel(valuation=label).mean())
+        return float(ds[metric].sel(objective=label).mean())
 
     cut = 1 - mean(s1, "hazard_risk", "risk_penalized(eta=2)") / mean(s1, "hazard_risk", "shannon")
     loss = 1 - mean(s1, "entropy_reduction", "risk_penalized(eta=2)") / mean(s1, "entropy_reduction", "shannon")
     fewer_losses = all(mean(ds, "hazard_losses", label) < mean(ds, "hazard_losses", "shannon")
                        for ds, stage_name in ((s1, "stage1"), (s2, "stage2")) for label in RISK_AWARE_ROWS[stage_name])
-    tight = [str(label) for label in s1["valuation"].values
+    tight = [str(label) for label in s1["objective"].values
              if str(label).startswith(("risk_penalized(", "chance_constrained("))]
     degenerate = [label for label in tight
                   if mean(s1, "entropy_reduction", label) < 1.0 or mean(s1, "max_distance", label) < 2.0

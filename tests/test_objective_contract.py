@@ -1,7 +1,7 @@
 """The contract every registered objective must keep, checked for the whole registry.
 
 As scikit-learn's ``check_estimator``: each ``check_*`` function below takes one
-:class:`hazardval.Method` and raises ``AssertionError`` when the objective breaks the
+:class:`hazardval.Objective` and raises ``AssertionError`` when the objective breaks the
 contract the planner relies on (``hazardval.model.objectives``):
 
 - ``J <= I`` for every information and risk (the planner's upper bound);
@@ -58,7 +58,7 @@ def contract_methods(objectives=None):
         for case in range(max([len(v) for v in choices.values()], default=1)):
             params = {p: values[(case + j) % len(values)] for j, (p, values) in enumerate(choices.items())
                       if not (case == 0 and p in spec.defaults)}
-            m = hv.method(name, **params)
+            m = hv.make_objective(name, **params)
             methods.setdefault(m.label, m)
     return list(methods.values())
 
@@ -121,7 +121,7 @@ def check_plan_matches_brute_force(m, cases=4):
         lethality = float(rng.choice([0.3, 0.7, 1.0])) if case % 2 else rng.random((n, n))
         start = int(rng.integers(n * n))
         got = hv.plan(belief, lethality, start, m, horizon=horizon, connectivity=connectivity)
-        ref = naive.brute_force_plan(belief, lethality, start, m.objective, dict(m.params), horizon, connectivity,
+        ref = naive.brute_force_plan(belief, lethality, start, m.family, dict(m.params), horizon, connectivity,
                                      score=score, kind=information_kind(m))
         where = f"{m.label} n={n} H={horizon} conn={connectivity} start={start}"
         assert got.value == pytest.approx(ref.value, abs=1e-12), where
@@ -132,22 +132,22 @@ def check_plan_matches_brute_force(m, cases=4):
 
 
 def check_label_round_trips(m):
-    assert hv.parse_method(m.label) == m, m.label
-    assert hv.parse_method(str(m)).label == m.label
-    assert hv.method(m.objective, **dict(m.params)) == m  # defaults given explicitly: the same method
+    assert hv.parse_objective(m.label) == m, m.label
+    assert hv.parse_objective(str(m)).label == m.label
+    assert hv.make_objective(m.family, **dict(m.params)) == m  # defaults given explicitly: the same method
     spaced = m.label.replace("(", " ( ").replace(",", " , ").replace("=", " = ")
-    assert hv.parse_method(spaced) == m, spaced
+    assert hv.parse_objective(spaced) == m, spaced
 
 
 def check_naive_counterpart(m):
     try:
-        naive.objective_value(m.objective, dict(m.params), 1.0, 1.0, 0.5)
+        naive.objective_value(m.family, dict(m.params), 1.0, 1.0, 0.5)
     except KeyError:
-        raise AssertionError(f"objective {m.objective} is registered but tests/naive.py's objective_value has no "
+        raise AssertionError(f"objective {m.family} is registered but tests/naive.py's objective_value has no "
                              "formula for it: add one written from its definition") from None
     info, risk, value = objective_grid(m)
     for i, r, v in zip(info.ravel(), risk.ravel(), value.ravel()):
-        expected = naive.objective_value(m.objective, dict(m.params), i, i, r)
+        expected = naive.objective_value(m.family, dict(m.params), i, i, r)
         assert v == pytest.approx(expected, rel=1e-12, abs=1e-12) or v == expected == -math.inf, (m.label, i, r)
 
 
@@ -171,9 +171,9 @@ def test_naive_has_an_independent_formula(m):
 
 
 def test_every_registered_objective_and_parameter_value_is_covered():
-    assert {m.objective for m in METHODS} == set(hv.OBJECTIVES)
+    assert {m.family for m in METHODS} == set(hv.OBJECTIVES)
     for name, spec in hv.OBJECTIVES.items():
-        ours = [m for m in METHODS if m.objective == name]
+        ours = [m for m in METHODS if m.family == name]
         for p, check in spec.parameters.items():
             assert {m.get(p) for m in ours} == set(accepted_values(check, p)), (name, p)
 
@@ -208,7 +208,7 @@ def risk_refund(information, failure_risk, params):
 def test_a_newly_registered_objective_is_covered_automatically():
     with registered("contract_quadratic", quadratic_penalty, information="behavioral",
                     parameters={"alpha": positive, "eta": nonnegative}):
-        new = [m for m in contract_methods() if m.objective == "contract_quadratic"]
+        new = [m for m in contract_methods() if m.family == "contract_quadratic"]
         assert {m.get("eta") for m in new} == set(CANDIDATES) and {m.get("alpha") for m in new} == set(CANDIDATES[1:])
         for m in new:
             for check in CHECKS:
@@ -216,12 +216,12 @@ def test_a_newly_registered_objective_is_covered_automatically():
         with pytest.raises(AssertionError, match="no formula"):  # until tests/naive.py learns it
             check_naive_counterpart(new[0])
     assert "contract_quadratic" not in hv.OBJECTIVES
-    assert {m.objective for m in contract_methods()} == {m.objective for m in METHODS}
+    assert {m.family for m in contract_methods()} == {m.family for m in METHODS}
 
 
 def test_the_checks_catch_an_objective_that_breaks_the_contract():
     with registered("contract_bonus", risk_bonus, information="shannon", parameters={"eta": nonnegative}):
-        m = hv.method("contract_bonus", eta=2.0)
+        m = hv.make_objective("contract_bonus", eta=2.0)
         with pytest.raises(AssertionError, match="J > I"):
             check_value_at_most_information(m)
         with pytest.raises(AssertionError, match="negative penalty"):
@@ -229,7 +229,7 @@ def test_the_checks_catch_an_objective_that_breaks_the_contract():
         with pytest.raises(hv.HazardvalError, match="must have the form"):  # the planner refuses it too
             check_plan_matches_brute_force(m, cases=1)
     with registered("contract_refund", risk_refund, information="shannon", parameters={"eta": nonnegative}):
-        m = hv.method("contract_refund", eta=2.0)
+        m = hv.make_objective("contract_refund", eta=2.0)
         check_value_at_most_information(m)
         with pytest.raises(AssertionError, match="decreases with the risk"):
             check_penalty_never_decreases(m)

@@ -63,7 +63,7 @@ def test_every_parameter_is_declared_with_a_type_and_its_default_fits(name):
     declared = P.declared(source)
     assert declared
     values = {key: p.default for key, p in declared.items()}
-    assert P.check_values(name, declared, values) == values  # the defaults pass every check
+    assert P.check_notebook_values(name, declared, values) == values  # the defaults pass every check
 
 
 def test_a_parameter_without_annotation_is_a_notebook_bug():

@@ -44,7 +44,7 @@ METHOD_LABELS = [
     "chance_constrained(delta=0.35)",
     "chance_constrained(delta=1)",
 ]
-METHODS = [hv.parse_method(label) for label in METHOD_LABELS]
+METHODS = [hv.parse_objective(label) for label in METHOD_LABELS]
 
 probabilities = st.one_of(
     st.sampled_from([0.0, 1.0, 0.5, 0.05, 0.95]),
@@ -58,7 +58,7 @@ def params_of(m):
 
 def check_against_brute_force(belief, lethality, start, m, horizon, connectivity, p_tp=0.9, p_fp=0.05):
     got = hv.plan(belief, lethality, start, m, horizon=horizon, connectivity=connectivity, p_tp=p_tp, p_fp=p_fp)
-    ref = naive.brute_force_plan(belief, lethality, start, m.objective, params_of(m), horizon, connectivity, p_tp, p_fp)
+    ref = naive.brute_force_plan(belief, lethality, start, m.family, params_of(m), horizon, connectivity, p_tp, p_fp)
     context = f"{m.label} H={horizon} conn={connectivity} start={start}"
     assert got.value == pytest.approx(ref.value, abs=1e-12), context
     assert got.actions == ref.action_names, context
@@ -67,11 +67,11 @@ def check_against_brute_force(belief, lethality, start, m, horizon, connectivity
     assert got.information == pytest.approx(ref.information, abs=1e-12), context
     assert got.failure_risk == pytest.approx(ref.failure_risk, abs=1e-12), context
     # The plan's own J is its objective at its own information and risk.
-    alpha, beta = naive.information_kind(m.objective, params_of(m))
+    alpha, beta = naive.information_kind(m.family, params_of(m))
     info = sum(naive.cell_gain(q, p_tp, p_fp, alpha, beta) for q in np.asarray(belief).ravel()[list(got.cells)])
     risk = naive.failure_risk(belief, lethality, got.cells)
-    assert got.value == pytest.approx(naive.objective_value(m.objective, params_of(m), info, info, risk), abs=1e-12)
-    if m.objective == "chance_constrained":
+    assert got.value == pytest.approx(naive.objective_value(m.family, params_of(m), info, info, risk), abs=1e-12)
+    if m.family == "chance_constrained":
         assert got.failure_risk <= m.get("delta") + 1e-15
     return got, ref
 
@@ -90,14 +90,14 @@ def random_case(rng, n, special=0.3):
 
 # ----------------------------------------------------------------------------- objectives
 def test_method_labels_are_canonical():
-    assert hv.method("behavioral", alpha=0.8, eta=2).label == "behavioral(alpha=0.8,eta=2)"
-    assert hv.method("behavioral", alpha=0.8, eta=2, beta=1.0).label == "behavioral(alpha=0.8,eta=2)"
-    assert hv.method("behavioral", alpha=0.8, eta=2, beta=0.5).label == "behavioral(alpha=0.8,eta=2,beta=0.5)"
-    assert hv.method("behavioral", alpha=1, eta=0).label == "behavioral(alpha=1,eta=0)"
-    assert hv.method("risk_penalized", eta=2).label == "risk_penalized(eta=2)"
-    assert hv.method("chance_constrained", delta=0.35).label == "chance_constrained(delta=0.35)"
-    assert hv.method("shannon").label == "shannon"
-    assert str(hv.method("risk_penalized", eta=0.25)) == "risk_penalized(eta=0.25)"
+    assert hv.make_objective("behavioral", alpha=0.8, eta=2).label == "behavioral(alpha=0.8,eta=2)"
+    assert hv.make_objective("behavioral", alpha=0.8, eta=2, beta=1.0).label == "behavioral(alpha=0.8,eta=2)"
+    assert hv.make_objective("behavioral", alpha=0.8, eta=2, beta=0.5).label == "behavioral(alpha=0.8,eta=2,beta=0.5)"
+    assert hv.make_objective("behavioral", alpha=1, eta=0).label == "behavioral(alpha=1,eta=0)"
+    assert hv.make_objective("risk_penalized", eta=2).label == "risk_penalized(eta=2)"
+    assert hv.make_objective("chance_constrained", delta=0.35).label == "chance_constrained(delta=0.35)"
+    assert hv.make_objective("shannon").label == "shannon"
+    assert str(hv.make_objective("risk_penalized", eta=0.25)) == "risk_penalized(eta=0.25)"
 
 
 def test_labels_parse_back():
@@ -108,15 +108,15 @@ def test_labels_parse_back():
         + [f"risk_penalized(eta={e})" for e in (0.25, 0.5, 1, 2, 4, 8)]
         + [f"chance_constrained(delta={d})" for d in (0.1, 0.2, 0.35, 0.5, 0.7)]
     )
-    methods = [hv.parse_method(label) for label in stage1]
+    methods = [hv.parse_objective(label) for label in stage1]
     labels = [m.label for m in methods]
     assert len(set(labels)) == 68
     for m in methods:
-        assert hv.parse_method(m.label) == m
-    assert hv.parse_method(" behavioral( alpha = 0.8 , eta = 2 ) ") == hv.method("behavioral", alpha=0.8, eta=2)
-    assert hv.parse_method("behavioral(eta=2,alpha=0.8)") == hv.method("behavioral", alpha=0.8, eta=2)
-    assert hv.parse_method("behavioral(alpha=1.0,eta=2.0)").label == "behavioral(alpha=1,eta=2)"
-    assert hv.parse_method("shannon()") == hv.method("shannon")
+        assert hv.parse_objective(m.label) == m
+    assert hv.parse_objective(" behavioral( alpha = 0.8 , eta = 2 ) ") == hv.make_objective("behavioral", alpha=0.8, eta=2)
+    assert hv.parse_objective("behavioral(eta=2,alpha=0.8)") == hv.make_objective("behavioral", alpha=0.8, eta=2)
+    assert hv.parse_objective("behavioral(alpha=1.0,eta=2.0)").label == "behavioral(alpha=1,eta=2)"
+    assert hv.parse_objective("shannon()") == hv.make_objective("shannon")
 
 
 @given(
@@ -136,7 +136,7 @@ def test_scores_match_naive(info, risk, alpha, beta, eta, delta):
         ("chance_constrained", {"delta": delta}),
     ]
     for name, params in cases:
-        m = hv.method(name, **params)
+        m = hv.make_objective(name, **params)
         got = hv.OBJECTIVES[name].score(info, risk, m.param_array)
         expected = naive.objective_value(name, params, info, info, risk)
         if expected == -math.inf:
@@ -148,8 +148,8 @@ def test_scores_match_naive(info, risk, alpha, beta, eta, delta):
 
 def test_objectives_registry():
     assert {"shannon", "behavioral", "risk_penalized", "chance_constrained"} <= set(hv.OBJECTIVES)
-    assert hv.method("behavioral", alpha=0.8, eta=2).gain_kind == (True, 0.8, 1.0)
-    assert hv.method("risk_penalized", eta=2).gain_kind == (False, 1.0, 1.0)
+    assert hv.make_objective("behavioral", alpha=0.8, eta=2).gain_kind == (True, 0.8, 1.0)
+    assert hv.make_objective("risk_penalized", eta=2).gain_kind == (False, 1.0, 1.0)
 
 
 # ----------------------------------------------------------------------------- path set
@@ -263,7 +263,7 @@ def test_risk_penalty_switching_boundary():
 def test_start_as_pair_or_flat_and_method_or_label():
     rng = np.random.default_rng(5)
     belief, leth = random_case(rng, 6)
-    m = hv.method("behavioral", alpha=0.8, eta=2)
+    m = hv.make_objective("behavioral", alpha=0.8, eta=2)
     a = hv.plan(belief, leth, (2, 3), m, horizon=3)
     b = hv.plan(belief, leth, 2 * 6 + 3, m.label, horizon=3)
     assert a == b
@@ -320,7 +320,7 @@ def test_planner_matches_brute_force_horizon_6(case):
 @pytest.mark.parametrize("label", ["shannon", "behavioral(alpha=0.5,eta=1)", "risk_penalized(eta=2)",
                                    "chance_constrained(delta=0.2)"])
 def test_planner_matches_brute_force_tiny(label):
-    m = hv.parse_method(label)
+    m = hv.parse_objective(label)
     rng = np.random.default_rng(11)
     for connectivity, horizon in ((4, 1), (4, 2), (4, 3), (8, 1), (8, 2)):
         belief, leth = random_case(rng, 4)

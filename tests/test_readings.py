@@ -74,14 +74,14 @@ def test_the_readings_change_what_happens():
 @pytest.mark.parametrize("label", LABELS + ["behavioral(alpha=0.5,eta=1)"])
 def test_planner_readings_match_brute_force(changes, label):
     rng = np.random.default_rng(7)
-    m = hv.parse_method(label)
+    m = hv.parse_objective(label)
     for horizon in (1, 2, 4):
         scenario = hv.Scenario(grid_size=6, horizon=horizon, **changes)
         for _ in range(4):
             belief = rng.random((6, 6)) * rng.choice([0.3, 1.0])
             start = int(rng.integers(36))
             got = hv.plan(belief, scenario.lethality_map, start, m, scenario=scenario)
-            ref = naive.brute_force_plan(belief, scenario.lethality_map, start, m.objective, dict(m.params), horizon,
+            ref = naive.brute_force_plan(belief, scenario.lethality_map, start, m.family, dict(m.params), horizon,
                                          readings=naive_readings(scenario), malfunction=scenario.malfunction)
             context = f"{label} H={horizon} {changes} start={start}"
             if ref is None:

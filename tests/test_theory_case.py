@@ -168,10 +168,10 @@ def test_rank_paths_columns_match_the_naive_definitions(decision):
             gain = sum(naive.cell_gain(q[c], alpha=alpha, beta=beta, **sensor) for c in cells)
             assert math.isclose(row[theory.information_column(alpha, beta)], gain, rel_tol=1e-10, abs_tol=1e-13)
         for label in labels:
-            m = hv.parse_method(label)
+            m = hv.parse_objective(label)
             info = sum(naive.cell_gain(q[c], alpha=m.get("alpha"), beta=m.get("beta"), **sensor) for c in cells) \
-                if m.objective == "behavioral" else shannon
-            want = naive.objective_value(m.objective, dict(m.params), shannon, info, risk)
+                if m.family == "behavioral" else shannon
+            want = naive.objective_value(m.family, dict(m.params), shannon, info, risk)
             assert math.isclose(row[f"J_{table.attrs['methods'][label]}"], want, rel_tol=1e-10, abs_tol=1e-12)
     # Rank 1..N per objective, the planner's order: J descending, ties (1e-12) to the earlier sequence.
     for label in labels:
@@ -363,8 +363,8 @@ def test_case_study_outcome_reverified():
 
     # Behavioral: the brute-force planner of tests/naive.py and a plain replay of the draws.
     world = hv.make_world(scenario, case.seed)
-    m = hv.parse_method(behavioral_label)
-    brute = naive.brute_force_plan(case.belief, world.lethality, case.start, m.objective, dict(m.params), H,
+    m = hv.parse_objective(behavioral_label)
+    brute = naive.brute_force_plan(case.belief, world.lethality, case.start, m.family, dict(m.params), H,
                                    scenario.connectivity, scenario.p_tp, scenario.p_fp)
     assert brute.action_names == tuple(case.plans[behavioral].actions)
     assert math.isclose(brute.value, case.plans[behavioral].value, rel_tol=1e-9, abs_tol=1e-12)

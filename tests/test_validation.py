@@ -119,8 +119,8 @@ def test_bad_baseline_parameters(objective, name, params):
 
 def test_unknown_objective():
     raises_named("objective", hv.method, "entropy")
-    raises_named("objective", hv.parse_method, "entropy")
-    raises_named("objective", hv.parse_method, "entropy(eta=1)")
+    raises_named("objective", hv.parse_objective, "entropy")
+    raises_named("objective", hv.parse_objective, "entropy(eta=1)")
     raises_named("objective", hv.simulate, S, "entropy", 0)
     raises_named("objective", hv.simulate_seeds, S, "Shannon", [0])
     raises_named("objective", hv.plan, B, 0.7, 12, "greedy", horizon=1)
@@ -143,17 +143,17 @@ def test_unknown_objective():
     ],
 )
 def test_malformed_method_labels(label):
-    message = raises_named("label", hv.parse_method, label)
+    message = raises_named("label", hv.parse_objective, label)
     assert repr(label) in message
 
 
 def test_label_parameter_errors_name_the_parameter():
-    raises_named("eta", hv.parse_method, "risk_penalized(eta=-2)")
-    raises_named("delta", hv.parse_method, "chance_constrained(delta=1.5)")
-    raises_named("alpha", hv.parse_method, "behavioral(alpha=0,eta=2)")
-    raises_named("beta", hv.parse_method, "behavioral(alpha=0.5,eta=2,beta=0)")
-    raises_named("eta", hv.parse_method, "behavioral(alpha=0.5)")
-    raises_named("gamma", hv.parse_method, "behavioral(alpha=0.5,eta=1,gamma=3)")
+    raises_named("eta", hv.parse_objective, "risk_penalized(eta=-2)")
+    raises_named("delta", hv.parse_objective, "chance_constrained(delta=1.5)")
+    raises_named("alpha", hv.parse_objective, "behavioral(alpha=0,eta=2)")
+    raises_named("beta", hv.parse_objective, "behavioral(alpha=0.5,eta=2,beta=0)")
+    raises_named("eta", hv.parse_objective, "behavioral(alpha=0.5)")
+    raises_named("gamma", hv.parse_objective, "behavioral(alpha=0.5,eta=1,gamma=3)")
 
 
 def test_array_valued_scalar_parameter_message_is_one_line():
@@ -223,7 +223,7 @@ def test_plan_lethality_wrong_shape():
 
 
 def test_label_with_repeated_parameter():
-    raises_named("alpha", hv.parse_method, "behavioral(alpha=0.8,eta=2,alpha=0.5)")
+    raises_named("alpha", hv.parse_objective, "behavioral(alpha=0.8,eta=2,alpha=0.5)")
 
 
 @pytest.mark.parametrize("case", ["other-grid", "too-short"])

@@ -22,9 +22,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import HazardvalError
-from ..model.validation import check_int, check_real, check_values
+from ..model.validation import check_int, check_real, check_sequence
 from ..model.execution import CAUSES, execute_path, simulate
-from ..model.objectives import parse_method
+from ..model.objectives import parse_objective
 from ..model.planner import plan, walk
 from ..model.scenario import Scenario, check_scenario
 
@@ -43,7 +43,7 @@ FAILURE_CAUSES = tuple(cause for cause in CAUSES if cause != "none")
 
 def _ints(name, values, *, low=None, high=None):
     """A non-empty list of integers, each checked by :func:`check_int`."""
-    return check_values(name, values, check_int, kind="integers", low=low, high=high)
+    return check_sequence(name, values, check_int, kind="integers", low=low, high=high)
 
 
 def _labels(name, values):
@@ -98,9 +98,9 @@ def find_concept_decision(scenario: Scenario, methods, seeds, *, source="shannon
     Parameters
     ----------
     scenario : Scenario
-    methods : sequence of str or Method
+    methods : sequence of str or Objective
     seeds : sequence of int
-    source : str or Method, default ``"shannon"``
+    source : str or Objective, default ``"shannon"``
         The method whose runs provide the beliefs.
     deployments : sequence of int, optional
         Deployments to consider (default all).
@@ -113,8 +113,8 @@ def find_concept_decision(scenario: Scenario, methods, seeds, *, source="shannon
         ``searched`` (decisions examined), ``source`` (label).
     """
     scenario = check_scenario(scenario)
-    methods = [parse_method(m) for m in _labels("methods", methods)]
-    source = parse_method(source)
+    methods = [parse_objective(m) for m in _labels("methods", methods)]
+    source = parse_objective(source)
     seeds = _ints("seeds", seeds, low=0)
     deployments = _deployments(scenario, deployments)
     best, searched = _most_distinct(scenario, methods, source, seeds, deployments)
@@ -150,9 +150,9 @@ def _search(scenario, shannon_method, behavioral_method, seeds, sources, deploym
     import pandas as pd
 
     scenario = check_scenario(scenario)
-    shannon_method, behavioral_method = parse_method(shannon_method), parse_method(behavioral_method)
+    shannon_method, behavioral_method = parse_objective(shannon_method), parse_objective(behavioral_method)
     seeds = _ints("seeds", seeds, low=0)
-    sources = [parse_method({"shannon": shannon_method, "behavioral": behavioral_method}.get(s, s))
+    sources = [parse_objective({"shannon": shannon_method, "behavioral": behavioral_method}.get(s, s))
                for s in _labels("sources", sources)]
     deployments = _deployments(scenario, deployments)
     rows, decisions = [], {}
@@ -319,7 +319,7 @@ def find_case_study(scenario: Scenario, shannon_method, behavioral_method, seeds
     Parameters
     ----------
     scenario : Scenario
-    shannon_method, behavioral_method : str or Method
+    shannon_method, behavioral_method : str or Objective
     seeds : sequence of int
     sources : sequence of str, default ``("shannon",)``
         Whose runs provide the beliefs: ``"shannon"``, ``"behavioral"`` or any label.
@@ -341,7 +341,7 @@ def find_case_study(scenario: Scenario, shannon_method, behavioral_method, seeds
         No decision qualifies; the message says what was searched and how close it came.
     """
     scenario = check_scenario(scenario)
-    shannon_method, behavioral_method = parse_method(shannon_method), parse_method(behavioral_method)
+    shannon_method, behavioral_method = parse_objective(shannon_method), parse_objective(behavioral_method)
     seeds = _ints("seeds", seeds, low=0)
     max_shannon_fraction = check_real("max_shannon_fraction", max_shannon_fraction, low=0.0, high=1.0)
     min_shannon_observations = check_int("min_shannon_observations", min_shannon_observations, low=0)

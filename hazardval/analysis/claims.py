@@ -26,8 +26,8 @@ import numpy as np
 import pandas as pd
 
 from ..errors import HazardvalError
-from ..experiments.schema import METHOD_DIM
-from ..model.objectives import method
+from ..experiments.schema import OBJECTIVE_DIM
+from ..model.objectives import make_objective
 from ..model.validation import check_real
 from .frontier import (
     behavioral_regimes,
@@ -174,7 +174,7 @@ def claim_data(stage1, stage2, *, degeneracy=None, regimes=None, **thresholds) -
                                 for ds in (stage1, stage2))
     regimes = regime_fractions(regimes if regimes is not None else recorded_regimes(stage1))
     for stage, ds in (("stage1", stage1), ("stage2", stage2)):
-        missing = [m for m in PAPER_TABLES[stage] if m not in ds[METHOD_DIM].values]
+        missing = [m for m in PAPER_TABLES[stage] if m not in ds[OBJECTIVE_DIM].values]
         if missing:
             raise HazardvalError(f"paper_claims needs the methods of the paper's {stage} table; {stage} lacks "
                                  f"{', '.join(missing)}")
@@ -360,19 +360,19 @@ def risk_awareness_preserves_information(data: ClaimData) -> _Finding:
 # --------------------------------------------------------------------------- special cases (sec. 4.3)
 def _same_runs(dataset, a, b):
     """Whether methods ``a`` and ``b`` have identical runs in every metric; None when one is missing."""
-    if a not in dataset[METHOD_DIM].values or b not in dataset[METHOD_DIM].values:
+    if a not in dataset[OBJECTIVE_DIM].values or b not in dataset[OBJECTIVE_DIM].values:
         return None
-    return all(np.array_equal(dataset[v].sel({METHOD_DIM: a}).values, dataset[v].sel({METHOD_DIM: b}).values)
+    return all(np.array_equal(dataset[v].sel({OBJECTIVE_DIM: a}).values, dataset[v].sel({OBJECTIVE_DIM: b}).values)
                for v in dataset.data_vars)
 
 
 def _special_case_pairs(dataset):
     """``(name, Behavioral label, its baseline label)`` of every special-case pair in ``dataset``."""
     pairs = []
-    for label in map(str, dataset[METHOD_DIM].values):
+    for label in map(str, dataset[OBJECTIVE_DIM].values):
         if label.startswith("risk_penalized("):
-            eta = float(dataset["eta"].sel({METHOD_DIM: label}))
-            pairs.append((f"η={eta:g}", method("behavioral", alpha=1, eta=eta).label, label))
+            eta = float(dataset["eta"].sel({OBJECTIVE_DIM: label}))
+            pairs.append((f"η={eta:g}", make_objective("behavioral", alpha=1, eta=eta).label, label))
     pairs.append(("η=0 vs Shannon", "behavioral(alpha=1,eta=0)", "shannon"))
     return pairs
 
@@ -437,7 +437,7 @@ _STAGE2_TRENDS = ("Table 3 reports aggregate trends consistent with this analysi
 def behavioral_repeatedly_on_frontier(data: ClaimData) -> _Finding:
     """Claim 9: a Behavioral risk setting with alpha != 1 is on the Stage 2 frontier in many scenarios."""
     t, freq = data.thresholds, data.frequency2
-    beh = freq[[family(m) == "Behavioral risk" and float(data.stage2["alpha"].sel({METHOD_DIM: m})) != 1
+    beh = freq[[family(m) == "Behavioral risk" and float(data.stage2["alpha"].sel({OBJECTIVE_DIM: m})) != 1
                 for m in freq.index]]
     repeated = beh[beh["frequency"] >= t["repeated_frequency"]]
     return _Finding(

@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import HazardvalError
-from ..experiments.schema import METHOD_DIM, SCENARIO_DIMS
+from ..experiments.schema import OBJECTIVE_DIM, SCENARIO_DIMS
 from ..model.validation import check_int, check_real
 
 
@@ -29,7 +29,7 @@ def _runs(dataset, labels, metrics) -> np.ndarray:
     """``(methods, metrics, scenarios, seeds)`` values of every run."""
     values = []
     for label in labels:
-        one = dataset.sel({METHOD_DIM: label})
+        one = dataset.sel({OBJECTIVE_DIM: label})
         values.append([one[m].transpose(*SCENARIO_DIMS, "seed").values.reshape(-1, dataset.sizes["seed"])
                        for m in metrics])
     return np.array(values)
@@ -49,7 +49,7 @@ def paper_cells(dataset, stage=None, *, confidence=0.95, n_boot=2000, seed=0) ->
     paper, metrics = _paper(stage)
     confidence = check_real("confidence", confidence, low=0.0, high=1.0, low_open=True, high_open=True)
     n_boot = check_int("n_boot", n_boot, low=1)
-    labels = [m for m in paper if m in set(dataset[METHOD_DIM].values)]
+    labels = [m for m in paper if m in set(dataset[OBJECTIVE_DIM].values)]
     if not labels:
         raise HazardvalError(f"dataset must contain at least one of the paper's methods: {', '.join(paper)}")
     runs = _runs(dataset, labels, metrics)

@@ -14,8 +14,8 @@ import pandas as pd
 import xarray as xr
 
 from ..errors import HazardvalError
-from ..experiments.schema import METHOD_DIM, SCENARIO_DIMS
-from ..model.objectives import parse_method
+from ..experiments.schema import OBJECTIVE_DIM, SCENARIO_DIMS
+from ..model.objectives import parse_objective
 from ..model.validation import check_real
 from .paper import PAPER_TABLES, display_name
 from .statistics import n_scenarios, pooled, recorded_parameters, scenario_means
@@ -117,11 +117,11 @@ def noop_fraction(noops, dataset):
 
 def family(label: str) -> str:
     """The method family of a label (pure Behavioral IG, ``eta = 0``, is its own family)."""
-    m = parse_method(label)
-    if m.objective == "behavioral":
+    m = parse_objective(label)
+    if m.family == "behavioral":
         return "Behavioral IG" if m.get("eta") == 0 else "Behavioral risk"
     return {"shannon": "Shannon", "risk_penalized": "Risk-penalized Shannon",
-            "chance_constrained": "Chance-constrained Shannon"}.get(m.objective, m.objective)
+            "chance_constrained": "Chance-constrained Shannon"}.get(m.family, m.family)
 
 
 def _frontier(dataset, thresholds):
@@ -137,7 +137,7 @@ def _frontier(dataset, thresholds):
         | (noop_fraction(means["noops"], dataset) > thresholds["max_noop_fraction"])
     )
     bad.name = "degenerate"
-    dims = (*SCENARIO_DIMS, METHOD_DIM)
+    dims = (*SCENARIO_DIMS, OBJECTIVE_DIM)
     gain = means["entropy_reduction"].transpose(*dims).values
     risk = means["hazard_risk"].transpose(*dims).values
     ok = ~bad.transpose(*dims).values
@@ -208,11 +208,11 @@ def frontier_frequency(dataset, *, membership=None, **degeneracy):
     else:
         if degeneracy:
             raise HazardvalError("degeneracy thresholds must go to frontier_membership when membership is given")
-        if len(membership) != scenarios * dataset.sizes[METHOD_DIM]:
+        if len(membership) != scenarios * dataset.sizes[OBJECTIVE_DIM]:
             raise HazardvalError("membership must be the frontier_membership table of dataset (one row per scenario "
                                  "and method)")
         by_method = membership.groupby("method", sort=False)
-        labels = [str(m) for m in dataset[METHOD_DIM].values]
+        labels = [str(m) for m in dataset[OBJECTIVE_DIM].values]
         count = by_method["frontier"].sum().reindex(labels)
         filtered = by_method["degenerate"].sum().reindex(labels)
     table = pd.DataFrame({
@@ -240,7 +240,7 @@ def frontier_membership(dataset, **degeneracy):
     bad = bad.to_dataframe()["degenerate"]
     means = means[["entropy_reduction", "hazard_risk"]].to_dataframe()
     table = pd.DataFrame({"frontier": front.astype(int), "degenerate": bad.astype(int)}).join(means).reset_index()
-    table = table.rename(columns={METHOD_DIM: "method"})
+    table = table.rename(columns={OBJECTIVE_DIM: "method"})
     table["name"] = [display_name(m) for m in table["method"]]
     table["family"] = [family(m) for m in table["method"]]
     return table
@@ -270,7 +270,9 @@ def pooled_points(dataset, **degeneracy):
     _, bad, front = _frontier(data, thresholds)
     table["degenerate"] = bad.values.ravel()
     table["frontier"] = front.values.ravel()
-    for coord in ("objective", "alpha", "eta", "delta", "beta"):
+    # The dataset's family coordinate is the column "objective": "family" is the display family.
+    table["objective"] = dataset["family"].values
+    for coord in ("alpha", "eta", "delta", "beta"):
         table[coord] = dataset[coord].values
     table["name"] = [display_name(m) for m in table.index]
     table["family"] = [family(m) for m in table.index]

@@ -7,7 +7,7 @@ qualitative claims.
 
 from __future__ import annotations
 
-from ..model.objectives import parse_method
+from ..model.objectives import parse_objective
 
 #: The paper's column order (Tables 2 and 3).
 PAPER_COLUMNS = ("entropy_reduction", "hazard_risk", "total_risk", "losses", "hazard_losses", "malfunction_losses")
@@ -65,14 +65,14 @@ def paper_row(stage: str, label: str) -> dict:
 
 def display_name(label: str) -> str:
     """The paper's name of a method, e.g. ``Beh. risk (α=0.8, η=2)``."""
-    m = parse_method(label)
-    if m.objective == "shannon":
+    m = parse_objective(label)
+    if m.family == "shannon":
         return "Shannon"
-    if m.objective == "risk_penalized":
+    if m.family == "risk_penalized":
         return f"Risk-pen. Shannon (η={m.get('eta'):g})"
-    if m.objective == "chance_constrained":
+    if m.family == "chance_constrained":
         return f"Chance Shannon (δ={m.get('delta'):g})"
-    if m.objective == "behavioral":
+    if m.family == "behavioral":
         if m.get("eta") == 0:
             return f"Beh. IG (α={m.get('alpha'):g})"
         extra = "" if m.get("beta") == 1 else f", β={m.get('beta'):g}"

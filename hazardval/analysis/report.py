@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..experiments.schema import METHOD_DIM
+from ..experiments.schema import OBJECTIVE_DIM
 from ..model.planner import TIE_TOLERANCE, action_names
 from ..model.scenario import READINGS
 from ..model.validation import check_int, check_real
@@ -209,7 +209,7 @@ def _prior_text(prior, densities):
 
 
 def _behavioral_betas(datasets):
-    betas = sorted({float(b) for _, ds in datasets for b, o in zip(ds["beta"].values, ds["objective"].values)
+    betas = sorted({float(b) for _, ds in datasets for b, o in zip(ds["beta"].values, ds["family"].values)
                     if o == "behavioral"})
     return "β = " + ", ".join(f"{b:g}" for b in betas) if betas else "no Behavioral method in the datasets"
 
@@ -326,9 +326,9 @@ def dataset_summary(datasets) -> pd.DataFrame:
         a = ds.attrs
         scenarios = n_scenarios(ds)
         rows[title] = {
-            "runs": scenarios * ds.sizes[METHOD_DIM] * ds.sizes["seed"],
+            "runs": scenarios * ds.sizes[OBJECTIVE_DIM] * ds.sizes["seed"],
             "scenarios": scenarios,
-            "methods": ds.sizes[METHOD_DIM],
+            "methods": ds.sizes[OBJECTIVE_DIM],
             "seeds": ds.sizes["seed"],
             "deployments per run": recorded_parameters(ds, "deployments")["deployments"],
             # Provenance is shown as recorded; a dataset written without it shows None.

@@ -11,9 +11,9 @@ import numpy as np
 import pandas as pd
 
 from ..errors import HazardvalError
-from ..experiments.schema import METHOD_DIM, SCENARIO_DIMS, scenario_parameters
+from ..experiments.schema import OBJECTIVE_DIM, SCENARIO_DIMS, scenario_parameters
 from ..experiments.stages import SCENARIO_KEYS
-from ..model.objectives import parse_method
+from ..model.objectives import parse_objective
 from ..model.scenario import READINGS, Scenario
 from ..model.validation import check_int, check_real
 from .paper import COLUMN_TITLES, PAPER_COLUMNS, display_name
@@ -24,10 +24,10 @@ def method_labels(dataset, methods=None) -> list:
 
     Raises when a requested method is not in the dataset.
     """
-    available = list(dataset[METHOD_DIM].values)
+    available = list(dataset[OBJECTIVE_DIM].values)
     if methods is None:
         return available
-    labels = [parse_method(m).label for m in methods]
+    labels = [parse_objective(m).label for m in methods]
     missing = [m for m in labels if m not in available]
     if missing:
         raise HazardvalError(f"methods must be in the dataset; missing {', '.join(missing)}")
@@ -85,7 +85,7 @@ def recorded_scenario(dataset) -> Scenario:
 
 def run_values(dataset, metric, label) -> np.ndarray:
     """One method's runs of ``metric`` as a ``(scenario, seed)`` array, scenarios in dataset order."""
-    data = dataset[metric].sel({METHOD_DIM: label})
+    data = dataset[metric].sel({OBJECTIVE_DIM: label})
     data = data.transpose(*SCENARIO_DIMS, "seed").values
     return data.reshape(-1, data.shape[-1])
 
@@ -115,7 +115,7 @@ def aggregate(dataset, methods=None, metrics=PAPER_COLUMNS, *, confidence=0.95, 
     dataset : xarray.Dataset
         A sweep dataset.
     methods : list of str, optional
-        Method labels (default: all, in dataset order).
+        Objective labels (default: all, in dataset order).
     metrics : sequence of str
         Columns, in order (default: the paper's).
     confidence : float, default 0.95
@@ -181,4 +181,4 @@ def pooled(dataset):
     dims = (*SCENARIO_DIMS, "seed")
     means = dataset.mean(dims, keep_attrs=True)
     return means.expand_dims(structure=["pooled"], density=[np.nan], lethality=[np.nan], seed=[0]).transpose(
-        *SCENARIO_DIMS, METHOD_DIM, "seed")
+        *SCENARIO_DIMS, OBJECTIVE_DIM, "seed")

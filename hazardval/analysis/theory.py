@@ -27,9 +27,9 @@ import math
 import numpy as np
 
 from ..errors import HazardvalError
-from ..model.validation import check_int, check_real, check_values
+from ..model.validation import check_int, check_real, check_sequence
 from ..model.information import behavioral_information_gain, failure_risk, prelec_weight
-from ..model.objectives import evaluate, parse_method
+from ..model.objectives import evaluate, parse_objective
 from ..model.planner import TIE_TOLERANCE, sequence_rank  # sequence_rank: one rank, the planner's
 from .paths import candidate_paths, information_column
 
@@ -59,7 +59,7 @@ def method_column(label) -> str:
 
     No dots, brackets or commas, so it is also a valid Vega-Lite field name.
     """
-    text = parse_method(label).label
+    text = parse_objective(label).label
     for old, new in (("(", "_"), (")", ""), (",", "_"), ("=", ""), (".", "p"), ("-", "m")):
         text = text.replace(old, new)
     return text
@@ -69,9 +69,9 @@ def method_information_column(m) -> str:
     """The candidate-path column holding the information objective ``m`` scores.
 
     ``"shannon_information"``, or :func:`information_column` of its ``(alpha, beta)``
-    for an objective valuing Behavioral information (:attr:`hazardval.Method.gain_kind`).
+    for an objective valuing Behavioral information (:attr:`hazardval.Objective.gain_kind`).
     """
-    behavioral, alpha, beta = parse_method(m).gain_kind
+    behavioral, alpha, beta = parse_objective(m).gain_kind
     return information_column(alpha, beta) if behavioral else "shannon_information"
 
 
@@ -109,7 +109,7 @@ def _order(values, ranks):
 
 def _reals(name, values, *, low=None, low_open=False):
     """``values`` (a sequence or one number) as a non-empty 1-d float array, entries checked."""
-    return np.array(check_values(name, values, check_real, kind="real numbers", scalar=True, low=low,
+    return np.array(check_sequence(name, values, check_real, kind="real numbers", scalar=True, low=low,
                                  low_open=low_open), dtype=np.float64)
 
 
@@ -126,7 +126,7 @@ def rank_paths(belief, lethality, start, methods, *, horizon=5, connectivity=4, 
         Hazard marginals.
     lethality : float or (n, n) array_like
     start : int or (row, col)
-    methods : sequence of str or Method
+    methods : sequence of str or Objective
         Objectives to rank by (e.g. ``["shannon", "behavioral(alpha=0.8,eta=2)"]``).
     horizon, connectivity, p_tp, p_fp
         As in :func:`hazardval.plan`.
@@ -144,7 +144,7 @@ def rank_paths(belief, lethality, start, methods, *, horizon=5, connectivity=4, 
     """
     if isinstance(methods, str):
         methods = [methods]
-    chosen = [parse_method(m) for m in methods]
+    chosen = [parse_objective(m) for m in methods]
     if not chosen:
         raise HazardvalError("methods must not be empty")
     # One Behavioral-information column per (alpha, beta) used, in the methods' order.

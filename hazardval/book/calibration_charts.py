@@ -87,8 +87,8 @@ def delta_sensitivity_chart(sweeps: dict, paper_row):
 
     rows = []
     for profile, dataset in sweeps.items():
-        for label, delta in zip(dataset["valuation"].values, dataset["delta"].values):
-            one = dataset.sel(valuation=label)
+        for label, delta in zip(dataset["objective"].values, dataset["delta"].values):
+            one = dataset.sel(objective=label)
             for metric in ("entropy_reduction", "hazard_risk"):
                 rows.append({"profile": profile, "delta": float(delta), "metric": _SHORT[metric],
                              "mean": float(one[metric].mean())})

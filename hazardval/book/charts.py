@@ -203,10 +203,10 @@ def _grid_frame(values, name):
 
 def _info_field(label):
     """The information column objective ``label`` scores and its axis title (paper symbols)."""
-    from ..model.objectives import parse_method
+    from ..model.objectives import parse_objective
     from ..analysis.theory import method_information_column
 
-    m = parse_method(label)
+    m = parse_objective(label)
     column = method_information_column(m)
     if column == "shannon_information":
         return column, "Shannon information I_S (nats)"

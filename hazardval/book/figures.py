@@ -19,7 +19,7 @@ import re
 from pathlib import Path
 
 from ..errors import HazardvalError
-from .paper import figure_item, table_item
+from .paper_numbering import figure_item, table_item
 
 #: Width (CSS pixels) of a static image that fills the PDF's text column.
 FULL_WIDTH_PX = 760
@@ -126,7 +126,7 @@ def figure(chart, name, *, number=None, panels=None, caption=None, differs=None,
     name : str
         File stem of the exported images, e.g. ``"fig5a"`` (written to ``data_dir``).
     number : int, optional
-        The paper's figure number (1-6); its caption comes from :mod:`hazardval.book.paper`.
+        The paper's figure number (1-6); its caption comes from :mod:`hazardval.book.paper_numbering`.
     panels : str, optional
         The paper's panels this chart shows, e.g. ``"a"`` or ``"a, c"``.
     caption : str, optional

@@ -6,7 +6,7 @@ parameter with a type annotation and a default, e.g. ``seeds: Optional[int] = No
 * ``hazardval reproduce -p NOTEBOOK:KEY=VALUE`` parses ``VALUE`` by the declared type
   (:func:`parse_text`), in the parent process, before any kernel starts: ``010`` is
   refused for an int and stays the string ``"010"`` for a str, ``no`` is not False,
-  ``1e3`` is not an int; nothing is YAML. :func:`check_values` then checks the values
+  ``1e3`` is not an int; nothing is YAML. :func:`check_notebook_values` then checks the values
   (ranges, and what each notebook builds from them: a stage, a scenario, their cost).
 * The cell after the parameters cell calls :func:`check_notebook`, so the same checks
   run in the kernel whatever started it: a misspelt or ill-typed parameter given to plain
@@ -292,8 +292,10 @@ RANGE_CHECKS = {
                                     "min_risk_reduction", "max_information_loss", "repeated_frequency",
                                     "nearby_fraction", "lower_risk_fraction", "max_shannon_fraction")},
 }
+#: Notebook parameters of the previous release, accepted as deprecated aliases: old name -> new name.
+DEPRECATED_PARAMETERS = {"methods": "objectives"}
 #: Parameters that must not be empty (strings and lists).
-NONEMPTY = ("data_dir", "methods", "structures", "prelec_alphas", "frontier_alphas", "frontier_etas", "sources",
+NONEMPTY = ("data_dir", "objectives", "structures", "prelec_alphas", "frontier_alphas", "frontier_etas", "sources",
             "shannon_causes", "concept_seeds")
 _LIST_ITEM_CHECKS = {"seeds": _at_least(0)}  # a list of seeds holds seeds (>= 0), a count is >= 1
 
@@ -321,7 +323,7 @@ def _stage_check(stage_name):
 
         from ..experiments.profiles import book_profile
 
-        facets = {key: values[key] for key in ("seeds", "structures", "methods") if values.get(key) is not None}
+        facets = {key: values[key] for key in ("seeds", "structures", "objectives") if values.get(key) is not None}
         if values.get("scenario"):
             facets["scenario"] = dict(values["scenario"])
         sweep = stage(stage_name, profile=values.get("profile") or book_profile(), **facets)
@@ -333,7 +335,7 @@ def _stage_check(stage_name):
 
 def _scenario_check(values, limit_hint):
     from ..experiments import cost
-    from ..model.objectives import parse_method
+    from ..model.objectives import parse_objective
     from ..model.scenario import Scenario
 
     settings = dict(grid_size=values["grid_size"], structure=values["structure"], density=values["density"],
@@ -343,10 +345,10 @@ def _scenario_check(values, limit_hint):
     scenario = Scenario(**settings)
     cost.check_world_weights(scenario)
     n_seeds = len(values.get("seeds") or values.get("concept_seeds") or [0])
-    labels = [m for key in ("methods", "shannon_method", "behavioral_method", "source_method") if key in values
+    labels = [m for key in ("objectives", "shannon_method", "behavioral_method", "source_method") if key in values
               for m in (values[key] if isinstance(values[key], list) else [values[key]])]
     for label in labels:
-        parse_method(label)
+        parse_objective(label)
     cost.check(cost.estimate([scenario], max(len(labels), 1), n_seeds), None, hint=limit_hint)
 
 
@@ -359,7 +361,7 @@ NOTEBOOK_CHECKS = {
 }
 
 
-def check_values(notebook, parameters: dict, values: dict, *, limit_hint=None) -> dict:
+def check_notebook_values(notebook, parameters: dict, values: dict, *, limit_hint=None) -> dict:
     """Check a notebook's complete parameter values (defaults merged with the given ones).
 
     Parameters
@@ -461,7 +463,7 @@ def check_notebook(namespace, notebook) -> PageParameters:
     missing = [name for name in parameters if name not in values]
     if missing:
         raise HazardvalError(f"notebook {notebook}: parameter {missing[0]} is not defined; run the parameters cell")
-    checked = check_values(notebook, parameters, values)
+    checked = check_notebook_values(notebook, parameters, values)
     return PageParameters(notebook, checked, {name: p.default for name, p in parameters.items()})
 
 

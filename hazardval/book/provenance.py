@@ -56,7 +56,7 @@ def dataset_identity(dataset) -> str:
 
 def sweep_settings(dataset) -> dict:
     """The settings of a sweep dataset that differ from its stage's definition."""
-    from ..experiments.schema import METHOD_DIM, scenario_parameters
+    from ..experiments.schema import OBJECTIVE_DIM, scenario_parameters
     from ..experiments.stages import STAGES
     from ..model.scenario import Scenario
 
@@ -72,9 +72,9 @@ def sweep_settings(dataset) -> dict:
         values = [v.item() if hasattr(v, "item") else v for v in dataset[coord].values]
         if values != list(getattr(stage, facet)):
             out[facet] = values
-    methods = [str(m) for m in dataset[METHOD_DIM].values]
-    if methods != list(stage.methods):
-        out["methods"] = methods
+    objectives = [str(m) for m in dataset[OBJECTIVE_DIM].values]
+    if objectives != list(stage.objectives):
+        out["objectives"] = objectives
     defaults = Scenario(**stage.scenario).parameters()
     for key, value in scenario_parameters(dataset).items():
         if defaults.get(key) != value:

@@ -130,6 +130,10 @@ def parse_assignments(items) -> dict:
             raise ParameterError(f"-p expects NOTEBOOK:KEY=VALUE; got {item!r}")
         if name not in NOTEBOOKS:
             raise ParameterError(f"-p names an unknown notebook {name!r}; allowed: {', '.join(NOTEBOOKS)}")
+        if key in P.DEPRECATED_PARAMETERS:
+            print(f"hazardval: note: -p {name}:{key} is deprecated; use {name}:{P.DEPRECATED_PARAMETERS[key]}",
+                  file=sys.stderr)
+            key = P.DEPRECATED_PARAMETERS[key]
         out.setdefault(name, {})[key] = Text(value)
     return out
 
@@ -176,7 +180,7 @@ def _typed_values(name, params, declared):
     try:
         given = {key: _typed(name, key, value, declared[key]) for key, value in params.items()}
         values = {key: p.default for key, p in declared.items()} | given
-        P.check_values(name, declared, values, limit_hint=_limit_hint(name))
+        P.check_notebook_values(name, declared, values, limit_hint=_limit_hint(name))
     except HazardvalError as error:
         raise ParameterError(str(error)) from None
     data_dir = values.get("data_dir")
@@ -237,7 +241,7 @@ class Plan:
 
 
 def make_plan(notebooks_dir, *, quick=False, workers=None, scheduler=None, profile=None, only=(), assignments=None,
-              book_dir=None) -> Plan:
+              book_dir=None) -> ReproducePlan:
     """The notebooks to run and their parameters, parsed and checked before any work.
 
     Parameters
@@ -281,7 +285,7 @@ def make_plan(notebooks_dir, *, quick=False, workers=None, scheduler=None, profi
     typed = {name: _typed_values(name, requested[name], declared[name]) for name in NOTEBOOKS}
     chosen = [n for n in NOTEBOOKS if not only or n in only]
     names, added, skipped = _dependents(chosen, {name: v for name, (_, v) in typed.items()}, book_dir)
-    return Plan(runs=[(name, typed[name][0]) for name in names], values={name: typed[name][1] for name in names},
+    return ReproducePlan(runs=[(name, typed[name][0]) for name in names], values={name: typed[name][1] for name in names},
                 added=added, skipped=skipped)
 
 

@@ -15,7 +15,9 @@ from .files import LockedError, WriteError, atomic_write, check_writable, output
 from .schema import (
     DIMS,
     FORMAT_VERSION,
+    FAMILY,
     METHOD_DIM,
+    OBJECTIVE_DIM,
     SCENARIO_DIMS,
     VOLATILE_ATTRS,
     load_dataset,
@@ -39,7 +41,7 @@ from .sweep import (
 )
 
 __all__ = [
-    "DIMS", "METHOD_DIM", "SCENARIO_DIMS", "atomic_write", "load_dataset", "scenario_parameters", "upgrade",
+    "DIMS", "FAMILY", "METHOD_DIM", "OBJECTIVE_DIM", "SCENARIO_DIMS", "atomic_write", "load_dataset", "scenario_parameters", "upgrade",
     "FACETS", "FORMAT_VERSION", "SCENARIO_KEYS", "SEEDS_PER_CHUNK", "STAGES", "VOLATILE_ATTRS",
     "Checkpoint", "CheckpointError", "Estimate", "Limits", "LockedError", "Stage", "WriteError", "estimate_cost",
     "output_lock", "check_scenario_keys", "check_writable", "chunks_of",

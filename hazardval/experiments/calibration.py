@@ -131,7 +131,7 @@ class CalibrationStore:
 
 def _table2_sweep(setting: dict, seeds: int, first_seed: int = 0):
     """The Stage 1 sweep of the Table 2 methods under ``setting``, on seeds ``first_seed, ...``."""
-    return get_stage("stage1", seeds=tuple(range(first_seed, first_seed + seeds)), methods=list(TABLE2),
+    return get_stage("stage1", seeds=tuple(range(first_seed, first_seed + seeds)), objectives=list(TABLE2),
                      scenario=dict(setting))
 
 
@@ -148,7 +148,7 @@ def _evaluate(settings: dict, seeds: int, *, workers, scheduler, tag, first_seed
         for chunk_id, s, start, stop in chunks_of(sweep, SEEDS_PER_CHUNK):
             item = (f"t{number:05d}-{chunk_id}", number)
             order[number].append(item)
-            tasks.append((item, (kwargs[s], tuple(sweep.methods), tuple(sweep.seeds[start:stop]))))
+            tasks.append((item, (kwargs[s], tuple(sweep.objectives), tuple(sweep.seeds[start:stop]))))
     chunks = {}
 
     def finish(item, array):  # array: (methods, seeds, METRICS)
@@ -401,7 +401,7 @@ def chance_delta_sweep(profile="spec", *, deltas=DELTA_GRID, seeds=100, workers=
     from .sweep import run_sweep
 
     methods = [f"chance_constrained(delta={float(d)!r})" for d in deltas]
-    return run_sweep(get_stage("stage1", profile=profile, methods=methods, seeds=seeds), workers=workers,
+    return run_sweep(get_stage("stage1", profile=profile, objectives=methods, seeds=seeds), workers=workers,
                      scheduler=scheduler, progress=progress, command=f"chance_delta_sweep({profile!r})")
 
 

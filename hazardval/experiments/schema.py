@@ -1,13 +1,16 @@
 """The sweep dataset: its layout, its CF attributes and its provenance.
 
-One run per cell of ``structure x density x lethality x valuation x seed``; one data
-variable per metric. The method dimension is called ``valuation`` (the paper's word for
-what differs between methods); it must not be ``method``, which ``Dataset.sel`` takes as
-its interpolation argument (``ds.sel(method="shannon")`` would silently select nothing).
-Its coordinates ``objective``, ``alpha``, ``eta``, ``delta`` and ``beta`` give each
-method's objective and parameters (NaN where the objective has no such parameter).
+One run per cell of ``structure x density x lethality x objective x seed``; one data
+variable per metric. The objective dimension holds canonical objective labels such as
+``behavioral(alpha=0.8,eta=2)``; its coordinates ``family``, ``alpha``, ``eta``,
+``delta`` and ``beta`` give each objective's family and parameters (NaN where the family
+has no such parameter). The dimension must not be called ``method``, which
+``Dataset.sel`` takes as its interpolation argument (``ds.sel(method="shannon")`` would
+silently select nothing).
 
-:func:`load_dataset` also reads datasets written before the rename (dimension ``method``).
+:func:`load_dataset` also reads the datasets of earlier formats: format 1 (dimension
+``method``, family coordinate ``objective``) and format 2 (dimension ``valuation``,
+family coordinate ``objective``).
 """
 
 from __future__ import annotations
@@ -21,18 +24,23 @@ from pathlib import Path
 import numpy as np
 
 from ..model.execution import METRIC_DESCRIPTIONS, METRIC_UNITS, METRICS
-from ..model.objectives import parse_method
+from ..model.objectives import parse_objective
 from ..model.scenario import Scenario
 from .files import atomic_write
 
-#: The method dimension (see the module docstring for why it is not ``method``).
-METHOD_DIM = "valuation"
-#: The dimension datasets written before format 2 used instead of :data:`METHOD_DIM`.
-LEGACY_METHOD_DIM = "method"
+#: The objective dimension (see the module docstring for why it is not ``method``).
+OBJECTIVE_DIM = "objective"
+#: The objective dimension's name before format 3 (deprecated alias, kept one release).
+METHOD_DIM = OBJECTIVE_DIM
+#: The coordinate (along :data:`OBJECTIVE_DIM`) naming each objective's family.
+FAMILY = "family"
+#: The objective dimension of formats 1 and 2 (their family coordinate was ``objective``).
+LEGACY_OBJECTIVE_DIMS = ("method", "valuation")
 SCENARIO_DIMS = ("structure", "density", "lethality")
-DIMS = (*SCENARIO_DIMS, METHOD_DIM, "seed")
-#: Format of the layout; 2 renamed the method dimension and dropped the flat ``scenario_*`` attrs.
-FORMAT_VERSION = 2
+DIMS = (*SCENARIO_DIMS, OBJECTIVE_DIM, "seed")
+#: Format of the layout; 2 renamed the method dimension and dropped the flat ``scenario_*`` attrs;
+#: 3 named the dimension ``objective`` and its family coordinate ``family``.
+FORMAT_VERSION = 3
 #: Attribute with the analysis parameters (JSON) a stage notebook used with the dataset,
 #: recorded by ``run_stage(..., analysis=...)`` so that later pages read them back.
 ANALYSIS_ATTR = "analysis_parameters"
@@ -44,9 +52,9 @@ COORDINATE_ATTRS = {
     "structure": ("hazard structure", None),
     "density": ("hazard density (fraction of cells holding a hazard)", "1"),
     "lethality": ("lethality l(c) of a hazard cell", "1"),
-    METHOD_DIM: ("valuation method (canonical label)", None),
+    OBJECTIVE_DIM: ("objective of the valuation layer (canonical label)", None),
     "seed": ("seed of the world and execution draws", "1"),
-    "objective": ("objective of the valuation layer", None),
+    FAMILY: ("family of the objective", None),
     "alpha": ("Prelec alpha of Behavioral valuation (NaN: not used)", "1"),
     "eta": ("risk-penalty weight eta (NaN: not used)", "1"),
     "delta": ("chance-constraint bound delta on R_fail (NaN: not used)", "1"),
@@ -68,22 +76,22 @@ def _coordinate_attrs(name: str) -> dict:
 
 
 def to_dataset(sweep, results: np.ndarray, *, fingerprint: str, command=None, backend=None):
-    """Assemble a sweep's results, ``(scenarios, methods, seeds, METRICS)``, into the documented layout."""
+    """Assemble a sweep's results, ``(scenarios, objectives, seeds, METRICS)``, into the documented layout."""
     import xarray as xr
 
     from .. import __version__
 
-    shape = (len(sweep.structures), len(sweep.densities), len(sweep.lethalities), len(sweep.methods), len(sweep.seeds))
-    methods = [parse_method(m) for m in sweep.methods]
+    shape = (len(sweep.structures), len(sweep.densities), len(sweep.lethalities), len(sweep.objectives), len(sweep.seeds))
+    objectives = [parse_objective(m) for m in sweep.objectives]
     data_vars = {name: (DIMS, results[..., i].reshape(shape), _metric_attrs(name)) for i, name in enumerate(METRICS)}
     coords = {
         "structure": list(sweep.structures),
         "density": np.array(sweep.densities, dtype=float),
         "lethality": np.array(sweep.lethalities, dtype=float),
-        METHOD_DIM: [m.label for m in methods],
+        OBJECTIVE_DIM: [m.label for m in objectives],
         "seed": np.array(sweep.seeds, dtype=np.int64),
-        "objective": (METHOD_DIM, [m.objective for m in methods]),
-        **{name: (METHOD_DIM, [m.get(name) for m in methods]) for name in ("alpha", "eta", "delta", "beta")},
+        FAMILY: (OBJECTIVE_DIM, [m.family for m in objectives]),
+        **{name: (OBJECTIVE_DIM, [m.get(name) for m in objectives]) for name in ("alpha", "eta", "delta", "beta")},
     }
     params = Scenario(**sweep.scenario).parameters()
     for facet in SCENARIO_DIMS:
@@ -119,10 +127,21 @@ def scenario_parameters(dataset) -> dict:
 
 
 def upgrade(dataset):
-    """A dataset in the current layout: renames the legacy ``method`` dimension."""
-    if LEGACY_METHOD_DIM in dataset.dims and METHOD_DIM not in dataset.dims:
-        dataset = dataset.rename({LEGACY_METHOD_DIM: METHOD_DIM})
-        dataset[METHOD_DIM].attrs.update(_coordinate_attrs(METHOD_DIM))
+    """A dataset in the current layout (format 3): formats 1 and 2 are renamed on read.
+
+    Formats 1 and 2 named the objective dimension ``method`` and ``valuation`` and the
+    family coordinate ``objective``; the rename is done in two steps, the family first,
+    since the new dimension takes the family coordinate's old name.
+    """
+    legacy = [name for name in LEGACY_OBJECTIVE_DIMS if name in dataset.dims]
+    if legacy and OBJECTIVE_DIM not in dataset.dims:
+        if "objective" in dataset.variables:
+            dataset = dataset.rename({"objective": FAMILY})
+        dataset = dataset.rename({legacy[0]: OBJECTIVE_DIM})
+        for name in (OBJECTIVE_DIM, FAMILY):
+            if name in dataset.variables:
+                dataset[name].attrs.update(_coordinate_attrs(name))
+        dataset.attrs["format_version"] = FORMAT_VERSION
     return dataset
 
 

@@ -10,10 +10,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 from ..errors import HazardvalError
-from ..model.objectives import method
+from ..model.objectives import make_objective
 from ..model.scenario import Scenario
 
-FACETS = ("structures", "densities", "lethalities", "methods", "seeds", "scenario")
+FACETS = ("structures", "densities", "lethalities", "objectives", "seeds", "scenario")
+#: Facet names of the previous release, accepted as deprecated aliases: old name -> new name.
+DEPRECATED_FACETS = {"methods": "objectives"}
 #: Scenario keywords a stage's ``scenario`` may set (the three facets have their own lists).
 SCENARIO_KEYS = tuple(f.name for f in Scenario.__dataclass_fields__.values()
                       if f.init and f.name not in ("structure", "density", "lethality"))
@@ -21,31 +23,31 @@ SCENARIO_KEYS = tuple(f.name for f in Scenario.__dataclass_fields__.values()
 _ALPHAS_1 = (0.3, 0.5, 0.65, 0.8, 1.0, 1.25, 1.5, 2.0)
 _ETAS_1 = (0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
 
-STAGE1_METHODS = tuple(
-    [method("shannon").label]
-    + [method("behavioral", alpha=a, eta=e).label for a in _ALPHAS_1 for e in _ETAS_1]
-    + [method("risk_penalized", eta=e).label for e in (0.25, 0.5, 1.0, 2.0, 4.0, 8.0)]
-    + [method("chance_constrained", delta=d).label for d in (0.1, 0.2, 0.35, 0.5, 0.7)]
+STAGE1_OBJECTIVES = tuple(
+    [make_objective("shannon").label]
+    + [make_objective("behavioral", alpha=a, eta=e).label for a in _ALPHAS_1 for e in _ETAS_1]
+    + [make_objective("risk_penalized", eta=e).label for e in (0.25, 0.5, 1.0, 2.0, 4.0, 8.0)]
+    + [make_objective("chance_constrained", delta=d).label for d in (0.1, 0.2, 0.35, 0.5, 0.7)]
 )
 
-STAGE2_METHODS = tuple(
-    [method("shannon").label]
-    + [method("risk_penalized", eta=e).label for e in (1.0, 2.0, 4.0)]
-    + [method("chance_constrained", delta=d).label for d in (0.2, 0.35, 0.5)]
-    + [method("behavioral", alpha=a, eta=e).label for a in (0.5, 0.8, 1.0, 1.5) for e in (0.5, 1.0, 2.0)]
-    + [method("behavioral", alpha=0.5, eta=0.0).label]
+STAGE2_OBJECTIVES = tuple(
+    [make_objective("shannon").label]
+    + [make_objective("risk_penalized", eta=e).label for e in (1.0, 2.0, 4.0)]
+    + [make_objective("chance_constrained", delta=d).label for d in (0.2, 0.35, 0.5)]
+    + [make_objective("behavioral", alpha=a, eta=e).label for a in (0.5, 0.8, 1.0, 1.5) for e in (0.5, 1.0, 2.0)]
+    + [make_objective("behavioral", alpha=0.5, eta=0.0).label]
 )
 
 
 @dataclass(frozen=True)
 class Stage:
-    """A sweep definition: the product of its facets, methods and seeds."""
+    """A sweep definition: the product of its facets, objectives and seeds."""
 
     name: str
     structures: tuple
     densities: tuple
     lethalities: tuple
-    methods: tuple
+    objectives: tuple  # objective labels
     seeds: tuple
     scenario: dict = field(default_factory=dict)  # other Scenario keywords (grid_size, horizon, ...)
     profile: str = "spec"  # the named reading of the paper's unstated settings the scenario starts from
@@ -56,22 +58,48 @@ class Stage:
 
     @property
     def n_runs(self) -> int:
-        return self.n_scenarios * len(self.methods) * len(self.seeds)
+        return self.n_scenarios * len(self.objectives) * len(self.seeds)
+
+    @property
+    def methods(self) -> tuple:
+        """Deprecated alias of :attr:`objectives` (kept one release)."""
+        return self.objectives
 
     def with_overrides(self, **changes) -> "Stage":
-        """A copy with facets changed; ``seeds`` may be an int (``range(seeds)``)."""
+        """A copy with facets changed; ``seeds`` may be an int (``range(seeds)``).
+
+        ``methods`` is accepted as a deprecated alias of ``objectives``.
+        """
+        changes = rename_deprecated_facets(changes)
         unknown = sorted(set(changes) - set(FACETS) - {"name", "profile"})
         if unknown:
             raise HazardvalError(f"stage overrides must be among ({', '.join(FACETS)}); got {', '.join(unknown)}")
         if isinstance(changes.get("seeds"), int):
             changes["seeds"] = tuple(range(changes["seeds"]))
-        for key in ("structures", "densities", "lethalities", "methods", "seeds"):
+        for key in ("structures", "densities", "lethalities", "objectives", "seeds"):
             if key in changes:
                 changes[key] = tuple(changes[key])
         if "scenario" in changes:
             check_scenario_keys(changes["scenario"])
             changes["scenario"] = {**self.scenario, **changes["scenario"]}
         return replace(self, **changes)
+
+
+def rename_deprecated_facets(changes: dict) -> dict:
+    """``changes`` with deprecated facet names (``methods``) renamed, with a DeprecationWarning."""
+    old = [key for key in changes if key in DEPRECATED_FACETS]
+    if not old:
+        return changes
+    import warnings
+
+    changes = dict(changes)
+    for key in old:
+        new = DEPRECATED_FACETS[key]
+        warnings.warn(f"the stage facet {key!r} is deprecated; use {new!r}", DeprecationWarning, stacklevel=3)
+        if new in changes:
+            raise HazardvalError(f"{key} and {new} name the same facet; give only {new}")
+        changes[new] = changes.pop(key)
+    return changes
 
 
 def check_scenario_keys(scenario) -> None:
@@ -90,7 +118,7 @@ STAGES = {
         structures=("clustered", "frontier"),
         densities=(0.10,),
         lethalities=(0.70,),
-        methods=STAGE1_METHODS,
+        objectives=STAGE1_OBJECTIVES,
         seeds=tuple(range(100)),
         scenario={"deployments": 40},
     ),
@@ -99,7 +127,7 @@ STAGES = {
         structures=("clustered", "frontier", "uniform", "gradient"),
         densities=(0.05, 0.10, 0.20),
         lethalities=(0.5, 0.7, 0.9),
-        methods=STAGE2_METHODS,
+        objectives=STAGE2_OBJECTIVES,
         seeds=tuple(range(50)),
         scenario={"deployments": 40},
     ),

@@ -31,7 +31,7 @@ import numpy as np
 from ..errors import HazardvalError
 from ..model.validation import check_int
 from ..model.execution import METRICS, simulate_seeds
-from ..model.objectives import parse_method
+from ..model.objectives import parse_objective
 from ..model.scenario import Scenario
 from . import cost as costs
 from .backends import run_dask, run_local
@@ -74,7 +74,7 @@ def _check_shape(sweep) -> None:
     if not isinstance(sweep, Stage):
         raise HazardvalError(f"stage must be a hazardval Stage or a stage name; got {sweep!r}")
     check_scenario_keys(sweep.scenario)
-    for facet in ("structures", "densities", "lethalities", "methods", "seeds"):
+    for facet in ("structures", "densities", "lethalities", "objectives", "seeds"):
         if len(getattr(sweep, facet)) == 0:
             raise HazardvalError(f"{facet} must not be empty")
 
@@ -82,18 +82,18 @@ def _check_shape(sweep) -> None:
 def validate_stage(sweep: Stage) -> Stage:
     """Check every facet before any work starts (one-line ``HazardvalError`` otherwise)."""
     _check_shape(sweep)
-    for facet in ("structures", "densities", "lethalities", "methods", "seeds"):
+    for facet in ("structures", "densities", "lethalities", "objectives", "seeds"):
         values = getattr(sweep, facet)
         if len(set(values)) != len(values):
             raise HazardvalError(f"{facet} must not repeat values; got {list(values)}")
     for seed in sweep.seeds:
         check_int("seeds", seed, low=0)
-    labels = [parse_method(m).label for m in sweep.methods]
+    labels = [parse_objective(m).label for m in sweep.objectives]
     if len(set(labels)) != len(labels):
-        raise HazardvalError(f"methods must be distinct; got {list(sweep.methods)}")
+        raise HazardvalError(f"objectives must be distinct; got {list(sweep.objectives)}")
     for scenario in scenarios_of(sweep):  # validates every scenario parameter
         costs.check_world_weights(scenario)
-    return sweep.with_overrides(methods=labels)
+    return sweep.with_overrides(objectives=labels)
 
 
 def estimate_cost(sweep, *, workers=None, scheduler=None, seeds_per_chunk=SEEDS_PER_CHUNK, limits=None,
@@ -113,7 +113,7 @@ def estimate_cost(sweep, *, workers=None, scheduler=None, seeds_per_chunk=SEEDS_
     grid = sweep.scenario.get("grid_size", Scenario.__dataclass_fields__["grid_size"].default)
     costs.check_grid(grid, sweep.n_scenarios, limits, hint=hint)
     processes = 1 if scheduler is not None else _local_workers(workers, sweep.n_scenarios * len(sweep.seeds))
-    estimate = costs.estimate(scenarios_of(sweep), len(sweep.methods), len(sweep.seeds), processes=processes,
+    estimate = costs.estimate(scenarios_of(sweep), len(sweep.objectives), len(sweep.seeds), processes=processes,
                               seeds_per_chunk=seeds_per_chunk)
     return costs.check(estimate, limits, hint=hint)
 
@@ -121,12 +121,12 @@ def estimate_cost(sweep, *, workers=None, scheduler=None, seeds_per_chunk=SEEDS_
 def fingerprint(sweep: Stage) -> str:
     """Hash of everything that determines the sweep's numbers.
 
-    Every scenario's canonical parameters, the methods and seeds, and the package's own
+    Every scenario's canonical parameters, the objectives and seeds, and the package's own
     source code: a checkpoint made by other code is refused rather than mixed in.
     """
     payload = json.dumps({
         "scenarios": [scenario.canonical_parameters() for scenario in scenarios_of(sweep)],
-        "methods": [parse_method(m).label for m in sweep.methods],
+        "objectives": [parse_objective(m).label for m in sweep.objectives],
         "seeds": [int(s) for s in sweep.seeds],
         "source": _source_digest(),
         "format": FORMAT_VERSION,
@@ -187,7 +187,7 @@ class Checkpoint:
     def __init__(self, folder: Path, sweep: Stage, key: str | None = None, fresh_hint: str = PYTHON_FRESH_HINT):
         self.folder = Path(folder)
         self.key = key or fingerprint(sweep)
-        self.n_methods = len(sweep.methods)
+        self.n_methods = len(sweep.objectives)
         self.fresh_hint = fresh_hint
         self.manifest = self.folder / "manifest.json"
         kind = describe(self.folder)
@@ -362,7 +362,7 @@ def _compute(sweep, out, workers, scheduler, progress, seeds_per_chunk, dask_tim
         checkpoint = Checkpoint(folder, sweep, key, fresh_hint=fresh_hint)
 
     chunks = chunks_of(sweep, seeds_per_chunk)
-    results = np.full((sweep.n_scenarios, len(sweep.methods), len(sweep.seeds), len(METRICS)), np.nan)
+    results = np.full((sweep.n_scenarios, len(sweep.objectives), len(sweep.seeds), len(METRICS)), np.nan)
     todo = []
     for chunk_id, s, start, stop in chunks:
         done = checkpoint.load(chunk_id, stop - start) if checkpoint else None
@@ -374,7 +374,7 @@ def _compute(sweep, out, workers, scheduler, progress, seeds_per_chunk, dask_tim
     if report is not None:  # every check passed: the work starts now
         report(estimate.summary())
     bar = progress_reporter(sweep.n_runs, enabled=progress, desc=sweep.name, unit="run")
-    runs_per_seed = len(sweep.methods)
+    runs_per_seed = len(sweep.objectives)
     bar.update(sweep.n_runs - sum(stop - start for _, _, start, stop in todo) * runs_per_seed)
     finished = [len(chunks) - len(todo)]
 
@@ -391,7 +391,7 @@ def _compute(sweep, out, workers, scheduler, progress, seeds_per_chunk, dask_tim
             else "nothing was kept (no output file)"
         return f"{finished[0]} of {len(chunks)} chunks done, {where}"
 
-    tasks = [(item, (_scenario_kwargs(sweep, item[1]), tuple(sweep.methods), tuple(sweep.seeds[item[2]:item[3]])))
+    tasks = [(item, (_scenario_kwargs(sweep, item[1]), tuple(sweep.objectives), tuple(sweep.seeds[item[2]:item[3]])))
              for item in todo]
     try:
         run_tasks(tasks, finish, workers=workers, scheduler=scheduler, tag=key, dask_timeout=dask_timeout,
@@ -448,8 +448,8 @@ def _warm_up(tasks):
 
 
 def run_stage(name, *, data_dir="data", seeds=None, structures=None, densities=None, lethalities=None,
-              methods=None, scenario=None, profile="spec", workers=None, scheduler=None, fresh=False, progress=False,
-              command=None, limits=None, analysis=None):
+              objectives=None, scenario=None, profile="spec", workers=None, scheduler=None, fresh=False, progress=False,
+              command=None, limits=None, analysis=None, methods=None):
     """Run the stage ``name`` under ``profile`` with optional overrides into ``<data_dir>/<name>.nc``.
 
     ``None`` (or an empty ``scenario``) keeps the stage's own value; this is the call
@@ -465,6 +465,8 @@ def run_stage(name, *, data_dir="data", seeds=None, structures=None, densities=N
         The analysis parameters of the calling notebook (bootstrap, degeneracy
         thresholds, ...), recorded in the dataset's ``analysis_parameters`` attribute
         so that later pages read what this stage used.
+    methods : sequence of str, optional
+        Deprecated alias of ``objectives`` (kept one release).
 
     Returns
     -------
@@ -473,7 +475,7 @@ def run_stage(name, *, data_dir="data", seeds=None, structures=None, densities=N
     if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool):
         check_int("seeds", seeds, low=1)
     facets = {"seeds": seeds, "structures": structures, "densities": densities,
-              "lethalities": lethalities, "methods": methods}
+              "lethalities": lethalities, "objectives": objectives, "methods": methods}
     overrides = {key: value for key, value in facets.items() if value is not None}
     if scenario:
         overrides["scenario"] = dict(scenario)

@@ -24,14 +24,14 @@ from numba import njit, types
 from ..errors import HazardvalError
 from . import kernels as K
 from .kernels import F1, I1, I2, RB1, RF1, decode_rank, frozen, walk_positions
-from .objectives import SCORE_TYPE, Method, parse_method
+from .objectives import SCORE_TYPE, Objective, parse_objective
 from .planner import (
     PATH_SETS_TYPE,
-    VALUATION_TYPE,
+    BOUND_OBJECTIVE_TYPE,
     PlanScratch,
     choose_set,
     scenario_template,
-    valuation,
+    bind_objective,
     walk,
 )
 from .scenario import Scenario, check_scenario
@@ -179,7 +179,7 @@ def _initial_state(world, settings, valued):
     return BeliefState(belief, survival, gains)
 
 
-@njit(F1(SCORE_TYPE, WORLD_TYPE, SETTINGS_TYPE, PATH_SETS_TYPE, I2, VALUATION_TYPE, F1, TRACE_TYPE), cache=True)
+@njit(F1(SCORE_TYPE, WORLD_TYPE, SETTINGS_TYPE, PATH_SETS_TYPE, I2, BOUND_OBJECTIVE_TYPE, F1, TRACE_TYPE), cache=True)
 def _run(score, world, settings, sets, moves, valued, metrics, trace):
     """One run of ``settings.deployments`` deployments; fills ``metrics`` and returns the final belief."""
     n = settings.n
@@ -273,12 +273,12 @@ class RunResult:
 class _Runner:
     """Prepared arrays of one (scenario, method): runs seeds with no per-call set-up."""
 
-    def __init__(self, scenario: Scenario, chosen: Method):
+    def __init__(self, scenario: Scenario, chosen: Objective):
         self.scenario = scenario
         self.method = chosen
         self.template = scenario_template(scenario)
         self.prior = frozen(scenario.prior_map.ravel())
-        self.valued = valuation(chosen, scenario)
+        self.valued = bind_objective(chosen, scenario)
 
     def run(self, world: World, seed: int, *, keep_trace=False, keep_belief=False):
         s = self.scenario
@@ -308,8 +308,8 @@ def simulate(scenario: Scenario, objective, seed: int, *, trace: bool = False) -
     Parameters
     ----------
     scenario : Scenario
-    objective : str or Method
-        E.g. ``"shannon"``, ``"behavioral(alpha=0.8,eta=2)"``, ``method("risk_penalized", eta=2)``.
+    objective : str or Objective
+        E.g. ``"shannon"``, ``"behavioral(alpha=0.8,eta=2)"``, ``make_objective("risk_penalized", eta=2)``.
     seed : int
         Non-negative; picks the world and the execution draws (common to all methods).
     trace : bool, default False
@@ -320,7 +320,7 @@ def simulate(scenario: Scenario, objective, seed: int, *, trace: bool = False) -
     RunResult
     """
     scenario = check_scenario(scenario)
-    chosen = parse_method(objective)
+    chosen = parse_objective(objective)
     seed = check_int("seed", seed, low=0)
     world = make_world(scenario, seed)
     metrics, belief, raw = _Runner(scenario, chosen).run(world, seed, keep_trace=trace, keep_belief=trace)
@@ -339,7 +339,7 @@ def simulate_seeds(scenario: Scenario, objective, seeds, worlds=None) -> np.ndar
     ``worlds`` (one per seed) may be passed to share world generation across methods.
     """
     scenario = check_scenario(scenario)
-    chosen = parse_method(objective)
+    chosen = parse_objective(objective)
     seeds = [check_int("seed", s, low=0) for s in seeds]
     if not seeds:
         raise HazardvalError("seeds must not be empty")
@@ -387,7 +387,7 @@ def execute_path(scenario: Scenario, world: World, belief, start, actions, seed:
     flat = belief.ravel().copy()
     state = BeliefState(flat, 1.0 - flat * lethality, np.zeros(n * n))
     arrays = WorldArrays(frozen(world.hazards.ravel()), frozen(lethality), frozen(flat.copy()))
-    shannon = valuation("shannon")  # the gains it updates are not read here
+    shannon = bind_objective("shannon")  # the gains it updates are not read here
     observations = np.empty(len(positions), dtype=np.int64)
     steps, cause, observed, _ = _execute_path(
         np.array(positions, dtype=np.int64), start, deployment, arrays, run_settings(scenario, seed), state, shannon,

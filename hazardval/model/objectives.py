@@ -42,8 +42,8 @@ def probability(name, value):
 
 
 @dataclass(frozen=True, eq=False)
-class Objective:
-    """A registered objective: its score kernel and how its parameters are checked.
+class ObjectiveFamily:
+    """A registered objective family: its score kernel and how its parameters are checked.
 
     Compared by identity: a replaced objective is a new record, so caches keyed by it
     (the planner's penalty tables) never serve the one it replaced.
@@ -57,7 +57,8 @@ class Objective:
     bind: object = None  # (values tuple, scenario or None) -> kernel params; None: the values
 
 
-OBJECTIVES: dict[str, Objective] = {}
+#: The registered objective families, by name (the head of an objective label).
+OBJECTIVES: dict[str, ObjectiveFamily] = {}
 
 SCORE_SIGNATURE = types.float64(types.float64, types.float64, types.float64[::1])
 SCORE_TYPE = types.FunctionType(SCORE_SIGNATURE)
@@ -69,7 +70,7 @@ def register(name, *, information, parameters=None, defaults=None, bind=None, re
     Parameters
     ----------
     name : str
-        The objective's name, the head of its method labels.
+        The objective's name, the head of its objective labels.
     information : {'shannon', 'behavioral'}
         Which per-cell information gain the score receives.
     parameters : dict, optional
@@ -94,7 +95,7 @@ def register(name, *, information, parameters=None, defaults=None, bind=None, re
             compiled = njit(SCORE_SIGNATURE, cache=True)(score)
         except RuntimeError:  # no file to cache next to (e.g. code given to python -c)
             compiled = njit(SCORE_SIGNATURE)(score)
-        OBJECTIVES[name] = Objective(
+        OBJECTIVES[name] = ObjectiveFamily(
             name=name,
             score=compiled,
             information=information,
@@ -162,26 +163,26 @@ def _format_number(value: float) -> str:
 
 
 @dataclass(frozen=True)
-class Method:
-    """An objective with its parameter values: one column of an experiment.
+class Objective:
+    """An objective family with its parameter values: one column of an experiment.
 
-    Build it with :func:`method` or :func:`parse_method`; ``label`` is canonical and
-    parses back to an equal ``Method``.
+    Build it with :func:`make_objective` or :func:`parse_objective`; ``label`` is canonical and
+    parses back to an equal ``Objective``.
     """
 
-    objective: str
+    family: str
     params: tuple  # ((name, value), ...) in the objective's declared order
 
     @property
-    def spec(self) -> Objective:
-        return OBJECTIVES[self.objective]
+    def spec(self) -> ObjectiveFamily:
+        return OBJECTIVES[self.family]
 
     @property
     def label(self) -> str:
         shown = [(k, v) for k, v in self.params if not (k in self.spec.defaults and v == self.spec.defaults[k])]
         if not shown:
-            return self.objective
-        return f"{self.objective}(" + ",".join(f"{k}={_format_number(v)}" for k, v in shown) + ")"
+            return self.family
+        return f"{self.family}(" + ",".join(f"{k}={_format_number(v)}" for k, v in shown) + ")"
 
     def __str__(self) -> str:
         return self.label
@@ -202,23 +203,23 @@ class Method:
         return False, 1.0, 1.0
 
 
-def method(objective, **params) -> Method:
-    """Name an objective with its parameters, e.g. ``method("behavioral", alpha=0.8, eta=2)``.
+def make_objective(family, **params) -> Objective:
+    """Name an objective family with its parameters, e.g. ``make_objective("behavioral", alpha=0.8, eta=2)``.
 
     Raises
     ------
     HazardvalError
         Unknown objective, unknown or missing parameter, or a value out of range.
     """
-    if isinstance(objective, Method):
-        return objective
-    if objective not in OBJECTIVES:
-        raise HazardvalError(f"objective must be one of {', '.join(map(repr, OBJECTIVES))}; got {objective!r}")
-    spec = OBJECTIVES[objective]
+    if isinstance(family, Objective):
+        return family
+    if family not in OBJECTIVES:
+        raise HazardvalError(f"objective must be one of {', '.join(map(repr, OBJECTIVES))}; got {family!r}")
+    spec = OBJECTIVES[family]
     unknown = set(params) - set(spec.parameters)
     if unknown:
         allowed = ", ".join(spec.parameters) or "none"
-        raise HazardvalError(f"{objective} parameters must be among ({allowed}); got {', '.join(sorted(unknown))}")
+        raise HazardvalError(f"{family} parameters must be among ({allowed}); got {', '.join(sorted(unknown))}")
     values = []
     for name, check in spec.parameters.items():
         if name in params:
@@ -226,39 +227,39 @@ def method(objective, **params) -> Method:
         elif name in spec.defaults:
             values.append((name, float(spec.defaults[name])))
         else:
-            raise HazardvalError(f"{objective} requires parameter {name}")
-    return Method(objective, tuple(values))
+            raise HazardvalError(f"{family} requires parameter {name}")
+    return Objective(family, tuple(values))
 
 
 _LABEL = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\((.*)\))?\s*$")
 
 
-def parse_method(label) -> Method:
-    """Parse a canonical method label such as ``behavioral(alpha=0.8,eta=2)``."""
-    if isinstance(label, Method):
+def parse_objective(label) -> Objective:
+    """Parse a canonical objective label such as ``behavioral(alpha=0.8,eta=2)``."""
+    if isinstance(label, Objective):
         return label
     if not isinstance(label, str):
-        raise HazardvalError(f"objective must be a method label or a hazardval.Method; got {label!r}")
+        raise HazardvalError(f"objective must be an objective label or a hazardval.Objective; got {label!r}")
     match = _LABEL.match(label)
     if not match:
-        raise HazardvalError(f"method label must look like 'name' or 'name(key=value,...)'; got {label!r}")
+        raise HazardvalError(f"objective label must look like 'name' or 'name(key=value,...)'; got {label!r}")
     name, body = match.groups()
     params = {}
     if body is not None and body.strip():
         for part in body.split(","):
             key, sep, value = part.partition("=")
             if key.strip() in params:
-                raise HazardvalError(f"method label must name each parameter once; got {label!r}")
+                raise HazardvalError(f"objective label must name each parameter once; got {label!r}")
             try:
                 if not sep:
                     raise ValueError
                 params[key.strip()] = float(value)
             except ValueError:
-                raise HazardvalError(f"method label must look like 'name(key=value,...)' with numeric values; got {label!r}") from None
-    return method(name, **params)
+                raise HazardvalError(f"objective label must look like 'name(key=value,...)' with numeric values; got {label!r}") from None
+    return make_objective(name, **params)
 
 
-def bind_parameters(chosen: Method, scenario=None) -> np.ndarray:
+def bind_parameters(chosen: Objective, scenario=None) -> np.ndarray:
     """The parameter array the objective's score receives under a scenario's readings."""
     values = tuple(v for _, v in chosen.params)
     if chosen.spec.bind is None:
@@ -272,7 +273,7 @@ def evaluate(objective, information, failure_risk):
     ``information`` must be the information the objective uses (Behavioral for
     ``behavioral``, Shannon otherwise).
     """
-    chosen = parse_method(objective)
+    chosen = parse_objective(objective)
     information, failure_risk = np.broadcast_arrays(np.asarray(information, dtype=np.float64),
                                                     check_probability_array("failure_risk", failure_risk))
     params = bind_parameters(chosen)
@@ -280,3 +281,17 @@ def evaluate(objective, information, failure_risk):
     for index in np.ndindex(information.shape):
         out[index] = chosen.spec.score(float(information[index]), float(failure_risk[index]), params)
     return out
+
+
+#: Names of the previous release, kept one release as deprecated aliases: old name -> new name.
+DEPRECATED = {"Method": "Objective", "method": "make_objective", "parse_method": "parse_objective"}
+
+
+def __getattr__(name):
+    if name in DEPRECATED:
+        import warnings
+
+        warnings.warn(f"hazardval.{name} is deprecated; use hazardval.{DEPRECATED[name]}", DeprecationWarning,
+                      stacklevel=2)
+        return globals()[DEPRECATED[name]]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

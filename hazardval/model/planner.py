@@ -36,7 +36,7 @@ from numba.typed import Dict
 
 from ..errors import HazardvalError
 from .kernels import F1, RF1, RI1, RI2, decode_rank, splitmix64, walk_positions
-from .objectives import SCORE_TYPE, bind_parameters, parse_method
+from .objectives import SCORE_TYPE, bind_parameters, parse_objective
 from .validation import check_belief_grid, check_cell, check_connectivity, check_int, check_sensor
 
 TIE_TOLERANCE = 1e-12
@@ -84,8 +84,10 @@ PlanScratch = namedtuple("PlanScratch", "info alive value")
 SCRATCH_TYPE = types.NamedUniTuple(F1, 3, PlanScratch)
 #: An objective bound for the kernels: its parameter array and tabulated penalty, and the
 #: per-cell gain it values (Behavioral with Prelec ``alpha``, ``beta``, or Shannon).
-Valuation = namedtuple("Valuation", "params penalty behavioral alpha beta")
-VALUATION_TYPE = types.NamedTuple((F1, RF1, types.boolean, types.float64, types.float64), Valuation)
+BoundObjective = namedtuple("BoundObjective", "params penalty behavioral alpha beta")
+BOUND_OBJECTIVE_TYPE = types.NamedTuple((F1, RF1, types.boolean, types.float64, types.float64), BoundObjective)
+# The name before the rename: numba cache indexes written before it unpickle it (then recompile).
+Valuation = BoundObjective
 
 
 @dataclass(frozen=True)
@@ -336,22 +338,22 @@ def _penalty(spec, params: tuple) -> np.ndarray:
     return table
 
 
-def valuation(objective, scenario=None) -> Valuation:
+def bind_objective(objective, scenario=None) -> BoundObjective:
     """The objective bound for the kernels, under a scenario's readings (default: the SPEC's).
 
     Checks the objective's contract (``J = I - penalty(R)``, penalty >= 0 non-decreasing)
     before any planning; the planner's pruning is exact only then.
     """
-    chosen = parse_method(objective)
+    chosen = parse_objective(objective)
     params = bind_parameters(chosen, scenario)
     behavioral, alpha, beta = chosen.gain_kind
     # params stays writable: the score's compiled signature takes a plain array (a fresh copy here).
-    return Valuation(params, _penalty(chosen.spec, tuple(params.tolist())), bool(behavioral), float(alpha), float(beta))
+    return BoundObjective(params, _penalty(chosen.spec, tuple(params.tolist())), bool(behavioral), float(alpha), float(beta))
 
 
 def penalty_table(objective, scenario=None) -> np.ndarray:
-    """The tabulated penalty of an objective (see :func:`valuation`); read-only."""
-    return valuation(objective, scenario).penalty
+    """The tabulated penalty of an objective (see :func:`bind_objective`); read-only."""
+    return bind_objective(objective, scenario).penalty
 
 
 def plan_scratch(template: Template) -> PlanScratch:
@@ -359,7 +361,7 @@ def plan_scratch(template: Template) -> PlanScratch:
     return PlanScratch(np.empty(template.n_sets), np.empty(template.n_sets), np.empty(template.n_sets))
 
 
-@njit(types.int64(PATH_SETS_TYPE, F1, F1, types.int64, types.int64, types.boolean, SCORE_TYPE, VALUATION_TYPE,
+@njit(types.int64(PATH_SETS_TYPE, F1, F1, types.int64, types.int64, types.boolean, SCORE_TYPE, BOUND_OBJECTIVE_TYPE,
                   SCRATCH_TYPE), cache=True)
 def choose_set(sets, gains, survival, n, start, start_in_path, score, valued, scratch):
     """Index of the chosen set, or -1 when no path is feasible.
@@ -505,8 +507,8 @@ def plan(belief, lethality, start, objective, *, horizon=5, connectivity=4, p_tp
         Per-cell lethality.
     start : int or (row, col)
         Start cell.
-    objective : str or Method
-        A method label (``"behavioral(alpha=0.8,eta=2)"``) or a :class:`Method`.
+    objective : str or Objective
+        A method label (``"behavioral(alpha=0.8,eta=2)"``) or a :class:`Objective`.
     horizon : int, default 5
     connectivity : {4, 8}, default 4
     p_tp, p_fp : float
@@ -531,14 +533,14 @@ def plan(belief, lethality, start, objective, *, horizon=5, connectivity=4, p_tp
         template, start_in_path = scenario_template(scenario), scenario.start_in_path
     else:
         template, start_in_path = path_template(horizon, connectivity), False
-    valued = valuation(objective, scenario)
+    valued = bind_objective(objective, scenario)
     belief, lethality, start, p_tp, p_fp = check_decision(belief, lethality, start, p_tp, p_fp)
     n = belief.shape[0]
     gains = np.empty(n * n)
     cell_gains(np.ascontiguousarray(belief).ravel(), p_tp, p_fp, valued.behavioral, valued.alpha, valued.beta, gains)
     survival = 1.0 - belief.ravel() * lethality.ravel()
     scratch = plan_scratch(template)
-    node = choose_set(template.sets, gains, survival, n, start, start_in_path, parse_method(objective).spec.score,
+    node = choose_set(template.sets, gains, survival, n, start, start_in_path, parse_objective(objective).spec.score,
                       valued, scratch)
     head = (start,) if start_in_path else ()
     if node < 0:

@@ -111,7 +111,7 @@ def check_cell(name: str, cell, grid_size: int) -> int:
     return check_int(name, cell, low=0, high=grid_size * grid_size - 1)
 
 
-def check_values(name, values, check, *, kind, scalar=False, **bounds) -> list:
+def check_sequence(name, values, check, *, kind, scalar=False, **bounds) -> list:
     """A non-empty list of scalars, entry ``i`` checked by ``check(f"{name}[{i}]", v, **bounds)``.
 
     ``check`` is :func:`check_int` or :func:`check_real` and ``kind``
