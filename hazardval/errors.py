@@ -14,12 +14,8 @@
 from __future__ import annotations
 
 
-class HazardvalError(ValueError):
-    """An error hazardval raises on purpose, said in one line; ``remedy`` says what to do, or is None.
-
-    Transitional: still a :class:`ValueError` until every raise names its subclass
-    (:class:`InputError`, :class:`OutputError`, :class:`ClusterError`, :class:`BuildError`).
-    """
+class HazardvalError(Exception):
+    """An error hazardval raises on purpose, said in one line; ``remedy`` says what to do, or is None."""
 
     def __init__(self, message: str = "", *args, remedy: str | None = None):
         super().__init__(message, *args)

@@ -11,7 +11,7 @@ import itertools
 
 import numpy as np
 
-from .errors import HazardvalError
+from .errors import InputError
 from .model.kernels import STREAM_HAZARD, STREAM_MALFUNCTION, STREAM_OBSERVATION, counter_uniform
 from .model.planner import TIE_TOLERANCE, action_offsets
 from .model.scenario import READINGS
@@ -60,7 +60,7 @@ def objective_values(objective, information, risk):
         return np.where(risk <= p["delta"], information, -np.inf)
     if name == "behavioral":
         return information - p["eta"] * _prelec(risk, p["alpha"], p["beta"])
-    raise HazardvalError(f"objective must be one the reference implements; got {name!r}")
+    raise InputError(f"objective must be one the reference implements; got {name!r}")
 
 
 class Paths:
@@ -93,7 +93,7 @@ def simulate(scenario, objective, seed, paths=None):
     """Metrics of one run (the order of :data:`hazardval.model.execution.METRICS`), SPEC readings only."""
     changed = [name for name, (default, _) in READINGS.items() if getattr(scenario, name) != default]
     if changed:
-        raise HazardvalError(f"{changed[0]} must be at its SPEC default for the NumPy reference (it implements the "
+        raise InputError(f"{changed[0]} must be at its SPEC default for the NumPy reference (it implements the "
                              "SPEC's readings only; tests/naive.py implements all of them)")
     n, H = scenario.grid_size, scenario.horizon
     world = make_world(scenario, seed)

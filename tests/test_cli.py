@@ -73,9 +73,9 @@ BAD = [
     (["sweep", "stage1", "--set", "grid_size"], "--set"),
     (["sweep", "stage1", "--set", "grid_size=2"], "grid_size"),
     (["sweep", "stage1", "--set", "deployments=many"], "deployments"),
-    (["sweep", "stage1", "--method", "foo"], "foo"),
-    (["sweep", "stage1", "--method", "behavioral(alpha=-1,eta=1)"], "alpha"),
-    (["sweep", "stage1", "--method", "behavioral(alpha=0.5)"], "eta"),
+    (["sweep", "stage1", "--objective", "foo"], "foo"),
+    (["sweep", "stage1", "--objective", "behavioral(alpha=-1,eta=1)"], "alpha"),
+    (["sweep", "stage1", "--objective", "behavioral(alpha=0.5)"], "eta"),
     (["sweep", "stage1", "--densities", "a,b"], "--densities"),
     (["sweep", "stage1", "--structures", "spiral"], "structure"),
     (["sweep", "stage1", "--workers", "0"], "--workers"),
@@ -84,7 +84,7 @@ BAD = [
     (["sweep", "stage1", "--bogus"], "--bogus"),
     (["run", "--seeds", "x"], "--seeds"),
     (["run", "--structure", "spiral"], "--structure"),
-    (["run", "--method", "foo"], "foo"),
+    (["run", "--objective", "foo"], "foo"),
     (["run", "--set", "horizon=99"], "horizon"),
     (["run", "--density", "1.5"], "density"),
     (["table", "{tmp}/missing.nc"], "missing.nc"),
@@ -150,7 +150,7 @@ def test_run_prints_the_table_of_independent_single_runs(capsys):
 
 def test_run_with_other_facets_and_methods(capsys):
     status, out, _ = invoke(capsys, "run", "--structure", "gradient", "--density", "0.2", "--lethality", "0.9",
-                            "--seeds", "2", "--method", "shannon", "--method", "behavioral(alpha=0.5,eta=0)",
+                            "--seeds", "2", "--objective", "shannon", "--objective", "behavioral(alpha=0.5,eta=0)",
                             "--set", "grid_size=7", "--set", "deployments=4", "--set", "horizon=3")
     assert status == 0
     scenario = hazardval.Scenario(structure="gradient", density=0.2, lethality=0.9, grid_size=7, deployments=4, horizon=3)
@@ -192,13 +192,13 @@ def test_table_plain_and_method_filter(capsys, paper_dataset):
     status, out, _ = invoke(capsys, "table", str(path))
     assert status == 0
     assert len(out.strip().splitlines()) == 1 + 2 + 6 and "Beh. IG (α=0.5)" in out
-    status, out, _ = invoke(capsys, "table", str(path), "--method", "chance_constrained(delta=0.35)")
+    status, out, _ = invoke(capsys, "table", str(path), "--objective", "chance_constrained(delta=0.35)")
     assert status == 0
     lines = out.strip().splitlines()[1:]  # after the profile line
     assert len(lines) == 3 and lines[2].startswith("Chance Shannon (δ=0.35)")
     mean = ds["total_risk"].sel({"objective": "chance_constrained(delta=0.35)"}).values.mean()
     assert f"{mean:.2f} [" in lines[2]
-    status, _, err = invoke(capsys, "table", str(path), "--method", "shannon(eta=1)")
+    status, _, err = invoke(capsys, "table", str(path), "--objective", "shannon(eta=1)")
     assert status == 2
     H.one_line_error_text(err)
 
@@ -223,8 +223,8 @@ def test_table_vs_paper_without_paper_methods(capsys, tmp_path):
 def test_sweep_writes_the_dataset_and_prints_the_table(capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     status, out, err = invoke(capsys, "sweep", "stage2", "--seeds", "2", "--structures", "uniform,gradient",
-                              "--densities", "0.05", "--lethalities", "0.5,0.9", "--method", "shannon",
-                              "--method", "risk_penalized(eta=4)", "--set", "grid_size=7", "--set", "deployments=4",
+                              "--densities", "0.05", "--lethalities", "0.5,0.9", "--objective", "shannon",
+                              "--objective", "risk_penalized(eta=4)", "--set", "grid_size=7", "--set", "deployments=4",
                               "--no-progress", "--workers", "1")
     assert status == 0, err
     path = tmp_path / "results" / "stage2.nc"

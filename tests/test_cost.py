@@ -76,11 +76,11 @@ def test_a_flag_raises_the_limit(tmp_path):
     with pytest.raises(HazardvalError, match="5,880 sets.*sets=1,000"):
         run_sweep(tiny, workers=1, progress=False, limits={"sets": 1000})
     assert run_sweep(tiny, workers=1, progress=False, limits={"sets": 6000}).sizes["seed"] == 2
-    result = H.run_cli(["sweep", "stage1", "--seeds", "2", "--method", "shannon", "--set", "grid_size=7",
+    result = H.run_cli(["sweep", "stage1", "--seeds", "2", "--objective", "shannon", "--set", "grid_size=7",
                         "--set", "deployments=3", "--set", "horizon=7", "--limit", "sets=1000", "--no-progress",
                         "--out", str(tmp_path / "x.nc")], cwd=tmp_path)
     H.one_line_error(result, "sets=1,000", "--limit sets=5900")
-    result = H.run_cli(["sweep", "stage1", "--seeds", "2", "--method", "shannon", "--set", "grid_size=7",
+    result = H.run_cli(["sweep", "stage1", "--seeds", "2", "--objective", "shannon", "--set", "grid_size=7",
                         "--set", "deployments=3", "--set", "horizon=7", "--limit", "sets=6000", "--limit",
                         "memory=4GiB", "--no-progress", "--out", str(tmp_path / "x.nc")], cwd=tmp_path)
     assert result.returncode == 0, result.stderr

@@ -393,7 +393,7 @@ def _checkpoint_for_cli(tmp_path, **changes):
 def _tiny_cli(tmp_path, capsys, *extra):
     """``hazardval sweep`` of a tiny sweep into ``tmp_path / "c.nc"``, in this process (one
     worker); the SIGKILL test above runs the command as a real process."""
-    return H.run_cli_in_process(["sweep", "stage1", "--seeds", "4", "--method", "shannon", "--method",
+    return H.run_cli_in_process(["sweep", "stage1", "--seeds", "4", "--objective", "shannon", "--objective",
                                  "risk_penalized(eta=2)", "--set", "grid_size=7", "--set", "deployments=4",
                                  "--workers", "1", "--no-progress", "--out", str(tmp_path / "c.nc"), *extra], capsys)
 

@@ -22,7 +22,7 @@ from hazardval.experiments.stages import stage
 
 import sweep_helpers as H
 
-TINY_ARGS = ["sweep", "stage1", "--seeds", "2", "--method", "shannon", "--set", "grid_size=7", "--set",
+TINY_ARGS = ["sweep", "stage1", "--seeds", "2", "--objective", "shannon", "--set", "grid_size=7", "--set",
              "deployments=3", "--no-progress", "--workers", "1"]
 
 

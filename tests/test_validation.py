@@ -98,7 +98,7 @@ BAD_METHODS = [
 @pytest.mark.jit_subset
 @pytest.mark.parametrize("name,params", BAD_METHODS, ids=[f"{n}-{i}" for i, (n, _) in enumerate(BAD_METHODS)])
 def test_bad_behavioral_parameters(name, params):
-    raises_named(name, hv.method, "behavioral", **params)
+    raises_named(name, hv.make_objective, "behavioral", **params)
 
 
 @pytest.mark.parametrize(
@@ -114,11 +114,11 @@ def test_bad_behavioral_parameters(name, params):
     ],
 )
 def test_bad_baseline_parameters(objective, name, params):
-    raises_named(name, hv.method, objective, **params)
+    raises_named(name, hv.make_objective, objective, **params)
 
 
 def test_unknown_objective():
-    raises_named("objective", hv.method, "entropy")
+    raises_named("objective", hv.make_objective, "entropy")
     raises_named("objective", hv.parse_objective, "entropy")
     raises_named("objective", hv.parse_objective, "entropy(eta=1)")
     raises_named("objective", hv.simulate, S, "entropy", 0)
@@ -157,7 +157,7 @@ def test_label_parameter_errors_name_the_parameter():
 
 
 def test_array_valued_scalar_parameter_message_is_one_line():
-    raises_named("alpha", hv.method, "behavioral", alpha=np.full((3, 3), 0.5), eta=1)
+    raises_named("alpha", hv.make_objective, "behavioral", alpha=np.full((3, 3), 0.5), eta=1)
 
 
 @pytest.mark.jit_subset

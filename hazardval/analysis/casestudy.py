@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import HazardvalError
+from ..errors import HazardvalError, InputError
 from ..model.validation import check_int, check_real, check_sequence
 from ..model.execution import CAUSES, execute_path, simulate
 from ..model.objectives import parse_objective
@@ -33,7 +33,7 @@ from ..model.world import World
 __all__ = ["CaseStudy", "CaseStudyNotFound", "find_concept_decision", "search_decisions", "find_case_study"]
 
 
-class CaseStudyNotFound(LookupError):
+class CaseStudyNotFound(HazardvalError, LookupError):
     """No decision point of the searched seeds and deployments meets the criteria."""
 
 
@@ -50,7 +50,7 @@ def _labels(name, values):
     """A non-empty list of method labels or Methods."""
     values = [values] if isinstance(values, str) else list(values)
     if not values:
-        raise HazardvalError(f"{name} must not be empty")
+        raise InputError(f"{name} must not be empty")
     return values
 
 
@@ -348,7 +348,7 @@ def find_case_study(scenario: Scenario, shannon_method, behavioral_method, seeds
     shannon_causes = _labels("shannon_causes", shannon_causes)
     for cause in shannon_causes:
         if cause not in FAILURE_CAUSES:
-            raise HazardvalError(f"shannon_causes must hold causes among {', '.join(FAILURE_CAUSES)}; got {cause!r}")
+            raise InputError(f"shannon_causes must hold causes among {', '.join(FAILURE_CAUSES)}; got {cause!r}")
     if min_behavioral_observations is None:
         min_behavioral_observations = max(1, scenario.horizon - 1)
     min_behavioral_observations = check_int("min_behavioral_observations", min_behavioral_observations, low=0)

@@ -25,7 +25,7 @@ from typing import Callable, Mapping, NamedTuple
 import numpy as np
 import pandas as pd
 
-from ..errors import HazardvalError
+from ..errors import InputError
 from ..experiments.schema import OBJECTIVE_DIM
 from ..model.objectives import make_objective
 from ..model.validation import check_real
@@ -146,7 +146,7 @@ def claim_thresholds(**thresholds) -> dict:
     """The checked numeric criteria: :data:`CLAIM_DEFAULTS` with ``thresholds`` applied."""
     unknown = set(thresholds) - set(CLAIM_DEFAULTS)
     if unknown:
-        raise HazardvalError(f"claim thresholds must be among ({', '.join(CLAIM_DEFAULTS)}); got "
+        raise InputError(f"claim thresholds must be among ({', '.join(CLAIM_DEFAULTS)}); got "
                              f"{', '.join(sorted(unknown))}")
     merged = {**CLAIM_DEFAULTS, **thresholds}
     return {name: check_real(name, value, low=0.0, high=1.0 if name in _AT_MOST_ONE else None)
@@ -176,7 +176,7 @@ def claim_data(stage1, stage2, *, degeneracy=None, regimes=None, **thresholds) -
     for stage, ds in (("stage1", stage1), ("stage2", stage2)):
         missing = [m for m in PAPER_TABLES[stage] if m not in ds[OBJECTIVE_DIM].values]
         if missing:
-            raise HazardvalError(f"paper_claims needs the methods of the paper's {stage} table; {stage} lacks "
+            raise InputError(f"paper_claims needs the methods of the paper's {stage} table; {stage} lacks "
                                  f"{', '.join(missing)}")
     points1 = pooled_points(stage1, **degeneracy1)
     return ClaimData(stage1=stage1, stage2=stage2, points1=points1, points2=pooled_points(stage2, **degeneracy2),
@@ -197,7 +197,7 @@ def _claim(key, statement, where, quote):
             return Claim(key, statement, where, quote, *test(data))
 
         if key in CLAIMS:
-            raise HazardvalError(f"claim key must be new; {key!r} is registered")
+            raise InputError(f"claim key must be new; {key!r} is registered")
         CLAIMS[key] = evaluate
         return evaluate
     return register
@@ -518,7 +518,7 @@ def evaluate_claims(data: ClaimData, keys=None) -> list:
     keys = list(CLAIMS) if keys is None else list(keys)
     unknown = [k for k in keys if k not in CLAIMS]
     if unknown:
-        raise HazardvalError(f"claim keys must be among ({', '.join(CLAIMS)}); got {', '.join(unknown)}")
+        raise InputError(f"claim keys must be among ({', '.join(CLAIMS)}); got {', '.join(unknown)}")
     return [CLAIMS[k](data) for k in keys]
 
 

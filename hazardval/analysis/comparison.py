@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from ..errors import HazardvalError
+from ..errors import InputError
 from ..experiments.schema import OBJECTIVE_DIM
 from .paper import COLUMN_TITLES, PAPER_COLUMNS, PAPER_TABLES, display_name
 from .statistics import aggregate
@@ -30,12 +30,12 @@ def compare_with_paper(dataset, stage=None, **aggregate_options):
     """
     stage = stage or dataset.attrs.get("stage")
     if stage not in PAPER_TABLES:
-        raise HazardvalError(f"stage must be one of {', '.join(PAPER_TABLES)}; got {stage!r}")
+        raise InputError(f"stage must be one of {', '.join(PAPER_TABLES)}; got {stage!r}")
     paper = PAPER_TABLES[stage]
     available = set(dataset[OBJECTIVE_DIM].values)
     labels = [m for m in paper if m in available]
     if not labels:
-        raise HazardvalError(f"dataset must contain at least one of the paper's methods: {', '.join(paper)}")
+        raise InputError(f"dataset must contain at least one of the paper's methods: {', '.join(paper)}")
     ours = aggregate(dataset, labels, **aggregate_options)
     rows = {}
     for label in labels:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..errors import HazardvalError
+from ..errors import InputError
 from ..experiments.schema import OBJECTIVE_DIM, SCENARIO_DIMS
 from ..model.validation import check_int, check_real
 
@@ -21,7 +21,7 @@ def _paper(stage):
     from . import PAPER_COLUMNS, PAPER_TABLES
 
     if stage not in PAPER_TABLES:
-        raise HazardvalError(f"stage must be one of {', '.join(PAPER_TABLES)}; got {stage!r}")
+        raise InputError(f"stage must be one of {', '.join(PAPER_TABLES)}; got {stage!r}")
     return PAPER_TABLES[stage], PAPER_COLUMNS
 
 
@@ -51,7 +51,7 @@ def paper_cells(dataset, stage=None, *, confidence=0.95, n_boot=2000, seed=0) ->
     n_boot = check_int("n_boot", n_boot, low=1)
     labels = [m for m in paper if m in set(dataset[OBJECTIVE_DIM].values)]
     if not labels:
-        raise HazardvalError(f"dataset must contain at least one of the paper's methods: {', '.join(paper)}")
+        raise InputError(f"dataset must contain at least one of the paper's methods: {', '.join(paper)}")
     runs = _runs(dataset, labels, metrics)
     means = runs.mean(axis=(2, 3))
     boot = _bootstrap_means(runs, n_boot, seed)

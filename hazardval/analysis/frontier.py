@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from ..errors import HazardvalError
+from ..errors import HazardvalError, InputError
 from ..experiments.schema import OBJECTIVE_DIM, SCENARIO_DIMS
 from ..model.objectives import parse_objective
 from ..model.validation import check_real
@@ -49,7 +49,7 @@ def degeneracy_thresholds(options=None, /, **thresholds) -> dict:
     options = {**(options or {}), **thresholds}
     unknown = set(options) - set(DEGENERACY_DEFAULTS)
     if unknown:
-        raise HazardvalError(f"degeneracy thresholds must be among ({', '.join(DEGENERACY_DEFAULTS)}); got "
+        raise InputError(f"degeneracy thresholds must be among ({', '.join(DEGENERACY_DEFAULTS)}); got "
                              f"{', '.join(sorted(unknown))}")
     options = {**DEGENERACY_DEFAULTS, **options}
     return {"min_entropy_reduction": check_real("min_entropy_reduction", options["min_entropy_reduction"]),
@@ -65,13 +65,13 @@ def regime_fractions(options=None, /, **fractions) -> dict:
     options = {**(options or {}), **fractions}
     unknown = set(options) - set(REGIME_DEFAULTS)
     if unknown:
-        raise HazardvalError(f"regime fractions must be among ({', '.join(REGIME_DEFAULTS)}); got "
+        raise InputError(f"regime fractions must be among ({', '.join(REGIME_DEFAULTS)}); got "
                              f"{', '.join(sorted(unknown))}")
     options = {**REGIME_DEFAULTS, **options}
     aggressive = check_real("aggressive_risk_fraction", options["aggressive_risk_fraction"])
     conservative = check_real("conservative_risk_fraction", options["conservative_risk_fraction"])
     if not 0 < conservative < aggressive:
-        raise HazardvalError(f"conservative_risk_fraction must be in (0, aggressive_risk_fraction); got {conservative!r}")
+        raise InputError(f"conservative_risk_fraction must be in (0, aggressive_risk_fraction); got {conservative!r}")
     return {"aggressive_risk_fraction": aggressive, "conservative_risk_fraction": conservative}
 
 
@@ -207,9 +207,9 @@ def frontier_frequency(dataset, *, membership=None, **degeneracy):
         filtered = bad.sum(SCENARIO_DIMS).to_series()
     else:
         if degeneracy:
-            raise HazardvalError("degeneracy thresholds must go to frontier_membership when membership is given")
+            raise InputError("degeneracy thresholds must go to frontier_membership when membership is given")
         if len(membership) != scenarios * dataset.sizes[OBJECTIVE_DIM]:
-            raise HazardvalError("membership must be the frontier_membership table of dataset (one row per scenario "
+            raise InputError("membership must be the frontier_membership table of dataset (one row per scenario "
                                  "and method)")
         by_method = membership.groupby("method", sort=False)
         labels = [str(m) for m in dataset[OBJECTIVE_DIM].values]
@@ -263,7 +263,7 @@ def pooled_points(dataset, **degeneracy):
     """
     thresholds = degeneracy_thresholds(**degeneracy)
     if "stage" not in dataset.attrs:
-        raise HazardvalError("dataset must record its stage (attrs['stage'], as a sweep writes it)")
+        raise InputError("dataset must record its stage (attrs['stage'], as a sweep writes it)")
     data = pooled(dataset)
     table = data.isel(structure=0, density=0, lethality=0, seed=0, drop=True).to_dataframe()
     table = table[[v for v in dataset.data_vars]]
@@ -292,7 +292,7 @@ def shannon_reference(points):
     for label in SHANNON_LABELS:
         if label in points.index:
             return points.loc[label]
-    raise HazardvalError("dataset must contain the Shannon method (shannon or behavioral(alpha=1,eta=0)) as the risk "
+    raise InputError("dataset must contain the Shannon method (shannon or behavioral(alpha=1,eta=0)) as the risk "
                          "reference")
 
 
@@ -324,7 +324,7 @@ def behavioral_regimes(dataset, *, aggressive_risk_fraction=REGIME_DEFAULTS["agg
     if points is None:
         points = pooled_points(dataset, **degeneracy)
     elif degeneracy:
-        raise HazardvalError("degeneracy thresholds must go to pooled_points when points are given")
+        raise InputError("degeneracy thresholds must go to pooled_points when points are given")
     reference = shannon_reference(points)["hazard_risk"]
     table = points[(points["objective"] == "behavioral") & (points["beta"] == 1)].copy()
     table["risk_fraction"] = table["hazard_risk"] / reference

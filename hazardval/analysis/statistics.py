@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..errors import HazardvalError
+from ..errors import HazardvalError, InputError
 from ..experiments.schema import OBJECTIVE_DIM, SCENARIO_DIMS, scenario_parameters
 from ..experiments.stages import SCENARIO_KEYS
 from ..model.objectives import parse_objective
@@ -30,7 +30,7 @@ def method_labels(dataset, methods=None) -> list:
     labels = [parse_objective(m).label for m in methods]
     missing = [m for m in labels if m not in available]
     if missing:
-        raise HazardvalError(f"methods must be in the dataset; missing {', '.join(missing)}")
+        raise InputError(f"methods must be in the dataset; missing {', '.join(missing)}")
     return labels
 
 
@@ -54,12 +54,12 @@ def recorded_parameters(dataset, *required) -> dict:
         The dataset records no parameters, or not one of ``required``.
     """
     if "scenario_parameters" not in dataset.attrs:
-        raise HazardvalError("dataset must record its scenario parameters (attrs['scenario_parameters'], as a sweep "
+        raise InputError("dataset must record its scenario parameters (attrs['scenario_parameters'], as a sweep "
                              "writes them)")
     params = scenario_parameters(dataset)
     missing = [name for name in required if name not in params]
     if missing:
-        raise HazardvalError(f"dataset must record the scenario parameter(s) {', '.join(missing)} in "
+        raise InputError(f"dataset must record the scenario parameter(s) {', '.join(missing)} in "
                              "attrs['scenario_parameters']")
     return params
 
@@ -78,7 +78,7 @@ def recorded_scenario(dataset) -> Scenario:
     params = {**{name: default for name, (default, _) in READINGS.items()}, **params}
     unknown = sorted(set(params) - set(SCENARIO_KEYS))
     if unknown:
-        raise HazardvalError(f"dataset's scenario parameters must be Scenario settings ({', '.join(SCENARIO_KEYS)}); "
+        raise InputError(f"dataset's scenario parameters must be Scenario settings ({', '.join(SCENARIO_KEYS)}); "
                              f"got {', '.join(unknown)}")
     return Scenario(**params)
 
@@ -136,7 +136,7 @@ def aggregate(dataset, methods=None, metrics=PAPER_COLUMNS, *, confidence=0.95, 
     metrics = list(metrics)
     for metric in metrics:
         if metric not in dataset:
-            raise HazardvalError(f"metrics must be variables of the dataset; got {metric!r}")
+            raise InputError(f"metrics must be variables of the dataset; got {metric!r}")
     scenarios, n_seeds = n_scenarios(dataset), dataset.sizes["seed"]
     counts = _seed_resample_counts(n_boot, scenarios, n_seeds, seed)
     columns = [(label, metric) for label in labels for metric in metrics]

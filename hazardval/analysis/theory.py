@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from ..errors import HazardvalError
+from ..errors import InputError
 from ..model.validation import check_int, check_real, check_sequence
 from ..model.information import behavioral_information_gain, failure_risk, prelec_weight
 from ..model.objectives import evaluate, parse_objective
@@ -146,7 +146,7 @@ def rank_paths(belief, lethality, start, methods, *, horizon=5, connectivity=4, 
         methods = [methods]
     chosen = [parse_objective(m) for m in methods]
     if not chosen:
-        raise HazardvalError("methods must not be empty")
+        raise InputError("methods must not be empty")
     # One Behavioral-information column per (alpha, beta) used, in the methods' order.
     pairs = list(dict.fromkeys(tuple(m.gain_kind[1:]) for m in chosen if m.gain_kind[0]))
     table = candidate_paths(belief, lethality, start, horizon=horizon, connectivity=connectivity,
@@ -194,7 +194,7 @@ def top_paths(table, k=3, *, distinct=True, decimals=9):
     k = check_int("k", k, low=1)
     decimals = check_int("decimals", decimals, low=0)
     if "methods" not in getattr(table, "attrs", {}):
-        raise HazardvalError("table must be a rank_paths table (attrs['methods'] is missing)")
+        raise InputError("table must be a rank_paths table (attrs['methods'] is missing)")
     rows = []
     for label, name in table.attrs["methods"].items():
         info_column = method_information_column(label)
@@ -307,7 +307,7 @@ def preference_grid(belief, lethality, cells1, cells2, alphas, etas, *, beta=1.0
     if terms is None:
         terms = pair_values(belief, lethality, cells1, cells2, alphas, beta=beta, p_tp=p_tp, p_fp=p_fp)
     elif not np.array_equal(terms["alpha"].to_numpy(dtype=np.float64), _alphas(alphas)):
-        raise HazardvalError("terms must be the pair_values table of these alphas (its alpha column differs)")
+        raise InputError("terms must be the pair_values table of these alphas (its alpha column differs)")
     values = terms["dB"].to_numpy()[:, None] - etas[None, :] * terms["dW"].to_numpy()[:, None]
     return xr.DataArray(values, dims=("alpha", "eta"),
                         coords={"alpha": terms["alpha"].to_numpy(), "eta": etas}, name="difference",
@@ -339,12 +339,12 @@ def _table_sensor(table, *, p_tp=None, p_fp=None):
     if recorded is None:
         missing = [key for key, value in given.items() if value is None]
         if missing:
-            raise HazardvalError(f"{' and '.join(missing)} must be given: the table records no sensor "
+            raise InputError(f"{' and '.join(missing)} must be given: the table records no sensor "
                                  "(attrs['sensor'] of rank_paths is missing)")
         return given
     for key, value in given.items():
         if value is not None and value != recorded[key]:
-            raise HazardvalError(f"{key} must be the table's ({recorded[key]:g}, from rank_paths); got {value:g}")
+            raise InputError(f"{key} must be the table's ({recorded[key]:g}, from rank_paths); got {value:g}")
     return {"p_tp": recorded["p_tp"], "p_fp": recorded["p_fp"]}
 
 
@@ -392,7 +392,7 @@ def select_pair(belief, lethality, table, alphas, *, beta=1.0, p_tp=None, p_fp=N
     eta_max = check_real("eta_max", eta_max, low=0.0, low_open=True)
     for column in ("path", "cells", "sequence_rank", "failure_risk", information):
         if column not in table:
-            raise HazardvalError(f"table must be a rank_paths table with column {column!r}")
+            raise InputError(f"table must be a rank_paths table with column {column!r}")
     sensor = _table_sensor(table, p_tp=p_tp, p_fp=p_fp)
     if candidates is not None:
         candidates = [check_int(f"candidates[{i}]", p, low=0, high=len(table) - 1) for i, p in enumerate(candidates)]
@@ -432,7 +432,7 @@ def select_pair(belief, lethality, table, alphas, *, beta=1.0, p_tp=None, p_fp=N
             if best_key is None or key > best_key:
                 best, best_key = (p1, p2), key
     if best is None:
-        raise HazardvalError("no pair of candidate paths with path 1 more informative and riskier than path 2")
+        raise InputError("no pair of candidate paths with path 1 more informative and riskier than path 2")
     p1, p2 = best
     return {"path1": int(p1), "path2": int(p2), "cells1": tuple(rows.loc[p1, "cells"]),
             "cells2": tuple(rows.loc[p2, "cells"]), "inside": best_key[0], "nonmonotone": best_key[1],
@@ -451,7 +451,7 @@ def pareto_front(risk, information, *, decimals=12):
     risk = np.asarray(risk, dtype=np.float64)
     information = np.asarray(information, dtype=np.float64)
     if risk.ndim != 1 or risk.shape != information.shape:
-        raise HazardvalError(f"risk and information must be 1-d arrays of one length; got shapes {risk.shape} and "
+        raise InputError(f"risk and information must be 1-d arrays of one length; got shapes {risk.shape} and "
                          f"{information.shape}")
     if decimals is not None:
         decimals = check_int("decimals", decimals, low=0)
@@ -496,11 +496,11 @@ def transformed_points(table, alpha, *, beta=1.0):
     column = information_column(alpha, beta)  # checks alpha and beta
     if column not in table:
         # Never another column (such as behavioral_information, whose alpha the table does not record).
-        raise HazardvalError(f"table must hold column {column!r} (the I_B of alpha={alpha:g}, beta={beta:g}: "
+        raise InputError(f"table must hold column {column!r} (the I_B of alpha={alpha:g}, beta={beta:g}: "
                              f"candidate_paths(..., behavioral=[({alpha:g}, {beta:g})]) or rank_paths computes it)")
     for needed in ("path", "failure_risk", "sequence_rank"):
         if needed not in table:
-            raise HazardvalError(f"table must be a rank_paths table with column {needed!r}")
+            raise InputError(f"table must be a rank_paths table with column {needed!r}")
     w = np.asarray(prelec_weight(table["failure_risk"].to_numpy(), alpha, beta))
     out = pd.DataFrame({
         "path": table["path"].to_numpy(),
@@ -534,7 +534,7 @@ def supporting_lines(points, etas):
 
     etas = _reals("etas", etas, low=0.0)
     if len(points) == 0:
-        raise HazardvalError("points must not be empty")
+        raise InputError("points must not be empty")
     rows = []
     b = points["I_B"].to_numpy()
     r = points["w_risk"].to_numpy()
@@ -603,7 +603,7 @@ def theory_dataset(paths, *, belief=None, hazards=None, prelec=None, grid=None, 
     import xarray as xr
 
     if "path" not in getattr(paths, "columns", ()):
-        raise HazardvalError("paths must be a rank_paths table (a DataFrame with column 'path')")
+        raise InputError("paths must be a rank_paths table (a DataFrame with column 'path')")
     data = {}
     table = paths.set_index("path")
     for column in table.columns:

@@ -18,8 +18,10 @@ import tempfile
 import time
 from pathlib import Path
 
+from ..errors import BuildError
 
-class BookBuildError(RuntimeError):
+
+class BookBuildError(BuildError, RuntimeError):
     """Raised when ``jupyter-book build`` fails (including warnings with ``-W``)."""
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from ..errors import HazardvalError
+from ..errors import HazardvalError, OutputError
 
 _STOP_WORDS = {"a", "an", "the", "when", "is", "of", "for", "and", "to", "in", "on"}
 
@@ -28,10 +28,10 @@ def load_citation(path="CITATION.cff") -> dict:
 
     path = Path(path)
     if not path.is_file():
-        raise HazardvalError(f"citation file must exist; {path} is not a file")
+        raise OutputError(f"citation file must exist; {path} is not a file")
     data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
     if not data.get("title"):
-        raise HazardvalError(f"citation file must have a title; {path} has none")
+        raise OutputError(f"citation file must have a title; {path} has none")
     return data
 
 
@@ -113,7 +113,7 @@ def bibtex_entries(citation: dict) -> dict:
     """
     paper = citation.get("preferred-citation")
     if not paper:
-        raise HazardvalError("citation file must have a preferred-citation (the paper)")
+        raise OutputError("citation file must have a preferred-citation (the paper)")
     kind = _BIBTEX_TYPES.get(paper.get("type", "article"), "misc")
     return {"paper": _entry(kind, paper), "software": _entry("software", citation)}
 
@@ -130,7 +130,7 @@ def find_citation_file(start=".") -> Path:
     for folder in (start, *start.parents, Path(__file__).resolve().parents[2]):
         if (folder / "CITATION.cff").is_file():
             return folder / "CITATION.cff"
-    raise HazardvalError(f"citation file must exist; no CITATION.cff in {start}, its parents or beside hazardval")
+    raise OutputError(f"citation file must exist; no CITATION.cff in {start}, its parents or beside hazardval")
 
 
 def reproduction_note(datasets, *, citation=None) -> str:

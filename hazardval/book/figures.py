@@ -18,7 +18,7 @@ import json
 import re
 from pathlib import Path
 
-from ..errors import HazardvalError
+from ..errors import InputError
 from .paper_numbering import figure_item, table_item
 
 #: Width (CSS pixels) of a static image that fills the PDF's text column.
@@ -147,7 +147,7 @@ def figure(chart, name, *, number=None, panels=None, caption=None, differs=None,
     from .assets import offline_chart_html
 
     if number is None and not caption:
-        raise HazardvalError("caption must be given for a chart that is not one of the paper's figures")
+        raise InputError("caption must be given for a chart that is not one of the paper's figures")
     title, text = _heading(number, panels, caption, differs)
     exported = export_chart(chart, Path(data_dir) / name)
     rel = Path(data_dir).as_posix()
@@ -209,7 +209,7 @@ def table(rows, *, number=None, caption=None, differs=None, header=None, align=N
     elif caption:
         title, lead = None, caption
     else:
-        raise HazardvalError("caption must be given for a table that is not one of the paper's tables")
+        raise InputError("caption must be given for a table that is not one of the paper's tables")
     spec = json.dumps({"header": header or [], "body": body, "align": align}, ensure_ascii=False)
     fence = _fence(spec)
     name = (label or title or caption).replace("\n", " ")

@@ -14,7 +14,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 
-from ..errors import HazardvalError
+from ..errors import InputError
 
 
 @dataclass(frozen=True)
@@ -52,7 +52,7 @@ class PaperItem:
         letters = [p.strip() for p in panels.split(",")]
         for letter in letters:
             if letter not in self.panels:
-                raise HazardvalError(f"panel must be one of {', '.join(self.panels) or 'none'} for "
+                raise InputError(f"panel must be one of {', '.join(self.panels) or 'none'} for "
                                      f"{self.kind} {self.number}; got {letter!r}")
         return f"{self.kind} {self.number}({', '.join(letters)})"
 
@@ -124,14 +124,14 @@ EQUATIONS = {
 def figure_item(number: int) -> PaperItem:
     """The paper's figure ``number`` (1-6)."""
     if number not in FIGURES:
-        raise HazardvalError(f"figure number must be one of {', '.join(map(str, FIGURES))}; got {number!r}")
+        raise InputError(f"figure number must be one of {', '.join(map(str, FIGURES))}; got {number!r}")
     return FIGURES[number]
 
 
 def table_item(number: int) -> PaperItem:
     """The paper's table ``number`` (1-3)."""
     if number not in TABLES:
-        raise HazardvalError(f"table number must be one of {', '.join(map(str, TABLES))}; got {number!r}")
+        raise InputError(f"table number must be one of {', '.join(map(str, TABLES))}; got {number!r}")
     return TABLES[number]
 
 

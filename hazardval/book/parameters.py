@@ -26,7 +26,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import HazardvalError
+from ..errors import HazardvalError, InputError
 
 #: First line of every notebook's parameters cell (how the kernel-side check finds it).
 MARKER = "# Page parameters"
@@ -131,7 +131,7 @@ _NULLS = ("null", "none")
 
 def _fail(notebook, name, kind, shown):
     where = f"notebook {notebook}: " if notebook else ""
-    raise HazardvalError(f"{where}parameter {name} must be {kind.allowed()}; got {shown!r}")
+    raise InputError(f"{where}parameter {name} must be {kind.allowed()}; got {shown!r}")
 
 
 def _scalar_text(text: str, base: str):
@@ -240,7 +240,7 @@ def check_type(name, value, kind: Kind, notebook=None):
 def _at_least(low):
     def check(name, value):
         if value < low:
-            raise HazardvalError(f"parameter {name} must be at least {low}; got {value!r}")
+            raise InputError(f"parameter {name} must be at least {low}; got {value!r}")
     return check
 
 
@@ -248,30 +248,30 @@ def _between(low, high, open_low=False):
     def check(name, value):
         if not (low < value if open_low else low <= value) or not value <= high:
             interval = f"{'(' if open_low else '['}{low:g}, {high:g}]"
-            raise HazardvalError(f"parameter {name} must be in {interval}; got {value!r}")
+            raise InputError(f"parameter {name} must be in {interval}; got {value!r}")
     return check
 
 
 def _open_unit(name, value):
     if not 0 < value < 1:
-        raise HazardvalError(f"parameter {name} must be in (0, 1); got {value!r}")
+        raise InputError(f"parameter {name} must be in (0, 1); got {value!r}")
 
 
 def _address(name, value):
     if "://" not in value:
-        raise HazardvalError(f"parameter {name} must be an address like tcp://host:port; got {value!r}")
+        raise InputError(f"parameter {name} must be an address like tcp://host:port; got {value!r}")
 
 
 def _profile(name, value):
     from ..experiments.profiles import PROFILES
 
     if value not in PROFILES:
-        raise HazardvalError(f"parameter {name} must be one of {', '.join(map(repr, PROFILES))} or null; got {value!r}")
+        raise InputError(f"parameter {name} must be one of {', '.join(map(repr, PROFILES))} or null; got {value!r}")
 
 
 def _nonempty(name, value):
     if not value:
-        raise HazardvalError(f"parameter {name} must not be empty")
+        raise InputError(f"parameter {name} must not be empty")
 
 
 _FRACTION = _between(0.0, 1.0)
@@ -388,14 +388,14 @@ def check_notebook_values(notebook, parameters: dict, values: dict, *, limit_hin
         try:
             _check_ranges(name, checked[name])
         except HazardvalError as error:
-            raise HazardvalError(f"notebook {notebook}: {error}") from None
+            raise InputError(f"notebook {notebook}: {error}") from None
     deep = NOTEBOOK_CHECKS.get(notebook)
     if deep is not None:
         hint = (limit_hint or PYTHON_HINT) if "limits" in parameters else None  # no limits parameter to raise
         try:
             deep(checked, hint)
         except HazardvalError as error:
-            raise HazardvalError(f"notebook {notebook}: {str(error).splitlines()[0]}") from None
+            raise InputError(f"notebook {notebook}: {str(error).splitlines()[0]}") from None
     return checked
 
 
@@ -458,11 +458,11 @@ def check_notebook(namespace, notebook) -> PageParameters:
     given = _assigned_names(injected)
     unknown = [name for name in given if name not in parameters]
     if unknown:
-        raise HazardvalError(f"notebook {notebook} has no parameter {unknown[0]!r}; allowed: {', '.join(parameters)}")
+        raise InputError(f"notebook {notebook} has no parameter {unknown[0]!r}; allowed: {', '.join(parameters)}")
     values = {name: namespace[name] for name in parameters if name in namespace}
     missing = [name for name in parameters if name not in values]
     if missing:
-        raise HazardvalError(f"notebook {notebook}: parameter {missing[0]} is not defined; run the parameters cell")
+        raise InputError(f"notebook {notebook}: parameter {missing[0]} is not defined; run the parameters cell")
     checked = check_notebook_values(notebook, parameters, values)
     return PageParameters(notebook, checked, {name: p.default for name, p in parameters.items()})
 

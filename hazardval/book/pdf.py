@@ -28,6 +28,8 @@ from pathlib import Path
 from docutils import nodes
 from sphinx.transforms.post_transforms import SphinxPostTransform
 
+from ..errors import BuildError
+
 #: File name (without suffix) of the PDF.
 PDF_NAME = "hazardval-supplement"
 #: The template (and, beside it, the stylesheet) of the PDF.
@@ -38,7 +40,7 @@ KEPT_INPUTS = ("tag_parameters", "tag_injected-parameters")
 _TAG = re.compile(r"\\tag\{([^}]*)\}")
 
 
-class PdfBuildError(RuntimeError):
+class PdfBuildError(BuildError, RuntimeError):
     """The PDF build failed; the message holds the tail of its log."""
 
 

@@ -29,7 +29,7 @@ from pathlib import Path
 import click
 
 from .._click import CONTEXT
-from ..errors import HazardvalError
+from ..errors import BuildError, HazardvalError, InputError
 from . import parameters as P
 
 
@@ -63,12 +63,13 @@ READS = {"05_reproduction_report": ("stage1.nc", "stage2.nc")}
 STAGING = ".book-staging"
 
 
-class ParameterError(click.UsageError):
-    """A notebook parameter that is malformed or not in the notebook's parameters cell,
-    or a run that cannot make a complete, up-to-date book."""
+#: A notebook parameter that is malformed or not in the notebook's parameters cell, or a run
+#: that cannot make a complete, up-to-date book: an :class:`~hazardval.errors.InputError`
+#: (this name is kept for the callers that still catch it).
+ParameterError = InputError
 
 
-class NotebookFailed(HazardvalError):
+class NotebookFailed(BuildError):
     """A notebook raised during execution.
 
     A user-facing failure (the notebook, its cell and the error are named), so

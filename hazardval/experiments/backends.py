@@ -22,13 +22,13 @@ import sys
 import threading
 import time
 
-from ..errors import HazardvalError
+from ..errors import ClusterError, HazardvalError
 
 #: Seconds between two health checks of a dask cluster while no chunk finishes.
 DASK_POLL = 0.1
 
 
-class DaskError(HazardvalError):
+class DaskError(ClusterError):
     """The dask cluster failed (unreachable, scheduler lost, no workers)."""
 
 
@@ -98,9 +98,19 @@ def _quiet_distributed():
             logger.setLevel(level)
 
 
+def distributed_module():
+    """``dask.distributed``, or one line saying how to install it (it is the optional extra ``[dask]``)."""
+    try:
+        import distributed
+    except ImportError:
+        raise ClusterError("a dask scheduler needs dask.distributed, which is not installed",
+                           remedy="pip install 'hazardval[dask]'") from None
+    return distributed
+
+
 def connect(scheduler, timeout):
     """A dask client of ``scheduler``, or one line saying why there is none."""
-    from distributed import Client
+    Client = distributed_module().Client
 
     try:
         with _quiet_distributed():

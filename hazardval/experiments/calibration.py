@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import HazardvalError
+from ..errors import HazardvalError, OutputError
 from ..model.execution import METRICS
 from ..model.scenario import READINGS, Scenario
 from ..model.validation import check_int
@@ -107,9 +107,9 @@ class CalibrationStore:
             try:
                 found = json.loads(manifest.read_text())["fingerprint"]
             except (OSError, ValueError, KeyError, TypeError):
-                raise HazardvalError(f"checkpoint {self.folder} has no readable manifest; delete it or pass --fresh") from None
+                raise OutputError(f"checkpoint {self.folder} has no readable manifest; delete it or pass --fresh") from None
             if found != key:
-                raise HazardvalError(f"checkpoint {self.folder} was made with different parameters; delete it or pass --fresh")
+                raise OutputError(f"checkpoint {self.folder} was made with different parameters; delete it or pass --fresh")
         else:
             self.folder.mkdir(parents=True)
             atomic_write(manifest, lambda name: Path(name).write_text(json.dumps({"fingerprint": key})))
@@ -122,7 +122,7 @@ class CalibrationStore:
             record = json.loads(path.read_text())
             return record["setting"], np.array(record["means"], dtype=np.float64)
         except (OSError, ValueError, KeyError, TypeError) as error:
-            raise HazardvalError(f"checkpoint file {path} is damaged ({error}); delete it or pass --fresh") from None
+            raise OutputError(f"checkpoint file {path} is damaged ({error}); delete it or pass --fresh") from None
 
     def save(self, number: int, setting: dict, means: np.ndarray, kind: str = "trial"):
         text = json.dumps({"setting": setting, "means": means.tolist()})
@@ -199,7 +199,11 @@ def calibrate(*, budget=500, seeds=100, batch=16, seed=0, validate=16, out=None,
         One entry per evaluated setting along ``trial``: its values (coordinates named after
         the settings), ``means`` and ``relative_error`` per Table 2 cell, ``mean_relative_error``.
     """
-    import optuna
+    try:
+        import optuna
+    except ImportError:
+        raise HazardvalError("the calibration search needs optuna, which is not installed",
+                             remedy="pip install 'hazardval[calibrate]'") from None
     from tqdm import tqdm
 
     budget = check_int("budget", budget, low=1, high=100_000)
@@ -233,7 +237,7 @@ def calibrate(*, budget=500, seeds=100, batch=16, seed=0, validate=16, out=None,
                 stored = store.load(number) if store else None
                 if stored is not None:
                     if stored[0] != _jsonable(setting):
-                        raise HazardvalError(f"checkpoint {store.folder} does not match this calibration; delete it "
+                        raise OutputError(f"checkpoint {store.folder} does not match this calibration; delete it "
                                              "or pass --fresh")
                     means[number] = stored[1]
                 else:

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import HazardvalError
+from ..errors import HazardvalError, InputError
 from ..model.execution import METRICS
 from ..model.validation import check_int
 
@@ -99,12 +99,12 @@ def parse_size(text) -> int:
     else:
         match = re.fullmatch(r"\s*([0-9]*\.?[0-9]+(?:[eE][+-]?[0-9]+)?)\s*([kKmMgGtT]?)(i?)[bB]?\s*", str(text))
         if not match:
-            raise HazardvalError(f"memory limit must be a size such as 16GiB, 512MB or a number of bytes; got {text!r}")
+            raise InputError(f"memory limit must be a size such as 16GiB, 512MB or a number of bytes; got {text!r}")
         number, prefix, binary = match.groups()
         base = 1024 if binary or not prefix else 1000
         value = float(number) * base ** " KMGT".index(prefix.upper() or " ")
     if not math.isfinite(value) or value <= 0:
-        raise HazardvalError(f"memory limit must be a positive size; got {text!r}")
+        raise InputError(f"memory limit must be a positive size; got {text!r}")
     return int(value)
 
 
@@ -114,7 +114,7 @@ def _positive(name, text, kind):
     except (TypeError, ValueError):
         value = math.nan
     if not math.isfinite(value) or value <= 0:
-        raise HazardvalError(f"{name} limit must be a positive number; got {text!r}")
+        raise InputError(f"{name} limit must be a positive number; got {text!r}")
     return int(value) if kind is int else value
 
 
@@ -127,12 +127,12 @@ def parse_limits(given=None) -> Limits:
         for item in given:
             name, sep, value = str(item).partition("=")
             if not sep:
-                raise HazardvalError(f"limit must be NAME=VALUE with NAME among ({', '.join(Limits.NAMES)}); got {item!r}")
+                raise InputError(f"limit must be NAME=VALUE with NAME among ({', '.join(Limits.NAMES)}); got {item!r}")
             pairs[name.strip()] = value.strip()
         given = pairs
     unknown = sorted(set(given) - set(Limits.NAMES))
     if unknown:
-        raise HazardvalError(f"limits must be among ({', '.join(Limits.NAMES)}); got {', '.join(unknown)}")
+        raise InputError(f"limits must be among ({', '.join(Limits.NAMES)}); got {', '.join(unknown)}")
     values = {}
     for name, value in given.items():
         if name == "memory":
@@ -285,24 +285,24 @@ def check(cost: Estimate, limits=None, *, hint: str | None = PYTHON_HINT) -> Est
     what = f"horizon {cost.horizon}, connectivity {cost.connectivity}"
     if cost.sets > limits.sets:
         build = cost.sets * SECONDS_PER_TEMPLATE_SET
-        raise HazardvalError(
+        raise InputError(
             f"the path template of {what} has ~{cost.sets:,} sets (about {build:,.0f} s and "
             f"{format_bytes(cost.sets * BYTES_PER_TEMPLATE_SET_BUILD)} to build), more than the limit "
             f"sets={limits.sets:,}; lower horizon or connectivity{_or_raise(hint, 'sets', _round_up(cost.sets))}")
     if cost.runs > limits.runs:
-        raise HazardvalError(
+        raise InputError(
             f"the sweep has {cost.runs:,} runs ({cost.scenarios} scenario(s) x {cost.methods} methods x "
             f"{cost.seeds:,} seeds), more than the limit runs={limits.runs:,}; use fewer seeds or methods"
             f"{_or_raise(hint, 'runs', _round_up(cost.runs))}")
     if cost.peak_memory > limits.memory:
         part = _largest(cost.memory)
-        raise HazardvalError(
+        raise InputError(
             f"the sweep needs ~{format_bytes(cost.peak_memory)} of memory ({part}: "
             f"{format_bytes(cost.memory[part])}), more than the limit memory={format_bytes(limits.memory)}; "
             f"use smaller settings{_or_raise(hint, 'memory', _round_up_bytes(cost.peak_memory))}")
     if cost.core_hours > limits.core_hours:
         part = _largest(cost.core_seconds)
-        raise HazardvalError(
+        raise InputError(
             f"the sweep needs ~{_hours(cost.core_hours)} of compute ({part}: {_hours(cost.core_seconds[part] / 3600)}; "
             f"{cost.runs:,} runs, {cost.sets:,} path sets per decision), more than the limit "
             f"core_hours={limits.core_hours:g}; use smaller settings"
@@ -339,7 +339,7 @@ def check_grid(grid_size, n_scenarios: int = 1, limits=None, *, hint: str | None
     limits = parse_limits(limits)
     need = PROCESS_BYTES + n * n * (BYTES_PER_GRID_CELL + n_scenarios * BYTES_PER_SCENARIO_CELL)
     if need > limits.memory:
-        raise HazardvalError(
+        raise InputError(
             f"grid_size={n} needs ~{format_bytes(need)} of per-cell arrays ({n * n:,} cells), more than the limit "
             f"memory={format_bytes(limits.memory)}; use a smaller grid{_or_raise(hint, 'memory', _round_up_bytes(need))}")
     return n
@@ -365,7 +365,7 @@ def check_world_weights(scenario) -> None:
         largest = math.log10(farthest) * scenario.gradient_power
         if largest > math.log10(MAX_WORLD_WEIGHT):
             bound = math.log10(MAX_WORLD_WEIGHT) / math.log10(farthest)
-            raise HazardvalError(
+            raise InputError(
                 f"gradient_power must be at most {math.floor(bound * 10) / 10:g} on this {scenario.grid_size}x"
                 f"{scenario.grid_size} grid (the largest weight distance ** gradient_power would be 1e{largest:.0f}, "
                 f"which degenerates the hazard draw: every hazard would land in row 0); got {scenario.gradient_power:g}")
@@ -373,7 +373,7 @@ def check_world_weights(scenario) -> None:
         weights = structure_weights(scenario, 0)  # does not depend on the seed
         admissible = weights[weights > 0]
         if admissible.size and np.all(admissible == admissible[0]):
-            raise HazardvalError(
+            raise InputError(
                 f"frontier_width must let the band reach some cell: with frontier_width={scenario.frontier_width:g} "
                 f"around radius {scenario.effective_frontier_radius:g} every admissible cell gets the same weight, so "
                 "the hazards would be uniform; use a wider band or an integer frontier_radius")

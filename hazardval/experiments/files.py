@@ -24,7 +24,7 @@ import stat
 import uuid
 from pathlib import Path
 
-from ..errors import HazardvalError
+from ..errors import HazardvalError, OutputError
 
 #: errno values of ``posix_fallocate`` that mean "not supported here" (then plain writes).
 _NO_FALLOCATE = {errno.EOPNOTSUPP, errno.EINVAL, errno.ENOSYS, getattr(errno, "ENOTSUP", errno.EOPNOTSUPP)}
@@ -34,11 +34,11 @@ _NO_FALLOCATE = {errno.EOPNOTSUPP, errno.EINVAL, errno.ENOSYS, getattr(errno, "E
 _UNNAMED_FILES = hasattr(os, "O_TMPFILE") and os.path.isdir("/proc/self/fd")
 
 
-class WriteError(HazardvalError):
+class WriteError(OutputError):
     """A file could not be written (disk full, I/O error, permissions); nothing was left behind."""
 
 
-class LockedError(HazardvalError):
+class LockedError(OutputError):
     """Another process holds the lock of an output."""
 
 
@@ -65,7 +65,7 @@ def check_regular(path, name="out") -> Path:
     path = Path(path)
     kind = describe(path)
     if kind is not None:
-        raise HazardvalError(f"{name} must be a regular file or a new path; {path} is {kind}")
+        raise OutputError(f"{name} must be a regular file or a new path; {path} is {kind}")
     return path
 
 
@@ -74,13 +74,13 @@ def check_writable(out, name="out") -> Path:
     out = Path(out)
     parent = out.parent
     if not parent.is_dir():
-        raise HazardvalError(f"{name} must be in an existing folder; {parent} is not an existing folder")
+        raise OutputError(f"{name} must be in an existing folder; {parent} is not an existing folder")
     check_regular(out, name)
     probe = parent / f".{out.name}.{uuid.uuid4().hex[:12]}.probe"
     try:
         os.close(os.open(probe, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o600))
     except OSError as error:
-        raise HazardvalError(f"{name} must be writable; cannot write in {parent} ({error.strerror})") from None
+        raise OutputError(f"{name} must be writable; cannot write in {parent} ({error.strerror})") from None
     probe.unlink()
     return out
 

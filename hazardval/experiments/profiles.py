@@ -16,7 +16,7 @@ import functools
 import json
 from pathlib import Path
 
-from ..errors import HazardvalError
+from ..errors import InputError
 
 _FOLDER = Path(__file__).resolve().parent / "profiles"
 PROFILES = ("spec", "calibrated")
@@ -25,7 +25,7 @@ PROFILES = ("spec", "calibrated")
 @functools.lru_cache(maxsize=8)
 def _record(name: str) -> dict:
     if name not in PROFILES:
-        raise HazardvalError(f"profile must be one of {', '.join(map(repr, PROFILES))}; got {name!r}")
+        raise InputError(f"profile must be one of {', '.join(map(repr, PROFILES))}; got {name!r}")
     if name == "spec":
         return {"setting": {}, "provenance": {"source": "the SPEC's defaults"}}
     return json.loads((_FOLDER / f"{name}.json").read_text())

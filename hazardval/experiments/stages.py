@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
-from ..errors import HazardvalError
+from ..errors import InputError
 from ..model.objectives import make_objective
 from ..model.scenario import Scenario
 
@@ -73,7 +73,7 @@ class Stage:
         changes = rename_deprecated_facets(changes)
         unknown = sorted(set(changes) - set(FACETS) - {"name", "profile"})
         if unknown:
-            raise HazardvalError(f"stage overrides must be among ({', '.join(FACETS)}); got {', '.join(unknown)}")
+            raise InputError(f"stage overrides must be among ({', '.join(FACETS)}); got {', '.join(unknown)}")
         if isinstance(changes.get("seeds"), int):
             changes["seeds"] = tuple(range(changes["seeds"]))
         for key in ("structures", "densities", "lethalities", "objectives", "seeds"):
@@ -97,7 +97,7 @@ def rename_deprecated_facets(changes: dict) -> dict:
         new = DEPRECATED_FACETS[key]
         warnings.warn(f"the stage facet {key!r} is deprecated; use {new!r}", DeprecationWarning, stacklevel=3)
         if new in changes:
-            raise HazardvalError(f"{key} and {new} name the same facet; give only {new}")
+            raise InputError(f"{key} and {new} name the same facet; give only {new}")
         changes[new] = changes.pop(key)
     return changes
 
@@ -105,11 +105,11 @@ def rename_deprecated_facets(changes: dict) -> dict:
 def check_scenario_keys(scenario) -> None:
     """A stage's ``scenario`` settings must be Scenario keywords other than the facets."""
     if not isinstance(scenario, dict):
-        raise HazardvalError(f"scenario must be a dict of Scenario settings; got {scenario!r}")
+        raise InputError(f"scenario must be a dict of Scenario settings; got {scenario!r}")
     unknown = sorted(set(scenario) - set(SCENARIO_KEYS))
     if unknown:
         hint = " (use the structures, densities and lethalities facets)" if set(unknown) & {"structure", "density", "lethality"} else ""
-        raise HazardvalError(f"scenario settings must be among ({', '.join(SCENARIO_KEYS)}){hint}; got {', '.join(unknown)}")
+        raise InputError(f"scenario settings must be among ({', '.join(SCENARIO_KEYS)}){hint}; got {', '.join(unknown)}")
 
 
 STAGES = {
@@ -143,7 +143,7 @@ def stage(name: str, *, profile: str = "spec", **overrides) -> Stage:
     from .profiles import profile_setting
 
     if name not in STAGES:
-        raise HazardvalError(f"stage must be one of {', '.join(map(repr, STAGES))}; got {name!r}")
+        raise InputError(f"stage must be one of {', '.join(map(repr, STAGES))}; got {name!r}")
     base = STAGES[name]
     if profile != "spec":
         base = replace(base, scenario={**profile_setting(profile), **base.scenario}, profile=profile)

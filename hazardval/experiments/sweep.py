@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import HazardvalError
+from ..errors import HazardvalError, InputError, OutputError
 from ..model.validation import check_int
 from ..model.execution import METRICS, simulate_seeds
 from ..model.objectives import parse_objective
@@ -54,7 +54,7 @@ MANIFEST_EVERY_CHUNK = 2000
 MANIFEST_OVERHEAD = 0.1
 
 
-class CheckpointError(HazardvalError):
+class CheckpointError(OutputError):
     """A checkpoint that does not belong to this sweep, or is damaged."""
 
 
@@ -72,11 +72,11 @@ def scenarios_of(sweep: Stage) -> list:
 def _check_shape(sweep) -> None:
     """The checks that cost nothing: the type, the scenario keys, no empty facet."""
     if not isinstance(sweep, Stage):
-        raise HazardvalError(f"stage must be a hazardval Stage or a stage name; got {sweep!r}")
+        raise InputError(f"stage must be a hazardval Stage or a stage name; got {sweep!r}")
     check_scenario_keys(sweep.scenario)
     for facet in ("structures", "densities", "lethalities", "objectives", "seeds"):
         if len(getattr(sweep, facet)) == 0:
-            raise HazardvalError(f"{facet} must not be empty")
+            raise InputError(f"{facet} must not be empty")
 
 
 def validate_stage(sweep: Stage) -> Stage:
@@ -85,12 +85,12 @@ def validate_stage(sweep: Stage) -> Stage:
     for facet in ("structures", "densities", "lethalities", "objectives", "seeds"):
         values = getattr(sweep, facet)
         if len(set(values)) != len(values):
-            raise HazardvalError(f"{facet} must not repeat values; got {list(values)}")
+            raise InputError(f"{facet} must not repeat values; got {list(values)}")
     for seed in sweep.seeds:
         check_int("seeds", seed, low=0)
     labels = [parse_objective(m).label for m in sweep.objectives]
     if len(set(labels)) != len(labels):
-        raise HazardvalError(f"objectives must be distinct; got {list(sweep.objectives)}")
+        raise InputError(f"objectives must be distinct; got {list(sweep.objectives)}")
     for scenario in scenarios_of(sweep):  # validates every scenario parameter
         costs.check_world_weights(scenario)
     return sweep.with_overrides(objectives=labels)
@@ -328,7 +328,7 @@ def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, pro
     if workers is not None:
         workers = check_int("workers", workers, low=1)
     if scheduler is not None and (not isinstance(scheduler, str) or "://" not in scheduler):
-        raise HazardvalError(f"scheduler must be an address like tcp://host:port; got {scheduler!r}")
+        raise InputError(f"scheduler must be an address like tcp://host:port; got {scheduler!r}")
     dask_timeout = _positive_seconds("dask_timeout", dask_timeout)
     estimate = estimate_cost(sweep, workers=workers, scheduler=scheduler, seeds_per_chunk=seeds_per_chunk,
                              limits=limits, hint=limit_hint)
@@ -347,7 +347,7 @@ def _positive_seconds(name, value):
     import numbers
 
     if isinstance(value, bool) or not isinstance(value, numbers.Real) or not value > 0 or not np.isfinite(value):
-        raise HazardvalError(f"{name} must be a positive number of seconds; got {value!r}")
+        raise InputError(f"{name} must be a positive number of seconds; got {value!r}")
     return float(value)
 
 

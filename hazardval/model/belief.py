@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..errors import HazardvalError
+from ..errors import InputError
 from .kernels import posterior
 from .validation import check_probability_array
 from .validation import check_sensor as _check_sensor
@@ -38,7 +38,7 @@ def bayes_update(belief, observation, p_tp=0.9, p_fp=0.05):
     belief = check_probability_array("belief", belief)
     observation = np.asarray(observation)
     if observation.shape != belief.shape or observation.dtype.kind not in "biu":
-        raise HazardvalError(f"observation must be a bool array of shape {belief.shape}; got {observation.dtype} {observation.shape}")
+        raise InputError(f"observation must be a bool array of shape {belief.shape}; got {observation.dtype} {observation.shape}")
     out = np.empty(belief.size)
     _update(belief.ravel(), observation.astype(np.bool_).ravel(), p_tp, p_fp, out)
     return out.reshape(belief.shape)

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, types
 
-from ..errors import HazardvalError
+from ..errors import InputError
 from . import kernels as K
 from .kernels import F1, I1, I2, RB1, RF1, decode_rank, frozen, walk_positions
 from .objectives import SCORE_TYPE, Objective, parse_objective
@@ -342,15 +342,15 @@ def simulate_seeds(scenario: Scenario, objective, seeds, worlds=None) -> np.ndar
     chosen = parse_objective(objective)
     seeds = [check_int("seed", s, low=0) for s in seeds]
     if not seeds:
-        raise HazardvalError("seeds must not be empty")
+        raise InputError("seeds must not be empty")
     if worlds is not None:
         worlds = list(worlds)
         if len(worlds) != len(seeds):
-            raise HazardvalError(f"worlds must hold one World per seed ({len(seeds)}); got {len(worlds)}")
+            raise InputError(f"worlds must hold one World per seed ({len(seeds)}); got {len(worlds)}")
         shape = (scenario.grid_size, scenario.grid_size)
         for world in worlds:
             if not isinstance(world, World) or world.hazards.shape != shape:
-                raise HazardvalError(f"worlds must be hazardval Worlds of this scenario's {shape[0]}x{shape[1]} grid")
+                raise InputError(f"worlds must be hazardval Worlds of this scenario's {shape[0]}x{shape[1]} grid")
     runner = _Runner(scenario, chosen)
     out = np.empty((len(seeds), len(METRICS)))
     for i, seed in enumerate(seeds):
@@ -375,10 +375,10 @@ def execute_path(scenario: Scenario, world: World, belief, start, actions, seed:
     scenario = check_scenario(scenario)
     n = scenario.grid_size
     if not isinstance(world, World) or world.hazards.shape != (n, n):
-        raise HazardvalError(f"world must be a hazardval World of this scenario's {n}x{n} grid")
+        raise InputError(f"world must be a hazardval World of this scenario's {n}x{n} grid")
     belief = check_belief_grid(belief)
     if belief.shape != (n, n):
-        raise HazardvalError(f"belief must have the scenario's shape ({n}, {n}); got {belief.shape}")
+        raise InputError(f"belief must have the scenario's shape ({n}, {n}); got {belief.shape}")
     seed = check_int("seed", seed, low=0)
     deployment = check_int("deployment", deployment, low=0)
     start = check_cell("start", start, n)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..errors import HazardvalError
+from ..errors import InputError
 from . import kernels as K
 from .validation import check_probability_array, check_real
 from .validation import check_sensor as _check_sensor
@@ -84,7 +84,7 @@ def behavioral_information_gain(belief, alpha, beta=1.0, p_tp=0.9, p_fp=0.05):
 def _cells(cells, size):
     cells = np.unique(np.asarray(cells, dtype=np.int64).ravel())
     if cells.size and (cells.min() < 0 or cells.max() >= size):
-        raise HazardvalError(f"cells must be flat cell indices in [0, {size}); got {cells.tolist()}")
+        raise InputError(f"cells must be flat cell indices in [0, {size}); got {cells.tolist()}")
     return cells
 
 
@@ -106,7 +106,7 @@ def broadcast_lethality(lethality, shape) -> np.ndarray:
     if lethality.ndim == 0:
         return np.full(shape, float(lethality))
     if lethality.shape != tuple(shape):
-        raise HazardvalError(f"lethality must be a scalar or an array of shape {tuple(shape)}; got shape {lethality.shape}")
+        raise InputError(f"lethality must be a scalar or an array of shape {tuple(shape)}; got shape {lethality.shape}")
     return lethality
 
 

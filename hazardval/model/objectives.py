@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, types
 
-from ..errors import HazardvalError
+from ..errors import HazardvalError, InputError
 from .kernels import prelec
 from .validation import check_probability_array, check_real
 
@@ -86,9 +86,9 @@ def register(name, *, information, parameters=None, defaults=None, bind=None, re
         Allow replacing an objective of the same name (refused otherwise).
     """
     if information not in ("shannon", "behavioral"):
-        raise HazardvalError(f"information must be 'shannon' or 'behavioral'; got {information!r}")
+        raise InputError(f"information must be 'shannon' or 'behavioral'; got {information!r}")
     if name in OBJECTIVES and not replace:
-        raise HazardvalError(f"name must not be a registered objective ({name!r} is; pass replace=True to replace it)")
+        raise InputError(f"name must not be a registered objective ({name!r} is; pass replace=True to replace it)")
 
     def decorator(score):
         try:
@@ -214,12 +214,12 @@ def make_objective(family, **params) -> Objective:
     if isinstance(family, Objective):
         return family
     if family not in OBJECTIVES:
-        raise HazardvalError(f"objective must be one of {', '.join(map(repr, OBJECTIVES))}; got {family!r}")
+        raise InputError(f"objective must be one of {', '.join(map(repr, OBJECTIVES))}; got {family!r}")
     spec = OBJECTIVES[family]
     unknown = set(params) - set(spec.parameters)
     if unknown:
         allowed = ", ".join(spec.parameters) or "none"
-        raise HazardvalError(f"{family} parameters must be among ({allowed}); got {', '.join(sorted(unknown))}")
+        raise InputError(f"{family} parameters must be among ({allowed}); got {', '.join(sorted(unknown))}")
     values = []
     for name, check in spec.parameters.items():
         if name in params:
@@ -227,7 +227,7 @@ def make_objective(family, **params) -> Objective:
         elif name in spec.defaults:
             values.append((name, float(spec.defaults[name])))
         else:
-            raise HazardvalError(f"{family} requires parameter {name}")
+            raise InputError(f"{family} requires parameter {name}")
     return Objective(family, tuple(values))
 
 
@@ -239,23 +239,23 @@ def parse_objective(label) -> Objective:
     if isinstance(label, Objective):
         return label
     if not isinstance(label, str):
-        raise HazardvalError(f"objective must be an objective label or a hazardval.Objective; got {label!r}")
+        raise InputError(f"objective must be an objective label or a hazardval.Objective; got {label!r}")
     match = _LABEL.match(label)
     if not match:
-        raise HazardvalError(f"objective label must look like 'name' or 'name(key=value,...)'; got {label!r}")
+        raise InputError(f"objective label must look like 'name' or 'name(key=value,...)'; got {label!r}")
     name, body = match.groups()
     params = {}
     if body is not None and body.strip():
         for part in body.split(","):
             key, sep, value = part.partition("=")
             if key.strip() in params:
-                raise HazardvalError(f"objective label must name each parameter once; got {label!r}")
+                raise InputError(f"objective label must name each parameter once; got {label!r}")
             try:
                 if not sep:
                     raise ValueError
                 params[key.strip()] = float(value)
             except ValueError:
-                raise HazardvalError(f"objective label must look like 'name(key=value,...)' with numeric values; got {label!r}") from None
+                raise InputError(f"objective label must look like 'name(key=value,...)' with numeric values; got {label!r}") from None
     return make_objective(name, **params)
 
 

@@ -34,7 +34,7 @@ import numpy as np
 from numba import njit, types
 from numba.typed import Dict
 
-from ..errors import HazardvalError
+from ..errors import HazardvalError, InputError
 from .kernels import F1, RF1, RI1, RI2, decode_rank, splitmix64, walk_positions
 from .objectives import SCORE_TYPE, bind_parameters, parse_objective
 from .validation import check_belief_grid, check_cell, check_connectivity, check_int, check_sensor
@@ -71,7 +71,7 @@ def sequence_rank(actions, connectivity: int = 4, allow_stay: bool = True) -> in
     rank = 0
     for action in actions:
         if action not in alphabet:
-            raise HazardvalError(f"actions must be names in {list(alphabet)}; got {action!r}")
+            raise InputError(f"actions must be names in {list(alphabet)}; got {action!r}")
         rank = rank * len(alphabet) + alphabet.index(action)
     return rank
 
@@ -332,7 +332,7 @@ def _penalty(spec, params: tuple) -> np.ndarray:
     )
     if (np.any(np.isnan(table)) or np.any(table == -np.inf) or np.any(finite < 0)
             or np.any(table != np.maximum.accumulate(table)) or not separable):
-        raise HazardvalError(f"objective {spec.name} must have the form information - penalty(risk) "
+        raise InputError(f"objective {spec.name} must have the form information - penalty(risk) "
                              "with a penalty >= 0 that does not decrease with the risk")
     table.setflags(write=False)
     return table
@@ -474,10 +474,10 @@ def walk(start, actions, grid_size, connectivity=4, allow_stay=True):
         elif isinstance(action, (int, np.integer)) and not isinstance(action, bool) and 0 <= action < len(names):
             digits[k] = int(action)
         else:
-            raise HazardvalError(f"actions must be names in {list(names)} or indices 0..{len(names) - 1}; got {action!r}")
+            raise InputError(f"actions must be names in {list(names)} or indices 0..{len(names) - 1}; got {action!r}")
     positions = np.empty(len(actions), dtype=np.int64)
     if not walk_positions(int(start), digits, int(grid_size), action_offsets(connectivity, allow_stay), positions):
-        raise HazardvalError(f"actions must keep the path on the grid; {list(actions)} leaves it")
+        raise InputError(f"actions must keep the path on the grid; {list(actions)} leaves it")
     entered = []
     for cell in positions.tolist():
         if cell != start and cell not in entered:
@@ -528,7 +528,7 @@ def plan(belief, lethality, start, objective, *, horizon=5, connectivity=4, p_tp
         given = {"horizon": horizon, "connectivity": connectivity, "p_tp": p_tp, "p_fp": p_fp}
         changed = [k for k, v in given.items() if v != {"horizon": 5, "connectivity": 4, "p_tp": 0.9, "p_fp": 0.05}[k]]
         if changed:
-            raise HazardvalError(f"{changed[0]} must not be given with scenario (the scenario sets it)")
+            raise InputError(f"{changed[0]} must not be given with scenario (the scenario sets it)")
         horizon, connectivity, p_tp, p_fp = scenario.horizon, scenario.connectivity, scenario.p_tp, scenario.p_fp
         template, start_in_path = scenario_template(scenario), scenario.start_in_path
     else:

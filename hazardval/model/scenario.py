@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import HazardvalError
+from ..errors import HazardvalError, InputError
 from .validation import (
     check_choice,
     check_connectivity,
@@ -149,7 +149,7 @@ class Scenario:
             or not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in base)
             or not (0 <= base[0] < n and 0 <= base[1] < n)
         ):
-            raise HazardvalError(f"base must be a (row, col) pair of integers on the {n}x{n} grid; got {self.base!r}")
+            raise InputError(f"base must be a (row, col) pair of integers on the {n}x{n} grid; got {self.base!r}")
         object.__setattr__(self, "_default_base", self.base is None)
         object.__setattr__(self, "base", (int(base[0]), int(base[1])))
         check_choice("structure", self.structure, STRUCTURES)
@@ -158,14 +158,14 @@ class Scenario:
         capacity = n * n - len(protected_cells(n, self.base, readings["protected"]))
         hazards = round(density * n * n)
         if hazards > capacity:
-            raise HazardvalError(
+            raise InputError(
                 f"density must leave room for the hazards: round(density * n * n) = {hazards} exceeds "
                 f"the {capacity} cells allowed (the protected cells hold none); got {self.density!r}"
             )
         lethality = _read_only(check_map("lethality", self.lethality, n))
         prior_value = density if isinstance(self.prior, str) and self.prior == "density" else self.prior
         if isinstance(prior_value, str):
-            raise HazardvalError(f"prior must be a probability, an (n, n) array of them, or 'density'; got {self.prior!r}")
+            raise InputError(f"prior must be a probability, an (n, n) array of them, or 'density'; got {self.prior!r}")
         prior = check_map("prior", prior_value, n).copy()
         prior[self.base] = 0.0
         object.__setattr__(self, "_lethality_map", lethality)
@@ -188,7 +188,7 @@ class Scenario:
             **readings,
         }
         if readings["chance_risk"] == "total" and readings["malfunction_per"] != "step":
-            raise HazardvalError("chance_risk='total' needs malfunction_per='step' (the total risk of a path "
+            raise InputError("chance_risk='total' needs malfunction_per='step' (the total risk of a path "
                                  f"then depends on the horizon only); got malfunction_per={self.malfunction_per!r}")
         if self.frontier_radius is not None:
             normal["frontier_radius"] = check_real("frontier_radius", self.frontier_radius, low=0.0)
@@ -318,7 +318,7 @@ def _key(digest: bytes, purpose: str, seed: int) -> np.uint64:
 
 def check_scenario(scenario) -> Scenario:
     if not isinstance(scenario, Scenario):
-        raise HazardvalError(f"scenario must be a hazardval.Scenario; got {type(scenario).__name__}")
+        raise InputError(f"scenario must be a hazardval.Scenario; got {type(scenario).__name__}")
     return scenario
 
 
@@ -352,7 +352,7 @@ def _check_reading(name, value):
     allowed = READINGS[name][1]
     if isinstance(allowed[0], bool):
         if not isinstance(value, (bool, np.bool_)):
-            raise HazardvalError(f"{name} must be True or False; got {value!r}")
+            raise InputError(f"{name} must be True or False; got {value!r}")
         return bool(value)
     return check_choice(name, value, allowed)
 

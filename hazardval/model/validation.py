@@ -11,12 +11,12 @@ import reprlib
 import numbers
 
 import numpy as np
-from ..errors import HazardvalError
+from ..errors import HazardvalError, InputError
 
 
 def _fail(name: str, allowed: str, value) -> None:
     shown = reprlib.repr(value).replace("\n", " ")
-    raise HazardvalError(f"{name} must be {allowed}; got {shown}")
+    raise InputError(f"{name} must be {allowed}; got {shown}")
 
 
 def check_real(name: str, value, *, low=None, high=None, low_open=False, high_open=False) -> float:
@@ -82,7 +82,7 @@ def check_sensor(p_tp, p_fp) -> tuple:
     p_tp = check_probability("p_tp", p_tp)
     p_fp = check_probability("p_fp", p_fp)
     if not p_fp < p_tp:
-        raise HazardvalError(f"p_fp must be smaller than p_tp (an informative sensor); got p_fp={p_fp!r}, p_tp={p_tp!r}")
+        raise InputError(f"p_fp must be smaller than p_tp (an informative sensor); got p_fp={p_fp!r}, p_tp={p_tp!r}")
     return p_tp, p_fp
 
 
@@ -96,7 +96,7 @@ def check_belief_grid(belief) -> np.ndarray:
     """A square (n, n) belief of probabilities with n >= 3."""
     belief = check_probability_array("belief", belief)
     if belief.ndim != 2 or belief.shape[0] != belief.shape[1] or belief.shape[0] < 3:
-        raise HazardvalError(f"belief must be a square (n, n) array with n >= 3; got shape {belief.shape}")
+        raise InputError(f"belief must be a square (n, n) array with n >= 3; got shape {belief.shape}")
     return belief
 
 
@@ -126,7 +126,7 @@ def check_sequence(name, values, check, *, kind, scalar=False, **bounds) -> list
     except TypeError:
         values = None
     if values is None or any(isinstance(v, (str, bytes)) or np.ndim(v) != 0 for v in values):
-        raise HazardvalError(f"{name} must be a sequence of {kind}; got {given!r}")
+        raise InputError(f"{name} must be a sequence of {kind}; got {given!r}")
     if not values:
-        raise HazardvalError(f"{name} must not be empty")
+        raise InputError(f"{name} must not be empty")
     return [check(f"{name}[{i}]", v, **bounds) for i, v in enumerate(values)]
