@@ -100,7 +100,7 @@ def kill_group(process: subprocess.Popen):
         with contextlib.suppress(ProcessLookupError, PermissionError):
             os.killpg(process.pid, signal.SIGKILL)
     with contextlib.suppress(Exception):
-        process.wait(timeout=10)
+        process.wait(timeout=120)
 
 
 def chunk_files(folder: Path):

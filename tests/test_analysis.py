@@ -151,7 +151,7 @@ def test_aggregate_confidence_level_and_reproducibility():
     assert wide.loc["shannon", ("losses", "high")] > narrow.loc["shannon", ("losses", "high")]
     pd.testing.assert_frame_equal(aggregate(ds, seed=3), aggregate(ds, seed=3))
     for bad in [dict(confidence=1.0), dict(confidence=0), dict(n_boot=0), dict(metrics=["nope"]),
-                dict(objectives=["behavioral(alpha=0.3,eta=1)"])]:
+                dict(methods=["behavioral(alpha=0.3,eta=1)"])]:
         with pytest.raises(ValueError):
             aggregate(ds, **bad)
 

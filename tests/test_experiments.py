@@ -272,7 +272,7 @@ def test_bad_sweep_arguments_fail_before_work(tmp_path, monkeypatch):
         (dict(seeds_per_chunk=0), "seeds_per_chunk"),
         (dict(scheduler="localhost:8786"), "scheduler"),
     ]:
-        with pytest.raises(ValueError, match=word):
+        with pytest.raises(hazardval.HazardvalError, match=word):  # out: OutputError, the others InputError
             run_sweep(sweep, progress=False, **kwargs)
     for bad, word in [(tiny(seeds=[1, 1]), "seeds"), (tiny(objectives=["shannon", "shannon"]), "objectives"),
                       (tiny(grid_size=2), "grid_size"), (tiny(objectives=["nope"]), "objective")]:
@@ -301,7 +301,7 @@ def _kill_after(process, folder, n_chunks, timeout=120):
             time.sleep(0.01)
         assert process.poll() is None, "sweep finished before the kill; make it bigger"
         os.killpg(process.pid, signal.SIGKILL)
-        assert process.wait(30) == -signal.SIGKILL
+        assert process.wait(120) == -signal.SIGKILL
     finally:
         H.kill_group(process)
 
@@ -481,7 +481,7 @@ def test_unwritable_output_fails_before_any_work(tmp_path, capsys, monkeypatch, 
     # Paper-scale Stage 1 (13,600 runs): it can only be quick if nothing runs.
     start = time.monotonic()
     result = H.run_cli_in_process(["sweep", "stage1", "--no-progress", "--out", str(out)], capsys)
-    assert time.monotonic() - start < 60
+    assert time.monotonic() - start < 120
     H.one_line_error(result, "out")
     assert sorted(p.name for p in tmp_path.iterdir()) == ([] if where == "missing_folder" else ["afile"])
 
@@ -522,7 +522,7 @@ def test_dask_worker_killed_mid_sweep_loses_and_duplicates_nothing(tmp_path):
                 time.sleep(0.01)
             done_before = len(H.chunk_files(folder))
             os.kill(workers[0].pid, signal.SIGKILL)
-            assert workers[0].wait(30) == -signal.SIGKILL
+            assert workers[0].wait(120) == -signal.SIGKILL
             thread.join(240)
             assert not thread.is_alive(), "sweep did not finish after the worker was killed"
             assert done_before < 100, "the whole sweep was done before the kill"

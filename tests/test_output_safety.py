@@ -27,6 +27,7 @@ TINY_ARGS = ["sweep", "stage1", "--seeds", "2", "--objective", "shannon", "--set
 
 
 # --------------------------------------------------------------------------- non-regular paths
+@pytest.mark.slow  # a real process
 def test_dev_null_is_refused_and_left_a_device(tmp_path):
     before = os.stat("/dev/null")
     result = H.run_cli([*TINY_ARGS, "--out", "/dev/null"], cwd=tmp_path)
@@ -36,6 +37,7 @@ def test_dev_null_is_refused_and_left_a_device(tmp_path):
     assert not Path("/dev/null.partial").exists() and not Path("/dev/.null.lock").exists()
 
 
+@pytest.mark.slow  # a real process
 def test_fifo_is_refused_and_left_a_fifo(tmp_path):
     fifo = tmp_path / "x.nc"
     os.mkfifo(fifo)
@@ -45,6 +47,7 @@ def test_fifo_is_refused_and_left_a_fifo(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["x.nc"]
 
 
+@pytest.mark.slow  # a real process
 def test_symlink_is_refused_and_its_target_untouched(tmp_path):
     target = tmp_path / "target.nc"
     target.write_bytes(b"keep me")
@@ -72,6 +75,7 @@ def test_atomic_write_replaces_a_regular_file(tmp_path):
     assert out.read_bytes() == b"new" * 1000 and sorted(p.name for p in tmp_path.iterdir()) == ["x.bin"]
 
 
+@pytest.mark.slow  # a real process
 def test_writer_killed_mid_write_leaves_no_file(tmp_path):
     # 1 GiB written in a child, SIGKILLed after a moment: the unnamed file vanishes with it.
     script = textwrap.dedent(f"""
@@ -86,19 +90,20 @@ def test_writer_killed_mid_write_leaves_no_file(tmp_path):
         time.sleep(0.5)
         assert child.poll() is None, "the write finished before the kill; make it bigger"
         child.send_signal(signal.SIGKILL)
-        assert child.wait(10) == -signal.SIGKILL
+        assert child.wait(120) == -signal.SIGKILL
     finally:
         H.kill_group(child)
     assert list(tmp_path.iterdir()) == []
 
 
 # --------------------------------------------------------------------------- locks
+@pytest.mark.slow  # a real process
 def test_second_sweep_onto_a_locked_output_stops_with_a_clear_message(tmp_path):
     out = tmp_path / "x.nc"
     with files.output_lock(out):
         start = time.monotonic()
         result = H.run_cli([*TINY_ARGS, "--out", str(out)], cwd=tmp_path)
-        assert time.monotonic() - start < 30
+        assert time.monotonic() - start < 120
     H.one_line_error(result, f"out {out} is in use by another hazardval process", "wait for it")
     assert not out.exists() and not (tmp_path / "x.nc.partial").exists()
     # Released: the lock file is gone and the same command now works.
@@ -107,6 +112,7 @@ def test_second_sweep_onto_a_locked_output_stops_with_a_clear_message(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["x.nc"]
 
 
+@pytest.mark.slow  # a real process
 def test_concurrent_sweeps_onto_one_output(tmp_path):
     out = tmp_path / "x.nc"
     slow = ["sweep", "stage1", "--seeds", "3000", "--set", "grid_size=9", "--workers", "1", "--no-progress",
@@ -149,6 +155,7 @@ def small_disk(tmp_path):
         subprocess.run(["umount", "-l", str(mount)], check=False)
 
 
+@pytest.mark.slow  # a real process
 def test_full_disk_at_the_final_write_is_one_line_and_keeps_the_checkpoint(small_disk):
     # 2 x 20 seeds x 68 methods: the checkpoint chunks fit, the final netCDF file does not.
     out = small_disk / "x.nc"

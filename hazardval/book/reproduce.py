@@ -220,7 +220,7 @@ def _dependents(chosen, values, book_dir=None):
 
 
 @dataclass(frozen=True)
-class Plan:
+class ReproducePlan:
     """What a run will do, decided and checked before any work.
 
     Attributes

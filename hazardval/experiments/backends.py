@@ -163,7 +163,7 @@ def run_dask(tasks, scheduler, finish, function, *, tag="", timeout=30.0, descri
     describe : callable
         Returns the end of the error line (what was kept, how to resume).
     """
-    from distributed import as_completed
+    as_completed = distributed_module().as_completed
 
     client = connect(scheduler, timeout)
     failed = True

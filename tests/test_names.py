@@ -1,0 +1,209 @@
+"""One name per concept, one error hierarchy, a light core (issue: review points 11-13).
+
+- the objective API under its new names, the old ones deprecated aliases that still work;
+- every exception class the package defines derives from :class:`hazardval.HazardvalError`;
+  input errors are ValueErrors, I/O, cluster and build errors are not;
+- ``import hazardval`` loads neither pandas, xarray, dask, optuna nor the analysis and book
+  layers, and the core runs without dask (slow tier: fresh interpreters).
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import json
+import pkgutil
+import subprocess
+import sys
+import textwrap
+import warnings
+from pathlib import Path
+
+import pytest
+
+import hazardval as hv
+from hazardval import errors
+from hazardval.experiments import files
+from hazardval.experiments.stages import stage
+
+import sweep_helpers as H
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+# --------------------------------------------------------------------------- names
+def test_objective_api_and_its_deprecated_aliases():
+    chosen = hv.make_objective("behavioral", alpha=0.8, eta=2)
+    assert isinstance(chosen, hv.Objective) and chosen.family == "behavioral"
+    assert chosen.label == "behavioral(alpha=0.8,eta=2)"
+    assert hv.parse_objective("behavioral(eta=2,alpha=0.8)") == chosen
+    for old, new in (("Method", hv.Objective), ("method", hv.make_objective), ("parse_method", hv.parse_objective)):
+        with pytest.warns(DeprecationWarning, match=old):
+            assert getattr(hv, old) is new
+    with pytest.warns(DeprecationWarning):
+        assert hv.method("shannon") == hv.make_objective("shannon")
+    with pytest.raises(AttributeError):
+        hv.no_such_name  # noqa: B018 - the lazy __getattr__ still refuses unknown names
+
+
+def test_stage_facet_objectives_and_the_deprecated_methods():
+    new = stage("stage1", objectives=["shannon", "risk_penalized(eta=2)"], seeds=2)
+    with pytest.warns(DeprecationWarning, match="methods"):
+        old = stage("stage1", methods=["shannon", "risk_penalized(eta=2)"], seeds=2)
+    assert new == old and new.objectives == ("shannon", "risk_penalized(eta=2)")
+    assert old.methods == old.objectives
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        with pytest.raises(errors.InputError, match="give only objectives"):
+            stage("stage1", methods=["shannon"], objectives=["shannon"])
+
+
+def test_reproduce_parameter_methods_is_read_as_objectives(capsys):
+    from hazardval.book.reproduce import parse_assignments
+
+    parsed = parse_assignments(["03_stage1:methods=shannon"])
+    assert list(parsed["03_stage1"]) == ["objectives"] and str(parsed["03_stage1"]["objectives"]) == "shannon"
+    assert "deprecated; use 03_stage1:objectives" in capsys.readouterr().err
+
+
+def test_the_sweep_notebooks_take_objectives():
+    from hazardval.book import parameters as P
+
+    for name in ("01_theory", "03_stage1", "04_stage2"):
+        declared = P.declared(P.notebook_cell(REPO / "notebooks" / f"{name}.ipynb"))
+        assert "objectives" in declared and "methods" not in declared, name
+
+
+def test_cli_objective_and_the_hidden_deprecated_method(capsys):
+    args = ["run", "--seeds", "2", "--set", "grid_size=5", "--set", "deployments=2", "--workers", "1"]
+    new = H.run_cli_in_process([*args, "--objective", "shannon", "--objective", "risk_penalized(eta=2)"], capsys)
+    old = H.run_cli_in_process([*args, "--method", "shannon", "--method", "risk_penalized(eta=2)"], capsys)
+    assert new.returncode == old.returncode == 0, (new.stderr, old.stderr)
+    assert new.stdout == old.stdout and len(new.stdout.strip().splitlines()) >= 3  # profile, header, 2 rows
+    assert "--method is deprecated; use --objective" in old.stderr and "deprecated" not in new.stderr
+    helped = H.run_cli_in_process(["run", "--help"], capsys)
+    assert "--objective" in helped.stdout and "--method" not in helped.stdout
+
+
+def test_no_two_classes_or_modules_share_a_name():
+    modules = _all_modules()
+    leaves = [m.__name__.rsplit(".", 1)[1] for m in modules if "." in m.__name__ and not hasattr(m, "__path__")]
+    assert len(leaves) == len(set(leaves)), sorted(n for n in leaves if leaves.count(n) > 1)
+    classes = {}
+    for module in modules:
+        for name, value in vars(module).items():
+            if inspect.isclass(value) and value.__module__ == module.__name__:
+                classes.setdefault(name, set()).add(module.__name__)
+    assert {name: where for name, where in classes.items() if len(where) > 1} == {}
+
+
+# --------------------------------------------------------------------------- errors
+def _all_modules():
+    import hazardval
+
+    out = [hazardval]
+    for info in pkgutil.walk_packages(hazardval.__path__, "hazardval."):
+        if info.name.endswith("__main__"):
+            continue
+        out.append(importlib.import_module(info.name))
+    return out
+
+
+def test_every_error_class_of_the_package_is_a_hazardval_error():
+    found = [value for module in _all_modules() for value in vars(module).values()
+             if inspect.isclass(value) and issubclass(value, BaseException) and value.__module__.startswith("hazardval")]
+    assert len(found) >= 12, found  # the walk did find them (errors.py alone has 5)
+    outside = [c.__qualname__ for c in found if not issubclass(c, errors.HazardvalError)]
+    assert outside == []
+
+
+def test_input_errors_are_value_errors_and_io_errors_are_not(tmp_path):
+    assert not issubclass(errors.HazardvalError, ValueError)
+    with pytest.raises(ValueError):  # a bad parameter, from the real check
+        hv.Scenario(grid_size=-1)
+    # A real I/O refusal: the output is a folder. `except ValueError` must not catch it.
+    with pytest.raises(errors.OutputError) as refused:
+        try:
+            files.check_writable(tmp_path)
+        except ValueError:  # noqa: TRY302 - the point: this handler must not see it
+            pytest.fail("an output error was caught as a ValueError")
+    assert isinstance(refused.value, OSError) and not isinstance(refused.value, ValueError)
+    from hazardval.book.build import BookBuildError
+    from hazardval.book.pdf import PdfBuildError
+    from hazardval.book.reproduce import NotebookFailed, ParameterError
+    from hazardval.experiments.backends import DaskError
+    from hazardval.experiments.sweep import CheckpointError
+
+    for cls in (files.WriteError, files.LockedError, CheckpointError):
+        assert issubclass(cls, errors.OutputError) and not issubclass(cls, ValueError), cls
+    assert issubclass(DaskError, errors.ClusterError) and not issubclass(DaskError, ValueError)
+    for cls in (BookBuildError, PdfBuildError, NotebookFailed):
+        assert issubclass(cls, errors.BuildError) and not issubclass(cls, ValueError), cls
+    assert ParameterError is errors.InputError
+
+
+def test_cli_prints_the_remedy_on_the_same_line(capsys, monkeypatch):
+    import hazardval.cli as cli
+
+    def refuse(*args, **kwargs):
+        raise errors.OutputError("out x.nc is in use\nby another process", remedy="wait for it")
+
+    monkeypatch.setattr("hazardval.experiments.sweep.run_sweep", refuse)
+    with pytest.raises(SystemExit) as done:
+        cli.main(["run", "--seeds", "1"])
+    assert done.value.code == 2
+    assert capsys.readouterr().err.strip().splitlines() == ["hazardval: error: out x.nc is in use; wait for it"]
+
+
+# --------------------------------------------------------------------------- a light core
+def _fresh(code):
+    result = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], env=H.env(), capture_output=True,
+                            text=True, timeout=600)
+    assert result.returncode == 0, result.stderr
+    return result.stdout
+
+
+@pytest.mark.slow  # a fresh interpreter
+def test_import_hazardval_is_light():
+    out = _fresh("""
+        import json, sys
+        import hazardval as hv
+        heavy = ("pandas", "xarray", "dask", "distributed", "optuna", "hazardval.analysis", "hazardval.book",
+                 "hazardval.experiments")
+        before = sorted(m for m in sys.modules if m.split(".")[0] in heavy or m.startswith(heavy))
+        hv.candidate_paths  # the lazy re-export loads its layer on first use
+        print(json.dumps([before, "hazardval.analysis.paths" in sys.modules]))
+    """)
+    loaded, lazy_loaded = json.loads(out)
+    assert loaded == [] and lazy_loaded
+
+
+@pytest.mark.slow  # a fresh interpreter
+def test_the_core_and_local_sweeps_run_without_dask_or_optuna(tmp_path):
+    out = _fresh(f"""
+        import json, sys
+        for name in ("dask", "distributed", "optuna"):
+            sys.modules[name] = None  # "not installed": importing it raises ImportError
+        import hazardval as hv
+        from hazardval.errors import ClusterError, HazardvalError
+        from hazardval.experiments import load_dataset, run_sweep, stage
+        from hazardval.experiments.calibration import calibrate
+
+        run = hv.simulate(hv.Scenario(grid_size=7, deployments=2), "shannon", 0)
+        sweep = stage("stage1", seeds=2, objectives=["shannon"], scenario={{"grid_size": 7, "deployments": 2}})
+        run_sweep(sweep, out={str(tmp_path / "x.nc")!r}, workers=1, progress=False)
+        ds = load_dataset({str(tmp_path / "x.nc")!r})
+        try:
+            run_sweep(sweep, scheduler="tcp://127.0.0.1:1", progress=False)
+        except ClusterError as error:
+            cluster = error.one_line()
+        try:
+            calibrate(budget=1, seeds=1, progress=False)
+        except HazardvalError as error:
+            search = error.one_line()
+        print(json.dumps([float(run.metrics["losses"]) >= 0, dict(ds.sizes), cluster, search]))
+    """)
+    simulated, sizes, cluster, search = json.loads(out)
+    assert simulated and sizes["objective"] == 1 and sizes["seed"] == 2
+    assert "\n" not in cluster and "pip install 'hazardval[dask]'" in cluster
+    assert "\n" not in search and "pip install 'hazardval[calibrate]'" in search
