@@ -203,7 +203,7 @@ def test_parse_assignments_keeps_text_for_the_typed_parsing():
 def test_unknown_parameter_is_refused_before_any_work():
     with pytest.raises(rp.ParameterError) as error:
         rp.plan_runs(NOTEBOOKS, only=["03_stage1"], assignments={"03_stage1": {"seed": 3}})
-    message = error.value.format_message()
+    message = str(error.value)
     assert "\n" not in message
     assert message.startswith("notebook 03_stage1 has no parameter 'seed'; allowed: seeds, workers, scheduler")
     plan = rp.plan_runs(NOTEBOOKS, quick=True, workers=2, only=["03_stage1", "05_reproduction_report"])
