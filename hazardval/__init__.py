@@ -17,7 +17,7 @@ Valuation for Hazardous Robotic Exploration". The subpackages follow the paper's
 The everyday API is flat: ``import hazardval as hv``; ``hv.Scenario``, ``hv.simulate``, ``hv.plan``.
 """
 
-from .errors import HazardvalError
+from .errors import BuildError, ClusterError, HazardvalError, InputError, OutputError
 from .model.belief import bayes_update, observation_probability
 from .model.execution import METRICS, RunResult, execute_path, simulate, simulate_seeds
 from .model.information import (
@@ -60,7 +60,7 @@ def __getattr__(name):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = [
-    "HazardvalError", "METRICS", "OBJECTIVES", "STRUCTURES", "Objective", "Plan", "RunResult", "Scenario", "World",
+    "BuildError", "ClusterError", "HazardvalError", "InputError", "METRICS", "OutputError", "OBJECTIVES", "STRUCTURES", "Objective", "Plan", "RunResult", "Scenario", "World",
     "bayes_update", "behavioral_entropy", "behavioral_information_gain", "candidate_paths", "evaluate",
     "execute_path", "exposure_risk", "failure_risk", "make_objective", "make_world", "observation_probability",
     "parse_objective", "path_information", "path_template", "plan", "prelec_weight", "register",

@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from ..errors import HazardvalError, InputError
+from ..errors import InputError
 from ..experiments.schema import OBJECTIVE_DIM, SCENARIO_DIMS
 from ..model.objectives import parse_objective
 from ..model.validation import check_real
@@ -43,7 +43,7 @@ def degeneracy_thresholds(options=None, /, **thresholds) -> dict:
 
     Raises
     ------
-    HazardvalError
+    InputError
         An unknown threshold, or a value out of range.
     """
     options = {**(options or {}), **thresholds}

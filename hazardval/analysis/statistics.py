@@ -2,7 +2,7 @@
 
 Also the small readers of a sweep the other analysis modules share (its methods, its
 number of scenarios, the scenario parameters it records); each raises
-:class:`~hazardval.HazardvalError` when the dataset lacks what it reads.
+:class:`~hazardval.InputError` when the dataset lacks what it reads.
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..errors import HazardvalError, InputError
+from ..errors import InputError
 from ..experiments.schema import OBJECTIVE_DIM, SCENARIO_DIMS, scenario_parameters
 from ..experiments.stages import SCENARIO_KEYS
 from ..model.objectives import parse_objective
@@ -50,7 +50,7 @@ def recorded_parameters(dataset, *required) -> dict:
 
     Raises
     ------
-    HazardvalError
+    InputError
         The dataset records no parameters, or not one of ``required``.
     """
     if "scenario_parameters" not in dataset.attrs:

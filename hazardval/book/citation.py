@@ -11,7 +11,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from ..errors import HazardvalError, OutputError
+from ..errors import OutputError
 
 _STOP_WORDS = {"a", "an", "the", "when", "is", "of", "for", "and", "to", "in", "on"}
 
@@ -21,7 +21,7 @@ def load_citation(path="CITATION.cff") -> dict:
 
     Raises
     ------
-    HazardvalError
+    OutputError
         If the file is missing or has no ``title``.
     """
     import yaml
@@ -108,7 +108,7 @@ def bibtex_entries(citation: dict) -> dict:
 
     Raises
     ------
-    HazardvalError
+    OutputError
         If the file has no ``preferred-citation``.
     """
     paper = citation.get("preferred-citation")
@@ -123,7 +123,7 @@ def find_citation_file(start=".") -> Path:
 
     Raises
     ------
-    HazardvalError
+    OutputError
         If there is none.
     """
     start = Path(start).resolve()

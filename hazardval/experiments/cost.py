@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import HazardvalError, InputError
+from ..errors import InputError
 from ..model.execution import METRICS
 from ..model.validation import check_int
 
@@ -279,7 +279,7 @@ def check(cost: Estimate, limits=None, *, hint: str | None = PYTHON_HINT) -> Est
 
     Raises
     ------
-    HazardvalError
+    InputError
     """
     limits = parse_limits(limits)
     what = f"horizon {cost.horizon}, connectivity {cost.connectivity}"
@@ -356,7 +356,7 @@ def check_world_weights(scenario) -> None:
 
     Raises
     ------
-    HazardvalError
+    InputError
     """
     from ..model.world import manhattan_distance, structure_weights
 

@@ -24,7 +24,7 @@ import stat
 import uuid
 from pathlib import Path
 
-from ..errors import HazardvalError, OutputError
+from ..errors import OutputError
 
 #: errno values of ``posix_fallocate`` that mean "not supported here" (then plain writes).
 _NO_FALLOCATE = {errno.EOPNOTSUPP, errno.EINVAL, errno.ENOSYS, getattr(errno, "ENOTSUP", errno.EOPNOTSUPP)}

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, types
 
-from ..errors import HazardvalError, InputError
+from ..errors import InputError
 from .kernels import prelec
 from .validation import check_probability_array, check_real
 
@@ -208,7 +208,7 @@ def make_objective(family, **params) -> Objective:
 
     Raises
     ------
-    HazardvalError
+    InputError
         Unknown objective, unknown or missing parameter, or a value out of range.
     """
     if isinstance(family, Objective):

@@ -34,7 +34,7 @@ import numpy as np
 from numba import njit, types
 from numba.typed import Dict
 
-from ..errors import HazardvalError, InputError
+from ..errors import InputError
 from .kernels import F1, RF1, RI1, RI2, decode_rank, splitmix64, walk_positions
 from .objectives import SCORE_TYPE, bind_parameters, parse_objective
 from .validation import check_belief_grid, check_cell, check_connectivity, check_int, check_sensor
@@ -463,7 +463,7 @@ class Plan:
 def walk(start, actions, grid_size, connectivity=4, allow_stay=True):
     """Cells visited by an action sequence: returns (positions, unique entered cells).
 
-    The entered cells exclude the start. Raises :class:`HazardvalError` if the path leaves
+    The entered cells exclude the start. Raises :class:`InputError` if the path leaves
     the grid or names an action the alphabet does not hold.
     """
     names = action_names(connectivity, allow_stay)

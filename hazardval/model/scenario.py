@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import HazardvalError, InputError
+from ..errors import InputError
 from .validation import (
     check_choice,
     check_connectivity,
@@ -28,7 +28,7 @@ class Scenario:
     """One experimental scenario: world, sensor, planner and execution settings.
 
     Every field is a default from the SPEC and can be overridden by keyword; the
-    constructor validates all of them and raises a one-line ``HazardvalError`` naming the
+    constructor validates all of them and raises a one-line ``InputError`` naming the
     bad parameter.
 
     Parameters

@@ -1,6 +1,6 @@
 """Input checks shared by every public entry point.
 
-Each check raises a one-line :class:`hazardval.HazardvalError` (a ValueError) that names the parameter and what is
+Each check raises a one-line :class:`hazardval.InputError` (a ValueError) that names the parameter and what is
 allowed, so bad input fails before any numba kernel runs.
 """
 
@@ -11,7 +11,7 @@ import reprlib
 import numbers
 
 import numpy as np
-from ..errors import HazardvalError, InputError
+from ..errors import InputError
 
 
 def _fail(name: str, allowed: str, value) -> None:
