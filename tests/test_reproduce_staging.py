@@ -233,7 +233,7 @@ def test_a_failing_notebook_leaves_book_unchanged_and_names_the_cell(tmp_path, c
     # Two methods, neither Behavioral: the sweep runs, a later cell fails.
     status, _, err = _invoke(capsys, "reproduce", "--root", str(root), "--no-build", "--no-progress",
                              "--only", "03_stage1", "-p", "03_stage1:seeds=1", "-p", "03_stage1:workers=1",
-                             "-p", "03_stage1:methods=shannon,risk_penalized(eta=2)")
+                             "-p", "03_stage1:objectives=shannon,risk_penalized(eta=2)")
     assert status == 2
     line = H.one_line_error_text(err, "notebook 03_stage1 failed in cell", "03_stage1.failed.ipynb",
                                  "03_stage1.ipynb is unchanged")
