@@ -112,9 +112,8 @@ def delta_sensitivity_chart(sweeps: dict, paper_row):
 
     rows = []
     for profile, dataset in sweeps.items():
-        dim = "objective" if "objective" in dataset.dims else "valuation"  # format 3 names it objective
-        for label, delta in zip(dataset[dim].values, dataset["delta"].values):
-            one = dataset.sel({dim: label})
+        for label, delta in zip(dataset["objective"].values, dataset["delta"].values):
+            one = dataset.sel(objective=label)
             for metric in ("entropy_reduction", "hazard_risk"):
                 rows.append({"profile": profile, "delta": float(delta), "metric": _SHORT[metric],
                              "mean": float(one[metric].mean())})

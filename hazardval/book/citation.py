@@ -11,7 +11,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from ..errors import HazardvalError
+from ..errors import OutputError
 
 _STOP_WORDS = {"a", "an", "the", "when", "is", "of", "for", "and", "to", "in", "on"}
 
@@ -21,17 +21,17 @@ def load_citation(path="CITATION.cff") -> dict:
 
     Raises
     ------
-    HazardvalError
+    OutputError
         If the file is missing or has no ``title``.
     """
     import yaml
 
     path = Path(path)
     if not path.is_file():
-        raise HazardvalError(f"citation file must exist; {path} is not a file")
+        raise OutputError(f"citation file must exist; {path} is not a file")
     data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
     if not data.get("title"):
-        raise HazardvalError(f"citation file must have a title; {path} has none")
+        raise OutputError(f"citation file must have a title; {path} has none")
     return data
 
 
@@ -108,12 +108,12 @@ def bibtex_entries(citation: dict) -> dict:
 
     Raises
     ------
-    HazardvalError
+    OutputError
         If the file has no ``preferred-citation``.
     """
     paper = citation.get("preferred-citation")
     if not paper:
-        raise HazardvalError("citation file must have a preferred-citation (the paper)")
+        raise OutputError("citation file must have a preferred-citation (the paper)")
     kind = _BIBTEX_TYPES.get(paper.get("type", "article"), "misc")
     return {"paper": _entry(kind, paper), "software": _entry("software", citation)}
 
@@ -123,14 +123,14 @@ def find_citation_file(start=".") -> Path:
 
     Raises
     ------
-    HazardvalError
+    OutputError
         If there is none.
     """
     start = Path(start).resolve()
     for folder in (start, *start.parents, Path(__file__).resolve().parents[2]):
         if (folder / "CITATION.cff").is_file():
             return folder / "CITATION.cff"
-    raise HazardvalError(f"citation file must exist; no CITATION.cff in {start}, its parents or beside hazardval")
+    raise OutputError(f"citation file must exist; no CITATION.cff in {start}, its parents or beside hazardval")
 
 
 def reproduction_note(datasets, *, citation=None) -> str:

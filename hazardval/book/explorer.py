@@ -122,7 +122,7 @@ def with_denser_grid(dataset, alphas=None, etas=None, *, workers=None, scheduler
     if not missing:
         return dataset
     definition = stage(str(dataset.attrs.get("stage", "stage1")), profile=str(dataset.attrs.get("profile", "spec")),
-                       methods=missing, seeds=tuple(int(s) for s in dataset["seed"].values),
+                       objectives=missing, seeds=tuple(int(s) for s in dataset["seed"].values),
                        structures=[str(s) for s in dataset["structure"].values])
     extra = run_sweep(definition, workers=workers, scheduler=scheduler, progress=progress)
     merged = xr.concat([dataset, extra], dim=dim, data_vars="minimal", coords="minimal", compat="override",

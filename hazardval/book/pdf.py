@@ -35,6 +35,8 @@ from pathlib import Path
 from ..errors import BuildError
 from .typst_markup import blocks, escape, inline
 
+from ..errors import BuildError
+
 #: File name (without suffix) of the PDF.
 PDF_NAME = "hazardval-supplement"
 #: The layout (preamble) of the Typst source.
@@ -53,7 +55,7 @@ WIDE_COLUMNS = 6
 CELL_FILLS = {"err-small": "#e5f5e0", "err-mid": "#fff7bc", "err-large": "#fdd0a2", "err-huge": "#fcbba1"}
 
 
-class PdfBuildError(BuildError):
+class PdfBuildError(BuildError, RuntimeError):
     """The PDF could not be typeset; the message says why."""
 
 
