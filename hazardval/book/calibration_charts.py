@@ -84,7 +84,7 @@ def reading_effects_chart(effects, *, clip_quantile=EFFECTS_CLIP_QUANTILE):
         y=alt.Y("variant:N", title="setting changed", sort=list(order.index), axis=alt.Axis(labelLimit=320)),
         color=alt.Color("shown:Q", title=[f"Δ relative error (clipped at ±{limit:.2g},",
                                           f"the {clip_quantile:.0%} quantile of |Δ|)"],
-                        scale=alt.Scale(scheme="redblue", domain=[limit, -limit], domainMid=0),
+                        scale=alt.Scale(scheme="redblue", domain=[-limit, limit], reverse=True),
                         legend=alt.Legend(orient="bottom", gradientLength=200)),
         tooltip=["variant:N", "cell:N", alt.Tooltip("change:Q", title="Δ relative error", format="+.3f")],
     ).properties(title=["Which setting moves which Table 2 cell", "(blue: closer to the paper)"])
@@ -121,16 +121,17 @@ def delta_sensitivity_chart(sweeps: dict, paper_row):
     paper = pd.DataFrame({"delta": [0.35, 0.35], "metric": ["entropy", "hazard risk"],
                           "mean": [paper_row[0], paper_row[1]]})
     charts = []
+    # Every layer shares the one x encoding, so that its axis (format, tick step) is the chart's.
+    x = alt.X("delta:Q", title="δ (chance-constraint bound)", scale=alt.Scale(zero=False, nice=False),
+              axis=alt.Axis(format=".2f", tickMinStep=0.05, labelOverlap="greedy", labelFlush=True))
     for metric in ("entropy", "hazard risk"):
         lines = alt.Chart(data[data["metric"] == metric]).mark_line(point=alt.OverlayMarkDef(size=12)).encode(
-            x=alt.X("delta:Q", title="δ (chance-constraint bound)",
-                    axis=alt.Axis(format=".2f", tickMinStep=0.05, labelOverlap="greedy", labelFlush=True)),
-            y=alt.Y("mean:Q", title=f"mean {metric}"),
+            x=x, y=alt.Y("mean:Q", title=f"mean {metric}"),
             color=alt.Color("profile:N", title="profile", legend=alt.Legend(orient="bottom")),
             tooltip=["profile:N", alt.Tooltip("delta:Q", format=".2f"), alt.Tooltip("mean:Q", format=".2f")])
         mark = alt.Chart(paper[paper["metric"] == metric]).mark_point(
             shape="diamond", size=140, filled=True, color="black").encode(
-            x="delta:Q", y="mean:Q", tooltip=[alt.Tooltip("mean:Q", title="paper", format=".2f")])
-        rule = alt.Chart(pd.DataFrame({"delta": [0.35]})).mark_rule(strokeDash=[4, 4], color="grey").encode(x="delta:Q")
-        charts.append((rule + lines + mark).properties(title=[metric, "black diamond: the paper at δ = 0.35"]))
+            x=x, y="mean:Q", tooltip=[alt.Tooltip("mean:Q", title="paper", format=".2f")])
+        rule = alt.Chart(pd.DataFrame({"delta": [0.35]})).mark_rule(strokeDash=[4, 4], color="grey").encode(x=x)
+        charts.append((lines + rule + mark).properties(title=[metric, "black diamond: the paper at δ = 0.35"]))
     return fit_grid(charts, panel=360, height=180, columns=(2, 1), overhead=100, min_width=120)

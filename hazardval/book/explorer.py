@@ -208,7 +208,7 @@ def stage1_explorer(objectives, *, alpha=0.8, eta=2.0, delta=0.35, family="Behav
     info = folded.mark_text(align="left", fontSize=12, dx=-40).properties(view={"stroke": None}).encode(
         x=alt.X("column:N", sort=["this build [95% CI]", "paper (Table 2)"], title=None,
                 axis=alt.Axis(orient="top", labelAngle=0, labelFontWeight="bold", domain=False, ticks=False,
-                              labelAlign="left", labelPadding=6), scale=alt.Scale(paddingInner=0.1)),
+                              labelAlign="left", labelPadding=6)),
         y=alt.Y("row:N", sort=rows, title=None, axis=alt.Axis(domain=False, ticks=False, labelLimit=220)),
         text="value:N").properties(title=alt.TitleParams(
             "The nearest objective of the sweep", subtitle="its means over all runs of this build"))

@@ -191,7 +191,7 @@ def figure(chart, name, *, number=None, panels=None, caption=None, differs=None,
 
 
 def table(rows, *, number=None, caption=None, differs=None, header=None, align=None, label=None, notes=None,
-          name=None, pdf=True):
+          name=None, pdf=True, classes=None):
     """Show a table in the book: the paper's number and caption, the table in a labelled box.
 
     Parameters
@@ -217,6 +217,8 @@ def table(rows, *, number=None, caption=None, differs=None, header=None, align=N
         A short identifier of the table (its item's ``name`` for the PDF).
     pdf : bool, default True
         Also in the PDF supplement (False: an auxiliary table of the HTML page only).
+    classes : str, optional
+        CSS classes of the table (e.g. ``"compare-table"``, the compact layout of Tables 2 and 3).
 
     Body cells are text, ``[text, colspan, rowspan]`` or ``{"text": ..., "class": ...}``
     (a newline in ``text`` starts a new line of the cell).
@@ -247,7 +249,8 @@ def table(rows, *, number=None, caption=None, differs=None, header=None, align=N
     parts = [lead]
     if differs:
         parts.append(f"*Here:* {differs}")
-    parts.append(f"{fence}{{hazardval-table}}\n:label: {name}\n{spec}\n{fence}")
+    options = f":label: {name}\n" + (f":class: {classes}\n" if classes else "")
+    parts.append(f"{fence}{{hazardval-table}}\n{options}{spec}\n{fence}")
     if notes:
         parts.append(notes)
     plain = pd.DataFrame([[c["text"] if isinstance(c, dict) else c for c in r] for r in body]).to_string(

@@ -216,4 +216,4 @@ def comparison_table(comparison, *, number, confidence=0.95):
              f"{SHORT_LEGEND}")
     return table(body, number=number, header=header, align=["left"] + ["right"] * len(PAPER_COLUMNS), notes=notes,
                  differs="our means over all runs with stratified percentile-bootstrap intervals beside the paper's "
-                         "numbers (the paper reports means only).", name=f"table{number}")
+                         "numbers (the paper reports means only).", name=f"table{number}", classes="compare-table")
