@@ -469,11 +469,14 @@ const clipped = [];
 for (const m of document.querySelectorAll('mjx-container[display="true"]')) {
   const math = m.querySelector('mjx-math');
   if (!math) continue;
-  const box = m.getBoundingClientRect(), r = math.getBoundingClientRect();
+  // The glyphs themselves (a numbered equation's mjx-math is as wide as its box).
+  const box = m.getBoundingClientRect(), column = (m.closest('div.math') || m.parentElement).getBoundingClientRect();
+  const glyphs = [...m.querySelectorAll('mjx-c')].map(c => c.getBoundingClientRect()).filter(g => g.width > 0);
+  const left = Math.min(...glyphs.map(g => g.left)), right = Math.max(...glyphs.map(g => g.right));
   const style = getComputedStyle(m);
   const scrolls = m.scrollWidth > m.clientWidth + 1;
-  if (r.left < box.left - 1 || (scrolls && !['auto', 'scroll'].includes(style.overflowX))
-      || (!scrolls && r.right > box.right + 1)) {
+  if (left < Math.max(box.left, column.left) - 1 || box.right > column.right + 1
+      || (scrolls && !['auto', 'scroll'].includes(style.overflowX)) || (!scrolls && right > box.right + 1)) {
     clipped.push(m.textContent.slice(0, 40));
   }
 }
