@@ -481,8 +481,14 @@ for (const m of document.querySelectorAll('mjx-container[display="true"]')) {
   }
 }
 const text = [...document.querySelectorAll('.vega-embed svg text')].map(t => t.textContent);
+const tables = [...document.querySelectorAll('div.hazardval-table-box')].map(box => {
+  let before = '', el = box.previousElementSibling;
+  for (let k = 0; k < 2 && el; k++, el = el.previousElementSibling) before = el.innerText + ' ' + before;
+  const rows = [...box.querySelectorAll('tr')].map(tr => [...tr.children].map(c => c.innerText.trim()));
+  return {before: before, rows: rows};
+});
 return {widths: widths, fonts: fonts, inputs: inputs.length, folded: folded, clipped: clipped,
-        chart_text: text, search_boxes: [...document.querySelectorAll('input[type="search"], .search-button-field, form.bd-search')]
+        chart_text: text, tables: tables, search_boxes: [...document.querySelectorAll('input[type="search"], .search-button-field, form.bd-search')]
           .filter(e => e.getBoundingClientRect().width > 0 && getComputedStyle(e).visibility !== 'hidden').length};
 """
 
@@ -500,6 +506,7 @@ class ReaderReport:
     clipped: list = field(default_factory=list)
     chart_text: list = field(default_factory=list)
     search_boxes: int = 0
+    tables: list = field(default_factory=list)
     text: str = ""
     html: str = ""
 
@@ -533,6 +540,7 @@ def reader_view(html_dir, pages, widths=WIDTHS) -> list[ReaderReport]:
                 reports.append(ReaderReport(page=page, width=width, widths=m["widths"], fonts=m["fonts"],
                                             inputs=m["inputs"], folded=m["folded"], clipped=m["clipped"],
                                             chart_text=m["chart_text"], search_boxes=m["search_boxes"],
+                                            tables=m["tables"],
                                             text=driver.execute_script("return document.body.innerText;"),
                                             html=driver.page_source))
     return reports

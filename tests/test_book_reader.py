@@ -125,41 +125,41 @@ def test_explorer_controls_change_its_charts(quick_book):
     assert before != after
 
 
-def _table_after(text, caption):
-    """The lines of the table that follows ``caption`` in a page's text."""
-    at = text.index(caption)
-    return text[at:].splitlines()[1:40]
+def _table(report, caption):
+    """The rows (header first) of the table whose caption starts with ``caption``."""
+    found = next((t for t in report.tables if caption in t["before"]), None)
+    assert found is not None, (report.page, caption)
+    return found["rows"]
 
 
 def test_computed_sentences_match_their_tables(reader):
     _, _, reports = reader
     pages = {r.page: r for r in reports if r.width == 1400}
-    theory = pages["01_theory.html"].text
-    sentence = re.search(r"Shannon picks path (\d+) \(", theory)
+    theory = pages["01_theory.html"]
+    sentence = re.search(r"Shannon picks path (\d+) \(", theory.text)
     assert sentence, "the theory page states Shannon's choice"
-    rows = [line.split("\t") for line in _table_after(theory, "Top paths of each objective")]
-    chosen = {r[0].strip(): r[2].strip() for r in rows if len(r) > 6 and r[1].strip() == "1"}
-    risk = {r[0].strip(): float(r[6]) for r in rows if len(r) > 6 and r[1].strip() == "1"}  # column R
-    assert chosen.get("Shannon") == sentence.group(1)
-    assert len(chosen) == 4
+    header, *rows = _table(theory, "Top paths of each objective")
+    at = {name: header.index(name) for name in ("objective", "rank", "path", "R")}
+    first = [r for r in rows if r[at["rank"]] == "1"]
+    chosen = {r[at["objective"]]: r[at["path"]] for r in first}
+    risk = {r[at["objective"]]: float(r[at["R"]]) for r in first}
+    assert chosen.get("Shannon") == sentence.group(1) and len(chosen) == 4
     for name, path in chosen.items():
-        if name == "Shannon":
-            continue
-        same = path == chosen["Shannon"]
-        said = f"{name} picks the same path" if same else f"{name} picks path {path} ("
-        assert said in theory, (name, path, said)
-    safer = re.search(r"(\d+) of the 3 other objectives? picks? a path of lower risk", theory)
+        if name != "Shannon":
+            said = f"{name} picks the same path" if path == chosen["Shannon"] else f"{name} picks path {path} ("
+            assert said in theory.text, (name, path, said)
+    safer = re.search(r"(\d+) of the 3 other objectives? picks? a path of lower risk", theory.text)
     assert safer, "the theory page counts the safer choices"
     lower = sum(risk[n] < risk["Shannon"] for n in chosen if n != "Shannon" and chosen[n] != chosen["Shannon"])
     assert int(safer.group(1)) == lower
-    case = pages["02_case_study.html"].text
-    claimed = re.findall(r"(Shannon|Beh\. risk \([^)]*\)) observed (\d+/\d+) planned cells", case)
+    case = pages["02_case_study.html"]
+    claimed = re.findall(r"(Shannon|Beh\. risk \([^)]*\)) observed (\d+/\d+) planned cells", case.text)
     assert len(claimed) == 2
-    table = _table_after(case, "The two plans")
-    for name, observed in claimed:
-        label = "shannon" if name == "Shannon" else "behavioral"
-        row = next(line for line in table if line.startswith(label))
-        assert f"\t{observed}\t" in row, (name, observed, row)
+    header, *rows = _table(case, "The two plans")
+    observed = {r[0]: r[header.index("observations")] for r in rows}
+    for name, k_of_n in claimed:
+        label = next(k for k in observed if k.startswith("shannon" if name == "Shannon" else "behavioral"))
+        assert observed[label] == k_of_n, (name, k_of_n, observed)
 
 
 # --- the PDF supplement ------------------------------------------------------------------

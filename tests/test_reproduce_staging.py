@@ -67,12 +67,12 @@ def _invoke(capsys, *args):
 # --------------------------------------------------------------------------- before any work
 def test_a_rerun_notebook_brings_its_readers_along():
     plan = rp.make_plan(NOTEBOOKS, only=["04_stage2"])
-    assert [name for name, _ in plan.runs] == ["04_stage2", "05_reproduction_report"]
-    assert plan.added == {"05_reproduction_report": ["data/stage2.nc"]}
+    assert [name for name, _ in plan.runs] == ["04_stage2", "05_reproduction_report", "07_explorer"]
+    assert plan.added == {"05_reproduction_report": ["data/stage2.nc"], "07_explorer": ["data/stage2.nc"]}
     # ... unless the reader lacks another input: then it is named, not run.
     plan = rp.make_plan(NOTEBOOKS, only=["04_stage2"], book_dir=REPO / "no-such-book")
     assert [name for name, _ in plan.runs] == ["04_stage2"]
-    assert plan.skipped == {"05_reproduction_report": ["data/stage1.nc"]}
+    assert plan.skipped == {"05_reproduction_report": ["data/stage1.nc"], "07_explorer": ["data/stage1.nc"]}
 
 
 def test_a_missing_page_is_refused_before_any_work(tmp_path, capsys, monkeypatch):
