@@ -24,16 +24,22 @@ Every public name of the first six is importable from here (``hazardval.analysis
 from ..experiments.schema import SCENARIO_DIMS
 from . import casestudy, claims, comparison, fit, frontier, paper, paths, report, statistics, theory
 from .claims import (
+    BOOTSTRAP_DEFAULTS,
     CLAIM_COLUMNS,
     CLAIM_DEFAULTS,
     CLAIMS,
+    CONTROLS,
+    Check,
     Claim,
     ClaimData,
+    Control,
+    Test,
     claim_data,
     claim_thresholds,
     claims_frame,
     claims_markdown,
     evaluate_claims,
+    implementation_checks,
     paper_claims,
 )
 from .comparison import compare_with_paper, format_comparison
@@ -82,8 +88,9 @@ __all__ = [
     "degenerate", "family", "frontier_frequency", "frontier_membership", "noop_fraction", "nondominated",
     "pooled_points", "regime_fractions", "shannon_reference",
     # claims
-    "CLAIM_COLUMNS", "CLAIM_DEFAULTS", "CLAIMS", "Claim", "ClaimData", "claim_data", "claim_thresholds",
-    "claims_frame", "claims_markdown", "evaluate_claims", "paper_claims",
+    "BOOTSTRAP_DEFAULTS", "CLAIM_COLUMNS", "CLAIM_DEFAULTS", "CLAIMS", "CONTROLS", "Check", "Claim", "ClaimData",
+    "Control", "Test", "claim_data", "claim_thresholds", "claims_frame", "claims_markdown", "evaluate_claims",
+    "implementation_checks", "paper_claims",
     # report
     "SETTINGS_TEMPLATE", "dataset_summary", "settings_markdown", "settings_table",
 ]

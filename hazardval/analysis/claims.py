@@ -1,17 +1,30 @@
-"""The paper's qualitative claims (sec. 4, 6.2, 7), each a function tested on our sweeps.
+"""The paper's claims (sec. 6.2, 7, abstract, conclusion), each a falsifiable test on our sweeps.
 
-Every claim is one function of :class:`ClaimData` (the two sweeps and the tables the
-claims read, computed once by :func:`claim_data`) returning a :class:`Claim` record: the
-claim, where the paper makes it and its words, the numeric criterion it is tested with,
-our numbers (as text and as :attr:`Claim.evidence`), the paper's numbers and whether it
-holds. :data:`CLAIMS` registers them in the paper's order, so that every claim can be
-evaluated on many pairs of sweeps (e.g. over settings, for the robustness of the claims)::
+Every claim is one function of :class:`ClaimData` (the two sweeps, resampled once by
+:func:`claim_data`) returning a :class:`Claim`: the paper's words, a quantitative
+criterion with a stated margin, the share of methods or scenarios it needs (justified
+from the wording) and the negative controls under which it must fail. Each criterion is
+a statistic computed on the data and on stratified bootstrap resamples of the seeds
+(:class:`Test`); it is decided on the statistic's confidence interval, never on a point
+estimate:
+
+* **holds** when the whole interval is on the claimed side of the margin;
+* **does not hold** when the whole interval is on the other side;
+* **undecidable** (``holds`` is None) when the interval straddles the margin, or the
+  statistic is undefined (e.g. no hazard risk at all to compare, or every method
+  degenerate).
+
+A claim holds when all its tests hold, fails when one fails, and is undecidable
+otherwise. :data:`CONTROLS` are settings in which a claim's mechanism is absent
+(harmless hazards, a blind sensor, overwhelming malfunction); each claim names the ones
+under which it must fail or be undecidable (:attr:`Claim.controls`).
+
+Identities of the code (Behavioral valuation with alpha = 1 is the linear baselines) are
+not claims: :func:`implementation_checks`. ::
 
     data = claim_data(stage1, stage2)
     records = evaluate_claims(data)            # every claim
     CLAIMS["linear_penalty_modest_loss"](data) # one
-
-:func:`paper_claims` is the table of all of them.
 """
 
 from __future__ import annotations
@@ -27,34 +40,123 @@ import pandas as pd
 
 from ..errors import HazardvalError
 from ..experiments.schema import METHOD_DIM
-from ..model.objectives import method
-from ..model.validation import check_real
-from .frontier import (
-    behavioral_regimes,
-    degeneracy_thresholds,
-    family,
-    frontier_frequency,
-    pooled_points,
-    recorded_degeneracy,
-    recorded_regimes,
-    regime_fractions,
-    shannon_reference,
-)
+from ..model.objectives import method, parse_method
+from ..model.validation import check_int, check_real
+from .frontier import degeneracy_thresholds, recorded_degeneracy, recorded_regimes, regime_fractions
 from .paper import PAPER_COLUMNS, PAPER_TABLES, STAGE_NAMES, display_name, paper_row
+from .statistics import _seed_resample_counts, n_scenarios, recorded_parameters, run_values
 
-#: The numeric criteria of the claims (each claim's ``criterion`` says how it is used).
+#: The margins of the criteria (each claim's ``criterion`` says how it uses them).
 CLAIM_DEFAULTS = {
-    "high_information_fraction": 0.95,
-    "high_risk_quantile": 0.75,
-    "min_risk_reduction": 0.10,
-    "max_information_loss": 0.10,
-    "repeated_frequency": 0.5,
-    "nearby_fraction": 0.05,
-    "lower_risk_fraction": 0.8,
+    "high_fraction": 0.95,  # "high information / high risk": within 5% of the largest
+    "min_reduction": 0.10,  # "reduces": by at least 10%
+    "max_information_loss": 0.10,  # "modest loss": at most 10%
+    "repeated_frequency": 0.5,  # "many scenarios", "frequently": at least half of them
+    "nearby_fraction": 0.10,  # "nearby": within 10% in entropy reduction and in hazard risk
+    "lower_risk_fraction": 0.8,  # "more conservative, lower-risk": at most 80% of the baseline's hazard risk
 }
 
-# Criteria that are fractions of a whole (a quantile, a share of scenarios or of a maximum).
-_AT_MOST_ONE = ("high_information_fraction", "high_risk_quantile", "repeated_frequency")
+#: The bootstrap of the intervals: level, resamples (of seeds within each scenario) and seed.
+BOOTSTRAP_DEFAULTS = {"confidence": 0.95, "n_boot": 1000, "seed": 0}
+
+_AT_MOST_ONE = ("high_fraction", "min_reduction", "max_information_loss", "repeated_frequency", "nearby_fraction",
+                "lower_risk_fraction")
+
+# The metrics the claims read.
+_METRICS = ("entropy_reduction", "hazard_risk", "losses", "hazard_losses", "max_distance", "noops")
+
+
+# --------------------------------------------------------------------------- negative controls
+@dataclass(frozen=True)
+class Control:
+    """A setting in which the mechanism some claims describe is absent.
+
+    Attributes
+    ----------
+    key : str
+    title : str
+        A short name, for the matrix's column.
+    absent : str
+        What is missing in it, and why a claim resting on it must then fail.
+    changes : Mapping
+        The stage overrides that make it (:func:`hazardval.experiments.stage` keywords), the
+        same for both stages.
+    command : str
+        The options of ``hazardval sweep`` that make it.
+    """
+
+    key: str
+    title: str
+    absent: str
+    changes: Mapping
+    command: str
+
+
+#: The negative controls, by key.
+CONTROLS = {c.key: c for c in (
+    Control("harmless", "harmless hazards (lethality 0)",
+            "hazards never destroy the robot, so no path is riskier than another: there is no information-risk "
+            "trade-off, no hazard loss and nothing for risk awareness to avoid",
+            {"lethalities": (0.0,)}, "--lethalities 0"),
+    Control("blind", "blind sensor (p_TP = 0.06)",
+            "with p_TP = 0.06 against p_FP = 0.05 an observation barely moves the belief: no objective can gain "
+            "information, so every policy is degenerate",
+            {"scenario": {"p_tp": 0.06}}, "--set p_tp=0.06"),
+    Control("malfunction", "overwhelming malfunction (0.5 per step)",
+            "a malfunction ends almost every deployment whatever the path, so avoiding hazards cannot avoid "
+            "failures",
+            {"scenario": {"malfunction": 0.5}}, "--set malfunction=0.5"),
+)}
+
+
+# --------------------------------------------------------------------------- tests and claims
+@dataclass(frozen=True)
+class Test:
+    """One quantitative criterion of a claim: a statistic, its interval, and the margin it must clear.
+
+    Attributes
+    ----------
+    name : str
+        What the statistic is.
+    estimate, low, high : float
+        Its value on the data and its bootstrap interval (NaN when undefined).
+    side : {'>=', '<='}
+        On which side of ``threshold`` the claim puts it.
+    threshold : float
+        The margin.
+    """
+
+    name: str
+    estimate: float
+    low: float
+    high: float
+    side: str
+    threshold: float
+
+    @property
+    def holds(self):
+        """True (interval on the claimed side), False (on the other side) or None (straddles, undefined)."""
+        if not all(math.isfinite(v) for v in (self.estimate, self.low, self.high)):
+            return None
+        if self.side == ">=":
+            return True if self.low >= self.threshold else False if self.high < self.threshold else None
+        return True if self.high <= self.threshold else False if self.low > self.threshold else None
+
+    def text(self) -> str:
+        """``name = estimate [low, high] (needs side threshold): verdict``."""
+        return (f"{self.name} = {self.estimate:.3g} [{self.low:.3g}, {self.high:.3g}] (needs {self.side} "
+                f"{self.threshold:g}): {_VERDICTS[self.holds]}")
+
+
+_VERDICTS = {True: "holds", False: "does not hold", None: "undecidable"}
+
+
+def combined(tests):
+    """A claim's verdict from its tests: all hold -> True, one fails -> False, else None."""
+    verdicts = [t.holds for t in tests]
+    if any(v is False for v in verdicts):
+        return False
+    return True if verdicts and all(v is True for v in verdicts) else None
 
 
 @dataclass(frozen=True)
@@ -68,19 +170,24 @@ class Claim:
     statement : str
         The claim, in the paper's words as near as one line allows.
     where : str
-        Where the paper makes it (section, figure, table).
+        Where the paper makes it.
     quote : str
         The paper's sentence making it.
     criterion : str
-        The numeric test, with the thresholds used.
+        The quantitative test, with its margins.
+    fraction : str
+        How many methods or scenarios it needs, and the paper's words that say so.
+    controls : tuple of str
+        Keys of :data:`CONTROLS` under which it must fail or be undecidable.
     ours : str
-        Our numbers.
+        Our numbers (the tests' estimates and intervals).
     paper : str
         The paper's numbers, where it reports any.
-    holds : bool
-        Whether the criterion is met on our sweeps.
+    holds : bool or None
+        True, False, or None when undecidable (:func:`combined` of ``tests``).
+    tests : tuple of Test
     evidence : Mapping[str, float]
-        Our numbers the verdict rests on, by name (read-only).
+        Each test's estimate by name (read-only).
     """
 
     key: str
@@ -88,62 +195,127 @@ class Claim:
     where: str
     quote: str
     criterion: str
+    fraction: str
+    controls: tuple
     ours: str
     paper: str
-    holds: bool
+    holds: object
+    tests: tuple = ()
     evidence: Mapping[str, float] = field(default_factory=dict, hash=False)
 
     def __post_init__(self):
-        object.__setattr__(self, "holds", bool(self.holds))
+        object.__setattr__(self, "holds", None if self.holds is None else bool(self.holds))
+        object.__setattr__(self, "tests", tuple(self.tests))
         object.__setattr__(self, "evidence",
                            types.MappingProxyType({str(k): float(v) for k, v in dict(self.evidence).items()}))
 
     @property
     def verdict(self) -> str:
-        """``"holds"`` or ``"does not hold"``."""
-        return "holds" if self.holds else "does not hold"
+        """``"holds"``, ``"does not hold"`` or ``"undecidable"``."""
+        return _VERDICTS[self.holds]
 
 
 class _Finding(NamedTuple):
     """What a claim function computes; the registration adds the claim's fixed text."""
 
     criterion: str
-    ours: str
+    tests: tuple
     paper: str
-    holds: bool
-    evidence: dict
+
+
+# --------------------------------------------------------------------------- resampled means
+class _Resampled:
+    """The means of one sweep on the data (row 0) and on bootstrap resamples (rows 1..n_boot).
+
+    The resamples are stratified: within every scenario, as many seeds as it has, drawn
+    with replacement, the same draws for every method and metric (common random numbers),
+    as in :func:`hazardval.analysis.aggregate`.
+
+    Attributes
+    ----------
+    labels : list of str
+    scenario : dict
+        ``{metric: array (1 + n_boot, scenarios, methods)}``: means over seeds.
+    pooled : dict
+        ``{metric: array (1 + n_boot, methods)}``: means over all runs.
+    """
+
+    def __init__(self, dataset, n_boot, seed, degeneracy):
+        self.labels = [str(m) for m in dataset[METHOD_DIM].values]
+        self.kinds = [parse_method(m) for m in self.labels]
+        scenarios, seeds = n_scenarios(dataset), dataset.sizes["seed"]
+        counts = _seed_resample_counts(n_boot, scenarios, seeds, seed).reshape(n_boot, scenarios, seeds)
+        weights = np.concatenate([np.ones((1, scenarios, seeds)), counts])
+        self.scenario, self.pooled = {}, {}
+        for metric in _METRICS:
+            runs = np.stack([run_values(dataset, metric, label) for label in self.labels], axis=-1)  # (S, K, M)
+            self.scenario[metric] = np.einsum("bsk,skm->bsm", weights, runs) / seeds
+            self.pooled[metric] = self.scenario[metric].mean(axis=1)
+        deployments = float(recorded_parameters(dataset, "deployments")["deployments"])
+        self.degenerate_scenario = _degenerate(self.scenario, deployments, degeneracy)
+        self.degenerate = _degenerate(self.pooled, deployments, degeneracy)
+
+    def index(self, label):
+        return self.labels.index(label)
+
+    def select(self, predicate):
+        """Indices of the methods whose parsed objective satisfies ``predicate``."""
+        return [i for i, m in enumerate(self.kinds) if predicate(m)]
+
+
+def _degenerate(means, deployments, t):
+    return ((means["entropy_reduction"] < t["min_entropy_reduction"]) | (means["max_distance"] < t["min_max_distance"])
+            | (means["noops"] / deployments > t["max_noop_fraction"]))
+
+
+def _frontier(gain, risk, ok):
+    """Non-dominated flags over the last axis (methods) among the ``ok`` ones, for every leading index."""
+    better_or_equal = (gain[..., None, :] >= gain[..., :, None]) & (risk[..., None, :] <= risk[..., :, None])
+    strictly = (gain[..., None, :] > gain[..., :, None]) | (risk[..., None, :] < risk[..., :, None])
+    return ok & ~np.any(better_or_equal & strictly & ok[..., None, :], axis=-1)
 
 
 @dataclass(frozen=True, eq=False)
 class ClaimData:
-    """What the claims read: the two sweeps and the tables computed from them once.
+    """What the claims read: the two sweeps and their resampled means, computed once.
 
     Build it with :func:`claim_data`, which checks the inputs.
 
     Attributes
     ----------
     stage1, stage2 : xarray.Dataset
-    points1, points2 : pandas.DataFrame
-        :func:`~hazardval.analysis.pooled_points` of each sweep.
-    regimes1 : pandas.DataFrame
-        :func:`~hazardval.analysis.behavioral_regimes` of Stage 1 (from ``points1``).
-    frequency2 : pandas.DataFrame
-        :func:`~hazardval.analysis.frontier_frequency` of Stage 2.
+    means1, means2 : _Resampled
+        Means of each sweep on the data and on the bootstrap resamples.
     thresholds : Mapping[str, float]
-        :data:`CLAIM_DEFAULTS` with the caller's criteria.
+        :data:`CLAIM_DEFAULTS` with the caller's margins.
+    regimes : Mapping[str, float]
+        The regime fractions (:func:`~hazardval.analysis.regime_fractions`).
+    confidence : float
+        Level of the intervals.
     """
 
     stage1: object
     stage2: object
-    points1: pd.DataFrame
-    points2: pd.DataFrame
-    regimes1: pd.DataFrame
-    frequency2: pd.DataFrame
+    means1: _Resampled
+    means2: _Resampled
     thresholds: Mapping[str, float]
+    regimes: Mapping[str, float]
+    confidence: float
+
+    def test(self, name, values, side, threshold) -> Test:
+        """A :class:`Test` of the statistic ``values`` (row 0: the data; the rest: the resamples)."""
+        values = np.asarray(values, dtype=float)
+        boot = values[1:]
+        tail = (1 - self.confidence) / 2
+        low = high = math.nan
+        # A statistic undefined in more resamples than a tail holds has no interval.
+        if np.isfinite(values[0]) and np.mean(~np.isfinite(boot)) <= tail:
+            low, high = np.nanquantile(boot, [tail, 1 - tail])
+        return Test(name, float(values[0]), float(low), float(high), side, float(threshold))
 
 
 def claim_thresholds(**thresholds) -> dict:
-    """The checked numeric criteria: :data:`CLAIM_DEFAULTS` with ``thresholds`` applied."""
+    """The checked margins: :data:`CLAIM_DEFAULTS` with ``thresholds`` applied."""
     unknown = set(thresholds) - set(CLAIM_DEFAULTS)
     if unknown:
         raise HazardvalError(f"claim thresholds must be among ({', '.join(CLAIM_DEFAULTS)}); got "
@@ -153,48 +325,61 @@ def claim_thresholds(**thresholds) -> dict:
             for name, value in merged.items()}
 
 
-def claim_data(stage1, stage2, *, degeneracy=None, regimes=None, **thresholds) -> ClaimData:
-    """Check the inputs of the claims and compute the tables they read.
+def claim_data(stage1, stage2, *, degeneracy=None, regimes=None, confidence=BOOTSTRAP_DEFAULTS["confidence"],
+               n_boot=BOOTSTRAP_DEFAULTS["n_boot"], seed=BOOTSTRAP_DEFAULTS["seed"], **thresholds) -> ClaimData:
+    """Check the inputs of the claims and resample the sweeps' means once.
 
     Parameters
     ----------
     stage1, stage2 : xarray.Dataset
-        The Stage 1 and Stage 2 sweeps (any seeds); each must hold the methods of the
-        paper's table of its stage.
+        The Stage 1 and Stage 2 sweeps (any seeds, at least 2); each must hold the methods
+        of the paper's table of its stage.
     degeneracy : dict, optional
         Thresholds of :func:`hazardval.analysis.degenerate` for both stages (default: the
-        thresholds each stage recorded, :func:`~hazardval.analysis.frontier.recorded_analysis`).
+        thresholds each stage recorded).
     regimes : dict, optional
         Fractions of :func:`hazardval.analysis.behavioral_regimes` (default: what Stage 1 recorded).
+    confidence, n_boot, seed
+        The intervals' level, bootstrap resamples and resampling seed (:data:`BOOTSTRAP_DEFAULTS`).
     **thresholds
-        The numeric criteria (:data:`CLAIM_DEFAULTS`).
+        The margins (:data:`CLAIM_DEFAULTS`).
     """
     criteria = claim_thresholds(**thresholds)
-    degeneracy1, degeneracy2 = (degeneracy_thresholds(degeneracy if degeneracy is not None else recorded_degeneracy(ds))
-                                for ds in (stage1, stage2))
-    regimes = regime_fractions(regimes if regimes is not None else recorded_regimes(stage1))
+    confidence = check_real("confidence", confidence, low=0.0, high=1.0, low_open=True, high_open=True)
+    n_boot = check_int("n_boot", n_boot, low=1)
+    seed = check_int("seed", seed, low=0)
     for stage, ds in (("stage1", stage1), ("stage2", stage2)):
         missing = [m for m in PAPER_TABLES[stage] if m not in ds[METHOD_DIM].values]
         if missing:
             raise HazardvalError(f"paper_claims needs the methods of the paper's {stage} table; {stage} lacks "
                                  f"{', '.join(missing)}")
-    points1 = pooled_points(stage1, **degeneracy1)
-    return ClaimData(stage1=stage1, stage2=stage2, points1=points1, points2=pooled_points(stage2, **degeneracy2),
-                     regimes1=behavioral_regimes(stage1, **regimes, points=points1),
-                     frequency2=frontier_frequency(stage2, **degeneracy2),
-                     thresholds=types.MappingProxyType(criteria))
+    means = [_Resampled(ds, n_boot, seed, degeneracy_thresholds(degeneracy if degeneracy is not None
+                                                                else recorded_degeneracy(ds)))
+             for ds in (stage1, stage2)]
+    return ClaimData(stage1=stage1, stage2=stage2, means1=means[0], means2=means[1],
+                     thresholds=types.MappingProxyType(criteria),
+                     regimes=types.MappingProxyType(regime_fractions(regimes if regimes is not None
+                                                                     else recorded_regimes(stage1))),
+                     confidence=confidence)
 
 
 #: Every claim, in the paper's order: key -> function of :class:`ClaimData` returning a :class:`Claim`.
 CLAIMS: dict[str, Callable[[ClaimData], Claim]] = {}
 
 
-def _claim(key, statement, where, quote):
+def _claim(key, statement, where, quote, fraction, controls):
     """Register a claim function under ``key`` with the claim's fixed text."""
+    unknown = [c for c in controls if c not in CONTROLS]
+    if not controls or unknown:
+        raise HazardvalError(f"claim {key!r} must name controls among ({', '.join(CONTROLS)}); got {controls!r}")
+
     def register(test):
         @functools.wraps(test)
         def evaluate(data: ClaimData) -> Claim:
-            return Claim(key, statement, where, quote, *test(data))
+            found = test(data)
+            return Claim(key, statement, where, quote, found.criterion, fraction, tuple(controls),
+                         "; ".join(t.text() for t in found.tests), found.paper, combined(found.tests),
+                         found.tests, {t.name: t.estimate for t in found.tests})
 
         if key in CLAIMS:
             raise HazardvalError(f"claim key must be new; {key!r} is registered")
@@ -203,135 +388,225 @@ def _claim(key, statement, where, quote):
     return register
 
 
-def _non_degenerate(points):
-    return points[~points["degenerate"]]
+# --------------------------------------------------------------------------- statistics shared by claims
+_SHANNON = "shannon"
+
+
+def _nonlinear_behavioral(m):
+    """Risk-augmented Behavioral valuation with nonlinear weighting (alpha != 1, eta > 0, beta = 1).
+
+    With alpha = 1 the weighting is the identity and the objective is risk-penalized
+    Shannon itself (sec. 4.3), so those settings are the linear baseline, not Behavioral evidence.
+    """
+    return m.objective == "behavioral" and m.get("alpha") != 1 and m.get("eta") > 0 and m.get("beta") == 1
+
+
+def _risk_aware(m):
+    """Risk-penalized and chance-constrained Shannon, and nonlinear risk-augmented Behavioral valuation."""
+    return m.objective in ("risk_penalized", "chance_constrained") or _nonlinear_behavioral(m)
+
+
+def _shannon_premise(means, array):
+    """``array`` (leading axis: resamples), NaN where Shannon is degenerate or has no hazard risk.
+
+    Without exploration by the risk-neutral reference, or without any hazard risk, there
+    is no information-risk trade-off for the claim to be about: the claim is undecidable.
+    """
+    s = means.index(_SHANNON)
+    bad = means.degenerate[:, s] | ~(means.pooled["hazard_risk"][:, s] > 0)
+    array = np.array(array, dtype=float)
+    array[bad] = np.nan
+    return array
+
+
+def _ratio(a, b):
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(b > 0, a / np.where(b > 0, b, 1.0), np.nan)
+
+
+def _masked_max(values, mask):
+    """Max over the methods axis of ``values`` where ``mask``; NaN where nothing is masked in."""
+    out = np.where(mask, values, -np.inf).max(axis=-1)
+    return np.where(np.isfinite(out), out, np.nan)
+
+
+def _pooled_frontier(means):
+    ok = ~means.degenerate
+    return _frontier(means.pooled["entropy_reduction"], means.pooled["hazard_risk"], ok)
+
+
+def _frontier_frequency(means):
+    """``(1 + n_boot, methods)``: the share of scenarios in which each method is on the frontier."""
+    ok = ~means.degenerate_scenario
+    front = _frontier(means.scenario["entropy_reduction"], means.scenario["hazard_risk"], ok)
+    return front.mean(axis=1)
+
+
+def _label_list(means, indices):
+    return ", ".join(display_name(means.labels[i]) for i in indices) or "none"
 
 
 # --------------------------------------------------------------------------- Stage 1 (sec. 7.1)
+_S1_SENTENCE = ("Shannon occupies the high-information/high-risk region, while a linear risk penalty reduces hazard "
+                "exposure with modest loss in entropy reduction.")
+
+
+def _high_information_high_risk(data, means, stage):
+    """Tests: Shannon's entropy reduction and hazard risk, each as a fraction of the largest non-degenerate one's."""
+    t, s = data.thresholds, means.index(_SHANNON)
+    ok = ~means.degenerate
+    gain, risk = means.pooled["entropy_reduction"], means.pooled["hazard_risk"]
+    info = _shannon_premise(means, _ratio(gain[:, s], _masked_max(gain, ok)))
+    high = _shannon_premise(means, _ratio(risk[:, s], _masked_max(risk, ok)))
+    name = STAGE_NAMES[stage][0]
+    return (data.test(f"{name}: Shannon's entropy reduction / the largest non-degenerate method's", info, ">=",
+                      t["high_fraction"]),
+            data.test(f"{name}: Shannon's hazard risk / the largest non-degenerate method's", high, ">=",
+                      t["high_fraction"]))
+
+
+def _paper_fraction_of_max(stage, column):
+    rows = PAPER_TABLES[stage]
+    return paper_row(stage, _SHANNON)[column] / max(paper_row(stage, m)[column] for m in rows)
+
+
 @_claim("shannon_high_information_high_risk", "Shannon occupies the high-information/high-risk region",
-        "sec. 7.1, fig. stage1_pareto",
-        "Shannon occupies the high-information/high-risk region, while a linear risk penalty reduces hazard "
-        "exposure with modest loss in entropy reduction.")
+        "sec. 7.1, fig. stage1_pareto", _S1_SENTENCE,
+        "one method: the sentence is about Shannon alone; 'high' is relative to the other methods of the sweep",
+        ("harmless", "blind"))
 def shannon_high_information_high_risk(data: ClaimData) -> _Finding:
-    """Claim 1: Shannon has near the most information and a high-quantile hazard risk (Stage 1)."""
-    t, points = data.thresholds, _non_degenerate(data.points1)
-    s = shannon_reference(data.points1)
-    top_info = points["entropy_reduction"].max()
-    risk_q = points["hazard_risk"].quantile(t["high_risk_quantile"])
-    paper = paper_row("stage1", "shannon")
-    highest = all(paper[c] >= paper_row("stage1", m)[c]
-                  for m in PAPER_TABLES["stage1"] for c in ("entropy_reduction", "hazard_risk"))
+    """Claim 1: Shannon's entropy reduction and hazard risk are near the largest of Stage 1's methods."""
+    t = data.thresholds
     return _Finding(
-        f"Stage 1: Shannon's entropy reduction ≥ {t['high_information_fraction']:.0%} of the largest non-degenerate "
-        f"method's, and its hazard risk ≥ the {t['high_risk_quantile']:.0%} quantile of the non-degenerate methods'",
-        f"entropy {s.entropy_reduction:.2f} vs max {top_info:.2f} ({s.entropy_reduction / top_info:.1%}); "
-        f"hazard risk {s.hazard_risk:.2f} vs quantile {risk_q:.2f}",
-        f"entropy {paper['entropy_reduction']:.2f}, hazard risk {paper['hazard_risk']:.2f}: "
-        + ("the highest of Table 2's rows" if highest else "not the highest of Table 2's rows in both"),
-        s.entropy_reduction >= t["high_information_fraction"] * top_info and s.hazard_risk >= risk_q,
-        {"shannon_entropy_reduction": s.entropy_reduction, "max_entropy_reduction": top_info,
-         "shannon_hazard_risk": s.hazard_risk, "hazard_risk_quantile": risk_q})
+        f"Stage 1 (pooled means): Shannon non-degenerate, with entropy reduction and hazard risk each ≥ "
+        f"{t['high_fraction']:.0%} of the largest of any non-degenerate method",
+        _high_information_high_risk(data, data.means1, "stage1"),
+        f"Table 2: Shannon's entropy {_paper_fraction_of_max('stage1', 'entropy_reduction'):.0%} and hazard risk "
+        f"{_paper_fraction_of_max('stage1', 'hazard_risk'):.0%} of the largest row's")
 
 
 @_claim("linear_penalty_modest_loss",
         "A linear risk penalty reduces hazard exposure with modest loss in entropy reduction", "sec. 7.1, Table 2",
-        "Shannon occupies the high-information/high-risk region, while a linear risk penalty reduces hazard "
-        "exposure with modest loss in entropy reduction.")
+        _S1_SENTENCE,
+        "one setting: 'a linear risk penalty' is the risk-penalized row the paper reports (η = 2, Table 2)",
+        ("harmless", "blind"))
 def linear_penalty_modest_loss(data: ClaimData) -> _Finding:
-    """Claim 2: risk-penalized Shannon (eta=2) cuts Shannon's hazard risk, losing little entropy (Stage 1)."""
-    t = data.thresholds
-    s, rp = shannon_reference(data.points1), data.points1.loc["risk_penalized(eta=2)"]
-    cut, loss = 1 - rp.hazard_risk / s.hazard_risk, 1 - rp.entropy_reduction / s.entropy_reduction
-    paper, pp = paper_row("stage1", "shannon"), paper_row("stage1", "risk_penalized(eta=2)")
-    pcut, ploss = 1 - pp["hazard_risk"] / paper["hazard_risk"], 1 - pp["entropy_reduction"] / paper["entropy_reduction"]
+    """Claim 2: risk-penalized Shannon (eta=2) cuts Shannon's hazard risk and loses little entropy (Stage 1)."""
+    t, means = data.thresholds, data.means1
+    s, rp = means.index(_SHANNON), means.index("risk_penalized(eta=2)")
+    gain, risk = means.pooled["entropy_reduction"], means.pooled["hazard_risk"]
+    ok = ~means.degenerate[:, rp]
+    cut = _shannon_premise(means, np.where(ok, 1 - _ratio(risk[:, rp], risk[:, s]), np.nan))
+    loss = _shannon_premise(means, np.where(ok, 1 - _ratio(gain[:, rp], gain[:, s]), np.nan))
+    paper, pp = paper_row("stage1", _SHANNON), paper_row("stage1", "risk_penalized(eta=2)")
     return _Finding(
-        f"Stage 1, risk-penalized Shannon (η=2) vs Shannon: hazard risk lower by ≥ {t['min_risk_reduction']:.0%} "
-        f"and entropy reduction lower by ≤ {t['max_information_loss']:.0%}",
-        f"hazard risk {rp.hazard_risk:.2f} vs {s.hazard_risk:.2f} ({-cut:+.1%}); entropy {rp.entropy_reduction:.2f} vs "
-        f"{s.entropy_reduction:.2f} ({-loss:+.1%})",
-        f"hazard risk {-pcut:+.1%}, entropy {-ploss:+.1%}",
-        cut >= t["min_risk_reduction"] and loss <= t["max_information_loss"],
-        {"hazard_risk_reduction": cut, "entropy_reduction_loss": loss})
+        f"Stage 1, risk-penalized Shannon (η=2) vs Shannon, both non-degenerate: hazard risk lower by ≥ "
+        f"{t['min_reduction']:.0%} and entropy reduction lower by ≤ {t['max_information_loss']:.0%}",
+        (data.test("hazard risk reduction, 1 − risk-pen. (η=2) / Shannon", cut, ">=", t["min_reduction"]),
+         data.test("entropy reduction loss, 1 − risk-pen. (η=2) / Shannon", loss, "<=", t["max_information_loss"])),
+        f"hazard risk {1 - pp['hazard_risk'] / paper['hazard_risk']:.1%} lower, entropy "
+        f"{1 - pp['entropy_reduction'] / paper['entropy_reduction']:.1%} lower")
+
+
+def _regime_counts(data, means, indices):
+    """Per resample: how many of ``indices`` are intermediate and conservative, non-degenerate and on the frontier."""
+    s = means.index(_SHANNON)
+    risk = means.pooled["hazard_risk"]
+    fraction = _ratio(risk[:, indices], risk[:, [s]])
+    front = _pooled_frontier(means)[:, indices]
+    conservative = front & (fraction <= data.regimes["conservative_risk_fraction"])
+    intermediate = front & (fraction > data.regimes["conservative_risk_fraction"]) & (
+        fraction < data.regimes["aggressive_risk_fraction"])
+    return (_shannon_premise(means, intermediate.sum(axis=1)), _shannon_premise(means, conservative.sum(axis=1)),
+            front, fraction)
 
 
 @_claim("behavioral_nonlinear_regimes",
-        "Behavioral valuation adds (nonlinear) intermediate and conservative regimes along the frontier",
+        "Behavioral valuation adds nonlinear intermediate and conservative regimes along the frontier",
         "sec. 7.1, figs. stage1_pareto and alpha_eta_efficiency",
-        "Risk-augmented Behavioral valuation adds nonlinear intermediate and conservative regimes along this frontier.")
+        "Risk-augmented Behavioral valuation adds nonlinear intermediate and conservative regimes along this frontier.",
+        "≥ 2 settings per regime: a 'regime' is a region of the (α, η) grid ('the (α,η) sweep organizes Behavioral "
+        "valuation into aggressive, intermediate, conservative, and suppressed-exploration regimes'), not one point",
+        ("harmless", "blind"))
 def behavioral_nonlinear_regimes(data: ClaimData) -> _Finding:
-    """Claim 3: the regime rules find intermediate and conservative nonlinear settings, some on the frontier."""
-    reg = data.regimes1
-    nonlinear = reg[(reg["alpha"] != 1) & (reg["eta"] > 0)]
-    inter = nonlinear[nonlinear["regime"] == "intermediate"]
-    cons = nonlinear[nonlinear["regime"] == "conservative"]
-    on_front = nonlinear[nonlinear["frontier"] & nonlinear["regime"].isin(["intermediate", "conservative"])]
+    """Claim 3: several nonlinear Behavioral settings are intermediate, several conservative, all on the frontier."""
+    means, r = data.means1, data.regimes
+    indices = means.select(_nonlinear_behavioral)
+    inter, cons, _, _ = _regime_counts(data, means, indices)
     return _Finding(
-        "Stage 1: the regime rules label ≥ 1 Behavioral setting with α ≠ 1, η > 0 intermediate and ≥ 1 conservative, "
-        "and ≥ 1 of them is on the pooled non-degenerate frontier",
-        f"{len(inter)} intermediate, {len(cons)} conservative; on the frontier: " + (", ".join(on_front["name"]) or "none"),
-        "regimes shown in fig. alpha_eta_efficiency (no numbers given)",
-        len(inter) > 0 and len(cons) > 0 and len(on_front) > 0,
-        {"intermediate": len(inter), "conservative": len(cons), "on_frontier": len(on_front)})
+        f"Stage 1 (pooled means): of the {len(indices)} nonlinear Behavioral settings (α ≠ 1, η > 0), ≥ 2 are on the "
+        f"non-degenerate frontier with hazard risk between {r['conservative_risk_fraction']:.0%} and "
+        f"{r['aggressive_risk_fraction']:.0%} of Shannon's (intermediate), and ≥ 2 on it at ≤ "
+        f"{r['conservative_risk_fraction']:.0%} (conservative)",
+        (data.test("intermediate nonlinear Behavioral settings on the frontier", inter, ">=", 2),
+         data.test("conservative nonlinear Behavioral settings on the frontier", cons, ">=", 2)),
+        "regimes shown in fig. alpha_eta_efficiency (no numbers given)")
 
 
 @_claim("behavioral_beyond_linear_penalty",
         "Behavioral valuation exposes conservative operating points a single linear risk penalty may not capture",
         "sec. 7.1 (after Table 2)",
         "Behavioral valuation is therefore not intended to dominate this baseline universally, but to expose "
-        "nonlinear intermediate and conservative regimes that a single linear risk penalty may not capture.")
+        "nonlinear intermediate and conservative regimes that a single linear risk penalty may not capture.",
+        "≥ 2 settings: the sentence speaks of 'regimes' (plural) that the whole linear family misses",
+        ("harmless", "blind"))
 def behavioral_beyond_linear_penalty(data: ClaimData) -> _Finding:
-    """Claim 4: a nonlinear Behavioral frontier point has less hazard risk than every linear penalty (Stage 1)."""
-    p1 = data.points1
-    linear = p1[(p1["objective"] == "risk_penalized") & ~p1["degenerate"]]
-    beh_front = p1[(p1["objective"] == "behavioral") & (p1["alpha"] != 1) & (p1["eta"] > 0) & p1["frontier"]]
-    # No non-degenerate linear penalty at all: every frontier point is below it.
-    lowest_linear = linear["hazard_risk"].min() if len(linear) else math.inf
-    below = beh_front[beh_front["hazard_risk"] < lowest_linear]
+    """Claim 4: nonlinear Behavioral frontier points with less hazard risk than every linear penalty reaches."""
+    t, means = data.thresholds, data.means1
+    indices = means.select(_nonlinear_behavioral)
+    linear = means.select(lambda m: m.objective == "risk_penalized")
+    risk = means.pooled["hazard_risk"]
+    ok_linear = ~means.degenerate[:, linear]
+    # No non-degenerate linear penalty in a resample: it reaches no risk level at all.
+    lowest = np.where(ok_linear, risk[:, linear], np.inf).min(axis=1)
+    front = _pooled_frontier(means)[:, indices]
+    below = front & (risk[:, indices] <= (1 - t["min_reduction"]) * lowest[:, None])
+    count = _shannon_premise(means, below.sum(axis=1))
+    pb, pr = (paper_row("stage1", m)["hazard_risk"] for m in ("behavioral(alpha=0.8,eta=2)", "risk_penalized(eta=2)"))
     return _Finding(
-        "Stage 1: ≥ 1 Behavioral setting (α ≠ 1) on the pooled frontier has a lower hazard risk than every "
-        "non-degenerate risk-penalized Shannon setting of the sweep",
-        f"lowest non-degenerate risk-penalized hazard risk {lowest_linear:.2f}; below it on the frontier: "
-        + (", ".join(f"{n} ({r:.2f})" for n, r in zip(below["name"], below["hazard_risk"])) or "none"),
-        f"Beh. risk (α=0.8, η=2) {paper_row('stage1', 'behavioral(alpha=0.8,eta=2)')['hazard_risk']:.2f} vs "
-        f"risk-pen. (η=2) {paper_row('stage1', 'risk_penalized(eta=2)')['hazard_risk']:.2f} (the only risk-penalized "
-        "row reported)",
-        len(below) > 0,
-        {"lowest_linear_hazard_risk": lowest_linear, "below": len(below)})
+        f"Stage 1 (pooled means): ≥ 2 nonlinear Behavioral settings on the non-degenerate frontier with hazard risk ≤ "
+        f"{1 - t['min_reduction']:.0%} of the lowest of any non-degenerate risk-penalized Shannon setting "
+        f"({len(linear)} in the sweep)",
+        (data.test("nonlinear Behavioral frontier settings below every linear penalty's hazard risk", count, ">=", 2),),
+        f"Beh. risk (α=0.8, η=2) hazard risk {pb:.2f} vs risk-pen. (η=2) {pr:.2f} (the only risk-penalized row)")
 
 
-@_claim("risk_aware_fewer_hazard_losses", "Risk-aware objectives reduce hazard losses",
+_S1_ROWS = [m for m in PAPER_TABLES["stage1"] if m != _SHANNON]
+_S2_ROWS = [m for m in PAPER_TABLES["stage2"] if m != _SHANNON]
+
+
+@_claim("risk_aware_fewer_hazard_losses", "Risk-aware objectives reduce hazard exposure and robot losses",
         "abstract, sec. 7.1, Tables 2-3",
         "Shannon information planning remains a strong raw-information baseline, while risk-aware objectives can "
-        "reduce hazard exposure and robot losses by avoiding failures that truncate future sensing.")
+        "reduce hazard exposure and robot losses by avoiding failures that truncate future sensing.",
+        "every risk-aware row of Tables 2 and 3 (7 rows): the sentence speaks of risk-aware objectives in general, "
+        "and the paper's tables show it for each of them",
+        ("harmless", "malfunction"))
 def risk_aware_fewer_hazard_losses(data: ClaimData) -> _Finding:
-    """Claim 5: every risk-aware row of Tables 2 and 3 has fewer hazard losses than Shannon, in our sweeps."""
-    parts, ok, evidence = [], True, {}
-    for stage, points in (("stage1", data.points1), ("stage2", data.points2)):
-        ref = shannon_reference(points)["hazard_losses"]
-        for label in PAPER_TABLES[stage]:
-            evidence[f"{stage} {label}"] = points.loc[label, "hazard_losses"]
-            if label != "shannon":
-                ok &= points.loc[label, "hazard_losses"] < ref
-        parts.append(f"{STAGE_NAMES[stage][0]}: "
-                     + "; ".join(f"{display_name(m)} {points.loc[m, 'hazard_losses']:.2f}" for m in PAPER_TABLES[stage]))
-    paper_text = "; ".join(
-        f"{STAGE_NAMES[st][2]} " + ", ".join(f"{paper_row(st, m)['hazard_losses']:.2f}" for m in PAPER_TABLES[st])
-        for st in ("stage1", "stage2"))
+    """Claim 5: every risk-aware row of Tables 2 and 3 has clearly fewer hazard and total losses than Shannon."""
+    t = data.thresholds
+    worst = {}
+    for metric in ("hazard_losses", "losses"):
+        ratios = []
+        for means, rows in ((data.means1, _S1_ROWS), (data.means2, _S2_ROWS)):
+            s = means.index(_SHANNON)
+            values = means.pooled[metric]
+            ratio = np.stack([_ratio(values[:, means.index(m)], values[:, s]) for m in rows], axis=1)
+            ratio[means.degenerate[:, [means.index(m) for m in rows]]] = np.nan  # "can reduce" while exploring
+            ratios.append(_shannon_premise(means, ratio.max(axis=1)))
+        worst[metric] = np.maximum(*ratios)  # NaN in either stage stays NaN
+    paper = "; ".join(
+        f"{STAGE_NAMES[st][1]}: hazard losses ≤ "
+        f"{max(paper_row(st, m)['hazard_losses'] for m in rows) / paper_row(st, _SHANNON)['hazard_losses']:.0%}, "
+        f"losses ≤ {max(paper_row(st, m)['losses'] for m in rows) / paper_row(st, _SHANNON)['losses']:.0%} of Shannon's"
+        for st, rows in (("stage1", _S1_ROWS), ("stage2", _S2_ROWS)))
     return _Finding(
-        "Stages 1 and 2: every risk-aware method of the paper's tables has lower mean hazard losses than Shannon",
-        " | ".join(parts), paper_text + " (Shannon first)", ok, evidence)
-
-
-def _paper_beats_shannon(stage):
-    """The paper's rows with at least Shannon's entropy reduction and fewer losses, as text."""
-    table = STAGE_NAMES[stage][1]
-    ref = paper_row(stage, "shannon")
-    rows = [m for m in PAPER_TABLES[stage] if m != "shannon"
-            and paper_row(stage, m)["entropy_reduction"] >= ref["entropy_reduction"]
-            and paper_row(stage, m)["losses"] < ref["losses"]]
-    if not rows:
-        return f"no other row of {table} reaches Shannon's {ref['entropy_reduction']:.2f} nats with fewer losses"
-    return f"{table}: " + ", ".join(f"{display_name(m)} {paper_row(stage, m)['entropy_reduction']:.2f} nats" for m in rows)
+        f"Stages 1 and 2 (pooled means): every risk-aware row of the paper's tables is non-degenerate with mean hazard "
+        f"losses and mean losses each ≤ {1 - t['min_reduction']:.0%} of Shannon's",
+        (data.test("largest hazard losses / Shannon's over the rows", worst["hazard_losses"], "<=",
+                   1 - t["min_reduction"]),
+         data.test("largest losses / Shannon's over the rows", worst["losses"], "<=", 1 - t["min_reduction"])),
+        paper)
 
 
 @_claim("risk_awareness_preserves_information",
@@ -340,72 +615,34 @@ def _paper_beats_shannon(stage):
         "Large-scale experiments showed that valuation reshapes the information-risk frontier, that risk awareness can "
         "preserve realized information gain by avoiding premature failure, and that Behavioral valuation provides "
         "Pareto-competitive aggressive, intermediate, and conservative operating regimes alongside strong "
-        "Shannon-based baselines.")
+        "Shannon-based baselines.",
+        "≥ 2 risk-aware settings: the sentence is about risk awareness, not one tuned setting, and one of the "
+        "sweep's dozens of risk-aware settings could match Shannon by luck",
+        ("harmless", "malfunction"))
 def risk_awareness_preserves_information(data: ClaimData) -> _Finding:
-    """Claim 6: a risk-aware method matches Shannon's entropy reduction with fewer losses (Stage 1)."""
-    points, s = _non_degenerate(data.points1), shannon_reference(data.points1)
-    aware = points[points["objective"].isin(["risk_penalized", "chance_constrained"])
-                   | ((points["objective"] == "behavioral") & (points["eta"] > 0))]
-    better = aware[(aware["entropy_reduction"] >= s.entropy_reduction) & (aware["losses"] < s.losses)]
-    best = better.sort_values("entropy_reduction", ascending=False).head(3)
+    """Claim 6: several risk-aware settings keep Shannon's entropy reduction while failing clearly less."""
+    t, means = data.thresholds, data.means1
+    s = means.index(_SHANNON)
+    aware = means.select(_risk_aware)
+    gain, losses = means.pooled["entropy_reduction"], means.pooled["losses"]
+    keeps = _ratio(gain[:, aware], gain[:, [s]]) >= t["high_fraction"]
+    fewer = _ratio(losses[:, aware], losses[:, [s]]) <= 1 - t["min_reduction"]
+    count = _shannon_premise(means, (keeps & fewer & ~means.degenerate[:, aware]).sum(axis=1))
     return _Finding(
-        "Stage 1: ≥ 1 non-degenerate risk-aware method has at least Shannon's entropy reduction with fewer losses",
-        f"{len(better)} methods; e.g. " + (", ".join(f"{n} ({e:.2f} nats, {l:.2f} losses)" for n, e, l in
-                                               zip(best["name"], best["entropy_reduction"], best["losses"])) or "none")
-        + f"; Shannon {s.entropy_reduction:.2f} nats, {s.losses:.2f} losses",
-        _paper_beats_shannon("stage1"), len(better) > 0,
-        {"methods": len(better), "shannon_entropy_reduction": s.entropy_reduction, "shannon_losses": s.losses})
+        f"Stage 1 (pooled means): ≥ 2 of the {len(aware)} risk-aware settings (risk-penalized, chance-constrained, "
+        f"nonlinear Behavioral) are non-degenerate with entropy reduction ≥ {t['high_fraction']:.0%} of Shannon's and "
+        f"losses ≤ {1 - t['min_reduction']:.0%} of Shannon's",
+        (data.test("risk-aware settings that keep Shannon's information with fewer losses", count, ">=", 2),),
+        _paper_keeps_information("stage1") + "; " + _paper_keeps_information("stage2"))
 
 
-# --------------------------------------------------------------------------- special cases (sec. 4.3)
-def _same_runs(dataset, a, b):
-    """Whether methods ``a`` and ``b`` have identical runs in every metric; None when one is missing."""
-    if a not in dataset[METHOD_DIM].values or b not in dataset[METHOD_DIM].values:
-        return None
-    return all(np.array_equal(dataset[v].sel({METHOD_DIM: a}).values, dataset[v].sel({METHOD_DIM: b}).values)
-               for v in dataset.data_vars)
-
-
-def _special_case_pairs(dataset):
-    """``(name, Behavioral label, its baseline label)`` of every special-case pair in ``dataset``."""
-    pairs = []
-    for label in map(str, dataset[METHOD_DIM].values):
-        if label.startswith("risk_penalized("):
-            eta = float(dataset["eta"].sel({METHOD_DIM: label}))
-            pairs.append((f"η={eta:g}", method("behavioral", alpha=1, eta=eta).label, label))
-    pairs.append(("η=0 vs Shannon", "behavioral(alpha=1,eta=0)", "shannon"))
-    return pairs
-
-
-def _paper_twins(stage):
-    """The paper's rows of Beh. risk (alpha=1, eta=2) and risk-penalized Shannon (eta=2), side by side."""
-    table = STAGE_NAMES[stage][1]
-    a, b = paper_row(stage, "behavioral(alpha=1,eta=2)"), paper_row(stage, "risk_penalized(eta=2)")
-    same = all(a[c] == b[c] for c in PAPER_COLUMNS)
-    return (f"{table}: {a['entropy_reduction']:.2f} vs {b['entropy_reduction']:.2f} nats, {a['hazard_risk']:.2f} vs "
-            f"{b['hazard_risk']:.2f} hazard risk ({'identical' if same else 'not identical'})")
-
-
-@_claim("special_cases_identical",
-        "Beh. risk (α=1, η) equals risk-penalized Shannon (η); Beh. IG (α=1) equals Shannon", "sec. 4.3 special cases",
-        "If α=1, then w_α(p)=p, so the risk term becomes a linear penalty on physical path risk. If η=0 and α=1, "
-        "the normalized Behavioral Information Gain reduces to Shannon information gain in the binary-cell setting "
-        "used by the planner.")
-def special_cases_identical(data: ClaimData) -> _Finding:
-    """Claim 7: every special-case pair present in either sweep has identical runs, bit for bit."""
-    compared, identical = [], 0
-    for ds in (data.stage1, data.stage2):
-        for name, behavioral, baseline in _special_case_pairs(ds):
-            same = _same_runs(ds, behavioral, baseline)
-            if same is not None:
-                compared.append(name)
-                identical += bool(same)
-    return _Finding(
-        "every metric of every run identical (bit for bit) for every such pair in both sweeps",
-        f"{len(compared)} pairs compared ({', '.join(dict.fromkeys(compared))})",
-        "; ".join(_paper_twins(st) for st in ("stage1", "stage2")),
-        len(compared) > 0 and identical == len(compared),
-        {"pairs_compared": len(compared), "pairs_identical": identical})
+def _paper_keeps_information(stage):
+    ref = paper_row(stage, _SHANNON)
+    t = CLAIM_DEFAULTS
+    rows = [m for m in PAPER_TABLES[stage] if m != _SHANNON
+            and paper_row(stage, m)["entropy_reduction"] >= t["high_fraction"] * ref["entropy_reduction"]
+            and paper_row(stage, m)["losses"] <= (1 - t["min_reduction"]) * ref["losses"]]
+    return f"{STAGE_NAMES[stage][1]}: " + (", ".join(display_name(m) for m in rows) or "no row")
 
 
 # --------------------------------------------------------------------------- degeneracy (sec. 6.2)
@@ -413,18 +650,28 @@ def special_cases_identical(data: ClaimData) -> _Finding:
         "Tight risk-aware baselines can avoid exploration altogether (degenerate policies)", "sec. 6.2",
         "Because tight risk-aware baselines can avoid exploration altogether, policies with near-zero entropy "
         "reduction, near-base behavior, or frequent infeasible/no-op paths are marked degenerate; the main analysis "
-        "focuses on the filtered nondegenerate frontier.")
+        "focuses on the filtered nondegenerate frontier.",
+        "≥ 2 settings: 'tight risk-aware baselines' (plural) of the sweep's risk-penalized and chance-constrained grid",
+        ("harmless", "blind"))
 def tight_baselines_degenerate(data: ClaimData) -> _Finding:
-    """Claim 8: some risk-penalized or chance-constrained setting of Stage 1 is degenerate."""
-    p1 = data.points1
-    tight = p1[p1["degenerate"] & p1["objective"].isin(["risk_penalized", "chance_constrained"])]
-    return _Finding("Stage 1: ≥ 1 risk-penalized or chance-constrained setting is degenerate",
-                    ", ".join(tight["name"]) or "none", "not quantified", len(tight) > 0, {"degenerate": len(tight)})
+    """Claim 7: several risk-penalized or chance-constrained settings of Stage 1 are degenerate while Shannon explores."""
+    means = data.means1
+    baselines = means.select(lambda m: m.objective in ("risk_penalized", "chance_constrained"))
+    s = means.index(_SHANNON)
+    count = means.degenerate[:, baselines].sum(axis=1).astype(float)
+    count[means.degenerate[:, s]] = np.nan  # nothing explores: the baselines' degeneracy says nothing about them
+    return _Finding(
+        f"Stage 1 (pooled means): Shannon non-degenerate and ≥ 2 of the {len(baselines)} risk-penalized and "
+        "chance-constrained settings degenerate (thresholds of the degeneracy rule)",
+        (data.test("degenerate risk-penalized or chance-constrained settings", count, ">=", 2),),
+        "not quantified")
 
 
 # --------------------------------------------------------------------------- Stage 2 (sec. 7.2)
 _STAGE2_CAPTION = ("Risk-augmented Behavioral settings repeatedly appear on the filtered nondegenerate frontier, while "
                    "risk-penalized Shannon remains a strong baseline.")
+_STAGE2_TEXT = ("shows that several risk-augmented Behavioral settings appear on the frontier across many Stage 2 "
+                "scenarios, while risk-penalized Shannon also appears frequently.")
 _STAGE2_TRENDS = ("Table 3 reports aggregate trends consistent with this analysis: Shannon achieves high entropy reduction "
                   "with high hazard exposure, risk-penalized Shannon remains a strong high-information risk-aware "
                   "baseline, and risk-augmented Behavioral valuation contributes both nearby high-information points "
@@ -432,84 +679,108 @@ _STAGE2_TRENDS = ("Table 3 reports aggregate trends consistent with this analysi
 
 
 @_claim("behavioral_repeatedly_on_frontier",
-        "Risk-augmented Behavioral settings repeatedly appear on the Stage 2 frontier",
-        "sec. 7.2, fig. stage2_nondominated", _STAGE2_CAPTION)
+        "Several risk-augmented Behavioral settings appear on the frontier across many Stage 2 scenarios",
+        "sec. 7.2, fig. stage2_nondominated", _STAGE2_CAPTION + " (Fig. 3); the text: “" + _STAGE2_TEXT + "”",
+        "≥ 3 nonlinear Behavioral settings ('several'), each in ≥ half of the scenarios ('many scenarios')",
+        ("harmless", "blind"))
 def behavioral_repeatedly_on_frontier(data: ClaimData) -> _Finding:
-    """Claim 9: a Behavioral risk setting with alpha != 1 is on the Stage 2 frontier in many scenarios."""
-    t, freq = data.thresholds, data.frequency2
-    beh = freq[[family(m) == "Behavioral risk" and float(data.stage2["alpha"].sel({METHOD_DIM: m})) != 1
-                for m in freq.index]]
-    repeated = beh[beh["frequency"] >= t["repeated_frequency"]]
+    """Claim 8: several nonlinear Behavioral settings are on the Stage 2 frontier in many scenarios."""
+    t, means = data.thresholds, data.means2
+    indices = means.select(_nonlinear_behavioral)
+    frequent = _frontier_frequency(means)[:, indices] >= t["repeated_frequency"]
+    count = _shannon_premise(means, frequent.sum(axis=1))
     return _Finding(
-        f"Stage 2: ≥ 1 Behavioral setting with α ≠ 1, η > 0 is on the frontier in ≥ {t['repeated_frequency']:.0%} of "
-        "the scenarios",
-        f"{len(repeated)} settings; " + ", ".join(f"{display_name(m)} {f:.0%}" for m, f in repeated["frequency"].head(5).items()),
-        "shown in fig. stage2_nondominated (no numbers given)", len(repeated) > 0,
-        {"settings": len(repeated), "max_frequency": beh["frequency"].max() if len(beh) else 0.0})
-
-
-@_claim("risk_penalized_strong_baseline", "Risk-penalized Shannon remains a strong baseline",
-        "sec. 7.2, fig. stage2_nondominated", _STAGE2_CAPTION)
-def risk_penalized_strong_baseline(data: ClaimData) -> _Finding:
-    """Claim 10: some risk-penalized Shannon setting is on the Stage 2 frontier in many scenarios."""
-    t, freq = data.thresholds, data.frequency2
-    rpf = freq[[m.startswith("risk_penalized(") for m in freq.index]]
-    # No risk-penalized setting in the sweep: it is on no frontier.
-    top = rpf["frequency"].max() if len(rpf) else 0.0
-    return _Finding(
-        f"Stage 2: some risk-penalized Shannon setting is on the frontier in ≥ {t['repeated_frequency']:.0%} of the "
+        f"Stage 2 (means over seeds per scenario): ≥ 3 of the {len(indices)} nonlinear Behavioral settings are on the "
+        f"scenario's non-degenerate frontier in ≥ {t['repeated_frequency']:.0%} of the {means.scenario['noops'].shape[1]} "
         "scenarios",
-        ", ".join(f"{display_name(m)} {f:.0%}" for m, f in rpf["frequency"].items()),
-        "shown in fig. stage2_nondominated (no numbers given)", top >= t["repeated_frequency"],
-        {"max_frequency": top})
+        (data.test("nonlinear Behavioral settings frequently on the frontier", count, ">=", 3),),
+        "shown in fig. stage2_nondominated (no numbers given)")
+
+
+@_claim("risk_penalized_strong_baseline",
+        "Risk-penalized Shannon remains a strong high-information risk-aware baseline",
+        "sec. 7.2, fig. stage2_nondominated, Table 3", _STAGE2_CAPTION + " Also: “" + _STAGE2_TRENDS + "”",
+        "one setting: the sentence names risk-penalized Shannon as one baseline (≥ 1 of its settings)",
+        ("harmless", "blind"))
+def risk_penalized_strong_baseline(data: ClaimData) -> _Finding:
+    """Claim 9: a risk-penalized setting is often on the frontier, keeps information and cuts risk (Stage 2)."""
+    t, means = data.thresholds, data.means2
+    s = means.index(_SHANNON)
+    linear = means.select(lambda m: m.objective == "risk_penalized")
+    frequent = _frontier_frequency(means)[:, linear] >= t["repeated_frequency"]
+    gain, risk = means.pooled["entropy_reduction"], means.pooled["hazard_risk"]
+    high = _ratio(gain[:, linear], gain[:, [s]]) >= 1 - t["max_information_loss"]
+    aware = _ratio(risk[:, linear], risk[:, [s]]) <= 1 - t["min_reduction"]
+    count = _shannon_premise(means, (frequent & high & aware).sum(axis=1))
+    return _Finding(
+        f"Stage 2: ≥ 1 risk-penalized Shannon setting on the frontier in ≥ {t['repeated_frequency']:.0%} of the "
+        f"scenarios, with pooled entropy reduction ≥ {1 - t['max_information_loss']:.0%} of Shannon's "
+        f"(high-information) and hazard risk ≤ {1 - t['min_reduction']:.0%} of Shannon's (risk-aware)",
+        (data.test("risk-penalized settings that are frequent, high-information and risk-aware", count, ">=", 1),),
+        "shown in fig. stage2_nondominated (no numbers given)")
 
 
 @_claim("stage2_shannon_high_information_high_risk",
         "Stage 2: Shannon achieves high entropy reduction with high hazard exposure", "sec. 7.2, Table 3",
-        _STAGE2_TRENDS)
+        _STAGE2_TRENDS, "one method: the sentence is about Shannon alone", ("harmless", "blind"))
 def stage2_shannon_high_information_high_risk(data: ClaimData) -> _Finding:
-    """Claim 11: among Table 3's methods, Shannon has the most hazard risk and near the most information."""
-    t, p2 = data.thresholds, data.points2
-    table3 = list(PAPER_TABLES["stage2"])
-    s2 = shannon_reference(p2)
-    top2 = p2.loc[table3, "entropy_reduction"].max()
-    next_risk = p2.loc[[m for m in table3 if m != "shannon"], "hazard_risk"].max()
-    paper = paper_row("stage2", "shannon")
-    return _Finding(
-        f"Stage 2: among Table 3's methods Shannon has the largest hazard risk and ≥ {t['high_information_fraction']:.0%} "
-        "of the largest entropy reduction",
-        f"Shannon {s2.entropy_reduction:.2f} nats (max {top2:.2f}), hazard risk {s2.hazard_risk:.2f} (next "
-        f"{next_risk:.2f})",
-        f"Shannon {paper['entropy_reduction']:.2f} nats (max "
-        f"{max(paper_row('stage2', m)['entropy_reduction'] for m in table3):.2f}), hazard risk "
-        f"{paper['hazard_risk']:.2f} (next "
-        f"{max(paper_row('stage2', m)['hazard_risk'] for m in table3 if m != 'shannon'):.2f})",
-        s2.hazard_risk >= p2.loc[table3, "hazard_risk"].max()
-        and s2.entropy_reduction >= t["high_information_fraction"] * top2,
-        {"shannon_entropy_reduction": s2.entropy_reduction, "max_entropy_reduction": top2,
-         "shannon_hazard_risk": s2.hazard_risk, "next_hazard_risk": next_risk})
-
-
-@_claim("stage2_behavioral_nearby_and_conservative",
-        "Stage 2: Behavioral valuation contributes nearby high-information points and more conservative lower-risk "
-        "regimes", "sec. 7.2, Table 3", _STAGE2_TRENDS)
-def stage2_behavioral_nearby_and_conservative(data: ClaimData) -> _Finding:
-    """Claim 12: Beh. risk (1, 2) is near risk-penalized (2)'s entropy; Beh. risk (0.5, 1) has much less risk."""
+    """Claim 10: Shannon's entropy reduction and hazard risk are near the largest of Stage 2's methods."""
     t = data.thresholds
-    labels = ("behavioral(alpha=1,eta=2)", "behavioral(alpha=0.5,eta=1)", "risk_penalized(eta=2)")
-    a, b, r = (data.points2.loc[m] for m in labels)
-    near = abs(a.entropy_reduction / r.entropy_reduction - 1)
-    lower = b.hazard_risk / r.hazard_risk
-    pa, pb, pr = (paper_row("stage2", m) for m in labels)
     return _Finding(
-        f"Stage 2: Beh. risk (α=1, η=2) entropy within {t['nearby_fraction']:.0%} of risk-pen. (η=2)'s, and "
-        f"Beh. risk (α=0.5, η=1) hazard risk ≤ {t['lower_risk_fraction']:.0%} of risk-pen. (η=2)'s",
-        f"{a.entropy_reduction:.2f} vs {r.entropy_reduction:.2f} nats ({near:.1%} apart); hazard risk "
-        f"{b.hazard_risk:.2f} vs {r.hazard_risk:.2f} ({lower:.0%})",
-        f"{pa['entropy_reduction']:.2f} vs {pr['entropy_reduction']:.2f}; {pb['hazard_risk']:.2f} vs "
-        f"{pr['hazard_risk']:.2f} ({pb['hazard_risk'] / pr['hazard_risk']:.0%})",
-        near <= t["nearby_fraction"] and lower <= t["lower_risk_fraction"],
-        {"entropy_gap": near, "hazard_risk_ratio": lower})
+        f"Stage 2 (pooled means): Shannon non-degenerate, with entropy reduction and hazard risk each ≥ "
+        f"{t['high_fraction']:.0%} of the largest of any non-degenerate method",
+        _high_information_high_risk(data, data.means2, "stage2"),
+        f"Table 3: Shannon's entropy {_paper_fraction_of_max('stage2', 'entropy_reduction'):.0%} and hazard risk "
+        f"{_paper_fraction_of_max('stage2', 'hazard_risk'):.0%} of the largest row's")
+
+
+def _near_baseline(data, means):
+    """Per resample, per nonlinear Behavioral setting: entropy and hazard risk ratios to risk-pen. (eta=2)'s."""
+    indices = means.select(_nonlinear_behavioral)
+    rp = means.index("risk_penalized(eta=2)")
+    gain, risk = means.pooled["entropy_reduction"], means.pooled["hazard_risk"]
+    ok = ~means.degenerate[:, indices] & ~means.degenerate[:, [rp]]
+    return indices, _ratio(gain[:, indices], gain[:, [rp]]), _ratio(risk[:, indices], risk[:, [rp]]), ok
+
+
+@_claim("stage2_behavioral_nearby",
+        "Stage 2: Behavioral valuation contributes nearby high-information points", "sec. 7.2, Table 3",
+        _STAGE2_TRENDS,
+        "≥ 2 nonlinear Behavioral settings ('points', plural); Beh. risk (α=1, η=2), the paper's row, is excluded: it "
+        "is risk-penalized Shannon (η=2) itself (an implementation check), so comparing it says nothing",
+        ("harmless", "blind"))
+def stage2_behavioral_nearby(data: ClaimData) -> _Finding:
+    """Claim 11: nonlinear Behavioral settings lie near risk-penalized Shannon (eta=2) in the plane (Stage 2)."""
+    t, means = data.thresholds, data.means2
+    indices, gain, risk, ok = _near_baseline(data, means)
+    near = ok & (np.abs(gain - 1) <= t["nearby_fraction"]) & (np.abs(risk - 1) <= t["nearby_fraction"])
+    count = _shannon_premise(means, near.sum(axis=1))
+    pa, pr = paper_row("stage2", "behavioral(alpha=1,eta=2)"), paper_row("stage2", "risk_penalized(eta=2)")
+    return _Finding(
+        f"Stage 2 (pooled means): ≥ 2 of the {len(indices)} nonlinear Behavioral settings (α ≠ 1) non-degenerate with "
+        f"entropy reduction and hazard risk each within {t['nearby_fraction']:.0%} of risk-penalized Shannon (η=2)'s",
+        (data.test("nonlinear Behavioral settings near risk-pen. (η=2)", count, ">=", 2),),
+        f"only Beh. risk (α=1, η=2): {pa['entropy_reduction']:.2f} vs {pr['entropy_reduction']:.2f} nats, "
+        f"{pa['hazard_risk']:.2f} vs {pr['hazard_risk']:.2f} hazard risk (α = 1: the same objective)")
+
+
+@_claim("stage2_behavioral_conservative",
+        "Stage 2: Behavioral valuation contributes more conservative lower-risk regimes", "sec. 7.2, Table 3",
+        _STAGE2_TRENDS,
+        "≥ 2 nonlinear Behavioral settings: 'regimes' (plural)", ("harmless", "blind"))
+def stage2_behavioral_conservative(data: ClaimData) -> _Finding:
+    """Claim 12: several non-degenerate nonlinear Behavioral settings have much less hazard risk than risk-pen. (2)."""
+    t, means = data.thresholds, data.means2
+    indices, _, risk, ok = _near_baseline(data, means)
+    count = _shannon_premise(means, (ok & (risk <= t["lower_risk_fraction"])).sum(axis=1))
+    pb, pr = paper_row("stage2", "behavioral(alpha=0.5,eta=1)"), paper_row("stage2", "risk_penalized(eta=2)")
+    return _Finding(
+        f"Stage 2 (pooled means): ≥ 2 of the {len(indices)} nonlinear Behavioral settings non-degenerate with hazard "
+        f"risk ≤ {t['lower_risk_fraction']:.0%} of risk-penalized Shannon (η=2)'s",
+        (data.test("non-degenerate nonlinear Behavioral settings with clearly less risk than risk-pen. (η=2)", count,
+                   ">=", 2),),
+        f"Beh. risk (α=0.5, η=1) {pb['hazard_risk']:.2f} vs {pr['hazard_risk']:.2f} "
+        f"({pb['hazard_risk'] / pr['hazard_risk']:.0%})")
 
 
 # --------------------------------------------------------------------------- all of them
@@ -522,43 +793,102 @@ def evaluate_claims(data: ClaimData, keys=None) -> list:
     return [CLAIMS[k](data) for k in keys]
 
 
+# --------------------------------------------------------------------------- implementation checks (sec. 4.3)
+@dataclass(frozen=True)
+class Check:
+    """An identity of the code (not a claim: it cannot fail while the code is right).
+
+    Attributes
+    ----------
+    key, statement, quote : str
+    compared : tuple of str
+        The pairs compared, as ``"A = B (stage)"``.
+    passed : bool
+        Every pair identical, bit for bit, in every metric (False when nothing was compared).
+    paper : str
+        The paper's rows of the pair.
+    """
+
+    key: str
+    statement: str
+    quote: str
+    compared: tuple
+    passed: bool
+    paper: str
+
+
+def _same_runs(dataset, a, b):
+    """Whether methods ``a`` and ``b`` have identical runs in every metric; None when one is missing."""
+    if a not in dataset[METHOD_DIM].values or b not in dataset[METHOD_DIM].values:
+        return None
+    return all(np.array_equal(dataset[v].sel({METHOD_DIM: a}).values, dataset[v].sel({METHOD_DIM: b}).values)
+               for v in dataset.data_vars)
+
+
+def _special_case_pairs(dataset):
+    """``(Behavioral label, its baseline label)`` of every special-case pair in ``dataset``."""
+    pairs = [(method("behavioral", alpha=1, eta=parse_method(label).get("eta")).label, label)
+             for label in map(str, dataset[METHOD_DIM].values) if label.startswith("risk_penalized(")]
+    return pairs + [("behavioral(alpha=1,eta=0)", _SHANNON)]
+
+
+def _paper_twins(stage):
+    a, b = paper_row(stage, "behavioral(alpha=1,eta=2)"), paper_row(stage, "risk_penalized(eta=2)")
+    same = all(a[c] == b[c] for c in PAPER_COLUMNS)
+    return (f"{STAGE_NAMES[stage][1]}: {a['entropy_reduction']:.2f} vs {b['entropy_reduction']:.2f} nats, "
+            f"{a['hazard_risk']:.2f} vs {b['hazard_risk']:.2f} hazard risk ({'identical' if same else 'not identical'})")
+
+
+def implementation_checks(data: ClaimData) -> list:
+    """The code identities of sec. 4.3: Behavioral valuation at alpha = 1 runs exactly as the linear baselines.
+
+    Returns
+    -------
+    list of Check
+    """
+    compared, identical = [], True
+    for stage, ds in (("Stage 1", data.stage1), ("Stage 2", data.stage2)):
+        for behavioral, baseline in _special_case_pairs(ds):
+            same = _same_runs(ds, behavioral, baseline)
+            if same is not None:
+                compared.append(f"{display_name(behavioral)} = {display_name(baseline)} ({stage})")
+                identical &= same
+    return [Check("special_cases_identical",
+                  "Beh. risk (α=1, η) runs exactly as risk-penalized Shannon (η); Beh. IG (α=1) as Shannon",
+                  "If α=1, then w_α(p)=p, so the risk term becomes a linear penalty on physical path risk. If η=0 "
+                  "and α=1, the normalized Behavioral Information Gain reduces to Shannon information gain in the "
+                  "binary-cell setting used by the planner.",
+                  tuple(compared), bool(compared) and identical,
+                  "; ".join(_paper_twins(st) for st in ("stage1", "stage2")))]
+
+
+# --------------------------------------------------------------------------- tables
 #: The columns of :func:`claims_frame`, from the :class:`Claim` attributes (``claim`` is the statement).
-CLAIM_COLUMNS = ("key", "claim", "where", "criterion", "ours", "paper", "verdict", "holds", "quote")
+CLAIM_COLUMNS = ("key", "claim", "where", "criterion", "fraction", "controls", "ours", "paper", "verdict", "holds",
+                 "quote")
 
 
 def claims_frame(records) -> pd.DataFrame:
     """Claim records as a table: one row per claim, numbered from 1 (index ``#``), :data:`CLAIM_COLUMNS`."""
     table = pd.DataFrame([{"key": c.key, "claim": c.statement, "where": c.where, "criterion": c.criterion,
+                           "fraction": c.fraction, "controls": ", ".join(CONTROLS[k].title for k in c.controls),
                            "ours": c.ours, "paper": c.paper, "verdict": c.verdict, "holds": c.holds, "quote": c.quote}
                           for c in records], columns=list(CLAIM_COLUMNS))
     table.index = pd.RangeIndex(1, len(table) + 1, name="#")
     return table
 
 
-def paper_claims(stage1, stage2, *, degeneracy=None, regimes=None, **thresholds):
-    """Test the paper's qualitative claims (sec. 4, 6.2, 7) on our sweeps.
+def paper_claims(stage1, stage2, **options):
+    """Test the paper's claims on our sweeps: :func:`claims_frame` of every claim.
 
     Parameters
     ----------
     stage1, stage2 : xarray.Dataset
-        The Stage 1 and Stage 2 sweeps (any seeds).
-    degeneracy : dict, optional
-        Thresholds of :func:`hazardval.analysis.degenerate` (default: each stage's recorded ones).
-    regimes : dict, optional
-        Fractions of :func:`behavioral_regimes` (default: Stage 1's recorded ones).
-    **thresholds
-        The numeric criteria (:data:`CLAIM_DEFAULTS`).
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per claim of :data:`CLAIMS` (:func:`claims_frame`): ``key``, ``claim``,
-        ``where`` (in the paper), ``criterion``, ``ours`` (our numbers), ``paper`` (the
-        paper's numbers where it reports them), ``verdict`` (``holds`` / ``does not
-        hold``), ``holds`` (bool) and ``quote`` (the paper's words).
+        The Stage 1 and Stage 2 sweeps (any seeds, at least 2).
+    **options
+        Of :func:`claim_data` (degeneracy, regimes, the bootstrap, the margins).
     """
-    data = claim_data(stage1, stage2, degeneracy=degeneracy, regimes=regimes, **thresholds)
-    return claims_frame(evaluate_claims(data))
+    return claims_frame(evaluate_claims(claim_data(stage1, stage2, **options)))
 
 
 def claims_markdown(claims) -> str:
@@ -568,5 +898,6 @@ def claims_markdown(claims) -> str:
         blocks.append(
             f"**{number}. {row['claim']}** ({row['where']}): **{row['verdict'].upper()}**\n\n"
             f"- *the paper:* “{row['quote']}”\n"
-            f"- *criterion:* {row['criterion']}\n- *ours:* {row['ours']}\n- *paper:* {row['paper']}\n")
+            f"- *criterion:* {row['criterion']}\n- *needs:* {row['fraction']}\n"
+            f"- *negative controls:* {row['controls']}\n- *ours:* {row['ours']}\n- *paper:* {row['paper']}\n")
     return "\n".join(blocks)
