@@ -223,6 +223,32 @@ def table(path, vs_paper, methods, profile):
     click.echo(shown.to_string())
 
 
+def _read_sweep(path, hint):
+    """A sweep dataset read with the dataset loader; a bad file is one line naming ``hint``."""
+    from .experiments.schema import METHOD_DIM, load_dataset
+
+    try:
+        dataset = load_dataset(path)
+    except (OSError, ValueError) as error:
+        raise click.BadParameter(f"{path} is not a readable netCDF dataset ({str(error).splitlines()[0]})",
+                                 param_hint=hint) from None
+    if METHOD_DIM not in dataset.dims:
+        raise click.BadParameter(f"{path} is not a hazardval sweep dataset (no {METHOD_DIM} dimension)", param_hint=hint)
+    return dataset
+
+
+@cli.command(context_settings=CONTEXT)
+@click.argument("stage1", metavar="STAGE1.nc", type=click.Path(exists=True, dir_okay=False))
+@click.argument("stage2", metavar="STAGE2.nc", type=click.Path(exists=True, dir_okay=False))
+@click.option("--json", "as_json", is_flag=True, help="Print the verdicts as JSON.")
+def claims(stage1, stage2, as_json):
+    """Test the paper's claims on a Stage 1 and a Stage 2 sweep (exit 0 whatever the verdicts)."""
+    from .analysis.claims import claim_data, claims_json, claims_text
+
+    data = claim_data(_read_sweep(stage1, "STAGE1.nc"), _read_sweep(stage2, "STAGE2.nc"))
+    click.echo(claims_json(data) if as_json else claims_text(data))
+
+
 @cli.command(context_settings=CONTEXT)
 @click.option("--budget", default=500, show_default=True, type=click.IntRange(min=1, max=100_000),
               help="Settings to evaluate.")

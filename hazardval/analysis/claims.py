@@ -901,3 +901,42 @@ def claims_markdown(claims) -> str:
             f"- *criterion:* {row['criterion']}\n- *needs:* {row['fraction']}\n"
             f"- *negative controls:* {row['controls']}\n- *ours:* {row['ours']}\n- *paper:* {row['paper']}\n")
     return "\n".join(blocks)
+
+
+# --------------------------------------------------------------------------- the command's output
+def _number(value):
+    """A float for JSON: None for NaN and infinities."""
+    return float(value) if math.isfinite(value) else None
+
+
+def claims_json(data: ClaimData) -> str:
+    """Every claim and implementation check of ``data`` as JSON (the ``hazardval claims --json`` output)."""
+    import json
+
+    claims = [{"number": number, "key": c.key, "claim": c.statement, "where": c.where, "verdict": c.verdict,
+               "holds": c.holds, "criterion": c.criterion, "needs": c.fraction, "controls": list(c.controls),
+               "tests": [{"name": t.name, "estimate": _number(t.estimate), "low": _number(t.low),
+                          "high": _number(t.high), "side": t.side, "margin": t.threshold, "verdict": _VERDICTS[t.holds]}
+                         for t in c.tests]}
+              for number, c in enumerate(evaluate_claims(data), 1)]
+    checks = [{"key": k.key, "check": k.statement, "passed": k.passed, "compared": list(k.compared)}
+              for k in implementation_checks(data)]
+    return json.dumps({"confidence": data.confidence, "claims": claims, "implementation_checks": checks},
+                      ensure_ascii=False, indent=2)
+
+
+def claims_text(data: ClaimData) -> str:
+    """Every claim's verdict with its criterion, interval and margin, then the implementation checks apart."""
+    records = evaluate_claims(data)
+    lines = [f"{sum(c.holds is True for c in records)} of {len(records)} claims hold, "
+             f"{sum(c.holds is None for c in records)} undecidable ({data.confidence:.0%} bootstrap intervals over "
+             "seeds)", ""]
+    for number, c in enumerate(records, 1):
+        lines += [f"{number}. {c.statement} ({c.where}): {c.verdict.upper()}",
+                  f"   criterion: {c.criterion}", f"   needs: {c.fraction}",
+                  *(f"   - {t.text()}" for t in c.tests),
+                  f"   must fail under: {', '.join(CONTROLS[k].title for k in c.controls)}", ""]
+    lines.append("Implementation checks (identities of the code, not claims):")
+    for k in implementation_checks(data):
+        lines.append(f"- {k.statement}: {'passed' if k.passed else 'FAILED'} ({len(k.compared)} pairs compared)")
+    return "\n".join(lines)

@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ..errors import HazardvalError
 from ..experiments.schema import METHOD_DIM
 from ..model.planner import TIE_TOLERANCE, action_names
 from ..model.scenario import READINGS
@@ -340,3 +341,78 @@ def dataset_summary(datasets) -> pd.DataFrame:
             "fingerprint": a.get("fingerprint"),
         }
     return pd.DataFrame(rows)
+
+
+# --------------------------------------------------------------------------- the claims under negative controls
+#: The column of our defaults in :func:`claims_matrix`.
+DEFAULTS_COLUMN = "our defaults"
+
+
+def control_sweeps(seeds_stage1=10, seeds_stage2=5, *, controls=None, workers=None, progress=False) -> dict:
+    """Stage 1 and Stage 2 sweeps under our defaults and under each negative control.
+
+    Parameters
+    ----------
+    seeds_stage1, seeds_stage2 : int
+        Seeds of every sweep (small is enough for the controls: their claims are
+        undefined or far from their margins).
+    controls : list of str, optional
+        Keys of :data:`~hazardval.analysis.claims.CONTROLS` (default: all).
+    workers, progress
+        As in :func:`hazardval.experiments.run_sweep`.
+
+    Returns
+    -------
+    dict
+        ``{setting: (stage1, stage2)}``: :data:`DEFAULTS_COLUMN` first, then each control's key.
+    """
+    from ..experiments.stages import stage
+    from ..experiments.sweep import run_sweep
+    from .claims import CONTROLS
+
+    seeds = {"stage1": check_int("seeds_stage1", seeds_stage1, low=2),
+             "stage2": check_int("seeds_stage2", seeds_stage2, low=2)}
+    keys = list(CONTROLS) if controls is None else list(controls)
+    unknown = [k for k in keys if k not in CONTROLS]
+    if unknown:
+        raise HazardvalError(f"controls must be among ({', '.join(CONTROLS)}); got {', '.join(unknown)}")
+    changes = {DEFAULTS_COLUMN: {}, **{k: dict(CONTROLS[k].changes) for k in keys}}
+    return {name: tuple(run_sweep(stage(st, seeds=seeds[st], **change), workers=workers, progress=progress)
+                        for st in ("stage1", "stage2"))
+            for name, change in changes.items()}
+
+
+def claims_matrix(settings: dict, **options) -> pd.DataFrame:
+    """Every claim's verdict under each setting (claims x settings).
+
+    Parameters
+    ----------
+    settings : dict
+        ``{setting: (stage1, stage2)}``, e.g. :func:`control_sweeps`; a key of
+        :data:`~hazardval.analysis.claims.CONTROLS` is shown by its title.
+    **options
+        Of :func:`~hazardval.analysis.claim_data`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``#`` (the claims' numbers); columns ``claim``, then one per setting holding
+        ``holds``, ``does not hold`` or ``undecidable``, with `` (control)`` after the
+        verdict under a control the claim names, and ``controls fail`` (True when the claim
+        fails or is undecidable under every control it names that is in ``settings``).
+        ``attrs['holds']`` has the verdicts as True / False / None.
+    """
+    from .claims import CONTROLS, claim_data, evaluate_claims
+
+    records = {name: evaluate_claims(claim_data(s1, s2, **options)) for name, (s1, s2) in settings.items()}
+    first = next(iter(records.values()))
+    table = pd.DataFrame({"claim": [c.statement for c in first]}, index=pd.RangeIndex(1, len(first) + 1, name="#"))
+    holds = {}
+    for name, claims in records.items():
+        title = CONTROLS[name].title if name in CONTROLS else name
+        holds[title] = [c.holds for c in claims]
+        table[title] = [c.verdict + (" (control)" if name in c.controls else "") for c in claims]
+    table["controls fail"] = [all(records[k][i].holds is not True for k in claim.controls if k in records)
+                              for i, claim in enumerate(first)]
+    table.attrs["holds"] = holds
+    return table
