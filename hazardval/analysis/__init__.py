@@ -33,7 +33,7 @@ from .claims import (
     Claim,
     ClaimData,
     Control,
-    Test,
+    Criterion,
     claim_data,
     claim_thresholds,
     claims_frame,
@@ -89,7 +89,7 @@ __all__ = [
     "pooled_points", "regime_fractions", "shannon_reference",
     # claims
     "BOOTSTRAP_DEFAULTS", "CLAIM_COLUMNS", "CLAIM_DEFAULTS", "CLAIMS", "CONTROLS", "Check", "Claim", "ClaimData",
-    "Control", "Test", "claim_data", "claim_thresholds", "claims_frame", "claims_markdown", "evaluate_claims",
+    "Control", "Criterion", "claim_data", "claim_thresholds", "claims_frame", "claims_markdown", "evaluate_claims",
     "implementation_checks", "paper_claims",
     # report
     "SETTINGS_TEMPLATE", "dataset_summary", "settings_markdown", "settings_table",

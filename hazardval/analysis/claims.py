@@ -5,7 +5,7 @@ Every claim is one function of :class:`ClaimData` (the two sweeps, resampled onc
 criterion with a stated margin, the share of methods or scenarios it needs (justified
 from the wording) and the negative controls under which it must fail. Each criterion is
 a statistic computed on the data and on stratified bootstrap resamples of the seeds
-(:class:`Test`); it is decided on the statistic's confidence interval, never on a point
+(:class:`Criterion`); it is decided on the statistic's confidence interval, never on a point
 estimate:
 
 * **holds** when the whole interval is on the claimed side of the margin;
@@ -111,7 +111,7 @@ CONTROLS = {c.key: c for c in (
 
 # --------------------------------------------------------------------------- tests and claims
 @dataclass(frozen=True)
-class Test:
+class Criterion:
     """One quantitative criterion of a claim: a statistic, its interval, and the margin it must clear.
 
     Attributes
@@ -185,7 +185,7 @@ class Claim:
         The paper's numbers, where it reports any.
     holds : bool or None
         True, False, or None when undecidable (:func:`combined` of ``tests``).
-    tests : tuple of Test
+    tests : tuple of Criterion
     evidence : Mapping[str, float]
         Each test's estimate by name (read-only).
     """
@@ -302,8 +302,8 @@ class ClaimData:
     regimes: Mapping[str, float]
     confidence: float
 
-    def test(self, name, values, side, threshold) -> Test:
-        """A :class:`Test` of the statistic ``values`` (row 0: the data; the rest: the resamples)."""
+    def test(self, name, values, side, threshold) -> Criterion:
+        """A :class:`Criterion` of the statistic ``values`` (row 0: the data; the rest: the resamples)."""
         values = np.asarray(values, dtype=float)
         boot = values[1:]
         tail = (1 - self.confidence) / 2
@@ -311,7 +311,7 @@ class ClaimData:
         # A statistic undefined in more resamples than a tail holds has no interval.
         if np.isfinite(values[0]) and np.mean(~np.isfinite(boot)) <= tail:
             low, high = np.nanquantile(boot, [tail, 1 - tail])
-        return Test(name, float(values[0]), float(low), float(high), side, float(threshold))
+        return Criterion(name, float(values[0]), float(low), float(high), side, float(threshold))
 
 
 def claim_thresholds(**thresholds) -> dict:
@@ -879,7 +879,7 @@ def claims_frame(records) -> pd.DataFrame:
 
 
 def paper_claims(stage1, stage2, **options):
-    """Test the paper's claims on our sweeps: :func:`claims_frame` of every claim.
+    """Criterion the paper's claims on our sweeps: :func:`claims_frame` of every claim.
 
     Parameters
     ----------
