@@ -348,7 +348,8 @@ def dataset_summary(datasets) -> pd.DataFrame:
 DEFAULTS_COLUMN = "our defaults"
 
 
-def control_sweeps(seeds_stage1=10, seeds_stage2=5, *, controls=None, workers=None, progress=False) -> dict:
+def control_sweeps(seeds_stage1=10, seeds_stage2=5, *, controls=None, defaults=True, workers=None,
+                   progress=False) -> dict:
     """Stage 1 and Stage 2 sweeps under our defaults and under each negative control.
 
     Parameters
@@ -358,6 +359,8 @@ def control_sweeps(seeds_stage1=10, seeds_stage2=5, *, controls=None, workers=No
         undefined or far from their margins).
     controls : list of str, optional
         Keys of :data:`~hazardval.analysis.claims.CONTROLS` (default: all).
+    defaults : bool, default True
+        Also sweep our defaults (at the same seeds).
     workers, progress
         As in :func:`hazardval.experiments.run_sweep`.
 
@@ -376,7 +379,7 @@ def control_sweeps(seeds_stage1=10, seeds_stage2=5, *, controls=None, workers=No
     unknown = [k for k in keys if k not in CONTROLS]
     if unknown:
         raise HazardvalError(f"controls must be among ({', '.join(CONTROLS)}); got {', '.join(unknown)}")
-    changes = {DEFAULTS_COLUMN: {}, **{k: dict(CONTROLS[k].changes) for k in keys}}
+    changes = {**({DEFAULTS_COLUMN: {}} if defaults else {}), **{k: dict(CONTROLS[k].changes) for k in keys}}
     return {name: tuple(run_sweep(stage(st, seeds=seeds[st], **change), workers=workers, progress=progress)
                         for st in ("stage1", "stage2"))
             for name, change in changes.items()}
@@ -416,3 +419,31 @@ def claims_matrix(settings: dict, **options) -> pd.DataFrame:
                               for i, claim in enumerate(first)]
     table.attrs["holds"] = holds
     return table
+
+
+def _tally(verdicts):
+    return (f"holding {sum(v is True for v in verdicts)}, not holding {sum(v is False for v in verdicts)}, "
+            f"undecidable {sum(v is None for v in verdicts)}")
+
+
+def matrix_summary(matrix: pd.DataFrame) -> str:
+    """What :func:`claims_matrix` shows, in sentences computed from it."""
+    holds = matrix.attrs["holds"]
+    first = next(iter(holds))
+    verdicts = holds[first]
+    lines = [f"Under {first}, of {len(verdicts)} claims: {_tally(verdicts)}."]
+    broken = [str(number) for number, ok in matrix["controls fail"].items() if not ok]
+    lines.append("Every claim fails or is undecidable under each negative control it names." if not broken else
+                 f"Claims {', '.join(broken)} still hold under a negative control they name.")
+    for title, values in holds.items():
+        if title != first:
+            lines.append(f"Under {title}: {_tally(values)}.")
+    return " ".join(lines)
+
+
+def differences_markdown(records) -> str:
+    """The claims that do not hold (or are undecidable) on these datasets, with our numbers, as Markdown."""
+    rows = [(number, c) for number, c in enumerate(records, 1) if c.holds is not True]
+    if not rows:
+        return f"All {len(records)} claims hold on these datasets."
+    return "\n".join(f"- **Claim {number}, {c.statement}:** {c.verdict} on these datasets (ours: {c.ours})." for number, c in rows)
