@@ -101,36 +101,13 @@ def _outputs(notebook, kind):
                    for c in notebook.cells if c.cell_type == "code" for o in c.outputs)
 
 
-# The methods of the paper's Tables 2 and 3 other than Shannon, written out by hand.
-RISK_AWARE_ROWS = {
-    "stage1": ("risk_penalized(eta=2)", "behavioral(alpha=1,eta=2)", "behavioral(alpha=0.8,eta=2)",
-               "chance_constrained(delta=0.35)"),
-    "stage2": ("risk_penalized(eta=2)", "behavioral(alpha=1,eta=2)", "behavioral(alpha=0.5,eta=1)"),
-}
+def _plain_linear_penalty(s1):
+    """Claim 2's statistics from plain means over all runs, not from ``hazardval.analysis``."""
+    def mean(label, metric):
+        return float(s1[metric].sel(valuation=label).mean())
 
-
-def _independent_verdicts(s1, s2):
-    """Claims 2, 5 and 8 of the report from plain means over all runs (default thresholds).
-
-    Written from the criteria as the report states them, not from ``hazardval.analysis``.
-    """
-    def mean(ds, metric, label):
-        return float(ds[metric].sel(valuation=label).mean())
-
-    cut = 1 - mean(s1, "hazard_risk", "risk_penalized(eta=2)") / mean(s1, "hazard_risk", "shannon")
-    loss = 1 - mean(s1, "entropy_reduction", "risk_penalized(eta=2)") / mean(s1, "entropy_reduction", "shannon")
-    fewer_losses = all(mean(ds, "hazard_losses", label) < mean(ds, "hazard_losses", "shannon")
-                       for ds, stage_name in ((s1, "stage1"), (s2, "stage2")) for label in RISK_AWARE_ROWS[stage_name])
-    tight = [str(label) for label in s1["valuation"].values
-             if str(label).startswith(("risk_penalized(", "chance_constrained("))]
-    degenerate = [label for label in tight
-                  if mean(s1, "entropy_reduction", label) < 1.0 or mean(s1, "max_distance", label) < 2.0
-                  or mean(s1, "noops", label) / 40 > 0.5]
-    return {
-        "A linear risk penalty reduces hazard exposure": cut >= 0.10 and loss <= 0.10,
-        "Risk-aware objectives reduce hazard losses": fewer_losses,
-        "Tight risk-aware baselines can avoid exploration": len(degenerate) > 0,
-    }
+    return (1 - mean("risk_penalized(eta=2)", "hazard_risk") / mean("shannon", "hazard_risk"),
+            1 - mean("risk_penalized(eta=2)", "entropy_reduction") / mean("shannon", "entropy_reduction"))
 
 
 @pytest.mark.slow  # papermill runs three notebooks with real sweeps
@@ -142,7 +119,7 @@ def test_notebooks_run_in_order_and_write_their_datasets(tmp_path):
     """
     tiny = {"03_stage1": {"seeds": 2, "workers": 1, "n_boot": 50},
             "04_stage2": {"seeds": 1, "workers": 1, "n_boot": 50},
-            "05_reproduction_report": {}}  # reads n_boot from what the stages recorded
+            "05_reproduction_report": {"stage1_seeds": 2, "stage2_seeds": 2, "workers": 1, "n_boot": 50}}
     for name in OURS:
         rp.run_notebook(name, tiny[name], notebooks_dir=NOTEBOOKS, book_dir=tmp_path, progress=False)
 
@@ -169,17 +146,17 @@ def test_notebooks_run_in_order_and_write_their_datasets(tmp_path):
         assert setting in text
     assert "(50 resamples;" in text
 
-    # The claims, recomputed on the written datasets; three verdicts against plain means.
-    claims = analysis.paper_claims(s1, s2)
-    assert len(claims) == 12
-    assert f"{(claims['verdict'] == 'holds').sum()} of 12 claims hold on these datasets" in text
-    row = claims[claims["claim"].str.startswith("Beh. risk (α=1, η) equals")].iloc[0]
-    assert row["verdict"] == "holds"  # bit for bit, whatever the seeds
-    for start, holds in _independent_verdicts(s1, s2).items():
-        row = claims[claims["claim"].str.startswith(start)].iloc[0]
-        assert row["verdict"] == ("holds" if holds else "does not hold"), start
-        shown = f"{row['claim']}** ({row['where']}): **{'HOLDS' if holds else 'DOES NOT HOLD'}**"
-        assert shown in text, start  # the report shows the verdict of the datasets it read
+    # The claims, recomputed on the written datasets: the report shows their verdicts, the matrix
+    # under the negative controls, and claim 2's statistics are the plain means'.
+    records = analysis.evaluate_claims(analysis.claim_data(s1, s2, n_boot=50))
+    assert len(records) == 12
+    for number, claim in enumerate(records, 1):
+        head = f"**{number}. {claim.statement}** ("
+        assert head in text, claim.key
+        assert text.split(head, 1)[1].split("\n", 1)[0].endswith(f"**{claim.verdict.upper()}**"), claim.key
+    assert [t.estimate for t in records[1].tests] == pytest.approx(_plain_linear_penalty(s1))
+    assert "Table S1. The paper's claims under our defaults and each negative control" in text
+    assert "Every claim fails or is undecidable under each negative control it names." in text
     settings = analysis.settings_table(s1, s2)
     assert "0.1 → 22" in settings.loc["Number of hazards", "ours"]  # Python's round(22.5) == 22
     assert settings.loc["Runs", "ours"] == "40 deployments per run; Stage 1: 2 seeds; Stage 2: 1 seeds"

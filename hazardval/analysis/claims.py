@@ -38,7 +38,7 @@ from typing import Callable, Mapping, NamedTuple
 import numpy as np
 import pandas as pd
 
-from ..errors import HazardvalError
+from ..errors import InputError
 from ..experiments.schema import METHOD_DIM
 from ..model.objectives import method, parse_method
 from ..model.validation import check_int, check_real
@@ -318,7 +318,7 @@ def claim_thresholds(**thresholds) -> dict:
     """The checked margins: :data:`CLAIM_DEFAULTS` with ``thresholds`` applied."""
     unknown = set(thresholds) - set(CLAIM_DEFAULTS)
     if unknown:
-        raise HazardvalError(f"claim thresholds must be among ({', '.join(CLAIM_DEFAULTS)}); got "
+        raise InputError(f"claim thresholds must be among ({', '.join(CLAIM_DEFAULTS)}); got "
                              f"{', '.join(sorted(unknown))}")
     merged = {**CLAIM_DEFAULTS, **thresholds}
     return {name: check_real(name, value, low=0.0, high=1.0 if name in _AT_MOST_ONE else None)
@@ -351,7 +351,7 @@ def claim_data(stage1, stage2, *, degeneracy=None, regimes=None, confidence=BOOT
     for stage, ds in (("stage1", stage1), ("stage2", stage2)):
         missing = [m for m in PAPER_TABLES[stage] if m not in ds[METHOD_DIM].values]
         if missing:
-            raise HazardvalError(f"paper_claims needs the methods of the paper's {stage} table; {stage} lacks "
+            raise InputError(f"paper_claims needs the methods of the paper's {stage} table; {stage} lacks "
                                  f"{', '.join(missing)}")
     means = [_Resampled(ds, n_boot, seed, degeneracy_thresholds(degeneracy if degeneracy is not None
                                                                 else recorded_degeneracy(ds)))
@@ -371,7 +371,7 @@ def _claim(key, statement, where, quote, fraction, controls):
     """Register a claim function under ``key`` with the claim's fixed text."""
     unknown = [c for c in controls if c not in CONTROLS]
     if not controls or unknown:
-        raise HazardvalError(f"claim {key!r} must name controls among ({', '.join(CONTROLS)}); got {controls!r}")
+        raise InputError(f"claim {key!r} must name controls among ({', '.join(CONTROLS)}); got {controls!r}")
 
     def register(test):
         @functools.wraps(test)
@@ -382,7 +382,7 @@ def _claim(key, statement, where, quote, fraction, controls):
                          found.tests, {t.name: t.estimate for t in found.tests})
 
         if key in CLAIMS:
-            raise HazardvalError(f"claim key must be new; {key!r} is registered")
+            raise InputError(f"claim key must be new; {key!r} is registered")
         CLAIMS[key] = evaluate
         return evaluate
     return register
@@ -789,7 +789,7 @@ def evaluate_claims(data: ClaimData, keys=None) -> list:
     keys = list(CLAIMS) if keys is None else list(keys)
     unknown = [k for k in keys if k not in CLAIMS]
     if unknown:
-        raise HazardvalError(f"claim keys must be among ({', '.join(CLAIMS)}); got {', '.join(unknown)}")
+        raise InputError(f"claim keys must be among ({', '.join(CLAIMS)}); got {', '.join(unknown)}")
     return [CLAIMS[k](data) for k in keys]
 
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..errors import HazardvalError
+from ..errors import InputError
 from ..experiments.schema import METHOD_DIM
 from ..model.planner import TIE_TOLERANCE, action_names
 from ..model.scenario import READINGS
@@ -378,7 +378,7 @@ def control_sweeps(seeds_stage1=10, seeds_stage2=5, *, controls=None, defaults=T
     keys = list(CONTROLS) if controls is None else list(controls)
     unknown = [k for k in keys if k not in CONTROLS]
     if unknown:
-        raise HazardvalError(f"controls must be among ({', '.join(CONTROLS)}); got {', '.join(unknown)}")
+        raise InputError(f"controls must be among ({', '.join(CONTROLS)}); got {', '.join(unknown)}")
     changes = {**({DEFAULTS_COLUMN: {}} if defaults else {}), **{k: dict(CONTROLS[k].changes) for k in keys}}
     return {name: tuple(run_sweep(stage(st, seeds=seeds[st], **change), workers=workers, progress=progress)
                         for st in ("stage1", "stage2"))
