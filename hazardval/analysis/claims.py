@@ -915,6 +915,7 @@ def claims_json(data: ClaimData) -> str:
 
     claims = [{"number": number, "key": c.key, "claim": c.statement, "where": c.where, "verdict": c.verdict,
                "holds": c.holds, "criterion": c.criterion, "needs": c.fraction, "controls": list(c.controls),
+               "paper": c.paper, "quote": c.quote,
                "tests": [{"name": t.name, "estimate": _number(t.estimate), "low": _number(t.low),
                           "high": _number(t.high), "side": t.side, "margin": t.threshold, "verdict": _VERDICTS[t.holds]}
                          for t in c.tests]}

@@ -1,4 +1,5 @@
-"""The report's text about the experiments: every setting (the paper's and ours) and the datasets.
+"""The report's text about the experiments: every setting (the paper's and ours), the datasets, and the
+claims under our defaults and under the negative controls (:func:`control_sweeps`, :func:`claims_matrix`).
 
 :data:`SETTINGS_TEMPLATE` is the prose of :func:`settings_table`, one ``(setting, paper,
 ours)`` triple of :meth:`str.format` templates. The ``paper`` templates read
