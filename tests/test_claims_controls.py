@@ -100,6 +100,7 @@ def test_claims_on_hand_picked_means():
     claims = _claims()
     # Worked out by hand from the means of claims_datasets (identical runs: zero-width intervals).
     expected = {
+        "valuation_reshapes_frontier": True,  # all 5 on the frontier, hazard risk from 5 to 30
         "shannon_high_information_high_risk": True,  # 40 and 30: the largest entropy and risk
         "linear_penalty_modest_loss": True,  # risk 1 - 20/30 = 33% >= 10%; entropy 1 - 38/40 = 5% <= 10%
         "behavioral_nonlinear_regimes": False,  # one nonlinear setting (0.8, 2): 1 conservative < 2
@@ -338,9 +339,9 @@ def test_claims_command_in_process(capsys, controls, tmp_path):
             ds.to_netcdf(paths[name, st], engine="h5netcdf")
     status, out, _ = invoke(capsys, "claims", str(paths["harmless", "stage1"]), str(paths["harmless", "stage2"]))
     assert status == 0
-    assert out.startswith("0 of 12 claims hold")
+    assert out.startswith(f"0 of {len(CLAIMS)} claims hold")
     assert "Implementation checks (identities of the code, not claims):" in out
-    assert "2. A linear risk penalty reduces hazard exposure with modest loss in entropy reduction (sec. 7.1, Table 2): " \
+    assert "3. A linear risk penalty reduces hazard exposure with modest loss in entropy reduction (sec. 7.1, Table 2): " \
            "UNDECIDABLE" in out
     status, out, _ = invoke(capsys, "claims", str(paths["our defaults", "stage1"]), str(paths["our defaults", "stage2"]),
                             "--json")
@@ -348,7 +349,8 @@ def test_claims_command_in_process(capsys, controls, tmp_path):
     found = json.loads(out)
     direct = evaluate_claims(claim_data(*controls["our defaults"]))
     assert [c["verdict"] for c in found["claims"]] == [c.verdict for c in direct]
-    first = found["claims"][1]["tests"][0]
-    assert (first["estimate"], first["low"], first["high"], first["margin"]) == pytest.approx(
-        (direct[1].tests[0].estimate, direct[1].tests[0].low, direct[1].tests[0].high, 0.1))
+    linear = [c for c in found["claims"] if c["key"] == "linear_penalty_modest_loss"][0]["tests"][0]
+    mine = CLAIMS["linear_penalty_modest_loss"](claim_data(*controls["our defaults"])).tests[0]
+    assert (linear["estimate"], linear["low"], linear["high"], linear["margin"]) == pytest.approx(
+        (mine.estimate, mine.low, mine.high, 0.1))
     assert found["implementation_checks"][0]["passed"] is True

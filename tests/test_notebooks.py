@@ -149,12 +149,13 @@ def test_notebooks_run_in_order_and_write_their_datasets(tmp_path):
     # The claims, recomputed on the written datasets: the report shows their verdicts, the matrix
     # under the negative controls, and claim 2's statistics are the plain means'.
     records = analysis.evaluate_claims(analysis.claim_data(s1, s2, n_boot=50))
-    assert len(records) == 12
+    assert len(records) == len(analysis.CLAIMS) == 13
     for number, claim in enumerate(records, 1):
         head = f"**{number}. {claim.statement}** ("
         assert head in text, claim.key
         assert text.split(head, 1)[1].split("\n", 1)[0].endswith(f"**{claim.verdict.upper()}**"), claim.key
-    assert [t.estimate for t in records[1].tests] == pytest.approx(_plain_linear_penalty(s1))
+    linear, = [c for c in records if c.key == "linear_penalty_modest_loss"]
+    assert [t.estimate for t in linear.tests] == pytest.approx(_plain_linear_penalty(s1))
     assert "Table S1. The paper's claims under our defaults and each negative control" in text
     assert "Every claim fails or is undecidable under each negative control it names." in text
     settings = analysis.settings_table(s1, s2)

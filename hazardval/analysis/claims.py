@@ -470,12 +470,41 @@ def _paper_fraction_of_max(stage, column):
     return paper_row(stage, _SHANNON)[column] / max(paper_row(stage, m)[column] for m in rows)
 
 
+@_claim("valuation_reshapes_frontier",
+        "Valuation alone reshapes the frontier: no single dominant objective, but a set of operating points",
+        "abstract, sec. 7.1, fig. stage1_pareto",
+        "The frontier shows that hazardous exploration does not yield a single dominant objective, but a set of "
+        "mission-dependent operating points.",
+        "≥ 3 methods on the frontier ('a set of ... operating points', not 'a single dominant objective'), spanning "
+        "at least a factor 2 in hazard risk ('from high-information/high-risk Shannon behavior toward intermediate "
+        "and conservative risk-aware regimes', Fig. 5's caption)",
+        ("harmless", "blind"))
+def valuation_reshapes_frontier(data: ClaimData) -> _Finding:
+    """Claim 1: the pooled Stage 1 frontier holds several methods over a wide range of hazard risk."""
+    means = data.means1
+    front = _pooled_frontier(means)
+    risk = means.pooled["hazard_risk"]
+    count = _shannon_premise(means, front.sum(axis=1))
+    highest = _masked_max(risk, front)
+    lowest = -_masked_max(-risk, front)
+    span = _shannon_premise(means, _ratio(highest, lowest))
+    rows = PAPER_TABLES["stage1"]
+    paper_span = (max(paper_row("stage1", m)["hazard_risk"] for m in rows)
+                  / min(paper_row("stage1", m)["hazard_risk"] for m in rows))
+    return _Finding(
+        "Stage 1 (pooled means): ≥ 3 methods on the non-degenerate frontier, the riskiest of them with ≥ 2 times the "
+        "hazard risk of the safest",
+        (data.test("methods on the frontier", count, ">=", 3),
+         data.test("hazard risk of the riskiest frontier method / the safest's", span, ">=", 2)),
+        f"Table 2's rows span a factor {paper_span:.1f} in hazard risk; the frontier is shown in fig. stage1_pareto")
+
+
 @_claim("shannon_high_information_high_risk", "Shannon occupies the high-information/high-risk region",
         "sec. 7.1, fig. stage1_pareto", _S1_SENTENCE,
         "one method: the sentence is about Shannon alone; 'high' is relative to the other methods of the sweep",
         ("harmless", "blind"))
 def shannon_high_information_high_risk(data: ClaimData) -> _Finding:
-    """Claim 1: Shannon's entropy reduction and hazard risk are near the largest of Stage 1's methods."""
+    """Claim 2: Shannon's entropy reduction and hazard risk are near the largest of Stage 1's methods."""
     t = data.thresholds
     return _Finding(
         f"Stage 1 (pooled means): Shannon non-degenerate, with entropy reduction and hazard risk each ≥ "
@@ -491,7 +520,7 @@ def shannon_high_information_high_risk(data: ClaimData) -> _Finding:
         "one setting: 'a linear risk penalty' is the risk-penalized row the paper reports (η = 2, Table 2)",
         ("harmless", "blind"))
 def linear_penalty_modest_loss(data: ClaimData) -> _Finding:
-    """Claim 2: risk-penalized Shannon (eta=2) cuts Shannon's hazard risk and loses little entropy (Stage 1)."""
+    """Claim 3: risk-penalized Shannon (eta=2) cuts Shannon's hazard risk and loses little entropy (Stage 1)."""
     t, means = data.thresholds, data.means1
     s, rp = means.index(_SHANNON), means.index("risk_penalized(eta=2)")
     gain, risk = means.pooled["entropy_reduction"], means.pooled["hazard_risk"]
@@ -529,7 +558,7 @@ def _regime_counts(data, means, indices):
         "valuation into aggressive, intermediate, conservative, and suppressed-exploration regimes'), not one point",
         ("harmless", "blind"))
 def behavioral_nonlinear_regimes(data: ClaimData) -> _Finding:
-    """Claim 3: several nonlinear Behavioral settings are intermediate, several conservative, all on the frontier."""
+    """Claim 4: several nonlinear Behavioral settings are intermediate, several conservative, all on the frontier."""
     means, r = data.means1, data.regimes
     indices = means.select(_nonlinear_behavioral)
     inter, cons, _, _ = _regime_counts(data, means, indices)
@@ -551,7 +580,7 @@ def behavioral_nonlinear_regimes(data: ClaimData) -> _Finding:
         "≥ 2 settings: the sentence speaks of 'regimes' (plural) that the whole linear family misses",
         ("harmless", "blind"))
 def behavioral_beyond_linear_penalty(data: ClaimData) -> _Finding:
-    """Claim 4: nonlinear Behavioral frontier points with less hazard risk than every linear penalty reaches."""
+    """Claim 5: nonlinear Behavioral frontier points with less hazard risk than every linear penalty reaches."""
     t, means = data.thresholds, data.means1
     indices = means.select(_nonlinear_behavioral)
     linear = means.select(lambda m: m.objective == "risk_penalized")
@@ -583,7 +612,7 @@ _S2_ROWS = [m for m in PAPER_TABLES["stage2"] if m != _SHANNON]
         "and the paper's tables show it for each of them",
         ("harmless", "malfunction"))
 def risk_aware_fewer_hazard_losses(data: ClaimData) -> _Finding:
-    """Claim 5: every risk-aware row of Tables 2 and 3 has clearly fewer hazard and total losses than Shannon."""
+    """Claim 6: every risk-aware row of Tables 2 and 3 has clearly fewer hazard and total losses than Shannon."""
     t = data.thresholds
     worst = {}
     for metric in ("hazard_losses", "losses"):
@@ -620,7 +649,7 @@ def risk_aware_fewer_hazard_losses(data: ClaimData) -> _Finding:
         "sweep's dozens of risk-aware settings could match Shannon by luck",
         ("harmless", "malfunction"))
 def risk_awareness_preserves_information(data: ClaimData) -> _Finding:
-    """Claim 6: several risk-aware settings keep Shannon's entropy reduction while failing clearly less."""
+    """Claim 7: several risk-aware settings keep Shannon's entropy reduction while failing clearly less."""
     t, means = data.thresholds, data.means1
     s = means.index(_SHANNON)
     aware = means.select(_risk_aware)
@@ -654,7 +683,7 @@ def _paper_keeps_information(stage):
         "≥ 2 settings: 'tight risk-aware baselines' (plural) of the sweep's risk-penalized and chance-constrained grid",
         ("harmless", "blind"))
 def tight_baselines_degenerate(data: ClaimData) -> _Finding:
-    """Claim 7: several risk-penalized or chance-constrained settings of Stage 1 are degenerate while Shannon explores."""
+    """Claim 8: several risk-penalized or chance-constrained settings of Stage 1 are degenerate while Shannon explores."""
     means = data.means1
     baselines = means.select(lambda m: m.objective in ("risk_penalized", "chance_constrained"))
     s = means.index(_SHANNON)
@@ -684,7 +713,7 @@ _STAGE2_TRENDS = ("Table 3 reports aggregate trends consistent with this analysi
         "≥ 3 nonlinear Behavioral settings ('several'), each in ≥ half of the scenarios ('many scenarios')",
         ("harmless", "blind"))
 def behavioral_repeatedly_on_frontier(data: ClaimData) -> _Finding:
-    """Claim 8: several nonlinear Behavioral settings are on the Stage 2 frontier in many scenarios."""
+    """Claim 9: several nonlinear Behavioral settings are on the Stage 2 frontier in many scenarios."""
     t, means = data.thresholds, data.means2
     indices = means.select(_nonlinear_behavioral)
     frequent = _frontier_frequency(means)[:, indices] >= t["repeated_frequency"]
@@ -703,7 +732,7 @@ def behavioral_repeatedly_on_frontier(data: ClaimData) -> _Finding:
         "one setting: the sentence names risk-penalized Shannon as one baseline (≥ 1 of its settings)",
         ("harmless", "blind"))
 def risk_penalized_strong_baseline(data: ClaimData) -> _Finding:
-    """Claim 9: a risk-penalized setting is often on the frontier, keeps information and cuts risk (Stage 2)."""
+    """Claim 10: a risk-penalized setting is often on the frontier, keeps information and cuts risk (Stage 2)."""
     t, means = data.thresholds, data.means2
     s = means.index(_SHANNON)
     linear = means.select(lambda m: m.objective == "risk_penalized")
@@ -724,7 +753,7 @@ def risk_penalized_strong_baseline(data: ClaimData) -> _Finding:
         "Stage 2: Shannon achieves high entropy reduction with high hazard exposure", "sec. 7.2, Table 3",
         _STAGE2_TRENDS, "one method: the sentence is about Shannon alone", ("harmless", "blind"))
 def stage2_shannon_high_information_high_risk(data: ClaimData) -> _Finding:
-    """Claim 10: Shannon's entropy reduction and hazard risk are near the largest of Stage 2's methods."""
+    """Claim 11: Shannon's entropy reduction and hazard risk are near the largest of Stage 2's methods."""
     t = data.thresholds
     return _Finding(
         f"Stage 2 (pooled means): Shannon non-degenerate, with entropy reduction and hazard risk each ≥ "
@@ -750,7 +779,7 @@ def _near_baseline(data, means):
         "is risk-penalized Shannon (η=2) itself (an implementation check), so comparing it says nothing",
         ("harmless", "blind"))
 def stage2_behavioral_nearby(data: ClaimData) -> _Finding:
-    """Claim 11: nonlinear Behavioral settings lie near risk-penalized Shannon (eta=2) in the plane (Stage 2)."""
+    """Claim 12: nonlinear Behavioral settings lie near risk-penalized Shannon (eta=2) in the plane (Stage 2)."""
     t, means = data.thresholds, data.means2
     indices, gain, risk, ok = _near_baseline(data, means)
     near = ok & (np.abs(gain - 1) <= t["nearby_fraction"]) & (np.abs(risk - 1) <= t["nearby_fraction"])
@@ -769,7 +798,7 @@ def stage2_behavioral_nearby(data: ClaimData) -> _Finding:
         _STAGE2_TRENDS,
         "≥ 2 nonlinear Behavioral settings: 'regimes' (plural)", ("harmless", "blind"))
 def stage2_behavioral_conservative(data: ClaimData) -> _Finding:
-    """Claim 12: several non-degenerate nonlinear Behavioral settings have much less hazard risk than risk-pen. (2)."""
+    """Claim 13: several non-degenerate nonlinear Behavioral settings have much less hazard risk than risk-pen. (2)."""
     t, means = data.thresholds, data.means2
     indices, _, risk, ok = _near_baseline(data, means)
     count = _shannon_premise(means, (ok & (risk <= t["lower_risk_fraction"])).sum(axis=1))
