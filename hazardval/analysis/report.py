@@ -454,5 +454,5 @@ def controls_markdown(seeds_stage1, seeds_stage2) -> str:
     """The negative controls as a Markdown list: each one's title, what is absent in it and how it is swept."""
     from .claims import CONTROLS
 
-    return "\n".join(f"- *{c.title}*: {c.absent} (`hazardval sweep STAGE {c.command}`, Stage 1 at {seeds_stage1} "
-                     f"seeds, Stage 2 at {seeds_stage2});" for c in CONTROLS.values())
+    return ";\n".join(f"- *{c.title}*: {c.absent} (`hazardval sweep STAGE {c.command}`, Stage 1 at {seeds_stage1} "
+                      f"seeds, Stage 2 at {seeds_stage2})" for c in CONTROLS.values()) + "."
