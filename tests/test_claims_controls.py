@@ -150,6 +150,22 @@ def test_harmless_hazards_make_the_risk_claims_undecidable():
     assert claims["tight_baselines_degenerate"].holds is False
 
 
+def test_overwhelming_malfunction_leaves_no_failure_to_avoid():
+    # Every method loses the robot in 39 of 40 deployments, whatever its path.
+    doomed = {"losses": 39.0}
+    s1 = {m: doomed for m in ("shannon", "risk_penalized(eta=2)", "behavioral(alpha=1,eta=2)",
+                              "behavioral(alpha=0.8,eta=2)", "chance_constrained(delta=0.35)")}
+    s1["behavioral(alpha=0.65,eta=1)"] = {**doomed, "entropy_reduction": 40.0, "hazard_risk": 25.0}
+    claims = _claims(s1, {m: doomed for m in ("shannon", "risk_penalized(eta=2)", "behavioral(alpha=1,eta=2)",
+                                               "behavioral(alpha=0.5,eta=1)")})
+    assert claims["risk_aware_fewer_hazard_losses"].holds is False  # losses 39 / 39 > 90%
+    assert claims["risk_awareness_preserves_information"].holds is False  # nothing fails less
+    # The same sweep with Beh. (0.65, 1) and risk-pen. (2) failing half as often: it holds.
+    s1["behavioral(alpha=0.65,eta=1)"]["losses"] = 19.0
+    s1["risk_penalized(eta=2)"] = {**RP, "losses": 19.0, "entropy_reduction": 39.0}
+    assert _claims(s1)["risk_awareness_preserves_information"].holds is True  # 40/40 and 39/40 >= 95%
+
+
 def test_a_blind_sweep_where_shannon_is_degenerate_is_undecidable():
     claims = _claims({"shannon": {"entropy_reduction": 0.03}})
     assert claims["shannon_high_information_high_risk"].holds is None
