@@ -119,7 +119,7 @@ def test_notebooks_run_in_order_and_write_their_datasets(tmp_path):
     """
     tiny = {"03_stage1": {"seeds": 2, "workers": 1, "n_boot": 50},
             "04_stage2": {"seeds": 1, "workers": 1, "n_boot": 50},
-            "05_reproduction_report": {"stage1_seeds": 2, "stage2_seeds": 2, "workers": 1, "n_boot": 50}}
+            "05_reproduction_report": {"stage1_seeds": 2, "stage2_seeds": 2, "workers": 1}}  # n_boot: the stages'
     for name in OURS:
         rp.run_notebook(name, tiny[name], notebooks_dir=NOTEBOOKS, book_dir=tmp_path, progress=False)
 
@@ -185,7 +185,7 @@ def test_unknown_parameter_is_refused_before_any_work():
     assert "\n" not in message
     assert message.startswith("notebook 03_stage1 has no parameter 'seed'; allowed: seeds, workers, scheduler")
     plan = rp.plan_runs(NOTEBOOKS, quick=True, workers=2, only=["03_stage1", "05_reproduction_report"])
-    assert plan == [("03_stage1", {"seeds": 6, "workers": 2}), ("05_reproduction_report", {})]
+    assert plan == [("03_stage1", {"seeds": 6, "workers": 2}), ("05_reproduction_report", {"workers": 2})]
 
 
 def test_cli_unknown_parameter_exits_2(tmp_path, capsys):
