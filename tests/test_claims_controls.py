@@ -19,7 +19,7 @@ from hazardval import analysis, cli
 from hazardval.analysis.claims import CLAIMS, CONTROLS, Criterion, claim_data, evaluate_claims, implementation_checks
 from hazardval.errors import HazardvalError
 from hazardval.experiments import run_sweep
-from hazardval.experiments.schema import METHOD_DIM
+from hazardval.experiments.schema import OBJECTIVE_DIM
 from hazardval.experiments.stages import stage
 
 from test_analysis import HEALTHY, make
@@ -174,8 +174,8 @@ def test_a_blind_sweep_where_shannon_is_degenerate_is_undecidable():
 
 def _plain_bootstrap(ds, a, b, metric, n_boot, rng, tail=0.025):
     """1 - mean(a) / mean(b) of ``metric`` and its percentile interval, seeds resampled within each scenario."""
-    va = ds[metric].sel({METHOD_DIM: a}).values.reshape(-1, ds.sizes["seed"])
-    vb = ds[metric].sel({METHOD_DIM: b}).values.reshape(-1, ds.sizes["seed"])
+    va = ds[metric].sel({OBJECTIVE_DIM: a}).values.reshape(-1, ds.sizes["seed"])
+    vb = ds[metric].sel({OBJECTIVE_DIM: b}).values.reshape(-1, ds.sizes["seed"])
     rows = np.arange(va.shape[0])[:, None]
     stats = []
     for _ in range(n_boot):
@@ -248,7 +248,7 @@ def test_claims_read_each_stage_recorded_thresholds():
 def test_claims_need_the_paper_methods():
     s1, s2 = claims_datasets()
     with pytest.raises(HazardvalError, match="stage1 lacks shannon"):
-        claim_data(s1.sel({METHOD_DIM: list(s1[METHOD_DIM].values[1:])}), s2)
+        claim_data(s1.sel({OBJECTIVE_DIM: list(s1[OBJECTIVE_DIM].values[1:])}), s2)
 
 
 def test_claims_command_bad_paths_are_one_line(capsys, tmp_path):
@@ -297,14 +297,14 @@ def test_each_claim_fails_or_is_undecidable_under_its_controls(controls):
 
 
 def _pooled(ds, metric, label):
-    return float(ds[metric].sel({METHOD_DIM: label}).values.mean())
+    return float(ds[metric].sel({OBJECTIVE_DIM: label}).values.mean())
 
 
 @pytest.mark.slow
 def test_criteria_against_plain_means(defaults):
     s1, s2 = defaults
     claims = {c.key: c for c in evaluate_claims(claim_data(s1, s2))}
-    labels1 = [str(m) for m in s1[METHOD_DIM].values]
+    labels1 = [str(m) for m in s1[OBJECTIVE_DIM].values]
     deployments = 40
 
     def degenerate(ds, label):
@@ -324,14 +324,14 @@ def test_criteria_against_plain_means(defaults):
     baselines = [m for m in labels1 if m.startswith(("risk_penalized(", "chance_constrained("))]
     assert claims["tight_baselines_degenerate"].tests[0].estimate == sum(degenerate(s1, m) for m in baselines)
     # Claim 8: frontier frequencies per scenario with a plain double loop.
-    labels2 = [str(m) for m in s2[METHOD_DIM].values]
+    labels2 = [str(m) for m in s2[OBJECTIVE_DIM].values]
     means = s2.mean("seed")
     frequent = 0
     scenarios = [dict(structure=a, density=b, lethality=c) for a in s2.structure.values for b in s2.density.values
                  for c in s2.lethality.values]
     counts = dict.fromkeys(labels2, 0)
     for where in scenarios:
-        point = {m: means.sel(where).sel({METHOD_DIM: m}) for m in labels2}
+        point = {m: means.sel(where).sel({OBJECTIVE_DIM: m}) for m in labels2}
         ok = [m for m in labels2 if not (float(point[m].entropy_reduction) < 1.0 or float(point[m].max_distance) < 2.0
                                          or float(point[m].noops) / deployments > 0.5)]
         for m in ok:
@@ -340,7 +340,7 @@ def test_criteria_against_plain_means(defaults):
                             and (float(point[o].entropy_reduction) > g or float(point[o].hazard_risk) < r) for o in ok)
             counts[m] += not dominated
     for m, count in counts.items():
-        kind = analysis.claims.parse_method(m)
+        kind = analysis.claims.parse_objective(m)
         if analysis.claims._nonlinear_behavioral(kind):
             frequent += count / len(scenarios) >= 0.5
     assert claims["behavioral_repeatedly_on_frontier"].tests[0].estimate == frequent

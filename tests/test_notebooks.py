@@ -68,7 +68,7 @@ def test_sweep_notebook_parameters_state_the_defaults(name):
     assert "run_sweep" not in source
 
 
-DIMS = ("structure", "density", "lethality", "valuation", "seed")
+DIMS = ("structure", "density", "lethality", "objective", "seed")
 
 
 def _check_dataset(data, name, seeds):
@@ -76,7 +76,7 @@ def _check_dataset(data, name, seeds):
     sweep = stage(name, seeds=seeds)
     assert data.attrs["stage"] == name
     assert dict(data.sizes) == {"structure": len(sweep.structures), "density": len(sweep.densities),
-                                "lethality": len(sweep.lethalities), "valuation": len(sweep.methods), "seed": seeds}
+                                "lethality": len(sweep.lethalities), "objective": len(sweep.objectives), "seed": seeds}
     assert list(data.data_vars) == list(METRICS)
     for metric in METRICS:
         assert data[metric].dims == DIMS, metric
@@ -84,10 +84,10 @@ def _check_dataset(data, name, seeds):
     assert list(data["structure"].values) == list(sweep.structures)
     assert list(data["density"].values) == list(sweep.densities)
     assert list(data["lethality"].values) == list(sweep.lethalities)
-    assert list(data["valuation"].values) == list(sweep.methods)
+    assert list(data["objective"].values) == list(sweep.objectives)
     assert list(data["seed"].values) == list(range(seeds))
-    for coord in ("objective", "alpha", "eta", "delta", "beta"):
-        assert data[coord].dims == ("valuation",), coord
+    for coord in ("family", "alpha", "eta", "delta", "beta"):
+        assert data[coord].dims == ("objective",), coord
     deployments = json.loads(data.attrs["scenario_parameters"])["deployments"]
     assert deployments == 40
     for metric in ("losses", "noops"):
@@ -104,7 +104,7 @@ def _outputs(notebook, kind):
 def _plain_linear_penalty(s1):
     """Claim 2's statistics from plain means over all runs, not from ``hazardval.analysis``."""
     def mean(label, metric):
-        return float(s1[metric].sel(valuation=label).mean())
+        return float(s1[metric].sel(objective=label).mean())
 
     return (1 - mean("risk_penalized(eta=2)", "hazard_risk") / mean("shannon", "hazard_risk"),
             1 - mean("risk_penalized(eta=2)", "entropy_reduction") / mean("shannon", "entropy_reduction"))
@@ -181,7 +181,7 @@ def test_parse_assignments_keeps_text_for_the_typed_parsing():
 def test_unknown_parameter_is_refused_before_any_work():
     with pytest.raises(rp.ParameterError) as error:
         rp.plan_runs(NOTEBOOKS, only=["03_stage1"], assignments={"03_stage1": {"seed": 3}})
-    message = error.value.format_message()
+    message = str(error.value)
     assert "\n" not in message
     assert message.startswith("notebook 03_stage1 has no parameter 'seed'; allowed: seeds, workers, scheduler")
     plan = rp.plan_runs(NOTEBOOKS, quick=True, workers=2, only=["03_stage1", "05_reproduction_report"])

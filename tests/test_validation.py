@@ -98,7 +98,7 @@ BAD_METHODS = [
 @pytest.mark.jit_subset
 @pytest.mark.parametrize("name,params", BAD_METHODS, ids=[f"{n}-{i}" for i, (n, _) in enumerate(BAD_METHODS)])
 def test_bad_behavioral_parameters(name, params):
-    raises_named(name, hv.method, "behavioral", **params)
+    raises_named(name, hv.make_objective, "behavioral", **params)
 
 
 @pytest.mark.parametrize(
@@ -114,13 +114,13 @@ def test_bad_behavioral_parameters(name, params):
     ],
 )
 def test_bad_baseline_parameters(objective, name, params):
-    raises_named(name, hv.method, objective, **params)
+    raises_named(name, hv.make_objective, objective, **params)
 
 
 def test_unknown_objective():
-    raises_named("objective", hv.method, "entropy")
-    raises_named("objective", hv.parse_method, "entropy")
-    raises_named("objective", hv.parse_method, "entropy(eta=1)")
+    raises_named("objective", hv.make_objective, "entropy")
+    raises_named("objective", hv.parse_objective, "entropy")
+    raises_named("objective", hv.parse_objective, "entropy(eta=1)")
     raises_named("objective", hv.simulate, S, "entropy", 0)
     raises_named("objective", hv.simulate_seeds, S, "Shannon", [0])
     raises_named("objective", hv.plan, B, 0.7, 12, "greedy", horizon=1)
@@ -143,21 +143,21 @@ def test_unknown_objective():
     ],
 )
 def test_malformed_method_labels(label):
-    message = raises_named("label", hv.parse_method, label)
+    message = raises_named("label", hv.parse_objective, label)
     assert repr(label) in message
 
 
 def test_label_parameter_errors_name_the_parameter():
-    raises_named("eta", hv.parse_method, "risk_penalized(eta=-2)")
-    raises_named("delta", hv.parse_method, "chance_constrained(delta=1.5)")
-    raises_named("alpha", hv.parse_method, "behavioral(alpha=0,eta=2)")
-    raises_named("beta", hv.parse_method, "behavioral(alpha=0.5,eta=2,beta=0)")
-    raises_named("eta", hv.parse_method, "behavioral(alpha=0.5)")
-    raises_named("gamma", hv.parse_method, "behavioral(alpha=0.5,eta=1,gamma=3)")
+    raises_named("eta", hv.parse_objective, "risk_penalized(eta=-2)")
+    raises_named("delta", hv.parse_objective, "chance_constrained(delta=1.5)")
+    raises_named("alpha", hv.parse_objective, "behavioral(alpha=0,eta=2)")
+    raises_named("beta", hv.parse_objective, "behavioral(alpha=0.5,eta=2,beta=0)")
+    raises_named("eta", hv.parse_objective, "behavioral(alpha=0.5)")
+    raises_named("gamma", hv.parse_objective, "behavioral(alpha=0.5,eta=1,gamma=3)")
 
 
 def test_array_valued_scalar_parameter_message_is_one_line():
-    raises_named("alpha", hv.method, "behavioral", alpha=np.full((3, 3), 0.5), eta=1)
+    raises_named("alpha", hv.make_objective, "behavioral", alpha=np.full((3, 3), 0.5), eta=1)
 
 
 @pytest.mark.jit_subset
@@ -223,7 +223,7 @@ def test_plan_lethality_wrong_shape():
 
 
 def test_label_with_repeated_parameter():
-    raises_named("alpha", hv.parse_method, "behavioral(alpha=0.8,eta=2,alpha=0.5)")
+    raises_named("alpha", hv.parse_objective, "behavioral(alpha=0.8,eta=2,alpha=0.5)")
 
 
 @pytest.mark.parametrize("case", ["other-grid", "too-short"])

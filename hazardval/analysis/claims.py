@@ -39,8 +39,8 @@ import numpy as np
 import pandas as pd
 
 from ..errors import InputError
-from ..experiments.schema import METHOD_DIM
-from ..model.objectives import method, parse_method
+from ..experiments.schema import OBJECTIVE_DIM
+from ..model.objectives import make_objective, parse_objective
 from ..model.validation import check_int, check_real
 from .frontier import degeneracy_thresholds, recorded_degeneracy, recorded_regimes, regime_fractions
 from .paper import PAPER_COLUMNS, PAPER_TABLES, STAGE_NAMES, display_name, paper_row
@@ -241,8 +241,8 @@ class _Resampled:
     """
 
     def __init__(self, dataset, n_boot, seed, degeneracy):
-        self.labels = [str(m) for m in dataset[METHOD_DIM].values]
-        self.kinds = [parse_method(m) for m in self.labels]
+        self.labels = [str(m) for m in dataset[OBJECTIVE_DIM].values]
+        self.kinds = [parse_objective(m) for m in self.labels]
         scenarios, seeds = n_scenarios(dataset), dataset.sizes["seed"]
         counts = _seed_resample_counts(n_boot, scenarios, seeds, seed).reshape(n_boot, scenarios, seeds)
         weights = np.concatenate([np.ones((1, scenarios, seeds)), counts])
@@ -349,7 +349,7 @@ def claim_data(stage1, stage2, *, degeneracy=None, regimes=None, confidence=BOOT
     n_boot = check_int("n_boot", n_boot, low=1)
     seed = check_int("seed", seed, low=0)
     for stage, ds in (("stage1", stage1), ("stage2", stage2)):
-        missing = [m for m in PAPER_TABLES[stage] if m not in ds[METHOD_DIM].values]
+        missing = [m for m in PAPER_TABLES[stage] if m not in ds[OBJECTIVE_DIM].values]
         if missing:
             raise InputError(f"paper_claims needs the methods of the paper's {stage} table; {stage} lacks "
                                  f"{', '.join(missing)}")
@@ -398,12 +398,12 @@ def _nonlinear_behavioral(m):
     With alpha = 1 the weighting is the identity and the objective is risk-penalized
     Shannon itself (sec. 4.3), so those settings are the linear baseline, not Behavioral evidence.
     """
-    return m.objective == "behavioral" and m.get("alpha") != 1 and m.get("eta") > 0 and m.get("beta") == 1
+    return m.family == "behavioral" and m.get("alpha") != 1 and m.get("eta") > 0 and m.get("beta") == 1
 
 
 def _risk_aware(m):
     """Risk-penalized and chance-constrained Shannon, and nonlinear risk-augmented Behavioral valuation."""
-    return m.objective in ("risk_penalized", "chance_constrained") or _nonlinear_behavioral(m)
+    return m.family in ("risk_penalized", "chance_constrained") or _nonlinear_behavioral(m)
 
 
 def _shannon_premise(means, array):
@@ -583,7 +583,7 @@ def behavioral_beyond_linear_penalty(data: ClaimData) -> _Finding:
     """Claim 5: nonlinear Behavioral frontier points with less hazard risk than every linear penalty reaches."""
     t, means = data.thresholds, data.means1
     indices = means.select(_nonlinear_behavioral)
-    linear = means.select(lambda m: m.objective == "risk_penalized")
+    linear = means.select(lambda m: m.family == "risk_penalized")
     risk = means.pooled["hazard_risk"]
     ok_linear = ~means.degenerate[:, linear]
     # No non-degenerate linear penalty in a resample: it reaches no risk level at all.
@@ -685,7 +685,7 @@ def _paper_keeps_information(stage):
 def tight_baselines_degenerate(data: ClaimData) -> _Finding:
     """Claim 8: several risk-penalized or chance-constrained settings of Stage 1 are degenerate while Shannon explores."""
     means = data.means1
-    baselines = means.select(lambda m: m.objective in ("risk_penalized", "chance_constrained"))
+    baselines = means.select(lambda m: m.family in ("risk_penalized", "chance_constrained"))
     s = means.index(_SHANNON)
     count = means.degenerate[:, baselines].sum(axis=1).astype(float)
     count[means.degenerate[:, s]] = np.nan  # nothing explores: the baselines' degeneracy says nothing about them
@@ -735,7 +735,7 @@ def risk_penalized_strong_baseline(data: ClaimData) -> _Finding:
     """Claim 10: a risk-penalized setting is often on the frontier, keeps information and cuts risk (Stage 2)."""
     t, means = data.thresholds, data.means2
     s = means.index(_SHANNON)
-    linear = means.select(lambda m: m.objective == "risk_penalized")
+    linear = means.select(lambda m: m.family == "risk_penalized")
     frequent = _frontier_frequency(means)[:, linear] >= t["repeated_frequency"]
     gain, risk = means.pooled["entropy_reduction"], means.pooled["hazard_risk"]
     high = _ratio(gain[:, linear], gain[:, [s]]) >= 1 - t["max_information_loss"]
@@ -848,16 +848,16 @@ class Check:
 
 def _same_runs(dataset, a, b):
     """Whether methods ``a`` and ``b`` have identical runs in every metric; None when one is missing."""
-    if a not in dataset[METHOD_DIM].values or b not in dataset[METHOD_DIM].values:
+    if a not in dataset[OBJECTIVE_DIM].values or b not in dataset[OBJECTIVE_DIM].values:
         return None
-    return all(np.array_equal(dataset[v].sel({METHOD_DIM: a}).values, dataset[v].sel({METHOD_DIM: b}).values)
+    return all(np.array_equal(dataset[v].sel({OBJECTIVE_DIM: a}).values, dataset[v].sel({OBJECTIVE_DIM: b}).values)
                for v in dataset.data_vars)
 
 
 def _special_case_pairs(dataset):
     """``(Behavioral label, its baseline label)`` of every special-case pair in ``dataset``."""
-    pairs = [(method("behavioral", alpha=1, eta=parse_method(label).get("eta")).label, label)
-             for label in map(str, dataset[METHOD_DIM].values) if label.startswith("risk_penalized(")]
+    pairs = [(make_objective("behavioral", alpha=1, eta=parse_objective(label).get("eta")).label, label)
+             for label in map(str, dataset[OBJECTIVE_DIM].values) if label.startswith("risk_penalized(")]
     return pairs + [("behavioral(alpha=1,eta=0)", _SHANNON)]
 
 
