@@ -83,7 +83,7 @@ def _claims(*args, **options):
     return {c.key: c for c in evaluate_claims(claim_data(*claims_datasets(*args), n_boot=200, **options))}
 
 
-def test_a_test_is_decided_on_its_interval_not_its_estimate():
+def test_a_criterion_is_decided_on_its_interval_not_its_estimate():
     assert Criterion("x", 1.0, 0.96, 1.04, ">=", 0.95).holds is True
     assert Criterion("x", 1.0, 0.90, 1.04, ">=", 0.95).holds is None  # the estimate clears the margin, the interval does not
     assert Criterion("x", 0.9, 0.85, 0.94, ">=", 0.95).holds is False
