@@ -1,4 +1,5 @@
-"""The report's text about the experiments: every setting (the paper's and ours) and the datasets.
+"""The report's text about the experiments: every setting (the paper's and ours), the datasets, and the
+claims under our defaults and under the negative controls (:func:`control_sweeps`, :func:`claims_matrix`).
 
 :data:`SETTINGS_TEMPLATE` is the prose of :func:`settings_table`, one ``(setting, paper,
 ours)`` triple of :meth:`str.format` templates. The ``paper`` templates read
@@ -16,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ..errors import InputError
 from ..experiments.schema import OBJECTIVE_DIM
 from ..model.planner import TIE_TOLERANCE, action_names
 from ..model.scenario import READINGS
@@ -340,3 +342,117 @@ def dataset_summary(datasets) -> pd.DataFrame:
             "fingerprint": a.get("fingerprint"),
         }
     return pd.DataFrame(rows)
+
+
+# --------------------------------------------------------------------------- the claims under negative controls
+#: The column of our defaults in :func:`claims_matrix`.
+DEFAULTS_COLUMN = "our defaults"
+
+
+def control_sweeps(seeds_stage1=10, seeds_stage2=5, *, controls=None, defaults=True, workers=None,
+                   progress=False) -> dict:
+    """Stage 1 and Stage 2 sweeps under our defaults and under each negative control.
+
+    Parameters
+    ----------
+    seeds_stage1, seeds_stage2 : int
+        Seeds of every sweep (small is enough for the controls: their claims are
+        undefined or far from their margins).
+    controls : list of str, optional
+        Keys of :data:`~hazardval.analysis.claims.CONTROLS` (default: all).
+    defaults : bool, default True
+        Also sweep our defaults (at the same seeds).
+    workers, progress
+        As in :func:`hazardval.experiments.run_sweep`.
+
+    Returns
+    -------
+    dict
+        ``{setting: (stage1, stage2)}``: :data:`DEFAULTS_COLUMN` first, then each control's key.
+    """
+    from ..experiments.stages import stage
+    from ..experiments.sweep import run_sweep
+    from .claims import CONTROLS
+
+    seeds = {"stage1": check_int("seeds_stage1", seeds_stage1, low=2),
+             "stage2": check_int("seeds_stage2", seeds_stage2, low=2)}
+    keys = list(CONTROLS) if controls is None else list(controls)
+    unknown = [k for k in keys if k not in CONTROLS]
+    if unknown:
+        raise InputError(f"controls must be among ({', '.join(CONTROLS)}); got {', '.join(unknown)}")
+    changes = {**({DEFAULTS_COLUMN: {}} if defaults else {}), **{k: dict(CONTROLS[k].changes) for k in keys}}
+    return {name: tuple(run_sweep(stage(st, seeds=seeds[st], **change), workers=workers, progress=progress)
+                        for st in ("stage1", "stage2"))
+            for name, change in changes.items()}
+
+
+def claims_matrix(settings: dict, **options) -> pd.DataFrame:
+    """Every claim's verdict under each setting (claims x settings).
+
+    Parameters
+    ----------
+    settings : dict
+        ``{setting: (stage1, stage2)}``, e.g. :func:`control_sweeps`; a key of
+        :data:`~hazardval.analysis.claims.CONTROLS` is shown by its title.
+    **options
+        Of :func:`~hazardval.analysis.claim_data`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``#`` (the claims' numbers); columns ``claim``, then one per setting holding
+        ``holds``, ``does not hold`` or ``undecidable``, with `` (control)`` after the
+        verdict under a control the claim names, and ``controls fail`` (True when the claim
+        fails or is undecidable under every control it names that is in ``settings``).
+        ``attrs['holds']`` has the verdicts as True / False / None.
+    """
+    from .claims import CONTROLS, claim_data, evaluate_claims
+
+    records = {name: evaluate_claims(claim_data(s1, s2, **options)) for name, (s1, s2) in settings.items()}
+    first = next(iter(records.values()))
+    table = pd.DataFrame({"claim": [c.statement for c in first]}, index=pd.RangeIndex(1, len(first) + 1, name="#"))
+    holds = {}
+    for name, claims in records.items():
+        title = CONTROLS[name].title if name in CONTROLS else name
+        holds[title] = [c.holds for c in claims]
+        table[title] = [c.verdict + (" (control)" if name in c.controls else "") for c in claims]
+    table["controls fail"] = [all(records[k][i].holds is not True for k in claim.controls if k in records)
+                              for i, claim in enumerate(first)]
+    table.attrs["holds"] = holds
+    return table
+
+
+def _tally(verdicts):
+    return (f"holding {sum(v is True for v in verdicts)}, not holding {sum(v is False for v in verdicts)}, "
+            f"undecidable {sum(v is None for v in verdicts)}")
+
+
+def matrix_summary(matrix: pd.DataFrame) -> str:
+    """What :func:`claims_matrix` shows, in sentences computed from it."""
+    holds = matrix.attrs["holds"]
+    first = next(iter(holds))
+    verdicts = holds[first]
+    lines = [f"Under {first}, of {len(verdicts)} claims: {_tally(verdicts)}."]
+    broken = [str(number) for number, ok in matrix["controls fail"].items() if not ok]
+    lines.append("Every claim fails or is undecidable under each negative control it names." if not broken else
+                 f"Claims {', '.join(broken)} still hold under a negative control they name.")
+    for title, values in holds.items():
+        if title != first:
+            lines.append(f"Under {title}: {_tally(values)}.")
+    return " ".join(lines)
+
+
+def differences_markdown(records) -> str:
+    """The claims that do not hold (or are undecidable) on these datasets, with our numbers, as Markdown."""
+    rows = [(number, c) for number, c in enumerate(records, 1) if c.holds is not True]
+    if not rows:
+        return f"All {len(records)} claims hold on these datasets."
+    return "\n".join(f"- **Claim {number}, {c.statement}:** {c.verdict} on these datasets (ours: {c.ours})." for number, c in rows)
+
+
+def controls_markdown(seeds_stage1, seeds_stage2) -> str:
+    """The negative controls as a Markdown list: each one's title, what is absent in it and how it is swept."""
+    from .claims import CONTROLS
+
+    return ";\n".join(f"- *{c.title}*: {c.absent} (`hazardval sweep STAGE {c.command}`, Stage 1 at {seeds_stage1} "
+                      f"seeds, Stage 2 at {seeds_stage2})" for c in CONTROLS.values()) + "."
