@@ -122,8 +122,10 @@ def delta_sensitivity_chart(sweeps: dict, paper_row):
                           "mean": [paper_row[0], paper_row[1]]})
     charts = []
     # Every layer shares the one x encoding, so that its axis (format, tick step) is the chart's.
+    low, high = float(data["delta"].min()), float(data["delta"].max())
+    ticks = [round(v, 2) for v in np.arange(np.floor(low * 10) / 10, high + 1e-9, 0.1)]  # one label per 0.1
     x = alt.X("delta:Q", title="δ (chance-constraint bound)", scale=alt.Scale(zero=False, nice=False),
-              axis=alt.Axis(format=".2f", tickMinStep=0.05, labelOverlap="greedy", labelFlush=True))
+              axis=alt.Axis(format=".1f", values=ticks, labelOverlap="greedy"))
     for metric in ("entropy", "hazard risk"):
         lines = alt.Chart(data[data["metric"] == metric]).mark_line(point=alt.OverlayMarkDef(size=12)).encode(
             x=x, y=alt.Y("mean:Q", title=f"mean {metric}"),
