@@ -43,13 +43,13 @@ READING_NOTES = {
     "prior": ("The robot maintains the Bayesian marginal belief b_t(c) = Pr(Z_c = 1 | h_t). (sec. 3)",
               "the prior b₀: 0.5 (maximal uncertainty) or the hazard density"),
     "n_clusters": ("Stage 1 … on clustered and frontier-risk hazard structures. (sec. 6.2)",
-                   "how many blobs 'clustered' has (the SPEC: a few, 3)"),
+                   "how many blobs 'clustered' has (our default: a few, 3)"),
     "cluster_sigma": ("Stage 1 … on clustered and frontier-risk hazard structures. (sec. 6.2)",
-                      "the blobs' width in cells (the SPEC: 1.5)"),
+                      "the blobs' width in cells (our default: 1.5)"),
     "frontier_radius": ("Stage 1 … on clustered and frontier-risk hazard structures. (sec. 6.2)",
-                        "where the frontier band lies (the SPEC: about half the grid size, n / 2)"),
+                        "where the frontier band lies (our default: about half the grid size, n / 2)"),
     "frontier_width": ("Stage 1 … on clustered and frontier-risk hazard structures. (sec. 6.2)",
-                       "how wide the frontier band is (the SPEC: a standard deviation of 1 cell)"),
+                       "how wide the frontier band is (our default: a standard deviation of 1 cell)"),
 }
 
 
