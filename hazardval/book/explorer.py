@@ -214,7 +214,7 @@ def stage1_explorer(objectives, *, alpha=0.8, eta=2.0, delta=0.35, family="Behav
             "The nearest objective of the sweep", subtitle="its means over all runs of this build"))
     # At least 300 px per panel: the metrics' two text columns must not run into each other on a phone
     # (the page scales the drawing down to the column there).
-    return fit_grid([plane, info], panel=panel, height=300, columns=(2, 1), overhead=120, min_width=300).add_params(
+    return fit_grid([plane, info], panel=panel, height=300, columns=(1,), overhead=200, min_width=300).add_params(
         pick_family, pick_alpha, pick_eta, pick_delta)
 
 
@@ -279,5 +279,5 @@ def stage2_explorer(membership, *, structure=None, density=None, lethality=None,
                                                                      legend=None))
     side = listed.properties(view={"stroke": None}, title=alt.TitleParams(
         "On this scenario's frontier", subtitle="from the lowest to the highest hazard risk"))
-    return fit_grid([plane, side], panel=panel, height=300, columns=(2, 1), overhead=80, min_width=300).add_params(
+    return fit_grid([plane, side], panel=panel, height=300, columns=(2, 1), overhead=80, min_width=260).add_params(
         structure_p, density_p, lethality_p).resolve_scale(color="independent")

@@ -194,8 +194,8 @@ class _Chapter:
         self.pending = text
         self.skip = any(text.strip().startswith(s) for s in LEFT_OUT_SECTIONS)
 
-    def emit(self, block):
-        if self.skip:
+    def emit(self, block, *, item=False):
+        if self.skip and not item:  # a figure or table is never left out with its section's prose
             return
         if self.pending is not None:
             self.out.append("== " + inline(self.pending) + "\n")
@@ -230,12 +230,12 @@ class _Chapter:
             return  # an auxiliary item of the HTML page
         if item["kind"] == "figure":
             self.emit(f'#item-figure("{self.image(item["image"])}", {_caption(item)}, '
-                      f'{figure_width(item.get("width_px"))})\n')
+                      f'{figure_width(item.get("width_px"))})\n', item=True)
             return
         source, landscape = table_source(item)
         notes = f"[{_markup(item['notes'])}]" if item.get("notes") else "none"
         block = f"#item-table({_caption(item)}, [\n{source}\n], {notes})\n"
-        self.emit(f"#page(flipped: true)[\n{block}]\n" if landscape else block)
+        self.emit(f"#page(flipped: true)[\n{block}]\n" if landscape else block, item=True)
 
 
 def notebook_chapter(path: Path, book_dir: Path, work: Path) -> list[str]:

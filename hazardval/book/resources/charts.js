@@ -81,8 +81,9 @@
         // The drawing's own width (the CSS of the page may scale an SVG down to its column).
         var marks = el.querySelector(".marks");
         var width = marks ? (parseFloat(marks.getAttribute("width")) || marks.getBoundingClientRect().width) : 0;
-        var off = chosen && (width > available + 1 || width < 0.95 * available);
-        if (off && passes < 3 && chosen.width > (fit.min_width || 160)) {
+        var wide = chosen && width > available + 1 && chosen.width > (fit.min_width || 160);
+        var narrow = chosen && width < 0.95 * available;
+        if ((wide || narrow) && passes < 3) {
           passes += 1;  // too wide or too narrow: lay out again with the overhead it really has
           fit = Object.assign({}, fit, {overhead: learnedOverhead(fit, chosen, width)});
           current = null;
