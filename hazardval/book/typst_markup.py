@@ -19,10 +19,12 @@ from __future__ import annotations
 
 import re
 
+from ..errors import BuildError
+
 __all__ = ["UnsupportedMath", "blocks", "escape", "inline", "latex_math"]
 
 
-class UnsupportedMath(ValueError):
+class UnsupportedMath(BuildError, ValueError):
     """A LaTeX command the converter does not know."""
 
 
