@@ -38,24 +38,37 @@ def _parse_assignments(values, option="--set"):
     return out
 
 
+def _items(text, option):
+    """The comma-separated items of an option; an empty value or item is refused (never "the default")."""
+    items = tuple(item.strip() for item in text.split(","))
+    if not all(items):
+        raise click.BadParameter(f"expected a comma-separated list with no empty item; got {text!r}", param_hint=option)
+    return items
+
+
 def _floats(text, option):
+    from .model.validation import parse_number
+
     try:
-        return tuple(float(v) for v in text.split(","))
+        return tuple(parse_number(option, v) for v in _items(text, option))
     except ValueError:
-        raise click.BadParameter(f"expected comma-separated numbers; got {text!r}", param_hint=option) from None
+        raise click.BadParameter(f"expected comma-separated numbers such as 0.1,0.2; got {text!r}",
+                                 param_hint=option) from None
 
 
 def _overrides(seeds, structures, densities, lethalities, methods, assignments):
     changes = {}
     if seeds is not None:
         changes["seeds"] = seeds
-    if structures:
-        changes["structures"] = tuple(s.strip() for s in structures.split(","))
-    if densities:
+    if structures is not None:
+        changes["structures"] = _items(structures, "--structures")
+    if densities is not None:
         changes["densities"] = _floats(densities, "--densities")
-    if lethalities:
+    if lethalities is not None:
         changes["lethalities"] = _floats(lethalities, "--lethalities")
     if methods:
+        if not all(m.strip() for m in methods):
+            raise click.BadParameter("expected a method label; got an empty one", param_hint="--method")
         changes["methods"] = tuple(methods)
     scenario = _parse_assignments(assignments)
     if scenario:
@@ -90,8 +103,8 @@ def _limit_options(function):
     return click.option(
         "--limit", "limits", multiple=True, metavar="NAME=VALUE",
         help="Raise a cost limit checked before any work: sets (path sets per decision, default 5000000), memory "
-             "(e.g. 16GiB; default half of this machine's), runs (default 10000000), core_hours (default 24); "
-             "repeatable.")(function)
+             "(e.g. 16GiB; default half of this machine's), runs (default 10000000), deployments (of all runs, "
+             "default 100000000), clusters (n_clusters, default 10000), core_hours (default 24); repeatable.")(function)
 
 
 def _dask_timeout_option(function):
@@ -107,6 +120,20 @@ def _report(line):
     click.echo(line, err=True)
 
 
+def _output(out, default_name):
+    """The ``--out`` path: an empty one is refused; without one, ``results/<default_name>``
+    (the ``results/`` folder made when missing, once every check has passed)."""
+    from pathlib import Path
+
+    if out is not None:
+        if not out.strip():
+            raise click.BadParameter("expected a file path; got an empty one", param_hint="--out")
+        return Path(out)
+    folder = Path("results")
+    folder.mkdir(exist_ok=True)
+    return folder / default_name
+
+
 @click.group(context_settings=CONTEXT)
 @click.version_option(package_name="hazardval")
 def cli():
@@ -115,7 +142,7 @@ def cli():
 
 @cli.command(context_settings=CONTEXT)
 @click.argument("stage", metavar="STAGE", type=click.Choice(["stage1", "stage2"]))
-@click.option("--seeds", type=click.IntRange(min=1), help="Number of seeds (0..N-1) (default: the stage's: 100 / 50).")
+@click.option("--seeds", type=click.IntRange(min=1, max=sys.maxsize), help="Number of seeds (0..N-1) (default: the stage's: 100 / 50).")
 @click.option("--workers", type=click.IntRange(min=1), help="Local worker processes (default: all cores).")
 @click.option("--scheduler", metavar="ADDR", help="Address of an existing dask scheduler, e.g. tcp://127.0.0.1:8786 (default: none, run locally).")
 @click.option("--out", type=click.Path(dir_okay=False), help="netCDF output (default: results/<stage>.nc).")
@@ -134,21 +161,19 @@ def sweep(stage, seeds, workers, scheduler, out, resume, progress, profile, limi
     Before any work the sweep's cost (runs, path sets per decision, memory, compute) is
     printed and checked against the limits; the output is locked while the sweep runs.
     """
-    from pathlib import Path
-
     from .analysis import aggregate, format_table
-    from .experiments.cost import CLI_HINT
     from .experiments.stages import stage as get_stage
-    from .experiments.sweep import run_sweep
+    from .experiments.sweep import estimate_cost, run_sweep, validate_stage
 
     definition = get_stage(stage, profile=profile,
                            **_overrides(seeds, structures, densities, lethalities, methods, assignments))
-    out = Path(out or f"results/{stage}.nc")
-    if not out.parent.exists() and str(out).startswith("results/"):
-        out.parent.mkdir(parents=True)
+    # Every check before the default folder is made: a refused sweep creates nothing.
+    estimate_cost(definition, workers=workers, scheduler=scheduler, limits=limits)
+    validate_stage(definition)
+    out = _output(out, f"{stage}.nc")
     dataset = run_sweep(definition, out=out, workers=workers, scheduler=scheduler, fresh=not resume,
                         progress=progress, command=_command(), limits=limits, dask_timeout=dask_timeout,
-                        report=_report, fresh_hint="pass --fresh", limit_hint=CLI_HINT)
+                        report=_report)
     click.echo(f"wrote {out} ({definition.n_runs} runs)")
     if len(definition.methods) <= 24:
         click.echo(format_table(aggregate(dataset)).to_string())
@@ -158,7 +183,7 @@ def sweep(stage, seeds, workers, scheduler, out, resume, progress, profile, limi
 @click.option("--structure", default="clustered", type=click.Choice(["clustered", "frontier", "uniform", "gradient"]))
 @click.option("--density", default=0.10, type=float)
 @click.option("--lethality", default=0.70, type=float)
-@click.option("--seeds", default=20, type=click.IntRange(min=1), help="Number of seeds (0..N-1).")
+@click.option("--seeds", default=20, type=click.IntRange(min=1, max=sys.maxsize), help="Number of seeds (0..N-1).")
 @click.option("--method", "methods", multiple=True, metavar="LABEL",
               default=("shannon", "risk_penalized(eta=2)", "behavioral(alpha=1,eta=2)",
                        "behavioral(alpha=0.8,eta=2)", "chance_constrained(delta=0.35)"),
@@ -170,16 +195,15 @@ def sweep(stage, seeds, workers, scheduler, out, resume, progress, profile, limi
 def run(structure, density, lethality, seeds, methods, assignments, workers, profile, limits):
     """Run one scenario for a few methods and print the aggregate table."""
     from .analysis import aggregate, format_table
-    from .experiments.cost import CLI_HINT
     from .experiments.profiles import profile_setting
     from .experiments.stages import Stage
     from .experiments.sweep import run_sweep
 
     scenario = {**profile_setting(profile), **_parse_assignments(assignments)}
     definition = Stage(name="run", structures=(structure,), densities=(density,), lethalities=(lethality,),
-                       methods=tuple(methods), seeds=tuple(range(seeds)), scenario=scenario, profile=profile)
+                       methods=tuple(methods), seeds=range(seeds), scenario=scenario, profile=profile)
     dataset = run_sweep(definition, workers=workers, progress=sys.stderr.isatty(), command=_command(), limits=limits,
-                        limit_hint=CLI_HINT)
+                        report=_report)
     click.echo(format_table(aggregate(dataset)).to_string())
 
 
@@ -198,11 +222,7 @@ def table(path, vs_paper, methods, profile):
     if profile is not None and profile not in PROFILES:
         raise click.BadParameter(f"must be one of {', '.join(PROFILES)}; got {profile!r}", param_hint="--profile")
 
-    try:
-        dataset = load_dataset(path)
-    except (OSError, ValueError) as error:
-        raise click.BadParameter(f"{path} is not a readable netCDF dataset ({str(error).splitlines()[0]})",
-                                 param_hint="PATH") from None
+    dataset = load_dataset(path)  # refuses a FIFO or any non-regular file before opening it
     if METHOD_DIM not in dataset.dims:
         raise click.BadParameter(f"{path} is not a hazardval sweep dataset (no {METHOD_DIM} dimension)", param_hint="PATH")
     made_under = dataset.attrs.get("profile", "spec")
@@ -239,20 +259,24 @@ def table(path, vs_paper, methods, profile):
 @click.option("--scheduler", metavar="ADDR", help="Address of an existing dask scheduler (default: none, run locally).")
 @click.option("--resume/--fresh", default=True, help="Resume from <out>.partial/ when it exists (the default), or discard it.")
 @click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
-def calibrate(budget, seeds, batch, sampler_seed, validate, out, workers, scheduler, resume, progress):
-    """Search the readings of the paper's unstated settings for the best fit to its Table 2 (Table 3 held out)."""
-    from pathlib import Path
+@_limit_options
+def calibrate(budget, seeds, batch, sampler_seed, validate, out, workers, scheduler, resume, progress, limits):
+    """Search the readings of the paper's unstated settings for the best fit to its Table 2 (Table 3 held out).
 
+    Before any work the cost of every evaluation together is printed and checked against
+    the limits; the output is locked while the calibration runs.
+    """
     from .experiments.calibration import calibrate as run_calibration
+    from .experiments.calibration import calibration_cost
 
     if validate > budget:  # before anything is made, the default results/ folder included
         raise click.BadParameter(f"must be at most --budget ({budget}); got {validate}", param_hint="--validate")
-    out = Path(out or "results/calibration.nc")
-    if not out.parent.exists() and str(out).startswith("results/"):
-        out.parent.mkdir(parents=True)
+    calibration_cost(budget=budget, seeds=seeds, validate=validate, workers=workers, scheduler=scheduler,
+                     limits=limits)
+    out = _output(out, "calibration.nc")
     dataset = run_calibration(budget=budget, seeds=seeds, batch=batch, seed=sampler_seed, validate=validate, out=out,
                               workers=workers, scheduler=scheduler, fresh=not resume, progress=progress,
-                              command=_command())
+                              command=_command(), limits=limits, report=_report)
     best = dataset.sel(trial=dataset.attrs["best_trial"])
     spec = dataset.isel(trial=0)
     click.echo(f"wrote {out} ({dataset.sizes['trial']} settings)")
@@ -306,7 +330,9 @@ def main(argv=None):
         click.echo("hazardval: interrupted; run the same command again to resume", err=True)
         sys.exit(130)
     except HazardvalError as error:  # a user-facing check; anything else is a bug and keeps its traceback
-        click.echo(f"hazardval: error: {str(error).splitlines()[0]}", err=True)
+        remedy = getattr(error, "cli_remedy", None) or error.remedy  # the command line's form of the remedy
+        line = str(error).splitlines()[0] if str(error) else type(error).__name__
+        click.echo(f"hazardval: error: {line}{f'; {remedy}' if remedy else ''}", err=True)
         sys.exit(2)
     sys.exit(0)
 

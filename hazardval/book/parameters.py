@@ -315,7 +315,7 @@ def _check_ranges(name, value):
 
 # --------------------------------------------------------------------------- what each notebook builds
 def _stage_check(stage_name):
-    def check(values, limit_hint):
+    def check(values):
         from ..experiments.sweep import estimate_cost, validate_stage
         from ..experiments.stages import stage
 
@@ -326,12 +326,12 @@ def _stage_check(stage_name):
             facets["scenario"] = dict(values["scenario"])
         sweep = stage(stage_name, profile=values.get("profile") or book_profile(), **facets)
         estimate_cost(sweep, workers=values.get("workers"), scheduler=values.get("scheduler"),
-                      limits=values.get("limits") or None, hint=limit_hint)
+                      limits=values.get("limits") or None)
         validate_stage(sweep)
     return check
 
 
-def _scenario_check(values, limit_hint):
+def _scenario_check(values):
     from ..experiments import cost
     from ..model.objectives import parse_method
     from ..model.scenario import Scenario
@@ -339,7 +339,7 @@ def _scenario_check(values, limit_hint):
     settings = dict(grid_size=values["grid_size"], structure=values["structure"], density=values["density"],
                     lethality=values["lethality"], horizon=values["horizon"], deployments=values["deployments"],
                     **values.get("scenario_options", {}))
-    cost.check_grid(settings["grid_size"], 1, None, hint=limit_hint)  # before the scenario allocates its maps
+    cost.check_grid(settings["grid_size"], 1, None)  # before the scenario allocates its maps
     scenario = Scenario(**settings)
     cost.check_world_weights(scenario)
     n_seeds = len(values.get("seeds") or values.get("concept_seeds") or [0])
@@ -347,7 +347,7 @@ def _scenario_check(values, limit_hint):
               for m in (values[key] if isinstance(values[key], list) else [values[key]])]
     for label in labels:
         parse_method(label)
-    cost.check(cost.estimate([scenario], max(len(labels), 1), n_seeds), None, hint=limit_hint)
+    cost.check(cost.estimate([scenario], max(len(labels), 1), n_seeds), None)
 
 
 #: Checks of what a notebook builds from its parameters, by notebook.
@@ -378,7 +378,7 @@ def check_values(notebook, parameters: dict, values: dict, *, limit_hint=None) -
     HazardvalError
         One line naming the notebook and the parameter.
     """
-    from ..experiments.cost import PYTHON_HINT
+    from ..experiments.cost import LimitError
 
     checked = {}
     for name, parameter in parameters.items():
@@ -389,9 +389,12 @@ def check_values(notebook, parameters: dict, values: dict, *, limit_hint=None) -
             raise HazardvalError(f"notebook {notebook}: {error}") from None
     deep = NOTEBOOK_CHECKS.get(notebook)
     if deep is not None:
-        hint = (limit_hint or PYTHON_HINT) if "limits" in parameters else None  # no limits parameter to raise
         try:
-            deep(checked, hint)
+            deep(checked)
+        except LimitError as error:  # the remedy is data: said here in the caller's form
+            fix = "" if "limits" not in parameters else "; or raise the limit with " + (
+                limit_hint or "limits={{'{name}': '{value}'}}").format(name=error.limit, value=error.needed)
+            raise HazardvalError(f"notebook {notebook}: {str(error).splitlines()[0]}{fix}") from None
         except HazardvalError as error:
             raise HazardvalError(f"notebook {notebook}: {str(error).splitlines()[0]}") from None
     return checked

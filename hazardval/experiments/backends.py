@@ -7,9 +7,14 @@ completion order; the sweep stores (and checkpoints) each result there.
   parent dies (``prctl(PR_SET_PDEATHSIG)`` on Linux; elsewhere a thread that polls the
   parent's pid), so a SIGKILL of ``hazardval sweep`` or ``reproduce`` leaves no worker
   behind.
+* Ctrl-C (SIGINT) winds the local workers down: the chunks not started are cancelled, the
+  ones running finish and are handed to ``finish`` (so checkpointed) before the
+  interrupt goes on; a second Ctrl-C stops at once. Workers ignore SIGINT themselves.
 * Dask failures end within ``timeout`` seconds with one line (:class:`DaskError`): a
-  scheduler that cannot be reached, a scheduler that dies, a cluster left without
-  workers. The chunks finished until then stay in the checkpoint.
+  scheduler that cannot be reached or does not answer (the whole connection and
+  handshake, probed before the client is made), a peer that is no dask scheduler, a
+  scheduler that dies, a cluster left without workers. The chunks finished until then
+  stay in the checkpoint.
 """
 
 from __future__ import annotations
@@ -22,13 +27,13 @@ import sys
 import threading
 import time
 
-from ..errors import HazardvalError
+from ..errors import ClusterError
 
 #: Seconds between two health checks of a dask cluster while no chunk finishes.
 DASK_POLL = 0.1
 
 
-class DaskError(HazardvalError):
+class DaskError(ClusterError):
     """The dask cluster failed (unreachable, scheduler lost, no workers)."""
 
 
@@ -50,6 +55,8 @@ def die_with_parent(parent_pid: int) -> None:
         _poll_parent(parent_pid)
     if os.getppid() != parent_pid:  # the parent died before we could ask
         os._exit(1)
+    # Ctrl-C reaches the whole process group: the parent decides (it lets running chunks finish).
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _poll_parent(parent_pid):
@@ -62,7 +69,11 @@ def _poll_parent(parent_pid):
 
 
 def run_local(tasks, workers, finish, function):
-    """Run ``function(*args)`` for every ``(item, args)`` of ``tasks`` in worker processes."""
+    """Run ``function(*args)`` for every ``(item, args)`` of ``tasks`` in worker processes.
+
+    On KeyboardInterrupt the chunks not started are cancelled and the running ones are
+    waited for and handed to ``finish`` before the interrupt is raised again.
+    """
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
@@ -70,9 +81,21 @@ def run_local(tasks, workers, finish, function):
     with ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=die_with_parent,
                              initargs=(os.getpid(),)) as pool:
         futures = {pool.submit(function, *args): item for item, args in tasks}
+        handed = set()
         try:
             for future in as_completed(futures):
                 finish(futures[future], future.result())
+                handed.add(future)
+        except KeyboardInterrupt:
+            running = [future for future in futures if future not in handed and not future.cancel()]
+            try:
+                for future in as_completed(running):
+                    if future.exception() is None:
+                        finish(futures[future], future.result())
+            except KeyboardInterrupt:  # a second Ctrl-C: stop now
+                for process in list(getattr(pool, "_processes", {}).values()):
+                    process.kill()
+            raise
         except BaseException:
             for future in futures:
                 future.cancel()
@@ -99,16 +122,60 @@ def _quiet_distributed():
 
 
 def connect(scheduler, timeout):
-    """A dask client of ``scheduler``, or one line saying why there is none."""
+    """A dask client of ``scheduler``, or one line saying why there is none.
+
+    The scheduler must first answer an identity request within ``timeout`` seconds (the
+    connection and the handshake together): a peer that accepts the connection and never
+    answers, or answers as no dask scheduler does, is refused before any client exists.
+    """
     from distributed import Client
 
+    _probe(scheduler, timeout)
     try:
         with _quiet_distributed():
             return Client(scheduler, timeout=f"{timeout}s", set_as_default=False)
     except (OSError, TimeoutError) as error:
-        reason = (str(error).strip().splitlines() or [type(error).__name__])[0]
-        raise DaskError(f"scheduler {scheduler} could not be reached within {timeout:g} s ({reason}); check the "
-                        "address and that the scheduler runs, or run without a scheduler") from None
+        raise _unreachable(scheduler, timeout, error) from None
+
+
+def _unreachable(scheduler, timeout, error):
+    reason = (str(error).strip().splitlines() or [type(error).__name__])[0]
+    return DaskError(f"scheduler {scheduler} could not be reached within {timeout:g} s ({reason})",
+                     remedy="check the address and that the scheduler runs, or run without a scheduler")
+
+
+def _probe(scheduler, timeout):
+    """Ask ``scheduler`` who it is, all within ``timeout`` seconds (in a thread of its own: the
+    caller may be inside a running event loop, e.g. a notebook)."""
+    import asyncio
+    from concurrent.futures import ThreadPoolExecutor
+
+    from distributed.comm import connect as dask_connect
+
+    async def identity():
+        comm = await dask_connect(scheduler, timeout=timeout)
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    def ask():
+        return asyncio.run(asyncio.wait_for(identity(), timeout))
+
+    with _quiet_distributed(), ThreadPoolExecutor(1, thread_name_prefix="hazardval-dask-probe") as pool:
+        try:
+            answer = pool.submit(ask).result()
+        except (OSError, asyncio.TimeoutError, TimeoutError) as error:
+            if isinstance(error, (asyncio.TimeoutError, TimeoutError)) and not str(error):
+                error = TimeoutError("no answer")
+            raise _unreachable(scheduler, timeout, error) from None
+        except Exception as error:  # noqa: BLE001 - whatever a foreign peer makes the protocol raise
+            answer = error
+    if not isinstance(answer, dict) or answer.get("type") != "Scheduler":
+        raise DaskError(f"{scheduler} is not a dask scheduler (it answered the handshake with "
+                        f"{type(answer).__name__})",
+                        remedy="check the address (the scheduler's port, usually 8786), or run without a scheduler")
 
 
 class _Watchdog:

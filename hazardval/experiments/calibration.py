@@ -17,11 +17,10 @@ the sampler through the stored trials and evaluates only the rest.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
-import shutil
 import warnings
-from pathlib import Path
 
 import numpy as np
 
@@ -29,7 +28,9 @@ from ..errors import HazardvalError
 from ..model.execution import METRICS
 from ..model.scenario import READINGS, Scenario
 from ..model.validation import check_int
-from .files import atomic_write, check_writable
+from .checkpoint import checkpointed
+from .files import check_writable
+from .schema import write_dataset
 from .stages import stage as get_stage
 from .sweep import fingerprint as stage_fingerprint
 from .sweep import run_tasks
@@ -97,36 +98,20 @@ def table2_cells(means: np.ndarray) -> np.ndarray:
     return np.abs(means - paper) / paper
 
 
-class CalibrationStore:
-    """Evaluated settings of one calibration in a folder, one JSON file each, with a manifest."""
+class _TrialStore:
+    """The calibration's view of its :class:`~hazardval.experiments.checkpoint.CheckpointStore`:
+    each evaluated setting is a piece (its Table 2 means), the setting itself its metadata."""
 
-    def __init__(self, folder: Path, key: str):
-        self.folder = Path(folder)
-        manifest = self.folder / "manifest.json"
-        if self.folder.exists():
-            try:
-                found = json.loads(manifest.read_text())["fingerprint"]
-            except (OSError, ValueError, KeyError, TypeError):
-                raise HazardvalError(f"checkpoint {self.folder} has no readable manifest; delete it or pass --fresh") from None
-            if found != key:
-                raise HazardvalError(f"checkpoint {self.folder} was made with different parameters; delete it or pass --fresh")
-        else:
-            self.folder.mkdir(parents=True)
-            atomic_write(manifest, lambda name: Path(name).write_text(json.dumps({"fingerprint": key})))
+    def __init__(self, store):
+        self.store, self.folder = store, store.folder
 
     def load(self, number: int, kind: str = "trial"):
-        path = self.folder / f"{kind}_{number:05d}.json"
-        if not path.exists():
-            return None
-        try:
-            record = json.loads(path.read_text())
-            return record["setting"], np.array(record["means"], dtype=np.float64)
-        except (OSError, ValueError, KeyError, TypeError) as error:
-            raise HazardvalError(f"checkpoint file {path} is damaged ({error}); delete it or pass --fresh") from None
+        name = f"{kind}_{number:05d}"
+        means = self.store.load(name, (len(TABLE2), len(TABLE2_COLUMNS)))
+        return None if means is None else (self.store.meta.get(name), means)
 
     def save(self, number: int, setting: dict, means: np.ndarray, kind: str = "trial"):
-        text = json.dumps({"setting": setting, "means": means.tolist()})
-        atomic_write(self.folder / f"{kind}_{number:05d}.json", lambda name: Path(name).write_text(text))
+        self.store.save(f"{kind}_{number:05d}", means, meta=setting)
 
 
 def _table2_sweep(setting: dict, seeds: int, first_seed: int = 0):
@@ -168,7 +153,7 @@ def _key(budget, seeds, batch, seed, validate) -> str:
 
 
 def calibrate(*, budget=500, seeds=100, batch=16, seed=0, validate=16, out=None, workers=None, scheduler=None,
-              fresh=False, progress=True, command=None):
+              fresh=False, progress=True, command=None, limits=None, report=None):
     """Search the readings and shapes for the setting that best reproduces Table 2.
 
     Parameters
@@ -189,9 +174,11 @@ def calibrate(*, budget=500, seeds=100, batch=16, seed=0, validate=16, out=None,
         own minimum is biased low (it is the luckiest of many noisy evaluations).
     out : path, optional
         netCDF file of every evaluated setting (written atomically); checkpoints go to
-        ``<out>.partial/`` and an interrupted calibration resumes from them.
-    workers, scheduler, fresh, progress, command
-        As in :func:`hazardval.experiments.run_sweep`.
+        ``<out>.partial/`` and an interrupted calibration resumes from them. The output is
+        locked while the calibration runs (as a sweep's is).
+    workers, scheduler, fresh, progress, command, limits, report
+        As in :func:`hazardval.experiments.run_sweep`; the cost of every evaluation together
+        is checked against ``limits`` before anything starts.
 
     Returns
     -------
@@ -199,22 +186,56 @@ def calibrate(*, budget=500, seeds=100, batch=16, seed=0, validate=16, out=None,
         One entry per evaluated setting along ``trial``: its values (coordinates named after
         the settings), ``means`` and ``relative_error`` per Table 2 cell, ``mean_relative_error``.
     """
-    import optuna
-    from tqdm import tqdm
-
     budget = check_int("budget", budget, low=1, high=100_000)
     validate = check_int("validate", validate, low=1, high=budget)
     seeds = check_int("seeds", seeds, low=1, high=100_000)
     batch = check_int("batch", batch, low=1, high=1024)
     seed = check_int("seed", seed, low=0)
+    estimate = calibration_cost(budget=budget, seeds=seeds, validate=validate, workers=workers,
+                                scheduler=scheduler, limits=limits)
     key = _key(budget, seeds, batch, seed, validate)
-    store = None
-    if out is not None:
-        out = check_writable(out)
-        folder = out.with_name(out.name + ".partial")
-        if fresh and folder.exists():
-            shutil.rmtree(folder)
-        store = CalibrationStore(folder, key)
+    search = dict(budget=budget, seeds=seeds, batch=batch, seed=seed, validate=validate, key=key, workers=workers,
+                  scheduler=scheduler, progress=progress, command=command)
+    if out is None:
+        if report is not None:
+            report(estimate.summary())
+        return _search(None, **search)
+    out = check_writable(out)
+    with checkpointed(out, key, fresh=fresh) as store:
+        if report is not None:  # the output is ours: the work starts now
+            report(estimate.summary())
+        dataset = _search(_TrialStore(store), **search)
+        write_dataset(dataset, out)
+        store.discard()
+    return dataset
+
+
+def calibration_cost(*, budget=500, seeds=100, validate=16, workers=None, scheduler=None, limits=None):
+    """The calibration's cost estimate (every evaluation a Table 2 sweep of ``seeds`` seeds), checked
+    against ``limits`` before anything starts.
+
+    Raises
+    ------
+    LimitError
+    """
+    from . import cost as costs
+    from .sweep import _local_workers, scenarios_of
+
+    sweep = _table2_sweep(spec_setting(), seeds)
+    processes = 1 if scheduler is not None else _local_workers(workers, sweep.n_scenarios * seeds)
+    one = costs.estimate(scenarios_of(sweep), len(TABLE2), seeds, processes=processes)
+    evaluations = budget + validate
+    total = dataclasses.replace(
+        one, seeds=one.seeds * evaluations, runs=one.runs * evaluations, deployments=one.deployments * evaluations,
+        core_seconds={part: seconds * (1 if part == "path template build" else evaluations)
+                      for part, seconds in one.core_seconds.items()})
+    return costs.check(total, limits, what="the calibration")
+
+
+def _search(store, *, budget, seeds, batch, seed, validate, key, workers, scheduler, progress, command):
+    """The search and its validation: the calibration dataset (``store``: the checkpoint, or None)."""
+    import optuna
+    from tqdm import tqdm
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
@@ -251,14 +272,8 @@ def calibrate(*, budget=500, seeds=100, batch=16, seed=0, validate=16, out=None,
         validation = _validate(settings, means, validate, seeds, store, workers=workers, scheduler=scheduler, tag=key)
     finally:
         bar.close()
-    dataset = calibration_dataset(settings, means, validation, key=key, budget=budget, seeds=seeds, batch=batch,
-                                  seed=seed, command=command)
-    if out is not None:
-        from .schema import write_dataset
-
-        write_dataset(dataset, out)
-        shutil.rmtree(store.folder, ignore_errors=True)
-    return dataset
+    return calibration_dataset(settings, means, validation, key=key, budget=budget, seeds=seeds, batch=batch,
+                               seed=seed, command=command)
 
 
 def _validate(settings, means, count, seeds, store, **engine) -> dict:

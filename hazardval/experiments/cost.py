@@ -27,9 +27,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import HazardvalError
+from ..errors import InputError
 from ..model.execution import METRICS
-from ..model.validation import check_int
+from ..model.validation import check_int, parse_number
 
 #: Distinct entered-cell sets of the planner's path template per horizon 1, 2, ...,
 #: measured with ``hazardval.model.planner.path_template(h, c).n_sets`` (stays allowed,
@@ -80,6 +80,10 @@ class Limits:
         Estimated peak memory in bytes (default: half of this machine's memory).
     runs : int
         Runs of the sweep (default 10,000,000).
+    deployments : int
+        Deployments of all runs together (default 100,000,000; Stage 2 has 1,440,000).
+    clusters : int
+        Gaussian blobs of a clustered world, ``n_clusters`` (default 10,000).
     core_hours : float
         Estimated compute time in core-hours (default 24).
     """
@@ -87,35 +91,55 @@ class Limits:
     sets: int = 5_000_000
     memory: int = field(default_factory=lambda: _physical_memory() // 2)
     runs: int = 10_000_000
+    deployments: int = 100_000_000
+    clusters: int = 10_000
     core_hours: float = 24.0
 
-    NAMES = ("sets", "memory", "runs", "core_hours")
+    NAMES = ("sets", "memory", "runs", "deployments", "clusters", "core_hours")
+
+
+class LimitError(InputError):
+    """A cost above a limit; the remedy (raise the limit) is data: :attr:`limit` and :attr:`needed`.
+
+    ``remedy`` says it for Python (``limits={...}``), :attr:`cli_remedy` for the command line
+    (``--limit NAME=VALUE``).
+    """
+
+    def __init__(self, message, *, limit: str, needed: str):
+        super().__init__(message, remedy=f"or raise the limit with limits={{'{limit}': '{needed}'}}")
+        self.limit, self.needed = limit, needed
+        self.cli_remedy = f"or raise the limit with --limit {limit}={needed}"
 
 
 def parse_size(text) -> int:
-    """Bytes from ``"16GiB"``, ``"512MB"``, ``"2G"`` or a plain number of bytes."""
+    """Bytes from ``"16GiB"``, ``"512MB"``, ``"2G"`` or a plain number of bytes (:func:`dask.utils.parse_bytes`).
+
+    The number must be written plainly (no ``1_0``) and the size be at least one byte.
+    """
+    from dask.utils import parse_bytes
+
+    allowed = "a size such as 16GiB, 512MB or a number of bytes"
     if isinstance(text, (int, float)) and not isinstance(text, bool):
         value = float(text)
     else:
-        match = re.fullmatch(r"\s*([0-9]*\.?[0-9]+(?:[eE][+-]?[0-9]+)?)\s*([kKmMgGtT]?)(i?)[bB]?\s*", str(text))
+        match = re.fullmatch(r"\s*([0-9.eE+-]+)\s*([A-Za-z]*)\s*", str(text))
         if not match:
-            raise HazardvalError(f"memory limit must be a size such as 16GiB, 512MB or a number of bytes; got {text!r}")
-        number, prefix, binary = match.groups()
-        base = 1024 if binary or not prefix else 1000
-        value = float(number) * base ** " KMGT".index(prefix.upper() or " ")
-    if not math.isfinite(value) or value <= 0:
-        raise HazardvalError(f"memory limit must be a positive size; got {text!r}")
+            raise InputError(f"memory limit must be {allowed}; got {text!r}")
+        parse_number("memory limit", match.group(1))
+        try:
+            value = float(parse_bytes(f"{match.group(1)} {match.group(2) or 'B'}"))
+        except ValueError:
+            raise InputError(f"memory limit must be {allowed}; got {text!r}") from None
+    if not math.isfinite(value) or value < 1:
+        raise InputError(f"memory limit must be a positive size of at least one byte; got {text!r}")
     return int(value)
 
 
 def _positive(name, text, kind):
-    try:
-        value = float(text)
-    except (TypeError, ValueError):
-        value = math.nan
+    value = parse_number(f"{name} limit", text, integer=kind is int)
     if not math.isfinite(value) or value <= 0:
-        raise HazardvalError(f"{name} limit must be a positive number; got {text!r}")
-    return int(value) if kind is int else value
+        raise InputError(f"{name} limit must be a positive {'integer' if kind is int else 'number'}; got {text!r}")
+    return value
 
 
 def parse_limits(given=None) -> Limits:
@@ -127,12 +151,12 @@ def parse_limits(given=None) -> Limits:
         for item in given:
             name, sep, value = str(item).partition("=")
             if not sep:
-                raise HazardvalError(f"limit must be NAME=VALUE with NAME among ({', '.join(Limits.NAMES)}); got {item!r}")
+                raise InputError(f"limit must be NAME=VALUE with NAME among ({', '.join(Limits.NAMES)}); got {item!r}")
             pairs[name.strip()] = value.strip()
         given = pairs
     unknown = sorted(set(given) - set(Limits.NAMES))
     if unknown:
-        raise HazardvalError(f"limits must be among ({', '.join(Limits.NAMES)}); got {', '.join(unknown)}")
+        raise InputError(f"limits must be among ({', '.join(Limits.NAMES)}); got {', '.join(unknown)}")
     values = {}
     for name, value in given.items():
         if name == "memory":
@@ -156,11 +180,10 @@ def template_sets(horizon: int, connectivity: int) -> int:
 
 
 def format_bytes(n: float) -> str:
-    """``n`` bytes as ``"3.6 GiB"``."""
-    for unit, size in (("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20)):
-        if n >= size:
-            return f"{n / size:.1f} {unit}"
-    return f"{n / 2**10:.1f} KiB"
+    """``n`` bytes as ``"3.60 GiB"`` (:func:`dask.utils.format_bytes`)."""
+    from dask.utils import format_bytes as dask_format
+
+    return dask_format(int(n))
 
 
 @dataclass(frozen=True)
@@ -171,6 +194,8 @@ class Estimate:
     scenarios: int
     methods: int
     seeds: int
+    deployments: int  # of all runs
+    clusters: int  # the most Gaussian blobs of a world
     sets: int  # the largest template of the sweep
     horizon: int
     connectivity: int
@@ -188,7 +213,7 @@ class Estimate:
     def summary(self) -> str:
         """One line: the numbers the limits are checked against."""
         return (f"cost estimate: {self.runs:,} runs ({self.scenarios} scenario(s) x {self.methods} methods x "
-                f"{self.seeds:,} seeds), {self.sets:,} path sets per decision (horizon {self.horizon}, "
+                f"{self.seeds:,} seeds; {self.deployments:,} deployments), {self.sets:,} path sets per decision (horizon {self.horizon}, "
                 f"connectivity {self.connectivity}), peak memory ~{format_bytes(self.peak_memory)}, "
                 f"~{_hours(self.core_hours)} of compute")
 
@@ -252,61 +277,63 @@ def estimate(scenarios, n_methods: int, n_seeds: int, *, processes: int = 1, see
         per_run = s.n_cells * SECONDS_PER_RUN_CELL + s.deployments * (
             n_sets * SECONDS_PER_SET_EVALUATION + SECONDS_PER_DEPLOYMENT)
         seconds["runs"] += n_methods * n_seeds * per_run
-    return Estimate(runs=runs, scenarios=n_scenarios, methods=n_methods, seeds=n_seeds, sets=sets[widest],
+    deployments = sum(s.deployments for s in scenarios) * n_methods * n_seeds
+    clusters = max(s.n_clusters if s.structure == "clustered" else 0 for s in scenarios)
+    return Estimate(runs=runs, scenarios=n_scenarios, methods=n_methods, seeds=n_seeds, deployments=deployments,
+                    clusters=clusters, sets=sets[widest],
                     horizon=widest[0], connectivity=widest[1], memory=memory, core_seconds=seconds)
 
 
-def _or_raise(hint, name: str, value: str) -> str:
-    """``", or raise the limit with ..."`` (nothing when the caller cannot raise limits)."""
-    return "" if hint is None else f", or raise the limit with {hint.format(name=name, value=value)}"
-
-
-#: How to raise a limit, from Python (the command line passes its own ``--limit`` form).
-PYTHON_HINT = "limits={{'{name}': '{value}'}}"
-CLI_HINT = "--limit {name}={value}"
-
-
-def check(cost: Estimate, limits=None, *, hint: str | None = PYTHON_HINT) -> Estimate:
-    """Refuse ``cost`` when it exceeds ``limits``: one line with the numbers and the remedy.
+def check(cost: Estimate, limits=None, *, what="the sweep") -> Estimate:
+    """Refuse ``cost`` when it exceeds ``limits``: one line with the numbers and the limit to raise.
 
     Parameters
     ----------
     cost : Estimate
     limits : Limits, dict or list of "name=value", optional
-    hint : str or None
-        How to raise a limit, with ``{name}`` and ``{value}`` placeholders (None: the
-        caller cannot raise limits, and the message does not offer it).
+    what : str
+        What the cost is of, as the message names it ("the sweep", "the calibration").
 
     Raises
     ------
-    HazardvalError
+    LimitError
     """
     limits = parse_limits(limits)
-    what = f"horizon {cost.horizon}, connectivity {cost.connectivity}"
+    shape = f"horizon {cost.horizon}, connectivity {cost.connectivity}"
     if cost.sets > limits.sets:
         build = cost.sets * SECONDS_PER_TEMPLATE_SET
-        raise HazardvalError(
-            f"the path template of {what} has ~{cost.sets:,} sets (about {build:,.0f} s and "
+        raise LimitError(
+            f"the path template of {shape} has ~{cost.sets:,} sets (about {build:,.0f} s and "
             f"{format_bytes(cost.sets * BYTES_PER_TEMPLATE_SET_BUILD)} to build), more than the limit "
-            f"sets={limits.sets:,}; lower horizon or connectivity{_or_raise(hint, 'sets', _round_up(cost.sets))}")
+            f"sets={limits.sets:,}; lower horizon or connectivity", limit="sets", needed=_round_up(cost.sets))
+    if cost.clusters > limits.clusters:
+        raise LimitError(
+            f"n_clusters={cost.clusters:,} Gaussian blobs per world is more than the limit "
+            f"clusters={limits.clusters:,} (each blob is a pass over every cell of every world); use fewer clusters",
+            limit="clusters", needed=_round_up(cost.clusters))
     if cost.runs > limits.runs:
-        raise HazardvalError(
-            f"the sweep has {cost.runs:,} runs ({cost.scenarios} scenario(s) x {cost.methods} methods x "
-            f"{cost.seeds:,} seeds), more than the limit runs={limits.runs:,}; use fewer seeds or methods"
-            f"{_or_raise(hint, 'runs', _round_up(cost.runs))}")
+        raise LimitError(
+            f"{what} has {cost.runs:,} runs ({cost.scenarios} scenario(s) x {cost.methods} methods x "
+            f"{cost.seeds:,} seeds), more than the limit runs={limits.runs:,}; use fewer seeds or methods",
+            limit="runs", needed=_round_up(cost.runs))
+    if cost.deployments > limits.deployments:
+        raise LimitError(
+            f"{what} has {cost.deployments:,} deployments ({cost.runs:,} runs), more than the limit "
+            f"deployments={limits.deployments:,}; use fewer deployments, seeds or methods",
+            limit="deployments", needed=_round_up(cost.deployments))
     if cost.peak_memory > limits.memory:
         part = _largest(cost.memory)
-        raise HazardvalError(
-            f"the sweep needs ~{format_bytes(cost.peak_memory)} of memory ({part}: "
+        raise LimitError(
+            f"{what} needs ~{format_bytes(cost.peak_memory)} of memory ({part}: "
             f"{format_bytes(cost.memory[part])}), more than the limit memory={format_bytes(limits.memory)}; "
-            f"use smaller settings{_or_raise(hint, 'memory', _round_up_bytes(cost.peak_memory))}")
+            "use smaller settings", limit="memory", needed=_round_up_bytes(cost.peak_memory))
     if cost.core_hours > limits.core_hours:
         part = _largest(cost.core_seconds)
-        raise HazardvalError(
-            f"the sweep needs ~{_hours(cost.core_hours)} of compute ({part}: {_hours(cost.core_seconds[part] / 3600)}; "
+        raise LimitError(
+            f"{what} needs ~{_hours(cost.core_hours)} of compute ({part}: {_hours(cost.core_seconds[part] / 3600)}; "
             f"{cost.runs:,} runs, {cost.sets:,} path sets per decision), more than the limit "
-            f"core_hours={limits.core_hours:g}; use smaller settings"
-            f"{_or_raise(hint, 'core_hours', _round_up(cost.core_hours))}")
+            f"core_hours={limits.core_hours:g}; use smaller settings", limit="core_hours",
+            needed=_round_up(cost.core_hours))
     return cost
 
 
@@ -329,19 +356,52 @@ def _round_up_bytes(n: int) -> str:
     return f"{math.ceil(n / 2**30)}GiB"
 
 
-def check_grid(grid_size, n_scenarios: int = 1, limits=None, *, hint: str | None = PYTHON_HINT) -> int:
+def grid_bytes(grid_size: int, n_scenarios: int = 1) -> int:
+    """Memory of the per-cell arrays of ``n_scenarios`` scenarios on a ``grid_size`` grid and one run on it."""
+    return PROCESS_BYTES + grid_size * grid_size * (BYTES_PER_GRID_CELL + n_scenarios * BYTES_PER_SCENARIO_CELL)
+
+
+def check_grid(grid_size, n_scenarios: int = 1, limits=None) -> int:
     """Refuse a grid whose per-cell arrays alone exceed the memory limit.
 
     Runs before any :class:`~hazardval.model.scenario.Scenario` is made (a scenario
     allocates its lethality and prior maps at once).
+
+    Raises
+    ------
+    LimitError
     """
     n = check_int("grid_size", grid_size, low=3)
     limits = parse_limits(limits)
-    need = PROCESS_BYTES + n * n * (BYTES_PER_GRID_CELL + n_scenarios * BYTES_PER_SCENARIO_CELL)
+    need = grid_bytes(n, n_scenarios)
     if need > limits.memory:
-        raise HazardvalError(
+        raise LimitError(
             f"grid_size={n} needs ~{format_bytes(need)} of per-cell arrays ({n * n:,} cells), more than the limit "
-            f"memory={format_bytes(limits.memory)}; use a smaller grid{_or_raise(hint, 'memory', _round_up_bytes(need))}")
+            f"memory={format_bytes(limits.memory)}; use a smaller grid", limit="memory", needed=_round_up_bytes(need))
+    return n
+
+
+#: Bytes per cell a :class:`~hazardval.model.scenario.Scenario` allocates: its lethality and
+#: prior maps, and their temporaries while it checks them.
+BYTES_PER_SCENARIO_MAP_CELL = 3 * 8
+
+
+def check_maps(grid_size, limits=None) -> int:
+    """Refuse, before it allocates them, a scenario whose per-cell maps exceed the memory limit.
+
+    Raises
+    ------
+    LimitError
+        Its remedy names the ``limits=`` keyword of the scenario.
+    """
+    n = check_int("grid_size", grid_size, low=3)
+    need = n * n * BYTES_PER_SCENARIO_MAP_CELL
+    memory = parse_limits(limits).memory
+    if need > memory:
+        raise LimitError(
+            f"grid_size={n} needs ~{format_bytes(need)} for the scenario's per-cell maps ({n * n:,} cells) and far "
+            f"more to run it, more than the limit memory={format_bytes(memory)}; use a smaller grid",
+            limit="memory", needed=_round_up_bytes(need))
     return n
 
 
@@ -356,7 +416,7 @@ def check_world_weights(scenario) -> None:
 
     Raises
     ------
-    HazardvalError
+    InputError
     """
     from ..model.world import manhattan_distance, structure_weights
 
@@ -365,7 +425,7 @@ def check_world_weights(scenario) -> None:
         largest = math.log10(farthest) * scenario.gradient_power
         if largest > math.log10(MAX_WORLD_WEIGHT):
             bound = math.log10(MAX_WORLD_WEIGHT) / math.log10(farthest)
-            raise HazardvalError(
+            raise InputError(
                 f"gradient_power must be at most {math.floor(bound * 10) / 10:g} on this {scenario.grid_size}x"
                 f"{scenario.grid_size} grid (the largest weight distance ** gradient_power would be 1e{largest:.0f}, "
                 f"which degenerates the hazard draw: every hazard would land in row 0); got {scenario.gradient_power:g}")
@@ -373,7 +433,7 @@ def check_world_weights(scenario) -> None:
         weights = structure_weights(scenario, 0)  # does not depend on the seed
         admissible = weights[weights > 0]
         if admissible.size and np.all(admissible == admissible[0]):
-            raise HazardvalError(
+            raise InputError(
                 f"frontier_width must let the band reach some cell: with frontier_width={scenario.frontier_width:g} "
                 f"around radius {scenario.effective_frontier_radius:g} every admissible cell gets the same weight, so "
                 "the hazards would be uniform; use a wider band or an integer frontier_radius")

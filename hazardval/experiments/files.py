@@ -3,14 +3,12 @@
 * :func:`check_writable` refuses, before any work, an output that cannot be written or
   that is not a regular file (``/dev/null``, a FIFO, a symbolic link, a folder): writing
   "through" such a path would replace a device or a link instead of making a file.
-* :func:`atomic_write` writes bytes into an unnamed file of the target's folder
-  (``O_TMPFILE`` on Linux) and gives it the target's name only once it is complete, so a
-  reader never sees a half-written file and a process killed while writing leaves
-  nothing behind. Where ``O_TMPFILE`` is unavailable a hidden ``.NAME.*.tmp`` file is
-  used, removed on any error and by :func:`remove_stale_temporaries` on the next run.
-* Disk-full and other I/O errors become one-line :class:`WriteError` messages; space is
-  reserved with ``posix_fallocate`` before writing, so a full disk is found before any
-  byte is written.
+* :func:`atomic_write` writes into a hidden ``.NAME.*.tmp`` file of the target's folder
+  and renames it over the target once it is complete and on disk, so a reader never sees
+  a half-written file; the temporary file is removed on any error, and one left by a
+  killed process by :func:`remove_stale_temporaries` on the next run.
+* Disk-full (space or inodes) and other I/O errors become one-line :class:`WriteError`
+  messages.
 * :func:`output_lock` holds a lock on an output for the whole of a run, so a second run
   onto the same output stops at once with a clear message instead of racing the first.
 """
@@ -18,27 +16,19 @@
 from __future__ import annotations
 
 import contextlib
-import errno
 import os
 import stat
-import uuid
+import tempfile
 from pathlib import Path
 
-from ..errors import HazardvalError
-
-#: errno values of ``posix_fallocate`` that mean "not supported here" (then plain writes).
-_NO_FALLOCATE = {errno.EOPNOTSUPP, errno.EINVAL, errno.ENOSYS, getattr(errno, "ENOTSUP", errno.EOPNOTSUPP)}
+from ..errors import InputError, OutputError
 
 
-#: Unnamed files (``O_TMPFILE``) need Linux and ``/proc`` to be given a name afterwards.
-_UNNAMED_FILES = hasattr(os, "O_TMPFILE") and os.path.isdir("/proc/self/fd")
-
-
-class WriteError(HazardvalError):
+class WriteError(OutputError):
     """A file could not be written (disk full, I/O error, permissions); nothing was left behind."""
 
 
-class LockedError(HazardvalError):
+class LockedError(OutputError):
     """Another process holds the lock of an output."""
 
 
@@ -65,28 +55,35 @@ def check_regular(path, name="out") -> Path:
     path = Path(path)
     kind = describe(path)
     if kind is not None:
-        raise HazardvalError(f"{name} must be a regular file or a new path; {path} is {kind}")
+        raise OutputError(f"{name} must be a regular file or a new path; {path} is {kind}")
     return path
 
 
 def check_writable(out, name="out") -> Path:
     """Fail before any work when ``out`` cannot be written or is not a regular file."""
+    if str(out).strip() == "":
+        raise InputError(f"{name} must be a file path; got an empty one")
     out = Path(out)
     parent = out.parent
     if not parent.is_dir():
-        raise HazardvalError(f"{name} must be in an existing folder; {parent} is not an existing folder")
+        raise OutputError(f"{name} must be in an existing folder; {parent} is not an existing folder")
     check_regular(out, name)
-    probe = parent / f".{out.name}.{uuid.uuid4().hex[:12]}.probe"
     try:
-        os.close(os.open(probe, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o600))
+        with tempfile.NamedTemporaryFile(dir=parent, prefix=f".{out.name}.", suffix=".probe"):
+            pass
     except OSError as error:
-        raise HazardvalError(f"{name} must be writable; cannot write in {parent} ({error.strerror})") from None
-    probe.unlink()
+        raise OutputError(f"{name} must be writable; cannot write in {parent} ({error.strerror or error})") from None
     return out
 
 
 def atomic_write(path, data) -> None:
     """Write ``data`` to ``path`` atomically.
+
+    A :func:`tempfile.mkstemp` file in the target's folder is filled, flushed to disk and
+    renamed over the target (``os.replace``), then the folder is flushed too: a reader
+    sees the old file or the complete new one, never a part. The new file keeps the mode
+    of the file it replaces (a 0444 output stays read-only: its owner chose that), and a
+    new file gets the usual ``0666 & ~umask``.
 
     Parameters
     ----------
@@ -100,110 +97,48 @@ def atomic_write(path, data) -> None:
     Raises
     ------
     WriteError
-        On a full disk or any other I/O error; no temporary file is left behind.
+        On a full disk (space or inodes) or any other I/O error; no temporary file is left.
     """
     path = Path(path)
     check_regular(path)
-    try:
-        if callable(data):
-            _write_named(path, data)
-        elif _UNNAMED_FILES:
-            _write_unnamed(path, memoryview(data).cast("B"))
-        else:  # pragma: no cover - not Linux
-            _write_named(path, lambda name: _write_into(name, memoryview(data).cast("B")))
-    except OSError as error:
-        raise WriteError(f"could not write {path}: {error.strerror or error}; nothing was written") from None
-
-
-def _write_unnamed(path: Path, view) -> None:
-    folder = path.parent
-    device = os.stat(folder).st_dev
-    if device in _NO_UNNAMED:
-        _write_named(path, lambda name: _write_into(name, view))
-        return
-    try:
-        fd = os.open(folder, os.O_TMPFILE | os.O_WRONLY, 0o666)
-    except OSError as error:
-        if error.errno not in (errno.EOPNOTSUPP, errno.EISDIR, errno.EINVAL):
-            raise
-        _NO_UNNAMED.add(device)  # a filesystem without O_TMPFILE
-        _write_named(path, lambda name: _write_into(name, view))
-        return
     temporary = None
     try:
-        _fill(fd, view)
-        # The complete unnamed file gets a hidden name for an instant, then the target's.
-        temporary = folder / f".{path.name}.{uuid.uuid4().hex[:12]}.tmp"
-        if not _link_unnamed(fd, temporary):
-            temporary = None
-            _NO_UNNAMED.add(device)
-            _write_named(path, lambda name: _write_into(name, view))
-            return
+        fd, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+        with open(fd, "wb") as handle:
+            os.fchmod(fd, _mode_of(path))
+            if not callable(data):
+                handle.write(data)
+        if callable(data):
+            data(temporary)
+        with open(temporary, "rb+") as handle:
+            os.fsync(handle.fileno())
         check_regular(path)
         os.replace(temporary, path)
         temporary = None
-        _sync_folder(folder)
-    finally:
-        os.close(fd)
-        if temporary is not None:
-            temporary.unlink(missing_ok=True)
-
-
-#: Devices where an unnamed file cannot be given a name (then named temporaries are used).
-_NO_UNNAMED: set = set()
-
-
-def _link_unnamed(fd: int, name: Path) -> bool:
-    """Give the ``O_TMPFILE`` file ``fd`` the name ``name``; False where the system refuses."""
-    try:
-        os.link(f"/proc/self/fd/{fd}", name, follow_symlinks=True)
-        return True
-    except OSError:
-        pass
-    try:  # linkat(fd, "", ..., AT_EMPTY_PATH): works where /proc links do not (needs privileges before Linux 6.10)
-        import ctypes
-
-        libc = ctypes.CDLL(None, use_errno=True)
-        AT_FDCWD, AT_EMPTY_PATH = -100, 0x1000
-        return libc.linkat(fd, b"", AT_FDCWD, os.fsencode(name), AT_EMPTY_PATH) == 0
-    except (OSError, AttributeError):  # pragma: no cover - no libc linkat
-        return False
-
-
-def _write_named(path: Path, write) -> None:
-    temporary = path.parent / f".{path.name}.{uuid.uuid4().hex[:12]}.tmp"
-    # Mode 0o666: the process umask applies as for any new file (the umask itself is
-    # never changed: sweeps run threads).
-    os.close(os.open(temporary, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
-    try:
-        write(str(temporary))
-        check_regular(path)
-        os.replace(temporary, path)
         _sync_folder(path.parent)
+    except OSError as error:
+        raise WriteError(f"could not write {path}: {error.strerror or error}; nothing was written") from None
     finally:
-        temporary.unlink(missing_ok=True)
+        if temporary is not None:
+            with contextlib.suppress(OSError):
+                os.unlink(temporary)
 
 
-def _write_into(name, view) -> None:
-    fd = os.open(name, os.O_WRONLY | os.O_TRUNC)
+def _mode_of(path: Path) -> int:
+    """The permission bits of the file ``path`` replaces, or those of a new file."""
     try:
-        _fill(fd, view)
-    finally:
-        os.close(fd)
+        return stat.S_IMODE(os.stat(path).st_mode)
+    except FileNotFoundError:
+        return 0o666 & ~_umask()
 
 
-def _fill(fd: int, view) -> None:
-    """Reserve the space, write every byte, flush to disk."""
-    if len(view):
-        try:
-            os.posix_fallocate(fd, 0, len(view))
-        except OSError as error:
-            if error.errno not in _NO_FALLOCATE:
-                raise
-    while len(view):
-        written = os.write(fd, view)
-        view = view[written:]
-    os.fsync(fd)
+def _umask() -> int:
+    # Read, never set: os.umask() changes it for every thread of the process.
+    with contextlib.suppress(OSError, ValueError):
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    return 0o022
 
 
 def _sync_folder(folder: Path) -> None:

@@ -13,6 +13,7 @@ method's objective and parameters (NaN where the objective has no such parameter
 from __future__ import annotations
 
 import datetime
+import hashlib
 import json
 import platform
 import subprocess
@@ -23,7 +24,8 @@ import numpy as np
 from ..model.execution import METRIC_DESCRIPTIONS, METRIC_UNITS, METRICS
 from ..model.objectives import parse_method
 from ..model.scenario import Scenario
-from .files import atomic_write
+from ..errors import OutputError
+from .files import atomic_write, describe
 
 #: The method dimension (see the module docstring for why it is not ``method``).
 METHOD_DIM = "valuation"
@@ -126,8 +128,29 @@ def upgrade(dataset):
     return dataset
 
 
+#: Attribute holding the checksum of a final dataset's content (see :func:`content_checksum`).
+CHECKSUM_ATTR = "content_checksum"
+
+
+def content_checksum(dataset) -> str:
+    """A checksum of the dataset's values: every data variable and coordinate, its name, type,
+    shape and bytes (strings as UTF-8), in name order; attributes are not included."""
+    digest = hashlib.blake2b(digest_size=16)
+    for name in sorted(map(str, dataset.variables)):
+        values = np.asarray(dataset[name].values)
+        if values.dtype.kind in "OUS":
+            data = "\0".join(map(str, values.ravel().tolist())).encode()
+            kind = "str"
+        else:
+            data = np.ascontiguousarray(values).tobytes()
+            kind = values.dtype.str
+        digest.update(f"{name}|{kind}|{values.shape}|".encode() + data)
+    return "blake2b:" + digest.hexdigest()
+
+
 def write_dataset(dataset, out):
-    """Write ``dataset`` to netCDF atomically (see :func:`~hazardval.experiments.files.atomic_write`).
+    """Write ``dataset`` to netCDF atomically (see :func:`~hazardval.experiments.files.atomic_write`),
+    its :func:`content_checksum` in the attribute ``content_checksum`` (also set on ``dataset``).
 
     The file is made in memory first: HDF5 writing straight onto a full disk can crash
     the process, while the bytes are then written with the disk-full check of
@@ -135,6 +158,7 @@ def write_dataset(dataset, out):
     """
     import dask
 
+    dataset.attrs[CHECKSUM_ATTR] = content_checksum(dataset)
     # The data are in memory: no dask scheduler is involved, in particular not a default
     # distributed client (xarray would ask it for a lock on the in-memory target).
     with dask.config.set(scheduler="synchronous"):
@@ -143,11 +167,31 @@ def write_dataset(dataset, out):
 
 
 def load_dataset(path):
-    """Open a sweep dataset into memory, in the current layout (older datasets are upgraded)."""
+    """Open a dataset of hazardval into memory, in the current layout (older datasets are upgraded).
+
+    Raises
+    ------
+    OutputError
+        One line naming the file when it is not a regular file (a FIFO would block), cannot
+        be read as netCDF, or its values do not match its ``content_checksum`` (datasets
+        written before the checksum existed have none and are read as they are).
+    """
     import xarray as xr
 
-    with xr.open_dataset(path, engine="h5netcdf") as dataset:
-        return upgrade(dataset.load())
+    kind = describe(path)
+    if kind is not None or not Path(path).exists():
+        raise OutputError(f"dataset {path} must be an existing regular file; it is {kind or 'missing'}")
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as dataset:
+            dataset = dataset.load()
+    except (OSError, ValueError, KeyError, TypeError) as error:
+        reason = (str(error).strip().splitlines() or [type(error).__name__])[0]
+        raise OutputError(f"{path} is not a readable netCDF dataset ({reason})") from None
+    recorded = dataset.attrs.get(CHECKSUM_ATTR)
+    if recorded is not None and recorded != content_checksum(dataset):
+        raise OutputError(f"dataset {path} is damaged: its values do not match its content checksum",
+                          remedy="make it again (run the command that wrote it)")
+    return upgrade(dataset)
 
 
 def _version(module):

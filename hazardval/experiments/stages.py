@@ -7,16 +7,19 @@ deployments. :func:`stage` returns a :class:`Stage` with any facet overridden.
 
 from __future__ import annotations
 
+import numbers
+import sys
 from dataclasses import dataclass, field, replace
 
-from ..errors import HazardvalError
+from ..errors import InputError
+from ..model.validation import check_int
 from ..model.objectives import method
 from ..model.scenario import Scenario
 
 FACETS = ("structures", "densities", "lethalities", "methods", "seeds", "scenario")
 #: Scenario keywords a stage's ``scenario`` may set (the three facets have their own lists).
 SCENARIO_KEYS = tuple(f.name for f in Scenario.__dataclass_fields__.values()
-                      if f.init and f.name not in ("structure", "density", "lethality"))
+                      if f.init and f.name not in ("structure", "density", "lethality", "limits"))
 
 _ALPHAS_1 = (0.3, 0.5, 0.65, 0.8, 1.0, 1.25, 1.5, 2.0)
 _ETAS_1 = (0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
@@ -62,11 +65,14 @@ class Stage:
         """A copy with facets changed; ``seeds`` may be an int (``range(seeds)``)."""
         unknown = sorted(set(changes) - set(FACETS) - {"name", "profile"})
         if unknown:
-            raise HazardvalError(f"stage overrides must be among ({', '.join(FACETS)}); got {', '.join(unknown)}")
-        if isinstance(changes.get("seeds"), int):
-            changes["seeds"] = tuple(range(changes["seeds"]))
+            raise InputError(f"stage overrides must be among ({', '.join(FACETS)}); got {', '.join(unknown)}")
+        seeds = changes.get("seeds")
+        if isinstance(seeds, numbers.Integral) and not isinstance(seeds, bool):
+            # A range, never a tuple: the count is checked against the cost limits before
+            # anything of its size exists (10**10 seeds must be refused at once).
+            changes["seeds"] = range(check_int("seeds", seeds, low=1, high=sys.maxsize))
         for key in ("structures", "densities", "lethalities", "methods", "seeds"):
-            if key in changes:
+            if key in changes and not isinstance(changes[key], range):
                 changes[key] = tuple(changes[key])
         if "scenario" in changes:
             check_scenario_keys(changes["scenario"])
@@ -77,11 +83,11 @@ class Stage:
 def check_scenario_keys(scenario) -> None:
     """A stage's ``scenario`` settings must be Scenario keywords other than the facets."""
     if not isinstance(scenario, dict):
-        raise HazardvalError(f"scenario must be a dict of Scenario settings; got {scenario!r}")
+        raise InputError(f"scenario must be a dict of Scenario settings; got {scenario!r}")
     unknown = sorted(set(scenario) - set(SCENARIO_KEYS))
     if unknown:
         hint = " (use the structures, densities and lethalities facets)" if set(unknown) & {"structure", "density", "lethality"} else ""
-        raise HazardvalError(f"scenario settings must be among ({', '.join(SCENARIO_KEYS)}){hint}; got {', '.join(unknown)}")
+        raise InputError(f"scenario settings must be among ({', '.join(SCENARIO_KEYS)}){hint}; got {', '.join(unknown)}")
 
 
 STAGES = {
@@ -115,7 +121,7 @@ def stage(name: str, *, profile: str = "spec", **overrides) -> Stage:
     from .profiles import profile_setting
 
     if name not in STAGES:
-        raise HazardvalError(f"stage must be one of {', '.join(map(repr, STAGES))}; got {name!r}")
+        raise InputError(f"stage must be one of {', '.join(map(repr, STAGES))}; got {name!r}")
     base = STAGES[name]
     if profile != "spec":
         base = replace(base, scenario={**profile_setting(profile), **base.scenario}, profile=profile)

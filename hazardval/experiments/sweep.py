@@ -21,21 +21,20 @@ import hashlib
 import itertools
 import json
 import os
-import shutil
-import time
 from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import HazardvalError
+from ..errors import InputError
 from ..model.validation import check_int
 from ..model.execution import METRICS, simulate_seeds
 from ..model.objectives import parse_method
 from ..model.scenario import Scenario
 from . import cost as costs
 from .backends import run_dask, run_local
-from .files import atomic_write, check_writable, describe, output_lock, remove_stale_temporaries
+from .checkpoint import CheckpointError, checkpointed  # noqa: F401 - CheckpointError re-exported
+from .files import check_writable
 from .progress import progress as progress_reporter
 from .schema import ANALYSIS_ATTR, FORMAT_VERSION, to_dataset, write_dataset
 from .stages import Stage, check_scenario_keys
@@ -45,17 +44,8 @@ from ..model.world import make_world
 SEEDS_PER_CHUNK = 10
 #: Default seconds a dask cluster may be unreachable, or without workers, before the sweep stops.
 DASK_TIMEOUT = 30.0
-#: How the error messages tell a Python caller to discard a checkpoint.
+#: The Python remedy of a :class:`CheckpointError` (book/reproduce.py rewrites it for ``-p``).
 PYTHON_FRESH_HINT = "pass fresh=True"
-#: The manifest is rewritten after every chunk while it records at most this many chunks;
-#: beyond (huge sweeps of tiny chunks), only when the rewrite costs at most
-#: :data:`MANIFEST_OVERHEAD` of the time since the last one. It is always written at the end.
-MANIFEST_EVERY_CHUNK = 2000
-MANIFEST_OVERHEAD = 0.1
-
-
-class CheckpointError(HazardvalError):
-    """A checkpoint that does not belong to this sweep, or is damaged."""
 
 
 def _scenario_settings(sweep: Stage) -> list:
@@ -72,11 +62,11 @@ def scenarios_of(sweep: Stage) -> list:
 def _check_shape(sweep) -> None:
     """The checks that cost nothing: the type, the scenario keys, no empty facet."""
     if not isinstance(sweep, Stage):
-        raise HazardvalError(f"stage must be a hazardval Stage or a stage name; got {sweep!r}")
+        raise InputError(f"stage must be a hazardval Stage or a stage name; got {sweep!r}")
     check_scenario_keys(sweep.scenario)
     for facet in ("structures", "densities", "lethalities", "methods", "seeds"):
         if len(getattr(sweep, facet)) == 0:
-            raise HazardvalError(f"{facet} must not be empty")
+            raise InputError(f"{facet} must not be empty")
 
 
 def validate_stage(sweep: Stage) -> Stage:
@@ -85,19 +75,18 @@ def validate_stage(sweep: Stage) -> Stage:
     for facet in ("structures", "densities", "lethalities", "methods", "seeds"):
         values = getattr(sweep, facet)
         if len(set(values)) != len(values):
-            raise HazardvalError(f"{facet} must not repeat values; got {list(values)}")
+            raise InputError(f"{facet} must not repeat values; got {list(values)}")
     for seed in sweep.seeds:
         check_int("seeds", seed, low=0)
     labels = [parse_method(m).label for m in sweep.methods]
     if len(set(labels)) != len(labels):
-        raise HazardvalError(f"methods must be distinct; got {list(sweep.methods)}")
+        raise InputError(f"methods must be distinct; got {list(sweep.methods)}")
     for scenario in scenarios_of(sweep):  # validates every scenario parameter
         costs.check_world_weights(scenario)
     return sweep.with_overrides(methods=labels)
 
 
-def estimate_cost(sweep, *, workers=None, scheduler=None, seeds_per_chunk=SEEDS_PER_CHUNK, limits=None,
-                  hint=costs.PYTHON_HINT):
+def estimate_cost(sweep, *, workers=None, scheduler=None, seeds_per_chunk=SEEDS_PER_CHUNK, limits=None):
     """The sweep's :class:`~hazardval.experiments.cost.Estimate`, checked against ``limits``.
 
     Cheap whatever the sweep's size: the grid is checked before any scenario (and its
@@ -111,11 +100,11 @@ def estimate_cost(sweep, *, workers=None, scheduler=None, seeds_per_chunk=SEEDS_
     sweep = get_stage(sweep) if isinstance(sweep, str) else sweep
     _check_shape(sweep)
     grid = sweep.scenario.get("grid_size", Scenario.__dataclass_fields__["grid_size"].default)
-    costs.check_grid(grid, sweep.n_scenarios, limits, hint=hint)
+    costs.check_grid(grid, sweep.n_scenarios, limits)
     processes = 1 if scheduler is not None else _local_workers(workers, sweep.n_scenarios * len(sweep.seeds))
     estimate = costs.estimate(scenarios_of(sweep), len(sweep.methods), len(sweep.seeds), processes=processes,
                               seeds_per_chunk=seeds_per_chunk)
-    return costs.check(estimate, limits, hint=hint)
+    return costs.check(estimate, limits)
 
 
 def fingerprint(sweep: Stage) -> str:
@@ -171,108 +160,6 @@ def _scenario_kwargs(sweep: Stage, index: int) -> dict:
     return _scenario_settings(sweep)[index]
 
 
-def _digest(data) -> str:
-    return hashlib.blake2b(data, digest_size=16).hexdigest()
-
-
-class Checkpoint:
-    """Finished chunks of one sweep in a folder, one ``.npy`` each, with a manifest.
-
-    The manifest (``manifest.json``) holds the sweep's fingerprint and the checksum of
-    every chunk written. A chunk file without a recorded checksum (the process was killed
-    between writing it and recording it) is computed again; a chunk whose bytes do not
-    match its checksum is refused.
-    """
-
-    def __init__(self, folder: Path, sweep: Stage, key: str | None = None, fresh_hint: str = PYTHON_FRESH_HINT):
-        self.folder = Path(folder)
-        self.key = key or fingerprint(sweep)
-        self.n_methods = len(sweep.methods)
-        self.fresh_hint = fresh_hint
-        self.manifest = self.folder / "manifest.json"
-        kind = describe(self.folder)
-        if kind not in (None, "a folder"):
-            raise CheckpointError(f"checkpoint {self.folder} must be a folder; it is {kind}")
-        if kind is None:
-            self.folder.mkdir(parents=True)
-            self.chunks = {}
-            self._header = {"fingerprint": self.key, "stage": json.loads(json.dumps(asdict(sweep), default=str))}
-            self.flush()
-        else:
-            manifest = self._read_manifest()
-            self.chunks = dict(manifest.get("chunks") or {})
-            self._header = {k: v for k, v in manifest.items() if k != "chunks"}
-            self._flushed, self._flush_seconds = time.monotonic(), 0.0
-            for leftover in self.folder.glob(".*.tmp"):  # of a killed writer (the output is locked)
-                leftover.unlink(missing_ok=True)
-
-    def _refuse(self, problem):
-        raise CheckpointError(f"{problem}; delete it or {self.fresh_hint}")
-
-    def _read_manifest(self) -> dict:
-        try:
-            manifest = json.loads(self.manifest.read_text())
-            found = manifest["fingerprint"]
-            if not isinstance(manifest.get("chunks") or {}, dict):
-                raise TypeError("chunks")
-        except (OSError, ValueError, KeyError, TypeError, AttributeError):
-            self._refuse(f"checkpoint {self.folder} has no readable manifest")
-        if found != self.key:
-            self._refuse(f"checkpoint {self.folder} was made with different parameters")
-        return manifest
-
-    def flush(self):
-        """Rewrite the manifest (atomically) with every checksum recorded so far."""
-        start = time.monotonic()
-        text = json.dumps({**self._header, "chunks": self.chunks}, sort_keys=True)
-        atomic_write(self.manifest, text.encode())
-        self._flushed = time.monotonic()
-        self._flush_seconds = self._flushed - start
-
-    def path(self, chunk_id: str) -> Path:
-        return self.folder / f"{chunk_id}.npy"
-
-    def load(self, chunk_id: str, n_seeds: int):
-        """The chunk's array, or None when it must be computed."""
-        import io
-
-        path = self.path(chunk_id)
-        recorded = self.chunks.get(chunk_id)
-        if recorded is None or not path.exists():
-            return None
-        try:
-            data = path.read_bytes()
-        except OSError as error:
-            self._refuse(f"checkpoint file {path} cannot be read ({error.strerror})")
-        if _digest(data) != recorded:
-            self._refuse(f"checkpoint file {path} does not match the checksum in the manifest (it changed after it "
-                         "was written)")
-        try:
-            array = np.load(io.BytesIO(data), allow_pickle=False)
-        except (OSError, ValueError, EOFError) as error:  # an empty file raises EOFError
-            self._refuse(f"checkpoint file {path} is damaged ({error})")
-        if array.shape != (self.n_methods, n_seeds, len(METRICS)) or array.dtype != np.float64:
-            self._refuse(f"checkpoint file {path} has the wrong shape {array.shape}")
-        return array
-
-    def save(self, chunk_id: str, array: np.ndarray):
-        """Write the chunk atomically, then record its checksum in the manifest (see
-        :data:`MANIFEST_OVERHEAD`)."""
-        import io
-
-        buffer = io.BytesIO()
-        np.save(buffer, np.ascontiguousarray(array, dtype=np.float64), allow_pickle=False)
-        data = buffer.getvalue()
-        # Checksum first: a chunk file on disk is recorded (unless the manifest was not
-        # rewritten, then the chunk is computed again); a recorded chunk that never got
-        # its file is computed again.
-        self.chunks[chunk_id] = _digest(data)
-        if (len(self.chunks) <= MANIFEST_EVERY_CHUNK
-                or self._flush_seconds <= MANIFEST_OVERHEAD * (time.monotonic() - self._flushed)):
-            self.flush()
-        atomic_write(self.path(chunk_id), data)
-
-
 def _local_workers(workers, n_units):
     if workers is not None:
         return workers
@@ -281,7 +168,7 @@ def _local_workers(workers, n_units):
 
 def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, progress=True,
               seeds_per_chunk=SEEDS_PER_CHUNK, command=None, limits=None, dask_timeout=DASK_TIMEOUT,
-              attrs=None, report=None, fresh_hint=PYTHON_FRESH_HINT, limit_hint=costs.PYTHON_HINT):
+              attrs=None, report=None):
     """Run a sweep and return its :class:`xarray.Dataset` (also written to ``out``).
 
     Parameters
@@ -313,8 +200,6 @@ def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, pro
         Extra attributes of the dataset (e.g. the analysis parameters of a notebook).
     report : callable, optional
         Receives the one-line cost estimate before the work starts.
-    fresh_hint, limit_hint : str
-        How messages tell the caller to discard a checkpoint / raise a limit.
 
     Raises
     ------
@@ -328,66 +213,71 @@ def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, pro
     if workers is not None:
         workers = check_int("workers", workers, low=1)
     if scheduler is not None and (not isinstance(scheduler, str) or "://" not in scheduler):
-        raise HazardvalError(f"scheduler must be an address like tcp://host:port; got {scheduler!r}")
+        raise InputError(f"scheduler must be an address like tcp://host:port; got {scheduler!r}")
     dask_timeout = _positive_seconds("dask_timeout", dask_timeout)
     estimate = estimate_cost(sweep, workers=workers, scheduler=scheduler, seeds_per_chunk=seeds_per_chunk,
-                             limits=limits, hint=limit_hint)
+                             limits=limits)
     sweep = validate_stage(sweep)
+    run = dict(workers=workers, scheduler=scheduler, progress=progress, seeds_per_chunk=seeds_per_chunk,
+               dask_timeout=dask_timeout, report=report and (lambda: report(estimate.summary())))
+    key = fingerprint(sweep)
     if out is None:
-        return _compute(sweep, None, workers, scheduler, progress, seeds_per_chunk, dask_timeout, estimate, report,
-                        command, attrs, fresh_hint)
-    out = check_writable(out)
-    with output_lock(out):
-        remove_stale_temporaries(out)
-        return _compute(sweep, out, workers, scheduler, progress, seeds_per_chunk, dask_timeout, estimate, report,
-                        command, attrs, fresh_hint, fresh=fresh)
+        results = _compute(sweep, key, None, **run)
+    else:
+        out = check_writable(out)
+        header = {"stage": json.loads(json.dumps(asdict(sweep), default=str))}
+        with checkpointed(out, key, fresh=fresh, header=header) as store:
+            results = _compute(sweep, key, store, **run)
+            dataset = _dataset(sweep, results, key, command, scheduler, workers, attrs)
+            write_dataset(dataset, out)
+            store.discard()
+            return dataset
+    return _dataset(sweep, results, key, command, scheduler, workers, attrs)
+
+
+def _dataset(sweep, results, key, command, scheduler, workers, attrs):
+    dataset = to_dataset(sweep, results, fingerprint=key, command=command, backend=_backend(scheduler, workers))
+    dataset.attrs.update(attrs or {})
+    return dataset
 
 
 def _positive_seconds(name, value):
     import numbers
 
     if isinstance(value, bool) or not isinstance(value, numbers.Real) or not value > 0 or not np.isfinite(value):
-        raise HazardvalError(f"{name} must be a positive number of seconds; got {value!r}")
+        raise InputError(f"{name} must be a positive number of seconds; got {value!r}")
     return float(value)
 
 
-def _compute(sweep, out, workers, scheduler, progress, seeds_per_chunk, dask_timeout, estimate, report, command,
-             attrs, fresh_hint, fresh=False):
-    key = fingerprint(sweep)
-    checkpoint = None
-    if out is not None:
-        folder = out.with_name(out.name + ".partial")
-        if fresh and describe(folder) == "a folder":
-            shutil.rmtree(folder)
-        checkpoint = Checkpoint(folder, sweep, key, fresh_hint=fresh_hint)
-
+def _compute(sweep, key, store, *, workers, scheduler, progress, seeds_per_chunk, dask_timeout, report):
+    """The results array ``(scenarios, methods, seeds, METRICS)``: the stored chunks, the rest computed."""
     chunks = chunks_of(sweep, seeds_per_chunk)
-    results = np.full((sweep.n_scenarios, len(sweep.methods), len(sweep.seeds), len(METRICS)), np.nan)
+    n_methods = len(sweep.methods)
+    results = np.full((sweep.n_scenarios, n_methods, len(sweep.seeds), len(METRICS)), np.nan)
     todo = []
     for chunk_id, s, start, stop in chunks:
-        done = checkpoint.load(chunk_id, stop - start) if checkpoint else None
+        done = store.load(chunk_id, (n_methods, stop - start, len(METRICS))) if store else None
         if done is None:
             todo.append((chunk_id, s, start, stop))
         else:
             results[s, :, start:stop] = done
 
     if report is not None:  # every check passed: the work starts now
-        report(estimate.summary())
+        report()
     bar = progress_reporter(sweep.n_runs, enabled=progress, desc=sweep.name, unit="run")
-    runs_per_seed = len(sweep.methods)
-    bar.update(sweep.n_runs - sum(stop - start for _, _, start, stop in todo) * runs_per_seed)
+    bar.update(sweep.n_runs - sum(stop - start for _, _, start, stop in todo) * n_methods)
     finished = [len(chunks) - len(todo)]
 
     def finish(item, array):
         chunk_id, s, start, stop = item
         results[s, :, start:stop] = array
-        if checkpoint:
-            checkpoint.save(chunk_id, array)
+        if store:
+            store.save(chunk_id, array)
         finished[0] += 1
-        bar.update((stop - start) * runs_per_seed)
+        bar.update((stop - start) * n_methods)
 
     def kept():
-        where = f"checkpointed in {checkpoint.folder}; run the same command again to resume" if checkpoint \
+        where = f"checkpointed in {store.folder}; run the same command again to resume" if store \
             else "nothing was kept (no output file)"
         return f"{finished[0]} of {len(chunks)} chunks done, {where}"
 
@@ -398,15 +288,9 @@ def _compute(sweep, out, workers, scheduler, progress, seeds_per_chunk, dask_tim
                   describe=kept)
     finally:
         bar.close()
-        if checkpoint:
-            checkpoint.flush()
-
-    dataset = to_dataset(sweep, results, fingerprint=key, command=command, backend=_backend(scheduler, workers))
-    dataset.attrs.update(attrs or {})
-    if out is not None:
-        write_dataset(dataset, out)
-        shutil.rmtree(checkpoint.folder, ignore_errors=True)
-    return dataset
+        if store:
+            store.flush()
+    return results
 
 
 def run_tasks(tasks, finish, *, workers=None, scheduler=None, tag="", dask_timeout=DASK_TIMEOUT,

@@ -26,7 +26,7 @@ from numba import njit, types
 
 from ..errors import HazardvalError
 from .kernels import prelec
-from .validation import check_probability_array, check_real
+from .validation import check_probability_array, check_real, parse_number
 
 
 def positive(name, value):
@@ -252,7 +252,7 @@ def parse_method(label) -> Method:
             try:
                 if not sep:
                     raise ValueError
-                params[key.strip()] = float(value)
+                params[key.strip()] = parse_number(key.strip(), value)
             except ValueError:
                 raise HazardvalError(f"method label must look like 'name(key=value,...)' with numeric values; got {label!r}") from None
     return method(name, **params)

@@ -101,6 +101,10 @@ class Scenario:
         The cells that never hold a hazard.
     prior : float, (n, n) array or 'density', default 0.5
         ``'density'`` sets the prior to the hazard density.
+    limits : dict, optional
+        Raised limits of what the scenario may allocate, e.g. ``{"memory": "64GiB"}``
+        (:class:`hazardval.experiments.cost.Limits`; default: half of this machine's
+        memory). Checked before any per-cell map exists; not a model parameter.
 
     Scenarios are values: array fields are stored as read-only copies, and ``==`` and
     ``hash`` compare the canonical parameters (two scenarios that behave the same are equal).
@@ -135,13 +139,18 @@ class Scenario:
     self_avoiding: bool = False
     hazard_count: str = "exact"
     protected: str = "base_and_neighbours"
+    #: What the scenario may allocate (``{"memory": "64GiB"}``, see
+    #: :class:`hazardval.experiments.cost.Limits`); not a model parameter.
+    limits: dict | None = field(default=None, repr=False, compare=False)
     _lethality_map: np.ndarray = field(init=False, repr=False, compare=False)
     _prior_map: np.ndarray = field(init=False, repr=False, compare=False)
     _digests: dict = field(init=False, repr=False, compare=False)
     _default_base: bool = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        n = check_int("grid_size", self.grid_size, low=3)
+        from ..experiments.cost import check_maps
+
+        n = check_maps(self.grid_size, self.limits)  # before any per-cell array exists
         base = (n // 2, n // 2) if self.base is None else self.base
         if (
             not isinstance(base, (tuple, list))
@@ -282,7 +291,7 @@ class Scenario:
         """All parameters as JSON-friendly values (maps as nested lists)."""
         out = {}
         for f in dataclasses.fields(self):
-            if not f.init:
+            if not f.init or f.name == "limits":
                 continue
             value = getattr(self, f.name)
             if isinstance(value, np.ndarray):

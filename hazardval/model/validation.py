@@ -7,6 +7,7 @@ allowed, so bad input fails before any numba kernel runs.
 from __future__ import annotations
 
 import math
+import re
 import reprlib
 import numbers
 
@@ -32,6 +33,32 @@ def check_real(name: str, value, *, low=None, high=None, low_open=False, high_op
     if high is not None and (value > high or (high_open and value == high)):
         _fail(name, interval, value)
     return value
+
+
+#: A number written plainly: digits, an optional point and exponent (not ``1_0``, ``0x10``, ``inf`` or ``nan``,
+#: which Python's ``float`` and ``int`` would also read).
+_PLAIN_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+
+
+def parse_number(name: str, text, *, integer: bool = False):
+    """The number ``text`` is (a float, or with ``integer`` an int), read strictly.
+
+    A real number is returned as it is; a string must be written plainly (see
+    ``_PLAIN_NUMBER``): ``"1_0"`` is refused rather than read as 10. With ``integer`` the
+    value must be whole (``"0.5"`` is refused, never truncated).
+    """
+    if isinstance(text, numbers.Real) and not isinstance(text, bool):
+        value = text
+    else:
+        shown = str(text).strip()
+        if not _PLAIN_NUMBER.fullmatch(shown):
+            _fail(name, "a number written plainly, such as 2, 0.5 or 1e6", text)
+        value = int(shown) if integer and shown.lstrip("+-").isdigit() else float(shown)
+    if integer:
+        if not math.isfinite(value) or not float(value).is_integer():
+            _fail(name, "a whole number", text)
+        return int(value)
+    return float(value)
 
 
 def check_probability(name: str, value) -> float:

@@ -1,0 +1,207 @@
+"""The one checkpoint store of long computations (sweeps and calibrations).
+
+A computation that writes ``<out>`` keeps what it has finished in ``<out>.partial/``: one
+``.npy`` file per finished piece (a sweep chunk, a calibration trial), and a manifest
+(``manifest.json``) with the computation's fingerprint and the checksum of every piece.
+:func:`checkpointed` opens the store under the output lock of ``<out>``
+(:func:`~hazardval.experiments.files.output_lock`), so one computation at a time owns it.
+
+* A store made with other parameters (another fingerprint) is refused, unless it holds no
+  piece at all (a run that failed before finishing anything): that one is replaced.
+* A piece whose bytes differ from the checksum in the manifest (edited, truncated, another
+  piece's file), or whose shape or type is not the one asked for, is refused in one line,
+  never merged. A piece file without a recorded checksum (a kill between the two writes)
+  is computed again.
+* The folder is made with the first piece: a computation that fails before finishing one
+  leaves nothing behind.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import io
+import json
+import shutil
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import OutputError
+from .files import atomic_write, describe, output_lock, remove_stale_temporaries
+
+#: The manifest is rewritten after every piece while it records at most this many pieces;
+#: beyond (huge sweeps of tiny chunks), only when the rewrite costs at most
+#: :data:`MANIFEST_OVERHEAD` of the time since the last one. It is always written at the end.
+MANIFEST_EVERY_PIECE = 2000
+MANIFEST_OVERHEAD = 0.1
+
+
+class CheckpointError(OutputError):
+    """A checkpoint that does not belong to this computation, or is damaged.
+
+    Its remedy is to discard the checkpoint: ``fresh=True`` from Python, ``--fresh`` on the
+    command line (:attr:`cli_remedy`).
+    """
+
+    def __init__(self, message):
+        super().__init__(message, remedy="delete it or pass fresh=True")
+        self.cli_remedy = "delete it or pass --fresh"
+
+
+def partial_folder(out) -> Path:
+    """The checkpoint folder of the output ``out``: ``<out>.partial``."""
+    out = Path(out)
+    return out.with_name(out.name + ".partial")
+
+
+def digest(data) -> str:
+    """The checksum the manifest records for a piece's bytes."""
+    return hashlib.blake2b(data, digest_size=16).hexdigest()
+
+
+@contextlib.contextmanager
+def checkpointed(out, key: str, *, fresh: bool = False, header: dict | None = None):
+    """Hold the lock of ``out`` and yield the :class:`CheckpointStore` of ``<out>.partial/``.
+
+    Parameters
+    ----------
+    out : Path
+        The final output (already checked with
+        :func:`~hazardval.experiments.files.check_writable`).
+    key : str
+        The computation's fingerprint.
+    fresh : bool, default False
+        Discard the existing store first (only once the lock is held: never another
+        process's live checkpoint).
+    header : dict, optional
+        Extra JSON entries of a new manifest (what the computation is, for a reader).
+
+    Raises
+    ------
+    LockedError
+        When another process holds the lock of ``out``.
+    CheckpointError
+    """
+    with output_lock(out):
+        remove_stale_temporaries(out)
+        store = CheckpointStore(partial_folder(out), key, header=header, fresh=fresh)
+        yield store
+
+
+class CheckpointStore:
+    """Finished pieces of one computation: a ``.npy`` file each, their checksums in a manifest.
+
+    Use it through :func:`checkpointed` (which holds the output lock).
+    """
+
+    def __init__(self, folder: Path, key: str, *, header: dict | None = None, fresh: bool = False):
+        self.folder = Path(folder)
+        self.key = key
+        self.manifest = self.folder / "manifest.json"
+        self.pieces, self.meta = {}, {}
+        self._header = {"fingerprint": key, **(header or {})}
+        self._flushed, self._flush_seconds = time.monotonic(), 0.0
+        kind = describe(self.folder)
+        if kind not in (None, "a folder"):
+            raise OutputError(f"checkpoint {self.folder} must be a folder; it is {kind}",
+                              remedy="move it away or choose another output")
+        if kind is None:
+            return
+        if fresh:
+            self.discard()
+            return
+        manifest = self._read_manifest()
+        if manifest is None:  # a foreign store that holds nothing: nothing to lose
+            self.discard()
+            return
+        self.pieces = dict(manifest.get("chunks") or {})
+        self.meta = dict(manifest.get("meta") or {})
+        self._header = {k: v for k, v in manifest.items() if k not in ("chunks", "meta")}
+        for leftover in self.folder.glob(".*.tmp"):  # of a killed writer (the output is locked)
+            leftover.unlink(missing_ok=True)
+
+    def _read_manifest(self) -> dict | None:
+        try:
+            manifest = json.loads(self.manifest.read_text())
+            found = manifest["fingerprint"]
+            if not isinstance(manifest.get("chunks") or {}, dict) or not isinstance(manifest.get("meta") or {}, dict):
+                raise TypeError("chunks")
+        except (OSError, ValueError, KeyError, TypeError, AttributeError):
+            raise CheckpointError(f"checkpoint {self.folder} has no readable manifest") from None
+        if found != self.key:
+            if not manifest.get("chunks") and not any(self.folder.glob("*.npy")):
+                return None
+            raise CheckpointError(f"checkpoint {self.folder} was made with different parameters")
+        return manifest
+
+    def path(self, name: str) -> Path:
+        return self.folder / f"{name}.npy"
+
+    def load(self, name: str, shape: tuple):
+        """The float64 array of piece ``name`` (of shape ``shape``), or None when it must be computed.
+
+        Raises
+        ------
+        CheckpointError
+            When the piece's bytes do not match their checksum, or it is not a float64 array
+            of ``shape``.
+        """
+        path = self.path(name)
+        recorded = self.pieces.get(name)
+        if recorded is None or not path.exists():
+            return None
+        try:
+            data = path.read_bytes()
+        except OSError as error:
+            raise CheckpointError(f"checkpoint file {path} cannot be read ({error.strerror})") from None
+        if digest(data) != recorded:
+            raise CheckpointError(f"checkpoint file {path} does not match the checksum in the manifest (it changed "
+                                  "after it was written)")
+        try:
+            array = np.load(io.BytesIO(data), allow_pickle=False)
+        except (OSError, ValueError, EOFError) as error:  # an empty file raises EOFError
+            raise CheckpointError(f"checkpoint file {path} is damaged ({error})") from None
+        if array.shape != tuple(shape) or array.dtype != np.float64:
+            raise CheckpointError(f"checkpoint file {path} holds a {array.dtype} array of shape {array.shape}, "
+                                  f"not float64 of shape {tuple(shape)}")
+        return array
+
+    def save(self, name: str, array, meta=None) -> None:
+        """Write piece ``name`` atomically and record its checksum (and JSON ``meta``) in the manifest."""
+        buffer = io.BytesIO()
+        np.save(buffer, np.ascontiguousarray(array, dtype=np.float64), allow_pickle=False)
+        data = buffer.getvalue()
+        if describe(self.folder) is None:
+            try:
+                self.folder.mkdir()
+            except OSError as error:
+                raise OutputError(f"could not make the checkpoint folder {self.folder}: "
+                                  f"{error.strerror or error}") from None
+        # Checksum first: a piece file on disk is recorded (unless the manifest was not
+        # rewritten, then the piece is computed again); a recorded piece that never got
+        # its file is computed again.
+        self.pieces[name] = digest(data)
+        if meta is not None:
+            self.meta[name] = meta
+        if (len(self.pieces) <= MANIFEST_EVERY_PIECE
+                or self._flush_seconds <= MANIFEST_OVERHEAD * (time.monotonic() - self._flushed)):
+            self.flush()
+        atomic_write(self.path(name), data)
+
+    def flush(self) -> None:
+        """Rewrite the manifest (atomically) with every checksum recorded so far (nothing before a piece)."""
+        if describe(self.folder) != "a folder":
+            return
+        start = time.monotonic()
+        text = json.dumps({**self._header, "chunks": self.pieces, "meta": self.meta}, sort_keys=True)
+        atomic_write(self.manifest, text.encode())
+        self._flushed = time.monotonic()
+        self._flush_seconds = self._flushed - start
+
+    def discard(self) -> None:
+        """Remove the store's folder (after the final output is written, or for a fresh start)."""
+        if describe(self.folder) == "a folder":
+            shutil.rmtree(self.folder)
+        self.pieces, self.meta = {}, {}
