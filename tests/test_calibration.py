@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 
 import numpy as np
+
+from hazardval.experiments.checkpoint import CheckpointStore
 import pytest
 import xarray as xr
 
@@ -102,7 +104,7 @@ def test_same_dataset_on_two_workers_and_after_a_resume(small_run, tmp_path):
 def test_foreign_checkpoint_is_refused(tmp_path):
     out = tmp_path / "c.nc"
     folder = out.with_name(out.name + ".partial")
-    calibration.CalibrationStore(folder, "another calibration")
+    CheckpointStore(folder, "another calibration").save("trial_00000", np.zeros((5, 6)))
     with pytest.raises(hv.HazardvalError, match="different parameters"):
         calibrate(**SMALL, workers=1, progress=False, out=out)
 

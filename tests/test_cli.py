@@ -124,7 +124,7 @@ def test_table_on_a_file_that_is_not_a_dataset(capsys, tmp_path):
     for path in (junk, other):
         status, out, err = invoke(capsys, "table", str(path))
         assert status == 2 and out == ""
-        H.one_line_error_text(err, "PATH", str(path))
+        H.one_line_error_text(err, str(path))
 
 
 # --------------------------------------------------------------------------- run

@@ -26,6 +26,7 @@ import xarray as xr
 import hazardval
 from hazardval.experiments import sweep as experiments
 from hazardval.experiments import VOLATILE_ATTRS, fingerprint, load_dataset, run_sweep
+from hazardval.experiments.checkpoint import CheckpointStore
 from hazardval.experiments.stages import stage
 
 import sweep_helpers as H
@@ -133,6 +134,7 @@ def test_schema_method_dimension_does_not_shadow_sel_arguments(schema_run):
 def test_load_dataset_reads_the_layout_written_before_the_rename(schema_run, tmp_path):
     _, ds = schema_run
     legacy = ds.rename({"valuation": "method"})  # format 1 named the dimension "method"
+    legacy.attrs.pop("content_checksum", None)  # ... and had no content checksum
     legacy.to_netcdf(tmp_path / "legacy.nc", engine="h5netcdf")
     loaded = load_dataset(tmp_path / "legacy.nc")
     assert loaded.sizes["valuation"] == ds.sizes["valuation"] and "method" not in loaded.dims
@@ -350,7 +352,7 @@ def test_resume_loads_finished_chunks_and_computes_only_the_rest(tmp_path, monke
     chunks = experiments.chunks_of(definition, 3)
     assert len(chunks) == 6  # 2 structures x (3 + 3 + 1 seeds)
     # A checkpoint holding two chunks, made by the chunk runner itself.
-    checkpoint = experiments.Checkpoint(tmp_path / "r.nc.partial", definition)
+    checkpoint = CheckpointStore(tmp_path / "r.nc.partial", experiments.fingerprint(definition))
     done = {chunks[0][0], chunks[4][0]}
     for chunk_id, s, start, stop in chunks:
         if chunk_id in done:
@@ -376,8 +378,11 @@ def _checkpoint_for_cli(tmp_path, **changes):
     definition = stage("stage1", seeds=4, methods=["shannon", "risk_penalized(eta=2)"],
                        scenario={"grid_size": 7, "deployments": 4, **changes})
     definition = experiments.validate_stage(definition)
-    experiments.Checkpoint(tmp_path / "c.nc.partial", definition)
-    return definition, tmp_path / "c.nc.partial"
+    folder = tmp_path / "c.nc.partial"
+    chunk_id, s, start, stop = experiments.chunks_of(definition)[0]
+    CheckpointStore(folder, experiments.fingerprint(definition)).save(chunk_id, experiments.run_chunk(
+        experiments._scenario_kwargs(definition, s), tuple(definition.methods), definition.seeds[start:stop]))
+    return definition, folder
 
 
 def _tiny_cli(tmp_path, capsys, *extra):
@@ -389,7 +394,7 @@ def _tiny_cli(tmp_path, capsys, *extra):
 
 
 def test_foreign_checkpoint_is_refused_and_fresh_discards_it(tmp_path, capsys):
-    _, folder = _checkpoint_for_cli(tmp_path, deployments=5)  # other parameters
+    _, folder = _checkpoint_for_cli(tmp_path, deployments=5)  # other parameters, one chunk done
     result = _tiny_cli(tmp_path, capsys)
     H.one_line_error(result, str(folder), "different parameters")
     assert not (tmp_path / "c.nc").exists()
@@ -414,11 +419,7 @@ def test_checkpoint_without_a_readable_manifest_is_refused(tmp_path, capsys):
 def _recorded_chunk(tmp_path):
     """A checkpoint as ``_tiny_cli`` makes it, holding its first chunk (checksum recorded)."""
     definition, folder = _checkpoint_for_cli(tmp_path)
-    chunk_id, s, start, stop = experiments.chunks_of(definition)[0]
-    checkpoint = experiments.Checkpoint(folder, definition)
-    checkpoint.save(chunk_id, experiments.run_chunk(experiments._scenario_kwargs(definition, s),
-                                                    tuple(definition.methods), definition.seeds[start:stop]))
-    return folder / f"{chunk_id}.npy"
+    return folder / f"{experiments.chunks_of(definition)[0][0]}.npy"
 
 
 @pytest.mark.parametrize("damage", ["garbage", "empty", "truncated", "wrong_shape", "zeros", "nan"])

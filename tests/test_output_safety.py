@@ -73,7 +73,8 @@ def test_atomic_write_replaces_a_regular_file(tmp_path):
 
 
 def test_writer_killed_mid_write_leaves_no_file(tmp_path):
-    # 1 GiB written in a child, SIGKILLed after a moment: the unnamed file vanishes with it.
+    # 1 GiB written in a child, SIGKILLed after a moment: the target never appears; the
+    # hidden temporary file is removed by the next run onto the same output.
     script = textwrap.dedent(f"""
         import sys
         from hazardval.experiments import files
@@ -89,6 +90,8 @@ def test_writer_killed_mid_write_leaves_no_file(tmp_path):
         assert child.wait(10) == -signal.SIGKILL
     finally:
         H.kill_group(child)
+    assert [p.name for p in tmp_path.iterdir() if not (p.name.startswith(".big.bin.") and p.name.endswith(".tmp"))] == []
+    files.remove_stale_temporaries(tmp_path / "big.bin")
     assert list(tmp_path.iterdir()) == []
 
 

@@ -112,6 +112,7 @@ def to_dataset(sweep, results: np.ndarray, *, fingerprint: str, command=None, ba
     dataset = xr.Dataset(data_vars, coords=coords, attrs=attrs)
     for name in COORDINATE_ATTRS:
         dataset[name].attrs.update(_coordinate_attrs(name))
+    dataset.attrs[CHECKSUM_ATTR] = content_checksum(dataset)  # as written (write_dataset sets it again)
     return dataset
 
 
