@@ -5,12 +5,11 @@ from __future__ import annotations
 import json
 
 import numpy as np
-
-from hazardval.experiments.checkpoint import CheckpointStore
 import pytest
 import xarray as xr
 
 import hazardval as hv
+from hazardval.experiments.checkpoint import CheckpointStore
 from hazardval.experiments import calibration, profiles, run_sweep, stage
 from hazardval.experiments.calibration import TABLE2, TABLE2_COLUMNS, calibrate, spec_setting
 

@@ -103,7 +103,7 @@ class CheckpointStore:
         self.pieces, self.meta = {}, {}
         self._header = {"fingerprint": key, **(header or {})}
         self._flushed, self._flush_seconds = time.monotonic(), 0.0
-        kind = describe(self.folder)
+        kind = describe(self.folder) or ("a regular file" if self.folder.exists() else None)
         if kind not in (None, "a folder"):
             raise OutputError(f"checkpoint {self.folder} must be a folder; it is {kind}",
                               remedy="move it away or choose another output")
