@@ -4,9 +4,8 @@ Both backends call ``finish(item, result)`` in the calling process for every chu
 completion order; the sweep stores (and checkpoints) each result there.
 
 * Local workers die with their parent: each asks the kernel for ``SIGKILL`` when its
-  parent dies (``prctl(PR_SET_PDEATHSIG)`` on Linux; elsewhere a thread that polls the
-  parent's pid), so a SIGKILL of ``hazardval sweep`` or ``reproduce`` leaves no worker
-  behind.
+  parent dies (``prctl(PR_SET_PDEATHSIG)``, Linux), so a SIGKILL of ``hazardval sweep`` or
+  ``reproduce`` leaves no worker behind.
 * Ctrl-C (SIGINT) winds the local workers down: the chunks not started are cancelled, the
   ones running finish and are handed to ``finish`` (so checkpointed) before the
   interrupt goes on; a second Ctrl-C stops at once. Workers ignore SIGINT themselves.
@@ -24,7 +23,6 @@ import logging
 import os
 import signal
 import sys
-import threading
 import time
 
 from ..errors import ClusterError
@@ -39,33 +37,17 @@ class DaskError(ClusterError):
 
 # --------------------------------------------------------------------------- local workers
 def die_with_parent(parent_pid: int) -> None:
-    """Make this (worker) process die when ``parent_pid`` does.
-
-    On Linux the kernel sends SIGKILL at the parent's death (``PR_SET_PDEATHSIG``);
-    elsewhere a daemon thread checks every second that the parent is still ours.
-    """
+    """Make this (worker) process die when ``parent_pid`` does (Linux: ``PR_SET_PDEATHSIG``), and
+    leave Ctrl-C to the parent."""
     if sys.platform.startswith("linux"):
         import ctypes
 
-        libc = ctypes.CDLL(None, use_errno=True)
         PR_SET_PDEATHSIG = 1
-        if libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) != 0:  # pragma: no cover - always allowed
-            _poll_parent(parent_pid)
-    else:  # pragma: no cover - not Linux
-        _poll_parent(parent_pid)
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
     if os.getppid() != parent_pid:  # the parent died before we could ask
         os._exit(1)
     # Ctrl-C reaches the whole process group: the parent decides (it lets running chunks finish).
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def _poll_parent(parent_pid):
-    def watch():
-        while os.getppid() == parent_pid:
-            time.sleep(1.0)
-        os._exit(1)
-
-    threading.Thread(target=watch, name="hazardval-parent-watch", daemon=True).start()
 
 
 def run_local(tasks, workers, finish, function):

@@ -1,19 +1,12 @@
 """The one checkpoint store of long computations (sweeps and calibrations).
 
-A computation that writes ``<out>`` keeps what it has finished in ``<out>.partial/``: one
-``.npy`` file per finished piece (a sweep chunk, a calibration trial), and a manifest
-(``manifest.json``) with the computation's fingerprint and the checksum of every piece.
-:func:`checkpointed` opens the store under the output lock of ``<out>``
-(:func:`~hazardval.experiments.files.output_lock`), so one computation at a time owns it.
-
-* A store made with other parameters (another fingerprint) is refused, unless it holds no
-  piece at all (a run that failed before finishing anything): that one is replaced.
-* A piece whose bytes differ from the checksum in the manifest (edited, truncated, another
-  piece's file), or whose shape or type is not the one asked for, is refused in one line,
-  never merged. A piece file without a recorded checksum (a kill between the two writes)
-  is computed again.
-* The folder is made with the first piece: a computation that fails before finishing one
-  leaves nothing behind.
+A computation writing ``<out>`` keeps its finished pieces (sweep chunks, calibration trials)
+in ``<out>.partial/``, one ``.npy`` file each, and a ``manifest.json`` with its fingerprint
+and every piece's checksum; :func:`checkpointed` opens it under the output lock of ``<out>``.
+A store of other parameters is refused (unless it holds no piece: then it is replaced); a
+piece that does not match its checksum, shape or type is refused in one line, never merged;
+a piece file without a recorded checksum (a kill between the two writes) is computed again.
+The folder is made with the first piece, so a run that finishes none leaves nothing.
 """
 
 from __future__ import annotations
@@ -39,21 +32,12 @@ MANIFEST_OVERHEAD = 0.1
 
 
 class CheckpointError(OutputError):
-    """A checkpoint that does not belong to this computation, or is damaged.
-
-    Its remedy is to discard the checkpoint: ``fresh=True`` from Python, ``--fresh`` on the
-    command line (:attr:`cli_remedy`).
-    """
+    """A checkpoint of other parameters, or damaged; the remedy (in :attr:`cli_remedy` for the
+    command line) is to discard it."""
 
     def __init__(self, message):
         super().__init__(message, remedy="delete it or pass fresh=True")
         self.cli_remedy = "delete it or pass --fresh"
-
-
-def partial_folder(out) -> Path:
-    """The checkpoint folder of the output ``out``: ``<out>.partial``."""
-    out = Path(out)
-    return out.with_name(out.name + ".partial")
 
 
 def digest(data) -> str:
@@ -62,21 +46,10 @@ def digest(data) -> str:
 
 
 @contextlib.contextmanager
-def checkpointed(out, key: str, *, fresh: bool = False, header: dict | None = None):
-    """Hold the lock of ``out`` and yield the :class:`CheckpointStore` of ``<out>.partial/``.
-
-    Parameters
-    ----------
-    out : Path
-        The final output (already checked with
-        :func:`~hazardval.experiments.files.check_writable`).
-    key : str
-        The computation's fingerprint.
-    fresh : bool, default False
-        Discard the existing store first (only once the lock is held: never another
-        process's live checkpoint).
-    header : dict, optional
-        Extra JSON entries of a new manifest (what the computation is, for a reader).
+def checkpointed(out, key: str, *, fresh: bool = False):
+    """Hold the lock of ``out`` (a checked output path) and yield the :class:`CheckpointStore` of
+    ``<out>.partial/`` for the computation ``key``; ``fresh`` discards it first, once the lock is
+    held (never another process's live checkpoint).
 
     Raises
     ------
@@ -86,22 +59,18 @@ def checkpointed(out, key: str, *, fresh: bool = False, header: dict | None = No
     """
     with output_lock(out):
         remove_stale_temporaries(out)
-        store = CheckpointStore(partial_folder(out), key, header=header, fresh=fresh)
-        yield store
+        yield CheckpointStore(out.with_name(out.name + ".partial"), key, fresh=fresh)
 
 
 class CheckpointStore:
-    """Finished pieces of one computation: a ``.npy`` file each, their checksums in a manifest.
+    """Finished pieces of one computation: a ``.npy`` file each, their checksums in a manifest
+    (use it through :func:`checkpointed`, which holds the output lock)."""
 
-    Use it through :func:`checkpointed` (which holds the output lock).
-    """
-
-    def __init__(self, folder: Path, key: str, *, header: dict | None = None, fresh: bool = False):
+    def __init__(self, folder: Path, key: str, *, fresh: bool = False):
         self.folder = Path(folder)
         self.key = key
         self.manifest = self.folder / "manifest.json"
         self.pieces, self.meta = {}, {}
-        self._header = {"fingerprint": key, **(header or {})}
         self._flushed, self._flush_seconds = time.monotonic(), 0.0
         kind = describe(self.folder) or ("a regular file" if self.folder.exists() else None)
         if kind not in (None, "a folder"):
@@ -118,7 +87,6 @@ class CheckpointStore:
             return
         self.pieces = dict(manifest.get("chunks") or {})
         self.meta = dict(manifest.get("meta") or {})
-        self._header = {k: v for k, v in manifest.items() if k not in ("chunks", "meta")}
         for leftover in self.folder.glob(".*.tmp"):  # of a killed writer (the output is locked)
             leftover.unlink(missing_ok=True)
 
@@ -140,13 +108,12 @@ class CheckpointStore:
         return self.folder / f"{name}.npy"
 
     def load(self, name: str, shape: tuple):
-        """The float64 array of piece ``name`` (of shape ``shape``), or None when it must be computed.
+        """The float64 array of piece ``name`` (of ``shape``), or None when it must be computed.
 
         Raises
         ------
         CheckpointError
-            When the piece's bytes do not match their checksum, or it is not a float64 array
-            of ``shape``.
+            When its bytes do not match their checksum, or it is not float64 of ``shape``.
         """
         path = self.path(name)
         recorded = self.pieces.get(name)
@@ -195,7 +162,7 @@ class CheckpointStore:
         if describe(self.folder) != "a folder":
             return
         start = time.monotonic()
-        text = json.dumps({**self._header, "chunks": self.pieces, "meta": self.meta}, sort_keys=True)
+        text = json.dumps({"fingerprint": self.key, "chunks": self.pieces, "meta": self.meta}, sort_keys=True)
         atomic_write(self.manifest, text.encode())
         self._flushed = time.monotonic()
         self._flush_seconds = self._flushed - start

@@ -8,7 +8,8 @@ memory with results.
 :func:`estimate` computes, from the settings alone, the number of runs, the path-template
 sets per decision, the peak memory and the compute time; :func:`check` compares them
 with :class:`Limits` and refuses with one line that prints the numbers and says how to
-raise the limit. :func:`check_grid` runs first, before any per-cell array exists.
+raise the limit. :func:`check_grid` runs first, before any per-cell array exists, and
+:func:`check_maps` in every :class:`~hazardval.model.scenario.Scenario`.
 
 The constants are rough upper estimates measured on the 2-core development machine
 (numba kernels warm); they are meant to tell seconds from days, not to time a run.
@@ -99,11 +100,8 @@ class Limits:
 
 
 class LimitError(InputError):
-    """A cost above a limit; the remedy (raise the limit) is data: :attr:`limit` and :attr:`needed`.
-
-    ``remedy`` says it for Python (``limits={...}``), :attr:`cli_remedy` for the command line
-    (``--limit NAME=VALUE``).
-    """
+    """A cost above a limit; the remedy is data (:attr:`limit`, :attr:`needed`), said for Python in
+    ``remedy`` and for the command line in :attr:`cli_remedy`."""
 
     def __init__(self, message, *, limit: str, needed: str):
         super().__init__(message, remedy=f"or raise the limit with limits={{'{limit}': '{needed}'}}")
@@ -112,25 +110,16 @@ class LimitError(InputError):
 
 
 def parse_size(text) -> int:
-    """Bytes from ``"16GiB"``, ``"512MB"``, ``"2G"`` or a plain number of bytes (:func:`dask.utils.parse_bytes`).
-
-    The number must be written plainly (no ``1_0``) and the size be at least one byte.
-    """
+    """Bytes from ``"16GiB"``, ``"512MB"``, ``"2G"`` or a number (:func:`dask.utils.parse_bytes`, the number
+    written plainly: ``1_0GB`` is refused), at least one byte."""
     from dask.utils import parse_bytes
 
-    allowed = "a size such as 16GiB, 512MB or a number of bytes"
-    if isinstance(text, (int, float)) and not isinstance(text, bool):
-        value = float(text)
-    else:
-        match = re.fullmatch(r"\s*([0-9.eE+-]+)\s*([A-Za-z]*)\s*", str(text))
-        if not match:
-            raise InputError(f"memory limit must be {allowed}; got {text!r}")
-        parse_number("memory limit", match.group(1))
-        try:
-            value = float(parse_bytes(f"{match.group(1)} {match.group(2) or 'B'}"))
-        except ValueError:
-            raise InputError(f"memory limit must be {allowed}; got {text!r}") from None
-    if not math.isfinite(value) or value < 1:
+    try:
+        parse_number("memory limit", re.match(r"\s*[-+0-9._]*(?:[eE][-+]?[0-9]+)?", str(text)).group())
+        value = parse_bytes(text) if isinstance(text, str) else float(text)
+    except (ValueError, TypeError):
+        raise InputError(f"memory limit must be a size such as 16GiB, 512MB or a number of bytes; got {text!r}") from None
+    if not value >= 1 or not math.isfinite(value):
         raise InputError(f"memory limit must be a positive size of at least one byte; got {text!r}")
     return int(value)
 
@@ -356,11 +345,6 @@ def _round_up_bytes(n: int) -> str:
     return f"{math.ceil(n / 2**30)}GiB"
 
 
-def grid_bytes(grid_size: int, n_scenarios: int = 1) -> int:
-    """Memory of the per-cell arrays of ``n_scenarios`` scenarios on a ``grid_size`` grid and one run on it."""
-    return PROCESS_BYTES + grid_size * grid_size * (BYTES_PER_GRID_CELL + n_scenarios * BYTES_PER_SCENARIO_CELL)
-
-
 def check_grid(grid_size, n_scenarios: int = 1, limits=None) -> int:
     """Refuse a grid whose per-cell arrays alone exceed the memory limit.
 
@@ -373,7 +357,7 @@ def check_grid(grid_size, n_scenarios: int = 1, limits=None) -> int:
     """
     n = check_int("grid_size", grid_size, low=3)
     limits = parse_limits(limits)
-    need = grid_bytes(n, n_scenarios)
+    need = PROCESS_BYTES + n * n * (BYTES_PER_GRID_CELL + n_scenarios * BYTES_PER_SCENARIO_CELL)
     if need > limits.memory:
         raise LimitError(
             f"grid_size={n} needs ~{format_bytes(need)} of per-cell arrays ({n * n:,} cells), more than the limit "
@@ -387,13 +371,8 @@ BYTES_PER_SCENARIO_MAP_CELL = 3 * 8
 
 
 def check_maps(grid_size, limits=None) -> int:
-    """Refuse, before it allocates them, a scenario whose per-cell maps exceed the memory limit.
-
-    Raises
-    ------
-    LimitError
-        Its remedy names the ``limits=`` keyword of the scenario.
-    """
+    """Refuse, before it allocates them, a scenario whose per-cell maps exceed the memory limit
+    (:class:`LimitError`; its remedy names the scenario's ``limits=`` keyword)."""
     n = check_int("grid_size", grid_size, low=3)
     need = n * n * BYTES_PER_SCENARIO_MAP_CELL
     memory = parse_limits(limits).memory

@@ -21,13 +21,12 @@ import hashlib
 import itertools
 import json
 import os
-from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
-from ..model.validation import check_int
+from ..model.validation import check_int, check_real
 from ..model.execution import METRICS, simulate_seeds
 from ..model.objectives import parse_method
 from ..model.scenario import Scenario
@@ -214,7 +213,7 @@ def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, pro
         workers = check_int("workers", workers, low=1)
     if scheduler is not None and (not isinstance(scheduler, str) or "://" not in scheduler):
         raise InputError(f"scheduler must be an address like tcp://host:port; got {scheduler!r}")
-    dask_timeout = _positive_seconds("dask_timeout", dask_timeout)
+    dask_timeout = check_real("dask_timeout", dask_timeout, low=0, low_open=True)
     estimate = estimate_cost(sweep, workers=workers, scheduler=scheduler, seeds_per_chunk=seeds_per_chunk,
                              limits=limits)
     sweep = validate_stage(sweep)
@@ -225,8 +224,7 @@ def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, pro
         results = _compute(sweep, key, None, **run)
     else:
         out = check_writable(out)
-        header = {"stage": json.loads(json.dumps(asdict(sweep), default=str))}
-        with checkpointed(out, key, fresh=fresh, header=header) as store:
+        with checkpointed(out, key, fresh=fresh) as store:
             results = _compute(sweep, key, store, **run)
             dataset = _dataset(sweep, results, key, command, scheduler, workers, attrs)
             write_dataset(dataset, out)
@@ -239,14 +237,6 @@ def _dataset(sweep, results, key, command, scheduler, workers, attrs):
     dataset = to_dataset(sweep, results, fingerprint=key, command=command, backend=_backend(scheduler, workers))
     dataset.attrs.update(attrs or {})
     return dataset
-
-
-def _positive_seconds(name, value):
-    import numbers
-
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not value > 0 or not np.isfinite(value):
-        raise InputError(f"{name} must be a positive number of seconds; got {value!r}")
-    return float(value)
 
 
 def _compute(sweep, key, store, *, workers, scheduler, progress, seeds_per_chunk, dask_timeout, report):
