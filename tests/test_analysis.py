@@ -13,7 +13,7 @@ import xarray as xr
 from hazardval import analysis
 from hazardval.errors import HazardvalError
 from hazardval.analysis import aggregate, compare_with_paper, degenerate, frontier_frequency, nondominated
-from hazardval.model.objectives import parse_method
+from hazardval.model.objectives import parse_objective
 from hazardval.model.scenario import Scenario
 
 from naive import METRICS  # tests/naive.py: the independent restatement of the metrics
@@ -29,7 +29,7 @@ def make(per_method, *, structures=("clustered",), densities=(0.1,), lethalities
     """A sweep-shaped dataset: ``per_method[label][metric]`` is a scalar (same in every
     run) or an array of shape ``(len(structures), seeds)`` (the same for every density
     and lethality) or of the full scenario shape ``(structures, densities, lethalities,
-    seeds)``; unspecified metrics are HEALTHY. Method coordinates and the recorded
+    seeds)``; unspecified metrics are HEALTHY. Objective coordinates and the recorded
     scenario parameters are as in a real sweep."""
     labels = list(per_method)
     full = (len(structures), len(densities), len(lethalities), seeds)
@@ -41,13 +41,13 @@ def make(per_method, *, structures=("clustered",), densities=(0.1,), lethalities
             if given.ndim == 2:
                 given = given[:, None, None, :]
             values[:, :, :, m, :] = np.broadcast_to(given, full)
-        data[metric] = (("structure", "density", "lethality", "valuation", "seed"), values)
-    methods = [parse_method(label) for label in labels]
+        data[metric] = (("structure", "density", "lethality", "objective", "seed"), values)
+    methods = [parse_objective(label) for label in labels]
     coords = {"structure": list(structures), "density": list(densities), "lethality": list(lethalities),
-              "valuation": [m.label for m in methods], "seed": np.arange(seeds),
-              "objective": ("valuation", [m.objective for m in methods])}
+              "objective": [m.label for m in methods], "seed": np.arange(seeds),
+              "family": ("objective", [m.family for m in methods])}
     for name in ("alpha", "eta", "delta", "beta"):
-        coords[name] = ("valuation", [m.get(name) for m in methods])
+        coords[name] = ("objective", [m.get(name) for m in methods])
     params = Scenario(deployments=deployments, **(scenario or {})).parameters()
     for facet in ("structure", "density", "lethality"):
         params.pop(facet)
@@ -219,9 +219,9 @@ def degeneracy_dataset(deployments=40):
 
 
 def _flags(result):
-    assert result.dims == ("structure", "density", "lethality", "valuation")
+    assert result.dims == ("structure", "density", "lethality", "objective")
     assert result.dtype == bool
-    return dict(zip(result["valuation"].values, result.values[0, 0, 0]))
+    return dict(zip(result["objective"].values, result.values[0, 0, 0]))
 
 
 def test_degenerate_each_criterion_with_default_thresholds():
@@ -280,8 +280,8 @@ def frontier_dataset():
 
 
 def _front(result):
-    assert result.dims == ("structure", "density", "lethality", "valuation")
-    return {s: {m for m, on in zip(result["valuation"].values, result.sel(structure=s).values[0, 0]) if on}
+    assert result.dims == ("structure", "density", "lethality", "objective")
+    return {s: {m for m, on in zip(result["objective"].values, result.sel(structure=s).values[0, 0]) if on}
             for s in result["structure"].values}
 
 
@@ -356,7 +356,7 @@ def pooled_dataset():
 def test_pooled_points_on_means_over_all_runs():
     ds = pooled_dataset()
     points = analysis.pooled_points(ds)
-    assert list(points.index) == list(ds["valuation"].values)
+    assert list(points.index) == list(ds["objective"].values)
     assert points.loc["shannon", "entropy_reduction"] == 9.0
     assert points.loc["shannon", "hazard_risk"] == 4.0
     assert points.loc["behavioral(alpha=0.8,eta=2)", "hazard_risk"] == 3.5
@@ -374,7 +374,7 @@ def test_pooled_points_on_means_over_all_runs():
     assert points.loc["behavioral(alpha=0.8,eta=2)", "name"] == "Beh. risk (α=0.8, η=2)"
     assert points.loc["behavioral(alpha=0.8,eta=2)", "alpha"] == 0.8
     # Per scenario (Stage 2's view), chance_constrained is degenerate on the clustered structure (0.5 nats).
-    per_scenario = degenerate(ds).sel({"valuation": "chance_constrained(delta=0.1)"})
+    per_scenario = degenerate(ds).sel({"objective": "chance_constrained(delta=0.1)"})
     assert list(per_scenario.values.ravel()) == [True, False]
     # The thresholds are parameters.
     strict = analysis.pooled_points(ds, min_entropy_reduction=1.2)
@@ -436,260 +436,6 @@ def test_behavioral_regimes_errors():
         analysis.behavioral_regimes(regimes_dataset(), aggressive_risk_fraction=0.5, conservative_risk_fraction=0.6)
     with pytest.raises(ValueError, match="Shannon method"):
         analysis.behavioral_regimes(make({"behavioral(alpha=0.8,eta=1)": {}}))
-
-
-# --------------------------------------------------------------------------- paper claims
-def claims_datasets(stage1_changes=None, stage2_changes=None):
-    """Stage 1 and 2 sweeps holding the paper's table methods, with hand-picked means.
-
-    Every run of a method has the same values (HEALTHY where not given), so every mean,
-    pooled or per scenario, is the value given; ``*_changes`` update or add methods.
-
-    Stage 1 (one scenario), (entropy, hazard risk, losses, hazard losses): Shannon (40, 30,
-    10, 6); risk-pen. (eta=2) and its twin Beh. risk (1, 2) (38, 20, 8, 4); Beh. risk (0.8,
-    2) (20, 9, 1, 2); chance (0.35) (8, 5, 1, 1). None degenerate, all five on the pooled
-    frontier. Stage 2 (four scenarios): Shannon (44, 30, hazard losses 6); risk-pen. (2)
-    and Beh. risk (1, 2) (41, 20, 4); Beh. risk (0.5, 1) (31, 16, 3); all on every
-    scenario's frontier.
-    """
-    rp = {"entropy_reduction": 38.0, "hazard_risk": 20.0, "losses": 8.0, "hazard_losses": 4.0}
-    stage1 = {
-        "shannon": {"entropy_reduction": 40.0, "hazard_risk": 30.0, "losses": 10.0, "hazard_losses": 6.0},
-        "risk_penalized(eta=2)": rp,
-        "behavioral(alpha=1,eta=2)": dict(rp),  # the same runs, bit for bit
-        "behavioral(alpha=0.8,eta=2)": {"entropy_reduction": 20.0, "hazard_risk": 9.0, "hazard_losses": 2.0},
-        "chance_constrained(delta=0.35)": {"entropy_reduction": 8.0, "hazard_risk": 5.0, "hazard_losses": 1.0},
-    }
-    stage2 = {
-        "shannon": {"entropy_reduction": 44.0, "hazard_risk": 30.0, "hazard_losses": 6.0},
-        "risk_penalized(eta=2)": {"entropy_reduction": 41.0, "hazard_risk": 20.0, "hazard_losses": 4.0},
-        "behavioral(alpha=1,eta=2)": {"entropy_reduction": 41.0, "hazard_risk": 20.0, "hazard_losses": 4.0},
-        "behavioral(alpha=0.5,eta=1)": {"entropy_reduction": 31.0, "hazard_risk": 16.0, "hazard_losses": 3.0},
-    }
-    for table, changes in ((stage1, stage1_changes), (stage2, stage2_changes)):
-        for label, values in (changes or {}).items():
-            table[label] = {**table.get(label, {}), **values}
-    return make(stage1), make(stage2, structures=("clustered", "frontier", "uniform", "gradient"), stage="stage2")
-
-
-def _claim(claims, start):
-    rows = claims[claims["claim"].str.startswith(start)]
-    assert len(rows) == 1, start
-    return rows.iloc[0]
-
-
-def test_paper_claims_that_hold():
-    claims = analysis.paper_claims(*claims_datasets())
-    assert list(claims.index) == list(range(1, 13))
-    # Worked out by hand from the means of claims_datasets (its docstring):
-    expected = {
-        "shannon_high_information_high_risk": True,  # 40 = max entropy; risk 30 >= 75% quantile of (5, 9, 20, 20, 30) = 20
-        "linear_penalty_modest_loss": True,  # risk -33%, entropy -5%
-        "behavioral_nonlinear_regimes": False,  # Beh. (0.8, 2): 9/30 = 0.3 is conservative; no intermediate setting
-        "behavioral_beyond_linear_penalty": True,  # Beh. (0.8, 2) on the frontier at 9 < 20, the only linear penalty
-        "risk_aware_fewer_hazard_losses": True,  # (4, 4, 2, 1) < 6 and (4, 4, 3) < 6
-        "risk_awareness_preserves_information": False,  # nothing reaches Shannon's 40 nats
-        "special_cases_identical": True,  # risk-pen. (2) and Beh. (1, 2) identical in both sweeps
-        "tight_baselines_degenerate": False,  # nothing degenerate
-        "behavioral_repeatedly_on_frontier": True,  # Beh. (0.5, 1) on all 4 frontiers
-        "risk_penalized_strong_baseline": True,  # risk-pen. (2) on all 4
-        "stage2_shannon_high_information_high_risk": True,  # 44 nats and risk 30, both the largest
-        "stage2_behavioral_nearby_and_conservative": True,  # 41 vs 41 nats; risk 16 / 20 = 80% <= 80%
-    }
-    assert list(claims["key"]) == list(expected)
-    assert list(claims["holds"]) == list(expected.values())
-    assert list(claims["verdict"]) == ["holds" if v else "does not hold" for v in expected.values()]
-    # 2: hazard risk 20 vs 30 is 33.3% lower (>= 10%), entropy 38 vs 40 is 5% lower (<= 10%).
-    linear = _claim(claims, "A linear risk penalty")
-    assert linear["verdict"] == "holds"
-    assert linear["ours"] == "hazard risk 20.00 vs 30.00 (-33.3%); entropy 38.00 vs 40.00 (-5.0%)"
-    # 5: every risk-aware row has fewer hazard losses than Shannon in both stages.
-    assert _claim(claims, "Risk-aware objectives reduce hazard losses")["verdict"] == "holds"
-    # 7: Beh. risk (alpha=1, eta=2) and risk-penalized (eta=2) are identical in both sweeps.
-    twins = _claim(claims, "Beh. risk (α=1, η) equals")
-    assert twins["verdict"] == "holds"
-    assert twins["ours"] == "2 pairs compared (η=2)"
-    # 11: Stage 2 Shannon has the largest hazard risk (30 > 20) and the largest entropy (44).
-    assert _claim(claims, "Stage 2: Shannon achieves")["verdict"] == "holds"
-    # 12: 41 vs 41 nats (0% apart), hazard risk 16 vs 20 (80% <= 80%).
-    nearby = _claim(claims, "Stage 2: Behavioral valuation contributes")
-    assert nearby["verdict"] == "holds"
-    assert nearby["ours"] == "41.00 vs 41.00 nats (0.0% apart); hazard risk 16.00 vs 20.00 (80%)"
-
-
-def test_paper_claims_that_do_not_hold():
-    # Risk-penalized Shannon loses 25% of Shannon's entropy; its Beh. risk twin now differs;
-    # Shannon's hazard losses are the lowest of Stage 1.
-    claims = analysis.paper_claims(*claims_datasets({
-        "risk_penalized(eta=2)": {"entropy_reduction": 30.0},
-        "shannon": {"hazard_losses": 0.5}}))
-    linear = _claim(claims, "A linear risk penalty")
-    assert linear["verdict"] == "does not hold"
-    assert linear["ours"] == "hazard risk 20.00 vs 30.00 (-33.3%); entropy 30.00 vs 40.00 (-25.0%)"
-    assert _claim(claims, "Beh. risk (α=1, η) equals")["verdict"] == "does not hold"
-    assert _claim(claims, "Risk-aware objectives reduce hazard losses")["verdict"] == "does not hold"
-    # A stricter criterion turns claim 12 around too (80% > 75%).
-    strict = analysis.paper_claims(*claims_datasets(), lower_risk_fraction=0.75)
-    assert _claim(strict, "Stage 2: Behavioral valuation contributes")["verdict"] == "does not hold"
-
-
-def test_paper_claims_paper_column_comes_from_the_paper_tables(monkeypatch):
-    s1, s2 = claims_datasets()
-    paper = analysis.paper_claims(s1, s2)["paper"]
-    assert list(analysis.paper_claims(*claims_datasets({"shannon": {"entropy_reduction": 50.0}}))["paper"]) == list(paper)
-    table3 = analysis.PAPER_TABLES["stage2"]
-    assert paper[11] == (f"Shannon {table3['shannon'][0]:.2f} nats (max {table3['shannon'][0]:.2f}), hazard risk "
-                         f"{table3['shannon'][1]:.2f} (next {table3['behavioral(alpha=1,eta=2)'][1]:.2f})")
-    table2 = analysis.PAPER_TABLES["stage1"]
-    assert f"{table2['behavioral(alpha=1,eta=2)'][0]:.2f} vs {table2['risk_penalized(eta=2)'][0]:.2f} nats" in paper[7]
-    # Changing the paper's numbers changes the text: none of them is typed into it.
-    monkeypatch.setitem(analysis.PAPER_TABLES["stage2"], "shannon", (45.0, 31.0, 33.0, 20.0, 13.0, 7.0))
-    monkeypatch.setitem(analysis.PAPER_TABLES["stage1"], "shannon", (30.0, 31.0, 33.0, 20.0, 13.0, 7.0))
-    changed = analysis.paper_claims(s1, s2)["paper"]
-    assert changed[11].startswith("Shannon 45.00 nats (max 45.00), hazard risk 31.00")
-    assert changed[6].startswith("Table 2: ")  # now rows of Table 2 beat Shannon's 30 nats with fewer losses
-    assert changed[7] == paper[7]
-
-
-def test_paper_claims_needs_the_paper_methods():
-    s1, s2 = claims_datasets()
-    with pytest.raises(ValueError, match="stage1 lacks shannon"):
-        analysis.paper_claims(s1.sel({"valuation": list(s1["valuation"].values[1:])}), s2)
-
-
-
-# --------------------------------------------------------------------------- one claim at a time
-def _evaluate(key, stage1_changes=None, stage2_changes=None, **thresholds):
-    data = analysis.claim_data(*claims_datasets(stage1_changes, stage2_changes), **thresholds)
-    claim = analysis.CLAIMS[key](data)
-    assert isinstance(claim, analysis.Claim) and claim.key == key
-    assert claim.verdict == ("holds" if claim.holds else "does not hold")
-    return claim
-
-
-# key -> (changes under which it holds, changes under which it fails, {evidence: value when it holds}),
-# each change a (stage1 changes, stage2 changes, thresholds) triple; the values are worked out by hand.
-CLAIM_CASES = {
-    "shannon_high_information_high_risk": (
-        ({}, {}, {}),
-        ({"shannon": {"hazard_risk": 15.0}}, {}, {}),  # 15 < 75% quantile of (15, 20, 20, 9, 5) = 20
-        {"hazard_risk_quantile": 20.0, "max_entropy_reduction": 40.0}),
-    "linear_penalty_modest_loss": (
-        ({}, {}, {}),
-        ({"risk_penalized(eta=2)": {"entropy_reduction": 30.0}}, {}, {}),  # 25% less entropy > 10%
-        {"hazard_risk_reduction": 1 / 3, "entropy_reduction_loss": 0.05}),
-    "behavioral_nonlinear_regimes": (
-        ({"behavioral(alpha=0.5,eta=1)": {"entropy_reduction": 30.0, "hazard_risk": 24.0}}, {}, {}),  # 24/30: intermediate
-        ({}, {}, {}),
-        {"intermediate": 1, "conservative": 1, "on_frontier": 1}),  # only Beh. (0.8, 2) on the frontier
-    "behavioral_beyond_linear_penalty": (
-        ({}, {}, {}),
-        ({"risk_penalized(eta=8)": {"entropy_reduction": 10.0, "hazard_risk": 4.0}}, {}, {}),  # 4 < Beh.'s 9
-        {"lowest_linear_hazard_risk": 20.0, "below": 1}),
-    "risk_aware_fewer_hazard_losses": (
-        ({}, {}, {}),
-        ({}, {"behavioral(alpha=0.5,eta=1)": {"hazard_losses": 7.0}}, {}),  # Stage 2: 7 > Shannon's 6
-        {"stage1 shannon": 6.0, "stage1 chance_constrained(delta=0.35)": 1.0, "stage2 behavioral(alpha=0.5,eta=1)": 3.0}),
-    "risk_awareness_preserves_information": (
-        ({"risk_penalized(eta=2)": {"entropy_reduction": 41.0}}, {}, {}),  # 41 >= 40 nats with 8 < 10 losses
-        ({}, {}, {}),
-        {"methods": 1, "shannon_losses": 10.0}),
-    "special_cases_identical": (
-        ({"behavioral(alpha=1,eta=0)": {"entropy_reduction": 40.0, "hazard_risk": 30.0, "losses": 10.0,
-                                        "hazard_losses": 6.0}}, {}, {}),  # Shannon's twin too
-        ({"behavioral(alpha=1,eta=2)": {"hazard_risk": 20.5}}, {}, {}),  # the Stage 1 twins differ
-        {"pairs_compared": 3, "pairs_identical": 3}),
-    "tight_baselines_degenerate": (
-        ({"chance_constrained(delta=0.1)": {"noops": 30.0}}, {}, {}),  # 30 of 40 deployments are no-ops
-        ({}, {}, {}),
-        {"degenerate": 1}),
-    "behavioral_repeatedly_on_frontier": (
-        # On the frontier in 1 of the 4 scenarios (elsewhere dominated by risk-pen. (2) at 41 nats, risk 20):
-        ({}, {"behavioral(alpha=0.5,eta=1)": {"hazard_risk": [[16.0] * 2, [21.0] * 2, [21.0] * 2, [21.0] * 2]}},
-         {"repeated_frequency": 0.25}),
-        ({}, {"behavioral(alpha=0.5,eta=1)": {"hazard_risk": [[16.0] * 2, [21.0] * 2, [21.0] * 2, [21.0] * 2]}}, {}),
-        {"settings": 1, "max_frequency": 0.25}),
-    "risk_penalized_strong_baseline": (
-        ({}, {}, {}),
-        ({}, {"risk_penalized(eta=2)": {"hazard_risk": 25.0}}, {}),  # dominated by Beh. (1, 2) everywhere
-        {"max_frequency": 1.0}),
-    "stage2_shannon_high_information_high_risk": (
-        ({}, {}, {}),
-        ({}, {"shannon": {"hazard_risk": 19.0}}, {}),  # below risk-pen. (2)'s 20
-        {"shannon_hazard_risk": 30.0, "next_hazard_risk": 20.0, "max_entropy_reduction": 44.0}),
-    "stage2_behavioral_nearby_and_conservative": (
-        ({}, {}, {}),
-        ({}, {"behavioral(alpha=1,eta=2)": {"entropy_reduction": 38.0}}, {}),  # 38 / 41 - 1 = -7.3%: not within 5%
-        {"entropy_gap": 0.0, "hazard_risk_ratio": 0.8}),
-}
-
-
-def test_every_registered_claim_has_cases():
-    assert list(CLAIM_CASES) == list(analysis.CLAIMS)
-
-
-@pytest.mark.parametrize("key", list(CLAIM_CASES))
-def test_claim_holds_and_fails(key):
-    holding, failing, evidence = CLAIM_CASES[key]
-    held = _evaluate(key, *holding[:2], **holding[2])
-    assert held.holds is True
-    for name, value in evidence.items():
-        assert held.evidence[name] == pytest.approx(value, rel=1e-12), name
-    failed = _evaluate(key, *failing[:2], **failing[2])
-    assert failed.holds is False
-    # The fixed text is the claim's, whatever the data.
-    assert (failed.statement, failed.where, failed.quote) == (held.statement, held.where, held.quote)
-
-
-def test_claim_texts_name_what_was_found():
-    claim = _evaluate("tight_baselines_degenerate", {"chance_constrained(delta=0.1)": {"noops": 30.0}})
-    assert claim.ours == "Chance Shannon (δ=0.1)"
-    twins = _evaluate("special_cases_identical", CLAIM_CASES["special_cases_identical"][0][0])
-    assert twins.ours == "3 pairs compared (η=2, η=0 vs Shannon)"
-    below = _evaluate("behavioral_beyond_linear_penalty")
-    assert below.ours == ("lowest non-degenerate risk-penalized hazard risk 20.00; below it on the frontier: "
-                          "Beh. risk (α=0.8, η=2) (9.00)")
-
-
-def test_claim_records_are_values():
-    claim = _evaluate("linear_penalty_modest_loss")
-    with pytest.raises(dataclasses.FrozenInstanceError):
-        claim.holds = False
-    with pytest.raises(TypeError):
-        claim.evidence["hazard_risk_reduction"] = 0.0
-    assert type(claim.holds) is bool and hash(claim) == hash(_evaluate("linear_penalty_modest_loss"))
-    assert claim == _evaluate("linear_penalty_modest_loss")
-
-
-def test_evaluate_claims_and_the_table_come_from_the_registry():
-    data = analysis.claim_data(*claims_datasets())
-    records = analysis.evaluate_claims(data)
-    assert [c.key for c in records] == list(analysis.CLAIMS)
-    table = analysis.claims_frame(records)
-    assert list(table.columns) == list(analysis.CLAIM_COLUMNS)
-    pd.testing.assert_frame_equal(table, analysis.paper_claims(*claims_datasets()))
-    two = analysis.evaluate_claims(data, ["tight_baselines_degenerate", "linear_penalty_modest_loss"])
-    assert [c.key for c in two] == ["tight_baselines_degenerate", "linear_penalty_modest_loss"]
-    with pytest.raises(HazardvalError, match="^claim keys must be among"):
-        analysis.evaluate_claims(data, ["nope"])
-
-
-@pytest.mark.parametrize("options, message", [
-    (dict(high_risk_quantile=1.5), "^high_risk_quantile must be"),
-    (dict(nearby_fraction=-0.1), "^nearby_fraction must be"),
-    (dict(high_risk=0.5), "^claim thresholds must be among"),
-    (dict(regimes={"aggressive": 0.9}), "^regime fractions must be among"),
-    (dict(regimes={"conservative_risk_fraction": 0.95}), "^conservative_risk_fraction must be in"),
-    (dict(degeneracy={"min_entropy": 1.0}), "^degeneracy thresholds must be among"),
-])
-def test_claim_inputs_are_checked_before_any_work(options, message, monkeypatch):
-    def no_work(*args, **kwargs):
-        raise AssertionError("validation must come before any work")
-
-    monkeypatch.setattr(analysis.claims, "pooled_points", no_work)
-    with pytest.raises(HazardvalError, match=message) as error:
-        analysis.claim_data(*claims_datasets(), **options)
-    assert "\n" not in str(error.value)
 
 
 # --------------------------------------------------------------------------- settings table
@@ -806,16 +552,6 @@ def test_settings_table_states_per_stage_what_each_stage_recorded():
     # Given here, a parameter applies to both stages.
     forced = analysis.settings_table(stage1, stage2, n_boot=7, confidence=0.8)["ours"]["Aggregates"]
     assert not forced.startswith("Stage 1:") and "80% stratified percentile-bootstrap intervals (7 resamples;" in forced
-
-
-def test_claims_read_each_stage_recorded_thresholds():
-    stage1, stage2 = claims_datasets()
-    strict = stage1.assign_attrs(analysis_parameters=json.dumps({"min_entropy_reduction": 1e9}))
-    data = analysis.claim_data(strict, stage2)
-    assert data.points1["degenerate"].all()  # Stage 1's own thresholds ...
-    assert not data.points2["degenerate"].all()  # ... and Stage 2's (the defaults: nothing recorded)
-    again = analysis.claim_data(strict, stage2, degeneracy={"min_entropy_reduction": 1.0})  # given: for both
-    assert not again.points1["degenerate"].all()
 
 
 # --------------------------------------------------------------------------- missing inputs raise

@@ -32,12 +32,12 @@ from hazardval.errors import ClusterError, HazardvalError
 from hazardval.experiments import calibration, files, run_sweep, stage
 from hazardval.experiments import sweep as experiments
 from hazardval.experiments.cost import parse_limits
-from hazardval.model.objectives import parse_method
+from hazardval.model.objectives import parse_objective
 
 import sweep_helpers as H
 
 #: A tiny sweep on the command line: two scenarios, one method, two seeds.
-TINY = ["sweep", "stage1", "--seeds", "2", "--method", "shannon", "--set", "grid_size=7", "--set", "deployments=3",
+TINY = ["sweep", "stage1", "--seeds", "2", "--objective", "shannon", "--set", "grid_size=7", "--set", "deployments=3",
         "--no-progress", "--workers", "1"]
 SMALL_CALIBRATION = dict(budget=4, seeds=2, batch=2, validate=1)
 
@@ -114,7 +114,7 @@ def _loopback_server(answer: bytes | None):
 
 # --------------------------------------------------------------------------- 1: Dask connection
 def test_defect1_silent_scheduler_stops_within_the_dask_timeout(tmp_path):
-    sweep = stage("stage1", seeds=2, methods=["shannon"], scenario={"grid_size": 7, "deployments": 3})
+    sweep = stage("stage1", seeds=2, objectives=["shannon"], scenario={"grid_size": 7, "deployments": 3})
     with _loopback_server(None) as address:
         finished, result = _in_thread(run_sweep, sweep, out=tmp_path / "x.nc", scheduler=address, dask_timeout=2,
                                       progress=False)
@@ -245,7 +245,7 @@ def test_defect5_huge_seed_count_on_the_command_line_is_one_line(tmp_path, capsy
 def test_defect5_huge_seed_count_in_python_is_refused_before_any_tuple(monkeypatch):
     _no_work(monkeypatch)
     definition = stage("stage1", seeds=10**10)  # a definition: nothing of its size is built
-    assert definition.n_runs == 10**10 * 2 * len(definition.methods)
+    assert definition.n_runs == 10**10 * 2 * len(definition.objectives)
     with pytest.raises(HazardvalError, match="runs=10,000,000"):
         run_sweep(definition, progress=False)
     with pytest.raises(HazardvalError, match="seeds"):
@@ -273,7 +273,7 @@ _GATED_SWEEP = textwrap.dedent("""
         return real(scenario, methods, seeds)
 
     sweep.run_chunk = gated
-    main(["sweep", "stage1", "--seeds", "40", "--method", "shannon", "--set", "grid_size=7",
+    main(["sweep", "stage1", "--seeds", "40", "--objective", "shannon", "--set", "grid_size=7",
           "--set", "deployments=3", "--workers", "2", "--no-progress", "--out", out])
 """)
 
@@ -306,10 +306,10 @@ def test_defect7_sigint_keeps_the_chunks_that_finish_while_winding_down(tmp_path
     assert len(kept) < 8, "the interrupt did not stop the sweep"  # 2 structures x 4 blocks of 10 seeds
     assert {p.stem for p in H.chunk_files(tmp_path / "x.nc.partial")} == kept
     # The resume computes the other chunks only and gives the uninterrupted dataset.
-    resumed = H.run_cli(["sweep", "stage1", "--seeds", "40", "--method", "shannon", "--set", "grid_size=7",
+    resumed = H.run_cli(["sweep", "stage1", "--seeds", "40", "--objective", "shannon", "--set", "grid_size=7",
                          "--set", "deployments=3", "--workers", "1", "--no-progress", "--out", str(out)])
     assert resumed.returncode == 0, resumed.stderr
-    reference = run_sweep(stage("stage1", seeds=40, methods=["shannon"], scenario={"grid_size": 7, "deployments": 3}),
+    reference = run_sweep(stage("stage1", seeds=40, objectives=["shannon"], scenario={"grid_size": 7, "deployments": 3}),
                           workers=1, progress=False)
     H.assert_same_dataset(hv.experiments.load_dataset(out), reference)
 
@@ -387,7 +387,7 @@ def test_defect8_table_on_a_fifo_refuses_at_once(tmp_path, capsys):
 
 # --------------------------------------------------------------------------- 9: values and files
 @pytest.mark.parametrize("option", [["--structures", ""], ["--densities", ""], ["--lethalities", ","],
-                                    ["--out", ""], ["--method", ""]], ids=lambda o: o[0] + "=" + repr(o[1]))
+                                    ["--out", ""], ["--objective", ""]], ids=lambda o: o[0] + "=" + repr(o[1]))
 def test_defect9_empty_values_are_refused(tmp_path, capsys, monkeypatch, option):
     _no_work(monkeypatch)
     monkeypatch.chdir(tmp_path)
@@ -395,7 +395,7 @@ def test_defect9_empty_values_are_refused(tmp_path, capsys, monkeypatch, option)
     assert list(tmp_path.iterdir()) == [], "a refused sweep made something"
 
 
-@pytest.mark.parametrize("facet", ["structures", "densities", "lethalities", "methods"])
+@pytest.mark.parametrize("facet", ["structures", "densities", "lethalities", "objectives"])
 def test_defect9_empty_facets_in_python_are_refused(monkeypatch, facet):
     _no_work(monkeypatch)
     with pytest.raises(HazardvalError, match=facet):
@@ -405,7 +405,7 @@ def test_defect9_empty_facets_in_python_are_refused(monkeypatch, facet):
 def test_defect9_refused_sweep_creates_no_results_folder(tmp_path, capsys, monkeypatch):
     _no_work(monkeypatch)
     monkeypatch.chdir(tmp_path)
-    for args in (["--seeds", "100000000"], ["--method", "nonsense"], ["--set", "horizon=0"]):
+    for args in (["--seeds", "100000000"], ["--objective", "nonsense"], ["--set", "horizon=0"]):
         H.one_line_error(H.run_cli_in_process(["sweep", "stage1", "--no-progress", *args], capsys))
     H.one_line_error(H.run_cli_in_process(["calibrate", "--seeds", "100000", "--budget", "100000"], capsys))
     assert list(tmp_path.iterdir()) == []
@@ -420,10 +420,10 @@ def test_defect9_count_limits_are_read_strictly(text):
 
 @pytest.mark.parametrize("label", ["behavioral(alpha=1_0,eta=2)", "risk_penalized(eta=0x2)",
                                    "chance_constrained(delta= 0.3_5)"])
-def test_defect9_method_numbers_are_read_strictly(label):
+def test_defect9_objective_numbers_are_read_strictly(label):
     with pytest.raises(HazardvalError, match="numeric values"):
-        parse_method(label)
-    assert parse_method("behavioral(alpha=1.0,eta=2e0)").label == "behavioral(alpha=1,eta=2)"
+        parse_objective(label)
+    assert parse_objective("behavioral(alpha=1.0,eta=2e0)").label == "behavioral(alpha=1,eta=2)"
 
 
 def test_defect9_read_only_output_keeps_its_mode_when_replaced(tmp_path, capsys):
@@ -438,7 +438,7 @@ def test_defect9_read_only_output_keeps_its_mode_when_replaced(tmp_path, capsys)
 
 def test_defect9_flipped_byte_in_a_dataset_is_one_line(tmp_path, capsys):
     out = tmp_path / "x.nc"
-    dataset = run_sweep(stage("stage1", seeds=3, methods=["shannon"], scenario={"grid_size": 7, "deployments": 3}),
+    dataset = run_sweep(stage("stage1", seeds=3, objectives=["shannon"], scenario={"grid_size": 7, "deployments": 3}),
                         out=out, workers=1, progress=False)
     assert dataset.attrs["content_checksum"] == hv.experiments.load_dataset(out).attrs["content_checksum"]
     data = bytearray(out.read_bytes())

@@ -13,9 +13,9 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from ..errors import HazardvalError
-from ..experiments.schema import METHOD_DIM, SCENARIO_DIMS
-from ..model.objectives import parse_method
+from ..errors import InputError
+from ..experiments.schema import OBJECTIVE_DIM, SCENARIO_DIMS
+from ..model.objectives import parse_objective
 from ..model.validation import check_real
 from .paper import PAPER_TABLES, display_name
 from .statistics import n_scenarios, pooled, recorded_parameters, scenario_means
@@ -43,13 +43,13 @@ def degeneracy_thresholds(options=None, /, **thresholds) -> dict:
 
     Raises
     ------
-    HazardvalError
+    InputError
         An unknown threshold, or a value out of range.
     """
     options = {**(options or {}), **thresholds}
     unknown = set(options) - set(DEGENERACY_DEFAULTS)
     if unknown:
-        raise HazardvalError(f"degeneracy thresholds must be among ({', '.join(DEGENERACY_DEFAULTS)}); got "
+        raise InputError(f"degeneracy thresholds must be among ({', '.join(DEGENERACY_DEFAULTS)}); got "
                              f"{', '.join(sorted(unknown))}")
     options = {**DEGENERACY_DEFAULTS, **options}
     return {"min_entropy_reduction": check_real("min_entropy_reduction", options["min_entropy_reduction"]),
@@ -65,13 +65,13 @@ def regime_fractions(options=None, /, **fractions) -> dict:
     options = {**(options or {}), **fractions}
     unknown = set(options) - set(REGIME_DEFAULTS)
     if unknown:
-        raise HazardvalError(f"regime fractions must be among ({', '.join(REGIME_DEFAULTS)}); got "
+        raise InputError(f"regime fractions must be among ({', '.join(REGIME_DEFAULTS)}); got "
                              f"{', '.join(sorted(unknown))}")
     options = {**REGIME_DEFAULTS, **options}
     aggressive = check_real("aggressive_risk_fraction", options["aggressive_risk_fraction"])
     conservative = check_real("conservative_risk_fraction", options["conservative_risk_fraction"])
     if not 0 < conservative < aggressive:
-        raise HazardvalError(f"conservative_risk_fraction must be in (0, aggressive_risk_fraction); got {conservative!r}")
+        raise InputError(f"conservative_risk_fraction must be in (0, aggressive_risk_fraction); got {conservative!r}")
     return {"aggressive_risk_fraction": aggressive, "conservative_risk_fraction": conservative}
 
 
@@ -117,11 +117,11 @@ def noop_fraction(noops, dataset):
 
 def family(label: str) -> str:
     """The method family of a label (pure Behavioral IG, ``eta = 0``, is its own family)."""
-    m = parse_method(label)
-    if m.objective == "behavioral":
+    m = parse_objective(label)
+    if m.family == "behavioral":
         return "Behavioral IG" if m.get("eta") == 0 else "Behavioral risk"
     return {"shannon": "Shannon", "risk_penalized": "Risk-penalized Shannon",
-            "chance_constrained": "Chance-constrained Shannon"}.get(m.objective, m.objective)
+            "chance_constrained": "Chance-constrained Shannon"}.get(m.family, m.family)
 
 
 def _frontier(dataset, thresholds):
@@ -137,7 +137,7 @@ def _frontier(dataset, thresholds):
         | (noop_fraction(means["noops"], dataset) > thresholds["max_noop_fraction"])
     )
     bad.name = "degenerate"
-    dims = (*SCENARIO_DIMS, METHOD_DIM)
+    dims = (*SCENARIO_DIMS, OBJECTIVE_DIM)
     gain = means["entropy_reduction"].transpose(*dims).values
     risk = means["hazard_risk"].transpose(*dims).values
     ok = ~bad.transpose(*dims).values
@@ -207,12 +207,12 @@ def frontier_frequency(dataset, *, membership=None, **degeneracy):
         filtered = bad.sum(SCENARIO_DIMS).to_series()
     else:
         if degeneracy:
-            raise HazardvalError("degeneracy thresholds must go to frontier_membership when membership is given")
-        if len(membership) != scenarios * dataset.sizes[METHOD_DIM]:
-            raise HazardvalError("membership must be the frontier_membership table of dataset (one row per scenario "
+            raise InputError("degeneracy thresholds must go to frontier_membership when membership is given")
+        if len(membership) != scenarios * dataset.sizes[OBJECTIVE_DIM]:
+            raise InputError("membership must be the frontier_membership table of dataset (one row per scenario "
                                  "and method)")
         by_method = membership.groupby("method", sort=False)
-        labels = [str(m) for m in dataset[METHOD_DIM].values]
+        labels = [str(m) for m in dataset[OBJECTIVE_DIM].values]
         count = by_method["frontier"].sum().reindex(labels)
         filtered = by_method["degenerate"].sum().reindex(labels)
     table = pd.DataFrame({
@@ -240,7 +240,7 @@ def frontier_membership(dataset, **degeneracy):
     bad = bad.to_dataframe()["degenerate"]
     means = means[["entropy_reduction", "hazard_risk"]].to_dataframe()
     table = pd.DataFrame({"frontier": front.astype(int), "degenerate": bad.astype(int)}).join(means).reset_index()
-    table = table.rename(columns={METHOD_DIM: "method"})
+    table = table.rename(columns={OBJECTIVE_DIM: "method"})
     table["name"] = [display_name(m) for m in table["method"]]
     table["family"] = [family(m) for m in table["method"]]
     return table
@@ -263,14 +263,16 @@ def pooled_points(dataset, **degeneracy):
     """
     thresholds = degeneracy_thresholds(**degeneracy)
     if "stage" not in dataset.attrs:
-        raise HazardvalError("dataset must record its stage (attrs['stage'], as a sweep writes it)")
+        raise InputError("dataset must record its stage (attrs['stage'], as a sweep writes it)")
     data = pooled(dataset)
     table = data.isel(structure=0, density=0, lethality=0, seed=0, drop=True).to_dataframe()
     table = table[[v for v in dataset.data_vars]]
     _, bad, front = _frontier(data, thresholds)
     table["degenerate"] = bad.values.ravel()
     table["frontier"] = front.values.ravel()
-    for coord in ("objective", "alpha", "eta", "delta", "beta"):
+    # The dataset's family coordinate is the column "objective": "family" is the display family.
+    table["objective"] = dataset["family"].values
+    for coord in ("alpha", "eta", "delta", "beta"):
         table[coord] = dataset[coord].values
     table["name"] = [display_name(m) for m in table.index]
     table["family"] = [family(m) for m in table.index]
@@ -290,7 +292,7 @@ def shannon_reference(points):
     for label in SHANNON_LABELS:
         if label in points.index:
             return points.loc[label]
-    raise HazardvalError("dataset must contain the Shannon method (shannon or behavioral(alpha=1,eta=0)) as the risk "
+    raise InputError("dataset must contain the Shannon method (shannon or behavioral(alpha=1,eta=0)) as the risk "
                          "reference")
 
 
@@ -322,7 +324,7 @@ def behavioral_regimes(dataset, *, aggressive_risk_fraction=REGIME_DEFAULTS["agg
     if points is None:
         points = pooled_points(dataset, **degeneracy)
     elif degeneracy:
-        raise HazardvalError("degeneracy thresholds must go to pooled_points when points are given")
+        raise InputError("degeneracy thresholds must go to pooled_points when points are given")
     reference = shannon_reference(points)["hazard_risk"]
     table = points[(points["objective"] == "behavioral") & (points["beta"] == 1)].copy()
     table["risk_fraction"] = table["hazard_risk"] / reference

@@ -2,7 +2,7 @@
 
 Also the small readers of a sweep the other analysis modules share (its methods, its
 number of scenarios, the scenario parameters it records); each raises
-:class:`~hazardval.HazardvalError` when the dataset lacks what it reads.
+:class:`~hazardval.InputError` when the dataset lacks what it reads.
 """
 
 from __future__ import annotations
@@ -10,10 +10,10 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..errors import HazardvalError
-from ..experiments.schema import METHOD_DIM, SCENARIO_DIMS, scenario_parameters
+from ..errors import InputError
+from ..experiments.schema import OBJECTIVE_DIM, SCENARIO_DIMS, scenario_parameters
 from ..experiments.stages import SCENARIO_KEYS
-from ..model.objectives import parse_method
+from ..model.objectives import parse_objective
 from ..model.scenario import READINGS, Scenario
 from ..model.validation import check_int, check_real
 from .paper import COLUMN_TITLES, PAPER_COLUMNS, display_name
@@ -24,13 +24,13 @@ def method_labels(dataset, methods=None) -> list:
 
     Raises when a requested method is not in the dataset.
     """
-    available = list(dataset[METHOD_DIM].values)
+    available = list(dataset[OBJECTIVE_DIM].values)
     if methods is None:
         return available
-    labels = [parse_method(m).label for m in methods]
+    labels = [parse_objective(m).label for m in methods]
     missing = [m for m in labels if m not in available]
     if missing:
-        raise HazardvalError(f"methods must be in the dataset; missing {', '.join(missing)}")
+        raise InputError(f"methods must be in the dataset; missing {', '.join(missing)}")
     return labels
 
 
@@ -50,16 +50,16 @@ def recorded_parameters(dataset, *required) -> dict:
 
     Raises
     ------
-    HazardvalError
+    InputError
         The dataset records no parameters, or not one of ``required``.
     """
     if "scenario_parameters" not in dataset.attrs:
-        raise HazardvalError("dataset must record its scenario parameters (attrs['scenario_parameters'], as a sweep "
+        raise InputError("dataset must record its scenario parameters (attrs['scenario_parameters'], as a sweep "
                              "writes them)")
     params = scenario_parameters(dataset)
     missing = [name for name in required if name not in params]
     if missing:
-        raise HazardvalError(f"dataset must record the scenario parameter(s) {', '.join(missing)} in "
+        raise InputError(f"dataset must record the scenario parameter(s) {', '.join(missing)} in "
                              "attrs['scenario_parameters']")
     return params
 
@@ -78,14 +78,14 @@ def recorded_scenario(dataset) -> Scenario:
     params = {**{name: default for name, (default, _) in READINGS.items()}, **params}
     unknown = sorted(set(params) - set(SCENARIO_KEYS))
     if unknown:
-        raise HazardvalError(f"dataset's scenario parameters must be Scenario settings ({', '.join(SCENARIO_KEYS)}); "
+        raise InputError(f"dataset's scenario parameters must be Scenario settings ({', '.join(SCENARIO_KEYS)}); "
                              f"got {', '.join(unknown)}")
     return Scenario(**params)
 
 
 def run_values(dataset, metric, label) -> np.ndarray:
     """One method's runs of ``metric`` as a ``(scenario, seed)`` array, scenarios in dataset order."""
-    data = dataset[metric].sel({METHOD_DIM: label})
+    data = dataset[metric].sel({OBJECTIVE_DIM: label})
     data = data.transpose(*SCENARIO_DIMS, "seed").values
     return data.reshape(-1, data.shape[-1])
 
@@ -115,7 +115,7 @@ def aggregate(dataset, methods=None, metrics=PAPER_COLUMNS, *, confidence=0.95, 
     dataset : xarray.Dataset
         A sweep dataset.
     methods : list of str, optional
-        Method labels (default: all, in dataset order).
+        Objective labels (default: all, in dataset order).
     metrics : sequence of str
         Columns, in order (default: the paper's).
     confidence : float, default 0.95
@@ -136,7 +136,7 @@ def aggregate(dataset, methods=None, metrics=PAPER_COLUMNS, *, confidence=0.95, 
     metrics = list(metrics)
     for metric in metrics:
         if metric not in dataset:
-            raise HazardvalError(f"metrics must be variables of the dataset; got {metric!r}")
+            raise InputError(f"metrics must be variables of the dataset; got {metric!r}")
     scenarios, n_seeds = n_scenarios(dataset), dataset.sizes["seed"]
     counts = _seed_resample_counts(n_boot, scenarios, n_seeds, seed)
     columns = [(label, metric) for label in labels for metric in metrics]
@@ -181,4 +181,4 @@ def pooled(dataset):
     dims = (*SCENARIO_DIMS, "seed")
     means = dataset.mean(dims, keep_attrs=True)
     return means.expand_dims(structure=["pooled"], density=[np.nan], lethality=[np.nan], seed=[0]).transpose(
-        *SCENARIO_DIMS, METHOD_DIM, "seed")
+        *SCENARIO_DIMS, OBJECTIVE_DIM, "seed")

@@ -6,7 +6,7 @@ parameter with a type annotation and a default, e.g. ``seeds: Optional[int] = No
 * ``hazardval reproduce -p NOTEBOOK:KEY=VALUE`` parses ``VALUE`` by the declared type
   (:func:`parse_text`), in the parent process, before any kernel starts: ``010`` is
   refused for an int and stays the string ``"010"`` for a str, ``no`` is not False,
-  ``1e3`` is not an int; nothing is YAML. :func:`check_values` then checks the values
+  ``1e3`` is not an int; nothing is YAML. :func:`check_notebook_values` then checks the values
   (ranges, and what each notebook builds from them: a stage, a scenario, their cost).
 * The cell after the parameters cell calls :func:`check_notebook`, so the same checks
   run in the kernel whatever started it: a misspelt or ill-typed parameter given to plain
@@ -26,7 +26,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import HazardvalError
+from ..errors import HazardvalError, InputError
 
 #: First line of every notebook's parameters cell (how the kernel-side check finds it).
 MARKER = "# Page parameters"
@@ -131,7 +131,7 @@ _NULLS = ("null", "none")
 
 def _fail(notebook, name, kind, shown):
     where = f"notebook {notebook}: " if notebook else ""
-    raise HazardvalError(f"{where}parameter {name} must be {kind.allowed()}; got {shown!r}")
+    raise InputError(f"{where}parameter {name} must be {kind.allowed()}; got {shown!r}")
 
 
 def _scalar_text(text: str, base: str):
@@ -240,7 +240,7 @@ def check_type(name, value, kind: Kind, notebook=None):
 def _at_least(low):
     def check(name, value):
         if value < low:
-            raise HazardvalError(f"parameter {name} must be at least {low}; got {value!r}")
+            raise InputError(f"parameter {name} must be at least {low}; got {value!r}")
     return check
 
 
@@ -248,30 +248,30 @@ def _between(low, high, open_low=False):
     def check(name, value):
         if not (low < value if open_low else low <= value) or not value <= high:
             interval = f"{'(' if open_low else '['}{low:g}, {high:g}]"
-            raise HazardvalError(f"parameter {name} must be in {interval}; got {value!r}")
+            raise InputError(f"parameter {name} must be in {interval}; got {value!r}")
     return check
 
 
 def _open_unit(name, value):
     if not 0 < value < 1:
-        raise HazardvalError(f"parameter {name} must be in (0, 1); got {value!r}")
+        raise InputError(f"parameter {name} must be in (0, 1); got {value!r}")
 
 
 def _address(name, value):
     if "://" not in value:
-        raise HazardvalError(f"parameter {name} must be an address like tcp://host:port; got {value!r}")
+        raise InputError(f"parameter {name} must be an address like tcp://host:port; got {value!r}")
 
 
 def _profile(name, value):
     from ..experiments.profiles import PROFILES
 
     if value not in PROFILES:
-        raise HazardvalError(f"parameter {name} must be one of {', '.join(map(repr, PROFILES))} or null; got {value!r}")
+        raise InputError(f"parameter {name} must be one of {', '.join(map(repr, PROFILES))} or null; got {value!r}")
 
 
 def _nonempty(name, value):
     if not value:
-        raise HazardvalError(f"parameter {name} must not be empty")
+        raise InputError(f"parameter {name} must not be empty")
 
 
 _FRACTION = _between(0.0, 1.0)
@@ -292,8 +292,10 @@ RANGE_CHECKS = {
                                     "min_risk_reduction", "max_information_loss", "repeated_frequency",
                                     "nearby_fraction", "lower_risk_fraction", "max_shannon_fraction")},
 }
+#: Notebook parameters of the previous release, accepted as deprecated aliases: old name -> new name.
+DEPRECATED_PARAMETERS = {"methods": "objectives"}
 #: Parameters that must not be empty (strings and lists).
-NONEMPTY = ("data_dir", "methods", "structures", "prelec_alphas", "frontier_alphas", "frontier_etas", "sources",
+NONEMPTY = ("data_dir", "objectives", "structures", "prelec_alphas", "frontier_alphas", "frontier_etas", "sources",
             "shannon_causes", "concept_seeds")
 _LIST_ITEM_CHECKS = {"seeds": _at_least(0)}  # a list of seeds holds seeds (>= 0), a count is >= 1
 
@@ -321,7 +323,7 @@ def _stage_check(stage_name):
 
         from ..experiments.profiles import book_profile
 
-        facets = {key: values[key] for key in ("seeds", "structures", "methods") if values.get(key) is not None}
+        facets = {key: values[key] for key in ("seeds", "structures", "objectives") if values.get(key) is not None}
         if values.get("scenario"):
             facets["scenario"] = dict(values["scenario"])
         sweep = stage(stage_name, profile=values.get("profile") or book_profile(), **facets)
@@ -333,7 +335,7 @@ def _stage_check(stage_name):
 
 def _scenario_check(values):
     from ..experiments import cost
-    from ..model.objectives import parse_method
+    from ..model.objectives import parse_objective
     from ..model.scenario import Scenario
 
     settings = dict(grid_size=values["grid_size"], structure=values["structure"], density=values["density"],
@@ -343,10 +345,10 @@ def _scenario_check(values):
     scenario = Scenario(**settings)
     cost.check_world_weights(scenario)
     n_seeds = len(values.get("seeds") or values.get("concept_seeds") or [0])
-    labels = [m for key in ("methods", "shannon_method", "behavioral_method", "source_method") if key in values
+    labels = [m for key in ("objectives", "shannon_method", "behavioral_method", "source_method") if key in values
               for m in (values[key] if isinstance(values[key], list) else [values[key]])]
     for label in labels:
-        parse_method(label)
+        parse_objective(label)
     cost.check(cost.estimate([scenario], max(len(labels), 1), n_seeds), None)
 
 
@@ -359,7 +361,7 @@ NOTEBOOK_CHECKS = {
 }
 
 
-def check_values(notebook, parameters: dict, values: dict, *, limit_hint=None) -> dict:
+def check_notebook_values(notebook, parameters: dict, values: dict, *, limit_hint=None) -> dict:
     """Check a notebook's complete parameter values (defaults merged with the given ones).
 
     Parameters
@@ -386,7 +388,7 @@ def check_values(notebook, parameters: dict, values: dict, *, limit_hint=None) -
         try:
             _check_ranges(name, checked[name])
         except HazardvalError as error:
-            raise HazardvalError(f"notebook {notebook}: {error}") from None
+            raise InputError(f"notebook {notebook}: {error}") from None
     deep = NOTEBOOK_CHECKS.get(notebook)
     if deep is not None:
         try:
@@ -396,7 +398,7 @@ def check_values(notebook, parameters: dict, values: dict, *, limit_hint=None) -
                 limit_hint or "limits={{'{name}': '{value}'}}").format(name=error.limit, value=error.needed)
             raise HazardvalError(f"notebook {notebook}: {str(error).splitlines()[0]}{fix}") from None
         except HazardvalError as error:
-            raise HazardvalError(f"notebook {notebook}: {str(error).splitlines()[0]}") from None
+            raise InputError(f"notebook {notebook}: {str(error).splitlines()[0]}") from None
     return checked
 
 
@@ -459,12 +461,12 @@ def check_notebook(namespace, notebook) -> PageParameters:
     given = _assigned_names(injected)
     unknown = [name for name in given if name not in parameters]
     if unknown:
-        raise HazardvalError(f"notebook {notebook} has no parameter {unknown[0]!r}; allowed: {', '.join(parameters)}")
+        raise InputError(f"notebook {notebook} has no parameter {unknown[0]!r}; allowed: {', '.join(parameters)}")
     values = {name: namespace[name] for name in parameters if name in namespace}
     missing = [name for name in parameters if name not in values]
     if missing:
-        raise HazardvalError(f"notebook {notebook}: parameter {missing[0]} is not defined; run the parameters cell")
-    checked = check_values(notebook, parameters, values)
+        raise InputError(f"notebook {notebook}: parameter {missing[0]} is not defined; run the parameters cell")
+    checked = check_notebook_values(notebook, parameters, values)
     return PageParameters(notebook, checked, {name: p.default for name, p in parameters.items()})
 
 

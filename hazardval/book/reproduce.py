@@ -29,7 +29,7 @@ from pathlib import Path
 import click
 
 from .._click import CONTEXT
-from ..errors import HazardvalError
+from ..errors import BuildError, HazardvalError, InputError
 from . import parameters as P
 
 
@@ -63,12 +63,13 @@ READS = {"05_reproduction_report": ("stage1.nc", "stage2.nc")}
 STAGING = ".book-staging"
 
 
-class ParameterError(click.UsageError):
-    """A notebook parameter that is malformed or not in the notebook's parameters cell,
-    or a run that cannot make a complete, up-to-date book."""
+#: A notebook parameter that is malformed or not in the notebook's parameters cell, or a run
+#: that cannot make a complete, up-to-date book: an :class:`~hazardval.errors.InputError`
+#: (this name is kept for the callers that still catch it).
+ParameterError = InputError
 
 
-class NotebookFailed(HazardvalError):
+class NotebookFailed(BuildError):
     """A notebook raised during execution.
 
     A user-facing failure (the notebook, its cell and the error are named), so
@@ -130,6 +131,10 @@ def parse_assignments(items) -> dict:
             raise ParameterError(f"-p expects NOTEBOOK:KEY=VALUE; got {item!r}")
         if name not in NOTEBOOKS:
             raise ParameterError(f"-p names an unknown notebook {name!r}; allowed: {', '.join(NOTEBOOKS)}")
+        if key in P.DEPRECATED_PARAMETERS:
+            print(f"hazardval: note: -p {name}:{key} is deprecated; use {name}:{P.DEPRECATED_PARAMETERS[key]}",
+                  file=sys.stderr)
+            key = P.DEPRECATED_PARAMETERS[key]
         out.setdefault(name, {})[key] = Text(value)
     return out
 
@@ -176,7 +181,7 @@ def _typed_values(name, params, declared):
     try:
         given = {key: _typed(name, key, value, declared[key]) for key, value in params.items()}
         values = {key: p.default for key, p in declared.items()} | given
-        P.check_values(name, declared, values, limit_hint=_limit_hint(name))
+        P.check_notebook_values(name, declared, values, limit_hint=_limit_hint(name))
     except HazardvalError as error:
         raise ParameterError(str(error)) from None
     data_dir = values.get("data_dir")
@@ -215,7 +220,7 @@ def _dependents(chosen, values, book_dir=None):
 
 
 @dataclass(frozen=True)
-class Plan:
+class ReproducePlan:
     """What a run will do, decided and checked before any work.
 
     Attributes
@@ -237,7 +242,7 @@ class Plan:
 
 
 def make_plan(notebooks_dir, *, quick=False, workers=None, scheduler=None, profile=None, only=(), assignments=None,
-              book_dir=None) -> Plan:
+              book_dir=None) -> ReproducePlan:
     """The notebooks to run and their parameters, parsed and checked before any work.
 
     Parameters
@@ -281,7 +286,7 @@ def make_plan(notebooks_dir, *, quick=False, workers=None, scheduler=None, profi
     typed = {name: _typed_values(name, requested[name], declared[name]) for name in NOTEBOOKS}
     chosen = [n for n in NOTEBOOKS if not only or n in only]
     names, added, skipped = _dependents(chosen, {name: v for name, (_, v) in typed.items()}, book_dir)
-    return Plan(runs=[(name, typed[name][0]) for name in names], values={name: typed[name][1] for name in names},
+    return ReproducePlan(runs=[(name, typed[name][0]) for name in names], values={name: typed[name][1] for name in names},
                 added=added, skipped=skipped)
 
 

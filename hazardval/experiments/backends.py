@@ -103,6 +103,16 @@ def _quiet_distributed():
             logger.setLevel(level)
 
 
+def distributed_module():
+    """``dask.distributed``, or one line saying how to install it (it is the optional extra ``[dask]``)."""
+    try:
+        import distributed
+    except ImportError:
+        raise ClusterError("a dask scheduler needs dask.distributed, which is not installed",
+                           remedy="pip install 'hazardval[dask]'") from None
+    return distributed
+
+
 def connect(scheduler, timeout):
     """A dask client of ``scheduler``, or one line saying why there is none.
 
@@ -110,7 +120,7 @@ def connect(scheduler, timeout):
     connection and the handshake together): a peer that accepts the connection and never
     answers, or answers as no dask scheduler does, is refused before any client exists.
     """
-    from distributed import Client
+    Client = distributed_module().Client
 
     _probe(scheduler, timeout)
     try:
@@ -202,7 +212,7 @@ def run_dask(tasks, scheduler, finish, function, *, tag="", timeout=30.0, descri
     describe : callable
         Returns the end of the error line (what was kept, how to resume).
     """
-    from distributed import as_completed
+    as_completed = distributed_module().as_completed
 
     client = connect(scheduler, timeout)
     failed = True

@@ -24,7 +24,7 @@ import warnings
 
 import numpy as np
 
-from ..errors import HazardvalError
+from ..errors import HazardvalError, OutputError
 from ..model.execution import METRICS
 from ..model.scenario import READINGS, Scenario
 from ..model.validation import check_int
@@ -116,7 +116,7 @@ class _TrialStore:
 
 def _table2_sweep(setting: dict, seeds: int, first_seed: int = 0):
     """The Stage 1 sweep of the Table 2 methods under ``setting``, on seeds ``first_seed, ...``."""
-    return get_stage("stage1", seeds=tuple(range(first_seed, first_seed + seeds)), methods=list(TABLE2),
+    return get_stage("stage1", seeds=tuple(range(first_seed, first_seed + seeds)), objectives=list(TABLE2),
                      scenario=dict(setting))
 
 
@@ -133,7 +133,7 @@ def _evaluate(settings: dict, seeds: int, *, workers, scheduler, tag, first_seed
         for chunk_id, s, start, stop in chunks_of(sweep, SEEDS_PER_CHUNK):
             item = (f"t{number:05d}-{chunk_id}", number)
             order[number].append(item)
-            tasks.append((item, (kwargs[s], tuple(sweep.methods), tuple(sweep.seeds[start:stop]))))
+            tasks.append((item, (kwargs[s], tuple(sweep.objectives), tuple(sweep.seeds[start:stop]))))
     chunks = {}
 
     def finish(item, array):  # array: (methods, seeds, METRICS)
@@ -186,6 +186,12 @@ def calibrate(*, budget=500, seeds=100, batch=16, seed=0, validate=16, out=None,
         One entry per evaluated setting along ``trial``: its values (coordinates named after
         the settings), ``means`` and ``relative_error`` per Table 2 cell, ``mean_relative_error``.
     """
+    try:
+        import optuna  # noqa: F401 - only whether it is installed, before anything starts
+    except ImportError:
+        raise HazardvalError("the calibration search needs optuna, which is not installed",
+                             remedy="pip install 'hazardval[calibrate]'") from None
+
     budget = check_int("budget", budget, low=1, high=100_000)
     validate = check_int("validate", validate, low=1, high=budget)
     seeds = check_int("seeds", seeds, low=1, high=100_000)
@@ -254,7 +260,7 @@ def _search(store, *, budget, seeds, batch, seed, validate, key, workers, schedu
                 stored = store.load(number) if store else None
                 if stored is not None:
                     if stored[0] != _jsonable(setting):
-                        raise HazardvalError(f"checkpoint {store.folder} does not match this calibration; delete it "
+                        raise OutputError(f"checkpoint {store.folder} does not match this calibration; delete it "
                                              "or pass --fresh")
                     means[number] = stored[1]
                 else:
@@ -416,7 +422,7 @@ def chance_delta_sweep(profile="spec", *, deltas=DELTA_GRID, seeds=100, workers=
     from .sweep import run_sweep
 
     methods = [f"chance_constrained(delta={float(d)!r})" for d in deltas]
-    return run_sweep(get_stage("stage1", profile=profile, methods=methods, seeds=seeds), workers=workers,
+    return run_sweep(get_stage("stage1", profile=profile, objectives=methods, seeds=seeds), workers=workers,
                      scheduler=scheduler, progress=progress, command=f"chance_delta_sweep({profile!r})")
 
 

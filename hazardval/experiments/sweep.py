@@ -28,7 +28,7 @@ import numpy as np
 from ..errors import InputError
 from ..model.validation import check_int, check_real
 from ..model.execution import METRICS, simulate_seeds
-from ..model.objectives import parse_method
+from ..model.objectives import parse_objective
 from ..model.scenario import Scenario
 from . import cost as costs
 from .backends import run_dask, run_local
@@ -63,7 +63,7 @@ def _check_shape(sweep) -> None:
     if not isinstance(sweep, Stage):
         raise InputError(f"stage must be a hazardval Stage or a stage name; got {sweep!r}")
     check_scenario_keys(sweep.scenario)
-    for facet in ("structures", "densities", "lethalities", "methods", "seeds"):
+    for facet in ("structures", "densities", "lethalities", "objectives", "seeds"):
         if len(getattr(sweep, facet)) == 0:
             raise InputError(f"{facet} must not be empty")
 
@@ -71,18 +71,18 @@ def _check_shape(sweep) -> None:
 def validate_stage(sweep: Stage) -> Stage:
     """Check every facet before any work starts (one-line ``HazardvalError`` otherwise)."""
     _check_shape(sweep)
-    for facet in ("structures", "densities", "lethalities", "methods", "seeds"):
+    for facet in ("structures", "densities", "lethalities", "objectives", "seeds"):
         values = getattr(sweep, facet)
         if len(set(values)) != len(values):
             raise InputError(f"{facet} must not repeat values; got {list(values)}")
     for seed in sweep.seeds:
         check_int("seeds", seed, low=0)
-    labels = [parse_method(m).label for m in sweep.methods]
+    labels = [parse_objective(m).label for m in sweep.objectives]
     if len(set(labels)) != len(labels):
-        raise InputError(f"methods must be distinct; got {list(sweep.methods)}")
+        raise InputError(f"objectives must be distinct; got {list(sweep.objectives)}")
     for scenario in scenarios_of(sweep):  # validates every scenario parameter
         costs.check_world_weights(scenario)
-    return sweep.with_overrides(methods=labels)
+    return sweep.with_overrides(objectives=labels)
 
 
 def estimate_cost(sweep, *, workers=None, scheduler=None, seeds_per_chunk=SEEDS_PER_CHUNK, limits=None):
@@ -101,7 +101,7 @@ def estimate_cost(sweep, *, workers=None, scheduler=None, seeds_per_chunk=SEEDS_
     grid = sweep.scenario.get("grid_size", Scenario.__dataclass_fields__["grid_size"].default)
     costs.check_grid(grid, sweep.n_scenarios, limits)
     processes = 1 if scheduler is not None else _local_workers(workers, sweep.n_scenarios * len(sweep.seeds))
-    estimate = costs.estimate(scenarios_of(sweep), len(sweep.methods), len(sweep.seeds), processes=processes,
+    estimate = costs.estimate(scenarios_of(sweep), len(sweep.objectives), len(sweep.seeds), processes=processes,
                               seeds_per_chunk=seeds_per_chunk)
     return costs.check(estimate, limits)
 
@@ -109,12 +109,12 @@ def estimate_cost(sweep, *, workers=None, scheduler=None, seeds_per_chunk=SEEDS_
 def fingerprint(sweep: Stage) -> str:
     """Hash of everything that determines the sweep's numbers.
 
-    Every scenario's canonical parameters, the methods and seeds, and the package's own
+    Every scenario's canonical parameters, the objectives and seeds, and the package's own
     source code: a checkpoint made by other code is refused rather than mixed in.
     """
     payload = json.dumps({
         "scenarios": [scenario.canonical_parameters() for scenario in scenarios_of(sweep)],
-        "methods": [parse_method(m).label for m in sweep.methods],
+        "objectives": [parse_objective(m).label for m in sweep.objectives],
         "seeds": [int(s) for s in sweep.seeds],
         "source": _source_digest(),
         "format": FORMAT_VERSION,
@@ -242,11 +242,11 @@ def _dataset(sweep, results, key, command, scheduler, workers, attrs):
 def _compute(sweep, key, store, *, workers, scheduler, progress, seeds_per_chunk, dask_timeout, report):
     """The results array ``(scenarios, methods, seeds, METRICS)``: the stored chunks, the rest computed."""
     chunks = chunks_of(sweep, seeds_per_chunk)
-    n_methods = len(sweep.methods)
-    results = np.full((sweep.n_scenarios, n_methods, len(sweep.seeds), len(METRICS)), np.nan)
+    n_objectives = len(sweep.objectives)
+    results = np.full((sweep.n_scenarios, n_objectives, len(sweep.seeds), len(METRICS)), np.nan)
     todo = []
     for chunk_id, s, start, stop in chunks:
-        done = store.load(chunk_id, (n_methods, stop - start, len(METRICS))) if store else None
+        done = store.load(chunk_id, (n_objectives, stop - start, len(METRICS))) if store else None
         if done is None:
             todo.append((chunk_id, s, start, stop))
         else:
@@ -255,7 +255,7 @@ def _compute(sweep, key, store, *, workers, scheduler, progress, seeds_per_chunk
     if report is not None:  # every check passed: the work starts now
         report()
     bar = progress_reporter(sweep.n_runs, enabled=progress, desc=sweep.name, unit="run")
-    bar.update(sweep.n_runs - sum(stop - start for _, _, start, stop in todo) * n_methods)
+    bar.update(sweep.n_runs - sum(stop - start for _, _, start, stop in todo) * n_objectives)
     finished = [len(chunks) - len(todo)]
 
     def finish(item, array):
@@ -264,14 +264,14 @@ def _compute(sweep, key, store, *, workers, scheduler, progress, seeds_per_chunk
         if store:
             store.save(chunk_id, array)
         finished[0] += 1
-        bar.update((stop - start) * n_methods)
+        bar.update((stop - start) * n_objectives)
 
     def kept():
         where = f"checkpointed in {store.folder}; run the same command again to resume" if store \
             else "nothing was kept (no output file)"
         return f"{finished[0]} of {len(chunks)} chunks done, {where}"
 
-    tasks = [(item, (_scenario_kwargs(sweep, item[1]), tuple(sweep.methods), tuple(sweep.seeds[item[2]:item[3]])))
+    tasks = [(item, (_scenario_kwargs(sweep, item[1]), tuple(sweep.objectives), tuple(sweep.seeds[item[2]:item[3]])))
              for item in todo]
     try:
         run_tasks(tasks, finish, workers=workers, scheduler=scheduler, tag=key, dask_timeout=dask_timeout,
@@ -322,8 +322,8 @@ def _warm_up(tasks):
 
 
 def run_stage(name, *, data_dir="data", seeds=None, structures=None, densities=None, lethalities=None,
-              methods=None, scenario=None, profile="spec", workers=None, scheduler=None, fresh=False, progress=False,
-              command=None, limits=None, analysis=None):
+              objectives=None, scenario=None, profile="spec", workers=None, scheduler=None, fresh=False, progress=False,
+              command=None, limits=None, analysis=None, methods=None):
     """Run the stage ``name`` under ``profile`` with optional overrides into ``<data_dir>/<name>.nc``.
 
     ``None`` (or an empty ``scenario``) keeps the stage's own value; this is the call
@@ -339,6 +339,8 @@ def run_stage(name, *, data_dir="data", seeds=None, structures=None, densities=N
         The analysis parameters of the calling notebook (bootstrap, degeneracy
         thresholds, ...), recorded in the dataset's ``analysis_parameters`` attribute
         so that later pages read what this stage used.
+    methods : sequence of str, optional
+        Deprecated alias of ``objectives`` (kept one release).
 
     Returns
     -------
@@ -347,7 +349,7 @@ def run_stage(name, *, data_dir="data", seeds=None, structures=None, densities=N
     if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool):
         check_int("seeds", seeds, low=1)
     facets = {"seeds": seeds, "structures": structures, "densities": densities,
-              "lethalities": lethalities, "methods": methods}
+              "lethalities": lethalities, "objectives": objectives, "methods": methods}
     overrides = {key: value for key, value in facets.items() if value is not None}
     if scenario:
         overrides["scenario"] = dict(scenario)
