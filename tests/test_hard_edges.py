@@ -157,7 +157,7 @@ def test_defect2_calibration_cost_is_checked_before_anything(tmp_path, capsys, m
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(calibration, "_evaluate", lambda *a, **k: (_ for _ in ()).throw(AssertionError("started")))
     result = H.run_cli_in_process(["calibrate", "--budget", "100000", "--seeds", "100000", "--validate", "16"], capsys)
-    H.one_line_error(result, "calibration", "runs", "--limit runs=")
+    _refused(result, "runs", "--limit runs=")
     assert list(tmp_path.iterdir()) == [], "a refused calibration made something"
 
 

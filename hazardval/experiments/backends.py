@@ -137,31 +137,24 @@ def _unreachable(scheduler, timeout, error):
 
 
 def _probe(scheduler, timeout):
-    """Ask ``scheduler`` who it is, all within ``timeout`` seconds (in a thread of its own: the
-    caller may be inside a running event loop, e.g. a notebook)."""
+    """Ask ``scheduler`` who it is, connection and answer within ``timeout`` seconds (in a thread of
+    its own: the caller may be inside a running event loop, e.g. a notebook)."""
     import asyncio
     from concurrent.futures import ThreadPoolExecutor
 
-    from distributed.comm import connect as dask_connect
-
     async def identity():
-        comm = await dask_connect(scheduler, timeout=timeout)
+        comm = await distributed_module().comm.connect(scheduler, timeout=timeout)
         try:
             await comm.write({"op": "identity", "reply": True})
             return await comm.read()
         finally:
             comm.abort()
 
-    def ask():
-        return asyncio.run(asyncio.wait_for(identity(), timeout))
-
-    with _quiet_distributed(), ThreadPoolExecutor(1, thread_name_prefix="hazardval-dask-probe") as pool:
+    with _quiet_distributed(), ThreadPoolExecutor(1) as pool:
         try:
-            answer = pool.submit(ask).result()
-        except (OSError, asyncio.TimeoutError, TimeoutError) as error:
-            if isinstance(error, (asyncio.TimeoutError, TimeoutError)) and not str(error):
-                error = TimeoutError("no answer")
-            raise _unreachable(scheduler, timeout, error) from None
+            answer = pool.submit(asyncio.run, asyncio.wait_for(identity(), timeout)).result()
+        except (OSError, TimeoutError) as error:  # asyncio.TimeoutError is TimeoutError from Python 3.11
+            raise _unreachable(scheduler, timeout, error if str(error) else TimeoutError("no answer")) from None
         except Exception as error:  # noqa: BLE001 - whatever a foreign peer makes the protocol raise
             answer = error
     if not isinstance(answer, dict) or answer.get("type") != "Scheduler":

@@ -17,7 +17,6 @@ the sampler through the stored trials and evaluates only the rest.
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import json
 import warnings
@@ -217,25 +216,12 @@ def calibrate(*, budget=500, seeds=100, batch=16, seed=0, validate=16, out=None,
 
 
 def calibration_cost(*, budget=500, seeds=100, validate=16, workers=None, scheduler=None, limits=None):
-    """The calibration's cost estimate (every evaluation a Table 2 sweep of ``seeds`` seeds), checked
-    against ``limits`` before anything starts.
+    """The calibration's cost: its ``budget + validate`` evaluations as one Table 2 sweep of that many times
+    ``seeds`` seeds, checked against ``limits`` before anything starts (:class:`~.cost.LimitError`)."""
+    from .sweep import estimate_cost
 
-    Raises
-    ------
-    LimitError
-    """
-    from . import cost as costs
-    from .sweep import _local_workers, scenarios_of
-
-    sweep = _table2_sweep(spec_setting(), seeds)
-    processes = 1 if scheduler is not None else _local_workers(workers, sweep.n_scenarios * seeds)
-    one = costs.estimate(scenarios_of(sweep), len(TABLE2), seeds, processes=processes)
-    evaluations = budget + validate
-    total = dataclasses.replace(
-        one, seeds=one.seeds * evaluations, runs=one.runs * evaluations, deployments=one.deployments * evaluations,
-        core_seconds={part: seconds * (1 if part == "path template build" else evaluations)
-                      for part, seconds in one.core_seconds.items()})
-    return costs.check(total, limits, what="the calibration")
+    sweep = get_stage("stage1", seeds=seeds * (budget + validate), objectives=list(TABLE2), scenario=spec_setting())
+    return estimate_cost(sweep, workers=workers, scheduler=scheduler, limits=limits)
 
 
 def _search(store, *, budget, seeds, batch, seed, validate, key, workers, scheduler, progress, command):

@@ -1,22 +1,13 @@
 """What a sweep will cost, estimated before any work, and the limits it must stay within.
 
-Some settings pass every parameter check and still cannot finish: an 8-neighbour planner
-with horizon 9 has about twelve million distinct path sets (3.5 GB to build them), with
-horizon 12 billions; ``grid_size=30000`` needs hundreds of GB of per-cell arrays,
-``deployments=1e9`` or ``n_clusters=1e9`` run for centuries, ``--seeds 10000000`` fills
-memory with results.
-:func:`estimate` computes, from the settings alone, the number of runs, the path-template
-sets per decision, the peak memory and the compute time; :func:`check` compares them
-with :class:`Limits` and refuses with one line that prints the numbers and says how to
-raise the limit. :func:`check_grid` runs first, before any per-cell array exists, and
-:func:`check_maps` in every :class:`~hazardval.model.scenario.Scenario`.
-
-The constants are rough upper estimates measured on the 2-core development machine
-(numba kernels warm); they are meant to tell seconds from days, not to time a run.
-
-:func:`check_world_weights` refuses structure settings whose hazard weights degenerate
-(``gradient_power=1e6`` overflows ``distance ** gradient_power`` and would put every
-hazard in row 0; a frontier band too narrow to reach any cell makes the draw uniform).
+Settings that pass every parameter check can still not finish (horizon 9 with 8 neighbours:
+twelve million path sets; ``grid_size=30000``, ``deployments=1e9``, ``n_clusters=1e9``,
+``--seeds 1e10``). :func:`estimate` counts, from the settings alone, runs, deployments,
+clusters, path sets, peak memory and compute time (rough upper constants measured on the
+2-core development machine); :func:`check` refuses what exceeds :class:`Limits` in one
+line with the numbers and the limit to raise. :func:`check_grid` runs before any per-cell
+array exists, :func:`check_maps` in every :class:`~hazardval.model.scenario.Scenario`, and
+:func:`check_world_weights` refuses structure settings whose hazard weights degenerate.
 """
 
 from __future__ import annotations
@@ -273,15 +264,13 @@ def estimate(scenarios, n_methods: int, n_seeds: int, *, processes: int = 1, see
                     horizon=widest[0], connectivity=widest[1], memory=memory, core_seconds=seconds)
 
 
-def check(cost: Estimate, limits=None, *, what="the sweep") -> Estimate:
+def check(cost: Estimate, limits=None) -> Estimate:
     """Refuse ``cost`` when it exceeds ``limits``: one line with the numbers and the limit to raise.
 
     Parameters
     ----------
     cost : Estimate
     limits : Limits, dict or list of "name=value", optional
-    what : str
-        What the cost is of, as the message names it ("the sweep", "the calibration").
 
     Raises
     ------
@@ -302,24 +291,24 @@ def check(cost: Estimate, limits=None, *, what="the sweep") -> Estimate:
             limit="clusters", needed=_round_up(cost.clusters))
     if cost.runs > limits.runs:
         raise LimitError(
-            f"{what} has {cost.runs:,} runs ({cost.scenarios} scenario(s) x {cost.methods} methods x "
+            f"the sweep has {cost.runs:,} runs ({cost.scenarios} scenario(s) x {cost.methods} methods x "
             f"{cost.seeds:,} seeds), more than the limit runs={limits.runs:,}; use fewer seeds or methods",
             limit="runs", needed=_round_up(cost.runs))
     if cost.deployments > limits.deployments:
         raise LimitError(
-            f"{what} has {cost.deployments:,} deployments ({cost.runs:,} runs), more than the limit "
+            f"the sweep has {cost.deployments:,} deployments ({cost.runs:,} runs), more than the limit "
             f"deployments={limits.deployments:,}; use fewer deployments, seeds or methods",
             limit="deployments", needed=_round_up(cost.deployments))
     if cost.peak_memory > limits.memory:
         part = _largest(cost.memory)
         raise LimitError(
-            f"{what} needs ~{format_bytes(cost.peak_memory)} of memory ({part}: "
+            f"the sweep needs ~{format_bytes(cost.peak_memory)} of memory ({part}: "
             f"{format_bytes(cost.memory[part])}), more than the limit memory={format_bytes(limits.memory)}; "
             "use smaller settings", limit="memory", needed=_round_up_bytes(cost.peak_memory))
     if cost.core_hours > limits.core_hours:
         part = _largest(cost.core_seconds)
         raise LimitError(
-            f"{what} needs ~{_hours(cost.core_hours)} of compute ({part}: {_hours(cost.core_seconds[part] / 3600)}; "
+            f"the sweep needs ~{_hours(cost.core_hours)} of compute ({part}: {_hours(cost.core_seconds[part] / 3600)}; "
             f"{cost.runs:,} runs, {cost.sets:,} path sets per decision), more than the limit "
             f"core_hours={limits.core_hours:g}; use smaller settings", limit="core_hours",
             needed=_round_up(cost.core_hours))

@@ -6,13 +6,10 @@ existing ``dask.distributed`` cluster (:mod:`~hazardval.experiments.backends`); 
 depends only on its scenario, method and seed, so the dataset is bit-identical whatever
 the backend, worker count or order.
 
-Before any work the sweep is checked (parameters, then its cost against
-:class:`~hazardval.experiments.cost.Limits`) and its output path (a regular file or a new
-path, in a writable folder). The output is locked for the whole sweep. Finished chunks
-are checkpointed (one file each, written atomically, its checksum in the manifest) in
-``<out>.partial/``; a killed sweep restarted with the same command resumes from them, a
-checkpoint made with other parameters is refused, and a chunk that changed after it was
-written is refused, never merged. The final netCDF file is written atomically.
+Before any work the sweep is checked (parameters, its cost against
+:class:`~hazardval.experiments.cost.Limits`, its output path). Finished chunks go to the
+output's locked checkpoint store (:mod:`~hazardval.experiments.checkpoint`), from which a
+killed or interrupted sweep resumes; the final netCDF file is written atomically.
 """
 
 from __future__ import annotations
