@@ -98,16 +98,15 @@ def table2_cells(means: np.ndarray) -> np.ndarray:
 
 
 class _TrialStore:
-    """The calibration's view of its :class:`~hazardval.experiments.checkpoint.CheckpointStore`:
-    each evaluated setting is a piece (its Table 2 means), the setting itself its metadata."""
+    """The calibration's view of its checkpoint store: a piece per evaluated setting (its Table 2
+    means), the setting its metadata."""
 
     def __init__(self, store):
         self.store, self.folder = store, store.folder
 
     def load(self, number: int, kind: str = "trial"):
-        name = f"{kind}_{number:05d}"
-        means = self.store.load(name, (len(TABLE2), len(TABLE2_COLUMNS)))
-        return None if means is None else (self.store.meta.get(name), means)
+        means = self.store.load(f"{kind}_{number:05d}", (len(TABLE2), len(TABLE2_COLUMNS)))
+        return None if means is None else (self.store.meta.get(f"{kind}_{number:05d}"), means)
 
     def save(self, number: int, setting: dict, means: np.ndarray, kind: str = "trial"):
         self.store.save(f"{kind}_{number:05d}", means, meta=setting)

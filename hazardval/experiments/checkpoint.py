@@ -24,9 +24,8 @@ import numpy as np
 from ..errors import OutputError
 from .files import atomic_write, describe, output_lock, remove_stale_temporaries
 
-#: The manifest is rewritten after every piece while it records at most this many pieces;
-#: beyond (huge sweeps of tiny chunks), only when the rewrite costs at most
-#: :data:`MANIFEST_OVERHEAD` of the time since the last one. It is always written at the end.
+#: The manifest is rewritten after every piece up to this many pieces; beyond, only when the rewrite
+#: costs at most MANIFEST_OVERHEAD of the time since the last one (and always at the end).
 MANIFEST_EVERY_PIECE = 2000
 MANIFEST_OVERHEAD = 0.1
 
@@ -76,33 +75,22 @@ class CheckpointStore:
         if kind not in (None, "a folder"):
             raise OutputError(f"checkpoint {self.folder} must be a folder; it is {kind}",
                               remedy="move it away or choose another output")
-        if kind is None:
-            return
-        if fresh:
-            self.discard()
-            return
-        manifest = self._read_manifest()
-        if manifest is None:  # a foreign store that holds nothing: nothing to lose
-            self.discard()
-            return
-        self.pieces = dict(manifest.get("chunks") or {})
-        self.meta = dict(manifest.get("meta") or {})
-        for leftover in self.folder.glob(".*.tmp"):  # of a killed writer (the output is locked)
-            leftover.unlink(missing_ok=True)
-
-    def _read_manifest(self) -> dict | None:
+        if kind is None or fresh:
+            return self.discard()
         try:
             manifest = json.loads(self.manifest.read_text())
-            found = manifest["fingerprint"]
-            if not isinstance(manifest.get("chunks") or {}, dict) or not isinstance(manifest.get("meta") or {}, dict):
+            found, pieces, meta = manifest["fingerprint"], manifest.get("chunks") or {}, manifest.get("meta") or {}
+            if not isinstance(pieces, dict) or not isinstance(meta, dict):
                 raise TypeError("chunks")
         except (OSError, ValueError, KeyError, TypeError, AttributeError):
             raise CheckpointError(f"checkpoint {self.folder} has no readable manifest") from None
-        if found != self.key:
-            if not manifest.get("chunks") and not any(self.folder.glob("*.npy")):
-                return None
+        if found != key:
+            if not pieces and not any(self.folder.glob("*.npy")):  # a foreign store holding nothing: nothing lost
+                return self.discard()
             raise CheckpointError(f"checkpoint {self.folder} was made with different parameters")
-        return manifest
+        self.pieces, self.meta = dict(pieces), dict(meta)
+        for leftover in self.folder.glob(".*.tmp"):  # of a killed writer (the output is locked)
+            leftover.unlink(missing_ok=True)
 
     def path(self, name: str) -> Path:
         return self.folder / f"{name}.npy"
@@ -146,9 +134,8 @@ class CheckpointStore:
             except OSError as error:
                 raise OutputError(f"could not make the checkpoint folder {self.folder}: "
                                   f"{error.strerror or error}") from None
-        # Checksum first: a piece file on disk is recorded (unless the manifest was not
-        # rewritten, then the piece is computed again); a recorded piece that never got
-        # its file is computed again.
+        # Checksum first: a recorded piece that never got its file, or a file whose checksum
+        # was never written, is computed again.
         self.pieces[name] = digest(data)
         if meta is not None:
             self.meta[name] = meta

@@ -278,40 +278,29 @@ def check(cost: Estimate, limits=None) -> Estimate:
     """
     limits = parse_limits(limits)
     shape = f"horizon {cost.horizon}, connectivity {cost.connectivity}"
-    if cost.sets > limits.sets:
-        build = cost.sets * SECONDS_PER_TEMPLATE_SET
-        raise LimitError(
-            f"the path template of {shape} has ~{cost.sets:,} sets (about {build:,.0f} s and "
-            f"{format_bytes(cost.sets * BYTES_PER_TEMPLATE_SET_BUILD)} to build), more than the limit "
-            f"sets={limits.sets:,}; lower horizon or connectivity", limit="sets", needed=_round_up(cost.sets))
-    if cost.clusters > limits.clusters:
-        raise LimitError(
-            f"n_clusters={cost.clusters:,} Gaussian blobs per world is more than the limit "
-            f"clusters={limits.clusters:,} (each blob is a pass over every cell of every world); use fewer clusters",
-            limit="clusters", needed=_round_up(cost.clusters))
-    if cost.runs > limits.runs:
-        raise LimitError(
-            f"the sweep has {cost.runs:,} runs ({cost.scenarios} scenario(s) x {cost.methods} methods x "
-            f"{cost.seeds:,} seeds), more than the limit runs={limits.runs:,}; use fewer seeds or methods",
-            limit="runs", needed=_round_up(cost.runs))
-    if cost.deployments > limits.deployments:
-        raise LimitError(
-            f"the sweep has {cost.deployments:,} deployments ({cost.runs:,} runs), more than the limit "
-            f"deployments={limits.deployments:,}; use fewer deployments, seeds or methods",
-            limit="deployments", needed=_round_up(cost.deployments))
-    if cost.peak_memory > limits.memory:
-        part = _largest(cost.memory)
-        raise LimitError(
-            f"the sweep needs ~{format_bytes(cost.peak_memory)} of memory ({part}: "
-            f"{format_bytes(cost.memory[part])}), more than the limit memory={format_bytes(limits.memory)}; "
-            "use smaller settings", limit="memory", needed=_round_up_bytes(cost.peak_memory))
-    if cost.core_hours > limits.core_hours:
-        part = _largest(cost.core_seconds)
-        raise LimitError(
-            f"the sweep needs ~{_hours(cost.core_hours)} of compute ({part}: {_hours(cost.core_seconds[part] / 3600)}; "
-            f"{cost.runs:,} runs, {cost.sets:,} path sets per decision), more than the limit "
-            f"core_hours={limits.core_hours:g}; use smaller settings", limit="core_hours",
-            needed=_round_up(cost.core_hours))
+    memory, compute = _largest(cost.memory), _largest(cost.core_seconds)
+    checks = [  # (limit, needed, message, what to change)
+        ("sets", cost.sets, f"the path template of {shape} has ~{cost.sets:,} sets (about "
+         f"{cost.sets * SECONDS_PER_TEMPLATE_SET:,.0f} s and {format_bytes(cost.sets * BYTES_PER_TEMPLATE_SET_BUILD)} "
+         "to build)", "lower horizon or connectivity"),
+        ("clusters", cost.clusters, f"n_clusters={cost.clusters:,} Gaussian blobs per world (each a pass over every "
+         "cell of every world)", "use fewer clusters"),
+        ("runs", cost.runs, f"the sweep has {cost.runs:,} runs ({cost.scenarios} scenario(s) x {cost.methods} methods x "
+         f"{cost.seeds:,} seeds)", "use fewer seeds or methods"),
+        ("deployments", cost.deployments, f"the sweep has {cost.deployments:,} deployments ({cost.runs:,} runs)",
+         "use fewer deployments, seeds or methods"),
+        ("memory", cost.peak_memory, f"the sweep needs ~{format_bytes(cost.peak_memory)} of memory ({memory}: "
+         f"{format_bytes(cost.memory[memory])})", "use smaller settings"),
+        ("core_hours", cost.core_hours, f"the sweep needs ~{_hours(cost.core_hours)} of compute ({compute}: "
+         f"{_hours(cost.core_seconds[compute] / 3600)}; {cost.runs:,} runs, {cost.sets:,} path sets per decision)",
+         "use smaller settings"),
+    ]
+    for name, needed, message, change in checks:
+        limit = getattr(limits, name)
+        if needed > limit:
+            shown = format_bytes(limit) if name == "memory" else f"{limit:,}" if name != "core_hours" else f"{limit:g}"
+            raise LimitError(f"{message}, more than the limit {name}={shown}; {change}", limit=name,
+                             needed=_round_up_bytes(needed) if name == "memory" else _round_up(needed))
     return cost
 
 

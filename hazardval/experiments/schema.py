@@ -158,13 +158,9 @@ def content_checksum(dataset) -> str:
     digest = hashlib.blake2b(digest_size=16)
     for name in sorted(map(str, dataset.variables)):
         values = np.asarray(dataset[name].values)
-        if values.dtype.kind in "OUS":
-            data = "\0".join(map(str, values.ravel().tolist())).encode()
-            kind = "str"
-        else:
-            data = np.ascontiguousarray(values).tobytes()
-            kind = values.dtype.str
-        digest.update(f"{name}|{kind}|{values.shape}|".encode() + data)
+        text = values.dtype.kind in "OUS"  # strings by their text (an object array's bytes are pointers)
+        data = "\0".join(map(str, values.ravel().tolist())).encode() if text else np.ascontiguousarray(values).tobytes()
+        digest.update(f"{name}|{'str' if text else values.dtype.str}|{values.shape}|".encode() + data)
     return "blake2b:" + digest.hexdigest()
 
 
