@@ -87,20 +87,12 @@ def run_local(tasks, workers, finish, function):
 # --------------------------------------------------------------------------- dask
 @contextlib.contextmanager
 def _quiet_distributed():
-    """Silence distributed's own log (reconnection tracebacks) while a failed client closes.
-
-    distributed configures levels on its child loggers too, so each is silenced.
-    """
-    names = ["distributed"] + [name for name in logging.root.manager.loggerDict if name.startswith("distributed.")]
-    loggers = [logging.getLogger(name) for name in names]
-    levels = [logger.level for logger in loggers]
-    for logger in loggers:
-        logger.setLevel(logging.CRITICAL + 1)
+    """No log records (distributed's reconnection tracebacks) while a failing client is probed or closed."""
+    logging.disable(logging.CRITICAL)
     try:
         yield
     finally:
-        for logger, level in zip(loggers, levels):
-            logger.setLevel(level)
+        logging.disable(logging.NOTSET)
 
 
 def distributed_module():
