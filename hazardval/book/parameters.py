@@ -396,7 +396,7 @@ def check_notebook_values(notebook, parameters: dict, values: dict, *, limit_hin
         except LimitError as error:  # the remedy is data: said here in the caller's form
             fix = "" if "limits" not in parameters else "; or raise the limit with " + (
                 limit_hint or "limits={{'{name}': '{value}'}}").format(name=error.limit, value=error.needed)
-            raise HazardvalError(f"notebook {notebook}: {str(error).splitlines()[0]}{fix}") from None
+            raise InputError(f"notebook {notebook}: {str(error).splitlines()[0]}{fix}") from None
         except HazardvalError as error:
             raise InputError(f"notebook {notebook}: {str(error).splitlines()[0]}") from None
     return checked
