@@ -179,10 +179,12 @@ def test_import_hazardval_is_light():
 
 
 @pytest.mark.slow  # a fresh interpreter
-def test_the_core_and_local_sweeps_run_without_dask_or_optuna(tmp_path):
+def test_the_core_and_local_sweeps_run_without_distributed_or_optuna(tmp_path):
+    # dask's small core is a dependency (dask.utils reads and prints the cost limits' sizes);
+    # the cluster (distributed) and the search (optuna) are the extras [dask] and [calibrate].
     out = _fresh(f"""
         import json, sys
-        for name in ("dask", "distributed", "optuna"):
+        for name in ("distributed", "optuna"):
             sys.modules[name] = None  # "not installed": importing it raises ImportError
         import hazardval as hv
         from hazardval.errors import ClusterError, HazardvalError
