@@ -4,12 +4,16 @@ Both backends call ``finish(item, result)`` in the calling process for every chu
 completion order; the sweep stores (and checkpoints) each result there.
 
 * Local workers die with their parent: each asks the kernel for ``SIGKILL`` when its
-  parent dies (``prctl(PR_SET_PDEATHSIG)`` on Linux; elsewhere a thread that polls the
-  parent's pid), so a SIGKILL of ``hazardval sweep`` or ``reproduce`` leaves no worker
-  behind.
+  parent dies (``prctl(PR_SET_PDEATHSIG)``, Linux), so a SIGKILL of ``hazardval sweep`` or
+  ``reproduce`` leaves no worker behind.
+* Ctrl-C (SIGINT) winds the local workers down: the chunks not started are cancelled, the
+  ones running finish and are handed to ``finish`` (so checkpointed) before the
+  interrupt goes on; a second Ctrl-C stops at once. Workers ignore SIGINT themselves.
 * Dask failures end within ``timeout`` seconds with one line (:class:`DaskError`): a
-  scheduler that cannot be reached, a scheduler that dies, a cluster left without
-  workers. The chunks finished until then stay in the checkpoint.
+  scheduler that cannot be reached or does not answer (the whole connection and
+  handshake, probed before the client is made), a peer that is no dask scheduler, a
+  scheduler that dies, a cluster left without workers. The chunks finished until then
+  stay in the checkpoint.
 """
 
 from __future__ import annotations
@@ -19,10 +23,9 @@ import logging
 import os
 import signal
 import sys
-import threading
 import time
 
-from ..errors import ClusterError, HazardvalError
+from ..errors import ClusterError
 
 #: Seconds between two health checks of a dask cluster while no chunk finishes.
 DASK_POLL = 0.1
@@ -34,35 +37,25 @@ class DaskError(ClusterError):
 
 # --------------------------------------------------------------------------- local workers
 def die_with_parent(parent_pid: int) -> None:
-    """Make this (worker) process die when ``parent_pid`` does.
-
-    On Linux the kernel sends SIGKILL at the parent's death (``PR_SET_PDEATHSIG``);
-    elsewhere a daemon thread checks every second that the parent is still ours.
-    """
+    """Make this (worker) process die when ``parent_pid`` does (Linux: ``PR_SET_PDEATHSIG``), and
+    leave Ctrl-C to the parent."""
     if sys.platform.startswith("linux"):
         import ctypes
 
-        libc = ctypes.CDLL(None, use_errno=True)
         PR_SET_PDEATHSIG = 1
-        if libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) != 0:  # pragma: no cover - always allowed
-            _poll_parent(parent_pid)
-    else:  # pragma: no cover - not Linux
-        _poll_parent(parent_pid)
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
     if os.getppid() != parent_pid:  # the parent died before we could ask
         os._exit(1)
-
-
-def _poll_parent(parent_pid):
-    def watch():
-        while os.getppid() == parent_pid:
-            time.sleep(1.0)
-        os._exit(1)
-
-    threading.Thread(target=watch, name="hazardval-parent-watch", daemon=True).start()
+    # Ctrl-C reaches the whole process group: the parent decides (it lets running chunks finish).
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def run_local(tasks, workers, finish, function):
-    """Run ``function(*args)`` for every ``(item, args)`` of ``tasks`` in worker processes."""
+    """Run ``function(*args)`` for every ``(item, args)`` of ``tasks`` in worker processes.
+
+    On KeyboardInterrupt the chunks not started are cancelled and the running ones are
+    waited for and handed to ``finish`` before the interrupt is raised again.
+    """
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
@@ -70,9 +63,21 @@ def run_local(tasks, workers, finish, function):
     with ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=die_with_parent,
                              initargs=(os.getpid(),)) as pool:
         futures = {pool.submit(function, *args): item for item, args in tasks}
+        handed = set()
         try:
             for future in as_completed(futures):
                 finish(futures[future], future.result())
+                handed.add(future)
+        except KeyboardInterrupt:
+            running = [future for future in futures if future not in handed and not future.cancel()]
+            try:
+                for future in as_completed(running):
+                    if future.exception() is None:
+                        finish(futures[future], future.result())
+            except KeyboardInterrupt:  # a second Ctrl-C: stop now
+                for process in list(getattr(pool, "_processes", {}).values()):
+                    process.kill()
+            raise
         except BaseException:
             for future in futures:
                 future.cancel()
@@ -82,20 +87,12 @@ def run_local(tasks, workers, finish, function):
 # --------------------------------------------------------------------------- dask
 @contextlib.contextmanager
 def _quiet_distributed():
-    """Silence distributed's own log (reconnection tracebacks) while a failed client closes.
-
-    distributed configures levels on its child loggers too, so each is silenced.
-    """
-    names = ["distributed"] + [name for name in logging.root.manager.loggerDict if name.startswith("distributed.")]
-    loggers = [logging.getLogger(name) for name in names]
-    levels = [logger.level for logger in loggers]
-    for logger in loggers:
-        logger.setLevel(logging.CRITICAL + 1)
+    """No log records (distributed's reconnection tracebacks) while a failing client is probed or closed."""
+    logging.disable(logging.CRITICAL)
     try:
         yield
     finally:
-        for logger, level in zip(loggers, levels):
-            logger.setLevel(level)
+        logging.disable(logging.NOTSET)
 
 
 def distributed_module():
@@ -109,16 +106,53 @@ def distributed_module():
 
 
 def connect(scheduler, timeout):
-    """A dask client of ``scheduler``, or one line saying why there is none."""
+    """A dask client of ``scheduler``, or one line saying why there is none.
+
+    The scheduler must first answer an identity request within ``timeout`` seconds (the
+    connection and the handshake together): a peer that accepts the connection and never
+    answers, or answers as no dask scheduler does, is refused before any client exists.
+    """
     Client = distributed_module().Client
 
+    _probe(scheduler, timeout)
     try:
         with _quiet_distributed():
             return Client(scheduler, timeout=f"{timeout}s", set_as_default=False)
     except (OSError, TimeoutError) as error:
-        reason = (str(error).strip().splitlines() or [type(error).__name__])[0]
-        raise DaskError(f"scheduler {scheduler} could not be reached within {timeout:g} s ({reason}); check the "
-                        "address and that the scheduler runs, or run without a scheduler") from None
+        raise _unreachable(scheduler, timeout, error) from None
+
+
+def _unreachable(scheduler, timeout, error):
+    reason = (str(error).strip().splitlines() or [type(error).__name__])[0]
+    return DaskError(f"scheduler {scheduler} could not be reached within {timeout:g} s ({reason})",
+                     remedy="check the address and that the scheduler runs, or run without a scheduler")
+
+
+def _probe(scheduler, timeout):
+    """Ask ``scheduler`` who it is, connection and answer within ``timeout`` seconds (in a thread of
+    its own: the caller may be inside a running event loop, e.g. a notebook)."""
+    import asyncio
+    from concurrent.futures import ThreadPoolExecutor
+
+    async def identity():
+        comm = await distributed_module().comm.connect(scheduler, timeout=timeout)
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    with _quiet_distributed(), ThreadPoolExecutor(1) as pool:
+        try:
+            answer = pool.submit(asyncio.run, asyncio.wait_for(identity(), timeout)).result()
+        except (OSError, TimeoutError) as error:  # asyncio.TimeoutError is TimeoutError from Python 3.11
+            raise _unreachable(scheduler, timeout, error if str(error) else TimeoutError("no answer")) from None
+        except Exception as error:  # noqa: BLE001 - whatever a foreign peer makes the protocol raise
+            answer = error
+    if not isinstance(answer, dict) or answer.get("type") != "Scheduler":
+        raise DaskError(f"{scheduler} is not a dask scheduler (it answered the handshake with "
+                        f"{type(answer).__name__})",
+                        remedy="check the address (the scheduler's port, usually 8786), or run without a scheduler")
 
 
 class _Watchdog:

@@ -7,10 +7,13 @@ deployments. :func:`stage` returns a :class:`Stage` with any facet overridden.
 
 from __future__ import annotations
 
+import numbers
+import sys
 from dataclasses import dataclass, field, replace
 
 from ..errors import InputError
 from ..model.objectives import make_objective
+from ..model.validation import check_int
 from ..model.scenario import Scenario
 
 FACETS = ("structures", "densities", "lethalities", "objectives", "seeds", "scenario")
@@ -18,7 +21,7 @@ FACETS = ("structures", "densities", "lethalities", "objectives", "seeds", "scen
 DEPRECATED_FACETS = {"methods": "objectives"}
 #: Scenario keywords a stage's ``scenario`` may set (the three facets have their own lists).
 SCENARIO_KEYS = tuple(f.name for f in Scenario.__dataclass_fields__.values()
-                      if f.init and f.name not in ("structure", "density", "lethality"))
+                      if f.init and f.name not in ("structure", "density", "lethality", "limits"))
 
 _ALPHAS_1 = (0.3, 0.5, 0.65, 0.8, 1.0, 1.25, 1.5, 2.0)
 _ETAS_1 = (0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
@@ -74,10 +77,13 @@ class Stage:
         unknown = sorted(set(changes) - set(FACETS) - {"name", "profile"})
         if unknown:
             raise InputError(f"stage overrides must be among ({', '.join(FACETS)}); got {', '.join(unknown)}")
-        if isinstance(changes.get("seeds"), int):
-            changes["seeds"] = tuple(range(changes["seeds"]))
+        seeds = changes.get("seeds")
+        if isinstance(seeds, numbers.Integral) and not isinstance(seeds, bool):
+            # A range, never a tuple: the count is checked against the cost limits before
+            # anything of its size exists (10**10 seeds must be refused at once).
+            changes["seeds"] = range(check_int("seeds", seeds, low=1, high=sys.maxsize))
         for key in ("structures", "densities", "lethalities", "objectives", "seeds"):
-            if key in changes:
+            if key in changes and not isinstance(changes[key], range):
                 changes[key] = tuple(changes[key])
         if "scenario" in changes:
             check_scenario_keys(changes["scenario"])
