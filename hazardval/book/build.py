@@ -1,14 +1,19 @@
-"""Building the Jupyter Book (v1) to HTML, in a staging folder swapped in only on success.
+"""Building the Jupyter Book (v1) to HTML, and publishing results so that a kill cannot tear them.
 
-:func:`run_build` runs ``jupyter-book build`` into a given output folder;
-:func:`build_book` builds into a fresh staging folder beside the book and, only when the
-build succeeded, swaps the result in for ``<book>/_build`` (:func:`swap_in`). A failed
-build leaves the previous HTML untouched.
+:func:`run_build` runs ``jupyter-book build`` into a given output folder (the build dies
+with its caller: no orphan survives a SIGKILL). :func:`build_book` builds into a fresh
+staging folder and publishes it as ``<book>/_build`` only on success.
+
+:func:`publish` moves results into place under a journal: the moves are written to
+:data:`JOURNAL` first and then made; a run killed in between leaves the journal, and the
+next ``hazardval reproduce`` or ``hazardval build`` finishes them (:func:`finish_publish`)
+before anything else, so pages, datasets and HTML never stay half-swapped.
 """
 
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import re
 import shutil
@@ -34,11 +39,12 @@ def build_book(
     all_pages: bool = True,
     timeout: float | None = 1800,
     quiet: bool = True,
+    record: dict | None = None,
 ) -> Path:
     """Build the Jupyter Book to HTML in a staging folder, then swap it in; return the HTML directory.
 
     The build runs into a fresh hidden folder beside ``<output_dir>/_build``; only when
-    it succeeds does the result replace ``<output_dir>/_build`` (:func:`swap_in`), so a
+    it succeeds does the result replace ``<output_dir>/_build`` (:func:`publish`), so a
     failed build leaves the previous book as it was. Notebooks are not executed
     (``execute_notebooks: off`` in ``_config.yml``).
 
@@ -54,6 +60,8 @@ def build_book(
         Where ``_build/`` goes; default ``book_dir`` (``book/_build/html``).
     warnings_as_errors, keep_going, all_pages, timeout, quiet
         See :func:`run_build`.
+    record : dict, optional
+        Written beside the HTML (:func:`build_record`).
 
     Returns
     -------
@@ -75,7 +83,9 @@ def build_book(
         run_build(root, source_dir=root / book_dir, config=root / config, output_base=staging,
                   warnings_as_errors=warnings_as_errors, keep_going=keep_going, all_pages=all_pages,
                   timeout=timeout, quiet=quiet)
-        swap_in(staging / "_build", target)
+        if record is not None:
+            write_record(staging / "_build", record)
+        publish(beside, [(staging / "_build", target)])
     return target / "html"
 
 
@@ -90,17 +100,100 @@ def staging_folder(beside, prefix):
         shutil.rmtree(folder, ignore_errors=True)
 
 
-def swap_in(new: Path, target: Path) -> None:
-    """Replace the folder ``target`` by ``new``: two renames, the old copy removed after."""
-    new, target = Path(new), Path(target)
-    old = None
-    if target.exists():
-        old = target.with_name(f".{target.name}.old-{os.getpid()}")
-        shutil.rmtree(old, ignore_errors=True)
-        os.replace(target, old)
-    os.replace(new, target)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+#: The journal of a publish in progress (in the repository root; see :func:`publish`).
+JOURNAL = ".book-publish.json"
+#: Where replaced folders wait until the publish is complete.
+TRASH = ".book-publish-trash"
+
+
+def publish(root, moves, removals=()) -> None:
+    """Move every ``(source, target)`` of ``moves`` into place, then delete ``removals``.
+
+    Files and folders; a target folder is replaced whole. The plan is written to
+    ``root/JOURNAL`` before the first move, so a kill at any point is finished by the next
+    :func:`finish_publish`. Sources must be on the filesystem of their targets.
+    """
+    root = Path(root)
+    shutil.rmtree(root / TRASH, ignore_errors=True)
+    entries = [{"source": str(source), "target": str(target), "old": str(root / TRASH / str(i))}
+               for i, (source, target) in enumerate(moves)]
+    from ..experiments.files import atomic_write
+
+    text = json.dumps({"moves": entries, "remove": [str(p) for p in removals]})
+    atomic_write(root / JOURNAL, lambda name: Path(name).write_text(text))
+    finish_publish(root)
+
+
+def finish_publish(root) -> bool:
+    """Finish the publish a killed run left in ``root`` (its journal); True if there was one.
+
+    Each step is checked before it is made, so this can itself be killed and rerun.
+    Also puts back a ``_build`` folder that an older version left hidden mid-swap.
+    """
+    root = Path(root)
+    _restore_hidden_builds(root / "book")
+    journal = root / JOURNAL
+    if not journal.is_file():
+        return False
+    plan = json.loads(journal.read_text())
+    for entry in plan["moves"]:
+        source, target, old = (Path(entry[k]) for k in ("source", "target", "old"))
+        if not (source.exists() or source.is_symlink()):
+            continue  # moved already
+        if target.is_dir() and not target.is_symlink():
+            old.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(target, old)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        os.replace(source, target)
+    for path in map(Path, plan["remove"]):
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path, ignore_errors=True)
+        else:
+            path.unlink(missing_ok=True)
+    shutil.rmtree(root / TRASH, ignore_errors=True)
+    journal.unlink()
+    return True
+
+
+def _restore_hidden_builds(book):
+    hidden = sorted(book.glob("._build.old-*")) if book.is_dir() else []
+    if hidden and not (book / "_build").exists():
+        os.replace(hidden.pop(), book / "_build")
+    for folder in hidden:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+#: What a build records beside its HTML: the content keys it was built from.
+RECORD = "hazardval-build.json"
+
+
+def build_record(build_dir) -> dict:
+    """``{"html": key, "pdf": key or None}`` of the book built in ``build_dir`` ({} if none)."""
+    path = Path(build_dir) / RECORD
+    if not (Path(build_dir) / "html" / "index.html").is_file() or not path.is_file():
+        return {}
+    try:
+        return json.loads(path.read_text())
+    except ValueError:
+        return {}
+
+
+def write_record(build_dir, record) -> Path:
+    """Write :func:`build_record`'s file into ``build_dir``."""
+    path = Path(build_dir) / RECORD
+    path.write_text(json.dumps(record))
+    return path
+
+
+def _die_with_parent():
+    # Linux: the build gets SIGKILL when the process that started it dies, even by SIGKILL.
+    import ctypes
+    import signal
+
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
 
 
 def run_build(
@@ -194,7 +287,7 @@ def run_build(
     t0 = time.perf_counter()
     try:
         proc = subprocess.run(
-            cmd, cwd=root, env=env, capture_output=True, text=True, timeout=timeout
+            cmd, cwd=root, env=env, capture_output=True, text=True, timeout=timeout, preexec_fn=_die_with_parent
         )
     except subprocess.TimeoutExpired as err:
         raise BookBuildError(f"jupyter-book build timed out after {timeout} s") from err

@@ -185,3 +185,120 @@ def stale_pages(book_dir, names) -> dict:
             if reasons:
                 out[name] = reasons
     return out
+
+
+# ---------------------------------------------------------------------------
+# Content keys: is an executed page (or the built book) still what its inputs give?
+# ---------------------------------------------------------------------------
+
+#: Key of the page's content key in an executed notebook's metadata.
+PAGE_KEY = "hazardval"
+#: Parameters that change how a notebook runs, not what it computes (results are
+#: bit-identical whatever the workers), so they are not part of a page's key.
+RUN_ONLY = ("workers", "scheduler", "progress", "fresh")
+
+
+def _digest(value) -> str:
+    return hashlib.blake2b(json.dumps(value, sort_keys=True, default=str).encode(), digest_size=16).hexdigest()
+
+
+def _files_digest(paths, base) -> str:
+    digest = hashlib.blake2b(digest_size=16)
+    for path in paths:
+        digest.update(str(path.relative_to(base)).encode() + b"\0")
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def code_digest() -> str:
+    """A digest of the installed ``hazardval`` package's files (code, profiles, templates)."""
+    package = Path(__file__).resolve().parents[1]
+    files = sorted(p for p in package.rglob("*") if p.is_file() and "__pycache__" not in p.parts)
+    return _files_digest(files, package)
+
+
+def notebook_digest(path) -> str:
+    """A digest of a source notebook's cells and kernel (outputs and ids do not count)."""
+    import nbformat
+
+    notebook = nbformat.read(str(path), as_version=4)
+    return _digest({"kernel": notebook.metadata.get("kernelspec", {}).get("name"),
+                    "cells": [(cell.cell_type, cell.source) for cell in notebook.cells]})
+
+
+def page_key(source, values, inputs) -> str:
+    """The content key of a page: what its notebook computes depends on nothing else.
+
+    Parameters
+    ----------
+    source : path-like
+        The source notebook.
+    values : dict
+        Every parameter's value (defaults merged); :data:`RUN_ONLY` ones do not count.
+    inputs : dict
+        ``{dataset path: identity}`` of the datasets the notebook reads
+        (:func:`dataset_identity`).
+    """
+    return _digest({"notebook": notebook_digest(source), "code": code_digest(), "inputs": inputs,
+                    "parameters": {k: v for k, v in values.items() if k not in RUN_ONLY}})
+
+
+def recorded_key(executed) -> str | None:
+    """The content key recorded in an executed page (None: none recorded)."""
+    import nbformat
+
+    return nbformat.read(str(executed), as_version=4).metadata.get(PAGE_KEY, {}).get("key")
+
+
+def record_key(executed, key) -> None:
+    """Record ``key`` in the metadata of the executed page ``executed`` (rewritten in place)."""
+    import nbformat
+
+    notebook = nbformat.read(str(executed), as_version=4)
+    notebook.metadata[PAGE_KEY] = {"key": key}
+    nbformat.write(notebook, str(executed))
+
+
+#: Cells papermill adds to an executed notebook (not in the source notebook).
+_ADDED_TAGS = ("injected-parameters", "papermill-error-cell-tag")
+
+
+def failed_cell(executed) -> tuple:
+    """``(index in the source notebook, first source line, error)`` of the cell of an executed
+    notebook (an ``nbformat`` node) that raised, or ``(None, "", "")``."""
+    index = 0
+    for cell in executed.cells:
+        if any(tag in cell.get("metadata", {}).get("tags", []) for tag in _ADDED_TAGS):
+            continue
+        for output in cell.get("outputs", []):
+            if output.get("output_type") == "error":
+                first = (str(output.get("evalue", "")).strip().splitlines() or [""])[0]
+                return index, (cell.source.strip().splitlines() or [""])[0], f"{output.get('ename')}: {first}"
+        index += 1
+    return None, "", ""
+
+
+def page_failure(executed) -> str | None:
+    """Why an executed page is a failed run (papermill's record, or a cell's error), or None."""
+    import nbformat
+
+    notebook = nbformat.read(str(executed), as_version=4)
+    cell, line, error = failed_cell(notebook)
+    if cell is not None:
+        return f"cell {cell} ({line!r}) raised {error}"
+    if notebook.metadata.get("papermill", {}).get("exception"):
+        return "papermill recorded an exception"
+    return None
+
+
+def book_digest(book_dir, config) -> str:
+    """A digest of everything the HTML book and its PDF are built from.
+
+    The pages and other files of ``book_dir`` (not ``_build``, hidden files, failed runs or
+    checkpoints), the configuration file and the package's code.
+    """
+    book = Path(book_dir)
+    files = sorted(p for p in book.rglob("*") if p.is_file() and not p.name.endswith(".failed.ipynb")
+                   and not any(part.startswith((".", "_build")) or part.endswith(".partial")
+                               for part in p.relative_to(book).parts))
+    return _digest({"book": _files_digest(files, book), "config": Path(config).read_text(), "code": code_digest()})

@@ -336,36 +336,28 @@ def check_prerequisites(plan, values, book_dir, *, build=True):
 
 
 def _kernel_manager_class():
-    """Kernels over IPC sockets: nothing on TCP (ipykernel warns about unencrypted TCP)."""
+    """Kernels over IPC sockets (ipykernel warns about unencrypted TCP), shut down without
+    the interrupt jupyter_client sends first (the kernel logs it as an ERROR)."""
     from jupyter_client.manager import AsyncKernelManager
 
-    class IPCKernelManager(AsyncKernelManager):
+    class QuietKernelManager(AsyncKernelManager):
         def __init__(self, **kwargs):
             kwargs.setdefault("transport", "ipc")
             super().__init__(**kwargs)
 
-    return IPCKernelManager
+        async def _async_interrupt_kernel(self):
+            if not self.shutting_down:
+                await super()._async_interrupt_kernel()
 
-
-#: Cells papermill adds to an executed notebook (not in the source notebook).
-_ADDED_TAGS = ("injected-parameters", "papermill-error-cell-tag")
-
-
-def _failed_cell(executed):
-    """``(index in the source notebook, first source line)`` of the cell that raised."""
-    index = 0
-    for cell in executed.cells:
-        if any(tag in cell.get("metadata", {}).get("tags", []) for tag in _ADDED_TAGS):
-            continue
-        if any(output.get("output_type") == "error" for output in cell.get("outputs", [])):
-            return index, (cell.source.strip().splitlines() or [""])[0]
-        index += 1
-    return None, ""
+    return QuietKernelManager
 
 
 def run_notebook(name, parameters, *, notebooks_dir, book_dir, output=None, progress=True):
     """Execute one notebook with papermill into ``output`` (default ``book_dir/<name>.ipynb``),
     working directory ``book_dir``.
+
+    With ``progress``, the notebook's long cells report to this process's stderr
+    (:func:`hazardval.experiments.progress.progress`), not into the page.
 
     Raises
     ------
@@ -376,16 +368,25 @@ def run_notebook(name, parameters, *, notebooks_dir, book_dir, output=None, prog
     import papermill
     from papermill.exceptions import PapermillExecutionError
 
+    from ..experiments.progress import NOTEBOOK_ENV
+    from .provenance import failed_cell
+
     source = Path(notebooks_dir) / f"{name}.ipynb"
     output = Path(output) if output is not None else Path(book_dir) / f"{name}.ipynb"
-    bar = {"desc": name, "file": sys.stderr} if progress and sys.stderr.isatty() else False
+    before = os.environ.get(NOTEBOOK_ENV)
+    os.environ[NOTEBOOK_ENV] = name if progress else ""  # read by the kernel, which inherits it
     try:
         papermill.execute_notebook(str(source), str(output), parameters=dict(parameters), cwd=str(book_dir),
-                                   progress_bar=bar, log_output=False,
+                                   progress_bar=False, log_output=False,
                                    kernel_manager_class=_kernel_manager_class())
     except PapermillExecutionError as error:
-        cell, line = _failed_cell(nbformat.read(str(output), as_version=4))
+        cell, line, _ = failed_cell(nbformat.read(str(output), as_version=4))
         raise NotebookFailed(name, error.ename, error.evalue, output, cell=cell, line=line) from None
+    finally:
+        if before is None:
+            os.environ.pop(NOTEBOOK_ENV, None)
+        else:
+            os.environ[NOTEBOOK_ENV] = before
     return output
 
 
@@ -397,8 +398,12 @@ class Staging:
         self.folder = root / STAGING
         self.copy, self.out = self.folder / "book", self.folder / "out"
 
+    @property
+    def ready(self) -> bool:
+        return self.copy.is_dir()
+
     def prepare(self):
-        """Recover the checkpoints of a killed run, then make a fresh linked copy of ``book/``."""
+        """Recover the checkpoints of a killed run, then make a fresh copy of ``book/``."""
         if self.copy.is_dir():
             self.salvage_checkpoints()
         shutil.rmtree(self.folder, ignore_errors=True)
@@ -407,11 +412,15 @@ class Staging:
         # xarray.to_netcdf), which through a link would change book/ itself.
         shutil.copytree(self.book, self.copy, symlinks=True,
                         ignore=shutil.ignore_patterns("_build", "*.failed.ipynb", ".*"))
+        return self
 
     def salvage_checkpoints(self):
-        """Move the sweeps' checkpoints (``*.partial``) of the copy back into ``book/``."""
+        """Move the sweeps' checkpoints (``*.partial``) of the copy back into ``book/``;
+        one without any finished chunk is dropped (it would only stand in a rerun's way)."""
         for partial in sorted(self.copy.rglob("*.partial")):
             if partial.is_dir() and not partial.is_symlink():
+                if not any(p.name != "manifest.json" for p in partial.iterdir()):
+                    continue
                 target = self.book / partial.relative_to(self.copy)
                 target.parent.mkdir(parents=True, exist_ok=True)
                 shutil.rmtree(target, ignore_errors=True)
@@ -430,53 +439,21 @@ class Staging:
             os.replace(source, kept)
         return kept
 
-    def publish(self, names, data_dirs, built):
-        """Move the run's results into ``book/``: notebooks, datasets, then the HTML."""
-        from .build import swap_in
-
-        for name in names:
-            os.replace(self.copy / f"{name}.ipynb", self.book / f"{name}.ipynb")
-            (self.book / f"{name}.failed.ipynb").unlink(missing_ok=True)
+    def moves(self, names, data_dirs):
+        """``(moves, removals)`` that publish the run's pages and datasets into ``book/``."""
+        moves = [(self.copy / f"{name}.ipynb", self.book / f"{name}.ipynb") for name in names]
+        removals = [self.book / f"{name}.failed.ipynb" for name in names]
         for data_dir in sorted(set(data_dirs)):
-            _mirror(self.copy / data_dir, self.book / data_dir)
-        if built:
-            swap_in(self.out / "_build", self.book / "_build")
+            new, old = self.copy / data_dir, self.book / data_dir
+            present = {entry.name for entry in new.iterdir()} if new.is_dir() else set()
+            moves += [(new / entry, old / entry) for entry in sorted(present) if not entry.startswith(".")]
+            # a checkpoint the run consumed
+            removals += [entry for entry in (old.iterdir() if old.is_dir() else ())
+                         if entry.name.endswith(".partial") and entry.name not in present]
+        return moves, removals
 
     def close(self):
         shutil.rmtree(self.folder, ignore_errors=True)
-
-
-def _mirror(new: Path, old: Path):
-    """Make the folder ``old`` hold what ``new`` holds (``new`` began as a linked copy of it)."""
-    if not new.is_dir():
-        return
-    old.mkdir(parents=True, exist_ok=True)
-    for entry in new.iterdir():
-        if entry.name.startswith("."):
-            continue  # lock files of the run
-        target = old / entry.name
-        if entry.is_dir() and not entry.is_symlink():
-            shutil.rmtree(target, ignore_errors=True)
-        os.replace(entry, target)
-    present = {entry.name for entry in new.iterdir()}
-    for entry in list(old.iterdir()):
-        if entry.name not in present and not entry.name.startswith(".") and entry.name.endswith(".partial"):
-            shutil.rmtree(entry, ignore_errors=True)  # a checkpoint the run consumed
-
-
-def _run_all(plan, staging, notebooks_dir, progress, echo):
-    seconds = {}
-    for name, params in plan:
-        shown = ", ".join(f"{k}={v!r}" for k, v in params.items()) or "defaults"
-        echo(f"running {name} ({shown})")
-        t0 = time.perf_counter()
-        try:
-            run_notebook(name, params, notebooks_dir=notebooks_dir, book_dir=staging.copy,
-                         output=staging.notebook(name), progress=progress)
-        except NotebookFailed as error:
-            raise _kept_failure(error, staging, name) from None
-        seconds[name] = time.perf_counter() - t0
-    return seconds
 
 
 def _kept_failure(error, staging, name):
@@ -492,9 +469,17 @@ def _kept_failure(error, staging, name):
                           note=f"{unchanged}; paths in the error are relative to book/")
 
 
+def _up_to_date(page, key, book_dir) -> bool:
+    from .provenance import page_failure, recorded_key, stale_reasons
+
+    return (page.is_file() and recorded_key(page) == key and page_failure(page) is None
+            and not stale_reasons(page, book_dir))
+
+
 def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, profile=None, only=(), assignments=None,
-                   build=True, progress=True, echo=print):
-    """Run the notebooks in order, then build the book (the Python form of ``hazardval reproduce``).
+                   build=True, pdf=None, force=False, progress=True, echo=print):
+    """Run the notebooks whose pages are out of date, then build the book (the Python form of
+    ``hazardval reproduce``).
 
     Parameters
     ----------
@@ -503,22 +488,28 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, profi
     quick, workers, scheduler, profile, only, assignments
         See :func:`make_plan`.
     build : bool, default True
-        Build ``book/_build/html`` (warnings are errors) after the notebooks.
+        Build ``book/_build/html`` (warnings are errors) when a page or a book file changed.
+    pdf : bool or None, default None
+        Typeset the PDF: None when a page it contains changed, True always, False never.
+    force : bool, default False
+        Execute the planned notebooks even when their pages are up to date.
     progress : bool, default True
-        Show papermill's cell progress on a terminal (plain status lines otherwise).
+        Report the long cells' progress on stderr (a bar on a terminal, lines otherwise).
     echo : callable
         Where status lines go.
 
     Returns
     -------
     dict
-        ``seconds`` per notebook, ``total`` seconds and ``html`` (the built folder or None).
+        ``seconds`` per step, ``total`` seconds, ``ran`` (the notebooks executed), ``html``
+        (the built folder or None) and ``pdf`` (the PDF or None).
 
     Raises
     ------
     ParameterError, NotebookFailed, hazardval.book.BookBuildError
     """
     from ..experiments.files import output_lock
+    from .build import finish_publish
 
     root = Path(root).resolve()
     notebooks_dir, book_dir = root / "notebooks", root / "book"
@@ -528,50 +519,115 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, profi
     plan = make_plan(notebooks_dir, quick=quick, workers=workers, scheduler=scheduler, profile=profile, only=only,
                      assignments=assignments, book_dir=book_dir)
     for name, reads in plan.added.items():
-        echo(f"also running {name}: it reads {', '.join(reads)}, which this run rewrites")
+        echo(f"also checking {name}: it reads {', '.join(reads)}, which this run may rewrite")
     for name, lacking in plan.skipped.items():
         echo(f"not running {name} (it also reads {', '.join(lacking)}, which is missing); its page, if any, "
              "will be stale")
     with output_lock(book_dir, name="book"):
+        if finish_publish(root):
+            echo("finished publishing the results of a run that was killed")
         check_prerequisites(plan.runs, plan.values, book_dir, build=build)
-        data_dirs = [plan.values[name].get("data_dir", "data") for name, _ in plan.runs]
-        return _reproduce_staged(root, plan.runs, data_dirs, notebooks_dir, build, progress, echo)
-
-
-def _reproduce_staged(root, plan, data_dirs, notebooks_dir, build, progress, echo):
-    staging = Staging(root)
-    staging.prepare()
-    start = time.perf_counter()
-    published = False
-    pdf = None
-    try:
-        seconds = _run_all(plan, staging, notebooks_dir, progress, echo)
-        html = None
-        if build:
-            from .build import run_build
-
-            echo("building the book (warnings are errors)")
-            t0 = time.perf_counter()
-            run_build(root, source_dir=staging.copy, config=root / "_config.yml", output_base=staging.out)
-            seconds["build"] = time.perf_counter() - t0
-            html = staging.book / "_build" / "html"
-            pdf = _pdf_supplement(root, staging, echo, seconds)
-        staging.publish([name for name, _ in plan], data_dirs, built=build)
-        published = True
-    finally:
-        if not published:
+        staging = Staging(root)
+        if staging.ready:  # a killed run's copy: keep its checkpoints
             staging.salvage_checkpoints()
         staging.close()
-    return {"seconds": seconds, "total": time.perf_counter() - start, "html": html,
-            "pdf": html / pdf.name if pdf is not None else None}
+        start = time.perf_counter()
+        published = False
+        try:
+            result = _reproduce_staged(root, plan, staging, build, pdf, force, progress, echo)
+            published = True
+        finally:
+            if not published and staging.ready:
+                staging.salvage_checkpoints()
+            staging.close()
+        result["total"] = time.perf_counter() - start
+        return result
 
 
-def _pdf_supplement(root, staging, echo, seconds):
+def _run_stale(root, plan, staging, force, progress, echo):
+    """Execute, in order, the planned notebooks whose page key changed; return their times."""
+    from .provenance import dataset_identity, page_key, record_key
+
+    book_dir, seconds = root / "book", {}
+    for name, params in plan.runs:
+        where = staging.copy if staging.ready else book_dir
+        inputs = {path: dataset_identity(where / path) for path in _data(name, plan.values[name], READS)
+                  if (where / path).is_file()}
+        key = page_key(root / "notebooks" / f"{name}.ipynb", plan.values[name], inputs)
+        if not force and _up_to_date(book_dir / f"{name}.ipynb", key, book_dir):
+            echo(f"{name}: up to date (key {key[:12]})")
+            continue
+        if not staging.ready:
+            staging.prepare()
+        shown = ", ".join(f"{k}={v!r}" for k, v in params.items()) or "defaults"
+        echo(f"running {name} ({shown})")
+        t0 = time.perf_counter()
+        try:
+            output = run_notebook(name, params, notebooks_dir=root / "notebooks", book_dir=staging.copy,
+                                  output=staging.notebook(name), progress=progress)
+        except NotebookFailed as error:
+            raise _kept_failure(error, staging, name) from None
+        record_key(output, key)
+        seconds[name] = time.perf_counter() - t0
+    return seconds
+
+
+def _reproduce_staged(root, plan, staging, build, pdf, force, progress, echo):
+    from .build import publish
+
+    seconds = _run_stale(root, plan, staging, force, progress, echo)
+    ran = list(seconds)
+    moves, removals = staging.moves(ran, [plan.values[name].get("data_dir", "data") for name in ran])
+    html = made = None
+    if build:
+        staging.out.mkdir(parents=True, exist_ok=True)
+        book_moves, made = _book_steps(root, staging.copy if ran else root / "book", staging.out, pdf, False, echo,
+                                       seconds)
+        moves += book_moves
+        html = root / "book" / "_build" / "html"
+    publish(root, moves, removals)
+    return {"seconds": seconds, "ran": ran, "html": html, "pdf": made}
+
+
+def _book_steps(root, source, out, pdf, force, echo, seconds):
+    """Build the HTML of ``source`` and typeset its PDF into ``out``, each only when what it is
+    made from changed (or forced); return the moves that publish them and the PDF's final path."""
+    from .build import RECORD, build_record, run_build, write_record
+    from .pdf import PDF_NAME
+    from .provenance import book_digest
+
+    book_build = root / "book" / "_build"
+    key = book_digest(source, root / "_config.yml")
+    record = build_record(book_build)
+    rebuild = force or record.get("html") != key
+    typeset = pdf is True or (pdf is None and (rebuild or record.get("pdf") != key))
+    current_pdf = book_build / "html" / f"{PDF_NAME}.pdf"
+    if not rebuild:
+        echo(f"book/_build/html is up to date (key {key[:12]})")
+        if not typeset:
+            return [], current_pdf if current_pdf.is_file() else None
+    new_build = out / "_build"
+    if rebuild:
+        echo("building the book (warnings are errors)")
+        t0 = time.perf_counter()
+        run_build(root, source_dir=source, config=root / "_config.yml", output_base=out)
+        seconds["build"] = time.perf_counter() - t0
+    made = _pdf_supplement(root, source, out, new_build / "html", echo, seconds) if typeset else None
+    new_build.mkdir(parents=True, exist_ok=True)
+    write_record(new_build, {"html": key, "pdf": key if made else None if rebuild else record.get("pdf")})
+    if rebuild:
+        return [(new_build, book_build)], current_pdf if made else None
+    moves = [(made, current_pdf)] if made else []
+    return moves + [(new_build / RECORD, book_build / RECORD)], current_pdf if current_pdf.is_file() or made else None
+
+
+def _pdf_supplement(root, source, out, html_dir, echo, seconds):
     # The whole book as one PDF beside the staged HTML (hazardval.book.pdf); a failure is one line.
     from .pdf import publish_pdf
 
     echo("typesetting the PDF supplement")
-    made = publish_pdf(root, staging.out / "_build" / "html", book_dir=staging.copy, output_dir=staging.out, echo=echo)
+    html_dir.mkdir(parents=True, exist_ok=True)
+    made = publish_pdf(root, html_dir, book_dir=source, output_dir=out, echo=echo)
     if made is None:
         return None
     seconds["pdf"] = made["seconds"]
@@ -587,13 +643,19 @@ def _echo_build_error(error):
     sys.exit(2)
 
 
+def _pdf_option(function):
+    return click.option("--pdf/--no-pdf", default=None,
+                        help="Typeset the PDF supplement always / never (default: when a page it contains "
+                             "changed).")(function)
+
+
 @click.command(context_settings=CONTEXT)
 @click.option("--quick", is_flag=True, help="Small parameters (6 Stage 1 seeds, 3 Stage 2 seeds, ...): what CI runs.")
 @click.option("--workers", type=click.IntRange(min=1), help="Local worker processes of the sweeps (default: all cores).")
 @click.option("--scheduler", metavar="ADDR", help="Address of an existing dask scheduler for the sweeps, e.g. tcp://127.0.0.1:8786 (default: run locally).")
 @click.option("--only", multiple=True, metavar="NAME",
-              help=f"Run only this notebook, and those that read what it writes; repeatable ({', '.join(NOTEBOOKS)}) "
-                   "(default: all, in this order).")
+              help=f"Consider only this notebook, and those that read what it writes; repeatable "
+                   f"({', '.join(NOTEBOOKS)}) (default: all, in this order).")
 @click.option("-p", "--parameter", "parameters", multiple=True, metavar="NOTEBOOK:KEY=VALUE",
               help="A notebook parameter, e.g. -p 03_stage1:seeds=20, parsed by the type the notebook declares "
                    "(lists as a,b or JSON, dicts as JSON, null for None); repeatable (default: the notebook's own, "
@@ -601,44 +663,58 @@ def _echo_build_error(error):
 @click.option("--profile", type=click.Choice(["spec", "calibrated"]),
               help="The profile of the Stage 1 and Stage 2 pages (default: the book's, the one that fits the held-out "
                    "Table 3 best).")
-@click.option("--build/--no-build", default=True, help="Build book/_build/html after the notebooks.")
+@click.option("--build/--no-build", default=True, help="Build book/_build/html after the notebooks (when changed).")
+@_pdf_option
+@click.option("--force", is_flag=True, help="Execute the notebooks even when their pages are up to date.")
 @click.option("--root", type=click.Path(file_okay=False), default=".", help="Repository root.")
-@click.option("--progress/--no-progress", default=True, help="Show papermill's cell progress on a terminal.")
-def reproduce(quick, workers, scheduler, only, parameters, profile, build, root, progress):
-    """Run every notebook in order with papermill, then build the book; book/ changes only on success.
+@click.option("--progress/--no-progress", default=True,
+              help="Report the long cells' progress on stderr: a bar on a terminal, lines in a log.")
+def reproduce(quick, workers, scheduler, only, parameters, profile, build, pdf, force, root, progress):
+    """Run the notebooks whose pages are out of date with papermill, then build the book.
 
-    A bad parameter, a missing input or a page left stale fails before any work. A failing
-    notebook stops the command with its name, cell and error (exit 2); its executed copy
-    is kept as book/NN.failed.ipynb beside the last good page, and the sweeps' checkpoints
-    are kept, so the same command resumes.
+    A page is rerun only when its notebook, its parameters, the package's code or a
+    dataset it reads changed (a content key recorded in the page). book/ changes only on
+    success. A bad parameter, a missing input or a page left stale fails before any
+    work. A failing notebook stops the command with its name, cell and error (exit 2);
+    its executed copy is kept as book/NN.failed.ipynb beside the last good page, and the
+    sweeps' checkpoints are kept, so the same command resumes.
     """
     from .build import BookBuildError
 
     try:
         result = reproduce_book(root, quick=quick, workers=workers, scheduler=scheduler, profile=profile, only=only,
-                                assignments=parse_assignments(parameters), build=build, progress=progress,
-                                echo=click.echo)
+                                assignments=parse_assignments(parameters), build=build, pdf=pdf, force=force,
+                                progress=progress, echo=click.echo)
     except BookBuildError as error:
         _echo_build_error(error)
     for name, value in result["seconds"].items():
         click.echo(f"  {name:<24s} {value:8.1f} s")
     where = f"; book in {result['html']}" if result["html"] else ""
     where += f"; PDF {result['pdf']}" if result.get("pdf") else ""
-    click.echo(f"reproduced in {result['total']:.1f} s{where}")
+    ran = f"{len(result['ran'])} notebook(s) executed" if result["ran"] else "no notebook executed"
+    click.echo(f"reproduced in {result['total']:.1f} s ({ran}){where}")
 
 
-def build_existing(root=".", *, allow_stale=False, echo=print) -> Path:
+def build_existing(root=".", *, allow_stale=False, pdf=None, force=False, echo=print):
     """Build the book from the executed notebooks in ``book/`` (the Python form of ``hazardval build``).
+
+    The HTML is rebuilt, and the PDF typeset, only when what they are made from changed
+    (see :func:`reproduce_book`'s ``pdf``), or with ``force``.
+
+    Returns
+    -------
+    dict
+        ``html`` (the built folder), ``pdf`` (or None) and ``seconds`` per step.
 
     Raises
     ------
     ParameterError
-        A page is missing, or stale (unless ``allow_stale``).
+        A page is missing, a failed run, or stale (unless ``allow_stale``).
     hazardval.book.BookBuildError
     """
     from ..experiments.files import output_lock
-    from .build import build_book
-    from .provenance import stale_pages
+    from .build import finish_publish, publish, staging_folder
+    from .provenance import page_failure, stale_pages
 
     root = Path(root).resolve()
     book_dir = root / "book"
@@ -646,34 +722,49 @@ def build_existing(root=".", *, allow_stale=False, echo=print) -> Path:
         raise ParameterError(f"{root} is not the repository root (needs book/ and _config.yml); run from the root "
                              "or pass --root")
     with output_lock(book_dir, name="book"):
+        if finish_publish(root):
+            echo("finished publishing the results of a run that was killed")
         missing = [n for n in NOTEBOOKS if not (book_dir / f"{n}.ipynb").is_file()]
         if missing:
             raise ParameterError(
                 f"{book_dir / (missing[0] + '.ipynb')} is missing; run it first, e.g. hazardval reproduce --only "
                 f"{missing[0]}, or from book/: papermill ../notebooks/{missing[0]}.ipynb {missing[0]}.ipynb")
+        for name in NOTEBOOKS:
+            failure = page_failure(book_dir / f"{name}.ipynb")
+            if failure:
+                raise ParameterError(f"{book_dir / (name + '.ipynb')} is a failed run ({failure}); the book keeps "
+                                     f"its last good build; rerun it: hazardval reproduce --only {name}")
         for name, reasons in stale_pages(book_dir, NOTEBOOKS).items():
             if not allow_stale:
                 raise ParameterError(f"{book_dir / (name + '.ipynb')} is stale ({reasons[0]}); rerun it "
                                      f"(hazardval reproduce --only {name}) or pass --allow-stale")
             echo(f"warning: {name} is stale ({reasons[0]})")
-        return build_book(root)
+        seconds = {}
+        with staging_folder(root, ".build-staging-") as out:
+            moves, made = _book_steps(root, book_dir, out, pdf, force, echo, seconds)
+            publish(root, moves)
+        return {"html": book_dir / "_build" / "html", "pdf": made, "seconds": seconds}
 
 
 @click.command(context_settings=CONTEXT)
 @click.option("--root", type=click.Path(file_okay=False), default=".", help="Repository root.")
 @click.option("--allow-stale", is_flag=True, help="Build even when a page used datasets that have changed since.")
-def build(root, allow_stale):
+@_pdf_option
+@click.option("--force", is_flag=True, help="Rebuild the HTML even when no page changed.")
+def build(root, allow_stale, pdf, force):
     """Build book/_build/html from the executed notebooks already in book/.
 
-    For notebooks run with plain papermill (from book/: papermill ../notebooks/NN.ipynb
-    NN.ipynb). Every page must exist and match the datasets it used; the HTML is built
-    in a staging folder and replaces book/_build only on success.
+    For notebooks run with plain papermill (see book/rerun.md). Every page must exist,
+    be a successful run and match the datasets it used; the HTML is built in a staging
+    folder and replaces book/_build only on success, and only when a page or a book file
+    changed.
     """
     from .build import BookBuildError
 
     t0 = time.perf_counter()
     try:
-        html = build_existing(root, allow_stale=allow_stale, echo=click.echo)
+        result = build_existing(root, allow_stale=allow_stale, pdf=pdf, force=force, echo=click.echo)
     except BookBuildError as error:
         _echo_build_error(error)
-    click.echo(f"built in {time.perf_counter() - t0:.1f} s; book in {html}")
+    where = f"; PDF {result['pdf']}" if result["pdf"] else ""
+    click.echo(f"built in {time.perf_counter() - t0:.1f} s; book in {result['html']}{where}")
