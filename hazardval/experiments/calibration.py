@@ -200,7 +200,7 @@ def calibrate(*, budget=500, seeds=100, batch=16, seed=0, validate=16, out=None,
         the settings), ``means`` and ``relative_error`` per Table 2 cell, ``mean_relative_error``.
     """
     import optuna
-    from tqdm import tqdm
+    from .progress import progress as progress_bar
 
     budget = check_int("budget", budget, low=1, high=100_000)
     validate = check_int("validate", validate, low=1, high=budget)
@@ -223,7 +223,7 @@ def calibrate(*, budget=500, seeds=100, batch=16, seed=0, validate=16, out=None,
     study = optuna.create_study(direction="minimize", sampler=sampler)
     study.enqueue_trial(_optuna_params(spec_setting()))
     settings, means = {}, {}
-    bar = tqdm(total=budget, unit="setting", desc="calibrate", disable=not progress, dynamic_ncols=True)
+    bar = progress_bar(budget, enabled=progress, desc="calibrate", unit="setting")  # also to reproduce's terminal
     try:
         while len(settings) < budget:
             asked = [study.ask() for _ in range(min(batch, budget - len(settings)))]

@@ -1,86 +1,94 @@
-"""Progress that stays readable: a bar on a terminal, plain lines in a log.
+"""Progress that stays readable: a tqdm bar on a terminal, plain tqdm lines in a log.
 
-A ``tqdm`` bar redraws its line with carriage returns; written to a file or a pipe (a CI
-log, ``nohup``) that becomes one garbled line per refresh. :func:`progress` gives a bar
-only when the stream is a terminal and otherwise :class:`LogProgress`, which prints a
-complete line every tenth of the work (and at least every minute).
+A tqdm bar redraws its line with carriage returns; written to a file or a pipe (a CI
+log, ``nohup``) that becomes one garbled line per refresh, so there :func:`progress`
+prints a complete line every tenth of the work instead (:class:`LineBar`).
+
+Inside a notebook run by ``hazardval reproduce`` (the kernel's environment names the
+notebook, :data:`NOTEBOOK_ENV`), progress goes to the terminal (or log) of the
+``reproduce`` command, not into the page, named by notebook and cell.
 """
 
 from __future__ import annotations
 
+import io
+import os
 import sys
-import time
+
+from tqdm import tqdm
+
+#: Set by ``hazardval reproduce`` in its kernels' environment: the notebook's name.
+NOTEBOOK_ENV = "HAZARDVAL_NOTEBOOK"
 
 
-class LogProgress:
-    """The ``update``/``close``/``set_postfix_str`` subset of a tqdm bar, as plain lines."""
+class LineBar(tqdm):
+    """A tqdm bar that prints a complete line at each refresh (for logs)."""
 
-    def __init__(self, total, *, desc="", unit="it", stream=None, every=0.1, seconds=60.0):
-        self.total, self.desc, self.unit = total, desc, unit
-        self.stream = stream or sys.stderr
-        self.n = 0
-        self.start = time.monotonic()
-        self._every, self._seconds = every, seconds
-        self._next_fraction = every
-        self._last = self.start
-        self._closed = False
+    def __init__(self, *args, **kwargs):
+        total = kwargs.get("total") or 0
+        kwargs.setdefault("mininterval", 1.0)
+        kwargs.setdefault("miniters", max(1, total // 10))
+        kwargs["ascii"], kwargs["dynamic_ncols"], kwargs["leave"] = True, False, False  # no carriage returns; close() says the end
+        self._printed = -1
+        super().__init__(*args, **kwargs)
 
-    def update(self, n=1):
-        self.n += n
-        now = time.monotonic()
-        fraction = self.n / self.total if self.total else 1.0
-        if fraction >= self._next_fraction or now - self._last >= self._seconds:
-            self._line(now)
-            while self._next_fraction <= fraction:
-                self._next_fraction += self._every
-
-    def set_postfix_str(self, text):
-        pass
-
-    def _line(self, now):
-        self._last = now
-        elapsed = now - self.start
-        done = self.n / self.total if self.total else 1.0
-        left = f", ~{elapsed / done - elapsed:.1f} s left" if 0 < done < 1 else ""
-        print(f"{self.desc}: {self.n:,}/{self.total:,} {self.unit}s ({done:.0%}), {elapsed:.1f} s elapsed{left}",
-              file=self.stream, flush=True)
+    def display(self, msg=None, pos=None):
+        if msg is None and self.n != self._printed:  # msg: tqdm's clearing of the line
+            self._printed = self.n
+            self.fp.write(self.__str__().strip() + "\n")
+            self.fp.flush()
+        return True
 
     def close(self):
-        if not self._closed and self.n and self._last == self.start:
-            self._line(time.monotonic())  # short jobs still say that they finished
-        self._closed = True
+        if not self.disable and self.n and self.n != self._printed:
+            self.display()
+        self.fp = io.StringIO()  # what tqdm writes on closing: a carriage return
+        super().close()
 
 
-class _Silent:
-    n = 0
+def _reproduce_terminal():
+    """``(stream, label)`` of the ``reproduce`` command running this kernel, or None.
 
-    def update(self, n=1):
-        pass
+    ipykernel captures this process's file descriptor 2 into the notebook; the stream's
+    ``fileno()`` is its copy of the original one, which is the command's stderr.
+    """
+    notebook = os.environ.get(NOTEBOOK_ENV)
+    if not notebook:
+        return None
+    try:
+        from IPython import get_ipython
 
-    def set_postfix_str(self, text):
-        pass
-
-    def close(self):
-        pass
+        shell = get_ipython()
+        fd = sys.stderr.fileno()
+    except (ImportError, OSError, ValueError, AttributeError):
+        return None
+    if shell is None:
+        return None
+    return os.fdopen(os.dup(fd), "w", buffering=1), f"{notebook} cell [{shell.execution_count}]"
 
 
 def progress(total, *, enabled=True, desc="", unit="it", stream=None):
-    """A progress reporter: a tqdm bar on a terminal, :class:`LogProgress` lines otherwise.
+    """A progress bar: tqdm on a terminal, :class:`LineBar` lines otherwise.
 
     Parameters
     ----------
     total : int
     enabled : bool, default True
-        False: report nothing.
+        False: report nothing (except to a ``hazardval reproduce`` running this notebook).
     desc, unit : str
     stream : file, optional
         Default ``sys.stderr``.
-    """
-    if not enabled:
-        return _Silent()
-    stream = stream or sys.stderr
-    if getattr(stream, "isatty", lambda: False)():
-        from tqdm import tqdm
 
-        return tqdm(total=total, unit=unit, desc=desc, file=stream, smoothing=0.1, dynamic_ncols=True)
-    return LogProgress(total, desc=desc, unit=unit, stream=stream)
+    Returns
+    -------
+    tqdm.tqdm
+    """
+    terminal = _reproduce_terminal()
+    if terminal is not None:
+        stream, label = terminal
+        desc = f"{label} {desc}".strip()
+    elif not enabled:
+        return tqdm(total=total, disable=True)
+    stream = stream or sys.stderr
+    bar = tqdm if getattr(stream, "isatty", lambda: False)() else LineBar
+    return bar(total=total, unit=unit, desc=desc, file=stream, smoothing=0.1)
