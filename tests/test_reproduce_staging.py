@@ -127,14 +127,20 @@ def test_build_refuses_a_stale_page_and_says_which(tmp_path, capsys, monkeypatch
     assert list(stale) == ["05_reproduction_report"] and "data/stage2.nc" in stale["05_reproduction_report"][0]
 
     built = []
-    monkeypatch.setattr("hazardval.book.build.build_book", lambda root: built.append(root) or Path(root) / "html")
+
+    def fake_build(root, *, source_dir, config, output_base, **options):
+        built.append(Path(root))
+        (Path(output_base) / "_build" / "html").mkdir(parents=True)
+        (Path(output_base) / "_build" / "html" / "index.html").write_text("built")
+
+    monkeypatch.setattr("hazardval.book.build.run_build", fake_build)
     status, out, err = _invoke(capsys, "build", "--root", str(root))
     assert status == 2 and built == []
     H.one_line_error_text(err, "05_reproduction_report.ipynb is stale", "data/stage2.nc",
                           "hazardval reproduce --only 05_reproduction_report", "--allow-stale")
     # ... and reproduce refuses to leave it stale: rerunning Stage 2 alone brings the report along.
     assert "05_reproduction_report" in dict(rp.plan_runs(NOTEBOOKS, only=["04_stage2"]))
-    status, out, err = _invoke(capsys, "build", "--root", str(root), "--allow-stale")
+    status, out, err = _invoke(capsys, "build", "--root", str(root), "--allow-stale", "--no-pdf")
     assert status == 0 and built == [root.resolve()]
     assert "warning: 05_reproduction_report is stale" in out
 

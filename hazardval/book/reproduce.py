@@ -492,7 +492,8 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, profi
     pdf : bool or None, default None
         Typeset the PDF: None when a page it contains changed, True always, False never.
     force : bool, default False
-        Execute the planned notebooks even when their pages are up to date.
+        Execute the chosen notebooks even when their pages are up to date (their readers
+        still only when what they read changed).
     progress : bool, default True
         Report the long cells' progress on stderr (a bar on a terminal, lines otherwise).
     echo : callable
@@ -554,7 +555,7 @@ def _run_stale(root, plan, staging, force, progress, echo):
         inputs = {path: dataset_identity(where / path) for path in _data(name, plan.values[name], READS)
                   if (where / path).is_file()}
         key = page_key(root / "notebooks" / f"{name}.ipynb", plan.values[name], inputs)
-        if not force and _up_to_date(book_dir / f"{name}.ipynb", key, book_dir):
+        if (not force or name in plan.added) and _up_to_date(book_dir / f"{name}.ipynb", key, book_dir):
             echo(f"{name}: up to date (key {key[:12]})")
             continue
         if not staging.ready:
