@@ -57,14 +57,17 @@ def _reproduce_terminal():
         return None
     try:
         from IPython import get_ipython
-
-        shell = get_ipython()
-        fd = sys.stderr.fileno()
-    except (ImportError, OSError, ValueError, AttributeError):
+    except ImportError:
         return None
+    shell = get_ipython()
     if shell is None:
         return None
-    return os.fdopen(os.dup(fd), "w", buffering=1), f"{notebook} cell [{shell.execution_count}]"
+    try:
+        stream = os.fdopen(os.dup(sys.stderr.fileno()), "w", buffering=1)
+    except (OSError, ValueError, AttributeError):  # descriptors not captured (ipykernel under pytest)
+        stream = sys.__stderr__
+    # The cell's number as the page shows it (ipykernel reports execution_count - 1 while it runs).
+    return stream, f"{notebook} cell [{shell.execution_count - 1}]"
 
 
 def progress(total, *, enabled=True, desc="", unit="it", stream=None):
