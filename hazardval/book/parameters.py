@@ -279,7 +279,7 @@ _FRACTION = _between(0.0, 1.0)
 RANGE_CHECKS = {
     "seeds": _at_least(1), "workers": _at_least(1), "n_boot": _at_least(1), "top_k": _at_least(1),
     "prelec_points": _at_least(2), "show_candidates": _at_least(0), "concept_seeds": _at_least(0),
-    "concept_deployments": _at_least(1), "min_shannon_observations": _at_least(0),
+    "concept_deployments": _at_least(1), "min_shannon_observations": _at_least(0), "deployments": _at_least(1),
     **{name: _at_least(1) for name in ("budget", "batch", "validate", "stage1_seeds", "stage2_seeds", "case_seeds",
                                        "effects_seeds", "delta_seeds", "robustness_settings",
                                        "robustness_seeds_stage1", "robustness_seeds_stage2")},
@@ -293,7 +293,7 @@ RANGE_CHECKS = {
                                     "nearby_fraction", "lower_risk_fraction", "max_shannon_fraction")},
 }
 #: Parameters that must not be empty (strings and lists).
-NONEMPTY = ("data_dir", "methods", "structures", "prelec_alphas", "frontier_alphas", "frontier_etas", "sources",
+NONEMPTY = ("data_dir", "methods", "structures", "densities", "lethalities", "prelec_alphas", "frontier_alphas", "frontier_etas", "sources",
             "shannon_causes", "concept_seeds")
 _LIST_ITEM_CHECKS = {"seeds": _at_least(0)}  # a list of seeds holds seeds (>= 0), a count is >= 1
 
@@ -314,17 +314,60 @@ def _check_ranges(name, value):
 
 
 # --------------------------------------------------------------------------- what each notebook builds
-def _stage_check(stage_name):
+#: The stage each sweep notebook runs.
+STAGE_NOTEBOOKS = {"03_stage1": "stage1", "04_stage2": "stage2"}
+#: The Scenario settings a stage notebook takes as parameters of their own (lists, by facet).
+_FACET_PARAMETERS = {"structure": "structures", "density": "densities", "lethality": "lethalities"}
+#: The name of the stage notebooks' objectives parameter (and of the stage facet).
+OBJECTIVES = "methods"
+
+
+def stage_arguments(notebook, values) -> dict:
+    """The keywords of :func:`hazardval.experiments.run_stage` (and of
+    :func:`hazardval.experiments.stages.stage`) that a stage notebook's parameters give.
+
+    ``None`` keeps the stage's own facet; ``extra_objectives`` are added to the stage's
+    objectives (or to the ``objectives`` given); ``deployments`` goes into the scenario.
+
+    Raises
+    ------
+    HazardvalError
+        ``scenario`` sets a facet (the message names the parameter to use instead), or
+        ``deployments`` twice.
+    """
+    from ..experiments.profiles import book_profile
+    from ..experiments.stages import STAGES
+
+    scenario = dict(values.get("scenario") or {})
+    for key, facet in _FACET_PARAMETERS.items():
+        if key in scenario:
+            raise HazardvalError(f"parameter scenario must not set {key!r}; use the parameter {facet}, e.g. "
+                                 f"-p {notebook}:{facet}=[{scenario[key]!r}]".replace("'", '"'))
+    if values.get("deployments") is not None:
+        if "deployments" in scenario:
+            raise HazardvalError("set deployments once: the parameter deployments or scenario's, not both")
+        scenario["deployments"] = values["deployments"]
+    out = {key: values[key] for key in ("seeds", "structures", "densities", "lethalities")
+           if values.get(key) is not None}
+    objectives = values.get(OBJECTIVES)
+    if values.get("extra_objectives"):
+        base = objectives if objectives is not None else STAGES[STAGE_NOTEBOOKS[notebook]].methods
+        objectives = [*base, *values["extra_objectives"]]
+    if objectives is not None:
+        out[OBJECTIVES] = list(objectives)
+    if scenario:
+        out["scenario"] = scenario
+    out["profile"] = values.get("profile") or book_profile()
+    return out
+
+
+def _stage_check(notebook):
+    # The CLI's checks: the stage with these facets, its cost, then every facet and scenario.
     def check(values, limit_hint):
-        from ..experiments.sweep import estimate_cost, validate_stage
         from ..experiments.stages import stage
+        from ..experiments.sweep import estimate_cost, validate_stage
 
-        from ..experiments.profiles import book_profile
-
-        facets = {key: values[key] for key in ("seeds", "structures", "methods") if values.get(key) is not None}
-        if values.get("scenario"):
-            facets["scenario"] = dict(values["scenario"])
-        sweep = stage(stage_name, profile=values.get("profile") or book_profile(), **facets)
+        sweep = stage(STAGE_NOTEBOOKS[notebook], **stage_arguments(notebook, values))
         estimate_cost(sweep, workers=values.get("workers"), scheduler=values.get("scheduler"),
                       limits=values.get("limits") or None, hint=limit_hint)
         validate_stage(sweep)
@@ -354,8 +397,8 @@ def _scenario_check(values, limit_hint):
 NOTEBOOK_CHECKS = {
     "01_theory": _scenario_check,
     "02_case_study": _scenario_check,
-    "03_stage1": _stage_check("stage1"),
-    "04_stage2": _stage_check("stage2"),
+    "03_stage1": _stage_check("03_stage1"),
+    "04_stage2": _stage_check("04_stage2"),
 }
 
 
@@ -409,6 +452,11 @@ class PageParameters:
     def non_default(self) -> dict:
         """The parameters whose value differs from the notebook's default."""
         return {k: v for k, v in self.values.items() if v != self.defaults.get(k)}
+
+    def stage_arguments(self) -> dict:
+        """The stage notebook's facets for :func:`hazardval.experiments.run_stage`
+        (see :func:`stage_arguments`)."""
+        return stage_arguments(self.notebook, self.values)
 
 
 def _history(namespace):
