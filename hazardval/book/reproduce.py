@@ -725,16 +725,16 @@ def build_existing(root=".", *, allow_stale=False, pdf=None, force=False, echo=p
     with output_lock(book_dir, name="book"):
         if finish_publish(root):
             echo("finished publishing the results of a run that was killed")
+        for name in NOTEBOOKS:  # a failed run first: the page is there, and it must not be built
+            failure = (book_dir / f"{name}.ipynb").is_file() and page_failure(book_dir / f"{name}.ipynb")
+            if failure:
+                raise ParameterError(f"{book_dir / (name + '.ipynb')} is a failed run ({failure}); the book keeps "
+                                     f"its last good build; rerun it: hazardval reproduce --only {name}")
         missing = [n for n in NOTEBOOKS if not (book_dir / f"{n}.ipynb").is_file()]
         if missing:
             raise ParameterError(
                 f"{book_dir / (missing[0] + '.ipynb')} is missing; run it first, e.g. hazardval reproduce --only "
                 f"{missing[0]}, or from book/: papermill ../notebooks/{missing[0]}.ipynb {missing[0]}.ipynb")
-        for name in NOTEBOOKS:
-            failure = page_failure(book_dir / f"{name}.ipynb")
-            if failure:
-                raise ParameterError(f"{book_dir / (name + '.ipynb')} is a failed run ({failure}); the book keeps "
-                                     f"its last good build; rerun it: hazardval reproduce --only {name}")
         for name, reasons in stale_pages(book_dir, NOTEBOOKS).items():
             if not allow_stale:
                 raise ParameterError(f"{book_dir / (name + '.ipynb')} is stale ({reasons[0]}); rerun it "
