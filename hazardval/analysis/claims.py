@@ -25,9 +25,9 @@ from typing import Callable, Mapping, NamedTuple
 import numpy as np
 import pandas as pd
 
-from ..errors import HazardvalError
-from ..experiments.schema import METHOD_DIM
-from ..model.objectives import method
+from ..errors import InputError
+from ..experiments.schema import OBJECTIVE_DIM
+from ..model.objectives import make_objective
 from ..model.validation import check_real
 from .frontier import (
     behavioral_regimes,
@@ -146,7 +146,7 @@ def claim_thresholds(**thresholds) -> dict:
     """The checked numeric criteria: :data:`CLAIM_DEFAULTS` with ``thresholds`` applied."""
     unknown = set(thresholds) - set(CLAIM_DEFAULTS)
     if unknown:
-        raise HazardvalError(f"claim thresholds must be among ({', '.join(CLAIM_DEFAULTS)}); got "
+        raise InputError(f"claim thresholds must be among ({', '.join(CLAIM_DEFAULTS)}); got "
                              f"{', '.join(sorted(unknown))}")
     merged = {**CLAIM_DEFAULTS, **thresholds}
     return {name: check_real(name, value, low=0.0, high=1.0 if name in _AT_MOST_ONE else None)
@@ -174,9 +174,9 @@ def claim_data(stage1, stage2, *, degeneracy=None, regimes=None, **thresholds) -
                                 for ds in (stage1, stage2))
     regimes = regime_fractions(regimes if regimes is not None else recorded_regimes(stage1))
     for stage, ds in (("stage1", stage1), ("stage2", stage2)):
-        missing = [m for m in PAPER_TABLES[stage] if m not in ds[METHOD_DIM].values]
+        missing = [m for m in PAPER_TABLES[stage] if m not in ds[OBJECTIVE_DIM].values]
         if missing:
-            raise HazardvalError(f"paper_claims needs the methods of the paper's {stage} table; {stage} lacks "
+            raise InputError(f"paper_claims needs the methods of the paper's {stage} table; {stage} lacks "
                                  f"{', '.join(missing)}")
     points1 = pooled_points(stage1, **degeneracy1)
     return ClaimData(stage1=stage1, stage2=stage2, points1=points1, points2=pooled_points(stage2, **degeneracy2),
@@ -197,7 +197,7 @@ def _claim(key, statement, where, quote):
             return Claim(key, statement, where, quote, *test(data))
 
         if key in CLAIMS:
-            raise HazardvalError(f"claim key must be new; {key!r} is registered")
+            raise InputError(f"claim key must be new; {key!r} is registered")
         CLAIMS[key] = evaluate
         return evaluate
     return register
@@ -360,19 +360,19 @@ def risk_awareness_preserves_information(data: ClaimData) -> _Finding:
 # --------------------------------------------------------------------------- special cases (sec. 4.3)
 def _same_runs(dataset, a, b):
     """Whether methods ``a`` and ``b`` have identical runs in every metric; None when one is missing."""
-    if a not in dataset[METHOD_DIM].values or b not in dataset[METHOD_DIM].values:
+    if a not in dataset[OBJECTIVE_DIM].values or b not in dataset[OBJECTIVE_DIM].values:
         return None
-    return all(np.array_equal(dataset[v].sel({METHOD_DIM: a}).values, dataset[v].sel({METHOD_DIM: b}).values)
+    return all(np.array_equal(dataset[v].sel({OBJECTIVE_DIM: a}).values, dataset[v].sel({OBJECTIVE_DIM: b}).values)
                for v in dataset.data_vars)
 
 
 def _special_case_pairs(dataset):
     """``(name, Behavioral label, its baseline label)`` of every special-case pair in ``dataset``."""
     pairs = []
-    for label in map(str, dataset[METHOD_DIM].values):
+    for label in map(str, dataset[OBJECTIVE_DIM].values):
         if label.startswith("risk_penalized("):
-            eta = float(dataset["eta"].sel({METHOD_DIM: label}))
-            pairs.append((f"η={eta:g}", method("behavioral", alpha=1, eta=eta).label, label))
+            eta = float(dataset["eta"].sel({OBJECTIVE_DIM: label}))
+            pairs.append((f"η={eta:g}", make_objective("behavioral", alpha=1, eta=eta).label, label))
     pairs.append(("η=0 vs Shannon", "behavioral(alpha=1,eta=0)", "shannon"))
     return pairs
 
@@ -437,7 +437,7 @@ _STAGE2_TRENDS = ("Table 3 reports aggregate trends consistent with this analysi
 def behavioral_repeatedly_on_frontier(data: ClaimData) -> _Finding:
     """Claim 9: a Behavioral risk setting with alpha != 1 is on the Stage 2 frontier in many scenarios."""
     t, freq = data.thresholds, data.frequency2
-    beh = freq[[family(m) == "Behavioral risk" and float(data.stage2["alpha"].sel({METHOD_DIM: m})) != 1
+    beh = freq[[family(m) == "Behavioral risk" and float(data.stage2["alpha"].sel({OBJECTIVE_DIM: m})) != 1
                 for m in freq.index]]
     repeated = beh[beh["frequency"] >= t["repeated_frequency"]]
     return _Finding(
@@ -518,7 +518,7 @@ def evaluate_claims(data: ClaimData, keys=None) -> list:
     keys = list(CLAIMS) if keys is None else list(keys)
     unknown = [k for k in keys if k not in CLAIMS]
     if unknown:
-        raise HazardvalError(f"claim keys must be among ({', '.join(CLAIMS)}); got {', '.join(unknown)}")
+        raise InputError(f"claim keys must be among ({', '.join(CLAIMS)}); got {', '.join(unknown)}")
     return [CLAIMS[k](data) for k in keys]
 
 

@@ -56,7 +56,7 @@ def dataset_identity(dataset) -> str:
 
 def sweep_settings(dataset) -> dict:
     """The settings of a sweep dataset that differ from its stage's definition."""
-    from ..experiments.schema import METHOD_DIM, scenario_parameters
+    from ..experiments.schema import OBJECTIVE_DIM, scenario_parameters
     from ..experiments.stages import STAGES
     from ..model.scenario import Scenario
 
@@ -72,9 +72,9 @@ def sweep_settings(dataset) -> dict:
         values = [v.item() if hasattr(v, "item") else v for v in dataset[coord].values]
         if values != list(getattr(stage, facet)):
             out[facet] = values
-    methods = [str(m) for m in dataset[METHOD_DIM].values]
-    if methods != list(stage.methods):
-        out["methods"] = methods
+    objectives = [str(m) for m in dataset[OBJECTIVE_DIM].values]
+    if objectives != list(stage.objectives):
+        out["objectives"] = objectives
     defaults = Scenario(**stage.scenario).parameters()
     for key, value in scenario_parameters(dataset).items():
         if defaults.get(key) != value:
@@ -85,7 +85,6 @@ def sweep_settings(dataset) -> dict:
 def settings_sentence(dataset) -> str:
     """One sentence saying how a stage dataset's settings differ from its stage's, read from
     the dataset itself (what the page shows, whatever parameters were asked for)."""
-    from ..experiments.schema import METHOD_DIM
     from ..experiments.stages import STAGES
 
     dataset = _load(dataset)
@@ -96,8 +95,8 @@ def settings_sentence(dataset) -> str:
         return f"{label} at the paper's settings (with our defaults for those it leaves unstated)."
     parts = []
     for key, value in settings.items():
-        if key == "methods" or key == METHOD_DIM:
-            ours, stage = [str(v) for v in value], list(STAGES[name].methods)
+        if key == "objectives":
+            ours, stage = [str(v) for v in value], list(STAGES[name].objectives)
             added, kept = [v for v in ours if v not in stage], [v for v in ours if v in stage]
             text = f"objectives: {len(kept)} of the paper's {len(stage)}"
             parts.append(text + (f", plus {', '.join(added)}" if added else ""))

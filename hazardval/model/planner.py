@@ -34,9 +34,9 @@ import numpy as np
 from numba import njit, types
 from numba.typed import Dict
 
-from ..errors import HazardvalError
+from ..errors import InputError
 from .kernels import F1, RF1, RI1, RI2, decode_rank, splitmix64, walk_positions
-from .objectives import SCORE_TYPE, bind_parameters, parse_method
+from .objectives import SCORE_TYPE, bind_parameters, parse_objective
 from .validation import check_belief_grid, check_cell, check_connectivity, check_int, check_sensor
 
 TIE_TOLERANCE = 1e-12
@@ -71,7 +71,7 @@ def sequence_rank(actions, connectivity: int = 4, allow_stay: bool = True) -> in
     rank = 0
     for action in actions:
         if action not in alphabet:
-            raise HazardvalError(f"actions must be names in {list(alphabet)}; got {action!r}")
+            raise InputError(f"actions must be names in {list(alphabet)}; got {action!r}")
         rank = rank * len(alphabet) + alphabet.index(action)
     return rank
 
@@ -84,8 +84,10 @@ PlanScratch = namedtuple("PlanScratch", "info alive value")
 SCRATCH_TYPE = types.NamedUniTuple(F1, 3, PlanScratch)
 #: An objective bound for the kernels: its parameter array and tabulated penalty, and the
 #: per-cell gain it values (Behavioral with Prelec ``alpha``, ``beta``, or Shannon).
-Valuation = namedtuple("Valuation", "params penalty behavioral alpha beta")
-VALUATION_TYPE = types.NamedTuple((F1, RF1, types.boolean, types.float64, types.float64), Valuation)
+BoundObjective = namedtuple("BoundObjective", "params penalty behavioral alpha beta")
+BOUND_OBJECTIVE_TYPE = types.NamedTuple((F1, RF1, types.boolean, types.float64, types.float64), BoundObjective)
+# The name before the rename: numba cache indexes written before it unpickle it (then recompile).
+Valuation = BoundObjective
 
 
 @dataclass(frozen=True)
@@ -330,28 +332,28 @@ def _penalty(spec, params: tuple) -> np.ndarray:
     )
     if (np.any(np.isnan(table)) or np.any(table == -np.inf) or np.any(finite < 0)
             or np.any(table != np.maximum.accumulate(table)) or not separable):
-        raise HazardvalError(f"objective {spec.name} must have the form information - penalty(risk) "
+        raise InputError(f"objective {spec.name} must have the form information - penalty(risk) "
                              "with a penalty >= 0 that does not decrease with the risk")
     table.setflags(write=False)
     return table
 
 
-def valuation(objective, scenario=None) -> Valuation:
+def bind_objective(objective, scenario=None) -> BoundObjective:
     """The objective bound for the kernels, under a scenario's readings (default: the SPEC's).
 
     Checks the objective's contract (``J = I - penalty(R)``, penalty >= 0 non-decreasing)
     before any planning; the planner's pruning is exact only then.
     """
-    chosen = parse_method(objective)
+    chosen = parse_objective(objective)
     params = bind_parameters(chosen, scenario)
     behavioral, alpha, beta = chosen.gain_kind
     # params stays writable: the score's compiled signature takes a plain array (a fresh copy here).
-    return Valuation(params, _penalty(chosen.spec, tuple(params.tolist())), bool(behavioral), float(alpha), float(beta))
+    return BoundObjective(params, _penalty(chosen.spec, tuple(params.tolist())), bool(behavioral), float(alpha), float(beta))
 
 
 def penalty_table(objective, scenario=None) -> np.ndarray:
-    """The tabulated penalty of an objective (see :func:`valuation`); read-only."""
-    return valuation(objective, scenario).penalty
+    """The tabulated penalty of an objective (see :func:`bind_objective`); read-only."""
+    return bind_objective(objective, scenario).penalty
 
 
 def plan_scratch(template: Template) -> PlanScratch:
@@ -359,7 +361,7 @@ def plan_scratch(template: Template) -> PlanScratch:
     return PlanScratch(np.empty(template.n_sets), np.empty(template.n_sets), np.empty(template.n_sets))
 
 
-@njit(types.int64(PATH_SETS_TYPE, F1, F1, types.int64, types.int64, types.boolean, SCORE_TYPE, VALUATION_TYPE,
+@njit(types.int64(PATH_SETS_TYPE, F1, F1, types.int64, types.int64, types.boolean, SCORE_TYPE, BOUND_OBJECTIVE_TYPE,
                   SCRATCH_TYPE), cache=True)
 def choose_set(sets, gains, survival, n, start, start_in_path, score, valued, scratch):
     """Index of the chosen set, or -1 when no path is feasible.
@@ -461,7 +463,7 @@ class Plan:
 def walk(start, actions, grid_size, connectivity=4, allow_stay=True):
     """Cells visited by an action sequence: returns (positions, unique entered cells).
 
-    The entered cells exclude the start. Raises :class:`HazardvalError` if the path leaves
+    The entered cells exclude the start. Raises :class:`InputError` if the path leaves
     the grid or names an action the alphabet does not hold.
     """
     names = action_names(connectivity, allow_stay)
@@ -472,10 +474,10 @@ def walk(start, actions, grid_size, connectivity=4, allow_stay=True):
         elif isinstance(action, (int, np.integer)) and not isinstance(action, bool) and 0 <= action < len(names):
             digits[k] = int(action)
         else:
-            raise HazardvalError(f"actions must be names in {list(names)} or indices 0..{len(names) - 1}; got {action!r}")
+            raise InputError(f"actions must be names in {list(names)} or indices 0..{len(names) - 1}; got {action!r}")
     positions = np.empty(len(actions), dtype=np.int64)
     if not walk_positions(int(start), digits, int(grid_size), action_offsets(connectivity, allow_stay), positions):
-        raise HazardvalError(f"actions must keep the path on the grid; {list(actions)} leaves it")
+        raise InputError(f"actions must keep the path on the grid; {list(actions)} leaves it")
     entered = []
     for cell in positions.tolist():
         if cell != start and cell not in entered:
@@ -505,8 +507,8 @@ def plan(belief, lethality, start, objective, *, horizon=5, connectivity=4, p_tp
         Per-cell lethality.
     start : int or (row, col)
         Start cell.
-    objective : str or Method
-        A method label (``"behavioral(alpha=0.8,eta=2)"``) or a :class:`Method`.
+    objective : str or Objective
+        A method label (``"behavioral(alpha=0.8,eta=2)"``) or a :class:`Objective`.
     horizon : int, default 5
     connectivity : {4, 8}, default 4
     p_tp, p_fp : float
@@ -526,19 +528,19 @@ def plan(belief, lethality, start, objective, *, horizon=5, connectivity=4, p_tp
         given = {"horizon": horizon, "connectivity": connectivity, "p_tp": p_tp, "p_fp": p_fp}
         changed = [k for k, v in given.items() if v != {"horizon": 5, "connectivity": 4, "p_tp": 0.9, "p_fp": 0.05}[k]]
         if changed:
-            raise HazardvalError(f"{changed[0]} must not be given with scenario (the scenario sets it)")
+            raise InputError(f"{changed[0]} must not be given with scenario (the scenario sets it)")
         horizon, connectivity, p_tp, p_fp = scenario.horizon, scenario.connectivity, scenario.p_tp, scenario.p_fp
         template, start_in_path = scenario_template(scenario), scenario.start_in_path
     else:
         template, start_in_path = path_template(horizon, connectivity), False
-    valued = valuation(objective, scenario)
+    valued = bind_objective(objective, scenario)
     belief, lethality, start, p_tp, p_fp = check_decision(belief, lethality, start, p_tp, p_fp)
     n = belief.shape[0]
     gains = np.empty(n * n)
     cell_gains(np.ascontiguousarray(belief).ravel(), p_tp, p_fp, valued.behavioral, valued.alpha, valued.beta, gains)
     survival = 1.0 - belief.ravel() * lethality.ravel()
     scratch = plan_scratch(template)
-    node = choose_set(template.sets, gains, survival, n, start, start_in_path, parse_method(objective).spec.score,
+    node = choose_set(template.sets, gains, survival, n, start, start_in_path, parse_objective(objective).spec.score,
                       valued, scratch)
     head = (start,) if start_in_path else ()
     if node < 0:
