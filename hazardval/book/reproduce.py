@@ -19,6 +19,7 @@
 
 from __future__ import annotations
 
+import logging
 import os
 import shutil
 import sys
@@ -380,6 +381,11 @@ def run_notebook(name, parameters, *, notebooks_dir, book_dir, output=None, prog
     output = Path(output) if output is not None else Path(book_dir) / f"{name}.ipynb"
     before = os.environ.get(NOTEBOOK_ENV)
     os.environ[NOTEBOOK_ENV] = name if progress else ""  # read by the kernel, which inherits it
+    # papermill's own parameter reader warns about every default holding "=" (objective
+    # labels) when parameters are passed; they were checked by the declared types already.
+    papermill_log = logging.getLogger("papermill")
+    level = papermill_log.level
+    papermill_log.setLevel(logging.ERROR)
     try:
         papermill.execute_notebook(str(source), str(output), parameters=dict(parameters), cwd=str(book_dir),
                                    progress_bar=False, log_output=False,
@@ -388,6 +394,7 @@ def run_notebook(name, parameters, *, notebooks_dir, book_dir, output=None, prog
         cell, line, _ = failed_cell(nbformat.read(str(output), as_version=4))
         raise NotebookFailed(name, error.ename, error.evalue, output, cell=cell, line=line) from None
     finally:
+        papermill_log.setLevel(level)
         if before is None:
             os.environ.pop(NOTEBOOK_ENV, None)
         else:
