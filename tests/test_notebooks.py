@@ -205,7 +205,7 @@ def test_unknown_parameter_is_refused_before_any_work():
         rp.plan_runs(NOTEBOOKS, only=["03_stage1"], assignments={"03_stage1": {"seed": 3}})
     message = str(error.value)
     assert "\n" not in message
-    assert message.startswith("notebook 03_stage1 has no parameter 'seed'; allowed: seeds, workers, scheduler")
+    assert message.startswith("notebook 03_stage1 has no parameter 'seed'; allowed: seeds, structures, densities")
     plan = rp.plan_runs(NOTEBOOKS, quick=True, workers=2, only=["03_stage1", "05_reproduction_report"])
     assert plan == [("03_stage1", {"seeds": 6, "workers": 2}), ("05_reproduction_report", {})]
 

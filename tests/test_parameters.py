@@ -147,5 +147,5 @@ def test_plain_papermill_stops_in_the_check_cell(tmp_path, args, words):
     assert result.returncode != 0
     source, error = _error_cell(output)
     assert source.startswith("from hazardval.book.parameters import check_notebook")
-    assert error["ename"] == "HazardvalError" and words in error["evalue"], error["evalue"]
+    assert error["ename"] == "InputError" and words in error["evalue"], error["evalue"]
     assert not (tmp_path / "data").exists()

@@ -86,26 +86,29 @@ CELL = textwrap.dedent("""
 def test_a_long_cell_reports_to_the_terminal_of_reproduce_and_not_into_the_page(tmp_path):
     notebook = nbformat.v4.new_notebook()
     notebook.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
-    notebook.cells = [nbformat.v4.new_code_cell("x = 1", metadata={"tags": ["parameters"]}),
+    # A default holding "=" (as objective labels do) makes papermill's own reader warn.
+    notebook.cells = [nbformat.v4.new_code_cell('x = 1\nlabel = "behavioral(alpha=0.8,eta=2)"',
+                                                metadata={"tags": ["parameters"]}),
                       nbformat.v4.new_code_cell("y = x + 1"), nbformat.v4.new_code_cell(CELL)]
     (tmp_path / "src").mkdir()
     nbformat.write(notebook, str(tmp_path / "src" / "demo.ipynb"))
     script = ("from hazardval.book.reproduce import run_notebook; "
-              f"run_notebook('demo', {{}}, notebooks_dir={str(tmp_path / 'src')!r}, book_dir={str(tmp_path)!r}, "
+              f"run_notebook('demo', {{'x': 2}}, notebooks_dir={str(tmp_path / 'src')!r}, book_dir={str(tmp_path)!r}, "
               f"output={str(tmp_path / 'out.ipynb')!r})")
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")])))
     env.pop("PYTEST_CURRENT_TEST", None)  # ipykernel captures the descriptors only outside pytest
     done = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     lines = done.stderr.splitlines()
-    # Named by notebook and cell (the page's In [n]); complete lines, as the stream is a pipe.
-    reported = [line for line in lines if line.startswith("demo cell [3] sweep:")]
+    # Named by notebook and cell (the page's In [n], after papermill's injected cell); complete lines,
+    # as the stream is a pipe.
+    reported = [line for line in lines if line.startswith("demo cell [4] sweep:")]
     page = nbformat.read(str(tmp_path / 'out.ipynb'), as_version=4)
     assert reported, (done.stderr, page.cells[-1].outputs)
-    assert reported[-1].startswith("demo cell [3] sweep: 100%") and "50/50" in reported[-1]
+    assert reported[-1].startswith("demo cell [4] sweep: 100%") and "50/50" in reported[-1]
     # Quiet otherwise: no kernel ERROR or WARNING line on a successful run.
     assert not [line for line in lines if "ERROR" in line or "WARNING" in line], done.stderr
-    assert [line for line in lines if not line.startswith("demo cell [3] sweep:")] == [], done.stderr
+    assert [line for line in lines if not line.startswith("demo cell [4] sweep:")] == [], done.stderr
     page = nbformat.read(str(tmp_path / "out.ipynb"), as_version=4)
     texts = "".join(output.get("text", "") for cell in page.cells for output in cell.get("outputs", []))
     assert "cell done" in texts and "sweep" not in texts

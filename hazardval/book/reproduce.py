@@ -532,7 +532,7 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, profi
     plan = make_plan(notebooks_dir, quick=quick, workers=workers, scheduler=scheduler, profile=profile, only=only,
                      assignments=assignments, book_dir=book_dir)
     for name, reads in plan.added.items():
-        echo(f"also checking {name}: it reads {', '.join(reads)}, which this run may rewrite")
+        echo(f"also running {name}: it reads {', '.join(reads)}, which this run may rewrite (if it changes)")
     for name, lacking in plan.skipped.items():
         echo(f"not running {name} (it also reads {', '.join(lacking)}, which is missing); its page, if any, "
              "will be stale")
@@ -591,6 +591,8 @@ def _reproduce_staged(root, plan, staging, build, pdf, force, progress, echo):
     seconds = _run_stale(root, plan, staging, force, progress, echo)
     ran = list(seconds)
     moves, removals = staging.moves(ran, [plan.values[name].get("data_dir", "data") for name in ran])
+    # Every planned page is now good (run or up to date): an older failed run of it is obsolete.
+    removals += [root / "book" / f"{name}.failed.ipynb" for name, _ in plan.runs if name not in ran]
     html = made = None
     if build:
         staging.out.mkdir(parents=True, exist_ok=True)
