@@ -1,20 +1,28 @@
-"""Reproduce the paper: run the book's notebooks in order, then build the book.
+"""Reproduce the paper: run the book's notebooks whose pages are out of date, then build the book.
 
 * The ``hazardval reproduce`` command (:func:`reproduce`) and its Python form
   :func:`reproduce_book`. Before any work: every ``-p`` value is parsed by its declared
   type and checked (:mod:`hazardval.book.parameters`), the notebooks that read a dataset
   a rerun notebook rewrites are added to the run, and every page the book needs must
   exist and be up to date.
+* Cached pages: each executed page records a content key (notebook source, parameters,
+  the package's code, the identities of the datasets it reads;
+  :func:`hazardval.book.provenance.page_key`); a page whose key is unchanged, that is no
+  failed run and whose datasets are still the ones it used is not executed again. The
+  HTML and the PDF record the key of what they were built from
+  (:func:`hazardval.book.provenance.book_digest`) and are rebuilt only when it changes.
 * The run happens in a staging copy of ``book/`` (``.book-staging/``):
   notebooks execute there under papermill (working directory: the copy, so datasets land
   in its ``data/``), then the book is built from the copy. Only when everything
-  succeeded are the new notebooks, datasets and HTML moved into ``book/``. A failing
-  notebook stops the run with its name, cell and error; its executed copy is kept as
-  ``book/NN.failed.ipynb`` beside the last good ``book/NN.ipynb``, which is unchanged,
-  and the sweeps' checkpoints are kept for a resume.
-* The ``hazardval build`` command (:func:`build`) builds the HTML from the executed
-  notebooks already in ``book/`` (e.g. after plain ``papermill`` runs), refusing missing
-  or stale pages.
+  succeeded are the new notebooks, datasets and HTML moved into ``book/``, under a
+  journal that the next run finishes if this one is killed
+  (:func:`hazardval.book.build.publish`). A failing notebook stops the run with its
+  name, cell and error; its executed copy is kept as ``book/NN.failed.ipynb`` beside the
+  last good ``book/NN.ipynb``, which is unchanged, and the sweeps' checkpoints are kept
+  for a resume.
+* The ``hazardval build`` command (:func:`build`) builds the HTML (and PDF) from the
+  executed notebooks already in ``book/`` (e.g. after plain ``papermill`` runs), refusing
+  missing, failed or stale pages.
 """
 
 from __future__ import annotations
