@@ -9,6 +9,7 @@ publish gives. The kill is simulated by making the k-th filesystem rename raise.
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -194,3 +195,25 @@ def test_a_sigkill_during_the_html_build_leaves_no_orphan_build(tmp_path):
         for child in children:
             if _alive(child):
                 os.kill(child, signal.SIGKILL)
+
+
+def test_build_and_reproduce_finish_a_torn_publish_before_anything_else(tmp_path, monkeypatch):
+    from hazardval.book import reproduce as rp
+
+    root = tmp_path
+    (root / "_config.yml").write_text("title: t\n")
+    (root / "notebooks").mkdir()
+    moves, removals = _setup(root)
+    monkeypatch.setattr(B, "finish_publish", lambda root: (_ for _ in ()).throw(Killed))
+    with pytest.raises(Killed):
+        B.publish(root, moves, removals)
+    monkeypatch.undo()
+    for command in (rp.build_existing, rp.reproduce_book):
+        torn = tmp_path / f"torn-{command.__name__}"
+        shutil.copytree(root, torn, symlinks=True)
+        # the journal names absolute paths: point it at the copy
+        journal = torn / B.JOURNAL
+        journal.write_text(journal.read_text().replace(str(root), str(torn)))
+        with pytest.raises(rp.ParameterError):  # this book has no pages: refused, after the repair
+            command(torn, echo=lambda line: None)
+        assert _tree(torn / "book") == EXPECTED and not journal.exists()

@@ -266,11 +266,19 @@ def page_key(source, values, inputs) -> str:
                     "parameters": {k: v for k, v in values.items() if k not in RUN_ONLY}})
 
 
-def recorded_key(executed) -> str | None:
-    """The content key recorded in an executed page (None: none recorded)."""
+def _read_page(executed):
     import nbformat
 
-    return nbformat.read(str(executed), as_version=4).metadata.get(PAGE_KEY, {}).get("key")
+    try:
+        return nbformat.read(str(executed), as_version=4)
+    except (OSError, ValueError) as error:  # a damaged page is not a page
+        return str(error).splitlines()[0]
+
+
+def recorded_key(executed) -> str | None:
+    """The content key recorded in an executed page (None: none recorded, or unreadable)."""
+    notebook = _read_page(executed)
+    return None if isinstance(notebook, str) else notebook.metadata.get(PAGE_KEY, {}).get("key")
 
 
 def record_key(executed, key) -> None:
@@ -302,10 +310,11 @@ def failed_cell(executed) -> tuple:
 
 
 def page_failure(executed) -> str | None:
-    """Why an executed page is a failed run (papermill's record, or a cell's error), or None."""
-    import nbformat
-
-    notebook = nbformat.read(str(executed), as_version=4)
+    """Why an executed page is a failed run (papermill's record, a cell's error, or a file that
+    is no notebook), or None."""
+    notebook = _read_page(executed)
+    if isinstance(notebook, str):
+        return f"it cannot be read as a notebook: {notebook}"
     cell, line, error = failed_cell(notebook)
     if cell is not None:
         return f"cell {cell} ({line!r}) raised {error}"

@@ -537,16 +537,16 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, profi
     if not notebooks_dir.is_dir() or not book_dir.is_dir() or not (root / "_config.yml").is_file():
         raise ParameterError(f"{root} is not the repository root (needs notebooks/, book/ and _config.yml); "
                              "run from the root or pass --root")
-    plan = make_plan(notebooks_dir, quick=quick, workers=workers, scheduler=scheduler, profile=profile, only=only,
-                     assignments=assignments, book_dir=book_dir)
-    for name, reads in plan.added.items():
-        echo(f"also running {name}: it reads {', '.join(reads)}, which this run may rewrite (if it changes)")
-    for name, lacking in plan.skipped.items():
-        echo(f"not running {name} (it also reads {', '.join(lacking)}, which is missing); its page, if any, "
-             "will be stale")
     with output_lock(book_dir, name="book"):
-        if finish_publish(root):
+        if finish_publish(root):  # first: what follows reads book/
             echo("finished publishing the results of a run that was killed")
+        plan = make_plan(notebooks_dir, quick=quick, workers=workers, scheduler=scheduler, profile=profile,
+                         only=only, assignments=assignments, book_dir=book_dir)
+        for name, reads in plan.added.items():
+            echo(f"also running {name}: it reads {', '.join(reads)}, which this run may rewrite (if it changes)")
+        for name, lacking in plan.skipped.items():
+            echo(f"not running {name} (it also reads {', '.join(lacking)}, which is missing); its page, if any, "
+                 "will be stale")
         check_prerequisites(plan.runs, plan.values, book_dir, build=build)
         staging = Staging(root)
         if staging.ready:  # a killed run's copy: keep its checkpoints
