@@ -688,7 +688,7 @@ def _pdf_option(function):
                    "Table 3 best).")
 @click.option("--build/--no-build", default=True, help="Build book/_build/html after the notebooks (when changed).")
 @_pdf_option
-@click.option("--force", is_flag=True, help="Execute the notebooks even when their pages are up to date.")
+@click.option("--force", is_flag=True, help="Execute the chosen notebooks even when their pages are up to date (their readers only if what they read changed).")
 @click.option("--root", type=click.Path(file_okay=False), default=".", help="Repository root.")
 @click.option("--progress/--no-progress", default=True,
               help="Report the long cells' progress on stderr: a bar on a terminal, lines in a log.")
