@@ -345,7 +345,7 @@ def stage_arguments(notebook, values) -> dict:
     for key, facet in _FACET_PARAMETERS.items():
         if key in scenario:
             raise InputError(f"parameter scenario must not set {key!r}; use the parameter {facet}, e.g. "
-                                 f"-p {notebook}:{facet}=[{scenario[key]!r}]".replace("'", '"'))
+                             f"-p {notebook}:{facet}=[{scenario[key]!r}]".replace("'", '"'))
     if values.get("deployments") is not None:
         if "deployments" in scenario:
             raise InputError("set deployments once: the parameter deployments or scenario's, not both")
@@ -366,18 +366,18 @@ def stage_arguments(notebook, values) -> dict:
 
 def _stage_check(notebook):
     # The CLI's checks: the stage with these facets, its cost, then every facet and scenario.
-    def check(values, limit_hint):
+    def check(values):
         from ..experiments.stages import stage
         from ..experiments.sweep import estimate_cost, validate_stage
 
         sweep = stage(STAGE_NOTEBOOKS[notebook], **stage_arguments(notebook, values))
         estimate_cost(sweep, workers=values.get("workers"), scheduler=values.get("scheduler"),
-                      limits=values.get("limits") or None, hint=limit_hint)
+                      limits=values.get("limits") or None)
         validate_stage(sweep)
     return check
 
 
-def _scenario_check(values, limit_hint):
+def _scenario_check(values):
     from ..experiments import cost
     from ..model.objectives import parse_objective
     from ..model.scenario import Scenario
@@ -385,7 +385,7 @@ def _scenario_check(values, limit_hint):
     settings = dict(grid_size=values["grid_size"], structure=values["structure"], density=values["density"],
                     lethality=values["lethality"], horizon=values["horizon"], deployments=values["deployments"],
                     **values.get("scenario_options", {}))
-    cost.check_grid(settings["grid_size"], 1, None, hint=limit_hint)  # before the scenario allocates its maps
+    cost.check_grid(settings["grid_size"], 1, None)  # before the scenario allocates its maps
     scenario = Scenario(**settings)
     cost.check_world_weights(scenario)
     n_seeds = len(values.get("seeds") or values.get("concept_seeds") or [0])
@@ -393,7 +393,7 @@ def _scenario_check(values, limit_hint):
               for m in (values[key] if isinstance(values[key], list) else [values[key]])]
     for label in labels:
         parse_objective(label)
-    cost.check(cost.estimate([scenario], max(len(labels), 1), n_seeds), None, hint=limit_hint)
+    cost.check(cost.estimate([scenario], max(len(labels), 1), n_seeds), None)
 
 
 #: Checks of what a notebook builds from its parameters, by notebook.
@@ -424,7 +424,7 @@ def check_notebook_values(notebook, parameters: dict, values: dict, *, limit_hin
     HazardvalError
         One line naming the notebook and the parameter.
     """
-    from ..experiments.cost import PYTHON_HINT
+    from ..experiments.cost import LimitError
 
     checked = {}
     for name, parameter in parameters.items():
@@ -435,9 +435,12 @@ def check_notebook_values(notebook, parameters: dict, values: dict, *, limit_hin
             raise InputError(f"notebook {notebook}: {error}") from None
     deep = NOTEBOOK_CHECKS.get(notebook)
     if deep is not None:
-        hint = (limit_hint or PYTHON_HINT) if "limits" in parameters else None  # no limits parameter to raise
         try:
-            deep(checked, hint)
+            deep(checked)
+        except LimitError as error:  # the remedy is data: said here in the caller's form
+            fix = "" if "limits" not in parameters else "; or raise the limit with " + (
+                limit_hint or "limits={{'{name}': '{value}'}}").format(name=error.limit, value=error.needed)
+            raise InputError(f"notebook {notebook}: {str(error).splitlines()[0]}{fix}") from None
         except HazardvalError as error:
             raise InputError(f"notebook {notebook}: {str(error).splitlines()[0]}") from None
     return checked

@@ -1,21 +1,13 @@
 """What a sweep will cost, estimated before any work, and the limits it must stay within.
 
-Some settings pass every parameter check and still cannot finish: an 8-neighbour planner
-with horizon 9 has about twelve million distinct path sets (3.5 GB to build them), with
-horizon 12 billions; ``grid_size=30000`` needs hundreds of GB of per-cell arrays,
-``deployments=1e9`` or ``n_clusters=1e9`` run for centuries, ``--seeds 10000000`` fills
-memory with results.
-:func:`estimate` computes, from the settings alone, the number of runs, the path-template
-sets per decision, the peak memory and the compute time; :func:`check` compares them
-with :class:`Limits` and refuses with one line that prints the numbers and says how to
-raise the limit. :func:`check_grid` runs first, before any per-cell array exists.
-
-The constants are rough upper estimates measured on the 2-core development machine
-(numba kernels warm); they are meant to tell seconds from days, not to time a run.
-
-:func:`check_world_weights` refuses structure settings whose hazard weights degenerate
-(``gradient_power=1e6`` overflows ``distance ** gradient_power`` and would put every
-hazard in row 0; a frontier band too narrow to reach any cell makes the draw uniform).
+Settings that pass every parameter check can still not finish (horizon 9 with 8 neighbours:
+twelve million path sets; ``grid_size=30000``, ``deployments=1e9``, ``n_clusters=1e9``,
+``--seeds 1e10``). :func:`estimate` counts, from the settings alone, runs, deployments,
+clusters, path sets, peak memory and compute time (rough upper constants measured on the
+2-core development machine); :func:`check` refuses what exceeds :class:`Limits` in one
+line with the numbers and the limit to raise. :func:`check_grid` runs before any per-cell
+array exists, :func:`check_maps` in every :class:`~hazardval.model.scenario.Scenario`, and
+:func:`check_world_weights` refuses structure settings whose hazard weights degenerate.
 """
 
 from __future__ import annotations
@@ -29,7 +21,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..model.execution import METRICS
-from ..model.validation import check_int
+from ..model.validation import check_int, parse_number
 
 #: Distinct entered-cell sets of the planner's path template per horizon 1, 2, ...,
 #: measured with ``hazardval.model.planner.path_template(h, c).n_sets`` (stays allowed,
@@ -80,6 +72,10 @@ class Limits:
         Estimated peak memory in bytes (default: half of this machine's memory).
     runs : int
         Runs of the sweep (default 10,000,000).
+    deployments : int
+        Deployments of all runs together (default 100,000,000; Stage 2 has 1,440,000).
+    clusters : int
+        Gaussian blobs of a clustered world, ``n_clusters`` (default 10,000).
     core_hours : float
         Estimated compute time in core-hours (default 24).
     """
@@ -87,35 +83,43 @@ class Limits:
     sets: int = 5_000_000
     memory: int = field(default_factory=lambda: _physical_memory() // 2)
     runs: int = 10_000_000
+    deployments: int = 100_000_000
+    clusters: int = 10_000
     core_hours: float = 24.0
 
-    NAMES = ("sets", "memory", "runs", "core_hours")
+    NAMES = ("sets", "memory", "runs", "deployments", "clusters", "core_hours")
+
+
+class LimitError(InputError):
+    """A cost above a limit; the remedy is data (:attr:`limit`, :attr:`needed`), said for Python in
+    ``remedy`` and for the command line in :attr:`cli_remedy`."""
+
+    def __init__(self, message, *, limit: str, needed: str):
+        super().__init__(message, remedy=f"or raise the limit with limits={{'{limit}': '{needed}'}}")
+        self.limit, self.needed = limit, needed
+        self.cli_remedy = f"or raise the limit with --limit {limit}={needed}"
 
 
 def parse_size(text) -> int:
-    """Bytes from ``"16GiB"``, ``"512MB"``, ``"2G"`` or a plain number of bytes."""
-    if isinstance(text, (int, float)) and not isinstance(text, bool):
-        value = float(text)
-    else:
-        match = re.fullmatch(r"\s*([0-9]*\.?[0-9]+(?:[eE][+-]?[0-9]+)?)\s*([kKmMgGtT]?)(i?)[bB]?\s*", str(text))
-        if not match:
-            raise InputError(f"memory limit must be a size such as 16GiB, 512MB or a number of bytes; got {text!r}")
-        number, prefix, binary = match.groups()
-        base = 1024 if binary or not prefix else 1000
-        value = float(number) * base ** " KMGT".index(prefix.upper() or " ")
-    if not math.isfinite(value) or value <= 0:
-        raise InputError(f"memory limit must be a positive size; got {text!r}")
+    """Bytes from ``"16GiB"``, ``"512MB"``, ``"2G"`` or a number (:func:`dask.utils.parse_bytes`, the number
+    written plainly: ``1_0GB`` is refused), at least one byte."""
+    from dask.utils import parse_bytes
+
+    try:
+        parse_number("memory limit", re.match(r"\s*[-+0-9._]*(?:[eE][-+]?[0-9]+)?", str(text)).group())
+        value = parse_bytes(text) if isinstance(text, str) else float(text)
+    except (ValueError, TypeError):
+        raise InputError(f"memory limit must be a size such as 16GiB, 512MB or a number of bytes; got {text!r}") from None
+    if not value >= 1 or not math.isfinite(value):
+        raise InputError(f"memory limit must be a positive size of at least one byte; got {text!r}")
     return int(value)
 
 
 def _positive(name, text, kind):
-    try:
-        value = float(text)
-    except (TypeError, ValueError):
-        value = math.nan
+    value = parse_number(f"{name} limit", text, integer=kind is int)
     if not math.isfinite(value) or value <= 0:
-        raise InputError(f"{name} limit must be a positive number; got {text!r}")
-    return int(value) if kind is int else value
+        raise InputError(f"{name} limit must be a positive {'integer' if kind is int else 'number'}; got {text!r}")
+    return value
 
 
 def parse_limits(given=None) -> Limits:
@@ -156,11 +160,10 @@ def template_sets(horizon: int, connectivity: int) -> int:
 
 
 def format_bytes(n: float) -> str:
-    """``n`` bytes as ``"3.6 GiB"``."""
-    for unit, size in (("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20)):
-        if n >= size:
-            return f"{n / size:.1f} {unit}"
-    return f"{n / 2**10:.1f} KiB"
+    """``n`` bytes as ``"3.60 GiB"`` (:func:`dask.utils.format_bytes`)."""
+    from dask.utils import format_bytes as dask_format
+
+    return dask_format(int(n))
 
 
 @dataclass(frozen=True)
@@ -171,6 +174,8 @@ class Estimate:
     scenarios: int
     methods: int
     seeds: int
+    deployments: int  # of all runs
+    clusters: int  # the most Gaussian blobs of a world
     sets: int  # the largest template of the sweep
     horizon: int
     connectivity: int
@@ -188,7 +193,7 @@ class Estimate:
     def summary(self) -> str:
         """One line: the numbers the limits are checked against."""
         return (f"cost estimate: {self.runs:,} runs ({self.scenarios} scenario(s) x {self.methods} methods x "
-                f"{self.seeds:,} seeds), {self.sets:,} path sets per decision (horizon {self.horizon}, "
+                f"{self.seeds:,} seeds; {self.deployments:,} deployments), {self.sets:,} path sets per decision (horizon {self.horizon}, "
                 f"connectivity {self.connectivity}), peak memory ~{format_bytes(self.peak_memory)}, "
                 f"~{_hours(self.core_hours)} of compute")
 
@@ -252,61 +257,50 @@ def estimate(scenarios, n_methods: int, n_seeds: int, *, processes: int = 1, see
         per_run = s.n_cells * SECONDS_PER_RUN_CELL + s.deployments * (
             n_sets * SECONDS_PER_SET_EVALUATION + SECONDS_PER_DEPLOYMENT)
         seconds["runs"] += n_methods * n_seeds * per_run
-    return Estimate(runs=runs, scenarios=n_scenarios, methods=n_methods, seeds=n_seeds, sets=sets[widest],
+    deployments = sum(s.deployments for s in scenarios) * n_methods * n_seeds
+    clusters = max(s.n_clusters if s.structure == "clustered" else 0 for s in scenarios)
+    return Estimate(runs=runs, scenarios=n_scenarios, methods=n_methods, seeds=n_seeds, deployments=deployments,
+                    clusters=clusters, sets=sets[widest],
                     horizon=widest[0], connectivity=widest[1], memory=memory, core_seconds=seconds)
 
 
-def _or_raise(hint, name: str, value: str) -> str:
-    """``", or raise the limit with ..."`` (nothing when the caller cannot raise limits)."""
-    return "" if hint is None else f", or raise the limit with {hint.format(name=name, value=value)}"
-
-
-#: How to raise a limit, from Python (the command line passes its own ``--limit`` form).
-PYTHON_HINT = "limits={{'{name}': '{value}'}}"
-CLI_HINT = "--limit {name}={value}"
-
-
-def check(cost: Estimate, limits=None, *, hint: str | None = PYTHON_HINT) -> Estimate:
-    """Refuse ``cost`` when it exceeds ``limits``: one line with the numbers and the remedy.
+def check(cost: Estimate, limits=None) -> Estimate:
+    """Refuse ``cost`` when it exceeds ``limits``: one line with the numbers and the limit to raise.
 
     Parameters
     ----------
     cost : Estimate
     limits : Limits, dict or list of "name=value", optional
-    hint : str or None
-        How to raise a limit, with ``{name}`` and ``{value}`` placeholders (None: the
-        caller cannot raise limits, and the message does not offer it).
 
     Raises
     ------
-    InputError
+    LimitError
     """
     limits = parse_limits(limits)
-    what = f"horizon {cost.horizon}, connectivity {cost.connectivity}"
-    if cost.sets > limits.sets:
-        build = cost.sets * SECONDS_PER_TEMPLATE_SET
-        raise InputError(
-            f"the path template of {what} has ~{cost.sets:,} sets (about {build:,.0f} s and "
-            f"{format_bytes(cost.sets * BYTES_PER_TEMPLATE_SET_BUILD)} to build), more than the limit "
-            f"sets={limits.sets:,}; lower horizon or connectivity{_or_raise(hint, 'sets', _round_up(cost.sets))}")
-    if cost.runs > limits.runs:
-        raise InputError(
-            f"the sweep has {cost.runs:,} runs ({cost.scenarios} scenario(s) x {cost.methods} methods x "
-            f"{cost.seeds:,} seeds), more than the limit runs={limits.runs:,}; use fewer seeds or methods"
-            f"{_or_raise(hint, 'runs', _round_up(cost.runs))}")
-    if cost.peak_memory > limits.memory:
-        part = _largest(cost.memory)
-        raise InputError(
-            f"the sweep needs ~{format_bytes(cost.peak_memory)} of memory ({part}: "
-            f"{format_bytes(cost.memory[part])}), more than the limit memory={format_bytes(limits.memory)}; "
-            f"use smaller settings{_or_raise(hint, 'memory', _round_up_bytes(cost.peak_memory))}")
-    if cost.core_hours > limits.core_hours:
-        part = _largest(cost.core_seconds)
-        raise InputError(
-            f"the sweep needs ~{_hours(cost.core_hours)} of compute ({part}: {_hours(cost.core_seconds[part] / 3600)}; "
-            f"{cost.runs:,} runs, {cost.sets:,} path sets per decision), more than the limit "
-            f"core_hours={limits.core_hours:g}; use smaller settings"
-            f"{_or_raise(hint, 'core_hours', _round_up(cost.core_hours))}")
+    shape = f"horizon {cost.horizon}, connectivity {cost.connectivity}"
+    memory, compute = _largest(cost.memory), _largest(cost.core_seconds)
+    checks = [  # (limit, needed, message, what to change)
+        ("sets", cost.sets, f"the path template of {shape} has ~{cost.sets:,} sets (about "
+         f"{cost.sets * SECONDS_PER_TEMPLATE_SET:,.0f} s and {format_bytes(cost.sets * BYTES_PER_TEMPLATE_SET_BUILD)} "
+         "to build)", "lower horizon or connectivity"),
+        ("clusters", cost.clusters, f"n_clusters={cost.clusters:,} Gaussian blobs per world (each a pass over every "
+         "cell of every world)", "use fewer clusters"),
+        ("runs", cost.runs, f"the sweep has {cost.runs:,} runs ({cost.scenarios} scenario(s) x {cost.methods} methods x "
+         f"{cost.seeds:,} seeds)", "use fewer seeds or methods"),
+        ("deployments", cost.deployments, f"the sweep has {cost.deployments:,} deployments ({cost.runs:,} runs)",
+         "use fewer deployments, seeds or methods"),
+        ("memory", cost.peak_memory, f"the sweep needs ~{format_bytes(cost.peak_memory)} of memory ({memory}: "
+         f"{format_bytes(cost.memory[memory])})", "use smaller settings"),
+        ("core_hours", cost.core_hours, f"the sweep needs ~{_hours(cost.core_hours)} of compute ({compute}: "
+         f"{_hours(cost.core_seconds[compute] / 3600)}; {cost.runs:,} runs, {cost.sets:,} path sets per decision)",
+         "use smaller settings"),
+    ]
+    for name, needed, message, change in checks:
+        limit = getattr(limits, name)
+        if needed > limit:
+            shown = format_bytes(limit) if name == "memory" else f"{limit:,}" if name != "core_hours" else f"{limit:g}"
+            raise LimitError(f"{message}, more than the limit {name}={shown}; {change}", limit=name,
+                             needed=_round_up_bytes(needed) if name == "memory" else _round_up(needed))
     return cost
 
 
@@ -329,19 +323,42 @@ def _round_up_bytes(n: int) -> str:
     return f"{math.ceil(n / 2**30)}GiB"
 
 
-def check_grid(grid_size, n_scenarios: int = 1, limits=None, *, hint: str | None = PYTHON_HINT) -> int:
+def check_grid(grid_size, n_scenarios: int = 1, limits=None) -> int:
     """Refuse a grid whose per-cell arrays alone exceed the memory limit.
 
     Runs before any :class:`~hazardval.model.scenario.Scenario` is made (a scenario
     allocates its lethality and prior maps at once).
+
+    Raises
+    ------
+    LimitError
     """
     n = check_int("grid_size", grid_size, low=3)
     limits = parse_limits(limits)
     need = PROCESS_BYTES + n * n * (BYTES_PER_GRID_CELL + n_scenarios * BYTES_PER_SCENARIO_CELL)
     if need > limits.memory:
-        raise InputError(
+        raise LimitError(
             f"grid_size={n} needs ~{format_bytes(need)} of per-cell arrays ({n * n:,} cells), more than the limit "
-            f"memory={format_bytes(limits.memory)}; use a smaller grid{_or_raise(hint, 'memory', _round_up_bytes(need))}")
+            f"memory={format_bytes(limits.memory)}; use a smaller grid", limit="memory", needed=_round_up_bytes(need))
+    return n
+
+
+#: Bytes per cell a :class:`~hazardval.model.scenario.Scenario` allocates: its lethality and
+#: prior maps, and their temporaries while it checks them.
+BYTES_PER_SCENARIO_MAP_CELL = 3 * 8
+
+
+def check_maps(grid_size, limits=None) -> int:
+    """Refuse, before it allocates them, a scenario whose per-cell maps exceed the memory limit
+    (:class:`LimitError`; its remedy names the scenario's ``limits=`` keyword)."""
+    n = check_int("grid_size", grid_size, low=3)
+    need = n * n * BYTES_PER_SCENARIO_MAP_CELL
+    memory = parse_limits(limits).memory
+    if need > memory:
+        raise LimitError(
+            f"grid_size={n} needs ~{format_bytes(need)} for the scenario's per-cell maps ({n * n:,} cells) and far "
+            f"more to run it, more than the limit memory={format_bytes(memory)}; use a smaller grid",
+            limit="memory", needed=_round_up_bytes(need))
     return n
 
 
