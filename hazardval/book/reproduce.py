@@ -439,7 +439,7 @@ class Staging:
         one without any finished chunk is dropped (it would only stand in a rerun's way)."""
         for partial in sorted(self.copy.rglob("*.partial")):
             if partial.is_dir() and not partial.is_symlink():
-                if not any(p.name != "manifest.json" for p in partial.iterdir()):
+                if not any(partial.glob("*.npy")):  # no finished piece
                     continue
                 target = self.book / partial.relative_to(self.copy)
                 target.parent.mkdir(parents=True, exist_ok=True)
