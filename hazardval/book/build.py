@@ -13,6 +13,7 @@ before anything else, so pages, datasets and HTML never stay half-swapped.
 from __future__ import annotations
 
 import contextlib
+import functools
 import json
 import os
 import re
@@ -24,6 +25,7 @@ import time
 from pathlib import Path
 
 from ..errors import BuildError
+from ..experiments.backends import die_with_parent
 
 
 class BookBuildError(BuildError, RuntimeError):
@@ -187,17 +189,6 @@ def write_record(build_dir, record) -> Path:
     return path
 
 
-def _die_with_parent():
-    # Linux: the build gets SIGKILL when the process that started it dies, even by SIGKILL.
-    import ctypes
-    import signal
-
-    try:
-        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
-
-
 def run_build(
     repo_root: str | os.PathLike,
     *,
@@ -289,7 +280,8 @@ def run_build(
     t0 = time.perf_counter()
     try:
         proc = subprocess.run(
-            cmd, cwd=root, env=env, capture_output=True, text=True, timeout=timeout, preexec_fn=_die_with_parent
+            cmd, cwd=root, env=env, capture_output=True, text=True, timeout=timeout,
+            preexec_fn=functools.partial(die_with_parent, os.getpid()),  # no orphan build after a SIGKILL
         )
     except subprocess.TimeoutExpired as err:
         raise BookBuildError(f"jupyter-book build timed out after {timeout} s") from err
