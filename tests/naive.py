@@ -37,6 +37,7 @@ DEFAULT_READINGS = {
     "start_in_path": False, "infeasible": "stay", "chance_risk": "hazard", "chance_comparison": "<=",
     "restart": "end", "hazard_strikes": "first_entry", "failure_observed": False, "malfunction_per": "step",
     "allow_stay": True, "self_avoiding": False, "hazard_count": "exact", "protected": "base_and_neighbours",
+    "prior_safe": "base",
 }
 METRICS = (
     "entropy_reduction",

@@ -52,7 +52,7 @@ SETTINGS_TEMPLATE = (
      "{reading[hazard_count][floor]}"),
     ("Number of hazards", "density only",
      "{reading[hazard_count][count]}: {hazard_counts}"),
-    ("Prior belief", "not stated", "b₀(c) = {prior} for every cell, b₀(base) = 0"),
+    ("Prior belief", "not stated", "b₀(c) = {prior} for every cell, {reading[prior_safe]}"),
     ("Sensor",
      "p_TP = {paper[p_tp]:.2f}, p_FP = {paper[p_fp]:.2f} (Table 1); observation model not stated",
      "p_TP = {scenario.p_tp:g}, p_FP = {scenario.p_fp:g}; one binary observation per unique cell a path enters; exact "
@@ -118,7 +118,9 @@ SETTINGS_TEMPLATE = (
 #: or a dict of the phrases of the rows that reading changes (``{reading[name][part]}``).
 READING_PHRASES = {
     "protected": {"base_and_neighbours": "the base and its 4-neighbours never hold a hazard",
-                  "base": "only the base never holds a hazard"},
+                  "base": "only the base never holds a hazard",
+                  "none": "every cell, the base included, may hold a hazard"},
+    "prior_safe": {"base": "b₀(base) = 0", "protected": "b₀ = 0 on the base and on every cell that never holds a hazard"},
     "self_avoiding": {False: "every sequence that stays on the grid is a candidate",
                       True: "every sequence that stays on the grid and never moves back into a cell it visited (its "
                             "start included) is a candidate"},

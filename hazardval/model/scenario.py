@@ -97,8 +97,11 @@ class Scenario:
     hazard_count : {'exact', 'bernoulli'}, default 'exact'
         Exactly ``round(density n^2)`` hazards, or each admissible cell a hazard with a
         probability proportional to the structure's weight (the expected count the same).
-    protected : {'base_and_neighbours', 'base'}, default 'base_and_neighbours'
-        The cells that never hold a hazard.
+    protected : {'base_and_neighbours', 'base', 'none'}, default 'base_and_neighbours'
+        The cells that never hold a hazard (``'none'``: every cell may, the base included).
+    prior_safe : {'base', 'protected'}, default 'base'
+        The cells the robot's prior knows hold no hazard (prior 0): the base only, or every
+        protected cell.
     prior : float, (n, n) array or 'density', default 0.5
         ``'density'`` sets the prior to the hazard density.
 
@@ -135,6 +138,7 @@ class Scenario:
     self_avoiding: bool = False
     hazard_count: str = "exact"
     protected: str = "base_and_neighbours"
+    prior_safe: str = "base"
     _lethality_map: np.ndarray = field(init=False, repr=False, compare=False)
     _prior_map: np.ndarray = field(init=False, repr=False, compare=False)
     _digests: dict = field(init=False, repr=False, compare=False)
@@ -168,6 +172,9 @@ class Scenario:
             raise HazardvalError(f"prior must be a probability, an (n, n) array of them, or 'density'; got {self.prior!r}")
         prior = check_map("prior", prior_value, n).copy()
         prior[self.base] = 0.0
+        if readings["prior_safe"] == "protected":
+            for cell in protected_cells(n, self.base, readings["protected"]):
+                prior[cell] = 0.0
         object.__setattr__(self, "_lethality_map", lethality)
         object.__setattr__(self, "_prior_map", _read_only(prior))
         p_tp, p_fp = check_sensor(self.p_tp, self.p_fp)
@@ -273,6 +280,9 @@ class Scenario:
                 del params[name]
         off_base = np.ones((self.grid_size, self.grid_size), dtype=bool)
         off_base[self.base] = False  # the base's prior is always 0
+        if self.prior_safe == "protected":  # and so is the protected cells' under this reading
+            for cell in protected_cells(self.grid_size, self.base, self.protected):
+                off_base[cell] = False
         for key, grid, cells in (("lethality", self._lethality_map, slice(None)), ("prior", self._prior_map, off_base)):
             values = grid[cells].ravel()
             params[key] = float(values[0]) if np.all(values == values[0]) else grid.tolist()
@@ -323,8 +333,10 @@ def check_scenario(scenario) -> Scenario:
 
 
 def protected_cells(grid_size: int, base: tuple, protected: str = "base_and_neighbours") -> list:
-    """The cells that never hold a hazard: the base and its on-grid 4-neighbours, or the base only."""
+    """The cells that never hold a hazard: the base and its on-grid 4-neighbours, the base only, or none."""
     r, c = base
+    if protected == "none":
+        return []
     if protected == "base":
         return [(r, c)]
     cells = [(r, c), (r - 1, c), (r + 1, c), (r, c - 1), (r, c + 1)]
@@ -344,7 +356,8 @@ READINGS = {
     "allow_stay": (True, (True, False)),
     "self_avoiding": (False, (False, True)),
     "hazard_count": ("exact", ("exact", "bernoulli")),
-    "protected": ("base_and_neighbours", ("base_and_neighbours", "base")),
+    "protected": ("base_and_neighbours", ("base_and_neighbours", "base", "none")),
+    "prior_safe": ("base", ("base", "protected")),
 }
 
 
