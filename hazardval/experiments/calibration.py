@@ -1,30 +1,38 @@
 """Calibration: which reading of what the paper leaves unstated reproduces its Table 2.
 
 A *setting* is one value for every reading of :data:`hazardval.model.scenario.READINGS`
-plus the structure shapes the paper describes only in words ("a few Gaussian blobs", "a
-band at about half the grid size"), shared by every method: no per-method knob. The
-search minimises the mean |relative error| of the 30 cells of the paper's Table 2 (its five
-rows times six metrics), measured on Stage 1 runs of the five Table 2 methods. Table 3 and
-the case study are never seen by the search: they are the held-out check.
+(except the two that contradict the paper's Eq. (14), :data:`COUNTERFACTUALS`), the prior,
+and the structure shapes (our own knobs: the paper says nothing about shapes), shared by
+every method: no per-method knob. The search minimises the mean |relative error| of the 30
+cells of the paper's Table 2 (:data:`hazardval.analysis.paper.PAPER_TABLES`), measured on
+Stage 1 runs of the five Table 2 methods. Table 3 and the case study are never seen by the
+search: they are the held-out check.
 
 Discrete readings are categorical choices and the shapes bounded ranges of a TPE sampler
-(optuna); trials are asked in fixed-size batches, evaluated on the sweep engine (this
-process, local workers or a dask scheduler) and told back in order, so the sequence of
-settings, and so the dataset, is the same whatever the number of workers. Every evaluated
-setting is checkpointed; an interrupted calibration restarted with the same command replays
-the sampler through the stored trials and evaluates only the rest.
+(optuna), asked define-by-run so that a reading that cannot matter under the others
+(:func:`inert_readings`) is never asked. Trials are asked in fixed-size batches, evaluated
+on one pool of worker processes (or a dask scheduler) kept for the whole search, and told
+back in order, so the sequence of settings, and so the dataset, is the same whatever the
+number of workers. Every evaluated setting is checkpointed; an interrupted calibration
+restarted with the same command replays the sampler through the stored trials and
+evaluates only the rest.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import os
+import resource
+import shlex
 import shutil
+import sys
 import warnings
 from pathlib import Path
 
 import numpy as np
 
+from ..analysis.paper import PAPER_COLUMNS, PAPER_TABLES
 from ..errors import HazardvalError
 from ..model.execution import METRICS
 from ..model.scenario import READINGS, Scenario
@@ -32,32 +40,38 @@ from ..model.validation import check_int
 from .files import atomic_write, check_writable
 from .stages import stage as get_stage
 from .sweep import fingerprint as stage_fingerprint
-from .sweep import run_tasks
 
-#: The paper's Table 2 (Stage 1 means), rows and columns as the paper prints them.
-TABLE2_COLUMNS = ("entropy_reduction", "hazard_risk", "total_risk", "losses", "hazard_losses", "malfunction_losses")
-TABLE2 = {
-    "shannon": (41.72, 30.96, 33.00, 21.21, 14.62, 7.36),
-    "risk_penalized(eta=2)": (38.90, 21.10, 25.37, 16.22, 8.00, 8.55),
-    "behavioral(alpha=1,eta=2)": (38.89, 21.19, 25.44, 16.11, 7.97, 8.53),
-    "behavioral(alpha=0.8,eta=2)": (18.46, 9.49, 16.39, 11.81, 3.15, 8.79),
-    "chance_constrained(delta=0.35)": (8.18, 5.20, 13.07, 9.96, 1.27, 8.76),
-}
+#: The paper's Table 2 (Stage 1 means) and its columns: the one copy, in :mod:`hazardval.analysis.paper`.
+TABLE2 = PAPER_TABLES["stage1"]
+TABLE2_COLUMNS = PAPER_COLUMNS
+#: Table 2 rows whose runs are bit-identical to another row's, so they are run once: Prelec
+#: weighting with alpha = beta = 1 is the identity, special-cased, so Beh. risk (1, 2) is
+#: Risk-pen. Shannon (2) under every reading (tests/test_calibration_engine.py checks it).
+SAME_RUNS = {"behavioral(alpha=1,eta=2)": "risk_penalized(eta=2)"}
+#: The Table 2 methods that are run.
+RUN_METHODS = tuple(label for label in TABLE2 if label not in SAME_RUNS)
 
-#: The structure shapes searched, as bounded ranges of plausible readings of the paper's words.
+#: Readings that contradict Eq. (14) as written (it bounds the hazard risk R with <=): shown
+#: apart as counterfactuals, never searched.
+COUNTERFACTUALS = {"chance_risk": "total", "chance_comparison": "<"}
+
+#: The structure shapes searched: our own knobs, bounded ranges around our defaults' values.
 SHAPES = {
-    "n_clusters": ("int", 2, 5),          # "a few Gaussian blobs"
-    "cluster_sigma": ("float", 1.0, 2.5),  # blob width, in cells
-    "frontier_radius": ("float", 6.0, 8.5),  # "a band at about half the grid size" (n / 2 = 7.5)
-    "frontier_width": ("float", 0.5, 2.0),  # the band's standard deviation, in cells
+    "n_clusters": ("int", 2, 5),
+    "cluster_sigma": ("float", 1.0, 2.5),
+    "frontier_radius": ("float", 6.0, 8.5),
+    "frontier_width": ("float", 0.5, 2.0),
 }
-#: The prior's readings: the SPEC's 0.5, or the hazard density.
+#: The prior's readings: our defaults' 0.5, or the hazard density.
 PRIORS = (0.5, "density")
+#: The first seed of every number reported as "on unseen seeds": the search uses seeds
+#: ``0 .. seeds - 1``, its validation ``seeds .. 2 seeds - 1`` (100-199 at the default).
+UNSEEN_FIRST_SEED = 200
 
 
 def search_space() -> dict:
     """Every searched setting name with its choices (tuple) or its range (kind, low, high)."""
-    space = {name: allowed for name, (_, allowed) in READINGS.items()}
+    space = {name: allowed for name, (_, allowed) in READINGS.items() if name not in COUNTERFACTUALS}
     space["prior"] = PRIORS
     space.update(SHAPES)
     return space
@@ -69,25 +83,57 @@ def is_range(choices) -> bool:
 
 
 def spec_setting() -> dict:
-    """The SPEC's value of every searched setting (the ``spec`` profile)."""
+    """Our defaults' value of every searched setting (the ``spec`` profile)."""
     scenario = Scenario()
     return {name: getattr(scenario, name) if name != "frontier_radius" else scenario.effective_frontier_radius
             for name in search_space()}
 
 
+def inert_readings(setting: dict) -> dict:
+    """The readings of ``setting`` that cannot change a run under its other readings: ``{name: why}``.
+
+    * ``infeasible``: with stays allowed and the start outside the path's visited set, the
+      all-stay path (R = 0) always satisfies the chance constraint of Eq. (14), so no
+      deployment is ever infeasible.
+    * ``self_avoiding``: with stays allowed, every set of entered cells, and the first
+      action sequence realising it, is reached without moving back into a visited cell.
+    * ``prior_safe``: without protected cells beside the base, the prior knows no more than
+      its 0 at the base.
+
+    The search never asks them (they keep our defaults' value), and the readings table marks them.
+    """
+    get = {**spec_setting(), **setting}.get
+    out = {}
+    if get("allow_stay") and not get("start_in_path") and get("chance_risk", "hazard") == "hazard":
+        out["infeasible"] = "inert while stays are allowed and the start is not in V (the all-stay path is feasible)"
+    if get("allow_stay"):
+        out["self_avoiding"] = "inert while stays are allowed"
+    if get("protected") != "base_and_neighbours":
+        out["prior_safe"] = "inert unless the base's neighbours are protected"
+    return out
+
+
+#: The order the sampler asks the readings in: those that decide which others are inert first.
+_ASK_FIRST = ("allow_stay", "start_in_path", "protected")
+
+
 def _suggest(trial) -> dict:
-    """One setting from an optuna trial (define-by-run: chance_risk='total' needs malfunction per step)."""
+    """One setting from an optuna trial, asking only the readings that are not inert (define-by-run)."""
+    space = search_space()
+    chosen = {name: trial.suggest_categorical(name, list(space[name])) for name in _ASK_FIRST}
+    inert = inert_readings(chosen)
+    defaults = spec_setting()
     setting = {}
-    for name, (_, allowed) in READINGS.items():
-        if name == "chance_risk":
-            continue
-        setting[name] = trial.suggest_categorical(name, list(allowed))
-    setting["chance_risk"] = (trial.suggest_categorical("chance_risk", list(READINGS["chance_risk"][1]))
-                              if setting["malfunction_per"] == "step" else "hazard")
-    setting["prior"] = trial.suggest_categorical("prior", list(PRIORS))
-    for name, (kind, low, high) in SHAPES.items():
-        suggest = trial.suggest_int if kind == "int" else trial.suggest_float
-        setting[name] = suggest(name, low, high)
+    for name, choices in space.items():
+        if name in chosen:
+            setting[name] = chosen[name]
+        elif name in inert:
+            setting[name] = defaults[name]
+        elif is_range(choices):
+            kind, low, high = choices
+            setting[name] = (trial.suggest_int if kind == "int" else trial.suggest_float)(name, low, high)
+        else:
+            setting[name] = trial.suggest_categorical(name, list(choices))
     return setting
 
 
@@ -129,35 +175,181 @@ class CalibrationStore:
         atomic_write(self.folder / f"{kind}_{number:05d}.json", lambda name: Path(name).write_text(text))
 
 
+
+# ----------------------------------------------------------------------------- the engine
+def _table_chunk(scenario_kwargs: dict, methods: tuple, seeds: tuple) -> np.ndarray:
+    """The Table 2 columns of every run of ``methods`` on ``seeds``: ``(methods, seeds, columns)``."""
+    from .sweep import run_chunk
+
+    columns = [METRICS.index(name) for name in TABLE2_COLUMNS]
+    return np.ascontiguousarray(run_chunk(scenario_kwargs, methods, seeds)[:, :, columns])
+
+
+def _warm_up() -> None:
+    """Compile (or load) the kernels and build the path templates in this process before the
+    pool forks, so that the workers share them instead of each building its own."""
+    tiny = dict(grid_size=5, deployments=1, density=0.0)
+    for readings in ({}, {"allow_stay": False}, {"allow_stay": False, "self_avoiding": True}):
+        _table_chunk({**tiny, **readings}, RUN_METHODS, (0,))
+
+
+class Engine:
+    """Where the runs of a calibration, a robustness design or a delta sweep go: this process,
+    one pool of local worker processes kept for every batch, or a dask scheduler.
+
+    Results are returned by item, so whatever the order in which they finish the caller
+    assembles them in one order (bit-identical datasets whatever the worker count).
+    Use it as a context manager; the pool's workers die with this process.
+    """
+
+    def __init__(self, workers=None, scheduler=None, tag="calibration"):
+        if workers is not None:
+            workers = check_int("workers", workers, low=1)
+        self.workers = workers or os.cpu_count() or 1
+        self.scheduler = scheduler
+        self.tag = tag
+        self._pool = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def close(self):
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+    def run(self, function, tasks) -> dict:
+        """``{item: function(*args)}`` for every ``(item, args)`` of ``tasks``."""
+        results = {}
+        if not tasks:
+            return results
+        if self.scheduler is not None:
+            from .backends import run_dask
+            from .sweep import DASK_TIMEOUT
+
+            run_dask(tasks, self.scheduler, results.__setitem__, function, tag=self.tag, timeout=DASK_TIMEOUT,
+                     describe=lambda: "the settings evaluated so far are checkpointed when an output is given")
+        elif self.workers == 1 or len(tasks) == 1:
+            for item, args in tasks:
+                results[item] = function(*args)
+        else:
+            from concurrent.futures import as_completed
+
+            futures = {self._executor().submit(function, *args): item for item, args in tasks}
+            try:
+                for future in as_completed(futures):
+                    results[futures[future]] = future.result()
+            except BaseException:
+                for future in futures:
+                    future.cancel()
+                raise
+        return results
+
+    def _executor(self):
+        if self._pool is None:
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor
+
+            from .backends import die_with_parent
+
+            _warm_up()
+            context = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=context, initializer=die_with_parent,
+                                             initargs=(os.getpid(),))
+        return self._pool
+
+
+def evaluate_settings(settings: dict, seeds: int, *, first_seed: int = 0, engine: Engine) -> dict:
+    """``{key: (rows, columns) Table 2 means}`` of each setting of ``settings`` (``{key: setting}``).
+
+    Each mean is over every Stage 1 run of the row's method (both structures, seeds
+    ``first_seed .. first_seed + seeds - 1``), in scenario-then-seed order.
+    """
+    from .sweep import scenarios_of
+
+    tasks = []
+    for key, setting in settings.items():
+        sweep = _table2_sweep(setting, seeds, first_seed)
+        for s, scenario in enumerate(scenarios_of(sweep)):
+            tasks.append(((key, s), (scenario.parameters(), RUN_METHODS, tuple(sweep.seeds))))
+    chunks = engine.run(_table_chunk, tasks)
+    out = {}
+    for key in settings:
+        parts = [chunks[item] for item, _ in tasks if item[0] == key]
+        means = dict(zip(RUN_METHODS, np.concatenate(parts, axis=1).mean(axis=1)))
+        out[key] = np.stack([means[SAME_RUNS.get(label, label)] for label in TABLE2])
+    return out
+
+
+def run_sweeps(sweeps: dict, *, engine: Engine, progress=False, desc="sweeps") -> dict:
+    """``{key: dataset}`` of every sweep of ``sweeps`` (``{key: Stage}``), all on one engine.
+
+    Each dataset is the one :func:`hazardval.experiments.run_sweep` makes of the same sweep
+    (the same chunks of :func:`~hazardval.experiments.sweep.run_chunk`, the same layout), but
+    the chunks of every sweep share one pool instead of one pool per sweep.
+    """
+    from .progress import progress as progress_reporter
+    from .schema import to_dataset
+    from .sweep import SEEDS_PER_CHUNK, _scenario_kwargs, chunks_of, run_chunk, validate_stage
+
+    checked = {key: validate_stage(sweep) for key, sweep in sweeps.items()}
+    tasks = []
+    for key, sweep in checked.items():
+        for chunk_id, s, start, stop in chunks_of(sweep, SEEDS_PER_CHUNK):
+            tasks.append(((key, s, start, stop),
+                          (_scenario_kwargs(sweep, s), tuple(sweep.methods), tuple(sweep.seeds[start:stop]))))
+    bar = progress_reporter(sum(sweep.n_runs for sweep in checked.values()), enabled=progress, desc=desc, unit="run")
+    try:
+        results = {}
+        # In slices, so that the bar moves; the pool is the same for every slice.
+        step = max(1, 4 * engine.workers)
+        for begin in range(0, len(tasks), step):
+            part = tasks[begin:begin + step]
+            results.update(engine.run(run_chunk, part))
+            bar.update(sum(array.shape[0] * array.shape[1] for array in (results[item] for item, _ in part)))
+    finally:
+        bar.close()
+    out = {}
+    for key, sweep in checked.items():
+        array = np.full((sweep.n_scenarios, len(sweep.methods), len(sweep.seeds), len(METRICS)), np.nan)
+        for (k, s, start, stop), _ in tasks:
+            if k == key:
+                array[s, :, start:stop] = results[(k, s, start, stop)]
+        out[key] = to_dataset(sweep, array, fingerprint=stage_fingerprint(sweep), command=f"run_sweeps({key!r})",
+                              backend="calibration engine")
+    return out
+
+
+def cpu_seconds() -> float:
+    """CPU seconds of this process and of its finished child processes (the local workers,
+    once their pool is closed) so far; a dask cluster's workers are not counted."""
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
+def ms_per_run(*, seeds=20, methods=RUN_METHODS, scenario=None) -> float:
+    """Measured CPU milliseconds per Stage 1 run of ``methods`` in this process (both
+    structures, ``seeds`` seeds, worlds included, the kernels compiled beforehand)."""
+    import time
+
+    from .sweep import run_chunk
+
+    kwargs = dict(scenario or {})
+    run_chunk({**kwargs, "structure": "clustered"}, tuple(methods), (0,))  # compile / load
+    start = time.process_time()
+    for structure in ("clustered", "frontier"):
+        run_chunk({**kwargs, "structure": structure}, tuple(methods), tuple(range(seeds)))
+    return (time.process_time() - start) * 1e3 / (2 * seeds * len(methods))
+
+
+# ----------------------------------------------------------------------------- the search
 def _table2_sweep(setting: dict, seeds: int, first_seed: int = 0):
     """The Stage 1 sweep of the Table 2 methods under ``setting``, on seeds ``first_seed, ...``."""
     return get_stage("stage1", seeds=tuple(range(first_seed, first_seed + seeds)), methods=list(TABLE2),
                      scenario=dict(setting))
-
-
-def _evaluate(settings: dict, seeds: int, *, workers, scheduler, tag, first_seed=0) -> dict:
-    """``{trial: (rows, columns) means over every run}`` of each setting, on the sweep engine."""
-    from .sweep import SEEDS_PER_CHUNK, chunks_of, scenarios_of
-
-    columns = [METRICS.index(name) for name in TABLE2_COLUMNS]
-    tasks, order = [], {}
-    for number, setting in settings.items():
-        sweep = _table2_sweep(setting, seeds, first_seed)
-        kwargs = [s.parameters() for s in scenarios_of(sweep)]
-        order[number] = []
-        for chunk_id, s, start, stop in chunks_of(sweep, SEEDS_PER_CHUNK):
-            item = (f"t{number:05d}-{chunk_id}", number)
-            order[number].append(item)
-            tasks.append((item, (kwargs[s], tuple(sweep.methods), tuple(sweep.seeds[start:stop]))))
-    chunks = {}
-
-    def finish(item, array):  # array: (methods, seeds, METRICS)
-        chunks[item] = array[:, :, columns]
-
-    run_tasks(tasks, finish, workers=workers, scheduler=scheduler, tag=tag)
-    # Chunks finish in any order: join them in chunk order, so the means are bit-identical.
-    return {number: np.concatenate([chunks[item] for item in order[number]], axis=1).mean(axis=1)
-            for number in settings}
 
 
 def _key(budget, seeds, batch, seed, validate) -> str:
@@ -174,8 +366,7 @@ def calibrate(*, budget=500, seeds=100, batch=16, seed=0, validate=16, out=None,
     Parameters
     ----------
     budget : int, default 500
-        Settings to evaluate (the first ``batch`` include the SPEC's, so the search starts
-        from it).
+        Settings to evaluate (the first is our defaults', so the search starts from it).
     seeds : int, default 100
         Seeds per structure of each evaluation (Stage 1 has 100).
     batch : int, default 16
@@ -191,16 +382,19 @@ def calibrate(*, budget=500, seeds=100, batch=16, seed=0, validate=16, out=None,
         netCDF file of every evaluated setting (written atomically); checkpoints go to
         ``<out>.partial/`` and an interrupted calibration resumes from them.
     workers, scheduler, fresh, progress, command
-        As in :func:`hazardval.experiments.run_sweep`.
+        As in :func:`hazardval.experiments.run_sweep`; the local workers are one pool for
+        the whole search.
 
     Returns
     -------
     xarray.Dataset
         One entry per evaluated setting along ``trial``: its values (coordinates named after
-        the settings), ``means`` and ``relative_error`` per Table 2 cell, ``mean_relative_error``.
+        the settings), ``means`` and ``relative_error`` per Table 2 cell, ``mean_relative_error``;
+        ``attrs['runs']`` counts the runs simulated for it.
     """
     import optuna
-    from tqdm import tqdm
+
+    from .progress import progress as progress_reporter
 
     budget = check_int("budget", budget, low=1, high=100_000)
     validate = check_int("validate", validate, low=1, high=budget)
@@ -223,34 +417,34 @@ def calibrate(*, budget=500, seeds=100, batch=16, seed=0, validate=16, out=None,
     study = optuna.create_study(direction="minimize", sampler=sampler)
     study.enqueue_trial(_optuna_params(spec_setting()))
     settings, means = {}, {}
-    bar = tqdm(total=budget, unit="setting", desc="calibrate", disable=not progress, dynamic_ncols=True)
-    try:
-        while len(settings) < budget:
-            asked = [study.ask() for _ in range(min(batch, budget - len(settings)))]
-            proposed = {trial.number: _suggest(trial) for trial in asked}
-            todo = {}
-            for number, setting in proposed.items():
-                stored = store.load(number) if store else None
-                if stored is not None:
-                    if stored[0] != _jsonable(setting):
-                        raise HazardvalError(f"checkpoint {store.folder} does not match this calibration; delete it "
-                                             "or pass --fresh")
-                    means[number] = stored[1]
-                else:
-                    todo[number] = setting
-            if todo:
-                fresh_means = _evaluate(todo, seeds, workers=workers, scheduler=scheduler, tag=key)
+    bar = progress_reporter(budget, enabled=progress, desc="calibrate", unit="setting")
+    with Engine(workers, scheduler, tag=key) as engine:
+        try:
+            while len(settings) < budget:
+                asked = [study.ask() for _ in range(min(batch, budget - len(settings)))]
+                proposed = {trial.number: _suggest(trial) for trial in asked}
+                todo = {}
+                for number, setting in proposed.items():
+                    stored = store.load(number) if store else None
+                    if stored is not None:
+                        if stored[0] != _jsonable(setting):
+                            raise HazardvalError(f"checkpoint {store.folder} does not match this calibration; delete "
+                                                 "it or pass --fresh")
+                        means[number] = stored[1]
+                    else:
+                        todo[number] = setting
+                fresh_means = evaluate_settings(todo, seeds, engine=engine)
                 for number in sorted(fresh_means):
                     means[number] = fresh_means[number]
                     if store:
                         store.save(number, _jsonable(proposed[number]), fresh_means[number])
-            for trial in asked:
-                study.tell(trial, float(table2_cells(means[trial.number]).mean()))
-                settings[trial.number] = proposed[trial.number]
-            bar.update(len(asked))
-        validation = _validate(settings, means, validate, seeds, store, workers=workers, scheduler=scheduler, tag=key)
-    finally:
-        bar.close()
+                for trial in asked:
+                    study.tell(trial, float(table2_cells(means[trial.number]).mean()))
+                    settings[trial.number] = proposed[trial.number]
+                bar.update(len(asked))
+            validation = _validate(settings, means, validate, seeds, store, engine)
+        finally:
+            bar.close()
     dataset = calibration_dataset(settings, means, validation, key=key, budget=budget, seeds=seeds, batch=batch,
                                   seed=seed, command=command)
     if out is not None:
@@ -261,7 +455,7 @@ def calibrate(*, budget=500, seeds=100, batch=16, seed=0, validate=16, out=None,
     return dataset
 
 
-def _validate(settings, means, count, seeds, store, **engine) -> dict:
+def _validate(settings, means, count, seeds, store, engine) -> dict:
     """Means on fresh seeds of the ``count`` best settings of the search: ``{trial: means}``."""
     ranked = sorted(settings, key=lambda number: (float(table2_cells(means[number]).mean()), number))[:count]
     out, todo = {}, {}
@@ -271,19 +465,17 @@ def _validate(settings, means, count, seeds, store, **engine) -> dict:
             todo[number] = settings[number]
         else:
             out[number] = stored[1]
-    if todo:
-        for number, found in _evaluate(todo, seeds, first_seed=seeds, **engine).items():
-            out[number] = found
-            if store:
-                store.save(number, _jsonable(settings[number]), found, "validation")
+    for number, found in evaluate_settings(todo, seeds, first_seed=seeds, engine=engine).items():
+        out[number] = found
+        if store:
+            store.save(number, _jsonable(settings[number]), found, "validation")
     return out
 
 
 def _optuna_params(setting: dict) -> dict:
-    params = dict(setting)
-    if params["malfunction_per"] != "step":
-        params.pop("chance_risk")
-    return params
+    """The values of ``setting`` the sampler asks (its inert readings are not asked)."""
+    inert = inert_readings(setting)
+    return {name: value for name, value in setting.items() if name not in inert}
 
 
 def _jsonable(setting: dict) -> dict:
@@ -333,76 +525,13 @@ def calibration_dataset(settings: dict, means: dict, validation: dict, *, key, b
                                  "units": "1"})
     best = int(trials[int(np.nanargmin(fresh_error))])
     search_best = int(trials[int(np.argmin(errors.mean(axis=(1, 2))))])
+    runs = (len(trials) + len(validation)) * len(RUN_METHODS) * 2 * seeds
     attrs = {"title": "hazardval calibration against the paper's Table 2", "Conventions": "CF-1.10",
              "fingerprint": key, "budget": budget, "seeds": seeds, "batch": batch, "sampler_seed": seed,
              "validated": len(validation), "best_trial": best, "search_best_trial": search_best,
-             "best_setting": json.dumps(_jsonable(settings[best]), sort_keys=True),
+             "best_setting": json.dumps(_jsonable(settings[best]), sort_keys=True), "runs": runs,
              "hazardval_version": __version__, "command": command or "hazardval.experiments.calibrate(...)"}
     return xr.Dataset(data, coords=coords, attrs=attrs)
-
-
-def variants(setting: dict) -> dict:
-    """One-at-a-time changes of ``setting``: ``{label: setting}`` with one reading flipped, or one
-    shape moved to an end of its searched range."""
-    out = {}
-    for name, choices in search_space().items():
-        if is_range(choices):
-            candidates = [choices[1], choices[2]]
-        else:
-            candidates = [c for c in choices if str(c) != str(setting[name])]
-        for value in candidates:
-            changed = {**setting, name: value}
-            if changed["chance_risk"] == "total" and changed["malfunction_per"] != "step":
-                continue  # not a valid reading (the total risk then depends on the path)
-            if value == setting[name]:
-                continue
-            out[f"{name}={value}"] = changed
-    return out
-
-
-def reading_effects(setting: dict, *, seeds=100, workers=None, scheduler=None):
-    """Table 2 cells of ``setting`` and of each of its :func:`variants` (which option moves which cell).
-
-    Returns
-    -------
-    xarray.Dataset
-        ``means`` and ``relative_error`` over ``variant x row x column``; the first variant,
-        ``"as is"``, is ``setting`` itself.
-    """
-    import xarray as xr
-
-    seeds = check_int("seeds", seeds, low=1, high=100_000)
-    labels = ["as is", *variants(setting)]
-    settings = {i: s for i, s in enumerate([setting, *variants(setting).values()])}
-    means = _evaluate(settings, seeds, workers=workers, scheduler=scheduler, tag="effects")
-    stacked = np.stack([means[i] for i in range(len(labels))])
-    errors = table2_cells(stacked)
-    return xr.Dataset(
-        {"means": (("variant", "row", "column"), stacked, {"long_name": "mean of the Table 2 cell", "units": "1"}),
-         "relative_error": (("variant", "row", "column"), errors,
-                            {"long_name": "|ours - paper| / paper", "units": "1"}),
-         "mean_relative_error": (("variant",), errors.mean(axis=(1, 2)),
-                                 {"long_name": "mean |relative error| over Table 2", "units": "1"})},
-        coords={"variant": labels, "row": list(TABLE2), "column": list(TABLE2_COLUMNS)},
-        attrs={"setting": json.dumps(_jsonable(setting), sort_keys=True), "seeds": seeds})
-
-
-#: The chance constraint's bounds of the delta-sensitivity sweep: 0.20 to 0.60 in steps of 0.01.
-DELTA_GRID = tuple(round(0.2 + 0.01 * i, 2) for i in range(41))
-
-
-def chance_delta_sweep(profile="spec", *, deltas=DELTA_GRID, seeds=100, workers=None, scheduler=None,
-                       progress=False):
-    """Stage 1 runs of ``chance_constrained(delta)`` for each delta of ``deltas`` under ``profile``.
-
-    The knife edge of the paper's delta = 0.35 = b0 * l (a fresh cell's risk under the
-    SPEC's prior) shows as a step in every metric.
-    """
-    from .sweep import run_sweep
-
-    methods = [f"chance_constrained(delta={float(d)!r})" for d in deltas]
-    return run_sweep(get_stage("stage1", profile=profile, methods=methods, seeds=seeds), workers=workers,
-                     scheduler=scheduler, progress=progress, command=f"chance_delta_sweep({profile!r})")
 
 
 def setting_of(dataset, trial: int) -> dict:
@@ -417,17 +546,143 @@ def setting_of(dataset, trial: int) -> dict:
     return setting
 
 
-def near_best(dataset, *, factor=1.5, max_settings=24) -> list:
-    """Trials whose Table 2 error is within ``factor`` times the best, at most ``max_settings`` of them.
+# ----------------------------------------------------------------------------- the shipped profile
+#: The arguments of :func:`calibrate` a shipped profile records, in the CLI's spelling.
+_ARGUMENTS = ("budget", "seeds", "batch", "seed", "validate")
 
-    When more qualify, the ones kept are spread evenly over the qualifying trials ranked by
-    error (the best and the worst qualifying trial always among them), so the sample spans
-    the whole near-best set.
+
+def recorded_arguments(name="calibrated") -> dict:
+    """The :func:`calibrate` arguments (budget, seeds, batch, seed, validate) profile ``name`` was made with."""
+    from .profiles import profile_provenance
+
+    return dict(profile_provenance(name)["arguments"])
+
+
+def profile_command(arguments: dict) -> str:
+    """The ``hazardval calibrate`` command line of ``arguments``."""
+    return "hazardval calibrate " + " ".join(f"--{name} {int(arguments[name])}" for name in _ARGUMENTS)
+
+
+class StaleProfileError(HazardvalError):
+    """The shipped profile is not what its recorded command finds with this code."""
+
+
+def profile_differences(dataset, name="calibrated") -> dict:
+    """``{setting: (shipped, found)}`` where the calibration ``dataset``'s result differs from the
+    result recorded in profile ``name`` (empty when they are the same, digit for digit)."""
+    from .profiles import profile_provenance
+
+    shipped = profile_provenance(name)["search_result"]
+    found = _jsonable(setting_of(dataset, dataset.attrs["best_trial"]))
+    return {key: (shipped.get(key), found.get(key)) for key in sorted(set(shipped) | set(found))
+            if json.dumps(shipped.get(key)) != json.dumps(found.get(key))}
+
+
+def check_profile(dataset, name="calibrated") -> bool:
+    """Whether ``dataset`` reproduces profile ``name``.
+
+    Returns False when the dataset was made with other arguments than the profile's recorded
+    command (nothing to compare); True when it was and it found the shipped setting.
+
+    Raises
+    ------
+    StaleProfileError
+        When it was made with the recorded arguments and found another setting (the line
+        names every setting that differs, shipped -> found).
     """
-    errors = dataset["mean_relative_error"].to_series().sort_values(kind="mergesort")
-    eligible = errors[errors <= factor * errors.iloc[0]]
-    max_settings = check_int("max_settings", max_settings, low=1)
-    if len(eligible) <= max_settings:
-        return [int(t) for t in eligible.index]
-    picks = np.unique(np.round(np.linspace(0, len(eligible) - 1, max_settings)).astype(int))
-    return [int(eligible.index[i]) for i in picks]
+    arguments = recorded_arguments(name)
+    made = {"budget": dataset.attrs["budget"], "seeds": dataset.attrs["seeds"], "batch": dataset.attrs["batch"],
+            "seed": dataset.attrs["sampler_seed"], "validate": dataset.attrs["validated"]}
+    if any(int(made[k]) != int(arguments[k]) for k in _ARGUMENTS):
+        return False
+    differences = profile_differences(dataset, name)
+    if differences:
+        listed = "; ".join(f"{key}: shipped {a!r}, found {b!r}" for key, (a, b) in differences.items())
+        raise StaleProfileError(f"the shipped {name} profile is stale: its recorded command "
+                                f"({profile_command(arguments)}) now finds another setting ({listed})",
+                                remedy="regenerate it: hazardval calibrate ... --write-profile "
+                                       "hazardval/experiments/profiles/calibrated.json")
+    return True
+
+
+def unseen_fit(setting: dict, *, seeds_stage1=100, seeds_stage2=50, first_seed=UNSEEN_FIRST_SEED, engine: Engine,
+               progress=False) -> dict:
+    """Table 2 and Table 3 of ``setting`` on seeds no search or selection saw: ``{stage: dataset}``.
+
+    Stage 1 runs the Table 2 methods on seeds ``first_seed ..`` (+ ``seeds_stage1``), Stage 2
+    the Table 3 methods on seeds ``first_seed ..`` (+ ``seeds_stage2``), every scenario.
+    """
+    sweeps = {name: get_stage(name, methods=list(PAPER_TABLES[name]), scenario=dict(setting),
+                              seeds=tuple(range(first_seed, first_seed + count)))
+              for name, count in (("stage1", seeds_stage1), ("stage2", seeds_stage2))}
+    return run_sweeps(sweeps, engine=engine, progress=progress, desc="unseen seeds")
+
+
+def profile_record(dataset, *, command=None, engine: Engine, seeds_stage1=100, seeds_stage2=50) -> dict:
+    """The JSON record of the ``calibrated`` profile made from a calibration ``dataset``.
+
+    ``setting`` holds the result's values that differ from our defaults and are not inert;
+    ``provenance.search_result`` every value of the result (what :func:`check_profile`
+    compares); the errors are on seeds from :data:`UNSEEN_FIRST_SEED` for both profiles.
+    """
+    from ..analysis.fit import fit_summary
+
+    found = _jsonable(setting_of(dataset, dataset.attrs["best_trial"]))
+    defaults = spec_setting()
+    inert = inert_readings(found)
+    setting = {k: v for k, v in found.items() if k not in inert and json.dumps(v) != json.dumps(defaults[k])}
+    arguments = {"budget": int(dataset.attrs["budget"]), "seeds": int(dataset.attrs["seeds"]),
+                 "batch": int(dataset.attrs["batch"]), "seed": int(dataset.attrs["sampler_seed"]),
+                 "validate": int(dataset.attrs["validated"])}
+    errors = {}
+    for profile, chosen in (("spec", {}), ("calibrated", setting)):
+        fits = unseen_fit(chosen, seeds_stage1=seeds_stage1, seeds_stage2=seeds_stage2, engine=engine)
+        errors[profile] = {stage: round(fit_summary(ds, n_boot=1)["mean_relative_error"], 4)
+                           for stage, ds in fits.items()}
+    first = UNSEEN_FIRST_SEED
+    return {
+        "setting": setting,
+        "provenance": {
+            "command": command or profile_command(arguments),
+            "arguments": arguments,
+            "calibration_fingerprint": dataset.attrs["fingerprint"],
+            "trial": int(dataset.attrs["best_trial"]),
+            "settings_evaluated": int(dataset.sizes["trial"]),
+            "search_result": found,
+            "table2_search_seeds_mean_relative_error": round(float(dataset["mean_relative_error"].sel(
+                trial=dataset.attrs["best_trial"])), 4),
+            "table2_mean_relative_error": {p: e["stage1"] for p, e in errors.items()},
+            "table3_mean_relative_error": {p: e["stage2"] for p, e in errors.items()},
+            "measured_with": (f"hazardval.analysis.fit.fit_summary on Stage 1 (Table 2 methods) seeds {first}-"
+                              f"{first + seeds_stage1 - 1} and Stage 2 (Table 3 methods) seeds {first}-"
+                              f"{first + seeds_stage2 - 1}, seeds neither the search nor its selection saw"),
+            "note": ("setting leaves out the values equal to our defaults' and the inert readings; the shapes keep "
+                     "every digit: they are part of the worlds' random keys, so a rounded value meets other worlds."),
+        },
+    }
+
+
+def write_profile(record: dict, path) -> Path:
+    """Write a profile record (:func:`profile_record`) as JSON, atomically."""
+    path = check_writable(path)
+    text = json.dumps(record, indent=2, sort_keys=True) + "\n"
+    atomic_write(path, text.encode())
+    return path
+
+
+# ----------------------------------------------------------------------------- the delta sweep
+#: The chance constraint's bounds of the delta-sensitivity sweep: 0.20 to 0.60 in steps of 0.01.
+DELTA_GRID = tuple(round(0.2 + 0.01 * i, 2) for i in range(41))
+
+
+def chance_delta_sweeps(profiles=("spec", "calibrated"), *, deltas=DELTA_GRID, seeds=100, engine: Engine,
+                        progress=False) -> dict:
+    """Stage 1 runs of ``chance_constrained(delta)`` for each delta of ``deltas``, per profile:
+    ``{profile: dataset}``, all on one engine.
+
+    The knife edge of the paper's delta = 0.35 = b0 * l (a fresh cell's risk under our
+    defaults' prior) shows as a step in every metric.
+    """
+    methods = [f"chance_constrained(delta={float(d)!r})" for d in deltas]
+    sweeps = {p: get_stage("stage1", profile=p, methods=methods, seeds=seeds) for p in profiles}
+    return run_sweeps(sweeps, engine=engine, progress=progress, desc="delta sweep")

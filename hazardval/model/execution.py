@@ -250,6 +250,23 @@ def _run(score, world, settings, sets, moves, valued, metrics, trace):
     return state.belief
 
 
+@njit(cache=True)
+def _run_seeds(score, hazards, lethality, prior, settings, keys, sets, moves, valued, out):
+    """Runs of many seeds in one call: ``hazards[i]`` and ``keys[i]`` are seed ``i``'s world and
+    execution key, ``out[i]`` receives its metrics (what :func:`_run` gives run by run, with
+    no Python call per run)."""
+    horizon = settings.horizon
+    trace = Trace(np.empty((1, horizon), dtype=np.int64), np.empty(1, dtype=np.int64), np.empty(1, dtype=np.int64),
+                  np.empty((1, horizon), dtype=np.int64), np.empty(1), np.empty(1), np.empty(1, dtype=np.int64),
+                  np.empty((1, prior.size)))
+    for i in range(keys.size):
+        one = RunSettings(settings.n, settings.base, settings.p_tp, settings.p_fp, settings.malfunction,
+                          settings.deployments, settings.horizon, keys[i], settings.start_in_path,
+                          settings.infeasible_stays, settings.restart_at_base, settings.strikes_every_visit,
+                          settings.failure_observed, settings.malfunction_per_cell, False, False)
+        _run(score, WorldArrays(hazards[i], lethality, prior), one, sets, moves, valued, out[i], trace)
+
+
 @dataclass(frozen=True)
 class RunResult:
     """The outcome of one run.
@@ -352,10 +369,16 @@ def simulate_seeds(scenario: Scenario, objective, seeds, worlds=None) -> np.ndar
             if not isinstance(world, World) or world.hazards.shape != shape:
                 raise HazardvalError(f"worlds must be hazardval Worlds of this scenario's {shape[0]}x{shape[1]} grid")
     runner = _Runner(scenario, chosen)
+    if worlds is None:
+        worlds = [make_world(scenario, seed) for seed in seeds]
+    hazards = frozen(np.stack([world.hazards.ravel() for world in worlds]))
+    lethality = worlds[0].lethality.ravel()
+    if any(not np.array_equal(world.lethality.ravel(), lethality) for world in worlds[1:]):
+        return np.stack([runner.run(world, seed)[0] for world, seed in zip(worlds, seeds)])
+    keys = np.array([scenario.execution_key(seed) for seed in seeds], dtype=np.uint64)
     out = np.empty((len(seeds), len(METRICS)))
-    for i, seed in enumerate(seeds):
-        world = worlds[i] if worlds is not None else make_world(scenario, seed)
-        out[i] = runner.run(world, seed)[0]
+    _run_seeds(chosen.spec.score, hazards, frozen(lethality, np.float64), runner.prior, run_settings(scenario, seeds[0]),
+               keys, runner.template.sets, runner.template.moves, runner.valued, out)
     return out
 
 
