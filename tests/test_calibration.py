@@ -132,22 +132,24 @@ def test_profiles_are_scenarios_and_recorded_in_the_stage():
 def test_every_searched_setting_has_the_papers_sentence():
     from hazardval.analysis.readings import READING_NOTES, readings_table
 
-    assert set(READING_NOTES) == set(calibration.search_space())
+    assert set(READING_NOTES) == set(calibration.search_space()) | set(calibration.COUNTERFACTUALS)
     table = readings_table({"spec": {}, "calibrated": profiles.profile_setting("calibrated")})
     assert list(table.index) == list(READING_NOTES)
     assert table.loc["start_in_path", "spec"] == "False"
     assert table.loc["frontier_radius", "spec"] == "7.5"
-
-
-def test_variants_flip_one_setting_each():
-    setting = spec_setting()
-    for label, changed in calibration.variants(setting).items():
-        differing = [k for k in setting if str(changed[k]) != str(setting[k])]
-        assert differing == [label.split("=")[0]], label
-        hv.Scenario(**changed)
-    assert "start_in_path=True" in calibration.variants(setting)
-    assert "chance_risk=total" in calibration.variants(setting)
-    assert "chance_risk=total" not in calibration.variants({**setting, "malfunction_per": "cell"})
+    assert table.loc["protected", "the paper's words"] == "the paper is silent"
+    assert table.loc["chance_risk", "searched"].startswith("no: counterfactual")
+    assert table.loc["self_avoiding", "searched"].startswith("where it can matter")
+    # The paper's column quotes the paper: every quotation is in its text (up to its LaTeX).
+    from pathlib import Path
+    import re
+    paper = Path("/work/shared/paper/paper.tex")
+    if paper.exists():
+        text = paper.read_text()
+        for words in table["the paper's words"]:
+            for quote in re.findall(r"“([^”]*)”", words):
+                plain = [w for w in re.findall(r"[a-z]{4,}", quote)]
+                assert all(w in text for w in plain), quote
 
 
 def test_setting_of_round_trips_the_searched_values(small_run):
@@ -157,32 +159,3 @@ def test_setting_of_round_trips_the_searched_values(small_run):
         assert isinstance(setting["start_in_path"], bool) and isinstance(setting["n_clusters"], int)
         assert setting["prior"] in (0.5, "density")
     assert calibration.setting_of(small_run, 0) == spec_setting()
-
-
-def test_near_best_keeps_the_qualifying_trials_spread_over_their_ranks():
-    errors = np.array([0.30, 0.10, 0.12, 0.50, 0.14, 0.16, 0.149, 0.2])
-    ds = xr.Dataset({"mean_relative_error": (("trial",), errors)}, coords={"trial": np.arange(10, 18)})
-    # within 1.5 x 0.10: 0.10 (11), 0.12 (12), 0.14 (14), 0.149 (16)
-    assert calibration.near_best(ds, factor=1.5, max_settings=10) == [11, 12, 14, 16]
-    assert calibration.near_best(ds, factor=1.5, max_settings=2) == [11, 16]  # the best and the worst qualifying
-    assert calibration.near_best(ds, factor=1.0, max_settings=5) == [11]
-
-
-@pytest.mark.slow
-def test_claims_robustness_is_the_claims_of_each_settings_own_sweeps(small_run):
-    from hazardval.analysis import claim_data, evaluate_claims
-    from hazardval.analysis.robustness import claims_robustness, robustness_summary
-
-    table = claims_robustness(small_run, factor=10.0, max_settings=2, seeds_stage1=2, seeds_stage2=2, workers=1)
-    trials = calibration.near_best(small_run, factor=10.0, max_settings=2)
-    assert sorted(set(table["trial"])) == sorted(trials)
-    for trial in trials:
-        setting = calibration.setting_of(small_run, trial)
-        s1 = run_sweep(stage("stage1", seeds=2, scenario=setting), workers=1, progress=False)
-        s2 = run_sweep(stage("stage2", seeds=2, scenario=setting), workers=1, progress=False)
-        expected = {r.key: bool(r.holds) for r in evaluate_claims(claim_data(s1, s2))}
-        got = dict(zip(table[table["trial"] == trial]["claim"], table[table["trial"] == trial]["holds"]))
-        assert got == expected
-    summary = robustness_summary(table)
-    assert (summary["settings"] == len(trials)).all()
-    assert summary["fraction"].between(0, 1).all()

@@ -95,8 +95,6 @@ def inert_readings(setting: dict) -> dict:
     * ``infeasible``: with stays allowed and the start outside the path's visited set, the
       all-stay path (R = 0) always satisfies the chance constraint of Eq. (14), so no
       deployment is ever infeasible.
-    * ``self_avoiding``: with stays allowed, every set of entered cells, and the first
-      action sequence realising it, is reached without moving back into a visited cell.
     * ``prior_safe``: without protected cells beside the base, the prior knows no more than
       its 0 at the base.
 
@@ -106,8 +104,6 @@ def inert_readings(setting: dict) -> dict:
     out = {}
     if get("allow_stay") and not get("start_in_path") and get("chance_risk", "hazard") == "hazard":
         out["infeasible"] = "inert while stays are allowed and the start is not in V (the all-stay path is feasible)"
-    if get("allow_stay"):
-        out["self_avoiding"] = "inert while stays are allowed"
     if get("protected") != "base_and_neighbours":
         out["prior_safe"] = "inert unless the base's neighbours are protected"
     return out
@@ -189,7 +185,7 @@ def _warm_up() -> None:
     """Compile (or load) the kernels and build the path templates in this process before the
     pool forks, so that the workers share them instead of each building its own."""
     tiny = dict(grid_size=5, deployments=1, density=0.0)
-    for readings in ({}, {"allow_stay": False}, {"allow_stay": False, "self_avoiding": True}):
+    for readings in ({}, {"self_avoiding": True}, {"allow_stay": False}, {"allow_stay": False, "self_avoiding": True}):
         _table_chunk({**tiny, **readings}, RUN_METHODS, (0,))
 
 
