@@ -239,7 +239,10 @@ def table(path, vs_paper, methods, profile):
 @click.option("--scheduler", metavar="ADDR", help="Address of an existing dask scheduler (default: none, run locally).")
 @click.option("--resume/--fresh", default=True, help="Resume from <out>.partial/ when it exists (the default), or discard it.")
 @click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
-def calibrate(budget, seeds, batch, sampler_seed, validate, out, workers, scheduler, resume, progress):
+@click.option("--write-profile", type=click.Path(dir_okay=False), metavar="FILE",
+              help="Also write the result as a profile record (its errors on unseen seeds, its command), e.g. "
+                   "hazardval/experiments/profiles/calibrated.json.")
+def calibrate(budget, seeds, batch, sampler_seed, validate, out, workers, scheduler, resume, progress, write_profile):
     """Search the readings of the paper's unstated settings for the best fit to its Table 2 (Table 3 held out)."""
     from pathlib import Path
 
@@ -260,6 +263,14 @@ def calibrate(budget, seeds, batch, sampler_seed, validate, out, workers, schedu
                f"best {float(best.mean_relative_error):.3f} (worst cell {float(best.max_relative_error):.3f}); "
                f"best on fresh seeds {float(best.validation_error):.3f}")
     click.echo(f"best setting: {dataset.attrs['best_setting']}")
+    if write_profile:
+        from .experiments.calibration import Engine, profile_record, write_profile as write_record
+
+        with Engine(workers, scheduler, tag="profile") as engine:
+            record = profile_record(dataset, engine=engine)
+        click.echo(f"wrote {write_record(record, write_profile)}: Table 2 / Table 3 on unseen seeds "
+                   f"{record['provenance']['table2_mean_relative_error']} / "
+                   f"{record['provenance']['table3_mean_relative_error']}")
 
 
 @cli.command(context_settings=CONTEXT)
