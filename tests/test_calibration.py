@@ -139,7 +139,7 @@ def test_every_searched_setting_has_the_papers_sentence():
     assert table.loc["frontier_radius", "spec"] == "7.5"
     assert table.loc["protected", "the paper's words"] == "the paper is silent"
     assert table.loc["chance_risk", "searched"].startswith("no: counterfactual")
-    assert table.loc["self_avoiding", "searched"].startswith("where it can matter")
+    assert table.loc["infeasible", "searched"].startswith("where it can matter")
     # The paper's column quotes the paper: every quotation is in its text (up to its LaTeX).
     from pathlib import Path
     import re

@@ -49,7 +49,7 @@ KINDS = ("defaults", "single", "calibrated", "pair", "counterfactual")
 
 
 def _label(changes: dict) -> str:
-    return DEFAULTS if not changes else ", ".join(f"{name}={value}" for name, value in changes.items())
+    return DEFAULTS if not changes else " + ".join(f"{name}={value}" for name, value in changes.items())
 
 
 def single_switches() -> tuple:
