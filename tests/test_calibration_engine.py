@@ -89,14 +89,14 @@ def test_one_pool_gives_what_one_process_gives_and_what_run_sweep_gives():
     with Engine(workers=1) as one, Engine(workers=2) as two:
         first = evaluate_settings(settings, 3, first_seed=5, engine=one)
         second = evaluate_settings(settings, 3, first_seed=5, engine=two)
-        sweeps = {"s1": stage("stage1", seeds=(5, 6, 7), methods=["shannon", "risk_penalized(eta=2)"],
+        sweeps = {"s1": stage("stage1", seeds=(5, 6, 7), objectives=["shannon", "risk_penalized(eta=2)"],
                               scenario={"restart": "base"}),
-                  "s2": stage("stage2", seeds=2, methods=["shannon"], structures=["uniform"])}
+                  "s2": stage("stage2", seeds=2, objectives=["shannon"], structures=["uniform"])}
         batched = run_sweeps(sweeps, engine=two)
     for key in settings:
         np.testing.assert_array_equal(first[key], second[key])
     # The means are the plain means of the Table 2 methods' runs.
-    plain = run_sweep(stage("stage1", seeds=(5, 6, 7), methods=list(PAPER_TABLES["stage1"]),
+    plain = run_sweep(stage("stage1", seeds=(5, 6, 7), objectives=list(PAPER_TABLES["stage1"]),
                             scenario={"restart": "base", "cluster_sigma": 2.0}), workers=1, progress=False)
     for r, label in enumerate(PAPER_TABLES["stage1"]):
         for c, metric in enumerate(PAPER_COLUMNS):

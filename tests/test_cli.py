@@ -44,7 +44,8 @@ def test_help_of_every_command_shows_the_defaults(capsys, name):
     command = cli.cli.commands[name]
     ctx = click.Context(command, info_name=name, **command.context_settings)
     for param in command.params:
-        if not isinstance(param, click.Option) or param.name == "help" or (param.is_flag and not param.secondary_opts):
+        if (not isinstance(param, click.Option) or param.name == "help" or param.hidden  # hidden: a deprecated alias
+                or (param.is_flag and not param.secondary_opts)):
             continue  # an on/off flag is off unless given
         names, text = param.get_help_record(ctx)
         assert "default" in text.lower(), f"{name} {names}: no default shown in {text!r}"
@@ -73,9 +74,9 @@ BAD = [
     (["sweep", "stage1", "--set", "grid_size"], "--set"),
     (["sweep", "stage1", "--set", "grid_size=2"], "grid_size"),
     (["sweep", "stage1", "--set", "deployments=many"], "deployments"),
-    (["sweep", "stage1", "--method", "foo"], "foo"),
-    (["sweep", "stage1", "--method", "behavioral(alpha=-1,eta=1)"], "alpha"),
-    (["sweep", "stage1", "--method", "behavioral(alpha=0.5)"], "eta"),
+    (["sweep", "stage1", "--objective", "foo"], "foo"),
+    (["sweep", "stage1", "--objective", "behavioral(alpha=-1,eta=1)"], "alpha"),
+    (["sweep", "stage1", "--objective", "behavioral(alpha=0.5)"], "eta"),
     (["sweep", "stage1", "--densities", "a,b"], "--densities"),
     (["sweep", "stage1", "--structures", "spiral"], "structure"),
     (["sweep", "stage1", "--workers", "0"], "--workers"),
@@ -84,7 +85,7 @@ BAD = [
     (["sweep", "stage1", "--bogus"], "--bogus"),
     (["run", "--seeds", "x"], "--seeds"),
     (["run", "--structure", "spiral"], "--structure"),
-    (["run", "--method", "foo"], "foo"),
+    (["run", "--objective", "foo"], "foo"),
     (["run", "--set", "horizon=99"], "horizon"),
     (["run", "--density", "1.5"], "density"),
     (["table", "{tmp}/missing.nc"], "missing.nc"),
@@ -150,7 +151,7 @@ def test_run_prints_the_table_of_independent_single_runs(capsys):
 
 def test_run_with_other_facets_and_methods(capsys):
     status, out, _ = invoke(capsys, "run", "--structure", "gradient", "--density", "0.2", "--lethality", "0.9",
-                            "--seeds", "2", "--method", "shannon", "--method", "behavioral(alpha=0.5,eta=0)",
+                            "--seeds", "2", "--objective", "shannon", "--objective", "behavioral(alpha=0.5,eta=0)",
                             "--set", "grid_size=7", "--set", "deployments=4", "--set", "horizon=3")
     assert status == 0
     scenario = hazardval.Scenario(structure="gradient", density=0.2, lethality=0.9, grid_size=7, deployments=4, horizon=3)
@@ -164,7 +165,7 @@ def test_run_with_other_facets_and_methods(capsys):
 def paper_dataset(tmp_path_factory):
     path = tmp_path_factory.mktemp("table") / "s1.nc"
     methods = [*H.PAPER_METHODS, "behavioral(alpha=0.5,eta=0)"]
-    dataset = run_sweep(stage("stage1", seeds=3, methods=methods, scenario={"grid_size": 7, "deployments": 6}),
+    dataset = run_sweep(stage("stage1", seeds=3, objectives=methods, scenario={"grid_size": 7, "deployments": 6}),
                         out=path, workers=1, progress=False)
     return path, dataset
 
@@ -175,12 +176,12 @@ def test_table_vs_paper(capsys, paper_dataset):
     assert status == 0, err
     assert "ours vs paper (delta)" in out
     shannon = next(line for line in out.splitlines() if line.startswith("Shannon"))
-    ours = ds["entropy_reduction"].sel({"valuation": "shannon"}).values.mean()
+    ours = ds["entropy_reduction"].sel({"objective": "shannon"}).values.mean()
     assert f"{ours:6.2f} vs  41.72 ({ours - 41.72:+.2f})" in shannon
-    ours = ds["malfunction_losses"].sel({"valuation": "shannon"}).values.mean()
+    ours = ds["malfunction_losses"].sel({"objective": "shannon"}).values.mean()
     assert f"{ours:6.2f} vs   7.36 ({ours - 7.36:+.2f})" in shannon
     beh = next(line for line in out.splitlines() if line.startswith("Beh. risk (α=0.8, η=2)"))
-    ours = ds["hazard_risk"].sel({"valuation": "behavioral(alpha=0.8,eta=2)"}).values.mean()
+    ours = ds["hazard_risk"].sel({"objective": "behavioral(alpha=0.8,eta=2)"}).values.mean()
     assert f"{ours:6.2f} vs   9.49 ({ours - 9.49:+.2f})" in beh
     assert "Beh. IG" not in out  # not one of the paper's rows
     assert out.splitlines()[0] == "profile: spec"  # the profile the dataset records
@@ -192,13 +193,13 @@ def test_table_plain_and_method_filter(capsys, paper_dataset):
     status, out, _ = invoke(capsys, "table", str(path))
     assert status == 0
     assert len(out.strip().splitlines()) == 1 + 2 + 6 and "Beh. IG (α=0.5)" in out
-    status, out, _ = invoke(capsys, "table", str(path), "--method", "chance_constrained(delta=0.35)")
+    status, out, _ = invoke(capsys, "table", str(path), "--objective", "chance_constrained(delta=0.35)")
     assert status == 0
     lines = out.strip().splitlines()[1:]  # after the profile line
     assert len(lines) == 3 and lines[2].startswith("Chance Shannon (δ=0.35)")
-    mean = ds["total_risk"].sel({"valuation": "chance_constrained(delta=0.35)"}).values.mean()
+    mean = ds["total_risk"].sel({"objective": "chance_constrained(delta=0.35)"}).values.mean()
     assert f"{mean:.2f} [" in lines[2]
-    status, _, err = invoke(capsys, "table", str(path), "--method", "shannon(eta=1)")
+    status, _, err = invoke(capsys, "table", str(path), "--objective", "shannon(eta=1)")
     assert status == 2
     H.one_line_error_text(err)
 
@@ -212,7 +213,7 @@ def test_table_refuses_a_dataset_of_another_profile(capsys, paper_dataset):
 
 def test_table_vs_paper_without_paper_methods(capsys, tmp_path):
     path = tmp_path / "other.nc"
-    run_sweep(stage("stage1", seeds=2, methods=["behavioral(alpha=0.3,eta=8)"], structures=["uniform"], scenario=H.TINY),
+    run_sweep(stage("stage1", seeds=2, objectives=["behavioral(alpha=0.3,eta=8)"], structures=["uniform"], scenario=H.TINY),
               out=path, workers=1, progress=False)
     status, _, err = invoke(capsys, "table", str(path), "--vs-paper")
     assert status == 2
@@ -223,19 +224,19 @@ def test_table_vs_paper_without_paper_methods(capsys, tmp_path):
 def test_sweep_writes_the_dataset_and_prints_the_table(capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     status, out, err = invoke(capsys, "sweep", "stage2", "--seeds", "2", "--structures", "uniform,gradient",
-                              "--densities", "0.05", "--lethalities", "0.5,0.9", "--method", "shannon",
-                              "--method", "risk_penalized(eta=4)", "--set", "grid_size=7", "--set", "deployments=4",
+                              "--densities", "0.05", "--lethalities", "0.5,0.9", "--objective", "shannon",
+                              "--objective", "risk_penalized(eta=4)", "--set", "grid_size=7", "--set", "deployments=4",
                               "--no-progress", "--workers", "1")
     assert status == 0, err
     path = tmp_path / "results" / "stage2.nc"
     assert out.splitlines()[0] == f"wrote results/stage2.nc ({2 * 2 * 2 * 2} runs)"
     assert "Risk-pen. Shannon (η=4)" in out
     with xr.open_dataset(path) as ds:
-        assert dict(ds.sizes) == {"structure": 2, "density": 1, "lethality": 2, "valuation": 2, "seed": 2}
+        assert dict(ds.sizes) == {"structure": 2, "density": 1, "lethality": 2, "objective": 2, "seed": 2}
         assert ds.attrs["stage"] == "stage2"
         assert ds.attrs["command"].startswith("hazardval sweep stage2 --seeds 2")
         scenario = hazardval.Scenario(structure="gradient", density=0.05, lethality=0.9, grid_size=7, deployments=4)
         want = hazardval.simulate(scenario, "risk_penalized(eta=4)", 1).metrics["entropy_reduction"]
         got = ds["entropy_reduction"].sel({"structure": "gradient", "lethality": 0.9,
-                                           "valuation": "risk_penalized(eta=4)", "seed": 1}).item()
+                                           "objective": "risk_penalized(eta=4)", "seed": 1}).item()
         assert got == want

@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.paper import PAPER_COLUMNS, PAPER_TABLES
-from ..errors import HazardvalError
+from ..errors import HazardvalError, OutputError
 from ..model.execution import METRICS
 from ..model.scenario import READINGS, Scenario
 from ..model.validation import check_int
@@ -48,8 +48,8 @@ TABLE2_COLUMNS = PAPER_COLUMNS
 #: weighting with alpha = beta = 1 is the identity, special-cased, so Beh. risk (1, 2) is
 #: Risk-pen. Shannon (2) under every reading (tests/test_calibration_engine.py checks it).
 SAME_RUNS = {"behavioral(alpha=1,eta=2)": "risk_penalized(eta=2)"}
-#: The Table 2 methods that are run.
-RUN_METHODS = tuple(label for label in TABLE2 if label not in SAME_RUNS)
+#: The Table 2 objectives that are run.
+RUN_OBJECTIVES = tuple(label for label in TABLE2 if label not in SAME_RUNS)
 
 #: Readings that contradict Eq. (14) as written (it bounds the hazard risk R with <=): shown
 #: apart as counterfactuals, never searched.
@@ -149,9 +149,9 @@ class CalibrationStore:
             try:
                 found = json.loads(manifest.read_text())["fingerprint"]
             except (OSError, ValueError, KeyError, TypeError):
-                raise HazardvalError(f"checkpoint {self.folder} has no readable manifest; delete it or pass --fresh") from None
+                raise OutputError(f"checkpoint {self.folder} has no readable manifest; delete it or pass --fresh") from None
             if found != key:
-                raise HazardvalError(f"checkpoint {self.folder} was made with different parameters; delete it or pass --fresh")
+                raise OutputError(f"checkpoint {self.folder} was made with different parameters; delete it or pass --fresh")
         else:
             self.folder.mkdir(parents=True)
             atomic_write(manifest, lambda name: Path(name).write_text(json.dumps({"fingerprint": key})))
@@ -164,7 +164,7 @@ class CalibrationStore:
             record = json.loads(path.read_text())
             return record["setting"], np.array(record["means"], dtype=np.float64)
         except (OSError, ValueError, KeyError, TypeError) as error:
-            raise HazardvalError(f"checkpoint file {path} is damaged ({error}); delete it or pass --fresh") from None
+            raise OutputError(f"checkpoint file {path} is damaged ({error}); delete it or pass --fresh") from None
 
     def save(self, number: int, setting: dict, means: np.ndarray, kind: str = "trial"):
         text = json.dumps({"setting": setting, "means": means.tolist()})
@@ -173,12 +173,12 @@ class CalibrationStore:
 
 
 # ----------------------------------------------------------------------------- the engine
-def _table_chunk(scenario_kwargs: dict, methods: tuple, seeds: tuple) -> np.ndarray:
-    """The Table 2 columns of every run of ``methods`` on ``seeds``: ``(methods, seeds, columns)``."""
+def _table_chunk(scenario_kwargs: dict, objectives: tuple, seeds: tuple) -> np.ndarray:
+    """The Table 2 columns of every run of ``objectives`` on ``seeds``: ``(objectives, seeds, columns)``."""
     from .sweep import run_chunk
 
     columns = [METRICS.index(name) for name in TABLE2_COLUMNS]
-    return np.ascontiguousarray(run_chunk(scenario_kwargs, methods, seeds)[:, :, columns])
+    return np.ascontiguousarray(run_chunk(scenario_kwargs, objectives, seeds)[:, :, columns])
 
 
 def _warm_up() -> None:
@@ -186,7 +186,7 @@ def _warm_up() -> None:
     pool forks, so that the workers share them instead of each building its own."""
     tiny = dict(grid_size=5, deployments=1, density=0.0)
     for readings in ({}, {"self_avoiding": True}, {"allow_stay": False}, {"allow_stay": False, "self_avoiding": True}):
-        _table_chunk({**tiny, **readings}, RUN_METHODS, (0,))
+        _table_chunk({**tiny, **readings}, RUN_OBJECTIVES, (0,))
 
 
 class Engine:
@@ -270,12 +270,12 @@ def evaluate_settings(settings: dict, seeds: int, *, first_seed: int = 0, engine
     for key, setting in settings.items():
         sweep = _table2_sweep(setting, seeds, first_seed)
         for s, scenario in enumerate(scenarios_of(sweep)):
-            tasks.append(((key, s), (scenario.parameters(), RUN_METHODS, tuple(sweep.seeds))))
+            tasks.append(((key, s), (scenario.parameters(), RUN_OBJECTIVES, tuple(sweep.seeds))))
     chunks = engine.run(_table_chunk, tasks)
     out = {}
     for key in settings:
         parts = [chunks[item] for item, _ in tasks if item[0] == key]
-        means = dict(zip(RUN_METHODS, np.concatenate(parts, axis=1).mean(axis=1)))
+        means = dict(zip(RUN_OBJECTIVES, np.concatenate(parts, axis=1).mean(axis=1)))
         out[key] = np.stack([means[SAME_RUNS.get(label, label)] for label in TABLE2])
     return out
 
@@ -296,7 +296,7 @@ def run_sweeps(sweeps: dict, *, engine: Engine, progress=False, desc="sweeps") -
     for key, sweep in checked.items():
         for chunk_id, s, start, stop in chunks_of(sweep, SEEDS_PER_CHUNK):
             tasks.append(((key, s, start, stop),
-                          (_scenario_kwargs(sweep, s), tuple(sweep.methods), tuple(sweep.seeds[start:stop]))))
+                          (_scenario_kwargs(sweep, s), tuple(sweep.objectives), tuple(sweep.seeds[start:stop]))))
     bar = progress_reporter(sum(sweep.n_runs for sweep in checked.values()), enabled=progress, desc=desc, unit="run")
     try:
         results = {}
@@ -310,7 +310,7 @@ def run_sweeps(sweeps: dict, *, engine: Engine, progress=False, desc="sweeps") -
         bar.close()
     out = {}
     for key, sweep in checked.items():
-        array = np.full((sweep.n_scenarios, len(sweep.methods), len(sweep.seeds), len(METRICS)), np.nan)
+        array = np.full((sweep.n_scenarios, len(sweep.objectives), len(sweep.seeds), len(METRICS)), np.nan)
         for (k, s, start, stop), _ in tasks:
             if k == key:
                 array[s, :, start:stop] = results[(k, s, start, stop)]
@@ -326,25 +326,25 @@ def cpu_seconds() -> float:
     return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
-def ms_per_run(*, seeds=20, methods=RUN_METHODS, scenario=None) -> float:
-    """Measured CPU milliseconds per Stage 1 run of ``methods`` in this process (both
+def ms_per_run(*, seeds=20, objectives=RUN_OBJECTIVES, scenario=None) -> float:
+    """Measured CPU milliseconds per Stage 1 run of ``objectives`` in this process (both
     structures, ``seeds`` seeds, worlds included, the kernels compiled beforehand)."""
     import time
 
     from .sweep import run_chunk
 
     kwargs = dict(scenario or {})
-    run_chunk({**kwargs, "structure": "clustered"}, tuple(methods), (0,))  # compile / load
+    run_chunk({**kwargs, "structure": "clustered"}, tuple(objectives), (0,))  # compile / load
     start = time.process_time()
     for structure in ("clustered", "frontier"):
-        run_chunk({**kwargs, "structure": structure}, tuple(methods), tuple(range(seeds)))
-    return (time.process_time() - start) * 1e3 / (2 * seeds * len(methods))
+        run_chunk({**kwargs, "structure": structure}, tuple(objectives), tuple(range(seeds)))
+    return (time.process_time() - start) * 1e3 / (2 * seeds * len(objectives))
 
 
 # ----------------------------------------------------------------------------- the search
 def _table2_sweep(setting: dict, seeds: int, first_seed: int = 0):
     """The Stage 1 sweep of the Table 2 methods under ``setting``, on seeds ``first_seed, ...``."""
-    return get_stage("stage1", seeds=tuple(range(first_seed, first_seed + seeds)), methods=list(TABLE2),
+    return get_stage("stage1", seeds=tuple(range(first_seed, first_seed + seeds)), objectives=list(TABLE2),
                      scenario=dict(setting))
 
 
@@ -388,7 +388,11 @@ def calibrate(*, budget=500, seeds=100, batch=16, seed=0, validate=16, out=None,
         the settings), ``means`` and ``relative_error`` per Table 2 cell, ``mean_relative_error``;
         ``attrs['runs']`` counts the runs simulated for it.
     """
-    import optuna
+    try:
+        import optuna
+    except ImportError:
+        raise HazardvalError("the calibration search needs optuna, which is not installed",
+                             remedy="pip install 'hazardval[calibrate]'") from None
 
     from .progress import progress as progress_reporter
 
@@ -424,8 +428,8 @@ def calibrate(*, budget=500, seeds=100, batch=16, seed=0, validate=16, out=None,
                     stored = store.load(number) if store else None
                     if stored is not None:
                         if stored[0] != _jsonable(setting):
-                            raise HazardvalError(f"checkpoint {store.folder} does not match this calibration; delete "
-                                                 "it or pass --fresh")
+                            raise OutputError(f"checkpoint {store.folder} does not match this calibration; delete "
+                                              "it or pass --fresh")
                         means[number] = stored[1]
                     else:
                         todo[number] = setting
@@ -521,7 +525,7 @@ def calibration_dataset(settings: dict, means: dict, validation: dict, *, key, b
                                  "units": "1"})
     best = int(trials[int(np.nanargmin(fresh_error))])
     search_best = int(trials[int(np.argmin(errors.mean(axis=(1, 2))))])
-    runs = (len(trials) + len(validation)) * len(RUN_METHODS) * 2 * seeds
+    runs = (len(trials) + len(validation)) * len(RUN_OBJECTIVES) * 2 * seeds
     attrs = {"title": "hazardval calibration against the paper's Table 2", "Conventions": "CF-1.10",
              "fingerprint": key, "budget": budget, "seeds": seeds, "batch": batch, "sampler_seed": seed,
              "validated": len(validation), "best_trial": best, "search_best_trial": search_best,
@@ -608,7 +612,7 @@ def unseen_fit(setting: dict, *, seeds_stage1=100, seeds_stage2=50, first_seed=U
     Stage 1 runs the Table 2 methods on seeds ``first_seed ..`` (+ ``seeds_stage1``), Stage 2
     the Table 3 methods on seeds ``first_seed ..`` (+ ``seeds_stage2``), every scenario.
     """
-    sweeps = {name: get_stage(name, methods=list(PAPER_TABLES[name]), scenario=dict(setting),
+    sweeps = {name: get_stage(name, objectives=list(PAPER_TABLES[name]), scenario=dict(setting),
                               seeds=tuple(range(first_seed, first_seed + count)))
               for name, count in (("stage1", seeds_stage1), ("stage2", seeds_stage2))}
     return run_sweeps(sweeps, engine=engine, progress=progress, desc="unseen seeds")
@@ -680,5 +684,5 @@ def chance_delta_sweeps(profiles=("spec", "calibrated"), *, deltas=DELTA_GRID, s
     defaults' prior) shows as a step in every metric.
     """
     methods = [f"chance_constrained(delta={float(d)!r})" for d in deltas]
-    sweeps = {p: get_stage("stage1", profile=p, methods=methods, seeds=seeds) for p in profiles}
+    sweeps = {p: get_stage("stage1", profile=p, objectives=methods, seeds=seeds) for p in profiles}
     return run_sweeps(sweeps, engine=engine, progress=progress, desc="delta sweep")
