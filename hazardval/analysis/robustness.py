@@ -106,7 +106,7 @@ def strongest_pairs(effects, singles: dict, pairs_of=4) -> dict:
     Each reading enters at the value whose switch moved the error most; a pair in which one
     reading is inert under the other is left out. Returns ``{label: changes}``.
     """
-    pairs_of = check_int("pairs_of", pairs_of, low=2)
+    pairs_of = check_int("pairs_of", pairs_of, low=1)
     base = float(effects["mean_relative_error"].sel(variant="as is"))
     moved = {}
     for label, changes in singles.items():

@@ -27,7 +27,7 @@ def _record(name: str) -> dict:
     if name not in PROFILES:
         raise InputError(f"profile must be one of {', '.join(map(repr, PROFILES))}; got {name!r}")
     if name == "spec":
-        return {"setting": {}, "provenance": {"source": "the SPEC's defaults"}}
+        return {"setting": {}, "provenance": {"source": "our defaults"}}
     return json.loads((_FOLDER / f"{name}.json").read_text())
 
 
