@@ -194,3 +194,17 @@ def test_the_shipped_profile_is_what_its_recorded_command_finds_on_two_workers()
     arguments = calibration.recorded_arguments()
     dataset = calibrate(**arguments, workers=2, progress=False)
     assert calibration.check_profile(dataset) is True
+
+
+@pytest.mark.slow
+def test_the_calibration_on_a_dask_cluster_is_the_local_one():
+    pytest.importorskip("distributed")
+    from distributed import LocalCluster
+
+    args = dict(budget=6, seeds=3, batch=3, validate=2, progress=False)
+    local = calibrate(**args, workers=1)
+    with LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cluster:
+        remote = calibrate(**args, scheduler=cluster.scheduler_address)
+    for name in local.data_vars:
+        np.testing.assert_array_equal(local[name].values, remote[name].values)
+    assert local.attrs["best_trial"] == remote.attrs["best_trial"]

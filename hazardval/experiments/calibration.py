@@ -205,6 +205,7 @@ class Engine:
         self.scheduler = scheduler
         self.tag = tag
         self._pool = None
+        self._calls = 0
 
     def __enter__(self):
         return self
@@ -226,7 +227,13 @@ class Engine:
             from .backends import run_dask
             from .sweep import DASK_TIMEOUT
 
-            run_dask(tasks, self.scheduler, results.__setitem__, function, tag=self.tag, timeout=DASK_TIMEOUT,
+            # Task keys are global on the scheduler (a repeated key returns the first result):
+            # every task of every call gets its own name.
+            self._calls += 1
+            named = {(f"call{self._calls:05d}-task{i:06d}",): item for i, (item, _) in enumerate(tasks)}
+            run_dask([(name, args) for name, (_, args) in zip(named, tasks)], self.scheduler,
+                     lambda name, result: results.__setitem__(named[name], result), function, tag=self.tag,
+                     timeout=DASK_TIMEOUT,
                      describe=lambda: "the settings evaluated so far are checkpointed when an output is given")
         elif self.workers == 1 or len(tasks) == 1:
             for item, args in tasks:
