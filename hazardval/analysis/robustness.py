@@ -135,7 +135,7 @@ def design(effects, singles: dict, calibrated: dict, *, pairs_of=4) -> pd.DataFr
 
 
 def claims_matrix(settings: pd.DataFrame, *, seeds_stage1=20, seeds_stage2=5, first_seed=UNSEEN_FIRST_SEED,
-                  engine, progress=False) -> tuple:
+                  n_boot=1000, confidence=0.95, engine, progress=False) -> tuple:
     """Every claim's verdict, and the Table 3 error, under each designed setting.
 
     Parameters
@@ -145,6 +145,8 @@ def claims_matrix(settings: pd.DataFrame, *, seeds_stage1=20, seeds_stage2=5, fi
     seeds_stage1, seeds_stage2 : int
         Seeds of the Stage 1 (all 68 methods) and Stage 2 (all 20 methods, 36 scenarios)
         sweeps run under each setting, from ``first_seed`` on.
+    n_boot, confidence
+        The bootstrap of the claims' intervals (:func:`hazardval.analysis.claims.claim_data`).
     engine : hazardval.experiments.calibration.Engine
         Where the runs go (every setting's sweeps share it).
 
@@ -168,12 +170,14 @@ def claims_matrix(settings: pd.DataFrame, *, seeds_stage1=20, seeds_stage2=5, fi
     datasets = run_sweeps(sweeps, engine=engine, progress=progress, desc="robustness")
     verdicts, table3 = {}, {}
     for label in settings.index:
-        records = evaluate_claims(claim_data(datasets[label, "stage1"], datasets[label, "stage2"]))
+        records = evaluate_claims(claim_data(datasets[label, "stage1"], datasets[label, "stage2"], n_boot=n_boot,
+                                             confidence=confidence))
         verdicts[label] = {record.key: record.holds for record in records}
         table3[label] = fit_summary(datasets[label, "stage2"], "stage2", n_boot=1)["mean_relative_error"]
     matrix = pd.DataFrame(verdicts).astype(object)
     matrix = matrix.where(matrix.notna(), None)
-    matrix.attrs.update({"seeds_stage1": seeds_stage1, "seeds_stage2": seeds_stage2, "first_seed": first_seed})
+    matrix.attrs.update({"seeds_stage1": seeds_stage1, "seeds_stage2": seeds_stage2, "first_seed": first_seed,
+                         "n_boot": n_boot, "confidence": confidence})
     return matrix, pd.Series(table3, name="table3_error")
 
 

@@ -440,7 +440,7 @@ def calibrate(*, budget=500, seeds=100, batch=16, seed=0, validate=16, out=None,
                         means[number] = stored[1]
                     else:
                         todo[number] = setting
-                fresh_means = evaluate_settings(todo, seeds, engine=engine)
+                fresh_means = evaluate_settings(todo, seeds, engine=engine) if todo else {}
                 for number in sorted(fresh_means):
                     means[number] = fresh_means[number]
                     if store:
