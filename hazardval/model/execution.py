@@ -250,7 +250,10 @@ def _run(score, world, settings, sets, moves, valued, metrics, trace):
     return state.belief
 
 
-@njit(cache=True)
+# An explicit signature: the score is a first-class function (one compiled, cached kernel for
+# every objective), not one specialisation per objective that numba cannot cache.
+@njit(types.void(SCORE_TYPE, types.Array(types.boolean, 2, "C", readonly=True), RF1, RF1, SETTINGS_TYPE,
+                 types.uint64[::1], PATH_SETS_TYPE, I2, BOUND_OBJECTIVE_TYPE, types.float64[:, ::1]), cache=True)
 def _run_seeds(score, hazards, lethality, prior, settings, keys, sets, moves, valued, out):
     """Runs of many seeds in one call: ``hazards[i]`` and ``keys[i]`` are seed ``i``'s world and
     execution key, ``out[i]`` receives its metrics (what :func:`_run` gives run by run, with
