@@ -282,7 +282,7 @@ def claims(stage1, stage2, as_json):
 @click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
 @click.option("--write-profile", type=click.Path(dir_okay=False), metavar="FILE",
               help="Also write the result as a profile record (its errors on unseen seeds, its command), e.g. "
-                   "hazardval/experiments/profiles/calibrated.json.")
+                   "hazardval/experiments/profiles/calibrated.json (default: none).")
 def calibrate(budget, seeds, batch, sampler_seed, validate, out, workers, scheduler, resume, progress, write_profile):
     """Search the readings of the paper's unstated settings for the best fit to its Table 2 (Table 3 held out)."""
     from pathlib import Path
