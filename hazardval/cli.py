@@ -39,24 +39,37 @@ def _parse_assignments(values, option="--set"):
     return out
 
 
+def _items(text, option):
+    """The comma-separated items of an option; an empty value or item is refused (never "the default")."""
+    items = tuple(item.strip() for item in text.split(","))
+    if not all(items):
+        raise click.BadParameter(f"expected a comma-separated list with no empty item; got {text!r}", param_hint=option)
+    return items
+
+
 def _floats(text, option):
+    from .model.validation import parse_number
+
     try:
-        return tuple(float(v) for v in text.split(","))
+        return tuple(parse_number(option, v) for v in _items(text, option))
     except ValueError:
-        raise click.BadParameter(f"expected comma-separated numbers; got {text!r}", param_hint=option) from None
+        raise click.BadParameter(f"expected comma-separated numbers such as 0.1,0.2; got {text!r}",
+                                 param_hint=option) from None
 
 
 def _overrides(seeds, structures, densities, lethalities, objectives, assignments):
     changes = {}
     if seeds is not None:
         changes["seeds"] = seeds
-    if structures:
-        changes["structures"] = tuple(s.strip() for s in structures.split(","))
-    if densities:
+    if structures is not None:
+        changes["structures"] = _items(structures, "--structures")
+    if densities is not None:
         changes["densities"] = _floats(densities, "--densities")
-    if lethalities:
+    if lethalities is not None:
         changes["lethalities"] = _floats(lethalities, "--lethalities")
     if objectives:
+        if not all(m.strip() for m in objectives):
+            raise click.BadParameter("expected an objective label; got an empty one", param_hint="--objective")
         changes["objectives"] = tuple(objectives)
     scenario = _parse_assignments(assignments)
     if scenario:
@@ -104,8 +117,8 @@ def _limit_options(function):
     return click.option(
         "--limit", "limits", multiple=True, metavar="NAME=VALUE",
         help="Raise a cost limit checked before any work: sets (path sets per decision, default 5000000), memory "
-             "(e.g. 16GiB; default half of this machine's), runs (default 10000000), core_hours (default 24); "
-             "repeatable.")(function)
+             "(e.g. 16GiB; default half of this machine's), runs (default 10000000), deployments (of all runs, "
+             "default 100000000), clusters (n_clusters, default 10000), core_hours (default 24); repeatable.")(function)
 
 
 def _dask_timeout_option(function):
@@ -121,6 +134,20 @@ def _report(line):
     click.echo(line, err=True)
 
 
+def _output(out, default_name):
+    """The ``--out`` path: an empty one is refused; without one, ``results/<default_name>``
+    (the ``results/`` folder made when missing, once every check has passed)."""
+    from pathlib import Path
+
+    if out is not None:
+        if not out.strip():
+            raise click.BadParameter("expected a file path; got an empty one", param_hint="--out")
+        return Path(out)
+    folder = Path("results")
+    folder.mkdir(exist_ok=True)
+    return folder / default_name
+
+
 @click.group(context_settings=CONTEXT)
 @click.version_option(package_name="hazardval")
 def cli():
@@ -129,7 +156,7 @@ def cli():
 
 @cli.command(context_settings=CONTEXT)
 @click.argument("stage", metavar="STAGE", type=click.Choice(["stage1", "stage2"]))
-@click.option("--seeds", type=click.IntRange(min=1), help="Number of seeds (0..N-1) (default: the stage's: 100 / 50).")
+@click.option("--seeds", type=click.IntRange(min=1, max=sys.maxsize), help="Number of seeds (0..N-1) (default: the stage's: 100 / 50).")
 @click.option("--workers", type=click.IntRange(min=1), help="Local worker processes (default: all cores).")
 @click.option("--scheduler", metavar="ADDR", help="Address of an existing dask scheduler, e.g. tcp://127.0.0.1:8786 (default: none, run locally).")
 @click.option("--out", type=click.Path(dir_okay=False), help="netCDF output (default: results/<stage>.nc).")
@@ -149,21 +176,19 @@ def sweep(stage, seeds, workers, scheduler, out, resume, progress, profile, limi
     Before any work the sweep's cost (runs, path sets per decision, memory, compute) is
     printed and checked against the limits; the output is locked while the sweep runs.
     """
-    from pathlib import Path
-
     from .analysis import aggregate, format_table
-    from .experiments.cost import CLI_HINT
     from .experiments.stages import stage as get_stage
-    from .experiments.sweep import run_sweep
+    from .experiments.sweep import estimate_cost, run_sweep, validate_stage
 
     definition = get_stage(stage, profile=profile,
                            **_overrides(seeds, structures, densities, lethalities, objectives, assignments))
-    out = Path(out or f"results/{stage}.nc")
-    if not out.parent.exists() and str(out).startswith("results/"):
-        out.parent.mkdir(parents=True)
+    # Every check before the default folder is made: a refused sweep creates nothing.
+    estimate_cost(definition, workers=workers, scheduler=scheduler, limits=limits)
+    validate_stage(definition)
+    out = _output(out, f"{stage}.nc")
     dataset = run_sweep(definition, out=out, workers=workers, scheduler=scheduler, fresh=not resume,
                         progress=progress, command=_command(), limits=limits, dask_timeout=dask_timeout,
-                        report=_report, fresh_hint="pass --fresh", limit_hint=CLI_HINT)
+                        report=_report)
     click.echo(f"wrote {out} ({definition.n_runs} runs)")
     if len(definition.objectives) <= 24:
         click.echo(format_table(aggregate(dataset)).to_string())
@@ -173,7 +198,7 @@ def sweep(stage, seeds, workers, scheduler, out, resume, progress, profile, limi
 @click.option("--structure", default="clustered", type=click.Choice(["clustered", "frontier", "uniform", "gradient"]))
 @click.option("--density", default=0.10, type=float)
 @click.option("--lethality", default=0.70, type=float)
-@click.option("--seeds", default=20, type=click.IntRange(min=1), help="Number of seeds (0..N-1).")
+@click.option("--seeds", default=20, type=click.IntRange(min=1, max=sys.maxsize), help="Number of seeds (0..N-1).")
 @_objective_options("Objective labels to compare; repeatable (default: shannon, risk_penalized(eta=2), "
                     "behavioral(alpha=1,eta=2), behavioral(alpha=0.8,eta=2), chance_constrained(delta=0.35)).",
                     default=("shannon", "risk_penalized(eta=2)", "behavioral(alpha=1,eta=2)",
@@ -185,16 +210,15 @@ def sweep(stage, seeds, workers, scheduler, out, resume, progress, profile, limi
 def run(structure, density, lethality, seeds, objectives, assignments, workers, profile, limits):
     """Run one scenario for a few objectives and print the aggregate table."""
     from .analysis import aggregate, format_table
-    from .experiments.cost import CLI_HINT
     from .experiments.profiles import profile_setting
     from .experiments.stages import Stage
     from .experiments.sweep import run_sweep
 
     scenario = {**profile_setting(profile), **_parse_assignments(assignments)}
     definition = Stage(name="run", structures=(structure,), densities=(density,), lethalities=(lethality,),
-                       objectives=tuple(objectives), seeds=tuple(range(seeds)), scenario=scenario, profile=profile)
+                       objectives=tuple(objectives), seeds=range(seeds), scenario=scenario, profile=profile)
     dataset = run_sweep(definition, workers=workers, progress=sys.stderr.isatty(), command=_command(), limits=limits,
-                        limit_hint=CLI_HINT)
+                        report=_report)
     click.echo(format_table(aggregate(dataset)).to_string())
 
 
@@ -213,11 +237,7 @@ def table(path, vs_paper, objectives, profile):
     if profile is not None and profile not in PROFILES:
         raise click.BadParameter(f"must be one of {', '.join(PROFILES)}; got {profile!r}", param_hint="--profile")
 
-    try:
-        dataset = load_dataset(path)
-    except (OSError, ValueError) as error:
-        raise click.BadParameter(f"{path} is not a readable netCDF dataset ({str(error).splitlines()[0]})",
-                                 param_hint="PATH") from None
+    dataset = load_dataset(path)  # refuses a FIFO or any non-regular file before opening it
     if OBJECTIVE_DIM not in dataset.dims:
         raise click.BadParameter(f"{path} is not a hazardval sweep dataset (no {OBJECTIVE_DIM} dimension)", param_hint="PATH")
     made_under = dataset.attrs.get("profile", "spec")
@@ -283,20 +303,29 @@ def claims(stage1, stage2, as_json):
 @click.option("--write-profile", type=click.Path(dir_okay=False), metavar="FILE",
               help="Also write the result as a profile record (its errors on unseen seeds, its command), e.g. "
                    "hazardval/experiments/profiles/calibrated.json (default: none).")
-def calibrate(budget, seeds, batch, sampler_seed, validate, out, workers, scheduler, resume, progress, write_profile):
-    """Search the readings of the paper's unstated settings for the best fit to its Table 2 (Table 3 held out)."""
-    from pathlib import Path
+@_limit_options
+def calibrate(budget, seeds, batch, sampler_seed, validate, out, workers, scheduler, resume, progress, write_profile,
+              limits):
+    """Search the readings of the paper's unstated settings for the best fit to its Table 2 (Table 3 held out).
 
+    Before any work the cost of every evaluation together is printed and checked against
+    the limits; the output is locked while the calibration runs.
+    """
     from .experiments.calibration import calibrate as run_calibration
+    from .experiments.calibration import calibration_cost
 
     if validate > budget:  # before anything is made, the default results/ folder included
         raise click.BadParameter(f"must be at most --budget ({budget}); got {validate}", param_hint="--validate")
-    out = Path(out or "results/calibration.nc")
-    if not out.parent.exists() and str(out).startswith("results/"):
-        out.parent.mkdir(parents=True)
+    if write_profile:
+        from .experiments.files import check_writable
+
+        check_writable(write_profile, "write_profile")
+    calibration_cost(budget=budget, seeds=seeds, validate=validate, workers=workers, scheduler=scheduler,
+                     limits=limits)
+    out = _output(out, "calibration.nc")
     dataset = run_calibration(budget=budget, seeds=seeds, batch=batch, seed=sampler_seed, validate=validate, out=out,
                               workers=workers, scheduler=scheduler, fresh=not resume, progress=progress,
-                              command=_command())
+                              command=_command(), limits=limits, report=_report)
     best = dataset.sel(trial=dataset.attrs["best_trial"])
     spec = dataset.isel(trial=0)
     click.echo(f"wrote {out} ({dataset.sizes['trial']} settings)")
@@ -358,7 +387,8 @@ def main(argv=None):
         click.echo("hazardval: interrupted; run the same command again to resume", err=True)
         sys.exit(130)
     except HazardvalError as error:  # a user-facing check; anything else is a bug and keeps its traceback
-        first = HazardvalError(str(error).splitlines()[0] if str(error) else "", remedy=error.remedy)
+        remedy = getattr(error, "cli_remedy", None) or error.remedy  # the command line's form of the remedy
+        first = HazardvalError(str(error).splitlines()[0] if str(error) else "", remedy=remedy)
         click.echo(f"hazardval: error: {first.one_line()}", err=True)
         sys.exit(2)
     sys.exit(0)

@@ -16,6 +16,7 @@ family coordinate ``objective``).
 from __future__ import annotations
 
 import datetime
+import hashlib
 import json
 import platform
 import subprocess
@@ -26,7 +27,8 @@ import numpy as np
 from ..model.execution import METRIC_DESCRIPTIONS, METRIC_UNITS, METRICS
 from ..model.objectives import parse_objective
 from ..model.scenario import Scenario
-from .files import atomic_write
+from ..errors import OutputError
+from .files import atomic_write, describe
 
 #: The objective dimension (see the module docstring for why it is not ``method``).
 OBJECTIVE_DIM = "objective"
@@ -118,6 +120,7 @@ def to_dataset(sweep, results: np.ndarray, *, fingerprint: str, command=None, ba
     dataset = xr.Dataset(data_vars, coords=coords, attrs=attrs)
     for name in COORDINATE_ATTRS:
         dataset[name].attrs.update(_coordinate_attrs(name))
+    dataset.attrs[CHECKSUM_ATTR] = content_checksum(dataset)  # as written (write_dataset sets it again)
     return dataset
 
 
@@ -145,13 +148,31 @@ def upgrade(dataset):
     return dataset
 
 
+#: Attribute holding the checksum of a final dataset's content (see :func:`content_checksum`).
+CHECKSUM_ATTR = "content_checksum"
+
+
+def content_checksum(dataset) -> str:
+    """A checksum of the dataset's values: every data variable and coordinate, its name, type,
+    shape and bytes (strings as UTF-8), in name order; attributes are not included."""
+    digest = hashlib.blake2b(digest_size=16)
+    for name in sorted(map(str, dataset.variables)):
+        values = np.asarray(dataset[name].values)
+        text = values.dtype.kind in "OUS"  # strings by their text (an object array's bytes are pointers)
+        data = "\0".join(map(str, values.ravel().tolist())).encode() if text else np.ascontiguousarray(values).tobytes()
+        digest.update(f"{name}|{'str' if text else values.dtype.str}|{values.shape}|".encode() + data)
+    return "blake2b:" + digest.hexdigest()
+
+
 def write_dataset(dataset, out):
-    """Write ``dataset`` to netCDF atomically (see :func:`~hazardval.experiments.files.atomic_write`).
+    """Write ``dataset`` to netCDF atomically (see :func:`~hazardval.experiments.files.atomic_write`),
+    its :func:`content_checksum` in the attribute ``content_checksum`` (also set on ``dataset``).
 
     The file is made in memory first: HDF5 writing straight onto a full disk can crash
     the process, while the bytes are then written with the disk-full check of
     ``atomic_write`` (one-line :class:`~hazardval.experiments.files.WriteError`).
     """
+    dataset.attrs[CHECKSUM_ATTR] = content_checksum(dataset)
     try:
         import dask
     except ImportError:  # dask is the optional extra [dask]; without it xarray needs no scheduler
@@ -165,11 +186,30 @@ def write_dataset(dataset, out):
 
 
 def load_dataset(path):
-    """Open a sweep dataset into memory, in the current layout (older datasets are upgraded)."""
+    """Open a dataset of hazardval into memory, in the current layout (older datasets are upgraded).
+
+    Raises
+    ------
+    OutputError
+        One line naming the file when it is not a regular file (a FIFO would block), cannot
+        be read as netCDF, or its values do not match its ``content_checksum`` (datasets
+        written before the checksum existed have none and are read as they are).
+    """
     import xarray as xr
 
-    with xr.open_dataset(path, engine="h5netcdf") as dataset:
-        return upgrade(dataset.load())
+    if describe(path) is not None or not Path(path).exists():  # a FIFO would block the reader
+        raise OutputError(f"dataset {path} must be an existing regular file; it is {describe(path) or 'missing'}")
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as dataset:
+            dataset = dataset.load()
+    except (OSError, ValueError, KeyError, TypeError) as error:
+        reason = (str(error).strip().splitlines() or [type(error).__name__])[0]
+        raise OutputError(f"{path} is not a readable netCDF dataset ({reason})") from None
+    recorded = dataset.attrs.get(CHECKSUM_ATTR)
+    if recorded is not None and recorded != content_checksum(dataset):
+        raise OutputError(f"dataset {path} is damaged: its values do not match its content checksum",
+                          remedy="make it again (run the command that wrote it)")
+    return upgrade(dataset)
 
 
 def _version(module):

@@ -26,7 +26,7 @@ from numba import njit, types
 
 from ..errors import InputError
 from .kernels import prelec
-from .validation import check_probability_array, check_real
+from .validation import check_probability_array, check_real, parse_number
 
 
 def positive(name, value):
@@ -253,7 +253,7 @@ def parse_objective(label) -> Objective:
             try:
                 if not sep:
                     raise ValueError
-                params[key.strip()] = float(value)
+                params[key.strip()] = parse_number(key.strip(), value)
             except ValueError:
                 raise InputError(f"objective label must look like 'name(key=value,...)' with numeric values; got {label!r}") from None
     return make_objective(name, **params)
