@@ -155,7 +155,7 @@ def test_defect2_calibration_onto_a_locked_output_stops_at_once(tmp_path, capsys
 
 def test_defect2_calibration_cost_is_checked_before_anything(tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setattr(calibration, "_evaluate", lambda *a, **k: (_ for _ in ()).throw(AssertionError("started")))
+    monkeypatch.setattr(calibration, "evaluate_settings", lambda *a, **k: (_ for _ in ()).throw(AssertionError("started")))
     result = H.run_cli_in_process(["calibrate", "--budget", "100000", "--seeds", "100000", "--validate", "16"], capsys)
     _refused(result, "runs", "--limit runs=")
     assert list(tmp_path.iterdir()) == [], "a refused calibration made something"
@@ -164,7 +164,7 @@ def test_defect2_calibration_cost_is_checked_before_anything(tmp_path, capsys, m
 # --------------------------------------------------------------------------- 3: calibration checkpoints
 def _interrupted_calibration(out: Path):
     """A calibration of ``out`` interrupted after its first batch: its checkpoint holds trials 0 and 1."""
-    real = calibration._evaluate
+    real = calibration.evaluate_settings
     calls = []
 
     def once(settings, *args, **kwargs):
@@ -173,12 +173,12 @@ def _interrupted_calibration(out: Path):
             raise KeyboardInterrupt
         return real(settings, *args, **kwargs)
 
-    calibration._evaluate = once
+    calibration.evaluate_settings = once
     try:
         with pytest.raises(KeyboardInterrupt):
             calibration.calibrate(**SMALL_CALIBRATION, workers=1, progress=False, out=out)
     finally:
-        calibration._evaluate = real
+        calibration.evaluate_settings = real
 
 
 def _edit_trial(folder: Path, damage: str) -> Path:
