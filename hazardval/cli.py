@@ -300,8 +300,12 @@ def claims(stage1, stage2, as_json):
 @click.option("--scheduler", metavar="ADDR", help="Address of an existing dask scheduler (default: none, run locally).")
 @click.option("--resume/--fresh", default=True, help="Resume from <out>.partial/ when it exists (the default), or discard it.")
 @click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
+@click.option("--write-profile", type=click.Path(dir_okay=False), metavar="FILE",
+              help="Also write the result as a profile record (its errors on unseen seeds, its command), e.g. "
+                   "hazardval/experiments/profiles/calibrated.json (default: none).")
 @_limit_options
-def calibrate(budget, seeds, batch, sampler_seed, validate, out, workers, scheduler, resume, progress, limits):
+def calibrate(budget, seeds, batch, sampler_seed, validate, out, workers, scheduler, resume, progress, write_profile,
+              limits):
     """Search the readings of the paper's unstated settings for the best fit to its Table 2 (Table 3 held out).
 
     Before any work the cost of every evaluation together is printed and checked against
@@ -312,6 +316,10 @@ def calibrate(budget, seeds, batch, sampler_seed, validate, out, workers, schedu
 
     if validate > budget:  # before anything is made, the default results/ folder included
         raise click.BadParameter(f"must be at most --budget ({budget}); got {validate}", param_hint="--validate")
+    if write_profile:
+        from .experiments.files import check_writable
+
+        check_writable(write_profile, "write_profile")
     calibration_cost(budget=budget, seeds=seeds, validate=validate, workers=workers, scheduler=scheduler,
                      limits=limits)
     out = _output(out, "calibration.nc")
@@ -325,6 +333,14 @@ def calibrate(budget, seeds, batch, sampler_seed, validate, out, workers, schedu
                f"best {float(best.mean_relative_error):.3f} (worst cell {float(best.max_relative_error):.3f}); "
                f"best on fresh seeds {float(best.validation_error):.3f}")
     click.echo(f"best setting: {dataset.attrs['best_setting']}")
+    if write_profile:
+        from .experiments.calibration import Engine, profile_record, write_profile as write_record
+
+        with Engine(workers, scheduler, tag="profile") as engine:
+            record = profile_record(dataset, engine=engine)
+        click.echo(f"wrote {write_record(record, write_profile)}: Table 2 / Table 3 on unseen seeds "
+                   f"{record['provenance']['table2_mean_relative_error']} / "
+                   f"{record['provenance']['table3_mean_relative_error']}")
 
 
 @cli.command(context_settings=CONTEXT)
