@@ -107,7 +107,7 @@ def test_each_page_records_its_key_and_one_parameter_reruns_its_page_and_readers
     assert all(keys.values()) and len(set(keys.values())) == len(keys)
     fakes.executed.clear()
     _reproduce(capsys, root, "-p", "04_stage2:seeds=2")
-    assert fakes.executed == ["04_stage2", "05_reproduction_report"]
+    assert fakes.executed == ["04_stage2", "05_reproduction_report", "07_explorer"]  # the readers of stage2.nc
     assert len(fakes.builds) == 2 and len(fakes.pdfs) == 2  # a page the PDF holds changed
     # The workers are how a page runs, not what it shows: no rerun.
     fakes.executed.clear()
@@ -115,7 +115,7 @@ def test_each_page_records_its_key_and_one_parameter_reruns_its_page_and_readers
     assert fakes.executed == []
     # Back to the default: Stage 2's key is its first one again, and it reruns with its reader.
     _reproduce(capsys, root)
-    assert fakes.executed == ["04_stage2", "05_reproduction_report"]
+    assert fakes.executed == ["04_stage2", "05_reproduction_report", "07_explorer"]
     assert provenance.recorded_key(root / "book" / "04_stage2.ipynb") == keys["04_stage2"]
 
 
