@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import InputError
 from .charts import DEGENERATE_COLOR, FAMILY_COLORS, _family_scale, fit_grid
 from .paper_tables import rounded
 
@@ -86,10 +87,6 @@ def stage1_objectives(dataset, *, n_boot=2000, confidence=0.95, points=None, reg
     return pd.DataFrame(rows)
 
 
-def _objective_dim(dataset):
-    return "objective" if "objective" in dataset.dims else "valuation"  # format 3 names it objective
-
-
 def with_denser_grid(dataset, alphas=None, etas=None, *, workers=None, scheduler=None, progress=False):
     """``dataset`` with the Behavioral settings of ``alphas`` × ``etas`` it lacks, run alike.
 
@@ -109,24 +106,36 @@ def with_denser_grid(dataset, alphas=None, etas=None, *, workers=None, scheduler
     """
     import xarray as xr
 
+    from ..analysis.statistics import recorded_parameters
     from ..experiments import run_sweep, stage
+    from ..experiments.schema import OBJECTIVE_DIM
+    from ..model.objectives import make_objective
 
     if not alphas and not etas:
         return dataset
-    dim = _objective_dim(dataset)
-    have = set(map(str, dataset[dim].values))
+    have = set(map(str, dataset[OBJECTIVE_DIM].values))
     alphas = alphas or sorted({float(a) for a in dataset["alpha"].values if np.isfinite(a)})
     etas = etas or sorted({float(e) for e in dataset["eta"].values if np.isfinite(e)})
-    wanted = [f"behavioral(alpha={a:g},eta={e:g})" for a in alphas for e in etas]
+    wanted = [make_objective("behavioral", alpha=a, eta=e).label for a in alphas for e in etas]
     missing = [label for label in wanted if label not in have]
     if not missing:
         return dataset
-    definition = stage(str(dataset.attrs.get("stage", "stage1")), profile=str(dataset.attrs.get("profile", "spec")),
-                       objectives=missing, seeds=tuple(int(s) for s in dataset["seed"].values),
-                       structures=[str(s) for s in dataset["structure"].values])
+    # The new runs meet exactly the sweep's scenarios: its recorded settings and its facets,
+    # not the stage's defaults (a rerun with another horizon or density stays one scenario set).
+    recorded = recorded_parameters(dataset)
+    facets = {"structure", "density", "lethality"}
+    definition = stage(str(dataset.attrs.get("stage", "stage1")), objectives=missing,
+                       seeds=tuple(int(s) for s in dataset["seed"].values),
+                       structures=[str(s) for s in dataset["structure"].values],
+                       densities=[float(d) for d in dataset["density"].values],
+                       lethalities=[float(v) for v in dataset["lethality"].values],
+                       scenario={key: value for key, value in recorded.items() if key not in facets})
     extra = run_sweep(definition, workers=workers, scheduler=scheduler, progress=progress)
-    merged = xr.concat([dataset, extra], dim=dim, data_vars="minimal", coords="minimal", compat="override",
-                       join="override", combine_attrs="override")
+    if recorded_parameters(extra) != recorded:
+        raise InputError("the explorer's extra (alpha, eta) runs would not share the sweep's scenario settings; "
+                         "rerun 03_stage1 with the wanted objectives instead")
+    merged = xr.concat([dataset, extra], dim=OBJECTIVE_DIM, data_vars="minimal", coords="minimal",
+                       compat="override", join="override", combine_attrs="override")
     return merged
 
 
