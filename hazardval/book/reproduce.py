@@ -99,13 +99,13 @@ class NotebookFailed(BuildError):
         The executed notebook, kept for inspection (``book/NN.failed.ipynb``).
     """
 
-    def __init__(self, notebook, ename, evalue, output, cell=None, line="", note=""):
+    def __init__(self, notebook, ename, evalue, output, cell=None, line="", note="", remedy=None):
         self.notebook, self.ename, self.evalue, self.output = notebook, ename, evalue, Path(output)
         self.cell, self.line = cell, line
         first = (str(evalue).strip().splitlines() or [""])[0]
         where = f" in cell {cell} ({line!r})" if cell is not None else ""
         super().__init__(f"notebook {notebook} failed{where}: {ename}: {first} (executed notebook kept in {output}"
-                         f"{note})")
+                         f"{note})", remedy=remedy)
 
 
 class Text(str):
@@ -480,15 +480,13 @@ class Staging:
 
 def _kept_failure(error, staging, name):
     """The failure as the user sees it: the failed run kept beside the last good page."""
-    from ..experiments.sweep import PYTHON_FRESH_HINT
-
     kept = staging.keep_failed(name)
     last = staging.book / f"{name}.ipynb"
     unchanged = f"; {last} is unchanged" if last.is_file() else ""
     # The notebook ran in the copy of book/; a checkpoint is discarded with its parameter.
-    evalue = str(error.evalue).replace(PYTHON_FRESH_HINT, f"pass -p {name}:fresh=true")
-    return NotebookFailed(name, error.ename, evalue, kept, cell=error.cell, line=error.line,
-                          note=f"{unchanged}; paths in the error are relative to book/")
+    remedy = f"delete the checkpoint or pass -p {name}:fresh=true" if error.ename == "CheckpointError" else None
+    return NotebookFailed(name, error.ename, error.evalue, kept, cell=error.cell, line=error.line,
+                          note=f"{unchanged}; paths in the error are relative to book/", remedy=remedy)
 
 
 def _up_to_date(page, key, book_dir) -> bool:

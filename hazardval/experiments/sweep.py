@@ -40,8 +40,6 @@ from ..model.world import make_world
 SEEDS_PER_CHUNK = 10
 #: Default seconds a dask cluster may be unreachable, or without workers, before the sweep stops.
 DASK_TIMEOUT = 30.0
-#: The Python remedy of a :class:`CheckpointError` (book/reproduce.py rewrites it for ``-p``).
-PYTHON_FRESH_HINT = "pass fresh=True"
 
 
 def _scenario_settings(sweep: Stage) -> list:
