@@ -283,13 +283,13 @@ RANGE_CHECKS = {
     **{name: _at_least(1) for name in ("budget", "batch", "validate", "stage1_seeds", "stage2_seeds", "case_seeds",
                                        "effects_seeds", "delta_seeds", "robustness_settings",
                                        "robustness_seeds_stage1", "robustness_seeds_stage2")},
-    "sampler_seed": _at_least(0), "robustness_factor": _between(1.0, math.inf), "profile": _profile,
+    "sampler_seed": _at_least(0), "profile": _profile,
+    "alphas": _between(0.0, math.inf, open_low=True), "etas": _between(0.0, math.inf),
     "min_behavioral_observations": _at_least(0), "confidence": _open_unit, "scheduler": _address,
     "alpha_step": _between(0.0, math.inf, open_low=True), "eta_step": _between(0.0, math.inf, open_low=True),
     "aggressive_risk_fraction": _between(0.0, math.inf, open_low=True),
     "conservative_risk_fraction": _between(0.0, math.inf, open_low=True),
-    **{name: _FRACTION for name in ("max_noop_fraction", "high_information_fraction", "high_risk_quantile",
-                                    "min_risk_reduction", "max_information_loss", "repeated_frequency",
+    **{name: _FRACTION for name in ("max_noop_fraction", "max_information_loss", "repeated_frequency",
                                     "nearby_fraction", "lower_risk_fraction", "max_shannon_fraction")},
 }
 #: Notebook parameters of the previous release, accepted as deprecated aliases: old name -> new name.

@@ -35,8 +35,6 @@ from pathlib import Path
 from ..errors import BuildError
 from .typst_markup import blocks, escape, inline
 
-from ..errors import BuildError
-
 #: File name (without suffix) of the PDF.
 PDF_NAME = "hazardval-supplement"
 #: The layout (preamble) of the Typst source.

@@ -31,11 +31,11 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.paper import PAPER_COLUMNS, PAPER_TABLES
-from ..errors import HazardvalError, OutputError
+from ..errors import HazardvalError
 from ..model.execution import METRICS
 from ..model.scenario import READINGS, Scenario
 from ..model.validation import check_int
-from .checkpoint import checkpointed
+from .checkpoint import CheckpointError, checkpointed
 from .files import atomic_write, check_writable
 from .schema import write_dataset
 from .stages import stage as get_stage
@@ -443,8 +443,7 @@ def _search(store, *, budget, seeds, batch, seed, validate, key, workers, schedu
                     stored = store.load(number) if store else None
                     if stored is not None:
                         if stored[0] != _jsonable(setting):
-                            raise OutputError(f"checkpoint {store.folder} does not match this calibration; delete "
-                                              "it or pass --fresh")
+                            raise CheckpointError(f"checkpoint {store.folder} does not match this calibration")
                         means[number] = stored[1]
                     else:
                         todo[number] = setting

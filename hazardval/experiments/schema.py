@@ -173,15 +173,12 @@ def write_dataset(dataset, out):
     ``atomic_write`` (one-line :class:`~hazardval.experiments.files.WriteError`).
     """
     dataset.attrs[CHECKSUM_ATTR] = content_checksum(dataset)
-    try:
-        import dask
-    except ImportError:  # dask is the optional extra [dask]; without it xarray needs no scheduler
+    import dask
+
+    # The data are in memory: no dask scheduler is involved, in particular not a default
+    # distributed client (xarray would ask it for a lock on the in-memory target).
+    with dask.config.set(scheduler="synchronous"):
         data = dataset.to_netcdf(engine="h5netcdf")
-    else:
-        # The data are in memory: no dask scheduler is involved, in particular not a default
-        # distributed client (xarray would ask it for a lock on the in-memory target).
-        with dask.config.set(scheduler="synchronous"):
-            data = dataset.to_netcdf(engine="h5netcdf")
     atomic_write(out, data)
 
 
