@@ -81,7 +81,7 @@ def _profile_option(function):
     from .experiments.profiles import PROFILES
 
     return click.option("--profile", type=click.Choice(PROFILES), default="spec", show_default=True,
-                        help="The reading of the paper's unstated settings to start from: spec (the SPEC's "
+                        help="The reading of the paper's unstated settings to start from: spec (our "
                              "defaults) or calibrated (fitted to the paper's Table 2).")(function)
 
 
