@@ -130,14 +130,14 @@ def test_notebooks_run_in_order_and_write_their_datasets(tmp_path):
     assert _outputs(out, "text/markdown").count("hazardval-vega") >= 2  # the frontier and the regime map (figures)
     assert "{download}`data/stage1.nc`" in "".join(c.source for c in out.cells if c.cell_type == "markdown")
     text = _outputs(out, "text")
-    assert "272 runs = 2 scenario(s) x 68 methods x 2 seeds, 40 deployments each" in text
+    assert "272 runs = 2 scenario(s) x 68 objectives x 2 seeds, 40 deployments each" in text
     assert "never leave the base" in text
 
     # Stage 2.
     s2 = load_dataset(tmp_path / "data" / "stage2.nc")
     _check_dataset(s2, "stage2", seeds=1)
     text = _outputs(nbformat.read(tmp_path / "04_stage2.ipynb", as_version=4), "text")
-    assert "720 runs = 36 scenario(s) x 20 methods x 1 seeds" in text
+    assert "720 runs = 36 scenario(s) x 20 objectives x 1 seeds" in text
 
     # The report: every claim tested, every setting stated, with the notebook's parameters.
     out = nbformat.read(tmp_path / "05_reproduction_report.ipynb", as_version=4)
