@@ -80,6 +80,9 @@ def quick_book(tmp_path_factory):
     ``CITATION.cff`` and the book's CSS. Under pytest-xdist the first worker builds it
     (a file lock in the shared temporary folder) and the others reuse it.
 
+    ``HAZARDVAL_TEST_BOOK=ROOT`` reads the book already built under ``ROOT`` instead (e.g. a
+    clone after the full ``hazardval reproduce``), so that the reader tests check that build.
+
     Returns
     -------
     tuple
@@ -92,6 +95,9 @@ def quick_book(tmp_path_factory):
 
     from hazardval.cli import main
 
+    if os.environ.get("HAZARDVAL_TEST_BOOK"):
+        root = Path(os.environ["HAZARDVAL_TEST_BOOK"])
+        return root, root / "book" / "_build" / "html"
     base = tmp_path_factory.getbasetemp()
     shared = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base  # this run's, shared by its workers
     root, done = shared / "quick_book", shared / "quick_book.done"
