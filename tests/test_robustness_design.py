@@ -65,7 +65,7 @@ def test_the_matrix_is_the_claims_of_each_settings_own_sweeps():
     settings = pd.DataFrame({"kind": ["defaults", "single"], "changes": [{}, {"restart": "base"}]},
                             index=[robustness.DEFAULTS, "restart=base"])
     with Engine(workers=2) as engine:
-        matrix, table3 = robustness.claims_matrix(settings, seeds_stage1=2, seeds_stage2=2, first_seed=300,
+        matrix, table3 = robustness.design_verdicts(settings, seeds_stage1=2, seeds_stage2=2, first_seed=300,
                                                   engine=engine)
     for label, row in settings.iterrows():
         s1 = run_sweep(stage("stage1", seeds=(300, 301), scenario=row["changes"]), workers=1, progress=False)

@@ -134,8 +134,8 @@ def design(effects, singles: dict, calibrated: dict, *, pairs_of=4) -> pd.DataFr
     return pd.DataFrame(rows, columns=["label", "kind", "changes"]).set_index("label")
 
 
-def claims_matrix(settings: pd.DataFrame, *, seeds_stage1=20, seeds_stage2=5, first_seed=UNSEEN_FIRST_SEED,
-                  n_boot=1000, confidence=0.95, engine, progress=False) -> tuple:
+def design_verdicts(settings: pd.DataFrame, *, seeds_stage1=20, seeds_stage2=5, first_seed=UNSEEN_FIRST_SEED,
+                   n_boot=1000, confidence=0.95, engine, progress=False) -> tuple:
     """Every claim's verdict, and the Table 3 error, under each designed setting.
 
     Parameters
