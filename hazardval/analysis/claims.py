@@ -442,10 +442,6 @@ def _frontier_frequency(means):
     return front.mean(axis=1)
 
 
-def _label_list(means, indices):
-    return ", ".join(display_name(means.labels[i]) for i in indices) or "none"
-
-
 # --------------------------------------------------------------------------- Stage 1 (sec. 7.1)
 _S1_SENTENCE = ("Shannon occupies the high-information/high-risk region, while a linear risk penalty reduces hazard "
                 "exposure with modest loss in entropy reduction.")

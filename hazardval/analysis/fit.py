@@ -124,52 +124,6 @@ def wide_cells(tables: dict) -> pd.DataFrame:
     return joined
 
 
-def unreproduced_cells(calibration, threshold=0.35) -> pd.DataFrame:
-    """Table 2 cells that no evaluated setting of a calibration brings within ``threshold``.
-
-    Returns
-    -------
-    pandas.DataFrame
-        ``method``, ``metric``, ``paper``, ``best_error`` (the smallest relative error any
-        setting reached), ``best_trial`` and ``closest`` (that setting's mean), for each
-        cell whose best error exceeds ``threshold``.
-    """
-    threshold = check_real("threshold", threshold, low=0.0)
-    errors = calibration["relative_error"]
-    best = errors.min("trial")
-    where = errors.argmin("trial")
-    rows = []
-    for row in calibration["row"].values:
-        for column in calibration["column"].values:
-            value = float(best.sel(row=row, column=column))
-            if value > threshold:
-                index = int(where.sel(row=row, column=column))
-                rows.append({"method": str(row), "metric": str(column),
-                             "paper": float(calibration["paper"].sel(row=row, column=column)),
-                             "best_error": value, "best_trial": int(calibration["trial"].values[index]),
-                             "closest": float(calibration["means"].isel(trial=index).sel(row=row, column=column))})
-    return pd.DataFrame(rows, columns=["method", "metric", "paper", "best_error", "best_trial", "closest"])
-
-
-def joint_reach(calibration) -> pd.DataFrame:
-    """Per Table 2 row (and the whole table): the smallest worst-cell error any one setting reaches.
-
-    A cell can be matched by some setting and still no setting match its whole row: this is
-    the joint view (``best_worst_error``: min over settings of the max over the row's cells),
-    beside ``best_mean_error`` (min over settings of the row's mean).
-    """
-    errors = calibration["relative_error"]
-    rows = []
-    for row in list(calibration["row"].values) + ["(the whole table)"]:
-        part = errors if row == "(the whole table)" else errors.sel(row=[row])
-        worst = part.max(["row", "column"])
-        mean = part.mean(["row", "column"])
-        rows.append({"row": str(row), "best_worst_error": float(worst.min()),
-                     "best_mean_error": float(mean.min()),
-                     "trial": int(calibration["trial"].values[int(np.argmin(worst.values))])})
-    return pd.DataFrame(rows).set_index("row")
-
-
 def format_wide_cells(wide: pd.DataFrame, digits=2) -> pd.DataFrame:
     """:func:`wide_cells` as text in the paper's layout: one row per (method, metric),
     ``paper`` then per profile ``mean [low, high]`` with ``⚑`` where the paper's number lies

@@ -37,8 +37,6 @@ THEME = {
         "view": {"stroke": "#dddddd"},
     }
 }
-#: The smallest font size (px) of any chart text.
-MIN_FONT_PX = 11
 
 
 def enable_theme():
