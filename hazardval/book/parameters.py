@@ -27,6 +27,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import HazardvalError, InputError
+from ..experiments import cost
+from ..experiments.profiles import PROFILES, book_profile
+from ..experiments.stages import STAGES, stage
+from ..experiments.sweep import estimate_cost, validate_stage
+from ..model.objectives import parse_objective
+from ..model.scenario import Scenario
 
 #: First line of every notebook's parameters cell (how the kernel-side check finds it).
 MARKER = "# Page parameters"
@@ -43,10 +49,6 @@ class Kind:
     item: str | None = None
     optional: bool = False
 
-    def __str__(self):
-        text = f"list[{self.item}]" if self.base == "list" else self.base
-        return f"{text} | None" if self.optional else text
-
     def allowed(self) -> str:
         words = {"int": "an integer", "float": "a number", "bool": "true or false", "str": "a string",
                  "dict": 'a JSON object such as {"grid_size": 21}'}
@@ -59,21 +61,13 @@ _SCALARS = ("int", "float", "bool", "str")
 
 def parse_annotation(node) -> Kind:
     """The :class:`Kind` of an annotation's AST (raises ValueError for anything else)."""
-    if isinstance(node, ast.BinOp) and isinstance(node.op, ast.BitOr):
-        sides = [node.left, node.right]
-        nones = [s for s in sides if isinstance(s, ast.Constant) and s.value is None]
-        if len(nones) == 1:
-            inner = parse_annotation(next(s for s in sides if s not in nones))
-            return Kind(inner.base, inner.item, optional=True)
-    if isinstance(node, ast.Subscript) and isinstance(node.value, ast.Name) and node.value.id == "Optional":
-        inner = parse_annotation(node.slice)
-        return Kind(inner.base, inner.item, optional=True)
-    if isinstance(node, ast.Name) and node.id in (*_SCALARS, "dict"):
-        return Kind(node.id)
-    if (isinstance(node, ast.Subscript) and isinstance(node.value, ast.Name) and node.value.id == "list"
-            and isinstance(node.slice, ast.Name) and node.slice.id in _SCALARS):
-        return Kind("list", node.slice.id)
-    raise ValueError(f"unsupported parameter annotation {ast.unparse(node)!r}")
+    text = ast.unparse(node)
+    optional = re.fullmatch(r"Optional\[(.+)\]|(.+) \| None|None \| (.+)", text)
+    inner = next(group for group in optional.groups() if group) if optional else text
+    plain = re.fullmatch(r"(int|float|bool|str|dict)|list\[(int|float|bool|str)\]", inner)
+    if plain is None:
+        raise ValueError(f"unsupported parameter annotation {text!r}")
+    return Kind(plain[1] or "list", plain[2], optional=optional is not None)
 
 
 @dataclass(frozen=True)
@@ -126,7 +120,6 @@ def notebook_cell(path) -> str:
 
 # --------------------------------------------------------------------------- text -> value
 _INT = re.compile(r"[+-]?(0|[1-9][0-9]*)")
-_NULLS = ("null", "none")
 
 
 def _fail(notebook, name, kind, shown):
@@ -136,48 +129,50 @@ def _fail(notebook, name, kind, shown):
 
 def _scalar_text(text: str, base: str):
     """A scalar from its text, or raise ValueError."""
-    if base == "int":
-        if not _INT.fullmatch(text.strip()):
-            raise ValueError
+    stripped = text.strip()
+    if base == "int" and _INT.fullmatch(stripped):
         return int(text)
-    if base == "float":
-        value = float(text)
-        if not math.isfinite(value):
-            raise ValueError
-        return value
-    if base == "bool":
-        lowered = text.strip().lower()
-        if lowered not in ("true", "false"):
-            raise ValueError
-        return lowered == "true"
-    stripped = text.strip()  # str
-    if len(stripped) >= 2 and stripped[0] == stripped[-1] and stripped[0] in "\"'":
-        return ast.literal_eval(stripped)
-    return text
+    if base == "float" and math.isfinite(float(text)):
+        return float(text)
+    if base == "bool" and stripped.lower() in ("true", "false"):
+        return stripped.lower() == "true"
+    if base == "str":
+        quoted = len(stripped) >= 2 and stripped[0] == stripped[-1] and stripped[0] in "\"'"
+        return ast.literal_eval(stripped) if quoted else text
+    raise ValueError
 
 
 def _split_top_level(text: str) -> list:
     """Split at commas outside brackets: ``behavioral(alpha=0.8,eta=2),shannon`` is two items."""
-    items, depth, current = [], 0, []
-    for char in text:
-        if char in "([{":
-            depth += 1
-        elif char in ")]}":
-            depth -= 1
+    items, depth, start = [], 0, 0
+    for at, char in enumerate(text):
+        depth += (char in "([{") - (char in ")]}")
         if char == "," and depth == 0:
-            items.append("".join(current))
-            current = []
-        else:
-            current.append(char)
-    items.append("".join(current))
+            items.append(text[start:at])
+            start = at + 1
+    items.append(text[start:])
     return [item.strip() for item in items if item.strip()]
 
 
-def _literal(text):
-    try:
-        return json.loads(text)
-    except ValueError:
-        return ast.literal_eval(text)
+def _convert_item(value, base):
+    """``value`` if it is a ``base`` scalar (an int passes for a float, a bool for nothing else), else ValueError."""
+    if (not isinstance(value, {"int": int, "float": (int, float), "bool": bool, "str": str}[base])
+            or (isinstance(value, bool) and base != "bool") or (base == "float" and not math.isfinite(value))):
+        raise ValueError
+    return float(value) if isinstance(value, float) else value
+
+
+def _convert(value, kind: Kind):
+    """``value`` (a Python object) as of type ``kind``, or raise ValueError."""
+    if value is None and kind.optional:
+        return None
+    if kind.base in _SCALARS:
+        return _convert_item(value, kind.base)
+    if kind.base == "dict" and isinstance(value, dict) and all(isinstance(k, str) for k in value):
+        return value
+    if kind.base == "list" and isinstance(value, (list, tuple)):
+        return [_convert_item(v, kind.item) for v in value]
+    raise ValueError
 
 
 def parse_text(name, text: str, kind: Kind, notebook=None):
@@ -189,93 +184,37 @@ def parse_text(name, text: str, kind: Kind, notebook=None):
         One line naming the notebook and the parameter and saying what is allowed.
     """
     stripped = text.strip()
-    if kind.optional and stripped.lower() in _NULLS:
+    if kind.optional and stripped.lower() in ("null", "none"):
         return None
     try:
         if kind.base in _SCALARS:
             return _scalar_text(text, kind.base)
-        if kind.base == "dict":
-            value = _literal(stripped)
-            if not isinstance(value, dict):
-                raise ValueError
-            return value
-        if stripped.startswith("["):
-            return [_convert_item(v, kind.item) for v in _literal(stripped)]
+        if kind.base == "dict" or stripped.startswith("["):  # JSON, or a Python literal
+            try:
+                return _convert(json.loads(stripped), kind)
+            except json.JSONDecodeError:
+                return _convert(ast.literal_eval(stripped), kind)
         return [_scalar_text(item, kind.item) for item in _split_top_level(stripped)]
     except (ValueError, SyntaxError, TypeError, MemoryError, RecursionError):
         _fail(notebook, name, kind, text)
 
 
-def _convert_item(value, base):
-    if base == "str" and isinstance(value, str):
-        return value
-    if base in ("int", "float") and isinstance(value, bool):
-        raise ValueError
-    if base == "int" and isinstance(value, int):
-        return value
-    if base == "float" and isinstance(value, (int, float)) and math.isfinite(value):
-        return float(value) if isinstance(value, float) else value
-    if base == "bool" and isinstance(value, bool):
-        return value
-    raise ValueError
-
-
 def check_type(name, value, kind: Kind, notebook=None):
     """``value`` (a Python object, e.g. injected by papermill) must be of type ``kind``."""
-    if value is None and kind.optional:
-        return value
     try:
-        if kind.base in _SCALARS:
-            return _convert_item(value, kind.base)
-        if kind.base == "dict" and isinstance(value, dict) and all(isinstance(k, str) for k in value):
-            return value
-        if kind.base == "list" and isinstance(value, (list, tuple)):
-            return [_convert_item(v, kind.item) for v in value]
+        return _convert(value, kind)
     except ValueError:
-        pass
-    _fail(notebook, name, kind, value)
+        _fail(notebook, name, kind, value)
 
 
 # --------------------------------------------------------------------------- value checks
 def _at_least(low):
-    def check(name, value):
-        if value < low:
-            raise InputError(f"parameter {name} must be at least {low}; got {value!r}")
-    return check
+    return f"at least {low}", lambda value: value >= low
 
 
-def _between(low, high, open_low=False):
-    def check(name, value):
-        if not (low < value if open_low else low <= value) or not value <= high:
-            interval = f"{'(' if open_low else '['}{low:g}, {high:g}]"
-            raise InputError(f"parameter {name} must be in {interval}; got {value!r}")
-    return check
-
-
-def _open_unit(name, value):
-    if not 0 < value < 1:
-        raise InputError(f"parameter {name} must be in (0, 1); got {value!r}")
-
-
-def _address(name, value):
-    if "://" not in value:
-        raise InputError(f"parameter {name} must be an address like tcp://host:port; got {value!r}")
-
-
-def _profile(name, value):
-    from ..experiments.profiles import PROFILES
-
-    if value not in PROFILES:
-        raise InputError(f"parameter {name} must be one of {', '.join(map(repr, PROFILES))} or null; got {value!r}")
-
-
-def _nonempty(name, value):
-    if not value:
-        raise InputError(f"parameter {name} must not be empty")
-
-
-_FRACTION = _between(0.0, 1.0)
-#: Range checks by parameter name, applied to scalars and to every item of a list.
+_POSITIVE = "in (0, inf]", lambda value: value > 0
+_FRACTION = "in [0, 1]", lambda value: 0 <= value <= 1
+#: Range checks by parameter name, ``(what is allowed, test)``, applied to scalars and to every item of a list.
 RANGE_CHECKS = {
     "seeds": _at_least(1), "workers": _at_least(1), "n_boot": _at_least(1), "top_k": _at_least(1),
     "prelec_points": _at_least(2), "show_candidates": _at_least(0), "concept_seeds": _at_least(0),
@@ -283,12 +222,13 @@ RANGE_CHECKS = {
     **{name: _at_least(1) for name in ("budget", "batch", "validate", "stage1_seeds", "stage2_seeds", "case_seeds",
                                        "effects_seeds", "delta_seeds", "robustness_settings",
                                        "robustness_seeds_stage1", "robustness_seeds_stage2")},
-    "sampler_seed": _at_least(0), "profile": _profile,
-    "alphas": _between(0.0, math.inf, open_low=True), "etas": _between(0.0, math.inf),
-    "min_behavioral_observations": _at_least(0), "confidence": _open_unit, "scheduler": _address,
-    "alpha_step": _between(0.0, math.inf, open_low=True), "eta_step": _between(0.0, math.inf, open_low=True),
-    "aggressive_risk_fraction": _between(0.0, math.inf, open_low=True),
-    "conservative_risk_fraction": _between(0.0, math.inf, open_low=True),
+    "sampler_seed": _at_least(0), "min_behavioral_observations": _at_least(0),
+    "profile": (f"one of {', '.join(map(repr, PROFILES))} or null", lambda value: value in PROFILES),
+    "alphas": _POSITIVE, "etas": ("in [0, inf]", lambda value: value >= 0),
+    "confidence": ("in (0, 1)", lambda value: 0 < value < 1),
+    "scheduler": ("an address like tcp://host:port", lambda value: "://" in value),
+    **{name: _POSITIVE for name in ("alpha_step", "eta_step", "aggressive_risk_fraction",
+                                    "conservative_risk_fraction")},
     **{name: _FRACTION for name in ("max_noop_fraction", "max_information_loss", "repeated_frequency",
                                     "nearby_fraction", "lower_risk_fraction", "max_shannon_fraction")},
 }
@@ -296,33 +236,25 @@ RANGE_CHECKS = {
 DEPRECATED_PARAMETERS = {"methods": "objectives"}
 #: Parameters that must not be empty (strings and lists).
 NONEMPTY = ("data_dir", "objectives", "structures", "densities", "lethalities", "prelec_alphas", "frontier_alphas",
-            "frontier_etas", "sources",
-            "shannon_causes", "concept_seeds")
+            "frontier_etas", "sources", "shannon_causes", "concept_seeds")
 _LIST_ITEM_CHECKS = {"seeds": _at_least(0)}  # a list of seeds holds seeds (>= 0), a count is >= 1
 
 
 def _check_ranges(name, value):
-    if value is None:
+    if name in NONEMPTY and isinstance(value, (str, list)) and not value:
+        raise InputError(f"parameter {name} must not be empty")
+    rule = (isinstance(value, list) and _LIST_ITEM_CHECKS.get(name)) or RANGE_CHECKS.get(name)
+    if rule is None or value is None:
         return
-    if name in NONEMPTY and isinstance(value, (str, list)):
-        _nonempty(name, value)
-    check = RANGE_CHECKS.get(name)
-    if isinstance(value, list):
-        check = _LIST_ITEM_CHECKS.get(name, check)
-        for item in value:
-            if check is not None and not isinstance(item, str):
-                check(name, item)
-    elif check is not None and not isinstance(value, (dict, bool)):
-        check(name, value)
+    allowed, test = rule
+    for item in value if isinstance(value, list) else [value]:
+        if not test(item):
+            raise InputError(f"parameter {name} must be {allowed}; got {item!r}")
 
 
 # --------------------------------------------------------------------------- what each notebook builds
 #: The stage each sweep notebook runs.
 STAGE_NOTEBOOKS = {"03_stage1": "stage1", "04_stage2": "stage2"}
-#: The Scenario settings a stage notebook takes as parameters of their own (lists, by facet).
-_FACET_PARAMETERS = {"structure": "structures", "density": "densities", "lethality": "lethalities"}
-#: The name of the stage notebooks' objectives parameter (and of the stage facet).
-OBJECTIVES = "objectives"
 
 
 def stage_arguments(notebook, values) -> dict:
@@ -338,11 +270,8 @@ def stage_arguments(notebook, values) -> dict:
         ``scenario`` sets a facet (the message names the parameter to use instead), or
         ``deployments`` twice.
     """
-    from ..experiments.profiles import book_profile
-    from ..experiments.stages import STAGES
-
     scenario = dict(values.get("scenario") or {})
-    for key, facet in _FACET_PARAMETERS.items():
+    for key, facet in (("structure", "structures"), ("density", "densities"), ("lethality", "lethalities")):
         if key in scenario:
             raise InputError(f"parameter scenario must not set {key!r}; use the parameter {facet}, e.g. "
                              f"-p {notebook}:{facet}=[{scenario[key]!r}]".replace("'", '"'))
@@ -352,57 +281,38 @@ def stage_arguments(notebook, values) -> dict:
         scenario["deployments"] = values["deployments"]
     out = {key: values[key] for key in ("seeds", "structures", "densities", "lethalities")
            if values.get(key) is not None}
-    objectives = values.get(OBJECTIVES)
+    objectives = values.get("objectives")
     if values.get("extra_objectives"):
         base = objectives if objectives is not None else STAGES[STAGE_NOTEBOOKS[notebook]].objectives
         objectives = [*base, *values["extra_objectives"]]
     if objectives is not None:
-        out[OBJECTIVES] = list(objectives)
+        out["objectives"] = list(objectives)
     if scenario:
         out["scenario"] = scenario
     out["profile"] = values.get("profile") or book_profile()
     return out
 
 
-def _stage_check(notebook):
-    # The CLI's checks: the stage with these facets, its cost, then every facet and scenario.
-    def check(values):
-        from ..experiments.stages import stage
-        from ..experiments.sweep import estimate_cost, validate_stage
-
+def _check_builds(notebook, values):
+    """The checks of the CLI on what ``notebook`` builds: its stage or its scenario, then their cost."""
+    if notebook in STAGE_NOTEBOOKS:
         sweep = stage(STAGE_NOTEBOOKS[notebook], **stage_arguments(notebook, values))
         estimate_cost(sweep, workers=values.get("workers"), scheduler=values.get("scheduler"),
                       limits=values.get("limits") or None)
         validate_stage(sweep)
-    return check
-
-
-def _scenario_check(values):
-    from ..experiments import cost
-    from ..model.objectives import parse_objective
-    from ..model.scenario import Scenario
-
-    settings = dict(grid_size=values["grid_size"], structure=values["structure"], density=values["density"],
-                    lethality=values["lethality"], horizon=values["horizon"], deployments=values["deployments"],
-                    **values.get("scenario_options", {}))
-    cost.check_grid(settings["grid_size"], 1, None)  # before the scenario allocates its maps
-    scenario = Scenario(**settings)
-    cost.check_world_weights(scenario)
-    n_seeds = len(values.get("seeds") or values.get("concept_seeds") or [0])
-    labels = [m for key in ("objectives", "shannon_method", "behavioral_method", "source_method") if key in values
-              for m in (values[key] if isinstance(values[key], list) else [values[key]])]
-    for label in labels:
-        parse_objective(label)
-    cost.check(cost.estimate([scenario], max(len(labels), 1), n_seeds), None)
-
-
-#: Checks of what a notebook builds from its parameters, by notebook.
-NOTEBOOK_CHECKS = {
-    "01_theory": _scenario_check,
-    "02_case_study": _scenario_check,
-    "03_stage1": _stage_check("03_stage1"),
-    "04_stage2": _stage_check("04_stage2"),
-}
+    elif notebook in ("01_theory", "02_case_study"):
+        settings = dict(grid_size=values["grid_size"], structure=values["structure"], density=values["density"],
+                        lethality=values["lethality"], horizon=values["horizon"], deployments=values["deployments"],
+                        **values.get("scenario_options", {}))
+        cost.check_grid(settings["grid_size"], 1, None)  # before the scenario allocates its maps
+        scenario = Scenario(**settings)
+        cost.check_world_weights(scenario)
+        n_seeds = len(values.get("seeds") or values.get("concept_seeds") or [0])
+        labels = [m for key in ("objectives", "shannon_method", "behavioral_method", "source_method") if key in values
+                  for m in (values[key] if isinstance(values[key], list) else [values[key]])]
+        for label in labels:
+            parse_objective(label)
+        cost.check(cost.estimate([scenario], max(len(labels), 1), n_seeds), None)
 
 
 def check_notebook_values(notebook, parameters: dict, values: dict, *, limit_hint=None) -> dict:
@@ -424,25 +334,18 @@ def check_notebook_values(notebook, parameters: dict, values: dict, *, limit_hin
     HazardvalError
         One line naming the notebook and the parameter.
     """
-    from ..experiments.cost import LimitError
-
     checked = {}
-    for name, parameter in parameters.items():
-        checked[name] = check_type(name, values[name], parameter.kind, notebook)
-        try:
+    try:
+        for name, parameter in parameters.items():
+            checked[name] = check_type(name, values[name], parameter.kind)
             _check_ranges(name, checked[name])
-        except HazardvalError as error:
-            raise InputError(f"notebook {notebook}: {error}") from None
-    deep = NOTEBOOK_CHECKS.get(notebook)
-    if deep is not None:
-        try:
-            deep(checked)
-        except LimitError as error:  # the remedy is data: said here in the caller's form
-            fix = "" if "limits" not in parameters else "; or raise the limit with " + (
-                limit_hint or "limits={{'{name}': '{value}'}}").format(name=error.limit, value=error.needed)
-            raise InputError(f"notebook {notebook}: {str(error).splitlines()[0]}{fix}") from None
-        except HazardvalError as error:
-            raise InputError(f"notebook {notebook}: {str(error).splitlines()[0]}") from None
+        _check_builds(notebook, checked)
+    except cost.LimitError as error:  # the remedy is data: said here in the caller's form
+        fix = "" if "limits" not in parameters else "; or raise the limit with " + (
+            limit_hint or "limits={{'{name}': '{value}'}}").format(name=error.limit, value=error.needed)
+        raise InputError(f"notebook {notebook}: {str(error).splitlines()[0]}{fix}") from None
+    except HazardvalError as error:
+        raise InputError(f"notebook {notebook}: {str(error).splitlines()[0]}") from None
     return checked
 
 
@@ -465,16 +368,11 @@ class PageParameters:
         return stage_arguments(self.notebook, self.values)
 
 
-def _history(namespace):
-    history = namespace.get("In")
-    return list(history) if isinstance(history, list) else None
-
-
 def _declared_and_injected(namespace, notebook):
     """The parameters cell's and papermill's injected cell's sources, from IPython's input
     history (the cells this kernel ran), else from the repository's notebook file."""
-    history = _history(namespace)
-    if history:
+    history = namespace.get("In")
+    if isinstance(history, list):
         injected = ""
         for source in reversed(history[:-1]):  # the last entry is the calling cell
             if source.startswith(INJECTED_MARKER + "\n") and not injected:
@@ -507,20 +405,12 @@ def check_notebook(namespace, notebook) -> PageParameters:
     """
     source, injected = _declared_and_injected(namespace, notebook)
     parameters = declared(source)
-    given = _assigned_names(injected)
-    unknown = [name for name in given if name not in parameters]
+    unknown = [target.id for node in ast.parse(injected).body if isinstance(node, ast.Assign)
+               for target in node.targets if isinstance(target, ast.Name) and target.id not in parameters]
     if unknown:
         raise InputError(f"notebook {notebook} has no parameter {unknown[0]!r}; allowed: {', '.join(parameters)}")
-    values = {name: namespace[name] for name in parameters if name in namespace}
-    missing = [name for name in parameters if name not in values]
+    missing = [name for name in parameters if name not in namespace]
     if missing:
         raise InputError(f"notebook {notebook}: parameter {missing[0]} is not defined; run the parameters cell")
-    checked = check_notebook_values(notebook, parameters, values)
+    checked = check_notebook_values(notebook, parameters, {name: namespace[name] for name in parameters})
     return PageParameters(notebook, checked, {name: p.default for name, p in parameters.items()})
-
-
-def _assigned_names(source: str) -> list:
-    if not source:
-        return []
-    return [target.id for node in ast.parse(source).body if isinstance(node, ast.Assign)
-            for target in node.targets if isinstance(target, ast.Name)]
