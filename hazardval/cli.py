@@ -14,88 +14,64 @@ import click
 
 from ._click import CONTEXT
 from .errors import HazardvalError
+from .experiments.profiles import PROFILES
 from .experiments.stages import check_scenario_keys
+from .experiments.sweep import DASK_TIMEOUT
 
 
-
-def _parse_assignments(values, option="--set"):
+def _assignments(ctx, param, values):
+    """Callback of ``--set KEY=VALUE``: ``{key: the value read as JSON, else the text}``."""
     out = {}
     for item in values:
         key, sep, raw = item.partition("=")
         key = key.strip()
         if not sep or not key:
-            raise click.BadParameter(f"expected key=value; got {item!r}", param_hint=option)
+            raise click.BadParameter(f"expected key=value; got {item!r}", param_hint="--set")
         try:
             check_scenario_keys({key: None})
         except ValueError as error:
-            raise click.BadParameter(str(error), param_hint=option) from None
+            raise click.BadParameter(str(error), param_hint="--set") from None
         try:
             value = json.loads(raw)
         except ValueError:
             value = raw
-        if isinstance(value, list) and key == "base":
-            value = tuple(value)
-        out[key] = value
+        out[key] = tuple(value) if isinstance(value, list) and key == "base" else value
     return out
 
 
-def _items(text, option):
-    """The comma-separated items of an option; an empty value or item is refused (never "the default")."""
+def _items(ctx, param, text):
+    """Callback: the comma-separated items of an option; an empty value or item is refused (never "the default")."""
+    if text is None:
+        return None
     items = tuple(item.strip() for item in text.split(","))
     if not all(items):
-        raise click.BadParameter(f"expected a comma-separated list with no empty item; got {text!r}", param_hint=option)
+        raise click.BadParameter(f"expected a comma-separated list with no empty item; got {text!r}",
+                                 param_hint=param.opts[0])
     return items
 
 
-def _floats(text, option):
+def _floats(ctx, param, text):
+    """Callback: :func:`_items` read as numbers."""
     from .model.validation import parse_number
 
     try:
-        return tuple(parse_number(option, v) for v in _items(text, option))
+        return None if text is None else tuple(parse_number(param.opts[0], v) for v in _items(ctx, param, text))
     except ValueError:
         raise click.BadParameter(f"expected comma-separated numbers such as 0.1,0.2; got {text!r}",
-                                 param_hint=option) from None
+                                 param_hint=param.opts[0]) from None
 
 
-def _overrides(seeds, structures, densities, lethalities, objectives, assignments):
-    changes = {}
-    if seeds is not None:
-        changes["seeds"] = seeds
-    if structures is not None:
-        changes["structures"] = _items(structures, "--structures")
-    if densities is not None:
-        changes["densities"] = _floats(densities, "--densities")
-    if lethalities is not None:
-        changes["lethalities"] = _floats(lethalities, "--lethalities")
-    if objectives:
-        if not all(m.strip() for m in objectives):
-            raise click.BadParameter("expected an objective label; got an empty one", param_hint="--objective")
-        changes["objectives"] = tuple(objectives)
-    scenario = _parse_assignments(assignments)
-    if scenario:
-        changes["scenario"] = scenario
-    return changes
-
-
-def _profile_option(function):
-    from .experiments.profiles import PROFILES
-
-    return click.option("--profile", type=click.Choice(PROFILES), default="spec", show_default=True,
-                        help="The reading of the paper's unstated settings to start from: spec (our "
-                             "defaults) or calibrated (fitted to the paper's Table 2).")(function)
-
-
-def _facet_options(function):
-    options = [
-        click.option("--structures", help="Comma-separated hazard structures (default: the stage's)."),
-        click.option("--densities", help="Comma-separated hazard densities (default: the stage's)."),
-        click.option("--lethalities", help="Comma-separated lethalities (default: the stage's)."),
-        click.option("--set", "assignments", multiple=True, metavar="KEY=VALUE",
-                     help="Any other scenario parameter, e.g. --set grid_size=21 --set horizon=8; repeatable (default: the stage's, else the Scenario defaults)."),
-    ]
-    for option in reversed(options):
-        function = option(function)
-    return function
+_profile_option = click.option(
+    "--profile", type=click.Choice(PROFILES), default="spec", show_default=True,
+    help="The reading of the paper's unstated settings to start from: spec (our defaults) or calibrated (fitted to "
+         "the paper's Table 2).")
+_workers_option = click.option("--workers", type=click.IntRange(min=1),
+                               help="Local worker processes (default: all cores).")
+_limit_option = click.option(
+    "--limit", "limits", multiple=True, metavar="NAME=VALUE",
+    help="Raise a cost limit checked before any work: sets (path sets per decision, default 5000000), memory "
+         "(e.g. 16GiB; default half of this machine's), runs (default 10000000), deployments (of all runs, "
+         "default 100000000), clusters (n_clusters, default 10000), core_hours (default 24); repeatable.")
 
 
 def _objective_options(help, default=()):
@@ -113,25 +89,7 @@ def _objective_options(help, default=()):
     return decorate
 
 
-def _limit_options(function):
-    return click.option(
-        "--limit", "limits", multiple=True, metavar="NAME=VALUE",
-        help="Raise a cost limit checked before any work: sets (path sets per decision, default 5000000), memory "
-             "(e.g. 16GiB; default half of this machine's), runs (default 10000000), deployments (of all runs, "
-             "default 100000000), clusters (n_clusters, default 10000), core_hours (default 24); repeatable.")(function)
-
-
-def _dask_timeout_option(function):
-    from .experiments.sweep import DASK_TIMEOUT
-
-    return click.option(
-        "--dask-timeout", type=click.FloatRange(min=0, min_open=True), default=DASK_TIMEOUT, metavar="SECONDS",
-        help="With --scheduler: stop (keeping the checkpoint) when the cluster cannot be reached, or has no "
-             "workers, for this long.")(function)
-
-
-def _report(line):
-    click.echo(line, err=True)
+_report = functools.partial(click.echo, err=True)
 
 
 def _output(out, default_name):
@@ -157,7 +115,7 @@ def cli():
 @cli.command(context_settings=CONTEXT)
 @click.argument("stage", metavar="STAGE", type=click.Choice(["stage1", "stage2"]))
 @click.option("--seeds", type=click.IntRange(min=1, max=sys.maxsize), help="Number of seeds (0..N-1) (default: the stage's: 100 / 50).")
-@click.option("--workers", type=click.IntRange(min=1), help="Local worker processes (default: all cores).")
+@_workers_option
 @click.option("--scheduler", metavar="ADDR", help="Address of an existing dask scheduler, e.g. tcp://127.0.0.1:8786 (default: none, run locally).")
 @click.option("--out", type=click.Path(dir_okay=False), help="netCDF output (default: results/<stage>.nc).")
 @click.option("--resume/--fresh", default=True,
@@ -165,9 +123,16 @@ def cli():
 @click.option("--progress/--no-progress", default=True,
               help="Report progress: a bar on a terminal, a line per tenth of the runs in a log.")
 @_profile_option
-@_limit_options
-@_dask_timeout_option
-@_facet_options
+@_limit_option
+@click.option("--dask-timeout", type=click.FloatRange(min=0, min_open=True), default=DASK_TIMEOUT, metavar="SECONDS",
+              help="With --scheduler: stop (keeping the checkpoint) when the cluster cannot be reached, or has no "
+                   "workers, for this long.")
+@click.option("--structures", callback=_items, help="Comma-separated hazard structures (default: the stage's).")
+@click.option("--densities", callback=_floats, help="Comma-separated hazard densities (default: the stage's).")
+@click.option("--lethalities", callback=_floats, help="Comma-separated lethalities (default: the stage's).")
+@click.option("--set", "assignments", multiple=True, metavar="KEY=VALUE", callback=_assignments,
+              help="Any other scenario parameter, e.g. --set grid_size=21 --set horizon=8; repeatable (default: the "
+                   "stage's, else the Scenario defaults).")
 @_objective_options("An objective label, e.g. 'behavioral(alpha=0.8,eta=2)'; repeat for several (default: the stage's).")
 def sweep(stage, seeds, workers, scheduler, out, resume, progress, profile, limits, dask_timeout, structures, densities,
           lethalities, objectives, assignments):
@@ -180,8 +145,11 @@ def sweep(stage, seeds, workers, scheduler, out, resume, progress, profile, limi
     from .experiments.stages import stage as get_stage
     from .experiments.sweep import estimate_cost, run_sweep, validate_stage
 
-    definition = get_stage(stage, profile=profile,
-                           **_overrides(seeds, structures, densities, lethalities, objectives, assignments))
+    if not all(m.strip() for m in objectives):
+        raise click.BadParameter("expected an objective label; got an empty one", param_hint="--objective")
+    facets = dict(seeds=seeds, structures=structures, densities=densities, lethalities=lethalities,
+                  objectives=objectives or None, scenario=assignments or None)
+    definition = get_stage(stage, profile=profile, **{k: v for k, v in facets.items() if v is not None})
     # Every check before the default folder is made: a refused sweep creates nothing.
     estimate_cost(definition, workers=workers, scheduler=scheduler, limits=limits)
     validate_stage(definition)
@@ -203,10 +171,11 @@ def sweep(stage, seeds, workers, scheduler, out, resume, progress, profile, limi
                     "behavioral(alpha=1,eta=2), behavioral(alpha=0.8,eta=2), chance_constrained(delta=0.35)).",
                     default=("shannon", "risk_penalized(eta=2)", "behavioral(alpha=1,eta=2)",
                              "behavioral(alpha=0.8,eta=2)", "chance_constrained(delta=0.35)"))
-@click.option("--set", "assignments", multiple=True, metavar="KEY=VALUE", help="Other scenario parameters, e.g. --set grid_size=21; repeatable (default: the Scenario defaults).")
-@click.option("--workers", type=click.IntRange(min=1), help="Local worker processes (default: all cores).")
+@click.option("--set", "assignments", multiple=True, metavar="KEY=VALUE", callback=_assignments,
+              help="Other scenario parameters, e.g. --set grid_size=21; repeatable (default: the Scenario defaults).")
+@_workers_option
 @_profile_option
-@_limit_options
+@_limit_option
 def run(structure, density, lethality, seeds, objectives, assignments, workers, profile, limits):
     """Run one scenario for a few objectives and print the aggregate table."""
     from .analysis import aggregate, format_table
@@ -214,7 +183,7 @@ def run(structure, density, lethality, seeds, objectives, assignments, workers, 
     from .experiments.stages import Stage
     from .experiments.sweep import run_sweep
 
-    scenario = {**profile_setting(profile), **_parse_assignments(assignments)}
+    scenario = {**profile_setting(profile), **assignments}
     definition = Stage(name="run", structures=(structure,), densities=(density,), lethalities=(lethality,),
                        objectives=tuple(objectives), seeds=range(seeds), scenario=scenario, profile=profile)
     dataset = run_sweep(definition, workers=workers, progress=sys.stderr.isatty(), command=_command(), limits=limits,
@@ -231,7 +200,6 @@ def run(structure, density, lethality, seeds, objectives, assignments, workers, 
 def table(path, vs_paper, objectives, profile):
     """Print the aggregate table of a saved sweep dataset."""
     from .analysis import COLUMN_TITLES, PAPER_COLUMNS, aggregate, compare_with_paper, display_name, format_table
-    from .experiments.profiles import PROFILES
     from .experiments.schema import OBJECTIVE_DIM, load_dataset
 
     if profile is not None and profile not in PROFILES:
@@ -296,14 +264,14 @@ def claims(stage1, stage2, as_json):
 @click.option("--validate", default=16, show_default=True, type=click.IntRange(min=1),
               help="The search's best settings evaluated again on fresh seeds; the best there is the result.")
 @click.option("--out", type=click.Path(dir_okay=False), help="netCDF output (default: results/calibration.nc).")
-@click.option("--workers", type=click.IntRange(min=1), help="Local worker processes (default: all cores).")
+@_workers_option
 @click.option("--scheduler", metavar="ADDR", help="Address of an existing dask scheduler (default: none, run locally).")
 @click.option("--resume/--fresh", default=True, help="Resume from <out>.partial/ when it exists (the default), or discard it.")
 @click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
 @click.option("--write-profile", type=click.Path(dir_okay=False), metavar="FILE",
               help="Also write the result as a profile record (its errors on unseen seeds, its command), e.g. "
                    "hazardval/experiments/profiles/calibrated.json (default: none).")
-@_limit_options
+@_limit_option
 def calibrate(budget, seeds, batch, sampler_seed, validate, out, workers, scheduler, resume, progress, write_profile,
               limits):
     """Search the readings of the paper's unstated settings for the best fit to its Table 2 (Table 3 held out).

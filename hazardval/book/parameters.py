@@ -95,9 +95,8 @@ def declared(source: str) -> dict:
     ValueError
         A parameter without a supported type annotation (a bug of the notebook).
     """
-    tree = ast.parse(source)
     out = {}
-    for node in tree.body:
+    for node in ast.parse(source).body:
         if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name) and node.value is not None:
             out[node.target.id] = Parameter(node.target.id, parse_annotation(node.annotation),
                                             ast.get_source_segment(source, node.value))
@@ -111,11 +110,8 @@ def notebook_cell(path) -> str:
     """The source of the ``parameters``-tagged cell of a notebook file."""
     import nbformat
 
-    notebook = nbformat.read(str(path), as_version=4)
-    for cell in notebook.cells:
-        if cell.cell_type == "code" and "parameters" in cell.get("metadata", {}).get("tags", []):
-            return cell.source
-    return ""
+    return next((cell.source for cell in nbformat.read(str(path), as_version=4).cells
+                 if cell.cell_type == "code" and "parameters" in cell.get("metadata", {}).get("tags", [])), "")
 
 
 # --------------------------------------------------------------------------- text -> value
@@ -212,25 +208,22 @@ def _at_least(low):
     return f"at least {low}", lambda value: value >= low
 
 
-_POSITIVE = "in (0, inf]", lambda value: value > 0
-_FRACTION = "in [0, 1]", lambda value: 0 <= value <= 1
 #: Range checks by parameter name, ``(what is allowed, test)``, applied to scalars and to every item of a list.
 RANGE_CHECKS = {
-    "seeds": _at_least(1), "workers": _at_least(1), "n_boot": _at_least(1), "top_k": _at_least(1),
-    "prelec_points": _at_least(2), "show_candidates": _at_least(0), "concept_seeds": _at_least(0),
-    "concept_deployments": _at_least(1), "min_shannon_observations": _at_least(0), "deployments": _at_least(1),
-    **{name: _at_least(1) for name in ("budget", "batch", "validate", "stage1_seeds", "stage2_seeds", "case_seeds",
-                                       "effects_seeds", "delta_seeds", "robustness_settings",
-                                       "robustness_seeds_stage1", "robustness_seeds_stage2")},
-    "sampler_seed": _at_least(0), "min_behavioral_observations": _at_least(0),
-    "profile": (f"one of {', '.join(map(repr, PROFILES))} or null", lambda value: value in PROFILES),
-    "alphas": _POSITIVE, "etas": ("in [0, inf]", lambda value: value >= 0),
+    **dict.fromkeys(("seeds", "workers", "n_boot", "top_k", "concept_deployments", "deployments", "budget", "batch",
+                     "validate", "stage1_seeds", "stage2_seeds", "case_seeds", "effects_seeds", "delta_seeds",
+                     "robustness_settings", "robustness_seeds_stage1", "robustness_seeds_stage2"), _at_least(1)),
+    **dict.fromkeys(("show_candidates", "concept_seeds", "min_shannon_observations", "sampler_seed",
+                     "min_behavioral_observations"), _at_least(0)),
+    "prelec_points": _at_least(2),
+    **dict.fromkeys(("alphas", "alpha_step", "eta_step", "aggressive_risk_fraction", "conservative_risk_fraction"),
+                    ("in (0, inf]", lambda value: value > 0)),
+    "etas": ("in [0, inf]", lambda value: value >= 0),
+    **dict.fromkeys(("max_noop_fraction", "max_information_loss", "repeated_frequency", "nearby_fraction",
+                     "lower_risk_fraction", "max_shannon_fraction"), ("in [0, 1]", lambda value: 0 <= value <= 1)),
     "confidence": ("in (0, 1)", lambda value: 0 < value < 1),
     "scheduler": ("an address like tcp://host:port", lambda value: "://" in value),
-    **{name: _POSITIVE for name in ("alpha_step", "eta_step", "aggressive_risk_fraction",
-                                    "conservative_risk_fraction")},
-    **{name: _FRACTION for name in ("max_noop_fraction", "max_information_loss", "repeated_frequency",
-                                    "nearby_fraction", "lower_risk_fraction", "max_shannon_fraction")},
+    "profile": (f"one of {', '.join(map(repr, PROFILES))} or null", lambda value: value in PROFILES),
 }
 #: Notebook parameters of the previous release, accepted as deprecated aliases: old name -> new name.
 DEPRECATED_PARAMETERS = {"methods": "objectives"}
@@ -363,8 +356,7 @@ class PageParameters:
         return {k: v for k, v in self.values.items() if v != self.defaults.get(k)}
 
     def stage_arguments(self) -> dict:
-        """The stage notebook's facets for :func:`hazardval.experiments.run_stage`
-        (see :func:`stage_arguments`)."""
+        """The stage notebook's facets for :func:`hazardval.experiments.run_stage` (see :func:`stage_arguments`)."""
         return stage_arguments(self.notebook, self.values)
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numbers
 import sys
+import warnings
 from dataclasses import dataclass, field, replace
 
 from ..errors import InputError
@@ -71,9 +72,14 @@ class Stage:
     def with_overrides(self, **changes) -> "Stage":
         """A copy with facets changed; ``seeds`` may be an int (``range(seeds)``).
 
-        ``methods`` is accepted as a deprecated alias of ``objectives``.
+        ``methods`` is accepted as a deprecated alias of ``objectives`` (with a DeprecationWarning).
         """
-        changes = rename_deprecated_facets(changes)
+        for old, new in DEPRECATED_FACETS.items():
+            if old in changes:
+                warnings.warn(f"the stage facet {old!r} is deprecated; use {new!r}", DeprecationWarning, stacklevel=2)
+                if new in changes:
+                    raise InputError(f"{old} and {new} name the same facet; give only {new}")
+                changes[new] = changes.pop(old)
         unknown = sorted(set(changes) - set(FACETS) - {"name", "profile"})
         if unknown:
             raise InputError(f"stage overrides must be among ({', '.join(FACETS)}); got {', '.join(unknown)}")
@@ -89,23 +95,6 @@ class Stage:
             check_scenario_keys(changes["scenario"])
             changes["scenario"] = {**self.scenario, **changes["scenario"]}
         return replace(self, **changes)
-
-
-def rename_deprecated_facets(changes: dict) -> dict:
-    """``changes`` with deprecated facet names (``methods``) renamed, with a DeprecationWarning."""
-    old = [key for key in changes if key in DEPRECATED_FACETS]
-    if not old:
-        return changes
-    import warnings
-
-    changes = dict(changes)
-    for key in old:
-        new = DEPRECATED_FACETS[key]
-        warnings.warn(f"the stage facet {key!r} is deprecated; use {new!r}", DeprecationWarning, stacklevel=3)
-        if new in changes:
-            raise InputError(f"{key} and {new} name the same facet; give only {new}")
-        changes[new] = changes.pop(key)
-    return changes
 
 
 def check_scenario_keys(scenario) -> None:
