@@ -44,6 +44,7 @@ from ..model.objectives import make_objective, parse_objective
 from ..model.validation import check_int, check_real
 from .frontier import degeneracy_thresholds, recorded_degeneracy, recorded_regimes, regime_fractions
 from .paper import PAPER_COLUMNS, PAPER_TABLES, STAGE_NAMES, display_name, paper_row
+from .pareto import degenerate_mask, nondominated_mask
 from .statistics import _seed_resample_counts, n_scenarios, recorded_parameters, run_values
 
 #: The margins of the criteria (each claim's ``criterion`` says how it uses them).
@@ -252,8 +253,10 @@ class _Resampled:
             self.scenario[metric] = np.einsum("bsk,skm->bsm", weights, runs) / seeds
             self.pooled[metric] = self.scenario[metric].mean(axis=1)
         deployments = float(recorded_parameters(dataset, "deployments")["deployments"])
-        self.degenerate_scenario = _degenerate(self.scenario, deployments, degeneracy)
-        self.degenerate = _degenerate(self.pooled, deployments, degeneracy)
+        self.degenerate_scenario = degenerate_mask(self.scenario["entropy_reduction"], self.scenario["max_distance"],
+                                                   self.scenario["noops"] / deployments, degeneracy)
+        self.degenerate = degenerate_mask(self.pooled["entropy_reduction"], self.pooled["max_distance"],
+                                          self.pooled["noops"] / deployments, degeneracy)
 
     def index(self, label):
         return self.labels.index(label)
@@ -261,18 +264,6 @@ class _Resampled:
     def select(self, predicate):
         """Indices of the methods whose parsed objective satisfies ``predicate``."""
         return [i for i, m in enumerate(self.kinds) if predicate(m)]
-
-
-def _degenerate(means, deployments, t):
-    return ((means["entropy_reduction"] < t["min_entropy_reduction"]) | (means["max_distance"] < t["min_max_distance"])
-            | (means["noops"] / deployments > t["max_noop_fraction"]))
-
-
-def _frontier(gain, risk, ok):
-    """Non-dominated flags over the last axis (methods) among the ``ok`` ones, for every leading index."""
-    better_or_equal = (gain[..., None, :] >= gain[..., :, None]) & (risk[..., None, :] <= risk[..., :, None])
-    strictly = (gain[..., None, :] > gain[..., :, None]) | (risk[..., None, :] < risk[..., :, None])
-    return ok & ~np.any(better_or_equal & strictly & ok[..., None, :], axis=-1)
 
 
 @dataclass(frozen=True, eq=False)
@@ -432,13 +423,13 @@ def _masked_max(values, mask):
 
 def _pooled_frontier(means):
     ok = ~means.degenerate
-    return _frontier(means.pooled["entropy_reduction"], means.pooled["hazard_risk"], ok)
+    return nondominated_mask(means.pooled["entropy_reduction"], means.pooled["hazard_risk"], ok)
 
 
 def _frontier_frequency(means):
     """``(1 + n_boot, methods)``: the share of scenarios in which each method is on the frontier."""
     ok = ~means.degenerate_scenario
-    front = _frontier(means.scenario["entropy_reduction"], means.scenario["hazard_risk"], ok)
+    front = nondominated_mask(means.scenario["entropy_reduction"], means.scenario["hazard_risk"], ok)
     return front.mean(axis=1)
 
 

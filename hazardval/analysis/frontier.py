@@ -18,6 +18,7 @@ from ..experiments.schema import OBJECTIVE_DIM, SCENARIO_DIMS
 from ..model.objectives import parse_objective
 from ..model.validation import check_real
 from .paper import PAPER_TABLES, display_name
+from .pareto import degenerate_mask, nondominated_mask
 from .statistics import n_scenarios, pooled, recorded_parameters, scenario_means
 
 #: Degeneracy thresholds (paper sec. 6.2 names the criteria, not the numbers).
@@ -131,21 +132,13 @@ def _frontier(dataset, thresholds):
     the two flags as in :func:`degenerate` and :func:`nondominated`.
     """
     means = scenario_means(dataset)
-    bad = (
-        (means["entropy_reduction"] < thresholds["min_entropy_reduction"])
-        | (means["max_distance"] < thresholds["min_max_distance"])
-        | (noop_fraction(means["noops"], dataset) > thresholds["max_noop_fraction"])
-    )
+    bad = degenerate_mask(means["entropy_reduction"], means["max_distance"], noop_fraction(means["noops"], dataset),
+                          thresholds)
     bad.name = "degenerate"
     dims = (*SCENARIO_DIMS, OBJECTIVE_DIM)
-    gain = means["entropy_reduction"].transpose(*dims).values
-    risk = means["hazard_risk"].transpose(*dims).values
-    ok = ~bad.transpose(*dims).values
-    # dominated[..., i, j]: method j dominates method i.
-    better_or_equal = (gain[..., None, :] >= gain[..., :, None]) & (risk[..., None, :] <= risk[..., :, None])
-    strictly = (gain[..., None, :] > gain[..., :, None]) | (risk[..., None, :] < risk[..., :, None])
-    dominated = np.any(better_or_equal & strictly & ok[..., None, :], axis=-1)
-    front = xr.DataArray(ok & ~dominated, coords=bad.transpose(*dims).coords, dims=dims, name="nondominated")
+    flags = nondominated_mask(means["entropy_reduction"].transpose(*dims).values,
+                              means["hazard_risk"].transpose(*dims).values, ~bad.transpose(*dims).values)
+    front = xr.DataArray(flags, coords=bad.transpose(*dims).coords, dims=dims, name="nondominated")
     return means, bad, front
 
 

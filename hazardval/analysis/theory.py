@@ -31,6 +31,7 @@ from ..model.validation import check_int, check_real, check_sequence
 from ..model.information import behavioral_information_gain, failure_risk, prelec_weight
 from ..model.objectives import evaluate, parse_objective
 from ..model.planner import TIE_TOLERANCE, sequence_rank  # sequence_rank: one rank, the planner's
+from .pareto import nondominated_mask
 from .paths import candidate_paths, information_column
 
 __all__ = [
@@ -446,7 +447,7 @@ def pareto_front(risk, information, *, decimals=12):
     information`` with one of them strict (less risk, more information). Duplicated
     points are all kept. Coordinates are compared after rounding to ``decimals`` (None:
     exactly), so that equal sums added in different orders stay tied, as in the
-    planner's tie rule. ``O(n log n)``: a sweep by increasing risk.
+    planner's tie rule (:func:`~hazardval.analysis.pareto.nondominated_mask`, the sweeps' rule).
     """
     risk = np.asarray(risk, dtype=np.float64)
     information = np.asarray(information, dtype=np.float64)
@@ -456,21 +457,7 @@ def pareto_front(risk, information, *, decimals=12):
     if decimals is not None:
         decimals = check_int("decimals", decimals, low=0)
         risk, information = np.round(risk, decimals), np.round(information, decimals)
-    order = np.lexsort((-information, risk))
-    mask = np.zeros(risk.size, dtype=bool)
-    best = -np.inf  # best information among strictly less risky points
-    i = 0
-    while i < order.size:
-        j = i
-        while j + 1 < order.size and risk[order[j + 1]] == risk[order[i]]:
-            j += 1
-        group = order[i:j + 1]
-        top = information[group[0]]  # sorted descending within equal risk
-        if top > best:
-            mask[group[information[group] == top]] = True
-        best = max(best, top)
-        i = j + 1
-    return mask
+    return nondominated_mask(information, risk)
 
 
 def transformed_points(table, alpha, *, beta=1.0):
