@@ -151,7 +151,7 @@ def test_aggregate_confidence_level_and_reproducibility():
     assert wide.loc["shannon", ("losses", "high")] > narrow.loc["shannon", ("losses", "high")]
     pd.testing.assert_frame_equal(aggregate(ds, seed=3), aggregate(ds, seed=3))
     for bad in [dict(confidence=1.0), dict(confidence=0), dict(n_boot=0), dict(metrics=["nope"]),
-                dict(methods=["behavioral(alpha=0.3,eta=1)"])]:
+                dict(objectives=["behavioral(alpha=0.3,eta=1)"])]:
         with pytest.raises(ValueError):
             aggregate(ds, **bad)
 
@@ -197,7 +197,7 @@ def test_compare_with_paper_stage_choice_and_errors():
     ds = make({"behavioral(alpha=0.5,eta=1)": {"entropy_reduction": 30.0}}, stage="stage2")
     table = compare_with_paper(ds)
     assert table.loc["behavioral(alpha=0.5,eta=1)", ("entropy_reduction", "delta")] == pytest.approx(30.0 - 31.81)
-    with pytest.raises(ValueError, match="paper's methods"):
+    with pytest.raises(ValueError, match="paper's objectives"):
         compare_with_paper(ds, stage="stage1")  # no Stage 1 paper method in it
     with pytest.raises(ValueError, match="stage"):
         compare_with_paper(ds, stage="stage3")
@@ -434,7 +434,7 @@ def test_behavioral_regimes_rules():
 def test_behavioral_regimes_errors():
     with pytest.raises(ValueError, match="conservative_risk_fraction"):
         analysis.behavioral_regimes(regimes_dataset(), aggressive_risk_fraction=0.5, conservative_risk_fraction=0.6)
-    with pytest.raises(ValueError, match="Shannon method"):
+    with pytest.raises(ValueError, match="Shannon objective"):
         analysis.behavioral_regimes(make({"behavioral(alpha=0.8,eta=1)": {}}))
 
 

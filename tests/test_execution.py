@@ -222,7 +222,7 @@ def check_trace_consistency(scenario, label, seed):
     start = t.start.values
     beliefs = t.belief.values.reshape(D, n * n)
     hazards = result.world.hazards.ravel()
-    assert t.attrs["method"] == hv.parse_objective(label).label and t.attrs["seed"] == seed
+    assert t.attrs["objective"] == hv.parse_objective(label).label and t.attrs["seed"] == seed
     assert np.array_equal(t.hazards.values, result.world.hazards)
     assert all((s == H) == (c == "none") for s, c in zip(steps, cause))
     assert m["losses"] == sum(c != "none" for c in cause)

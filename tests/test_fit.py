@@ -21,8 +21,8 @@ def test_cells_are_plain_means_against_the_papers_numbers(stage1):
     cells = paper_cells(stage1, n_boot=200)
     assert len(cells) == 30
     for _, row in cells.iterrows():
-        runs = stage1[row["metric"]].sel(objective=row["method"]).values
-        paper = PAPER_TABLES["stage1"][row["method"]][METRICS.index(row["metric"])]
+        runs = stage1[row["metric"]].sel(objective=row["objective"]).values
+        paper = PAPER_TABLES["stage1"][row["objective"]][METRICS.index(row["metric"])]
         assert row["ours"] == pytest.approx(runs.mean(), abs=1e-12)
         assert row["paper"] == paper
         assert row["relative_error"] == pytest.approx(abs(runs.mean() - paper) / paper)

@@ -19,6 +19,7 @@ import textwrap
 import warnings
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 import hazardval as hv
@@ -44,6 +45,41 @@ def test_objective_api_and_its_deprecated_aliases():
         assert hv.method("shannon") == hv.make_objective("shannon")
     with pytest.raises(AttributeError):
         hv.no_such_name  # noqa: B018 - the lazy __getattr__ still refuses unknown names
+
+
+def test_analysis_speaks_of_objectives_and_keeps_the_old_spellings_one_release():
+    from hazardval import analysis
+    from hazardval.analysis import casestudy, theory
+    from hazardval.book import parameters as P
+    from hazardval.book.reproduce import parse_assignments
+    from test_analysis import make
+
+    ds = make({"shannon": {}, "risk_penalized(eta=1)": {}})
+    table = analysis.aggregate(ds, ["shannon"], n_boot=20)
+    assert table.index.name == "objective" and list(table.index) == ["shannon"]
+    assert analysis.frontier_membership(ds).columns[0] == "structure"
+    assert "objective" in analysis.frontier_membership(ds) and "method" not in analysis.frontier_membership(ds)
+    with pytest.warns(DeprecationWarning, match=r"aggregate\(methods=...\) is deprecated; use objectives="):
+        old = analysis.aggregate(ds, methods=["shannon"], n_boot=20)
+    pd.testing.assert_frame_equal(old, table)
+    with pytest.raises(TypeError, match="both methods= and its new name objectives="):
+        analysis.aggregate(ds, methods=["shannon"], objectives=["shannon"])
+    with pytest.warns(DeprecationWarning, match="method_labels is deprecated; use objective_labels"):
+        assert analysis.method_labels(ds) == analysis.objective_labels(ds) == ["shannon", "risk_penalized(eta=1)"]
+    with pytest.warns(DeprecationWarning, match="method_column"):
+        assert theory.method_column("shannon") == theory.objective_column("shannon")
+    # Notebook parameters of the previous release are read under their new names.
+    for notebook, old_key, new_key in (("02_case_study", "shannon_method", "shannon_objective"),
+                                       ("02_case_study", "behavioral_method", "behavioral_objective"),
+                                       ("01_theory", "source_method", "source_objective")):
+        assert new_key in P.declared(P.notebook_cell(REPO / "notebooks" / f"{notebook}.ipynb"))
+        assert list(parse_assignments([f"{notebook}:{old_key}=shannon"])[notebook]) == [new_key]
+    scenario = hv.Scenario(grid_size=6, deployments=3, horizon=2)
+    with pytest.warns(DeprecationWarning, match=r"search_decisions\(shannon_method=...\)"):
+        old = casestudy.search_decisions(scenario, shannon_method="shannon", behavioral_objective="risk_penalized(eta=2)",
+                                         seeds=[0])
+    new = casestudy.search_decisions(scenario, "shannon", "risk_penalized(eta=2)", [0])
+    pd.testing.assert_frame_equal(old, new)
 
 
 def test_stage_facet_objectives_and_the_deprecated_methods():

@@ -46,7 +46,7 @@ def test_concept_decision_choices_are_the_planners(decision):
     for label in METHODS:
         p = hv.plan(belief, lethality, start, label)
         assert set(found["choices"][label]) == set(p.cells)
-        name = table.attrs["methods"][label]
+        name = table.attrs["objectives"][label]
         best = table.loc[table[f"rank_{name}"] == 1]
         assert len(best) == 1
         assert set(best["cells"].iloc[0]) == set(p.cells)
@@ -172,10 +172,10 @@ def test_rank_paths_columns_match_the_naive_definitions(decision):
             info = sum(naive.cell_gain(q[c], alpha=m.get("alpha"), beta=m.get("beta"), **sensor) for c in cells) \
                 if m.family == "behavioral" else shannon
             want = naive.objective_value(m.family, dict(m.params), shannon, info, risk)
-            assert math.isclose(row[f"J_{table.attrs['methods'][label]}"], want, rel_tol=1e-10, abs_tol=1e-12)
+            assert math.isclose(row[f"J_{table.attrs['objectives'][label]}"], want, rel_tol=1e-10, abs_tol=1e-12)
     # Rank 1..N per objective, the planner's order: J descending, ties (1e-12) to the earlier sequence.
     for label in labels:
-        name = table.attrs["methods"][label]
+        name = table.attrs["objectives"][label]
         ranked = table.sort_values(f"rank_{name}")
         assert list(ranked[f"rank_{name}"]) == list(range(1, len(table) + 1))
         values = ranked[f"J_{name}"].to_numpy()
@@ -259,7 +259,7 @@ def test_transformed_points_needs_the_information_of_its_alpha(decision):
     (lambda: casestudy.find_case_study(hv.Scenario(), "shannon", "behavioral(alpha=0.8,eta=2)", []), "seeds"),
     (lambda: casestudy.find_case_study(hv.Scenario(), "shannon", "behavioral(alpha=0.8,eta=2)", [-1]), r"seeds\[0\]"),
     (lambda: casestudy.find_concept_decision(hv.Scenario(), METHODS, [0], deployments=[40]), r"deployments\[0\]"),
-    (lambda: casestudy.find_concept_decision(hv.Scenario(), [], [0]), "methods"),
+    (lambda: casestudy.find_concept_decision(hv.Scenario(), [], [0]), "objectives"),
 ])
 def test_bad_inputs_fail_first_with_one_line(call, name, monkeypatch):
     def no_work(*args, **kwargs):
@@ -340,7 +340,7 @@ def test_case_study_outcome_reverified():
     behavioral_label = "behavioral(alpha=0.8,eta=2)"
     case = casestudy.find_case_study(scenario, "shannon", behavioral_label, [20, 21, 22],
                                      min_shannon_observations=1)
-    shannon, behavioral = case.methods
+    shannon, behavioral = case.objectives
     assert case.source == shannon  # the default source: the Shannon run provides the belief
     d, H = case.deployment, scenario.horizon
     ds = case.to_dataset()

@@ -3,10 +3,11 @@
 One concern per module, imported in this order (each reads only those above it):
 
 - :mod:`~hazardval.analysis.paper`: the paper's data (Tables 1-3: numbers, settings,
-  column and method names);
+  column and objective names);
 - :mod:`~hazardval.analysis.statistics`: means with stratified bootstrap intervals,
   scenario and pooled means, the readers of a sweep the other modules share;
 - :mod:`~hazardval.analysis.comparison`: our means beside the paper's tables;
+- :mod:`~hazardval.analysis.pareto`: the Pareto and degeneracy rules on plain arrays;
 - :mod:`~hazardval.analysis.frontier`: degenerate policies, the filtered non-degenerate
   Pareto frontier, pooled points and the Behavioral regimes;
 - :mod:`~hazardval.analysis.claims`: the paper's claims, one function per claim
@@ -22,7 +23,7 @@ Every public name of the first six is importable from here (``hazardval.analysis
 """
 
 from ..experiments.schema import SCENARIO_DIMS
-from . import casestudy, claims, comparison, fit, frontier, paper, paths, report, statistics, theory
+from . import casestudy, claims, comparison, fit, frontier, paper, pareto, paths, report, statistics, theory
 from .claims import (
     BOOTSTRAP_DEFAULTS,
     CLAIM_COLUMNS,
@@ -64,8 +65,9 @@ from .report import SETTINGS_TEMPLATE, dataset_summary, settings_markdown, setti
 from .statistics import (
     aggregate,
     format_table,
-    method_labels,
+    method_labels,  # deprecated: objective_labels
     n_scenarios,
+    objective_labels,
     pooled,
     recorded_parameters,
     recorded_scenario,
@@ -75,12 +77,12 @@ from .statistics import (
 
 __all__ = [
     # modules
-    "casestudy", "claims", "comparison", "fit", "frontier", "paper", "paths", "report", "statistics", "theory",
+    "casestudy", "claims", "comparison", "fit", "frontier", "paper", "pareto", "paths", "report", "statistics", "theory",
     # paper
     "COLUMN_TITLES", "PAPER_COLUMNS", "PAPER_SETTINGS", "PAPER_TABLES", "STAGE_NAMES", "display_name", "paper_row",
     # statistics
-    "SCENARIO_DIMS", "aggregate", "format_table", "method_labels", "n_scenarios", "pooled", "recorded_parameters",
-    "recorded_scenario", "run_values", "scenario_means",
+    "SCENARIO_DIMS", "aggregate", "format_table", "n_scenarios", "objective_labels", "pooled",
+    "recorded_parameters", "recorded_scenario", "run_values", "scenario_means",
     # comparison
     "compare_with_paper", "format_comparison",
     # frontier

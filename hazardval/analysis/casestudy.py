@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._deprecated import _warn, renamed_keywords
 from ..errors import HazardvalError, InputError
 from ..model.validation import check_int, check_real, check_sequence
 from ..model.execution import CAUSES, execute_path, simulate
@@ -47,7 +48,7 @@ def _ints(name, values, *, low=None, high=None):
 
 
 def _labels(name, values):
-    """A non-empty list of method labels or Methods."""
+    """A non-empty list of objective labels or Objectives."""
     values = [values] if isinstance(values, str) else list(values)
     if not values:
         raise InputError(f"{name} must not be empty")
@@ -72,36 +73,37 @@ def _decisions(scenario, source, seed, deployments):
         yield run, d, run.trace["belief"].values[d], int(run.trace["start"].values[d])
 
 
-def _most_distinct(scenario, methods, source, seeds, deployments):
-    """``(best decision, decisions searched)``: stops at the first where every method differs."""
+def _most_distinct(scenario, objectives, source, seeds, deployments):
+    """``(best decision, decisions searched)``: stops at the first where every objective differs."""
     best, searched = None, 0
     for seed in seeds:
         for run, d, belief, start in _decisions(scenario, source, seed, deployments):
-            choices = {m.label: _plan(scenario, belief, run.world.lethality, start, m).cells for m in methods}
+            choices = {m.label: _plan(scenario, belief, run.world.lethality, start, m).cells for m in objectives}
             searched += 1
             distinct = len({frozenset(c) for c in choices.values()})
             if best is None or distinct > best["n_distinct"]:
                 best = {"seed": int(seed), "deployment": int(d), "start": start, "belief": belief.copy(),
                         "world": run.world, "n_distinct": distinct, "choices": choices}
-            if distinct == len(methods):
+            if distinct == len(objectives):
                 return best, searched
     return best, searched
 
 
-def find_concept_decision(scenario: Scenario, methods, seeds, *, source="shannon", deployments=None):
-    """The decision point (belief, start) where ``methods`` choose the most distinct paths.
+@renamed_keywords(methods="objectives")
+def find_concept_decision(scenario: Scenario, objectives, seeds, *, source="shannon", deployments=None):
+    """The decision point (belief, start) where ``objectives`` choose the most distinct paths.
 
-    Scans the deployments of ``source`` runs for each seed; at each, plans every method
+    Scans the deployments of ``source`` runs for each seed; at each, plans every objective
     from the deployment's belief and start and counts distinct chosen cell sets. The
     first decision (in seed, then deployment order) with the most distinct choices wins.
 
     Parameters
     ----------
     scenario : Scenario
-    methods : sequence of str or Objective
+    objectives : sequence of str or Objective
     seeds : sequence of int
     source : str or Objective, default ``"shannon"``
-        The method whose runs provide the beliefs.
+        The objective whose runs provide the beliefs.
     deployments : sequence of int, optional
         Deployments to consider (default all).
 
@@ -113,11 +115,11 @@ def find_concept_decision(scenario: Scenario, methods, seeds, *, source="shannon
         ``searched`` (decisions examined), ``source`` (label).
     """
     scenario = check_scenario(scenario)
-    methods = [parse_objective(m) for m in _labels("methods", methods)]
+    objectives = [parse_objective(m) for m in _labels("objectives", objectives)]
     source = parse_objective(source)
     seeds = _ints("seeds", seeds, low=0)
     deployments = _deployments(scenario, deployments)
-    best, searched = _most_distinct(scenario, methods, source, seeds, deployments)
+    best, searched = _most_distinct(scenario, objectives, source, seeds, deployments)
     if best is None:
         raise CaseStudyNotFound("find_concept_decision: no seeds or deployments to search")
     best["searched"] = searched
@@ -125,11 +127,12 @@ def find_concept_decision(scenario: Scenario, methods, seeds, *, source="shannon
     return best
 
 
-def search_decisions(scenario: Scenario, shannon_method, behavioral_method, seeds, *, sources=("shannon",),
+@renamed_keywords(shannon_method="shannon_objective", behavioral_method="behavioral_objective")
+def search_decisions(scenario: Scenario, shannon_objective, behavioral_objective, seeds, *, sources=("shannon",),
                      deployments=None):
     """Plan and execute both objectives at every decision point of the source runs.
 
-    For each seed and each source method's run, and each deployment ``d``: both methods
+    For each seed and each source objective's run, and each deployment ``d``: both objectives
     plan from the run's belief and start at ``d``; both plans are executed with
     :func:`hazardval.execute_path` under the draws of ``(scenario, seed, d)``.
 
@@ -141,18 +144,19 @@ def search_decisions(scenario: Scenario, shannon_method, behavioral_method, seed
         would observe), ``x_observed``, ``x_steps``, ``x_cause``, ``x_information``,
         ``x_risk``; ``same_path`` (equal entered-cell sets).
     """
-    return _search(scenario, shannon_method, behavioral_method, seeds, sources, deployments)[0]
+    return _search(scenario, shannon_objective, behavioral_objective, seeds, sources, deployments)[0]
 
 
-def _search(scenario, shannon_method, behavioral_method, seeds, sources, deployments):
+def _search(scenario, shannon_objective, behavioral_objective, seeds, sources, deployments):
     """:func:`search_decisions` and, keyed by ``(seed, source label, deployment)``, each
-    decision's ``(run, belief, start, plans, outcomes)`` (plans and outcomes by method label)."""
+    decision's ``(run, belief, start, plans, outcomes)`` (plans and outcomes by objective label)."""
     import pandas as pd
 
     scenario = check_scenario(scenario)
-    shannon_method, behavioral_method = parse_objective(shannon_method), parse_objective(behavioral_method)
+    shannon_objective = parse_objective(shannon_objective)
+    behavioral_objective = parse_objective(behavioral_objective)
     seeds = _ints("seeds", seeds, low=0)
-    sources = [parse_objective({"shannon": shannon_method, "behavioral": behavioral_method}.get(s, s))
+    sources = [parse_objective({"shannon": shannon_objective, "behavioral": behavioral_objective}.get(s, s))
                for s in _labels("sources", sources)]
     deployments = _deployments(scenario, deployments)
     rows, decisions = [], {}
@@ -161,7 +165,7 @@ def _search(scenario, shannon_method, behavioral_method, seeds, sources, deploym
             for run, d, belief, start in _decisions(scenario, source, seed, deployments):
                 row = {"seed": int(seed), "source": source.label, "deployment": int(d), "start": start}
                 cells, plans, outcomes = {}, {}, {}
-                for key, chosen in (("shannon", shannon_method), ("behavioral", behavioral_method)):
+                for key, chosen in (("shannon", shannon_objective), ("behavioral", behavioral_objective)):
                     p = _plan(scenario, belief, run.world.lethality, start, chosen)
                     outcome = execute_path(scenario, run.world, belief, start, p.actions, int(seed), int(d))
                     cells[key] = frozenset(p.cells)
@@ -185,7 +189,7 @@ class CaseStudy:
     seed, deployment : int
         The run and deployment whose belief, start and execution draws are used.
     source : str
-        Label of the method whose run provided the belief.
+        Label of the objective whose run provided the belief.
     start : int
         Flat index of the start cell.
     belief : (n, n) ndarray
@@ -195,7 +199,7 @@ class CaseStudy:
         Objective label -> :class:`hazardval.Plan`.
     outcomes : dict
         Objective label -> :func:`hazardval.execute_path` result.
-    methods : tuple of str
+    objectives : tuple of str
         ``(shannon label, behavioral label)``.
     candidates : pandas.DataFrame
         Every decision meeting the criteria (best first).
@@ -212,15 +216,21 @@ class CaseStudy:
     world: World
     plans: dict
     outcomes: dict
-    methods: tuple
+    objectives: tuple
     candidates: object = field(repr=False)
     searched: int = 0
+
+    @property
+    def methods(self):
+        """Deprecated: :attr:`objectives`."""
+        _warn("CaseStudy.methods", "CaseStudy.objectives")
+        return self.objectives
 
     def _walks(self):
         """Objective label -> (positions after each step, unique entered cells) of its plan."""
         return {label: walk(self.start, self.plans[label].actions, self.scenario.grid_size, self.scenario.connectivity,
                             self.scenario.allow_stay)
-                for label in self.methods}
+                for label in self.objectives}
 
     def summary(self):
         """A small table: per objective, planned information and risk, k/n observations, failure."""
@@ -228,7 +238,7 @@ class CaseStudy:
 
         rows = []
         walks = self._walks()
-        for label in self.methods:
+        for label in self.objectives:
             p, o = self.plans[label], self.outcomes[label]
             failed_at = _failure_cell(walks[label][0], o)
             rows.append({"objective": label, "actions": ",".join(p.actions),
@@ -248,7 +258,7 @@ class CaseStudy:
         observation = np.full((2, H), -1, dtype=np.int64)
         info, risk, steps, observed, planned, failure_cell, cause, actions = [], [], [], [], [], [], [], []
         walks = self._walks()
-        for i, label in enumerate(self.methods):
+        for i, label in enumerate(self.objectives):
             p, o = self.plans[label], self.outcomes[label]
             pos, cells = walks[label]
             positions[i, :len(pos)] = pos
@@ -283,7 +293,7 @@ class CaseStudy:
                 "failure_cause": (("objective",), np.array(cause, dtype=object).astype(str)),
                 "actions": (("objective",), np.array(actions, dtype=object).astype(str)),
             },
-            coords={"objective": list(self.methods), "step": np.arange(1, H + 1), "row": np.arange(n),
+            coords={"objective": list(self.objectives), "step": np.arange(1, H + 1), "row": np.arange(n),
                     "col": np.arange(n)},
             attrs={"seed": self.seed, "deployment": self.deployment, "source": self.source,
                    "start": self.start, "grid_size": n, "searched": self.searched,
@@ -298,7 +308,8 @@ def _failure_cell(positions, outcome):
     return int(positions[outcome["steps"]])
 
 
-def find_case_study(scenario: Scenario, shannon_method, behavioral_method, seeds, *, sources=("shannon",),
+@renamed_keywords(shannon_method="shannon_objective", behavioral_method="behavioral_objective")
+def find_case_study(scenario: Scenario, shannon_objective, behavioral_objective, seeds, *, sources=("shannon",),
                     deployments=None, max_shannon_fraction=0.25, min_shannon_observations=0,
                     shannon_causes=("hazard", "both"), min_behavioral_observations=None):
     """Search real runs for a decision where Shannon fails early and Behavioral completes.
@@ -319,7 +330,7 @@ def find_case_study(scenario: Scenario, shannon_method, behavioral_method, seeds
     Parameters
     ----------
     scenario : Scenario
-    shannon_method, behavioral_method : str or Objective
+    shannon_objective, behavioral_objective : str or Objective
     seeds : sequence of int
     sources : sequence of str, default ``("shannon",)``
         Whose runs provide the beliefs: ``"shannon"``, ``"behavioral"`` or any label.
@@ -341,7 +352,8 @@ def find_case_study(scenario: Scenario, shannon_method, behavioral_method, seeds
         No decision qualifies; the message says what was searched and how close it came.
     """
     scenario = check_scenario(scenario)
-    shannon_method, behavioral_method = parse_objective(shannon_method), parse_objective(behavioral_method)
+    shannon_objective = parse_objective(shannon_objective)
+    behavioral_objective = parse_objective(behavioral_objective)
     seeds = _ints("seeds", seeds, low=0)
     max_shannon_fraction = check_real("max_shannon_fraction", max_shannon_fraction, low=0.0, high=1.0)
     min_shannon_observations = check_int("min_shannon_observations", min_shannon_observations, low=0)
@@ -354,7 +366,7 @@ def find_case_study(scenario: Scenario, shannon_method, behavioral_method, seeds
     min_behavioral_observations = check_int("min_behavioral_observations", min_behavioral_observations, low=0)
     sources = _labels("sources", sources)
     deployments = _deployments(scenario, deployments)
-    table, decisions = _search(scenario, shannon_method, behavioral_method, seeds, sources, deployments)
+    table, decisions = _search(scenario, shannon_objective, behavioral_objective, seeds, sources, deployments)
     if table.empty:
         raise CaseStudyNotFound("find_case_study: no seeds or deployments to search")
     shannon_fail = (table["shannon_cause"].isin(list(shannon_causes))
@@ -367,10 +379,10 @@ def find_case_study(scenario: Scenario, shannon_method, behavioral_method, seeds
     if found.empty:
         raise CaseStudyNotFound(
             f"find_case_study: no case found among {len(table)} decision points (seeds {seeds}, sources "
-            f"{list(sources)}, horizon {scenario.horizon}): Shannon ({shannon_method.label}) failed early "
+            f"{list(sources)}, horizon {scenario.horizon}): Shannon ({shannon_objective.label}) failed early "
             f"(cause in {list(shannon_causes)}, >= {min_shannon_observations} and <= {max_shannon_fraction:g} of "
             f"its planned observations) at "
-            f"{int(shannon_fail.sum())}, Behavioral ({behavioral_method.label}) completed >= "
+            f"{int(shannon_fail.sum())}, Behavioral ({behavioral_objective.label}) completed >= "
             f"{min_behavioral_observations} observations at {int(behavioral_ok.sum())}, both at 0. "
             "Try more seeds, another horizon, or looser criteria.")
     found = found.assign(_order=np.arange(len(found))).sort_values(
@@ -381,5 +393,6 @@ def find_case_study(scenario: Scenario, shannon_method, behavioral_method, seeds
     run, belief, start, plans, outcomes = decisions[(seed, source, d)]
     return CaseStudy(scenario=scenario, seed=seed, deployment=d, source=source, start=start, belief=belief.copy(),
                      world=run.world, plans=plans, outcomes=outcomes,
-                     methods=(shannon_method.label, behavioral_method.label), candidates=found.reset_index(drop=True),
+                     objectives=(shannon_objective.label, behavioral_objective.label),
+                     candidates=found.reset_index(drop=True),
                      searched=len(table))

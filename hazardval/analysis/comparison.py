@@ -24,7 +24,7 @@ def compare_with_paper(dataset, stage=None, **aggregate_options):
     Returns
     -------
     pandas.DataFrame
-        Indexed by method label (the paper's methods the dataset holds, in the paper's
+        Indexed by objective label (the paper's objectives the dataset holds, in the paper's
         order) with columns ``(metric, 'ours' | 'paper' | 'delta' | 'low' | 'high')``;
         ``delta = ours - paper``.
     """
@@ -35,7 +35,7 @@ def compare_with_paper(dataset, stage=None, **aggregate_options):
     available = set(dataset[OBJECTIVE_DIM].values)
     labels = [m for m in paper if m in available]
     if not labels:
-        raise InputError(f"dataset must contain at least one of the paper's methods: {', '.join(paper)}")
+        raise InputError(f"dataset must contain at least one of the paper's objectives: {', '.join(paper)}")
     ours = aggregate(dataset, labels, **aggregate_options)
     rows = {}
     for label in labels:
@@ -49,17 +49,17 @@ def compare_with_paper(dataset, stage=None, **aggregate_options):
         rows[label] = row
     table = pd.DataFrame.from_dict(rows, orient="index")
     table.columns = pd.MultiIndex.from_tuples(table.columns, names=["metric", "value"])
-    table.index.name = "method"
+    table.index.name = "objective"
     return table
 
 
 def format_comparison(comparison, digits=2, confidence=0.95):
-    """Display form of :func:`hazardval.analysis.compare_with_paper`, one row per (method, metric).
+    """Display form of :func:`hazardval.analysis.compare_with_paper`, one row per (objective, metric).
 
     Returns
     -------
     pandas.DataFrame
-        Index ``(Method, Metric)`` with the paper's names and column titles; columns
+        Index ``(Objective, Metric)`` with the paper's names and column titles; columns
         ``ours`` (mean), ``95% CI``, ``paper`` and ``Δ = ours - paper``, as strings.
     """
     rows, index = [], []
@@ -73,4 +73,4 @@ def format_comparison(comparison, digits=2, confidence=0.95):
                 "paper": f"{part['paper']:.{digits}f}",
                 "Δ = ours − paper": f"{part['delta']:+.{digits}f}",
             })
-    return pd.DataFrame(rows, index=pd.MultiIndex.from_tuples(index, names=["Method", "Metric"]))
+    return pd.DataFrame(rows, index=pd.MultiIndex.from_tuples(index, names=["Objective", "Metric"]))

@@ -1,6 +1,6 @@
 """How well a sweep reproduces the paper's Table 2 or Table 3: per-cell errors with bootstrap CIs.
 
-A *cell* is one (method, metric) of the paper's table. Its relative error is
+A *cell* is one (objective, metric) of the paper's table. Its relative error is
 ``|ours - paper| / paper``; the paper's number is *outside* when it lies outside our
 bootstrap interval of the mean. The table's error is the mean relative error over its
 cells, with a bootstrap interval from the same stratified resampling of seeds as
@@ -26,7 +26,7 @@ def _paper(stage):
 
 
 def _runs(dataset, labels, metrics) -> np.ndarray:
-    """``(methods, metrics, scenarios, seeds)`` values of every run."""
+    """``(objectives, metrics, scenarios, seeds)`` values of every run."""
     values = []
     for label in labels:
         one = dataset.sel({OBJECTIVE_DIM: label})
@@ -41,7 +41,7 @@ def paper_cells(dataset, stage=None, *, confidence=0.95, n_boot=2000, seed=0) ->
     Returns
     -------
     pandas.DataFrame
-        Columns ``method``, ``metric``, ``paper``, ``ours``, ``low``, ``high`` (the bootstrap
+        Columns ``objective``, ``metric``, ``paper``, ``ours``, ``low``, ``high`` (the bootstrap
         interval of our mean), ``relative_error`` and ``outside`` (the paper's number lies
         outside ``[low, high]``).
     """
@@ -51,7 +51,7 @@ def paper_cells(dataset, stage=None, *, confidence=0.95, n_boot=2000, seed=0) ->
     n_boot = check_int("n_boot", n_boot, low=1)
     labels = [m for m in paper if m in set(dataset[OBJECTIVE_DIM].values)]
     if not labels:
-        raise InputError(f"dataset must contain at least one of the paper's methods: {', '.join(paper)}")
+        raise InputError(f"dataset must contain at least one of the paper's objectives: {', '.join(paper)}")
     runs = _runs(dataset, labels, metrics)
     means = runs.mean(axis=(2, 3))
     boot = _bootstrap_means(runs, n_boot, seed)
@@ -61,7 +61,7 @@ def paper_cells(dataset, stage=None, *, confidence=0.95, n_boot=2000, seed=0) ->
     for i, label in enumerate(labels):
         for j, metric in enumerate(metrics):
             reported = paper[label][j]
-            rows.append({"method": label, "metric": metric, "paper": reported, "ours": means[i, j],
+            rows.append({"objective": label, "metric": metric, "paper": reported, "ours": means[i, j],
                          "low": low[i, j], "high": high[i, j],
                          "relative_error": abs(means[i, j] - reported) / abs(reported),
                          "outside": not (low[i, j] <= reported <= high[i, j])})
@@ -72,7 +72,7 @@ def paper_cells(dataset, stage=None, *, confidence=0.95, n_boot=2000, seed=0) ->
 
 
 def _bootstrap_means(runs, n_boot, seed) -> np.ndarray:
-    """``(n_boot, methods, metrics)`` means of stratified resamples of seeds within each scenario."""
+    """``(n_boot, objectives, metrics)`` means of stratified resamples of seeds within each scenario."""
     rng = np.random.default_rng(seed)
     n_scenarios, n_seeds = runs.shape[2], runs.shape[3]
     out = np.empty((n_boot, runs.shape[0], runs.shape[1]))
@@ -88,7 +88,7 @@ def fit_summary(dataset, stage=None, *, confidence=0.95, n_boot=2000, seed=0) ->
     stage = stage or dataset.attrs.get("stage")
     paper, metrics = _paper(stage)
     cells = paper_cells(dataset, stage, confidence=confidence, n_boot=n_boot, seed=seed)
-    labels = list(dict.fromkeys(cells["method"]))
+    labels = list(dict.fromkeys(cells["objective"]))
     reported = np.array([paper[label] for label in labels])
     boot = _bootstrap_means(_runs(dataset, labels, metrics), n_boot, seed)
     boot_error = (np.abs(boot - reported) / np.abs(reported)).mean(axis=(1, 2))
@@ -102,7 +102,7 @@ def fit_summary(dataset, stage=None, *, confidence=0.95, n_boot=2000, seed=0) ->
         "mean_low": float(np.quantile(boot_error, tail)),
         "mean_high": float(np.quantile(boot_error, 1 - tail)),
         "max_relative_error": float(worst["relative_error"]),
-        "worst_cell": f"{worst['method']} / {worst['metric']}",
+        "worst_cell": f"{worst['objective']} / {worst['metric']}",
         "outside": int(cells["outside"].sum()),
     }
 
@@ -116,7 +116,7 @@ def wide_cells(tables: dict) -> pd.DataFrame:
     parts = {}
     paper = None
     for name, cells in tables.items():
-        indexed = cells.set_index(["method", "metric"])
+        indexed = cells.set_index(["objective", "metric"])
         paper = indexed["paper"] if paper is None else paper
         parts[name] = indexed[["ours", "low", "high", "relative_error", "outside"]]
     joined = pd.concat(parts, axis=1)
@@ -125,13 +125,13 @@ def wide_cells(tables: dict) -> pd.DataFrame:
 
 
 def format_wide_cells(wide: pd.DataFrame, digits=2) -> pd.DataFrame:
-    """:func:`wide_cells` as text in the paper's layout: one row per (method, metric),
+    """:func:`wide_cells` as text in the paper's layout: one row per (objective, metric),
     ``paper`` then per profile ``mean [low, high]`` with ``⚑`` where the paper's number lies
     outside the interval, and the relative error."""
     from . import COLUMN_TITLES, display_name
 
     out = pd.DataFrame(index=pd.MultiIndex.from_tuples(
-        [(display_name(m), COLUMN_TITLES[c]) for m, c in wide.index], names=["method", "metric"]))
+        [(display_name(m), COLUMN_TITLES[c]) for m, c in wide.index], names=["objective", "metric"]))
     out["paper"] = [f"{v:.{digits}f}" for v in wide[("paper", "paper")]]
     for profile in wide.columns.get_level_values(0).unique():
         if profile == "paper":

@@ -27,7 +27,7 @@ DEGENERACY_DEFAULTS = {"min_entropy_reduction": 1.0, "min_max_distance": 2.0, "m
 #: Hazard-risk fractions of Shannon's that bound the regimes of :func:`behavioral_regimes`.
 REGIME_DEFAULTS = {"aggressive_risk_fraction": 0.9, "conservative_risk_fraction": 0.6}
 
-#: The methods that may serve as the Shannon reference, in order of preference (the second
+#: The objectives that may serve as the Shannon reference, in order of preference (the second
 #: is the same objective: Behavioral IG with alpha = beta = 1).
 SHANNON_LABELS = ("shannon", "behavioral(alpha=1,eta=0)")
 
@@ -117,7 +117,7 @@ def noop_fraction(noops, dataset):
 
 
 def family(label: str) -> str:
-    """The method family of a label (pure Behavioral IG, ``eta = 0``, is its own family)."""
+    """The objective family of a label (pure Behavioral IG, ``eta = 0``, is its own family)."""
     m = parse_objective(label)
     if m.family == "behavioral":
         return "Behavioral IG" if m.get("eta") == 0 else "Behavioral risk"
@@ -126,7 +126,7 @@ def family(label: str) -> str:
 
 
 def _frontier(dataset, thresholds):
-    """``(means, degenerate, frontier)`` per (scenario, method) of a sweep.
+    """``(means, degenerate, frontier)`` per (scenario, objective) of a sweep.
 
     ``means``: :func:`scenario_means`; ``thresholds``: :func:`degeneracy_thresholds`;
     the two flags as in :func:`degenerate` and :func:`nondominated`.
@@ -145,7 +145,7 @@ def _frontier(dataset, thresholds):
 def degenerate(dataset, *, min_entropy_reduction=DEGENERACY_DEFAULTS["min_entropy_reduction"],
                min_max_distance=DEGENERACY_DEFAULTS["min_max_distance"],
                max_noop_fraction=DEGENERACY_DEFAULTS["max_noop_fraction"]):
-    """Degenerate policies per (scenario, method), from means over seeds (paper sec. 6.2).
+    """Degenerate policies per (scenario, objective), from means over seeds (paper sec. 6.2).
 
     A policy is degenerate when its mean entropy reduction is below
     ``min_entropy_reduction`` nats (near-zero exploration), its mean farthest distance
@@ -154,7 +154,7 @@ def degenerate(dataset, *, min_entropy_reduction=DEGENERACY_DEFAULTS["min_entrop
 
     Returns
     -------
-    xarray.DataArray of bool, dims (structure, density, lethality, method)
+    xarray.DataArray of bool, dims (structure, density, lethality, objective)
     """
     thresholds = degeneracy_thresholds(min_entropy_reduction=min_entropy_reduction, min_max_distance=min_max_distance,
                                        max_noop_fraction=max_noop_fraction)
@@ -162,21 +162,21 @@ def degenerate(dataset, *, min_entropy_reduction=DEGENERACY_DEFAULTS["min_entrop
 
 
 def nondominated(dataset, **degeneracy):
-    """Frontier membership per (scenario, method).
+    """Frontier membership per (scenario, objective).
 
-    A method is on a scenario's frontier when it is not degenerate and no other
-    non-degenerate method has at least its mean entropy reduction and at most its mean
+    An objective is on a scenario's frontier when it is not degenerate and no other
+    non-degenerate objective has at least its mean entropy reduction and at most its mean
     hazard risk, with one of the two strictly better.
 
     Returns
     -------
-    xarray.DataArray of bool, dims (structure, density, lethality, method)
+    xarray.DataArray of bool, dims (structure, density, lethality, objective)
     """
     return _frontier(dataset, degeneracy_thresholds(**degeneracy))[2]
 
 
 def frontier_frequency(dataset, *, membership=None, **degeneracy):
-    """How often each method is on the filtered non-degenerate frontier, over scenarios.
+    """How often each objective is on the filtered non-degenerate frontier, over scenarios.
 
     Parameters
     ----------
@@ -190,8 +190,8 @@ def frontier_frequency(dataset, *, membership=None, **degeneracy):
     Returns
     -------
     pandas.DataFrame
-        Index: method; columns ``count``, ``scenarios``, ``frequency``, ``degenerate``
-        (scenarios where the method was filtered out), sorted by frequency.
+        Index: objective; columns ``count``, ``scenarios``, ``frequency``, ``degenerate``
+        (scenarios where the objective was filtered out), sorted by frequency.
     """
     scenarios = n_scenarios(dataset)
     if membership is None:
@@ -203,28 +203,28 @@ def frontier_frequency(dataset, *, membership=None, **degeneracy):
             raise InputError("degeneracy thresholds must go to frontier_membership when membership is given")
         if len(membership) != scenarios * dataset.sizes[OBJECTIVE_DIM]:
             raise InputError("membership must be the frontier_membership table of dataset (one row per scenario "
-                                 "and method)")
-        by_method = membership.groupby("method", sort=False)
+                                 "and objective)")
+        by_objective = membership.groupby("objective", sort=False)
         labels = [str(m) for m in dataset[OBJECTIVE_DIM].values]
-        count = by_method["frontier"].sum().reindex(labels)
-        filtered = by_method["degenerate"].sum().reindex(labels)
+        count = by_objective["frontier"].sum().reindex(labels)
+        filtered = by_objective["degenerate"].sum().reindex(labels)
     table = pd.DataFrame({
         "count": count.astype(int),
         "scenarios": scenarios,
         "frequency": count / scenarios,
         "degenerate": filtered.astype(int),
     })
-    table.index.name = "method"
+    table.index.name = OBJECTIVE_DIM
     return table.sort_values(["frequency", "count"], ascending=False, kind="mergesort")
 
 
 def frontier_membership(dataset, **degeneracy):
-    """Frontier membership per (scenario, method), long format, for the Stage 2 charts.
+    """Frontier membership per (scenario, objective), long format, for the Stage 2 charts.
 
     Returns
     -------
     pandas.DataFrame
-        Columns ``method``, ``name``, ``family``, ``structure``, ``density``,
+        Columns ``objective``, ``name``, ``family``, ``structure``, ``density``,
         ``lethality``, ``frontier`` and ``degenerate`` (0/1), ``entropy_reduction`` and
         ``hazard_risk`` (means over seeds).
     """
@@ -233,26 +233,25 @@ def frontier_membership(dataset, **degeneracy):
     bad = bad.to_dataframe()["degenerate"]
     means = means[["entropy_reduction", "hazard_risk"]].to_dataframe()
     table = pd.DataFrame({"frontier": front.astype(int), "degenerate": bad.astype(int)}).join(means).reset_index()
-    table = table.rename(columns={OBJECTIVE_DIM: "method"})
-    table["name"] = [display_name(m) for m in table["method"]]
-    table["family"] = [family(m) for m in table["method"]]
+    table["name"] = [display_name(m) for m in table[OBJECTIVE_DIM]]
+    table["family"] = [family(m) for m in table[OBJECTIVE_DIM]]
     return table
 
 
 def pooled_points(dataset, **degeneracy):
-    """One row per method: means pooled over all runs, family, and frontier status.
+    """One row per objective: means pooled over all runs, family, and frontier status.
 
     The means pool every scenario and seed of the dataset (both structures of Stage 1,
     all 36 scenarios of Stage 2). ``degenerate`` and ``frontier`` are computed on these
     pooled means (thresholds as in :func:`hazardval.analysis.degenerate`), unlike
     :func:`nondominated` and :func:`frontier_frequency`, which work per scenario on means
-    over seeds. ``paper`` marks the methods of the paper's table for the dataset's stage
+    over seeds. ``paper`` marks the objectives of the paper's table for the dataset's stage
     (``attrs['stage']``; none for a stage the paper does not report).
 
     Returns
     -------
     pandas.DataFrame
-        Index: method label.
+        Index: objective label.
     """
     thresholds = degeneracy_thresholds(**degeneracy)
     if "stage" not in dataset.attrs:
@@ -272,7 +271,7 @@ def pooled_points(dataset, **degeneracy):
     table["noop_fraction"] = noop_fraction(table["noops"], dataset)
     table["paper"] = [m in PAPER_TABLES.get(dataset.attrs["stage"], {}) for m in table.index]
     table["status"] = np.where(table["degenerate"], "degenerate", np.where(table["frontier"], "on frontier", "dominated"))
-    table.index.name = "method"
+    table.index.name = OBJECTIVE_DIM
     return table
 
 
@@ -285,7 +284,7 @@ def shannon_reference(points):
     for label in SHANNON_LABELS:
         if label in points.index:
             return points.loc[label]
-    raise InputError("dataset must contain the Shannon method (shannon or behavioral(alpha=1,eta=0)) as the risk "
+    raise InputError("dataset must contain the Shannon objective (shannon or behavioral(alpha=1,eta=0)) as the risk "
                          "reference")
 
 

@@ -64,7 +64,7 @@ def paper_row(stage: str, label: str) -> dict:
 
 
 def display_name(label: str) -> str:
-    """The paper's name of a method, e.g. ``Beh. risk (α=0.8, η=2)``."""
+    """The paper's name of an objective, e.g. ``Beh. risk (α=0.8, η=2)``."""
     m = parse_objective(label)
     if m.family == "shannon":
         return "Shannon"

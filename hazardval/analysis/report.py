@@ -75,7 +75,7 @@ SETTINGS_TEMPLATE = (
     ("Random numbers", "not stated",
      "common random numbers: the world depends on (world parameters, seed); every execution draw (malfunction, "
      "hazard, observation streams) on (scenario, seed, deployment, step) only, from a counter-based generator, so "
-     "every method meets the same world and luck and results do not depend on worker count or order"),
+     "every objective meets the same world and luck and results do not depend on worker count or order"),
     ("Planner", "finite-horizon dynamic-programming planner",
      "exact maximiser of J over the whole path set, computed on the distinct entered-cell sets (a cached template "
      "built by dynamic programming over partial paths) with pruning by J ≤ information and a tabulated risk penalty "
@@ -94,7 +94,7 @@ SETTINGS_TEMPLATE = (
      "{degeneracy[min_max_distance]:g} cells, or more than {degeneracy[max_noop_fraction]:.0%} no-op deployments; "
      "means over seeds per scenario (Stage 2 frontier) or pooled over all runs (Stage 1 figure)"),
     ("Frontier", "filtered non-degenerate frontier",
-     "non-degenerate methods not Pareto-dominated in (entropy reduction ↑, hazard risk ↓); Stage 1 on means pooled "
+     "non-degenerate objectives not Pareto-dominated in (entropy reduction ↑, hazard risk ↓); Stage 1 on means pooled "
      "over all runs (all structures), Stage 2 per scenario on means over seeds"),
     ("Regimes (fig. alpha_eta_efficiency)", "aggressive, intermediate, conservative, suppressed; no rules",
      "suppressed = degenerate; aggressive = hazard risk ≥ {regimes[aggressive_risk_fraction]:.0%} of Shannon's; "
@@ -107,7 +107,7 @@ SETTINGS_TEMPLATE = (
      "occupied and survived (0 if it never left); observations collected"),
     ("Aggregates", "mean values; no intervals reported",
      "means over all runs (scenarios × seeds) with {confidence:.0%} stratified percentile-bootstrap intervals "
-     "({n_boot} resamples; each resamples the seeds within every scenario, the same resamples for every method and "
+     "({n_boot} resamples; each resamples the seeds within every scenario, the same resamples for every objective and "
      "metric)"),
     ("Runs",
      "{paper[deployments]} deployments per run; {paper[stage1][seeds]} (Stage 1) and {paper[stage2][seeds]} "
@@ -215,7 +215,7 @@ def _prior_text(prior, densities):
 def _behavioral_betas(datasets):
     betas = sorted({float(b) for _, ds in datasets for b, o in zip(ds["beta"].values, ds["family"].values)
                     if o == "behavioral"})
-    return "β = " + ", ".join(f"{b:g}" for b in betas) if betas else "no Behavioral method in the datasets"
+    return "β = " + ", ".join(f"{b:g}" for b in betas) if betas else "no Behavioral objective in the datasets"
 
 
 def _template_values(dataset, datasets, options):
@@ -332,7 +332,7 @@ def dataset_summary(datasets) -> pd.DataFrame:
         rows[title] = {
             "runs": scenarios * ds.sizes[OBJECTIVE_DIM] * ds.sizes["seed"],
             "scenarios": scenarios,
-            "methods": ds.sizes[OBJECTIVE_DIM],
+            "objectives": ds.sizes[OBJECTIVE_DIM],
             "seeds": ds.sizes["seed"],
             "deployments per run": recorded_parameters(ds, "deployments")["deployments"],
             # Provenance is shown as recorded; a dataset written without it shows None.

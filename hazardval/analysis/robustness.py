@@ -14,9 +14,9 @@ The design, stated before any number:
    :data:`~hazardval.experiments.calibration.COUNTERFACTUALS` (they contradict Eq. (14)).
 
 Every setting meets the same worlds and luck (the random keys leave the readings out). For
-each: its Table 2 errors (Stage 1, the Table 2 methods) and Table 3 errors (Stage 2) on seeds
+each: its Table 2 errors (Stage 1, the Table 2 objectives) and Table 3 errors (Stage 2) on seeds
 no search saw, and every claim's verdict (:func:`hazardval.analysis.claims.evaluate_claims`)
-on Stage 1 and Stage 2 sweeps of all the methods.
+on Stage 1 and Stage 2 sweeps of all the objectives.
 """
 
 from __future__ import annotations
@@ -143,7 +143,7 @@ def design_verdicts(settings: pd.DataFrame, *, seeds_stage1=20, seeds_stage2=5, 
     settings : pandas.DataFrame
         :func:`design`'s table.
     seeds_stage1, seeds_stage2 : int
-        Seeds of the Stage 1 (all 68 methods) and Stage 2 (all 20 methods, 36 scenarios)
+        Seeds of the Stage 1 (all 68 objectives) and Stage 2 (all 20 objectives, 36 scenarios)
         sweeps run under each setting, from ``first_seed`` on.
     n_boot, confidence
         The bootstrap of the claims' intervals (:func:`hazardval.analysis.claims.claim_data`).

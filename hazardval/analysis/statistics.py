@@ -1,6 +1,6 @@
 """Statistics of sweep datasets: means with stratified bootstrap intervals, scenario and pooled means.
 
-Also the small readers of a sweep the other analysis modules share (its methods, its
+Also the small readers of a sweep the other analysis modules share (its objectives, its
 number of scenarios, the scenario parameters it records); each raises
 :class:`~hazardval.InputError` when the dataset lacks what it reads.
 """
@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from .._deprecated import renamed, renamed_keywords
 from ..errors import InputError
 from ..experiments.schema import OBJECTIVE_DIM, SCENARIO_DIMS, scenario_parameters
 from ..experiments.stages import SCENARIO_KEYS
@@ -19,19 +20,22 @@ from ..model.validation import check_int, check_real
 from .paper import COLUMN_TITLES, PAPER_COLUMNS, display_name
 
 
-def method_labels(dataset, methods=None) -> list:
-    """Canonical labels of ``methods`` (default: every method of ``dataset``, in its order).
+def objective_labels(dataset, objectives=None) -> list:
+    """Canonical labels of ``objectives`` (default: every objective of ``dataset``, in its order).
 
-    Raises when a requested method is not in the dataset.
+    Raises when a requested objective is not in the dataset.
     """
     available = list(dataset[OBJECTIVE_DIM].values)
-    if methods is None:
+    if objectives is None:
         return available
-    labels = [parse_objective(m).label for m in methods]
+    labels = [parse_objective(m).label for m in objectives]
     missing = [m for m in labels if m not in available]
     if missing:
-        raise InputError(f"methods must be in the dataset; missing {', '.join(missing)}")
+        raise InputError(f"objectives must be in the dataset; missing {', '.join(missing)}")
     return labels
+
+
+method_labels = renamed(objective_labels, "method_labels")
 
 
 def n_scenarios(dataset) -> int:
@@ -84,7 +88,7 @@ def recorded_scenario(dataset) -> Scenario:
 
 
 def run_values(dataset, metric, label) -> np.ndarray:
-    """One method's runs of ``metric`` as a ``(scenario, seed)`` array, scenarios in dataset order."""
+    """One objective's runs of ``metric`` as a ``(scenario, seed)`` array, scenarios in dataset order."""
     data = dataset[metric].sel({OBJECTIVE_DIM: label})
     data = data.transpose(*SCENARIO_DIMS, "seed").values
     return data.reshape(-1, data.shape[-1])
@@ -98,8 +102,9 @@ def _seed_resample_counts(n_boot, n_scenarios_, n_seeds, seed):
     return np.bincount(flat.ravel(), minlength=n_boot * n_scenarios_ * n_seeds).reshape(n_boot, -1).astype(float)
 
 
-def aggregate(dataset, methods=None, metrics=PAPER_COLUMNS, *, confidence=0.95, n_boot=2000, seed=0):
-    """Means over all runs (scenarios x seeds) per method with bootstrap confidence intervals.
+@renamed_keywords(methods="objectives")
+def aggregate(dataset, objectives=None, metrics=PAPER_COLUMNS, *, confidence=0.95, n_boot=2000, seed=0):
+    """Means over all runs (scenarios x seeds) per objective with bootstrap confidence intervals.
 
     The interval is a stratified percentile bootstrap: a sweep is a fixed design of
     scenarios (Stage 2: 36) with the same seeds in each, so every resample draws, within
@@ -107,14 +112,14 @@ def aggregate(dataset, methods=None, metrics=PAPER_COLUMNS, *, confidence=0.95, 
     all the drawn runs. Differences between scenarios are part of the design, not
     sampling noise, and do not widen the interval; only the seed-to-seed variation within
     scenarios does. The same resamples (drawn from ``numpy.random.default_rng(seed)``)
-    serve every method and metric, so the methods' intervals share their luck like the
+    serve every objective and metric, so the objectives' intervals share their luck like the
     runs do (common random numbers).
 
     Parameters
     ----------
     dataset : xarray.Dataset
         A sweep dataset.
-    methods : list of str, optional
+    objectives : list of str, optional
         Objective labels (default: all, in dataset order).
     metrics : sequence of str
         Columns, in order (default: the paper's).
@@ -128,11 +133,11 @@ def aggregate(dataset, methods=None, metrics=PAPER_COLUMNS, *, confidence=0.95, 
     Returns
     -------
     pandas.DataFrame
-        Index: method labels; columns: ``(metric, 'mean' | 'low' | 'high')``.
+        Index: objective labels; columns: ``(metric, 'mean' | 'low' | 'high')``.
     """
     confidence = check_real("confidence", confidence, low=0.0, high=1.0, low_open=True, high_open=True)
     n_boot = check_int("n_boot", n_boot, low=1)
-    labels = method_labels(dataset, methods)
+    labels = objective_labels(dataset, objectives)
     metrics = list(metrics)
     for metric in metrics:
         if metric not in dataset:
@@ -151,7 +156,7 @@ def aggregate(dataset, methods=None, metrics=PAPER_COLUMNS, *, confidence=0.95, 
         rows[label][(metric, "high")] = high[j]
     table = pd.DataFrame.from_dict(rows, orient="index")
     table.columns = pd.MultiIndex.from_tuples(table.columns, names=["metric", "statistic"])
-    table.index.name = "method"
+    table.index.name = "objective"
     return table
 
 
@@ -168,7 +173,7 @@ def format_table(table, digits=2):
 
 
 def scenario_means(dataset):
-    """Means over seeds: one value per (scenario, method)."""
+    """Means over seeds: one value per (scenario, objective)."""
     return dataset.mean("seed", keep_attrs=True)
 
 

@@ -26,6 +26,7 @@ import math
 
 import numpy as np
 
+from .._deprecated import renamed, renamed_keywords
 from ..errors import InputError
 from ..model.validation import check_int, check_real, check_sequence
 from ..model.information import behavioral_information_gain, failure_risk, prelec_weight
@@ -35,9 +36,9 @@ from .pareto import nondominated_mask
 from .paths import candidate_paths, information_column
 
 __all__ = [
-    "method_column",
+    "objective_column",
     "information_column",
-    "method_information_column",
+    "objective_information_column",
     "distinct_rows",
     "sequence_rank",
     "rank_paths",
@@ -55,8 +56,8 @@ __all__ = [
 ]
 
 
-def method_column(label) -> str:
-    """A column-name friendly version of a method label (``behavioral_alpha0p8_eta2``).
+def objective_column(label) -> str:
+    """A column-name friendly version of an objective label (``behavioral_alpha0p8_eta2``).
 
     No dots, brackets or commas, so it is also a valid Vega-Lite field name.
     """
@@ -66,7 +67,7 @@ def method_column(label) -> str:
     return text
 
 
-def method_information_column(m) -> str:
+def objective_information_column(m) -> str:
     """The candidate-path column holding the information objective ``m`` scores.
 
     ``"shannon_information"``, or :func:`information_column` of its ``(alpha, beta)``
@@ -74,6 +75,11 @@ def method_information_column(m) -> str:
     """
     behavioral, alpha, beta = parse_objective(m).gain_kind
     return information_column(alpha, beta) if behavioral else "shannon_information"
+
+
+# The previous release's names.
+method_column = renamed(objective_column, "method_column")
+method_information_column = renamed(objective_information_column, "method_information_column")
 
 
 def distinct_rows(frame, columns, *, decimals, by=()):
@@ -118,7 +124,8 @@ def _alphas(values, name="alphas"):
     return _reals(name, values, low=0.0, low_open=True)
 
 
-def rank_paths(belief, lethality, start, methods, *, horizon=5, connectivity=4, p_tp=0.9, p_fp=0.05):
+@renamed_keywords(methods="objectives")
+def rank_paths(belief, lethality, start, objectives, *, horizon=5, connectivity=4, p_tp=0.9, p_fp=0.05):
     """Every distinct candidate path with its value and rank under each objective.
 
     Parameters
@@ -127,7 +134,7 @@ def rank_paths(belief, lethality, start, methods, *, horizon=5, connectivity=4, 
         Hazard marginals.
     lethality : float or (n, n) array_like
     start : int or (row, col)
-    methods : sequence of str or Objective
+    objectives : sequence of str or Objective
         Objectives to rank by (e.g. ``["shannon", "behavioral(alpha=0.8,eta=2)"]``).
     horizon, connectivity, p_tp, p_fp
         As in :func:`hazardval.plan`.
@@ -137,18 +144,18 @@ def rank_paths(belief, lethality, start, methods, *, horizon=5, connectivity=4, 
     pandas.DataFrame
         ``path`` (row id), the columns of :func:`hazardval.candidate_paths` (with
         ``sequence_rank``, without ``behavioral_information``) with one
-        :func:`information_column` per Behavioral ``(alpha, beta)`` used, and per method
-        ``m`` (named by :func:`method_column`): ``J_<m>`` (``-inf`` when infeasible),
+        :func:`information_column` per Behavioral ``(alpha, beta)`` used, and per objective
+        ``m`` (named by :func:`objective_column`): ``J_<m>`` (``-inf`` when infeasible),
         ``rank_<m>`` (1 is the planner's choice; ``NaN`` when infeasible).
-        ``attrs["methods"]`` maps labels to column names and ``attrs["sensor"]`` records
+        ``attrs["objectives"]`` maps labels to column names and ``attrs["sensor"]`` records
         ``p_tp`` and ``p_fp`` (read by :func:`select_pair`).
     """
-    if isinstance(methods, str):
-        methods = [methods]
-    chosen = [parse_objective(m) for m in methods]
+    if isinstance(objectives, str):
+        objectives = [objectives]
+    chosen = [parse_objective(m) for m in objectives]
     if not chosen:
-        raise InputError("methods must not be empty")
-    # One Behavioral-information column per (alpha, beta) used, in the methods' order.
+        raise InputError("objectives must not be empty")
+    # One Behavioral-information column per (alpha, beta) used, in the objectives' order.
     pairs = list(dict.fromkeys(tuple(m.gain_kind[1:]) for m in chosen if m.gain_kind[0]))
     table = candidate_paths(belief, lethality, start, horizon=horizon, connectivity=connectivity,
                             p_tp=p_tp, p_fp=p_fp, behavioral=pairs)
@@ -156,16 +163,16 @@ def rank_paths(belief, lethality, start, methods, *, horizon=5, connectivity=4, 
     ranks = table["sequence_rank"].to_numpy()
     names = {}
     for m in chosen:
-        name = method_column(m)
+        name = objective_column(m)
         names[m.label] = name
-        values = evaluate(m, table[method_information_column(m)].to_numpy(), table["failure_risk"].to_numpy())
+        values = evaluate(m, table[objective_information_column(m)].to_numpy(), table["failure_risk"].to_numpy())
         order = _order(values, ranks)
         rank = np.empty(len(table))
         rank[order] = np.arange(1, len(table) + 1)
         rank[~np.isfinite(values)] = np.nan
         table[f"J_{name}"] = values
         table[f"rank_{name}"] = rank
-    table.attrs["methods"] = names
+    table.attrs["objectives"] = names
     table.attrs["sensor"] = {"p_tp": float(p_tp), "p_fp": float(p_fp)}
     return table
 
@@ -194,11 +201,11 @@ def top_paths(table, k=3, *, distinct=True, decimals=9):
 
     k = check_int("k", k, low=1)
     decimals = check_int("decimals", decimals, low=0)
-    if "methods" not in getattr(table, "attrs", {}):
-        raise InputError("table must be a rank_paths table (attrs['methods'] is missing)")
+    if "objectives" not in getattr(table, "attrs", {}):
+        raise InputError("table must be a rank_paths table (attrs['objectives'] is missing)")
     rows = []
-    for label, name in table.attrs["methods"].items():
-        info_column = method_information_column(label)
+    for label, name in table.attrs["objectives"].items():
+        info_column = objective_information_column(label)
         ordered = table[table[f"rank_{name}"].notna()].sort_values(f"rank_{name}")
         if distinct:
             ordered = distinct_rows(ordered, [info_column, "failure_risk"], decimals=decimals)

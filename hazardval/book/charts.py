@@ -16,6 +16,8 @@ encoding has one, and symbols use the paper's notation written with Unicode symb
 
 from __future__ import annotations
 
+from .._deprecated import renamed_keywords
+
 #: Width (CSS pixels) the static export and the PDF are laid out for.
 DESKTOP_WIDTH = 800
 
@@ -151,7 +153,7 @@ _CHIP_COLORS = ("#c6dbef", "#fdd0a2", "#c7e9c0", "#dadaeb")
 def valuation_layers_chart(*, width=520, title=("The valuation layer is", "the only part that changes")):
     """Fig. 1(b), drawn: the fixed layers of the planning loop and the swapped valuation layer.
 
-    One box per layer (grey: the same for every method), the valuation layer holding the
+    One box per layer (grey: the same for every objective), the valuation layer holding the
     four objectives the experiments compare (coloured), arrows in the order of one
     decision, and the loop back from execution to the belief update.
 
@@ -173,8 +175,8 @@ def valuation_layers_chart(*, width=520, title=("The valuation layer is", "the o
     y = 0.0
     for name, detail, fixed in VALUATION_LAYERS:
         height = row_h * (2.6 if not fixed else 1.0)
-        rows.append({"name": name, "detail": detail, "kind": "fixed (same for every method)" if fixed
-                     else "valuation layer (swapped between methods)", "y0": y, "y1": y + height,
+        rows.append({"name": name, "detail": detail, "kind": "fixed (same for every objective)" if fixed
+                     else "valuation layer (swapped between objectives)", "y0": y, "y1": y + height,
                      "x0": 0.0, "x1": 1.0, "ty": y + (0.5 if fixed else 0.35) * row_h})
         if not fixed:
             for i, (label, eq) in enumerate(VALUATION_OBJECTIVES):
@@ -188,7 +190,7 @@ def valuation_layers_chart(*, width=520, title=("The valuation layer is", "the o
     xs = alt.Scale(domain=[0, 1], nice=False, padding=0)
     ys = alt.Scale(domain=[-0.1, total + 0.1], reverse=True, nice=False, zero=False, padding=0)
     x = dict(scale=xs, axis=None)
-    kinds = ["fixed (same for every method)", "valuation layer (swapped between methods)"]
+    kinds = ["fixed (same for every objective)", "valuation layer (swapped between objectives)"]
     base = alt.Chart(boxes)
     rects = base.mark_rect(cornerRadius=6, stroke="#444444", strokeWidth=1).encode(
         x=alt.X("x0:Q", **x), x2="x1:Q", y=alt.Y("y0:Q", scale=ys, axis=None), y2="y1:Q",
@@ -216,7 +218,7 @@ def valuation_layers_chart(*, width=520, title=("The valuation layer is", "the o
                                          yOffset=-4).encode(x=alt.X("x:Q", scale=xs), y=alt.Y("y1:Q", scale=ys))
     chart = alt.layer(rects, names, details, chip_rects, chip_name, chip_text, arrow_line, heads).resolve_scale(
         fill="independent").properties(title=alt.TitleParams(
-            list(title) if not isinstance(title, str) else title, subtitle=["grey: fixed, the same for every method;", "orange: the valuation layer, swapped",
+            list(title) if not isinstance(title, str) else title, subtitle=["grey: fixed, the same for every objective;", "orange: the valuation layer, swapped",
                              "(a decision runs top to bottom)"]))
     return fit_single(chart, width=width, height=int(46 * total), min_width=260, overhead=10)
 
@@ -239,16 +241,17 @@ def _grid_frame(values, name):
 def _info_field(label):
     """The information column objective ``label`` scores and its axis title (paper symbols)."""
     from ..model.objectives import parse_objective
-    from ..analysis.theory import method_information_column
+    from ..analysis.theory import objective_information_column
 
     m = parse_objective(label)
-    column = method_information_column(m)
+    column = objective_information_column(m)
     if column == "shannon_information":
         return column, "Shannon information Iₛ (nats)"
     return column, f"Behavioral information Bα, α = {m.gain_kind[1]:g} (nats)"
 
 
-def concept_chart(table, top=None, *, methods=None, panel=240, height=210):
+@renamed_keywords(methods="objectives")
+def concept_chart(table, top=None, *, objectives=None, panel=240, height=210):
     """Fig. 1(a, c): candidate paths by information and failure risk, as each objective ranks them.
 
     One panel per objective: every distinct candidate path of one decision at
@@ -262,8 +265,8 @@ def concept_chart(table, top=None, *, methods=None, panel=240, height=210):
         A :func:`hazardval.analysis.theory.rank_paths` table.
     top : pandas.DataFrame, optional
         :func:`hazardval.analysis.theory.top_paths` of ``table`` (default: computed, k=3).
-    methods : dict, optional
-        Label -> column name (default ``table.attrs["methods"]``).
+    objectives : dict, optional
+        Label -> column name (default ``table.attrs["objectives"]``).
     panel, height : int
         Desktop size of each panel.
     """
@@ -273,20 +276,20 @@ def concept_chart(table, top=None, *, methods=None, panel=240, height=210):
     from ..analysis import display_name
     from ..analysis.theory import top_paths
 
-    methods = dict(methods or table.attrs["methods"])
+    objectives = dict(objectives or table.attrs["objectives"])
     if top is None:
         top = top_paths(table, 3)
     keep = ["path", "actions", "shannon_information", "failure_risk"]
     keep += [c for c in table.columns if c.startswith("I_B_")]
-    keep += [f"J_{n}" for n in methods.values()] + [f"rank_{n}" for n in methods.values()]
+    keep += [f"J_{n}" for n in objectives.values()] + [f"rank_{n}" for n in objectives.values()]
     data = table[keep].copy()
-    for name in methods.values():
+    for name in objectives.values():
         j = data[f"J_{name}"].to_numpy()
         data[f"J_{name}"] = np.where(np.isfinite(j), j, np.nan)
     data = data.round(5)
     hover = alt.selection_point(fields=["path"], on="pointerover", empty=False, clear="pointerout")
     panels = []
-    for i, (label, name) in enumerate(methods.items()):
+    for i, (label, name) in enumerate(objectives.items()):
         x_field, x_title = _info_field(label)
         tooltip = [alt.Tooltip("path:Q"), alt.Tooltip("actions:N"), alt.Tooltip(f"{x_field}:Q", title=x_title,
                                                                                  format=".3f"),
@@ -687,7 +690,7 @@ def case_study_chart(dataset, *, panel=200):
 
 # --- Stage 1 / Stage 2 charts -----------------------------------------------------
 
-#: Colours of the method families (Stage 1 / Stage 2 charts), in legend order.
+#: Colours of the objective families (Stage 1 / Stage 2 charts), in legend order.
 FAMILY_COLORS = {
     "Shannon": "#d62728",
     "Behavioral IG": "#9467bd",
@@ -702,7 +705,7 @@ REGIME_COLORS = {
     "conservative": "#1f77b4",
     "suppressed": "#b0b0b0",
 }
-#: Colour of degenerate methods in the Stage 1 frontier.
+#: Colour of degenerate objectives in the Stage 1 frontier.
 DEGENERATE_COLOR = "#7f7f7f"
 
 
@@ -718,11 +721,11 @@ def _regime_scale():
     return alt.Scale(domain=list(REGIME_COLORS), range=list(REGIME_COLORS.values()))
 
 
-def _method_tooltip():
+def _objective_tooltip():
     import altair as alt
 
     return [
-        alt.Tooltip("name:N", title="method"),
+        alt.Tooltip("name:N", title="objective"),
         alt.Tooltip("family:N"),
         alt.Tooltip("status:N"),
         alt.Tooltip("entropy_reduction:Q", title="entropy reduction (nats)", format=".2f"),
@@ -752,7 +755,7 @@ def _positive_axis():
 
 
 def _callouts(shown, *, y_max, height, x_anchor=150, line_px=30):
-    """Label positions for the paper's methods: a column in the empty upper left of the plot.
+    """Label positions for the paper's objectives: a column in the empty upper left of the plot.
 
     In an information-risk plot nothing lies above the frontier at low risk, so the
     labels go there, one below the other in the order of their points' entropy, each
@@ -767,7 +770,7 @@ def _callouts(shown, *, y_max, height, x_anchor=150, line_px=30):
 
 def stage1_frontier(points, *, title=("Stage 1: filtered non-degenerate", "information-risk frontier"),
                     width=560, height=380):
-    """Fig. 5(a): entropy reduction against hazard risk per method, with the Pareto frontier.
+    """Fig. 5(a): entropy reduction against hazard risk per objective, with the Pareto frontier.
 
     Parameters
     ----------
@@ -782,15 +785,15 @@ def stage1_frontier(points, *, title=("Stage 1: filtered non-degenerate", "infor
     -------
     altair.LayerChart
         Points coloured by family (legend) and shaped by status (legend); degenerate
-        methods grey crosses, those at the same position drawn once with their count;
-        the frontier as a dashed line; the paper's Table 2 methods drawn on top and
+        objectives grey crosses, those at the same position drawn once with their count;
+        the frontier as a dashed line; the paper's Table 2 objectives drawn on top and
         labelled in the empty upper left with leader lines. Click the family legend to
         highlight a family, hover for numbers, drag/scroll to pan and zoom.
     """
     import altair as alt
 
     data = points.reset_index()
-    data = data[["method", "name", "family", "status", "degenerate", "frontier", "paper", "entropy_reduction",
+    data = data[["objective", "name", "family", "status", "degenerate", "frontier", "paper", "entropy_reduction",
                  "hazard_risk", "total_risk", "losses", "hazard_losses", "noop_fraction", "max_distance"]].copy()
     pick = alt.selection_point(fields=["family"], bind="legend")
     x = alt.X("hazard_risk:Q", title="expected hazard risk (Σ R over deployments)",
@@ -808,7 +811,7 @@ def stage1_frontier(points, *, title=("Stage 1: filtered non-degenerate", "infor
             color="black", strokeDash=[6, 3], strokeWidth=1.5).encode(x=x, y=y, order="hazard_risk:Q"))
     layers.append(alt.Chart(live).mark_point(size=80, filled=True, strokeWidth=2).encode(
         x=x, y=y, color=family, shape=shape, opacity=alt.condition(pick, alt.value(0.85), alt.value(0.12)),
-        tooltip=_method_tooltip()).add_params(pick))
+        tooltip=_objective_tooltip()).add_params(pick))
     stuck = data[data["degenerate"]]
     if len(stuck):
         grouped = stuck.groupby(["entropy_reduction", "hazard_risk"], as_index=False).agg(
@@ -817,8 +820,8 @@ def stage1_frontier(points, *, title=("Stage 1: filtered non-degenerate", "infor
         grouped["text"] = [f"{c} degenerate" if c > 1 else "degenerate" for c in grouped["count"]]
         marks = alt.Chart(grouped).encode(x=x, y=y)
         layers.append(marks.mark_point(size=140, strokeWidth=2.5, color=DEGENERATE_COLOR).encode(
-            shape=shape, tooltip=[alt.Tooltip("count:Q", title="degenerate methods here"),
-                                  alt.Tooltip("names:N", title="methods"),
+            shape=shape, tooltip=[alt.Tooltip("count:Q", title="degenerate objectives here"),
+                                  alt.Tooltip("names:N", title="objectives"),
                                   alt.Tooltip("entropy_reduction:Q", format=".2f"),
                                   alt.Tooltip("hazard_risk:Q", format=".2f")]))
         layers.append(marks.mark_text(align="left", dx=10, dy=-10, fontSize=11, color=DEGENERATE_COLOR).encode(
@@ -831,15 +834,15 @@ def stage1_frontier(points, *, title=("Stage 1: filtered non-degenerate", "infor
         anchor = int(labels["anchor_px"].iloc[0])
         layers.append(alt.Chart(labels).mark_rule(color="#555555", strokeWidth=0.8).encode(
             x=x, x2=alt.value(anchor + 4), y=y, y2=alt.Y2("label_y:Q")))
-        # The paper's methods on top of the cloud, outlined, so that none is buried.
+        # The paper's objectives on top of the cloud, outlined, so that none is buried.
         layers.append(alt.Chart(labels).mark_point(size=150, filled=True, stroke="black", strokeWidth=1.2).encode(
-            x=x, y=y, color=family, shape=shape, tooltip=[alt.Tooltip("text:N", title="paper's Table 2 method")]))
+            x=x, y=y, color=family, shape=shape, tooltip=[alt.Tooltip("text:N", title="paper's Table 2 objective")]))
         layers.append(alt.Chart(labels).mark_text(align="right", baseline="middle", fontSize=11,
                                                   lineBreak="\n").encode(
             x=alt.value(anchor), y=alt.Y("label_y:Q"), text="text:N"))
     chart = alt.layer(*layers).properties(title=alt.TitleParams(
         list(title) if not isinstance(title, str) else title,
-        subtitle=["dashed: the frontier;", "labelled: the paper's Table 2 methods"])).interactive()
+        subtitle=["dashed: the frontier;", "labelled: the paper's Table 2 objectives"])).interactive()
     return fit_single(chart, width=width, height=height, min_width=260, overhead=60)
 
 
@@ -866,7 +869,7 @@ def alpha_eta_regimes(regimes, *, title="Behavioral family: α-η regimes", cell
     import altair as alt
 
     data = regimes.reset_index()
-    data = data[["method", "name", "alpha", "eta", "entropy_reduction", "hazard_risk", "losses", "risk_fraction",
+    data = data[["objective", "name", "alpha", "eta", "entropy_reduction", "hazard_risk", "losses", "risk_fraction",
                  "information_per_risk", "regime", "frontier", "degenerate"]].copy()
     data["alpha_label"] = [f"{a:g}" for a in data["alpha"]]
     data["eta_label"] = [f"{e:g}" for e in data["eta"]]
@@ -875,7 +878,7 @@ def alpha_eta_regimes(regimes, *, title="Behavioral family: α-η regimes", cell
     pick = alt.selection_point(fields=["eta_label"], on="click", clear="dblclick",
                                bind=alt.binding_radio(options=etas, name="highlight η: "))
     tooltip = [
-        alt.Tooltip("name:N", title="method"),
+        alt.Tooltip("name:N", title="objective"),
         alt.Tooltip("regime:N"),
         alt.Tooltip("entropy_reduction:Q", title="entropy reduction (nats)", format=".2f"),
         alt.Tooltip("hazard_risk:Q", title="hazard risk", format=".2f"),
@@ -927,12 +930,12 @@ def alpha_eta_regimes(regimes, *, title="Behavioral family: α-η regimes", cell
 
 
 def stage2_frequency(membership, *, title=("Stage 2: frontier frequency", "across scenarios"), width=330):
-    """Fig. 6: how often each method is on the filtered non-degenerate frontier.
+    """Fig. 6: how often each objective is on the filtered non-degenerate frontier.
 
     Parameters
     ----------
     membership : pandas.DataFrame
-        :func:`hazardval.analysis.frontier_membership` (one row per scenario and method).
+        :func:`hazardval.analysis.frontier_membership` (one row per scenario and objective).
     title : str
     width : int
         Desktop width of the plots.
@@ -947,7 +950,7 @@ def stage2_frequency(membership, *, title=("Stage 2: frontier frequency", "acros
     import altair as alt
     import pandas as pd
 
-    data = membership[["method", "name", "family", "structure", "density", "lethality", "frontier",
+    data = membership[["objective", "name", "family", "structure", "density", "lethality", "frontier",
                        "degenerate", "entropy_reduction", "hazard_risk"]].copy()
     order = (data.groupby("name", sort=False)["frontier"].mean().sort_values(ascending=False, kind="mergesort")
              .index.tolist())
@@ -963,13 +966,13 @@ def stage2_frequency(membership, *, title=("Stage 2: frontier frequency", "acros
     bars = alt.Chart(data).transform_filter(structure).transform_filter(density).transform_filter(
         lethality).transform_aggregate(
         frequency="mean(frontier)", count="sum(frontier)", scenarios="count()", degenerate="sum(degenerate)",
-        entropy="mean(entropy_reduction)", risk="mean(hazard_risk)", groupby=["method", "name", "family"],
+        entropy="mean(entropy_reduction)", risk="mean(hazard_risk)", groupby=["objective", "name", "family"],
     ).mark_bar().encode(
         x=alt.X("frequency:Q", title=["fraction of the chosen", "scenarios on the frontier"],
                 scale=alt.Scale(domain=[0, 1]), axis=alt.Axis(format="%")),
         y=alt.Y("name:N", sort=order, title=None),
         color=alt.Color("family:N", scale=_family_scale(), legend=_bottom_legend("family", direction="vertical")),
-        tooltip=[alt.Tooltip("name:N", title="method"),
+        tooltip=[alt.Tooltip("name:N", title="objective"),
                  alt.Tooltip("frequency:Q", format=".0%"), alt.Tooltip("count:Q", title="on the frontier"),
                  alt.Tooltip("scenarios:Q"), alt.Tooltip("degenerate:Q", title="degenerate in"),
                  alt.Tooltip("entropy:Q", title="mean entropy reduction", format=".2f"),
@@ -991,7 +994,7 @@ def stage2_frequency(membership, *, title=("Stage 2: frontier frequency", "acros
         y=alt.Y("name:N", sort=order, title=None),
         color=alt.Color("frequency:Q", scale=alt.Scale(scheme="blues", domain=[0, 1]),
                         legend=_bottom_legend("frequency on the frontier", format="%", gradientLength=160)),
-        tooltip=[alt.Tooltip("name:N", title="method"), alt.Tooltip("facet:N"), alt.Tooltip("value:N"),
+        tooltip=[alt.Tooltip("name:N", title="objective"), alt.Tooltip("facet:N"), alt.Tooltip("value:N"),
                  alt.Tooltip("frequency:Q", format=".0%"), alt.Tooltip("count:Q", title="on the frontier"),
                  alt.Tooltip("scenarios:Q")],
     ).properties(title=alt.TitleParams(["breakdown: frequency over the", "scenarios of each facet value"]))

@@ -9,7 +9,7 @@ kernel and works offline):
   confidence intervals, its status (on the frontier, dominated, degenerate) and, for the
   Behavioral family, its regime are listed beside it;
 - :func:`stage2_explorer`: pick a structure, density and lethality; that scenario's
-  methods, its frontier and the list of the methods on it.
+  objectives, its frontier and the list of the objectives on it.
 
 :func:`stage1_objectives` builds the Stage 1 table from a sweep dataset with
 :mod:`hazardval.analysis` (no model code here); :func:`with_denser_grid` adds Behavioral
@@ -51,7 +51,7 @@ def stage1_objectives(dataset, *, n_boot=2000, confidence=0.95, points=None, reg
     pandas.DataFrame
         Columns ``label, name, family, alpha, eta, delta, status, frontier, regime, rho``, per
         metric its mean and the text ``mean [low, high]`` (``text_<metric>``) and the paper's
-        number (``paper_<metric>``, empty for methods outside Table 2).
+        number (``paper_<metric>``, empty for objectives outside Table 2).
     """
     import pandas as pd
 
@@ -228,7 +228,7 @@ def stage1_explorer(objectives, *, alpha=0.8, eta=2.0, delta=0.35, family="Behav
 
 
 def stage2_explorer(membership, *, structure=None, density=None, lethality=None, panel=380):
-    """Drop-downs over the Stage 2 scenarios: that scenario's methods, its frontier and who is on it.
+    """Drop-downs over the Stage 2 scenarios: that scenario's objectives, its frontier and who is on it.
 
     Parameters
     ----------
@@ -274,12 +274,12 @@ def stage2_explorer(membership, *, structure=None, density=None, lethality=None,
             "family:N", scale=_family_scale(), legend=alt.Legend(orient="bottom", direction="vertical",
                                                                  title="family"))),
         opacity=alt.condition("datum.frontier", alt.value(1.0), alt.value(0.5)),
-        tooltip=[alt.Tooltip("name:N", title="method"), alt.Tooltip("status:N"),
+        tooltip=[alt.Tooltip("name:N", title="objective"), alt.Tooltip("status:N"),
                  alt.Tooltip("entropy_reduction:Q", format=".2f"), alt.Tooltip("hazard_risk:Q", format=".2f")])
     line = base.transform_filter("datum.frontier").mark_line(color="black", strokeDash=[6, 3]).encode(
         x=x, y=y, order="hazard_risk:Q")
     plane = alt.layer(line, points).properties(title=alt.TitleParams(
-        "Stage 2: one scenario", subtitle="dashed: its frontier (degenerate methods filtered out)"))
+        "Stage 2: one scenario", subtitle="dashed: its frontier (degenerate objectives filtered out)"))
     listed = base.transform_filter("datum.frontier").transform_window(
         rank="row_number()", sort=[alt.SortField("hazard_risk")]).transform_calculate(
         text="datum.rank + '. ' + datum.name + '  (risk ' + format(datum.hazard_risk, '.2f') + ', entropy ' + "

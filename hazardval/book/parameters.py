@@ -293,7 +293,8 @@ RANGE_CHECKS = {
                                     "nearby_fraction", "lower_risk_fraction", "max_shannon_fraction")},
 }
 #: Notebook parameters of the previous release, accepted as deprecated aliases: old name -> new name.
-DEPRECATED_PARAMETERS = {"methods": "objectives"}
+DEPRECATED_PARAMETERS = {"methods": "objectives", "shannon_method": "shannon_objective",
+                         "behavioral_method": "behavioral_objective", "source_method": "source_objective"}
 #: Parameters that must not be empty (strings and lists).
 NONEMPTY = ("data_dir", "objectives", "structures", "densities", "lethalities", "prelec_alphas", "frontier_alphas",
             "frontier_etas", "sources",
@@ -389,7 +390,7 @@ def _scenario_check(values):
     scenario = Scenario(**settings)
     cost.check_world_weights(scenario)
     n_seeds = len(values.get("seeds") or values.get("concept_seeds") or [0])
-    labels = [m for key in ("objectives", "shannon_method", "behavioral_method", "source_method") if key in values
+    labels = [m for key in ("objectives", "shannon_objective", "behavioral_objective", "source_objective") if key in values
               for m in (values[key] if isinstance(values[key], list) else [values[key]])]
     for label in labels:
         parse_objective(label)

@@ -9,7 +9,7 @@ happened yields no observation and the next deployment starts from the base with
 robot; the belief is kept. After a completed path the next deployment starts at its end.
 
 Common random numbers: the three uniforms of a step (malfunction, hazard, observation)
-depend only on ``(scenario, seed, deployment, step)``, so every method meets the same
+depend only on ``(scenario, seed, deployment, step)``, so every objective meets the same
 world and the same luck.
 """
 
@@ -291,11 +291,11 @@ class RunResult:
 
 
 class _Runner:
-    """Prepared arrays of one (scenario, method): runs seeds with no per-call set-up."""
+    """Prepared arrays of one (scenario, objective): runs seeds with no per-call set-up."""
 
     def __init__(self, scenario: Scenario, chosen: Objective):
         self.scenario = scenario
-        self.method = chosen
+        self.objective = chosen
         self.template = scenario_template(scenario)
         self.prior = frozen(scenario.prior_map.ravel())
         self.valued = bind_objective(chosen, scenario)
@@ -317,7 +317,7 @@ class _Runner:
         )
         arrays = WorldArrays(frozen(world.hazards.ravel()), frozen(world.lethality.ravel(), np.float64), self.prior)
         settings = run_settings(s, seed, keep_trace=keep_trace, keep_belief=keep_belief)
-        belief = _run(self.method.spec.score, arrays, settings, self.template.sets, self.template.moves, self.valued,
+        belief = _run(self.objective.spec.score, arrays, settings, self.template.sets, self.template.moves, self.valued,
                       metrics, trace)
         return metrics, belief, trace
 
@@ -447,5 +447,5 @@ def _trace_dataset(scenario, chosen, seed, world, raw):
             "lethality": (("row", "col"), world.lethality),
         },
         coords={"deployment": np.arange(D), "step": np.arange(1, H + 1), "row": np.arange(n), "col": np.arange(n)},
-        attrs={"method": chosen.label, "seed": seed, "grid_size": n, "base": list(scenario.base)},
+        attrs={"objective": chosen.label, "seed": seed, "grid_size": n, "base": list(scenario.base)},
     )

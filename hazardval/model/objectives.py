@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, types
 
+from .._deprecated import module_getattr
 from ..errors import InputError
 from .kernels import prelec
 from .validation import check_probability_array, check_real, parse_number
@@ -287,11 +288,4 @@ def evaluate(objective, information, failure_risk):
 DEPRECATED = {"Method": "Objective", "method": "make_objective", "parse_method": "parse_objective"}
 
 
-def __getattr__(name):
-    if name in DEPRECATED:
-        import warnings
-
-        warnings.warn(f"hazardval.{name} is deprecated; use hazardval.{DEPRECATED[name]}", DeprecationWarning,
-                      stacklevel=2)
-        return globals()[DEPRECATED[name]]
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = module_getattr(__name__, globals(), DEPRECATED)
