@@ -262,8 +262,8 @@ def pooled_points(dataset, **degeneracy):
     _, bad, front = _frontier(data, thresholds)
     table["degenerate"] = bad.values.ravel()
     table["frontier"] = front.values.ravel()
-    # The dataset's family coordinate is the column "objective": "family" is the display family.
-    table["objective"] = dataset["family"].values
+    # The dataset's family coordinate ("behavioral", ...); "family" is the display family.
+    table["objective_family"] = dataset["family"].values
     for coord in ("alpha", "eta", "delta", "beta"):
         table[coord] = dataset[coord].values
     table["name"] = [display_name(m) for m in table.index]
@@ -318,7 +318,7 @@ def behavioral_regimes(dataset, *, aggressive_risk_fraction=REGIME_DEFAULTS["agg
     elif degeneracy:
         raise InputError("degeneracy thresholds must go to pooled_points when points are given")
     reference = shannon_reference(points)["hazard_risk"]
-    table = points[(points["objective"] == "behavioral") & (points["beta"] == 1)].copy()
+    table = points[(points["objective_family"] == "behavioral") & (points["beta"] == 1)].copy()
     table["risk_fraction"] = table["hazard_risk"] / reference
     with np.errstate(divide="ignore", invalid="ignore"):
         table["information_per_risk"] = np.where(table["hazard_risk"] > 0,
