@@ -84,7 +84,8 @@ class Parameter:
         try:
             return ast.literal_eval(self.default_source)
         except ValueError:
-            return eval(self.default_source, {"__builtins__": {}, "list": list, "range": range})  # noqa: S307 - our cell
+            # our own cell (a default such as range(5)), evaluated without builtins
+            return eval(self.default_source, {"__builtins__": {}, "list": list, "range": range})  # noqa: S307
 
 
 def declared(source: str) -> dict:
@@ -226,7 +227,8 @@ RANGE_CHECKS = {
     "profile": (f"one of {', '.join(map(repr, PROFILES))} or null", lambda value: value in PROFILES),
 }
 #: Notebook parameters of the previous release, accepted as deprecated aliases: old name -> new name.
-DEPRECATED_PARAMETERS = {"methods": "objectives"}
+DEPRECATED_PARAMETERS = {"methods": "objectives", "shannon_method": "shannon_objective",
+                         "behavioral_method": "behavioral_objective", "source_method": "source_objective"}
 #: Parameters that must not be empty (strings and lists).
 NONEMPTY = ("data_dir", "objectives", "structures", "densities", "lethalities", "prelec_alphas", "frontier_alphas",
             "frontier_etas", "sources", "shannon_causes", "concept_seeds")
@@ -301,8 +303,8 @@ def _check_builds(notebook, values):
         scenario = Scenario(**settings)
         cost.check_world_weights(scenario)
         n_seeds = len(values.get("seeds") or values.get("concept_seeds") or [0])
-        labels = [m for key in ("objectives", "shannon_method", "behavioral_method", "source_method") if key in values
-                  for m in (values[key] if isinstance(values[key], list) else [values[key]])]
+        labels = [m for key in ("objectives", "shannon_objective", "behavioral_objective", "source_objective")
+                  if key in values for m in (values[key] if isinstance(values[key], list) else [values[key]])]
         for label in labels:
             parse_objective(label)
         cost.check(cost.estimate([scenario], max(len(labels), 1), n_seeds), None)
