@@ -11,25 +11,25 @@ search: they are the held-out check.
 Discrete readings are categorical choices and the shapes bounded ranges of a TPE sampler
 (optuna), asked define-by-run so that a reading that cannot matter under the others
 (:func:`inert_readings`) is never asked. Trials are asked in fixed-size batches, evaluated
-on one pool of worker processes (or a dask scheduler) kept for the whole search, and told
-back in order, so the sequence of settings, and so the dataset, is the same whatever the
-number of workers. Every evaluated setting is checkpointed; an interrupted calibration
-restarted with the same command replays the sampler through the stored trials and
-evaluates only the rest.
+on local worker processes or a dask scheduler (:class:`Engine`), and told back in order, so
+the sequence of settings, and so the dataset, is the same whatever the number of workers.
+Every evaluated setting is checkpointed; an interrupted calibration restarted with the same
+command replays the sampler through the stored trials and evaluates only the rest.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
-import os
 import resource
-import sys
+import time
 import warnings
 from pathlib import Path
 
 import numpy as np
 
+from ..analysis.fit import fit_summary
 from ..analysis.paper import PAPER_COLUMNS, PAPER_TABLES
 from ..errors import HazardvalError
 from ..model.execution import METRICS
@@ -37,9 +37,13 @@ from ..model.scenario import READINGS, Scenario
 from ..model.validation import check_int
 from .checkpoint import CheckpointError, checkpointed
 from .files import atomic_write, check_writable
-from .schema import write_dataset
+from .profiles import profile_provenance
+from .progress import progress as progress_reporter
+from .schema import to_dataset, write_dataset
 from .stages import stage as get_stage
+from .sweep import SEEDS_PER_CHUNK, _scenario_kwargs, chunks_of, estimate_cost, run_chunk, run_tasks, scenarios_of
 from .sweep import fingerprint as stage_fingerprint
+from .sweep import validate_stage
 
 #: The paper's Table 2 (Stage 1 means) and its columns: the one copy, in :mod:`hazardval.analysis.paper`.
 TABLE2 = PAPER_TABLES["stage1"]
@@ -71,10 +75,8 @@ UNSEEN_FIRST_SEED = 200
 
 def search_space() -> dict:
     """Every searched setting name with its choices (tuple) or its range (kind, low, high)."""
-    space = {name: allowed for name, (_, allowed) in READINGS.items() if name not in COUNTERFACTUALS}
-    space["prior"] = PRIORS
-    space.update(SHAPES)
-    return space
+    readings = {name: allowed for name, (_, allowed) in READINGS.items() if name not in COUNTERFACTUALS}
+    return {**readings, "prior": PRIORS, **SHAPES}
 
 
 def is_range(choices) -> bool:
@@ -109,23 +111,17 @@ def inert_readings(setting: dict) -> dict:
     return out
 
 
-#: The order the sampler asks the readings in: those that decide which others are inert first.
-_ASK_FIRST = ("allow_stay", "start_in_path", "protected")
-
-
 def _suggest(trial) -> dict:
     """One setting from an optuna trial, asking only the readings that are not inert (define-by-run)."""
     space = search_space()
-    chosen = {name: trial.suggest_categorical(name, list(space[name])) for name in _ASK_FIRST}
+    first = ("allow_stay", "start_in_path", "protected")  # the readings that decide which others are inert
+    chosen = {name: trial.suggest_categorical(name, list(space[name])) for name in first}
     inert = inert_readings(chosen)
-    defaults = spec_setting()
-    setting = {}
+    setting = {**spec_setting(), **chosen}  # the inert readings keep our defaults' value
     for name, choices in space.items():
-        if name in chosen:
-            setting[name] = chosen[name]
-        elif name in inert:
-            setting[name] = defaults[name]
-        elif is_range(choices):
+        if name in chosen or name in inert:
+            continue
+        if is_range(choices):
             kind, low, high = choices
             setting[name] = (trial.suggest_int if kind == "int" else trial.suggest_float)(name, low, high)
         else:
@@ -139,112 +135,34 @@ def table2_cells(means: np.ndarray) -> np.ndarray:
     return np.abs(means - paper) / paper
 
 
-class _TrialStore:
-    """The calibration's view of its checkpoint store: a piece per evaluated setting (its Table 2
-    means), the setting its metadata."""
-
-    def __init__(self, store):
-        self.store, self.folder = store, store.folder
-
-    def load(self, number: int, kind: str = "trial"):
-        means = self.store.load(f"{kind}_{number:05d}", (len(TABLE2), len(TABLE2_COLUMNS)))
-        return None if means is None else (self.store.meta.get(f"{kind}_{number:05d}"), means)
-
-    def save(self, number: int, setting: dict, means: np.ndarray, kind: str = "trial"):
-        self.store.save(f"{kind}_{number:05d}", means, meta=setting)
-
-
 # ----------------------------------------------------------------------------- the engine
-def _table_chunk(scenario_kwargs: dict, objectives: tuple, seeds: tuple) -> np.ndarray:
-    """The Table 2 columns of every run of ``objectives`` on ``seeds``: ``(objectives, seeds, columns)``."""
-    from .sweep import run_chunk
-
-    columns = [METRICS.index(name) for name in TABLE2_COLUMNS]
-    return np.ascontiguousarray(run_chunk(scenario_kwargs, objectives, seeds)[:, :, columns])
-
-
-def _warm_up() -> None:
-    """Compile (or load) the kernels and build the path templates in this process before the
-    pool forks, so that the workers share them instead of each building its own."""
-    tiny = dict(grid_size=5, deployments=1, density=0.0)
-    for readings in ({}, {"self_avoiding": True}, {"allow_stay": False}, {"allow_stay": False, "self_avoiding": True}):
-        _table_chunk({**tiny, **readings}, RUN_OBJECTIVES, (0,))
-
-
 class Engine:
-    """Where the runs of a calibration, a robustness design or a delta sweep go: this process,
-    one pool of local worker processes kept for every batch, or a dask scheduler.
-
-    Results are returned by item, so whatever the order in which they finish the caller
-    assembles them in one order (bit-identical datasets whatever the worker count).
-    Use it as a context manager; the pool's workers die with this process.
-    """
+    """Where the runs of a calibration, a robustness design or a delta sweep go (a context manager):
+    this process, local worker processes or a dask scheduler, as for a sweep."""
 
     def __init__(self, workers=None, scheduler=None, tag="calibration"):
-        if workers is not None:
-            workers = check_int("workers", workers, low=1)
-        self.workers = workers or os.cpu_count() or 1
-        self.scheduler = scheduler
-        self.tag = tag
-        self._pool = None
-        self._calls = 0
+        self.workers = None if workers is None else check_int("workers", workers, low=1)
+        self.scheduler, self.tag, self._calls = scheduler, tag, 0
 
     def __enter__(self):
         return self
 
     def __exit__(self, *exc):
-        self.close()
+        return None
 
-    def close(self):
-        if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
-
-    def run(self, function, tasks) -> dict:
-        """``{item: function(*args)}`` for every ``(item, args)`` of ``tasks``."""
-        results = {}
+    def run(self, tasks, finish) -> None:
+        """Run :func:`~hazardval.experiments.sweep.run_chunk` on each ``(item, args)`` of ``tasks``;
+        ``finish(item, result)`` here as each ends (:func:`~hazardval.experiments.sweep.run_tasks`)."""
         if not tasks:
-            return results
-        if self.scheduler is not None:
-            from .backends import run_dask
-            from .sweep import DASK_TIMEOUT
-
-            # Task keys are global on the scheduler (a repeated key returns the first result):
-            # every task of every call gets its own name.
-            self._calls += 1
-            named = {(f"call{self._calls:05d}-task{i:06d}",): item for i, (item, _) in enumerate(tasks)}
-            run_dask([(name, args) for name, (_, args) in zip(named, tasks)], self.scheduler,
-                     lambda name, result: results.__setitem__(named[name], result), function, tag=self.tag,
-                     timeout=DASK_TIMEOUT,
-                     describe=lambda: "the settings evaluated so far are checkpointed when an output is given")
-        elif self.workers == 1 or len(tasks) == 1:
-            for item, args in tasks:
-                results[item] = function(*args)
-        else:
-            from concurrent.futures import as_completed
-
-            futures = {self._executor().submit(function, *args): item for item, args in tasks}
-            try:
-                for future in as_completed(futures):
-                    results[futures[future]] = future.result()
-            except BaseException:
-                for future in futures:
-                    future.cancel()
-                raise
-        return results
-
-    def _executor(self):
-        if self._pool is None:
-            import multiprocessing
-            from concurrent.futures import ProcessPoolExecutor
-
-            from .backends import die_with_parent
-
-            _warm_up()
-            context = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
-            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=context, initializer=die_with_parent,
-                                             initargs=(os.getpid(),))
-        return self._pool
+            return
+        # Task keys are global on a dask scheduler (a repeated key returns the first result):
+        # every task of every call gets its own name.
+        self._calls += 1
+        items = {(f"call{self._calls:05d}-task{i:06d}",): item for i, (item, _) in enumerate(tasks)}
+        named = [(name, args) for name, (_, args) in zip(items, tasks)]
+        run_tasks(named, lambda name, result: finish(items[name], result), workers=self.workers,
+                  scheduler=self.scheduler, tag=self.tag,
+                  describe=lambda: "the settings evaluated so far are checkpointed when an output is given")
 
 
 def evaluate_settings(settings: dict, seeds: int, *, first_seed: int = 0, engine: Engine) -> dict:
@@ -253,18 +171,18 @@ def evaluate_settings(settings: dict, seeds: int, *, first_seed: int = 0, engine
     Each mean is over every Stage 1 run of the row's method (both structures, seeds
     ``first_seed .. first_seed + seeds - 1``), in scenario-then-seed order.
     """
-    from .sweep import scenarios_of
-
     tasks = []
     for key, setting in settings.items():
         sweep = _table2_sweep(setting, seeds, first_seed)
         for s, scenario in enumerate(scenarios_of(sweep)):
             tasks.append(((key, s), (scenario.parameters(), RUN_OBJECTIVES, tuple(sweep.seeds))))
-    chunks = engine.run(_table_chunk, tasks)
+    chunks = {}
+    engine.run(tasks, chunks.__setitem__)
+    columns = [METRICS.index(name) for name in TABLE2_COLUMNS]
     out = {}
     for key in settings:
-        parts = [chunks[item] for item, _ in tasks if item[0] == key]
-        means = dict(zip(RUN_OBJECTIVES, np.concatenate(parts, axis=1).mean(axis=1)))
+        runs = np.concatenate([chunks[item] for item, _ in tasks if item[0] == key], axis=1)
+        means = dict(zip(RUN_OBJECTIVES, np.ascontiguousarray(runs[:, :, columns]).mean(axis=1)))
         out[key] = np.stack([means[SAME_RUNS.get(label, label)] for label in TABLE2])
     return out
 
@@ -274,43 +192,31 @@ def run_sweeps(sweeps: dict, *, engine: Engine, progress=False, desc="sweeps") -
 
     Each dataset is the one :func:`hazardval.experiments.run_sweep` makes of the same sweep
     (the same chunks of :func:`~hazardval.experiments.sweep.run_chunk`, the same layout), but
-    the chunks of every sweep share one pool instead of one pool per sweep.
+    the chunks of every sweep are run together.
     """
-    from .progress import progress as progress_reporter
-    from .schema import to_dataset
-    from .sweep import SEEDS_PER_CHUNK, _scenario_kwargs, chunks_of, run_chunk, validate_stage
-
     checked = {key: validate_stage(sweep) for key, sweep in sweeps.items()}
-    tasks = []
+    tasks, arrays = [], {}
     for key, sweep in checked.items():
-        for chunk_id, s, start, stop in chunks_of(sweep, SEEDS_PER_CHUNK):
+        arrays[key] = np.full((sweep.n_scenarios, len(sweep.objectives), len(sweep.seeds), len(METRICS)), np.nan)
+        for _, s, start, stop in chunks_of(sweep, SEEDS_PER_CHUNK):
             tasks.append(((key, s, start, stop),
                           (_scenario_kwargs(sweep, s), tuple(sweep.objectives), tuple(sweep.seeds[start:stop]))))
-    bar = progress_reporter(sum(sweep.n_runs for sweep in checked.values()), enabled=progress, desc=desc, unit="run")
-    try:
-        results = {}
-        # In slices, so that the bar moves; the pool is the same for every slice.
-        step = max(1, 4 * engine.workers)
-        for begin in range(0, len(tasks), step):
-            part = tasks[begin:begin + step]
-            results.update(engine.run(run_chunk, part))
-            bar.update(sum(array.shape[0] * array.shape[1] for array in (results[item] for item, _ in part)))
-    finally:
-        bar.close()
-    out = {}
-    for key, sweep in checked.items():
-        array = np.full((sweep.n_scenarios, len(sweep.objectives), len(sweep.seeds), len(METRICS)), np.nan)
-        for (k, s, start, stop), _ in tasks:
-            if k == key:
-                array[s, :, start:stop] = results[(k, s, start, stop)]
-        out[key] = to_dataset(sweep, array, fingerprint=stage_fingerprint(sweep), command=f"run_sweeps({key!r})",
-                              backend="calibration engine")
-    return out
+
+    def finish(item, array):
+        key, s, start, stop = item
+        arrays[key][s, :, start:stop] = array
+        bar.update(array.shape[0] * array.shape[1])
+
+    total = sum(sweep.n_runs for sweep in checked.values())
+    with progress_reporter(total, enabled=progress, desc=desc, unit="run") as bar:
+        engine.run(tasks, finish)
+    return {key: to_dataset(sweep, arrays[key], fingerprint=stage_fingerprint(sweep), command=f"run_sweeps({key!r})",
+                            backend="calibration engine") for key, sweep in checked.items()}
 
 
 def cpu_seconds() -> float:
-    """CPU seconds of this process and of its finished child processes (the local workers,
-    once their pool is closed) so far; a dask cluster's workers are not counted."""
+    """CPU seconds of this process and of its finished child processes (the local workers of the
+    runs done) so far; a dask cluster's workers are not counted."""
     own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
     return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
@@ -318,10 +224,6 @@ def cpu_seconds() -> float:
 def ms_per_run(*, seeds=20, objectives=RUN_OBJECTIVES, scenario=None) -> float:
     """Measured CPU milliseconds per Stage 1 run of ``objectives`` in this process (both
     structures, ``seeds`` seeds, worlds included, the kernels compiled beforehand)."""
-    import time
-
-    from .sweep import run_chunk
-
     kwargs = dict(scenario or {})
     run_chunk({**kwargs, "structure": "clustered"}, tuple(objectives), (0,))  # compile / load
     start = time.process_time()
@@ -369,9 +271,8 @@ def calibrate(*, budget=500, seeds=100, batch=16, seed=0, validate=16, out=None,
         ``<out>.partial/`` and an interrupted calibration resumes from them. The output is
         locked while the calibration runs (as a sweep's is).
     workers, scheduler, fresh, progress, command, limits, report
-        As in :func:`hazardval.experiments.run_sweep` (the local workers are one pool for the
-        whole search); the cost of every evaluation together is checked against ``limits``
-        before anything starts.
+        As in :func:`hazardval.experiments.run_sweep`; the cost of every evaluation together
+        is checked against ``limits`` before anything starts.
 
     Returns
     -------
@@ -381,7 +282,7 @@ def calibrate(*, budget=500, seeds=100, batch=16, seed=0, validate=16, out=None,
         ``attrs['runs']`` counts the runs simulated for it.
     """
     try:
-        import optuna  # noqa: F401 - only whether it is installed, before anything starts
+        import optuna  # before anything starts: whether it is installed
     except ImportError:
         raise HazardvalError("the calibration search needs optuna, which is not installed",
                              remedy="pip install 'hazardval[calibrate]'") from None
@@ -394,96 +295,63 @@ def calibrate(*, budget=500, seeds=100, batch=16, seed=0, validate=16, out=None,
     estimate = calibration_cost(budget=budget, seeds=seeds, validate=validate, workers=workers,
                                 scheduler=scheduler, limits=limits)
     key = _key(budget, seeds, batch, seed, validate)
-    search = dict(budget=budget, seeds=seeds, batch=batch, seed=seed, validate=validate, key=key, workers=workers,
-                  scheduler=scheduler, progress=progress, command=command)
-    if out is None:
-        if report is not None:
+    out = None if out is None else check_writable(out)
+    with (checkpointed(out, key, fresh=fresh) if out else contextlib.nullcontext()) as store:
+        if report is not None:  # the output (if any) is ours: the work starts now
             report(estimate.summary())
-        return _search(None, **search)
-    out = check_writable(out)
-    with checkpointed(out, key, fresh=fresh) as store:
-        if report is not None:  # the output is ours: the work starts now
-            report(estimate.summary())
-        dataset = _search(_TrialStore(store), **search)
-        write_dataset(dataset, out)
-        store.discard()
+        optuna.logging.set_verbosity(optuna.logging.WARNING)
+        warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
+        sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=min(4 * batch, budget), multivariate=True,
+                                             group=True, constant_liar=True)
+        study = optuna.create_study(direction="minimize", sampler=sampler)
+        inert = inert_readings(spec_setting())
+        study.enqueue_trial({name: value for name, value in spec_setting().items() if name not in inert})
+        settings, means, engine = {}, {}, Engine(workers, scheduler, tag=key)
+        with progress_reporter(budget, enabled=progress, desc="calibrate", unit="setting") as bar:
+            while len(settings) < budget:
+                asked = [study.ask() for _ in range(min(batch, budget - len(settings)))]
+                proposed = {trial.number: _suggest(trial) for trial in asked}
+                means.update(_evaluate(proposed, seeds, 0, store, "trial", engine))
+                for trial in asked:
+                    study.tell(trial, float(table2_cells(means[trial.number]).mean()))
+                settings.update(proposed)
+                bar.update(len(asked))
+            # The search's own minimum is biased low: its best settings are evaluated again on fresh seeds.
+            ranked = sorted(settings, key=lambda n: (float(table2_cells(means[n]).mean()), n))[:validate]
+            validation = _evaluate({n: settings[n] for n in ranked}, seeds, seeds, store, "validation", engine)
+        dataset = calibration_dataset(settings, means, validation, key=key, budget=budget, seeds=seeds, batch=batch,
+                                      seed=seed, command=command)
+        if out:
+            write_dataset(dataset, out)
+            store.discard()
     return dataset
 
 
 def calibration_cost(*, budget=500, seeds=100, validate=16, workers=None, scheduler=None, limits=None):
     """The calibration's cost: its ``budget + validate`` evaluations as one Table 2 sweep of that many times
     ``seeds`` seeds, checked against ``limits`` before anything starts (:class:`~.cost.LimitError`)."""
-    from .sweep import estimate_cost
-
     sweep = get_stage("stage1", seeds=seeds * (budget + validate), objectives=list(TABLE2), scenario=spec_setting())
     return estimate_cost(sweep, workers=workers, scheduler=scheduler, limits=limits)
 
 
-def _search(store, *, budget, seeds, batch, seed, validate, key, workers, scheduler, progress, command):
-    """The search and its validation: the calibration dataset (``store``: the checkpoint, or None)."""
-    import optuna
-
-    from .progress import progress as progress_reporter
-
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
-    sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=min(4 * batch, budget), multivariate=True,
-                                         group=True, constant_liar=True)
-    study = optuna.create_study(direction="minimize", sampler=sampler)
-    study.enqueue_trial(_optuna_params(spec_setting()))
-    settings, means = {}, {}
-    bar = progress_reporter(budget, enabled=progress, desc="calibrate", unit="setting")
-    with Engine(workers, scheduler, tag=key) as engine:
-        try:
-            while len(settings) < budget:
-                asked = [study.ask() for _ in range(min(batch, budget - len(settings)))]
-                proposed = {trial.number: _suggest(trial) for trial in asked}
-                todo = {}
-                for number, setting in proposed.items():
-                    stored = store.load(number) if store else None
-                    if stored is not None:
-                        if stored[0] != _jsonable(setting):
-                            raise CheckpointError(f"checkpoint {store.folder} does not match this calibration")
-                        means[number] = stored[1]
-                    else:
-                        todo[number] = setting
-                fresh_means = evaluate_settings(todo, seeds, engine=engine) if todo else {}
-                for number in sorted(fresh_means):
-                    means[number] = fresh_means[number]
-                    if store:
-                        store.save(number, _jsonable(proposed[number]), fresh_means[number])
-                for trial in asked:
-                    study.tell(trial, float(table2_cells(means[trial.number]).mean()))
-                    settings[trial.number] = proposed[trial.number]
-                bar.update(len(asked))
-            validation = _validate(settings, means, validate, seeds, store, engine)
-        finally:
-            bar.close()
-    return calibration_dataset(settings, means, validation, key=key, budget=budget, seeds=seeds, batch=batch,
-                               seed=seed, command=command)
-
-
-def _validate(settings, means, count, seeds, store, engine) -> dict:
-    """Means on fresh seeds of the ``count`` best settings of the search: ``{trial: means}``."""
-    ranked = sorted(settings, key=lambda number: (float(table2_cells(means[number]).mean()), number))[:count]
+def _evaluate(settings, seeds, first_seed, store, kind, engine) -> dict:
+    """``{number: means}`` of ``settings`` (``{trial: setting}``) on seeds from ``first_seed``: read from the
+    checkpoint ``store`` (or None) where it holds them, else evaluated and stored (``kind``: trial or validation)."""
     out, todo = {}, {}
-    for number in ranked:
-        stored = store.load(number, "validation") if store else None
+    for number, setting in settings.items():
+        name = f"{kind}_{number:05d}"
+        stored = store.load(name, (len(TABLE2), len(TABLE2_COLUMNS))) if store else None
         if stored is None:
-            todo[number] = settings[number]
+            todo[number] = setting
+        elif store.meta.get(name) != _jsonable(setting):
+            raise CheckpointError(f"checkpoint {store.folder} does not match this calibration")
         else:
-            out[number] = stored[1]
-    for number, found in evaluate_settings(todo, seeds, first_seed=seeds, engine=engine).items():
-        out[number] = found
+            out[number] = stored
+    found = evaluate_settings(todo, seeds, first_seed=first_seed, engine=engine) if todo else {}
+    for number, means in found.items():
         if store:
-            store.save(number, _jsonable(settings[number]), found, "validation")
-    return out
-
-
-def _optuna_params(setting: dict) -> dict:
-    """The values of ``setting`` the sampler asks (its inert readings are not asked)."""
-    inert = inert_readings(setting)
-    return {name: value for name, value in setting.items() if name not in inert}
+            store.save(f"{kind}_{number:05d}", means, meta=_jsonable(settings[number]))
+    return {**out, **found}
 
 
 def _jsonable(setting: dict) -> dict:
@@ -510,6 +378,8 @@ def calibration_dataset(settings: dict, means: dict, validation: dict, *, key, b
         numeric = all(isinstance(v, (int, float, np.number)) and not isinstance(v, bool) for v in values)
         coords[name] = ("trial", np.array(values, dtype=np.float64) if numeric else np.array([str(v) for v in values]),
                         {"long_name": f"setting {name}"})
+    fresh = np.stack([validation[t] if t in validation else np.full_like(means[t], np.nan) for t in trials])
+    fresh_error = table2_cells(fresh).mean(axis=(1, 2))
     data = {
         "means": (("trial", "row", "column"), stacked,
                   {"long_name": "mean over every Stage 1 run of the Table 2 method", "units": "1"}),
@@ -520,17 +390,13 @@ def calibration_dataset(settings: dict, means: dict, validation: dict, *, key, b
         "max_relative_error": (("trial",), errors.max(axis=(1, 2)),
                                {"long_name": "largest |relative error| of a Table 2 cell", "units": "1"}),
         "paper": (("row", "column"), np.array(list(TABLE2.values())), {"long_name": "the paper's Table 2", "units": "1"}),
+        "validation_means": (("trial", "row", "column"), fresh,
+                             {"long_name": "the Table 2 cell's mean on fresh seeds (NaN: not validated)",
+                              "units": "1"}),
+        "validation_error": (("trial",), fresh_error,
+                             {"long_name": "mean |relative error| of Table 2 on fresh seeds (NaN: not validated)",
+                              "units": "1"}),
     }
-    fresh = np.full_like(stacked, np.nan)
-    for i, number in enumerate(trials):
-        if number in validation:
-            fresh[i] = validation[number]
-    fresh_error = table2_cells(fresh).mean(axis=(1, 2))
-    data["validation_means"] = (("trial", "row", "column"), fresh,
-                                {"long_name": "the Table 2 cell's mean on fresh seeds (NaN: not validated)", "units": "1"})
-    data["validation_error"] = (("trial",), fresh_error,
-                                {"long_name": "mean |relative error| of Table 2 on fresh seeds (NaN: not validated)",
-                                 "units": "1"})
     best = int(trials[int(np.nanargmin(fresh_error))])
     search_best = int(trials[int(np.argmin(errors.mean(axis=(1, 2))))])
     runs = (len(trials) + len(validation)) * len(RUN_OBJECTIVES) * 2 * seeds
@@ -555,20 +421,22 @@ def setting_of(dataset, trial: int) -> dict:
 
 
 # ----------------------------------------------------------------------------- the shipped profile
-#: The arguments of :func:`calibrate` a shipped profile records, in the CLI's spelling.
-_ARGUMENTS = ("budget", "seeds", "batch", "seed", "validate")
+def _arguments(dataset) -> dict:
+    """The :func:`calibrate` arguments a calibration ``dataset`` was made with, in the CLI's spelling."""
+    attrs = dataset.attrs
+    return {"budget": int(attrs["budget"]), "seeds": int(attrs["seeds"]), "batch": int(attrs["batch"]),
+            "seed": int(attrs["sampler_seed"]), "validate": int(attrs["validated"])}
 
 
 def recorded_arguments(name="calibrated") -> dict:
     """The :func:`calibrate` arguments (budget, seeds, batch, seed, validate) profile ``name`` was made with."""
-    from .profiles import profile_provenance
-
     return dict(profile_provenance(name)["arguments"])
 
 
 def profile_command(arguments: dict) -> str:
     """The ``hazardval calibrate`` command line of ``arguments``."""
-    return "hazardval calibrate " + " ".join(f"--{name} {int(arguments[name])}" for name in _ARGUMENTS)
+    names = ("budget", "seeds", "batch", "seed", "validate")
+    return "hazardval calibrate " + " ".join(f"--{name} {int(arguments[name])}" for name in names)
 
 
 class StaleProfileError(HazardvalError):
@@ -578,8 +446,6 @@ class StaleProfileError(HazardvalError):
 def profile_differences(dataset, name="calibrated") -> dict:
     """``{setting: (shipped, found)}`` where the calibration ``dataset``'s result differs from the
     result recorded in profile ``name`` (empty when they are the same, digit for digit)."""
-    from .profiles import profile_provenance
-
     shipped = profile_provenance(name)["search_result"]
     found = _jsonable(setting_of(dataset, dataset.attrs["best_trial"]))
     return {key: (shipped.get(key), found.get(key)) for key in sorted(set(shipped) | set(found))
@@ -599,9 +465,7 @@ def check_profile(dataset, name="calibrated") -> bool:
         names every setting that differs, shipped -> found).
     """
     arguments = recorded_arguments(name)
-    made = {"budget": dataset.attrs["budget"], "seeds": dataset.attrs["seeds"], "batch": dataset.attrs["batch"],
-            "seed": dataset.attrs["sampler_seed"], "validate": dataset.attrs["validated"]}
-    if any(int(made[k]) != int(arguments[k]) for k in _ARGUMENTS):
+    if any(made != int(arguments[k]) for k, made in _arguments(dataset).items()):
         return False
     differences = profile_differences(dataset, name)
     if differences:
@@ -633,15 +497,11 @@ def profile_record(dataset, *, command=None, engine: Engine, seeds_stage1=100, s
     ``provenance.search_result`` every value of the result (what :func:`check_profile`
     compares); the errors are on seeds from :data:`UNSEEN_FIRST_SEED` for both profiles.
     """
-    from ..analysis.fit import fit_summary
-
     found = _jsonable(setting_of(dataset, dataset.attrs["best_trial"]))
     defaults = spec_setting()
     inert = inert_readings(found)
     setting = {k: v for k, v in found.items() if k not in inert and json.dumps(v) != json.dumps(defaults[k])}
-    arguments = {"budget": int(dataset.attrs["budget"]), "seeds": int(dataset.attrs["seeds"]),
-                 "batch": int(dataset.attrs["batch"]), "seed": int(dataset.attrs["sampler_seed"]),
-                 "validate": int(dataset.attrs["validated"])}
+    arguments = _arguments(dataset)
     errors = {}
     for profile, chosen in (("spec", {}), ("calibrated", setting)):
         fits = unseen_fit(chosen, seeds_stage1=seeds_stage1, seeds_stage2=seeds_stage2, engine=engine)
@@ -673,8 +533,7 @@ def profile_record(dataset, *, command=None, engine: Engine, seeds_stage1=100, s
 def write_profile(record: dict, path) -> Path:
     """Write a profile record (:func:`profile_record`) as JSON, atomically."""
     path = check_writable(path)
-    text = json.dumps(record, indent=2, sort_keys=True) + "\n"
-    atomic_write(path, text.encode())
+    atomic_write(path, (json.dumps(record, indent=2, sort_keys=True) + "\n").encode())
     return path
 
 

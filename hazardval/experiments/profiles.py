@@ -18,7 +18,6 @@ from pathlib import Path
 
 from ..errors import InputError
 
-_FOLDER = Path(__file__).resolve().parent / "profiles"
 PROFILES = ("spec", "calibrated")
 
 
@@ -28,7 +27,7 @@ def _record(name: str) -> dict:
         raise InputError(f"profile must be one of {', '.join(map(repr, PROFILES))}; got {name!r}")
     if name == "spec":
         return {"setting": {}, "provenance": {"source": "our defaults"}}
-    return json.loads((_FOLDER / f"{name}.json").read_text())
+    return json.loads((Path(__file__).resolve().parent / "profiles" / f"{name}.json").read_text())
 
 
 def profile_setting(name: str) -> dict:
@@ -49,8 +48,7 @@ def held_out_errors() -> dict:
 
 def book_profile() -> str:
     """The profile the book's Stage 1 and Stage 2 pages use: the one that fits the held-out Table 3 best."""
-    errors = held_out_errors()
-    return min(PROFILES, key=lambda name: (errors[name], PROFILES.index(name)))
+    return min(PROFILES, key=held_out_errors().get)  # the first of equals
 
 
 def profile_statement(profile=None) -> str:
