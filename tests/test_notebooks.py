@@ -18,6 +18,7 @@ import pytest
 
 from hazardval import analysis
 from hazardval.book import reproduce as rp
+from hazardval.book.parameters import declared, notebook_cell
 from hazardval.analysis import DEGENERACY_DEFAULTS
 from hazardval.cli import main
 from hazardval.experiments import load_dataset
@@ -52,7 +53,8 @@ def test_notebook_is_stored_clean_with_parameters(name):
 def test_sweep_notebook_parameters_state_the_defaults(name):
     nb = nbformat.read(NOTEBOOKS / f"{name}.ipynb", as_version=4)
     code = [c for c in nb.cells if c.cell_type == "code"]
-    params = rp.notebook_parameters(NOTEBOOKS / f"{name}.ipynb")
+    cell = notebook_cell(NOTEBOOKS / f"{name}.ipynb")
+    params = {key: p.default_source for key, p in declared(cell).items()}  # defaults as written
     assert params["data_dir"] == '"data"'
     source = "".join(c.source for c in code)
     if name == "05_reproduction_report":
@@ -169,7 +171,7 @@ def test_parse_assignments_keeps_text_for_the_typed_parsing():
     got = rp.parse_assignments(["03_stage1:seeds=20", '03_stage1:scenario={"grid_size": 21}', "04_stage2:scheduler=null"])
     assert got == {"03_stage1": {"seeds": "20", "scenario": '{"grid_size": 21}'}, "04_stage2": {"scheduler": "null"}}
     assert all(isinstance(v, rp.Text) for values in got.values() for v in values.values())
-    plan = rp.plan_runs(NOTEBOOKS, only=["03_stage1", "04_stage2"], assignments=got)
+    plan = rp.make_plan(NOTEBOOKS, only=["03_stage1", "04_stage2"], assignments=got).runs
     assert dict(plan)["03_stage1"] == {"seeds": 20, "scenario": {"grid_size": 21}}
     assert dict(plan)["04_stage2"] == {"scheduler": None}
     with pytest.raises(rp.ParameterError, match="NOTEBOOK:KEY=VALUE"):
@@ -180,11 +182,11 @@ def test_parse_assignments_keeps_text_for_the_typed_parsing():
 
 def test_unknown_parameter_is_refused_before_any_work():
     with pytest.raises(rp.ParameterError) as error:
-        rp.plan_runs(NOTEBOOKS, only=["03_stage1"], assignments={"03_stage1": {"seed": 3}})
+        rp.make_plan(NOTEBOOKS, only=["03_stage1"], assignments={"03_stage1": {"seed": 3}}).runs
     message = str(error.value)
     assert "\n" not in message
     assert message.startswith("notebook 03_stage1 has no parameter 'seed'; allowed: seeds, structures, densities")
-    plan = rp.plan_runs(NOTEBOOKS, quick=True, workers=2, only=["03_stage1", "05_reproduction_report"])
+    plan = rp.make_plan(NOTEBOOKS, quick=True, workers=2, only=["03_stage1", "05_reproduction_report"]).runs
     assert plan == [("03_stage1", {"seeds": 6, "workers": 2}), ("05_reproduction_report", {"workers": 2}),
                     ("07_explorer", {"n_boot": 200, "workers": 2})]  # the readers of stage1.nc come along
 

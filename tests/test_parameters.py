@@ -110,9 +110,9 @@ def test_bad_values_fail_in_the_parent_before_any_kernel(tmp_path, capsys, monke
 
 
 def test_the_same_values_pass_through_typed(tmp_path):
-    plan = rp.plan_runs(NOTEBOOKS, only=["03_stage1"], assignments=rp.parse_assignments(
+    plan = rp.make_plan(NOTEBOOKS, only=["03_stage1"], assignments=rp.parse_assignments(
         ["03_stage1:seeds=20", "03_stage1:data_dir=010", "03_stage1:structures=clustered",
-         '03_stage1:scenario={"grid_size": 9}', "03_stage1:scheduler=null", "03_stage1:fresh=true"]))
+         '03_stage1:scenario={"grid_size": 9}', "03_stage1:scheduler=null", "03_stage1:fresh=true"])).runs
     assert plan[0] == ("03_stage1", {"seeds": 20, "data_dir": "010", "structures": ["clustered"],
                                      "scenario": {"grid_size": 9}, "scheduler": None, "fresh": True})
 

@@ -139,7 +139,7 @@ def test_build_refuses_a_stale_page_and_says_which(tmp_path, capsys, monkeypatch
     H.one_line_error_text(err, "05_reproduction_report.ipynb is stale", "data/stage2.nc",
                           "hazardval reproduce --only 05_reproduction_report", "--allow-stale")
     # ... and reproduce refuses to leave it stale: rerunning Stage 2 alone brings the report along.
-    assert "05_reproduction_report" in dict(rp.plan_runs(NOTEBOOKS, only=["04_stage2"]))
+    assert "05_reproduction_report" in dict(rp.make_plan(NOTEBOOKS, only=["04_stage2"]).runs)
     status, out, err = _invoke(capsys, "build", "--root", str(root), "--allow-stale", "--no-pdf")
     assert status == 0 and built == [root.resolve()]
     assert "warning: 05_reproduction_report is stale" in out
@@ -257,3 +257,64 @@ def test_a_failing_notebook_leaves_book_unchanged_and_names_the_cell(tmp_path, c
                              "--only", "03_stage1", *TINY[:6])
     assert status == 0, err
     assert not (book / "03_stage1.failed.ipynb").exists()
+
+
+def _children(pid):
+    found = []
+    for entry in Path("/proc").iterdir():
+        try:
+            if entry.name.isdigit() and int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1]) == pid:
+                found.append(int(entry.name))
+        except OSError:
+            continue
+    return found
+
+
+@pytest.mark.slow
+def test_a_killed_run_leaves_its_kernel_files_in_the_staging_folder_only(tmp_path):
+    """The kernel's connection file and sockets live in ``.book-staging/`` (the next run removes it), not in /tmp."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    root = _mini_root(tmp_path)
+    notebook = nbformat.v4.new_notebook()
+    notebook.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    notebook.cells = [nbformat.v4.new_code_cell("# Page parameters\nwait: float = 600.0",
+                                                metadata={"tags": ["parameters"]}),
+                      nbformat.v4.new_code_cell('import pathlib, time\npathlib.Path("started").touch()\n'
+                                                "time.sleep(wait)")]
+    nbformat.write(notebook, str(root / "notebooks" / "06_calibration.ipynb"))
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    started = root / rp.STAGING / "book" / "started"
+    run = subprocess.Popen([*H.HAZARDVAL, "reproduce", "--root", str(root), "--only", "06_calibration", "--no-build",
+                            "--no-progress"], env=dict(H.env(), TMPDIR=str(tmp)), stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL)
+    kernels = []
+    try:
+        deadline = time.monotonic() + 300
+        while not started.exists() and time.monotonic() < deadline and run.poll() is None:
+            time.sleep(0.2)
+        assert started.exists(), "the notebook never started"
+        kernels = _children(run.pid)
+        os.kill(run.pid, signal.SIGKILL)
+        run.wait()
+        deadline = time.monotonic() + 60  # the kernel notices that its parent died
+        while any(Path(f"/proc/{pid}").exists() for pid in kernels) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert list(tmp.iterdir()) == []
+        assert sorted(p.name for p in root.iterdir()) == [rp.STAGING, ".book.lock", "_config.yml", "book", "notebooks"]
+        assert [p.name for p in (root / rp.STAGING / "book").glob("kernel-*.json")], "no connection file in staging"
+    finally:  # leave nothing running, whatever failed
+        if run.poll() is None:
+            kernels += _children(run.pid)
+            run.kill()
+            run.wait()
+        for pid in kernels:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except OSError:
+                pass

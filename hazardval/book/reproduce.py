@@ -27,11 +27,13 @@
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import shutil
 import sys
 import time
+import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -74,9 +76,7 @@ READS = {"05_reproduction_report": ("stage1.nc", "stage2.nc"), "07_explorer": ("
 STAGING = ".book-staging"
 
 
-#: A notebook parameter that is malformed or not in the notebook's parameters cell, or a run
-#: that cannot make a complete, up-to-date book: an :class:`~hazardval.errors.InputError`
-#: (this name is kept for the callers that still catch it).
+#: The former name of :class:`~hazardval.errors.InputError` in this module (deprecated).
 ParameterError = InputError
 
 
@@ -117,20 +117,15 @@ class Text(str):
 # ---------------------------------------------------------------------------
 
 
-def notebook_parameters(path) -> dict:
-    """The parameters of a notebook's ``parameters`` cell: ``{name: default as written}``."""
-    return {name: p.default_source for name, p in P.declared(P.notebook_cell(path)).items()}
-
-
 def parse_assignments(items) -> dict:
     """Split ``-p NOTEBOOK:KEY=VALUE`` options into ``{notebook: {key: Text(value)}}``.
 
-    The values stay text here; :func:`plan_runs` parses each by the type its notebook
+    The values stay text here; :func:`make_plan` parses each by the type its notebook
     declares (nothing is guessed: ``010`` is not 8 and ``no`` is not False).
 
     Raises
     ------
-    ParameterError
+    hazardval.errors.InputError
         Malformed item or unknown notebook.
     """
     out: dict[str, dict] = {}
@@ -139,9 +134,9 @@ def parse_assignments(items) -> dict:
         name, colon, key = target.partition(":")
         name, key = name.strip(), key.strip()
         if not sep or not colon or not name or not key:
-            raise ParameterError(f"-p expects NOTEBOOK:KEY=VALUE; got {item!r}")
+            raise InputError(f"-p expects NOTEBOOK:KEY=VALUE; got {item!r}")
         if name not in NOTEBOOKS:
-            raise ParameterError(f"-p names an unknown notebook {name!r}; allowed: {', '.join(NOTEBOOKS)}")
+            raise InputError(f"-p names an unknown notebook {name!r}; allowed: {', '.join(NOTEBOOKS)}")
         if key in P.DEPRECATED_PARAMETERS:
             print(f"hazardval: note: -p {name}:{key} is deprecated; use {name}:{P.DEPRECATED_PARAMETERS[key]}",
                   file=sys.stderr)
@@ -150,41 +145,10 @@ def parse_assignments(items) -> dict:
     return out
 
 
-def validate_parameters(plan, notebooks_dir) -> dict:
-    """Check every planned parameter name against its notebook's parameters cell.
-
-    Returns
-    -------
-    dict
-        ``{notebook name: {name: Parameter}}``; each notebook is read once.
-
-    Raises
-    ------
-    ParameterError
-        One line naming the notebook and the parameter and listing the allowed ones,
-        or naming a missing notebook.
-    """
-    found = {}
-    for name, params in plan:
-        path = Path(notebooks_dir) / f"{name}.ipynb"
-        if not path.is_file():
-            raise ParameterError(f"notebook {name} not found: {path} is missing")
-        allowed = found[name] = P.declared(P.notebook_cell(path))
-        for key in params:
-            if key not in allowed:
-                listed = ", ".join(allowed) or "none"
-                raise ParameterError(f"notebook {name} has no parameter {key!r}; allowed: {listed}")
-    return found
-
-
 def _typed(name, key, value, parameter):
     if isinstance(value, Text) or (isinstance(value, str) and parameter.kind.base != "str"):
         return P.parse_text(key, value, parameter.kind, notebook=name)
     return P.check_type(key, value, parameter.kind, notebook=name)
-
-
-def _limit_hint(name):
-    return "-p " + name + ':limits={{"{name}": "{value}"}}'
 
 
 def _typed_values(name, params, declared):
@@ -192,12 +156,12 @@ def _typed_values(name, params, declared):
     try:
         given = {key: _typed(name, key, value, declared[key]) for key, value in params.items()}
         values = {key: p.default for key, p in declared.items()} | given
-        P.check_notebook_values(name, declared, values, limit_hint=_limit_hint(name))
+        P.check_notebook_values(name, declared, values, limit_hint="-p " + name + ':limits={{"{name}": "{value}"}}')
     except HazardvalError as error:
-        raise ParameterError(str(error)) from None
+        raise InputError(str(error)) from None
     data_dir = values.get("data_dir")
     if data_dir is not None and (Path(data_dir).is_absolute() or ".." in Path(data_dir).parts):
-        raise ParameterError(f"notebook {name}: parameter data_dir must be a folder inside book/; got {data_dir!r}")
+        raise InputError(f"notebook {name}: parameter data_dir must be a folder inside book/; got {data_dir!r}")
     return given, values
 
 
@@ -273,23 +237,30 @@ def make_plan(notebooks_dir, *, quick=False, workers=None, scheduler=None, profi
         win over ``quick``, ``workers`` and ``scheduler``.
     book_dir : path-like, optional
         Where the datasets of the notebooks not run are; a reader whose other inputs are
-        missing there is not added (:attr:`Plan.skipped`).
+        missing there is not added (:attr:`ReproducePlan.skipped`).
 
     Returns
     -------
-    Plan
+    ReproducePlan
     """
     assignments = assignments or {}
     for name in only:
         if name not in NOTEBOOKS:
-            raise ParameterError(f"--only names an unknown notebook {name!r}; allowed: {', '.join(NOTEBOOKS)}")
+            raise InputError(f"--only names an unknown notebook {name!r}; allowed: {', '.join(NOTEBOOKS)}")
     for name in assignments:
         if only and name not in only:
-            raise ParameterError(f"-p sets parameters of {name}, which --only leaves out")
+            raise InputError(f"-p sets parameters of {name}, which --only leaves out")
     base = {name: dict(QUICK_PARAMETERS.get(name, {})) if quick else {} for name in NOTEBOOKS}
-    # The engine parameters need no name check: each goes only to the notebooks that have it.
-    declared = validate_parameters([(name, {**base[name], **assignments.get(name, {})}) for name in NOTEBOOKS],
-                                   notebooks_dir)
+    declared = {}
+    for name in NOTEBOOKS:  # every name before any value; the engine's go only to the notebooks that have them
+        path = Path(notebooks_dir) / f"{name}.ipynb"
+        if not path.is_file():
+            raise InputError(f"notebook {name} not found: {path} is missing")
+        declared[name] = P.declared(P.notebook_cell(path))
+        unknown = [key for key in {**base[name], **assignments.get(name, {})} if key not in declared[name]]
+        if unknown:
+            raise InputError(f"notebook {name} has no parameter {unknown[0]!r}; allowed: "
+                             f"{', '.join(declared[name]) or 'none'}")
     given = {"workers": workers, "scheduler": scheduler, "profile": profile}
     engine = {key: given[key] for key in ENGINE_PARAMETERS if given[key] is not None}
     requested = {name: {**base[name], **{k: v for k, v in engine.items() if k in declared[name]},
@@ -298,12 +269,7 @@ def make_plan(notebooks_dir, *, quick=False, workers=None, scheduler=None, profi
     chosen = [n for n in NOTEBOOKS if not only or n in only]
     names, added, skipped = _dependents(chosen, {name: v for name, (_, v) in typed.items()}, book_dir)
     return ReproducePlan(runs=[(name, typed[name][0]) for name in names], values={name: typed[name][1] for name in names},
-                added=added, skipped=skipped)
-
-
-def plan_runs(notebooks_dir, **options):
-    """The :attr:`Plan.runs` of :func:`make_plan` (same options)."""
-    return make_plan(notebooks_dir, **options).runs
+                         added=added, skipped=skipped)
 
 
 def check_prerequisites(plan, values, book_dir, *, build=True):
@@ -317,7 +283,7 @@ def check_prerequisites(plan, values, book_dir, *, build=True):
     ----------
     plan : list of (str, dict)
     values : dict
-        ``{notebook: every parameter's value}`` (see :func:`plan_runs`).
+        ``{notebook: every parameter's value}`` (see :func:`make_plan`).
     book_dir : path-like
     build : bool, default True
     """
@@ -331,19 +297,19 @@ def check_prerequisites(plan, values, book_dir, *, build=True):
             if path not in written and not (book_dir / path).is_file():
                 writer = next((n for n in NOTEBOOKS if Path(path).name in WRITES.get(n, ())), None)
                 also = f"; run {writer} too (add --only {writer})" if writer else ""
-                raise ParameterError(f"{name} reads {path}, which is not in {book_dir}{also}")
+                raise InputError(f"{name} reads {path}, which is not in {book_dir}{also}")
         written.update(_data(name, values[name], WRITES))
     if not build:
         return
     others = [n for n in NOTEBOOKS if n not in names]
     missing = [n for n in others if not (book_dir / f"{n}.ipynb").is_file()]
     if missing:
-        raise ParameterError(f"the book needs {book_dir / (missing[0] + '.ipynb')}, which is missing; add --only "
+        raise InputError(f"the book needs {book_dir / (missing[0] + '.ipynb')}, which is missing; add --only "
                              f"{missing[0]} (or drop --only to run every notebook)")
     stale = stale_pages(book_dir, others)
     if stale:
         name, reasons = next(iter(stale.items()))
-        raise ParameterError(f"{book_dir / (name + '.ipynb')} is stale ({reasons[0]}); add --only {name} to rerun it")
+        raise InputError(f"{book_dir / (name + '.ipynb')} is stale ({reasons[0]}); add --only {name} to rerun it")
 
 
 # ---------------------------------------------------------------------------
@@ -351,14 +317,17 @@ def check_prerequisites(plan, values, book_dir, *, build=True):
 # ---------------------------------------------------------------------------
 
 
-def _kernel_manager_class():
-    """Kernels over IPC sockets (ipykernel warns about unencrypted TCP), shut down without
-    the interrupt jupyter_client sends first (the kernel logs it as an ERROR)."""
+def _kernel_manager_class(folder):
+    """Kernels over IPC sockets (ipykernel warns about unencrypted TCP), with their connection
+    file in ``folder`` (a killed run leaves it there, not in /tmp), shut down without the
+    interrupt jupyter_client sends first (the kernel logs it as an ERROR)."""
     from jupyter_client.manager import AsyncKernelManager
 
     class QuietKernelManager(AsyncKernelManager):
         def __init__(self, **kwargs):
             kwargs.setdefault("transport", "ipc")
+            kwargs.setdefault("ip", "kernel-ipc")  # the sockets: relative to the working directory, ``folder``
+            kwargs.setdefault("connection_file", str(folder / f"kernel-{uuid.uuid4().hex[:12]}.json"))
             super().__init__(**kwargs)
 
         async def _async_interrupt_kernel(self):
@@ -399,7 +368,7 @@ def run_notebook(name, parameters, *, notebooks_dir, book_dir, output=None, prog
     try:
         papermill.execute_notebook(str(source), str(output), parameters=dict(parameters), cwd=str(book_dir),
                                    progress_bar=False, log_output=False,
-                                   kernel_manager_class=_kernel_manager_class())
+                                   kernel_manager_class=_kernel_manager_class(Path(book_dir).resolve()))
     except PapermillExecutionError as error:
         cell, line, _ = failed_cell(nbformat.read(str(output), as_version=4))
         raise NotebookFailed(name, error.ename, error.evalue, output, cell=cell, line=line) from None
@@ -426,9 +395,7 @@ class Staging:
 
     def prepare(self):
         """Recover the checkpoints of a killed run, then make a fresh copy of ``book/``."""
-        if self.copy.is_dir():
-            self.salvage_checkpoints()
-        shutil.rmtree(self.folder, ignore_errors=True)
+        self.close()
         self.folder.mkdir()
         # Copies, not hard links: a notebook may rewrite a file in place (pandas.to_csv,
         # xarray.to_netcdf), which through a link would change book/ itself.
@@ -474,7 +441,10 @@ class Staging:
                          if entry.name.endswith(".partial") and entry.name not in present]
         return moves, removals
 
-    def close(self):
+    def close(self, salvage=True):
+        """Remove the staging folder; with ``salvage``, its checkpoints go back into ``book/`` first."""
+        if salvage and self.ready:
+            self.salvage_checkpoints()
         shutil.rmtree(self.folder, ignore_errors=True)
 
 
@@ -489,11 +459,19 @@ def _kept_failure(error, staging, name):
                           note=f"{unchanged}; paths in the error are relative to book/", remedy=remedy)
 
 
-def _up_to_date(page, key, book_dir) -> bool:
-    from .provenance import page_failure, recorded_key, stale_reasons
+@contextlib.contextmanager
+def _locked_book(root, needs, echo):
+    """``root/book``, locked, once ``root`` is seen to hold ``needs`` and a killed run's publish is finished."""
+    from ..experiments.files import output_lock
+    from .build import finish_publish
 
-    return (page.is_file() and recorded_key(page) == key and page_failure(page) is None
-            and not stale_reasons(page, book_dir))
+    if not all((root / need).is_dir() if need.endswith("/") else (root / need).is_file() for need in needs):
+        raise InputError(f"{root} is not the repository root (needs {', '.join(needs[:-1])} and {needs[-1]}); "
+                         "run from the root or pass --root")
+    with output_lock(root / "book", name="book"):
+        if finish_publish(root):  # first: what follows reads book/
+            echo("finished publishing the results of a run that was killed")
+        yield root / "book"
 
 
 def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, profile=None, only=(), assignments=None,
@@ -527,20 +505,11 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, profi
 
     Raises
     ------
-    ParameterError, NotebookFailed, hazardval.book.BookBuildError
+    hazardval.errors.InputError, NotebookFailed, hazardval.book.BookBuildError
     """
-    from ..experiments.files import output_lock
-    from .build import finish_publish
-
     root = Path(root).resolve()
-    notebooks_dir, book_dir = root / "notebooks", root / "book"
-    if not notebooks_dir.is_dir() or not book_dir.is_dir() or not (root / "_config.yml").is_file():
-        raise ParameterError(f"{root} is not the repository root (needs notebooks/, book/ and _config.yml); "
-                             "run from the root or pass --root")
-    with output_lock(book_dir, name="book"):
-        if finish_publish(root):  # first: what follows reads book/
-            echo("finished publishing the results of a run that was killed")
-        plan = make_plan(notebooks_dir, quick=quick, workers=workers, scheduler=scheduler, profile=profile,
+    with _locked_book(root, ("notebooks/", "book/", "_config.yml"), echo) as book_dir:
+        plan = make_plan(root / "notebooks", quick=quick, workers=workers, scheduler=scheduler, profile=profile,
                          only=only, assignments=assignments, book_dir=book_dir)
         for name, reads in plan.added.items():
             echo(f"also running {name}: it reads {', '.join(reads)}, which this run may rewrite (if it changes)")
@@ -549,25 +518,22 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, profi
                  "will be stale")
         check_prerequisites(plan.runs, plan.values, book_dir, build=build)
         staging = Staging(root)
-        if staging.ready:  # a killed run's copy: keep its checkpoints
-            staging.salvage_checkpoints()
-        staging.close()
+        staging.close()  # a killed run's copy (its checkpoints go back into book/)
         start = time.perf_counter()
         published = False
         try:
             result = _reproduce_staged(root, plan, staging, build, pdf, force, progress, echo)
             published = True
         finally:
-            if not published and staging.ready:
-                staging.salvage_checkpoints()
-            staging.close()
+            staging.close(salvage=not published)
         result["total"] = time.perf_counter() - start
         return result
 
 
-def _run_stale(root, plan, staging, force, progress, echo):
-    """Execute, in order, the planned notebooks whose page key changed; return their times."""
-    from .provenance import dataset_identity, page_key, record_key
+def _reproduce_staged(root, plan, staging, build, pdf, force, progress, echo):
+    """Execute, in order, the planned notebooks whose page key changed, build, and publish."""
+    from .build import publish
+    from .provenance import dataset_identity, page_failure, page_key, record_key, recorded_key, stale_reasons
 
     book_dir, seconds = root / "book", {}
     for name, params in plan.runs:
@@ -575,7 +541,9 @@ def _run_stale(root, plan, staging, force, progress, echo):
         inputs = {path: dataset_identity(where / path) for path in _data(name, plan.values[name], READS)
                   if (where / path).is_file()}
         key = page_key(root / "notebooks" / f"{name}.ipynb", plan.values[name], inputs)
-        if (not force or name in plan.added) and _up_to_date(book_dir / f"{name}.ipynb", key, book_dir):
+        page = book_dir / f"{name}.ipynb"
+        if ((not force or name in plan.added) and page.is_file() and recorded_key(page) == key
+                and page_failure(page) is None and not stale_reasons(page, book_dir)):
             echo(f"{name}: up to date (key {key[:12]})")
             continue
         if not staging.ready:
@@ -590,24 +558,17 @@ def _run_stale(root, plan, staging, force, progress, echo):
             raise _kept_failure(error, staging, name) from None
         record_key(output, key)
         seconds[name] = time.perf_counter() - t0
-    return seconds
-
-
-def _reproduce_staged(root, plan, staging, build, pdf, force, progress, echo):
-    from .build import publish
-
-    seconds = _run_stale(root, plan, staging, force, progress, echo)
     ran = list(seconds)
     moves, removals = staging.moves(ran, [plan.values[name].get("data_dir", "data") for name in ran])
     # Every planned page is now good (run or up to date): an older failed run of it is obsolete.
-    removals += [root / "book" / f"{name}.failed.ipynb" for name, _ in plan.runs if name not in ran]
+    removals += [book_dir / f"{name}.failed.ipynb" for name, _ in plan.runs if name not in ran]
     html = made = None
     if build:
         staging.out.mkdir(parents=True, exist_ok=True)
-        book_moves, made = _book_steps(root, staging.copy if ran else root / "book", staging.out, pdf, False, echo,
+        book_moves, made = _book_steps(root, staging.copy if ran else book_dir, staging.out, pdf, False, echo,
                                        seconds)
         moves += book_moves
-        html = root / "book" / "_build" / "html"
+        html = book_dir / "_build" / "html"
     publish(root, moves, removals)
     return {"seconds": seconds, "ran": ran, "html": html, "pdf": made}
 
@@ -616,10 +577,10 @@ def _book_steps(root, source, out, pdf, force, echo, seconds):
     """Build the HTML of ``source`` and typeset its PDF into ``out``, each only when what it is
     made from changed (or forced); return the moves that publish them and the PDF's final path."""
     from .build import RECORD, build_record, run_build, write_record
-    from .pdf import PDF_NAME
+    from .pdf import PDF_NAME, publish_pdf
     from .provenance import book_digest
 
-    book_build = root / "book" / "_build"
+    book_build, new_build = root / "book" / "_build", out / "_build"
     key = book_digest(source, root / "_config.yml")
     record = build_record(book_build)
     rebuild = force or record.get("html") != key
@@ -629,14 +590,18 @@ def _book_steps(root, source, out, pdf, force, echo, seconds):
         echo(f"book/_build/html is up to date (key {key[:12]})")
         if not typeset:
             return [], current_pdf if current_pdf.is_file() else None
-    new_build = out / "_build"
-    if rebuild:
+    else:
         echo("building the book (warnings are errors)")
         t0 = time.perf_counter()
         run_build(root, source_dir=source, config=root / "_config.yml", output_base=out)
         seconds["build"] = time.perf_counter() - t0
-    made = _pdf_supplement(root, source, out, new_build / "html", echo, seconds) if typeset else None
-    new_build.mkdir(parents=True, exist_ok=True)
+    made = None
+    (new_build / "html").mkdir(parents=True, exist_ok=True)
+    if typeset:  # the whole book as one PDF beside the staged HTML; a failure is one line
+        echo("typesetting the PDF supplement")
+        done = publish_pdf(root, new_build / "html", book_dir=source, output_dir=out, echo=echo)
+        if done is not None:
+            seconds["pdf"], made = done["seconds"], done["pdf"]
     write_record(new_build, {"html": key, "pdf": key if made else None if rebuild else record.get("pdf")})
     if rebuild:
         return [(new_build, book_build)], current_pdf if made else None
@@ -644,32 +609,24 @@ def _book_steps(root, source, out, pdf, force, echo, seconds):
     return moves + [(new_build / RECORD, book_build / RECORD)], current_pdf if current_pdf.is_file() or made else None
 
 
-def _pdf_supplement(root, source, out, html_dir, echo, seconds):
-    # The whole book as one PDF beside the staged HTML (hazardval.book.pdf); a failure is one line.
-    from .pdf import publish_pdf
-
-    echo("typesetting the PDF supplement")
-    html_dir.mkdir(parents=True, exist_ok=True)
-    made = publish_pdf(root, html_dir, book_dir=source, output_dir=out, echo=echo)
-    if made is None:
-        return None
-    seconds["pdf"] = made["seconds"]
-    return made["pdf"]
-
-
-def _echo_build_error(error):
-    # hazardval.cli.main reports ParameterError and NotebookFailed (one line, exit 2);
-    # a failed build also shows its warnings and the tail of its log.
-    lines = str(error).strip().splitlines()
-    click.echo(f"hazardval: error: {lines[0]}", err=True)
-    click.echo("\n".join(lines[1:]), err=True)
-    sys.exit(2)
-
-
 def _pdf_option(function):
     return click.option("--pdf/--no-pdf", default=None,
                         help="Typeset the PDF supplement always / never (default: when a page it contains "
                              "changed).")(function)
+
+
+def _book_command(function, **options):
+    # hazardval.cli.main reports the other errors in one line (exit 2); a failed build also
+    # shows its warnings and the tail of its log.
+    from .build import BookBuildError
+
+    try:
+        return function(**options, echo=click.echo)
+    except BookBuildError as error:
+        first, _, rest = str(error).strip().partition("\n")
+        click.echo(f"hazardval: error: {first}", err=True)
+        click.echo(rest, err=True)
+        sys.exit(2)
 
 
 @click.command(context_settings=CONTEXT)
@@ -702,14 +659,9 @@ def reproduce(quick, workers, scheduler, only, parameters, profile, build, pdf, 
     its executed copy is kept as book/NN.failed.ipynb beside the last good page, and the
     sweeps' checkpoints are kept, so the same command resumes.
     """
-    from .build import BookBuildError
-
-    try:
-        result = reproduce_book(root, quick=quick, workers=workers, scheduler=scheduler, profile=profile, only=only,
-                                assignments=parse_assignments(parameters), build=build, pdf=pdf, force=force,
-                                progress=progress, echo=click.echo)
-    except BookBuildError as error:
-        _echo_build_error(error)
+    result = _book_command(reproduce_book, root=root, quick=quick, workers=workers, scheduler=scheduler,
+                           profile=profile, only=only, assignments=parse_assignments(parameters), build=build, pdf=pdf,
+                           force=force, progress=progress)
     for name, value in result["seconds"].items():
         click.echo(f"  {name:<24s} {value:8.1f} s")
     where = f"; book in {result['html']}" if result["html"] else ""
@@ -731,36 +683,29 @@ def build_existing(root=".", *, allow_stale=False, pdf=None, force=False, echo=p
 
     Raises
     ------
-    ParameterError
+    hazardval.errors.InputError
         A page is missing, a failed run, or stale (unless ``allow_stale``).
     hazardval.book.BookBuildError
     """
-    from ..experiments.files import output_lock
-    from .build import finish_publish, publish, staging_folder
+    from .build import publish, staging_folder
     from .provenance import page_failure, stale_pages
 
     root = Path(root).resolve()
-    book_dir = root / "book"
-    if not book_dir.is_dir() or not (root / "_config.yml").is_file():
-        raise ParameterError(f"{root} is not the repository root (needs book/ and _config.yml); run from the root "
-                             "or pass --root")
-    with output_lock(book_dir, name="book"):
-        if finish_publish(root):
-            echo("finished publishing the results of a run that was killed")
+    with _locked_book(root, ("book/", "_config.yml"), echo) as book_dir:
         for name in NOTEBOOKS:  # a failed run first: the page is there, and it must not be built
             failure = (book_dir / f"{name}.ipynb").is_file() and page_failure(book_dir / f"{name}.ipynb")
             if failure:
-                raise ParameterError(f"{book_dir / (name + '.ipynb')} is a failed run ({failure}); the book keeps "
-                                     f"its last good build; rerun it: hazardval reproduce --only {name}")
+                raise InputError(f"{book_dir / (name + '.ipynb')} is a failed run ({failure}); the book keeps "
+                                 f"its last good build; rerun it: hazardval reproduce --only {name}")
         missing = [n for n in NOTEBOOKS if not (book_dir / f"{n}.ipynb").is_file()]
         if missing:
-            raise ParameterError(
+            raise InputError(
                 f"{book_dir / (missing[0] + '.ipynb')} is missing; run it first, e.g. hazardval reproduce --only "
                 f"{missing[0]}, or from book/: papermill ../notebooks/{missing[0]}.ipynb {missing[0]}.ipynb")
         for name, reasons in stale_pages(book_dir, NOTEBOOKS).items():
             if not allow_stale:
-                raise ParameterError(f"{book_dir / (name + '.ipynb')} is stale ({reasons[0]}); rerun it "
-                                     f"(hazardval reproduce --only {name}) or pass --allow-stale")
+                raise InputError(f"{book_dir / (name + '.ipynb')} is stale ({reasons[0]}); rerun it "
+                                 f"(hazardval reproduce --only {name}) or pass --allow-stale")
             echo(f"warning: {name} is stale ({reasons[0]})")
         seconds = {}
         with staging_folder(root, ".build-staging-") as out:
@@ -782,12 +727,7 @@ def build(root, allow_stale, pdf, force):
     folder and replaces book/_build only on success, and only when a page or a book file
     changed.
     """
-    from .build import BookBuildError
-
     t0 = time.perf_counter()
-    try:
-        result = build_existing(root, allow_stale=allow_stale, pdf=pdf, force=force, echo=click.echo)
-    except BookBuildError as error:
-        _echo_build_error(error)
+    result = _book_command(build_existing, root=root, allow_stale=allow_stale, pdf=pdf, force=force)
     where = f"; PDF {result['pdf']}" if result["pdf"] else ""
     click.echo(f"built in {time.perf_counter() - t0:.1f} s; book in {result['html']}{where}")
