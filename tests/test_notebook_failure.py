@@ -5,18 +5,10 @@ from types import SimpleNamespace
 from hazardval.book.reproduce import _kept_failure
 
 
-class _Staging:
-    def __init__(self, book):
-        self.book = book
-
-    def keep_failed(self, name):
-        return self.book / f"{name}.failed.ipynb"
-
-
 def _failure(tmp_path, ename):
     error = SimpleNamespace(ename=ename, evalue="checkpoint stage1.nc.partial was made with other parameters",
                             cell=4, line="dataset = run_stage(...)")
-    return _kept_failure(error, _Staging(tmp_path), "03_stage1")
+    return _kept_failure(error, SimpleNamespace(book=tmp_path, copy=tmp_path / "copy"), "03_stage1")
 
 
 def test_a_stale_checkpoint_names_the_notebook_parameter_that_discards_it(tmp_path):

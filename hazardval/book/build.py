@@ -12,7 +12,6 @@ before anything else, so pages, datasets and HTML never stay half-swapped.
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import json
 import os
@@ -32,19 +31,8 @@ class BookBuildError(BuildError, RuntimeError):
     """Raised when ``jupyter-book build`` fails (including warnings with ``-W``)."""
 
 
-def build_book(
-    repo_root: str | os.PathLike = ".",
-    *,
-    book_dir: str | os.PathLike = "book",
-    config: str | os.PathLike = "_config.yml",
-    output_dir: str | os.PathLike | None = None,
-    warnings_as_errors: bool = True,
-    keep_going: bool = True,
-    all_pages: bool = True,
-    timeout: float | None = 1800,
-    quiet: bool = True,
-    record: dict | None = None,
-) -> Path:
+def build_book(repo_root=".", *, book_dir="book", config="_config.yml", output_dir=None, record=None,
+               **options) -> Path:
     """Build the Jupyter Book to HTML in a staging folder, then swap it in; return the HTML directory.
 
     The build runs into a fresh hidden folder beside ``<output_dir>/_build``; only when
@@ -62,10 +50,11 @@ def build_book(
         The Jupyter Book configuration file.
     output_dir : path-like, optional
         Where ``_build/`` goes; default ``book_dir`` (``book/_build/html``).
-    warnings_as_errors, keep_going, all_pages, timeout, quiet
-        See :func:`run_build`.
     record : dict, optional
         Written beside the HTML (:func:`build_record`).
+    **options
+        ``warnings_as_errors``, ``keep_going``, ``all_pages``, ``timeout``, ``quiet``:
+        see :func:`run_build`.
 
     Returns
     -------
@@ -83,25 +72,13 @@ def build_book(
     target.parent.mkdir(parents=True, exist_ok=True)
     # Outside the book's source folder (Sphinx scans it), on the same filesystem as the target.
     beside = root if root in target.parents and target.parent != root else target.parent
-    with staging_folder(beside, ".build-staging-") as staging:
-        run_build(root, source_dir=root / book_dir, config=root / config, output_base=staging,
-                  warnings_as_errors=warnings_as_errors, keep_going=keep_going, all_pages=all_pages,
-                  timeout=timeout, quiet=quiet)
+    with tempfile.TemporaryDirectory(prefix=".build-staging-", dir=beside, ignore_cleanup_errors=True) as staging:
+        staging = Path(staging)
+        run_build(root, source_dir=root / book_dir, config=root / config, output_base=staging, **options)
         if record is not None:
             write_record(staging / "_build", record)
         publish(beside, [(staging / "_build", target)])
     return target / "html"
-
-
-@contextlib.contextmanager
-def staging_folder(beside, prefix):
-    """A fresh hidden folder in ``beside`` (same filesystem, so renames out of it are
-    atomic), removed on exit with whatever is left in it."""
-    folder = Path(tempfile.mkdtemp(prefix=prefix, dir=beside))
-    try:
-        yield folder
-    finally:
-        shutil.rmtree(folder, ignore_errors=True)
 
 
 #: The journal of a publish in progress (in the repository root; see :func:`publish`).
@@ -189,18 +166,8 @@ def write_record(build_dir, record) -> Path:
     return path
 
 
-def run_build(
-    repo_root: str | os.PathLike,
-    *,
-    source_dir: str | os.PathLike,
-    config: str | os.PathLike,
-    output_base: str | os.PathLike,
-    warnings_as_errors: bool = True,
-    keep_going: bool = True,
-    all_pages: bool = True,
-    timeout: float | None = 1800,
-    quiet: bool = True,
-) -> Path:
+def run_build(repo_root, *, source_dir, config, output_base, warnings_as_errors=True, keep_going=True,
+              all_pages=True, timeout: float | None = 1800, quiet=True) -> Path:
     """Run ``jupyter-book build SOURCE --config CONFIG --path-output OUTPUT_BASE``.
 
     In a subprocess, with the repository root on ``PYTHONPATH``; the HTML goes to
@@ -216,16 +183,12 @@ def run_build(
         The Jupyter Book configuration file.
     output_base : path-like
         Where ``_build/`` goes.
-    warnings_as_errors : bool, default True
-        Pass ``-W`` so that any Sphinx warning fails the build.
-    keep_going : bool, default True
-        With ``-W``, report all warnings before failing.
-    all_pages : bool, default True
-        Rebuild every page (``--all``), not only changed ones.
+    warnings_as_errors, keep_going, all_pages, quiet : bool, default True
+        Pass ``-W`` (any Sphinx warning fails the build), ``--keep-going`` (with ``-W``:
+        report all warnings before failing), ``--all`` (rebuild every page), ``-q``
+        (warnings are still printed and captured).
     timeout : float, optional
         Seconds before the build is killed.
-    quiet : bool, default True
-        Pass ``-q`` (warnings are still printed and captured).
 
     Returns
     -------
@@ -244,31 +207,12 @@ def run_build(
     if not cfg.is_file():
         raise BookBuildError(f"config file not found: {cfg}")
     out_base = Path(output_base).resolve()
-
-    cmd = [
-        sys.executable,
-        "-c",
-        "import sys; from jupyter_book.cli.main import main; sys.exit(main())",
-        "build",
-        str(book),
-        "--config",
-        str(cfg),
-        "--toc",
-        str(book / "_toc.yml"),
-        "--path-output",
-        str(out_base),
-        "--builder",
-        "html",
-    ]
-    if warnings_as_errors:
-        cmd.append("-W")
-        if keep_going:
-            cmd.append("--keep-going")
-    if all_pages:
-        cmd.append("--all")
-    if quiet:
-        cmd.append("-q")
-
+    cmd = [sys.executable, "-c", "import sys; from jupyter_book.cli.main import main; sys.exit(main())", "build",
+           str(book), "--config", str(cfg), "--toc", str(book / "_toc.yml"), "--path-output", str(out_base),
+           "--builder", "html"]
+    flags = {"-W": warnings_as_errors, "--keep-going": warnings_as_errors and keep_going, "--all": all_pages,
+             "-q": quiet}
+    cmd += [flag for flag, wanted in flags.items() if wanted]
     env = dict(os.environ)
     # The repo root (for the book's own imports) and the folder holding this
     # hazardval package (for the hazardval.book Sphinx extension).

@@ -124,10 +124,6 @@ class Provenance:
     def __init__(self, notebook, parameters, datasets):
         self.notebook, self.parameters, self.datasets = notebook, parameters, datasets
 
-    def record(self) -> dict:
-        return {"notebook": self.notebook, "parameters": self.parameters,
-                "datasets": {path: {"role": d["role"], "identity": d["identity"]} for path, d in self.datasets.items()}}
-
     def markdown(self) -> str:
         given = ", ".join(f"`{k} = {_shown(v)}`" for k, v in self.parameters.items()) or "none (all defaults)"
         lines = [f"**Page parameters that differ from the defaults:** {given}", "",
@@ -140,7 +136,9 @@ class Provenance:
         return "\n".join(lines)
 
     def _repr_mimebundle_(self, include=None, exclude=None):
-        return {"text/markdown": self.markdown()}, {METADATA_KEY: self.record()}
+        datasets = {path: {"role": d["role"], "identity": d["identity"]} for path, d in self.datasets.items()}
+        return ({"text/markdown": self.markdown()},
+                {METADATA_KEY: {"notebook": self.notebook, "parameters": self.parameters, "datasets": datasets}})
 
 
 def page_provenance(page, *, read=(), written=()) -> Provenance:
@@ -200,14 +198,9 @@ def stale_reasons(notebook_path, book_dir) -> list:
 
 def stale_pages(book_dir, names) -> dict:
     """``{name: reasons}`` for the executed pages ``book_dir/<name>.ipynb`` that are stale."""
-    out = {}
-    for name in names:
-        path = Path(book_dir) / f"{name}.ipynb"
-        if path.is_file():
-            reasons = stale_reasons(path, book_dir)
-            if reasons:
-                out[name] = reasons
-    return out
+    pages = {name: Path(book_dir) / f"{name}.ipynb" for name in names}
+    reasons = {name: stale_reasons(page, book_dir) for name, page in pages.items() if page.is_file()}
+    return {name: why for name, why in reasons.items() if why}
 
 
 # ---------------------------------------------------------------------------
@@ -225,19 +218,19 @@ def _digest(value) -> str:
     return hashlib.blake2b(json.dumps(value, sort_keys=True, default=str).encode(), digest_size=16).hexdigest()
 
 
-def _files_digest(paths, base) -> str:
+def _tree_digest(folder, skip) -> str:
+    """A digest of the names and contents of the files in ``folder``, but those whose relative path ``skip``s."""
+    folder = Path(folder)
     digest = hashlib.blake2b(digest_size=16)
-    for path in paths:
-        digest.update(str(path.relative_to(base)).encode() + b"\0")
+    for path in sorted(p for p in folder.rglob("*") if p.is_file() and not skip(p.relative_to(folder))):
+        digest.update(str(path.relative_to(folder)).encode() + b"\0")
         digest.update(path.read_bytes())
     return digest.hexdigest()
 
 
 def code_digest() -> str:
     """A digest of the installed ``hazardval`` package's files (code, profiles, templates)."""
-    package = Path(__file__).resolve().parents[1]
-    files = sorted(p for p in package.rglob("*") if p.is_file() and "__pycache__" not in p.parts)
-    return _files_digest(files, package)
+    return _tree_digest(Path(__file__).resolve().parents[1], lambda path: "__pycache__" in path.parts)
 
 
 def notebook_digest(path) -> str:
@@ -329,8 +322,8 @@ def book_digest(book_dir, config) -> str:
     The pages and other files of ``book_dir`` (not ``_build``, hidden files, failed runs or
     checkpoints), the configuration file and the package's code.
     """
-    book = Path(book_dir)
-    files = sorted(p for p in book.rglob("*") if p.is_file() and not p.name.endswith(".failed.ipynb")
-                   and not any(part.startswith((".", "_build")) or part.endswith(".partial")
-                               for part in p.relative_to(book).parts))
-    return _digest({"book": _files_digest(files, book), "config": Path(config).read_text(), "code": code_digest()})
+    def skip(path):
+        return path.name.endswith(".failed.ipynb") or any(part.startswith((".", "_build")) or part.endswith(".partial")
+                                                          for part in path.parts)
+
+    return _digest({"book": _tree_digest(book_dir, skip), "config": Path(config).read_text(), "code": code_digest()})

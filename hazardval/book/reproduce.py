@@ -1,28 +1,22 @@
 """Reproduce the paper: run the book's notebooks whose pages are out of date, then build the book.
 
-* The ``hazardval reproduce`` command (:func:`reproduce`) and its Python form
-  :func:`reproduce_book`. Before any work: every ``-p`` value is parsed by its declared
-  type and checked (:mod:`hazardval.book.parameters`), the notebooks that read a dataset
-  a rerun notebook rewrites are added to the run, and every page the book needs must
-  exist and be up to date.
-* Cached pages: each executed page records a content key (notebook source, parameters,
-  the package's code, the identities of the datasets it reads;
-  :func:`hazardval.book.provenance.page_key`); a page whose key is unchanged, that is no
-  failed run and whose datasets are still the ones it used is not executed again. The
-  HTML and the PDF record the key of what they were built from
-  (:func:`hazardval.book.provenance.book_digest`) and are rebuilt only when it changes.
-* The run happens in a staging copy of ``book/`` (``.book-staging/``):
-  notebooks execute there under papermill (working directory: the copy, so datasets land
-  in its ``data/``), then the book is built from the copy. Only when everything
-  succeeded are the new notebooks, datasets and HTML moved into ``book/``, under a
-  journal that the next run finishes if this one is killed
-  (:func:`hazardval.book.build.publish`). A failing notebook stops the run with its
-  name, cell and error; its executed copy is kept as ``book/NN.failed.ipynb`` beside the
-  last good ``book/NN.ipynb``, which is unchanged, and the sweeps' checkpoints are kept
-  for a resume.
-* The ``hazardval build`` command (:func:`build`) builds the HTML (and PDF) from the
-  executed notebooks already in ``book/`` (e.g. after plain ``papermill`` runs), refusing
-  missing, failed or stale pages.
+* ``hazardval reproduce`` (:func:`reproduce`; in Python :func:`reproduce_book`) first parses
+  and checks every ``-p`` value by its declared type (:mod:`hazardval.book.parameters`),
+  adds the readers of a dataset the run rewrites, and refuses a book left incomplete or stale.
+* A page whose content key (:func:`hazardval.book.provenance.page_key`: notebook source,
+  parameters, the package's code, the datasets it reads) is unchanged, that is no failed run
+  and whose datasets are still the ones it used is not executed again; the HTML and the PDF
+  are rebuilt only when :func:`hazardval.book.provenance.book_digest` changes.
+* The notebooks run under papermill in a staging copy of ``book/`` (``.book-staging/``: their
+  working directory, which also holds the kernel's connection file and sockets), and the book
+  is built from the copy. Only when everything succeeded are the new pages, datasets and HTML
+  moved into ``book/``, under a journal that the next run finishes if this one is killed
+  (:func:`hazardval.book.build.publish`). A failing notebook stops the run with its name, cell
+  and error; its executed copy is kept as ``book/NN.failed.ipynb`` beside the last good
+  ``book/NN.ipynb``, which is unchanged, and the sweeps' checkpoints are kept for a resume.
+* ``hazardval build`` (:func:`build`; in Python :func:`build_existing`) builds the HTML (and
+  PDF) from the executed notebooks already in ``book/`` (e.g. after plain ``papermill``
+  runs), refusing missing, failed or stale pages.
 """
 
 from __future__ import annotations
@@ -32,6 +26,7 @@ import logging
 import os
 import shutil
 import sys
+import tempfile
 import time
 import uuid
 from dataclasses import dataclass
@@ -49,12 +44,10 @@ NOTEBOOKS = ("01_theory", "02_case_study", "03_stage1", "04_stage2", "05_reprodu
              "07_explorer")
 
 #: Parameters of ``--quick`` (what CI runs): few seeds, same code paths.
+#: The other notebooks run at their defaults (the case study takes a few seconds at them).
 QUICK_PARAMETERS = {
-    "01_theory": {},
-    "02_case_study": {},  # a few seconds at its defaults
     "03_stage1": {"seeds": 6},
     "04_stage2": {"seeds": 3},
-    "05_reproduction_report": {},
     "06_calibration": {"budget": 8, "seeds": 4, "batch": 4, "validate": 2, "stage1_seeds": 6, "stage2_seeds": 3,
                        "case_seeds": 10, "effects_seeds": 4, "delta_seeds": 4, "robustness_settings": 2, "robustness_seeds_stage1": 3,
                        "robustness_seeds_stage2": 2, "n_boot": 200},
@@ -421,13 +414,6 @@ class Staging:
         path.unlink(missing_ok=True)
         return path
 
-    def keep_failed(self, name) -> Path:
-        kept = self.book / f"{name}.failed.ipynb"
-        source = self.copy / f"{name}.ipynb"
-        if source.is_file():
-            os.replace(source, kept)
-        return kept
-
     def moves(self, names, data_dirs):
         """``(moves, removals)`` that publish the run's pages and datasets into ``book/``."""
         moves = [(self.copy / f"{name}.ipynb", self.book / f"{name}.ipynb") for name in names]
@@ -450,8 +436,9 @@ class Staging:
 
 def _kept_failure(error, staging, name):
     """The failure as the user sees it: the failed run kept beside the last good page."""
-    kept = staging.keep_failed(name)
-    last = staging.book / f"{name}.ipynb"
+    kept, last = staging.book / f"{name}.failed.ipynb", staging.book / f"{name}.ipynb"
+    if (staging.copy / f"{name}.ipynb").is_file():
+        os.replace(staging.copy / f"{name}.ipynb", kept)
     unchanged = f"; {last} is unchanged" if last.is_file() else ""
     # The notebook ran in the copy of book/; a checkpoint is discarded with its parameter.
     remedy = f"delete the checkpoint or pass -p {name}:fresh=true" if error.ename == "CheckpointError" else None
@@ -687,7 +674,7 @@ def build_existing(root=".", *, allow_stale=False, pdf=None, force=False, echo=p
         A page is missing, a failed run, or stale (unless ``allow_stale``).
     hazardval.book.BookBuildError
     """
-    from .build import publish, staging_folder
+    from .build import publish
     from .provenance import page_failure, stale_pages
 
     root = Path(root).resolve()
@@ -708,8 +695,8 @@ def build_existing(root=".", *, allow_stale=False, pdf=None, force=False, echo=p
                                  f"(hazardval reproduce --only {name}) or pass --allow-stale")
             echo(f"warning: {name} is stale ({reasons[0]})")
         seconds = {}
-        with staging_folder(root, ".build-staging-") as out:
-            moves, made = _book_steps(root, book_dir, out, pdf, force, echo, seconds)
+        with tempfile.TemporaryDirectory(prefix=".build-staging-", dir=root, ignore_cleanup_errors=True) as out:
+            moves, made = _book_steps(root, book_dir, Path(out), pdf, force, echo, seconds)
             publish(root, moves)
         return {"html": book_dir / "_build" / "html", "pdf": made, "seconds": seconds}
 
