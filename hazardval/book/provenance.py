@@ -4,9 +4,9 @@ Every notebook ends with :func:`page_provenance`: a table of the page's non-defa
 parameters and of the datasets it read or wrote (file, fingerprint, the sweep settings
 that differ from the stage's, the analysis parameters recorded with it). The same facts
 go into the output's metadata (key :data:`METADATA_KEY`; the book does not render
-metadata), which :func:`stale_pages` reads back from the executed notebooks: a page is stale when a dataset it used has been
-rewritten since (e.g. Stage 2 rerun with other seeds while the report still shows the
-old verdicts). ``hazardval reproduce`` reruns the pages that depend on a rerun one, and
+metadata), which :func:`stale_pages` reads back from the executed notebooks: a page is
+stale when a dataset it used has been rewritten since (e.g. Stage 2 rerun with other
+seeds while the report still shows the old verdicts). ``hazardval reproduce`` reruns the pages that depend on a rerun one, and
 ``hazardval build`` refuses stale pages.
 """
 

@@ -298,7 +298,7 @@ def check_prerequisites(plan, values, book_dir, *, build=True):
     missing = [n for n in others if not (book_dir / f"{n}.ipynb").is_file()]
     if missing:
         raise InputError(f"the book needs {book_dir / (missing[0] + '.ipynb')}, which is missing; add --only "
-                             f"{missing[0]} (or drop --only to run every notebook)")
+                         f"{missing[0]} (or drop --only to run every notebook)")
     stale = stale_pages(book_dir, others)
     if stale:
         name, reasons = next(iter(stale.items()))
@@ -378,7 +378,7 @@ class Staging:
     """The staging copy of ``book/`` a run works in (see the module docstring)."""
 
     def __init__(self, root: Path):
-        self.root, self.book = root, root / "book"
+        self.book = root / "book"
         self.folder = root / STAGING
         self.copy, self.out = self.folder / "book", self.folder / "out"
 
