@@ -35,10 +35,8 @@ def build_book(repo_root=".", *, book_dir="book", config="_config.yml", output_d
                **options) -> Path:
     """Build the Jupyter Book to HTML in a staging folder, then swap it in; return the HTML directory.
 
-    The build runs into a fresh hidden folder beside ``<output_dir>/_build``; only when
-    it succeeds does the result replace ``<output_dir>/_build`` (:func:`publish`), so a
-    failed build leaves the previous book as it was. Notebooks are not executed
-    (``execute_notebooks: off`` in ``_config.yml``).
+    A failed build leaves the previous ``<output_dir>/_build`` as it was. Notebooks are not
+    executed (``execute_notebooks: off`` in ``_config.yml``).
 
     Parameters
     ----------
@@ -55,11 +53,6 @@ def build_book(repo_root=".", *, book_dir="book", config="_config.yml", output_d
     **options
         ``warnings_as_errors``, ``keep_going``, ``all_pages``, ``timeout``, ``quiet``:
         see :func:`run_build`.
-
-    Returns
-    -------
-    pathlib.Path
-        The built HTML directory (``<output_dir>/_build/html``).
 
     Raises
     ------
@@ -112,7 +105,11 @@ def finish_publish(root) -> bool:
     Also puts back a ``_build`` folder that an older version left hidden mid-swap.
     """
     root = Path(root)
-    _restore_hidden_builds(root / "book")
+    hidden = sorted((root / "book").glob("._build.old-*"))
+    if hidden and not (root / "book" / "_build").exists():
+        os.replace(hidden.pop(), root / "book" / "_build")
+    for folder in hidden:
+        shutil.rmtree(folder, ignore_errors=True)
     journal = root / JOURNAL
     if not journal.is_file():
         return False
@@ -134,14 +131,6 @@ def finish_publish(root) -> bool:
     shutil.rmtree(root / TRASH, ignore_errors=True)
     journal.unlink()
     return True
-
-
-def _restore_hidden_builds(book):
-    hidden = sorted(book.glob("._build.old-*")) if book.is_dir() else []
-    if hidden and not (book / "_build").exists():
-        os.replace(hidden.pop(), book / "_build")
-    for folder in hidden:
-        shutil.rmtree(folder, ignore_errors=True)
 
 
 #: What a build records beside its HTML: the content keys it was built from.
@@ -189,11 +178,6 @@ def run_build(repo_root, *, source_dir, config, output_base, warnings_as_errors=
         (warnings are still printed and captured).
     timeout : float, optional
         Seconds before the build is killed.
-
-    Returns
-    -------
-    pathlib.Path
-        ``<output_base>/_build/html``.
 
     Raises
     ------

@@ -254,8 +254,7 @@ def make_plan(notebooks_dir, *, quick=False, workers=None, scheduler=None, profi
         if unknown:
             raise InputError(f"notebook {name} has no parameter {unknown[0]!r}; allowed: "
                              f"{', '.join(declared[name]) or 'none'}")
-    given = {"workers": workers, "scheduler": scheduler, "profile": profile}
-    engine = {key: given[key] for key in ENGINE_PARAMETERS if given[key] is not None}
+    engine = {key: value for key, value in zip(ENGINE_PARAMETERS, (workers, scheduler, profile)) if value is not None}
     requested = {name: {**base[name], **{k: v for k, v in engine.items() if k in declared[name]},
                         **assignments.get(name, {})} for name in NOTEBOOKS}
     typed = {name: _typed_values(name, requested[name], declared[name]) for name in NOTEBOOKS}
@@ -272,13 +271,7 @@ def check_prerequisites(plan, values, book_dir, *, build=True):
     * with ``build``, every page not rerun exists in ``book/`` and is up to date
       (:func:`hazardval.book.provenance.stale_pages`).
 
-    Parameters
-    ----------
-    plan : list of (str, dict)
-    values : dict
-        ``{notebook: every parameter's value}`` (see :func:`make_plan`).
-    book_dir : path-like
-    build : bool, default True
+    ``plan`` and ``values`` are a :class:`ReproducePlan`'s ``runs`` and ``values``.
     """
     from .provenance import stale_pages
 
