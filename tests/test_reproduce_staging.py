@@ -11,7 +11,11 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
+import signal
+import subprocess
+import time
 from pathlib import Path
 
 import nbformat
@@ -273,12 +277,6 @@ def _children(pid):
 @pytest.mark.slow
 def test_a_killed_run_leaves_its_kernel_files_in_the_staging_folder_only(tmp_path):
     """The kernel's connection file and sockets live in ``.book-staging/`` (the next run removes it), not in /tmp."""
-    import os
-    import signal
-    import subprocess
-    import sys
-    import time
-
     root = _mini_root(tmp_path)
     notebook = nbformat.v4.new_notebook()
     notebook.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
