@@ -6,8 +6,8 @@ that differ from the stage's, the analysis parameters recorded with it). The sam
 go into the output's metadata (key :data:`METADATA_KEY`; the book does not render
 metadata), which :func:`stale_pages` reads back from the executed notebooks: a page is
 stale when a dataset it used has been rewritten since (e.g. Stage 2 rerun with other
-seeds while the report still shows the old verdicts). ``hazardval reproduce`` reruns the pages that depend on a rerun one, and
-``hazardval build`` refuses stale pages.
+seeds while the report still shows the old verdicts). ``hazardval reproduce`` reruns the
+pages that depend on a rerun one, and ``hazardval build`` refuses stale pages.
 """
 
 from __future__ import annotations
@@ -219,7 +219,7 @@ def _digest(value) -> str:
 
 
 def _tree_digest(folder, skip) -> str:
-    """A digest of the names and contents of the files in ``folder``, but those whose relative path ``skip``s."""
+    """A digest of the names and contents of the files in ``folder`` but those whose relative path ``skip`` accepts."""
     folder = Path(folder)
     digest = hashlib.blake2b(digest_size=16)
     for path in sorted(p for p in folder.rglob("*") if p.is_file() and not skip(p.relative_to(folder))):

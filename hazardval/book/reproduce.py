@@ -260,8 +260,8 @@ def make_plan(notebooks_dir, *, quick=False, workers=None, scheduler=None, profi
     typed = {name: _typed_values(name, requested[name], declared[name]) for name in NOTEBOOKS}
     chosen = [n for n in NOTEBOOKS if not only or n in only]
     names, added, skipped = _dependents(chosen, {name: v for name, (_, v) in typed.items()}, book_dir)
-    return ReproducePlan(runs=[(name, typed[name][0]) for name in names], values={name: typed[name][1] for name in names},
-                         added=added, skipped=skipped)
+    return ReproducePlan(runs=[(name, typed[name][0]) for name in names],
+                         values={name: typed[name][1] for name in names}, added=added, skipped=skipped)
 
 
 def check_prerequisites(plan, values, book_dir, *, build=True):
