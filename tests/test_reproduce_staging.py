@@ -274,6 +274,12 @@ def _children(pid):
     return found
 
 
+def test_the_kernel_connection_file_and_sockets_are_in_the_working_folder(tmp_path):
+    manager = rp._kernel_manager_class(tmp_path)(kernel_name="python3")
+    assert (manager.transport, manager.ip) == ("ipc", "kernel-ipc")  # sockets relative to the working folder
+    assert Path(manager.connection_file).parent == tmp_path
+
+
 @pytest.mark.slow
 def test_a_killed_run_leaves_its_kernel_files_in_the_staging_folder_only(tmp_path):
     """The kernel's connection file and sockets live in ``.book-staging/`` (the next run removes it), not in /tmp."""
