@@ -9,14 +9,19 @@ import functools
 import json
 import shlex
 import sys
+import time
 
 import click
 
-from ._click import CONTEXT
-from .errors import HazardvalError
+from .book.reproduce import NOTEBOOKS, build_existing, parse_assignments, reproduce_book
+from .errors import BuildError, HazardvalError
 from .experiments.profiles import PROFILES
 from .experiments.stages import check_scenario_keys
 from .experiments.sweep import DASK_TIMEOUT
+
+
+#: Settings of every command.
+CONTEXT = {"show_default": True, "help_option_names": ["-h", "--help"], "max_content_width": 100}
 
 
 def _assignments(ctx, param, values):
@@ -331,10 +336,68 @@ def _command():
     return "hazardval " + " ".join(shlex.quote(str(a)) for a in args)
 
 
-from .book.reproduce import build, reproduce  # noqa: E402 - registered after the group exists
+_pdf_option = click.option("--pdf/--no-pdf", default=None,
+                           help="Typeset the PDF supplement always / never (default: when a page it contains changed).")
 
-cli.add_command(reproduce)
-cli.add_command(build)
+
+@cli.command(context_settings=CONTEXT)
+@click.option("--quick", is_flag=True, help="Small parameters (6 Stage 1 seeds, 3 Stage 2 seeds, ...): what CI runs.")
+@click.option("--workers", type=click.IntRange(min=1), help="Local worker processes of the sweeps (default: all cores).")
+@click.option("--scheduler", metavar="ADDR", help="Address of an existing dask scheduler for the sweeps, e.g. tcp://127.0.0.1:8786 (default: run locally).")
+@click.option("--only", multiple=True, metavar="NAME",
+              help=f"Consider only this notebook, and those that read what it writes; repeatable "
+                   f"({', '.join(NOTEBOOKS)}) (default: all, in this order).")
+@click.option("-p", "--parameter", "parameters", multiple=True, metavar="NOTEBOOK:KEY=VALUE",
+              help="A notebook parameter, e.g. -p 03_stage1:seeds=20, parsed by the type the notebook declares "
+                   "(lists as a,b or JSON, dicts as JSON, null for None); repeatable (default: the notebook's own, "
+                   "or --quick's).")
+@click.option("--profile", type=click.Choice(["spec", "calibrated"]),
+              help="The profile of the Stage 1 and Stage 2 pages (default: the book's, the one that fits the held-out "
+                   "Table 3 best).")
+@click.option("--build/--no-build", default=True, help="Build book/_build/html after the notebooks (when changed).")
+@_pdf_option
+@click.option("--force", is_flag=True, help="Execute the chosen notebooks even when their pages are up to date (their readers only if what they read changed).")
+@click.option("--root", type=click.Path(file_okay=False), default=".", help="Repository root.")
+@click.option("--progress/--no-progress", default=True,
+              help="Report the long cells' progress on stderr: a bar on a terminal, lines in a log.")
+def reproduce(quick, workers, scheduler, only, parameters, profile, build, pdf, force, root, progress):
+    """Run the notebooks whose pages are out of date with papermill, then build the book.
+
+    A page is rerun only when its notebook, its parameters, the package's code or a
+    dataset it reads changed (a content key recorded in the page). book/ changes only on
+    success. A bad parameter, a missing input or a page left stale fails before any
+    work. A failing notebook stops the command with its name, cell and error (exit 2);
+    its executed copy is kept as book/NN.failed.ipynb beside the last good page, and the
+    sweeps' checkpoints are kept, so the same command resumes.
+    """
+    result = reproduce_book(root, quick=quick, workers=workers, scheduler=scheduler, profile=profile, only=only,
+                            assignments=parse_assignments(parameters), build=build, pdf=pdf, force=force,
+                            progress=progress, echo=click.echo)
+    for name, value in result["seconds"].items():
+        click.echo(f"  {name:<24s} {value:8.1f} s")
+    where = f"; book in {result['html']}" if result["html"] else ""
+    where += f"; PDF {result['pdf']}" if result.get("pdf") else ""
+    ran = f"{len(result['ran'])} notebook(s) executed" if result["ran"] else "no notebook executed"
+    click.echo(f"reproduced in {result['total']:.1f} s ({ran}){where}")
+
+
+@cli.command(context_settings=CONTEXT)
+@click.option("--root", type=click.Path(file_okay=False), default=".", help="Repository root.")
+@click.option("--allow-stale", is_flag=True, help="Build even when a page used datasets that have changed since.")
+@_pdf_option
+@click.option("--force", is_flag=True, help="Rebuild the HTML even when no page changed.")
+def build(root, allow_stale, pdf, force):
+    """Build book/_build/html from the executed notebooks already in book/.
+
+    For notebooks run with plain papermill (see book/rerun.md). Every page must exist,
+    be a successful run and match the datasets it used; the HTML is built in a staging
+    folder and replaces book/_build only on success, and only when a page or a book file
+    changed.
+    """
+    t0 = time.perf_counter()
+    result = build_existing(root, allow_stale=allow_stale, pdf=pdf, force=force, echo=click.echo)
+    where = f"; PDF {result['pdf']}" if result["pdf"] else ""
+    click.echo(f"built in {time.perf_counter() - t0:.1f} s; book in {result['html']}{where}")
 
 
 def main(argv=None):
@@ -358,6 +421,8 @@ def main(argv=None):
         remedy = getattr(error, "cli_remedy", None) or error.remedy  # the command line's form of the remedy
         first = HazardvalError(str(error).splitlines()[0] if str(error) else "", remedy=remedy)
         click.echo(f"hazardval: error: {first.one_line()}", err=True)
+        if isinstance(error, BuildError):  # a failed book build: its warnings and the tail of its log
+            click.echo(str(error).strip().partition("\n")[2], err=True)
         sys.exit(2)
     sys.exit(0)
 

@@ -4,7 +4,7 @@
 - :mod:`~hazardval.book.assets`: the offline vega bundle, MathJax and the altair renderer;
 - :mod:`~hazardval.book.sphinx_ext`: the Sphinx extension that ships those assets;
 - :mod:`~hazardval.book.build`: ``jupyter-book build`` as a function;
-- :mod:`~hazardval.book.reproduce`: the ``hazardval reproduce`` and ``hazardval build`` commands
+- :mod:`~hazardval.book.reproduce`: what the ``hazardval reproduce`` and ``hazardval build`` commands do
   (papermill in a staging copy of ``book/``, then the build);
 - :mod:`~hazardval.book.parameters`: the notebooks' typed parameters and their checks;
 - :mod:`~hazardval.book.provenance`: what each page used, and which pages are stale.

@@ -1,6 +1,6 @@
 """Reproduce the paper: run the book's notebooks whose pages are out of date, then build the book.
 
-* ``hazardval reproduce`` (:func:`reproduce`; in Python :func:`reproduce_book`) first parses
+* :func:`reproduce_book` (the command ``hazardval reproduce``, :mod:`hazardval.cli`) first parses
   and checks every ``-p`` value by its declared type (:mod:`hazardval.book.parameters`),
   adds the readers of a dataset the run rewrites, and refuses a book left incomplete or stale.
 * A page whose content key (:func:`hazardval.book.provenance.page_key`: notebook source,
@@ -14,7 +14,7 @@
   (:func:`hazardval.book.build.publish`). A failing notebook stops the run with its name, cell
   and error; its executed copy is kept as ``book/NN.failed.ipynb`` beside the last good
   ``book/NN.ipynb``, which is unchanged, and the sweeps' checkpoints are kept for a resume.
-* ``hazardval build`` (:func:`build`; in Python :func:`build_existing`) builds the HTML (and
+* :func:`build_existing` (the command ``hazardval build``) builds the HTML (and
   PDF) from the executed notebooks already in ``book/`` (e.g. after plain ``papermill``
   runs), refusing missing, failed or stale pages.
 """
@@ -32,9 +32,6 @@ import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
-import click
-
-from .._click import CONTEXT
 from ..errors import BuildError, HazardvalError, InputError
 from . import parameters as P
 
@@ -589,67 +586,6 @@ def _book_steps(root, source, out, pdf, force, echo, seconds):
     return moves + [(new_build / RECORD, book_build / RECORD)], current_pdf if current_pdf.is_file() or made else None
 
 
-def _pdf_option(function):
-    return click.option("--pdf/--no-pdf", default=None,
-                        help="Typeset the PDF supplement always / never (default: when a page it contains "
-                             "changed).")(function)
-
-
-def _book_command(function, **options):
-    # hazardval.cli.main reports the other errors in one line (exit 2); a failed build also
-    # shows its warnings and the tail of its log.
-    from .build import BookBuildError
-
-    try:
-        return function(**options, echo=click.echo)
-    except BookBuildError as error:
-        first, _, rest = str(error).strip().partition("\n")
-        click.echo(f"hazardval: error: {first}", err=True)
-        click.echo(rest, err=True)
-        sys.exit(2)
-
-
-@click.command(context_settings=CONTEXT)
-@click.option("--quick", is_flag=True, help="Small parameters (6 Stage 1 seeds, 3 Stage 2 seeds, ...): what CI runs.")
-@click.option("--workers", type=click.IntRange(min=1), help="Local worker processes of the sweeps (default: all cores).")
-@click.option("--scheduler", metavar="ADDR", help="Address of an existing dask scheduler for the sweeps, e.g. tcp://127.0.0.1:8786 (default: run locally).")
-@click.option("--only", multiple=True, metavar="NAME",
-              help=f"Consider only this notebook, and those that read what it writes; repeatable "
-                   f"({', '.join(NOTEBOOKS)}) (default: all, in this order).")
-@click.option("-p", "--parameter", "parameters", multiple=True, metavar="NOTEBOOK:KEY=VALUE",
-              help="A notebook parameter, e.g. -p 03_stage1:seeds=20, parsed by the type the notebook declares "
-                   "(lists as a,b or JSON, dicts as JSON, null for None); repeatable (default: the notebook's own, "
-                   "or --quick's).")
-@click.option("--profile", type=click.Choice(["spec", "calibrated"]),
-              help="The profile of the Stage 1 and Stage 2 pages (default: the book's, the one that fits the held-out "
-                   "Table 3 best).")
-@click.option("--build/--no-build", default=True, help="Build book/_build/html after the notebooks (when changed).")
-@_pdf_option
-@click.option("--force", is_flag=True, help="Execute the chosen notebooks even when their pages are up to date (their readers only if what they read changed).")
-@click.option("--root", type=click.Path(file_okay=False), default=".", help="Repository root.")
-@click.option("--progress/--no-progress", default=True,
-              help="Report the long cells' progress on stderr: a bar on a terminal, lines in a log.")
-def reproduce(quick, workers, scheduler, only, parameters, profile, build, pdf, force, root, progress):
-    """Run the notebooks whose pages are out of date with papermill, then build the book.
-
-    A page is rerun only when its notebook, its parameters, the package's code or a
-    dataset it reads changed (a content key recorded in the page). book/ changes only on
-    success. A bad parameter, a missing input or a page left stale fails before any
-    work. A failing notebook stops the command with its name, cell and error (exit 2);
-    its executed copy is kept as book/NN.failed.ipynb beside the last good page, and the
-    sweeps' checkpoints are kept, so the same command resumes.
-    """
-    result = _book_command(reproduce_book, root=root, quick=quick, workers=workers, scheduler=scheduler,
-                           profile=profile, only=only, assignments=parse_assignments(parameters), build=build, pdf=pdf,
-                           force=force, progress=progress)
-    for name, value in result["seconds"].items():
-        click.echo(f"  {name:<24s} {value:8.1f} s")
-    where = f"; book in {result['html']}" if result["html"] else ""
-    where += f"; PDF {result['pdf']}" if result.get("pdf") else ""
-    ran = f"{len(result['ran'])} notebook(s) executed" if result["ran"] else "no notebook executed"
-    click.echo(f"reproduced in {result['total']:.1f} s ({ran}){where}")
-
-
 def build_existing(root=".", *, allow_stale=False, pdf=None, force=False, echo=print):
     """Build the book from the executed notebooks in ``book/`` (the Python form of ``hazardval build``).
 
@@ -692,22 +628,3 @@ def build_existing(root=".", *, allow_stale=False, pdf=None, force=False, echo=p
             moves, made = _book_steps(root, book_dir, Path(out), pdf, force, echo, seconds)
             publish(root, moves)
         return {"html": book_dir / "_build" / "html", "pdf": made, "seconds": seconds}
-
-
-@click.command(context_settings=CONTEXT)
-@click.option("--root", type=click.Path(file_okay=False), default=".", help="Repository root.")
-@click.option("--allow-stale", is_flag=True, help="Build even when a page used datasets that have changed since.")
-@_pdf_option
-@click.option("--force", is_flag=True, help="Rebuild the HTML even when no page changed.")
-def build(root, allow_stale, pdf, force):
-    """Build book/_build/html from the executed notebooks already in book/.
-
-    For notebooks run with plain papermill (see book/rerun.md). Every page must exist,
-    be a successful run and match the datasets it used; the HTML is built in a staging
-    folder and replaces book/_build only on success, and only when a page or a book file
-    changed.
-    """
-    t0 = time.perf_counter()
-    result = _book_command(build_existing, root=root, allow_stale=allow_stale, pdf=pdf, force=force)
-    where = f"; PDF {result['pdf']}" if result["pdf"] else ""
-    click.echo(f"built in {time.perf_counter() - t0:.1f} s; book in {result['html']}{where}")
