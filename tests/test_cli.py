@@ -240,3 +240,27 @@ def test_sweep_writes_the_dataset_and_prints_the_table(capsys, tmp_path, monkeyp
         got = ds["entropy_reduction"].sel({"structure": "gradient", "lethality": 0.9,
                                            "objective": "risk_penalized(eta=4)", "seed": 1}).item()
         assert got == want
+
+
+def test_a_failed_book_build_prints_its_details_other_errors_one_line(monkeypatch, capsys):
+    from hazardval.book.build import BookBuildError
+
+    def failing_build(*args, **kwargs):
+        raise BookBuildError("the book build failed (2 warnings)\nWARNING: page.md:3: undefined label\nlog tail")
+
+    monkeypatch.setattr(cli, "build_existing", failing_build)
+    with pytest.raises(SystemExit) as done:
+        cli.main(["build"])
+    err = capsys.readouterr().err
+    assert done.value.code == 2
+    assert err.startswith("hazardval: error: the book build failed (2 warnings)\n")
+    assert "WARNING: page.md:3: undefined label\nlog tail" in err
+
+    def failing_input(*args, **kwargs):
+        raise hazardval.InputError("a bad page\nsecond line not shown")
+
+    monkeypatch.setattr(cli, "build_existing", failing_input)
+    with pytest.raises(SystemExit):
+        cli.main(["build"])
+    err = capsys.readouterr().err
+    assert err == "hazardval: error: a bad page\n"
