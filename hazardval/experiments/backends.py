@@ -105,23 +105,6 @@ def distributed_module():
     return distributed
 
 
-def connect(scheduler, timeout):
-    """A dask client of ``scheduler``, or one line saying why there is none.
-
-    The scheduler must first answer an identity request within ``timeout`` seconds (the
-    connection and the handshake together): a peer that accepts the connection and never
-    answers, or answers as no dask scheduler does, is refused before any client exists.
-    """
-    Client = distributed_module().Client
-
-    _probe(scheduler, timeout)
-    try:
-        with _quiet_distributed():
-            return Client(scheduler, timeout=f"{timeout}s", set_as_default=False)
-    except (OSError, TimeoutError) as error:
-        raise _unreachable(scheduler, timeout, error) from None
-
-
 def _unreachable(scheduler, timeout, error):
     reason = (str(error).strip().splitlines() or [type(error).__name__])[0]
     return DaskError(f"scheduler {scheduler} could not be reached within {timeout:g} s ({reason})",
@@ -155,29 +138,6 @@ def _probe(scheduler, timeout):
                         remedy="check the address (the scheduler's port, usually 8786), or run without a scheduler")
 
 
-class _Watchdog:
-    """Raises :class:`DaskError` once the cluster has had no workers, or no scheduler,
-    for ``timeout`` seconds."""
-
-    def __init__(self, client, scheduler, timeout, describe):
-        self.client, self.scheduler, self.timeout, self.describe = client, scheduler, timeout, describe
-        self.since = None
-
-    def check(self):
-        problem = None
-        if self.client.status not in ("running", "newly-created"):
-            problem = "lost the connection to the scheduler"
-        elif not self.client.scheduler_info().get("workers"):
-            problem = "has no workers"
-        if problem is None:
-            self.since = None
-            return
-        now = time.monotonic()
-        self.since = self.since or now
-        if now - self.since >= self.timeout:
-            raise DaskError(f"dask scheduler {self.scheduler} {problem} for {self.timeout:g} s; {self.describe()}")
-
-
 def run_dask(tasks, scheduler, finish, function, *, tag="", timeout=30.0, describe=lambda: ""):
     """Run ``function(*args)`` for every ``(item, args)`` of ``tasks`` on a dask cluster.
 
@@ -197,9 +157,17 @@ def run_dask(tasks, scheduler, finish, function, *, tag="", timeout=30.0, descri
     describe : callable
         Returns the end of the error line (what was kept, how to resume).
     """
-    as_completed = distributed_module().as_completed
+    distributed = distributed_module()
+    from distributed.utils import CancelledError, TimeoutError as DaskTimeout
 
-    client = connect(scheduler, timeout)
+    # The scheduler must first answer an identity request within timeout (connection and handshake
+    # together): a peer that never answers, or answers as no dask scheduler does, gets no client.
+    _probe(scheduler, timeout)
+    try:
+        with _quiet_distributed():
+            client = distributed.Client(scheduler, timeout=f"{timeout}s", set_as_default=False)
+    except (OSError, TimeoutError) as error:
+        raise _unreachable(scheduler, timeout, error) from None
     failed = True
     try:
         futures = {}
@@ -208,18 +176,32 @@ def run_dask(tasks, scheduler, finish, function, *, tag="", timeout=30.0, descri
             # sharing the results of same-named chunks.
             key = f"hazardval-{tag}-{item[0]}-{os.getpid()}"
             futures[client.submit(function, *args, key=key, pure=False, retries=3)] = item
-        watchdog = _Watchdog(client, scheduler, timeout, describe)
-        pending = as_completed(list(futures), loop=client.loop)
+        since = None  # since when the cluster has had no scheduler or no workers
+        pending = distributed.as_completed(list(futures), loop=client.loop)
         while not pending.is_empty():
             if not pending.has_ready():
-                watchdog.check()
+                problem = None
+                if client.status not in ("running", "newly-created"):
+                    problem = "lost the connection to the scheduler"
+                elif not client.scheduler_info().get("workers"):
+                    problem = "has no workers"
+                since = None if problem is None else since or time.monotonic()
+                if problem and time.monotonic() - since >= timeout:
+                    raise DaskError(f"dask scheduler {scheduler} {problem} for {timeout:g} s; {describe()}")
                 time.sleep(DASK_POLL)
                 continue
             future = next(pending)
             if future.status == "cancelled":
                 raise DaskError(f"dask scheduler {scheduler} cancelled the sweep's tasks (scheduler lost or "
                                 f"restarted); {describe()}")
-            finish(futures[future], _result(future, scheduler, timeout, describe))
+            if future.status == "error":
+                future.result()  # the task's own exception, raised here
+            try:
+                result = future.result(timeout=timeout)
+            except (DaskTimeout, TimeoutError, OSError, CancelledError) as error:
+                raise DaskError(f"could not fetch a result from dask scheduler {scheduler} within {timeout:g} s "
+                                f"({type(error).__name__}); {describe()}") from None
+            finish(futures[future], result)
         failed = False
     finally:
         if failed:
@@ -227,15 +209,3 @@ def run_dask(tasks, scheduler, finish, function, *, tag="", timeout=30.0, descri
                 client.close(timeout=5)
         else:
             client.close(timeout=timeout)
-
-
-def _result(future, scheduler, timeout, describe):
-    from distributed.utils import CancelledError, TimeoutError as DaskTimeout
-
-    if future.status == "error":
-        return future.result()  # the task's own exception, raised here
-    try:
-        return future.result(timeout=timeout)
-    except (DaskTimeout, TimeoutError, OSError, CancelledError) as error:
-        raise DaskError(f"could not fetch a result from dask scheduler {scheduler} within {timeout:g} s "
-                        f"({type(error).__name__}); {describe()}") from None

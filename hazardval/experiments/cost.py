@@ -278,7 +278,7 @@ def check(cost: Estimate, limits=None) -> Estimate:
     """
     limits = parse_limits(limits)
     shape = f"horizon {cost.horizon}, connectivity {cost.connectivity}"
-    memory, compute = _largest(cost.memory), _largest(cost.core_seconds)
+    memory, compute = max(cost.memory, key=cost.memory.get), max(cost.core_seconds, key=cost.core_seconds.get)
     checks = [  # (limit, needed, message, what to change)
         ("sets", cost.sets, f"the path template of {shape} has ~{cost.sets:,} sets (about "
          f"{cost.sets * SECONDS_PER_TEMPLATE_SET:,.0f} s and {format_bytes(cost.sets * BYTES_PER_TEMPLATE_SET_BUILD)} "
@@ -302,10 +302,6 @@ def check(cost: Estimate, limits=None) -> Estimate:
             raise LimitError(f"{message}, more than the limit {name}={shown}; {change}", limit=name,
                              needed=_round_up_bytes(needed) if name == "memory" else _round_up(needed))
     return cost
-
-
-def _largest(parts: dict) -> str:
-    return max(parts, key=parts.get)
 
 
 def _round_up(value: float) -> str:
@@ -333,14 +329,8 @@ def check_grid(grid_size, n_scenarios: int = 1, limits=None) -> int:
     ------
     LimitError
     """
-    n = check_int("grid_size", grid_size, low=3)
-    limits = parse_limits(limits)
-    need = PROCESS_BYTES + n * n * (BYTES_PER_GRID_CELL + n_scenarios * BYTES_PER_SCENARIO_CELL)
-    if need > limits.memory:
-        raise LimitError(
-            f"grid_size={n} needs ~{format_bytes(need)} of per-cell arrays ({n * n:,} cells), more than the limit "
-            f"memory={format_bytes(limits.memory)}; use a smaller grid", limit="memory", needed=_round_up_bytes(need))
-    return n
+    per_cell = BYTES_PER_GRID_CELL + n_scenarios * BYTES_PER_SCENARIO_CELL
+    return _check_cells(grid_size, limits, per_cell, "of per-cell arrays", base=PROCESS_BYTES)
 
 
 #: Bytes per cell a :class:`~hazardval.model.scenario.Scenario` allocates: its lethality and
@@ -351,14 +341,17 @@ BYTES_PER_SCENARIO_MAP_CELL = 3 * 8
 def check_maps(grid_size, limits=None) -> int:
     """Refuse, before it allocates them, a scenario whose per-cell maps exceed the memory limit
     (:class:`LimitError`; its remedy names the scenario's ``limits=`` keyword)."""
+    return _check_cells(grid_size, limits, BYTES_PER_SCENARIO_MAP_CELL, "for the scenario's per-cell maps",
+                        more=" and far more to run it")
+
+
+def _check_cells(grid_size, limits, per_cell, what, *, base=0, more=""):
     n = check_int("grid_size", grid_size, low=3)
-    need = n * n * BYTES_PER_SCENARIO_MAP_CELL
-    memory = parse_limits(limits).memory
+    need, memory = base + n * n * per_cell, parse_limits(limits).memory
     if need > memory:
-        raise LimitError(
-            f"grid_size={n} needs ~{format_bytes(need)} for the scenario's per-cell maps ({n * n:,} cells) and far "
-            f"more to run it, more than the limit memory={format_bytes(memory)}; use a smaller grid",
-            limit="memory", needed=_round_up_bytes(need))
+        raise LimitError(f"grid_size={n} needs ~{format_bytes(need)} {what} ({n * n:,} cells){more}, more than the "
+                         f"limit memory={format_bytes(memory)}; use a smaller grid", limit="memory",
+                         needed=_round_up_bytes(need))
     return n
 
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import secrets
 import stat
 import tempfile
 from pathlib import Path
@@ -79,11 +80,11 @@ def check_writable(out, name="out") -> Path:
 def atomic_write(path, data) -> None:
     """Write ``data`` to ``path`` atomically.
 
-    A :func:`tempfile.mkstemp` file in the target's folder is filled, flushed to disk and
-    renamed over the target (``os.replace``), then the folder is flushed too: a reader
-    sees the old file or the complete new one, never a part. The new file keeps the mode
-    of the file it replaces (a 0444 output stays read-only: its owner chose that), and a
-    new file gets the usual ``0666 & ~umask``.
+    A new hidden file in the target's folder is filled, flushed to disk and renamed over
+    the target (``os.replace``), then the folder is flushed too: a reader sees the old file
+    or the complete new one, never a part. The new file keeps the mode of the file it
+    replaces (a 0444 output stays read-only: its owner chose that); a new file gets the
+    usual ``0666 & ~umask``.
 
     Parameters
     ----------
@@ -103,9 +104,16 @@ def atomic_write(path, data) -> None:
     check_regular(path)
     temporary = None
     try:
-        fd, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+        try:
+            mode = stat.S_IMODE(os.stat(path).st_mode)
+        except FileNotFoundError:
+            mode = None  # os.open applies the umask to 0o666
+        name = path.parent / f".{path.name}.{secrets.token_hex(8)}.tmp"
+        fd = os.open(name, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+        temporary = name
         with open(fd, "wb") as handle:
-            os.fchmod(fd, _mode_of(path))
+            if mode is not None:
+                os.fchmod(fd, mode)
             if not callable(data):
                 handle.write(data)
         if callable(data):
@@ -115,7 +123,12 @@ def atomic_write(path, data) -> None:
         check_regular(path)
         os.replace(temporary, path)
         temporary = None
-        _sync_folder(path.parent)
+        with contextlib.suppress(OSError):  # the rename is durable only once the folder is flushed too
+            folder = os.open(path.parent, os.O_RDONLY)
+            try:
+                os.fsync(folder)
+            finally:
+                os.close(folder)
     except OSError as error:
         raise WriteError(f"could not write {path}: {error.strerror or error}; nothing was written") from None
     finally:
@@ -124,45 +137,15 @@ def atomic_write(path, data) -> None:
                 os.unlink(temporary)
 
 
-def _mode_of(path: Path) -> int:
-    """The permission bits of the file ``path`` replaces, or those of a new file."""
-    try:
-        return stat.S_IMODE(os.stat(path).st_mode)
-    except FileNotFoundError:
-        return 0o666 & ~_umask()
-
-
-def _umask() -> int:
-    # Read, never set: os.umask() changes it for every thread of the process.
-    with contextlib.suppress(OSError, ValueError):
-        for line in Path("/proc/self/status").read_text().splitlines():
-            if line.startswith("Umask:"):
-                return int(line.split()[1], 8)
-    return 0o022
-
-
-def _sync_folder(folder: Path) -> None:
-    # The rename is durable only once the folder is flushed too.
-    with contextlib.suppress(OSError):
-        fd = os.open(folder, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
-
-
-def remove_stale_temporaries(path) -> list:
+def remove_stale_temporaries(path) -> None:
     """Remove the hidden temporary files a killed writer of ``path`` left (``.NAME.*.tmp``).
 
     Call it only while holding :func:`output_lock` of ``path``: then no live writer owns them.
     """
     path = Path(path)
-    removed = []
     for leftover in path.parent.glob(f".{path.name}.*.tmp"):
         if describe(leftover) is None:  # a regular file
             leftover.unlink(missing_ok=True)
-            removed.append(leftover)
-    return removed
 
 
 def lock_path(path) -> Path:

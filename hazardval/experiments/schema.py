@@ -63,13 +63,9 @@ COORDINATE_ATTRS = {
     "beta": ("Prelec beta of Behavioral valuation (NaN: not used)", "1"),
 }
 
-# CF units of the metrics: counts are dimensionless ("1"); the quantity is the long_name.
-_CF_UNITS = {"nats": "nats"}
-
-
 def _metric_attrs(name: str) -> dict:
-    return {"long_name": METRIC_DESCRIPTIONS[name], "units": _CF_UNITS.get(METRIC_UNITS[name], "1"),
-            "quantity": METRIC_UNITS[name]}
+    unit = METRIC_UNITS[name]  # CF units: counts are dimensionless ("1"); the quantity is the long_name
+    return {"long_name": METRIC_DESCRIPTIONS[name], "units": unit if unit == "nats" else "1", "quantity": unit}
 
 
 def _coordinate_attrs(name: str) -> dict:
@@ -79,6 +75,7 @@ def _coordinate_attrs(name: str) -> dict:
 
 def to_dataset(sweep, results: np.ndarray, *, fingerprint: str, command=None, backend=None):
     """Assemble a sweep's results, ``(scenarios, objectives, seeds, METRICS)``, into the documented layout."""
+    import numba
     import xarray as xr
 
     from .. import __version__
@@ -107,7 +104,7 @@ def to_dataset(sweep, results: np.ndarray, *, fingerprint: str, command=None, ba
         "hazardval_version": __version__,
         "git_commit": _git_commit(),
         "numpy_version": np.__version__,
-        "numba_version": _version("numba"),
+        "numba_version": numba.__version__,
         "xarray_version": xr.__version__,
         "python_version": platform.python_version(),
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
@@ -207,13 +204,6 @@ def load_dataset(path):
         raise OutputError(f"dataset {path} is damaged: its values do not match its content checksum",
                           remedy="make it again (run the command that wrote it)")
     return upgrade(dataset)
-
-
-def _version(module):
-    try:
-        return __import__(module).__version__
-    except Exception:  # noqa: BLE001 - provenance is best effort
-        return "unknown"
 
 
 def _git_commit():

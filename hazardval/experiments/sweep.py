@@ -14,6 +14,7 @@ killed or interrupted sweep resumes; the final netCDF file is written atomically
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import itertools
 import json
@@ -95,7 +96,8 @@ def estimate_cost(sweep, *, workers=None, scheduler=None, seeds_per_chunk=SEEDS_
     _check_shape(sweep)
     grid = sweep.scenario.get("grid_size", Scenario.__dataclass_fields__["grid_size"].default)
     costs.check_grid(grid, sweep.n_scenarios, limits)
-    processes = 1 if scheduler is not None else _local_workers(workers, sweep.n_scenarios * len(sweep.seeds))
+    n_units = sweep.n_scenarios * len(sweep.seeds)
+    processes = 1 if scheduler is not None else workers or max(1, min(os.cpu_count() or 1, n_units))
     estimate = costs.estimate(scenarios_of(sweep), len(sweep.objectives), len(sweep.seeds), processes=processes,
                               seeds_per_chunk=seeds_per_chunk)
     return costs.check(estimate, limits)
@@ -107,22 +109,18 @@ def fingerprint(sweep: Stage) -> str:
     Every scenario's canonical parameters, the objectives and seeds, and the package's own
     source code: a checkpoint made by other code is refused rather than mixed in.
     """
+    source = hashlib.blake2b(digest_size=16)
+    package = Path(__file__).resolve().parents[1]
+    for path in sorted(package.rglob("*.py")):
+        source.update(path.relative_to(package).as_posix().encode() + b"\0" + path.read_bytes())
     payload = json.dumps({
         "scenarios": [scenario.canonical_parameters() for scenario in scenarios_of(sweep)],
         "objectives": [parse_objective(m).label for m in sweep.objectives],
         "seeds": [int(s) for s in sweep.seeds],
-        "source": _source_digest(),
+        "source": source.hexdigest(),
         "format": FORMAT_VERSION,
     }, sort_keys=True)
     return hashlib.blake2b(payload.encode(), digest_size=16).hexdigest()
-
-
-def _source_digest() -> str:
-    digest = hashlib.blake2b(digest_size=16)
-    package = Path(__file__).resolve().parents[1]
-    for path in sorted(package.rglob("*.py")):
-        digest.update(path.relative_to(package).as_posix().encode() + b"\0" + path.read_bytes())
-    return digest.hexdigest()
 
 
 def chunks_of(sweep: Stage, seeds_per_chunk: int = SEEDS_PER_CHUNK):
@@ -152,12 +150,6 @@ def run_chunk(scenario_kwargs: dict, methods: tuple, seeds: tuple) -> np.ndarray
 
 def _scenario_kwargs(sweep: Stage, index: int) -> dict:
     return _scenario_settings(sweep)[index]
-
-
-def _local_workers(workers, n_units):
-    if workers is not None:
-        return workers
-    return max(1, min(os.cpu_count() or 1, n_units))
 
 
 def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, progress=True,
@@ -215,22 +207,15 @@ def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, pro
     run = dict(workers=workers, scheduler=scheduler, progress=progress, seeds_per_chunk=seeds_per_chunk,
                dask_timeout=dask_timeout, report=report and (lambda: report(estimate.summary())))
     key = fingerprint(sweep)
-    if out is None:
-        results = _compute(sweep, key, None, **run)
-    else:
-        out = check_writable(out)
-        with checkpointed(out, key, fresh=fresh) as store:
-            results = _compute(sweep, key, store, **run)
-            dataset = _dataset(sweep, results, key, command, scheduler, workers, attrs)
+    out = None if out is None else check_writable(out)
+    with contextlib.nullcontext() if out is None else checkpointed(out, key, fresh=fresh) as store:
+        backend = f"dask {scheduler}" if scheduler else f"local, {workers or os.cpu_count()} worker(s)"
+        dataset = to_dataset(sweep, _compute(sweep, key, store, **run), fingerprint=key, command=command,
+                             backend=backend)
+        dataset.attrs.update(attrs or {})
+        if store:
             write_dataset(dataset, out)
             store.discard()
-            return dataset
-    return _dataset(sweep, results, key, command, scheduler, workers, attrs)
-
-
-def _dataset(sweep, results, key, command, scheduler, workers, attrs):
-    dataset = to_dataset(sweep, results, fingerprint=key, command=command, backend=_backend(scheduler, workers))
-    dataset.attrs.update(attrs or {})
     return dataset
 
 
@@ -268,40 +253,20 @@ def _compute(sweep, key, store, *, workers, scheduler, progress, seeds_per_chunk
 
     tasks = [(item, (_scenario_kwargs(sweep, item[1]), tuple(sweep.objectives), tuple(sweep.seeds[item[2]:item[3]])))
              for item in todo]
-    try:
-        run_tasks(tasks, finish, workers=workers, scheduler=scheduler, tag=key, dask_timeout=dask_timeout,
-                  describe=kept)
+    try:  # in this process, on local workers (they die with it) or on dask; run_chunk looked up now (tests wrap it)
+        if scheduler is not None:
+            run_dask(tasks, scheduler, finish, run_chunk, tag=key, timeout=dask_timeout, describe=kept)
+        elif workers == 1 or (workers is None and (os.cpu_count() or 1) == 1) or len(tasks) <= 1:
+            for item, args in tasks:
+                finish(item, run_chunk(*args))
+        else:
+            _warm_up(tasks)
+            run_local(tasks, workers or os.cpu_count(), finish, run_chunk)
     finally:
         bar.close()
         if store:
             store.flush()
     return results
-
-
-def run_tasks(tasks, finish, *, workers=None, scheduler=None, tag="", dask_timeout=DASK_TIMEOUT,
-              describe=lambda: "nothing was kept"):
-    """Run :func:`run_chunk` on each ``(item, args)`` of ``tasks``; ``finish(item, result)`` as each ends.
-
-    In this process (one worker, or a single task), on local worker processes (they die
-    with this process), or on the dask scheduler at ``scheduler`` (failures end within
-    ``dask_timeout`` seconds, the message ending with ``describe()``). Results arrive in
-    completion order; callers that need determinism store them by ``item``.
-    """
-    # run_chunk is looked up here, at call time, so that tests can wrap it.
-    if scheduler is not None:
-        run_dask(tasks, scheduler, finish, run_chunk, tag=tag, timeout=dask_timeout, describe=describe)
-    elif workers == 1 or (workers is None and (os.cpu_count() or 1) == 1) or len(tasks) <= 1:
-        for item, args in tasks:
-            finish(item, run_chunk(*args))
-    else:
-        _warm_up(tasks)
-        run_local(tasks, workers or os.cpu_count(), finish, run_chunk)
-
-
-def _backend(scheduler, workers):
-    if scheduler:
-        return f"dask {scheduler}"
-    return f"local, {workers or os.cpu_count()} worker(s)"
 
 
 def _warm_up(tasks):
