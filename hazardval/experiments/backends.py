@@ -1,19 +1,11 @@
 """Where a sweep's chunks run: local worker processes or an existing dask cluster.
 
 Both backends call ``finish(item, result)`` in the calling process for every chunk, in
-completion order; the sweep stores (and checkpoints) each result there.
-
-* Local workers die with their parent: each asks the kernel for ``SIGKILL`` when its
-  parent dies (``prctl(PR_SET_PDEATHSIG)``, Linux), so a SIGKILL of ``hazardval sweep`` or
-  ``reproduce`` leaves no worker behind.
-* Ctrl-C (SIGINT) winds the local workers down: the chunks not started are cancelled, the
-  ones running finish and are handed to ``finish`` (so checkpointed) before the
-  interrupt goes on; a second Ctrl-C stops at once. Workers ignore SIGINT themselves.
-* Dask failures end within ``timeout`` seconds with one line (:class:`DaskError`): a
-  scheduler that cannot be reached or does not answer (the whole connection and
-  handshake, probed before the client is made), a peer that is no dask scheduler, a
-  scheduler that dies, a cluster left without workers. The chunks finished until then
-  stay in the checkpoint.
+completion order; the sweep stores (and checkpoints) each result there. Local workers die
+with their parent, so a SIGKILL of ``hazardval sweep`` or ``reproduce`` leaves no worker
+behind, and Ctrl-C lets the running chunks finish (a second one stops at once). Dask
+failures end within ``timeout`` seconds with one line (:class:`DaskError`): an unreachable
+or silent scheduler, a peer that is no dask scheduler, a lost scheduler, no workers.
 """
 
 from __future__ import annotations

@@ -31,8 +31,7 @@ MANIFEST_OVERHEAD = 0.1
 
 
 class CheckpointError(OutputError):
-    """A checkpoint of other parameters, or damaged; the remedy (in :attr:`cli_remedy` for the
-    command line) is to discard it."""
+    """A checkpoint of other parameters, or damaged; the remedy is to discard it."""
 
     def __init__(self, message):
         super().__init__(message, remedy="delete it or pass fresh=True")
@@ -62,8 +61,7 @@ def checkpointed(out, key: str, *, fresh: bool = False):
 
 
 class CheckpointStore:
-    """Finished pieces of one computation: a ``.npy`` file each, their checksums in a manifest
-    (use it through :func:`checkpointed`, which holds the output lock)."""
+    """Finished pieces of one computation (use it through :func:`checkpointed`, which holds the output lock)."""
 
     def __init__(self, folder: Path, key: str, *, fresh: bool = False):
         self.folder = Path(folder)

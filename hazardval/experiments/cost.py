@@ -115,13 +115,6 @@ def parse_size(text) -> int:
     return int(value)
 
 
-def _positive(name, text, kind):
-    value = parse_number(f"{name} limit", text, integer=kind is int)
-    if not math.isfinite(value) or value <= 0:
-        raise InputError(f"{name} limit must be a positive {'integer' if kind is int else 'number'}; got {text!r}")
-    return value
-
-
 def parse_limits(given=None) -> Limits:
     """:class:`Limits` from ``{name: value}`` or ``["name=value", ...]`` (None: the defaults)."""
     if given is None or isinstance(given, Limits):
@@ -138,11 +131,14 @@ def parse_limits(given=None) -> Limits:
     if unknown:
         raise InputError(f"limits must be among ({', '.join(Limits.NAMES)}); got {', '.join(unknown)}")
     values = {}
-    for name, value in given.items():
+    for name, text in given.items():
         if name == "memory":
-            values[name] = parse_size(value)
-        else:
-            values[name] = _positive(name, value, float if name == "core_hours" else int)
+            values[name] = parse_size(text)
+            continue
+        integer = name != "core_hours"
+        values[name] = parse_number(f"{name} limit", text, integer=integer)
+        if not math.isfinite(values[name]) or values[name] <= 0:
+            raise InputError(f"{name} limit must be a positive {'integer' if integer else 'number'}; got {text!r}")
     return Limits(**values)
 
 
@@ -207,14 +203,6 @@ def _hours(hours: float) -> str:
     return f"{hours:,.1f} core-hours"
 
 
-def _world_seconds(scenario) -> float:
-    cells = scenario.n_cells
-    seconds = cells * SECONDS_PER_WORLD_CELL
-    if scenario.structure == "clustered":
-        seconds += scenario.n_clusters * (SECONDS_PER_CLUSTER + cells * SECONDS_PER_CLUSTER_CELL)
-    return seconds
-
-
 def estimate(scenarios, n_methods: int, n_seeds: int, *, processes: int = 1, seeds_per_chunk: int = 10) -> Estimate:
     """The cost of running ``n_methods`` methods on ``n_seeds`` seeds of each scenario.
 
@@ -253,7 +241,10 @@ def estimate(scenarios, n_methods: int, n_seeds: int, *, processes: int = 1, see
                "runs": 0.0}
     for s in scenarios:
         n_sets = sets[(s.horizon, s.connectivity)]
-        seconds["worlds"] += n_seeds * _world_seconds(s)
+        world = s.n_cells * SECONDS_PER_WORLD_CELL
+        if s.structure == "clustered":
+            world += s.n_clusters * (SECONDS_PER_CLUSTER + s.n_cells * SECONDS_PER_CLUSTER_CELL)
+        seconds["worlds"] += n_seeds * world
         per_run = s.n_cells * SECONDS_PER_RUN_CELL + s.deployments * (
             n_sets * SECONDS_PER_SET_EVALUATION + SECONDS_PER_DEPLOYMENT)
         seconds["runs"] += n_methods * n_seeds * per_run

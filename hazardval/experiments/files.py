@@ -1,16 +1,10 @@
 """Writing result files safely.
 
-* :func:`check_writable` refuses, before any work, an output that cannot be written or
-  that is not a regular file (``/dev/null``, a FIFO, a symbolic link, a folder): writing
-  "through" such a path would replace a device or a link instead of making a file.
-* :func:`atomic_write` writes into a hidden ``.NAME.*.tmp`` file of the target's folder
-  and renames it over the target once it is complete and on disk, so a reader never sees
-  a half-written file; the temporary file is removed on any error, and one left by a
-  killed process by :func:`remove_stale_temporaries` on the next run.
-* Disk-full (space or inodes) and other I/O errors become one-line :class:`WriteError`
-  messages.
-* :func:`output_lock` holds a lock on an output for the whole of a run, so a second run
-  onto the same output stops at once with a clear message instead of racing the first.
+:func:`check_writable` refuses, before any work, an output that cannot be written or is not
+a regular file (``/dev/null``, a FIFO, a symbolic link, a folder: writing "through" it would
+replace a device or a link); :func:`atomic_write` never shows a reader a half-written file
+and turns a full disk or another I/O error into one line (:class:`WriteError`);
+:func:`output_lock` makes a second run onto the same output stop at once instead of racing.
 """
 
 from __future__ import annotations

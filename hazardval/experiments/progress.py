@@ -11,6 +11,7 @@ notebook, :data:`NOTEBOOK_ENV`), progress goes to the terminal (or log) of the
 
 from __future__ import annotations
 
+import contextlib
 import io
 import os
 import sys
@@ -46,30 +47,6 @@ class LineBar(tqdm):
         super().close()
 
 
-def _reproduce_terminal():
-    """``(stream, label)`` of the ``reproduce`` command running this kernel, or None.
-
-    ipykernel captures this process's file descriptor 2 into the notebook; the stream's
-    ``fileno()`` is its copy of the original one, which is the command's stderr.
-    """
-    notebook = os.environ.get(NOTEBOOK_ENV)
-    if not notebook:
-        return None
-    try:
-        from IPython import get_ipython
-    except ImportError:
-        return None
-    shell = get_ipython()
-    if shell is None:
-        return None
-    try:
-        stream = os.fdopen(os.dup(sys.stderr.fileno()), "w", buffering=1)
-    except (OSError, ValueError, AttributeError):  # descriptors not captured (ipykernel under pytest)
-        stream = sys.__stderr__
-    # The cell's number as the page shows it (ipykernel reports execution_count - 1 while it runs).
-    return stream, f"{notebook} cell [{shell.execution_count - 1}]"
-
-
 def progress(total, *, enabled=True, desc="", unit="it", stream=None):
     """A progress bar: tqdm on a terminal, :class:`LineBar` lines otherwise.
 
@@ -86,10 +63,21 @@ def progress(total, *, enabled=True, desc="", unit="it", stream=None):
     -------
     tqdm.tqdm
     """
-    terminal = _reproduce_terminal()
-    if terminal is not None:
-        stream, label = terminal
-        desc = f"{label} {desc}".strip()
+    shell = None
+    if os.environ.get(NOTEBOOK_ENV):
+        with contextlib.suppress(ImportError):
+            from IPython import get_ipython
+
+            shell = get_ipython()
+    if shell is not None:
+        # A kernel of ``reproduce``: ipykernel captures fd 2 into the notebook; the stream's fileno() is its
+        # copy of the original one, the command's stderr.
+        try:
+            stream = os.fdopen(os.dup(sys.stderr.fileno()), "w", buffering=1)
+        except (OSError, ValueError, AttributeError):  # descriptors not captured (ipykernel under pytest)
+            stream = sys.__stderr__
+        # The cell's number as the page shows it (ipykernel reports execution_count - 1 while it runs).
+        desc = f"{os.environ[NOTEBOOK_ENV]} cell [{shell.execution_count - 1}] {desc}".strip()
     elif not enabled:
         return tqdm(total=total, disable=True)
     stream = stream or sys.stderr

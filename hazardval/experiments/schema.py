@@ -127,12 +127,8 @@ def scenario_parameters(dataset) -> dict:
 
 
 def upgrade(dataset):
-    """A dataset in the current layout (format 3): formats 1 and 2 are renamed on read.
-
-    Formats 1 and 2 named the objective dimension ``method`` and ``valuation`` and the
-    family coordinate ``objective``; the rename is done in two steps, the family first,
-    since the new dimension takes the family coordinate's old name.
-    """
+    """A dataset in the current layout (format 3): formats 1 and 2 are renamed on read (the family
+    coordinate first, since the new dimension takes its old name ``objective``)."""
     legacy = [name for name in LEGACY_OBJECTIVE_DIMS if name in dataset.dims]
     if legacy and OBJECTIVE_DIM not in dataset.dims:
         if "objective" in dataset.variables:
