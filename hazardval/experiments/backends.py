@@ -87,30 +87,20 @@ def _quiet_distributed():
         logging.disable(logging.NOTSET)
 
 
-def distributed_module():
-    """``dask.distributed``, or one line saying how to install it (it is the optional extra ``[dask]``)."""
-    try:
-        import distributed
-    except ImportError:
-        raise ClusterError("a dask scheduler needs dask.distributed, which is not installed",
-                           remedy="pip install 'hazardval[dask]'") from None
-    return distributed
-
-
 def _unreachable(scheduler, timeout, error):
     reason = (str(error).strip().splitlines() or [type(error).__name__])[0]
     return DaskError(f"scheduler {scheduler} could not be reached within {timeout:g} s ({reason})",
                      remedy="check the address and that the scheduler runs, or run without a scheduler")
 
 
-def _probe(scheduler, timeout):
+def _probe(distributed, scheduler, timeout):
     """Ask ``scheduler`` who it is, connection and answer within ``timeout`` seconds (in a thread of
     its own: the caller may be inside a running event loop, e.g. a notebook)."""
     import asyncio
     from concurrent.futures import ThreadPoolExecutor
 
     async def identity():
-        comm = await distributed_module().comm.connect(scheduler, timeout=timeout)
+        comm = await distributed.comm.connect(scheduler, timeout=timeout)
         try:
             await comm.write({"op": "identity", "reply": True})
             return await comm.read()
@@ -149,12 +139,16 @@ def run_dask(tasks, scheduler, finish, function, *, tag="", timeout=30.0, descri
     describe : callable
         Returns the end of the error line (what was kept, how to resume).
     """
-    distributed = distributed_module()
-    from distributed.utils import CancelledError, TimeoutError as DaskTimeout
+    try:  # dask.distributed is the optional extra [dask]
+        import distributed
+        from distributed.utils import CancelledError, TimeoutError as DaskTimeout
+    except ImportError:
+        raise ClusterError("a dask scheduler needs dask.distributed, which is not installed",
+                           remedy="pip install 'hazardval[dask]'") from None
 
     # The scheduler must first answer an identity request within timeout (connection and handshake
     # together): a peer that never answers, or answers as no dask scheduler does, gets no client.
-    _probe(scheduler, timeout)
+    _probe(distributed, scheduler, timeout)
     try:
         with _quiet_distributed():
             client = distributed.Client(scheduler, timeout=f"{timeout}s", set_as_default=False)

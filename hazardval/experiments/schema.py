@@ -63,6 +63,7 @@ COORDINATE_ATTRS = {
     "beta": ("Prelec beta of Behavioral valuation (NaN: not used)", "1"),
 }
 
+
 def _metric_attrs(name: str) -> dict:
     unit = METRIC_UNITS[name]  # CF units: counts are dimensionless ("1"); the quantity is the long_name
     return {"long_name": METRIC_DESCRIPTIONS[name], "units": unit if unit == "nats" else "1", "quantity": unit}
