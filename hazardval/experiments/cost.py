@@ -299,11 +299,10 @@ def _round_up(value: float) -> str:
     """A round number above ``value`` (two significant digits)."""
     if value <= 0:
         return "1"
-    exponent = 10 ** max(int(math.floor(math.log10(value))) - 1, 0)
-    rounded = math.ceil(value / exponent) * exponent
     if value < 10 and not float(value).is_integer():
         return f"{math.ceil(value * 10) / 10:g}"
-    return f"{int(rounded)}"
+    step = 10 ** max(int(math.floor(math.log10(value))) - 1, 0)
+    return f"{math.ceil(value / step) * step}"
 
 
 def _round_up_bytes(n: int) -> str:
