@@ -27,6 +27,10 @@ class LockedError(OutputError):
     """Another process holds the lock of an output."""
 
 
+_KINDS = {stat.S_IFREG: None, stat.S_IFLNK: "a symbolic link", stat.S_IFDIR: "a folder", stat.S_IFIFO: "a FIFO",
+          stat.S_IFCHR: "a character device", stat.S_IFBLK: "a block device", stat.S_IFSOCK: "a socket"}
+
+
 def describe(path) -> str | None:
     """What ``path`` is when it is not a regular file (``"a FIFO"``...), or None.
 
@@ -34,15 +38,10 @@ def describe(path) -> str | None:
     target of a symbolic link.
     """
     try:
-        mode = os.lstat(path).st_mode
+        kind = stat.S_IFMT(os.lstat(path).st_mode)
     except FileNotFoundError:
         return None
-    for test, kind in ((stat.S_ISREG, None), (stat.S_ISLNK, "a symbolic link"), (stat.S_ISDIR, "a folder"),
-                       (stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a character device"),
-                       (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket")):
-        if test(mode):
-            return kind
-    return "not a regular file"
+    return _KINDS.get(kind, "not a regular file")
 
 
 def check_regular(path, name="out") -> Path:
