@@ -253,20 +253,34 @@ def _compute(sweep, key, store, *, workers, scheduler, progress, seeds_per_chunk
 
     tasks = [(item, (_scenario_kwargs(sweep, item[1]), tuple(sweep.objectives), tuple(sweep.seeds[item[2]:item[3]])))
              for item in todo]
-    try:  # in this process, on local workers (they die with it) or on dask; run_chunk looked up now (tests wrap it)
-        if scheduler is not None:
-            run_dask(tasks, scheduler, finish, run_chunk, tag=key, timeout=dask_timeout, describe=kept)
-        elif workers == 1 or (workers is None and (os.cpu_count() or 1) == 1) or len(tasks) <= 1:
-            for item, args in tasks:
-                finish(item, run_chunk(*args))
-        else:
-            _warm_up(tasks)
-            run_local(tasks, workers or os.cpu_count(), finish, run_chunk)
+    try:
+        run_tasks(tasks, finish, workers=workers, scheduler=scheduler, tag=key, dask_timeout=dask_timeout,
+                  describe=kept)
     finally:
         bar.close()
         if store:
             store.flush()
     return results
+
+
+def run_tasks(tasks, finish, *, workers=None, scheduler=None, tag="", dask_timeout=DASK_TIMEOUT,
+              describe=lambda: "nothing was kept"):
+    """Run :func:`run_chunk` on each ``(item, args)`` of ``tasks``; ``finish(item, result)`` as each ends.
+
+    In this process (one worker, or a single task), on local worker processes (they die
+    with this process), or on the dask scheduler at ``scheduler`` (failures end within
+    ``dask_timeout`` seconds, the message ending with ``describe()``). Results arrive in
+    completion order; callers that need determinism store them by ``item``.
+    """
+    # run_chunk is looked up here, at call time, so that tests can wrap it.
+    if scheduler is not None:
+        run_dask(tasks, scheduler, finish, run_chunk, tag=tag, timeout=dask_timeout, describe=describe)
+    elif workers == 1 or (workers is None and (os.cpu_count() or 1) == 1) or len(tasks) <= 1:
+        for item, args in tasks:
+            finish(item, run_chunk(*args))
+    else:
+        _warm_up(tasks)
+        run_local(tasks, workers or os.cpu_count(), finish, run_chunk)
 
 
 def _warm_up(tasks):
