@@ -115,13 +115,6 @@ def parse_size(text) -> int:
     return int(value)
 
 
-def _positive(name, text, kind):
-    value = parse_number(f"{name} limit", text, integer=kind is int)
-    if not math.isfinite(value) or value <= 0:
-        raise InputError(f"{name} limit must be a positive {'integer' if kind is int else 'number'}; got {text!r}")
-    return value
-
-
 def parse_limits(given=None) -> Limits:
     """:class:`Limits` from ``{name: value}`` or ``["name=value", ...]`` (None: the defaults)."""
     if given is None or isinstance(given, Limits):
@@ -138,11 +131,14 @@ def parse_limits(given=None) -> Limits:
     if unknown:
         raise InputError(f"limits must be among ({', '.join(Limits.NAMES)}); got {', '.join(unknown)}")
     values = {}
-    for name, value in given.items():
+    for name, text in given.items():
         if name == "memory":
-            values[name] = parse_size(value)
-        else:
-            values[name] = _positive(name, value, float if name == "core_hours" else int)
+            values[name] = parse_size(text)
+            continue
+        integer = name != "core_hours"
+        values[name] = parse_number(f"{name} limit", text, integer=integer)
+        if not math.isfinite(values[name]) or values[name] <= 0:
+            raise InputError(f"{name} limit must be a positive {'integer' if integer else 'number'}; got {text!r}")
     return Limits(**values)
 
 
@@ -207,14 +203,6 @@ def _hours(hours: float) -> str:
     return f"{hours:,.1f} core-hours"
 
 
-def _world_seconds(scenario) -> float:
-    cells = scenario.n_cells
-    seconds = cells * SECONDS_PER_WORLD_CELL
-    if scenario.structure == "clustered":
-        seconds += scenario.n_clusters * (SECONDS_PER_CLUSTER + cells * SECONDS_PER_CLUSTER_CELL)
-    return seconds
-
-
 def estimate(scenarios, n_methods: int, n_seeds: int, *, processes: int = 1, seeds_per_chunk: int = 10) -> Estimate:
     """The cost of running ``n_methods`` methods on ``n_seeds`` seeds of each scenario.
 
@@ -253,7 +241,10 @@ def estimate(scenarios, n_methods: int, n_seeds: int, *, processes: int = 1, see
                "runs": 0.0}
     for s in scenarios:
         n_sets = sets[(s.horizon, s.connectivity)]
-        seconds["worlds"] += n_seeds * _world_seconds(s)
+        world = s.n_cells * SECONDS_PER_WORLD_CELL
+        if s.structure == "clustered":
+            world += s.n_clusters * (SECONDS_PER_CLUSTER + s.n_cells * SECONDS_PER_CLUSTER_CELL)
+        seconds["worlds"] += n_seeds * world
         per_run = s.n_cells * SECONDS_PER_RUN_CELL + s.deployments * (
             n_sets * SECONDS_PER_SET_EVALUATION + SECONDS_PER_DEPLOYMENT)
         seconds["runs"] += n_methods * n_seeds * per_run
@@ -278,7 +269,7 @@ def check(cost: Estimate, limits=None) -> Estimate:
     """
     limits = parse_limits(limits)
     shape = f"horizon {cost.horizon}, connectivity {cost.connectivity}"
-    memory, compute = _largest(cost.memory), _largest(cost.core_seconds)
+    memory, compute = max(cost.memory, key=cost.memory.get), max(cost.core_seconds, key=cost.core_seconds.get)
     checks = [  # (limit, needed, message, what to change)
         ("sets", cost.sets, f"the path template of {shape} has ~{cost.sets:,} sets (about "
          f"{cost.sets * SECONDS_PER_TEMPLATE_SET:,.0f} s and {format_bytes(cost.sets * BYTES_PER_TEMPLATE_SET_BUILD)} "
@@ -304,19 +295,14 @@ def check(cost: Estimate, limits=None) -> Estimate:
     return cost
 
 
-def _largest(parts: dict) -> str:
-    return max(parts, key=parts.get)
-
-
 def _round_up(value: float) -> str:
     """A round number above ``value`` (two significant digits)."""
     if value <= 0:
         return "1"
-    exponent = 10 ** max(int(math.floor(math.log10(value))) - 1, 0)
-    rounded = math.ceil(value / exponent) * exponent
     if value < 10 and not float(value).is_integer():
         return f"{math.ceil(value * 10) / 10:g}"
-    return f"{int(rounded)}"
+    step = 10 ** max(int(math.floor(math.log10(value))) - 1, 0)
+    return f"{math.ceil(value / step) * step}"
 
 
 def _round_up_bytes(n: int) -> str:
@@ -333,14 +319,8 @@ def check_grid(grid_size, n_scenarios: int = 1, limits=None) -> int:
     ------
     LimitError
     """
-    n = check_int("grid_size", grid_size, low=3)
-    limits = parse_limits(limits)
-    need = PROCESS_BYTES + n * n * (BYTES_PER_GRID_CELL + n_scenarios * BYTES_PER_SCENARIO_CELL)
-    if need > limits.memory:
-        raise LimitError(
-            f"grid_size={n} needs ~{format_bytes(need)} of per-cell arrays ({n * n:,} cells), more than the limit "
-            f"memory={format_bytes(limits.memory)}; use a smaller grid", limit="memory", needed=_round_up_bytes(need))
-    return n
+    per_cell = BYTES_PER_GRID_CELL + n_scenarios * BYTES_PER_SCENARIO_CELL
+    return _check_cells(grid_size, limits, per_cell, "of per-cell arrays", base=PROCESS_BYTES)
 
 
 #: Bytes per cell a :class:`~hazardval.model.scenario.Scenario` allocates: its lethality and
@@ -351,14 +331,17 @@ BYTES_PER_SCENARIO_MAP_CELL = 3 * 8
 def check_maps(grid_size, limits=None) -> int:
     """Refuse, before it allocates them, a scenario whose per-cell maps exceed the memory limit
     (:class:`LimitError`; its remedy names the scenario's ``limits=`` keyword)."""
+    return _check_cells(grid_size, limits, BYTES_PER_SCENARIO_MAP_CELL, "for the scenario's per-cell maps",
+                        more=" and far more to run it")
+
+
+def _check_cells(grid_size, limits, per_cell, what, *, base=0, more=""):
     n = check_int("grid_size", grid_size, low=3)
-    need = n * n * BYTES_PER_SCENARIO_MAP_CELL
-    memory = parse_limits(limits).memory
+    need, memory = base + n * n * per_cell, parse_limits(limits).memory
     if need > memory:
-        raise LimitError(
-            f"grid_size={n} needs ~{format_bytes(need)} for the scenario's per-cell maps ({n * n:,} cells) and far "
-            f"more to run it, more than the limit memory={format_bytes(memory)}; use a smaller grid",
-            limit="memory", needed=_round_up_bytes(need))
+        raise LimitError(f"grid_size={n} needs ~{format_bytes(need)} {what} ({n * n:,} cells){more}, more than the "
+                         f"limit memory={format_bytes(memory)}; use a smaller grid", limit="memory",
+                         needed=_round_up_bytes(need))
     return n
 
 

@@ -1,22 +1,17 @@
 """Writing result files safely.
 
-* :func:`check_writable` refuses, before any work, an output that cannot be written or
-  that is not a regular file (``/dev/null``, a FIFO, a symbolic link, a folder): writing
-  "through" such a path would replace a device or a link instead of making a file.
-* :func:`atomic_write` writes into a hidden ``.NAME.*.tmp`` file of the target's folder
-  and renames it over the target once it is complete and on disk, so a reader never sees
-  a half-written file; the temporary file is removed on any error, and one left by a
-  killed process by :func:`remove_stale_temporaries` on the next run.
-* Disk-full (space or inodes) and other I/O errors become one-line :class:`WriteError`
-  messages.
-* :func:`output_lock` holds a lock on an output for the whole of a run, so a second run
-  onto the same output stops at once with a clear message instead of racing the first.
+:func:`check_writable` refuses, before any work, an output that cannot be written or is not
+a regular file (``/dev/null``, a FIFO, a symbolic link, a folder: writing "through" it would
+replace a device or a link); :func:`atomic_write` never shows a reader a half-written file
+and turns a full disk or another I/O error into one line (:class:`WriteError`);
+:func:`output_lock` makes a second run onto the same output stop at once instead of racing.
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
+import secrets
 import stat
 import tempfile
 from pathlib import Path
@@ -32,6 +27,10 @@ class LockedError(OutputError):
     """Another process holds the lock of an output."""
 
 
+_KINDS = {stat.S_IFREG: None, stat.S_IFLNK: "a symbolic link", stat.S_IFDIR: "a folder", stat.S_IFIFO: "a FIFO",
+          stat.S_IFCHR: "a character device", stat.S_IFBLK: "a block device", stat.S_IFSOCK: "a socket"}
+
+
 def describe(path) -> str | None:
     """What ``path`` is when it is not a regular file (``"a FIFO"``...), or None.
 
@@ -39,15 +38,10 @@ def describe(path) -> str | None:
     target of a symbolic link.
     """
     try:
-        mode = os.lstat(path).st_mode
+        kind = stat.S_IFMT(os.lstat(path).st_mode)
     except FileNotFoundError:
         return None
-    for test, kind in ((stat.S_ISREG, None), (stat.S_ISLNK, "a symbolic link"), (stat.S_ISDIR, "a folder"),
-                       (stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a character device"),
-                       (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket")):
-        if test(mode):
-            return kind
-    return "not a regular file"
+    return _KINDS.get(kind, "not a regular file")
 
 
 def check_regular(path, name="out") -> Path:
@@ -79,11 +73,11 @@ def check_writable(out, name="out") -> Path:
 def atomic_write(path, data) -> None:
     """Write ``data`` to ``path`` atomically.
 
-    A :func:`tempfile.mkstemp` file in the target's folder is filled, flushed to disk and
-    renamed over the target (``os.replace``), then the folder is flushed too: a reader
-    sees the old file or the complete new one, never a part. The new file keeps the mode
-    of the file it replaces (a 0444 output stays read-only: its owner chose that), and a
-    new file gets the usual ``0666 & ~umask``.
+    A new hidden file in the target's folder is filled, flushed to disk and renamed over
+    the target (``os.replace``), then the folder is flushed too: a reader sees the old file
+    or the complete new one, never a part. The new file keeps the mode of the file it
+    replaces (a 0444 output stays read-only: its owner chose that); a new file gets the
+    usual ``0666 & ~umask``.
 
     Parameters
     ----------
@@ -103,9 +97,16 @@ def atomic_write(path, data) -> None:
     check_regular(path)
     temporary = None
     try:
-        fd, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+        try:
+            mode = stat.S_IMODE(os.stat(path).st_mode)
+        except FileNotFoundError:
+            mode = None  # os.open applies the umask to 0o666
+        name = path.parent / f".{path.name}.{secrets.token_hex(8)}.tmp"
+        fd = os.open(name, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+        temporary = name
         with open(fd, "wb") as handle:
-            os.fchmod(fd, _mode_of(path))
+            if mode is not None:
+                os.fchmod(fd, mode)
             if not callable(data):
                 handle.write(data)
         if callable(data):
@@ -115,7 +116,12 @@ def atomic_write(path, data) -> None:
         check_regular(path)
         os.replace(temporary, path)
         temporary = None
-        _sync_folder(path.parent)
+        with contextlib.suppress(OSError):  # the rename is durable only once the folder is flushed too
+            folder = os.open(path.parent, os.O_RDONLY)
+            try:
+                os.fsync(folder)
+            finally:
+                os.close(folder)
     except OSError as error:
         raise WriteError(f"could not write {path}: {error.strerror or error}; nothing was written") from None
     finally:
@@ -124,45 +130,15 @@ def atomic_write(path, data) -> None:
                 os.unlink(temporary)
 
 
-def _mode_of(path: Path) -> int:
-    """The permission bits of the file ``path`` replaces, or those of a new file."""
-    try:
-        return stat.S_IMODE(os.stat(path).st_mode)
-    except FileNotFoundError:
-        return 0o666 & ~_umask()
-
-
-def _umask() -> int:
-    # Read, never set: os.umask() changes it for every thread of the process.
-    with contextlib.suppress(OSError, ValueError):
-        for line in Path("/proc/self/status").read_text().splitlines():
-            if line.startswith("Umask:"):
-                return int(line.split()[1], 8)
-    return 0o022
-
-
-def _sync_folder(folder: Path) -> None:
-    # The rename is durable only once the folder is flushed too.
-    with contextlib.suppress(OSError):
-        fd = os.open(folder, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
-
-
-def remove_stale_temporaries(path) -> list:
+def remove_stale_temporaries(path) -> None:
     """Remove the hidden temporary files a killed writer of ``path`` left (``.NAME.*.tmp``).
 
     Call it only while holding :func:`output_lock` of ``path``: then no live writer owns them.
     """
     path = Path(path)
-    removed = []
     for leftover in path.parent.glob(f".{path.name}.*.tmp"):
         if describe(leftover) is None:  # a regular file
             leftover.unlink(missing_ok=True)
-            removed.append(leftover)
-    return removed
 
 
 def lock_path(path) -> Path:

@@ -63,13 +63,10 @@ COORDINATE_ATTRS = {
     "beta": ("Prelec beta of Behavioral valuation (NaN: not used)", "1"),
 }
 
-# CF units of the metrics: counts are dimensionless ("1"); the quantity is the long_name.
-_CF_UNITS = {"nats": "nats"}
-
 
 def _metric_attrs(name: str) -> dict:
-    return {"long_name": METRIC_DESCRIPTIONS[name], "units": _CF_UNITS.get(METRIC_UNITS[name], "1"),
-            "quantity": METRIC_UNITS[name]}
+    unit = METRIC_UNITS[name]  # CF units: counts are dimensionless ("1"); the quantity is the long_name
+    return {"long_name": METRIC_DESCRIPTIONS[name], "units": unit if unit == "nats" else "1", "quantity": unit}
 
 
 def _coordinate_attrs(name: str) -> dict:
@@ -79,6 +76,7 @@ def _coordinate_attrs(name: str) -> dict:
 
 def to_dataset(sweep, results: np.ndarray, *, fingerprint: str, command=None, backend=None):
     """Assemble a sweep's results, ``(scenarios, objectives, seeds, METRICS)``, into the documented layout."""
+    import numba
     import xarray as xr
 
     from .. import __version__
@@ -107,7 +105,7 @@ def to_dataset(sweep, results: np.ndarray, *, fingerprint: str, command=None, ba
         "hazardval_version": __version__,
         "git_commit": _git_commit(),
         "numpy_version": np.__version__,
-        "numba_version": _version("numba"),
+        "numba_version": numba.__version__,
         "xarray_version": xr.__version__,
         "python_version": platform.python_version(),
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
@@ -130,12 +128,8 @@ def scenario_parameters(dataset) -> dict:
 
 
 def upgrade(dataset):
-    """A dataset in the current layout (format 3): formats 1 and 2 are renamed on read.
-
-    Formats 1 and 2 named the objective dimension ``method`` and ``valuation`` and the
-    family coordinate ``objective``; the rename is done in two steps, the family first,
-    since the new dimension takes the family coordinate's old name.
-    """
+    """A dataset in the current layout (format 3): formats 1 and 2 are renamed on read (the family
+    coordinate first, since the new dimension takes its old name ``objective``)."""
     legacy = [name for name in LEGACY_OBJECTIVE_DIMS if name in dataset.dims]
     if legacy and OBJECTIVE_DIM not in dataset.dims:
         if "objective" in dataset.variables:
@@ -207,13 +201,6 @@ def load_dataset(path):
         raise OutputError(f"dataset {path} is damaged: its values do not match its content checksum",
                           remedy="make it again (run the command that wrote it)")
     return upgrade(dataset)
-
-
-def _version(module):
-    try:
-        return __import__(module).__version__
-    except Exception:  # noqa: BLE001 - provenance is best effort
-        return "unknown"
 
 
 def _git_commit():
