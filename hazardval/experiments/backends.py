@@ -154,7 +154,6 @@ def run_dask(tasks, scheduler, finish, function, *, tag="", timeout=30.0, descri
             client = distributed.Client(scheduler, timeout=f"{timeout}s", set_as_default=False)
     except (OSError, TimeoutError) as error:
         raise _unreachable(scheduler, timeout, error) from None
-    failed = True
     try:
         futures = {}
         for item, args in tasks:
@@ -188,10 +187,8 @@ def run_dask(tasks, scheduler, finish, function, *, tag="", timeout=30.0, descri
                 raise DaskError(f"could not fetch a result from dask scheduler {scheduler} within {timeout:g} s "
                                 f"({type(error).__name__}); {describe()}") from None
             finish(futures[future], result)
-        failed = False
-    finally:
-        if failed:
-            with _quiet_distributed():
-                client.close(timeout=5)
-        else:
-            client.close(timeout=timeout)
+    except BaseException:
+        with _quiet_distributed():
+            client.close(timeout=5)
+        raise
+    client.close(timeout=timeout)

@@ -41,7 +41,7 @@ from .profiles import profile_provenance
 from .progress import progress as progress_reporter
 from .schema import to_dataset, write_dataset
 from .stages import stage as get_stage
-from .sweep import SEEDS_PER_CHUNK, _scenario_kwargs, chunks_of, estimate_cost, run_chunk, run_tasks, scenarios_of
+from .sweep import SEEDS_PER_CHUNK, _scenario_settings, chunks_of, estimate_cost, run_chunk, run_tasks, scenarios_of
 from .sweep import fingerprint as stage_fingerprint
 from .sweep import validate_stage
 
@@ -136,16 +136,13 @@ def table2_cells(means: np.ndarray) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- the engine
-class Engine:
+class Engine(contextlib.AbstractContextManager):
     """Where the runs of a calibration, a robustness design or a delta sweep go (a context manager):
     this process, local worker processes or a dask scheduler, as for a sweep."""
 
     def __init__(self, workers=None, scheduler=None, tag="calibration"):
         self.workers = None if workers is None else check_int("workers", workers, low=1)
         self.scheduler, self.tag, self._calls = scheduler, tag, 0
-
-    def __enter__(self):
-        return self
 
     def __exit__(self, *exc):
         return None
@@ -198,9 +195,9 @@ def run_sweeps(sweeps: dict, *, engine: Engine, progress=False, desc="sweeps") -
     tasks, arrays = [], {}
     for key, sweep in checked.items():
         arrays[key] = np.full((sweep.n_scenarios, len(sweep.objectives), len(sweep.seeds), len(METRICS)), np.nan)
+        settings, objectives = _scenario_settings(sweep), tuple(sweep.objectives)
         for _, s, start, stop in chunks_of(sweep, SEEDS_PER_CHUNK):
-            tasks.append(((key, s, start, stop),
-                          (_scenario_kwargs(sweep, s), tuple(sweep.objectives), tuple(sweep.seeds[start:stop]))))
+            tasks.append(((key, s, start, stop), (settings[s], objectives, tuple(sweep.seeds[start:stop]))))
 
     def finish(item, array):
         key, s, start, stop = item
@@ -380,23 +377,17 @@ def calibration_dataset(settings: dict, means: dict, validation: dict, *, key, b
                         {"long_name": f"setting {name}"})
     fresh = np.stack([validation[t] if t in validation else np.full_like(means[t], np.nan) for t in trials])
     fresh_error = table2_cells(fresh).mean(axis=(1, 2))
-    data = {
-        "means": (("trial", "row", "column"), stacked,
-                  {"long_name": "mean over every Stage 1 run of the Table 2 method", "units": "1"}),
-        "relative_error": (("trial", "row", "column"), errors,
-                           {"long_name": "|ours - paper| / paper of the Table 2 cell", "units": "1"}),
-        "mean_relative_error": (("trial",), errors.mean(axis=(1, 2)),
-                                {"long_name": "mean |relative error| over the 30 Table 2 cells", "units": "1"}),
-        "max_relative_error": (("trial",), errors.max(axis=(1, 2)),
-                               {"long_name": "largest |relative error| of a Table 2 cell", "units": "1"}),
-        "paper": (("row", "column"), np.array(list(TABLE2.values())), {"long_name": "the paper's Table 2", "units": "1"}),
-        "validation_means": (("trial", "row", "column"), fresh,
-                             {"long_name": "the Table 2 cell's mean on fresh seeds (NaN: not validated)",
-                              "units": "1"}),
-        "validation_error": (("trial",), fresh_error,
-                             {"long_name": "mean |relative error| of Table 2 on fresh seeds (NaN: not validated)",
-                              "units": "1"}),
-    }
+    cells, trial = ("trial", "row", "column"), ("trial",)
+    data = {name: (dims, values, {"long_name": long_name, "units": "1"}) for name, dims, values, long_name in (
+        ("means", cells, stacked, "mean over every Stage 1 run of the Table 2 method"),
+        ("relative_error", cells, errors, "|ours - paper| / paper of the Table 2 cell"),
+        ("mean_relative_error", trial, errors.mean(axis=(1, 2)), "mean |relative error| over the 30 Table 2 cells"),
+        ("max_relative_error", trial, errors.max(axis=(1, 2)), "largest |relative error| of a Table 2 cell"),
+        ("paper", ("row", "column"), np.array(list(TABLE2.values())), "the paper's Table 2"),
+        ("validation_means", cells, fresh, "the Table 2 cell's mean on fresh seeds (NaN: not validated)"),
+        ("validation_error", trial, fresh_error,
+         "mean |relative error| of Table 2 on fresh seeds (NaN: not validated)"),
+    )}
     best = int(trials[int(np.nanargmin(fresh_error))])
     search_best = int(trials[int(np.argmin(errors.mean(axis=(1, 2))))])
     runs = (len(trials) + len(validation)) * len(RUN_OBJECTIVES) * 2 * seeds

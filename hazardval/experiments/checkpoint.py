@@ -38,11 +38,6 @@ class CheckpointError(OutputError):
         self.cli_remedy = "delete it or pass --fresh"
 
 
-def digest(data) -> str:
-    """The checksum the manifest records for a piece's bytes."""
-    return hashlib.blake2b(data, digest_size=16).hexdigest()
-
-
 @contextlib.contextmanager
 def checkpointed(out, key: str, *, fresh: bool = False):
     """Hold the lock of ``out`` (a checked output path) and yield the :class:`CheckpointStore` of
@@ -109,7 +104,7 @@ class CheckpointStore:
             data = path.read_bytes()
         except OSError as error:
             raise CheckpointError(f"checkpoint file {path} cannot be read ({error.strerror})") from None
-        if digest(data) != recorded:
+        if hashlib.blake2b(data, digest_size=16).hexdigest() != recorded:
             raise CheckpointError(f"checkpoint file {path} does not match the checksum in the manifest (it changed "
                                   "after it was written)")
         try:
@@ -134,7 +129,7 @@ class CheckpointStore:
                                   f"{error.strerror or error}") from None
         # Checksum first: a recorded piece that never got its file, or a file whose checksum
         # was never written, is computed again.
-        self.pieces[name] = digest(data)
+        self.pieces[name] = hashlib.blake2b(data, digest_size=16).hexdigest()
         if meta is not None:
             self.meta[name] = meta
         if (len(self.pieces) <= MANIFEST_EVERY_PIECE

@@ -291,7 +291,7 @@ def check(cost: Estimate, limits=None) -> Estimate:
         if needed > limit:
             shown = format_bytes(limit) if name == "memory" else f"{limit:,}" if name != "core_hours" else f"{limit:g}"
             raise LimitError(f"{message}, more than the limit {name}={shown}; {change}", limit=name,
-                             needed=_round_up_bytes(needed) if name == "memory" else _round_up(needed))
+                             needed=f"{math.ceil(needed / 2**30)}GiB" if name == "memory" else _round_up(needed))
     return cost
 
 
@@ -303,10 +303,6 @@ def _round_up(value: float) -> str:
         return f"{math.ceil(value * 10) / 10:g}"
     step = 10 ** max(int(math.floor(math.log10(value))) - 1, 0)
     return f"{math.ceil(value / step) * step}"
-
-
-def _round_up_bytes(n: int) -> str:
-    return f"{math.ceil(n / 2**30)}GiB"
 
 
 def check_grid(grid_size, n_scenarios: int = 1, limits=None) -> int:
@@ -341,7 +337,7 @@ def _check_cells(grid_size, limits, per_cell, what, *, base=0, more=""):
     if need > memory:
         raise LimitError(f"grid_size={n} needs ~{format_bytes(need)} {what} ({n * n:,} cells){more}, more than the "
                          f"limit memory={format_bytes(memory)}; use a smaller grid", limit="memory",
-                         needed=_round_up_bytes(need))
+                         needed=f"{math.ceil(need / 2**30)}GiB")
     return n
 
 

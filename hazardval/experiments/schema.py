@@ -49,29 +49,24 @@ ANALYSIS_ATTR = "analysis_parameters"
 #: Attributes that differ between two runs of the same sweep (time, command line, machine).
 VOLATILE_ATTRS = ("created", "command", "backend", "git_commit")
 
-# CF attributes of the coordinates: name -> (long_name, units or None for strings).
+# CF attributes of the coordinates (no units for strings).
 COORDINATE_ATTRS = {
-    "structure": ("hazard structure", None),
-    "density": ("hazard density (fraction of cells holding a hazard)", "1"),
-    "lethality": ("lethality l(c) of a hazard cell", "1"),
-    OBJECTIVE_DIM: ("objective of the valuation layer (canonical label)", None),
-    "seed": ("seed of the world and execution draws", "1"),
-    FAMILY: ("family of the objective", None),
-    "alpha": ("Prelec alpha of Behavioral valuation (NaN: not used)", "1"),
-    "eta": ("risk-penalty weight eta (NaN: not used)", "1"),
-    "delta": ("chance-constraint bound delta on R_fail (NaN: not used)", "1"),
-    "beta": ("Prelec beta of Behavioral valuation (NaN: not used)", "1"),
+    "structure": {"long_name": "hazard structure"},
+    "density": {"long_name": "hazard density (fraction of cells holding a hazard)", "units": "1"},
+    "lethality": {"long_name": "lethality l(c) of a hazard cell", "units": "1"},
+    OBJECTIVE_DIM: {"long_name": "objective of the valuation layer (canonical label)"},
+    "seed": {"long_name": "seed of the world and execution draws", "units": "1"},
+    FAMILY: {"long_name": "family of the objective"},
+    "alpha": {"long_name": "Prelec alpha of Behavioral valuation (NaN: not used)", "units": "1"},
+    "eta": {"long_name": "risk-penalty weight eta (NaN: not used)", "units": "1"},
+    "delta": {"long_name": "chance-constraint bound delta on R_fail (NaN: not used)", "units": "1"},
+    "beta": {"long_name": "Prelec beta of Behavioral valuation (NaN: not used)", "units": "1"},
 }
 
 
 def _metric_attrs(name: str) -> dict:
     unit = METRIC_UNITS[name]  # CF units: counts are dimensionless ("1"); the quantity is the long_name
     return {"long_name": METRIC_DESCRIPTIONS[name], "units": unit if unit == "nats" else "1", "quantity": unit}
-
-
-def _coordinate_attrs(name: str) -> dict:
-    long_name, units = COORDINATE_ATTRS[name]
-    return {"long_name": long_name} if units is None else {"long_name": long_name, "units": units}
 
 
 def to_dataset(sweep, results: np.ndarray, *, fingerprint: str, command=None, backend=None):
@@ -116,8 +111,8 @@ def to_dataset(sweep, results: np.ndarray, *, fingerprint: str, command=None, ba
         "layout": f"dims {' x '.join(DIMS)}; one run per cell",
     }
     dataset = xr.Dataset(data_vars, coords=coords, attrs=attrs)
-    for name in COORDINATE_ATTRS:
-        dataset[name].attrs.update(_coordinate_attrs(name))
+    for name, coordinate_attrs in COORDINATE_ATTRS.items():
+        dataset[name].attrs.update(coordinate_attrs)
     dataset.attrs[CHECKSUM_ATTR] = content_checksum(dataset)  # as written (write_dataset sets it again)
     return dataset
 
@@ -137,7 +132,7 @@ def upgrade(dataset):
         dataset = dataset.rename({legacy[0]: OBJECTIVE_DIM})
         for name in (OBJECTIVE_DIM, FAMILY):
             if name in dataset.variables:
-                dataset[name].attrs.update(_coordinate_attrs(name))
+                dataset[name].attrs.update(COORDINATE_ATTRS[name])
         dataset.attrs["format_version"] = FORMAT_VERSION
     return dataset
 

@@ -148,10 +148,6 @@ def run_chunk(scenario_kwargs: dict, methods: tuple, seeds: tuple) -> np.ndarray
     return out
 
 
-def _scenario_kwargs(sweep: Stage, index: int) -> dict:
-    return _scenario_settings(sweep)[index]
-
-
 def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, progress=True,
               seeds_per_chunk=SEEDS_PER_CHUNK, command=None, limits=None, dask_timeout=DASK_TIMEOUT,
               attrs=None, report=None):
@@ -251,8 +247,8 @@ def _compute(sweep, key, store, *, workers, scheduler, progress, seeds_per_chunk
             else "nothing was kept (no output file)"
         return f"{finished[0]} of {len(chunks)} chunks done, {where}"
 
-    tasks = [(item, (_scenario_kwargs(sweep, item[1]), tuple(sweep.objectives), tuple(sweep.seeds[item[2]:item[3]])))
-             for item in todo]
+    settings = _scenario_settings(sweep)
+    tasks = [(item, (settings[item[1]], tuple(sweep.objectives), tuple(sweep.seeds[item[2]:item[3]]))) for item in todo]
     try:
         run_tasks(tasks, finish, workers=workers, scheduler=scheduler, tag=key, dask_timeout=dask_timeout,
                   describe=kept)
