@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import secrets
 import signal
 import sys
 import time
@@ -155,12 +156,11 @@ def run_dask(tasks, scheduler, finish, function, *, tag="", timeout=30.0, descri
     except (OSError, TimeoutError) as error:
         raise _unreachable(scheduler, timeout, error) from None
     try:
-        futures = {}
-        for item, args in tasks:
-            # The sweep's tag keeps two sweeps of this process (e.g. in threads) from
-            # sharing the results of same-named chunks.
-            key = f"hazardval-{tag}-{item[0]}-{os.getpid()}"
-            futures[client.submit(function, *args, key=key, pure=False, retries=3)] = item
+        # Task keys are global on the scheduler (a repeated key returns the first result): every
+        # task of every call gets a key of its own.
+        call = secrets.token_hex(8)
+        futures = {client.submit(function, *args, key=f"hazardval-{tag}-{call}-{i:06d}", pure=False, retries=3): item
+                   for i, (item, args) in enumerate(tasks)}
         since = None  # since when the cluster has had no scheduler or no workers
         pending = distributed.as_completed(list(futures), loop=client.loop)
         while not pending.is_empty():

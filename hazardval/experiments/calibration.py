@@ -142,7 +142,7 @@ class Engine(contextlib.AbstractContextManager):
 
     def __init__(self, workers=None, scheduler=None, tag="calibration"):
         self.workers = None if workers is None else check_int("workers", workers, low=1)
-        self.scheduler, self.tag, self._calls = scheduler, tag, 0
+        self.scheduler, self.tag = scheduler, tag
 
     def __exit__(self, *exc):
         return None
@@ -150,16 +150,9 @@ class Engine(contextlib.AbstractContextManager):
     def run(self, tasks, finish) -> None:
         """Run :func:`~hazardval.experiments.sweep.run_chunk` on each ``(item, args)`` of ``tasks``;
         ``finish(item, result)`` here as each ends (:func:`~hazardval.experiments.sweep.run_tasks`)."""
-        if not tasks:
-            return
-        # Task keys are global on a dask scheduler (a repeated key returns the first result):
-        # every task of every call gets its own name.
-        self._calls += 1
-        items = {(f"call{self._calls:05d}-task{i:06d}",): item for i, (item, _) in enumerate(tasks)}
-        named = [(name, args) for name, (_, args) in zip(items, tasks)]
-        run_tasks(named, lambda name, result: finish(items[name], result), workers=self.workers,
-                  scheduler=self.scheduler, tag=self.tag,
-                  describe=lambda: "the settings evaluated so far are checkpointed when an output is given")
+        if tasks:
+            run_tasks(tasks, finish, workers=self.workers, scheduler=self.scheduler, tag=self.tag,
+                      describe=lambda: "the settings evaluated so far are checkpointed when an output is given")
 
 
 def evaluate_settings(settings: dict, seeds: int, *, first_seed: int = 0, engine: Engine) -> dict:
