@@ -88,9 +88,7 @@ def to_dataset(sweep, results: np.ndarray, *, fingerprint: str, command=None, ba
         FAMILY: (OBJECTIVE_DIM, [m.family for m in objectives]),
         **{name: (OBJECTIVE_DIM, [m.get(name) for m in objectives]) for name in ("alpha", "eta", "delta", "beta")},
     }
-    params = Scenario(**sweep.scenario).parameters()
-    for facet in SCENARIO_DIMS:
-        params.pop(facet)
+    params = {k: v for k, v in Scenario(**sweep.scenario).parameters().items() if k not in SCENARIO_DIMS}
     attrs = {
         "title": f"hazardval {sweep.name} sweep",
         "Conventions": "CF-1.10",

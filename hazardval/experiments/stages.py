@@ -16,6 +16,7 @@ from ..errors import InputError
 from ..model.objectives import make_objective
 from ..model.validation import check_int
 from ..model.scenario import Scenario
+from .profiles import profile_setting
 
 FACETS = ("structures", "densities", "lethalities", "objectives", "seeds", "scenario")
 #: Facet names of the previous release, accepted as deprecated aliases: old name -> new name.
@@ -135,8 +136,6 @@ def stage(name: str, *, profile: str = "spec", **overrides) -> Stage:
     ``profile`` (:func:`hazardval.experiments.profiles.profile`) sets the readings and shapes
     the scenario starts from; a ``scenario`` override is applied on top of it.
     """
-    from .profiles import profile_setting
-
     if name not in STAGES:
         raise InputError(f"stage must be one of {', '.join(map(repr, STAGES))}; got {name!r}")
     base = STAGES[name]
