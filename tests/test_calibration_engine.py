@@ -1,5 +1,5 @@
 """The calibration's engine and search space: runs skipped because they are identical, inert
-readings never asked, one pool for every batch, the paper's tables in one place, a stale
+readings never asked, one engine for every batch (the sweeps' run_tasks), the paper's tables in one place, a stale
 shipped profile caught."""
 
 from __future__ import annotations
@@ -84,7 +84,7 @@ def test_the_search_asks_no_counterfactual_and_no_inert_reading():
     assert set(ds["restart"].values) == {"end", "base"} and set(ds["protected"].values) >= {"base_and_neighbours"}
 
 
-def test_one_pool_gives_what_one_process_gives_and_what_run_sweep_gives():
+def test_the_engine_on_two_workers_gives_what_one_process_gives_and_what_run_sweep_gives():
     settings = {"a": {}, "b": {"restart": "base", "cluster_sigma": 2.0}, "c": {"prior": "density"}}
     with Engine(workers=1) as one, Engine(workers=2) as two:
         first = evaluate_settings(settings, 3, first_seed=5, engine=one)

@@ -87,7 +87,7 @@ def test_a_flag_raises_the_limit(tmp_path):
                         "memory=4GiB", "--no-progress", "--out", str(tmp_path / "x.nc")], cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     # The numbers are printed before the work starts.
-    assert result.stderr.startswith("cost estimate: 4 runs (2 scenario(s) x 1 methods x 2 seeds; 12 deployments), "
+    assert result.stderr.startswith("cost estimate: 4 runs (2 scenario(s) x 1 objectives x 2 seeds; 12 deployments), "
                                     "5,880 path sets")
 
 

@@ -42,7 +42,7 @@ SECONDS_PER_TEMPLATE_SET = 3e-6  # building the template, per set
 BYTES_PER_TEMPLATE_SET_BUILD = 320  # peak while building it (hash maps of states and sets)
 BYTES_PER_TEMPLATE_SET = 56 + 24  # the kept template, and the planner's per-set arrays
 BYTES_PER_GRID_CELL = 200  # per process: world, belief, gains and planner arrays of one run
-BYTES_PER_WORLD_CELL = 17  # a drawn world kept for all methods of a chunk
+BYTES_PER_WORLD_CELL = 17  # a drawn world kept for all objectives of a chunk
 BYTES_PER_SCENARIO_CELL = 16  # the scenario's lethality and prior maps
 BYTES_PER_RESULT = 3 * 8  # a metric of a run: the results array, the dataset, the netCDF bytes
 PROCESS_BYTES = 200 * 2**20  # a Python process with numba, xarray and the compiled kernels
@@ -168,7 +168,7 @@ class Estimate:
 
     runs: int
     scenarios: int
-    methods: int
+    objectives: int
     seeds: int
     deployments: int  # of all runs
     clusters: int  # the most Gaussian blobs of a world
@@ -188,7 +188,7 @@ class Estimate:
 
     def summary(self) -> str:
         """One line: the numbers the limits are checked against."""
-        return (f"cost estimate: {self.runs:,} runs ({self.scenarios} scenario(s) x {self.methods} methods x "
+        return (f"cost estimate: {self.runs:,} runs ({self.scenarios} scenario(s) x {self.objectives} objectives x "
                 f"{self.seeds:,} seeds; {self.deployments:,} deployments), {self.sets:,} path sets per decision (horizon {self.horizon}, "
                 f"connectivity {self.connectivity}), peak memory ~{format_bytes(self.peak_memory)}, "
                 f"~{_hours(self.core_hours)} of compute")
@@ -203,14 +203,14 @@ def _hours(hours: float) -> str:
     return f"{hours:,.1f} core-hours"
 
 
-def estimate(scenarios, n_methods: int, n_seeds: int, *, processes: int = 1, seeds_per_chunk: int = 10) -> Estimate:
-    """The cost of running ``n_methods`` methods on ``n_seeds`` seeds of each scenario.
+def estimate(scenarios, n_objectives: int, n_seeds: int, *, processes: int = 1, seeds_per_chunk: int = 10) -> Estimate:
+    """The cost of running ``n_objectives`` objectives on ``n_seeds`` seeds of each scenario.
 
     Parameters
     ----------
     scenarios : sequence of Scenario
         Validated scenarios (their maps exist: see :func:`check_grid` for the grid alone).
-    n_methods, n_seeds : int
+    n_objectives, n_seeds : int
     processes : int, default 1
         Processes computing at once on this machine (local workers; 1 for a dask worker).
     seeds_per_chunk : int, default 10
@@ -221,7 +221,7 @@ def estimate(scenarios, n_methods: int, n_seeds: int, *, processes: int = 1, see
     Estimate
     """
     n_scenarios = len(scenarios)
-    runs = n_scenarios * n_methods * n_seeds
+    runs = n_scenarios * n_objectives * n_seeds
     templates = {(s.horizon, s.connectivity) for s in scenarios}
     sets = {key: template_sets(*key) for key in templates}
     widest = max(sets, key=sets.get)
@@ -247,10 +247,10 @@ def estimate(scenarios, n_methods: int, n_seeds: int, *, processes: int = 1, see
         seconds["worlds"] += n_seeds * world
         per_run = s.n_cells * SECONDS_PER_RUN_CELL + s.deployments * (
             n_sets * SECONDS_PER_SET_EVALUATION + SECONDS_PER_DEPLOYMENT)
-        seconds["runs"] += n_methods * n_seeds * per_run
-    deployments = sum(s.deployments for s in scenarios) * n_methods * n_seeds
+        seconds["runs"] += n_objectives * n_seeds * per_run
+    deployments = sum(s.deployments for s in scenarios) * n_objectives * n_seeds
     clusters = max(s.n_clusters if s.structure == "clustered" else 0 for s in scenarios)
-    return Estimate(runs=runs, scenarios=n_scenarios, methods=n_methods, seeds=n_seeds, deployments=deployments,
+    return Estimate(runs=runs, scenarios=n_scenarios, objectives=n_objectives, seeds=n_seeds, deployments=deployments,
                     clusters=clusters, sets=sets[widest],
                     horizon=widest[0], connectivity=widest[1], memory=memory, core_seconds=seconds)
 
@@ -276,10 +276,10 @@ def check(cost: Estimate, limits=None) -> Estimate:
          "to build)", "lower horizon or connectivity"),
         ("clusters", cost.clusters, f"n_clusters={cost.clusters:,} Gaussian blobs per world (each a pass over every "
          "cell of every world)", "use fewer clusters"),
-        ("runs", cost.runs, f"the sweep has {cost.runs:,} runs ({cost.scenarios} scenario(s) x {cost.methods} methods x "
-         f"{cost.seeds:,} seeds)", "use fewer seeds or methods"),
+        ("runs", cost.runs, f"the sweep has {cost.runs:,} runs ({cost.scenarios} scenario(s) x {cost.objectives} "
+         f"objectives x {cost.seeds:,} seeds)", "use fewer seeds or objectives"),
         ("deployments", cost.deployments, f"the sweep has {cost.deployments:,} deployments ({cost.runs:,} runs)",
-         "use fewer deployments, seeds or methods"),
+         "use fewer deployments, seeds or objectives"),
         ("memory", cost.peak_memory, f"the sweep needs ~{format_bytes(cost.peak_memory)} of memory ({memory}: "
          f"{format_bytes(cost.memory[memory])})", "use smaller settings"),
         ("core_hours", cost.core_hours, f"the sweep needs ~{_hours(cost.core_hours)} of compute ({compute}: "
