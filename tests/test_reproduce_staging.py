@@ -168,7 +168,7 @@ def test_a_killed_run_leaves_book_alone_and_its_checkpoints_are_recovered(tmp_pa
     copy = staging.copy / "data" / "stage1.nc.partial"
     (copy / "manifest.json").write_text("newer")
     (copy / "s000.npy").write_text("chunk")
-    staging.notebook("03_stage1").write_text("half-run page")
+    (staging.copy / "03_stage1.ipynb").write_text("half-run page")
     assert (book / "03_stage1.ipynb").read_text() == "the last good page"
     rp.Staging(root).prepare()  # the next run
     assert (book / "data" / "stage1.nc.partial" / "manifest.json").read_text() == "newer"

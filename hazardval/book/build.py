@@ -69,7 +69,7 @@ def build_book(repo_root=".", *, book_dir="book", config="_config.yml", output_d
         staging = Path(staging)
         run_build(root, source_dir=root / book_dir, config=root / config, output_base=staging, **options)
         if record is not None:
-            write_record(staging / "_build", record)
+            (staging / "_build" / RECORD).write_text(json.dumps(record))
         publish(beside, [(staging / "_build", target)])
     return target / "html"
 
@@ -139,20 +139,12 @@ RECORD = "hazardval-build.json"
 
 def build_record(build_dir) -> dict:
     """``{"html": key, "pdf": key or None}`` of the book built in ``build_dir`` ({} if none)."""
-    path = Path(build_dir) / RECORD
-    if not (Path(build_dir) / "html" / "index.html").is_file() or not path.is_file():
+    if not (Path(build_dir) / "html" / "index.html").is_file():
         return {}
     try:
-        return json.loads(path.read_text())
-    except ValueError:
+        return json.loads((Path(build_dir) / RECORD).read_text())
+    except (OSError, ValueError):
         return {}
-
-
-def write_record(build_dir, record) -> Path:
-    """Write :func:`build_record`'s file into ``build_dir``."""
-    path = Path(build_dir) / RECORD
-    path.write_text(json.dumps(record))
-    return path
 
 
 def run_build(repo_root, *, source_dir, config, output_base, warnings_as_errors=True, keep_going=True,
@@ -200,10 +192,8 @@ def run_build(repo_root, *, source_dir, config, output_base, warnings_as_errors=
     env = dict(os.environ)
     # The repo root (for the book's own imports) and the folder holding this
     # hazardval package (for the hazardval.book Sphinx extension).
-    paths = [str(root), str(Path(__file__).resolve().parents[2])]
-    if env.get("PYTHONPATH"):
-        paths.append(env["PYTHONPATH"])
-    env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys(paths))
+    paths = [str(root), str(Path(__file__).resolve().parents[2]), env.get("PYTHONPATH")]
+    env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys(filter(None, paths)))
     env.setdefault("PYDEVD_DISABLE_FILE_VALIDATION", "1")
     t0 = time.perf_counter()
     try:

@@ -121,7 +121,7 @@ _INT = re.compile(r"[+-]?(0|[1-9][0-9]*)")
 
 def _fail(notebook, name, kind, shown):
     where = f"notebook {notebook}: " if notebook else ""
-    raise InputError(f"{where}parameter {name} must be {kind.allowed()}; got {shown!r}")
+    raise InputError(f"{where}parameter {name} must be {kind.allowed()}; got {shown!r}") from None
 
 
 def _scalar_text(text: str, base: str):

@@ -174,33 +174,28 @@ def recorded(notebook_path) -> dict | None:
     return None
 
 
-def stale_reasons(notebook_path, book_dir) -> list:
-    """Why an executed page no longer matches the datasets in ``book_dir`` (empty: it does)."""
-    record = recorded(notebook_path)
-    if record is None:
-        return []
-    reasons = []
-    for path, entry in record.get("datasets", {}).items():
-        current = Path(book_dir) / path
-        if not current.is_file():
-            reasons.append(f"{path} is missing")
-            continue
-        try:
-            now = dataset_identity(current)
-        except (OSError, ValueError) as error:
-            reasons.append(f"{path} cannot be read ({str(error).splitlines()[0]})")
-            continue
-        if now != entry["identity"]:
-            verb = "read" if entry["role"] == "read" else "wrote"
-            reasons.append(f"it {verb} {path} as {entry['identity']}, which is now {now}")
-    return reasons
-
-
 def stale_pages(book_dir, names) -> dict:
-    """``{name: reasons}`` for the executed pages ``book_dir/<name>.ipynb`` that are stale."""
-    pages = {name: Path(book_dir) / f"{name}.ipynb" for name in names}
-    reasons = {name: stale_reasons(page, book_dir) for name, page in pages.items() if page.is_file()}
-    return {name: why for name, why in reasons.items() if why}
+    """``{name: reasons}`` for the executed pages ``book_dir/<name>.ipynb`` that no longer match
+    the datasets in ``book_dir``."""
+    stale = {}
+    for name in names:
+        page, reasons = Path(book_dir) / f"{name}.ipynb", []
+        for path, entry in ((page.is_file() and recorded(page)) or {}).get("datasets", {}).items():
+            current = Path(book_dir) / path
+            if not current.is_file():
+                reasons.append(f"{path} is missing")
+                continue
+            try:
+                now = dataset_identity(current)
+            except (OSError, ValueError) as error:
+                reasons.append(f"{path} cannot be read ({str(error).splitlines()[0]})")
+                continue
+            if now != entry["identity"]:
+                verb = "read" if entry["role"] == "read" else "wrote"
+                reasons.append(f"it {verb} {path} as {entry['identity']}, which is now {now}")
+        if reasons:
+            stale[name] = reasons
+    return stale
 
 
 # ---------------------------------------------------------------------------

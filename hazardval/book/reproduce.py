@@ -22,6 +22,7 @@
 from __future__ import annotations
 
 import contextlib
+import json
 import logging
 import os
 import shutil
@@ -32,7 +33,7 @@ import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import BuildError, HazardvalError, InputError
+from ..errors import BuildError, InputError
 from . import parameters as P
 
 
@@ -71,11 +72,7 @@ ParameterError = InputError
 
 
 class NotebookFailed(BuildError):
-    """A notebook raised during execution.
-
-    A user-facing failure (the notebook, its cell and the error are named), so
-    :func:`hazardval.cli.main` reports it as one line ``hazardval: error: ...`` with exit
-    status 2.
+    """A notebook raised during execution (one line naming the notebook, its cell and the error).
 
     Attributes
     ----------
@@ -143,12 +140,9 @@ def _typed(name, key, value, parameter):
 
 def _typed_values(name, params, declared):
     """The given parameters of one notebook, parsed and checked with its defaults."""
-    try:
-        given = {key: _typed(name, key, value, declared[key]) for key, value in params.items()}
-        values = {key: p.default for key, p in declared.items()} | given
-        P.check_notebook_values(name, declared, values, limit_hint="-p " + name + ':limits={{"{name}": "{value}"}}')
-    except HazardvalError as error:
-        raise InputError(str(error)) from None
+    given = {key: _typed(name, key, value, declared[key]) for key, value in params.items()}
+    values = {key: p.default for key, p in declared.items()} | given
+    P.check_notebook_values(name, declared, values, limit_hint="-p " + name + ':limits={{"{name}": "{value}"}}')
     data_dir = values.get("data_dir")
     if data_dir is not None and (Path(data_dir).is_absolute() or ".." in Path(data_dir).parts):
         raise InputError(f"notebook {name}: parameter data_dir must be a folder inside book/; got {data_dir!r}")
@@ -262,14 +256,8 @@ def make_plan(notebooks_dir, *, quick=False, workers=None, scheduler=None, profi
 
 
 def check_prerequisites(plan, values, book_dir, *, build=True):
-    """Refuse, before any work, a run that would fail or leave the book incomplete or stale.
-
-    * every dataset a planned notebook reads is written by an earlier one or is in ``book/``;
-    * with ``build``, every page not rerun exists in ``book/`` and is up to date
-      (:func:`hazardval.book.provenance.stale_pages`).
-
-    ``plan`` and ``values`` are a :class:`ReproducePlan`'s ``runs`` and ``values``.
-    """
+    """Refuse, before any work, a run that would fail (an input neither written by an earlier
+    notebook nor in ``book/``) or, with ``build``, leave the book incomplete or stale."""
     from .provenance import stale_pages
 
     book_dir = Path(book_dir)
@@ -398,25 +386,6 @@ class Staging:
                 shutil.rmtree(target, ignore_errors=True)
                 os.replace(partial, target)
 
-    def notebook(self, name) -> Path:
-        """Where the run writes the executed notebook ``name`` (its old copy removed first)."""
-        path = self.copy / f"{name}.ipynb"
-        path.unlink(missing_ok=True)
-        return path
-
-    def moves(self, names, data_dirs):
-        """``(moves, removals)`` that publish the run's pages and datasets into ``book/``."""
-        moves = [(self.copy / f"{name}.ipynb", self.book / f"{name}.ipynb") for name in names]
-        removals = [self.book / f"{name}.failed.ipynb" for name in names]
-        for data_dir in sorted(set(data_dirs)):
-            new, old = self.copy / data_dir, self.book / data_dir
-            present = {entry.name for entry in new.iterdir()} if new.is_dir() else set()
-            moves += [(new / entry, old / entry) for entry in sorted(present) if not entry.startswith(".")]
-            # a checkpoint the run consumed
-            removals += [entry for entry in (old.iterdir() if old.is_dir() else ())
-                         if entry.name.endswith(".partial") and entry.name not in present]
-        return moves, removals
-
     def close(self, salvage=True):
         """Remove the staging folder; with ``salvage``, its checkpoints go back into ``book/`` first."""
         if salvage and self.ready:
@@ -510,7 +479,7 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, profi
 def _reproduce_staged(root, plan, staging, build, pdf, force, progress, echo):
     """Execute, in order, the planned notebooks whose page key changed, build, and publish."""
     from .build import publish
-    from .provenance import dataset_identity, page_failure, page_key, record_key, recorded_key, stale_reasons
+    from .provenance import dataset_identity, page_failure, page_key, record_key, recorded_key, stale_pages
 
     book_dir, seconds = root / "book", {}
     for name, params in plan.runs:
@@ -520,7 +489,7 @@ def _reproduce_staged(root, plan, staging, build, pdf, force, progress, echo):
         key = page_key(root / "notebooks" / f"{name}.ipynb", plan.values[name], inputs)
         page = book_dir / f"{name}.ipynb"
         if ((not force or name in plan.added) and page.is_file() and recorded_key(page) == key
-                and page_failure(page) is None and not stale_reasons(page, book_dir)):
+                and page_failure(page) is None and not stale_pages(book_dir, [name])):
             echo(f"{name}: up to date (key {key[:12]})")
             continue
         if not staging.ready:
@@ -528,17 +497,26 @@ def _reproduce_staged(root, plan, staging, build, pdf, force, progress, echo):
         shown = ", ".join(f"{k}={v!r}" for k, v in params.items()) or "defaults"
         echo(f"running {name} ({shown})")
         t0 = time.perf_counter()
+        output = staging.copy / f"{name}.ipynb"
+        output.unlink(missing_ok=True)  # the copy of the last good page
         try:
-            output = run_notebook(name, params, notebooks_dir=root / "notebooks", book_dir=staging.copy,
-                                  output=staging.notebook(name), progress=progress)
+            run_notebook(name, params, notebooks_dir=root / "notebooks", book_dir=staging.copy, output=output,
+                         progress=progress)
         except NotebookFailed as error:
             raise _kept_failure(error, staging, name) from None
         record_key(output, key)
         seconds[name] = time.perf_counter() - t0
     ran = list(seconds)
-    moves, removals = staging.moves(ran, [plan.values[name].get("data_dir", "data") for name in ran])
+    moves = [(staging.copy / f"{name}.ipynb", book_dir / f"{name}.ipynb") for name in ran]
     # Every planned page is now good (run or up to date): an older failed run of it is obsolete.
-    removals += [book_dir / f"{name}.failed.ipynb" for name, _ in plan.runs if name not in ran]
+    removals = [book_dir / f"{name}.failed.ipynb" for name, _ in plan.runs]
+    for data_dir in sorted({plan.values[name].get("data_dir", "data") for name in ran}):
+        new, old = staging.copy / data_dir, book_dir / data_dir
+        present = {entry.name for entry in new.iterdir()} if new.is_dir() else set()
+        moves += [(new / entry, old / entry) for entry in sorted(present) if not entry.startswith(".")]
+        # a checkpoint the run consumed
+        removals += [entry for entry in (old.iterdir() if old.is_dir() else ())
+                     if entry.name.endswith(".partial") and entry.name not in present]
     html = made = None
     if build:
         staging.out.mkdir(parents=True, exist_ok=True)
@@ -553,7 +531,7 @@ def _reproduce_staged(root, plan, staging, build, pdf, force, progress, echo):
 def _book_steps(root, source, out, pdf, force, echo, seconds):
     """Build the HTML of ``source`` and typeset its PDF into ``out``, each only when what it is
     made from changed (or forced); return the moves that publish them and the PDF's final path."""
-    from .build import RECORD, build_record, run_build, write_record
+    from .build import RECORD, build_record, run_build
     from .pdf import PDF_NAME, publish_pdf
     from .provenance import book_digest
 
@@ -579,7 +557,8 @@ def _book_steps(root, source, out, pdf, force, echo, seconds):
         done = publish_pdf(root, new_build / "html", book_dir=source, output_dir=out, echo=echo)
         if done is not None:
             seconds["pdf"], made = done["seconds"], done["pdf"]
-    write_record(new_build, {"html": key, "pdf": key if made else None if rebuild else record.get("pdf")})
+    pdf_key = key if made else None if rebuild else record.get("pdf")
+    (new_build / RECORD).write_text(json.dumps({"html": key, "pdf": pdf_key}))
     if rebuild:
         return [(new_build, book_build)], current_pdf if made else None
     moves = [(made, current_pdf)] if made else []
