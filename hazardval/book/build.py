@@ -25,6 +25,7 @@ from pathlib import Path
 
 from ..errors import BuildError
 from ..experiments.backends import die_with_parent
+from ..experiments.files import atomic_write
 
 
 class BookBuildError(BuildError, RuntimeError):
@@ -83,16 +84,13 @@ TRASH = ".book-publish-trash"
 def publish(root, moves, removals=()) -> None:
     """Move every ``(source, target)`` of ``moves`` into place, then delete ``removals``.
 
-    Files and folders; a target folder is replaced whole. The plan is written to
-    ``root/JOURNAL`` before the first move, so a kill at any point is finished by the next
-    :func:`finish_publish`. Sources must be on the filesystem of their targets.
+    Files and folders; a target folder is replaced whole. Sources must be on the filesystem of
+    their targets. The plan goes to ``root/JOURNAL`` first (see the module docstring).
     """
     root = Path(root)
     shutil.rmtree(root / TRASH, ignore_errors=True)
     entries = [{"source": str(source), "target": str(target), "old": str(root / TRASH / str(i))}
                for i, (source, target) in enumerate(moves)]
-    from ..experiments.files import atomic_write
-
     text = json.dumps({"moves": entries, "remove": [str(p) for p in removals]})
     atomic_write(root / JOURNAL, lambda name: Path(name).write_text(text))
     finish_publish(root)
@@ -175,14 +173,11 @@ def run_build(repo_root, *, source_dir, config, output_base, warnings_as_errors=
     ------
     BookBuildError
     """
-    root = Path(repo_root).resolve()
-    book = Path(source_dir).resolve()
-    cfg = Path(config).resolve()
+    root, book, cfg, out_base = (Path(path).resolve() for path in (repo_root, source_dir, config, output_base))
     if not (book / "_toc.yml").is_file():
         raise BookBuildError(f"no _toc.yml in {book}")
     if not cfg.is_file():
         raise BookBuildError(f"config file not found: {cfg}")
-    out_base = Path(output_base).resolve()
     cmd = [sys.executable, "-c", "import sys; from jupyter_book.cli.main import main; sys.exit(main())", "build",
            str(book), "--config", str(cfg), "--toc", str(book / "_toc.yml"), "--path-output", str(out_base),
            "--builder", "html"]

@@ -198,9 +198,7 @@ def stale_pages(book_dir, names) -> dict:
     return stale
 
 
-# ---------------------------------------------------------------------------
-# Content keys: is an executed page (or the built book) still what its inputs give?
-# ---------------------------------------------------------------------------
+# --------------------------------------------------------------------------- content keys
 
 #: Key of the page's content key in an executed notebook's metadata.
 PAGE_KEY = "hazardval"

@@ -99,9 +99,7 @@ class Text(str):
     """A parameter value as typed on the command line (parsed by the declared type)."""
 
 
-# ---------------------------------------------------------------------------
-# Parameters
-# ---------------------------------------------------------------------------
+# --------------------------------------------------------------------------- parameters
 
 
 def parse_assignments(items) -> dict:
@@ -283,9 +281,7 @@ def check_prerequisites(plan, values, book_dir, *, build=True):
         raise InputError(f"{book_dir / (name + '.ipynb')} is stale ({reasons[0]}); add --only {name} to rerun it")
 
 
-# ---------------------------------------------------------------------------
-# Running
-# ---------------------------------------------------------------------------
+# --------------------------------------------------------------------------- running
 
 
 def _kernel_manager_class(folder):
