@@ -16,14 +16,16 @@ import hashlib
 import json
 from pathlib import Path
 
+from ..experiments.schema import ANALYSIS_ATTR, OBJECTIVE_DIM, VOLATILE_ATTRS, load_dataset, scenario_parameters
+from ..experiments.stages import STAGES
+from ..model.scenario import Scenario
+
 #: Key of the machine-readable provenance in the metadata of a notebook's output.
 METADATA_KEY = "hazardval_provenance"
 
 
 def _load(dataset):
     if isinstance(dataset, (str, Path)):
-        from ..experiments.schema import load_dataset
-
         return load_dataset(dataset)
     return dataset
 
@@ -36,8 +38,6 @@ def dataset_identity(dataset) -> str:
     ----------
     dataset : xarray.Dataset or path-like
     """
-    from ..experiments.schema import ANALYSIS_ATTR, VOLATILE_ATTRS
-
     dataset = _load(dataset)
     attrs = dataset.attrs
     digest = hashlib.blake2b(digest_size=8)
@@ -56,10 +56,6 @@ def dataset_identity(dataset) -> str:
 
 def sweep_settings(dataset) -> dict:
     """The settings of a sweep dataset that differ from its stage's definition."""
-    from ..experiments.schema import OBJECTIVE_DIM, scenario_parameters
-    from ..experiments.stages import STAGES
-    from ..model.scenario import Scenario
-
     dataset = _load(dataset)
     stage = STAGES.get(dataset.attrs.get("stage"))
     if stage is None:
@@ -68,13 +64,11 @@ def sweep_settings(dataset) -> dict:
     seeds = [int(s) for s in dataset["seed"].values]
     if seeds != list(stage.seeds):
         out["seeds"] = len(seeds) if seeds == list(range(len(seeds))) else seeds
-    for facet, coord in (("structures", "structure"), ("densities", "density"), ("lethalities", "lethality")):
+    for facet, coord in (("structures", "structure"), ("densities", "density"), ("lethalities", "lethality"),
+                         ("objectives", OBJECTIVE_DIM)):
         values = [v.item() if hasattr(v, "item") else v for v in dataset[coord].values]
         if values != list(getattr(stage, facet)):
             out[facet] = values
-    objectives = [str(m) for m in dataset[OBJECTIVE_DIM].values]
-    if objectives != list(stage.objectives):
-        out["objectives"] = objectives
     defaults = Scenario(**stage.scenario).parameters()
     for key, value in scenario_parameters(dataset).items():
         if defaults.get(key) != value:
@@ -85,8 +79,6 @@ def sweep_settings(dataset) -> dict:
 def settings_sentence(dataset) -> str:
     """One sentence saying how a stage dataset's settings differ from its stage's, read from
     the dataset itself (what the page shows, whatever parameters were asked for)."""
-    from ..experiments.stages import STAGES
-
     dataset = _load(dataset)
     name = dataset.attrs.get("stage")
     label = {"stage1": "Stage 1", "stage2": "Stage 2"}.get(name, "This sweep")
@@ -107,8 +99,6 @@ def settings_sentence(dataset) -> str:
 
 def analysis_settings(dataset) -> dict:
     """The analysis parameters a stage notebook recorded with its dataset (or {})."""
-    from ..experiments.schema import ANALYSIS_ATTR
-
     text = _load(dataset).attrs.get(ANALYSIS_ATTR)
     return json.loads(text) if text else {}
 

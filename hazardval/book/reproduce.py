@@ -35,6 +35,8 @@ from pathlib import Path
 
 from ..errors import BuildError, InputError
 from . import parameters as P
+from .provenance import (book_digest, dataset_identity, failed_cell, page_failure, page_key, record_key, recorded_key,
+                         stale_pages)
 
 
 #: The book's notebooks, in the order they run.
@@ -103,10 +105,8 @@ class Text(str):
 
 
 def parse_assignments(items) -> dict:
-    """Split ``-p NOTEBOOK:KEY=VALUE`` options into ``{notebook: {key: Text(value)}}``.
-
-    The values stay text here; :func:`make_plan` parses each by the type its notebook
-    declares (nothing is guessed: ``010`` is not 8 and ``no`` is not False).
+    """Split ``-p NOTEBOOK:KEY=VALUE`` options into ``{notebook: {key: Text(value)}}`` (parsed by
+    :func:`make_plan`).
 
     Raises
     ------
@@ -253,24 +253,21 @@ def make_plan(notebooks_dir, *, quick=False, workers=None, scheduler=None, profi
                          values={name: typed[name][1] for name in names}, added=added, skipped=skipped)
 
 
-def check_prerequisites(plan, values, book_dir, *, build=True):
-    """Refuse, before any work, a run that would fail (an input neither written by an earlier
+def check_prerequisites(plan, book_dir, *, build=True):
+    """Refuse, before any work, a :class:`ReproducePlan` that would fail (an input neither written by an earlier
     notebook nor in ``book/``) or, with ``build``, leave the book incomplete or stale."""
-    from .provenance import stale_pages
-
     book_dir = Path(book_dir)
-    names = [name for name, _ in plan]
     written = set()
-    for name in names:
-        for path in _data(name, values[name], READS):
+    for name, values in plan.values.items():
+        for path in _data(name, values, READS):
             if path not in written and not (book_dir / path).is_file():
                 writer = next((n for n in NOTEBOOKS if Path(path).name in WRITES.get(n, ())), None)
                 also = f"; run {writer} too (add --only {writer})" if writer else ""
                 raise InputError(f"{name} reads {path}, which is not in {book_dir}{also}")
-        written.update(_data(name, values[name], WRITES))
+        written.update(_data(name, values, WRITES))
     if not build:
         return
-    others = [n for n in NOTEBOOKS if n not in names]
+    others = [n for n in NOTEBOOKS if n not in plan.values]
     missing = [n for n in others if not (book_dir / f"{n}.ipynb").is_file()]
     if missing:
         raise InputError(f"the book needs {book_dir / (missing[0] + '.ipynb')}, which is missing; add --only "
@@ -321,7 +318,6 @@ def run_notebook(name, parameters, *, notebooks_dir, book_dir, output=None, prog
     from papermill.exceptions import PapermillExecutionError
 
     from ..experiments.progress import NOTEBOOK_ENV
-    from .provenance import failed_cell
 
     source = Path(notebooks_dir) / f"{name}.ipynb"
     output = Path(output) if output is not None else Path(book_dir) / f"{name}.ipynb"
@@ -356,10 +352,6 @@ class Staging:
         self.folder = root / STAGING
         self.copy, self.out = self.folder / "book", self.folder / "out"
 
-    @property
-    def ready(self) -> bool:
-        return self.copy.is_dir()
-
     def prepare(self):
         """Recover the checkpoints of a killed run, then make a fresh copy of ``book/``."""
         self.close()
@@ -384,7 +376,7 @@ class Staging:
 
     def close(self, salvage=True):
         """Remove the staging folder; with ``salvage``, its checkpoints go back into ``book/`` first."""
-        if salvage and self.ready:
+        if salvage and self.copy.is_dir():
             self.salvage_checkpoints()
         shutil.rmtree(self.folder, ignore_errors=True)
 
@@ -458,7 +450,7 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, profi
         for name, lacking in plan.skipped.items():
             echo(f"not running {name} (it also reads {', '.join(lacking)}, which is missing); its page, if any, "
                  "will be stale")
-        check_prerequisites(plan.runs, plan.values, book_dir, build=build)
+        check_prerequisites(plan, book_dir, build=build)
         staging = Staging(root)
         staging.close()  # a killed run's copy (its checkpoints go back into book/)
         start = time.perf_counter()
@@ -475,11 +467,10 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, profi
 def _reproduce_staged(root, plan, staging, build, pdf, force, progress, echo):
     """Execute, in order, the planned notebooks whose page key changed, build, and publish."""
     from .build import publish
-    from .provenance import dataset_identity, page_failure, page_key, record_key, recorded_key, stale_pages
 
     book_dir, seconds = root / "book", {}
     for name, params in plan.runs:
-        where = staging.copy if staging.ready else book_dir
+        where = staging.copy if staging.copy.is_dir() else book_dir
         inputs = {path: dataset_identity(where / path) for path in _data(name, plan.values[name], READS)
                   if (where / path).is_file()}
         key = page_key(root / "notebooks" / f"{name}.ipynb", plan.values[name], inputs)
@@ -488,7 +479,7 @@ def _reproduce_staged(root, plan, staging, build, pdf, force, progress, echo):
                 and page_failure(page) is None and not stale_pages(book_dir, [name])):
             echo(f"{name}: up to date (key {key[:12]})")
             continue
-        if not staging.ready:
+        if not staging.copy.is_dir():
             staging.prepare()
         shown = ", ".join(f"{k}={v!r}" for k, v in params.items()) or "defaults"
         echo(f"running {name} ({shown})")
@@ -529,7 +520,6 @@ def _book_steps(root, source, out, pdf, force, echo, seconds):
     made from changed (or forced); return the moves that publish them and the PDF's final path."""
     from .build import RECORD, build_record, run_build
     from .pdf import PDF_NAME, publish_pdf
-    from .provenance import book_digest
 
     book_build, new_build = root / "book" / "_build", out / "_build"
     key = book_digest(source, root / "_config.yml")
@@ -579,7 +569,6 @@ def build_existing(root=".", *, allow_stale=False, pdf=None, force=False, echo=p
     hazardval.book.BookBuildError
     """
     from .build import publish
-    from .provenance import page_failure, stale_pages
 
     root = Path(root).resolve()
     with _locked_book(root, ("book/", "_config.yml"), echo) as book_dir:
