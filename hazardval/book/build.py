@@ -192,10 +192,8 @@ def run_build(repo_root, *, source_dir, config, output_base, warnings_as_errors=
     env.setdefault("PYDEVD_DISABLE_FILE_VALIDATION", "1")
     t0 = time.perf_counter()
     try:
-        proc = subprocess.run(
-            cmd, cwd=root, env=env, capture_output=True, text=True, timeout=timeout,
-            preexec_fn=functools.partial(die_with_parent, os.getpid()),  # no orphan build after a SIGKILL
-        )
+        proc = subprocess.run(cmd, cwd=root, env=env, capture_output=True, text=True, timeout=timeout,
+                              preexec_fn=functools.partial(die_with_parent, os.getpid()))  # no orphan after a SIGKILL
     except subprocess.TimeoutExpired as err:
         raise BookBuildError(f"jupyter-book build timed out after {timeout} s") from err
     elapsed = time.perf_counter() - t0
@@ -208,8 +206,7 @@ def run_build(repo_root, *, source_dir, config, output_base, warnings_as_errors=
             f"jupyter-book build failed (exit {proc.returncode}, {elapsed:.1f} s)\n"
             f"command: {' '.join(cmd)}\n"
             f"warnings/errors:\n  " + "\n  ".join(warnings or ["(none)"]) + "\n"
-            f"log tail:\n{tail}"
-        )
+            f"log tail:\n{tail}")
     if not (html_dir / "index.html").is_file():
         raise BookBuildError(f"build finished but {html_dir}/index.html is missing")
     return html_dir

@@ -366,9 +366,7 @@ class Staging:
         """Move the sweeps' checkpoints (``*.partial``) of the copy back into ``book/``;
         one without any finished chunk is dropped (it would only stand in a rerun's way)."""
         for partial in sorted(self.copy.rglob("*.partial")):
-            if partial.is_dir() and not partial.is_symlink():
-                if not any(partial.glob("*.npy")):  # no finished piece
-                    continue
+            if partial.is_dir() and not partial.is_symlink() and any(partial.glob("*.npy")):  # a finished chunk
                 target = self.book / partial.relative_to(self.copy)
                 target.parent.mkdir(parents=True, exist_ok=True)
                 shutil.rmtree(target, ignore_errors=True)
