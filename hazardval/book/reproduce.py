@@ -34,7 +34,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import BuildError, InputError
+from ..experiments.progress import NOTEBOOK_ENV
 from . import parameters as P
+from .build import publish  # build.run_build and build.finish_publish are looked up when called (tests replace them)
 from .provenance import (book_digest, dataset_identity, failed_cell, page_failure, page_key, record_key, recorded_key,
                          stale_pages)
 
@@ -317,8 +319,6 @@ def run_notebook(name, parameters, *, notebooks_dir, book_dir, output=None, prog
     import papermill
     from papermill.exceptions import PapermillExecutionError
 
-    from ..experiments.progress import NOTEBOOK_ENV
-
     source = Path(notebooks_dir) / f"{name}.ipynb"
     output = Path(output) if output is not None else Path(book_dir) / f"{name}.ipynb"
     before = os.environ.get(NOTEBOOK_ENV)
@@ -464,8 +464,6 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, profi
 
 def _reproduce_staged(root, plan, staging, build, pdf, force, progress, echo):
     """Execute, in order, the planned notebooks whose page key changed, build, and publish."""
-    from .build import publish
-
     book_dir, seconds = root / "book", {}
     for name, params in plan.runs:
         where = staging.copy if staging.copy.is_dir() else book_dir
@@ -566,8 +564,6 @@ def build_existing(root=".", *, allow_stale=False, pdf=None, force=False, echo=p
         A page is missing, a failed run, or stale (unless ``allow_stale``).
     hazardval.book.BookBuildError
     """
-    from .build import publish
-
     root = Path(root).resolve()
     with _locked_book(root, ("book/", "_config.yml"), echo) as book_dir:
         for name in NOTEBOOKS:  # a failed run first: the page is there, and it must not be built
