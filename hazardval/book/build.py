@@ -25,6 +25,7 @@ from pathlib import Path
 
 from ..errors import BuildError
 from ..experiments.backends import die_with_parent
+from ..experiments.files import atomic_write
 
 
 class BookBuildError(BuildError, RuntimeError):
@@ -69,7 +70,7 @@ def build_book(repo_root=".", *, book_dir="book", config="_config.yml", output_d
         staging = Path(staging)
         run_build(root, source_dir=root / book_dir, config=root / config, output_base=staging, **options)
         if record is not None:
-            write_record(staging / "_build", record)
+            (staging / "_build" / RECORD).write_text(json.dumps(record))
         publish(beside, [(staging / "_build", target)])
     return target / "html"
 
@@ -83,16 +84,13 @@ TRASH = ".book-publish-trash"
 def publish(root, moves, removals=()) -> None:
     """Move every ``(source, target)`` of ``moves`` into place, then delete ``removals``.
 
-    Files and folders; a target folder is replaced whole. The plan is written to
-    ``root/JOURNAL`` before the first move, so a kill at any point is finished by the next
-    :func:`finish_publish`. Sources must be on the filesystem of their targets.
+    Files and folders; a target folder is replaced whole. Sources must be on the filesystem of
+    their targets. The plan goes to ``root/JOURNAL`` first (see the module docstring).
     """
     root = Path(root)
     shutil.rmtree(root / TRASH, ignore_errors=True)
     entries = [{"source": str(source), "target": str(target), "old": str(root / TRASH / str(i))}
                for i, (source, target) in enumerate(moves)]
-    from ..experiments.files import atomic_write
-
     text = json.dumps({"moves": entries, "remove": [str(p) for p in removals]})
     atomic_write(root / JOURNAL, lambda name: Path(name).write_text(text))
     finish_publish(root)
@@ -139,20 +137,12 @@ RECORD = "hazardval-build.json"
 
 def build_record(build_dir) -> dict:
     """``{"html": key, "pdf": key or None}`` of the book built in ``build_dir`` ({} if none)."""
-    path = Path(build_dir) / RECORD
-    if not (Path(build_dir) / "html" / "index.html").is_file() or not path.is_file():
+    if not (Path(build_dir) / "html" / "index.html").is_file():
         return {}
     try:
-        return json.loads(path.read_text())
-    except ValueError:
+        return json.loads((Path(build_dir) / RECORD).read_text())
+    except (OSError, ValueError):
         return {}
-
-
-def write_record(build_dir, record) -> Path:
-    """Write :func:`build_record`'s file into ``build_dir``."""
-    path = Path(build_dir) / RECORD
-    path.write_text(json.dumps(record))
-    return path
 
 
 def run_build(repo_root, *, source_dir, config, output_base, warnings_as_errors=True, keep_going=True,
@@ -183,14 +173,11 @@ def run_build(repo_root, *, source_dir, config, output_base, warnings_as_errors=
     ------
     BookBuildError
     """
-    root = Path(repo_root).resolve()
-    book = Path(source_dir).resolve()
-    cfg = Path(config).resolve()
+    root, book, cfg, out_base = (Path(path).resolve() for path in (repo_root, source_dir, config, output_base))
     if not (book / "_toc.yml").is_file():
         raise BookBuildError(f"no _toc.yml in {book}")
     if not cfg.is_file():
         raise BookBuildError(f"config file not found: {cfg}")
-    out_base = Path(output_base).resolve()
     cmd = [sys.executable, "-c", "import sys; from jupyter_book.cli.main import main; sys.exit(main())", "build",
            str(book), "--config", str(cfg), "--toc", str(book / "_toc.yml"), "--path-output", str(out_base),
            "--builder", "html"]
@@ -200,17 +187,13 @@ def run_build(repo_root, *, source_dir, config, output_base, warnings_as_errors=
     env = dict(os.environ)
     # The repo root (for the book's own imports) and the folder holding this
     # hazardval package (for the hazardval.book Sphinx extension).
-    paths = [str(root), str(Path(__file__).resolve().parents[2])]
-    if env.get("PYTHONPATH"):
-        paths.append(env["PYTHONPATH"])
-    env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys(paths))
+    paths = [str(root), str(Path(__file__).resolve().parents[2]), env.get("PYTHONPATH")]
+    env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys(filter(None, paths)))
     env.setdefault("PYDEVD_DISABLE_FILE_VALIDATION", "1")
     t0 = time.perf_counter()
     try:
-        proc = subprocess.run(
-            cmd, cwd=root, env=env, capture_output=True, text=True, timeout=timeout,
-            preexec_fn=functools.partial(die_with_parent, os.getpid()),  # no orphan build after a SIGKILL
-        )
+        proc = subprocess.run(cmd, cwd=root, env=env, capture_output=True, text=True, timeout=timeout,
+                              preexec_fn=functools.partial(die_with_parent, os.getpid()))  # no orphan after a SIGKILL
     except subprocess.TimeoutExpired as err:
         raise BookBuildError(f"jupyter-book build timed out after {timeout} s") from err
     elapsed = time.perf_counter() - t0
@@ -223,8 +206,7 @@ def run_build(repo_root, *, source_dir, config, output_base, warnings_as_errors=
             f"jupyter-book build failed (exit {proc.returncode}, {elapsed:.1f} s)\n"
             f"command: {' '.join(cmd)}\n"
             f"warnings/errors:\n  " + "\n  ".join(warnings or ["(none)"]) + "\n"
-            f"log tail:\n{tail}"
-        )
+            f"log tail:\n{tail}")
     if not (html_dir / "index.html").is_file():
         raise BookBuildError(f"build finished but {html_dir}/index.html is missing")
     return html_dir

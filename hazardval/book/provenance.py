@@ -16,14 +16,16 @@ import hashlib
 import json
 from pathlib import Path
 
+from ..experiments.schema import ANALYSIS_ATTR, OBJECTIVE_DIM, VOLATILE_ATTRS, load_dataset, scenario_parameters
+from ..experiments.stages import STAGES
+from ..model.scenario import Scenario
+
 #: Key of the machine-readable provenance in the metadata of a notebook's output.
 METADATA_KEY = "hazardval_provenance"
 
 
 def _load(dataset):
     if isinstance(dataset, (str, Path)):
-        from ..experiments.schema import load_dataset
-
         return load_dataset(dataset)
     return dataset
 
@@ -36,8 +38,6 @@ def dataset_identity(dataset) -> str:
     ----------
     dataset : xarray.Dataset or path-like
     """
-    from ..experiments.schema import ANALYSIS_ATTR, VOLATILE_ATTRS
-
     dataset = _load(dataset)
     attrs = dataset.attrs
     digest = hashlib.blake2b(digest_size=8)
@@ -56,10 +56,6 @@ def dataset_identity(dataset) -> str:
 
 def sweep_settings(dataset) -> dict:
     """The settings of a sweep dataset that differ from its stage's definition."""
-    from ..experiments.schema import OBJECTIVE_DIM, scenario_parameters
-    from ..experiments.stages import STAGES
-    from ..model.scenario import Scenario
-
     dataset = _load(dataset)
     stage = STAGES.get(dataset.attrs.get("stage"))
     if stage is None:
@@ -68,13 +64,11 @@ def sweep_settings(dataset) -> dict:
     seeds = [int(s) for s in dataset["seed"].values]
     if seeds != list(stage.seeds):
         out["seeds"] = len(seeds) if seeds == list(range(len(seeds))) else seeds
-    for facet, coord in (("structures", "structure"), ("densities", "density"), ("lethalities", "lethality")):
+    for facet, coord in (("structures", "structure"), ("densities", "density"), ("lethalities", "lethality"),
+                         ("objectives", OBJECTIVE_DIM)):
         values = [v.item() if hasattr(v, "item") else v for v in dataset[coord].values]
         if values != list(getattr(stage, facet)):
             out[facet] = values
-    objectives = [str(m) for m in dataset[OBJECTIVE_DIM].values]
-    if objectives != list(stage.objectives):
-        out["objectives"] = objectives
     defaults = Scenario(**stage.scenario).parameters()
     for key, value in scenario_parameters(dataset).items():
         if defaults.get(key) != value:
@@ -85,8 +79,6 @@ def sweep_settings(dataset) -> dict:
 def settings_sentence(dataset) -> str:
     """One sentence saying how a stage dataset's settings differ from its stage's, read from
     the dataset itself (what the page shows, whatever parameters were asked for)."""
-    from ..experiments.stages import STAGES
-
     dataset = _load(dataset)
     name = dataset.attrs.get("stage")
     label = {"stage1": "Stage 1", "stage2": "Stage 2"}.get(name, "This sweep")
@@ -107,8 +99,6 @@ def settings_sentence(dataset) -> str:
 
 def analysis_settings(dataset) -> dict:
     """The analysis parameters a stage notebook recorded with its dataset (or {})."""
-    from ..experiments.schema import ANALYSIS_ATTR
-
     text = _load(dataset).attrs.get(ANALYSIS_ATTR)
     return json.loads(text) if text else {}
 
@@ -174,38 +164,31 @@ def recorded(notebook_path) -> dict | None:
     return None
 
 
-def stale_reasons(notebook_path, book_dir) -> list:
-    """Why an executed page no longer matches the datasets in ``book_dir`` (empty: it does)."""
-    record = recorded(notebook_path)
-    if record is None:
-        return []
-    reasons = []
-    for path, entry in record.get("datasets", {}).items():
-        current = Path(book_dir) / path
-        if not current.is_file():
-            reasons.append(f"{path} is missing")
-            continue
-        try:
-            now = dataset_identity(current)
-        except (OSError, ValueError) as error:
-            reasons.append(f"{path} cannot be read ({str(error).splitlines()[0]})")
-            continue
-        if now != entry["identity"]:
-            verb = "read" if entry["role"] == "read" else "wrote"
-            reasons.append(f"it {verb} {path} as {entry['identity']}, which is now {now}")
-    return reasons
-
-
 def stale_pages(book_dir, names) -> dict:
-    """``{name: reasons}`` for the executed pages ``book_dir/<name>.ipynb`` that are stale."""
-    pages = {name: Path(book_dir) / f"{name}.ipynb" for name in names}
-    reasons = {name: stale_reasons(page, book_dir) for name, page in pages.items() if page.is_file()}
-    return {name: why for name, why in reasons.items() if why}
+    """``{name: reasons}`` for the executed pages ``book_dir/<name>.ipynb`` that no longer match
+    the datasets in ``book_dir``."""
+    stale = {}
+    for name in names:
+        page, reasons = Path(book_dir) / f"{name}.ipynb", []
+        for path, entry in ((page.is_file() and recorded(page)) or {}).get("datasets", {}).items():
+            current = Path(book_dir) / path
+            if not current.is_file():
+                reasons.append(f"{path} is missing")
+                continue
+            try:
+                now = dataset_identity(current)
+            except (OSError, ValueError) as error:
+                reasons.append(f"{path} cannot be read ({str(error).splitlines()[0]})")
+                continue
+            if now != entry["identity"]:
+                verb = "read" if entry["role"] == "read" else "wrote"
+                reasons.append(f"it {verb} {path} as {entry['identity']}, which is now {now}")
+        if reasons:
+            stale[name] = reasons
+    return stale
 
 
-# ---------------------------------------------------------------------------
-# Content keys: is an executed page (or the built book) still what its inputs give?
-# ---------------------------------------------------------------------------
+# --------------------------------------------------------------------------- content keys
 
 #: Key of the page's content key in an executed notebook's metadata.
 PAGE_KEY = "hazardval"

@@ -22,6 +22,7 @@
 from __future__ import annotations
 
 import contextlib
+import json
 import logging
 import os
 import shutil
@@ -32,8 +33,12 @@ import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import BuildError, HazardvalError, InputError
+from ..errors import BuildError, InputError
+from ..experiments.progress import NOTEBOOK_ENV
 from . import parameters as P
+from .build import publish  # build.run_build and build.finish_publish are looked up when called (tests replace them)
+from .provenance import (book_digest, dataset_identity, failed_cell, page_failure, page_key, record_key, recorded_key,
+                         stale_pages)
 
 
 #: The book's notebooks, in the order they run.
@@ -71,11 +76,7 @@ ParameterError = InputError
 
 
 class NotebookFailed(BuildError):
-    """A notebook raised during execution.
-
-    A user-facing failure (the notebook, its cell and the error are named), so
-    :func:`hazardval.cli.main` reports it as one line ``hazardval: error: ...`` with exit
-    status 2.
+    """A notebook raised during execution (one line naming the notebook, its cell and the error).
 
     Attributes
     ----------
@@ -102,16 +103,12 @@ class Text(str):
     """A parameter value as typed on the command line (parsed by the declared type)."""
 
 
-# ---------------------------------------------------------------------------
-# Parameters
-# ---------------------------------------------------------------------------
+# --------------------------------------------------------------------------- parameters
 
 
 def parse_assignments(items) -> dict:
-    """Split ``-p NOTEBOOK:KEY=VALUE`` options into ``{notebook: {key: Text(value)}}``.
-
-    The values stay text here; :func:`make_plan` parses each by the type its notebook
-    declares (nothing is guessed: ``010`` is not 8 and ``no`` is not False).
+    """Split ``-p NOTEBOOK:KEY=VALUE`` options into ``{notebook: {key: Text(value)}}`` (parsed by
+    :func:`make_plan`).
 
     Raises
     ------
@@ -143,12 +140,9 @@ def _typed(name, key, value, parameter):
 
 def _typed_values(name, params, declared):
     """The given parameters of one notebook, parsed and checked with its defaults."""
-    try:
-        given = {key: _typed(name, key, value, declared[key]) for key, value in params.items()}
-        values = {key: p.default for key, p in declared.items()} | given
-        P.check_notebook_values(name, declared, values, limit_hint="-p " + name + ':limits={{"{name}": "{value}"}}')
-    except HazardvalError as error:
-        raise InputError(str(error)) from None
+    given = {key: _typed(name, key, value, declared[key]) for key, value in params.items()}
+    values = {key: p.default for key, p in declared.items()} | given
+    P.check_notebook_values(name, declared, values, limit_hint="-p " + name + ':limits={{"{name}": "{value}"}}')
     data_dir = values.get("data_dir")
     if data_dir is not None and (Path(data_dir).is_absolute() or ".." in Path(data_dir).parts):
         raise InputError(f"notebook {name}: parameter data_dir must be a folder inside book/; got {data_dir!r}")
@@ -261,30 +255,21 @@ def make_plan(notebooks_dir, *, quick=False, workers=None, scheduler=None, profi
                          values={name: typed[name][1] for name in names}, added=added, skipped=skipped)
 
 
-def check_prerequisites(plan, values, book_dir, *, build=True):
-    """Refuse, before any work, a run that would fail or leave the book incomplete or stale.
-
-    * every dataset a planned notebook reads is written by an earlier one or is in ``book/``;
-    * with ``build``, every page not rerun exists in ``book/`` and is up to date
-      (:func:`hazardval.book.provenance.stale_pages`).
-
-    ``plan`` and ``values`` are a :class:`ReproducePlan`'s ``runs`` and ``values``.
-    """
-    from .provenance import stale_pages
-
+def check_prerequisites(plan, book_dir, *, build=True):
+    """Refuse, before any work, a :class:`ReproducePlan` that would fail (an input neither written by an earlier
+    notebook nor in ``book/``) or, with ``build``, leave the book incomplete or stale."""
     book_dir = Path(book_dir)
-    names = [name for name, _ in plan]
     written = set()
-    for name in names:
-        for path in _data(name, values[name], READS):
+    for name, values in plan.values.items():
+        for path in _data(name, values, READS):
             if path not in written and not (book_dir / path).is_file():
                 writer = next((n for n in NOTEBOOKS if Path(path).name in WRITES.get(n, ())), None)
                 also = f"; run {writer} too (add --only {writer})" if writer else ""
                 raise InputError(f"{name} reads {path}, which is not in {book_dir}{also}")
-        written.update(_data(name, values[name], WRITES))
+        written.update(_data(name, values, WRITES))
     if not build:
         return
-    others = [n for n in NOTEBOOKS if n not in names]
+    others = [n for n in NOTEBOOKS if n not in plan.values]
     missing = [n for n in others if not (book_dir / f"{n}.ipynb").is_file()]
     if missing:
         raise InputError(f"the book needs {book_dir / (missing[0] + '.ipynb')}, which is missing; add --only "
@@ -295,9 +280,7 @@ def check_prerequisites(plan, values, book_dir, *, build=True):
         raise InputError(f"{book_dir / (name + '.ipynb')} is stale ({reasons[0]}); add --only {name} to rerun it")
 
 
-# ---------------------------------------------------------------------------
-# Running
-# ---------------------------------------------------------------------------
+# --------------------------------------------------------------------------- running
 
 
 def _kernel_manager_class(folder):
@@ -336,9 +319,6 @@ def run_notebook(name, parameters, *, notebooks_dir, book_dir, output=None, prog
     import papermill
     from papermill.exceptions import PapermillExecutionError
 
-    from ..experiments.progress import NOTEBOOK_ENV
-    from .provenance import failed_cell
-
     source = Path(notebooks_dir) / f"{name}.ipynb"
     output = Path(output) if output is not None else Path(book_dir) / f"{name}.ipynb"
     before = os.environ.get(NOTEBOOK_ENV)
@@ -372,10 +352,6 @@ class Staging:
         self.folder = root / STAGING
         self.copy, self.out = self.folder / "book", self.folder / "out"
 
-    @property
-    def ready(self) -> bool:
-        return self.copy.is_dir()
-
     def prepare(self):
         """Recover the checkpoints of a killed run, then make a fresh copy of ``book/``."""
         self.close()
@@ -390,36 +366,15 @@ class Staging:
         """Move the sweeps' checkpoints (``*.partial``) of the copy back into ``book/``;
         one without any finished chunk is dropped (it would only stand in a rerun's way)."""
         for partial in sorted(self.copy.rglob("*.partial")):
-            if partial.is_dir() and not partial.is_symlink():
-                if not any(partial.glob("*.npy")):  # no finished piece
-                    continue
+            if partial.is_dir() and not partial.is_symlink() and any(partial.glob("*.npy")):  # a finished chunk
                 target = self.book / partial.relative_to(self.copy)
                 target.parent.mkdir(parents=True, exist_ok=True)
                 shutil.rmtree(target, ignore_errors=True)
                 os.replace(partial, target)
 
-    def notebook(self, name) -> Path:
-        """Where the run writes the executed notebook ``name`` (its old copy removed first)."""
-        path = self.copy / f"{name}.ipynb"
-        path.unlink(missing_ok=True)
-        return path
-
-    def moves(self, names, data_dirs):
-        """``(moves, removals)`` that publish the run's pages and datasets into ``book/``."""
-        moves = [(self.copy / f"{name}.ipynb", self.book / f"{name}.ipynb") for name in names]
-        removals = [self.book / f"{name}.failed.ipynb" for name in names]
-        for data_dir in sorted(set(data_dirs)):
-            new, old = self.copy / data_dir, self.book / data_dir
-            present = {entry.name for entry in new.iterdir()} if new.is_dir() else set()
-            moves += [(new / entry, old / entry) for entry in sorted(present) if not entry.startswith(".")]
-            # a checkpoint the run consumed
-            removals += [entry for entry in (old.iterdir() if old.is_dir() else ())
-                         if entry.name.endswith(".partial") and entry.name not in present]
-        return moves, removals
-
     def close(self, salvage=True):
         """Remove the staging folder; with ``salvage``, its checkpoints go back into ``book/`` first."""
-        if salvage and self.ready:
+        if salvage and self.copy.is_dir():
             self.salvage_checkpoints()
         shutil.rmtree(self.folder, ignore_errors=True)
 
@@ -493,7 +448,7 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, profi
         for name, lacking in plan.skipped.items():
             echo(f"not running {name} (it also reads {', '.join(lacking)}, which is missing); its page, if any, "
                  "will be stale")
-        check_prerequisites(plan.runs, plan.values, book_dir, build=build)
+        check_prerequisites(plan, book_dir, build=build)
         staging = Staging(root)
         staging.close()  # a killed run's copy (its checkpoints go back into book/)
         start = time.perf_counter()
@@ -509,36 +464,42 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, profi
 
 def _reproduce_staged(root, plan, staging, build, pdf, force, progress, echo):
     """Execute, in order, the planned notebooks whose page key changed, build, and publish."""
-    from .build import publish
-    from .provenance import dataset_identity, page_failure, page_key, record_key, recorded_key, stale_reasons
-
     book_dir, seconds = root / "book", {}
     for name, params in plan.runs:
-        where = staging.copy if staging.ready else book_dir
+        where = staging.copy if staging.copy.is_dir() else book_dir
         inputs = {path: dataset_identity(where / path) for path in _data(name, plan.values[name], READS)
                   if (where / path).is_file()}
         key = page_key(root / "notebooks" / f"{name}.ipynb", plan.values[name], inputs)
         page = book_dir / f"{name}.ipynb"
         if ((not force or name in plan.added) and page.is_file() and recorded_key(page) == key
-                and page_failure(page) is None and not stale_reasons(page, book_dir)):
+                and page_failure(page) is None and not stale_pages(book_dir, [name])):
             echo(f"{name}: up to date (key {key[:12]})")
             continue
-        if not staging.ready:
+        if not staging.copy.is_dir():
             staging.prepare()
         shown = ", ".join(f"{k}={v!r}" for k, v in params.items()) or "defaults"
         echo(f"running {name} ({shown})")
         t0 = time.perf_counter()
+        output = staging.copy / f"{name}.ipynb"
+        output.unlink(missing_ok=True)  # the copy of the last good page
         try:
-            output = run_notebook(name, params, notebooks_dir=root / "notebooks", book_dir=staging.copy,
-                                  output=staging.notebook(name), progress=progress)
+            run_notebook(name, params, notebooks_dir=root / "notebooks", book_dir=staging.copy, output=output,
+                         progress=progress)
         except NotebookFailed as error:
             raise _kept_failure(error, staging, name) from None
         record_key(output, key)
         seconds[name] = time.perf_counter() - t0
     ran = list(seconds)
-    moves, removals = staging.moves(ran, [plan.values[name].get("data_dir", "data") for name in ran])
+    moves = [(staging.copy / f"{name}.ipynb", book_dir / f"{name}.ipynb") for name in ran]
     # Every planned page is now good (run or up to date): an older failed run of it is obsolete.
-    removals += [book_dir / f"{name}.failed.ipynb" for name, _ in plan.runs if name not in ran]
+    removals = [book_dir / f"{name}.failed.ipynb" for name, _ in plan.runs]
+    for data_dir in sorted({plan.values[name].get("data_dir", "data") for name in ran}):
+        new, old = staging.copy / data_dir, book_dir / data_dir
+        present = {entry.name for entry in new.iterdir()} if new.is_dir() else set()
+        moves += [(new / entry, old / entry) for entry in sorted(present) if not entry.startswith(".")]
+        # a checkpoint the run consumed
+        removals += [entry for entry in (old.iterdir() if old.is_dir() else ())
+                     if entry.name.endswith(".partial") and entry.name not in present]
     html = made = None
     if build:
         staging.out.mkdir(parents=True, exist_ok=True)
@@ -553,9 +514,8 @@ def _reproduce_staged(root, plan, staging, build, pdf, force, progress, echo):
 def _book_steps(root, source, out, pdf, force, echo, seconds):
     """Build the HTML of ``source`` and typeset its PDF into ``out``, each only when what it is
     made from changed (or forced); return the moves that publish them and the PDF's final path."""
-    from .build import RECORD, build_record, run_build, write_record
+    from .build import RECORD, build_record, run_build
     from .pdf import PDF_NAME, publish_pdf
-    from .provenance import book_digest
 
     book_build, new_build = root / "book" / "_build", out / "_build"
     key = book_digest(source, root / "_config.yml")
@@ -579,7 +539,8 @@ def _book_steps(root, source, out, pdf, force, echo, seconds):
         done = publish_pdf(root, new_build / "html", book_dir=source, output_dir=out, echo=echo)
         if done is not None:
             seconds["pdf"], made = done["seconds"], done["pdf"]
-    write_record(new_build, {"html": key, "pdf": key if made else None if rebuild else record.get("pdf")})
+    pdf_key = key if made else None if rebuild else record.get("pdf")
+    (new_build / RECORD).write_text(json.dumps({"html": key, "pdf": pdf_key}))
     if rebuild:
         return [(new_build, book_build)], current_pdf if made else None
     moves = [(made, current_pdf)] if made else []
@@ -603,9 +564,6 @@ def build_existing(root=".", *, allow_stale=False, pdf=None, force=False, echo=p
         A page is missing, a failed run, or stale (unless ``allow_stale``).
     hazardval.book.BookBuildError
     """
-    from .build import publish
-    from .provenance import page_failure, stale_pages
-
     root = Path(root).resolve()
     with _locked_book(root, ("book/", "_config.yml"), echo) as book_dir:
         for name in NOTEBOOKS:  # a failed run first: the page is there, and it must not be built
