@@ -5,6 +5,7 @@ shipped profile caught."""
 from __future__ import annotations
 
 import json
+import os
 import re
 from pathlib import Path
 
@@ -208,3 +209,28 @@ def test_the_calibration_on_a_dask_cluster_is_the_local_one():
     for name in local.data_vars:
         np.testing.assert_array_equal(local[name].values, remote[name].values)
     assert local.attrs["best_trial"] == remote.attrs["best_trial"]
+
+
+def _worker_pid(*args):
+    return np.array([os.getpid()])
+
+
+@pytest.mark.slow
+def test_the_engine_keeps_one_pool_of_workers_for_every_batch_and_closes_it(monkeypatch):
+    from hazardval.experiments import sweep
+
+    monkeypatch.setattr(sweep, "run_chunk", _worker_pid)  # what each task runs: it reports its process
+    tasks = [(i, ({}, ("shannon",), (i,))) for i in range(6)]
+    with Engine(workers=2) as engine:
+        batches = []
+        for _ in range(3):
+            pids = {}
+            engine.run(tasks, lambda item, result: pids.__setitem__(item, int(result[0])))
+            batches.append(set(pids.values()))
+        pool = engine._pool
+        workers = list(pool._processes.values())
+    assert os.getpid() not in batches[0] and len(batches[0] | batches[1] | batches[2]) <= 2
+    assert batches[1] <= batches[0] | batches[2] and batches[2] <= batches[0] | batches[1]
+    for process in workers:
+        process.join(timeout=60)
+        assert not process.is_alive()

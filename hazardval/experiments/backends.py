@@ -43,18 +43,27 @@ def die_with_parent(parent_pid: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def run_local(tasks, workers, finish, function):
-    """Run ``function(*args)`` for every ``(item, args)`` of ``tasks`` in worker processes.
+def local_pool(workers):
+    """A pool of ``workers`` processes that die with this one (forked, on Linux, when the first
+    task is submitted: they share what this process compiled and built before)."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    context = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+    return ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=die_with_parent,
+                               initargs=(os.getpid(),))
+
+
+def run_local(tasks, workers, finish, function, pool=None):
+    """Run ``function(*args)`` for every ``(item, args)`` of ``tasks`` in worker processes:
+    those of ``pool``, which stays open, or of a pool made for this call.
 
     On KeyboardInterrupt the chunks not started are cancelled and the running ones are
     waited for and handed to ``finish`` before the interrupt is raised again.
     """
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures import as_completed
 
-    context = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=die_with_parent,
-                             initargs=(os.getpid(),)) as pool:
+    with local_pool(workers) if pool is None else contextlib.nullcontext(pool) as pool:
         futures = {pool.submit(function, *args): item for item, args in tasks}
         handed = set()
         try:

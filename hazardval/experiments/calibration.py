@@ -22,6 +22,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import json
+import os
 import resource
 import time
 import warnings
@@ -35,6 +36,7 @@ from ..errors import HazardvalError
 from ..model.execution import METRICS
 from ..model.scenario import READINGS, Scenario
 from ..model.validation import check_int
+from .backends import local_pool
 from .checkpoint import CheckpointError, checkpointed
 from .files import atomic_write, check_writable
 from .profiles import profile_provenance
@@ -138,20 +140,26 @@ def table2_cells(means: np.ndarray) -> np.ndarray:
 # ----------------------------------------------------------------------------- the engine
 class Engine(contextlib.AbstractContextManager):
     """Where the runs of a calibration, a robustness design or a delta sweep go (a context manager):
-    this process, local worker processes or a dask scheduler, as for a sweep."""
+    this process, local worker processes (one pool for every batch, closed on exit) or a dask
+    scheduler, as for a sweep."""
 
     def __init__(self, workers=None, scheduler=None, tag="calibration"):
         self.workers = None if workers is None else check_int("workers", workers, low=1)
         self.scheduler, self.tag = scheduler, tag
+        self._pool = None  # local worker processes, made on first use and kept for every batch
 
     def __exit__(self, *exc):
-        return None
+        if self._pool is not None:
+            self._pool.shutdown(cancel_futures=True)
+            self._pool = None
 
     def run(self, tasks, finish) -> None:
         """Run :func:`~hazardval.experiments.sweep.run_chunk` on each ``(item, args)`` of ``tasks``;
         ``finish(item, result)`` here as each ends (:func:`~hazardval.experiments.sweep.run_tasks`)."""
         if tasks:
-            run_tasks(tasks, finish, workers=self.workers, scheduler=self.scheduler, tag=self.tag,
+            if self._pool is None and self.scheduler is None:
+                self._pool = local_pool(self.workers or os.cpu_count())
+            run_tasks(tasks, finish, workers=self.workers, scheduler=self.scheduler, tag=self.tag, pool=self._pool,
                       describe=lambda: "the settings evaluated so far are checkpointed when an output is given")
 
 

@@ -260,13 +260,15 @@ def _compute(sweep, key, store, *, workers, scheduler, progress, seeds_per_chunk
 
 
 def run_tasks(tasks, finish, *, workers=None, scheduler=None, tag="", dask_timeout=DASK_TIMEOUT,
-              describe=lambda: "nothing was kept"):
+              describe=lambda: "nothing was kept", pool=None):
     """Run :func:`run_chunk` on each ``(item, args)`` of ``tasks``; ``finish(item, result)`` as each ends.
 
     In this process (one worker, or a single task), on local worker processes (they die
     with this process), or on the dask scheduler at ``scheduler`` (failures end within
-    ``dask_timeout`` seconds, the message ending with ``describe()``). Results arrive in
-    completion order; callers that need determinism store them by ``item``.
+    ``dask_timeout`` seconds, the message ending with ``describe()``). Local workers are those
+    of ``pool`` when given (:func:`~hazardval.experiments.backends.local_pool`, kept open by
+    the caller across calls). Results arrive in completion order; callers that need
+    determinism store them by ``item``.
     """
     # run_chunk is looked up here, at call time, so that tests can wrap it.
     if scheduler is not None:
@@ -276,7 +278,7 @@ def run_tasks(tasks, finish, *, workers=None, scheduler=None, tag="", dask_timeo
             finish(item, run_chunk(*args))
     else:
         _warm_up(tasks)
-        run_local(tasks, workers or os.cpu_count(), finish, run_chunk)
+        run_local(tasks, workers or os.cpu_count(), finish, run_chunk, pool=pool)
 
 
 def _warm_up(tasks):
