@@ -47,6 +47,7 @@ def test_text_is_parsed_by_the_declared_type(text, kind, value):
     ("2.5", INT), ("1e3", INT), ("010", INT), ("ten", INT), ("", INT), ("null", INT), ("true", INT),
     ("no", BOOL), ("yes", BOOL), ("1", BOOL), ("nan", FLOAT), ("inf", FLOAT),
     ("{grid_size: 21}", DICT), ("&a [*a]", DICT), ("[1, 2]", DICT), ("[1, true]", FLOATS), ("[1", FLOATS),
+    ("[" + "1" * 400 + "]", FLOATS),  # an int too large for any float (was an OverflowError traceback)
 ])
 def test_malformed_text_is_one_line_naming_the_parameter(text, kind):
     with pytest.raises(HazardvalError) as error:

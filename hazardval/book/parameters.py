@@ -151,10 +151,17 @@ def _split_top_level(text: str) -> list:
     return [item.strip() for item in items if item.strip()]
 
 
+def _finite(value) -> bool:
+    try:
+        return math.isfinite(value)
+    except OverflowError:  # an int too large for any float
+        return False
+
+
 def _convert_item(value, base):
     """``value`` if it is a ``base`` scalar (an int passes for a float, a bool for nothing else), else ValueError."""
     if (not isinstance(value, {"int": int, "float": (int, float), "bool": bool, "str": str}[base])
-            or (isinstance(value, bool) and base != "bool") or (base == "float" and not math.isfinite(value))):
+            or (isinstance(value, bool) and base != "bool") or (base == "float" and not _finite(value))):
         raise ValueError
     return float(value) if isinstance(value, float) else value
 
