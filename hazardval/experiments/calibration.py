@@ -304,8 +304,9 @@ def calibrate(*, budget=500, seeds=100, batch=16, seed=0, validate=16, out=None,
         study = optuna.create_study(direction="minimize", sampler=sampler)
         inert = inert_readings(spec_setting())
         study.enqueue_trial({name: value for name, value in spec_setting().items() if name not in inert})
-        settings, means, engine = {}, {}, Engine(workers, scheduler, tag=key)
-        with progress_reporter(budget, enabled=progress, desc="calibrate", unit="setting") as bar:
+        settings, means = {}, {}
+        with (Engine(workers, scheduler, tag=key) as engine,
+              progress_reporter(budget, enabled=progress, desc="calibrate", unit="setting") as bar):
             while len(settings) < budget:
                 asked = [study.ask() for _ in range(min(batch, budget - len(settings)))]
                 proposed = {trial.number: _suggest(trial) for trial in asked}
