@@ -41,7 +41,7 @@ __version__ = "0.1.0"
 # Re-exports from the heavier layers, imported on first use so that ``import hazardval``
 # stays light (no pandas, xarray, dask or the analysis and book layers): name -> module.
 _LAZY = {"candidate_paths": "hazardval.analysis.paths"}
-_deprecated = module_getattr(__name__, globals(), DEPRECATED)  # the previous release's names
+_deprecated = module_getattr(__name__, globals(), DEPRECATED, stacklevel=4)  # the previous release's names
 
 
 def __getattr__(name):

@@ -14,12 +14,13 @@ def _warn(old, new, stacklevel=3):
     warnings.warn(f"{old} is deprecated; use {new}", DeprecationWarning, stacklevel=stacklevel)
 
 
-def module_getattr(module_name, namespace, renames):
-    """A module ``__getattr__`` that serves ``renames`` (old name -> new name) with a warning."""
+def module_getattr(module_name, namespace, renames, *, stacklevel=3):
+    """A module ``__getattr__`` that serves ``renames`` (old name -> new name) with a warning
+    pointing at the caller (``stacklevel``: one more when another ``__getattr__`` calls this one)."""
 
     def __getattr__(name):
         if name in renames:
-            _warn(f"hazardval.{name}", f"hazardval.{renames[name]}")
+            _warn(f"hazardval.{name}", f"hazardval.{renames[name]}", stacklevel=stacklevel)
             return namespace[renames[name]]
         raise AttributeError(f"module {module_name!r} has no attribute {name!r}")
 

@@ -351,7 +351,7 @@ _pdf_option = click.option("--pdf/--no-pdf", default=None,
               help="A notebook parameter, e.g. -p 03_stage1:seeds=20, parsed by the type the notebook declares "
                    "(lists as a,b or JSON, dicts as JSON, null for None); repeatable (default: the notebook's own, "
                    "or --quick's).")
-@click.option("--profile", type=click.Choice(["spec", "calibrated"]),
+@click.option("--profile", type=click.Choice(PROFILES),
               help="The profile of the Stage 1 and Stage 2 pages (default: the book's, the one that fits the held-out "
                    "Table 3 best).")
 @click.option("--build/--no-build", default=True, help="Build book/_build/html after the notebooks (when changed).")

@@ -45,6 +45,12 @@ def test_objective_api_and_its_deprecated_aliases():
         assert hv.method("shannon") == hv.make_objective("shannon")
     with pytest.raises(AttributeError):
         hv.no_such_name  # noqa: B018 - the lazy __getattr__ still refuses unknown names
+    from hazardval.model import objectives
+
+    for module in (hv, objectives):  # the warning points at the caller's line, not into the package
+        with pytest.warns(DeprecationWarning) as caught:
+            module.Method  # noqa: B018
+        assert caught[0].filename == __file__
 
 
 def test_analysis_speaks_of_objectives_and_keeps_the_old_spellings_one_release():

@@ -48,6 +48,7 @@ def test_text_is_parsed_by_the_declared_type(text, kind, value):
     ("no", BOOL), ("yes", BOOL), ("1", BOOL), ("nan", FLOAT), ("inf", FLOAT),
     ("{grid_size: 21}", DICT), ("&a [*a]", DICT), ("[1, 2]", DICT), ("[1, true]", FLOATS), ("[1", FLOATS),
     ("[" + "1" * 400 + "]", FLOATS),  # an int too large for any float (was an OverflowError traceback)
+    ("1_0", FLOAT), ("0x10", FLOAT),  # written plainly or refused, as for --set
 ])
 def test_malformed_text_is_one_line_naming_the_parameter(text, kind):
     with pytest.raises(HazardvalError) as error:

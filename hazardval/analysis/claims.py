@@ -42,10 +42,10 @@ from ..errors import InputError
 from ..experiments.schema import OBJECTIVE_DIM
 from ..model.objectives import make_objective, parse_objective
 from ..model.validation import check_int, check_real
-from .frontier import degeneracy_thresholds, recorded_degeneracy, recorded_regimes, regime_fractions
+from .frontier import degeneracy_thresholds, noop_fraction, recorded_degeneracy, recorded_regimes, regime_fractions
 from .paper import PAPER_COLUMNS, PAPER_TABLES, STAGE_NAMES, display_name, paper_row
 from .pareto import degenerate_mask, nondominated_mask
-from .statistics import _seed_resample_counts, n_scenarios, recorded_parameters, run_values
+from .statistics import _seed_resample_counts, n_scenarios, run_values
 
 #: The margins of the criteria (each claim's ``criterion`` says how it uses them).
 CLAIM_DEFAULTS = {
@@ -252,11 +252,10 @@ class _Resampled:
             runs = np.stack([run_values(dataset, metric, label) for label in self.labels], axis=-1)  # (S, K, M)
             self.scenario[metric] = np.einsum("bsk,skm->bsm", weights, runs) / seeds
             self.pooled[metric] = self.scenario[metric].mean(axis=1)
-        deployments = float(recorded_parameters(dataset, "deployments")["deployments"])
         self.degenerate_scenario = degenerate_mask(self.scenario["entropy_reduction"], self.scenario["max_distance"],
-                                                   self.scenario["noops"] / deployments, degeneracy)
+                                                   noop_fraction(self.scenario["noops"], dataset), degeneracy)
         self.degenerate = degenerate_mask(self.pooled["entropy_reduction"], self.pooled["max_distance"],
-                                          self.pooled["noops"] / deployments, degeneracy)
+                                          noop_fraction(self.pooled["noops"], dataset), degeneracy)
 
     def index(self, label):
         return self.labels.index(label)

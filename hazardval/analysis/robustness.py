@@ -41,6 +41,7 @@ from ..experiments.calibration import (
 from ..experiments.stages import stage
 from ..model.scenario import READINGS
 from ..model.validation import check_int
+from .claims import BOOTSTRAP_DEFAULTS
 
 #: The label of our defaults in the design.
 DEFAULTS = "our defaults"
@@ -135,7 +136,8 @@ def design(effects, singles: dict, calibrated: dict, *, pairs_of=4) -> pd.DataFr
 
 
 def design_verdicts(settings: pd.DataFrame, *, seeds_stage1=20, seeds_stage2=5, first_seed=UNSEEN_FIRST_SEED,
-                   n_boot=1000, confidence=0.95, engine, progress=False) -> tuple:
+                   n_boot=BOOTSTRAP_DEFAULTS["n_boot"], confidence=BOOTSTRAP_DEFAULTS["confidence"], engine,
+                   progress=False) -> tuple:
     """Every claim's verdict, and the Table 3 error, under each designed setting.
 
     Parameters

@@ -33,6 +33,7 @@ from ..experiments.stages import STAGES, stage
 from ..experiments.sweep import estimate_cost, validate_stage
 from ..model.objectives import parse_objective
 from ..model.scenario import Scenario
+from ..model.validation import parse_number
 
 #: First line of every notebook's parameters cell (how the kernel-side check finds it).
 MARKER = "# Page parameters"
@@ -129,8 +130,8 @@ def _scalar_text(text: str, base: str):
     stripped = text.strip()
     if base == "int" and _INT.fullmatch(stripped):
         return int(text)
-    if base == "float" and math.isfinite(float(text)):
-        return float(text)
+    if base == "float" and math.isfinite(value := parse_number("value", stripped)):  # "1_0" is no number
+        return float(value)
     if base == "bool" and stripped.lower() in ("true", "false"):
         return stripped.lower() == "true"
     if base == "str":
