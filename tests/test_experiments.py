@@ -131,6 +131,16 @@ def test_schema_method_dimension_does_not_shadow_sel_arguments(schema_run):
     assert one["losses"].shape == (ds.sizes["structure"], ds.sizes["density"], ds.sizes["lethality"], ds.sizes["seed"])
 
 
+def test_load_dataset_reads_through_a_link_but_refuses_a_fifo_behind_one(schema_run, tmp_path):
+    path, ds = schema_run
+    (tmp_path / "link.nc").symlink_to(path)
+    xr.testing.assert_identical(load_dataset(tmp_path / "link.nc"), load_dataset(path))
+    os.mkfifo(tmp_path / "fifo")
+    (tmp_path / "to_fifo.nc").symlink_to(tmp_path / "fifo")
+    with pytest.raises(hazardval.errors.OutputError, match="must be an existing regular file; it is a FIFO"):
+        load_dataset(tmp_path / "to_fifo.nc")
+
+
 @pytest.mark.parametrize("version, dimension", [(1, "method"), (2, "valuation")])
 def test_load_dataset_upgrades_formats_1_and_2(schema_run, tmp_path, version, dimension):
     # Built by hand from the current layout: formats 1 and 2 named the objective dimension

@@ -181,8 +181,9 @@ def load_dataset(path):
     """
     import xarray as xr
 
-    if describe(path) is not None or not Path(path).exists():  # a FIFO would block the reader
-        raise OutputError(f"dataset {path} must be an existing regular file; it is {describe(path) or 'missing'}")
+    kind = describe(Path(path).resolve())  # a link is read through; a FIFO would block the reader
+    if kind is not None or not Path(path).exists():
+        raise OutputError(f"dataset {path} must be an existing regular file; it is {kind or 'missing'}")
     try:
         with xr.open_dataset(path, engine="h5netcdf") as dataset:
             dataset = dataset.load()
