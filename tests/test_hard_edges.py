@@ -451,3 +451,17 @@ def test_defect9_flipped_byte_in_a_dataset_is_one_line(tmp_path, capsys):
         hv.experiments.load_dataset(out)
     assert str(out) in str(error.value)
     H.one_line_error(H.run_cli_in_process(["table", str(out)], capsys), str(out), "checksum")
+
+
+def test_the_dask_probe_silences_logging_only_while_it_runs_and_restores_the_callers_level():
+    import logging
+
+    from hazardval.experiments.backends import _quiet_distributed
+
+    logging.disable(logging.INFO)
+    try:
+        with _quiet_distributed():
+            assert logging.root.manager.disable == logging.CRITICAL
+        assert logging.root.manager.disable == logging.INFO
+    finally:
+        logging.disable(logging.NOTSET)

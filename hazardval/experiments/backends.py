@@ -90,11 +90,12 @@ def run_local(tasks, workers, finish, function, pool=None):
 @contextlib.contextmanager
 def _quiet_distributed():
     """No log records (distributed's reconnection tracebacks) while a failing client is probed or closed."""
+    previous = logging.root.manager.disable  # the caller's own logging.disable level comes back
     logging.disable(logging.CRITICAL)
     try:
         yield
     finally:
-        logging.disable(logging.NOTSET)
+        logging.disable(previous)
 
 
 def _unreachable(scheduler, timeout, error):

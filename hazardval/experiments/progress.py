@@ -12,6 +12,7 @@ notebook, :data:`NOTEBOOK_ENV`), progress goes to the terminal (or log) of the
 from __future__ import annotations
 
 import contextlib
+import functools
 import io
 import os
 import sys
@@ -47,6 +48,15 @@ class LineBar(tqdm):
         super().close()
 
 
+@functools.cache
+def _command_stderr():
+    """The command's stderr inside a kernel, opened once per process (one descriptor, not one per bar)."""
+    try:
+        return os.fdopen(os.dup(sys.stderr.fileno()), "w", buffering=1)
+    except (OSError, ValueError, AttributeError):  # descriptors not captured (ipykernel under pytest)
+        return sys.__stderr__
+
+
 def progress(total, *, enabled=True, desc="", unit="it", stream=None):
     """A progress bar: tqdm on a terminal, :class:`LineBar` lines otherwise.
 
@@ -72,10 +82,7 @@ def progress(total, *, enabled=True, desc="", unit="it", stream=None):
     if shell is not None:
         # A kernel of ``reproduce``: ipykernel captures fd 2 into the notebook; the stream's fileno() is its
         # copy of the original one, the command's stderr.
-        try:
-            stream = os.fdopen(os.dup(sys.stderr.fileno()), "w", buffering=1)
-        except (OSError, ValueError, AttributeError):  # descriptors not captured (ipykernel under pytest)
-            stream = sys.__stderr__
+        stream = _command_stderr()
         # The cell's number as the page shows it (ipykernel reports execution_count - 1 while it runs).
         desc = f"{os.environ[NOTEBOOK_ENV]} cell [{shell.execution_count - 1}] {desc}".strip()
     elif not enabled:
