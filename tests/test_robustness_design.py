@@ -61,6 +61,7 @@ def test_summary_counts_readings_only_and_undecided_apart():
 @pytest.mark.slow
 def test_the_matrix_is_the_claims_of_each_settings_own_sweeps():
     from hazardval.analysis import claim_data, evaluate_claims
+    from hazardval.analysis.fit import fit_summary
 
     settings = pd.DataFrame({"kind": ["defaults", "single"], "changes": [{}, {"restart": "base"}]},
                             index=[robustness.DEFAULTS, "restart=base"])
@@ -72,4 +73,5 @@ def test_the_matrix_is_the_claims_of_each_settings_own_sweeps():
         s2 = run_sweep(stage("stage2", seeds=(300, 301), scenario=row["changes"]), workers=1, progress=False)
         expected = {r.key: r.holds for r in evaluate_claims(claim_data(s1, s2))}
         assert matrix[label].to_dict() == expected
+        assert table3[label] == pytest.approx(fit_summary(s2, "stage2", n_boot=1)["mean_relative_error"])
     assert table3.between(0, 10).all()
