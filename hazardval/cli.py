@@ -258,14 +258,14 @@ def claims(stage1, stage2, as_json):
 
 
 @cli.command(context_settings=CONTEXT)
-@click.option("--budget", default=500, show_default=True, type=click.IntRange(min=1, max=100_000),
-              help="Settings to evaluate.")
+@click.option("--budget", default=512, show_default=True, type=click.IntRange(min=1, max=100_000),
+              help="Settings to evaluate (our defaults, then a scrambled Sobol design).")
 @click.option("--seeds", default=100, show_default=True, type=click.IntRange(min=1, max=100_000),
-              help="Seeds per structure of each evaluation (Stage 1 has 100).")
-@click.option("--batch", default=16, show_default=True, type=click.IntRange(min=1, max=1024),
-              help="Settings asked of the sampler at once (part of the result's identity; workers are not).")
-@click.option("--seed", "sampler_seed", default=0, show_default=True, type=click.IntRange(min=0),
-              help="Seed of the TPE sampler.")
+              help="Seeds per structure of the last successive-halving rung (Stage 1 has 100).")
+@click.option("--batch", default=32, show_default=True, type=click.IntRange(min=1, max=1024),
+              help="Settings evaluated together and checkpointed after each batch (does not change the result).")
+@click.option("--seed", "sampler_seed", default=0, show_default=True, type=click.IntRange(min=0, max=2**63 - 1),
+              help="Seed of the scrambled Sobol design.")
 @click.option("--validate", default=16, show_default=True, type=click.IntRange(min=1),
               help="The search's best settings evaluated again on fresh seeds; the best there is the result.")
 @click.option("--out", type=click.Path(dir_okay=False), help="netCDF output (default: results/calibration.nc).")
@@ -302,9 +302,9 @@ def calibrate(budget, seeds, batch, sampler_seed, validate, out, workers, schedu
     best = dataset.sel(trial=dataset.attrs["best_trial"])
     spec = dataset.isel(trial=0)
     click.echo(f"wrote {out} ({dataset.sizes['trial']} settings)")
-    click.echo(f"Table 2 mean |relative error| on the search's seeds: spec {float(spec.mean_relative_error):.3f}, "
-               f"best {float(best.mean_relative_error):.3f} (worst cell {float(best.max_relative_error):.3f}); "
-               f"best on fresh seeds {float(best.validation_error):.3f}")
+    click.echo(f"Table 2 mean |relative error| on the search's seeds: our defaults {float(spec.mean_relative_error):.3f}, "
+               f"result {float(best.mean_relative_error):.3f} (worst cell {float(best.max_relative_error):.3f}); "
+               f"result on fresh seeds {float(best.validation_error):.3f}")
     click.echo(f"best setting: {dataset.attrs['best_setting']}")
     if write_profile:
         from .experiments.calibration import Engine, profile_record, write_profile as write_record

@@ -37,19 +37,34 @@ def _setting_name(variant):
 
 
 def search_progress(calibration):
-    """Each evaluated setting's Table 2 error in the order of evaluation, and the best so far."""
+    """Each setting's Table 2 error on every successive-halving rung it reached (a tick each),
+    with the lines of our defaults (trial 0) and of the result."""
     import altair as alt
 
-    errors = calibration["mean_relative_error"].values
-    data = pd.DataFrame({"trial": calibration["trial"].values, "error": errors,
-                         "best so far": np.minimum.accumulate(errors)})
-    base = alt.Chart(data).encode(x=alt.X("trial:Q", title="setting evaluated (order of the search)"))
-    points = base.mark_circle(size=14, opacity=0.45, color="#4c78a8").encode(
-        y=alt.Y("error:Q", title="Table 2 mean |relative error|", scale=alt.Scale(zero=False)),
+    errors, seeds = calibration["rung_error"].values, calibration["rung_seeds"].values
+    sizes = np.isfinite(errors).sum(axis=0)
+    labels = [f"seeds 0–{int(n) - 1} ({int(k)} settings)" for n, k in zip(seeds, sizes)]
+    trials = calibration["trial"].values
+    best = int(calibration.attrs["best_trial"])
+    rows = [{"trial": int(t), "rung": labels[r], "error": float(errors[i, r]),
+             "goes on": "to the next rung" if r + 1 < len(seeds) and np.isfinite(errors[i, r + 1]) else "stops here"}
+            for i, t in enumerate(trials) for r in range(len(seeds)) if np.isfinite(errors[i, r])]
+    data = pd.DataFrame(rows)
+    x = alt.X("rung:N", sort=labels, title=None, axis=alt.Axis(labelAngle=0, labelLimit=220))
+    y = alt.Y("error:Q", title="Table 2 mean |relative error|", scale=alt.Scale(type="log"))
+    ticks = alt.Chart(data).mark_tick(thickness=1, opacity=0.5, size=26).encode(
+        x=x, y=y, color=alt.Color("goes on:N", scale=alt.Scale(domain=["to the next rung", "stops here"],
+                                                         range=["#4c78a8", "#bab0ac"]),
+                                  legend=alt.Legend(title=None, orient="bottom")),
         tooltip=["trial:Q", alt.Tooltip("error:Q", format=".3f")])
-    best = base.mark_line(color="#e45756", strokeWidth=2).encode(y="best so far:Q")
-    return fit_single((points + best).properties(title="The search (red: best so far)"), width=_WIDTH, height=240,
-                      overhead=100, min_width=150)
+    followed = data[data["trial"].isin([0, best])].assign(
+        setting=lambda d: np.where(d["trial"] == best, f"the result (trial {best})", "our defaults"))
+    lines = alt.Chart(followed).mark_line(point=True, strokeWidth=2).encode(
+        x=x, y=y, color=alt.Color("setting:N", scale=alt.Scale(range=["#e45756", "#54a24b"]),
+                                  legend=alt.Legend(title=None, orient="bottom")))
+    chart = (ticks + lines).resolve_scale(color="independent").properties(
+        title="The search: successive halving over seeds")
+    return fit_single(chart, width=_WIDTH, height=260, overhead=100, min_width=150)
 
 
 #: Quantile of |change| at which the "which reading moves which cell" colour scale is clipped.

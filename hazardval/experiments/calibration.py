@@ -8,13 +8,17 @@ cells of the paper's Table 2 (:data:`hazardval.analysis.paper.PAPER_TABLES`), me
 Stage 1 runs of the five Table 2 methods. Table 3 and the case study are never seen by the
 search: they are the held-out check.
 
-Discrete readings are categorical choices and the shapes bounded ranges of a TPE sampler
-(optuna), asked define-by-run so that a reading that cannot matter under the others
-(:func:`inert_readings`) is never asked. Trials are asked in fixed-size batches, evaluated
-on local worker processes or a dask scheduler (:class:`Engine`), and told back in order, so
-the sequence of settings, and so the dataset, is the same whatever the number of workers.
-Every evaluated setting is checkpointed; an interrupted calibration restarted with the same
-command replays the sampler through the stored trials and evaluates only the rest.
+The search is a design, not a sampler (:func:`calibrate`): our defaults and a scrambled
+Sobol design over the readings (choices) and the shapes (bounded ranges), refined by
+successive halving over seeds: every setting on a few seeds, the best third on more, and so on
+up to the full count. A reading that cannot matter under the others (:func:`inert_readings`)
+keeps our defaults' value. The design comes from integer arithmetic and the ranking from the
+model's means, summed exactly (``math.fsum``): the result is the same bit for bit on every
+CPU (numpy's SIMD level included) and for any number of workers. (An earlier search used a
+TPE sampler, whose own floating point follows numpy's SIMD level: its result depended on the
+CPU.) Settings are evaluated on local worker processes or a dask scheduler (:class:`Engine`)
+in batches, each checkpointed; an interrupted calibration restarted with the same command
+evaluates only the rest.
 """
 
 from __future__ import annotations
@@ -22,10 +26,12 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import json
+import math
 import os
 import resource
 import time
 import warnings
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -70,6 +76,10 @@ SHAPES = {
 }
 #: The prior's readings: our defaults' 0.5, or the hazard density.
 PRIORS = (0.5, "density")
+#: Successive halving: each rung keeps the best ``1 / HALVING`` of the settings of the rung
+#: before and runs them on ``HALVING`` times its seeds; no rung has fewer than ``MIN_RUNG_SEEDS``.
+HALVING = 3
+MIN_RUNG_SEEDS = 10
 #: The first seed of every number reported as "on unseen seeds": the search uses seeds
 #: ``0 .. seeds - 1``, its validation ``seeds .. 2 seeds - 1`` (100-199 at the default).
 UNSEEN_FIRST_SEED = 200
@@ -113,22 +123,65 @@ def inert_readings(setting: dict) -> dict:
     return out
 
 
-def _suggest(trial) -> dict:
-    """One setting from an optuna trial, asking only the readings that are not inert (define-by-run)."""
-    space = search_space()
-    first = ("allow_stay", "start_in_path", "protected")  # the readings that decide which others are inert
-    chosen = {name: trial.suggest_categorical(name, list(space[name])) for name in first}
-    inert = inert_readings(chosen)
-    setting = {**spec_setting(), **chosen}  # the inert readings keep our defaults' value
-    for name, choices in space.items():
-        if name in chosen or name in inert:
-            continue
-        if is_range(choices):
-            kind, low, high = choices
-            setting[name] = (trial.suggest_int if kind == "int" else trial.suggest_float)(name, low, high)
-        else:
-            setting[name] = trial.suggest_categorical(name, list(choices))
-    return setting
+def design_points(budget: int, seed: int) -> list:
+    """The ``budget`` settings of the search: our defaults first, then a scrambled Sobol design.
+
+    Each searched setting is one coordinate of a ``d``-dimensional scrambled Sobol point
+    (:class:`scipy.stats.qmc.Sobol`, seeded by ``seed``): a choice of ``k`` values takes value
+    ``floor(u k)``, a range ``low + u (high - low)`` (an int range ``floor(u (high - low + 1))``
+    steps up from ``low``). The points are dyadic rationals made by integer arithmetic and the
+    mapping is a few correctly rounded operations, so the design is the same on every CPU.
+    A reading that is inert under the others (:func:`inert_readings`) keeps our defaults' value.
+    """
+    from scipy.stats import qmc
+
+    space, defaults = search_space(), spec_setting()
+    names = list(space)
+    with warnings.catch_warnings():  # a budget that is not a power of 2 only loosens the design's balance
+        warnings.simplefilter("ignore", UserWarning)
+        points = qmc.Sobol(len(names), scramble=True, rng=np.random.default_rng(seed)).random(max(budget - 1, 0))
+    settings = [dict(defaults)]
+    for point in points:
+        setting = {name: _coordinate(space[name], float(u)) for name, u in zip(names, point)}
+        settings.append({**setting, **{name: defaults[name] for name in inert_readings(setting)}})
+    return settings[:budget]
+
+
+def _coordinate(choices, u: float):
+    """The value at ``u`` in [0, 1) of one :func:`search_space` entry."""
+    if is_range(choices):
+        kind, low, high = choices
+        if kind == "int":
+            return int(low + min(int(u * (high - low + 1)), high - low))
+        return low + u * (high - low)
+    return choices[min(int(u * len(choices)), len(choices) - 1)]
+
+
+def rung_seeds(seeds: int) -> tuple:
+    """The seed counts of the successive-halving rungs, ending at ``seeds``: each a
+    :data:`HALVING`-th of the next (rounded up), none below :data:`MIN_RUNG_SEEDS`
+    (fewer seeds than that: one rung)."""
+    rungs = [seeds]
+    while -(-rungs[0] // HALVING) >= MIN_RUNG_SEEDS and rungs[0] > MIN_RUNG_SEEDS:
+        rungs.insert(0, -(-rungs[0] // HALVING))
+    return tuple(rungs)
+
+
+def rung_sizes(budget: int, seeds: int, validate: int) -> tuple:
+    """How many settings each rung of :func:`rung_seeds` evaluates: all ``budget`` on the first,
+    then the best :data:`HALVING`-th (rounded up) of the rung before, never fewer than
+    ``validate`` (the final rung's best ``validate`` are validated)."""
+    sizes = [budget]
+    for _ in rung_seeds(seeds)[1:]:
+        sizes.append(min(sizes[-1], max(-(-sizes[-1] // HALVING), validate)))
+    return tuple(sizes)
+
+
+def mean_error(means: np.ndarray) -> float:
+    """Mean |relative error| of the Table 2 cells of ``means``, exactly rounded (``math.fsum``), so
+    that the ranking does not depend on how a CPU's SIMD code orders a sum."""
+    cells = table2_cells(means)
+    return math.fsum(cells.ravel().tolist()) / cells.size
 
 
 def table2_cells(means: np.ndarray) -> np.ndarray:
@@ -163,11 +216,12 @@ class Engine(contextlib.AbstractContextManager):
                       describe=lambda: "the settings evaluated so far are checkpointed when an output is given")
 
 
-def evaluate_settings(settings: dict, seeds: int, *, first_seed: int = 0, engine: Engine) -> dict:
-    """``{key: (rows, columns) Table 2 means}`` of each setting of ``settings`` (``{key: setting}``).
+def table2_sums(settings: dict, seeds: int, *, first_seed: int = 0, engine: Engine) -> dict:
+    """``{key: (rows, columns) sums}`` of each setting of ``settings`` (``{key: setting}``) over every
+    Stage 1 run of the row's objective (both structures, seeds ``first_seed .. first_seed + seeds - 1``).
 
-    Each mean is over every Stage 1 run of the row's method (both structures, seeds
-    ``first_seed .. first_seed + seeds - 1``), in scenario-then-seed order.
+    Each sum is exactly rounded (``math.fsum``): the same bits whatever the CPU, the workers
+    or the order the runs come back in.
     """
     tasks = []
     for key, setting in settings.items():
@@ -179,10 +233,18 @@ def evaluate_settings(settings: dict, seeds: int, *, first_seed: int = 0, engine
     columns = [METRICS.index(name) for name in TABLE2_COLUMNS]
     out = {}
     for key in settings:
-        runs = np.concatenate([chunks[item] for item, _ in tasks if item[0] == key], axis=1)
-        means = dict(zip(RUN_OBJECTIVES, np.ascontiguousarray(runs[:, :, columns]).mean(axis=1)))
-        out[key] = np.stack([means[SAME_RUNS.get(label, label)] for label in TABLE2])
+        runs = np.concatenate([chunks[item] for item, _ in tasks if item[0] == key], axis=1)[:, :, columns]
+        sums = {label: [math.fsum(runs[o, :, c].tolist()) for c in range(len(columns))]
+                for o, label in enumerate(RUN_OBJECTIVES)}
+        out[key] = np.array([sums[SAME_RUNS.get(label, label)] for label in TABLE2])
     return out
+
+
+def evaluate_settings(settings: dict, seeds: int, *, first_seed: int = 0, engine: Engine) -> dict:
+    """``{key: (rows, columns) Table 2 means}`` of each setting of ``settings`` (``{key: setting}``):
+    :func:`table2_sums` over the ``2 seeds`` runs of each cell."""
+    return {key: sums / (2 * seeds) for key, sums in
+            table2_sums(settings, seeds, first_seed=first_seed, engine=engine).items()}
 
 
 def run_sweeps(sweeps: dict, *, engine: Engine, progress=False, desc="sweeps") -> dict:
@@ -237,31 +299,39 @@ def _table2_sweep(setting: dict, seeds: int, first_seed: int = 0):
                      scenario=dict(setting))
 
 
-def _key(budget, seeds, batch, seed, validate) -> str:
-    payload = json.dumps({"budget": budget, "seeds": seeds, "batch": batch, "seed": seed, "validate": validate,
+def _key(budget, seeds, seed, validate) -> str:
+    payload = json.dumps({"search": "sobol+halving", "budget": budget, "seeds": seeds, "seed": seed,
+                          "validate": validate, "halving": HALVING, "min_rung_seeds": MIN_RUNG_SEEDS,
                           "space": {k: list(map(str, v)) for k, v in search_space().items()},
                           "table2": TABLE2, "stage": stage_fingerprint(_table2_sweep({}, seeds))}, sort_keys=True)
     return hashlib.blake2b(payload.encode(), digest_size=16).hexdigest()
 
 
-def calibrate(*, budget=500, seeds=100, batch=16, seed=0, validate=16, out=None, workers=None, scheduler=None,
+def calibrate(*, budget=512, seeds=100, batch=32, seed=0, validate=16, out=None, workers=None, scheduler=None,
               fresh=False, progress=True, command=None, limits=None, report=None):
     """Search the readings and shapes for the setting that best reproduces Table 2.
 
+    The ``budget`` settings (:func:`design_points`: our defaults, then a scrambled Sobol
+    design) are ranked by successive halving over seeds (:func:`rung_seeds`,
+    :func:`rung_sizes`): every setting on the first rung's few seeds, the best third of them
+    on the next rung's (the seeds already run are kept), and so on up to ``seeds``. The final
+    rung's best ``validate`` settings are evaluated again on fresh seeds and the best *there*
+    is the result. The ranking rests only on the model's means, exactly rounded, so the
+    result is the same bit for bit on every CPU and for any number of workers.
+
     Parameters
     ----------
-    budget : int, default 500
-        Settings to evaluate (the first ``batch`` include the SPEC's, so the search starts
-        from it).
+    budget : int, default 512
+        Settings to evaluate (the first is our defaults).
     seeds : int, default 100
-        Seeds per structure of each evaluation (Stage 1 has 100).
-    batch : int, default 16
-        Settings asked of the sampler at once and evaluated together. Part of the result's
-        identity (like the sampler ``seed``); the number of workers is not.
+        Seeds per structure of the final rung (Stage 1 has 100).
+    batch : int, default 32
+        Settings evaluated together, checkpointed after each batch; it does not change the
+        result.
     seed : int, default 0
-        Seed of the TPE sampler.
+        Seed of the scrambled Sobol design.
     validate : int, default 16
-        The best this many settings of the search are evaluated again on fresh seeds
+        The final rung's best this many settings are evaluated again on fresh seeds
         (``seeds, ..., 2 seeds - 1``) and the best of them *there* is the result: the search's
         own minimum is biased low (it is the luckiest of many noisy evaluations).
     out : path, optional
@@ -275,67 +345,70 @@ def calibrate(*, budget=500, seeds=100, batch=16, seed=0, validate=16, out=None,
     Returns
     -------
     xarray.Dataset
-        One entry per evaluated setting along ``trial``: its values (coordinates named after
-        the settings), ``means`` and ``relative_error`` per Table 2 cell, ``mean_relative_error``;
-        ``attrs['runs']`` counts the runs simulated for it.
+        One entry per setting along ``trial``: its values (coordinates named after the
+        settings), ``means`` and ``relative_error`` per Table 2 cell on the seeds it reached
+        (``seeds_evaluated``), ``mean_relative_error``, ``rung_error`` per rung;
+        ``attrs['runs']`` counts the runs simulated.
     """
-    try:
-        import optuna  # before anything starts: whether it is installed
-    except ImportError:
-        raise HazardvalError("the calibration search needs optuna, which is not installed",
-                             remedy="pip install 'hazardval[calibrate]'") from None
-
     budget = check_int("budget", budget, low=1, high=100_000)
     validate = check_int("validate", validate, low=1, high=budget)
     seeds = check_int("seeds", seeds, low=1, high=100_000)
     batch = check_int("batch", batch, low=1, high=1024)
-    seed = check_int("seed", seed, low=0)
+    seed = check_int("seed", seed, low=0, high=2**63 - 1)
     estimate = calibration_cost(budget=budget, seeds=seeds, validate=validate, workers=workers,
                                 scheduler=scheduler, limits=limits)
-    key = _key(budget, seeds, batch, seed, validate)
+    key = _key(budget, seeds, seed, validate)
     out = None if out is None else check_writable(out)
     with (checkpointed(out, key, fresh=fresh) if out else contextlib.nullcontext()) as store:
         if report is not None:  # the output (if any) is ours: the work starts now
             report(estimate.summary())
-        optuna.logging.set_verbosity(optuna.logging.WARNING)
-        warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
-        sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=min(4 * batch, budget), multivariate=True,
-                                             group=True, constant_liar=True)
-        study = optuna.create_study(direction="minimize", sampler=sampler)
-        inert = inert_readings(spec_setting())
-        study.enqueue_trial({name: value for name, value in spec_setting().items() if name not in inert})
-        settings, means = {}, {}
+        settings = dict(enumerate(design_points(budget, seed)))
+        rungs, sizes = rung_seeds(seeds), rung_sizes(budget, seeds, validate)
+        sums, rung_errors = {}, np.full((budget, len(rungs)), np.nan)
         with (Engine(workers, scheduler, tag=key) as engine,
-              progress_reporter(budget, enabled=progress, desc="calibrate", unit="setting") as bar):
-            while len(settings) < budget:
-                asked = [study.ask() for _ in range(min(batch, budget - len(settings)))]
-                proposed = {trial.number: _suggest(trial) for trial in asked}
-                means.update(_evaluate(proposed, seeds, 0, store, "trial", engine))
-                for trial in asked:
-                    study.tell(trial, float(table2_cells(means[trial.number]).mean()))
-                settings.update(proposed)
-                bar.update(len(asked))
-            # The search's own minimum is biased low: its best settings are evaluated again on fresh seeds.
-            ranked = sorted(settings, key=lambda n: (float(table2_cells(means[n]).mean()), n))[:validate]
-            validation = _evaluate({n: settings[n] for n in ranked}, seeds, seeds, store, "validation", engine)
-        dataset = calibration_dataset(settings, means, validation, key=key, budget=budget, seeds=seeds, batch=batch,
-                                      seed=seed, command=command)
+              progress_reporter(sum(sizes) + validate, enabled=progress, desc="calibrate", unit="setting") as bar):
+            alive, done = list(settings), 0
+            for rung, (count, size) in enumerate(zip(rungs, sizes)):
+                if rung:  # the best of the rung before go on, ties to the earlier setting
+                    alive = sorted(alive, key=lambda n: (rung_errors[n, rung - 1], n))[:size]
+                found = _evaluate({n: settings[n] for n in alive}, count - done, done, store, f"rung{rung}", engine,
+                                  batch, bar)
+                for number in alive:
+                    sums[number] = found[number] if rung == 0 else sums[number] + found[number]
+                    rung_errors[number, rung] = mean_error(sums[number] / (2 * count))
+                done = count
+            ranked = sorted(alive, key=lambda n: (rung_errors[n, -1], n))[:validate]
+            validation = _evaluate({n: settings[n] for n in ranked}, seeds, seeds, store, "validation", engine,
+                                   batch, bar)
+        dataset = calibration_dataset(settings, sums, rung_errors, validation, key=key, budget=budget, seeds=seeds,
+                                      batch=batch, seed=seed, validate=validate, command=command)
         if out:
             write_dataset(dataset, out)
             store.discard()
     return dataset
 
 
-def calibration_cost(*, budget=500, seeds=100, validate=16, workers=None, scheduler=None, limits=None):
-    """The calibration's cost: its ``budget + validate`` evaluations as one Table 2 sweep of that many times
-    ``seeds`` seeds, checked against ``limits`` before anything starts (:class:`~.cost.LimitError`)."""
-    sweep = get_stage("stage1", seeds=seeds * (budget + validate), objectives=list(TABLE2), scenario=spec_setting())
+def _setting_seeds(budget, seeds, validate) -> int:
+    """Seeds per structure run by a calibration, added over its settings: its rungs' new seeds and the validation's."""
+    rungs, sizes = rung_seeds(seeds), rung_sizes(budget, seeds, validate)
+    return sum(size * (count - before) for size, count, before in zip(sizes, rungs, (0, *rungs))) + validate * seeds
+
+
+def calibration_cost(*, budget=512, seeds=100, validate=16, workers=None, scheduler=None, limits=None):
+    """The calibration's cost: its rungs and validation as one Table 2 sweep of as many seeds as they run
+    together, checked against ``limits`` before anything starts (:class:`~.cost.LimitError`)."""
+    budget = check_int("budget", budget, low=1, high=100_000)
+    seeds = check_int("seeds", seeds, low=1, high=100_000)
+    validate = check_int("validate", validate, low=1, high=budget)
+    sweep = get_stage("stage1", seeds=_setting_seeds(budget, seeds, validate), objectives=list(TABLE2),
+                      scenario=spec_setting())
     return estimate_cost(sweep, workers=workers, scheduler=scheduler, limits=limits)
 
 
-def _evaluate(settings, seeds, first_seed, store, kind, engine) -> dict:
-    """``{number: means}`` of ``settings`` (``{trial: setting}``) on seeds from ``first_seed``: read from the
-    checkpoint ``store`` (or None) where it holds them, else evaluated and stored (``kind``: trial or validation)."""
+def _evaluate(settings, seeds, first_seed, store, kind, engine, batch, bar) -> dict:
+    """``{number: sums}`` (:func:`table2_sums`) of ``settings`` (``{trial: setting}``) on seeds from ``first_seed``,
+    ``batch`` settings at a time: read from the checkpoint ``store`` (or None) where it holds them, else
+    evaluated and stored (``kind``: the rung, or validation)."""
     out, todo = {}, {}
     for number, setting in settings.items():
         name = f"{kind}_{number:05d}"
@@ -346,58 +419,79 @@ def _evaluate(settings, seeds, first_seed, store, kind, engine) -> dict:
             raise CheckpointError(f"checkpoint {store.folder} does not match this calibration")
         else:
             out[number] = stored
-    found = evaluate_settings(todo, seeds, first_seed=first_seed, engine=engine) if todo else {}
-    for number, means in found.items():
-        if store:
-            store.save(f"{kind}_{number:05d}", means, meta=_jsonable(settings[number]))
-    return {**out, **found}
+    bar.update(len(out))
+    numbers = list(todo)
+    for start in range(0, len(numbers), batch):
+        chosen = {number: todo[number] for number in numbers[start:start + batch]}
+        found = table2_sums(chosen, seeds, first_seed=first_seed, engine=engine)
+        for number, sums in found.items():
+            if store:
+                store.save(f"{kind}_{number:05d}", sums, meta=_jsonable(chosen[number]))
+        out.update(found)
+        bar.update(len(chosen))
+    return out
 
 
 def _jsonable(setting: dict) -> dict:
     return {k: (v.item() if isinstance(v, np.generic) else v) for k, v in setting.items()}
 
 
-def calibration_dataset(settings: dict, means: dict, validation: dict, *, key, budget, seeds, batch, seed,
-                        command=None):
+def calibration_dataset(settings: dict, sums: dict, rung_errors, validation: dict, *, key, budget, seeds, batch, seed,
+                        validate, command=None):
     """Every evaluated setting with its Table 2 cells, as an xarray Dataset (dims trial x row x column).
 
-    ``validation`` holds the fresh-seed means of the settings validated; the best of those
-    (smallest fresh-seed error) is ``attrs['best_trial']``.
+    ``sums`` holds each setting's Table 2 sums on the seeds it reached (its last rung),
+    ``rung_errors`` its mean error on every rung (NaN: not reached) and ``validation`` the
+    fresh-seed sums of the settings validated; the best of those (smallest fresh-seed error)
+    is ``attrs['best_trial']``.
     """
     import xarray as xr
 
     from .. import __version__
+    from .environment import environment_json
 
     trials = sorted(settings)
-    stacked = np.stack([means[t] for t in trials])
+    rungs = rung_seeds(seeds)
+    reached = np.array([rungs[int(np.flatnonzero(np.isfinite(rung_errors[t]))[-1])] for t in trials])
+    stacked = np.stack([sums[t] / (2 * count) for t, count in zip(trials, reached)])
     errors = table2_cells(stacked)
-    coords = {"trial": np.array(trials, dtype=np.int64), "row": list(TABLE2), "column": list(TABLE2_COLUMNS)}
+    coords = {"trial": np.array(trials, dtype=np.int64), "row": list(TABLE2), "column": list(TABLE2_COLUMNS),
+              "rung": np.arange(len(rungs), dtype=np.int64),
+              "rung_seeds": ("rung", np.array(rungs, dtype=np.int64), {"long_name": "seeds per structure of the rung"})}
     for name in search_space():
         values = [settings[t][name] for t in trials]
         numeric = all(isinstance(v, (int, float, np.number)) and not isinstance(v, bool) for v in values)
         coords[name] = ("trial", np.array(values, dtype=np.float64) if numeric else np.array([str(v) for v in values]),
                         {"long_name": f"setting {name}"})
-    fresh = np.stack([validation[t] if t in validation else np.full_like(means[t], np.nan) for t in trials])
-    fresh_error = table2_cells(fresh).mean(axis=(1, 2))
+    fresh = np.stack([validation[t] / (2 * seeds) if t in validation else np.full((len(TABLE2), len(TABLE2_COLUMNS)),
+                                                                                  np.nan) for t in trials])
+    fresh_error = np.array([mean_error(f) if t in validation else np.nan for t, f in zip(trials, fresh)])
     cells, trial = ("trial", "row", "column"), ("trial",)
     data = {name: (dims, values, {"long_name": long_name, "units": "1"}) for name, dims, values, long_name in (
-        ("means", cells, stacked, "mean over every Stage 1 run of the Table 2 method"),
+        ("means", cells, stacked, "mean over every Stage 1 run of the Table 2 objective on the seeds the setting reached"),
         ("relative_error", cells, errors, "|ours - paper| / paper of the Table 2 cell"),
-        ("mean_relative_error", trial, errors.mean(axis=(1, 2)), "mean |relative error| over the 30 Table 2 cells"),
+        ("mean_relative_error", trial, np.array([mean_error(m) for m in stacked]),
+         "mean |relative error| over the 30 Table 2 cells on the seeds the setting reached"),
         ("max_relative_error", trial, errors.max(axis=(1, 2)), "largest |relative error| of a Table 2 cell"),
+        ("rung_error", ("trial", "rung"), np.asarray(rung_errors, dtype=float),
+         "mean |relative error| of Table 2 on the rung's seeds (NaN: the setting did not reach the rung)"),
         ("paper", ("row", "column"), np.array(list(TABLE2.values())), "the paper's Table 2"),
         ("validation_means", cells, fresh, "the Table 2 cell's mean on fresh seeds (NaN: not validated)"),
         ("validation_error", trial, fresh_error,
          "mean |relative error| of Table 2 on fresh seeds (NaN: not validated)"),
     )}
+    data["seeds_evaluated"] = (trial, reached.astype(np.int64), {"long_name": "seeds per structure the setting reached"})
     best = int(trials[int(np.nanargmin(fresh_error))])
-    search_best = int(trials[int(np.argmin(errors.mean(axis=(1, 2))))])
-    runs = (len(trials) + len(validation)) * len(RUN_OBJECTIVES) * 2 * seeds
+    final = [t for t in trials if reached[t] == seeds]
+    search_best = min(final, key=lambda t: (rung_errors[t, -1], t))
+    runs = int((reached.sum() + len(validation) * seeds) * len(RUN_OBJECTIVES) * 2)
     attrs = {"title": "hazardval calibration against the paper's Table 2", "Conventions": "CF-1.10",
-             "fingerprint": key, "budget": budget, "seeds": seeds, "batch": batch, "sampler_seed": seed,
-             "validated": len(validation), "best_trial": best, "search_best_trial": search_best,
+             "fingerprint": key, "search": "scrambled Sobol design, successive halving over seeds",
+             "budget": budget, "seeds": seeds, "batch": batch, "sampler_seed": seed, "validated": validate,
+             "halving": HALVING, "best_trial": best, "search_best_trial": int(search_best),
              "best_setting": json.dumps(_jsonable(settings[best]), sort_keys=True), "runs": runs,
-             "hazardval_version": __version__, "command": command or "hazardval.experiments.calibrate(...)"}
+             "hazardval_version": __version__, "environment": environment_json(),
+             "command": command or "hazardval.experiments.calibrate(...)"}
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
@@ -414,22 +508,26 @@ def setting_of(dataset, trial: int) -> dict:
 
 
 # ----------------------------------------------------------------------------- the shipped profile
+#: The :func:`calibrate` arguments that decide its result (``batch`` and the workers do not).
+IDENTITY = ("budget", "seeds", "seed", "validate")
+
+
 def _arguments(dataset) -> dict:
-    """The :func:`calibrate` arguments a calibration ``dataset`` was made with, in the CLI's spelling."""
+    """The :func:`calibrate` arguments a calibration ``dataset`` was made with (:data:`IDENTITY`)."""
     attrs = dataset.attrs
-    return {"budget": int(attrs["budget"]), "seeds": int(attrs["seeds"]), "batch": int(attrs["batch"]),
-            "seed": int(attrs["sampler_seed"]), "validate": int(attrs["validated"])}
+    return {"budget": int(attrs["budget"]), "seeds": int(attrs["seeds"]), "seed": int(attrs["sampler_seed"]),
+            "validate": int(attrs["validated"])}
 
 
 def recorded_arguments(name="calibrated") -> dict:
-    """The :func:`calibrate` arguments (budget, seeds, batch, seed, validate) profile ``name`` was made with."""
-    return dict(profile_provenance(name)["arguments"])
+    """The :func:`calibrate` arguments (:data:`IDENTITY`) profile ``name`` was made with."""
+    recorded = profile_provenance(name)["arguments"]
+    return {key: int(recorded[key]) for key in IDENTITY}
 
 
 def profile_command(arguments: dict) -> str:
     """The ``hazardval calibrate`` command line of ``arguments``."""
-    names = ("budget", "seeds", "batch", "seed", "validate")
-    return "hazardval calibrate " + " ".join(f"--{name} {int(arguments[name])}" for name in names)
+    return "hazardval calibrate " + " ".join(f"--{name} {int(arguments[name])}" for name in IDENTITY)
 
 
 class StaleProfileError(HazardvalError):
@@ -445,8 +543,56 @@ def profile_differences(dataset, name="calibrated") -> dict:
             if json.dumps(shipped.get(key)) != json.dumps(found.get(key))}
 
 
+@dataclass(frozen=True)
+class ProfileStatus:
+    """How a calibration dataset compares with a shipped profile (:func:`profile_status`).
+
+    Attributes
+    ----------
+    comparable : bool
+        The dataset was made with the profile's recorded arguments (:data:`IDENTITY`).
+    differences : dict
+        ``{setting: (shipped, found)}`` where the results differ (empty: reproduced, or not comparable).
+    environment : dict
+        ``{entry: (recorded, here)}`` where the profile's recorded environment differs from the dataset's.
+    """
+
+    comparable: bool
+    differences: dict
+    environment: dict
+
+    @property
+    def reproduced(self) -> bool:
+        return self.comparable and not self.differences
+
+
+def profile_status(dataset, name="calibrated") -> ProfileStatus:
+    """Whether ``dataset`` reproduces profile ``name``, what differs, and in which environment."""
+    from .environment import environment_differences
+
+    provenance = profile_provenance(name)
+    comparable = _arguments(dataset) == recorded_arguments(name)
+    differences = profile_differences(dataset, name) if comparable else {}
+    made_in = json.loads(dataset.attrs.get("environment", "{}"))
+    return ProfileStatus(comparable, differences, environment_differences(provenance.get("environment", {}), made_in))
+
+
+def status_line(status: ProfileStatus, name="calibrated") -> str:
+    """One line on ``status``: reproduced, not comparable, or which settings and environment entries differ."""
+    from .environment import describe_differences
+
+    command = profile_command(recorded_arguments(name))
+    if not status.comparable:
+        return f"this calibration ran with other arguments than the {name} profile's recorded command ({command})"
+    if status.reproduced:
+        return f"the recorded command ({command}) found exactly the shipped {name} setting"
+    listed = "; ".join(f"{key}: shipped {a!r}, found {b!r}" for key, (a, b) in status.differences.items())
+    return (f"the recorded command ({command}) found another setting than the shipped {name} profile ({listed}); "
+            f"environment differences: {describe_differences(status.environment)}")
+
+
 def check_profile(dataset, name="calibrated") -> bool:
-    """Whether ``dataset`` reproduces profile ``name``.
+    """Whether ``dataset`` reproduces profile ``name``, strictly (the tests' check).
 
     Returns False when the dataset was made with other arguments than the profile's recorded
     command (nothing to compare); True when it was and it found the shipped setting.
@@ -455,19 +601,15 @@ def check_profile(dataset, name="calibrated") -> bool:
     ------
     StaleProfileError
         When it was made with the recorded arguments and found another setting (the line
-        names every setting that differs, shipped -> found).
+        names every setting that differs, shipped -> found, and the environment's differences).
     """
-    arguments = recorded_arguments(name)
-    if any(made != int(arguments[k]) for k, made in _arguments(dataset).items()):
-        return False
-    differences = profile_differences(dataset, name)
-    if differences:
-        listed = "; ".join(f"{key}: shipped {a!r}, found {b!r}" for key, (a, b) in differences.items())
-        raise StaleProfileError(f"the shipped {name} profile is stale: its recorded command "
-                                f"({profile_command(arguments)}) now finds another setting ({listed})",
-                                remedy="regenerate it: hazardval calibrate ... --write-profile "
-                                       "hazardval/experiments/profiles/calibrated.json")
-    return True
+    status = profile_status(dataset, name)
+    if status.comparable and not status.reproduced:
+        raise StaleProfileError(status_line(status, name),
+                                remedy="the book reports both settings; a maintainer ships the new one with "
+                                       f"{profile_command(recorded_arguments(name))} --write-profile "
+                                       f"hazardval/experiments/profiles/{name}.json")
+    return status.comparable
 
 
 def unseen_fit(setting: dict, *, seeds_stage1=100, seeds_stage2=50, first_seed=UNSEEN_FIRST_SEED, engine: Engine,
@@ -506,6 +648,7 @@ def profile_record(dataset, *, command=None, engine: Engine, seeds_stage1=100, s
         "provenance": {
             "command": command or profile_command(arguments),
             "arguments": arguments,
+            "environment": json.loads(dataset.attrs["environment"]),
             "calibration_fingerprint": dataset.attrs["fingerprint"],
             "trial": int(dataset.attrs["best_trial"]),
             "settings_evaluated": int(dataset.sizes["trial"]),

@@ -90,3 +90,13 @@ def progress(total, *, enabled=True, desc="", unit="it", stream=None):
     stream = stream or sys.stderr
     bar = tqdm if getattr(stream, "isatty", lambda: False)() else LineBar
     return bar(total=total, unit=unit, desc=desc, file=stream, smoothing=0.1)
+
+
+def terminal_warning(message: str) -> None:
+    """One warning line for the person running the command: inside a kernel of ``hazardval reproduce``
+    on the command's stderr (named by notebook), else on this process's stderr."""
+    notebook = os.environ.get(NOTEBOOK_ENV)
+    stream = _command_stderr() if notebook else sys.stderr
+    where = f"{notebook}: " if notebook else ""
+    stream.write(f"hazardval: warning: {where}{' '.join(str(message).split())}\n")
+    stream.flush()
