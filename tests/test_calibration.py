@@ -73,7 +73,7 @@ def test_same_dataset_on_two_workers_and_after_a_resume(small_run, tmp_path):
     xr.testing.assert_identical(two.drop_attrs(), small_run.drop_attrs())
     # Interrupt during the second batch, then resume with the same command.
     out = tmp_path / "c.nc"
-    real = calibration.evaluate_settings
+    real = calibration.table2_sums
     calls = []
 
     interrupt = [True]
@@ -84,7 +84,7 @@ def test_same_dataset_on_two_workers_and_after_a_resume(small_run, tmp_path):
             raise KeyboardInterrupt
         return real(settings, *args, **kwargs)
 
-    calibration.evaluate_settings = interrupted
+    calibration.table2_sums = interrupted
     try:
         with pytest.raises(KeyboardInterrupt):
             calibrate(**SMALL, workers=1, progress=False, out=out)
@@ -93,7 +93,7 @@ def test_same_dataset_on_two_workers_and_after_a_resume(small_run, tmp_path):
         interrupt[0] = False
         resumed = calibrate(**SMALL, workers=1, progress=False, out=out)
     finally:
-        calibration.evaluate_settings = real
+        calibration.table2_sums = real
     assert calls[0] == [3, 4, 5]  # the stored first batch was not evaluated again (then: the validation)
     assert not out.with_name(out.name + ".partial").exists()
     np.testing.assert_array_equal(resumed.means.values, small_run.means.values)

@@ -148,11 +148,11 @@ def tiny_calibration():
     return calibrate(budget=4, seeds=2, batch=2, validate=2, workers=1, progress=False)
 
 
-def _record(dataset, search_result):
+def _record(dataset, search_result, **environment):
     attrs = dataset.attrs
     return {"setting": {}, "provenance": {"arguments": {"budget": attrs["budget"], "seeds": attrs["seeds"],
-                                                        "batch": attrs["batch"], "seed": attrs["sampler_seed"],
-                                                        "validate": attrs["validated"]},
+                                                        "seed": attrs["sampler_seed"], "validate": attrs["validated"]},
+                                          "environment": {**json.loads(attrs["environment"]), **environment},
                                           "search_result": search_result}}
 
 
@@ -162,17 +162,24 @@ def test_a_stale_profile_fails_loudly_naming_the_differing_settings(tiny_calibra
     found = calibration._jsonable(calibration.setting_of(tiny_calibration, tiny_calibration.attrs["best_trial"]))
     monkeypatch.setattr(profiles, "_record", lambda name: _record(tiny_calibration, found))
     assert calibration.check_profile(tiny_calibration) is True
+    assert calibration.profile_status(tiny_calibration).reproduced
     stale = {**found, "cluster_sigma": found["cluster_sigma"] + 1e-12, "restart": "base" if found["restart"] == "end"
              else "end"}
-    monkeypatch.setattr(profiles, "_record", lambda name: _record(tiny_calibration, stale))
-    with pytest.raises(StaleProfileError, match=r"stale.*cluster_sigma: shipped .*restart: shipped") as error:
+    monkeypatch.setattr(profiles, "_record", lambda name: _record(tiny_calibration, stale, numpy_simd_found="X86_V4"))
+    with pytest.raises(StaleProfileError, match=r"found another setting.*cluster_sigma: shipped .*restart: shipped"
+                                                r".*numpy_simd_found: recorded X86_V4, here ") as error:
         calibration.check_profile(tiny_calibration)
-    assert "frontier_width" not in str(error.value)
+    assert "frontier_width" not in str(error.value) and "numba" not in str(error.value)
+    status = calibration.profile_status(tiny_calibration)  # what the book shows instead of stopping
+    assert not status.reproduced and set(status.differences) == {"cluster_sigma", "restart"}
+    assert status.differences["cluster_sigma"] == (stale["cluster_sigma"], found["cluster_sigma"])
+    assert set(status.environment) == {"numpy_simd_found"}
     # Made with other arguments than the recorded command: nothing to compare.
     other = _record(tiny_calibration, stale)
     other["provenance"]["arguments"]["budget"] = 500
     monkeypatch.setattr(profiles, "_record", lambda name: other)
     assert calibration.check_profile(tiny_calibration) is False
+    assert "other arguments" in calibration.status_line(calibration.profile_status(tiny_calibration))
 
 
 def test_the_shipped_profile_records_its_command_and_full_result():

@@ -164,7 +164,7 @@ def test_defect2_calibration_cost_is_checked_before_anything(tmp_path, capsys, m
 # --------------------------------------------------------------------------- 3: calibration checkpoints
 def _interrupted_calibration(out: Path):
     """A calibration of ``out`` interrupted after its first batch: its checkpoint holds trials 0 and 1."""
-    real = calibration.evaluate_settings
+    real = calibration.table2_sums
     calls = []
 
     def once(settings, *args, **kwargs):
@@ -173,12 +173,12 @@ def _interrupted_calibration(out: Path):
             raise KeyboardInterrupt
         return real(settings, *args, **kwargs)
 
-    calibration.evaluate_settings = once
+    calibration.table2_sums = once
     try:
         with pytest.raises(KeyboardInterrupt):
             calibration.calibrate(**SMALL_CALIBRATION, workers=1, progress=False, out=out)
     finally:
-        calibration.evaluate_settings = real
+        calibration.table2_sums = real
 
 
 def _edit_trial(folder: Path, damage: str) -> Path:

@@ -371,8 +371,8 @@ def calibrate(*, budget=512, seeds=100, batch=32, seed=0, validate=16, out=None,
             for rung, (count, size) in enumerate(zip(rungs, sizes)):
                 if rung:  # the best of the rung before go on, ties to the earlier setting
                     alive = sorted(alive, key=lambda n: (rung_errors[n, rung - 1], n))[:size]
-                found = _evaluate({n: settings[n] for n in alive}, count - done, done, store, f"rung{rung}", engine,
-                                  batch, bar)
+                kind = f"rung{rung}" if rung else "trial"  # a checkpoint's names: trial_00012, rung1_00012, ...
+                found = _evaluate({n: settings[n] for n in alive}, count - done, done, store, kind, engine, batch, bar)
                 for number in alive:
                     sums[number] = found[number] if rung == 0 else sums[number] + found[number]
                     rung_errors[number, rung] = mean_error(sums[number] / (2 * count))

@@ -28,6 +28,7 @@ from ..model.execution import METRIC_DESCRIPTIONS, METRIC_UNITS, METRICS
 from ..model.objectives import parse_objective
 from ..model.scenario import Scenario
 from ..errors import OutputError
+from .environment import environment_json
 from .files import atomic_write, describe
 
 #: The objective dimension (see the module docstring for why it is not ``method``).
@@ -101,6 +102,7 @@ def to_dataset(sweep, results: np.ndarray, *, fingerprint: str, command=None, ba
         "numba_version": numba.__version__,
         "xarray_version": xr.__version__,
         "python_version": platform.python_version(),
+        "environment": environment_json(),
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "command": command or "hazardval.experiments.run_sweep(...)",
         "backend": backend or "",
