@@ -15,7 +15,7 @@
 # vega-embed bundle from _static/hazardval/ (hazardval.book.sphinx_ext).
 
 title: hazardval
-author: hazardval developers
+author: the hazardval authors  # as CITATION.cff's authors (a test checks they agree)
 copyright: "2025"
 logo: ""
 only_build_toc_files: true
@@ -66,7 +66,7 @@ launch_buttons:
   deepnote_url: ""
 
 repository:
-  url: ""
+  url: ""  # CITATION.cff's repository-code, once the maintainer fills it in (a test checks they agree)
   path_to_book: book
   branch: main
 

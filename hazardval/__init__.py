@@ -36,7 +36,25 @@ from .model.planner import Plan, path_template, plan, sequence_rank, walk
 from .model.scenario import STRUCTURES, Scenario
 from .model.world import World, make_world
 
-__version__ = "0.1.0"
+
+
+def _version() -> str:
+    """The version of the installed distribution: pyproject.toml's ``version``, the only place it is written."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("hazardval")
+    except PackageNotFoundError:  # a source checkout on sys.path, not installed: read pyproject.toml beside it
+        import tomllib
+        from pathlib import Path
+
+        try:
+            return tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())["project"]["version"]
+        except (OSError, ValueError, KeyError):
+            return "0+unknown"
+
+
+__version__ = _version()
 
 # Re-exports from the heavier layers, imported on first use so that ``import hazardval``
 # stays light (no pandas, xarray, dask or the analysis and book layers): name -> module.

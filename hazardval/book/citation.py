@@ -4,16 +4,32 @@ The cite page shows :func:`bibtex_entries` through the ``hazardval-bibtex`` dire
 (:mod:`hazardval.book.directives`), so it is generated from the file at every build and
 cannot drift from it. :func:`reproduction_note` is the citation of one exact
 reproduction: the companion's version, the commit and the datasets' fingerprints.
+
+``CITATION.cff`` is the one place where the maintainer fills in the authors and the
+repository URL (``repository-code``); the BibTeX entries and ``.zenodo.json``
+(:func:`zenodo_metadata`; ``python -m hazardval.book.citation`` rewrites it) derive from
+it, and :func:`unfilled` / :func:`citation_status` say what is still to be filled in.
 """
 
 from __future__ import annotations
 
+import json
 import re
+import sys
 from pathlib import Path
 
 from ..errors import OutputError
 
 _STOP_WORDS = {"a", "an", "the", "when", "is", "of", "for", "and", "to", "in", "on"}
+
+#: The author names CITATION.cff carries until the maintainer fills in the real ones.
+PLACEHOLDER_AUTHORS = frozenset({"the hazardval authors", "hazardval developers"})
+
+#: The fields classic BibTeX's standard styles (plain, ieeetr, ...) know, the ``@misc`` entry's only ones.
+CLASSIC_FIELDS = frozenset({"address", "annote", "author", "booktitle", "chapter", "crossref", "edition", "editor",
+                            "howpublished", "institution", "journal", "key", "month", "note", "number",
+                            "organization", "pages", "publisher", "school", "series", "title", "type", "volume",
+                            "year"})
 
 
 def load_citation(path="CITATION.cff") -> dict:
@@ -115,7 +131,108 @@ def bibtex_entries(citation: dict) -> dict:
     if not paper:
         raise OutputError("citation file must have a preferred-citation (the paper)")
     kind = _BIBTEX_TYPES.get(paper.get("type", "article"), "misc")
-    return {"paper": _entry(kind, paper), "software": _entry("software", citation)}
+    return {"paper": _entry(kind, paper), "software": _entry("software", citation), "classic": classic_entry(citation)}
+
+
+def classic_entry(citation: dict) -> str:
+    """The companion as a classic-BibTeX ``@misc`` entry (for ``ieeetr``, ``plain``, ...).
+
+    Only fields classic BibTeX knows (:data:`CLASSIC_FIELDS`): ``author``, ``title``,
+    ``howpublished`` (the repository URL in ``\\url{}`` once ``repository-code`` is filled in,
+    else "Computer software"), ``year`` and a ``note`` with the version, release date and
+    license.
+
+    Parameters
+    ----------
+    citation : dict
+        :func:`load_citation` output.
+
+    Returns
+    -------
+    str
+        The entry, keyed like the ``@software`` one (use one of the two).
+    """
+    from pybtex.database import BibliographyData, Entry
+
+    title = re.sub(r'"([^"]*)"', r"``\1''", _clean(citation["title"]))  # LaTeX quotes: '"' is no quote mark there
+    url = citation.get("repository-code") or citation.get("url")
+    note = ", ".join(filter(None, [f"version {_clean(citation['version'])}" if citation.get("version") else None,
+                                   f"released {citation['date-released']}" if citation.get("date-released") else None,
+                                   f"{_clean(citation['license'])} license" if citation.get("license") else None]))
+    fields = {"title": f"{{{title}}}", "howpublished": f"\\url{{{_clean(url)}}}" if url else "Computer software"}
+    fields.update({k: v for k, v in _date_fields(citation).items() if k == "year"})
+    if note:
+        fields["note"] = note[0].upper() + note[1:]
+    entry = Entry("misc", fields=list(fields.items()), persons={"author": _persons(citation.get("authors"))})
+    data = BibliographyData({_key(citation.get("authors") or [], title): entry})
+    return data.to_string("bibtex").strip()
+
+
+def unfilled(citation: dict) -> list:
+    """The fields of ``CITATION.cff`` the maintainer has still to fill in: ``authors`` (while
+    they are a placeholder such as "the hazardval authors") and ``repository-code`` (the URL)."""
+    authors = citation.get("authors") or []
+    missing = []
+    if all("family-names" not in a and _clean(a.get("name", "")).lower() in PLACEHOLDER_AUTHORS for a in authors):
+        missing.append("authors")  # also when there are none
+    if not citation.get("repository-code"):
+        missing.append("repository-code")
+    return missing
+
+
+def citation_status(citation: dict, file="CITATION.cff") -> str | None:
+    """A plain sentence saying which fields are still unfilled and which file to edit, or None."""
+    missing = unfilled(citation)
+    if not missing:
+        return None
+    what = {"authors": "the authors (still the placeholder "
+                       f"\"{_clean((citation.get('authors') or [{}])[0].get('name', ''))}\")",
+            "repository-code": "the repository URL (no repository-code)"}
+    return (f"Not filled in yet: {' and '.join(what[m] for m in missing)}. The maintainer fills them in one "
+            f"place, the repository's {file} ({', '.join(missing)}); the entries on this page, .zenodo.json and "
+            f"the archive of hazardval bundle follow from it.")
+
+
+def zenodo_metadata(citation: dict) -> dict:
+    """The ``.zenodo.json`` deposit metadata derived from ``CITATION.cff``.
+
+    Parameters
+    ----------
+    citation : dict
+        :func:`load_citation` output.
+
+    Returns
+    -------
+    dict
+        Zenodo's fields: title, version, publication date, creators (the CFF authors),
+        license, keywords, description, and the repository as a related identifier once
+        ``repository-code`` is filled in.
+    """
+    creators = []
+    for author in citation.get("authors") or []:
+        if "family-names" in author:
+            person = {"name": ", ".join(filter(None, [author["family-names"], author.get("given-names")]))}
+            if author.get("affiliation"):
+                person["affiliation"] = _clean(author["affiliation"])
+            if author.get("orcid"):
+                person["orcid"] = str(author["orcid"]).rstrip("/").rsplit("/", 1)[-1]
+            creators.append(person)
+        else:
+            creators.append({"name": _clean(author["name"])})
+    meta = {"upload_type": "software", "title": _clean(citation["title"]), "version": str(citation.get("version", "")),
+            "publication_date": str(citation.get("date-released", "")), "creators": creators,
+            "description": _clean(citation.get("abstract") or citation.get("message") or citation["title"]),
+            "license": _clean(citation.get("license", "")), "access_right": "open",
+            "keywords": [_clean(k) for k in citation.get("keywords") or []]}
+    if citation.get("repository-code"):
+        meta["related_identifiers"] = [{"identifier": _clean(citation["repository-code"]),
+                                        "relation": "isSupplementTo", "scheme": "url"}]
+    return {k: v for k, v in meta.items() if v}
+
+
+def zenodo_json(citation: dict) -> str:
+    """:func:`zenodo_metadata` as the text of ``.zenodo.json`` (indented, ending in a newline)."""
+    return json.dumps(zenodo_metadata(citation), indent=2, ensure_ascii=False) + "\n"
 
 
 def find_citation_file(start=".") -> Path:
@@ -161,3 +278,17 @@ def reproduction_note(datasets, *, citation=None) -> str:
     lines = [f"- **hazardval version:** {', '.join(versions)}", f"- **commit:** `{', '.join(commits)}`"]
     lines += [f"- **{title} dataset fingerprint:** `{summary.loc['fingerprint', title]}`" for title in summary.columns]
     return "\n".join(lines) + "\n\n```bibtex\n" + entry + "\n```\n"
+
+
+def main(argv=None) -> int:
+    """``python -m hazardval.book.citation [ROOT]``: rewrite ``ROOT/.zenodo.json`` from ``ROOT/CITATION.cff``."""
+    from ..experiments.files import atomic_write
+
+    root = Path((argv if argv is not None else sys.argv[1:] or ["."])[0])
+    atomic_write(root / ".zenodo.json", zenodo_json(load_citation(root / "CITATION.cff")).encode())
+    print(f"wrote {root / '.zenodo.json'} from {root / 'CITATION.cff'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -8,9 +8,13 @@
     Notebooks emit it through :func:`hazardval.book.figures.table`.
 
 ``hazardval-bibtex``
-    The BibTeX entry of the paper (``paper``) or of this companion (``software``),
-    generated at build time from the repository's ``CITATION.cff`` by
-    :mod:`hazardval.book.citation`, so the cite page cannot drift from the file.
+    The BibTeX entry of the paper (``paper``) or of this companion (``software``, biblatex;
+    ``classic``, a classic-BibTeX ``@misc``), generated at build time from the repository's
+    ``CITATION.cff`` by :mod:`hazardval.book.citation`, so the cite page cannot drift from the file.
+
+``hazardval-citation-status``
+    A note naming the fields of ``CITATION.cff`` the maintainer has still to fill in (the
+    authors, the repository URL) and the file to edit; nothing once they are filled in.
 """
 
 from __future__ import annotations
@@ -91,25 +95,46 @@ class HazardvalTable(SphinxDirective):
         return [opening, table, closing]
 
 
+def _citation_file(directive) -> Path:
+    """The ``CITATION.cff`` the book is built from (recorded as a dependency of the page)."""
+    from .citation import find_citation_file
+
+    path = (Path(directive.env.srcdir) / directive.config.hazardval_citation_file).resolve()
+    if not path.is_file():  # a staged copy of book/ (hazardval reproduce): the repository's, above it
+        path = find_citation_file(directive.env.srcdir)
+    directive.env.note_dependency(str(path))
+    return path
+
+
 class HazardvalBibtex(SphinxDirective):
-    """The BibTeX entry ``paper`` or ``software`` generated from ``CITATION.cff``."""
+    """The BibTeX entry ``paper``, ``software`` or ``classic`` generated from ``CITATION.cff``."""
 
     required_arguments = 1
     option_spec = {"key": directives.unchanged}
 
     def run(self):
-        from .citation import bibtex_entries, find_citation_file, load_citation
+        from .citation import bibtex_entries, load_citation
 
         which = self.arguments[0]
-        path = (Path(self.env.srcdir) / self.config.hazardval_citation_file).resolve()
-        if not path.is_file():  # a staged copy of book/ (hazardval reproduce): the repository's, above it
-            path = find_citation_file(self.env.srcdir)
-        self.env.note_dependency(str(path))
-        entries = bibtex_entries(load_citation(path))
+        entries = bibtex_entries(load_citation(_citation_file(self)))
         if which not in entries:
             raise self.error(f"hazardval-bibtex takes one of {', '.join(entries)}; got {which!r}")
         block = nodes.literal_block(entries[which], entries[which], language="bibtex")
         return [block]
+
+
+class HazardvalCitationStatus(SphinxDirective):
+    """A note on the fields of ``CITATION.cff`` still unfilled (:func:`hazardval.book.citation.citation_status`)."""
+
+    def run(self):
+        from .citation import citation_status, load_citation
+
+        status = citation_status(load_citation(_citation_file(self)))
+        if status is None:
+            return []
+        note = nodes.note()
+        note += nodes.paragraph(status, status)
+        return [note]
 
 
 def setup(app):
@@ -117,3 +142,4 @@ def setup(app):
     app.add_config_value("hazardval_citation_file", "../CITATION.cff", "env")
     app.add_directive("hazardval-table", HazardvalTable)
     app.add_directive("hazardval-bibtex", HazardvalBibtex)
+    app.add_directive("hazardval-citation-status", HazardvalCitationStatus)
