@@ -400,6 +400,36 @@ def build(root, allow_stale, pdf, force):
     click.echo(f"built in {time.perf_counter() - t0:.1f} s; book in {result['html']}{where}")
 
 
+@cli.command(context_settings=CONTEXT)
+@click.option("--out", type=click.Path(dir_okay=False),
+              help="The zip file (default: hazardval-supplement-<version>.zip in the repository root).")
+@click.option("--check", "archive", type=click.Path(dir_okay=False), metavar="FILE.zip",
+              help="Verify an archive against its SHA-256 manifest instead of writing one (default: write one).")
+@click.option("--root", type=click.Path(file_okay=False), default=".", help="Repository root.")
+def bundle(out, archive, root):
+    """Write the supplement as one zip file, or verify one with --check.
+
+    The archive holds the built HTML book, its PDF, the datasets, the executed notebooks,
+    requirements.lock, CITATION.cff, LICENSE, .zenodo.json, a README and a SHA-256 manifest
+    of every file (sha256sum -c MANIFEST.sha256 checks it too). It is refused before any
+    work when the book is not built, a page is missing or failed, or it would unpack to
+    more than 100 MiB.
+    """
+    from .book.bundle import check_bundle, write_bundle
+
+    if archive is not None:
+        if out is not None:
+            raise click.UsageError("--check verifies an archive; it takes no --out")
+        result = check_bundle(archive)
+        click.echo(f"{archive}: all {result['files']} files match {result['top']}/MANIFEST.sha256")
+        return
+    if out is not None and not out.strip():
+        raise click.BadParameter("expected a file path; got an empty one", param_hint="--out")
+    result = write_bundle(root, out)
+    click.echo(f"wrote {result['out']} ({result['files']} files, {result['bytes'] / 1024 ** 2:.1f} MiB unpacked); "
+               f"check it with: hazardval bundle --check {result['out']}")
+
+
 def main(argv=None):
     """Entry point: one-line errors, exit status 2 for bad arguments."""
     global _ARGV

@@ -142,7 +142,8 @@ def test_bibtex_entries_follow_the_citation_file(manuscript):
     assert software.fields["version"] == cff["version"]
     assert software.fields["date"] == str(cff["date-released"])
     assert software.fields["year"] == str(cff["date-released"])[:4]
-    assert [str(p) for p in software.persons["author"]] == ["{hazardval developers}"]
+    assert [str(p) for p in software.persons["author"]] == [
+        f"{{{a['name']}}}" if "name" in a else f"{a['family-names']}, {a['given-names']}" for a in cff["authors"]]
 
 
 def test_cite_page_takes_its_bibtex_from_the_citation_file():

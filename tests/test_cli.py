@@ -24,7 +24,7 @@ def invoke(capsys, *args):
 
 
 # --------------------------------------------------------------------------- help
-COMMANDS = ["bench", "build", "calibrate", "claims", "reproduce", "run", "sweep", "table"]  # the commands of hazardval.cli
+COMMANDS = ["bench", "build", "bundle", "calibrate", "claims", "reproduce", "run", "sweep", "table"]  # the commands of hazardval.cli
 
 
 def test_every_command_is_listed_in_the_top_level_help(capsys):

@@ -189,8 +189,8 @@ def citation_status(citation: dict, file="CITATION.cff") -> str | None:
                        f"\"{_clean((citation.get('authors') or [{}])[0].get('name', ''))}\")",
             "repository-code": "the repository URL (no repository-code)"}
     return (f"Not filled in yet: {' and '.join(what[m] for m in missing)}. The maintainer fills them in one "
-            f"place, the repository's {file} ({', '.join(missing)}); the entries on this page, .zenodo.json and "
-            f"the archive of hazardval bundle follow from it.")
+            f"place, the repository's {file} ({', '.join(missing)}); the cite page's BibTeX entries, .zenodo.json "
+            f"and the archive of hazardval bundle follow from it.")
 
 
 def zenodo_metadata(citation: dict) -> dict:
