@@ -40,8 +40,8 @@ jobs:
       - uses: actions/setup-python@v5
         with:
           python-version: "3.11"
-      - name: Install
-        run: pip install -e ".[book]"
+      - name: Install (the locked versions)
+        run: pip install -r requirements.lock && pip install --no-deps -e . && pip check
       - name: Run the notebooks at the paper's sizes and build the book
         run: hazardval reproduce --no-progress
       - uses: actions/upload-pages-artifact@v3
