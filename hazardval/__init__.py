@@ -49,7 +49,8 @@ def _version() -> str:
         from pathlib import Path
 
         try:
-            return tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())["project"]["version"]
+            pyproject = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())
+            return pyproject["project"]["version"]
         except (OSError, ValueError, KeyError):
             return "0+unknown"
 

@@ -60,7 +60,7 @@ def written(root, tmp_path):
 
 
 def rezip(source, target, change):
-    """Copy the archive ``source`` to ``target``, ``change(name, data)`` giving each member's new bytes (None: drop it)."""
+    """Copy the archive ``source`` to ``target``; ``change(name, data)`` gives each member's bytes (None: drop it)."""
     with zipfile.ZipFile(source) as old, zipfile.ZipFile(target, "w") as new:
         for info in old.infolist():
             data = change(info.filename, old.read(info))

@@ -169,8 +169,8 @@ def test_unfilled_fields_are_named_with_the_file_to_edit():
 
 def test_zenodo_creators_follow_the_authors():
     cff = load_citation(REPO / "CITATION.cff")
-    people = {**cff, "authors": [{"family-names": "Doe", "given-names": "J.", "orcid": "https://orcid.org/0000-0000-0000-0000"}],
-              "repository-code": "https://x.test/r"}
+    person = {"family-names": "Doe", "given-names": "J.", "orcid": "https://orcid.org/0000-0000-0000-0000"}
+    people = {**cff, "authors": [person], "repository-code": "https://x.test/r"}
     meta = json.loads(zenodo_json(people))
     assert meta["creators"] == [{"name": "Doe, J.", "orcid": "0000-0000-0000-0000"}]
     assert meta["related_identifiers"][0]["identifier"] == "https://x.test/r"
