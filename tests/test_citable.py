@@ -100,7 +100,7 @@ def test_the_lock_says_how_to_regenerate_it_and_has_hashes_and_no_index():
 
 def test_the_extras_the_extras_name_are_followed():
     # test and book name hazardval[dask,calibrate]: their dependencies must be locked too.
-    assert {"numpy", "optuna", "scipy", "dask", "pytest", "jupyter-book"} <= declared()
+    assert {"numpy", "scipy", "dask", "pytest", "jupyter-book"} <= declared()
     assert "hazardval" not in declared() and "hazardval" not in locked()
 
 

@@ -3,7 +3,7 @@
 - the objective API under its new names, the old ones deprecated aliases that still work;
 - every exception class the package defines derives from :class:`hazardval.HazardvalError`;
   input errors are ValueErrors, I/O, cluster and build errors are not;
-- ``import hazardval`` loads neither pandas, xarray, dask, optuna nor the analysis and book
+- ``import hazardval`` loads neither pandas, xarray, dask nor the analysis and book
   layers, and the core runs without dask (slow tier: fresh interpreters).
 """
 
@@ -210,7 +210,7 @@ def test_import_hazardval_is_light():
     out = _fresh("""
         import json, sys
         import hazardval as hv
-        heavy = ("pandas", "xarray", "dask", "distributed", "optuna", "hazardval.analysis", "hazardval.book",
+        heavy = ("pandas", "xarray", "dask", "distributed", "hazardval.analysis", "hazardval.book",
                  "hazardval.experiments")
         before = sorted(m for m in sys.modules if m.split(".")[0] in heavy or m.startswith(heavy))
         hv.candidate_paths  # the lazy re-export loads its layer on first use
@@ -221,12 +221,12 @@ def test_import_hazardval_is_light():
 
 
 @pytest.mark.slow  # a fresh interpreter
-def test_the_core_and_local_sweeps_run_without_distributed_or_optuna(tmp_path):
+def test_the_core_and_local_sweeps_run_without_distributed_or_scipy(tmp_path):
     # dask's small core is a dependency (dask.utils reads and prints the cost limits' sizes);
-    # the cluster (distributed) and the search (optuna) are the extras [dask] and [calibrate].
+    # the cluster (distributed) and the search (scipy) are the extras [dask] and [calibrate].
     out = _fresh(f"""
         import json, sys
-        for name in ("distributed", "optuna"):
+        for name in ("distributed", "scipy", "scipy.stats"):
             sys.modules[name] = None  # "not installed": importing it raises ImportError
         import hazardval as hv
         from hazardval.errors import ClusterError, HazardvalError

@@ -350,6 +350,11 @@ def calibrate(*, budget=512, seeds=100, batch=32, seed=0, validate=16, out=None,
         (``seeds_evaluated``), ``mean_relative_error``, ``rung_error`` per rung;
         ``attrs['runs']`` counts the runs simulated.
     """
+    try:
+        from scipy.stats import qmc  # noqa: F401 (before anything starts: whether it is installed)
+    except ImportError:
+        raise HazardvalError("the calibration search needs scipy, which is not installed",
+                             remedy="pip install 'hazardval[calibrate]'") from None
     budget = check_int("budget", budget, low=1, high=100_000)
     validate = check_int("validate", validate, low=1, high=budget)
     seeds = check_int("seeds", seeds, low=1, high=100_000)
