@@ -129,3 +129,16 @@ def test_the_search_is_the_same_bit_for_bit_without_avx2_and_on_two_workers(tmp_
         np.testing.assert_array_equal(default[name].values, no_v3[name].values)
     for key in ("best_trial", "search_best_trial", "best_setting", "fingerprint", "runs"):
         assert default.attrs[key] == no_v3.attrs[key], key
+
+
+def test_an_executed_page_records_its_environment():
+    from hazardval.book.provenance import Provenance
+
+    shown = Provenance("06_calibration", {}, {})
+    env = environment()
+    text = shown.markdown()
+    assert f"numpy {np.__version__} (SIMD baseline {env['numpy_simd_baseline']}, found {env['numpy_simd_found']})" in text
+    assert f"on {env['cpu']}" in text
+    from hazardval.book.provenance import METADATA_KEY
+
+    assert shown._repr_mimebundle_()[1][METADATA_KEY]["environment"] == env

@@ -112,7 +112,10 @@ class Provenance:
     """The provenance of one page; displays as a Markdown table (plus metadata for tools)."""
 
     def __init__(self, notebook, parameters, datasets):
+        from ..experiments.environment import environment
+
         self.notebook, self.parameters, self.datasets = notebook, parameters, datasets
+        self.environment = environment()
 
     def markdown(self) -> str:
         given = ", ".join(f"`{k} = {_shown(v)}`" for k, v in self.parameters.items()) or "none (all defaults)"
@@ -123,12 +126,18 @@ class Provenance:
             settings = ", ".join(f"{k} = {_shown(v)}" for k, v in d["settings"].items()) or "none"
             analysis = ", ".join(f"{k} = {_shown(v)}" for k, v in d["analysis"].items()) or "not recorded"
             lines.append(f"| `{path}` | {d['role']} | `{d['identity']}` | {settings} | {analysis} |")
+        env = self.environment
+        versions = ", ".join(f"{name} {env[name]}" for name in ("hazardval", "numba", "llvmlite", "scipy", "xarray"))
+        lines += ["", f"**Executed with** Python {env['python']}, numpy {env['numpy']} (SIMD baseline "
+                      f"{env['numpy_simd_baseline']}, found {env['numpy_simd_found']}), {versions}, on {env['cpu']} "
+                      f"({env['machine']}, {env['system']})."]
         return "\n".join(lines)
 
     def _repr_mimebundle_(self, include=None, exclude=None):
         datasets = {path: {"role": d["role"], "identity": d["identity"]} for path, d in self.datasets.items()}
         return ({"text/markdown": self.markdown()},
-                {METADATA_KEY: {"notebook": self.notebook, "parameters": self.parameters, "datasets": datasets}})
+                {METADATA_KEY: {"notebook": self.notebook, "parameters": self.parameters, "datasets": datasets,
+                               "environment": self.environment}})
 
 
 def page_provenance(page, *, read=(), written=()) -> Provenance:
