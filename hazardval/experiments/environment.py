@@ -19,7 +19,7 @@ import platform
 from importlib import metadata
 
 #: The packages whose versions are recorded (the ones a result's numbers go through).
-PACKAGES = ("hazardval", "numpy", "numba", "llvmlite", "scipy", "xarray", "optuna")
+PACKAGES = ("hazardval", "numpy", "numba", "llvmlite", "scipy", "xarray")
 
 
 def _version(package: str) -> str:
