@@ -32,7 +32,8 @@ HAZARDVAL = [sys.executable, "-m", "hazardval.cli"]
 
 def drop_volatile(dataset: xr.Dataset) -> xr.Dataset:
     out = dataset.copy()
-    out.attrs = {k: v for k, v in dataset.attrs.items() if k not in VOLATILE_ATTRS}
+    # The content checksum covers every attribute, the volatile ones (time, command) too.
+    out.attrs = {k: v for k, v in dataset.attrs.items() if k not in (*VOLATILE_ATTRS, "content_checksum")}
     return out
 
 

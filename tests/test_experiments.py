@@ -141,25 +141,33 @@ def test_load_dataset_reads_through_a_link_but_refuses_a_fifo_behind_one(schema_
         load_dataset(tmp_path / "to_fifo.nc")
 
 
-@pytest.mark.parametrize("version, dimension", [(1, "method"), (2, "valuation")])
-def test_load_dataset_upgrades_formats_1_and_2(schema_run, tmp_path, version, dimension):
-    # Built by hand from the current layout: formats 1 and 2 named the objective dimension
-    # "method" / "valuation" and the family coordinate "objective".
+def test_a_dataset_without_its_checksum_or_with_an_edited_attribute_is_refused(schema_run, tmp_path):
+    # Issue 22: a hand-edited dataset whose checksum was deleted, or an attribute (profile,
+    # command, scenario parameters) changed by hand, must not be read as it is.
     _, ds = schema_run
-    legacy = ds.rename({"objective": dimension}).rename({"family": "objective"})
-    legacy.attrs["format_version"] = version
-    assert set(legacy.dims) == {"structure", "density", "lethality", dimension, "seed"}
-    legacy.attrs.pop("content_checksum", None)  # older formats had no content checksum
-    legacy.to_netcdf(tmp_path / "legacy.nc", engine="h5netcdf")
-    loaded = load_dataset(tmp_path / "legacy.nc")
-    assert dict(loaded.sizes) == dict(ds.sizes) and dimension not in loaded.dims
-    assert loaded.attrs["format_version"] == 3
-    assert list(loaded["objective"].values) == SCHEMA_METHODS
-    assert list(loaded["family"].values) == [label.split("(")[0] for label in SCHEMA_METHODS]
-    for name in ds.data_vars:
-        np.testing.assert_array_equal(loaded[name].values, ds[name].values)
-    assert loaded["hazard_risk"].sel(objective="shannon").values.tolist() == \
-        ds["hazard_risk"].sel(objective="shannon").values.tolist()
+    doctored = ds.copy(deep=True)
+    doctored["entropy_reduction"] = doctored["entropy_reduction"] * 2
+    doctored.attrs.pop("content_checksum")
+    doctored.to_netcdf(tmp_path / "no_checksum.nc", engine="h5netcdf")
+    with pytest.raises(hazardval.errors.OutputError, match="has no content checksum"):
+        load_dataset(tmp_path / "no_checksum.nc")
+    for name, value in (("profile", "calibrated"), ("command", "hazardval sweep stage1"),
+                        ("scenario_parameters", '{"horizon": 6}')):
+        edited = ds.copy(deep=True)
+        edited.attrs[name] = value
+        edited.to_netcdf(tmp_path / f"{name}.nc", engine="h5netcdf")
+        with pytest.raises(hazardval.errors.OutputError, match="do not match its content checksum"):
+            load_dataset(tmp_path / f"{name}.nc")
+    edited = ds.copy(deep=True)
+    edited["entropy_reduction"].attrs["units"] = "bits"  # a variable's attribute is covered too
+    edited.to_netcdf(tmp_path / "units.nc", engine="h5netcdf")
+    with pytest.raises(hazardval.errors.OutputError, match="do not match its content checksum"):
+        load_dataset(tmp_path / "units.nc")
+    older = ds.copy(deep=True)
+    older.attrs["content_checksum"] = "blake2b:" + "0" * 32  # the values-only scheme of earlier versions
+    older.to_netcdf(tmp_path / "older.nc", engine="h5netcdf")
+    with pytest.raises(hazardval.errors.OutputError, match="older scheme"):
+        load_dataset(tmp_path / "older.nc")
 
 
 def test_schema_file_reads_back_with_plain_xarray(schema_run):

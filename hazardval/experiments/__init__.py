@@ -25,7 +25,6 @@ from .schema import (
     load_dataset,
     scenario_parameters,
     to_dataset,
-    upgrade,
     write_dataset,
 )
 from .sweep import (
@@ -41,7 +40,7 @@ from .sweep import (
 )
 
 __all__ = [
-    "DIMS", "FAMILY", "METHOD_DIM", "OBJECTIVE_DIM", "SCENARIO_DIMS", "atomic_write", "load_dataset", "scenario_parameters", "upgrade",
+    "DIMS", "FAMILY", "METHOD_DIM", "OBJECTIVE_DIM", "SCENARIO_DIMS", "atomic_write", "load_dataset", "scenario_parameters",
     "FACETS", "FORMAT_VERSION", "SCENARIO_KEYS", "SEEDS_PER_CHUNK", "STAGES", "VOLATILE_ATTRS",
     "CheckpointError", "CheckpointStore", "checkpointed", "Estimate", "Limits", "LockedError", "Stage", "WriteError", "estimate_cost",
     "output_lock", "check_scenario_keys", "check_writable", "chunks_of",

@@ -37,8 +37,6 @@ OBJECTIVE_DIM = "objective"
 METHOD_DIM = OBJECTIVE_DIM
 #: The coordinate (along :data:`OBJECTIVE_DIM`) naming each objective's family.
 FAMILY = "family"
-#: The objective dimension of formats 1 and 2 (their family coordinate was ``objective``).
-LEGACY_OBJECTIVE_DIMS = ("method", "valuation")
 SCENARIO_DIMS = ("structure", "density", "lethality")
 DIMS = (*SCENARIO_DIMS, OBJECTIVE_DIM, "seed")
 #: Format of the layout; 2 renamed the method dimension and dropped the flat ``scenario_*`` attrs;
@@ -122,35 +120,38 @@ def scenario_parameters(dataset) -> dict:
     return json.loads(dataset.attrs["scenario_parameters"])
 
 
-def upgrade(dataset):
-    """A dataset in the current layout (format 3): formats 1 and 2 are renamed on read (the family
-    coordinate first, since the new dimension takes its old name ``objective``)."""
-    legacy = [name for name in LEGACY_OBJECTIVE_DIMS if name in dataset.dims]
-    if legacy and OBJECTIVE_DIM not in dataset.dims:
-        if "objective" in dataset.variables:
-            dataset = dataset.rename({"objective": FAMILY})
-        dataset = dataset.rename({legacy[0]: OBJECTIVE_DIM})
-        for name in (OBJECTIVE_DIM, FAMILY):
-            if name in dataset.variables:
-                dataset[name].attrs.update(COORDINATE_ATTRS[name])
-        dataset.attrs["format_version"] = FORMAT_VERSION
-    return dataset
-
-
 #: Attribute holding the checksum of a final dataset's content (see :func:`content_checksum`).
 CHECKSUM_ATTR = "content_checksum"
 
 
+#: The checksum scheme: ``blake2b-2:`` covers the values and the attributes (``blake2b:``, values only, is refused).
+CHECKSUM_SCHEME = "blake2b-2:"
+
+
+def _canonical(value):
+    """An attribute as netCDF gives it back (numpy scalars and arrays as Python values)."""
+    return np.asarray(value).tolist() if isinstance(value, (np.ndarray, np.generic, list, tuple, bool)) else value
+
+
 def content_checksum(dataset) -> str:
-    """A checksum of the dataset's values: every data variable and coordinate, its name, type,
-    shape and bytes (strings as UTF-8), in name order; attributes are not included."""
+    """A checksum of the dataset's content: every data variable and coordinate (its name, type,
+    shape, bytes, strings as UTF-8, and its attributes) and every dataset attribute but the
+    checksum itself, in name order. So a changed value, label, profile, command or recorded
+    parameter changes it."""
     digest = hashlib.blake2b(digest_size=16)
     for name in sorted(map(str, dataset.variables)):
-        values = np.asarray(dataset[name].values)
+        variable = dataset[name]
+        values = np.asarray(variable.values)
         text = values.dtype.kind in "OUS"  # strings by their text (an object array's bytes are pointers)
         data = "\0".join(map(str, values.ravel().tolist())).encode() if text else np.ascontiguousarray(values).tobytes()
         digest.update(f"{name}|{'str' if text else values.dtype.str}|{values.shape}|".encode() + data)
-    return "blake2b:" + digest.hexdigest()
+        digest.update(_attrs_text(variable.attrs).encode())
+    digest.update(_attrs_text({k: v for k, v in dataset.attrs.items() if k != CHECKSUM_ATTR}).encode())
+    return CHECKSUM_SCHEME + digest.hexdigest()
+
+
+def _attrs_text(attrs) -> str:
+    return json.dumps({str(k): _canonical(v) for k, v in attrs.items()}, sort_keys=True, default=str)
 
 
 def write_dataset(dataset, out):
@@ -172,14 +173,14 @@ def write_dataset(dataset, out):
 
 
 def load_dataset(path):
-    """Open a dataset of hazardval into memory, in the current layout (older datasets are upgraded).
+    """Open a dataset of hazardval into memory, its content checksum verified.
 
     Raises
     ------
     OutputError
         One line naming the file when it is not a regular file (a FIFO would block), cannot
-        be read as netCDF, or its values do not match its ``content_checksum`` (datasets
-        written before the checksum existed have none and are read as they are).
+        be read as netCDF, carries no ``content_checksum`` (or one of the values-only scheme of
+        earlier versions), or its values or attributes do not match it.
     """
     import xarray as xr
 
@@ -193,10 +194,14 @@ def load_dataset(path):
         reason = (str(error).strip().splitlines() or [type(error).__name__])[0]
         raise OutputError(f"{path} is not a readable netCDF dataset ({reason})") from None
     recorded = dataset.attrs.get(CHECKSUM_ATTR)
-    if recorded is not None and recorded != content_checksum(dataset):
-        raise OutputError(f"dataset {path} is damaged: its values do not match its content checksum",
-                          remedy="make it again (run the command that wrote it)")
-    return upgrade(dataset)
+    remedy = "make it again (run the command that wrote it)"
+    if not isinstance(recorded, str) or not recorded.startswith(CHECKSUM_SCHEME):
+        what = "has no content checksum" if recorded is None else "has a checksum of an older scheme (values only)"
+        raise OutputError(f"dataset {path} {what}, so its values and attributes cannot be verified", remedy=remedy)
+    if recorded != content_checksum(dataset):
+        raise OutputError(f"dataset {path} is damaged or edited: its values or attributes do not match its "
+                          "content checksum", remedy=remedy)
+    return dataset
 
 
 def _git_commit():
