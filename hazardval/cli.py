@@ -337,7 +337,12 @@ def _command():
 
 
 _pdf_option = click.option("--pdf/--no-pdf", default=None,
-                           help="Typeset the PDF supplement always / never (default: when a page it contains changed).")
+                           help="Typeset the PDF supplement always / never (default: when a page it contains changed); "
+                                "--no-pdf keeps the PDF already there.")
+_skip_option = click.option(
+    "--skip", multiple=True, metavar="NAME",
+    help=f"Leave this page out of the run and of the book (which then names it), with the pages that read what it "
+         f"writes when that is not in book/; repeatable ({', '.join(NOTEBOOKS)}) (default: none).")
 
 
 @cli.command(context_settings=CONTEXT)
@@ -354,25 +359,28 @@ _pdf_option = click.option("--pdf/--no-pdf", default=None,
 @click.option("--profile", type=click.Choice(PROFILES),
               help="The profile of the Stage 1 and Stage 2 pages (default: the book's, the one that fits the held-out "
                    "Table 3 best).")
+@_skip_option
 @click.option("--build/--no-build", default=True, help="Build book/_build/html after the notebooks (when changed).")
 @_pdf_option
 @click.option("--force", is_flag=True, help="Execute the chosen notebooks even when their pages are up to date (their readers only if what they read changed).")
 @click.option("--root", type=click.Path(file_okay=False), default=".", help="Repository root.")
 @click.option("--progress/--no-progress", default=True,
               help="Report the long cells' progress on stderr: a bar on a terminal, lines in a log.")
-def reproduce(quick, workers, scheduler, only, parameters, profile, build, pdf, force, root, progress):
+def reproduce(quick, workers, scheduler, only, parameters, profile, skip, build, pdf, force, root, progress):
     """Run the notebooks whose pages are out of date with papermill, then build the book.
 
     A page is rerun only when its notebook, its parameters, the package's code or a
-    dataset it reads changed (a content key recorded in the page). book/ changes only on
-    success. A bad parameter, a missing input or a page left stale fails before any
-    work. A failing notebook stops the command with its name, cell and error (exit 2);
-    its executed copy is kept as book/NN.failed.ipynb beside the last good page, and the
-    sweeps' checkpoints are kept, so the same command resumes.
+    dataset it reads changed (a content key recorded in the page). A bad parameter, a
+    missing input or a page left stale fails before any work. A failing notebook does not
+    stop the others, only those that read what it writes: the pages that succeeded are
+    published into book/ with their datasets, the failed one is kept as
+    book/NN.failed.ipynb beside the last good page (its sweeps' checkpoints too), the book
+    is not built, and the command ends with the notebook's name, cell and error and what
+    to do next (exit 2): rerun it with --only, or build the book without it with --skip.
     """
     result = reproduce_book(root, quick=quick, workers=workers, scheduler=scheduler, profile=profile, only=only,
                             assignments=parse_assignments(parameters), build=build, pdf=pdf, force=force,
-                            progress=progress, echo=click.echo)
+                            progress=progress, echo=click.echo, skip=skip)
     for name, value in result["seconds"].items():
         click.echo(f"  {name:<24s} {value:8.1f} s")
     where = f"; book in {result['html']}" if result["html"] else ""
@@ -384,18 +392,20 @@ def reproduce(quick, workers, scheduler, only, parameters, profile, build, pdf, 
 @cli.command(context_settings=CONTEXT)
 @click.option("--root", type=click.Path(file_okay=False), default=".", help="Repository root.")
 @click.option("--allow-stale", is_flag=True, help="Build even when a page used datasets that have changed since.")
+@_skip_option
 @_pdf_option
 @click.option("--force", is_flag=True, help="Rebuild the HTML even when no page changed.")
-def build(root, allow_stale, pdf, force):
+def build(root, allow_stale, skip, pdf, force):
     """Build book/_build/html from the executed notebooks already in book/.
 
     For notebooks run with plain papermill (see book/rerun.md). Every page must exist,
-    be a successful run and match the datasets it used; the HTML is built in a staging
+    be a successful run and match the datasets it used, or be left out with --skip (the
+    book then names it); the HTML is built in a staging
     folder and replaces book/_build only on success, and only when a page or a book file
     changed.
     """
     t0 = time.perf_counter()
-    result = build_existing(root, allow_stale=allow_stale, pdf=pdf, force=force, echo=click.echo)
+    result = build_existing(root, allow_stale=allow_stale, pdf=pdf, force=force, echo=click.echo, skip=skip)
     where = f"; PDF {result['pdf']}" if result["pdf"] else ""
     click.echo(f"built in {time.perf_counter() - t0:.1f} s; book in {result['html']}{where}")
 

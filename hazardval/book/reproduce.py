@@ -25,12 +25,13 @@ import contextlib
 import json
 import logging
 import os
+import shlex
 import shutil
 import sys
 import tempfile
 import time
 import uuid
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import BuildError, InputError
@@ -92,7 +93,7 @@ class NotebookFailed(BuildError):
 
     def __init__(self, notebook, ename, evalue, output, cell=None, line="", note="", remedy=None):
         self.notebook, self.ename, self.evalue, self.output = notebook, ename, evalue, Path(output)
-        self.cell, self.line = cell, line
+        self.cell, self.line, self.note = cell, line, note
         first = (str(evalue).strip().splitlines() or [""])[0]
         where = f" in cell {cell} ({line!r})" if cell is not None else ""
         super().__init__(f"notebook {notebook} failed{where}: {ename}: {first} (executed notebook kept in {output}"
@@ -153,16 +154,17 @@ def _data(name, values, table):
     return [str(Path(values.get("data_dir", "data")) / file) for file in table.get(name, ())]
 
 
-def _dependents(chosen, values, book_dir=None):
+def _dependents(chosen, values, book_dir=None, exclude=()):
     """``chosen`` plus the notebooks that read what a chosen one writes, in book order.
 
     A reader whose other inputs are neither written by the run nor in ``book_dir`` is
     not added (it could not run); it is returned in ``skipped`` with what it lacks.
+    The notebooks of ``exclude`` (left out of the book) are never added.
     """
     written = {path for name in chosen for path in _data(name, values[name], WRITES)}
     added, skipped = {}, {}
     for name in NOTEBOOKS:
-        if name in chosen:
+        if name in chosen or name in exclude:
             continue
         reads = _data(name, values[name], READS)
         rewritten = [path for path in reads if path in written]
@@ -176,6 +178,33 @@ def _dependents(chosen, values, book_dir=None):
             added[name] = rewritten
             written.update(_data(name, values[name], WRITES))
     return [n for n in NOTEBOOKS if n in chosen or n in added], added, skipped
+
+
+def check_skip(skip, only=()):
+    """Refuse an unknown page of ``--skip``, or one that ``--only`` also names (before any work)."""
+    for name in skip:
+        if name not in NOTEBOOKS:
+            raise InputError(f"--skip names an unknown page {name!r}; allowed: {', '.join(NOTEBOOKS)}")
+        if name in only:
+            raise InputError(f"--skip and --only both name {name}; run it (--only) or leave it out (--skip)")
+
+
+def left_out(skip, values, book_dir=None) -> dict:
+    """``{notebook: why}``: the pages of ``skip``, and the readers of what a left-out page writes when that
+    dataset is not in ``book_dir`` (with ``book_dir`` None, every such dataset counts as there).
+
+    ``values`` is ``{notebook: parameter values}`` (for ``data_dir``; a notebook it lacks uses ``data``).
+    """
+    out = {name: f"left out with --skip {name}" for name in NOTEBOOKS if name in skip}
+    for name in NOTEBOOKS:
+        if name in out:
+            continue
+        for path in _data(name, values.get(name, {}), READS):
+            writer = next((n for n in out if path in _data(n, values.get(n, {}), WRITES)), None)
+            if writer and book_dir is not None and not (Path(book_dir) / path).is_file():
+                out[name] = f"it reads {path}, which {writer} writes and which is not in book/"
+                break
+    return out
 
 
 @dataclass(frozen=True)
@@ -192,16 +221,19 @@ class ReproducePlan:
         ``{notebook: [datasets]}``: readers of a rewritten dataset, added to the run.
     skipped : dict
         ``{notebook: [datasets]}``: readers not added because those inputs are missing.
+    left_out : dict
+        ``{notebook: why}``: pages left out of the run and of the book (``--skip``, see :func:`left_out`).
     """
 
     runs: list
     values: dict
     added: dict
     skipped: dict
+    left_out: dict = field(default_factory=dict)
 
 
 def make_plan(notebooks_dir, *, quick=False, workers=None, scheduler=None, profile=None, only=(), assignments=None,
-              book_dir=None) -> ReproducePlan:
+              book_dir=None, skip=()) -> ReproducePlan:
     """The notebooks to run and their parameters, parsed and checked before any work.
 
     Parameters
@@ -222,6 +254,9 @@ def make_plan(notebooks_dir, *, quick=False, workers=None, scheduler=None, profi
     book_dir : path-like, optional
         Where the datasets of the notebooks not run are; a reader whose other inputs are
         missing there is not added (:attr:`ReproducePlan.skipped`).
+    skip : sequence of str
+        Leave these notebooks out of the run (and of the book), with the readers of what
+        they write when that is not in ``book_dir`` (:attr:`ReproducePlan.left_out`).
 
     Returns
     -------
@@ -231,9 +266,12 @@ def make_plan(notebooks_dir, *, quick=False, workers=None, scheduler=None, profi
     for name in only:
         if name not in NOTEBOOKS:
             raise InputError(f"--only names an unknown notebook {name!r}; allowed: {', '.join(NOTEBOOKS)}")
+    check_skip(skip, only)
     for name in assignments:
         if only and name not in only:
             raise InputError(f"-p sets parameters of {name}, which --only leaves out")
+        if name in skip:
+            raise InputError(f"-p sets parameters of {name}, which --skip leaves out")
     base = {name: dict(QUICK_PARAMETERS.get(name, {})) if quick else {} for name in NOTEBOOKS}
     declared = {}
     for name in NOTEBOOKS:  # every name before any value; the engine's go only to the notebooks that have them
@@ -249,10 +287,13 @@ def make_plan(notebooks_dir, *, quick=False, workers=None, scheduler=None, profi
     requested = {name: {**base[name], **{k: v for k, v in engine.items() if k in declared[name]},
                         **assignments.get(name, {})} for name in NOTEBOOKS}
     typed = {name: _typed_values(name, requested[name], declared[name]) for name in NOTEBOOKS}
-    chosen = [n for n in NOTEBOOKS if not only or n in only]
-    names, added, skipped = _dependents(chosen, {name: v for name, (_, v) in typed.items()}, book_dir)
+    values = {name: v for name, (_, v) in typed.items()}
+    out = left_out(skip, values, book_dir)
+    chosen = [n for n in NOTEBOOKS if (not only or n in only) and n not in out]
+    names, added, skipped = _dependents(chosen, values, book_dir, exclude=out)
     return ReproducePlan(runs=[(name, typed[name][0]) for name in names],
-                         values={name: typed[name][1] for name in names}, added=added, skipped=skipped)
+                         values={name: typed[name][1] for name in names}, added=added, skipped=skipped,
+                         left_out=out)
 
 
 def check_prerequisites(plan, book_dir, *, build=True):
@@ -269,11 +310,11 @@ def check_prerequisites(plan, book_dir, *, build=True):
         written.update(_data(name, values, WRITES))
     if not build:
         return
-    others = [n for n in NOTEBOOKS if n not in plan.values]
+    others = [n for n in NOTEBOOKS if n not in plan.values and n not in plan.left_out]
     missing = [n for n in others if not (book_dir / f"{n}.ipynb").is_file()]
     if missing:
         raise InputError(f"the book needs {book_dir / (missing[0] + '.ipynb')}, which is missing; add --only "
-                         f"{missing[0]} (or drop --only to run every notebook)")
+                         f"{missing[0]} (or drop --only to run every notebook), or leave it out: --skip {missing[0]}")
     stale = stale_pages(book_dir, others)
     if stale:
         name, reasons = next(iter(stale.items()))
@@ -379,16 +420,54 @@ class Staging:
         shutil.rmtree(self.folder, ignore_errors=True)
 
 
-def _kept_failure(error, staging, name):
-    """The failure as the user sees it: the failed run kept beside the last good page."""
+@dataclass(frozen=True)
+class Again:
+    """The options of a run that a remedy repeats (the parameters that make the pages' keys)."""
+
+    quick: bool = False
+    profile: str | None = None
+    assignments: dict = field(default_factory=dict)
+
+    def command(self, flag, names, *, keep):
+        """``hazardval reproduce`` with ``flag NAME`` for each of ``names`` and the ``-p`` of the notebooks ``keep``
+        accepts."""
+        words = ["hazardval", "reproduce", *(word for name in names for word in (flag, name))]
+        words += ["--quick"] * self.quick + (["--profile", self.profile] if self.profile else [])
+        words += [f"-p {shlex.quote(f'{name}:{key}={value}')}" for name, values in self.assignments.items()
+                  if keep(name) for key, value in values.items()]
+        return " ".join(words)
+
+
+def failure_remedy(names, again=None, ename=None):
+    """What to do after the notebooks ``names`` failed: rerun them after the fix, or build the book without them
+    (first, for a stale checkpoint, how to discard it)."""
+    again = again or Again()
+    it = "it" if len(names) == 1 else "them"
+    rerun = f"rerun {it} after the fix: {again.command('--only', names, keep=lambda n: n in names)}"
+    # The notebook ran in the copy of book/; a checkpoint is discarded with its parameter.
+    if ename == "CheckpointError":
+        rerun = f"delete the checkpoint or pass -p {names[0]}:fresh=true ({rerun} -p {names[0]}:fresh=true)"
+    return f"{rerun}; or build the book without {it}: {again.command('--skip', names, keep=lambda n: n not in names)}"
+
+
+def _kept_failure(error, staging, name, again=None):
+    """The failure as the user sees it: the failed run kept beside the last good page, and the remedy."""
     kept, last = staging.book / f"{name}.failed.ipynb", staging.book / f"{name}.ipynb"
     if (staging.copy / f"{name}.ipynb").is_file():
         os.replace(staging.copy / f"{name}.ipynb", kept)
     unchanged = f"; {last} is unchanged" if last.is_file() else ""
-    # The notebook ran in the copy of book/; a checkpoint is discarded with its parameter.
-    remedy = f"delete the checkpoint or pass -p {name}:fresh=true" if error.ename == "CheckpointError" else None
     return NotebookFailed(name, error.ename, error.evalue, kept, cell=error.cell, line=error.line,
-                          note=f"{unchanged}; paths in the error are relative to book/", remedy=remedy)
+                          note=f"{unchanged}; paths in the error are relative to book/",
+                          remedy=failure_remedy([name], again, error.ename))
+
+
+def _run_failure(failures, again):
+    """The one error a run with ``failures`` (the :class:`NotebookFailed` of each failed notebook) ends with."""
+    first = failures[0]
+    others = "".join(f"; {f.notebook} failed too ({f.output})" for f in failures[1:])
+    return NotebookFailed(first.notebook, first.ename, first.evalue, first.output, cell=first.cell, line=first.line,
+                          note=first.note + others,
+                          remedy=failure_remedy([f.notebook for f in failures], again, first.ename))
 
 
 @contextlib.contextmanager
@@ -407,7 +486,7 @@ def _locked_book(root, needs, echo):
 
 
 def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, profile=None, only=(), assignments=None,
-                   build=True, pdf=None, force=False, progress=True, echo=print):
+                   build=True, pdf=None, force=False, progress=True, echo=print, skip=()):
     """Run the notebooks whose pages are out of date, then build the book (the Python form of
     ``hazardval reproduce``).
 
@@ -415,12 +494,15 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, profi
     ----------
     root : path-like, default "."
         Repository root: holds ``notebooks/``, ``book/`` and ``_config.yml``.
-    quick, workers, scheduler, profile, only, assignments
-        See :func:`make_plan`.
+    quick, workers, scheduler, profile, only, assignments, skip
+        See :func:`make_plan`; the book is then built without the pages ``skip`` leaves out
+        (:func:`hazardval.book.leave_out.book_without`).
     build : bool, default True
-        Build ``book/_build/html`` (warnings are errors) when a page or a book file changed.
+        Build ``book/_build/html`` (warnings are errors) when a page or a book file changed,
+        and no notebook failed.
     pdf : bool or None, default None
-        Typeset the PDF: None when a page it contains changed, True always, False never.
+        Typeset the PDF: None when a page it contains changed, True always, False never
+        (the PDF already there is kept).
     force : bool, default False
         Execute the chosen notebooks even when their pages are up to date (their readers
         still only when what they read changed).
@@ -437,35 +519,66 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, profi
 
     Raises
     ------
-    hazardval.errors.InputError, NotebookFailed, hazardval.book.BookBuildError
+    hazardval.errors.InputError, hazardval.book.BookBuildError
+    NotebookFailed
+        After the pages that succeeded were published (see the module docstring).
     """
+    check_skip(skip, only)
     root = Path(root).resolve()
     with _locked_book(root, ("notebooks/", "book/", "_config.yml"), echo) as book_dir:
         plan = make_plan(root / "notebooks", quick=quick, workers=workers, scheduler=scheduler, profile=profile,
-                         only=only, assignments=assignments, book_dir=book_dir)
-        for name, reads in plan.added.items():
-            echo(f"also running {name}: it reads {', '.join(reads)}, which this run may rewrite (if it changes)")
-        for name, lacking in plan.skipped.items():
-            echo(f"not running {name} (it also reads {', '.join(lacking)}, which is missing); its page, if any, "
-                 "will be stale")
+                         only=only, assignments=assignments, book_dir=book_dir, skip=skip)
+        _echo_plan(plan, skip, echo)
         check_prerequisites(plan, book_dir, build=build)
         staging = Staging(root)
         staging.close()  # a killed run's copy (its checkpoints go back into book/)
         start = time.perf_counter()
         published = False
+        again = Again(quick, profile, dict(assignments or {}))
         try:
             result = _reproduce_staged(root, plan, staging, build, pdf, force, progress, echo)
-            published = True
+            published = not result["failed"]  # a failed notebook's checkpoints go back into book/
         finally:
             staging.close(salvage=not published)
         result["total"] = time.perf_counter() - start
+        if result["failed"]:
+            raise _run_failure(result["failed"], again)
         return result
 
 
-def _reproduce_staged(root, plan, staging, build, pdf, force, progress, echo):
-    """Execute, in order, the planned notebooks whose page key changed, build, and publish."""
-    book_dir, seconds = root / "book", {}
+def _echo_plan(plan, skip, echo):
+    """Say which notebooks a plan adds or leaves out, and why."""
+    for name, reads in plan.added.items():
+        echo(f"also running {name}: it reads {', '.join(reads)}, which this run may rewrite (if it changes)")
+    for name, lacking in plan.skipped.items():
+        echo(f"not running {name} (it also reads {', '.join(lacking)}, which is missing); its page, if any, "
+             "will be stale")
+    for name, why in plan.left_out.items():
+        if name not in skip:
+            echo(f"leaving out {name} too: {why}")
+
+
+def _waits_for(name, plan, lost):
+    """``(dataset, writer)``: an input of ``name`` that a notebook of ``lost`` (failed or not run) would have
+    written, or None."""
+    for path in _data(name, plan.values[name], READS):
+        for writer in lost:
+            if path in _data(writer, plan.values[writer], WRITES):
+                return path, writer
+    return None
+
+
+def _run_pages(root, plan, staging, force, progress, echo):
+    """Execute, in order, the planned notebooks whose page key changed; a failed one does not stop the others,
+    only those that read what it would have written. Return ``(seconds, failures, not_run)``."""
+    book_dir, seconds, failed, not_run = root / "book", {}, {}, {}
     for name, params in plan.runs:
+        waits = _waits_for(name, plan, [*failed, *not_run])
+        if waits:
+            not_run[name] = waits
+            why = "failed" if waits[1] in failed else "was not run"
+            echo(f"not running {name}: it reads {waits[0]}, which {waits[1]} would have written ({waits[1]} {why})")
+            continue
         where = staging.copy if staging.copy.is_dir() else book_dir
         inputs = {path: dataset_identity(where / path) for path in _data(name, plan.values[name], READS)
                   if (where / path).is_file()}
@@ -486,29 +599,58 @@ def _reproduce_staged(root, plan, staging, build, pdf, force, progress, echo):
             run_notebook(name, params, notebooks_dir=root / "notebooks", book_dir=staging.copy, output=output,
                          progress=progress)
         except NotebookFailed as error:
-            raise _kept_failure(error, staging, name) from None
+            failed[name] = _kept_failure(error, staging, name)
+            echo(f"{name} failed (kept as {failed[name].output}); the notebooks that do not read what it writes "
+                 "go on")
+            continue
         record_key(output, key)
         seconds[name] = time.perf_counter() - t0
-    ran = list(seconds)
+    return seconds, failed, not_run
+
+
+def _page_moves(plan, staging, book_dir, ran, failed, not_run):
+    """The moves and removals that publish the pages ``ran`` and every dataset they wrote, but what a notebook of
+    ``failed`` wrote (nor its checkpoint: it goes back into book/ as a run's checkpoints do)."""
     moves = [(staging.copy / f"{name}.ipynb", book_dir / f"{name}.ipynb") for name in ran]
-    # Every planned page is now good (run or up to date): an older failed run of it is obsolete.
-    removals = [book_dir / f"{name}.failed.ipynb" for name, _ in plan.runs]
+    # Every planned page that is now good (run or up to date): an older failed run of it is obsolete.
+    removals = [book_dir / f"{name}.failed.ipynb" for name, _ in plan.runs if name not in failed and name not in not_run]
+    held = {path for name in failed for path in _data(name, plan.values[name], WRITES)}
     for data_dir in sorted({plan.values[name].get("data_dir", "data") for name in ran}):
         new, old = staging.copy / data_dir, book_dir / data_dir
         present = {entry.name for entry in new.iterdir()} if new.is_dir() else set()
-        moves += [(new / entry, old / entry) for entry in sorted(present) if not entry.startswith(".")]
+        moves += [(new / entry, old / entry) for entry in sorted(present) if not entry.startswith(".")
+                  and str(Path(data_dir) / entry.removesuffix(".partial")) not in held]
         # a checkpoint the run consumed
         removals += [entry for entry in (old.iterdir() if old.is_dir() else ())
                      if entry.name.endswith(".partial") and entry.name not in present]
+    return moves, removals
+
+
+def _reproduce_staged(root, plan, staging, build, pdf, force, progress, echo):
+    """Execute the planned notebooks whose page key changed, build (when none failed), and publish."""
+    book_dir = root / "book"
+    seconds, failed, not_run = _run_pages(root, plan, staging, force, progress, echo)
+    ran = list(seconds)
+    moves, removals = _page_moves(plan, staging, book_dir, ran, failed, not_run)
     html = made = None
-    if build:
+    if build and failed:
+        echo(f"not building the book: {', '.join(failed)} failed (book/_build keeps the last good book)")
+    elif build:
         staging.out.mkdir(parents=True, exist_ok=True)
-        book_moves, made = _book_steps(root, staging.copy if ran else book_dir, staging.out, pdf, False, echo,
-                                       seconds)
+        source = staging.copy if ran else book_dir
+        if plan.left_out:
+            from .leave_out import book_without
+
+            source = book_without(source, plan.left_out, staging.folder / "source")
+            echo(f"building the book without {', '.join(plan.left_out)}")
+        book_moves, made = _book_steps(root, source, staging.out, pdf, False, echo, seconds)
         moves += book_moves
         html = book_dir / "_build" / "html"
     publish(root, moves, removals)
-    return {"seconds": seconds, "ran": ran, "html": html, "pdf": made}
+    if failed and ran:
+        echo(f"published the pages that succeeded: {', '.join(ran)}")
+    return {"seconds": seconds, "ran": ran, "html": html, "pdf": made, "failed": list(failed.values()),
+            "not_run": list(not_run)}
 
 
 def _book_steps(root, source, out, pdf, force, echo, seconds):
@@ -539,19 +681,35 @@ def _book_steps(root, source, out, pdf, force, echo, seconds):
         done = publish_pdf(root, new_build / "html", book_dir=source, output_dir=out, echo=echo)
         if done is not None:
             seconds["pdf"], made = done["seconds"], done["pdf"]
-    pdf_key = key if made else None if rebuild else record.get("pdf")
+    kept = _carry_pdf(current_pdf, new_build / "html", echo) if rebuild and not made else None
+    # A kept PDF keeps its key: a later run that may typeset (the default) sees whether it is stale.
+    pdf_key = key if made else record.get("pdf") if kept or not rebuild else None
     (new_build / RECORD).write_text(json.dumps({"html": key, "pdf": pdf_key}))
     if rebuild:
-        return [(new_build, book_build)], current_pdf if made else None
+        return [(new_build, book_build)], current_pdf if made or kept else None
     moves = [(made, current_pdf)] if made else []
     return moves + [(new_build / RECORD, book_build / RECORD)], current_pdf if current_pdf.is_file() or made else None
 
 
-def build_existing(root=".", *, allow_stale=False, pdf=None, force=False, echo=print):
+def _carry_pdf(current, html, echo):
+    """Copy the PDF of the last build (``current``) into the new build's ``html`` folder, which will replace the
+    last build's: the HTML rebuilt without typesetting (``--no-pdf``, or a failed typesetting) keeps the PDF the
+    intro page links, which the run did not make. Return the copy, or None when there was no PDF."""
+    if not (current.is_file() or current.is_symlink()):
+        return None
+    shutil.copy2(current, html / current.name, follow_symlinks=False)
+    echo(f"kept the PDF supplement of the last build ({current.name}); it may be older than the pages, and a run "
+         "that typesets (without --no-pdf) replaces it")
+    return html / current.name
+
+
+def build_existing(root=".", *, allow_stale=False, pdf=None, force=False, echo=print, skip=()):
     """Build the book from the executed notebooks in ``book/`` (the Python form of ``hazardval build``).
 
     The HTML is rebuilt, and the PDF typeset, only when what they are made from changed
-    (see :func:`reproduce_book`'s ``pdf``), or with ``force``.
+    (see :func:`reproduce_book`'s ``pdf``), or with ``force``. The pages of ``skip``, and
+    the readers of what they write when that is not in ``book/``, are left out of the book
+    (:func:`hazardval.book.leave_out.book_without`).
 
     Returns
     -------
@@ -561,28 +719,47 @@ def build_existing(root=".", *, allow_stale=False, pdf=None, force=False, echo=p
     Raises
     ------
     hazardval.errors.InputError
-        A page is missing, a failed run, or stale (unless ``allow_stale``).
+        A page is missing, a failed run, or stale (unless ``allow_stale``); an unknown page to ``skip``.
     hazardval.book.BookBuildError
     """
+    check_skip(skip)
     root = Path(root).resolve()
     with _locked_book(root, ("book/", "_config.yml"), echo) as book_dir:
-        for name in NOTEBOOKS:  # a failed run first: the page is there, and it must not be built
-            failure = (book_dir / f"{name}.ipynb").is_file() and page_failure(book_dir / f"{name}.ipynb")
-            if failure:
-                raise InputError(f"{book_dir / (name + '.ipynb')} is a failed run ({failure}); the book keeps "
-                                 f"its last good build; rerun it: hazardval reproduce --only {name}")
-        missing = [n for n in NOTEBOOKS if not (book_dir / f"{n}.ipynb").is_file()]
-        if missing:
-            raise InputError(
-                f"{book_dir / (missing[0] + '.ipynb')} is missing; run it first, e.g. hazardval reproduce --only "
-                f"{missing[0]}, or from book/: papermill ../notebooks/{missing[0]}.ipynb {missing[0]}.ipynb")
-        for name, reasons in stale_pages(book_dir, NOTEBOOKS).items():
-            if not allow_stale:
-                raise InputError(f"{book_dir / (name + '.ipynb')} is stale ({reasons[0]}); rerun it "
-                                 f"(hazardval reproduce --only {name}) or pass --allow-stale")
-            echo(f"warning: {name} is stale ({reasons[0]})")
+        out_pages = left_out(skip, {}, book_dir)
+        for name, why in out_pages.items():
+            echo(f"leaving out {name}: {why}")
+        _check_pages(book_dir, [name for name in NOTEBOOKS if name not in out_pages], allow_stale, echo)
         seconds = {}
         with tempfile.TemporaryDirectory(prefix=".build-staging-", dir=root, ignore_cleanup_errors=True) as out:
-            moves, made = _book_steps(root, book_dir, Path(out), pdf, force, echo, seconds)
+            source = book_dir
+            if out_pages:
+                from .leave_out import book_without
+
+                source = book_without(book_dir, out_pages, Path(out) / "source")
+            moves, made = _book_steps(root, source, Path(out), pdf, force, echo, seconds)
             publish(root, moves)
         return {"html": book_dir / "_build" / "html", "pdf": made, "seconds": seconds}
+
+
+def _check_pages(book_dir, names, allow_stale, echo):
+    """Refuse a page of ``names`` that is a failed run or missing, or stale (unless ``allow_stale``)."""
+    for name in names:  # a failed run first: the page is there, and it must not be built
+        failure = (book_dir / f"{name}.ipynb").is_file() and page_failure(book_dir / f"{name}.ipynb")
+        if failure:
+            raise InputError(f"{book_dir / (name + '.ipynb')} is a failed run ({failure}); the book keeps "
+                             f"its last good build; rerun it: hazardval reproduce --only {name}, or build the "
+                             f"book without it: hazardval build --skip {name}")
+    missing = [n for n in names if not (book_dir / f"{n}.ipynb").is_file()]
+    if missing:
+        name = missing[0]
+        failed = book_dir / f"{name}.failed.ipynb"
+        last = f" (its last run failed: {failed})" if failed.is_file() else ""
+        raise InputError(
+            f"{book_dir / (name + '.ipynb')} is missing{last}; run it first, e.g. hazardval reproduce --only "
+            f"{name}, or from book/: papermill ../notebooks/{name}.ipynb {name}.ipynb; or build the book "
+            f"without it: hazardval build --skip {name}")
+    for name, reasons in stale_pages(book_dir, names).items():
+        if not allow_stale:
+            raise InputError(f"{book_dir / (name + '.ipynb')} is stale ({reasons[0]}); rerun it "
+                             f"(hazardval reproduce --only {name}) or pass --allow-stale")
+        echo(f"warning: {name} is stale ({reasons[0]})")
