@@ -41,6 +41,8 @@ class Fakes:
 
     def __init__(self, monkeypatch):
         self.executed, self.builds, self.pdfs = [], [], []
+        self.fail = set()  # notebooks that fail (after writing their page and a torn first dataset)
+        self.sources = []  # (_toc.yml, root page) of each build's source, as the build saw them
         monkeypatch.setattr(rp, "run_notebook", self.run_notebook)
         monkeypatch.setattr("hazardval.book.build.run_build", self.run_build)
         monkeypatch.setattr("hazardval.book.pdf.publish_pdf", self.publish_pdf)
@@ -50,6 +52,12 @@ class Fakes:
         notebook = nbformat.read(str(Path(notebooks_dir) / f"{name}.ipynb"), as_version=4)
         notebook.metadata["papermill"] = {"parameters": dict(parameters), "exception": None}
         nbformat.write(notebook, str(output))
+        if name in self.fail:
+            torn = Path(book_dir) / "data" / rp.WRITES.get(name, ("torn.nc",))[0]
+            torn.parent.mkdir(parents=True, exist_ok=True)
+            torn.write_text("torn")
+            raise rp.NotebookFailed(name, "StaleProfileError", "the shipped profile is not what this machine finds",
+                                    output, cell=9, line="check_profile(found)")
         for file in rp.WRITES.get(name, ()):
             target = Path(book_dir) / "data" / file
             target.parent.mkdir(parents=True, exist_ok=True)
@@ -63,6 +71,8 @@ class Fakes:
 
     def run_build(self, root, *, source_dir, config, output_base, **options):
         self.builds.append(Path(source_dir))
+        self.sources.append(tuple((Path(source_dir) / f).read_text() if (Path(source_dir) / f).is_file() else None
+                                  for f in ("_toc.yml", "intro.md")))
         html = Path(output_base) / "_build" / "html"
         html.mkdir(parents=True, exist_ok=True)
         (html / "index.html").write_text(f"built {len(self.builds)}")
@@ -160,10 +170,10 @@ def test_the_pdf_has_its_own_switch(tmp_path, capsys, monkeypatch):
     assert len(fakes.pdfs) == 1
     _reproduce(capsys, root, "--pdf")
     assert len(fakes.builds) == 1 and len(fakes.pdfs) == 2 and pdf.read_text() == "pdf 2"
-    # A page changed: HTML and PDF again, unless --no-pdf (then the old PDF is not kept with it).
+    # A page changed: HTML and PDF again, unless --no-pdf (then the last PDF is kept, with its own key).
     (root / "book" / "intro.md").write_text("# intro, changed\n")
     _reproduce(capsys, root, "--no-pdf")
-    assert len(fakes.builds) == 2 and len(fakes.pdfs) == 2 and not pdf.exists()
+    assert len(fakes.builds) == 2 and len(fakes.pdfs) == 2 and pdf.read_text() == "pdf 2"
     with pytest.raises(SystemExit) as done:
         main(["build", "--root", str(root)])
     assert done.value.code == 0
@@ -206,3 +216,181 @@ def test_a_failed_run_leaves_no_empty_checkpoint_behind(tmp_path):
     staging.salvage_checkpoints()
     staging.close()
     assert not (root / "book" / "data" / "stage1.nc.partial").exists()
+
+
+# --------------------------------------------------------------------------- a failed page, --skip, --no-pdf
+# (issue 20 items 3 and 6)
+def _fail(capsys, root, *args, command="reproduce"):
+    with pytest.raises(SystemExit) as done:
+        main([command, "--root", str(root), *(["--no-progress"] if command == "reproduce" else []), *args])
+    captured = capsys.readouterr()
+    assert done.value.code == 2, captured
+    return captured.out, captured.err
+
+
+def _book_root(tmp_path):
+    """A root whose book has the repository's own table of contents and intro page (their links included)."""
+    root = _root(tmp_path)
+    for name in ("_toc.yml", "intro.md"):
+        shutil.copy2(REPO / "book" / name, root / "book" / name)
+    return root
+
+
+def _chapters(toc_text):
+    import yaml
+
+    toc = yaml.safe_load(toc_text)
+    return [chapter["file"] for part in toc["parts"] for chapter in part["chapters"]]
+
+
+def test_a_failed_page_keeps_the_good_ones_and_the_next_run_executes_only_it(tmp_path, capsys, monkeypatch):
+    fakes = Fakes(monkeypatch)
+    root = _root(tmp_path)
+    book = root / "book"
+    fakes.fail = {"06_calibration"}
+    out, err = _fail(capsys, root)
+    # The explorer reads only Stage 1 and 2: it still ran, after the calibration failed.
+    assert fakes.executed == list(rp.NOTEBOOKS) and fakes.builds == [] and fakes.pdfs == []
+    H.one_line_error_text(err, "notebook 06_calibration failed in cell 9", "StaleProfileError",
+                          "06_calibration.failed.ipynb",
+                          "rerun it after the fix: hazardval reproduce --only 06_calibration",
+                          "or build the book without it: hazardval reproduce --skip 06_calibration")
+    assert "not building the book: 06_calibration failed" in out
+    good = [name for name in rp.NOTEBOOKS if name != "06_calibration"]
+    assert all(provenance.recorded_key(book / f"{name}.ipynb") for name in good)
+    assert not (book / "06_calibration.ipynb").exists() and (book / "06_calibration.failed.ipynb").is_file()
+    assert (book / "data" / "stage1.nc").is_file() and (book / "data" / "case_study.nc").is_file()
+    assert not (book / "data" / "calibration.nc").exists()  # what the failed run began to write is not published
+    assert not (book / "_build").exists()
+    assert sorted(p.name for p in root.iterdir()) == ["_config.yml", "book", "notebooks"]
+    # After the fix, the plain command executes the failed page only, then builds the book.
+    fakes.fail, fakes.executed = set(), []
+    _reproduce(capsys, root)
+    assert fakes.executed == ["06_calibration"] and len(fakes.builds) == 1
+    assert not (book / "06_calibration.failed.ipynb").exists()
+
+
+def test_the_readers_of_a_failed_page_are_not_run_and_run_after_the_fix(tmp_path, capsys, monkeypatch):
+    fakes = Fakes(monkeypatch)
+    root = _root(tmp_path)
+    fakes.fail = {"04_stage2"}
+    out, err = _fail(capsys, root)
+    assert fakes.executed == ["01_theory", "02_case_study", "03_stage1", "04_stage2", "06_calibration"]
+    assert ("not running 05_reproduction_report: it reads data/stage2.nc, which 04_stage2 would have written "
+            "(04_stage2 failed)") in out
+    assert "not running 07_explorer: it reads data/stage2.nc" in out
+    H.one_line_error_text(err, "notebook 04_stage2 failed", "hazardval reproduce --only 04_stage2",
+                          "hazardval reproduce --skip 04_stage2")
+    assert (root / "book" / "data" / "stage1.nc").is_file() and not (root / "book" / "data" / "stage2.nc").exists()
+    fakes.fail, fakes.executed = set(), []
+    _reproduce(capsys, root)
+    assert fakes.executed == ["04_stage2", "05_reproduction_report", "07_explorer"]
+
+
+def test_skip_leaves_a_page_out_of_the_run_and_the_book_names_it(tmp_path, capsys, monkeypatch):
+    fakes = Fakes(monkeypatch)
+    root = _book_root(tmp_path)
+    toc, intro = ((root / "book" / name).read_text() for name in ("_toc.yml", "intro.md"))
+    out = _reproduce(capsys, root, "--skip", "06_calibration")
+    assert fakes.executed == [n for n in rp.NOTEBOOKS if n != "06_calibration"] and len(fakes.builds) == 1
+    built_toc, built_intro = fakes.sources[0]
+    assert "06_calibration" not in _chapters(built_toc) and "07_explorer" in _chapters(built_toc)
+    assert "This build leaves out 06_calibration" in built_intro and "left out with --skip 06_calibration" in built_intro
+    assert "(06_calibration.ipynb)" not in built_intro and "Calibration (left out of this build)" in built_intro
+    assert "[Explorer](07_explorer.ipynb)" in built_intro
+    # The repository's own files are untouched, and nothing is left beside them.
+    assert (root / "book" / "_toc.yml").read_text() == toc and (root / "book" / "intro.md").read_text() == intro
+    assert sorted(p.name for p in root.iterdir()) == ["_config.yml", "book", "notebooks"]
+    assert "building the book without 06_calibration" in out
+    # The whole book again: only the skipped page runs, and the book is rebuilt with it.
+    fakes.executed.clear()
+    _reproduce(capsys, root)
+    assert fakes.executed == ["06_calibration"] and len(fakes.builds) == 2
+    assert "06_calibration" in _chapters(fakes.sources[1][0])
+
+
+def test_skip_takes_along_the_readers_whose_data_is_missing_only(tmp_path, capsys, monkeypatch):
+    fakes = Fakes(monkeypatch)
+    root = _book_root(tmp_path)
+    out = _reproduce(capsys, root, "--skip", "03_stage1")
+    assert fakes.executed == ["01_theory", "02_case_study", "04_stage2", "06_calibration"]
+    assert "leaving out 05_reproduction_report too: it reads data/stage1.nc, which 03_stage1 writes" in out
+    assert "leaving out 07_explorer too" in out
+    chapters = _chapters(fakes.sources[0][0])
+    assert not {"03_stage1", "05_reproduction_report", "07_explorer"} & set(chapters)
+    for name in ("03_stage1", "05_reproduction_report", "07_explorer"):
+        assert f"This build leaves out {name}" in fakes.sources[0][1]
+    # With Stage 1's data in book/, its readers run (and are built) though Stage 1 itself is left out.
+    _reproduce(capsys, root)
+    fakes.executed.clear()
+    _reproduce(capsys, root, "--skip", "03_stage1", "-p", "04_stage2:seeds=2")
+    assert fakes.executed == ["04_stage2", "05_reproduction_report", "07_explorer"]
+    chapters = _chapters(fakes.sources[-1][0])
+    assert "03_stage1" not in chapters and "05_reproduction_report" in chapters and "07_explorer" in chapters
+
+
+def test_a_bad_skip_is_one_line_before_any_work(tmp_path, capsys, monkeypatch):
+    fakes = Fakes(monkeypatch)
+    root = _root(tmp_path)
+    _, err = _fail(capsys, root, "--skip", "06_calib")
+    H.one_line_error_text(err, "--skip names an unknown page '06_calib'", "allowed: 01_theory", "07_explorer")
+    _, err = _fail(capsys, root, "--skip", "nope", command="build")
+    H.one_line_error_text(err, "--skip names an unknown page 'nope'", "allowed:")
+    _, err = _fail(capsys, root, "--skip", "03_stage1", "--only", "03_stage1")
+    H.one_line_error_text(err, "--skip and --only both name 03_stage1")
+    _, err = _fail(capsys, root, "--skip", "03_stage1", "-p", "03_stage1:seeds=2")
+    H.one_line_error_text(err, "-p sets parameters of 03_stage1, which --skip leaves out")
+    assert fakes.executed == [] and sorted(p.name for p in (root / "book").iterdir()) == ["intro.md"]
+
+
+def test_build_suggests_skip_for_a_failed_or_missing_page_and_builds_without_it(tmp_path, capsys, monkeypatch):
+    fakes = Fakes(monkeypatch)
+    root = _book_root(tmp_path)
+    fakes.fail = {"06_calibration"}
+    _fail(capsys, root)
+    _, err = _fail(capsys, root, command="build")
+    H.one_line_error_text(err, "06_calibration.ipynb is missing", "its last run failed",
+                          "06_calibration.failed.ipynb", "hazardval build --skip 06_calibration")
+    with pytest.raises(SystemExit) as done:
+        main(["build", "--root", str(root), "--skip", "06_calibration"])
+    assert done.value.code == 0 and len(fakes.builds) == 1
+    assert "06_calibration" not in _chapters(fakes.sources[0][0])
+    assert "This build leaves out 06_calibration" in fakes.sources[0][1]
+    # A page that is a failed run (plain papermill) says so too.
+    page = root / "book" / "07_explorer.ipynb"
+    notebook = nbformat.read(str(page), as_version=4)
+    notebook.metadata["papermill"]["exception"] = True
+    nbformat.write(notebook, str(page))
+    _, err = _fail(capsys, root, "--skip", "06_calibration", command="build")
+    H.one_line_error_text(err, "07_explorer.ipynb is a failed run", "hazardval build --skip 07_explorer")
+    assert sorted(p.name for p in root.iterdir()) == ["_config.yml", "book", "notebooks"]
+
+
+def test_no_pdf_keeps_the_pdf_of_the_last_build_and_its_link(tmp_path, capsys, monkeypatch):
+    from hazardval.book.build import RECORD, build_record
+
+    fakes = Fakes(monkeypatch)
+    root = _root(tmp_path)
+    pdf = root / "book" / "_build" / "html" / "hazardval-supplement.pdf"
+    _reproduce(capsys, root)
+    pdf.write_bytes(b"%PDF-1.7 the typeset supplement\x00\xff")
+    typeset_for = build_record(root / "book" / "_build")["pdf"]
+    for command in (["build", "--force", "--no-pdf"], ["reproduce", "--no-progress", "--no-pdf"]):
+        (root / "book" / "intro.md").write_text(f"# intro, changed for {command[0]}\n")
+        builds = len(fakes.builds)
+        with pytest.raises(SystemExit) as done:
+            main([*command, "--root", str(root)])
+        out = capsys.readouterr().out
+        assert done.value.code == 0 and len(fakes.builds) == builds + 1 and len(fakes.pdfs) == 1
+        assert pdf.read_bytes() == b"%PDF-1.7 the typeset supplement\x00\xff", command
+        assert "kept the PDF supplement of the last build" in out
+        record = json.loads((root / "book" / "_build" / RECORD).read_text())
+        assert record["pdf"] == typeset_for != record["html"]  # the PDF's own key: stale now
+    # The next run that may typeset sees it stale and typesets it, without rebuilding the HTML.
+    _reproduce(capsys, root)
+    assert len(fakes.pdfs) == 2 and pdf.read_text() == "pdf 2" and len(fakes.builds) == 3
+    # No PDF before: none after.
+    pdf.unlink()
+    (root / "book" / "intro.md").write_text("# intro, once more\n")
+    _reproduce(capsys, root, "--no-pdf")
+    assert not pdf.exists() and build_record(root / "book" / "_build")["pdf"] is None
