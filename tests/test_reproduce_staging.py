@@ -322,3 +322,61 @@ def test_a_killed_run_leaves_its_kernel_files_in_the_staging_folder_only(tmp_pat
                 os.kill(pid, signal.SIGKILL)
             except OSError:
                 pass
+
+
+# --------------------------------------------------------------------------- --skip (issue 20 item 3)
+def test_skip_leaves_pages_out_of_the_plan_with_the_readers_that_lack_its_data(tmp_path):
+    plan = rp.make_plan(NOTEBOOKS, skip=["06_calibration"], book_dir=tmp_path)
+    assert [name for name, _ in plan.runs] == [n for n in rp.NOTEBOOKS if n != "06_calibration"]
+    assert plan.left_out == {"06_calibration": "left out with --skip 06_calibration"}
+    # Stage 2 left out and its data not in book/: its readers are left out too, and say why.
+    plan = rp.make_plan(NOTEBOOKS, skip=["04_stage2"], book_dir=tmp_path)
+    assert [name for name, _ in plan.runs] == ["01_theory", "02_case_study", "03_stage1", "06_calibration"]
+    assert plan.left_out["07_explorer"] == "it reads data/stage2.nc, which 04_stage2 writes and which is not in book/"
+    # ... with it there, they run.
+    _tiny_data(tmp_path)
+    plan = rp.make_plan(NOTEBOOKS, skip=["04_stage2"], book_dir=tmp_path)
+    assert list(plan.left_out) == ["04_stage2"] and "07_explorer" in plan.values
+    # A skipped reader is not brought along by a rerun writer.
+    plan = rp.make_plan(NOTEBOOKS, only=["04_stage2"], skip=["05_reproduction_report"], book_dir=tmp_path)
+    assert [name for name, _ in plan.runs] == ["04_stage2", "07_explorer"]
+
+
+def test_a_book_without_some_pages_has_its_own_toc_links_and_note(tmp_path):
+    from hazardval.book.leave_out import book_without, toc_without, unlinked
+
+    toc = {"root": "intro", "parts": [{"caption": "A", "chapters": [{"file": "x", "sections": [{"file": "y"}]}]},
+                                      {"caption": "B", "chapters": [{"file": "z.ipynb"}]}]}
+    assert toc_without(toc, ["y", "z"]) == {"root": "intro", "parts": [{"caption": "A", "chapters": [{"file": "x"}]}]}
+    assert unlinked("see [the report](05_report.ipynb#table-1) and [x](x.md)", ["05_report"]) == \
+        "see the report (left out of this build) and [x](x.md)"
+    source = tmp_path / "book"
+    shutil.copytree(REPO / "book", source, ignore=shutil.ignore_patterns("_build", "data"))
+    page = nbformat.v4.new_notebook(cells=[nbformat.v4.new_markdown_cell("# Calibration: the unstated settings")])
+    nbformat.write(page, str(source / "06_calibration.ipynb"))
+    before = {p.name: p.read_bytes() for p in source.iterdir() if p.is_file()}
+    target = book_without(source, {"06_calibration": "left out with --skip 06_calibration"}, tmp_path / "source")
+    assert not (target / "06_calibration.ipynb").exists() and (target / "model.md").is_file()
+    assert "06_calibration" not in (target / "_toc.yml").read_text()
+    intro = (target / "intro.md").read_text()
+    assert intro.splitlines()[0] == (source / "intro.md").read_text().splitlines()[0]  # the note is under the title
+    assert ("**This build leaves out 06_calibration (Calibration: the unstated settings): left out with --skip "
+            "06_calibration.**") in intro
+    assert "Calibration (left out of this build)" in intro and "(06_calibration.ipynb)" not in intro
+    assert {p.name: p.read_bytes() for p in source.iterdir() if p.is_file()} == before  # book/ untouched
+
+
+@pytest.mark.slow
+def test_a_book_built_without_its_notebooks_names_them_and_builds_clean(tmp_path, capsys):
+    """The real build (warnings are errors) of the book's own pages with every notebook left out."""
+    root = _mini_root(tmp_path, sources=True)
+    toc = (root / "book" / "_toc.yml").read_text()
+    skips = [word for name in rp.NOTEBOOKS for word in ("--skip", name)]
+    status, out, err = _invoke(capsys, "build", "--root", str(root), "--no-pdf", *skips)
+    assert status == 0, err
+    html = root / "book" / "_build" / "html"
+    index = (html / "intro.html").read_text()
+    assert "This build leaves out 06_calibration" in index and "This build leaves out 01_theory" in index
+    assert not (html / "06_calibration.html").exists() and (html / "model.html").is_file()
+    assert (root / "book" / "_toc.yml").read_text() == toc
+    assert sorted(p.name for p in root.iterdir()) == ["_config.yml", "book", "notebooks"]

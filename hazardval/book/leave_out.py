@@ -82,7 +82,7 @@ def page_title(page: Path) -> str | None:
 
     try:
         notebook = nbformat.read(str(page), as_version=4)
-    except (OSError, ValueError):
+    except Exception:  # noqa: BLE001 - a damaged page has no title; the note names it without one
         return None
     for cell in notebook.cells:
         if cell.cell_type == "markdown":
