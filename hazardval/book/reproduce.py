@@ -9,14 +9,26 @@
   are rebuilt only when :func:`hazardval.book.provenance.book_digest` changes.
 * The notebooks run under papermill in a staging copy of ``book/`` (``.book-staging/``: their
   working directory, which also holds the kernel's connection file and sockets), and the book
-  is built from the copy. Only when everything succeeded are the new pages, datasets and HTML
-  moved into ``book/``, under a journal that the next run finishes if this one is killed
-  (:func:`hazardval.book.build.publish`). A failing notebook stops the run with its name, cell
-  and error; its executed copy is kept as ``book/NN.failed.ipynb`` beside the last good
-  ``book/NN.ipynb``, which is unchanged, and the sweeps' checkpoints are kept for a resume.
+  is built from the copy. The new pages, datasets and HTML are moved into ``book/`` under a
+  journal that the next run finishes if this one is killed (:func:`hazardval.book.build.publish`).
+* A failing notebook does not sink the others. Its executed copy is kept as
+  ``book/NN.failed.ipynb`` beside the last good ``book/NN.ipynb``, which is unchanged, and its
+  sweeps' checkpoints are kept for a resume; what it began to write is not published. The
+  notebooks that read a dataset it would have written (:data:`READS`, :data:`WRITES`) are not
+  run (the run says so); the others still run. The pages that succeeded are published with
+  every dataset they wrote, the book is not built, and the run ends with the notebook's name,
+  cell and error, and the remedy: rerun it after the fix (``--only NN``) or build the book
+  without it (``--skip NN``). Their page keys make the next run execute only the failed page
+  and the pages that read it.
+* ``--skip NN`` leaves a notebook out of the run and of the book, with the notebooks that
+  read what it writes when that is not in ``book/`` (:func:`left_out`); the book is built from
+  a generated source (:func:`hazardval.book.leave_out.book_without`: its own ``_toc.yml``
+  without them, and a note under the intro page's title naming each one and why).
+* ``--no-pdf`` (or a failed typesetting) keeps the PDF of the last build, with its own key in
+  the build record, so a later run that may typeset sees it stale (:func:`_carry_pdf`).
 * :func:`build_existing` (the command ``hazardval build``) builds the HTML (and
   PDF) from the executed notebooks already in ``book/`` (e.g. after plain ``papermill``
-  runs), refusing missing, failed or stale pages.
+  runs), refusing missing, failed or stale pages (``--skip`` leaves pages out there too).
 """
 
 from __future__ import annotations
