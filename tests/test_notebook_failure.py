@@ -39,3 +39,6 @@ def test_the_remedy_repeats_the_options_that_make_the_pages():
             "-p 06_calibration:budget=8;") in remedy
     assert remedy.endswith("hazardval reproduce --skip 06_calibration --quick --profile spec -p 03_stage1:seeds=2")
     assert "them" in failure_remedy(["02_case_study", "06_calibration"])
+    # Values given from Python are written as -p reads them.
+    remedy = failure_remedy(["03_stage1"], Again(assignments={"03_stage1": {"seeds": 2, "objectives": ["a", "b"]}}))
+    assert "-p 03_stage1:seeds=2 -p '03_stage1:objectives=[\"a\", \"b\"]'" in remedy

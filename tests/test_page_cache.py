@@ -287,6 +287,22 @@ def test_the_readers_of_a_failed_page_are_not_run_and_run_after_the_fix(tmp_path
     assert fakes.executed == ["04_stage2", "05_reproduction_report", "07_explorer"]
 
 
+def test_two_failed_pages_are_named_in_the_one_line_and_in_its_remedy(tmp_path, capsys, monkeypatch):
+    fakes = Fakes(monkeypatch)
+    root = _root(tmp_path)
+    fakes.fail = {"02_case_study", "06_calibration"}
+    _, err = _fail(capsys, root)
+    assert fakes.executed == list(rp.NOTEBOOKS)
+    H.one_line_error_text(err, "notebook 02_case_study failed in cell 9", "06_calibration failed too",
+                          "06_calibration.failed.ipynb",
+                          "rerun them after the fix: hazardval reproduce --only 02_case_study --only 06_calibration",
+                          "or build the book without them: hazardval reproduce --skip 02_case_study --skip "
+                          "06_calibration")
+    fakes.fail, fakes.executed = set(), []
+    _reproduce(capsys, root)
+    assert fakes.executed == ["02_case_study", "06_calibration"]
+
+
 def test_skip_leaves_a_page_out_of_the_run_and_the_book_names_it(tmp_path, capsys, monkeypatch):
     fakes = Fakes(monkeypatch)
     root = _book_root(tmp_path)

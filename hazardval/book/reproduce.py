@@ -445,9 +445,14 @@ class Again:
         accepts."""
         words = ["hazardval", "reproduce", *(word for name in names for word in (flag, name))]
         words += ["--quick"] * self.quick + (["--profile", self.profile] if self.profile else [])
-        words += [f"-p {shlex.quote(f'{name}:{key}={value}')}" for name, values in self.assignments.items()
-                  if keep(name) for key, value in values.items()]
+        words += [f"-p {shlex.quote(f'{name}:{key}={_typed_text(value)}')}"
+                  for name, values in self.assignments.items() if keep(name) for key, value in values.items()]
         return " ".join(words)
+
+
+def _typed_text(value):
+    """A parameter value as ``-p`` takes it: as typed, else as JSON (lists, dicts, numbers, null)."""
+    return value if isinstance(value, str) else json.dumps(value)
 
 
 def failure_remedy(names, again=None, ename=None):
