@@ -311,7 +311,8 @@ def test_skip_leaves_a_page_out_of_the_run_and_the_book_names_it(tmp_path, capsy
     assert fakes.executed == [n for n in rp.NOTEBOOKS if n != "06_calibration"] and len(fakes.builds) == 1
     built_toc, built_intro = fakes.sources[0]
     assert "06_calibration" not in _chapters(built_toc) and "07_explorer" in _chapters(built_toc)
-    assert "This build leaves out 06_calibration" in built_intro and "left out with --skip 06_calibration" in built_intro
+    assert "This build leaves out 06_calibration" in built_intro
+    assert "left out with --skip 06_calibration" in built_intro
     assert "(06_calibration.ipynb)" not in built_intro and "Calibration (left out of this build)" in built_intro
     assert "[Explorer](07_explorer.ipynb)" in built_intro
     # The repository's own files are untouched, and nothing is left beside them.

@@ -630,7 +630,8 @@ def _page_moves(plan, staging, book_dir, ran, failed, not_run):
     ``failed`` wrote (nor its checkpoint: it goes back into book/ as a run's checkpoints do)."""
     moves = [(staging.copy / f"{name}.ipynb", book_dir / f"{name}.ipynb") for name in ran]
     # Every planned page that is now good (run or up to date): an older failed run of it is obsolete.
-    removals = [book_dir / f"{name}.failed.ipynb" for name, _ in plan.runs if name not in failed and name not in not_run]
+    removals = [book_dir / f"{name}.failed.ipynb" for name, _ in plan.runs
+                if name not in failed and name not in not_run]
     held = {path for name in failed for path in _data(name, plan.values[name], WRITES)}
     for data_dir in sorted({plan.values[name].get("data_dir", "data") for name in ran}):
         new, old = staging.copy / data_dir, book_dir / data_dir
