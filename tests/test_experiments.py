@@ -570,3 +570,28 @@ def test_fingerprint_tells_apart_different_prior_maps():
     assert str(prior_a) == str(prior_b)
     assert fingerprint(a) != fingerprint(b)
     assert fingerprint(a) == fingerprint(stage("stage1", seeds=1, scenario={"grid_size": 40, "prior": 0.5}))
+
+
+def test_a_datasets_identity_follows_its_values_and_result_attributes_not_its_run_time(schema_run, tmp_path):
+    # The page keys and the stale check use dataset_identity: a rewritten value or result
+    # attribute changes it (the pages that read it run again), a rerun's time or command does not.
+    from hazardval.book.provenance import dataset_identity
+    from hazardval.experiments import write_dataset
+
+    _, ds = schema_run
+    write_dataset(ds.copy(deep=True), tmp_path / "a.nc")
+    base = dataset_identity(tmp_path / "a.nc")
+    for change in ({"created": "2030-01-01T00:00:00+00:00"}, {"command": "hazardval sweep stage1 --seeds 3"}):
+        again = ds.copy(deep=True)
+        again.attrs.update(change)
+        write_dataset(again, tmp_path / "b.nc")
+        assert dataset_identity(tmp_path / "b.nc") == base, change
+    for change in ({"profile": "calibrated"}, {"analysis_parameters": '{"n_boot": 10}'}):
+        again = ds.copy(deep=True)
+        again.attrs.update(change)
+        write_dataset(again, tmp_path / "c.nc")
+        assert dataset_identity(tmp_path / "c.nc") != base, change
+    again = ds.copy(deep=True)
+    again["losses"].values[0, 0, 0, 0, 0] += 1e-9
+    write_dataset(again, tmp_path / "d.nc")
+    assert dataset_identity(tmp_path / "d.nc") != base

@@ -16,7 +16,8 @@ import hashlib
 import json
 from pathlib import Path
 
-from ..experiments.schema import ANALYSIS_ATTR, OBJECTIVE_DIM, VOLATILE_ATTRS, load_dataset, scenario_parameters
+from ..experiments.schema import (ANALYSIS_ATTR, OBJECTIVE_DIM, VOLATILE_ATTRS, content_checksum, load_dataset,
+                                  scenario_parameters)
 from ..experiments.stages import STAGES
 from ..model.scenario import Scenario
 
@@ -31,27 +32,21 @@ def _load(dataset):
 
 
 def dataset_identity(dataset) -> str:
-    """What identifies a dataset's numbers: its sweep fingerprint (with the analysis
-    parameters recorded by the stage notebook), or a digest of its contents.
+    """What identifies a dataset's numbers: its sweep fingerprint (if any) and its content
+    checksum (:func:`~hazardval.experiments.schema.content_checksum`: every value and attribute,
+    the analysis parameters a stage notebook recorded included) without the attributes that
+    differ between two runs of the same sweep (time, command line, machine).
 
     Parameters
     ----------
     dataset : xarray.Dataset or path-like
+        A path is read with :func:`~hazardval.experiments.schema.load_dataset`, which refuses a
+        dataset without its checksum or that does not match it.
     """
     dataset = _load(dataset)
-    attrs = dataset.attrs
-    digest = hashlib.blake2b(digest_size=8)
-    if "fingerprint" in attrs:
-        digest.update(str(attrs["fingerprint"]).encode())
-        digest.update(str(attrs.get(ANALYSIS_ATTR, "")).encode())
-        return f"{attrs['fingerprint'][:12]}-{digest.hexdigest()[:8]}"
-    for name in sorted(dataset.variables):
-        variable = dataset[name]
-        digest.update(name.encode() + b"\0" + str(variable.dims).encode())
-        digest.update(variable.values.tobytes() if variable.dtype.kind != "O" else repr(variable.values.tolist()).encode())
-    stable = {k: str(v) for k, v in attrs.items() if k not in VOLATILE_ATTRS}
-    digest.update(json.dumps(stable, sort_keys=True).encode())
-    return f"content-{digest.hexdigest()}"
+    content = content_checksum(dataset, ignore=VOLATILE_ATTRS).partition(":")[2]
+    fingerprint = dataset.attrs.get("fingerprint")
+    return f"{str(fingerprint)[:12]}-{content[:16]}" if fingerprint else f"content-{content}"
 
 
 def sweep_settings(dataset) -> dict:

@@ -133,11 +133,11 @@ def _canonical(value):
     return np.asarray(value).tolist() if isinstance(value, (np.ndarray, np.generic, list, tuple, bool)) else value
 
 
-def content_checksum(dataset) -> str:
+def content_checksum(dataset, ignore=()) -> str:
     """A checksum of the dataset's content: every data variable and coordinate (its name, type,
     shape, bytes, strings as UTF-8, and its attributes) and every dataset attribute but the
-    checksum itself, in name order. So a changed value, label, profile, command or recorded
-    parameter changes it."""
+    checksum itself and those named in ``ignore``, in name order. So a changed value, label,
+    profile, command or recorded parameter changes it."""
     digest = hashlib.blake2b(digest_size=16)
     for name in sorted(map(str, dataset.variables)):
         variable = dataset[name]
@@ -146,7 +146,8 @@ def content_checksum(dataset) -> str:
         data = "\0".join(map(str, values.ravel().tolist())).encode() if text else np.ascontiguousarray(values).tobytes()
         digest.update(f"{name}|{'str' if text else values.dtype.str}|{values.shape}|".encode() + data)
         digest.update(_attrs_text(variable.attrs).encode())
-    digest.update(_attrs_text({k: v for k, v in dataset.attrs.items() if k != CHECKSUM_ATTR}).encode())
+    skipped = {CHECKSUM_ATTR, *ignore}
+    digest.update(_attrs_text({k: v for k, v in dataset.attrs.items() if k not in skipped}).encode())
     return CHECKSUM_SCHEME + digest.hexdigest()
 
 
