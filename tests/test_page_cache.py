@@ -153,8 +153,59 @@ def test_a_source_or_code_change_changes_the_key(tmp_path, monkeypatch):
     assert provenance.page_key(source, values, {}) != key
     nbformat.write(nbformat.read(str(NOTEBOOKS / "03_stage1.ipynb"), as_version=4), str(source))
     assert provenance.page_key(source, values, {}) == key
-    monkeypatch.setattr(provenance, "code_digest", lambda: "other code")
+    monkeypatch.setattr(provenance, "code_digest", lambda **options: "other code")
     assert provenance.page_key(source, values, {}) != key
+
+
+def test_a_prose_edit_keeps_the_key_a_code_edit_changes_it(tmp_path):
+    root = _root(tmp_path)
+    source = root / "notebooks" / "03_stage1.ipynb"
+    key = provenance.page_key(source, {}, {})
+    notebook = nbformat.read(str(source), as_version=4)
+    markdown = next(i for i, cell in enumerate(notebook.cells) if cell.cell_type == "markdown")
+    notebook.cells[markdown].source += "\n\nA new sentence."
+    nbformat.write(notebook, str(source))
+    assert provenance.page_key(source, {}, {}) == key
+    code = next(i for i, cell in enumerate(notebook.cells) if cell.cell_type == "code")
+    notebook.cells[code].source += "\n"
+    nbformat.write(notebook, str(source))
+    assert provenance.page_key(source, {}, {}) != key
+
+
+def test_the_build_only_modules_are_out_of_the_page_key_but_in_the_books(monkeypatch, tmp_path):
+    package = REPO / "hazardval"
+    for name in provenance.BUILD_ONLY:  # every listed file exists (a renamed one would be keyed again)
+        assert (package / name).is_file(), name
+    copy = tmp_path / "hazardval"
+    shutil.copytree(package, copy, ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+    monkeypatch.setattr(provenance, "__file__", str(copy / "book" / "provenance.py"))
+    pages, book = provenance.code_digest(pages=True), provenance.code_digest()
+    (copy / "book" / "pdf.py").write_text((copy / "book" / "pdf.py").read_text() + "\n# typesetting only\n")
+    assert provenance.code_digest(pages=True) == pages and provenance.code_digest() != book
+    (copy / "book" / "charts.py").write_text((copy / "book" / "charts.py").read_text() + "\n# a chart\n")
+    assert provenance.code_digest(pages=True) != pages
+
+
+def test_a_markdown_edit_is_published_without_executing_the_page(tmp_path, capsys, monkeypatch):
+    fakes = Fakes(monkeypatch)
+    root = _root(tmp_path)
+    _reproduce(capsys, root)
+    page = root / "book" / "03_stage1.ipynb"
+    key = provenance.recorded_key(page)
+    source = root / "notebooks" / "03_stage1.ipynb"
+    notebook = nbformat.read(str(source), as_version=4)
+    index = next(i for i, cell in enumerate(notebook.cells) if cell.cell_type == "markdown")
+    notebook.cells[index].source += "\n\nA sentence added by hand."
+    nbformat.write(notebook, str(source))
+    fakes.executed.clear()
+    out = _reproduce(capsys, root)
+    assert fakes.executed == [] and "03_stage1: code up to date" in out and "prose refreshed" in out
+    assert len(fakes.builds) == 2  # the page changed: the HTML is built again
+    published = nbformat.read(str(page), as_version=4)
+    assert "A sentence added by hand." in "".join(c.source for c in published.cells if c.cell_type == "markdown")
+    assert provenance.recorded_key(page) == key
+    out = _reproduce(capsys, root)  # and then it is up to date
+    assert fakes.executed == [] and "prose refreshed" not in out and len(fakes.builds) == 2
 
 
 def test_the_pdf_has_its_own_switch(tmp_path, capsys, monkeypatch):

@@ -215,18 +215,56 @@ def _tree_digest(folder, skip) -> str:
     return digest.hexdigest()
 
 
-def code_digest() -> str:
-    """A digest of the installed ``hazardval`` package's files (code, profiles, templates)."""
-    return _tree_digest(Path(__file__).resolve().parents[1], lambda path: "__pycache__" in path.parts)
+#: The package's files that drive, build or typeset the book and never run in a page's kernel, so
+#: they cannot change a page's outputs: not part of a page's key (they are part of the book's).
+BUILD_ONLY = ("cli.py", "bench.py", "book/build.py", "book/bundle.py", "book/directives.py", "book/leave_out.py",
+              "book/pdf.py", "book/reproduce.py", "book/sphinx_ext.py", "book/typst_markup.py",
+              "book/resources/supplement.typ")
+
+
+def code_digest(pages=False) -> str:
+    """A digest of the installed ``hazardval`` package's files (code, profiles, templates); with
+    ``pages``, only those a page's kernel runs (all but :data:`BUILD_ONLY`)."""
+    def skip(path):
+        return "__pycache__" in path.parts or (pages and path.as_posix() in BUILD_ONLY)
+
+    return _tree_digest(Path(__file__).resolve().parents[1], skip)
 
 
 def notebook_digest(path) -> str:
-    """A digest of a source notebook's cells and kernel (outputs and ids do not count)."""
+    """A digest of what a source notebook executes: its code cells and kernel (its prose, outputs
+    and ids do not count: an edit of a markdown cell is refreshed without executing the page,
+    :func:`refresh_prose`)."""
     import nbformat
 
     notebook = nbformat.read(str(path), as_version=4)
     return _digest({"kernel": notebook.metadata.get("kernelspec", {}).get("name"),
-                    "cells": [(cell.cell_type, cell.source) for cell in notebook.cells]})
+                    "code": [cell.source for cell in notebook.cells if cell.cell_type == "code"]})
+
+
+def _source_cells(executed):
+    """The cells of an executed notebook that come from its source (papermill's added cells left out)."""
+    return [cell for cell in executed.cells
+            if not any(tag in cell.get("metadata", {}).get("tags", []) for tag in _ADDED_TAGS)]
+
+
+def refresh_prose(executed, source, output=None) -> bool:
+    """Whether the markdown cells of the source notebook ``source`` differ from those of the
+    executed page ``executed`` (their code cells are the same: same page key); with ``output``,
+    the page with the new markdown is written there."""
+    import nbformat
+
+    page, new = nbformat.read(str(executed), as_version=4), nbformat.read(str(source), as_version=4)
+    cells = _source_cells(page)
+    if [c.cell_type for c in cells] != [c.cell_type for c in new.cells]:
+        return False  # another layout of cells: not a prose edit (the key then differs anyway)
+    changed = False
+    for cell, fresh in zip(cells, new.cells):
+        if cell.cell_type == "markdown" and cell.source != fresh.source:
+            cell.source, changed = fresh.source, True
+    if changed and output is not None:
+        nbformat.write(page, str(output))
+    return changed
 
 
 def page_key(source, values, inputs) -> str:
@@ -242,7 +280,7 @@ def page_key(source, values, inputs) -> str:
         ``{dataset path: identity}`` of the datasets the notebook reads
         (:func:`dataset_identity`).
     """
-    return _digest({"notebook": notebook_digest(source), "code": code_digest(), "inputs": inputs,
+    return _digest({"notebook": notebook_digest(source), "code": code_digest(pages=True), "inputs": inputs,
                     "parameters": {k: v for k, v in values.items() if k not in RUN_ONLY}})
 
 
@@ -277,15 +315,11 @@ _ADDED_TAGS = ("injected-parameters", "papermill-error-cell-tag")
 def failed_cell(executed) -> tuple:
     """``(index in the source notebook, first source line, error)`` of the cell of an executed
     notebook (an ``nbformat`` node) that raised, or ``(None, "", "")``."""
-    index = 0
-    for cell in executed.cells:
-        if any(tag in cell.get("metadata", {}).get("tags", []) for tag in _ADDED_TAGS):
-            continue
+    for index, cell in enumerate(_source_cells(executed)):
         for output in cell.get("outputs", []):
             if output.get("output_type") == "error":
                 first = (str(output.get("evalue", "")).strip().splitlines() or [""])[0]
                 return index, (cell.source.strip().splitlines() or [""])[0], f"{output.get('ename')}: {first}"
-        index += 1
     return None, "", ""
 
 

@@ -51,7 +51,7 @@ from ..experiments.progress import NOTEBOOK_ENV
 from . import parameters as P
 from .build import publish  # build.run_build and build.finish_publish are looked up when called (tests replace them)
 from .provenance import (book_digest, dataset_identity, failed_cell, page_failure, page_key, record_key, recorded_key,
-                         stale_pages)
+                         refresh_prose, stale_pages)
 
 
 #: The book's notebooks, in the order they run.
@@ -603,7 +603,11 @@ def _run_pages(root, plan, staging, force, progress, echo):
         page = book_dir / f"{name}.ipynb"
         if ((not force or name in plan.added) and page.is_file() and recorded_key(page) == key
                 and page_failure(page) is None and not stale_pages(book_dir, [name])):
-            echo(f"{name}: up to date (key {key[:12]})")
+            if _prose_refreshed(root, name, staging):
+                seconds[name] = 0.0  # published as a page that ran: its prose is new, its outputs are not
+                echo(f"{name}: code up to date (key {key[:12]}); its prose refreshed from the notebook")
+            else:
+                echo(f"{name}: up to date (key {key[:12]})")
             continue
         if not staging.copy.is_dir():
             staging.prepare()
@@ -623,6 +627,18 @@ def _run_pages(root, plan, staging, force, progress, echo):
         record_key(output, key)
         seconds[name] = time.perf_counter() - t0
     return seconds, failed, not_run
+
+
+def _prose_refreshed(root, name, staging) -> bool:
+    """Whether the source notebook's markdown differs from the executed page's; if so the staged page
+    gets the new prose (:func:`~hazardval.book.provenance.refresh_prose`), its outputs unchanged."""
+    source = root / "notebooks" / f"{name}.ipynb"
+    if not refresh_prose(root / "book" / f"{name}.ipynb", source):
+        return False
+    if not staging.copy.is_dir():
+        staging.prepare()
+    staged = staging.copy / f"{name}.ipynb"
+    return refresh_prose(staged, source, staged)
 
 
 def _page_moves(plan, staging, book_dir, ran, failed, not_run):
