@@ -157,7 +157,7 @@ def sweep(stage, seeds, workers, scheduler, out, resume, progress, profile, limi
     definition = get_stage(stage, profile=profile, **{k: v for k, v in facets.items() if v is not None})
     # Every check before the default folder is made: a refused sweep creates nothing.
     estimate_cost(definition, workers=workers, scheduler=scheduler, limits=limits)
-    validate_stage(definition)
+    validate_stage(definition, limits)
     out = _output(out, f"{stage}.nc")
     dataset = run_sweep(definition, out=out, workers=workers, scheduler=scheduler, fresh=not resume,
                         progress=progress, command=_command(), limits=limits, dask_timeout=dask_timeout,

@@ -9,9 +9,11 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+from numba import njit
 
 from .._deprecated import renamed, renamed_keywords
 from ..errors import InputError
+from ..experiments.cost import BOOTSTRAP_BLOCK_BYTES, BOOTSTRAP_WHOLE_BYTES
 from ..experiments.schema import OBJECTIVE_DIM, SCENARIO_DIMS, scenario_parameters
 from ..experiments.stages import SCENARIO_KEYS
 from ..model.objectives import parse_objective
@@ -102,6 +104,48 @@ def _seed_resample_counts(n_boot, n_scenarios_, n_seeds, seed):
     return np.bincount(flat.ravel(), minlength=n_boot * n_scenarios_ * n_seeds).reshape(n_boot, -1).astype(float)
 
 
+def _resampled_means(values, n_boot, n_scenarios_, n_seeds, seed, block_bytes=BOOTSTRAP_BLOCK_BYTES):
+    """``(n_boot, columns)`` means of the stratified resamples of ``values`` (rows: scenario-major runs).
+
+    Designs of at most ``BOOTSTRAP_WHOLE_BYTES`` of counts use the whole count matrix (the
+    matrix product of earlier versions, bit for bit); larger ones stream the same draws in
+    blocks and sum each resample in a fixed order, so their result does not depend on
+    ``block_bytes`` (a BLAS product of a block of rows would: its summation order changes with
+    the block's shape, which is why the larger ones cannot keep the earlier bits).
+    """
+    runs = n_scenarios_ * n_seeds
+    if n_boot * runs * 8 <= BOOTSTRAP_WHOLE_BYTES:  # (Stage 2 at 50 seeds, 2,000 resamples: 28 MiB)
+        return (_seed_resample_counts(n_boot, n_scenarios_, n_seeds, seed) @ values) / runs
+    return _streamed_means(values, n_boot, n_scenarios_, n_seeds, seed, block_bytes)
+
+
+def _streamed_means(values, n_boot, n_scenarios_, n_seeds, seed, block_bytes):
+    """The resampled means drawn ``block`` resamples at a time: the draws are those of one
+    ``integers(0, n_seeds, size=(n_boot, n_scenarios_, n_seeds))`` call (the generator's stream
+    does not depend on how it is cut), each resample summed run by run in draw order."""
+    rng = np.random.default_rng(seed)
+    block = max(1, block_bytes // (n_scenarios_ * n_seeds * 8))
+    values = np.ascontiguousarray(values, dtype=np.float64)
+    sums = np.empty((n_boot, values.shape[1]))
+    for start in range(0, n_boot, block):
+        draws = rng.integers(0, n_seeds, size=(min(block, n_boot - start), n_scenarios_, n_seeds))
+        _draw_sums(draws, values, sums[start:start + len(draws)])
+    return sums / (n_scenarios_ * n_seeds)
+
+
+@njit(cache=True)
+def _draw_sums(draws, values, out):
+    """``out[b] = sum over (s, k) of values[s * n_seeds + draws[b, s, k]]``, in that order."""
+    n_seeds = draws.shape[2]
+    for b in range(draws.shape[0]):
+        out[b, :] = 0.0
+        for s in range(draws.shape[1]):
+            for k in range(n_seeds):
+                row = s * n_seeds + draws[b, s, k]
+                for j in range(values.shape[1]):
+                    out[b, j] += values[row, j]
+
+
 @renamed_keywords(methods="objectives")
 def aggregate(dataset, objectives=None, metrics=PAPER_COLUMNS, *, confidence=0.95, n_boot=2000, seed=0):
     """Means over all runs (scenarios x seeds) per objective with bootstrap confidence intervals.
@@ -113,7 +157,9 @@ def aggregate(dataset, objectives=None, metrics=PAPER_COLUMNS, *, confidence=0.9
     sampling noise, and do not widen the interval; only the seed-to-seed variation within
     scenarios does. The same resamples (drawn from ``numpy.random.default_rng(seed)``)
     serve every objective and metric, so the objectives' intervals share their luck like the
-    runs do (common random numbers).
+    runs do (common random numbers). Memory stays bounded whatever the number of seeds: a
+    design of more than 32 MiB of resample counts draws its resamples in blocks (the same
+    draws) and sums each in a fixed order, independent of the block size.
 
     Parameters
     ----------
@@ -143,10 +189,9 @@ def aggregate(dataset, objectives=None, metrics=PAPER_COLUMNS, *, confidence=0.9
         if metric not in dataset:
             raise InputError(f"metrics must be variables of the dataset; got {metric!r}")
     scenarios, n_seeds = n_scenarios(dataset), dataset.sizes["seed"]
-    counts = _seed_resample_counts(n_boot, scenarios, n_seeds, seed)
     columns = [(label, metric) for label in labels for metric in metrics]
     values = np.column_stack([run_values(dataset, metric, label).ravel() for label, metric in columns])
-    boot = (counts @ values) / (scenarios * n_seeds)  # (n_boot, column): resampled means
+    boot = _resampled_means(values, n_boot, scenarios, n_seeds, seed)  # (n_boot, column)
     tail = (1 - confidence) / 2
     low, high = np.quantile(boot, [tail, 1 - tail], axis=0)
     rows = {label: {} for label in labels}

@@ -7,7 +7,9 @@ staging folder and publishes it as ``<book>/_build`` only on success.
 :func:`publish` moves results into place under a journal: the moves are written to
 :data:`JOURNAL` first and then made; a run killed in between leaves the journal, and the
 next ``hazardval reproduce`` or ``hazardval build`` finishes them (:func:`finish_publish`)
-before anything else, so pages, datasets and HTML never stay half-swapped.
+before anything else, so pages, datasets and HTML never stay half-swapped. The journal names
+paths relative to the checkout, so a copy of a checkout finishes its own publish, never the
+original's.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from ..errors import BuildError
+from ..errors import BuildError, OutputError
 from ..experiments.backends import die_with_parent
 from ..experiments.files import atomic_write
 
@@ -89,11 +91,32 @@ def publish(root, moves, removals=()) -> None:
     """
     root = Path(root)
     shutil.rmtree(root / TRASH, ignore_errors=True)
-    entries = [{"source": str(source), "target": str(target), "old": str(root / TRASH / str(i))}
+    entries = [{"source": _inside(root, source), "target": _inside(root, target), "old": f"{TRASH}/{i}"}
                for i, (source, target) in enumerate(moves)]
-    text = json.dumps({"moves": entries, "remove": [str(p) for p in removals]})
+    text = json.dumps({"moves": entries, "remove": [_inside(root, p) for p in removals]})
     atomic_write(root / JOURNAL, lambda name: Path(name).write_text(text))
     finish_publish(root)
+
+
+def _inside(root, path) -> str:
+    """``path`` relative to ``root`` (as the journal records it: a copied checkout finishes its own publish)."""
+    relative = Path(os.path.abspath(path)).relative_to(os.path.abspath(root))  # ValueError: a caller's bug
+    return relative.as_posix()
+
+
+def _journal_path(root, text) -> Path:
+    """A path of the journal of ``root``: relative to it (absolute inside it, as older versions wrote them)."""
+    path = Path(text)
+    if path.is_absolute():
+        try:
+            path = Path(os.path.abspath(path)).relative_to(os.path.abspath(root))
+        except ValueError:
+            raise OutputError(f"the publish journal {Path(root) / JOURNAL} names {text}, outside this checkout (it "
+                              "was copied from another)", remedy="delete the journal and run the command again") from None
+    if ".." in path.parts:
+        raise OutputError(f"the publish journal {Path(root) / JOURNAL} names {text}, outside this checkout",
+                          remedy="delete the journal and run the command again")
+    return Path(root) / path
 
 
 def finish_publish(root) -> bool:
@@ -112,8 +135,9 @@ def finish_publish(root) -> bool:
     if not journal.is_file():
         return False
     plan = json.loads(journal.read_text())
-    for entry in plan["moves"]:
-        source, target, old = (Path(entry[k]) for k in ("source", "target", "old"))
+    moves = [[_journal_path(root, entry[k]) for k in ("source", "target", "old")] for entry in plan["moves"]]
+    removals = [_journal_path(root, path) for path in plan["remove"]]  # every path checked before any move
+    for source, target, old in moves:
         if not (source.exists() or source.is_symlink()):
             continue  # moved already
         if target.is_dir() and not target.is_symlink():
@@ -121,7 +145,7 @@ def finish_publish(root) -> bool:
             os.replace(target, old)
         target.parent.mkdir(parents=True, exist_ok=True)
         os.replace(source, target)
-    for path in map(Path, plan["remove"]):
+    for path in removals:
         if path.is_dir() and not path.is_symlink():
             shutil.rmtree(path, ignore_errors=True)
         else:

@@ -243,6 +243,40 @@ NONEMPTY = ("data_dir", "objectives", "structures", "densities", "lethalities", 
 _LIST_ITEM_CHECKS = {"seeds": _at_least(0)}  # a list of seeds holds seeds (>= 0), a count is >= 1
 
 
+#: Path parameters: each names a folder inside ``book/`` (relative to it, where the notebooks run).
+PATH_PARAMETERS = ("data_dir",)
+#: Folders of ``book/`` that no parameter may name: the built book (rebuilt, never an input).
+RESERVED_FOLDERS = ("_build",)
+
+
+def check_book_folder(name, value, book_dir=None) -> str:
+    """``value`` of the path parameter ``name``: a folder strictly inside ``book/``.
+
+    Refused: an absolute path, one starting with ``~`` (which readers would expand to a home
+    folder), ``.`` or any path that is ``book/`` itself, ``..``, the built book ``_build`` and
+    what lies in it, and, with ``book_dir``, a path that resolves (through links) outside.
+
+    Raises
+    ------
+    InputError
+        One line naming the parameter.
+    """
+    path = Path(value)
+    parts = path.parts
+    problem = ("is absolute" if path.is_absolute() else "starts with ~ (a home folder)" if value.startswith("~")
+               else "goes up with .." if ".." in parts else "is book/ itself" if not parts
+               else f"is in {parts[0]}/ (the built book)" if parts[0] in RESERVED_FOLDERS
+               else "holds a control character" if any(ord(c) < 32 for c in value) else None)
+    if problem is None and book_dir is not None:
+        root = Path(book_dir).resolve()
+        if not (root / path).resolve().is_relative_to(root) or (root / path).resolve() == root:
+            problem = "resolves outside book/"
+    if problem:
+        raise InputError(f"parameter {name} must be a folder inside book/ (relative, not ., .., ~ or _build); it "
+                         f"{problem}; got {value!r}")
+    return value
+
+
 def _check_ranges(name, value):
     if name in NONEMPTY and isinstance(value, (str, list)) and not value:
         raise InputError(f"parameter {name} must not be empty")
@@ -302,7 +336,7 @@ def _check_builds(notebook, values):
         sweep = stage(STAGE_NOTEBOOKS[notebook], **stage_arguments(notebook, values))
         estimate_cost(sweep, workers=values.get("workers"), scheduler=values.get("scheduler"),
                       limits=values.get("limits") or None)
-        validate_stage(sweep)
+        validate_stage(sweep, values.get("limits") or None)
     elif notebook in ("01_theory", "02_case_study"):
         settings = dict(grid_size=values["grid_size"], structure=values["structure"], density=values["density"],
                         lethality=values["lethality"], horizon=values["horizon"], deployments=values["deployments"],
@@ -318,7 +352,7 @@ def _check_builds(notebook, values):
         cost.check(cost.estimate([scenario], max(len(labels), 1), n_seeds), None)
 
 
-def check_notebook_values(notebook, parameters: dict, values: dict, *, limit_hint=None) -> dict:
+def check_notebook_values(notebook, parameters: dict, values: dict, *, limit_hint=None, book_dir=None) -> dict:
     """Check a notebook's complete parameter values (defaults merged with the given ones).
 
     Parameters
@@ -331,6 +365,8 @@ def check_notebook_values(notebook, parameters: dict, values: dict, *, limit_hin
         ``{name: value}`` for every declared parameter.
     limit_hint : str, optional
         How a cost message tells the caller to raise a limit.
+    book_dir : path, optional
+        The book folder the path parameters must resolve inside (see :func:`check_book_folder`).
 
     Raises
     ------
@@ -342,6 +378,8 @@ def check_notebook_values(notebook, parameters: dict, values: dict, *, limit_hin
         for name, parameter in parameters.items():
             checked[name] = check_type(name, values[name], parameter.kind)
             _check_ranges(name, checked[name])
+            if name in PATH_PARAMETERS and isinstance(checked[name], str):
+                check_book_folder(name, checked[name], book_dir)
         _check_builds(notebook, checked)
     except cost.LimitError as error:  # the remedy is data: said here in the caller's form
         fix = "" if "limits" not in parameters else "; or raise the limit with " + (

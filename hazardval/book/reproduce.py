@@ -151,14 +151,12 @@ def _typed(name, key, value, parameter):
     return P.check_type(key, value, parameter.kind, notebook=name)
 
 
-def _typed_values(name, params, declared):
-    """The given parameters of one notebook, parsed and checked with its defaults."""
+def _typed_values(name, params, declared, book_dir=None):
+    """The given parameters of one notebook, parsed and checked with its defaults (its paths inside ``book_dir``)."""
     given = {key: _typed(name, key, value, declared[key]) for key, value in params.items()}
     values = {key: p.default for key, p in declared.items()} | given
-    P.check_notebook_values(name, declared, values, limit_hint="-p " + name + ':limits={{"{name}": "{value}"}}')
-    data_dir = values.get("data_dir")
-    if data_dir is not None and (Path(data_dir).is_absolute() or ".." in Path(data_dir).parts):
-        raise InputError(f"notebook {name}: parameter data_dir must be a folder inside book/; got {data_dir!r}")
+    P.check_notebook_values(name, declared, values, limit_hint="-p " + name + ':limits={{"{name}": "{value}"}}',
+                            book_dir=book_dir)
     return given, values
 
 
@@ -298,7 +296,7 @@ def make_plan(notebooks_dir, *, quick=False, workers=None, scheduler=None, profi
     engine = {key: value for key, value in zip(ENGINE_PARAMETERS, (workers, scheduler, profile)) if value is not None}
     requested = {name: {**base[name], **{k: v for k, v in engine.items() if k in declared[name]},
                         **assignments.get(name, {})} for name in NOTEBOOKS}
-    typed = {name: _typed_values(name, requested[name], declared[name]) for name in NOTEBOOKS}
+    typed = {name: _typed_values(name, requested[name], declared[name], book_dir) for name in NOTEBOOKS}
     values = {name: v for name, (_, v) in typed.items()}
     out = left_out(skip, values, book_dir)
     chosen = [n for n in NOTEBOOKS if (not only or n in only) and n not in out]

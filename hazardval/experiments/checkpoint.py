@@ -6,7 +6,8 @@ and every piece's checksum; :func:`checkpointed` opens it under the output lock 
 A store of other parameters is refused (unless it holds no piece: then it is replaced); a
 piece that does not match its checksum, shape or type is refused in one line, never merged;
 a piece file without a recorded checksum (a kill between the two writes) is computed again.
-The folder is made with the first piece, so a run that finishes none leaves nothing.
+The folder is made with the first piece, so a run that finishes none leaves nothing, nor does
+one whose first piece cannot be written (a full disk); an empty folder is replaced.
 """
 
 from __future__ import annotations
@@ -68,7 +69,7 @@ class CheckpointStore:
         if kind not in (None, "a folder"):
             raise OutputError(f"checkpoint {self.folder} must be a folder; it is {kind}",
                               remedy="move it away or choose another output")
-        if kind is None or fresh:
+        if kind is None or fresh or self._holds_nothing():
             return self.discard()
         try:
             manifest = json.loads(self.manifest.read_text())
@@ -84,6 +85,11 @@ class CheckpointStore:
         self.pieces, self.meta = dict(pieces), dict(meta)
         for leftover in self.folder.glob(".*.tmp"):  # of a killed writer (the output is locked)
             leftover.unlink(missing_ok=True)
+
+    def _holds_nothing(self) -> bool:
+        """The folder holds no manifest and no piece, at most the temporaries of a killed writer
+        (a kill, or a full disk in an earlier version, between making it and its first manifest)."""
+        return all(entry.name.startswith(".") and entry.name.endswith(".tmp") for entry in self.folder.iterdir())
 
     def path(self, name: str) -> Path:
         return self.folder / f"{name}.npy"
@@ -121,12 +127,27 @@ class CheckpointStore:
         buffer = io.BytesIO()
         np.save(buffer, np.ascontiguousarray(array, dtype=np.float64), allow_pickle=False)
         data = buffer.getvalue()
-        if describe(self.folder) is None:
-            try:
-                self.folder.mkdir()
-            except OSError as error:
-                raise OutputError(f"could not make the checkpoint folder {self.folder}: "
-                                  f"{error.strerror or error}") from None
+        made = self._make_folder()
+        try:
+            self._record(name, data, meta)
+        except BaseException:
+            if made:  # the first piece failed (a full disk): leave no store that would block the next run
+                shutil.rmtree(self.folder, ignore_errors=True)
+                self.pieces, self.meta = {}, {}
+            raise
+
+    def _make_folder(self) -> bool:
+        """Make the store's folder when it does not exist yet; whether it was made now."""
+        if describe(self.folder) is not None:
+            return False
+        try:
+            self.folder.mkdir()
+        except OSError as error:
+            raise OutputError(f"could not make the checkpoint folder {self.folder}: "
+                              f"{error.strerror or error}") from None
+        return True
+
+    def _record(self, name, data, meta) -> None:
         # Checksum first: a recorded piece that never got its file, or a file whose checksum
         # was never written, is computed again.
         self.pieces[name] = hashlib.blake2b(data, digest_size=16).hexdigest()

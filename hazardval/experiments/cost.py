@@ -13,23 +13,29 @@ array exists, :func:`check_maps` in every :class:`~hazardval.model.scenario.Scen
 from __future__ import annotations
 
 import math
-import os
-import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import InputError
 from ..model.execution import METRICS
-from ..model.validation import check_int, parse_number
-
-#: Distinct entered-cell sets of the planner's path template per horizon 1, 2, ...,
-#: measured with ``hazardval.model.planner.path_template(h, c).n_sets`` (stays allowed,
-#: revisits allowed; without stays or self-avoiding there are at most as many).
-TEMPLATE_SETS = {
-    4: (5, 17, 55, 187, 583, 1885, 5880, 18529, 57423, 178863, 550679, 1702097),
-    8: (9, 53, 321, 1926, 11214, 64856, 371495, 2113927, 11965435),
-}
+from ..model.limits import (  # noqa: F401 - the limits, shared with the model layer, are re-exported here
+    BYTES_PER_SCENARIO_MAP_CELL,
+    BYTES_PER_TEMPLATE_SET_BUILD,
+    SECONDS_PER_TEMPLATE_SET,
+    TEMPLATE_SETS,
+    LimitError,
+    Limits,
+    check_cells,
+    check_maps,
+    clusters_message,
+    format_bytes,
+    parse_limits,
+    parse_size,
+    refuse_above,
+    sets_message,
+    template_sets,
+)
 
 # Rough costs (seconds, bytes), measured on the development machine, rounded up.
 SECONDS_PER_SET_EVALUATION = 12e-9  # one set scored at one decision
@@ -38,8 +44,6 @@ SECONDS_PER_RUN_CELL = 40e-9  # per cell and run: belief set-up and final entrop
 SECONDS_PER_WORLD_CELL = 200e-9  # per cell and world: weights and the weighted draw
 SECONDS_PER_CLUSTER = 5e-6  # per cluster and world (clustered structure) ...
 SECONDS_PER_CLUSTER_CELL = 25e-9  # ... plus this per cell
-SECONDS_PER_TEMPLATE_SET = 3e-6  # building the template, per set
-BYTES_PER_TEMPLATE_SET_BUILD = 320  # peak while building it (hash maps of states and sets)
 BYTES_PER_TEMPLATE_SET = 56 + 24  # the kept template, and the planner's per-set arrays
 BYTES_PER_GRID_CELL = 200  # per process: world, belief, gains and planner arrays of one run
 BYTES_PER_WORLD_CELL = 17  # a drawn world kept for all objectives of a chunk
@@ -47,119 +51,17 @@ BYTES_PER_SCENARIO_CELL = 16  # the scenario's lethality and prior maps
 BYTES_PER_RESULT = 3 * 8  # a metric of a run: the results array, the dataset, the netCDF bytes
 PROCESS_BYTES = 200 * 2**20  # a Python process with numba, xarray and the compiled kernels
 WORKER_BYTES = 120 * 2**20  # a forked worker process
+#: The bootstrap of the intervals (:func:`hazardval.analysis.aggregate`, the table a sweep prints
+#: and ``hazardval table``): its resample counts are built whole up to this many bytes (the
+#: intervals of earlier versions, bit for bit), otherwise its seed draws are streamed in blocks
+#: of BOOTSTRAP_BLOCK_BYTES (which do not change the result).
+BOOTSTRAP_WHOLE_BYTES = 32 * 2**20
+BOOTSTRAP_BLOCK_BYTES = 8 * 2**20
+BOOTSTRAP_RESAMPLES = 2000  # the printed table's
 
 #: Headroom kept below the limits for the largest accepted weight, ``distance ** gradient_power``:
 #: the weighted draw divides ``log(u)`` by the weights and must stay in normal floats.
 MAX_WORLD_WEIGHT = 1e200
-
-
-def _physical_memory() -> int:
-    try:
-        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
-        return 8 * 2**30
-
-
-@dataclass(frozen=True)
-class Limits:
-    """What a sweep may use; each can be raised (``--limit NAME=VALUE`` on the command line).
-
-    Attributes
-    ----------
-    sets : int
-        Distinct path sets of the planner's template (default 5,000,000).
-    memory : int
-        Estimated peak memory in bytes (default: half of this machine's memory).
-    runs : int
-        Runs of the sweep (default 10,000,000).
-    deployments : int
-        Deployments of all runs together (default 100,000,000; Stage 2 has 1,440,000).
-    clusters : int
-        Gaussian blobs of a clustered world, ``n_clusters`` (default 10,000).
-    core_hours : float
-        Estimated compute time in core-hours (default 24).
-    """
-
-    sets: int = 5_000_000
-    memory: int = field(default_factory=lambda: _physical_memory() // 2)
-    runs: int = 10_000_000
-    deployments: int = 100_000_000
-    clusters: int = 10_000
-    core_hours: float = 24.0
-
-    NAMES = ("sets", "memory", "runs", "deployments", "clusters", "core_hours")
-
-
-class LimitError(InputError):
-    """A cost above a limit; the remedy is data (:attr:`limit`, :attr:`needed`), said for Python in
-    ``remedy`` and for the command line in :attr:`cli_remedy`."""
-
-    def __init__(self, message, *, limit: str, needed: str):
-        super().__init__(message, remedy=f"or raise the limit with limits={{'{limit}': '{needed}'}}")
-        self.limit, self.needed = limit, needed
-        self.cli_remedy = f"or raise the limit with --limit {limit}={needed}"
-
-
-def parse_size(text) -> int:
-    """Bytes from ``"16GiB"``, ``"512MB"``, ``"2G"`` or a number (:func:`dask.utils.parse_bytes`, the number
-    written plainly: ``1_0GB`` is refused), at least one byte."""
-    from dask.utils import parse_bytes
-
-    try:
-        parse_number("memory limit", re.match(r"\s*[-+0-9._]*(?:[eE][-+]?[0-9]+)?", str(text)).group())
-        value = parse_bytes(text) if isinstance(text, str) else float(text)
-    except (ValueError, TypeError):
-        raise InputError(f"memory limit must be a size such as 16GiB, 512MB or a number of bytes; got {text!r}") from None
-    if not value >= 1 or not math.isfinite(value):
-        raise InputError(f"memory limit must be a positive size of at least one byte; got {text!r}")
-    return int(value)
-
-
-def parse_limits(given=None) -> Limits:
-    """:class:`Limits` from ``{name: value}`` or ``["name=value", ...]`` (None: the defaults)."""
-    if given is None or isinstance(given, Limits):
-        return given or Limits()
-    if not isinstance(given, dict):
-        pairs = {}
-        for item in given:
-            name, sep, value = str(item).partition("=")
-            if not sep:
-                raise InputError(f"limit must be NAME=VALUE with NAME among ({', '.join(Limits.NAMES)}); got {item!r}")
-            pairs[name.strip()] = value.strip()
-        given = pairs
-    unknown = sorted(set(given) - set(Limits.NAMES))
-    if unknown:
-        raise InputError(f"limits must be among ({', '.join(Limits.NAMES)}); got {', '.join(unknown)}")
-    values = {}
-    for name, text in given.items():
-        if name == "memory":
-            values[name] = parse_size(text)
-            continue
-        integer = name != "core_hours"
-        values[name] = parse_number(f"{name} limit", text, integer=integer)
-        if not math.isfinite(values[name]) or values[name] <= 0:
-            raise InputError(f"{name} limit must be a positive {'integer' if integer else 'number'}; got {text!r}")
-    return Limits(**values)
-
-
-def template_sets(horizon: int, connectivity: int) -> int:
-    """Distinct path sets of the template of ``(horizon, connectivity)``.
-
-    Measured up to the horizons of :data:`TEMPLATE_SETS`; beyond, extrapolated with the
-    last measured growth factor (which falls slowly with the horizon, so this errs high).
-    """
-    known = TEMPLATE_SETS[connectivity]
-    if horizon <= len(known):
-        return known[horizon - 1]
-    growth = known[-1] / known[-2]
-    return int(round(known[-1] * growth ** (horizon - len(known))))
-
-
-def format_bytes(n: float) -> str:
-    """``n`` bytes as ``"3.60 GiB"`` (:func:`dask.utils.format_bytes`)."""
-    from dask.utils import format_bytes as dask_format
-
-    return dask_format(int(n))
 
 
 @dataclass(frozen=True)
@@ -236,6 +138,7 @@ def estimate(scenarios, n_objectives: int, n_seeds: int, *, processes: int = 1, 
         "scenario maps": n_scenarios * cells * BYTES_PER_SCENARIO_CELL,
         "path template build": sets[widest] * BYTES_PER_TEMPLATE_SET_BUILD,
         "per-run arrays": processes * per_process,
+        "analysis": analysis_memory(n_scenarios, n_objectives, n_seeds),
     }
     seconds = {"path template build": sum(n * SECONDS_PER_TEMPLATE_SET for n in sets.values()), "worlds": 0.0,
                "runs": 0.0}
@@ -255,6 +158,26 @@ def estimate(scenarios, n_objectives: int, n_seeds: int, *, processes: int = 1, 
                     horizon=widest[0], connectivity=widest[1], memory=memory, core_seconds=seconds)
 
 
+def analysis_memory(n_scenarios: int, n_objectives: int, n_seeds: int, n_boot: int = BOOTSTRAP_RESAMPLES) -> int:
+    """Peak bytes of the bootstrap intervals of the aggregate table of a sweep of this shape.
+
+    The whole count matrix and its temporaries (about four copies) while it is at most
+    :data:`BOOTSTRAP_WHOLE_BYTES`; beyond, two blocks of draws: bounded whatever the seeds.
+    The runs' values of every objective and metric (at most every metric) are copied twice.
+    """
+    runs, columns = n_scenarios * n_seeds, n_objectives * len(METRICS)
+    counts = n_boot * runs * 8
+    resampling = 4 * counts if counts <= BOOTSTRAP_WHOLE_BYTES else 2 * BOOTSTRAP_BLOCK_BYTES
+    return resampling + 2 * (runs + n_boot) * columns * 8
+
+
+def table_memory(n_scenarios: int, n_objectives: int, n_seeds: int) -> int:
+    """Estimated peak bytes of ``hazardval table`` on a sweep dataset of this shape: the process,
+    the dataset read and checked, and the bootstrap (:func:`analysis_memory`)."""
+    runs = n_scenarios * n_objectives * n_seeds
+    return PROCESS_BYTES + runs * len(METRICS) * BYTES_PER_RESULT + analysis_memory(n_scenarios, n_objectives, n_seeds)
+
+
 def check(cost: Estimate, limits=None) -> Estimate:
     """Refuse ``cost`` when it exceeds ``limits``: one line with the numbers and the limit to raise.
 
@@ -268,14 +191,10 @@ def check(cost: Estimate, limits=None) -> Estimate:
     LimitError
     """
     limits = parse_limits(limits)
-    shape = f"horizon {cost.horizon}, connectivity {cost.connectivity}"
     memory, compute = max(cost.memory, key=cost.memory.get), max(cost.core_seconds, key=cost.core_seconds.get)
     checks = [  # (limit, needed, message, what to change)
-        ("sets", cost.sets, f"the path template of {shape} has ~{cost.sets:,} sets (about "
-         f"{cost.sets * SECONDS_PER_TEMPLATE_SET:,.0f} s and {format_bytes(cost.sets * BYTES_PER_TEMPLATE_SET_BUILD)} "
-         "to build)", "lower horizon or connectivity"),
-        ("clusters", cost.clusters, f"n_clusters={cost.clusters:,} Gaussian blobs per world (each a pass over every "
-         "cell of every world)", "use fewer clusters"),
+        ("sets", cost.sets, sets_message(cost.sets, cost.horizon, cost.connectivity), "lower horizon or connectivity"),
+        ("clusters", cost.clusters, clusters_message(cost.clusters), "use fewer clusters"),
         ("runs", cost.runs, f"the sweep has {cost.runs:,} runs ({cost.scenarios} scenario(s) x {cost.objectives} "
          f"objectives x {cost.seeds:,} seeds)", "use fewer seeds or objectives"),
         ("deployments", cost.deployments, f"the sweep has {cost.deployments:,} deployments ({cost.runs:,} runs)",
@@ -287,22 +206,8 @@ def check(cost: Estimate, limits=None) -> Estimate:
          "use smaller settings"),
     ]
     for name, needed, message, change in checks:
-        limit = getattr(limits, name)
-        if needed > limit:
-            shown = format_bytes(limit) if name == "memory" else f"{limit:,}" if name != "core_hours" else f"{limit:g}"
-            raise LimitError(f"{message}, more than the limit {name}={shown}; {change}", limit=name,
-                             needed=f"{math.ceil(needed / 2**30)}GiB" if name == "memory" else _round_up(needed))
+        refuse_above(limits, name, needed, message, change)
     return cost
-
-
-def _round_up(value: float) -> str:
-    """A round number above ``value`` (two significant digits)."""
-    if value <= 0:
-        return "1"
-    if value < 10 and not float(value).is_integer():
-        return f"{math.ceil(value * 10) / 10:g}"
-    step = 10 ** max(int(math.floor(math.log10(value))) - 1, 0)
-    return f"{math.ceil(value / step) * step}"
 
 
 def check_grid(grid_size, n_scenarios: int = 1, limits=None) -> int:
@@ -316,29 +221,7 @@ def check_grid(grid_size, n_scenarios: int = 1, limits=None) -> int:
     LimitError
     """
     per_cell = BYTES_PER_GRID_CELL + n_scenarios * BYTES_PER_SCENARIO_CELL
-    return _check_cells(grid_size, limits, per_cell, "of per-cell arrays", base=PROCESS_BYTES)
-
-
-#: Bytes per cell a :class:`~hazardval.model.scenario.Scenario` allocates: its lethality and
-#: prior maps, and their temporaries while it checks them.
-BYTES_PER_SCENARIO_MAP_CELL = 3 * 8
-
-
-def check_maps(grid_size, limits=None) -> int:
-    """Refuse, before it allocates them, a scenario whose per-cell maps exceed the memory limit
-    (:class:`LimitError`; its remedy names the scenario's ``limits=`` keyword)."""
-    return _check_cells(grid_size, limits, BYTES_PER_SCENARIO_MAP_CELL, "for the scenario's per-cell maps",
-                        more=" and far more to run it")
-
-
-def _check_cells(grid_size, limits, per_cell, what, *, base=0, more=""):
-    n = check_int("grid_size", grid_size, low=3)
-    need, memory = base + n * n * per_cell, parse_limits(limits).memory
-    if need > memory:
-        raise LimitError(f"grid_size={n} needs ~{format_bytes(need)} {what} ({n * n:,} cells){more}, more than the "
-                         f"limit memory={format_bytes(memory)}; use a smaller grid", limit="memory",
-                         needed=f"{math.ceil(need / 2**30)}GiB")
-    return n
+    return check_cells(grid_size, limits, per_cell, "of per-cell arrays", base=PROCESS_BYTES)
 
 
 def check_world_weights(scenario) -> None:

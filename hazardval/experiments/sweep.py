@@ -43,15 +43,17 @@ SEEDS_PER_CHUNK = 10
 DASK_TIMEOUT = 30.0
 
 
-def _scenario_settings(sweep: Stage) -> list:
-    """Keywords of the sweep's scenarios, in dataset order (structure x density x lethality)."""
-    return [dict(structure=structure, density=density, lethality=lethality, **sweep.scenario)
+def _scenario_settings(sweep: Stage, limits=None) -> list:
+    """Keywords of the sweep's scenarios, in dataset order (structure x density x lethality);
+    ``limits`` (the sweep's, when raised) go with them, so that each scenario admits them too."""
+    extra = {} if limits is None else {"limits": costs.parse_limits(limits)}
+    return [dict(structure=structure, density=density, lethality=lethality, **sweep.scenario, **extra)
             for structure, density, lethality in itertools.product(sweep.structures, sweep.densities, sweep.lethalities)]
 
 
-def scenarios_of(sweep: Stage) -> list:
-    """The sweep's :class:`Scenario` objects, in dataset order."""
-    return [Scenario(**settings) for settings in _scenario_settings(sweep)]
+def scenarios_of(sweep: Stage, limits=None) -> list:
+    """The sweep's :class:`Scenario` objects, in dataset order (made under ``limits``)."""
+    return [Scenario(**settings) for settings in _scenario_settings(sweep, limits)]
 
 
 def _check_shape(sweep) -> None:
@@ -64,7 +66,7 @@ def _check_shape(sweep) -> None:
             raise InputError(f"{facet} must not be empty")
 
 
-def validate_stage(sweep: Stage) -> Stage:
+def validate_stage(sweep: Stage, limits=None) -> Stage:
     """Check every facet before any work starts (one-line ``HazardvalError`` otherwise)."""
     _check_shape(sweep)
     for facet in ("structures", "densities", "lethalities", "objectives", "seeds"):
@@ -76,7 +78,7 @@ def validate_stage(sweep: Stage) -> Stage:
     labels = [parse_objective(m).label for m in sweep.objectives]
     if len(set(labels)) != len(labels):
         raise InputError(f"objectives must be distinct; got {list(sweep.objectives)}")
-    for scenario in scenarios_of(sweep):  # validates every scenario parameter
+    for scenario in scenarios_of(sweep, limits):  # validates every scenario parameter
         costs.check_world_weights(scenario)
     return sweep.with_overrides(objectives=labels)
 
@@ -98,7 +100,7 @@ def estimate_cost(sweep, *, workers=None, scheduler=None, seeds_per_chunk=SEEDS_
     costs.check_grid(grid, sweep.n_scenarios, limits)
     n_units = sweep.n_scenarios * len(sweep.seeds)
     processes = 1 if scheduler is not None else workers or max(1, min(os.cpu_count() or 1, n_units))
-    estimate = costs.estimate(scenarios_of(sweep), len(sweep.objectives), len(sweep.seeds), processes=processes,
+    estimate = costs.estimate(scenarios_of(sweep, limits), len(sweep.objectives), len(sweep.seeds), processes=processes,
                               seeds_per_chunk=seeds_per_chunk)
     return costs.check(estimate, limits)
 
@@ -199,15 +201,15 @@ def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, pro
     dask_timeout = check_real("dask_timeout", dask_timeout, low=0, low_open=True)
     estimate = estimate_cost(sweep, workers=workers, scheduler=scheduler, seeds_per_chunk=seeds_per_chunk,
                              limits=limits)
-    sweep = validate_stage(sweep)
+    sweep = validate_stage(sweep, limits)
     run = dict(workers=workers, scheduler=scheduler, progress=progress, seeds_per_chunk=seeds_per_chunk,
-               dask_timeout=dask_timeout, report=report and (lambda: report(estimate.summary())))
+               dask_timeout=dask_timeout, report=report and (lambda: report(estimate.summary())), limits=limits)
     key = fingerprint(sweep)
     out = None if out is None else check_writable(out)
     with contextlib.nullcontext() if out is None else checkpointed(out, key, fresh=fresh) as store:
         backend = f"dask {scheduler}" if scheduler else f"local, {workers or os.cpu_count()} worker(s)"
         dataset = to_dataset(sweep, _compute(sweep, key, store, **run), fingerprint=key, command=command,
-                             backend=backend)
+                             backend=backend, limits=limits)
         dataset.attrs.update(attrs or {})
         if store:
             write_dataset(dataset, out)
@@ -215,7 +217,7 @@ def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, pro
     return dataset
 
 
-def _compute(sweep, key, store, *, workers, scheduler, progress, seeds_per_chunk, dask_timeout, report):
+def _compute(sweep, key, store, *, workers, scheduler, progress, seeds_per_chunk, dask_timeout, report, limits):
     """The results array ``(scenarios, methods, seeds, METRICS)``: the stored chunks, the rest computed."""
     chunks = chunks_of(sweep, seeds_per_chunk)
     n_objectives = len(sweep.objectives)
@@ -247,7 +249,7 @@ def _compute(sweep, key, store, *, workers, scheduler, progress, seeds_per_chunk
             else "nothing was kept (no output file)"
         return f"{finished[0]} of {len(chunks)} chunks done, {where}"
 
-    settings = _scenario_settings(sweep)
+    settings = _scenario_settings(sweep, limits)
     tasks = [(item, (settings[item[1]], tuple(sweep.objectives), tuple(sweep.seeds[item[2]:item[3]]))) for item in todo]
     try:
         run_tasks(tasks, finish, workers=workers, scheduler=scheduler, tag=key, dask_timeout=dask_timeout,

@@ -179,22 +179,20 @@ def _initial_state(world, settings, valued):
     return BeliefState(belief, survival, gains)
 
 
-@njit(F1(SCORE_TYPE, WORLD_TYPE, SETTINGS_TYPE, PATH_SETS_TYPE, I2, BOUND_OBJECTIVE_TYPE, F1, TRACE_TYPE), cache=True)
-def _run(score, world, settings, sets, moves, valued, metrics, trace):
-    """One run of ``settings.deployments`` deployments; fills ``metrics`` and returns the final belief."""
+@njit(types.int64(SCORE_TYPE, WORLD_TYPE, SETTINGS_TYPE, PATH_SETS_TYPE, I2, BOUND_OBJECTIVE_TYPE, F1, TRACE_TYPE,
+                  BELIEF_TYPE, types.int64, types.int64, types.int64), cache=True)
+def _deploy(score, world, settings, sets, moves, valued, metrics, trace, state, position, first, last):
+    """Deployments ``first .. last - 1`` of a run, from ``position``: updates ``state``, adds to
+    ``metrics``, fills the trace rows; returns the position the next deployment starts from."""
     n = settings.n
     horizon = settings.horizon
-    state = _initial_state(world, settings, valued)
     n_sets = sets.parent.size
     scratch = PlanScratch(np.empty(n_sets), np.empty(n_sets), np.empty(n_sets))
     digits = np.empty(horizon, dtype=np.int64)
     entered = np.empty(horizon + 1, dtype=np.int64)
     malfunction_survival = (1.0 - settings.malfunction) ** horizon
-    for m in range(metrics.size):
-        metrics[m] = 0.0
     head = 1 if settings.start_in_path else 0
-    position = settings.base
-    for d in range(settings.deployments):
+    for d in range(first, last):
         row = d if settings.keep_trace else 0
         if settings.keep_belief:
             trace.belief[d, :] = state.belief
@@ -243,10 +241,26 @@ def _run(score, world, settings, sets, moves, valued, metrics, trace):
         metrics[_OBSERVATIONS] += observed
         metrics[_DISTANCE] = max(metrics[_DISTANCE], farthest)
         position = settings.base if lost or settings.restart_at_base else path[horizon - 1]
+    return position
+
+
+@njit(types.void(WORLD_TYPE, BELIEF_TYPE, F1), cache=True)
+def _final_entropy(world, state, metrics):
+    """The run's entropy reduction, once its last deployment is done."""
     entropy = 0.0
-    for c in range(n * n):
+    for c in range(world.prior.size):
         entropy += K.binary_entropy(world.prior[c]) - K.binary_entropy(state.belief[c])
     metrics[_ENTROPY] = entropy
+
+
+@njit(F1(SCORE_TYPE, WORLD_TYPE, SETTINGS_TYPE, PATH_SETS_TYPE, I2, BOUND_OBJECTIVE_TYPE, F1, TRACE_TYPE), cache=True)
+def _run(score, world, settings, sets, moves, valued, metrics, trace):
+    """One run of ``settings.deployments`` deployments; fills ``metrics`` and returns the final belief."""
+    state = _initial_state(world, settings, valued)
+    for m in range(metrics.size):
+        metrics[m] = 0.0
+    _deploy(score, world, settings, sets, moves, valued, metrics, trace, state, settings.base, 0, settings.deployments)
+    _final_entropy(world, state, metrics)
     return state.belief
 
 
@@ -290,6 +304,14 @@ class RunResult:
     world: World
 
 
+#: Work of one kernel call, in path-set evaluations (about 12 ns each): long runs are cut into
+#: blocks of deployments, and many short runs into batches of seeds, of at most this much, so
+#: that Python regains control (and a Ctrl-C is raised) every quarter of a second or so.
+KERNEL_WORK = 20_000_000
+#: The work of a deployment besides scoring the path sets, in set evaluations (~0.5 us).
+DEPLOYMENT_WORK = 40
+
+
 class _Runner:
     """Prepared arrays of one (scenario, objective): runs seeds with no per-call set-up."""
 
@@ -299,6 +321,25 @@ class _Runner:
         self.template = scenario_template(scenario)
         self.prior = frozen(scenario.prior_map.ravel())
         self.valued = bind_objective(chosen, scenario)
+        #: Deployments per kernel call (:data:`KERNEL_WORK`).
+        self.block = max(1, KERNEL_WORK // (self.template.n_sets + DEPLOYMENT_WORK))
+
+    def runs_per_call(self) -> int:
+        """Runs of many seeds one kernel call takes (0: a run needs several calls)."""
+        return self.block // self.scenario.deployments
+
+    def _run_in_blocks(self, arrays, settings, metrics, trace):
+        """One run as :func:`_run` makes it, :attr:`block` deployments per kernel call."""
+        score, sets, moves = self.objective.spec.score, self.template.sets, self.template.moves
+        state = _initial_state(arrays, settings, self.valued)
+        metrics[:] = 0.0
+        position = settings.base
+        for first in range(0, settings.deployments, self.block):
+            last = min(first + self.block, settings.deployments)
+            position = _deploy(score, arrays, settings, sets, moves, self.valued, metrics, trace, state, position,
+                               first, last)
+        _final_entropy(arrays, state, metrics)
+        return state.belief
 
     def run(self, world: World, seed: int, *, keep_trace=False, keep_belief=False):
         s = self.scenario
@@ -317,6 +358,8 @@ class _Runner:
         )
         arrays = WorldArrays(frozen(world.hazards.ravel()), frozen(world.lethality.ravel(), np.float64), self.prior)
         settings = run_settings(s, seed, keep_trace=keep_trace, keep_belief=keep_belief)
+        if self.runs_per_call() == 0:
+            return metrics, self._run_in_blocks(arrays, settings, metrics, trace), trace
         belief = _run(self.objective.spec.score, arrays, settings, self.template.sets, self.template.moves, self.valued,
                       metrics, trace)
         return metrics, belief, trace
@@ -376,12 +419,15 @@ def simulate_seeds(scenario: Scenario, objective, seeds, worlds=None) -> np.ndar
         worlds = [make_world(scenario, seed) for seed in seeds]
     hazards = frozen(np.stack([world.hazards.ravel() for world in worlds]))
     lethality = worlds[0].lethality.ravel()
-    if any(not np.array_equal(world.lethality.ravel(), lethality) for world in worlds[1:]):
+    batch = runner.runs_per_call()
+    if batch == 0 or any(not np.array_equal(world.lethality.ravel(), lethality) for world in worlds[1:]):
         return np.stack([runner.run(world, seed)[0] for world, seed in zip(worlds, seeds)])
     keys = np.array([scenario.execution_key(seed) for seed in seeds], dtype=np.uint64)
     out = np.empty((len(seeds), len(METRICS)))
-    _run_seeds(chosen.spec.score, hazards, frozen(lethality, np.float64), runner.prior, run_settings(scenario, seeds[0]),
-               keys, runner.template.sets, runner.template.moves, runner.valued, out)
+    settings, lethality = run_settings(scenario, seeds[0]), frozen(lethality, np.float64)
+    for i in range(0, len(seeds), batch):  # each seed's run is the same whatever the batch
+        _run_seeds(chosen.spec.score, hazards[i:i + batch], lethality, runner.prior, settings, keys[i:i + batch],
+                   runner.template.sets, runner.template.moves, runner.valued, out[i:i + batch])
     return out
 
 

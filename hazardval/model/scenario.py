@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
+from .limits import check_maps, check_scenario_limits
 from .validation import (
     check_choice,
     check_connectivity,
@@ -105,9 +106,11 @@ class Scenario:
     prior : float, (n, n) array or 'density', default 0.5
         ``'density'`` sets the prior to the hazard density.
     limits : dict, optional
-        Raised limits of what the scenario may allocate, e.g. ``{"memory": "64GiB"}``
-        (:class:`hazardval.experiments.cost.Limits`; default: half of this machine's
-        memory). Checked before any per-cell map exists; not a model parameter.
+        Raised limits of what the scenario may use, e.g. ``{"memory": "64GiB"}`` or
+        ``{"deployments": 2e8, "clusters": 2e4, "sets": 2e7}``
+        (:class:`hazardval.model.limits.Limits`, the command line's ``--limit``; default:
+        half of this machine's memory, 100,000,000 deployments per run, 10,000 clusters,
+        5,000,000 path sets). The maps are checked before they exist; not a model parameter.
 
     Scenarios are values: array fields are stored as read-only copies, and ``==`` and
     ``hash`` compare the canonical parameters (two scenarios that behave the same are equal).
@@ -143,8 +146,8 @@ class Scenario:
     hazard_count: str = "exact"
     protected: str = "base_and_neighbours"
     prior_safe: str = "base"
-    #: What the scenario may allocate (``{"memory": "64GiB"}``, see
-    #: :class:`hazardval.experiments.cost.Limits`); not a model parameter.
+    #: What the scenario may use (``{"memory": "64GiB"}``, see
+    #: :class:`hazardval.model.limits.Limits`); not a model parameter.
     limits: dict | None = field(default=None, repr=False, compare=False)
     _lethality_map: np.ndarray = field(init=False, repr=False, compare=False)
     _prior_map: np.ndarray = field(init=False, repr=False, compare=False)
@@ -152,8 +155,6 @@ class Scenario:
     _default_base: bool = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        from ..experiments.cost import check_maps
-
         n = check_maps(self.grid_size, self.limits)  # before any per-cell array exists
         base = (n // 2, n // 2) if self.base is None else self.base
         if (
@@ -223,6 +224,7 @@ class Scenario:
         world = {k: luck[k] for k in self._WORLD_FIELDS if k in luck}
         object.__setattr__(self, "_digests", {"world": _canonical(world), "execution": _canonical(luck),
                                               "identity": _canonical(canonical)})
+        check_scenario_limits(self)  # its template, clusters and deployments, before any is used
 
     def __eq__(self, other):
         if not isinstance(other, Scenario):
