@@ -13,8 +13,9 @@ import time
 
 import click
 
+from .book.parameters import RepeatedKeyError, strict_json
 from .book.reproduce import NOTEBOOKS, build_existing, parse_assignments, reproduce_book
-from .errors import BuildError, HazardvalError
+from .errors import BuildError, HazardvalError, shown
 from .experiments.profiles import PROFILES
 from .experiments.stages import check_scenario_keys
 from .experiments.sweep import DASK_TIMEOUT
@@ -31,13 +32,17 @@ def _assignments(ctx, param, values):
         key, sep, raw = item.partition("=")
         key = key.strip()
         if not sep or not key:
-            raise click.BadParameter(f"expected key=value; got {item!r}", param_hint="--set")
+            raise click.BadParameter(f"expected key=value; got {shown(item)}", param_hint="--set")
         try:
             check_scenario_keys({key: None})
         except ValueError as error:
             raise click.BadParameter(str(error), param_hint="--set") from None
+        if key in out:
+            raise click.BadParameter(f"{shown(key)} is given twice", param_hint="--set")
         try:
-            value = json.loads(raw)
+            value = strict_json(raw)
+        except RepeatedKeyError as error:
+            raise click.BadParameter(f"{key} must not repeat a key; {error}", param_hint="--set") from None
         except ValueError:
             value = raw
         out[key] = tuple(value) if isinstance(value, list) and key == "base" else value
@@ -50,7 +55,7 @@ def _items(ctx, param, text):
         return None
     items = tuple(item.strip() for item in text.split(","))
     if not all(items):
-        raise click.BadParameter(f"expected a comma-separated list with no empty item; got {text!r}",
+        raise click.BadParameter(f"expected a comma-separated list with no empty item; got {shown(text)}",
                                  param_hint=param.opts[0])
     return items
 
@@ -62,7 +67,7 @@ def _floats(ctx, param, text):
     try:
         return None if text is None else tuple(parse_number(param.opts[0], v) for v in _items(ctx, param, text))
     except ValueError:
-        raise click.BadParameter(f"expected comma-separated numbers such as 0.1,0.2; got {text!r}",
+        raise click.BadParameter(f"expected comma-separated numbers such as 0.1,0.2; got {shown(text)}",
                                  param_hint=param.opts[0]) from None
 
 
@@ -208,7 +213,7 @@ def table(path, vs_paper, objectives, profile):
     from .experiments.schema import OBJECTIVE_DIM, load_dataset
 
     if profile is not None and profile not in PROFILES:
-        raise click.BadParameter(f"must be one of {', '.join(PROFILES)}; got {profile!r}", param_hint="--profile")
+        raise click.BadParameter(f"must be one of {', '.join(PROFILES)}; got {shown(profile)}", param_hint="--profile")
 
     dataset = load_dataset(path)  # refuses a FIFO or any non-regular file before opening it
     if OBJECTIVE_DIM not in dataset.dims:
@@ -223,12 +228,12 @@ def table(path, vs_paper, objectives, profile):
     comparison = compare_with_paper(dataset)
     import pandas as pd
 
-    shown = pd.DataFrame(index=[display_name(m) for m in comparison.index])
+    side_by_side = pd.DataFrame(index=[display_name(m) for m in comparison.index])
     for metric in PAPER_COLUMNS:
         part = comparison[metric]
-        shown[COLUMN_TITLES[metric]] = [f"{o:6.2f} vs {p:6.2f} ({d:+.2f})" for o, p, d in zip(part["ours"], part["paper"], part["delta"])]
-    shown.index.name = "ours vs paper (delta)"
-    click.echo(shown.to_string())
+        side_by_side[COLUMN_TITLES[metric]] = [f"{o:6.2f} vs {p:6.2f} ({d:+.2f})" for o, p, d in zip(part["ours"], part["paper"], part["delta"])]
+    side_by_side.index.name = "ours vs paper (delta)"
+    click.echo(side_by_side.to_string())
 
 
 def _read_sweep(path, hint):

@@ -9,9 +9,28 @@
 - :class:`ClusterError` (also a :class:`ConnectionError`): a Dask scheduler that cannot be reached,
   does not answer, or has no workers.
 - :class:`BuildError`: a notebook, book or PDF build that failed.
+
+Messages quote the user's input through :func:`shown`: at most ~80 characters of it.
 """
 
 from __future__ import annotations
+
+#: The most characters of a user's input an error message quotes (:func:`shown`).
+SHOWN_WIDTH = 80
+
+
+def shown(value, width: int = SHOWN_WIDTH) -> str:
+    """``repr(value)`` as an error message quotes it: on one line, at most ``width`` characters (a longer
+    one keeps its start and its end around ``...``), so that a huge label or number never floods a line."""
+    try:
+        text = repr(value)
+    except ValueError:  # an int of more digits than Python converts
+        text = f"<an integer of about {int(value.bit_length() * 0.30103)} digits>"
+    text = text.replace("\n", " ")
+    if len(text) <= width:
+        return text
+    tail = max(width // 4, 1)
+    return f"{text[:width - tail - 3]}...{text[-tail:]}"
 
 
 class HazardvalError(Exception):

@@ -15,7 +15,7 @@ import pytest
 from hazardval.book import parameters as P
 from hazardval.book import reproduce as rp
 from hazardval.cli import main
-from hazardval.errors import HazardvalError
+from hazardval.errors import HazardvalError, shown
 
 import sweep_helpers as H
 
@@ -55,7 +55,7 @@ def test_malformed_text_is_one_line_naming_the_parameter(text, kind):
         P.parse_text("seeds", text, kind, notebook="03_stage1")
     message = str(error.value)
     assert "\n" not in message
-    assert message.startswith(f"notebook 03_stage1: parameter seeds must be {kind.allowed()}; got {text!r}")
+    assert message.startswith(f"notebook 03_stage1: parameter seeds must be {kind.allowed()}; got {shown(text)}")
 
 
 @pytest.mark.parametrize("name", rp.NOTEBOOKS)

@@ -285,3 +285,49 @@ def test_defect8_a_journal_naming_another_checkout_is_one_line(tmp_path):
     with pytest.raises(HazardvalError) as error:
         B.finish_publish(tmp_path)
     assert "outside this checkout" in str(error.value) and "\n" not in error.value.one_line()
+
+
+# --------------------------------------------------------------------------- 9: duplicate JSON keys
+@pytest.mark.parametrize("item", ['03_stage1:scenario={"horizon": 5, "horizon": 6}',
+                                  "03_stage1:scenario={'horizon': 5, 'horizon': 6}",
+                                  '03_stage1:limits={"sets": "6e6", "sets": "7e6"}'])
+def test_defect9_repeated_key_in_a_notebook_dict_is_refused(tmp_path, capsys, monkeypatch, item):
+    root = _repo_copy(tmp_path)
+    err = _reproduce_refused(root, capsys, monkeypatch, "--only", "03_stage1", "-p", item)
+    H.one_line_error_text(err, "must not repeat a key", "is given twice")
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--set", 'prior={"a": 1, "a": 2}'], ["must not repeat a key", "'a' is given twice"]),
+    (["--set", "horizon=5", "--set", "horizon=6"], ["'horizon' is given twice"]),
+    (["--limit", "sets=6000000", "--limit", "sets=7000000"], ["limit 'sets' is given twice"]),
+])
+def test_defect9_repeated_keys_on_the_command_line_are_refused(capsys, monkeypatch, args, words):
+    from hazardval.experiments import sweep as experiments
+
+    monkeypatch.setattr(experiments, "run_chunk", lambda *a: (_ for _ in ()).throw(AssertionError("work started")))
+    H.one_line_error(H.run_cli_in_process(["sweep", "stage1", "--seeds", "1", "--workers", "1", *args], capsys), *words)
+
+
+# --------------------------------------------------------------------------- 10: quoted input shortened
+@pytest.mark.parametrize("args", [
+    ["--objective", "x" * 100_000],
+    ["--objective", f"behavioral(alpha={'1' * 5000},eta=2)"],
+    ["--set", f"grid_size={'9' * 5000}"],
+    ["--structures", "gradient", "--set", "gradient_power=1e308"],
+    ["--densities", "0.1," + "x" * 10_000],
+])
+def test_defect10_errors_quote_at_most_about_80_characters_of_the_input(tmp_path, capsys, monkeypatch, args):
+    monkeypatch.chdir(tmp_path)
+    line = H.one_line_error(H.run_cli_in_process(["sweep", "stage1", "--seeds", "1", *args], capsys))
+    assert len(line) < 400, f"{len(line)} characters: {line[:200]}"
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_defect10_shown_keeps_start_and_end():
+    from hazardval.errors import shown
+
+    assert shown("abc") == "'abc'"
+    long = shown("a" * 50 + "b" * 100 + "z")
+    assert len(long) == 80 and long.startswith("'aaa") and long.endswith("bz'") and "..." in long
+    assert "digits" in shown(10**5000)  # not even Python's str() converts it

@@ -26,7 +26,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import HazardvalError, InputError
+from ..errors import HazardvalError, InputError, shown
 from ..experiments import cost
 from ..experiments.profiles import PROFILES, book_profile
 from ..experiments.stages import STAGES, stage
@@ -120,9 +120,9 @@ def notebook_cell(path) -> str:
 _INT = re.compile(r"[+-]?(0|[1-9][0-9]*)")
 
 
-def _fail(notebook, name, kind, shown):
+def _fail(notebook, name, kind, value):
     where = f"notebook {notebook}: " if notebook else ""
-    raise InputError(f"{where}parameter {name} must be {kind.allowed()}; got {shown!r}") from None
+    raise InputError(f"{where}parameter {name} must be {kind.allowed()}; got {shown(value)}") from None
 
 
 def _scalar_text(text: str, base: str):
@@ -196,12 +196,45 @@ def parse_text(name, text: str, kind: Kind, notebook=None):
             return _scalar_text(text, kind.base)
         if kind.base == "dict" or stripped.startswith("["):  # JSON, or a Python literal
             try:
-                return _convert(json.loads(stripped), kind)
+                return _convert(json.loads(stripped, object_pairs_hook=_unique_keys), kind)
             except json.JSONDecodeError:
+                _no_repeated_literal_keys(stripped)
                 return _convert(ast.literal_eval(stripped), kind)
         return [_scalar_text(item, kind.item) for item in _split_top_level(stripped)]
+    except RepeatedKeyError as error:
+        where = f"notebook {notebook}: " if notebook else ""
+        raise InputError(f"{where}parameter {name} must not repeat a key; {error}") from None
     except (ValueError, SyntaxError, TypeError, MemoryError, RecursionError):
         _fail(notebook, name, kind, text)
+
+
+class RepeatedKeyError(InputError):
+    """A JSON object or dict literal that gives one key twice (``json`` and Python keep the last silently)."""
+
+
+def _unique_keys(pairs) -> dict:
+    """``object_pairs_hook`` of :func:`json.loads`: the object as a dict, a repeated key refused."""
+    out = {}
+    for key, value in pairs:
+        if key in out:
+            raise RepeatedKeyError(f"{shown(key)} is given twice")
+        out[key] = value
+    return out
+
+
+def strict_json(text):
+    """``json.loads(text)``, a repeated key of any object refused (:class:`RepeatedKeyError`)."""
+    return json.loads(text, object_pairs_hook=_unique_keys)
+
+
+def _no_repeated_literal_keys(text) -> None:
+    """Refuse a Python dict literal that repeats a constant key (``ast.literal_eval`` keeps the last)."""
+    for node in ast.walk(ast.parse(text, mode="eval")):
+        if isinstance(node, ast.Dict):
+            keys = [k.value for k in node.keys if isinstance(k, ast.Constant)]
+            repeated = next((k for i, k in enumerate(keys) if k in keys[:i]), None)
+            if repeated is not None:
+                raise RepeatedKeyError(f"{shown(repeated)} is given twice")
 
 
 def check_type(name, value, kind: Kind, notebook=None):
@@ -273,7 +306,7 @@ def check_book_folder(name, value, book_dir=None) -> str:
             problem = "resolves outside book/"
     if problem:
         raise InputError(f"parameter {name} must be a folder inside book/ (relative, not ., .., ~ or _build); it "
-                         f"{problem}; got {value!r}")
+                         f"{problem}; got {shown(value)}")
     return value
 
 
@@ -286,7 +319,7 @@ def _check_ranges(name, value):
     allowed, test = rule
     for item in value if isinstance(value, list) else [value]:
         if not test(item):
-            raise InputError(f"parameter {name} must be {allowed}; got {item!r}")
+            raise InputError(f"parameter {name} must be {allowed}; got {shown(item)}")
 
 
 # --------------------------------------------------------------------------- what each notebook builds

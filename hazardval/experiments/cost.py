@@ -224,6 +224,11 @@ def check_grid(grid_size, n_scenarios: int = 1, limits=None) -> int:
     return check_cells(grid_size, limits, per_cell, "of per-cell arrays", base=PROCESS_BYTES)
 
 
+def _power_of_ten(exponent: float) -> str:
+    """``10 ** exponent`` written shortly: ``1e175``, or ``10^1.15e+308`` for a huge exponent."""
+    return f"1e{exponent:.0f}" if exponent < 1e6 else f"10^{exponent:.3g}"
+
+
 def check_world_weights(scenario) -> None:
     """Refuse structure settings whose hazard weight map degenerates.
 
@@ -246,7 +251,7 @@ def check_world_weights(scenario) -> None:
             bound = math.log10(MAX_WORLD_WEIGHT) / math.log10(farthest)
             raise InputError(
                 f"gradient_power must be at most {math.floor(bound * 10) / 10:g} on this {scenario.grid_size}x"
-                f"{scenario.grid_size} grid (the largest weight distance ** gradient_power would be 1e{largest:.0f}, "
+                f"{scenario.grid_size} grid (the largest weight distance ** gradient_power would be {_power_of_ten(largest)}, "
                 f"which degenerates the hazard draw: every hazard would land in row 0); got {scenario.gradient_power:g}")
     elif scenario.structure == "frontier":
         weights = structure_weights(scenario, 0)  # does not depend on the seed

@@ -15,7 +15,7 @@ import os
 import re
 from dataclasses import dataclass, field
 
-from ..errors import InputError
+from ..errors import InputError, shown
 from .validation import check_int, parse_number
 
 #: Distinct entered-cell sets of the planner's path template per horizon 1, 2, ...,
@@ -88,9 +88,9 @@ def parse_size(text) -> int:
         parse_number("memory limit", re.match(r"\s*[-+0-9._]*(?:[eE][-+]?[0-9]+)?", str(text)).group())
         value = parse_bytes(text) if isinstance(text, str) else float(text)
     except (ValueError, TypeError):
-        raise InputError(f"memory limit must be a size such as 16GiB, 512MB or a number of bytes; got {text!r}") from None
+        raise InputError(f"memory limit must be a size such as 16GiB, 512MB or a number of bytes; got {shown(text)}") from None
     if not value >= 1 or not math.isfinite(value):
-        raise InputError(f"memory limit must be a positive size of at least one byte; got {text!r}")
+        raise InputError(f"memory limit must be a positive size of at least one byte; got {shown(text)}")
     return int(value)
 
 
@@ -103,7 +103,9 @@ def parse_limits(given=None) -> Limits:
         for item in given:
             name, sep, value = str(item).partition("=")
             if not sep:
-                raise InputError(f"limit must be NAME=VALUE with NAME among ({', '.join(Limits.NAMES)}); got {item!r}")
+                raise InputError(f"limit must be NAME=VALUE with NAME among ({', '.join(Limits.NAMES)}); got {shown(item)}")
+            if name.strip() in pairs:
+                raise InputError(f"limit {shown(name.strip())} is given twice")
             pairs[name.strip()] = value.strip()
         given = pairs
     unknown = sorted(set(given) - set(Limits.NAMES))
@@ -117,7 +119,7 @@ def parse_limits(given=None) -> Limits:
         integer = name != "core_hours"
         values[name] = parse_number(f"{name} limit", text, integer=integer)
         if not math.isfinite(values[name]) or values[name] <= 0:
-            raise InputError(f"{name} limit must be a positive {'integer' if integer else 'number'}; got {text!r}")
+            raise InputError(f"{name} limit must be a positive {'integer' if integer else 'number'}; got {shown(text)}")
     return Limits(**values)
 
 

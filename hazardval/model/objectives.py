@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit, types
 
 from .._deprecated import module_getattr
-from ..errors import InputError
+from ..errors import InputError, shown
 from .kernels import prelec
 from .validation import check_probability_array, check_real, parse_number
 
@@ -87,9 +87,9 @@ def register(name, *, information, parameters=None, defaults=None, bind=None, re
         Allow replacing an objective of the same name (refused otherwise).
     """
     if information not in ("shannon", "behavioral"):
-        raise InputError(f"information must be 'shannon' or 'behavioral'; got {information!r}")
+        raise InputError(f"information must be 'shannon' or 'behavioral'; got {shown(information)}")
     if name in OBJECTIVES and not replace:
-        raise InputError(f"name must not be a registered objective ({name!r} is; pass replace=True to replace it)")
+        raise InputError(f"name must not be a registered objective ({shown(name)} is; pass replace=True to replace it)")
 
     def decorator(score):
         try:
@@ -215,7 +215,7 @@ def make_objective(family, **params) -> Objective:
     if isinstance(family, Objective):
         return family
     if family not in OBJECTIVES:
-        raise InputError(f"objective must be one of {', '.join(map(repr, OBJECTIVES))}; got {family!r}")
+        raise InputError(f"objective must be one of {', '.join(map(repr, OBJECTIVES))}; got {shown(family)}")
     spec = OBJECTIVES[family]
     unknown = set(params) - set(spec.parameters)
     if unknown:
@@ -240,23 +240,23 @@ def parse_objective(label) -> Objective:
     if isinstance(label, Objective):
         return label
     if not isinstance(label, str):
-        raise InputError(f"objective must be an objective label or a hazardval.Objective; got {label!r}")
+        raise InputError(f"objective must be an objective label or a hazardval.Objective; got {shown(label)}")
     match = _LABEL.match(label)
     if not match:
-        raise InputError(f"objective label must look like 'name' or 'name(key=value,...)'; got {label!r}")
+        raise InputError(f"objective label must look like 'name' or 'name(key=value,...)'; got {shown(label)}")
     name, body = match.groups()
     params = {}
     if body is not None and body.strip():
         for part in body.split(","):
             key, sep, value = part.partition("=")
             if key.strip() in params:
-                raise InputError(f"objective label must name each parameter once; got {label!r}")
+                raise InputError(f"objective label must name each parameter once; got {shown(label)}")
             try:
                 if not sep:
                     raise ValueError
                 params[key.strip()] = parse_number(key.strip(), value)
             except ValueError:
-                raise InputError(f"objective label must look like 'name(key=value,...)' with numeric values; got {label!r}") from None
+                raise InputError(f"objective label must look like 'name(key=value,...)' with numeric values; got {shown(label)}") from None
     return make_objective(name, **params)
 
 

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, shown
 from .limits import check_maps, check_scenario_limits
 from .validation import (
     check_choice,
@@ -163,7 +163,7 @@ class Scenario:
             or not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in base)
             or not (0 <= base[0] < n and 0 <= base[1] < n)
         ):
-            raise InputError(f"base must be a (row, col) pair of integers on the {n}x{n} grid; got {self.base!r}")
+            raise InputError(f"base must be a (row, col) pair of integers on the {n}x{n} grid; got {shown(self.base)}")
         object.__setattr__(self, "_default_base", self.base is None)
         object.__setattr__(self, "base", (int(base[0]), int(base[1])))
         check_choice("structure", self.structure, STRUCTURES)
@@ -174,12 +174,12 @@ class Scenario:
         if hazards > capacity:
             raise InputError(
                 f"density must leave room for the hazards: round(density * n * n) = {hazards} exceeds "
-                f"the {capacity} cells allowed (the protected cells hold none); got {self.density!r}"
+                f"the {capacity} cells allowed (the protected cells hold none); got {shown(self.density)}"
             )
         lethality = _read_only(check_map("lethality", self.lethality, n))
         prior_value = density if isinstance(self.prior, str) and self.prior == "density" else self.prior
         if isinstance(prior_value, str):
-            raise InputError(f"prior must be a probability, an (n, n) array of them, or 'density'; got {self.prior!r}")
+            raise InputError(f"prior must be a probability, an (n, n) array of them, or 'density'; got {shown(self.prior)}")
         prior = check_map("prior", prior_value, n).copy()
         prior[self.base] = 0.0
         if readings["prior_safe"] == "protected":
@@ -376,7 +376,7 @@ def _check_reading(name, value):
     allowed = READINGS[name][1]
     if isinstance(allowed[0], bool):
         if not isinstance(value, (bool, np.bool_)):
-            raise InputError(f"{name} must be True or False; got {value!r}")
+            raise InputError(f"{name} must be True or False; got {shown(value)}")
         return bool(value)
     return check_choice(name, value, allowed)
 

@@ -8,16 +8,14 @@ from __future__ import annotations
 
 import math
 import re
-import reprlib
 import numbers
 
 import numpy as np
-from ..errors import InputError
+from ..errors import InputError, shown
 
 
 def _fail(name: str, allowed: str, value) -> None:
-    shown = reprlib.repr(value).replace("\n", " ")
-    raise InputError(f"{name} must be {allowed}; got {shown}")
+    raise InputError(f"{name} must be {allowed}; got {shown(value)}")
 
 
 def check_real(name: str, value, *, low=None, high=None, low_open=False, high_open=False) -> float:
@@ -153,7 +151,7 @@ def check_sequence(name, values, check, *, kind, scalar=False, **bounds) -> list
     except TypeError:
         values = None
     if values is None or any(isinstance(v, (str, bytes)) or np.ndim(v) != 0 for v in values):
-        raise InputError(f"{name} must be a sequence of {kind}; got {given!r}")
+        raise InputError(f"{name} must be a sequence of {kind}; got {shown(given)}")
     if not values:
         raise InputError(f"{name} must not be empty")
     return [check(f"{name}[{i}]", v, **bounds) for i, v in enumerate(values)]
