@@ -1,7 +1,9 @@
 """Benchmark: the numba kernels against the straightforward NumPy implementation.
 
 Run ``python -m hazardval.bench`` (or ``hazardval bench``). Everything is measured in
-one process after compilation; figures are printed, never asserted.
+one process after compilation; figures are printed, never asserted. ``hazardval bench
+--memory`` prints the estimated peak memory of a sweep and of ``table`` beside the measured
+one (:func:`memory_benchmark`).
 """
 
 from __future__ import annotations
@@ -140,6 +142,46 @@ def sweep_benchmark(repeats=3, out=print):
             out(f"stage2 on {workers} loopback dask worker(s): " + ", ".join(f"{t:.2f}" for t in times)
                 + f" s (load {os.getloadavg()[0]:.1f})")
     out(f"dask speed-up of 2 workers over 1 (best of {repeats}): {best[1] / best[2]:.2f}x")
+
+
+def _peak_rss(args, cwd) -> int:
+    """Bytes of the largest resident set of ``python -m hazardval.cli ARGS`` (``/usr/bin/time -v``)."""
+    import os
+    import re
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1]))
+    done = subprocess.run(["/usr/bin/time", "-v", sys.executable, "-m", "hazardval.cli", *args], cwd=cwd, env=env,
+                          capture_output=True, text=True, check=True)
+    return int(re.search(r"Maximum resident set size \(kbytes\): (\d+)", done.stderr).group(1)) * 1024
+
+
+def memory_benchmark(seed_counts=(1, 2000, 40000), out=print):
+    """Print, for Stage 1 with one objective on one worker, the estimated peak memory beside the
+    measured one (maxrss of a subprocess) of ``hazardval sweep`` and of ``hazardval table`` on its dataset."""
+    import tempfile
+
+    from .experiments.cost import format_bytes, table_memory
+    from .experiments.stages import stage
+    from .experiments.sweep import estimate_cost
+
+    out(f"{'seeds':>7s} {'sweep estimate':>15s} {'measured':>10s} {'ratio':>6s} {'table estimate':>15s} "
+        f"{'measured':>10s} {'ratio':>6s}")
+    with tempfile.TemporaryDirectory(prefix="hazardval-memory-") as folder:
+        _peak_rss(["sweep", "stage1", "--seeds", "1", "--workers", "1", "--objective", "shannon", "--no-progress",
+                   "--out", "warm.nc"], folder)  # the kernels compiled or loaded: not measured
+        for seeds in seed_counts:
+            sweep = stage("stage1", seeds=seeds, objectives=["shannon"])
+            estimated = estimate_cost(sweep, workers=1).peak_memory
+            name = f"stage1-{seeds}.nc"
+            measured = _peak_rss(["sweep", "stage1", "--seeds", str(seeds), "--workers", "1", "--objective", "shannon",
+                                  "--no-progress", "--out", name], folder)
+            table = table_memory(sweep.n_scenarios, 1, seeds)
+            read = _peak_rss(["table", name], folder)
+            out(f"{seeds:7,d} {format_bytes(estimated):>15s} {format_bytes(measured):>10s} {measured / estimated:6.2f} "
+                f"{format_bytes(table):>15s} {format_bytes(read):>10s} {read / table:6.2f}")
 
 
 def main():

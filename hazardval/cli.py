@@ -324,10 +324,19 @@ def calibrate(budget, seeds, batch, sampler_seed, validate, out, workers, schedu
 @cli.command(context_settings=CONTEXT)
 @click.option("--seeds", default=20, type=click.IntRange(min=1), help="Seeds per method for the numba timings.")
 @click.option("--sweeps", is_flag=True, help="Also time the full sweeps locally and on 1 vs 2 loopback dask workers.")
-def bench(seeds, sweeps):
+@click.option("--memory", "memory_seeds", callback=_items, metavar="N,N,...",
+              help="Instead, print the estimated and the measured peak memory (maxrss) of a Stage 1 sweep of one "
+                   "objective and of table on it, for these seed counts, e.g. 1,2000,40000 (default: none).")
+def bench(seeds, sweeps, memory_seeds):
     """Benchmark the numba kernels against the NumPy implementation (prints figures)."""
-    from .bench import run_benchmark, sweep_benchmark
+    from .bench import memory_benchmark, run_benchmark, sweep_benchmark
 
+    if memory_seeds:
+        if not all(item.isdigit() and int(item) >= 1 for item in memory_seeds):
+            raise click.BadParameter(f"expected seed counts such as 1,2000; got {shown(','.join(memory_seeds))}",
+                                     param_hint="--memory")
+        memory_benchmark([int(item) for item in memory_seeds])
+        return
     run_benchmark(seeds=seeds)
     if sweeps:
         sweep_benchmark()

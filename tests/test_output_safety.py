@@ -178,8 +178,8 @@ def test_full_disk_while_checkpointing_is_one_line(small_disk):
     with pytest.raises(files.WriteError, match="could not write .*s000_seeds00000-00010.npy: No space left"):
         run_sweep(stage("stage1", seeds=10, scenario={"grid_size": 7, "deployments": 3}), out=out, workers=1,
                   progress=False)
-    assert sorted(p.name for p in (small_disk / "x.nc.partial").iterdir()) == ["manifest.json"]
-    assert sorted(p.name for p in small_disk.iterdir()) == ["filler", "x.nc.partial"]
+    # The first chunk failed: no checkpoint is left to block the same command (issue 22, defect 4).
+    assert sorted(p.name for p in small_disk.iterdir()) == ["filler"]
 
 
 def test_io_errors_are_one_line(tmp_path):
