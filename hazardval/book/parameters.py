@@ -26,7 +26,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import HazardvalError, InputError
+from ..errors import HazardvalError, InputError, shown
 from ..experiments import cost
 from ..experiments.profiles import PROFILES, book_profile
 from ..experiments.stages import STAGES, stage
@@ -120,9 +120,9 @@ def notebook_cell(path) -> str:
 _INT = re.compile(r"[+-]?(0|[1-9][0-9]*)")
 
 
-def _fail(notebook, name, kind, shown):
+def _fail(notebook, name, kind, value):
     where = f"notebook {notebook}: " if notebook else ""
-    raise InputError(f"{where}parameter {name} must be {kind.allowed()}; got {shown!r}") from None
+    raise InputError(f"{where}parameter {name} must be {kind.allowed()}; got {shown(value)}") from None
 
 
 def _scalar_text(text: str, base: str):
@@ -196,12 +196,45 @@ def parse_text(name, text: str, kind: Kind, notebook=None):
             return _scalar_text(text, kind.base)
         if kind.base == "dict" or stripped.startswith("["):  # JSON, or a Python literal
             try:
-                return _convert(json.loads(stripped), kind)
+                return _convert(json.loads(stripped, object_pairs_hook=_unique_keys), kind)
             except json.JSONDecodeError:
+                _no_repeated_literal_keys(stripped)
                 return _convert(ast.literal_eval(stripped), kind)
         return [_scalar_text(item, kind.item) for item in _split_top_level(stripped)]
+    except RepeatedKeyError as error:
+        where = f"notebook {notebook}: " if notebook else ""
+        raise InputError(f"{where}parameter {name} must not repeat a key; {error}") from None
     except (ValueError, SyntaxError, TypeError, MemoryError, RecursionError):
         _fail(notebook, name, kind, text)
+
+
+class RepeatedKeyError(InputError):
+    """A JSON object or dict literal that gives one key twice (``json`` and Python keep the last silently)."""
+
+
+def _unique_keys(pairs) -> dict:
+    """``object_pairs_hook`` of :func:`json.loads`: the object as a dict, a repeated key refused."""
+    out = {}
+    for key, value in pairs:
+        if key in out:
+            raise RepeatedKeyError(f"{shown(key)} is given twice")
+        out[key] = value
+    return out
+
+
+def strict_json(text):
+    """``json.loads(text)``, a repeated key of any object refused (:class:`RepeatedKeyError`)."""
+    return json.loads(text, object_pairs_hook=_unique_keys)
+
+
+def _no_repeated_literal_keys(text) -> None:
+    """Refuse a Python dict literal that repeats a constant key (``ast.literal_eval`` keeps the last)."""
+    for node in ast.walk(ast.parse(text, mode="eval")):
+        if isinstance(node, ast.Dict):
+            keys = [k.value for k in node.keys if isinstance(k, ast.Constant)]
+            repeated = next((k for i, k in enumerate(keys) if k in keys[:i]), None)
+            if repeated is not None:
+                raise RepeatedKeyError(f"{shown(repeated)} is given twice")
 
 
 def check_type(name, value, kind: Kind, notebook=None):
@@ -243,6 +276,40 @@ NONEMPTY = ("data_dir", "objectives", "structures", "densities", "lethalities", 
 _LIST_ITEM_CHECKS = {"seeds": _at_least(0)}  # a list of seeds holds seeds (>= 0), a count is >= 1
 
 
+#: Path parameters: each names a folder inside ``book/`` (relative to it, where the notebooks run).
+PATH_PARAMETERS = ("data_dir",)
+#: Folders of ``book/`` that no parameter may name: the built book (rebuilt, never an input).
+RESERVED_FOLDERS = ("_build",)
+
+
+def check_book_folder(name, value, book_dir=None) -> str:
+    """``value`` of the path parameter ``name``: a folder strictly inside ``book/``.
+
+    Refused: an absolute path, one starting with ``~`` (which readers would expand to a home
+    folder), ``.`` or any path that is ``book/`` itself, ``..``, the built book ``_build`` and
+    what lies in it, and, with ``book_dir``, a path that resolves (through links) outside.
+
+    Raises
+    ------
+    InputError
+        One line naming the parameter.
+    """
+    path = Path(value)
+    parts = path.parts
+    problem = ("is absolute" if path.is_absolute() else "starts with ~ (a home folder)" if value.startswith("~")
+               else "goes up with .." if ".." in parts else "is book/ itself" if not parts
+               else f"is in {parts[0]}/ (the built book)" if parts[0] in RESERVED_FOLDERS
+               else "holds a control character" if any(ord(c) < 32 for c in value) else None)
+    if problem is None and book_dir is not None:
+        root = Path(book_dir).resolve()
+        if not (root / path).resolve().is_relative_to(root) or (root / path).resolve() == root:
+            problem = "resolves outside book/"
+    if problem:
+        raise InputError(f"parameter {name} must be a folder inside book/ (relative, not ., .., ~ or _build); it "
+                         f"{problem}; got {shown(value)}")
+    return value
+
+
 def _check_ranges(name, value):
     if name in NONEMPTY and isinstance(value, (str, list)) and not value:
         raise InputError(f"parameter {name} must not be empty")
@@ -252,7 +319,7 @@ def _check_ranges(name, value):
     allowed, test = rule
     for item in value if isinstance(value, list) else [value]:
         if not test(item):
-            raise InputError(f"parameter {name} must be {allowed}; got {item!r}")
+            raise InputError(f"parameter {name} must be {allowed}; got {shown(item)}")
 
 
 # --------------------------------------------------------------------------- what each notebook builds
@@ -302,7 +369,7 @@ def _check_builds(notebook, values):
         sweep = stage(STAGE_NOTEBOOKS[notebook], **stage_arguments(notebook, values))
         estimate_cost(sweep, workers=values.get("workers"), scheduler=values.get("scheduler"),
                       limits=values.get("limits") or None)
-        validate_stage(sweep)
+        validate_stage(sweep, values.get("limits") or None)
     elif notebook in ("01_theory", "02_case_study"):
         settings = dict(grid_size=values["grid_size"], structure=values["structure"], density=values["density"],
                         lethality=values["lethality"], horizon=values["horizon"], deployments=values["deployments"],
@@ -318,7 +385,7 @@ def _check_builds(notebook, values):
         cost.check(cost.estimate([scenario], max(len(labels), 1), n_seeds), None)
 
 
-def check_notebook_values(notebook, parameters: dict, values: dict, *, limit_hint=None) -> dict:
+def check_notebook_values(notebook, parameters: dict, values: dict, *, limit_hint=None, book_dir=None) -> dict:
     """Check a notebook's complete parameter values (defaults merged with the given ones).
 
     Parameters
@@ -331,6 +398,8 @@ def check_notebook_values(notebook, parameters: dict, values: dict, *, limit_hin
         ``{name: value}`` for every declared parameter.
     limit_hint : str, optional
         How a cost message tells the caller to raise a limit.
+    book_dir : path, optional
+        The book folder the path parameters must resolve inside (see :func:`check_book_folder`).
 
     Raises
     ------
@@ -342,6 +411,8 @@ def check_notebook_values(notebook, parameters: dict, values: dict, *, limit_hin
         for name, parameter in parameters.items():
             checked[name] = check_type(name, values[name], parameter.kind)
             _check_ranges(name, checked[name])
+            if name in PATH_PARAMETERS and isinstance(checked[name], str):
+                check_book_folder(name, checked[name], book_dir)
         _check_builds(notebook, checked)
     except cost.LimitError as error:  # the remedy is data: said here in the caller's form
         fix = "" if "limits" not in parameters else "; or raise the limit with " + (

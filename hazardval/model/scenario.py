@@ -9,7 +9,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, shown
+from .limits import check_maps, check_scenario_limits
 from .validation import (
     check_choice,
     check_connectivity,
@@ -105,9 +106,11 @@ class Scenario:
     prior : float, (n, n) array or 'density', default 0.5
         ``'density'`` sets the prior to the hazard density.
     limits : dict, optional
-        Raised limits of what the scenario may allocate, e.g. ``{"memory": "64GiB"}``
-        (:class:`hazardval.experiments.cost.Limits`; default: half of this machine's
-        memory). Checked before any per-cell map exists; not a model parameter.
+        Raised limits of what the scenario may use, e.g. ``{"memory": "64GiB"}`` or
+        ``{"deployments": 2e8, "clusters": 2e4, "sets": 2e7}``
+        (:class:`hazardval.model.limits.Limits`, the command line's ``--limit``; default:
+        half of this machine's memory, 100,000,000 deployments per run, 10,000 clusters,
+        5,000,000 path sets). The maps are checked before they exist; not a model parameter.
 
     Scenarios are values: array fields are stored as read-only copies, and ``==`` and
     ``hash`` compare the canonical parameters (two scenarios that behave the same are equal).
@@ -143,8 +146,8 @@ class Scenario:
     hazard_count: str = "exact"
     protected: str = "base_and_neighbours"
     prior_safe: str = "base"
-    #: What the scenario may allocate (``{"memory": "64GiB"}``, see
-    #: :class:`hazardval.experiments.cost.Limits`); not a model parameter.
+    #: What the scenario may use (``{"memory": "64GiB"}``, see
+    #: :class:`hazardval.model.limits.Limits`); not a model parameter.
     limits: dict | None = field(default=None, repr=False, compare=False)
     _lethality_map: np.ndarray = field(init=False, repr=False, compare=False)
     _prior_map: np.ndarray = field(init=False, repr=False, compare=False)
@@ -152,8 +155,6 @@ class Scenario:
     _default_base: bool = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        from ..experiments.cost import check_maps
-
         n = check_maps(self.grid_size, self.limits)  # before any per-cell array exists
         base = (n // 2, n // 2) if self.base is None else self.base
         if (
@@ -162,7 +163,7 @@ class Scenario:
             or not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in base)
             or not (0 <= base[0] < n and 0 <= base[1] < n)
         ):
-            raise InputError(f"base must be a (row, col) pair of integers on the {n}x{n} grid; got {self.base!r}")
+            raise InputError(f"base must be a (row, col) pair of integers on the {n}x{n} grid; got {shown(self.base)}")
         object.__setattr__(self, "_default_base", self.base is None)
         object.__setattr__(self, "base", (int(base[0]), int(base[1])))
         check_choice("structure", self.structure, STRUCTURES)
@@ -173,12 +174,12 @@ class Scenario:
         if hazards > capacity:
             raise InputError(
                 f"density must leave room for the hazards: round(density * n * n) = {hazards} exceeds "
-                f"the {capacity} cells allowed (the protected cells hold none); got {self.density!r}"
+                f"the {capacity} cells allowed (the protected cells hold none); got {shown(self.density)}"
             )
         lethality = _read_only(check_map("lethality", self.lethality, n))
         prior_value = density if isinstance(self.prior, str) and self.prior == "density" else self.prior
         if isinstance(prior_value, str):
-            raise InputError(f"prior must be a probability, an (n, n) array of them, or 'density'; got {self.prior!r}")
+            raise InputError(f"prior must be a probability, an (n, n) array of them, or 'density'; got {shown(self.prior)}")
         prior = check_map("prior", prior_value, n).copy()
         prior[self.base] = 0.0
         if readings["prior_safe"] == "protected":
@@ -223,6 +224,7 @@ class Scenario:
         world = {k: luck[k] for k in self._WORLD_FIELDS if k in luck}
         object.__setattr__(self, "_digests", {"world": _canonical(world), "execution": _canonical(luck),
                                               "identity": _canonical(canonical)})
+        check_scenario_limits(self)  # its template, clusters and deployments, before any is used
 
     def __eq__(self, other):
         if not isinstance(other, Scenario):
@@ -374,7 +376,7 @@ def _check_reading(name, value):
     allowed = READINGS[name][1]
     if isinstance(allowed[0], bool):
         if not isinstance(value, (bool, np.bool_)):
-            raise InputError(f"{name} must be True or False; got {value!r}")
+            raise InputError(f"{name} must be True or False; got {shown(value)}")
         return bool(value)
     return check_choice(name, value, allowed)
 
