@@ -26,6 +26,8 @@ from test_analysis import HEALTHY, make
 
 # The claim our defaults do not reproduce (see test_every_claim_holds_on_our_defaults).
 NOT_REPRODUCED = {"stage2_behavioral_nearby"}
+MECHANISMS = ("eta_alpha_ordering", "aggressive_regime", "failure_truncation", "fig4_case_typical",
+              "pareto_competitive_with_chance")
 
 
 def invoke(capsys, *args):
@@ -107,12 +109,13 @@ def test_claims_on_hand_picked_means():
         "behavioral_beyond_linear_penalty": False,  # Beh. (0.8, 2) alone below 90% of 20: 1 < 2
         "risk_aware_fewer_hazard_losses": None,  # losses of Stage 2 are all 1: 1/1 > 90% ... see below
         "risk_awareness_preserves_information": False,  # nothing keeps 95% of Shannon's 40 nats but risk-pen.: 1 < 2
-        "tight_baselines_degenerate": False,  # nothing degenerate
         "behavioral_repeatedly_on_frontier": False,  # one nonlinear Behavioral setting < 3
         "risk_penalized_strong_baseline": True,  # on all 4 frontiers, 41/44 = 93% >= 90%, 20/30 = 67% <= 90%
         "stage2_shannon_high_information_high_risk": True,
         "stage2_behavioral_nearby": False,  # Beh. (0.5, 1): 31/41 = 76%, 16/20 = 80%: not within 10%
         "stage2_behavioral_conservative": False,  # one setting at 16/20 = 80% <= 80%: 1 < 2
+        # The mechanism claims (no grid, no observations recorded in the hand-built sweep: see test_nulls.py).
+        **{key: c.holds for key, c in claims.items() if key in MECHANISMS},
     }
     expected["risk_aware_fewer_hazard_losses"] = False  # Stage 2 losses 1 = Shannon's 1: ratio 1 > 0.9, interval [1, 1]
     assert {k: c.holds for k, c in claims.items()} == expected
@@ -144,10 +147,8 @@ def test_harmless_hazards_make_the_risk_claims_undecidable():
     labels2 = ["shannon", "risk_penalized(eta=2)", "behavioral(alpha=1,eta=2)", "behavioral(alpha=0.5,eta=1)"]
     claims = _claims({m: zero for m in labels1}, {m: zero for m in labels2})
     for key, claim in claims.items():
-        if key != "tight_baselines_degenerate":  # its premise is exploration, not risk: it fails (0 degenerate)
-            assert claim.holds is None, key
-            assert all(math.isnan(t.estimate) for t in claim.tests), key
-    assert claims["tight_baselines_degenerate"].holds is False
+        assert claim.holds is None and claim.verdict == "premise absent", key
+        assert all(math.isnan(t.estimate) for t in claim.tests), key
 
 
 def test_overwhelming_malfunction_leaves_no_failure_to_avoid():
@@ -169,7 +170,7 @@ def test_overwhelming_malfunction_leaves_no_failure_to_avoid():
 def test_a_blind_sweep_where_shannon_is_degenerate_is_undecidable():
     claims = _claims({"shannon": {"entropy_reduction": 0.03}})
     assert claims["shannon_high_information_high_risk"].holds is None
-    assert claims["tight_baselines_degenerate"].holds is None  # nothing explores: nothing to say about the baselines
+    assert claims["shannon_high_information_high_risk"].verdict == "premise absent"  # nothing explores: not asked
 
 
 def _plain_bootstrap(ds, a, b, metric, n_boot, rng, tail=0.025):
@@ -214,8 +215,9 @@ def test_every_claim_names_its_controls_and_its_fraction():
     # The alpha = 1 identities are implementation checks, not claims.
     assert "special_cases_identical" not in CLAIMS
     data = claim_data(*claims_datasets(), n_boot=10)
-    check, = implementation_checks(data)
+    check, chance = implementation_checks(data)
     assert check.passed and len(check.compared) == 2  # risk-pen. (2) = Beh. (1, 2) in both stages
+    assert not chance.compared and not chance.passed  # no chance setting below b0·l = 0.35 in the hand-built sweep
     broken = claim_data(*claims_datasets({"behavioral(alpha=1,eta=2)": {"hazard_risk": 20.5}}), n_boot=10)
     assert not implementation_checks(broken)[0].passed
 
@@ -320,9 +322,10 @@ def test_criteria_against_plain_means(defaults):
     cut = 1 - _pooled(s1, "hazard_risk", "risk_penalized(eta=2)") / _pooled(s1, "hazard_risk", "shannon")
     loss = 1 - _pooled(s1, "entropy_reduction", "risk_penalized(eta=2)") / _pooled(s1, "entropy_reduction", "shannon")
     assert [t.estimate for t in claims["linear_penalty_modest_loss"].tests] == pytest.approx([cut, loss])
-    # Claim 7: the degenerate baselines, counted one by one.
-    baselines = [m for m in labels1 if m.startswith(("risk_penalized(", "chance_constrained("))]
-    assert claims["tight_baselines_degenerate"].tests[0].estimate == sum(degenerate(s1, m) for m in baselines)
+    # What was claim 8, now an implementation check: chance delta < b0·l = 0.35 never leaves the base.
+    for label in ("chance_constrained(delta=0.1)", "chance_constrained(delta=0.2)"):
+        assert (s1["noops"].sel({OBJECTIVE_DIM: label}).values == deployments).all()
+    assert implementation_checks(claim_data(s1, s2, n_boot=2))[1].passed
     # Claim 8: frontier frequencies per scenario with a plain double loop.
     labels2 = [str(m) for m in s2[OBJECTIVE_DIM].values]
     means = s2.mean("seed")

@@ -29,6 +29,7 @@ not claims: :func:`implementation_checks`. ::
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import types
@@ -42,10 +43,10 @@ from ..errors import InputError
 from ..experiments.schema import OBJECTIVE_DIM
 from ..model.objectives import make_objective, parse_objective
 from ..model.validation import check_int, check_real
-from .frontier import degeneracy_thresholds, noop_fraction, recorded_degeneracy, recorded_regimes, regime_fractions
+from .frontier import degeneracy_thresholds, recorded_degeneracy, recorded_regimes, regime_fractions
 from .paper import PAPER_COLUMNS, PAPER_TABLES, STAGE_NAMES, display_name, paper_row
 from .pareto import degenerate_mask, nondominated_mask
-from .statistics import _seed_resample_counts, n_scenarios, run_values
+from .statistics import _seed_resample_counts, n_scenarios, recorded_parameters, run_values
 
 #: The margins of the criteria (each claim's ``criterion`` says how it uses them).
 CLAIM_DEFAULTS = {
@@ -55,16 +56,18 @@ CLAIM_DEFAULTS = {
     "repeated_frequency": 0.5,  # "many scenarios", "frequently": at least half of them
     "nearby_fraction": 0.10,  # "nearby": within 10% in entropy reduction and in hazard risk
     "lower_risk_fraction": 0.8,  # "more conservative, lower-risk": at most 80% of the baseline's hazard risk
+    "ordering_fraction": 0.8,  # "η controls", "especially with small α": at least 80% of the grid's steps ordered
 }
 
 #: The bootstrap of the intervals: level, resamples (of seeds within each scenario) and seed.
 BOOTSTRAP_DEFAULTS = {"confidence": 0.95, "n_boot": 1000, "seed": 0}
 
 _AT_MOST_ONE = ("high_fraction", "min_reduction", "max_information_loss", "repeated_frequency", "nearby_fraction",
-                "lower_risk_fraction")
+                "lower_risk_fraction", "ordering_fraction")
 
 # The metrics the claims read.
-_METRICS = ("entropy_reduction", "hazard_risk", "losses", "hazard_losses", "max_distance", "noops")
+_METRICS = ("entropy_reduction", "hazard_risk", "losses", "hazard_losses", "max_distance", "noops", "observations",
+            "planned_observations")
 
 
 # --------------------------------------------------------------------------- negative controls
@@ -125,6 +128,9 @@ class Criterion:
         On which side of ``threshold`` the claim puts it.
     threshold : float
         The margin.
+    premise : bool
+        Whether the claim's premise holds on the data (the Shannon reference explores and
+        meets some hazard risk); without it the test is not asked (``premise absent``).
     """
 
     name: str
@@ -133,23 +139,41 @@ class Criterion:
     high: float
     side: str
     threshold: float
+    premise: bool = True
 
     @property
     def holds(self):
         """True (interval on the claimed side), False (on the other side) or None (straddles, undefined)."""
-        if not all(math.isfinite(v) for v in (self.estimate, self.low, self.high)):
+        if not self.premise or not all(math.isfinite(v) for v in (self.estimate, self.low, self.high)):
             return None
         if self.side == ">=":
             return True if self.low >= self.threshold else False if self.high < self.threshold else None
         return True if self.high <= self.threshold else False if self.low > self.threshold else None
 
+    @property
+    def clears(self):
+        """Whether the estimate alone is on the claimed side of the margin (None: undefined, premise absent).
+
+        The permutation null (:mod:`hazardval.analysis.nulls`) reads this on relabeled data.
+        """
+        if not self.premise or not math.isfinite(self.estimate):
+            return None
+        return self.estimate >= self.threshold if self.side == ">=" else self.estimate <= self.threshold
+
+    @property
+    def verdict(self) -> str:
+        """``holds``, ``does not hold``, ``undecidable`` or ``premise absent``."""
+        return PREMISE_ABSENT if not self.premise else _VERDICTS[self.holds]
+
     def text(self) -> str:
         """``name = estimate [low, high] (needs side threshold): verdict``."""
         return (f"{self.name} = {self.estimate:.3g} [{self.low:.3g}, {self.high:.3g}] (needs {self.side} "
-                f"{self.threshold:g}): {_VERDICTS[self.holds]}")
+                f"{self.threshold:g}): {self.verdict}")
 
 
 _VERDICTS = {True: "holds", False: "does not hold", None: "undecidable"}
+#: The verdict of a claim whose premise the data lack (apart from "undecidable": nothing was asked).
+PREMISE_ABSENT = "premise absent"
 
 
 def combined(tests):
@@ -180,6 +204,10 @@ class Claim:
         How many methods or scenarios it needs, and the paper's words that say so.
     controls : tuple of str
         Keys of :data:`CONTROLS` under which it must fail or be undecidable.
+    null : str
+        Its null model (:data:`NULL_MODELS`): ``"relabel"`` (a claim about *which* objective does
+        what must beat random relabelings of the objectives) or ``"identical"`` (a claim about
+        the *set* of operating points must fail when every objective's runs are Shannon's).
     ours : str
         Our numbers (the tests' estimates and intervals).
     paper : str
@@ -203,6 +231,7 @@ class Claim:
     holds: object
     tests: tuple = ()
     evidence: Mapping[str, float] = field(default_factory=dict, hash=False)
+    null: str = "relabel"
 
     def __post_init__(self):
         object.__setattr__(self, "holds", None if self.holds is None else bool(self.holds))
@@ -211,9 +240,24 @@ class Claim:
                            types.MappingProxyType({str(k): float(v) for k, v in dict(self.evidence).items()}))
 
     @property
+    def premise(self) -> bool:
+        """Whether the claim's premise holds on the data (every test was asked)."""
+        return all(t.premise for t in self.tests)
+
+    @property
     def verdict(self) -> str:
-        """``"holds"``, ``"does not hold"`` or ``"undecidable"``."""
+        """``"holds"``, ``"does not hold"``, ``"undecidable"`` or ``"premise absent"``."""
+        if self.holds is None and not self.premise:
+            return PREMISE_ABSENT
         return _VERDICTS[self.holds]
+
+    @property
+    def clears(self):
+        """Whether every test's estimate alone clears its margin (None when a test is undefined)."""
+        found = [t.clears for t in self.tests]
+        if any(v is False for v in found):
+            return False
+        return True if found and all(v is True for v in found) else None
 
 
 class _Finding(NamedTuple):
@@ -230,32 +274,59 @@ class _Resampled:
 
     The resamples are stratified: within every scenario, as many seeds as it has, drawn
     with replacement, the same draws for every method and metric (common random numbers),
-    as in :func:`hazardval.analysis.aggregate`.
+    as in :func:`hazardval.analysis.aggregate`. Build it with :meth:`of`; the data-level
+    controls (:mod:`hazardval.analysis.nulls`) build it again from transformed runs with
+    :meth:`transformed`.
 
     Attributes
     ----------
     labels : list of str
+    runs : dict
+        ``{metric: array (scenarios, seeds, methods)}``: the runs.
+    weights : numpy.ndarray
+        ``(1 + n_boot, scenarios, seeds)``: how often each run enters each row (row 0: once).
     scenario : dict
         ``{metric: array (1 + n_boot, scenarios, methods)}``: means over seeds.
     pooled : dict
         ``{metric: array (1 + n_boot, methods)}``: means over all runs.
     """
 
-    def __init__(self, dataset, n_boot, seed, degeneracy):
-        self.labels = [str(m) for m in dataset[OBJECTIVE_DIM].values]
+    def __init__(self, labels, runs, weights, deployments, degeneracy):
+        self.labels = list(labels)
         self.kinds = [parse_objective(m) for m in self.labels]
+        self.runs, self.weights = runs, weights
+        self.deployments, self.degeneracy = deployments, degeneracy
+        seeds = weights.shape[-1]
+        self.scenario = {metric: np.einsum("bsk,skm->bsm", weights, values) / seeds for metric, values in runs.items()}
+        self.pooled = {metric: values.mean(axis=1) for metric, values in self.scenario.items()}
+        self.degenerate_scenario = self._degenerate(self.scenario)
+        self.degenerate = self._degenerate(self.pooled)
+
+    def _degenerate(self, means):
+        return degenerate_mask(means["entropy_reduction"], means["max_distance"], means["noops"] / self.deployments,
+                               self.degeneracy)
+
+    @classmethod
+    def of(cls, dataset, n_boot, seed, degeneracy):
+        """The means of ``dataset`` and of ``n_boot`` resamples drawn from ``numpy.random.default_rng(seed)``."""
+        labels = [str(m) for m in dataset[OBJECTIVE_DIM].values]
         scenarios, seeds = n_scenarios(dataset), dataset.sizes["seed"]
         counts = _seed_resample_counts(n_boot, scenarios, seeds, seed).reshape(n_boot, scenarios, seeds)
         weights = np.concatenate([np.ones((1, scenarios, seeds)), counts])
-        self.scenario, self.pooled = {}, {}
-        for metric in _METRICS:
-            runs = np.stack([run_values(dataset, metric, label) for label in self.labels], axis=-1)  # (S, K, M)
-            self.scenario[metric] = np.einsum("bsk,skm->bsm", weights, runs) / seeds
-            self.pooled[metric] = self.scenario[metric].mean(axis=1)
-        self.degenerate_scenario = degenerate_mask(self.scenario["entropy_reduction"], self.scenario["max_distance"],
-                                                   noop_fraction(self.scenario["noops"], dataset), degeneracy)
-        self.degenerate = degenerate_mask(self.pooled["entropy_reduction"], self.pooled["max_distance"],
-                                          noop_fraction(self.pooled["noops"], dataset), degeneracy)
+        runs = {metric: np.stack([run_values(dataset, metric, label) for label in labels], axis=-1)
+                for metric in _METRICS if metric in dataset}
+        deployments = float(recorded_parameters(dataset, "deployments")["deployments"])
+        return cls(labels, runs, weights, deployments, degeneracy)
+
+    def transformed(self, transform, *, rows=None, degeneracy=None):
+        """The same means of runs ``transform(runs array (scenarios, seeds, methods))``, every metric alike.
+
+        ``rows`` keeps only these rows of the weights (``slice(0, 1)``: the data alone);
+        ``degeneracy`` replaces the degeneracy thresholds.
+        """
+        weights = self.weights if rows is None else self.weights[rows]
+        return _Resampled(self.labels, {metric: transform(values) for metric, values in self.runs.items()}, weights,
+                          self.deployments, self.degeneracy if degeneracy is None else degeneracy)
 
     def index(self, label):
         return self.labels.index(label)
@@ -299,9 +370,17 @@ class ClaimData:
         tail = (1 - self.confidence) / 2
         low = high = math.nan
         # A statistic undefined in more resamples than a tail holds has no interval.
-        if np.isfinite(values[0]) and np.mean(~np.isfinite(boot)) <= tail:
+        if boot.size and np.isfinite(values[0]) and np.mean(~np.isfinite(boot)) <= tail:
             low, high = np.nanquantile(boot, [tail, 1 - tail])
         return Criterion(name, float(values[0]), float(low), float(high), side, float(threshold))
+
+    def premise(self, stages) -> bool:
+        """Whether the Shannon reference explores and meets some hazard risk, on the data, in every stage of ``stages``."""
+        return all(_premise_holds(self.means1 if st == "stage1" else self.means2)[0] for st in stages)
+
+    def replaced(self, means1, means2) -> "ClaimData":
+        """The same claim data on other means (a data-level control, :mod:`hazardval.analysis.nulls`)."""
+        return dataclasses.replace(self, means1=means1, means2=means2)
 
 
 def claim_thresholds(**thresholds) -> dict:
@@ -343,7 +422,7 @@ def claim_data(stage1, stage2, *, degeneracy=None, regimes=None, confidence=BOOT
         if missing:
             raise InputError(f"paper_claims needs the methods of the paper's {stage} table; {stage} lacks "
                                  f"{', '.join(missing)}")
-    means = [_Resampled(ds, n_boot, seed, degeneracy_thresholds(degeneracy if degeneracy is not None
+    means = [_Resampled.of(ds, n_boot, seed, degeneracy_thresholds(degeneracy if degeneracy is not None
                                                                 else recorded_degeneracy(ds)))
              for ds in (stage1, stage2)]
     return ClaimData(stage1=stage1, stage2=stage2, means1=means[0], means2=means[1],
@@ -357,19 +436,36 @@ def claim_data(stage1, stage2, *, degeneracy=None, regimes=None, confidence=BOOT
 CLAIMS: dict[str, Callable[[ClaimData], Claim]] = {}
 
 
-def _claim(key, statement, where, quote, fraction, controls):
-    """Register a claim function under ``key`` with the claim's fixed text."""
+#: The null models of the claims: what the data would look like if valuation did not matter.
+NULL_MODELS = {
+    "relabel": "random relabelings of the objective axis (the same permutation for every metric, scenario and "
+               "seed): the claim must hold in few of them",
+    "identical": "every objective's runs replaced by Shannon's: a claim about the set of operating points must "
+                 "fail there outright",
+}
+
+
+def _claim(key, statement, where, quote, fraction, controls, *, stages=("stage1",), null="relabel"):
+    """Register a claim function under ``key`` with the claim's fixed text.
+
+    ``stages`` are the sweeps whose premise it needs (:meth:`ClaimData.premise`), ``null`` its
+    null model (:data:`NULL_MODELS`).
+    """
     unknown = [c for c in controls if c not in CONTROLS]
-    if not controls or unknown:
-        raise InputError(f"claim {key!r} must name controls among ({', '.join(CONTROLS)}); got {controls!r}")
+    if not controls or unknown or null not in NULL_MODELS:
+        raise InputError(f"claim {key!r} must name controls among ({', '.join(CONTROLS)}) and a null model among "
+                         f"({', '.join(NULL_MODELS)}); got {controls!r}, {null!r}")
 
     def register(test):
         @functools.wraps(test)
         def evaluate(data: ClaimData) -> Claim:
             found = test(data)
+            tests = found.tests
+            if not data.premise(stages):
+                tests = tuple(dataclasses.replace(t, premise=False) for t in tests)
             return Claim(key, statement, where, quote, found.criterion, fraction, tuple(controls),
-                         "; ".join(t.text() for t in found.tests), found.paper, combined(found.tests),
-                         found.tests, {t.name: t.estimate for t in found.tests})
+                         "; ".join(t.text() for t in tests), found.paper, combined(tests),
+                         tests, {t.name: t.estimate for t in tests}, null)
 
         if key in CLAIMS:
             raise InputError(f"claim key must be new; {key!r} is registered")
@@ -396,16 +492,21 @@ def _risk_aware(m):
     return m.family in ("risk_penalized", "chance_constrained") or _nonlinear_behavioral(m)
 
 
+def _premise_holds(means):
+    """Per row (data, resamples): Shannon non-degenerate with some hazard risk."""
+    s = means.index(_SHANNON)
+    return ~means.degenerate[:, s] & (means.pooled["hazard_risk"][:, s] > 0)
+
+
 def _shannon_premise(means, array):
     """``array`` (leading axis: resamples), NaN where Shannon is degenerate or has no hazard risk.
 
     Without exploration by the risk-neutral reference, or without any hazard risk, there
-    is no information-risk trade-off for the claim to be about: the claim is undecidable.
+    is no information-risk trade-off for the claim to be about: on the data, the claim's
+    premise is absent; in a resample, the statistic is undefined.
     """
-    s = means.index(_SHANNON)
-    bad = means.degenerate[:, s] | ~(means.pooled["hazard_risk"][:, s] > 0)
     array = np.array(array, dtype=float)
-    array[bad] = np.nan
+    array[~_premise_holds(means)] = np.nan
     return array
 
 
@@ -425,11 +526,71 @@ def _pooled_frontier(means):
     return nondominated_mask(means.pooled["entropy_reduction"], means.pooled["hazard_risk"], ok)
 
 
-def _frontier_frequency(means):
-    """``(1 + n_boot, methods)``: the share of scenarios in which each method is on the frontier."""
-    ok = ~means.degenerate_scenario
-    front = nondominated_mask(means.scenario["entropy_reduction"], means.scenario["hazard_risk"], ok)
-    return front.mean(axis=1)
+def _same_point(gain, risk):
+    """``(..., methods, methods)``: whether two methods have the same (entropy reduction, hazard risk) point."""
+    return (gain[..., :, None] == gain[..., None, :]) & (risk[..., :, None] == risk[..., None, :])
+
+
+def own_points(gain, risk, indices, ignore=()):
+    """Whether each method of ``indices`` has a point of its own: no method outside ``indices`` has the same one.
+
+    The frontier keeps ties, so a setting whose runs are another family's (every objective
+    identical, or Beh. risk (α=1, η) beside risk-penalized Shannon (η)) is on it whenever
+    that family is; it contributes no operating point of its own, and is not counted for
+    its label.
+
+    Parameters
+    ----------
+    gain, risk : numpy.ndarray
+        Points along the last axis (methods).
+    indices : list of int
+        The methods of the label the claim is about.
+    ignore : list of int
+        Methods never compared with: the α = 1 twins of the baselines (their runs are the
+        baselines' by construction, an implementation check).
+
+    Returns
+    -------
+    numpy.ndarray of bool
+        The shape of ``gain[..., indices]``.
+    """
+    others = np.setdiff1d(np.arange(gain.shape[-1]), np.union1d(indices, list(ignore)))
+    same = _same_point(gain, risk)[..., indices, :][..., others]
+    return ~same.any(axis=-1)
+
+
+def distinct_points(gain, risk, members):
+    """How many distinct (entropy reduction, hazard risk) points the ``members`` (a mask, last axis) hold."""
+    same = _same_point(gain, risk) & members[..., None, :]
+    earlier = np.tril(np.ones(same.shape[-2:], dtype=bool), k=-1)
+    return (members & ~(same & earlier).any(axis=-1)).sum(axis=-1)
+
+
+def _twins(means):
+    """Beh. (α=1, β=1) settings: the linear baselines themselves (sec. 4.3)."""
+    return means.select(lambda m: m.family == "behavioral" and m.get("alpha") == 1 and m.get("beta") == 1)
+
+
+def _own(means, gain, risk, indices):
+    return own_points(gain, risk, indices, ignore=[i for i in _twins(means) if i not in indices])
+
+
+def _own_pooled_frontier(means, indices):
+    """Pooled frontier membership of ``indices``, with a point of their own (:func:`own_points`)."""
+    gain, risk = means.pooled["entropy_reduction"], means.pooled["hazard_risk"]
+    return _pooled_frontier(means)[:, indices] & _own(means, gain, risk, indices)
+
+
+def _scenario_frontier(means, indices=None):
+    """``(1 + n_boot, scenarios, methods)`` frontier membership; for ``indices``, with points of their own."""
+    gain, risk = means.scenario["entropy_reduction"], means.scenario["hazard_risk"]
+    front = nondominated_mask(gain, risk, ~means.degenerate_scenario)
+    return front if indices is None else front[..., indices] & _own(means, gain, risk, indices)
+
+
+def _frontier_frequency(means, indices):
+    """``(1 + n_boot, len(indices))``: the share of scenarios in which each is on the frontier with its own point."""
+    return _scenario_frontier(means, indices).mean(axis=1)
 
 
 # --------------------------------------------------------------------------- Stage 1 (sec. 7.1)
@@ -444,11 +605,15 @@ def _high_information_high_risk(data, means, stage):
     gain, risk = means.pooled["entropy_reduction"], means.pooled["hazard_risk"]
     info = _shannon_premise(means, _ratio(gain[:, s], _masked_max(gain, ok)))
     high = _shannon_premise(means, _ratio(risk[:, s], _masked_max(risk, ok)))
+    rows = [means.index(m) for m in PAPER_TABLES[stage] if m != _SHANNON]
+    region = _shannon_premise(means, _ratio(risk[:, rows].max(axis=1), risk[:, s]))
     name = STAGE_NAMES[stage][0]
     return (data.test(f"{name}: Shannon's entropy reduction / the largest non-degenerate method's", info, ">=",
                       t["high_fraction"]),
             data.test(f"{name}: Shannon's hazard risk / the largest non-degenerate method's", high, ">=",
-                      t["high_fraction"]))
+                      t["high_fraction"]),
+            data.test(f"{name}: the largest hazard risk of the table's risk-aware rows / Shannon's", region, "<=",
+                      1 - t["min_reduction"]))
 
 
 def _paper_fraction_of_max(stage, column):
@@ -463,14 +628,14 @@ def _paper_fraction_of_max(stage, column):
         "mission-dependent operating points.",
         "≥ 3 methods on the frontier ('a set of ... operating points', not 'a single dominant objective'), spanning "
         "at least a factor 2 in hazard risk ('from high-information/high-risk Shannon behavior toward intermediate "
-        "and conservative risk-aware regimes', Fig. 5's caption)",
-        ("harmless", "blind"))
+        "and conservative risk-aware regimes', Fig. 5's caption); distinct points, since the frontier keeps ties",
+        ("harmless", "blind"), null="identical")
 def valuation_reshapes_frontier(data: ClaimData) -> _Finding:
-    """Claim 1: the pooled Stage 1 frontier holds several methods over a wide range of hazard risk."""
+    """Claim 1: the pooled Stage 1 frontier holds several distinct points over a wide range of hazard risk."""
     means = data.means1
     front = _pooled_frontier(means)
     risk = means.pooled["hazard_risk"]
-    count = _shannon_premise(means, front.sum(axis=1))
+    count = _shannon_premise(means, distinct_points(means.pooled["entropy_reduction"], risk, front))
     highest = _masked_max(risk, front)
     lowest = -_masked_max(-risk, front)
     span = _shannon_premise(means, _ratio(highest, lowest))
@@ -478,9 +643,9 @@ def valuation_reshapes_frontier(data: ClaimData) -> _Finding:
     paper_span = (max(paper_row("stage1", m)["hazard_risk"] for m in rows)
                   / min(paper_row("stage1", m)["hazard_risk"] for m in rows))
     return _Finding(
-        "Stage 1 (pooled means): ≥ 3 methods on the non-degenerate frontier, the riskiest of them with ≥ 2 times the "
-        "hazard risk of the safest",
-        (data.test("methods on the frontier", count, ">=", 3),
+        "Stage 1 (pooled means): ≥ 3 distinct points on the non-degenerate frontier, the riskiest of them with ≥ 2 "
+        "times the hazard risk of the safest",
+        (data.test("distinct points on the frontier", count, ">=", 3),
          data.test("hazard risk of the riskiest frontier method / the safest's", span, ">=", 2)),
         f"Table 2's rows span a factor {paper_span:.1f} in hazard risk; the frontier is shown in fig. stage1_pareto")
 
@@ -494,7 +659,8 @@ def shannon_high_information_high_risk(data: ClaimData) -> _Finding:
     t = data.thresholds
     return _Finding(
         f"Stage 1 (pooled means): Shannon non-degenerate, with entropy reduction and hazard risk each ≥ "
-        f"{t['high_fraction']:.0%} of the largest of any non-degenerate method",
+        f"{t['high_fraction']:.0%} of the largest of any non-degenerate method, and every risk-aware row of its "
+        f"table at hazard risk ≤ {1 - t['min_reduction']:.0%} of Shannon's (a region of its own)",
         _high_information_high_risk(data, data.means1, "stage1"),
         f"Table 2: Shannon's entropy {_paper_fraction_of_max('stage1', 'entropy_reduction'):.0%} and hazard risk "
         f"{_paper_fraction_of_max('stage1', 'hazard_risk'):.0%} of the largest row's")
@@ -528,7 +694,7 @@ def _regime_counts(data, means, indices):
     s = means.index(_SHANNON)
     risk = means.pooled["hazard_risk"]
     fraction = _ratio(risk[:, indices], risk[:, [s]])
-    front = _pooled_frontier(means)[:, indices]
+    front = _own_pooled_frontier(means, indices)
     conservative = front & (fraction <= data.regimes["conservative_risk_fraction"])
     intermediate = front & (fraction > data.regimes["conservative_risk_fraction"]) & (
         fraction < data.regimes["aggressive_risk_fraction"])
@@ -574,7 +740,7 @@ def behavioral_beyond_linear_penalty(data: ClaimData) -> _Finding:
     ok_linear = ~means.degenerate[:, linear]
     # No non-degenerate linear penalty in a resample: it reaches no risk level at all.
     lowest = np.where(ok_linear, risk[:, linear], np.inf).min(axis=1)
-    front = _pooled_frontier(means)[:, indices]
+    front = _own_pooled_frontier(means, indices)
     below = front & (risk[:, indices] <= (1 - t["min_reduction"]) * lowest[:, None])
     count = _shannon_premise(means, below.sum(axis=1))
     pb, pr = (paper_row("stage1", m)["hazard_risk"] for m in ("behavioral(alpha=0.8,eta=2)", "risk_penalized(eta=2)"))
@@ -596,7 +762,7 @@ _S2_ROWS = [m for m in PAPER_TABLES["stage2"] if m != _SHANNON]
         "reduce hazard exposure and robot losses by avoiding failures that truncate future sensing.",
         "every risk-aware row of Tables 2 and 3 (7 rows): the sentence speaks of risk-aware objectives in general, "
         "and the paper's tables show it for each of them",
-        ("harmless", "malfunction"))
+        ("harmless", "malfunction"), stages=("stage1", "stage2"))
 def risk_aware_fewer_hazard_losses(data: ClaimData) -> _Finding:
     """Claim 6: every risk-aware row of Tables 2 and 3 has clearly fewer hazard and total losses than Shannon."""
     t = data.thresholds
@@ -660,28 +826,6 @@ def _paper_keeps_information(stage):
     return f"{STAGE_NAMES[stage][1]}: " + (", ".join(display_name(m) for m in rows) or "no row")
 
 
-# --------------------------------------------------------------------------- degeneracy (sec. 6.2)
-@_claim("tight_baselines_degenerate",
-        "Tight risk-aware baselines can avoid exploration altogether (degenerate policies)", "sec. 6.2",
-        "Because tight risk-aware baselines can avoid exploration altogether, policies with near-zero entropy "
-        "reduction, near-base behavior, or frequent infeasible/no-op paths are marked degenerate; the main analysis "
-        "focuses on the filtered nondegenerate frontier.",
-        "≥ 2 settings: 'tight risk-aware baselines' (plural) of the sweep's risk-penalized and chance-constrained grid",
-        ("harmless", "blind"))
-def tight_baselines_degenerate(data: ClaimData) -> _Finding:
-    """Claim 8: several risk-penalized or chance-constrained settings of Stage 1 are degenerate while Shannon explores."""
-    means = data.means1
-    baselines = means.select(lambda m: m.family in ("risk_penalized", "chance_constrained"))
-    s = means.index(_SHANNON)
-    count = means.degenerate[:, baselines].sum(axis=1).astype(float)
-    count[means.degenerate[:, s]] = np.nan  # nothing explores: the baselines' degeneracy says nothing about them
-    return _Finding(
-        f"Stage 1 (pooled means): Shannon non-degenerate and ≥ 2 of the {len(baselines)} risk-penalized and "
-        "chance-constrained settings degenerate (thresholds of the degeneracy rule)",
-        (data.test("degenerate risk-penalized or chance-constrained settings", count, ">=", 2),),
-        "not quantified")
-
-
 # --------------------------------------------------------------------------- Stage 2 (sec. 7.2)
 _STAGE2_CAPTION = ("Risk-augmented Behavioral settings repeatedly appear on the filtered nondegenerate frontier, while "
                    "risk-penalized Shannon remains a strong baseline.")
@@ -695,20 +839,30 @@ _STAGE2_TRENDS = ("Table 3 reports aggregate trends consistent with this analysi
 
 @_claim("behavioral_repeatedly_on_frontier",
         "Several risk-augmented Behavioral settings appear on the frontier across many Stage 2 scenarios",
-        "sec. 7.2, fig. stage2_nondominated", _STAGE2_CAPTION + " (Fig. 3); the text: “" + _STAGE2_TEXT + "”",
-        "≥ 3 nonlinear Behavioral settings ('several'), each in ≥ half of the scenarios ('many scenarios')",
-        ("harmless", "blind"))
+        "sec. 7.2, fig. stage2_nondominated", _STAGE2_CAPTION + " (the caption of Fig. 6); the text: “" + _STAGE2_TEXT
+        + "”",
+        "≥ 3 nonlinear Behavioral settings ('several'), each in ≥ half of the scenarios ('many scenarios'), with a "
+        "point of its own; and their share of the frontier at least the share of the non-degenerate settings they "
+        "are (what their labels alone would give)",
+        ("harmless", "blind"), stages=("stage2",))
 def behavioral_repeatedly_on_frontier(data: ClaimData) -> _Finding:
-    """Claim 9: several nonlinear Behavioral settings are on the Stage 2 frontier in many scenarios."""
+    """Claim 9: several nonlinear Behavioral settings are on the Stage 2 frontier in many scenarios, beyond their share."""
     t, means = data.thresholds, data.means2
     indices = means.select(_nonlinear_behavioral)
-    frequent = _frontier_frequency(means)[:, indices] >= t["repeated_frequency"]
+    frequent = _frontier_frequency(means, indices) >= t["repeated_frequency"]
     count = _shannon_premise(means, frequent.sum(axis=1))
+    theirs = _scenario_frontier(means, indices).sum(axis=(1, 2))
+    every = _scenario_frontier(means).sum(axis=(1, 2))
+    alive = ~means.degenerate_scenario
+    share = _ratio(alive[..., indices].sum(axis=(1, 2)).astype(float), alive.sum(axis=(1, 2)).astype(float))
+    enrichment = _shannon_premise(means, _ratio(_ratio(theirs.astype(float), every.astype(float)), share))
     return _Finding(
         f"Stage 2 (means over seeds per scenario): ≥ 3 of the {len(indices)} nonlinear Behavioral settings are on the "
-        f"scenario's non-degenerate frontier in ≥ {t['repeated_frequency']:.0%} of the {means.scenario['noops'].shape[1]} "
-        "scenarios",
-        (data.test("nonlinear Behavioral settings frequently on the frontier", count, ">=", 3),),
+        f"scenario's non-degenerate frontier with a point of their own in ≥ {t['repeated_frequency']:.0%} of the "
+        f"{means.scenario['noops'].shape[1]} scenarios, and their share of the frontier's places ≥ their share of the "
+        "non-degenerate settings",
+        (data.test("nonlinear Behavioral settings frequently on the frontier", count, ">=", 3),
+         data.test("their share of the frontier / their share of the non-degenerate settings", enrichment, ">=", 1)),
         "shown in fig. stage2_nondominated (no numbers given)")
 
 
@@ -716,13 +870,13 @@ def behavioral_repeatedly_on_frontier(data: ClaimData) -> _Finding:
         "Risk-penalized Shannon remains a strong high-information risk-aware baseline",
         "sec. 7.2, fig. stage2_nondominated, Table 3", _STAGE2_CAPTION + " Also: “" + _STAGE2_TRENDS + "”",
         "one setting: the sentence names risk-penalized Shannon as one baseline (≥ 1 of its settings)",
-        ("harmless", "blind"))
+        ("harmless", "blind"), stages=("stage2",))
 def risk_penalized_strong_baseline(data: ClaimData) -> _Finding:
     """Claim 10: a risk-penalized setting is often on the frontier, keeps information and cuts risk (Stage 2)."""
     t, means = data.thresholds, data.means2
     s = means.index(_SHANNON)
     linear = means.select(lambda m: m.family == "risk_penalized")
-    frequent = _frontier_frequency(means)[:, linear] >= t["repeated_frequency"]
+    frequent = _frontier_frequency(means, linear) >= t["repeated_frequency"]
     gain, risk = means.pooled["entropy_reduction"], means.pooled["hazard_risk"]
     high = _ratio(gain[:, linear], gain[:, [s]]) >= 1 - t["max_information_loss"]
     aware = _ratio(risk[:, linear], risk[:, [s]]) <= 1 - t["min_reduction"]
@@ -737,13 +891,14 @@ def risk_penalized_strong_baseline(data: ClaimData) -> _Finding:
 
 @_claim("stage2_shannon_high_information_high_risk",
         "Stage 2: Shannon achieves high entropy reduction with high hazard exposure", "sec. 7.2, Table 3",
-        _STAGE2_TRENDS, "one method: the sentence is about Shannon alone", ("harmless", "blind"))
+        _STAGE2_TRENDS, "one method: the sentence is about Shannon alone", ("harmless", "blind"), stages=("stage2",))
 def stage2_shannon_high_information_high_risk(data: ClaimData) -> _Finding:
     """Claim 11: Shannon's entropy reduction and hazard risk are near the largest of Stage 2's methods."""
     t = data.thresholds
     return _Finding(
         f"Stage 2 (pooled means): Shannon non-degenerate, with entropy reduction and hazard risk each ≥ "
-        f"{t['high_fraction']:.0%} of the largest of any non-degenerate method",
+        f"{t['high_fraction']:.0%} of the largest of any non-degenerate method, and every risk-aware row of its "
+        f"table at hazard risk ≤ {1 - t['min_reduction']:.0%} of Shannon's (a region of its own)",
         _high_information_high_risk(data, data.means2, "stage2"),
         f"Table 3: Shannon's entropy {_paper_fraction_of_max('stage2', 'entropy_reduction'):.0%} and hazard risk "
         f"{_paper_fraction_of_max('stage2', 'hazard_risk'):.0%} of the largest row's")
@@ -754,7 +909,7 @@ def _near_baseline(data, means):
     indices = means.select(_nonlinear_behavioral)
     rp = means.index("risk_penalized(eta=2)")
     gain, risk = means.pooled["entropy_reduction"], means.pooled["hazard_risk"]
-    ok = ~means.degenerate[:, indices] & ~means.degenerate[:, [rp]]
+    ok = ~means.degenerate[:, indices] & ~means.degenerate[:, [rp]] & _own(means, gain, risk, indices)
     return indices, _ratio(gain[:, indices], gain[:, [rp]]), _ratio(risk[:, indices], risk[:, [rp]]), ok
 
 
@@ -762,8 +917,9 @@ def _near_baseline(data, means):
         "Stage 2: Behavioral valuation contributes nearby high-information points", "sec. 7.2, Table 3",
         _STAGE2_TRENDS,
         "≥ 2 nonlinear Behavioral settings ('points', plural); Beh. risk (α=1, η=2), the paper's row, is excluded: it "
-        "is risk-penalized Shannon (η=2) itself (an implementation check), so comparing it says nothing",
-        ("harmless", "blind"))
+        "is risk-penalized Shannon (η=2) itself (an implementation check), so comparing it says nothing; each with a "
+        "point of its own (not the baseline's)",
+        ("harmless", "blind"), stages=("stage2",))
 def stage2_behavioral_nearby(data: ClaimData) -> _Finding:
     """Claim 12: nonlinear Behavioral settings lie near risk-penalized Shannon (eta=2) in the plane (Stage 2)."""
     t, means = data.thresholds, data.means2
@@ -782,7 +938,7 @@ def stage2_behavioral_nearby(data: ClaimData) -> _Finding:
 @_claim("stage2_behavioral_conservative",
         "Stage 2: Behavioral valuation contributes more conservative lower-risk regimes", "sec. 7.2, Table 3",
         _STAGE2_TRENDS,
-        "≥ 2 nonlinear Behavioral settings: 'regimes' (plural)", ("harmless", "blind"))
+        "≥ 2 nonlinear Behavioral settings: 'regimes' (plural)", ("harmless", "blind"), stages=("stage2",))
 def stage2_behavioral_conservative(data: ClaimData) -> _Finding:
     """Claim 13: several non-degenerate nonlinear Behavioral settings have much less hazard risk than risk-pen. (2)."""
     t, means = data.thresholds, data.means2
@@ -796,6 +952,10 @@ def stage2_behavioral_conservative(data: ClaimData) -> _Finding:
                    ">=", 2),),
         f"Beh. risk (α=0.5, η=1) {pb['hazard_risk']:.2f} vs {pr['hazard_risk']:.2f} "
         f"({pb['hazard_risk'] / pr['hazard_risk']:.0%})")
+
+
+# The claims about mechanisms and regimes, registered after these (the module reads this one's helpers).
+from . import mechanism_claims  # noqa: E402,F401
 
 
 # --------------------------------------------------------------------------- all of them
@@ -854,8 +1014,45 @@ def _paper_twins(stage):
             f"{a['hazard_risk']:.2f} vs {b['hazard_risk']:.2f} hazard risk ({'identical' if same else 'not identical'})")
 
 
+def _fresh_cell_risk(dataset):
+    """The smallest b₀(c)·ℓ of a cell other than the base under the sweep's prior and lethalities (0: some cell is
+    known safe a priori)."""
+    from .statistics import recorded_scenario
+
+    scenario = recorded_scenario(dataset)
+    prior = np.array(scenario.prior_map, dtype=float)
+    prior[scenario.base] = np.inf
+    return float(prior.min() * min(float(v) for v in dataset["lethality"].values))
+
+
+def chance_never_enters_check(data: ClaimData) -> Check:
+    """Chance-constrained Shannon with δ below every fresh cell's b₀·ℓ never leaves the base (Stage 1).
+
+    What was claim 8 ("tight risk-aware baselines can avoid exploration altogether") is true by
+    construction for these settings: a path entering any cell has R_fail ≥ b₀·ℓ > δ, so only
+    the all-stay path is feasible, the robot observes nothing, its belief stays the prior,
+    and every deployment is a no-op.
+    """
+    ds, compared, passed = data.stage1, [], True
+    bound = _fresh_cell_risk(ds)
+    deployments = data.means1.deployments
+    for label in map(str, ds[OBJECTIVE_DIM].values):
+        kind = parse_objective(label)
+        if kind.family == "chance_constrained" and kind.get("delta") < bound:
+            compared.append(f"{display_name(label)}: δ = {kind.get('delta'):g} < b₀·ℓ = {bound:.2f}")
+            passed &= bool((ds["noops"].sel({OBJECTIVE_DIM: label}).values == deployments).all())
+    return Check("tight_chance_never_explores",
+                 "Chance-constrained Shannon with δ < b₀·ℓ never enters a cell: every deployment is a no-op (what was "
+                 "claim 8, true by construction: every path that enters a fresh cell has R_fail ≥ b₀·ℓ > δ)",
+                 "Because tight risk-aware baselines can avoid exploration altogether, policies with near-zero entropy "
+                 "reduction, near-base behavior, or frequent infeasible/no-op paths are marked degenerate; the main "
+                 "analysis focuses on the filtered nondegenerate frontier.",
+                 tuple(compared), bool(compared) and passed, "not quantified")
+
+
 def implementation_checks(data: ClaimData) -> list:
-    """The code identities of sec. 4.3: Behavioral valuation at alpha = 1 runs exactly as the linear baselines.
+    """The code identities: Behavioral valuation at alpha = 1 runs exactly as the linear baselines (sec. 4.3), and
+    chance-constrained Shannon below b₀·ℓ never explores (:func:`chance_never_enters_check`).
 
     Returns
     -------
@@ -874,7 +1071,8 @@ def implementation_checks(data: ClaimData) -> list:
                   "and α=1, the normalized Behavioral Information Gain reduces to Shannon information gain in the "
                   "binary-cell setting used by the planner.",
                   tuple(compared), bool(compared) and identical,
-                  "; ".join(_paper_twins(st) for st in ("stage1", "stage2")))]
+                  "; ".join(_paper_twins(st) for st in ("stage1", "stage2"))),
+            chance_never_enters_check(data)]
 
 
 # --------------------------------------------------------------------------- tables
