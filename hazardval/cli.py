@@ -249,12 +249,26 @@ def _read_sweep(path, hint):
 @click.argument("stage1", metavar="STAGE1.nc", type=click.Path(exists=True, dir_okay=False))
 @click.argument("stage2", metavar="STAGE2.nc", type=click.Path(exists=True, dir_okay=False))
 @click.option("--json", "as_json", is_flag=True, help="Print the verdicts as JSON.")
-def claims(stage1, stage2, as_json):
-    """Test the paper's claims on a Stage 1 and a Stage 2 sweep (exit 0 whatever the verdicts)."""
-    from .analysis.claims import claim_data, claims_json, claims_text
+@click.option("--relabelings", default=999, show_default=True, type=click.IntRange(min=1, max=100_000),
+              help="Random relabelings of the objectives drawn for each claim's permutation p-value.")
+def claims(stage1, stage2, as_json, relabelings):
+    """Test the paper's claims on a Stage 1 and a Stage 2 sweep (exit 0 whatever the verdicts).
 
-    data = claim_data(_read_sweep(stage1, "STAGE1.nc"), _read_sweep(stage2, "STAGE2.nc"))
-    click.echo(claims_json(data) if as_json else claims_text(data))
+    Each claim is decided on its bootstrap interval and against its null model (random
+    relabelings of the objectives, Holm over the claims; or every objective's runs Shannon's),
+    with the data-level controls. A problem of the input (a table objective a sweep lacks, a
+    sweep of the other stage, different seeds) is one line on stderr; the claims it concerns
+    have their premise absent.
+    """
+    from .analysis.claims import claim_data, claims_json, claims_text, input_problems
+    from .analysis.verdicts import claim_verdicts
+
+    first, second = _read_sweep(stage1, "STAGE1.nc"), _read_sweep(stage2, "STAGE2.nc")
+    for line in input_problems(first, second):
+        click.echo(f"hazardval claims: {line}", err=True)
+    data = claim_data(first, second)
+    verdicts = claim_verdicts(data, n_relabelings=relabelings)
+    click.echo(claims_json(data, verdicts) if as_json else claims_text(data, verdicts))
 
 
 @cli.command(context_settings=CONTEXT)

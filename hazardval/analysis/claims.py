@@ -87,6 +87,11 @@ class Control:
         same for both stages.
     command : str
         The options of ``hazardval sweep`` that make it.
+    degeneracy : Mapping or None
+        The degeneracy thresholds its claims are read with (None: the recorded ones). The
+        blind sensor's are off (:data:`DEGENERACY_OFF`): there every policy is degenerate,
+        Shannon included, and the filter would blank the premise of every claim instead of
+        deciding it.
     """
 
     key: str
@@ -94,6 +99,12 @@ class Control:
     absent: str
     changes: Mapping
     command: str
+    degeneracy: Mapping = None
+
+
+#: Degeneracy thresholds that mark nothing degenerate (the filter off).
+DEGENERACY_OFF = types.MappingProxyType({"min_entropy_reduction": 0.0, "min_max_distance": 0.0,
+                                         "max_noop_fraction": 1.0})
 
 
 #: The negative controls, by key.
@@ -105,7 +116,7 @@ CONTROLS = {c.key: c for c in (
     Control("blind", "blind sensor (p_TP = 0.06)",
             "with p_TP = 0.06 against p_FP = 0.05 an observation barely moves the belief: no objective can gain "
             "information, so every policy is degenerate",
-            {"scenario": {"p_tp": 0.06}}, "--set p_tp=0.06"),
+            {"scenario": {"p_tp": 0.06}}, "--set p_tp=0.06", DEGENERACY_OFF),
     Control("malfunction", "overwhelming malfunction (0.5 per step)",
             "a malfunction ends almost every deployment whatever the path, so avoiding hazards cannot avoid "
             "failures",
@@ -269,6 +280,14 @@ class _Finding(NamedTuple):
 
 
 # --------------------------------------------------------------------------- resampled means
+class MissingObjective(InputError):
+    """A claim needs an objective the sweep lacks: its premise is absent."""
+
+    def __init__(self, label):
+        super().__init__(f"the sweep lacks {label}")
+        self.label = label
+
+
 class _Resampled:
     """The means of one sweep on the data (row 0) and on bootstrap resamples (rows 1..n_boot).
 
@@ -329,11 +348,22 @@ class _Resampled:
                           self.deployments, self.degeneracy if degeneracy is None else degeneracy)
 
     def index(self, label):
-        return self.labels.index(label)
+        """The position of objective ``label``; :class:`MissingObjective` when the sweep lacks it."""
+        try:
+            return self.labels.index(label)
+        except ValueError:
+            raise MissingObjective(label) from None
 
-    def select(self, predicate):
-        """Indices of the methods whose parsed objective satisfies ``predicate``."""
-        return [i for i, m in enumerate(self.kinds) if predicate(m)]
+    def select(self, predicate, *, required=True):
+        """Indices of the methods whose parsed objective satisfies ``predicate``.
+
+        With ``required``, none is :class:`MissingObjective` (the claim asking needs them).
+        """
+        found = [i for i, m in enumerate(self.kinds) if predicate(m)]
+        if required and not found:
+            raise MissingObjective(getattr(predicate, "__doc__", None) and predicate.__doc__.split(":")[0].strip()
+                                   or "the objectives this claim reads")
+        return found
 
 
 @dataclass(frozen=True, eq=False)
@@ -383,6 +413,25 @@ class ClaimData:
         return dataclasses.replace(self, means1=means1, means2=means2)
 
 
+def input_problems(stage1, stage2) -> list:
+    """One line per problem of the two sweeps as the claims' input: a stage's table objective it lacks,
+    a sweep of the other stage, or seeds that differ between the stages' sweeps."""
+    lines = []
+    for stage, ds in (("stage1", stage1), ("stage2", stage2)):
+        recorded = ds.attrs.get("stage")
+        if recorded is not None and recorded != stage:
+            lines.append(f"the {stage} dataset is a {recorded} sweep; the claims of {stage} read it as {stage}")
+        labels = {str(m) for m in ds[OBJECTIVE_DIM].values}
+        missing = [m for m in PAPER_TABLES[stage] if m not in labels]
+        if missing:
+            lines.append(f"{stage} lacks {', '.join(missing)}: the claims that need them have their premise absent")
+    seeds1, seeds2 = (list(map(int, ds["seed"].values)) for ds in (stage1, stage2))
+    if seeds1[:len(seeds2)] != seeds2[:len(seeds1)]:
+        lines.append(f"the stages' seeds differ (stage1 from {seeds1[0]}, stage2 from {seeds2[0]}): their sweeps are "
+                     "not the same worlds; the claims reading both stages pool them as given")
+    return lines
+
+
 def claim_thresholds(**thresholds) -> dict:
     """The checked margins: :data:`CLAIM_DEFAULTS` with ``thresholds`` applied."""
     unknown = set(thresholds) - set(CLAIM_DEFAULTS)
@@ -417,11 +466,6 @@ def claim_data(stage1, stage2, *, degeneracy=None, regimes=None, confidence=BOOT
     confidence = check_real("confidence", confidence, low=0.0, high=1.0, low_open=True, high_open=True)
     n_boot = check_int("n_boot", n_boot, low=1)
     seed = check_int("seed", seed, low=0)
-    for stage, ds in (("stage1", stage1), ("stage2", stage2)):
-        missing = [m for m in PAPER_TABLES[stage] if m not in ds[OBJECTIVE_DIM].values]
-        if missing:
-            raise InputError(f"paper_claims needs the methods of the paper's {stage} table; {stage} lacks "
-                                 f"{', '.join(missing)}")
     means = [_Resampled.of(ds, n_boot, seed, degeneracy_thresholds(degeneracy if degeneracy is not None
                                                                 else recorded_degeneracy(ds)))
              for ds in (stage1, stage2)]
@@ -459,9 +503,15 @@ def _claim(key, statement, where, quote, fraction, controls, *, stages=("stage1"
     def register(test):
         @functools.wraps(test)
         def evaluate(data: ClaimData) -> Claim:
-            found = test(data)
+            try:
+                found = test(data)
+                premise = data.premise(stages)
+            except MissingObjective as missing:
+                found = _Finding("not asked", (Criterion(f"needs {missing.label}", math.nan, math.nan, math.nan, ">=",
+                                                          math.nan, premise=False),), "")
+                premise = False
             tests = found.tests
-            if not data.premise(stages):
+            if not premise:
                 tests = tuple(dataclasses.replace(t, premise=False) for t in tests)
             return Claim(key, statement, where, quote, found.criterion, fraction, tuple(controls),
                          "; ".join(t.text() for t in tests), found.paper, combined(tests),
@@ -479,7 +529,7 @@ _SHANNON = "shannon"
 
 
 def _nonlinear_behavioral(m):
-    """Risk-augmented Behavioral valuation with nonlinear weighting (alpha != 1, eta > 0, beta = 1).
+    """nonlinear risk-augmented Behavioral settings: nonlinear weighting (alpha != 1, eta > 0, beta = 1).
 
     With alpha = 1 the weighting is the identity and the objective is risk-penalized
     Shannon itself (sec. 4.3), so those settings are the linear baseline, not Behavioral evidence.
@@ -487,8 +537,18 @@ def _nonlinear_behavioral(m):
     return m.family == "behavioral" and m.get("alpha") != 1 and m.get("eta") > 0 and m.get("beta") == 1
 
 
+def _risk_penalized(m):
+    """risk-penalized Shannon: any of its settings."""
+    return m.family == "risk_penalized"
+
+
+def _chance_constrained(m):
+    """chance-constrained Shannon: any of its settings."""
+    return m.family == "chance_constrained"
+
+
 def _risk_aware(m):
-    """Risk-penalized and chance-constrained Shannon, and nonlinear risk-augmented Behavioral valuation."""
+    """risk-aware settings: risk-penalized and chance-constrained Shannon, and nonlinear risk-augmented Behavioral valuation."""
     return m.family in ("risk_penalized", "chance_constrained") or _nonlinear_behavioral(m)
 
 
@@ -526,9 +586,16 @@ def _pooled_frontier(means):
     return nondominated_mask(means.pooled["entropy_reduction"], means.pooled["hazard_risk"], ok)
 
 
+#: Relative tolerance of "the same point": identical runs summed in another order differ in the last bits.
+SAME_POINT_RTOL = 1e-9
+
+
 def _same_point(gain, risk):
     """``(..., methods, methods)``: whether two methods have the same (entropy reduction, hazard risk) point."""
-    return (gain[..., :, None] == gain[..., None, :]) & (risk[..., :, None] == risk[..., None, :])
+    def close(x):
+        return np.abs(x[..., :, None] - x[..., None, :]) <= SAME_POINT_RTOL * np.maximum(np.abs(x[..., :, None]),
+                                                                                      np.abs(x[..., None, :]))
+    return close(gain) & close(risk)
 
 
 def own_points(gain, risk, indices, ignore=()):
@@ -568,7 +635,8 @@ def distinct_points(gain, risk, members):
 
 def _twins(means):
     """Beh. (α=1, β=1) settings: the linear baselines themselves (sec. 4.3)."""
-    return means.select(lambda m: m.family == "behavioral" and m.get("alpha") == 1 and m.get("beta") == 1)
+    return means.select(lambda m: m.family == "behavioral" and m.get("alpha") == 1 and m.get("beta") == 1,
+                        required=False)
 
 
 def _own(means, gain, risk, indices):
@@ -626,7 +694,7 @@ def _paper_fraction_of_max(stage, column):
         "abstract, sec. 7.1, fig. stage1_pareto",
         "The frontier shows that hazardous exploration does not yield a single dominant objective, but a set of "
         "mission-dependent operating points.",
-        "≥ 3 methods on the frontier ('a set of ... operating points', not 'a single dominant objective'), spanning "
+        "≥ 3 distinct points on the frontier ('a set of ... operating points', not 'a single dominant objective'), spanning "
         "at least a factor 2 in hazard risk ('from high-information/high-risk Shannon behavior toward intermediate "
         "and conservative risk-aware regimes', Fig. 5's caption); distinct points, since the frontier keeps ties",
         ("harmless", "blind"), null="identical")
@@ -735,7 +803,7 @@ def behavioral_beyond_linear_penalty(data: ClaimData) -> _Finding:
     """Claim 5: nonlinear Behavioral frontier points with less hazard risk than every linear penalty reaches."""
     t, means = data.thresholds, data.means1
     indices = means.select(_nonlinear_behavioral)
-    linear = means.select(lambda m: m.family == "risk_penalized")
+    linear = means.select(_risk_penalized)
     risk = means.pooled["hazard_risk"]
     ok_linear = ~means.degenerate[:, linear]
     # No non-degenerate linear penalty in a resample: it reaches no risk level at all.
@@ -875,7 +943,7 @@ def risk_penalized_strong_baseline(data: ClaimData) -> _Finding:
     """Claim 10: a risk-penalized setting is often on the frontier, keeps information and cuts risk (Stage 2)."""
     t, means = data.thresholds, data.means2
     s = means.index(_SHANNON)
-    linear = means.select(lambda m: m.family == "risk_penalized")
+    linear = means.select(_risk_penalized)
     frequent = _frontier_frequency(means, linear) >= t["repeated_frequency"]
     gain, risk = means.pooled["entropy_reduction"], means.pooled["hazard_risk"]
     high = _ratio(gain[:, linear], gain[:, [s]]) >= 1 - t["max_information_loss"]
@@ -1122,35 +1190,48 @@ def _number(value):
     return float(value) if math.isfinite(value) else None
 
 
-def claims_json(data: ClaimData) -> str:
-    """Every claim and implementation check of ``data`` as JSON (the ``hazardval claims --json`` output)."""
+def claims_json(data: ClaimData, verdicts=None) -> str:
+    """Every claim and implementation check of ``data`` as JSON (the ``hazardval claims --json`` output).
+
+    Per claim: its verdict (with its null model), each test's statistic, interval and margin,
+    the null model with its p-value, and the controls with their verdicts
+    (:func:`hazardval.analysis.verdicts.verdict_record`). ``verdicts`` defaults to
+    :func:`~hazardval.analysis.verdicts.claim_verdicts` of ``data`` (data-level controls only).
+    """
     import json
 
-    claims = [{"number": number, "key": c.key, "claim": c.statement, "where": c.where, "verdict": c.verdict,
-               "holds": c.holds, "criterion": c.criterion, "needs": c.fraction, "controls": list(c.controls),
-               "paper": c.paper, "quote": c.quote,
-               "tests": [{"name": t.name, "estimate": _number(t.estimate), "low": _number(t.low),
-                          "high": _number(t.high), "side": t.side, "margin": t.threshold, "verdict": _VERDICTS[t.holds]}
-                         for t in c.tests]}
-              for number, c in enumerate(evaluate_claims(data), 1)]
+    from .nulls import NULL_DEFAULTS
+    from .verdicts import claim_verdicts, verdict_record
+
+    verdicts = claim_verdicts(data) if verdicts is None else verdicts
     checks = [{"key": k.key, "check": k.statement, "passed": k.passed, "compared": list(k.compared)}
               for k in implementation_checks(data)]
-    return json.dumps({"confidence": data.confidence, "claims": claims, "implementation_checks": checks},
+    return json.dumps({"confidence": data.confidence, "family_wise_level": NULL_DEFAULTS["alpha"],
+                       "multiplicity": "Holm over the claims with the relabeling null",
+                       "claims": [verdict_record(v) for v in verdicts], "implementation_checks": checks},
                       ensure_ascii=False, indent=2)
 
 
-def claims_text(data: ClaimData) -> str:
-    """Every claim's verdict with its criterion, interval and margin, then the implementation checks apart."""
-    records = evaluate_claims(data)
-    lines = [f"{sum(c.holds is True for c in records)} of {len(records)} claims hold, "
-             f"{sum(c.holds is None for c in records)} undecidable ({data.confidence:.0%} bootstrap intervals over "
-             "seeds)", ""]
-    for number, c in enumerate(records, 1):
-        lines += [f"{number}. {c.statement} ({c.where}): {c.verdict.upper()}",
+def claims_text(data: ClaimData, verdicts=None) -> str:
+    """Every claim's verdict with its criterion, interval, margin, null model and controls, then the checks apart."""
+    from .verdicts import claim_verdicts
+
+    verdicts = claim_verdicts(data) if verdicts is None else verdicts
+    finals = [v.final for v in verdicts]
+    lines = [f"{finals.count('holds')} of {len(verdicts)} claims hold beyond chance, "
+             f"{finals.count('holds, not beyond chance')} hold but not beyond chance, "
+             f"{finals.count('undecidable')} undecidable, {finals.count(PREMISE_ABSENT)} with their premise absent "
+             f"({data.confidence:.0%} bootstrap intervals over seeds; Holm over the claims)", ""]
+    for v in verdicts:
+        c, n = v.claim, v.null
+        null = (f"null (relabelings): clears in {n.relabelings_clearing} of {n.n_relabelings}, p = {n.p_value:.3g}, "
+                f"Holm p = {n.adjusted_p:.3g}" if n.null == "relabel"
+                else f"null (every objective Shannon's): {n.identical_verdict}")
+        lines += [f"{v.number}. {c.statement} ({c.where}): {v.final.upper()}",
                   f"   criterion: {c.criterion}", f"   needs: {c.fraction}",
-                  *(f"   - {t.text()}" for t in c.tests),
-                  f"   must fail under: {', '.join(CONTROLS[k].title for k in c.controls)}", ""]
+                  *(f"   - {t.text()}" for t in c.tests), f"   {null}",
+                  "   controls: " + "; ".join(f"{title}: {verdict}" for title, verdict in v.controls.items()), ""]
     lines.append("Implementation checks (identities of the code, not claims):")
     for k in implementation_checks(data):
-        lines.append(f"- {k.statement}: {'passed' if k.passed else 'FAILED'} ({len(k.compared)} pairs compared)")
+        lines.append(f"- {k.statement}: {'passed' if k.passed else 'FAILED'} ({len(k.compared)} compared)")
     return "\n".join(lines)

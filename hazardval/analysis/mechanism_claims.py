@@ -19,6 +19,7 @@ from .claims import (
     _S2_ROWS,
     _SHANNON,
     ClaimData,
+    _chance_constrained,
     _claim,
     _Finding,
     _nonlinear_behavioral,
@@ -35,7 +36,7 @@ FIG4_BEHAVIORAL = "behavioral(alpha=0.8,eta=2)"
 
 
 def _risk_aware_behavioral(m):
-    """Risk-augmented Behavioral valuation, alpha = 1 included (the grid the ordering runs over)."""
+    """risk-augmented Behavioral settings: alpha = 1 included (the grid the ordering runs over)."""
     return m.family == "behavioral" and m.get("eta") > 0 and m.get("beta") == 1
 
 
@@ -210,7 +211,7 @@ def pareto_competitive_with_chance(data: ClaimData) -> _Finding:
     """Claim: nonlinear Behavioral settings hold their share of the frontier they make with chance-constrained Shannon."""
     t, means = data.thresholds, data.means2
     indices = means.select(_nonlinear_behavioral)
-    chance = means.select(lambda m: m.family == "chance_constrained")
+    chance = means.select(_chance_constrained)
     theirs, places = _joint_frontier(means, indices, chance)
     frequent = (theirs.mean(axis=1) >= t["repeated_frequency"]).sum(axis=1)
     alive = ~means.degenerate_scenario

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.validation import check_int, check_real
-from .claims import CLAIMS, ClaimData, evaluate_claims
+from .claims import CLAIMS, PREMISE_ABSENT, ClaimData, MissingObjective, evaluate_claims
 
 #: The null models' defaults: relabelings drawn, the generator's seed, the family-wise level.
 NULL_DEFAULTS = {"n_relabelings": 999, "seed": 0, "alpha": 0.05}
@@ -151,7 +151,10 @@ def null_results(data: ClaimData, *, n_relabelings=NULL_DEFAULTS["n_relabelings"
                  alpha=NULL_DEFAULTS["alpha"]) -> dict:
     """Every claim of ``data`` against its null model: ``{key: NullResult}`` in the claims' order."""
     records = evaluate_claims(data)
-    identical = {c.key: c.verdict for c in evaluate_claims(identical_objectives(data))}
+    try:
+        identical = {c.key: c.verdict for c in evaluate_claims(identical_objectives(data))}
+    except MissingObjective:  # no Shannon to copy: the control's premise is absent
+        identical = {c.key: PREMISE_ABSENT for c in records}
     counts = relabeling_counts(data, n_relabelings, seed)
     p = {c.key: p_value(counts[c.key], n_relabelings) for c in records}
     adjusted = holm({c.key: p[c.key] for c in records if c.null == "relabel"}, alpha)

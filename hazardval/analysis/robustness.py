@@ -135,9 +135,9 @@ def design(effects, singles: dict, calibrated: dict, *, pairs_of=4) -> pd.DataFr
     return pd.DataFrame(rows, columns=["label", "kind", "changes"]).set_index("label")
 
 
-def design_verdicts(settings: pd.DataFrame, *, seeds_stage1=20, seeds_stage2=5, first_seed=UNSEEN_FIRST_SEED,
+def design_verdicts(settings: pd.DataFrame, *, seeds_stage1=50, seeds_stage2=20, first_seed=UNSEEN_FIRST_SEED,
                    n_boot=BOOTSTRAP_DEFAULTS["n_boot"], confidence=BOOTSTRAP_DEFAULTS["confidence"], engine,
-                   progress=False) -> tuple:
+                   progress=False, keep=()) -> tuple:
     """Every claim's verdict, and the Table 3 error, under each designed setting.
 
     Parameters
@@ -151,13 +151,16 @@ def design_verdicts(settings: pd.DataFrame, *, seeds_stage1=20, seeds_stage2=5, 
         The bootstrap of the claims' intervals (:func:`hazardval.analysis.claims.claim_data`).
     engine : hazardval.experiments.calibration.Engine
         Where the runs go (every setting's sweeps share it).
+    keep : tuple of str
+        Settings whose ``(stage1, stage2)`` sweeps are returned too (e.g. our defaults', for
+        the null models of :mod:`hazardval.analysis.nulls`).
 
     Returns
     -------
-    (pandas.DataFrame, pandas.Series)
-        The claims x settings matrix (``True``/``False``/``None`` for undecided; rows in the
-        claims' order, columns in the design's order), and each setting's Table 3 mean
-        relative error.
+    (pandas.DataFrame, pandas.Series) or (pandas.DataFrame, pandas.Series, dict)
+        The claims x settings matrix (``True``/``False``/``None`` for undecided or premise
+        absent; rows in the claims' order, columns in the design's order), each setting's
+        Table 3 mean relative error, and with ``keep`` the kept sweeps ``{label: (stage1, stage2)}``.
     """
     from .claims import claim_data, evaluate_claims
     from .fit import fit_summary
@@ -180,7 +183,10 @@ def design_verdicts(settings: pd.DataFrame, *, seeds_stage1=20, seeds_stage2=5, 
     matrix = matrix.where(matrix.notna(), None)
     matrix.attrs.update({"seeds_stage1": seeds_stage1, "seeds_stage2": seeds_stage2, "first_seed": first_seed,
                          "n_boot": n_boot, "confidence": confidence})
-    return matrix, pd.Series(table3, name="table3_error")
+    found = matrix, pd.Series(table3, name="table3_error")
+    if keep:
+        found += ({label: (datasets[label, "stage1"], datasets[label, "stage2"]) for label in keep},)
+    return found
 
 
 def robustness_summary(matrix: pd.DataFrame, settings: pd.DataFrame) -> pd.DataFrame:
