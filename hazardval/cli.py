@@ -249,7 +249,7 @@ def _read_sweep(path, hint):
 @click.argument("stage1", metavar="STAGE1.nc", type=click.Path(exists=True, dir_okay=False))
 @click.argument("stage2", metavar="STAGE2.nc", type=click.Path(exists=True, dir_okay=False))
 @click.option("--json", "as_json", is_flag=True, help="Print the verdicts as JSON.")
-@click.option("--relabelings", default=999, show_default=True, type=click.IntRange(min=1, max=100_000),
+@click.option("--relabelings", default=499, show_default=True, type=click.IntRange(min=1, max=100_000),
               help="Random relabelings of the objectives drawn for each claim's permutation p-value.")
 def claims(stage1, stage2, as_json, relabelings):
     """Test the paper's claims on a Stage 1 and a Stage 2 sweep (exit 0 whatever the verdicts).

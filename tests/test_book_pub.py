@@ -258,3 +258,20 @@ def test_charts_declare_how_they_fit():
     assert spec["columns"] == 2 and spec["usermeta"]["hazardval_fit"]["columns"] == [3, 2, 1]
     assert all(p["width"] == 250 for p in spec["concat"])
     assert np.isclose(charts._columns_that_fit((3, 2, 1), 250, 50, 20, 940), 3)
+
+
+def test_table_1_says_same_for_structures_only_where_the_paper_names_them():
+    import json as _json
+
+    from hazardval.book.paper_tables import stages_table
+    from test_analysis import make
+
+    stage1 = make({"shannon": {}}, structures=("clustered", "frontier"), seeds=2)
+    stage2 = make({"shannon": {}}, structures=("clustered", "frontier", "uniform", "gradient"), seeds=2,
+                  stage="stage2")
+    markdown = stages_table(stage1, stage2).markdown
+    body = _json.loads(next(line for line in markdown.splitlines() if line.startswith('{"header"')))["body"]
+    row = next(r for r in body if r[0] == "Hazard structures")
+    # Sec. 6.2 names Stage 1's two (clustered, frontier); the paper names none of Stage 2's four.
+    assert row == ["Hazard structures", "2", "same", "4",
+                   "4 (clustered, frontier, uniform, gradient; the paper names none)"]

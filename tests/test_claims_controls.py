@@ -247,10 +247,14 @@ def test_claims_read_each_stage_recorded_thresholds():
     assert not again.means1.degenerate[0].any()
 
 
-def test_claims_need_the_paper_methods():
+def test_claims_without_the_paper_methods_have_their_premise_absent():
     s1, s2 = claims_datasets()
-    with pytest.raises(HazardvalError, match="stage1 lacks shannon"):
-        claim_data(s1.sel({OBJECTIVE_DIM: list(s1[OBJECTIVE_DIM].values[1:])}), s2)
+    lacking = s1.sel({OBJECTIVE_DIM: list(s1[OBJECTIVE_DIM].values[1:])})  # no Shannon
+    assert analysis.claims.input_problems(lacking, s2) == [
+        "stage1 lacks shannon: the claims that need them have their premise absent"]
+    for claim in evaluate_claims(claim_data(lacking, s2, n_boot=5)):
+        if "Stage 2" not in claim.criterion and "Stages 1 and 2" not in claim.criterion:
+            assert claim.verdict == "premise absent", claim.key
 
 
 def test_claims_command_bad_paths_are_one_line(capsys, tmp_path):

@@ -310,9 +310,11 @@ class _Resampled:
         ``{metric: array (1 + n_boot, methods)}``: means over all runs.
     """
 
-    def __init__(self, labels, runs, weights, deployments, degeneracy):
+    def __init__(self, labels, runs, weights, deployments, degeneracy, kinds=None, selections=None):
         self.labels = list(labels)
-        self.kinds = [parse_objective(m) for m in self.labels]
+        self.kinds = [parse_objective(m) for m in self.labels] if kinds is None else kinds
+        self.selections = {} if selections is None else selections  # by predicate: the labels do not move
+        self.cache = {}  # statistics several claims share (the frontiers), computed once
         self.runs, self.weights = runs, weights
         self.deployments, self.degeneracy = deployments, degeneracy
         seeds = weights.shape[-1]
@@ -345,7 +347,14 @@ class _Resampled:
         """
         weights = self.weights if rows is None else self.weights[rows]
         return _Resampled(self.labels, {metric: transform(values) for metric, values in self.runs.items()}, weights,
-                          self.deployments, self.degeneracy if degeneracy is None else degeneracy)
+                          self.deployments, self.degeneracy if degeneracy is None else degeneracy, self.kinds,
+                          self.selections)
+
+    def cached(self, key, compute):
+        """``compute()``, once per ``key`` for these means."""
+        if key not in self.cache:
+            self.cache[key] = compute()
+        return self.cache[key]
 
     def index(self, label):
         """The position of objective ``label``; :class:`MissingObjective` when the sweep lacks it."""
@@ -359,7 +368,9 @@ class _Resampled:
 
         With ``required``, none is :class:`MissingObjective` (the claim asking needs them).
         """
-        found = [i for i, m in enumerate(self.kinds) if predicate(m)]
+        if predicate not in self.selections:
+            self.selections[predicate] = [i for i, m in enumerate(self.kinds) if predicate(m)]
+        found = list(self.selections[predicate])
         if required and not found:
             raise MissingObjective(getattr(predicate, "__doc__", None) and predicate.__doc__.split(":")[0].strip()
                                    or "the objectives this claim reads")
@@ -582,8 +593,8 @@ def _masked_max(values, mask):
 
 
 def _pooled_frontier(means):
-    ok = ~means.degenerate
-    return nondominated_mask(means.pooled["entropy_reduction"], means.pooled["hazard_risk"], ok)
+    return means.cached("pooled frontier", lambda: nondominated_mask(
+        means.pooled["entropy_reduction"], means.pooled["hazard_risk"], ~means.degenerate))
 
 
 #: Relative tolerance of "the same point": identical runs summed in another order differ in the last bits.
@@ -640,7 +651,9 @@ def _twins(means):
 
 
 def _own(means, gain, risk, indices):
-    return own_points(gain, risk, indices, ignore=[i for i in _twins(means) if i not in indices])
+    ignore = [i for i in _twins(means) if i not in indices]
+    key = ("own", gain.ndim, tuple(indices))
+    return means.cached(key, lambda: own_points(gain, risk, indices, ignore=ignore))
 
 
 def _own_pooled_frontier(means, indices):
@@ -652,7 +665,7 @@ def _own_pooled_frontier(means, indices):
 def _scenario_frontier(means, indices=None):
     """``(1 + n_boot, scenarios, methods)`` frontier membership; for ``indices``, with points of their own."""
     gain, risk = means.scenario["entropy_reduction"], means.scenario["hazard_risk"]
-    front = nondominated_mask(gain, risk, ~means.degenerate_scenario)
+    front = means.cached("scenario frontier", lambda: nondominated_mask(gain, risk, ~means.degenerate_scenario))
     return front if indices is None else front[..., indices] & _own(means, gain, risk, indices)
 
 

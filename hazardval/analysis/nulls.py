@@ -28,8 +28,9 @@ import numpy as np
 from ..model.validation import check_int, check_real
 from .claims import CLAIMS, PREMISE_ABSENT, ClaimData, MissingObjective, evaluate_claims
 
-#: The null models' defaults: relabelings drawn, the generator's seed, the family-wise level.
-NULL_DEFAULTS = {"n_relabelings": 999, "seed": 0, "alpha": 0.05}
+#: The null models' defaults: relabelings drawn, the generator's seed, the family-wise level. 499 relabelings
+#: give p-values down to 1/500 = 0.002, so Holm can reject up to 25 claims that no relabeling matches at 0.05.
+NULL_DEFAULTS = {"n_relabelings": 499, "seed": 0, "alpha": 0.05}
 
 
 def _both(data: ClaimData, transform1, transform2, *, rows=None) -> ClaimData:

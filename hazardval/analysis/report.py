@@ -409,8 +409,10 @@ def claims_matrix(settings: dict, **options) -> pd.DataFrame:
         ``attrs['holds']`` has the verdicts as True / False / None.
     """
     from .claims import CONTROLS, claim_data, evaluate_claims
+    from .verdicts import control_claim_data
 
-    records = {name: evaluate_claims(claim_data(s1, s2, **options)) for name, (s1, s2) in settings.items()}
+    records = {name: evaluate_claims(control_claim_data(name, s1, s2, **options) if name in CONTROLS
+                                     else claim_data(s1, s2, **options)) for name, (s1, s2) in settings.items()}
     first = next(iter(records.values()))
     table = pd.DataFrame({"claim": [c.statement for c in first]}, index=pd.RangeIndex(1, len(first) + 1, name="#"))
     holds = {}
@@ -445,16 +447,39 @@ def matrix_summary(matrix: pd.DataFrame) -> str:
 
 
 def differences_markdown(records) -> str:
-    """The claims that do not hold (or are undecidable) on these datasets, with our numbers, as Markdown."""
-    rows = [(number, c) for number, c in enumerate(records, 1) if c.holds is not True]
+    """The claims that do not hold (or are undecidable) on these datasets, with our numbers, as Markdown.
+
+    ``records`` are :class:`~hazardval.analysis.claims.Claim` (their criterion's verdict) or
+    :class:`~hazardval.analysis.verdicts.Verdict` (with their null model: a claim holding but not
+    beyond chance is listed too).
+    """
+    def verdict(record):
+        return record.final if hasattr(record, "final") else record.verdict
+
+    def claim(record):
+        return record.claim if hasattr(record, "claim") else record
+
+    rows = [(number, r) for number, r in enumerate(records, 1) if verdict(r) != "holds"]
     if not rows:
         return f"All {len(records)} claims hold on these datasets."
-    return "\n".join(f"- **Claim {number}, {c.statement}:** {c.verdict} on these datasets (ours: {c.ours})." for number, c in rows)
+    return "\n".join(f"- **Claim {number}, {claim(r).statement}:** {verdict(r)} on these datasets (ours: "
+                     f"{claim(r).ours})." for number, r in rows)
 
 
 def controls_markdown(seeds_stage1, seeds_stage2) -> str:
     """The negative controls as a Markdown list: each one's title, what is absent in it and how it is swept."""
     from .claims import CONTROLS
 
-    return ";\n".join(f"- *{c.title}*: {c.absent} (`hazardval sweep STAGE {c.command}`, Stage 1 at {seeds_stage1} "
-                      f"seeds, Stage 2 at {seeds_stage2})" for c in CONTROLS.values()) + "."
+    from .verdicts import DATA_CONTROLS
+
+    scenario = [f"- *{c.title}*: {c.absent} (`hazardval sweep STAGE {c.command}`, Stage 1 at {seeds_stage1} seeds, "
+                f"Stage 2 at {seeds_stage2}; degeneracy filter "
+                f"{'off: with it every policy, Shannon included, is degenerate and every premise blank' if c.degeneracy else 'as recorded'})"
+                for c in CONTROLS.values()]
+    data = [f"- *{DATA_CONTROLS['identical']}* (built from our defaults' datasets): every policy is the same, so no "
+            "claim about what valuation changes may hold",
+            f"- *{DATA_CONTROLS['seed_shuffle']}* (built from our defaults' datasets): every mean is kept, the pairing "
+            "of the objectives' runs on the same world and luck is not",
+            "- *random relabelings of the objective axis* (the null model of every claim about which objective does "
+            "what; the same permutation for every metric, scenario and seed)"]
+    return ";\n".join(scenario + data) + "."

@@ -162,8 +162,8 @@ def robustness_headline(matrix: pd.DataFrame, readings, can_fail) -> dict:
     numbers = {k: i for i, k in enumerate(CLAIMS, 1)}
     named = ", ".join(f"{numbers.get(k, '?')} ({k})" for k in failing) or "none"
     sentence = (f"{len(holding)} of {len(matrix.index)} claims hold under every one of the {len(readings)} readings "
-                f"we tried; {len(failing)} of them can fail (a decided failure on a control, and beyond chance against "
-                f"their null model at our defaults): {named}.")
+                f"we tried; these {len(failing)} of them are the ones that can fail (a decided failure on a control, "
+                f"and beyond chance against their null model at our defaults): {named}.")
     return {"holding": holding, "can_fail": failing, "claims": len(matrix.index), "readings": len(readings),
             "sentence": sentence}
 
@@ -205,3 +205,40 @@ def power_table(records, seeds_stage1, seeds_stage2) -> pd.DataFrame:
                          "interval": f"[{t.low:.3g}, {t.high:.3g}]", "seeds": seeds,
                          "seeds to decide": seeds_to_decide(t, seeds)})
     return pd.DataFrame(rows).set_index("#")
+
+
+# --------------------------------------------------------------------------- the shipped matrix
+#: Columns of the matrix file besides the settings: whether each claim can fail, and the seeds.
+CAN_FAIL_COLUMN, SEEDS_COLUMN = "can fail", "seeds (Stage 1/Stage 2)"
+#: The prefix of a counterfactual's column in the matrix file (not a reading: not counted).
+COUNTERFACTUAL_PREFIX = "counterfactual: "
+
+
+def matrix_file_frame(matrix: pd.DataFrame, kinds: dict, can_fail: dict) -> pd.DataFrame:
+    """The claims x settings matrix as the calibration page writes it (``claims_robustness.csv``).
+
+    ``kinds`` maps each setting to its kind (:data:`hazardval.analysis.robustness.KINDS`); a
+    counterfactual's column is prefixed :data:`COUNTERFACTUAL_PREFIX`; ``can_fail`` (per claim key)
+    and the seeds (``matrix.attrs``) are two more columns.
+    """
+    out = matrix.rename(columns={label: COUNTERFACTUAL_PREFIX + label for label in matrix.columns
+                                 if kinds.get(label) == "counterfactual"}).copy()
+    out[CAN_FAIL_COLUMN] = [bool(can_fail.get(key, False)) for key in out.index]
+    out[SEEDS_COLUMN] = f"{matrix.attrs.get('seeds_stage1')}/{matrix.attrs.get('seeds_stage2')}"
+    out.index.name = "claim"
+    return out
+
+
+def headline_from_csv(path) -> str:
+    """The robustness headline of a matrix file (:func:`matrix_file_frame`), with the seeds it was measured at."""
+    table = pd.read_csv(path, index_col=0, dtype=str, keep_default_na=False)
+    seeds = table[SEEDS_COLUMN].iloc[0] if len(table) else "?"
+    readings = [c for c in table.columns if c not in (CAN_FAIL_COLUMN, SEEDS_COLUMN)
+                and not c.startswith(COUNTERFACTUAL_PREFIX)]
+    values = {"True": True, "False": False}
+    matrix = table[readings].apply(lambda column: column.map(lambda v: values.get(v))).astype(object)
+    can_fail = {key: table.loc[key, CAN_FAIL_COLUMN] == "True" for key in table.index}
+    found = robustness_headline(matrix, readings, can_fail)
+    stage1, _, stage2 = seeds.partition("/")
+    return (found["sentence"] + f" (Stage 1 at {stage1} seeds per structure, Stage 2 at {stage2} per scenario, on "
+            "seeds no search saw.)")

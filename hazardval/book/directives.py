@@ -15,6 +15,12 @@
 ``hazardval-citation-status``
     A note naming the fields of ``CITATION.cff`` the maintainer has still to fill in (the
     authors, the repository URL) and the file to edit; nothing once they are filled in.
+
+``hazardval-headline``
+    The robustness headline ("N of M claims hold under every reading we tried; ..."),
+    computed at build time by :func:`hazardval.analysis.verdicts.headline_from_csv` from the
+    claims x readings matrix the calibration page wrote (``data/claims_robustness.csv``), with
+    a link to that matrix; a note when this build has no matrix.
 """
 
 from __future__ import annotations
@@ -137,9 +143,31 @@ class HazardvalCitationStatus(SphinxDirective):
         return [note]
 
 
+class HazardvalHeadline(SphinxDirective):
+    """The robustness headline from ``data/claims_robustness.csv`` (a dependency of the page), as a paragraph."""
+
+    option_spec = {"matrix": directives.unchanged}
+
+    def run(self):
+        from ..analysis.verdicts import headline_from_csv
+
+        srcdir = Path(self.env.srcdir)
+        path = srcdir / self.options.get("matrix", "data/claims_robustness.csv")
+        self.env.note_dependency(str(path))
+        if not path.is_file():
+            text = ("The robustness headline is computed by the calibration page, which this build has not run "
+                    f"({path.relative_to(srcdir)} is missing).")
+        else:
+            text = headline_from_csv(path) + (" The {ref}`claims × readings matrix <claims-readings>` shows every "
+                                              "verdict.")
+        parsed, messages = self.state.inline_text(text, self.lineno)
+        return [nodes.paragraph("", "", *parsed, classes=["hazardval-computed"]), *messages]
+
+
 def setup(app):
     """Register the directives (called from :mod:`hazardval.book.sphinx_ext`)."""
     app.add_config_value("hazardval_citation_file", "../CITATION.cff", "env")
     app.add_directive("hazardval-table", HazardvalTable)
     app.add_directive("hazardval-bibtex", HazardvalBibtex)
     app.add_directive("hazardval-citation-status", HazardvalCitationStatus)
+    app.add_directive("hazardval-headline", HazardvalHeadline)

@@ -75,6 +75,24 @@ def stage_design(dataset) -> dict:
     }
 
 
+def _structures_named(dataset, stage) -> bool:
+    """Whether the paper names the structures of ``stage`` and they are the dataset's (Stage 1: sec. 6.2)."""
+    from ..analysis.paper import PAPER_SETTINGS
+
+    names = PAPER_SETTINGS[stage]["structure_names"]
+    return names is not None and sorted(names) == sorted(map(str, dataset["structure"].values))
+
+
+def _structures_cell(dataset, stage) -> str:
+    """This build's structures, named, and whether the paper names them."""
+    from ..analysis.paper import PAPER_SETTINGS
+
+    ours = ", ".join(map(str, dataset["structure"].values))
+    named = PAPER_SETTINGS[stage]["structure_names"]
+    note = "the paper names none" if named is None else f"the paper's: {', '.join(named)}"
+    return f"{dataset.sizes['structure']} ({ours}; {note})"
+
+
 def stages_table(stage1, stage2):
     """Table 1: the paper's stages beside this build's (a :func:`hazardval.book.figures.table`).
 
@@ -88,12 +106,15 @@ def stages_table(stage1, stage2):
     hazardval.book.figures.BookOutput
     """
     ours = {"stage1": stage_design(stage1), "stage2": stage_design(stage2)}
+    datasets = {"stage1": stage1, "stage2": stage2}
     body = []
     for row in PAPER_TABLE1["stage1"]:
         cells = [_ROW_TITLES.get(row, row)]
         for stage in ("stage1", "stage2"):
             paper, mine = PAPER_TABLE1[stage][row], ours[stage][row]
-            cells += [paper, mine if mine != paper else "same"]
+            same = mine == paper and (row != "Hazard structures" or _structures_named(datasets[stage], stage))
+            cells += [paper, "same" if same else _structures_cell(datasets[stage], stage) if row == "Hazard structures"
+                      else mine]
         body.append(cells)
     header = [[["", 1, 2], ["Stage 1", 2, 1], ["Stage 2", 2, 1]], ["paper", "this build", "paper", "this build"]]
     differs = ("the columns *this build* are read from the datasets this book was built from (\"same\": equal to "

@@ -221,7 +221,8 @@ def _at_least(low):
 RANGE_CHECKS = {
     **dict.fromkeys(("seeds", "workers", "n_boot", "top_k", "concept_deployments", "deployments", "budget", "batch",
                      "validate", "stage1_seeds", "stage2_seeds", "case_seeds", "effects_seeds", "delta_seeds",
-                     "robustness_settings", "robustness_seeds_stage1", "robustness_seeds_stage2"), _at_least(1)),
+                     "robustness_settings", "robustness_seeds_stage1", "robustness_seeds_stage2", "relabelings"),
+                    _at_least(1)),
     **dict.fromkeys(("show_candidates", "concept_seeds", "min_shannon_observations", "sampler_seed",
                      "min_behavioral_observations"), _at_least(0)),
     "prelec_points": _at_least(2),
@@ -229,7 +230,7 @@ RANGE_CHECKS = {
                     ("in (0, inf]", lambda value: value > 0)),
     "etas": ("in [0, inf]", lambda value: value >= 0),
     **dict.fromkeys(("max_noop_fraction", "max_information_loss", "repeated_frequency", "nearby_fraction",
-                     "lower_risk_fraction", "max_shannon_fraction"), ("in [0, 1]", lambda value: 0 <= value <= 1)),
+                     "lower_risk_fraction", "max_shannon_fraction", "ordering_fraction"), ("in [0, 1]", lambda value: 0 <= value <= 1)),
     "confidence": ("in (0, 1)", lambda value: 0 < value < 1),
     "scheduler": ("an address like tcp://host:port", lambda value: "://" in value),
     "profile": (f"one of {', '.join(map(repr, PROFILES))} or null", lambda value: value in PROFILES),
