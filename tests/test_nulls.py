@@ -238,3 +238,25 @@ def test_the_matrix_file_round_trips_to_the_same_headline(tmp_path):
                     f"that can fail (a decided failure on a control, and beyond chance against their null model at "
                     f"our defaults): 1 ({keys[0]}). (Stage 1 at 50 seeds per structure, Stage 2 at 20 per scenario, "
                     "on seeds no search saw.)")
+
+
+@pytest.mark.slow
+def test_the_headline_directive_states_the_matrix_file_at_build_time(tmp_path):
+    from sphinx.application import Sphinx
+
+    src = tmp_path / "src"
+    (src / "data").mkdir(parents=True)
+    (src / "conf.py").write_text('extensions = ["myst_parser", "hazardval.book.sphinx_ext"]\n'
+                                 'myst_enable_extensions = ["colon_fence"]\nexclude_patterns = ["data"]\n')
+    (src / "index.md").write_text("# Title\n\n```{hazardval-headline}\n```\n\n(claims-readings)=\n## Matrix\n")
+    keys = list(CLAIMS)[:2]
+    matrix = pd.DataFrame({"our defaults": [True, False]}, index=keys).astype(object)
+    matrix.attrs.update(seeds_stage1=50, seeds_stage2=20)
+    verdicts.matrix_file_frame(matrix, {"our defaults": "defaults"}, {keys[0]: True}).to_csv(
+        src / "data" / "claims_robustness.csv")
+    app = Sphinx(str(src), str(src), str(tmp_path / "out"), str(tmp_path / "doctrees"), "html", status=None,
+                 warning=None, freshenv=True)
+    app.build()
+    page = (tmp_path / "out" / "index.html").read_text()
+    assert "1 of 2 claims hold under every one of the 1 readings we tried" in page
+    assert 'href="#claims-readings"' in page  # the matrix, one click away
