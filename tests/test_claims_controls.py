@@ -360,20 +360,21 @@ def test_claims_command_in_process(capsys, controls, tmp_path):
         for st, ds in zip(("stage1", "stage2"), controls[name]):
             paths[name, st] = tmp_path / f"{name.replace(' ', '_')}_{st}.nc"
             ds.to_netcdf(paths[name, st], engine="h5netcdf")
-    status, out, _ = invoke(capsys, "claims", str(paths["harmless", "stage1"]), str(paths["harmless", "stage2"]))
+    status, out, _ = invoke(capsys, "claims", str(paths["harmless", "stage1"]), str(paths["harmless", "stage2"]),
+                            "--relabelings", "20")
     assert status == 0
-    assert out.startswith(f"0 of {len(CLAIMS)} claims hold")
+    assert out.startswith(f"0 of {len(CLAIMS)} claims hold beyond chance")
     assert "Implementation checks (identities of the code, not claims):" in out
     assert "3. A linear risk penalty reduces hazard exposure with modest loss in entropy reduction (sec. 7.1, Table 2): " \
-           "UNDECIDABLE" in out
+           "PREMISE ABSENT" in out  # no hazard risk at all: nothing to ask
     status, out, _ = invoke(capsys, "claims", str(paths["our defaults", "stage1"]), str(paths["our defaults", "stage2"]),
-                            "--json")
+                            "--json", "--relabelings", "20")
     assert status == 0
     found = json.loads(out)
     direct = evaluate_claims(claim_data(*controls["our defaults"]))
-    assert [c["verdict"] for c in found["claims"]] == [c.verdict for c in direct]
+    assert [c["criterion_verdict"] for c in found["claims"]] == [c.verdict for c in direct]
     linear = [c for c in found["claims"] if c["key"] == "linear_penalty_modest_loss"][0]["tests"][0]
     mine = CLAIMS["linear_penalty_modest_loss"](claim_data(*controls["our defaults"])).tests[0]
-    assert (linear["estimate"], linear["low"], linear["high"], linear["margin"]) == pytest.approx(
+    assert (linear["statistic"], *linear["interval"], linear["margin"]) == pytest.approx(
         (mine.estimate, mine.low, mine.high, 0.1))
     assert found["implementation_checks"][0]["passed"] is True

@@ -219,9 +219,11 @@ def test_the_headline_counts_claims_holding_under_every_reading():
                                          {keys[0]: False, keys[2]: True})
     # Worked by hand: claims 1 and 3 hold in both readings (the counterfactual is not a reading); of them 3 can fail.
     assert found["holding"] == [keys[0], keys[2]] and found["can_fail"] == [keys[2]]
-    assert found["sentence"].startswith("2 of 4 claims hold under every one of the 2 readings we tried; these 1 of "
-                                        "them are the ones that can fail")
+    assert found["sentence"].startswith("2 of 4 claims hold under every one of the 2 readings we tried; this one is "
+                                        "the one that can fail")
     assert f"3 ({keys[2]})" in found["sentence"]
+    none = verdicts.robustness_headline(matrix, ["our defaults"], {})["sentence"]
+    assert none.startswith("3 of 4 claims hold under every one of the 1 readings we tried; none of them can fail (")
 
 
 def test_the_matrix_file_round_trips_to_the_same_headline(tmp_path):
@@ -234,8 +236,8 @@ def test_the_matrix_file_round_trips_to_the_same_headline(tmp_path):
     verdicts.matrix_file_frame(matrix, kinds, {keys[0]: True}).to_csv(path)
     text = verdicts.headline_from_csv(path)
     # Claim 1 alone holds under both readings (the counterfactual column is left out) and it can fail.
-    assert text == (f"1 of 3 claims hold under every one of the 2 readings we tried; these 1 of them are the ones "
-                    f"that can fail (a decided failure on a control, and beyond chance against their null model at "
+    assert text == (f"1 of 3 claims hold under every one of the 2 readings we tried; this one is the one that can "
+                    f"fail (a decided failure on a control, and beyond chance against their null model at "
                     f"our defaults): 1 ({keys[0]}). (Stage 1 at 50 seeds per structure, Stage 2 at 20 per scenario, "
                     "on seeds no search saw.)")
 

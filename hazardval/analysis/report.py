@@ -438,7 +438,8 @@ def matrix_summary(matrix: pd.DataFrame) -> str:
     verdicts = holds[first]
     lines = [f"Under {first}, of {len(verdicts)} claims: {_tally(verdicts)}."]
     broken = [str(number) for number, ok in matrix["controls fail"].items() if not ok]
-    lines.append("Every claim fails or is undecidable under each negative control it names." if not broken else
+    lines.append("Every claim fails, is undecidable or has its premise absent under each negative control it names."
+                 if not broken else
                  f"Claims {', '.join(broken)} still hold under a negative control they name.")
     for title, values in holds.items():
         if title != first:

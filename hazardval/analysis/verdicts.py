@@ -161,9 +161,11 @@ def robustness_headline(matrix: pd.DataFrame, readings, can_fail) -> dict:
     failing = [k for k in holding if can_fail.get(k, False)]
     numbers = {k: i for i, k in enumerate(CLAIMS, 1)}
     named = ", ".join(f"{numbers.get(k, '?')} ({k})" for k in failing) or "none"
+    which = ("none of them can fail" if not failing else "this one is the one that can fail" if len(failing) == 1
+             else f"these {len(failing)} are the ones that can fail")
     sentence = (f"{len(holding)} of {len(matrix.index)} claims hold under every one of the {len(readings)} readings "
-                f"we tried; these {len(failing)} of them are the ones that can fail (a decided failure on a control, "
-                f"and beyond chance against their null model at our defaults): {named}.")
+                f"we tried; {which} (a decided failure on a control, and beyond chance against their null model at "
+                f"our defaults)" + (f": {named}." if failing else "."))
     return {"holding": holding, "can_fail": failing, "claims": len(matrix.index), "readings": len(readings),
             "sentence": sentence}
 
