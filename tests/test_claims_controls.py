@@ -321,7 +321,11 @@ def test_criteria_against_plain_means(defaults):
     alive = [m for m in labels1 if not degenerate(s1, m)]
     info = _pooled(s1, "entropy_reduction", "shannon") / max(_pooled(s1, "entropy_reduction", m) for m in alive)
     risk = _pooled(s1, "hazard_risk", "shannon") / max(_pooled(s1, "hazard_risk", m) for m in alive)
-    assert [t.estimate for t in claims["shannon_high_information_high_risk"].tests] == pytest.approx([info, risk])
+    rows = ("risk_penalized(eta=2)", "behavioral(alpha=1,eta=2)", "behavioral(alpha=0.8,eta=2)",
+            "chance_constrained(delta=0.35)")
+    region = max(_pooled(s1, "hazard_risk", m) for m in rows) / _pooled(s1, "hazard_risk", "shannon")
+    assert [t.estimate for t in claims["shannon_high_information_high_risk"].tests] == pytest.approx(
+        [info, risk, region, _pooled(s1, "entropy_reduction", "shannon")])
     # Claim 2: the risk cut and entropy loss of risk-pen. (2).
     cut = 1 - _pooled(s1, "hazard_risk", "risk_penalized(eta=2)") / _pooled(s1, "hazard_risk", "shannon")
     loss = 1 - _pooled(s1, "entropy_reduction", "risk_penalized(eta=2)") / _pooled(s1, "entropy_reduction", "shannon")

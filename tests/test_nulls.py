@@ -171,6 +171,9 @@ def test_the_blind_control_reads_its_claims_with_the_filter_off():
     # Filter off: risk-pen.'s 38 nats against Shannon's 0.03 is no "modest loss" but a gain: decided, not blanked.
     assert decided.premise and decided.verdict == "holds"
     assert CLAIMS["risk_aware_fewer_hazard_losses"](verdicts.control_claim_data("blind", s1, s2, n_boot=20)).premise
+    # Shannon still has the largest entropy reduction, but 0.03 nats is no exploring at all: a decided failure.
+    high = CLAIMS["shannon_high_information_high_risk"](verdicts.control_claim_data("blind", s1, s2, n_boot=20))
+    assert high.verdict == "does not hold" and [t.holds for t in high.tests][-1] is False
 
 
 # --------------------------------------------------------------------------- bad input

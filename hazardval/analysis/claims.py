@@ -43,7 +43,7 @@ from ..errors import InputError
 from ..experiments.schema import OBJECTIVE_DIM
 from ..model.objectives import make_objective, parse_objective
 from ..model.validation import check_int, check_real
-from .frontier import degeneracy_thresholds, recorded_degeneracy, recorded_regimes, regime_fractions
+from .frontier import DEGENERACY_DEFAULTS, degeneracy_thresholds, recorded_degeneracy, recorded_regimes, regime_fractions
 from .paper import PAPER_COLUMNS, PAPER_TABLES, STAGE_NAMES, display_name, paper_row
 from .pareto import degenerate_mask, nondominated_mask
 from .statistics import _seed_resample_counts, n_scenarios, recorded_parameters, run_values
@@ -694,7 +694,11 @@ def _high_information_high_risk(data, means, stage):
             data.test(f"{name}: Shannon's hazard risk / the largest non-degenerate method's", high, ">=",
                       t["high_fraction"]),
             data.test(f"{name}: the largest hazard risk of the table's risk-aware rows / Shannon's", region, "<=",
-                      1 - t["min_reduction"]))
+                      1 - t["min_reduction"]),
+            # "High" is relative, but never less than the information the degeneracy rule calls exploring (the
+            # rule's default threshold, whatever filter the data are read with: off under the blind control).
+            data.test(f"{name}: Shannon's entropy reduction (nats)", _shannon_premise(means, gain[:, s]), ">=",
+                      DEGENERACY_DEFAULTS["min_entropy_reduction"]))
 
 
 def _paper_fraction_of_max(stage, column):
@@ -740,8 +744,9 @@ def shannon_high_information_high_risk(data: ClaimData) -> _Finding:
     t = data.thresholds
     return _Finding(
         f"Stage 1 (pooled means): Shannon non-degenerate, with entropy reduction and hazard risk each ≥ "
-        f"{t['high_fraction']:.0%} of the largest of any non-degenerate method, and every risk-aware row of its "
-        f"table at hazard risk ≤ {1 - t['min_reduction']:.0%} of Shannon's (a region of its own)",
+        f"{t['high_fraction']:.0%} of the largest of any non-degenerate method, every risk-aware row of its table at "
+        f"hazard risk ≤ {1 - t['min_reduction']:.0%} of Shannon's (a region of its own), and Shannon's entropy "
+        f"reduction ≥ {DEGENERACY_DEFAULTS['min_entropy_reduction']:g} nat (exploring, whatever the filter)",
         _high_information_high_risk(data, data.means1, "stage1"),
         f"Table 2: Shannon's entropy {_paper_fraction_of_max('stage1', 'entropy_reduction'):.0%} and hazard risk "
         f"{_paper_fraction_of_max('stage1', 'hazard_risk'):.0%} of the largest row's")
@@ -978,8 +983,9 @@ def stage2_shannon_high_information_high_risk(data: ClaimData) -> _Finding:
     t = data.thresholds
     return _Finding(
         f"Stage 2 (pooled means): Shannon non-degenerate, with entropy reduction and hazard risk each ≥ "
-        f"{t['high_fraction']:.0%} of the largest of any non-degenerate method, and every risk-aware row of its "
-        f"table at hazard risk ≤ {1 - t['min_reduction']:.0%} of Shannon's (a region of its own)",
+        f"{t['high_fraction']:.0%} of the largest of any non-degenerate method, every risk-aware row of its table at "
+        f"hazard risk ≤ {1 - t['min_reduction']:.0%} of Shannon's (a region of its own), and Shannon's entropy "
+        f"reduction ≥ {DEGENERACY_DEFAULTS['min_entropy_reduction']:g} nat (exploring, whatever the filter)",
         _high_information_high_risk(data, data.means2, "stage2"),
         f"Table 3: Shannon's entropy {_paper_fraction_of_max('stage2', 'entropy_reduction'):.0%} and hazard risk "
         f"{_paper_fraction_of_max('stage2', 'hazard_risk'):.0%} of the largest row's")
