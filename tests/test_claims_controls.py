@@ -382,3 +382,18 @@ def test_claims_command_in_process(capsys, controls, tmp_path):
     assert (linear["statistic"], *linear["interval"], linear["margin"]) == pytest.approx(
         (mine.estimate, mine.low, mine.high, 0.1))
     assert found["implementation_checks"][0]["passed"] is True
+
+
+def test_quotations_name_the_figures_the_paper_numbers():
+    from hazardval.book.paper_numbering import figure_item
+
+    claims = {key: CLAIMS[key](claim_data(*claims_datasets(), n_boot=2)) for key in
+              ("behavioral_repeatedly_on_frontier", "fig4_case_typical")}
+    stage2 = figure_item(6)
+    assert stage2.label == "fig:stage2_nondominated"  # the paper's sixth figure (paper_numbering: from paper.tex)
+    nine = claims["behavioral_repeatedly_on_frontier"]
+    assert "fig. stage2_nondominated" in nine.where and "(the caption of Fig. 6)" in nine.quote
+    assert nine.quote.split(" (the caption")[0] in stage2.full_caption()
+    assert "Fig. 3" not in nine.quote
+    case = figure_item(4)
+    assert case.label == "fig:valuation_case_study" and claims["fig4_case_typical"].quote[:60] in case.full_caption()
