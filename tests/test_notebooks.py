@@ -121,7 +121,7 @@ def test_notebooks_run_in_order_and_write_their_datasets(tmp_path):
     """
     tiny = {"03_stage1": {"seeds": 2, "workers": 1, "n_boot": 50},
             "04_stage2": {"seeds": 1, "workers": 1, "n_boot": 50},
-            "05_reproduction_report": {"stage1_seeds": 2, "stage2_seeds": 2, "workers": 1}}  # n_boot: the stages'
+            "05_reproduction_report": {"stage1_seeds": 2, "stage2_seeds": 2, "workers": 1, "relabelings": 20}}
     for name in OURS:
         rp.run_notebook(name, tiny[name], notebooks_dir=NOTEBOOKS, book_dir=tmp_path, progress=False)
 
@@ -151,15 +151,16 @@ def test_notebooks_run_in_order_and_write_their_datasets(tmp_path):
     # The claims, recomputed on the written datasets: the report shows their verdicts, the matrix
     # under the negative controls, and claim 2's statistics are the plain means'.
     records = analysis.evaluate_claims(analysis.claim_data(s1, s2, n_boot=50))
-    assert len(records) == len(analysis.CLAIMS) == 13
+    assert len(records) == len(analysis.CLAIMS) == 17
     for number, claim in enumerate(records, 1):
         head = f"**{number}. {claim.statement}** ("
         assert head in text, claim.key
         assert text.split(head, 1)[1].split("\n", 1)[0].endswith(f"**{claim.verdict.upper()}**"), claim.key
     linear, = [c for c in records if c.key == "linear_penalty_modest_loss"]
     assert [t.estimate for t in linear.tests] == pytest.approx(_plain_linear_penalty(s1))
-    assert "Table S1. The paper's claims under our defaults and each negative control" in text
-    assert "Every claim fails or is undecidable under each negative control it names." in text
+    assert "Table S1. Our numbers against the paper's Tables 2 and 3" in text
+    assert "Table S2. The paper's claims: verdicts, null models and controls" in text
+    assert f"Of {len(records)} claims, " in text and "Table S3. The power of the controls" in text
     settings = analysis.settings_table(s1, s2)
     assert "0.1 → 22" in settings.loc["Number of hazards", "ours"]  # Python's round(22.5) == 22
     assert settings.loc["Runs", "ours"] == "40 deployments per run; Stage 1: 2 seeds; Stage 2: 1 seeds"
