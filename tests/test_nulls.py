@@ -127,7 +127,8 @@ def test_the_frontier_counts_distinct_points_not_ties():
     gain = np.array([[40.0, 20, 20, 20, 8]])
     risk = np.array([[30.0, 9, 9, 9, 5]])
     members = np.array([[True, True, True, True, False]])
-    assert distinct_points(gain, risk, members)[0] == len({(g, r) for g, r, m in zip(gain[0], risk[0], members[0]) if m})
+    plain = {(g, r) for g, r, m in zip(gain[0], risk[0], members[0]) if m}
+    assert distinct_points(gain, risk, members)[0] == len(plain)
     # A point of its own: not shared with a method outside the label's indices (loops).
     own = own_points(gain, risk, [1, 4])
     assert own[0].tolist() == [not any(gain[0, i] == gain[0, j] and risk[0, i] == risk[0, j] for j in (0, 2, 3))

@@ -43,7 +43,8 @@ from ..errors import InputError
 from ..experiments.schema import OBJECTIVE_DIM
 from ..model.objectives import make_objective, parse_objective
 from ..model.validation import check_int, check_real
-from .frontier import DEGENERACY_DEFAULTS, degeneracy_thresholds, recorded_degeneracy, recorded_regimes, regime_fractions
+from .frontier import (DEGENERACY_DEFAULTS, degeneracy_thresholds, recorded_degeneracy, recorded_regimes,
+                       regime_fractions)
 from .paper import PAPER_COLUMNS, PAPER_TABLES, STAGE_NAMES, display_name, paper_row
 from .pareto import degenerate_mask, nondominated_mask
 from .statistics import _seed_resample_counts, n_scenarios, recorded_parameters, run_values
@@ -416,7 +417,7 @@ class ClaimData:
         return Criterion(name, float(values[0]), float(low), float(high), side, float(threshold))
 
     def premise(self, stages) -> bool:
-        """Whether the Shannon reference explores and meets some hazard risk, on the data, in every stage of ``stages``."""
+        """Whether the Shannon reference explores and meets some hazard risk, on the data, in each of ``stages``."""
         return all(_premise_holds(self.means1 if st == "stage1" else self.means2)[0] for st in stages)
 
     def replaced(self, means1, means2) -> "ClaimData":
@@ -559,7 +560,7 @@ def _chance_constrained(m):
 
 
 def _risk_aware(m):
-    """risk-aware settings: risk-penalized and chance-constrained Shannon, and nonlinear risk-augmented Behavioral valuation."""
+    """risk-aware settings: risk-penalized and chance-constrained Shannon, and nonlinear risk-augmented Behavioral."""
     return m.family in ("risk_penalized", "chance_constrained") or _nonlinear_behavioral(m)
 
 
@@ -711,7 +712,8 @@ def _paper_fraction_of_max(stage, column):
         "abstract, sec. 7.1, fig. stage1_pareto",
         "The frontier shows that hazardous exploration does not yield a single dominant objective, but a set of "
         "mission-dependent operating points.",
-        "≥ 3 distinct points on the frontier ('a set of ... operating points', not 'a single dominant objective'), spanning "
+        "≥ 3 distinct points on the frontier ('a set of ... operating points', not 'a single dominant objective'), "
+        "spanning "
         "at least a factor 2 in hazard risk ('from high-information/high-risk Shannon behavior toward intermediate "
         "and conservative risk-aware regimes', Fig. 5's caption); distinct points, since the frontier keeps ties",
         ("harmless", "blind"), null="identical")
@@ -932,7 +934,7 @@ _STAGE2_TRENDS = ("Table 3 reports aggregate trends consistent with this analysi
         "are (what their labels alone would give)",
         ("harmless", "blind"), stages=("stage2",))
 def behavioral_repeatedly_on_frontier(data: ClaimData) -> _Finding:
-    """Claim 9: several nonlinear Behavioral settings are on the Stage 2 frontier in many scenarios, beyond their share."""
+    """Claim 9: several nonlinear Behavioral settings are on the Stage 2 frontier often, beyond their share."""
     t, means = data.thresholds, data.means2
     indices = means.select(_nonlinear_behavioral)
     frequent = _frontier_frequency(means, indices) >= t["repeated_frequency"]

@@ -65,6 +65,7 @@ def fit_sentence(table: pd.DataFrame, profile: str) -> str:
         text = f"{name}: {inside} of its {total} cells lie within our 95% intervals, mean |relative error| " \
                f"{rows.loc['all rows', (profile, 'error')]:.1%}"
         if "without the chance row" in rows.index:
-            text += f" ({rows.loc['without the chance row', (profile, 'error')]:.1%} without the chance-constrained row)"
+            without = rows.loc["without the chance row", (profile, "error")]
+            text += f" ({without:.1%} without the chance-constrained row)"
         parts.append(text)
     return "; ".join(parts) + "."

@@ -90,8 +90,8 @@ def eta_alpha_ordering(data: ClaimData) -> _Finding:
         f"≥ {t['ordering_fraction']:.0%} of the {len(eta_steps)} steps to the next larger η at the same α lower the "
         f"hazard risk strictly, and ≥ {t['ordering_fraction']:.0%} of the {len(alpha_pairs)} pairs of α at the same η "
         "have the smaller α strictly less risky (pairs of two degenerate settings left out)",
-        (data.test("share of η steps that lower hazard risk", _shannon_premise(means, _share_lower(risk, bad, eta_steps)),
-                   ">=", t["ordering_fraction"]),
+        (data.test("share of η steps that lower hazard risk",
+                   _shannon_premise(means, _share_lower(risk, bad, eta_steps)), ">=", t["ordering_fraction"]),
          data.test("share of α pairs whose smaller α is less risky",
                    _shannon_premise(means, _share_lower(risk, bad, alpha_pairs)), ">=", t["ordering_fraction"])),
         "shown in fig. alpha_eta_efficiency (no numbers given)")
@@ -184,12 +184,12 @@ def fig4_case_typical(data: ClaimData) -> _Finding:
         "observations than Beh. risk (α=0.8, η=2)",
         (data.test("share of runs in which Shannon's share of planned observations is the smaller",
                    _shannon_premise(means, share), ">=", t["repeated_frequency"]),),
-        f"one rollout, 1/8 against 8/8 (fig. valuation_case_study); Table 2: losses {paper_row('stage1', _SHANNON)['losses']:.2f} "
-        f"against {paper['losses']:.2f}")
+        "one rollout, 1/8 against 8/8 (fig. valuation_case_study); Table 2: losses "
+        f"{paper_row('stage1', _SHANNON)['losses']:.2f} against {paper['losses']:.2f}")
 
 
 def _joint_frontier(means, indices, baselines):
-    """``(rows, scenarios, len(indices))`` and the count of places: the frontier of ``indices`` and ``baselines`` alone."""
+    """``(rows, scenarios, len(indices))`` and the places per row of the frontier of ``indices`` and ``baselines``."""
     gain, risk = means.scenario["entropy_reduction"], means.scenario["hazard_risk"]
     pool = np.zeros(gain.shape[-1], dtype=bool)
     pool[list(indices) + list(baselines)] = True
@@ -208,7 +208,7 @@ def _joint_frontier(means, indices, baselines):
         "in it (what their labels alone would give)",
         ("harmless", "blind"), stages=("stage2",))
 def pareto_competitive_with_chance(data: ClaimData) -> _Finding:
-    """Claim: nonlinear Behavioral settings hold their share of the frontier they make with chance-constrained Shannon."""
+    """Claim: nonlinear Behavioral settings hold their share of their frontier with chance-constrained Shannon."""
     t, means = data.thresholds, data.means2
     indices = means.select(_nonlinear_behavioral)
     chance = means.select(_chance_constrained)

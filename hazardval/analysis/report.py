@@ -473,9 +473,9 @@ def controls_markdown(seeds_stage1, seeds_stage2) -> str:
 
     from .verdicts import DATA_CONTROLS
 
+    off = "off: with it every policy, Shannon included, is degenerate and every premise blank"
     scenario = [f"- *{c.title}*: {c.absent} (`hazardval sweep STAGE {c.command}`, Stage 1 at {seeds_stage1} seeds, "
-                f"Stage 2 at {seeds_stage2}; degeneracy filter "
-                f"{'off: with it every policy, Shannon included, is degenerate and every premise blank' if c.degeneracy else 'as recorded'})"
+                f"Stage 2 at {seeds_stage2}; degeneracy filter {off if c.degeneracy else 'as recorded'})"
                 for c in CONTROLS.values()]
     data = [f"- *{DATA_CONTROLS['identical']}* (built from our defaults' datasets): every policy is the same, so no "
             "claim about what valuation changes may hold",

@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from .claims import CLAIMS, CONTROLS, ClaimData, evaluate_claims
-from .nulls import NULL_DEFAULTS, identical_objectives, null_results, seed_shuffled
+from .nulls import NULL_DEFAULTS, null_results, seed_shuffled
 
 #: The data-level controls: key -> title.
 DATA_CONTROLS = {
@@ -53,6 +53,7 @@ class Verdict:
 
     @property
     def final(self) -> str:
+        """The verdict with the null model: :data:`FINAL_VERDICTS`."""
         verdict = self.claim.verdict
         if verdict == "holds" and not self.null.beats_null:
             return "holds, not beyond chance"
@@ -191,7 +192,7 @@ def seeds_to_decide(test, seeds) -> float:
 
 
 def power_table(records, seeds_stage1, seeds_stage2) -> pd.DataFrame:
-    """Per claim test: its estimate, margin, interval and the seeds per scenario that decide it (:func:`seeds_to_decide`).
+    """Per claim test: its estimate, margin, interval and the seeds that would decide it (:func:`seeds_to_decide`).
 
     ``records`` are :class:`~hazardval.analysis.claims.Claim` of sweeps at ``seeds_stage1`` and
     ``seeds_stage2`` seeds; a test reads the stage its claim names first (Stage 2 claims start
