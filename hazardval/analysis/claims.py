@@ -29,6 +29,7 @@ not claims: :func:`implementation_checks`. ::
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import types
@@ -42,10 +43,11 @@ from ..errors import InputError
 from ..experiments.schema import OBJECTIVE_DIM
 from ..model.objectives import make_objective, parse_objective
 from ..model.validation import check_int, check_real
-from .frontier import degeneracy_thresholds, noop_fraction, recorded_degeneracy, recorded_regimes, regime_fractions
+from .frontier import (DEGENERACY_DEFAULTS, degeneracy_thresholds, recorded_degeneracy, recorded_regimes,
+                       regime_fractions)
 from .paper import PAPER_COLUMNS, PAPER_TABLES, STAGE_NAMES, display_name, paper_row
 from .pareto import degenerate_mask, nondominated_mask
-from .statistics import _seed_resample_counts, n_scenarios, run_values
+from .statistics import _seed_resample_counts, n_scenarios, recorded_parameters, run_values
 
 #: The margins of the criteria (each claim's ``criterion`` says how it uses them).
 CLAIM_DEFAULTS = {
@@ -55,16 +57,18 @@ CLAIM_DEFAULTS = {
     "repeated_frequency": 0.5,  # "many scenarios", "frequently": at least half of them
     "nearby_fraction": 0.10,  # "nearby": within 10% in entropy reduction and in hazard risk
     "lower_risk_fraction": 0.8,  # "more conservative, lower-risk": at most 80% of the baseline's hazard risk
+    "ordering_fraction": 0.8,  # "η controls", "especially with small α": at least 80% of the grid's steps ordered
 }
 
 #: The bootstrap of the intervals: level, resamples (of seeds within each scenario) and seed.
 BOOTSTRAP_DEFAULTS = {"confidence": 0.95, "n_boot": 1000, "seed": 0}
 
 _AT_MOST_ONE = ("high_fraction", "min_reduction", "max_information_loss", "repeated_frequency", "nearby_fraction",
-                "lower_risk_fraction")
+                "lower_risk_fraction", "ordering_fraction")
 
 # The metrics the claims read.
-_METRICS = ("entropy_reduction", "hazard_risk", "losses", "hazard_losses", "max_distance", "noops")
+_METRICS = ("entropy_reduction", "hazard_risk", "losses", "hazard_losses", "max_distance", "noops", "observations",
+            "planned_observations")
 
 
 # --------------------------------------------------------------------------- negative controls
@@ -84,6 +88,11 @@ class Control:
         same for both stages.
     command : str
         The options of ``hazardval sweep`` that make it.
+    degeneracy : Mapping or None
+        The degeneracy thresholds its claims are read with (None: the recorded ones). The
+        blind sensor's are off (:data:`DEGENERACY_OFF`): there every policy is degenerate,
+        Shannon included, and the filter would blank the premise of every claim instead of
+        deciding it.
     """
 
     key: str
@@ -91,6 +100,12 @@ class Control:
     absent: str
     changes: Mapping
     command: str
+    degeneracy: Mapping = None
+
+
+#: Degeneracy thresholds that mark nothing degenerate (the filter off).
+DEGENERACY_OFF = types.MappingProxyType({"min_entropy_reduction": 0.0, "min_max_distance": 0.0,
+                                         "max_noop_fraction": 1.0})
 
 
 #: The negative controls, by key.
@@ -102,7 +117,7 @@ CONTROLS = {c.key: c for c in (
     Control("blind", "blind sensor (p_TP = 0.06)",
             "with p_TP = 0.06 against p_FP = 0.05 an observation barely moves the belief: no objective can gain "
             "information, so every policy is degenerate",
-            {"scenario": {"p_tp": 0.06}}, "--set p_tp=0.06"),
+            {"scenario": {"p_tp": 0.06}}, "--set p_tp=0.06", DEGENERACY_OFF),
     Control("malfunction", "overwhelming malfunction (0.5 per step)",
             "a malfunction ends almost every deployment whatever the path, so avoiding hazards cannot avoid "
             "failures",
@@ -125,6 +140,9 @@ class Criterion:
         On which side of ``threshold`` the claim puts it.
     threshold : float
         The margin.
+    premise : bool
+        Whether the claim's premise holds on the data (the Shannon reference explores and
+        meets some hazard risk); without it the test is not asked (``premise absent``).
     """
 
     name: str
@@ -133,23 +151,41 @@ class Criterion:
     high: float
     side: str
     threshold: float
+    premise: bool = True
 
     @property
     def holds(self):
         """True (interval on the claimed side), False (on the other side) or None (straddles, undefined)."""
-        if not all(math.isfinite(v) for v in (self.estimate, self.low, self.high)):
+        if not self.premise or not all(math.isfinite(v) for v in (self.estimate, self.low, self.high)):
             return None
         if self.side == ">=":
             return True if self.low >= self.threshold else False if self.high < self.threshold else None
         return True if self.high <= self.threshold else False if self.low > self.threshold else None
 
+    @property
+    def clears(self):
+        """Whether the estimate alone is on the claimed side of the margin (None: undefined, premise absent).
+
+        The permutation null (:mod:`hazardval.analysis.nulls`) reads this on relabeled data.
+        """
+        if not self.premise or not math.isfinite(self.estimate):
+            return None
+        return self.estimate >= self.threshold if self.side == ">=" else self.estimate <= self.threshold
+
+    @property
+    def verdict(self) -> str:
+        """``holds``, ``does not hold``, ``undecidable`` or ``premise absent``."""
+        return PREMISE_ABSENT if not self.premise else _VERDICTS[self.holds]
+
     def text(self) -> str:
         """``name = estimate [low, high] (needs side threshold): verdict``."""
         return (f"{self.name} = {self.estimate:.3g} [{self.low:.3g}, {self.high:.3g}] (needs {self.side} "
-                f"{self.threshold:g}): {_VERDICTS[self.holds]}")
+                f"{self.threshold:g}): {self.verdict}")
 
 
 _VERDICTS = {True: "holds", False: "does not hold", None: "undecidable"}
+#: The verdict of a claim whose premise the data lack (apart from "undecidable": nothing was asked).
+PREMISE_ABSENT = "premise absent"
 
 
 def combined(tests):
@@ -180,6 +216,10 @@ class Claim:
         How many methods or scenarios it needs, and the paper's words that say so.
     controls : tuple of str
         Keys of :data:`CONTROLS` under which it must fail or be undecidable.
+    null : str
+        Its null model (:data:`NULL_MODELS`): ``"relabel"`` (a claim about *which* objective does
+        what must beat random relabelings of the objectives) or ``"identical"`` (a claim about
+        the *set* of operating points must fail when every objective's runs are Shannon's).
     ours : str
         Our numbers (the tests' estimates and intervals).
     paper : str
@@ -203,6 +243,7 @@ class Claim:
     holds: object
     tests: tuple = ()
     evidence: Mapping[str, float] = field(default_factory=dict, hash=False)
+    null: str = "relabel"
 
     def __post_init__(self):
         object.__setattr__(self, "holds", None if self.holds is None else bool(self.holds))
@@ -211,9 +252,24 @@ class Claim:
                            types.MappingProxyType({str(k): float(v) for k, v in dict(self.evidence).items()}))
 
     @property
+    def premise(self) -> bool:
+        """Whether the claim's premise holds on the data (every test was asked)."""
+        return all(t.premise for t in self.tests)
+
+    @property
     def verdict(self) -> str:
-        """``"holds"``, ``"does not hold"`` or ``"undecidable"``."""
+        """``"holds"``, ``"does not hold"``, ``"undecidable"`` or ``"premise absent"``."""
+        if self.holds is None and not self.premise:
+            return PREMISE_ABSENT
         return _VERDICTS[self.holds]
+
+    @property
+    def clears(self):
+        """Whether every test's estimate alone clears its margin (None when a test is undefined)."""
+        found = [t.clears for t in self.tests]
+        if any(v is False for v in found):
+            return False
+        return True if found and all(v is True for v in found) else None
 
 
 class _Finding(NamedTuple):
@@ -225,44 +281,101 @@ class _Finding(NamedTuple):
 
 
 # --------------------------------------------------------------------------- resampled means
+class MissingObjective(InputError):
+    """A claim needs an objective the sweep lacks: its premise is absent."""
+
+    def __init__(self, label):
+        super().__init__(f"the sweep lacks {label}")
+        self.label = label
+
+
 class _Resampled:
     """The means of one sweep on the data (row 0) and on bootstrap resamples (rows 1..n_boot).
 
     The resamples are stratified: within every scenario, as many seeds as it has, drawn
     with replacement, the same draws for every method and metric (common random numbers),
-    as in :func:`hazardval.analysis.aggregate`.
+    as in :func:`hazardval.analysis.aggregate`. Build it with :meth:`of`; the data-level
+    controls (:mod:`hazardval.analysis.nulls`) build it again from transformed runs with
+    :meth:`transformed`.
 
     Attributes
     ----------
     labels : list of str
+    runs : dict
+        ``{metric: array (scenarios, seeds, methods)}``: the runs.
+    weights : numpy.ndarray
+        ``(1 + n_boot, scenarios, seeds)``: how often each run enters each row (row 0: once).
     scenario : dict
         ``{metric: array (1 + n_boot, scenarios, methods)}``: means over seeds.
     pooled : dict
         ``{metric: array (1 + n_boot, methods)}``: means over all runs.
     """
 
-    def __init__(self, dataset, n_boot, seed, degeneracy):
-        self.labels = [str(m) for m in dataset[OBJECTIVE_DIM].values]
-        self.kinds = [parse_objective(m) for m in self.labels]
+    def __init__(self, labels, runs, weights, deployments, degeneracy, kinds=None, selections=None):
+        self.labels = list(labels)
+        self.kinds = [parse_objective(m) for m in self.labels] if kinds is None else kinds
+        self.selections = {} if selections is None else selections  # by predicate: the labels do not move
+        self.cache = {}  # statistics several claims share (the frontiers), computed once
+        self.runs, self.weights = runs, weights
+        self.deployments, self.degeneracy = deployments, degeneracy
+        seeds = weights.shape[-1]
+        self.scenario = {metric: np.einsum("bsk,skm->bsm", weights, values) / seeds for metric, values in runs.items()}
+        self.pooled = {metric: values.mean(axis=1) for metric, values in self.scenario.items()}
+        self.degenerate_scenario = self._degenerate(self.scenario)
+        self.degenerate = self._degenerate(self.pooled)
+
+    def _degenerate(self, means):
+        return degenerate_mask(means["entropy_reduction"], means["max_distance"], means["noops"] / self.deployments,
+                               self.degeneracy)
+
+    @classmethod
+    def of(cls, dataset, n_boot, seed, degeneracy):
+        """The means of ``dataset`` and of ``n_boot`` resamples drawn from ``numpy.random.default_rng(seed)``."""
+        labels = [str(m) for m in dataset[OBJECTIVE_DIM].values]
         scenarios, seeds = n_scenarios(dataset), dataset.sizes["seed"]
         counts = _seed_resample_counts(n_boot, scenarios, seeds, seed).reshape(n_boot, scenarios, seeds)
         weights = np.concatenate([np.ones((1, scenarios, seeds)), counts])
-        self.scenario, self.pooled = {}, {}
-        for metric in _METRICS:
-            runs = np.stack([run_values(dataset, metric, label) for label in self.labels], axis=-1)  # (S, K, M)
-            self.scenario[metric] = np.einsum("bsk,skm->bsm", weights, runs) / seeds
-            self.pooled[metric] = self.scenario[metric].mean(axis=1)
-        self.degenerate_scenario = degenerate_mask(self.scenario["entropy_reduction"], self.scenario["max_distance"],
-                                                   noop_fraction(self.scenario["noops"], dataset), degeneracy)
-        self.degenerate = degenerate_mask(self.pooled["entropy_reduction"], self.pooled["max_distance"],
-                                          noop_fraction(self.pooled["noops"], dataset), degeneracy)
+        runs = {metric: np.stack([run_values(dataset, metric, label) for label in labels], axis=-1)
+                for metric in _METRICS if metric in dataset}
+        deployments = float(recorded_parameters(dataset, "deployments")["deployments"])
+        return cls(labels, runs, weights, deployments, degeneracy)
+
+    def transformed(self, transform, *, rows=None, degeneracy=None):
+        """The same means of runs ``transform(runs array (scenarios, seeds, methods))``, every metric alike.
+
+        ``rows`` keeps only these rows of the weights (``slice(0, 1)``: the data alone);
+        ``degeneracy`` replaces the degeneracy thresholds.
+        """
+        weights = self.weights if rows is None else self.weights[rows]
+        return _Resampled(self.labels, {metric: transform(values) for metric, values in self.runs.items()}, weights,
+                          self.deployments, self.degeneracy if degeneracy is None else degeneracy, self.kinds,
+                          self.selections)
+
+    def cached(self, key, compute):
+        """``compute()``, once per ``key`` for these means."""
+        if key not in self.cache:
+            self.cache[key] = compute()
+        return self.cache[key]
 
     def index(self, label):
-        return self.labels.index(label)
+        """The position of objective ``label``; :class:`MissingObjective` when the sweep lacks it."""
+        try:
+            return self.labels.index(label)
+        except ValueError:
+            raise MissingObjective(label) from None
 
-    def select(self, predicate):
-        """Indices of the methods whose parsed objective satisfies ``predicate``."""
-        return [i for i, m in enumerate(self.kinds) if predicate(m)]
+    def select(self, predicate, *, required=True):
+        """Indices of the methods whose parsed objective satisfies ``predicate``.
+
+        With ``required``, none is :class:`MissingObjective` (the claim asking needs them).
+        """
+        if predicate not in self.selections:
+            self.selections[predicate] = [i for i, m in enumerate(self.kinds) if predicate(m)]
+        found = list(self.selections[predicate])
+        if required and not found:
+            raise MissingObjective(getattr(predicate, "__doc__", None) and predicate.__doc__.split(":")[0].strip()
+                                   or "the objectives this claim reads")
+        return found
 
 
 @dataclass(frozen=True, eq=False)
@@ -299,9 +412,36 @@ class ClaimData:
         tail = (1 - self.confidence) / 2
         low = high = math.nan
         # A statistic undefined in more resamples than a tail holds has no interval.
-        if np.isfinite(values[0]) and np.mean(~np.isfinite(boot)) <= tail:
+        if boot.size and np.isfinite(values[0]) and np.mean(~np.isfinite(boot)) <= tail:
             low, high = np.nanquantile(boot, [tail, 1 - tail])
         return Criterion(name, float(values[0]), float(low), float(high), side, float(threshold))
+
+    def premise(self, stages) -> bool:
+        """Whether the Shannon reference explores and meets some hazard risk, on the data, in each of ``stages``."""
+        return all(_premise_holds(self.means1 if st == "stage1" else self.means2)[0] for st in stages)
+
+    def replaced(self, means1, means2) -> "ClaimData":
+        """The same claim data on other means (a data-level control, :mod:`hazardval.analysis.nulls`)."""
+        return dataclasses.replace(self, means1=means1, means2=means2)
+
+
+def input_problems(stage1, stage2) -> list:
+    """One line per problem of the two sweeps as the claims' input: a stage's table objective it lacks,
+    a sweep of the other stage, or seeds that differ between the stages' sweeps."""
+    lines = []
+    for stage, ds in (("stage1", stage1), ("stage2", stage2)):
+        recorded = ds.attrs.get("stage")
+        if recorded is not None and recorded != stage:
+            lines.append(f"the {stage} dataset is a {recorded} sweep; the claims of {stage} read it as {stage}")
+        labels = {str(m) for m in ds[OBJECTIVE_DIM].values}
+        missing = [m for m in PAPER_TABLES[stage] if m not in labels]
+        if missing:
+            lines.append(f"{stage} lacks {', '.join(missing)}: the claims that need them have their premise absent")
+    seeds1, seeds2 = (list(map(int, ds["seed"].values)) for ds in (stage1, stage2))
+    if seeds1[:len(seeds2)] != seeds2[:len(seeds1)]:
+        lines.append(f"the stages' seeds differ (stage1 from {seeds1[0]}, stage2 from {seeds2[0]}): their sweeps are "
+                     "not the same worlds; the claims reading both stages pool them as given")
+    return lines
 
 
 def claim_thresholds(**thresholds) -> dict:
@@ -338,12 +478,7 @@ def claim_data(stage1, stage2, *, degeneracy=None, regimes=None, confidence=BOOT
     confidence = check_real("confidence", confidence, low=0.0, high=1.0, low_open=True, high_open=True)
     n_boot = check_int("n_boot", n_boot, low=1)
     seed = check_int("seed", seed, low=0)
-    for stage, ds in (("stage1", stage1), ("stage2", stage2)):
-        missing = [m for m in PAPER_TABLES[stage] if m not in ds[OBJECTIVE_DIM].values]
-        if missing:
-            raise InputError(f"paper_claims needs the methods of the paper's {stage} table; {stage} lacks "
-                                 f"{', '.join(missing)}")
-    means = [_Resampled(ds, n_boot, seed, degeneracy_thresholds(degeneracy if degeneracy is not None
+    means = [_Resampled.of(ds, n_boot, seed, degeneracy_thresholds(degeneracy if degeneracy is not None
                                                                 else recorded_degeneracy(ds)))
              for ds in (stage1, stage2)]
     return ClaimData(stage1=stage1, stage2=stage2, means1=means[0], means2=means[1],
@@ -357,19 +492,42 @@ def claim_data(stage1, stage2, *, degeneracy=None, regimes=None, confidence=BOOT
 CLAIMS: dict[str, Callable[[ClaimData], Claim]] = {}
 
 
-def _claim(key, statement, where, quote, fraction, controls):
-    """Register a claim function under ``key`` with the claim's fixed text."""
+#: The null models of the claims: what the data would look like if valuation did not matter.
+NULL_MODELS = {
+    "relabel": "random relabelings of the objective axis (the same permutation for every metric, scenario and "
+               "seed): the claim must hold in few of them",
+    "identical": "every objective's runs replaced by Shannon's: a claim about the set of operating points must "
+                 "fail there outright",
+}
+
+
+def _claim(key, statement, where, quote, fraction, controls, *, stages=("stage1",), null="relabel"):
+    """Register a claim function under ``key`` with the claim's fixed text.
+
+    ``stages`` are the sweeps whose premise it needs (:meth:`ClaimData.premise`), ``null`` its
+    null model (:data:`NULL_MODELS`).
+    """
     unknown = [c for c in controls if c not in CONTROLS]
-    if not controls or unknown:
-        raise InputError(f"claim {key!r} must name controls among ({', '.join(CONTROLS)}); got {controls!r}")
+    if not controls or unknown or null not in NULL_MODELS:
+        raise InputError(f"claim {key!r} must name controls among ({', '.join(CONTROLS)}) and a null model among "
+                         f"({', '.join(NULL_MODELS)}); got {controls!r}, {null!r}")
 
     def register(test):
         @functools.wraps(test)
         def evaluate(data: ClaimData) -> Claim:
-            found = test(data)
+            try:
+                found = test(data)
+                premise = data.premise(stages)
+            except MissingObjective as missing:
+                found = _Finding("not asked", (Criterion(f"needs {missing.label}", math.nan, math.nan, math.nan, ">=",
+                                                          math.nan, premise=False),), "")
+                premise = False
+            tests = found.tests
+            if not premise:
+                tests = tuple(dataclasses.replace(t, premise=False) for t in tests)
             return Claim(key, statement, where, quote, found.criterion, fraction, tuple(controls),
-                         "; ".join(t.text() for t in found.tests), found.paper, combined(found.tests),
-                         found.tests, {t.name: t.estimate for t in found.tests})
+                         "; ".join(t.text() for t in tests), found.paper, combined(tests),
+                         tests, {t.name: t.estimate for t in tests}, null)
 
         if key in CLAIMS:
             raise InputError(f"claim key must be new; {key!r} is registered")
@@ -383,7 +541,7 @@ _SHANNON = "shannon"
 
 
 def _nonlinear_behavioral(m):
-    """Risk-augmented Behavioral valuation with nonlinear weighting (alpha != 1, eta > 0, beta = 1).
+    """nonlinear risk-augmented Behavioral settings: nonlinear weighting (alpha != 1, eta > 0, beta = 1).
 
     With alpha = 1 the weighting is the identity and the objective is risk-penalized
     Shannon itself (sec. 4.3), so those settings are the linear baseline, not Behavioral evidence.
@@ -391,21 +549,36 @@ def _nonlinear_behavioral(m):
     return m.family == "behavioral" and m.get("alpha") != 1 and m.get("eta") > 0 and m.get("beta") == 1
 
 
+def _risk_penalized(m):
+    """risk-penalized Shannon: any of its settings."""
+    return m.family == "risk_penalized"
+
+
+def _chance_constrained(m):
+    """chance-constrained Shannon: any of its settings."""
+    return m.family == "chance_constrained"
+
+
 def _risk_aware(m):
-    """Risk-penalized and chance-constrained Shannon, and nonlinear risk-augmented Behavioral valuation."""
+    """risk-aware settings: risk-penalized and chance-constrained Shannon, and nonlinear risk-augmented Behavioral."""
     return m.family in ("risk_penalized", "chance_constrained") or _nonlinear_behavioral(m)
+
+
+def _premise_holds(means):
+    """Per row (data, resamples): Shannon non-degenerate with some hazard risk."""
+    s = means.index(_SHANNON)
+    return ~means.degenerate[:, s] & (means.pooled["hazard_risk"][:, s] > 0)
 
 
 def _shannon_premise(means, array):
     """``array`` (leading axis: resamples), NaN where Shannon is degenerate or has no hazard risk.
 
     Without exploration by the risk-neutral reference, or without any hazard risk, there
-    is no information-risk trade-off for the claim to be about: the claim is undecidable.
+    is no information-risk trade-off for the claim to be about: on the data, the claim's
+    premise is absent; in a resample, the statistic is undefined.
     """
-    s = means.index(_SHANNON)
-    bad = means.degenerate[:, s] | ~(means.pooled["hazard_risk"][:, s] > 0)
     array = np.array(array, dtype=float)
-    array[bad] = np.nan
+    array[~_premise_holds(means)] = np.nan
     return array
 
 
@@ -421,15 +594,85 @@ def _masked_max(values, mask):
 
 
 def _pooled_frontier(means):
-    ok = ~means.degenerate
-    return nondominated_mask(means.pooled["entropy_reduction"], means.pooled["hazard_risk"], ok)
+    return means.cached("pooled frontier", lambda: nondominated_mask(
+        means.pooled["entropy_reduction"], means.pooled["hazard_risk"], ~means.degenerate))
 
 
-def _frontier_frequency(means):
-    """``(1 + n_boot, methods)``: the share of scenarios in which each method is on the frontier."""
-    ok = ~means.degenerate_scenario
-    front = nondominated_mask(means.scenario["entropy_reduction"], means.scenario["hazard_risk"], ok)
-    return front.mean(axis=1)
+#: Relative tolerance of "the same point": identical runs summed in another order differ in the last bits.
+SAME_POINT_RTOL = 1e-9
+
+
+def _same_point(gain, risk):
+    """``(..., methods, methods)``: whether two methods have the same (entropy reduction, hazard risk) point."""
+    def close(x):
+        return np.abs(x[..., :, None] - x[..., None, :]) <= SAME_POINT_RTOL * np.maximum(np.abs(x[..., :, None]),
+                                                                                      np.abs(x[..., None, :]))
+    return close(gain) & close(risk)
+
+
+def own_points(gain, risk, indices, ignore=()):
+    """Whether each method of ``indices`` has a point of its own: no method outside ``indices`` has the same one.
+
+    The frontier keeps ties, so a setting whose runs are another family's (every objective
+    identical, or Beh. risk (α=1, η) beside risk-penalized Shannon (η)) is on it whenever
+    that family is; it contributes no operating point of its own, and is not counted for
+    its label.
+
+    Parameters
+    ----------
+    gain, risk : numpy.ndarray
+        Points along the last axis (methods).
+    indices : list of int
+        The methods of the label the claim is about.
+    ignore : list of int
+        Methods never compared with: the α = 1 twins of the baselines (their runs are the
+        baselines' by construction, an implementation check).
+
+    Returns
+    -------
+    numpy.ndarray of bool
+        The shape of ``gain[..., indices]``.
+    """
+    others = np.setdiff1d(np.arange(gain.shape[-1]), np.union1d(indices, list(ignore)))
+    same = _same_point(gain, risk)[..., indices, :][..., others]
+    return ~same.any(axis=-1)
+
+
+def distinct_points(gain, risk, members):
+    """How many distinct (entropy reduction, hazard risk) points the ``members`` (a mask, last axis) hold."""
+    same = _same_point(gain, risk) & members[..., None, :]
+    earlier = np.tril(np.ones(same.shape[-2:], dtype=bool), k=-1)
+    return (members & ~(same & earlier).any(axis=-1)).sum(axis=-1)
+
+
+def _twins(means):
+    """Beh. (α=1, β=1) settings: the linear baselines themselves (sec. 4.3)."""
+    return means.select(lambda m: m.family == "behavioral" and m.get("alpha") == 1 and m.get("beta") == 1,
+                        required=False)
+
+
+def _own(means, gain, risk, indices):
+    ignore = [i for i in _twins(means) if i not in indices]
+    key = ("own", gain.ndim, tuple(indices))
+    return means.cached(key, lambda: own_points(gain, risk, indices, ignore=ignore))
+
+
+def _own_pooled_frontier(means, indices):
+    """Pooled frontier membership of ``indices``, with a point of their own (:func:`own_points`)."""
+    gain, risk = means.pooled["entropy_reduction"], means.pooled["hazard_risk"]
+    return _pooled_frontier(means)[:, indices] & _own(means, gain, risk, indices)
+
+
+def _scenario_frontier(means, indices=None):
+    """``(1 + n_boot, scenarios, methods)`` frontier membership; for ``indices``, with points of their own."""
+    gain, risk = means.scenario["entropy_reduction"], means.scenario["hazard_risk"]
+    front = means.cached("scenario frontier", lambda: nondominated_mask(gain, risk, ~means.degenerate_scenario))
+    return front if indices is None else front[..., indices] & _own(means, gain, risk, indices)
+
+
+def _frontier_frequency(means, indices):
+    """``(1 + n_boot, len(indices))``: the share of scenarios in which each is on the frontier with its own point."""
+    return _scenario_frontier(means, indices).mean(axis=1)
 
 
 # --------------------------------------------------------------------------- Stage 1 (sec. 7.1)
@@ -444,11 +687,19 @@ def _high_information_high_risk(data, means, stage):
     gain, risk = means.pooled["entropy_reduction"], means.pooled["hazard_risk"]
     info = _shannon_premise(means, _ratio(gain[:, s], _masked_max(gain, ok)))
     high = _shannon_premise(means, _ratio(risk[:, s], _masked_max(risk, ok)))
+    rows = [means.index(m) for m in PAPER_TABLES[stage] if m != _SHANNON]
+    region = _shannon_premise(means, _ratio(risk[:, rows].max(axis=1), risk[:, s]))
     name = STAGE_NAMES[stage][0]
     return (data.test(f"{name}: Shannon's entropy reduction / the largest non-degenerate method's", info, ">=",
                       t["high_fraction"]),
             data.test(f"{name}: Shannon's hazard risk / the largest non-degenerate method's", high, ">=",
-                      t["high_fraction"]))
+                      t["high_fraction"]),
+            data.test(f"{name}: the largest hazard risk of the table's risk-aware rows / Shannon's", region, "<=",
+                      1 - t["min_reduction"]),
+            # "High" is relative, but never less than the information the degeneracy rule calls exploring (the
+            # rule's default threshold, whatever filter the data are read with: off under the blind control).
+            data.test(f"{name}: Shannon's entropy reduction (nats)", _shannon_premise(means, gain[:, s]), ">=",
+                      DEGENERACY_DEFAULTS["min_entropy_reduction"]))
 
 
 def _paper_fraction_of_max(stage, column):
@@ -461,16 +712,17 @@ def _paper_fraction_of_max(stage, column):
         "abstract, sec. 7.1, fig. stage1_pareto",
         "The frontier shows that hazardous exploration does not yield a single dominant objective, but a set of "
         "mission-dependent operating points.",
-        "≥ 3 methods on the frontier ('a set of ... operating points', not 'a single dominant objective'), spanning "
+        "≥ 3 distinct points on the frontier ('a set of ... operating points', not 'a single dominant objective'), "
+        "spanning "
         "at least a factor 2 in hazard risk ('from high-information/high-risk Shannon behavior toward intermediate "
-        "and conservative risk-aware regimes', Fig. 5's caption)",
-        ("harmless", "blind"))
+        "and conservative risk-aware regimes', Fig. 5's caption); distinct points, since the frontier keeps ties",
+        ("harmless", "blind"), null="identical")
 def valuation_reshapes_frontier(data: ClaimData) -> _Finding:
-    """Claim 1: the pooled Stage 1 frontier holds several methods over a wide range of hazard risk."""
+    """Claim 1: the pooled Stage 1 frontier holds several distinct points over a wide range of hazard risk."""
     means = data.means1
     front = _pooled_frontier(means)
     risk = means.pooled["hazard_risk"]
-    count = _shannon_premise(means, front.sum(axis=1))
+    count = _shannon_premise(means, distinct_points(means.pooled["entropy_reduction"], risk, front))
     highest = _masked_max(risk, front)
     lowest = -_masked_max(-risk, front)
     span = _shannon_premise(means, _ratio(highest, lowest))
@@ -478,9 +730,9 @@ def valuation_reshapes_frontier(data: ClaimData) -> _Finding:
     paper_span = (max(paper_row("stage1", m)["hazard_risk"] for m in rows)
                   / min(paper_row("stage1", m)["hazard_risk"] for m in rows))
     return _Finding(
-        "Stage 1 (pooled means): ≥ 3 methods on the non-degenerate frontier, the riskiest of them with ≥ 2 times the "
-        "hazard risk of the safest",
-        (data.test("methods on the frontier", count, ">=", 3),
+        "Stage 1 (pooled means): ≥ 3 distinct points on the non-degenerate frontier, the riskiest of them with ≥ 2 "
+        "times the hazard risk of the safest",
+        (data.test("distinct points on the frontier", count, ">=", 3),
          data.test("hazard risk of the riskiest frontier method / the safest's", span, ">=", 2)),
         f"Table 2's rows span a factor {paper_span:.1f} in hazard risk; the frontier is shown in fig. stage1_pareto")
 
@@ -494,7 +746,9 @@ def shannon_high_information_high_risk(data: ClaimData) -> _Finding:
     t = data.thresholds
     return _Finding(
         f"Stage 1 (pooled means): Shannon non-degenerate, with entropy reduction and hazard risk each ≥ "
-        f"{t['high_fraction']:.0%} of the largest of any non-degenerate method",
+        f"{t['high_fraction']:.0%} of the largest of any non-degenerate method, every risk-aware row of its table at "
+        f"hazard risk ≤ {1 - t['min_reduction']:.0%} of Shannon's (a region of its own), and Shannon's entropy "
+        f"reduction ≥ {DEGENERACY_DEFAULTS['min_entropy_reduction']:g} nat (exploring, whatever the filter)",
         _high_information_high_risk(data, data.means1, "stage1"),
         f"Table 2: Shannon's entropy {_paper_fraction_of_max('stage1', 'entropy_reduction'):.0%} and hazard risk "
         f"{_paper_fraction_of_max('stage1', 'hazard_risk'):.0%} of the largest row's")
@@ -528,7 +782,7 @@ def _regime_counts(data, means, indices):
     s = means.index(_SHANNON)
     risk = means.pooled["hazard_risk"]
     fraction = _ratio(risk[:, indices], risk[:, [s]])
-    front = _pooled_frontier(means)[:, indices]
+    front = _own_pooled_frontier(means, indices)
     conservative = front & (fraction <= data.regimes["conservative_risk_fraction"])
     intermediate = front & (fraction > data.regimes["conservative_risk_fraction"]) & (
         fraction < data.regimes["aggressive_risk_fraction"])
@@ -569,12 +823,12 @@ def behavioral_beyond_linear_penalty(data: ClaimData) -> _Finding:
     """Claim 5: nonlinear Behavioral frontier points with less hazard risk than every linear penalty reaches."""
     t, means = data.thresholds, data.means1
     indices = means.select(_nonlinear_behavioral)
-    linear = means.select(lambda m: m.family == "risk_penalized")
+    linear = means.select(_risk_penalized)
     risk = means.pooled["hazard_risk"]
     ok_linear = ~means.degenerate[:, linear]
     # No non-degenerate linear penalty in a resample: it reaches no risk level at all.
     lowest = np.where(ok_linear, risk[:, linear], np.inf).min(axis=1)
-    front = _pooled_frontier(means)[:, indices]
+    front = _own_pooled_frontier(means, indices)
     below = front & (risk[:, indices] <= (1 - t["min_reduction"]) * lowest[:, None])
     count = _shannon_premise(means, below.sum(axis=1))
     pb, pr = (paper_row("stage1", m)["hazard_risk"] for m in ("behavioral(alpha=0.8,eta=2)", "risk_penalized(eta=2)"))
@@ -596,7 +850,7 @@ _S2_ROWS = [m for m in PAPER_TABLES["stage2"] if m != _SHANNON]
         "reduce hazard exposure and robot losses by avoiding failures that truncate future sensing.",
         "every risk-aware row of Tables 2 and 3 (7 rows): the sentence speaks of risk-aware objectives in general, "
         "and the paper's tables show it for each of them",
-        ("harmless", "malfunction"))
+        ("harmless", "malfunction"), stages=("stage1", "stage2"))
 def risk_aware_fewer_hazard_losses(data: ClaimData) -> _Finding:
     """Claim 6: every risk-aware row of Tables 2 and 3 has clearly fewer hazard and total losses than Shannon."""
     t = data.thresholds
@@ -660,28 +914,6 @@ def _paper_keeps_information(stage):
     return f"{STAGE_NAMES[stage][1]}: " + (", ".join(display_name(m) for m in rows) or "no row")
 
 
-# --------------------------------------------------------------------------- degeneracy (sec. 6.2)
-@_claim("tight_baselines_degenerate",
-        "Tight risk-aware baselines can avoid exploration altogether (degenerate policies)", "sec. 6.2",
-        "Because tight risk-aware baselines can avoid exploration altogether, policies with near-zero entropy "
-        "reduction, near-base behavior, or frequent infeasible/no-op paths are marked degenerate; the main analysis "
-        "focuses on the filtered nondegenerate frontier.",
-        "≥ 2 settings: 'tight risk-aware baselines' (plural) of the sweep's risk-penalized and chance-constrained grid",
-        ("harmless", "blind"))
-def tight_baselines_degenerate(data: ClaimData) -> _Finding:
-    """Claim 8: several risk-penalized or chance-constrained settings of Stage 1 are degenerate while Shannon explores."""
-    means = data.means1
-    baselines = means.select(lambda m: m.family in ("risk_penalized", "chance_constrained"))
-    s = means.index(_SHANNON)
-    count = means.degenerate[:, baselines].sum(axis=1).astype(float)
-    count[means.degenerate[:, s]] = np.nan  # nothing explores: the baselines' degeneracy says nothing about them
-    return _Finding(
-        f"Stage 1 (pooled means): Shannon non-degenerate and ≥ 2 of the {len(baselines)} risk-penalized and "
-        "chance-constrained settings degenerate (thresholds of the degeneracy rule)",
-        (data.test("degenerate risk-penalized or chance-constrained settings", count, ">=", 2),),
-        "not quantified")
-
-
 # --------------------------------------------------------------------------- Stage 2 (sec. 7.2)
 _STAGE2_CAPTION = ("Risk-augmented Behavioral settings repeatedly appear on the filtered nondegenerate frontier, while "
                    "risk-penalized Shannon remains a strong baseline.")
@@ -695,20 +927,30 @@ _STAGE2_TRENDS = ("Table 3 reports aggregate trends consistent with this analysi
 
 @_claim("behavioral_repeatedly_on_frontier",
         "Several risk-augmented Behavioral settings appear on the frontier across many Stage 2 scenarios",
-        "sec. 7.2, fig. stage2_nondominated", _STAGE2_CAPTION + " (Fig. 3); the text: “" + _STAGE2_TEXT + "”",
-        "≥ 3 nonlinear Behavioral settings ('several'), each in ≥ half of the scenarios ('many scenarios')",
-        ("harmless", "blind"))
+        "sec. 7.2, fig. stage2_nondominated", _STAGE2_CAPTION + " (the caption of Fig. 6); the text: “" + _STAGE2_TEXT
+        + "”",
+        "≥ 3 nonlinear Behavioral settings ('several'), each in ≥ half of the scenarios ('many scenarios'), with a "
+        "point of its own; and their share of the frontier at least the share of the non-degenerate settings they "
+        "are (what their labels alone would give)",
+        ("harmless", "blind"), stages=("stage2",))
 def behavioral_repeatedly_on_frontier(data: ClaimData) -> _Finding:
-    """Claim 9: several nonlinear Behavioral settings are on the Stage 2 frontier in many scenarios."""
+    """Claim 9: several nonlinear Behavioral settings are on the Stage 2 frontier often, beyond their share."""
     t, means = data.thresholds, data.means2
     indices = means.select(_nonlinear_behavioral)
-    frequent = _frontier_frequency(means)[:, indices] >= t["repeated_frequency"]
+    frequent = _frontier_frequency(means, indices) >= t["repeated_frequency"]
     count = _shannon_premise(means, frequent.sum(axis=1))
+    theirs = _scenario_frontier(means, indices).sum(axis=(1, 2))
+    every = _scenario_frontier(means).sum(axis=(1, 2))
+    alive = ~means.degenerate_scenario
+    share = _ratio(alive[..., indices].sum(axis=(1, 2)).astype(float), alive.sum(axis=(1, 2)).astype(float))
+    enrichment = _shannon_premise(means, _ratio(_ratio(theirs.astype(float), every.astype(float)), share))
     return _Finding(
         f"Stage 2 (means over seeds per scenario): ≥ 3 of the {len(indices)} nonlinear Behavioral settings are on the "
-        f"scenario's non-degenerate frontier in ≥ {t['repeated_frequency']:.0%} of the {means.scenario['noops'].shape[1]} "
-        "scenarios",
-        (data.test("nonlinear Behavioral settings frequently on the frontier", count, ">=", 3),),
+        f"scenario's non-degenerate frontier with a point of their own in ≥ {t['repeated_frequency']:.0%} of the "
+        f"{means.scenario['noops'].shape[1]} scenarios, and their share of the frontier's places ≥ their share of the "
+        "non-degenerate settings",
+        (data.test("nonlinear Behavioral settings frequently on the frontier", count, ">=", 3),
+         data.test("their share of the frontier / their share of the non-degenerate settings", enrichment, ">=", 1)),
         "shown in fig. stage2_nondominated (no numbers given)")
 
 
@@ -716,13 +958,13 @@ def behavioral_repeatedly_on_frontier(data: ClaimData) -> _Finding:
         "Risk-penalized Shannon remains a strong high-information risk-aware baseline",
         "sec. 7.2, fig. stage2_nondominated, Table 3", _STAGE2_CAPTION + " Also: “" + _STAGE2_TRENDS + "”",
         "one setting: the sentence names risk-penalized Shannon as one baseline (≥ 1 of its settings)",
-        ("harmless", "blind"))
+        ("harmless", "blind"), stages=("stage2",))
 def risk_penalized_strong_baseline(data: ClaimData) -> _Finding:
     """Claim 10: a risk-penalized setting is often on the frontier, keeps information and cuts risk (Stage 2)."""
     t, means = data.thresholds, data.means2
     s = means.index(_SHANNON)
-    linear = means.select(lambda m: m.family == "risk_penalized")
-    frequent = _frontier_frequency(means)[:, linear] >= t["repeated_frequency"]
+    linear = means.select(_risk_penalized)
+    frequent = _frontier_frequency(means, linear) >= t["repeated_frequency"]
     gain, risk = means.pooled["entropy_reduction"], means.pooled["hazard_risk"]
     high = _ratio(gain[:, linear], gain[:, [s]]) >= 1 - t["max_information_loss"]
     aware = _ratio(risk[:, linear], risk[:, [s]]) <= 1 - t["min_reduction"]
@@ -737,13 +979,15 @@ def risk_penalized_strong_baseline(data: ClaimData) -> _Finding:
 
 @_claim("stage2_shannon_high_information_high_risk",
         "Stage 2: Shannon achieves high entropy reduction with high hazard exposure", "sec. 7.2, Table 3",
-        _STAGE2_TRENDS, "one method: the sentence is about Shannon alone", ("harmless", "blind"))
+        _STAGE2_TRENDS, "one method: the sentence is about Shannon alone", ("harmless", "blind"), stages=("stage2",))
 def stage2_shannon_high_information_high_risk(data: ClaimData) -> _Finding:
     """Claim 11: Shannon's entropy reduction and hazard risk are near the largest of Stage 2's methods."""
     t = data.thresholds
     return _Finding(
         f"Stage 2 (pooled means): Shannon non-degenerate, with entropy reduction and hazard risk each ≥ "
-        f"{t['high_fraction']:.0%} of the largest of any non-degenerate method",
+        f"{t['high_fraction']:.0%} of the largest of any non-degenerate method, every risk-aware row of its table at "
+        f"hazard risk ≤ {1 - t['min_reduction']:.0%} of Shannon's (a region of its own), and Shannon's entropy "
+        f"reduction ≥ {DEGENERACY_DEFAULTS['min_entropy_reduction']:g} nat (exploring, whatever the filter)",
         _high_information_high_risk(data, data.means2, "stage2"),
         f"Table 3: Shannon's entropy {_paper_fraction_of_max('stage2', 'entropy_reduction'):.0%} and hazard risk "
         f"{_paper_fraction_of_max('stage2', 'hazard_risk'):.0%} of the largest row's")
@@ -754,7 +998,7 @@ def _near_baseline(data, means):
     indices = means.select(_nonlinear_behavioral)
     rp = means.index("risk_penalized(eta=2)")
     gain, risk = means.pooled["entropy_reduction"], means.pooled["hazard_risk"]
-    ok = ~means.degenerate[:, indices] & ~means.degenerate[:, [rp]]
+    ok = ~means.degenerate[:, indices] & ~means.degenerate[:, [rp]] & _own(means, gain, risk, indices)
     return indices, _ratio(gain[:, indices], gain[:, [rp]]), _ratio(risk[:, indices], risk[:, [rp]]), ok
 
 
@@ -762,8 +1006,9 @@ def _near_baseline(data, means):
         "Stage 2: Behavioral valuation contributes nearby high-information points", "sec. 7.2, Table 3",
         _STAGE2_TRENDS,
         "≥ 2 nonlinear Behavioral settings ('points', plural); Beh. risk (α=1, η=2), the paper's row, is excluded: it "
-        "is risk-penalized Shannon (η=2) itself (an implementation check), so comparing it says nothing",
-        ("harmless", "blind"))
+        "is risk-penalized Shannon (η=2) itself (an implementation check), so comparing it says nothing; each with a "
+        "point of its own (not the baseline's)",
+        ("harmless", "blind"), stages=("stage2",))
 def stage2_behavioral_nearby(data: ClaimData) -> _Finding:
     """Claim 12: nonlinear Behavioral settings lie near risk-penalized Shannon (eta=2) in the plane (Stage 2)."""
     t, means = data.thresholds, data.means2
@@ -782,7 +1027,7 @@ def stage2_behavioral_nearby(data: ClaimData) -> _Finding:
 @_claim("stage2_behavioral_conservative",
         "Stage 2: Behavioral valuation contributes more conservative lower-risk regimes", "sec. 7.2, Table 3",
         _STAGE2_TRENDS,
-        "≥ 2 nonlinear Behavioral settings: 'regimes' (plural)", ("harmless", "blind"))
+        "≥ 2 nonlinear Behavioral settings: 'regimes' (plural)", ("harmless", "blind"), stages=("stage2",))
 def stage2_behavioral_conservative(data: ClaimData) -> _Finding:
     """Claim 13: several non-degenerate nonlinear Behavioral settings have much less hazard risk than risk-pen. (2)."""
     t, means = data.thresholds, data.means2
@@ -796,6 +1041,10 @@ def stage2_behavioral_conservative(data: ClaimData) -> _Finding:
                    ">=", 2),),
         f"Beh. risk (α=0.5, η=1) {pb['hazard_risk']:.2f} vs {pr['hazard_risk']:.2f} "
         f"({pb['hazard_risk'] / pr['hazard_risk']:.0%})")
+
+
+# The claims about mechanisms and regimes, registered after these (the module reads this one's helpers).
+from . import mechanism_claims  # noqa: E402,F401
 
 
 # --------------------------------------------------------------------------- all of them
@@ -854,8 +1103,45 @@ def _paper_twins(stage):
             f"{a['hazard_risk']:.2f} vs {b['hazard_risk']:.2f} hazard risk ({'identical' if same else 'not identical'})")
 
 
+def _fresh_cell_risk(dataset):
+    """The smallest b₀(c)·ℓ of a cell other than the base under the sweep's prior and lethalities (0: some cell is
+    known safe a priori)."""
+    from .statistics import recorded_scenario
+
+    scenario = recorded_scenario(dataset)
+    prior = np.array(scenario.prior_map, dtype=float)
+    prior[scenario.base] = np.inf
+    return float(prior.min() * min(float(v) for v in dataset["lethality"].values))
+
+
+def chance_never_enters_check(data: ClaimData) -> Check:
+    """Chance-constrained Shannon with δ below every fresh cell's b₀·ℓ never leaves the base (Stage 1).
+
+    What was claim 8 ("tight risk-aware baselines can avoid exploration altogether") is true by
+    construction for these settings: a path entering any cell has R_fail ≥ b₀·ℓ > δ, so only
+    the all-stay path is feasible, the robot observes nothing, its belief stays the prior,
+    and every deployment is a no-op.
+    """
+    ds, compared, passed = data.stage1, [], True
+    bound = _fresh_cell_risk(ds)
+    deployments = data.means1.deployments
+    for label in map(str, ds[OBJECTIVE_DIM].values):
+        kind = parse_objective(label)
+        if kind.family == "chance_constrained" and kind.get("delta") < bound:
+            compared.append(f"{display_name(label)}: δ = {kind.get('delta'):g} < b₀·ℓ = {bound:.2f}")
+            passed &= bool((ds["noops"].sel({OBJECTIVE_DIM: label}).values == deployments).all())
+    return Check("tight_chance_never_explores",
+                 "Chance-constrained Shannon with δ < b₀·ℓ never enters a cell: every deployment is a no-op (what was "
+                 "claim 8, true by construction: every path that enters a fresh cell has R_fail ≥ b₀·ℓ > δ)",
+                 "Because tight risk-aware baselines can avoid exploration altogether, policies with near-zero entropy "
+                 "reduction, near-base behavior, or frequent infeasible/no-op paths are marked degenerate; the main "
+                 "analysis focuses on the filtered nondegenerate frontier.",
+                 tuple(compared), bool(compared) and passed, "not quantified")
+
+
 def implementation_checks(data: ClaimData) -> list:
-    """The code identities of sec. 4.3: Behavioral valuation at alpha = 1 runs exactly as the linear baselines.
+    """The code identities: Behavioral valuation at alpha = 1 runs exactly as the linear baselines (sec. 4.3), and
+    chance-constrained Shannon below b₀·ℓ never explores (:func:`chance_never_enters_check`).
 
     Returns
     -------
@@ -874,7 +1160,8 @@ def implementation_checks(data: ClaimData) -> list:
                   "and α=1, the normalized Behavioral Information Gain reduces to Shannon information gain in the "
                   "binary-cell setting used by the planner.",
                   tuple(compared), bool(compared) and identical,
-                  "; ".join(_paper_twins(st) for st in ("stage1", "stage2")))]
+                  "; ".join(_paper_twins(st) for st in ("stage1", "stage2"))),
+            chance_never_enters_check(data)]
 
 
 # --------------------------------------------------------------------------- tables
@@ -924,35 +1211,48 @@ def _number(value):
     return float(value) if math.isfinite(value) else None
 
 
-def claims_json(data: ClaimData) -> str:
-    """Every claim and implementation check of ``data`` as JSON (the ``hazardval claims --json`` output)."""
+def claims_json(data: ClaimData, verdicts=None) -> str:
+    """Every claim and implementation check of ``data`` as JSON (the ``hazardval claims --json`` output).
+
+    Per claim: its verdict (with its null model), each test's statistic, interval and margin,
+    the null model with its p-value, and the controls with their verdicts
+    (:func:`hazardval.analysis.verdicts.verdict_record`). ``verdicts`` defaults to
+    :func:`~hazardval.analysis.verdicts.claim_verdicts` of ``data`` (data-level controls only).
+    """
     import json
 
-    claims = [{"number": number, "key": c.key, "claim": c.statement, "where": c.where, "verdict": c.verdict,
-               "holds": c.holds, "criterion": c.criterion, "needs": c.fraction, "controls": list(c.controls),
-               "paper": c.paper, "quote": c.quote,
-               "tests": [{"name": t.name, "estimate": _number(t.estimate), "low": _number(t.low),
-                          "high": _number(t.high), "side": t.side, "margin": t.threshold, "verdict": _VERDICTS[t.holds]}
-                         for t in c.tests]}
-              for number, c in enumerate(evaluate_claims(data), 1)]
+    from .nulls import NULL_DEFAULTS
+    from .verdicts import claim_verdicts, verdict_record
+
+    verdicts = claim_verdicts(data) if verdicts is None else verdicts
     checks = [{"key": k.key, "check": k.statement, "passed": k.passed, "compared": list(k.compared)}
               for k in implementation_checks(data)]
-    return json.dumps({"confidence": data.confidence, "claims": claims, "implementation_checks": checks},
+    return json.dumps({"confidence": data.confidence, "family_wise_level": NULL_DEFAULTS["alpha"],
+                       "multiplicity": "Holm over the claims with the relabeling null",
+                       "claims": [verdict_record(v) for v in verdicts], "implementation_checks": checks},
                       ensure_ascii=False, indent=2)
 
 
-def claims_text(data: ClaimData) -> str:
-    """Every claim's verdict with its criterion, interval and margin, then the implementation checks apart."""
-    records = evaluate_claims(data)
-    lines = [f"{sum(c.holds is True for c in records)} of {len(records)} claims hold, "
-             f"{sum(c.holds is None for c in records)} undecidable ({data.confidence:.0%} bootstrap intervals over "
-             "seeds)", ""]
-    for number, c in enumerate(records, 1):
-        lines += [f"{number}. {c.statement} ({c.where}): {c.verdict.upper()}",
+def claims_text(data: ClaimData, verdicts=None) -> str:
+    """Every claim's verdict with its criterion, interval, margin, null model and controls, then the checks apart."""
+    from .verdicts import claim_verdicts
+
+    verdicts = claim_verdicts(data) if verdicts is None else verdicts
+    finals = [v.final for v in verdicts]
+    lines = [f"{finals.count('holds')} of {len(verdicts)} claims hold beyond chance, "
+             f"{finals.count('holds, not beyond chance')} hold but not beyond chance, "
+             f"{finals.count('undecidable')} undecidable, {finals.count(PREMISE_ABSENT)} with their premise absent "
+             f"({data.confidence:.0%} bootstrap intervals over seeds; Holm over the claims)", ""]
+    for v in verdicts:
+        c, n = v.claim, v.null
+        null = (f"null (relabelings): clears in {n.relabelings_clearing} of {n.n_relabelings}, p = {n.p_value:.3g}, "
+                f"Holm p = {n.adjusted_p:.3g}" if n.null == "relabel"
+                else f"null (every objective Shannon's): {n.identical_verdict}")
+        lines += [f"{v.number}. {c.statement} ({c.where}): {v.final.upper()}",
                   f"   criterion: {c.criterion}", f"   needs: {c.fraction}",
-                  *(f"   - {t.text()}" for t in c.tests),
-                  f"   must fail under: {', '.join(CONTROLS[k].title for k in c.controls)}", ""]
+                  *(f"   - {t.text()}" for t in c.tests), f"   {null}",
+                  "   controls: " + "; ".join(f"{title}: {verdict}" for title, verdict in v.controls.items()), ""]
     lines.append("Implementation checks (identities of the code, not claims):")
     for k in implementation_checks(data):
-        lines.append(f"- {k.statement}: {'passed' if k.passed else 'FAILED'} ({len(k.compared)} pairs compared)")
+        lines.append(f"- {k.statement}: {'passed' if k.passed else 'FAILED'} ({len(k.compared)} compared)")
     return "\n".join(lines)
