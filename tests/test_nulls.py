@@ -197,9 +197,10 @@ def test_a_missing_objective_is_one_line_and_its_claims_premise_absent():
 def test_claims_command_names_what_is_missing_in_one_line(capsys, tmp_path):
     s1, s2 = claims_datasets()
     paths = [tmp_path / "s1.nc", tmp_path / "s2.nc"]
-    s1.sel({OBJECTIVE_DIM: [m for m in s1[OBJECTIVE_DIM].values if m != "shannon"]}).to_netcdf(paths[0],
-                                                                                              engine="h5netcdf")
-    s2.to_netcdf(paths[1], engine="h5netcdf")
+    from hazardval.experiments import write_dataset  # with its checksum: load_dataset refuses one without
+
+    write_dataset(s1.sel({OBJECTIVE_DIM: [m for m in s1[OBJECTIVE_DIM].values if m != "shannon"]}), paths[0])
+    write_dataset(s2, paths[1])
     status, out, err = invoke(capsys, "claims", *map(str, paths), "--json", "--relabelings", "5")
     assert status == 0 and err == "hazardval claims: stage1 lacks shannon: the claims that need them have their " \
                                   "premise absent\n"
