@@ -17,7 +17,7 @@ import pytest
 
 from hazardval import cli
 from hazardval.analysis import nulls, verdicts
-from hazardval.analysis.claims import (CLAIMS, CONTROLS, DEGENERACY_OFF, claim_data, distinct_points, evaluate_claims,
+from hazardval.analysis.claims import (CLAIMS, CONTROLS, STATEMENTS, DEGENERACY_OFF, claim_data, distinct_points, evaluate_claims,
                                        input_problems, own_points)
 from hazardval.experiments.schema import OBJECTIVE_DIM
 
@@ -224,9 +224,10 @@ def test_the_headline_counts_claims_holding_under_every_reading():
                                          {keys[0]: False, keys[2]: True})
     # Worked by hand: claims 1 and 3 hold in both readings (the counterfactual is not a reading); of them 3 can fail.
     assert found["holding"] == [keys[0], keys[2]] and found["can_fail"] == [keys[2]]
-    assert found["sentence"].startswith("2 of 4 claims hold under every one of the 2 readings we tried; this one is "
-                                        "the one that can fail")
-    assert f"3 ({keys[2]})" in found["sentence"]
+    assert found["sentence"].startswith("2 of 4 claims hold under every one of the 2 readings we tried; this one "
+                                        "can fail")
+    title = STATEMENTS[keys[2]].partition(":")[0]
+    assert found["sentence"].endswith(f": claim 3 ({title}).") and keys[2] not in found["sentence"]
     none = verdicts.robustness_headline(matrix, ["our defaults"], {})["sentence"]
     assert none.startswith("3 of 4 claims hold under every one of the 1 readings we tried; none of them can fail (")
 
@@ -241,10 +242,10 @@ def test_the_matrix_file_round_trips_to_the_same_headline(tmp_path):
     verdicts.matrix_file_frame(matrix, kinds, {keys[0]: True}).to_csv(path)
     text = verdicts.headline_from_csv(path)
     # Claim 1 alone holds under both readings (the counterfactual column is left out) and it can fail.
-    assert text == (f"1 of 3 claims hold under every one of the 2 readings we tried; this one is the one that can "
+    assert text == (f"1 of 3 claims holds under every one of the 2 readings we tried; it can "
                     f"fail (a decided failure on a control, and beyond chance against their null model at "
-                    f"our defaults): 1 ({keys[0]}). (Stage 1 at 50 seeds per structure, Stage 2 at 20 per scenario, "
-                    "on seeds no search saw.)")
+                    f"our defaults): claim 1 ({STATEMENTS[keys[0]].partition(':')[0]}). (Stage 1 at 50 seeds per "
+                    "structure, Stage 2 at 20 per scenario, on seeds no search saw.)")
 
 
 @pytest.mark.slow
@@ -265,5 +266,5 @@ def test_the_headline_directive_states_the_matrix_file_at_build_time(tmp_path):
                  warning=None, freshenv=True)
     app.build()
     page = (tmp_path / "out" / "index.html").read_text()
-    assert "1 of 2 claims hold under every one of the 1 readings we tried" in page
+    assert "1 of 2 claims holds under every one of the 1 readings we tried" in page
     assert 'href="#claims-readings"' in page  # the matrix, one click away

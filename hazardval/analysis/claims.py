@@ -490,6 +490,8 @@ def claim_data(stage1, stage2, *, degeneracy=None, regimes=None, confidence=BOOT
 
 #: Every claim, in the paper's order: key -> function of :class:`ClaimData` returning a :class:`Claim`.
 CLAIMS: dict[str, Callable[[ClaimData], Claim]] = {}
+#: Each claim's statement (``{key: statement}``), known without data (the headline names claims by it).
+STATEMENTS: dict[str, str] = {}
 
 
 #: The null models of the claims: what the data would look like if valuation did not matter.
@@ -511,6 +513,8 @@ def _claim(key, statement, where, quote, fraction, controls, *, stages=("stage1"
     if not controls or unknown or null not in NULL_MODELS:
         raise InputError(f"claim {key!r} must name controls among ({', '.join(CONTROLS)}) and a null model among "
                          f"({', '.join(NULL_MODELS)}); got {controls!r}, {null!r}")
+
+    STATEMENTS[key] = statement
 
     def register(test):
         @functools.wraps(test)

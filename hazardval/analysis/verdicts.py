@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from .claims import CLAIMS, CONTROLS, ClaimData, evaluate_claims
+from .claims import CLAIMS, CONTROLS, STATEMENTS, ClaimData, evaluate_claims
 from .nulls import NULL_DEFAULTS, null_results, seed_shuffled
 
 #: The data-level controls: key -> title.
@@ -161,10 +161,11 @@ def robustness_headline(matrix: pd.DataFrame, readings, can_fail) -> dict:
     holding = [k for k in matrix.index if all(matrix.loc[k, r] is True for r in readings)]
     failing = [k for k in holding if can_fail.get(k, False)]
     numbers = {k: i for i, k in enumerate(CLAIMS, 1)}
-    named = ", ".join(f"{numbers.get(k, '?')} ({k})" for k in failing) or "none"
-    which = ("none of them can fail" if not failing else "this one is the one that can fail" if len(failing) == 1
-             else f"these {len(failing)} are the ones that can fail")
-    sentence = (f"{len(holding)} of {len(matrix.index)} claims hold under every one of the {len(readings)} readings "
+    named = "; ".join(f"claim {numbers.get(k, '?')} ({STATEMENTS.get(k, k).partition(':')[0]})" for k in failing)
+    verb = "holds" if len(holding) == 1 else "hold"
+    which = ("none of them can fail" if not failing else "it can fail" if len(holding) == 1 == len(failing)
+             else "this one can fail" if len(failing) == 1 else f"these {len(failing)} can fail")
+    sentence = (f"{len(holding)} of {len(matrix.index)} claims {verb} under every one of the {len(readings)} readings "
                 f"we tried; {which} (a decided failure on a control, and beyond chance against their null model at "
                 f"our defaults)" + (f": {named}." if failing else "."))
     return {"holding": holding, "can_fail": failing, "claims": len(matrix.index), "readings": len(readings),
