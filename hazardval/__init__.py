@@ -17,7 +17,6 @@ Valuation for Hazardous Robotic Exploration". The subpackages follow the paper's
 The everyday API is flat: ``import hazardval as hv``; ``hv.Scenario``, ``hv.simulate``, ``hv.plan``.
 """
 
-from ._deprecated import module_getattr
 from .errors import BuildError, ClusterError, HazardvalError, InputError, OutputError
 from .model.belief import bayes_update, observation_probability
 from .model.execution import METRICS, RunResult, execute_path, simulate, simulate_seeds
@@ -31,7 +30,7 @@ from .model.information import (
     shannon_entropy,
     shannon_information_gain,
 )
-from .model.objectives import DEPRECATED, OBJECTIVES, Objective, evaluate, make_objective, parse_objective, register
+from .model.objectives import OBJECTIVES, Objective, evaluate, make_objective, parse_objective, register
 from .model.planner import Plan, path_template, plan, sequence_rank, walk
 from .model.scenario import STRUCTURES, Scenario
 from .model.world import World, make_world
@@ -60,7 +59,6 @@ __version__ = _version()
 # Re-exports from the heavier layers, imported on first use so that ``import hazardval``
 # stays light (no pandas, xarray, dask or the analysis and book layers): name -> module.
 _LAZY = {"candidate_paths": "hazardval.analysis.paths"}
-_deprecated = module_getattr(__name__, globals(), DEPRECATED, stacklevel=4)  # the previous release's names
 
 
 def __getattr__(name):
@@ -70,7 +68,7 @@ def __getattr__(name):
         value = getattr(importlib.import_module(_LAZY[name]), name)
         globals()[name] = value
         return value
-    return _deprecated(name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = [
     "BuildError", "ClusterError", "HazardvalError", "InputError", "METRICS", "OutputError", "OBJECTIVES", "STRUCTURES", "Objective", "Plan", "RunResult", "Scenario", "World",

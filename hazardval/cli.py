@@ -1,6 +1,7 @@
 """The ``hazardval`` command line (click).
 
-Errors in arguments print one line naming the argument and exit with status 2.
+Errors in arguments print one line naming the argument and exit with status 2; so does every
+:class:`~hazardval.errors.HazardvalError` (a :class:`click.ClickException`: click prints it).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import click
 
 from .book.parameters import RepeatedKeyError, strict_json
 from .book.reproduce import NOTEBOOKS, build_existing, parse_assignments, reproduce_book
-from .errors import BuildError, HazardvalError, shown
+from .errors import shown
 from .experiments.profiles import PROFILES
 from .experiments.stages import check_scenario_keys
 from .experiments.sweep import DASK_TIMEOUT
@@ -84,19 +85,10 @@ _limit_option = click.option(
          "default 100000000), clusters (n_clusters, default 10000), core_hours (default 24); repeatable.")
 
 
-def _objective_options(help, default=()):
-    """``--objective LABEL`` (repeatable) and its hidden deprecated alias ``--method``, as ``objectives``."""
-    def decorate(function):
-        @functools.wraps(function)
-        def wrapper(*args, objectives=(), deprecated_methods=(), **kwargs):
-            if deprecated_methods:
-                click.echo("hazardval: note: --method is deprecated; use --objective", err=True)
-            return function(*args, objectives=tuple(objectives) + tuple(deprecated_methods) or tuple(default),
-                            **kwargs)
-
-        wrapper = click.option("--method", "deprecated_methods", multiple=True, hidden=True)(wrapper)
-        return click.option("--objective", "objectives", multiple=True, metavar="LABEL", help=help)(wrapper)
-    return decorate
+def _objective_option(help, default=()):
+    """``--objective LABEL``, repeatable, as ``objectives``."""
+    return click.option("--objective", "objectives", multiple=True, default=default, show_default=False,
+                        metavar="LABEL", help=help)
 
 
 _report = functools.partial(click.echo, err=True)
@@ -143,7 +135,7 @@ def cli():
 @click.option("--set", "assignments", multiple=True, metavar="KEY=VALUE", callback=_assignments,
               help="Any other scenario parameter, e.g. --set grid_size=21 --set horizon=8; repeatable (default: the "
                    "stage's, else the Scenario defaults).")
-@_objective_options("An objective label, e.g. 'behavioral(alpha=0.8,eta=2)'; repeat for several (default: the stage's).")
+@_objective_option("An objective label, e.g. 'behavioral(alpha=0.8,eta=2)'; repeat for several (default: the stage's).")
 def sweep(stage, seeds, workers, scheduler, out, resume, progress, profile, limits, dask_timeout, structures, densities,
           lethalities, objectives, assignments):
     """Run the Stage 1 or Stage 2 sweep and write it as a netCDF dataset.
@@ -177,7 +169,7 @@ def sweep(stage, seeds, workers, scheduler, out, resume, progress, profile, limi
 @click.option("--density", default=0.10, type=float)
 @click.option("--lethality", default=0.70, type=float)
 @click.option("--seeds", default=20, type=click.IntRange(min=1, max=sys.maxsize), help="Number of seeds (0..N-1).")
-@_objective_options("Objective labels to compare; repeatable (default: shannon, risk_penalized(eta=2), "
+@_objective_option("Objective labels to compare; repeatable (default: shannon, risk_penalized(eta=2), "
                     "behavioral(alpha=1,eta=2), behavioral(alpha=0.8,eta=2), chance_constrained(delta=0.35)).",
                     default=("shannon", "risk_penalized(eta=2)", "behavioral(alpha=1,eta=2)",
                              "behavioral(alpha=0.8,eta=2)", "chance_constrained(delta=0.35)"))
@@ -204,16 +196,13 @@ def run(structure, density, lethality, seeds, objectives, assignments, workers, 
 @cli.command(context_settings=CONTEXT)
 @click.argument("path", type=click.Path(exists=True, dir_okay=False))
 @click.option("--vs-paper", is_flag=True, help="Show the paper's numbers beside ours, with deltas.")
-@_objective_options("Only these objectives; repeatable (default: all).")
-@click.option("--profile", metavar="NAME", help="Refuse a dataset made under another profile (spec, calibrated) "
+@_objective_option("Only these objectives; repeatable (default: all).")
+@click.option("--profile", type=click.Choice(PROFILES), help="Refuse a dataset made under another profile "
               "(default: any; the table names the dataset's profile).")
 def table(path, vs_paper, objectives, profile):
     """Print the aggregate table of a saved sweep dataset."""
     from .analysis import COLUMN_TITLES, PAPER_COLUMNS, aggregate, compare_with_paper, display_name, format_table
     from .experiments.schema import OBJECTIVE_DIM, load_dataset
-
-    if profile is not None and profile not in PROFILES:
-        raise click.BadParameter(f"must be one of {', '.join(PROFILES)}; got {shown(profile)}", param_hint="--profile")
 
     dataset = load_dataset(path)  # refuses a FIFO or any non-regular file before opening it
     if OBJECTIVE_DIM not in dataset.dims:
@@ -356,12 +345,10 @@ def bench(seeds, sweeps, memory_seeds):
         sweep_benchmark()
 
 
-_ARGV = None  # the arguments main() was given (sys.argv[1:] unless called with argv)
-
-
 def _command():
-    args = sys.argv[1:] if _ARGV is None else _ARGV
-    return "hazardval " + " ".join(shlex.quote(str(a)) for a in args)
+    """The command line being run, as the datasets record it: the arguments :func:`main` was given."""
+    args = click.get_current_context().find_root().obj
+    return "hazardval " + " ".join(shlex.quote(str(a)) for a in (sys.argv[1:] if args is None else args))
 
 
 _pdf_option = click.option("--pdf/--no-pdf", default=None,
@@ -469,29 +456,22 @@ def bundle(out, archive, root):
 
 
 def main(argv=None):
-    """Entry point: one-line errors, exit status 2 for bad arguments."""
-    global _ARGV
-    _ARGV = None if argv is None else list(argv)
+    """Entry point: one-line errors, exit status 2 for bad arguments and for every HazardvalError."""
+    args = sys.argv[1:] if argv is None else list(argv)
     try:
-        cli.main(args=argv, prog_name="hazardval", standalone_mode=False)
+        cli.main(args=args, prog_name="hazardval", standalone_mode=False, obj=args)
     except click.exceptions.NoArgsIsHelpError as done:
         click.echo(done.ctx.get_help() if done.ctx else "", err=True)
         sys.exit(2)
-    except click.UsageError as error:
+    except click.UsageError as error:  # one line, not click's usage block
         click.echo(f"hazardval: error: {error.format_message()}", err=True)
         sys.exit(2)
-    except click.exceptions.Exit as done:
-        sys.exit(done.exit_code)
+    except click.ClickException as error:  # every HazardvalError: its show() prints the one line
+        error.show()
+        sys.exit(error.exit_code)
     except (click.exceptions.Abort, KeyboardInterrupt):
         click.echo("hazardval: interrupted; run the same command again to resume", err=True)
         sys.exit(130)
-    except HazardvalError as error:  # a user-facing check; anything else is a bug and keeps its traceback
-        remedy = getattr(error, "cli_remedy", None) or error.remedy  # the command line's form of the remedy
-        first = HazardvalError(str(error).splitlines()[0] if str(error) else "", remedy=remedy)
-        click.echo(f"hazardval: error: {first.one_line()}", err=True)
-        if isinstance(error, BuildError):  # a failed book build: its warnings and the tail of its log
-            click.echo(str(error).strip().partition("\n")[2], err=True)
-        sys.exit(2)
     sys.exit(0)
 
 

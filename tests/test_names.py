@@ -1,6 +1,6 @@
 """One name per concept, one error hierarchy, a light core (issue: review points 11-13).
 
-- the objective API under its new names, the old ones deprecated aliases that still work;
+- the objective API under one name per concept, and no deprecation shim left;
 - every exception class the package defines derives from :class:`hazardval.HazardvalError`;
   input errors are ValueErrors, I/O, cluster and build errors are not;
 - ``import hazardval`` loads neither pandas, xarray, dask nor the analysis and book
@@ -16,7 +16,6 @@ import pkgutil
 import subprocess
 import sys
 import textwrap
-import warnings
 from pathlib import Path
 
 import pandas as pd
@@ -33,31 +32,29 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 # --------------------------------------------------------------------------- names
-def test_objective_api_and_its_deprecated_aliases():
+def test_objective_api_has_one_name_per_concept():
     chosen = hv.make_objective("behavioral", alpha=0.8, eta=2)
     assert isinstance(chosen, hv.Objective) and chosen.family == "behavioral"
     assert chosen.label == "behavioral(alpha=0.8,eta=2)"
     assert hv.parse_objective("behavioral(eta=2,alpha=0.8)") == chosen
-    for old, new in (("Method", hv.Objective), ("method", hv.make_objective), ("parse_method", hv.parse_objective)):
-        with pytest.warns(DeprecationWarning, match=old):
-            assert getattr(hv, old) is new
-    with pytest.warns(DeprecationWarning):
-        assert hv.method("shannon") == hv.make_objective("shannon")
-    with pytest.raises(AttributeError):
-        hv.no_such_name  # noqa: B018 - the lazy __getattr__ still refuses unknown names
     from hazardval.model import objectives
 
-    for module in (hv, objectives):  # the warning points at the caller's line, not into the package
-        with pytest.warns(DeprecationWarning) as caught:
-            module.Method  # noqa: B018
-        assert caught[0].filename == __file__
+    for module in (hv, objectives):  # the names of a release that never was are gone
+        for old in ("Method", "method", "parse_method"):
+            assert not hasattr(module, old), (module.__name__, old)
+    with pytest.raises(AttributeError):
+        hv.no_such_name  # noqa: B018 - the lazy __getattr__ still refuses unknown names
 
 
-def test_analysis_speaks_of_objectives_and_keeps_the_old_spellings_one_release():
+def test_no_deprecation_shim_is_left():
+    sources = sorted((REPO / "hazardval").rglob("*.py"))
+    assert len(sources) > 40 and not (REPO / "hazardval" / "_deprecated.py").exists()
+    assert [p.name for p in sources if "DeprecationWarning" in p.read_text(encoding="utf-8")] == []
+
+
+def test_analysis_speaks_of_objectives():
     from hazardval import analysis
-    from hazardval.analysis import casestudy, theory
     from hazardval.book import parameters as P
-    from hazardval.book.reproduce import parse_assignments
     from test_analysis import make
 
     ds = make({"shannon": {}, "risk_penalized(eta=1)": {}})
@@ -65,47 +62,19 @@ def test_analysis_speaks_of_objectives_and_keeps_the_old_spellings_one_release()
     assert table.index.name == "objective" and list(table.index) == ["shannon"]
     assert analysis.frontier_membership(ds).columns[0] == "structure"
     assert "objective" in analysis.frontier_membership(ds) and "method" not in analysis.frontier_membership(ds)
-    with pytest.warns(DeprecationWarning, match=r"aggregate\(methods=...\) is deprecated; use objectives="):
-        old = analysis.aggregate(ds, methods=["shannon"], n_boot=20)
-    pd.testing.assert_frame_equal(old, table)
-    with pytest.raises(TypeError, match="both methods= and its new name objectives="):
-        analysis.aggregate(ds, methods=["shannon"], objectives=["shannon"])
-    with pytest.warns(DeprecationWarning, match="method_labels is deprecated; use objective_labels"):
-        assert analysis.method_labels(ds) == analysis.objective_labels(ds) == ["shannon", "risk_penalized(eta=1)"]
-    with pytest.warns(DeprecationWarning, match="method_column"):
-        assert theory.method_column("shannon") == theory.objective_column("shannon")
-    # Notebook parameters of the previous release are read under their new names.
-    for notebook, old_key, new_key in (("02_case_study", "shannon_method", "shannon_objective"),
-                                       ("02_case_study", "behavioral_method", "behavioral_objective"),
-                                       ("01_theory", "source_method", "source_objective")):
+    with pytest.raises(TypeError):
+        analysis.aggregate(ds, methods=["shannon"], n_boot=20)
+    assert not hasattr(analysis, "method_labels")
+    for notebook, new_key in (("02_case_study", "shannon_objective"), ("02_case_study", "behavioral_objective"),
+                              ("01_theory", "source_objective")):
         assert new_key in P.declared(P.notebook_cell(REPO / "notebooks" / f"{notebook}.ipynb"))
-        assert list(parse_assignments([f"{notebook}:{old_key}=shannon"])[notebook]) == [new_key]
-    scenario = hv.Scenario(grid_size=6, deployments=3, horizon=2)
-    with pytest.warns(DeprecationWarning, match=r"search_decisions\(shannon_method=...\)"):
-        old = casestudy.search_decisions(scenario, shannon_method="shannon", behavioral_objective="risk_penalized(eta=2)",
-                                         seeds=[0])
-    new = casestudy.search_decisions(scenario, "shannon", "risk_penalized(eta=2)", [0])
-    pd.testing.assert_frame_equal(old, new)
 
 
-def test_stage_facet_objectives_and_the_deprecated_methods():
+def test_stage_facet_objectives():
     new = stage("stage1", objectives=["shannon", "risk_penalized(eta=2)"], seeds=2)
-    with pytest.warns(DeprecationWarning, match="methods"):
-        old = stage("stage1", methods=["shannon", "risk_penalized(eta=2)"], seeds=2)
-    assert new == old and new.objectives == ("shannon", "risk_penalized(eta=2)")
-    assert old.methods == old.objectives
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)
-        with pytest.raises(errors.InputError, match="give only objectives"):
-            stage("stage1", methods=["shannon"], objectives=["shannon"])
-
-
-def test_reproduce_parameter_methods_is_read_as_objectives(capsys):
-    from hazardval.book.reproduce import parse_assignments
-
-    parsed = parse_assignments(["03_stage1:methods=shannon"])
-    assert list(parsed["03_stage1"]) == ["objectives"] and str(parsed["03_stage1"]["objectives"]) == "shannon"
-    assert "deprecated; use 03_stage1:objectives" in capsys.readouterr().err
+    assert new.objectives == ("shannon", "risk_penalized(eta=2)") and not hasattr(new, "methods")
+    with pytest.raises(errors.InputError, match="stage overrides must be among .*; got methods"):
+        stage("stage1", methods=["shannon"], seeds=2)
 
 
 def test_the_sweep_notebooks_take_objectives():
@@ -116,13 +85,14 @@ def test_the_sweep_notebooks_take_objectives():
         assert "objectives" in declared and "methods" not in declared, name
 
 
-def test_cli_objective_and_the_hidden_deprecated_method(capsys):
+def test_cli_objective(capsys):
     args = ["run", "--seeds", "2", "--set", "grid_size=5", "--set", "deployments=2", "--workers", "1"]
     new = H.run_cli_in_process([*args, "--objective", "shannon", "--objective", "risk_penalized(eta=2)"], capsys)
-    old = H.run_cli_in_process([*args, "--method", "shannon", "--method", "risk_penalized(eta=2)"], capsys)
-    assert new.returncode == old.returncode == 0, (new.stderr, old.stderr)
-    assert new.stdout == old.stdout and len(new.stdout.strip().splitlines()) >= 3  # profile, header, 2 rows
-    assert "--method is deprecated; use --objective" in old.stderr and "deprecated" not in new.stderr
+    assert new.returncode == 0, new.stderr
+    rows = new.stdout.strip().splitlines()  # the header, its index line, one row per objective
+    assert len(rows) == 4 and rows[2].startswith("Shannon ") and rows[3].startswith("Risk-pen. Shannon (η=2) ")
+    assert "deprecated" not in new.stderr
+    H.one_line_error(H.run_cli_in_process([*args, "--method", "shannon"], capsys), "No such option '--method'")
     helped = H.run_cli_in_process(["run", "--help"], capsys)
     assert "--objective" in helped.stdout and "--method" not in helped.stdout
 
@@ -172,7 +142,7 @@ def test_input_errors_are_value_errors_and_io_errors_are_not(tmp_path):
     assert isinstance(refused.value, OSError) and not isinstance(refused.value, ValueError)
     from hazardval.book.build import BookBuildError
     from hazardval.book.pdf import PdfBuildError
-    from hazardval.book.reproduce import NotebookFailed, ParameterError
+    from hazardval.book.reproduce import NotebookFailed
     from hazardval.experiments.backends import DaskError
     from hazardval.experiments.sweep import CheckpointError
 
@@ -181,7 +151,6 @@ def test_input_errors_are_value_errors_and_io_errors_are_not(tmp_path):
     assert issubclass(DaskError, errors.ClusterError) and not issubclass(DaskError, ValueError)
     for cls in (BookBuildError, PdfBuildError, NotebookFailed):
         assert issubclass(cls, errors.BuildError) and not issubclass(cls, ValueError), cls
-    assert ParameterError is errors.InputError
 
 
 def test_cli_prints_the_remedy_on_the_same_line(capsys, monkeypatch):

@@ -18,6 +18,7 @@ import pytest
 
 from hazardval import analysis
 from hazardval.book import reproduce as rp
+from hazardval.errors import InputError
 from hazardval.book.parameters import declared, notebook_cell
 from hazardval.analysis import DEGENERACY_DEFAULTS
 from hazardval.cli import main
@@ -175,14 +176,14 @@ def test_parse_assignments_keeps_text_for_the_typed_parsing():
     plan = rp.make_plan(NOTEBOOKS, only=["03_stage1", "04_stage2"], assignments=got).runs
     assert dict(plan)["03_stage1"] == {"seeds": 20, "scenario": {"grid_size": 21}}
     assert dict(plan)["04_stage2"] == {"scheduler": None}
-    with pytest.raises(rp.ParameterError, match="NOTEBOOK:KEY=VALUE"):
+    with pytest.raises(InputError, match="NOTEBOOK:KEY=VALUE"):
         rp.parse_assignments(["03_stage1seeds=20"])
-    with pytest.raises(rp.ParameterError, match="unknown notebook '06_more'; allowed: 01_theory"):
+    with pytest.raises(InputError, match="unknown notebook '06_more'; allowed: 01_theory"):
         rp.parse_assignments(["06_more:seeds=1"])
 
 
 def test_unknown_parameter_is_refused_before_any_work():
-    with pytest.raises(rp.ParameterError) as error:
+    with pytest.raises(InputError) as error:
         rp.make_plan(NOTEBOOKS, only=["03_stage1"], assignments={"03_stage1": {"seed": 3}}).runs
     message = str(error.value)
     assert "\n" not in message

@@ -19,6 +19,7 @@ from pathlib import Path
 import pytest
 
 from hazardval.book import build as B
+from hazardval.errors import InputError
 
 
 class Killed(BaseException):
@@ -214,6 +215,6 @@ def test_build_and_reproduce_finish_a_torn_publish_before_anything_else(tmp_path
         # the journal names absolute paths: point it at the copy
         journal = torn / B.JOURNAL
         journal.write_text(journal.read_text().replace(str(root), str(torn)))
-        with pytest.raises(rp.ParameterError):  # this book has no pages: refused, after the repair
+        with pytest.raises(InputError):  # this book has no pages: refused, after the repair
             command(torn, echo=lambda line: None)
         assert _tree(torn / "book") == EXPECTED and not journal.exists()

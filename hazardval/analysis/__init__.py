@@ -65,7 +65,6 @@ from .report import SETTINGS_TEMPLATE, dataset_summary, settings_markdown, setti
 from .statistics import (
     aggregate,
     format_table,
-    method_labels,  # deprecated: objective_labels
     n_scenarios,
     objective_labels,
     pooled,

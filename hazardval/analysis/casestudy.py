@@ -21,7 +21,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._deprecated import _warn, renamed_keywords
 from ..errors import HazardvalError, InputError
 from ..model.validation import check_int, check_real, check_sequence
 from ..model.execution import CAUSES, execute_path, simulate
@@ -31,7 +30,7 @@ from ..model.scenario import Scenario, check_scenario
 
 from ..model.world import World
 
-__all__ = ["CaseStudy", "CaseStudyNotFound", "find_concept_decision", "search_decisions", "find_case_study"]
+__all__ = ["CaseStudy", "CaseStudyNotFound", "find_concept_decision", "find_case_study"]
 
 
 class CaseStudyNotFound(HazardvalError, LookupError):
@@ -89,7 +88,6 @@ def _most_distinct(scenario, objectives, source, seeds, deployments):
     return best, searched
 
 
-@renamed_keywords(methods="objectives")
 def find_concept_decision(scenario: Scenario, objectives, seeds, *, source="shannon", deployments=None):
     """The decision point (belief, start) where ``objectives`` choose the most distinct paths.
 
@@ -127,29 +125,20 @@ def find_concept_decision(scenario: Scenario, objectives, seeds, *, source="shan
     return best
 
 
-@renamed_keywords(shannon_method="shannon_objective", behavioral_method="behavioral_objective")
-def search_decisions(scenario: Scenario, shannon_objective, behavioral_objective, seeds, *, sources=("shannon",),
-                     deployments=None):
+def _search(scenario, shannon_objective, behavioral_objective, seeds, sources, deployments):
     """Plan and execute both objectives at every decision point of the source runs.
 
     For each seed and each source objective's run, and each deployment ``d``: both objectives
     plan from the run's belief and start at ``d``; both plans are executed with
     :func:`hazardval.execute_path` under the draws of ``(scenario, seed, d)``.
 
-    Returns
-    -------
-    pandas.DataFrame
-        One row per decision: ``seed``, ``source``, ``deployment``, ``start``, and per
-        objective ``x`` in {``shannon``, ``behavioral``}: ``x_planned`` (cells the path
-        would observe), ``x_observed``, ``x_steps``, ``x_cause``, ``x_information``,
-        ``x_risk``; ``same_path`` (equal entered-cell sets).
+    Returns a pandas.DataFrame, one row per decision: ``seed``, ``source``, ``deployment``,
+    ``start``, and per objective ``x`` in {``shannon``, ``behavioral``}: ``x_planned`` (cells
+    the path would observe), ``x_observed``, ``x_steps``, ``x_cause``, ``x_information``,
+    ``x_risk``; ``same_path`` (equal entered-cell sets); and, keyed by ``(seed, source label,
+    deployment)``, each decision's ``(run, belief, start, plans, outcomes)`` (plans and
+    outcomes by objective label).
     """
-    return _search(scenario, shannon_objective, behavioral_objective, seeds, sources, deployments)[0]
-
-
-def _search(scenario, shannon_objective, behavioral_objective, seeds, sources, deployments):
-    """:func:`search_decisions` and, keyed by ``(seed, source label, deployment)``, each
-    decision's ``(run, belief, start, plans, outcomes)`` (plans and outcomes by objective label)."""
     import pandas as pd
 
     scenario = check_scenario(scenario)
@@ -219,12 +208,6 @@ class CaseStudy:
     objectives: tuple
     candidates: object = field(repr=False)
     searched: int = 0
-
-    @property
-    def methods(self):
-        """Deprecated: :attr:`objectives`."""
-        _warn("CaseStudy.methods", "CaseStudy.objectives")
-        return self.objectives
 
     def _walks(self):
         """Objective label -> (positions after each step, unique entered cells) of its plan."""
@@ -308,7 +291,6 @@ def _failure_cell(positions, outcome):
     return int(positions[outcome["steps"]])
 
 
-@renamed_keywords(shannon_method="shannon_objective", behavioral_method="behavioral_objective")
 def find_case_study(scenario: Scenario, shannon_objective, behavioral_objective, seeds, *, sources=("shannon",),
                     deployments=None, max_shannon_fraction=0.25, min_shannon_observations=0,
                     shannon_causes=("hazard", "both"), min_behavioral_observations=None):

@@ -11,7 +11,6 @@ import numpy as np
 import pandas as pd
 from numba import njit
 
-from .._deprecated import renamed, renamed_keywords
 from ..errors import InputError
 from ..experiments.cost import BOOTSTRAP_BLOCK_BYTES, BOOTSTRAP_WHOLE_BYTES
 from ..experiments.schema import OBJECTIVE_DIM, SCENARIO_DIMS, scenario_parameters
@@ -35,9 +34,6 @@ def objective_labels(dataset, objectives=None) -> list:
     if missing:
         raise InputError(f"objectives must be in the dataset; missing {', '.join(missing)}")
     return labels
-
-
-method_labels = renamed(objective_labels, "method_labels")
 
 
 def n_scenarios(dataset) -> int:
@@ -146,7 +142,6 @@ def _draw_sums(draws, values, out):
                     out[b, j] += values[row, j]
 
 
-@renamed_keywords(methods="objectives")
 def aggregate(dataset, objectives=None, metrics=PAPER_COLUMNS, *, confidence=0.95, n_boot=2000, seed=0):
     """Means over all runs (scenarios x seeds) per objective with bootstrap confidence intervals.
 

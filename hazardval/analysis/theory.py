@@ -26,7 +26,6 @@ import math
 
 import numpy as np
 
-from .._deprecated import renamed, renamed_keywords
 from ..errors import InputError
 from ..model.validation import check_int, check_real, check_sequence
 from ..model.information import behavioral_information_gain, failure_risk, prelec_weight
@@ -77,11 +76,6 @@ def objective_information_column(m) -> str:
     return information_column(alpha, beta) if behavioral else "shannon_information"
 
 
-# The previous release's names.
-method_column = renamed(objective_column, "method_column")
-method_information_column = renamed(objective_information_column, "method_information_column")
-
-
 def distinct_rows(frame, columns, *, decimals, by=()):
     """The first row (in ``frame``'s order) of each distinct rounded value of ``columns``.
 
@@ -124,7 +118,6 @@ def _alphas(values, name="alphas"):
     return _reals(name, values, low=0.0, low_open=True)
 
 
-@renamed_keywords(methods="objectives")
 def rank_paths(belief, lethality, start, objectives, *, horizon=5, connectivity=4, p_tp=0.9, p_fp=0.05):
     """Every distinct candidate path with its value and rank under each objective.
 

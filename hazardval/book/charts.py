@@ -16,8 +16,6 @@ encoding has one, and symbols use the paper's notation written with Unicode symb
 
 from __future__ import annotations
 
-from .._deprecated import renamed_keywords
-
 #: Width (CSS pixels) the static export and the PDF are laid out for.
 DESKTOP_WIDTH = 800
 
@@ -250,7 +248,6 @@ def _info_field(label):
     return column, f"Behavioral information Bα, α = {m.gain_kind[1]:g} (nats)"
 
 
-@renamed_keywords(methods="objectives")
 def concept_chart(table, top=None, *, objectives=None, panel=240, height=210):
     """Fig. 1(a, c): candidate paths by information and failure risk, as each objective ranks them.
 

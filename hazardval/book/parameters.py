@@ -269,9 +269,6 @@ RANGE_CHECKS = {
     "scheduler": ("an address like tcp://host:port", lambda value: "://" in value),
     "profile": (f"one of {', '.join(map(repr, PROFILES))} or null", lambda value: value in PROFILES),
 }
-#: Notebook parameters of the previous release, accepted as deprecated aliases: old name -> new name.
-DEPRECATED_PARAMETERS = {"methods": "objectives", "shannon_method": "shannon_objective",
-                         "behavioral_method": "behavioral_objective", "source_method": "source_objective"}
 #: Parameters that must not be empty (strings and lists).
 NONEMPTY = ("data_dir", "objectives", "structures", "densities", "lethalities", "prelec_alphas", "frontier_alphas",
             "frontier_etas", "sources", "shannon_causes", "concept_seeds")

@@ -39,7 +39,6 @@ import logging
 import os
 import shlex
 import shutil
-import sys
 import tempfile
 import time
 import uuid
@@ -82,10 +81,6 @@ READS = {"05_reproduction_report": ("stage1.nc", "stage2.nc"), "07_explorer": ("
 
 #: The staging copy of ``book/`` (in the repository root), and the lock of a run.
 STAGING = ".book-staging"
-
-
-#: The former name of :class:`~hazardval.errors.InputError` in this module (deprecated).
-ParameterError = InputError
 
 
 class NotebookFailed(BuildError):
@@ -137,10 +132,6 @@ def parse_assignments(items) -> dict:
             raise InputError(f"-p expects NOTEBOOK:KEY=VALUE; got {item!r}")
         if name not in NOTEBOOKS:
             raise InputError(f"-p names an unknown notebook {name!r}; allowed: {', '.join(NOTEBOOKS)}")
-        if key in P.DEPRECATED_PARAMETERS:
-            print(f"hazardval: note: -p {name}:{key} is deprecated; use {name}:{P.DEPRECATED_PARAMETERS[key]}",
-                  file=sys.stderr)
-            key = P.DEPRECATED_PARAMETERS[key]
         out.setdefault(name, {})[key] = Text(value)
     return out
 

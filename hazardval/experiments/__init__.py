@@ -18,7 +18,6 @@ from .schema import (
     DIMS,
     FORMAT_VERSION,
     FAMILY,
-    METHOD_DIM,
     OBJECTIVE_DIM,
     SCENARIO_DIMS,
     VOLATILE_ATTRS,
@@ -40,7 +39,7 @@ from .sweep import (
 )
 
 __all__ = [
-    "DIMS", "FAMILY", "METHOD_DIM", "OBJECTIVE_DIM", "SCENARIO_DIMS", "atomic_write", "load_dataset", "scenario_parameters",
+    "DIMS", "FAMILY", "OBJECTIVE_DIM", "SCENARIO_DIMS", "atomic_write", "load_dataset", "scenario_parameters",
     "FACETS", "FORMAT_VERSION", "SCENARIO_KEYS", "SEEDS_PER_CHUNK", "STAGES", "VOLATILE_ATTRS",
     "CheckpointError", "CheckpointStore", "checkpointed", "Estimate", "Limits", "LockedError", "Stage", "WriteError", "estimate_cost",
     "output_lock", "check_scenario_keys", "check_writable", "chunks_of",

@@ -33,8 +33,6 @@ from .files import atomic_write, describe
 
 #: The objective dimension (see the module docstring for why it is not ``method``).
 OBJECTIVE_DIM = "objective"
-#: The objective dimension's name before format 3 (deprecated alias, kept one release).
-METHOD_DIM = OBJECTIVE_DIM
 #: The coordinate (along :data:`OBJECTIVE_DIM`) naming each objective's family.
 FAMILY = "family"
 SCENARIO_DIMS = ("structure", "density", "lethality")

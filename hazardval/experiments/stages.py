@@ -1,7 +1,7 @@
 """The paper's experiment stages (Table 1), defined once, as data.
 
 A stage is scenario facets (structures x densities x lethalities, every other
-scenario setting at its default unless overridden), a method list, seeds and
+scenario setting at its default unless overridden), an objective list, seeds and
 deployments. :func:`stage` returns a :class:`Stage` with any facet overridden.
 """
 
@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import numbers
 import sys
-import warnings
 from dataclasses import dataclass, field, replace
 
 from ..errors import InputError
@@ -19,8 +18,6 @@ from ..model.scenario import Scenario
 from .profiles import profile_setting
 
 FACETS = ("structures", "densities", "lethalities", "objectives", "seeds", "scenario")
-#: Facet names of the previous release, accepted as deprecated aliases: old name -> new name.
-DEPRECATED_FACETS = {"methods": "objectives"}
 #: Scenario keywords a stage's ``scenario`` may set (the three facets have their own lists).
 SCENARIO_KEYS = tuple(f.name for f in Scenario.__dataclass_fields__.values()
                       if f.init and f.name not in ("structure", "density", "lethality", "limits"))
@@ -65,22 +62,8 @@ class Stage:
     def n_runs(self) -> int:
         return self.n_scenarios * len(self.objectives) * len(self.seeds)
 
-    @property
-    def methods(self) -> tuple:
-        """Deprecated alias of :attr:`objectives` (kept one release)."""
-        return self.objectives
-
     def with_overrides(self, **changes) -> "Stage":
-        """A copy with facets changed; ``seeds`` may be an int (``range(seeds)``).
-
-        ``methods`` is accepted as a deprecated alias of ``objectives`` (with a DeprecationWarning).
-        """
-        for old, new in DEPRECATED_FACETS.items():
-            if old in changes:
-                warnings.warn(f"the stage facet {old!r} is deprecated; use {new!r}", DeprecationWarning, stacklevel=2)
-                if new in changes:
-                    raise InputError(f"{old} and {new} name the same facet; give only {new}")
-                changes[new] = changes.pop(old)
+        """A copy with facets changed; ``seeds`` may be an int (``range(seeds)``)."""
         unknown = sorted(set(changes) - set(FACETS) - {"name", "profile"})
         if unknown:
             raise InputError(f"stage overrides must be among ({', '.join(FACETS)}); got {', '.join(unknown)}")

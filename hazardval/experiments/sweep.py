@@ -297,7 +297,7 @@ def _warm_up(tasks):
 
 def run_stage(name, *, data_dir="data", seeds=None, structures=None, densities=None, lethalities=None,
               objectives=None, scenario=None, profile="spec", workers=None, scheduler=None, fresh=False, progress=False,
-              command=None, limits=None, analysis=None, methods=None):
+              command=None, limits=None, analysis=None):
     """Run the stage ``name`` under ``profile`` with optional overrides into ``<data_dir>/<name>.nc``.
 
     ``None`` (or an empty ``scenario``) keeps the stage's own value; this is the call
@@ -313,8 +313,6 @@ def run_stage(name, *, data_dir="data", seeds=None, structures=None, densities=N
         The analysis parameters of the calling notebook (bootstrap, degeneracy
         thresholds, ...), recorded in the dataset's ``analysis_parameters`` attribute
         so that later pages read what this stage used.
-    methods : sequence of str, optional
-        Deprecated alias of ``objectives`` (kept one release).
 
     Returns
     -------
@@ -323,7 +321,7 @@ def run_stage(name, *, data_dir="data", seeds=None, structures=None, densities=N
     if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool):
         check_int("seeds", seeds, low=1)
     facets = {"seeds": seeds, "structures": structures, "densities": densities,
-              "lethalities": lethalities, "objectives": objectives, "methods": methods}
+              "lethalities": lethalities, "objectives": objectives}
     overrides = {key: value for key, value in facets.items() if value is not None}
     if scenario:
         overrides["scenario"] = dict(scenario)

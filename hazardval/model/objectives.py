@@ -24,7 +24,6 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, types
 
-from .._deprecated import module_getattr
 from ..errors import InputError, shown
 from .kernels import prelec
 from .validation import check_probability_array, check_real, parse_number
@@ -282,10 +281,3 @@ def evaluate(objective, information, failure_risk):
     for index in np.ndindex(information.shape):
         out[index] = chosen.spec.score(float(information[index]), float(failure_risk[index]), params)
     return out
-
-
-#: Names of the previous release, kept one release as deprecated aliases: old name -> new name.
-DEPRECATED = {"Method": "Objective", "method": "make_objective", "parse_method": "parse_objective"}
-
-
-__getattr__ = module_getattr(__name__, globals(), DEPRECATED)

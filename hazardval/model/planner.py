@@ -86,8 +86,6 @@ SCRATCH_TYPE = types.NamedUniTuple(F1, 3, PlanScratch)
 #: per-cell gain it values (Behavioral with Prelec ``alpha``, ``beta``, or Shannon).
 BoundObjective = namedtuple("BoundObjective", "params penalty behavioral alpha beta")
 BOUND_OBJECTIVE_TYPE = types.NamedTuple((F1, RF1, types.boolean, types.float64, types.float64), BoundObjective)
-# The name before the rename: numba cache indexes written before it unpickle it (then recompile).
-Valuation = BoundObjective
 
 
 @dataclass(frozen=True)
