@@ -12,7 +12,7 @@ import xarray as xr
 
 from hazardval import analysis
 from hazardval.errors import HazardvalError
-from hazardval.analysis import aggregate, compare_with_paper, degenerate, frontier_frequency, nondominated
+from hazardval.analysis import aggregate, compare_with_paper, degenerate, frontier_frequency, frontier_membership
 from hazardval.model.objectives import parse_objective
 from hazardval.model.scenario import Scenario
 
@@ -279,20 +279,21 @@ def frontier_dataset():
     return make(per_method, structures=("clustered", "frontier"))
 
 
-def _front(result):
-    assert result.dims == ("structure", "density", "lethality", "objective")
-    return {s: {m for m, on in zip(result["objective"].values, result.sel(structure=s).values[0, 0]) if on}
-            for s in result["structure"].values}
+def _front(table):
+    """``{structure: objectives on its frontier}`` of a :func:`frontier_membership` table (one density, lethality)."""
+    assert table[["density", "lethality"]].drop_duplicates().shape[0] == 1
+    assert set(table["frontier"]) <= {0, 1}
+    return {s: set(part.loc[part["frontier"] == 1, "objective"]) for s, part in table.groupby("structure", sort=False)}
 
 
 def test_nondominated_with_ties_and_a_degenerate_method():
-    front = _front(nondominated(frontier_dataset()))
+    front = _front(frontier_membership(frontier_dataset()))
     assert front["clustered"] == {"shannon", "behavioral(alpha=1,eta=2)", "behavioral(alpha=0.8,eta=2)"}
     assert front["frontier"] == {"risk_penalized(eta=2)", "behavioral(alpha=1,eta=2)"}
 
 
 def test_nondominated_counts_the_degenerate_method_when_thresholds_allow_it():
-    front = _front(nondominated(frontier_dataset(), max_noop_fraction=1.0))
+    front = _front(frontier_membership(frontier_dataset(), max_noop_fraction=1.0))
     assert front == {"clustered": {"chance_constrained(delta=0.1)"}, "frontier": {"chance_constrained(delta=0.1)"}}
 
 
@@ -301,8 +302,8 @@ def test_nondominated_single_method_and_strictness():
     ds = make({"shannon": {"entropy_reduction": 5.0, "hazard_risk": 2.0},
                "risk_penalized(eta=1)": {"entropy_reduction": 5.0, "hazard_risk": 1.999},
                "risk_penalized(eta=2)": {"entropy_reduction": 5.0, "hazard_risk": 1.999}})
-    assert _front(nondominated(ds)) == {"clustered": {"risk_penalized(eta=1)", "risk_penalized(eta=2)"}}
-    assert _front(nondominated(make({"shannon": {}}))) == {"clustered": {"shannon"}}
+    assert _front(frontier_membership(ds)) == {"clustered": {"risk_penalized(eta=1)", "risk_penalized(eta=2)"}}
+    assert _front(frontier_membership(make({"shannon": {}}))) == {"clustered": {"shannon"}}
 
 
 def test_frontier_frequency_counts():
@@ -563,7 +564,7 @@ def _without_parameter(dataset, name):
 
 def test_missing_deployments_raise_instead_of_a_default():
     ds = _without_parameter(degeneracy_dataset(deployments=50), "deployments")
-    for call in (degenerate, nondominated, frontier_frequency, analysis.pooled_points, analysis.frontier_membership):
+    for call in (degenerate, frontier_frequency, analysis.pooled_points, frontier_membership):
         with pytest.raises(HazardvalError, match=r"^dataset must record the scenario parameter\(s\) deployments"):
             call(ds)
     with pytest.raises(HazardvalError, match="deployments"):

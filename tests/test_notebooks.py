@@ -166,7 +166,7 @@ def test_notebooks_run_in_order_and_write_their_datasets(tmp_path):
     assert "0.1 → 22" in settings.loc["Number of hazards", "ours"]  # Python's round(22.5) == 22
     assert settings.loc["Runs", "ours"] == "40 deployments per run; Stage 1: 2 seeds; Stage 2: 1 seeds"
     with pytest.raises(ValueError, match="claim thresholds must be among"):
-        analysis.paper_claims(s1, s2, high_risk=0.5)
+        analysis.claim_data(s1, s2, high_risk=0.5)
 
 
 def test_parse_assignments_keeps_text_for_the_typed_parsing():

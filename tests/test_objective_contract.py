@@ -27,7 +27,7 @@ import numpy as np
 import pytest
 
 import hazardval as hv
-from hazardval.model.objectives import nonnegative, positive
+from hazardval.model.objectives import bind_parameters, nonnegative, positive
 
 import naive
 
@@ -107,7 +107,7 @@ def check_penalty_never_decreases(m):
 
 def check_plan_matches_brute_force(m, cases=4):
     rng = np.random.default_rng(zlib.crc32(m.label.encode()))
-    params = m.param_array
+    params = bind_parameters(m)
 
     def score(information, risk):
         return m.spec.score(information, risk, params)

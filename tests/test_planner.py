@@ -16,6 +16,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import hazardval as hv
+from hazardval.model.objectives import bind_parameters
 
 import naive
 
@@ -137,7 +138,7 @@ def test_scores_match_naive(info, risk, alpha, beta, eta, delta):
     ]
     for name, params in cases:
         m = hv.make_objective(name, **params)
-        got = hv.OBJECTIVES[name].score(info, risk, m.param_array)
+        got = hv.OBJECTIVES[name].score(info, risk, bind_parameters(m))
         expected = naive.objective_value(name, params, info, info, risk)
         if expected == -math.inf:
             assert got == -math.inf

@@ -7,7 +7,7 @@ import pytest
 
 import hazardval as hv
 from hazardval.model.objectives import OBJECTIVES, nonnegative, register
-from hazardval.model.planner import path_template, penalty_table
+from hazardval.model.planner import bind_objective, path_template
 
 
 def test_scenario_copies_the_callers_map():
@@ -38,7 +38,7 @@ def test_cached_template_and_penalty_arrays_are_read_only():
     template = path_template(3, 4)
     for array in (template.parent, template.offset, template.rank, template.end, template.size):
         assert not array.flags.writeable
-    assert not penalty_table("behavioral(alpha=0.8,eta=2)").flags.writeable
+    assert not bind_objective("behavioral(alpha=0.8,eta=2)").penalty.flags.writeable
 
 
 def test_register_refuses_an_existing_name_and_replace_clears_the_caches():
@@ -57,13 +57,13 @@ def test_register_refuses_an_existing_name_and_replace_clears_the_caches():
         belief[2, 2] = 0.0
         label = f"{name}(eta=100)"
         assert hv.plan(belief, 0.7, (2, 2), label, horizon=2).cells == ()  # a large penalty: stay
-        before = penalty_table(label)
+        before = bind_objective(label).penalty
 
         @register(name, information="shannon", parameters={"eta": nonnegative}, replace=True)
         def second(information, failure_risk, params):
             return information - params[0] * failure_risk * 0.0  # the penalty vanishes
 
         assert len(hv.plan(belief, 0.7, (2, 2), label, horizon=2).cells) == 2  # the new score, not a cached table
-        assert penalty_table(label).max() == 0.0 and before.max() == 100.0
+        assert bind_objective(label).penalty.max() == 0.0 and before.max() == 100.0
     finally:
         OBJECTIVES.pop(name, None)

@@ -41,9 +41,8 @@ from .claims import (
     claims_markdown,
     evaluate_claims,
     implementation_checks,
-    paper_claims,
 )
-from .comparison import compare_with_paper, format_comparison
+from .comparison import compare_with_paper
 from .frontier import (
     DEGENERACY_DEFAULTS,
     REGIME_DEFAULTS,
@@ -55,7 +54,6 @@ from .frontier import (
     frontier_frequency,
     frontier_membership,
     noop_fraction,
-    nondominated,
     pooled_points,
     regime_fractions,
     shannon_reference,
@@ -83,15 +81,15 @@ __all__ = [
     "SCENARIO_DIMS", "aggregate", "format_table", "n_scenarios", "objective_labels", "pooled",
     "recorded_parameters", "recorded_scenario", "run_values", "scenario_means",
     # comparison
-    "compare_with_paper", "format_comparison",
+    "compare_with_paper",
     # frontier
     "DEGENERACY_DEFAULTS", "REGIME_DEFAULTS", "SHANNON_LABELS", "behavioral_regimes", "degeneracy_thresholds",
-    "degenerate", "family", "frontier_frequency", "frontier_membership", "noop_fraction", "nondominated",
+    "degenerate", "family", "frontier_frequency", "frontier_membership", "noop_fraction",
     "pooled_points", "regime_fractions", "shannon_reference",
     # claims
     "BOOTSTRAP_DEFAULTS", "CLAIM_COLUMNS", "CLAIM_DEFAULTS", "CLAIMS", "CONTROLS", "Check", "Claim", "ClaimData",
     "Control", "Criterion", "claim_data", "claim_thresholds", "claims_frame", "claims_markdown", "evaluate_claims",
-    "implementation_checks", "paper_claims",
+    "implementation_checks",
     # report
     "SETTINGS_TEMPLATE", "dataset_summary", "settings_markdown", "settings_table",
 ]

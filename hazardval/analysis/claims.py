@@ -1180,21 +1180,8 @@ def claims_frame(records) -> pd.DataFrame:
     return table
 
 
-def paper_claims(stage1, stage2, **options):
-    """Criterion the paper's claims on our sweeps: :func:`claims_frame` of every claim.
-
-    Parameters
-    ----------
-    stage1, stage2 : xarray.Dataset
-        The Stage 1 and Stage 2 sweeps (any seeds, at least 2).
-    **options
-        Of :func:`claim_data` (degeneracy, regimes, the bootstrap, the margins).
-    """
-    return claims_frame(evaluate_claims(claim_data(stage1, stage2, **options)))
-
-
 def claims_markdown(claims) -> str:
-    """The claims table of :func:`paper_claims` as Markdown, one block per claim."""
+    """The claims table of :func:`claims_frame` as Markdown, one block per claim."""
     blocks = []
     for number, row in claims.iterrows():
         blocks.append(

@@ -11,7 +11,7 @@ import pandas as pd
 
 from ..errors import InputError
 from ..experiments.schema import OBJECTIVE_DIM
-from .paper import COLUMN_TITLES, PAPER_COLUMNS, PAPER_TABLES, display_name
+from .paper import PAPER_COLUMNS, PAPER_TABLES
 from .statistics import aggregate
 
 
@@ -52,25 +52,3 @@ def compare_with_paper(dataset, stage=None, **aggregate_options):
     table.index.name = "objective"
     return table
 
-
-def format_comparison(comparison, digits=2, confidence=0.95):
-    """Display form of :func:`hazardval.analysis.compare_with_paper`, one row per (objective, metric).
-
-    Returns
-    -------
-    pandas.DataFrame
-        Index ``(Objective, Metric)`` with the paper's names and column titles; columns
-        ``ours`` (mean), ``95% CI``, ``paper`` and ``Δ = ours - paper``, as strings.
-    """
-    rows, index = [], []
-    for label in comparison.index:
-        for metric in PAPER_COLUMNS:
-            part = comparison.loc[label, metric]
-            index.append((display_name(label), COLUMN_TITLES[metric]))
-            rows.append({
-                "ours": f"{part['ours']:.{digits}f}",
-                f"{confidence:.0%} CI": f"[{part['low']:.{digits}f}, {part['high']:.{digits}f}]",
-                "paper": f"{part['paper']:.{digits}f}",
-                "Δ = ours − paper": f"{part['delta']:+.{digits}f}",
-            })
-    return pd.DataFrame(rows, index=pd.MultiIndex.from_tuples(index, names=["Objective", "Metric"]))

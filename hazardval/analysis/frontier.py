@@ -1,7 +1,7 @@
 """Degenerate policies, the filtered non-degenerate Pareto frontier and the Behavioral regimes.
 
 Per scenario on means over seeds (the Stage 2 view: :func:`degenerate`,
-:func:`nondominated`, :func:`frontier_frequency`, :func:`frontier_membership`) or on
+:func:`frontier_frequency`, :func:`frontier_membership`) or on
 means pooled over all runs (the Stage 1 view: :func:`pooled_points`,
 :func:`behavioral_regimes`). Paper sec. 6.2 names the degeneracy criteria, not their
 thresholds: those are :data:`DEGENERACY_DEFAULTS`, parameters everywhere.
@@ -129,7 +129,7 @@ def _frontier(dataset, thresholds):
     """``(means, degenerate, frontier)`` per (scenario, objective) of a sweep.
 
     ``means``: :func:`scenario_means`; ``thresholds``: :func:`degeneracy_thresholds`;
-    the two flags as in :func:`degenerate` and :func:`nondominated`.
+    the two flags as in :func:`degenerate` and :func:`frontier_membership`.
     """
     means = scenario_means(dataset)
     bad = degenerate_mask(means["entropy_reduction"], means["max_distance"], noop_fraction(means["noops"], dataset),
@@ -159,20 +159,6 @@ def degenerate(dataset, *, min_entropy_reduction=DEGENERACY_DEFAULTS["min_entrop
     thresholds = degeneracy_thresholds(min_entropy_reduction=min_entropy_reduction, min_max_distance=min_max_distance,
                                        max_noop_fraction=max_noop_fraction)
     return _frontier(dataset, thresholds)[1]
-
-
-def nondominated(dataset, **degeneracy):
-    """Frontier membership per (scenario, objective).
-
-    An objective is on a scenario's frontier when it is not degenerate and no other
-    non-degenerate objective has at least its mean entropy reduction and at most its mean
-    hazard risk, with one of the two strictly better.
-
-    Returns
-    -------
-    xarray.DataArray of bool, dims (structure, density, lethality, objective)
-    """
-    return _frontier(dataset, degeneracy_thresholds(**degeneracy))[2]
 
 
 def frontier_frequency(dataset, *, membership=None, **degeneracy):
@@ -221,6 +207,10 @@ def frontier_frequency(dataset, *, membership=None, **degeneracy):
 def frontier_membership(dataset, **degeneracy):
     """Frontier membership per (scenario, objective), long format, for the Stage 2 charts.
 
+    An objective is on a scenario's frontier when it is not degenerate and no other
+    non-degenerate objective has at least its mean entropy reduction and at most its mean
+    hazard risk, with one of the two strictly better.
+
     Returns
     -------
     pandas.DataFrame
@@ -244,7 +234,7 @@ def pooled_points(dataset, **degeneracy):
     The means pool every scenario and seed of the dataset (both structures of Stage 1,
     all 36 scenarios of Stage 2). ``degenerate`` and ``frontier`` are computed on these
     pooled means (thresholds as in :func:`hazardval.analysis.degenerate`), unlike
-    :func:`nondominated` and :func:`frontier_frequency`, which work per scenario on means
+    :func:`frontier_membership` and :func:`frontier_frequency`, which work per scenario on means
     over seeds. ``paper`` marks the objectives of the paper's table for the dataset's stage
     (``attrs['stage']``; none for a stage the paper does not report).
 

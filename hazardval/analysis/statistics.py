@@ -221,7 +221,7 @@ def pooled(dataset):
     """Means over all runs (every scenario and seed) as a one-scenario, one-seed dataset.
 
     The analysis functions (:func:`~hazardval.analysis.degenerate`,
-    :func:`~hazardval.analysis.nondominated`) then apply to the pooled means.
+    :func:`~hazardval.analysis.frontier_membership`) then apply to the pooled means.
     """
     dims = (*SCENARIO_DIMS, "seed")
     means = dataset.mean(dims, keep_attrs=True)

@@ -191,11 +191,6 @@ class Objective:
         return dict(self.params).get(name, default)
 
     @property
-    def param_array(self) -> np.ndarray:
-        """The parameter array the score receives under the SPEC's readings (:func:`bind_parameters`)."""
-        return bind_parameters(self)
-
-    @property
     def gain_kind(self) -> tuple:
         """``(behavioral, alpha, beta)``: which per-cell gain the score receives."""
         if self.spec.information == "behavioral":

@@ -349,11 +349,6 @@ def bind_objective(objective, scenario=None) -> BoundObjective:
     return BoundObjective(params, _penalty(chosen.spec, tuple(params.tolist())), bool(behavioral), float(alpha), float(beta))
 
 
-def penalty_table(objective, scenario=None) -> np.ndarray:
-    """The tabulated penalty of an objective (see :func:`bind_objective`); read-only."""
-    return bind_objective(objective, scenario).penalty
-
-
 def plan_scratch(template: Template) -> PlanScratch:
     """Work arrays for :func:`choose_set` on ``template``."""
     return PlanScratch(np.empty(template.n_sets), np.empty(template.n_sets), np.empty(template.n_sets))
