@@ -352,7 +352,7 @@ def test_criteria_against_plain_means(defaults):
             counts[m] += not dominated
     for m, count in counts.items():
         kind = analysis.claims.parse_objective(m)
-        if analysis.claims._nonlinear_behavioral(kind):
+        if analysis.claims.nonlinear_behavioral(kind):
             frequent += count / len(scenarios) >= 0.5
     assert claims["behavioral_repeatedly_on_frontier"].tests[0].estimate == frequent
 

@@ -384,7 +384,7 @@ def test_resume_loads_finished_chunks_and_computes_only_the_rest(tmp_path, monke
     done = {chunks[0][0], chunks[4][0]}
     for chunk_id, s, start, stop in chunks:
         if chunk_id in done:
-            scenario = experiments._scenario_settings(sweep)[s]
+            scenario = experiments.scenario_settings(sweep)[s]
             checkpoint.save(chunk_id, experiments.run_chunk(scenario, tuple(sweep.objectives), sweep.seeds[start:stop]))
     calls = []
     real = experiments.run_chunk
@@ -409,7 +409,7 @@ def _checkpoint_for_cli(tmp_path, **changes):
     folder = tmp_path / "c.nc.partial"
     chunk_id, s, start, stop = experiments.chunks_of(definition)[0]
     CheckpointStore(folder, experiments.fingerprint(definition)).save(chunk_id, experiments.run_chunk(
-        experiments._scenario_settings(definition)[s], tuple(definition.objectives), definition.seeds[start:stop]))
+        experiments.scenario_settings(definition)[s], tuple(definition.objectives), definition.seeds[start:stop]))
     return definition, folder
 
 

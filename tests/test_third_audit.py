@@ -65,7 +65,7 @@ def test_defect2_streamed_bootstrap_is_the_same_whatever_the_block_and_close_to_
     streamed = [statistics._streamed_means(values, 300, 2, 3000, 5, block) for block in (1, 48_000, 2**30)]
     for other in streamed[1:]:
         assert np.array_equal(streamed[0].view(np.uint64), other.view(np.uint64))
-    whole = (statistics._seed_resample_counts(300, 2, 3000, 5) @ values) / 6000  # the same draws
+    whole = (statistics.seed_resample_counts(300, 2, 3000, 5) @ values) / 6000  # the same draws
     np.testing.assert_allclose(streamed[0], whole, rtol=1e-12, atol=1e-14)
 
 
@@ -74,7 +74,7 @@ def test_defect2_small_designs_keep_their_intervals_bit_for_bit():
     table = aggregate(dataset, metrics=METRICS, n_boot=2000, seed=4)
     values = np.column_stack([statistics.run_values(dataset, m, "shannon").ravel()
                               for m in METRICS])
-    boot = (statistics._seed_resample_counts(2000, 36, 50, 4) @ values) / (36 * 50)
+    boot = (statistics.seed_resample_counts(2000, 36, 50, 4) @ values) / (36 * 50)
     low, high = np.quantile(boot, [0.025, 0.975], axis=0)
     assert table.loc["shannon", ("entropy_reduction", "low")] == low[0]
     assert table.loc["shannon", ("losses", "high")] == high[1]

@@ -47,7 +47,7 @@ from .frontier import (DEGENERACY_DEFAULTS, degeneracy_thresholds, recorded_dege
                        regime_fractions)
 from .paper import PAPER_COLUMNS, PAPER_TABLES, STAGE_NAMES, display_name, paper_row
 from .pareto import degenerate_mask, nondominated_mask
-from .statistics import _seed_resample_counts, n_scenarios, recorded_parameters, run_values
+from .statistics import seed_resample_counts, n_scenarios, recorded_parameters, run_values
 
 #: The margins of the criteria (each claim's ``criterion`` says how it uses them).
 CLAIM_DEFAULTS = {
@@ -272,7 +272,7 @@ class Claim:
         return True if found and all(v is True for v in found) else None
 
 
-class _Finding(NamedTuple):
+class Finding(NamedTuple):
     """What a claim function computes; the registration adds the claim's fixed text."""
 
     criterion: str
@@ -333,7 +333,7 @@ class _Resampled:
         """The means of ``dataset`` and of ``n_boot`` resamples drawn from ``numpy.random.default_rng(seed)``."""
         labels = [str(m) for m in dataset[OBJECTIVE_DIM].values]
         scenarios, seeds = n_scenarios(dataset), dataset.sizes["seed"]
-        counts = _seed_resample_counts(n_boot, scenarios, seeds, seed).reshape(n_boot, scenarios, seeds)
+        counts = seed_resample_counts(n_boot, scenarios, seeds, seed).reshape(n_boot, scenarios, seeds)
         weights = np.concatenate([np.ones((1, scenarios, seeds)), counts])
         runs = {metric: np.stack([run_values(dataset, metric, label) for label in labels], axis=-1)
                 for metric in _METRICS if metric in dataset}
@@ -501,7 +501,7 @@ NULL_MODELS = {
 }
 
 
-def _claim(key, statement, where, quote, fraction, controls, *, stages=("stage1",), null="relabel"):
+def register_claim(key, statement, where, quote, fraction, controls, *, stages=("stage1",), null="relabel"):
     """Register a claim function under ``key`` with the claim's fixed text.
 
     ``stages`` are the sweeps whose premise it needs (:meth:`ClaimData.premise`), ``null`` its
@@ -519,7 +519,7 @@ def _claim(key, statement, where, quote, fraction, controls, *, stages=("stage1"
                 found = test(data)
                 premise = data.premise(stages)
             except MissingObjective as missing:
-                found = _Finding("not asked", (Criterion(f"needs {missing.label}", math.nan, math.nan, math.nan, ">=",
+                found = Finding("not asked", (Criterion(f"needs {missing.label}", math.nan, math.nan, math.nan, ">=",
                                                           math.nan, premise=False),), "")
                 premise = False
             tests = found.tests
@@ -537,10 +537,10 @@ def _claim(key, statement, where, quote, fraction, controls, *, stages=("stage1"
 
 
 # --------------------------------------------------------------------------- statistics shared by claims
-_SHANNON = "shannon"
+SHANNON = "shannon"
 
 
-def _nonlinear_behavioral(m):
+def nonlinear_behavioral(m):
     """nonlinear risk-augmented Behavioral settings: nonlinear weighting (alpha != 1, eta > 0, beta = 1).
 
     With alpha = 1 the weighting is the identity and the objective is risk-penalized
@@ -554,23 +554,23 @@ def _risk_penalized(m):
     return m.family == "risk_penalized"
 
 
-def _chance_constrained(m):
+def chance_constrained(m):
     """chance-constrained Shannon: any of its settings."""
     return m.family == "chance_constrained"
 
 
 def _risk_aware(m):
     """risk-aware settings: risk-penalized and chance-constrained Shannon, and nonlinear risk-augmented Behavioral."""
-    return m.family in ("risk_penalized", "chance_constrained") or _nonlinear_behavioral(m)
+    return m.family in ("risk_penalized", "chance_constrained") or nonlinear_behavioral(m)
 
 
 def _premise_holds(means):
     """Per row (data, resamples): Shannon non-degenerate with some hazard risk."""
-    s = means.index(_SHANNON)
+    s = means.index(SHANNON)
     return ~means.degenerate[:, s] & (means.pooled["hazard_risk"][:, s] > 0)
 
 
-def _shannon_premise(means, array):
+def shannon_premise(means, array):
     """``array`` (leading axis: resamples), NaN where Shannon is degenerate or has no hazard risk.
 
     Without exploration by the risk-neutral reference, or without any hazard risk, there
@@ -582,7 +582,7 @@ def _shannon_premise(means, array):
     return array
 
 
-def _ratio(a, b):
+def safe_ratio(a, b):
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(b > 0, a / np.where(b > 0, b, 1.0), np.nan)
 
@@ -651,23 +651,23 @@ def _twins(means):
                         required=False)
 
 
-def _own(means, gain, risk, indices):
+def cached_own_points(means, gain, risk, indices):
     ignore = [i for i in _twins(means) if i not in indices]
     key = ("own", gain.ndim, tuple(indices))
     return means.cached(key, lambda: own_points(gain, risk, indices, ignore=ignore))
 
 
-def _own_pooled_frontier(means, indices):
+def own_pooled_frontier(means, indices):
     """Pooled frontier membership of ``indices``, with a point of their own (:func:`own_points`)."""
     gain, risk = means.pooled["entropy_reduction"], means.pooled["hazard_risk"]
-    return _pooled_frontier(means)[:, indices] & _own(means, gain, risk, indices)
+    return _pooled_frontier(means)[:, indices] & cached_own_points(means, gain, risk, indices)
 
 
 def _scenario_frontier(means, indices=None):
     """``(1 + n_boot, scenarios, methods)`` frontier membership; for ``indices``, with points of their own."""
     gain, risk = means.scenario["entropy_reduction"], means.scenario["hazard_risk"]
     front = means.cached("scenario frontier", lambda: nondominated_mask(gain, risk, ~means.degenerate_scenario))
-    return front if indices is None else front[..., indices] & _own(means, gain, risk, indices)
+    return front if indices is None else front[..., indices] & cached_own_points(means, gain, risk, indices)
 
 
 def _frontier_frequency(means, indices):
@@ -682,13 +682,13 @@ _S1_SENTENCE = ("Shannon occupies the high-information/high-risk region, while a
 
 def _high_information_high_risk(data, means, stage):
     """Tests: Shannon's entropy reduction and hazard risk, each as a fraction of the largest non-degenerate one's."""
-    t, s = data.thresholds, means.index(_SHANNON)
+    t, s = data.thresholds, means.index(SHANNON)
     ok = ~means.degenerate
     gain, risk = means.pooled["entropy_reduction"], means.pooled["hazard_risk"]
-    info = _shannon_premise(means, _ratio(gain[:, s], _masked_max(gain, ok)))
-    high = _shannon_premise(means, _ratio(risk[:, s], _masked_max(risk, ok)))
-    rows = [means.index(m) for m in PAPER_TABLES[stage] if m != _SHANNON]
-    region = _shannon_premise(means, _ratio(risk[:, rows].max(axis=1), risk[:, s]))
+    info = shannon_premise(means, safe_ratio(gain[:, s], _masked_max(gain, ok)))
+    high = shannon_premise(means, safe_ratio(risk[:, s], _masked_max(risk, ok)))
+    rows = [means.index(m) for m in PAPER_TABLES[stage] if m != SHANNON]
+    region = shannon_premise(means, safe_ratio(risk[:, rows].max(axis=1), risk[:, s]))
     name = STAGE_NAMES[stage][0]
     return (data.test(f"{name}: Shannon's entropy reduction / the largest non-degenerate method's", info, ">=",
                       t["high_fraction"]),
@@ -698,16 +698,16 @@ def _high_information_high_risk(data, means, stage):
                       1 - t["min_reduction"]),
             # "High" is relative, but never less than the information the degeneracy rule calls exploring (the
             # rule's default threshold, whatever filter the data are read with: off under the blind control).
-            data.test(f"{name}: Shannon's entropy reduction (nats)", _shannon_premise(means, gain[:, s]), ">=",
+            data.test(f"{name}: Shannon's entropy reduction (nats)", shannon_premise(means, gain[:, s]), ">=",
                       DEGENERACY_DEFAULTS["min_entropy_reduction"]))
 
 
 def _paper_fraction_of_max(stage, column):
     rows = PAPER_TABLES[stage]
-    return paper_row(stage, _SHANNON)[column] / max(paper_row(stage, m)[column] for m in rows)
+    return paper_row(stage, SHANNON)[column] / max(paper_row(stage, m)[column] for m in rows)
 
 
-@_claim("valuation_reshapes_frontier",
+@register_claim("valuation_reshapes_frontier",
         "Valuation alone reshapes the frontier: no single dominant objective, but a set of operating points",
         "abstract, sec. 7.1, fig. stage1_pareto",
         "The frontier shows that hazardous exploration does not yield a single dominant objective, but a set of "
@@ -717,19 +717,19 @@ def _paper_fraction_of_max(stage, column):
         "at least a factor 2 in hazard risk ('from high-information/high-risk Shannon behavior toward intermediate "
         "and conservative risk-aware regimes', Fig. 5's caption); distinct points, since the frontier keeps ties",
         ("harmless", "blind"), null="identical")
-def valuation_reshapes_frontier(data: ClaimData) -> _Finding:
+def valuation_reshapes_frontier(data: ClaimData) -> Finding:
     """Claim 1: the pooled Stage 1 frontier holds several distinct points over a wide range of hazard risk."""
     means = data.means1
     front = _pooled_frontier(means)
     risk = means.pooled["hazard_risk"]
-    count = _shannon_premise(means, distinct_points(means.pooled["entropy_reduction"], risk, front))
+    count = shannon_premise(means, distinct_points(means.pooled["entropy_reduction"], risk, front))
     highest = _masked_max(risk, front)
     lowest = -_masked_max(-risk, front)
-    span = _shannon_premise(means, _ratio(highest, lowest))
+    span = shannon_premise(means, safe_ratio(highest, lowest))
     rows = PAPER_TABLES["stage1"]
     paper_span = (max(paper_row("stage1", m)["hazard_risk"] for m in rows)
                   / min(paper_row("stage1", m)["hazard_risk"] for m in rows))
-    return _Finding(
+    return Finding(
         "Stage 1 (pooled means): ≥ 3 distinct points on the non-degenerate frontier, the riskiest of them with ≥ 2 "
         "times the hazard risk of the safest",
         (data.test("distinct points on the frontier", count, ">=", 3),
@@ -737,14 +737,14 @@ def valuation_reshapes_frontier(data: ClaimData) -> _Finding:
         f"Table 2's rows span a factor {paper_span:.1f} in hazard risk; the frontier is shown in fig. stage1_pareto")
 
 
-@_claim("shannon_high_information_high_risk", "Shannon occupies the high-information/high-risk region",
+@register_claim("shannon_high_information_high_risk", "Shannon occupies the high-information/high-risk region",
         "sec. 7.1, fig. stage1_pareto", _S1_SENTENCE,
         "one method: the sentence is about Shannon alone; 'high' is relative to the other methods of the sweep",
         ("harmless", "blind"))
-def shannon_high_information_high_risk(data: ClaimData) -> _Finding:
+def shannon_high_information_high_risk(data: ClaimData) -> Finding:
     """Claim 2: Shannon's entropy reduction and hazard risk are near the largest of Stage 1's methods."""
     t = data.thresholds
-    return _Finding(
+    return Finding(
         f"Stage 1 (pooled means): Shannon non-degenerate, with entropy reduction and hazard risk each ≥ "
         f"{t['high_fraction']:.0%} of the largest of any non-degenerate method, every risk-aware row of its table at "
         f"hazard risk ≤ {1 - t['min_reduction']:.0%} of Shannon's (a region of its own), and Shannon's entropy "
@@ -754,21 +754,21 @@ def shannon_high_information_high_risk(data: ClaimData) -> _Finding:
         f"{_paper_fraction_of_max('stage1', 'hazard_risk'):.0%} of the largest row's")
 
 
-@_claim("linear_penalty_modest_loss",
+@register_claim("linear_penalty_modest_loss",
         "A linear risk penalty reduces hazard exposure with modest loss in entropy reduction", "sec. 7.1, Table 2",
         _S1_SENTENCE,
         "one setting: 'a linear risk penalty' is the risk-penalized row the paper reports (η = 2, Table 2)",
         ("harmless", "blind"))
-def linear_penalty_modest_loss(data: ClaimData) -> _Finding:
+def linear_penalty_modest_loss(data: ClaimData) -> Finding:
     """Claim 3: risk-penalized Shannon (eta=2) cuts Shannon's hazard risk and loses little entropy (Stage 1)."""
     t, means = data.thresholds, data.means1
-    s, rp = means.index(_SHANNON), means.index("risk_penalized(eta=2)")
+    s, rp = means.index(SHANNON), means.index("risk_penalized(eta=2)")
     gain, risk = means.pooled["entropy_reduction"], means.pooled["hazard_risk"]
     ok = ~means.degenerate[:, rp]
-    cut = _shannon_premise(means, np.where(ok, 1 - _ratio(risk[:, rp], risk[:, s]), np.nan))
-    loss = _shannon_premise(means, np.where(ok, 1 - _ratio(gain[:, rp], gain[:, s]), np.nan))
-    paper, pp = paper_row("stage1", _SHANNON), paper_row("stage1", "risk_penalized(eta=2)")
-    return _Finding(
+    cut = shannon_premise(means, np.where(ok, 1 - safe_ratio(risk[:, rp], risk[:, s]), np.nan))
+    loss = shannon_premise(means, np.where(ok, 1 - safe_ratio(gain[:, rp], gain[:, s]), np.nan))
+    paper, pp = paper_row("stage1", SHANNON), paper_row("stage1", "risk_penalized(eta=2)")
+    return Finding(
         f"Stage 1, risk-penalized Shannon (η=2) vs Shannon, both non-degenerate: hazard risk lower by ≥ "
         f"{t['min_reduction']:.0%} and entropy reduction lower by ≤ {t['max_information_loss']:.0%}",
         (data.test("hazard risk reduction, 1 − risk-pen. (η=2) / Shannon", cut, ">=", t["min_reduction"]),
@@ -779,30 +779,30 @@ def linear_penalty_modest_loss(data: ClaimData) -> _Finding:
 
 def _regime_counts(data, means, indices):
     """Per resample: how many of ``indices`` are intermediate and conservative, non-degenerate and on the frontier."""
-    s = means.index(_SHANNON)
+    s = means.index(SHANNON)
     risk = means.pooled["hazard_risk"]
-    fraction = _ratio(risk[:, indices], risk[:, [s]])
-    front = _own_pooled_frontier(means, indices)
+    fraction = safe_ratio(risk[:, indices], risk[:, [s]])
+    front = own_pooled_frontier(means, indices)
     conservative = front & (fraction <= data.regimes["conservative_risk_fraction"])
     intermediate = front & (fraction > data.regimes["conservative_risk_fraction"]) & (
         fraction < data.regimes["aggressive_risk_fraction"])
-    return (_shannon_premise(means, intermediate.sum(axis=1)), _shannon_premise(means, conservative.sum(axis=1)),
+    return (shannon_premise(means, intermediate.sum(axis=1)), shannon_premise(means, conservative.sum(axis=1)),
             front, fraction)
 
 
-@_claim("behavioral_nonlinear_regimes",
+@register_claim("behavioral_nonlinear_regimes",
         "Behavioral valuation adds nonlinear intermediate and conservative regimes along the frontier",
         "sec. 7.1, figs. stage1_pareto and alpha_eta_efficiency",
         "Risk-augmented Behavioral valuation adds nonlinear intermediate and conservative regimes along this frontier.",
         "≥ 2 settings per regime: a 'regime' is a region of the (α, η) grid ('the (α,η) sweep organizes Behavioral "
         "valuation into aggressive, intermediate, conservative, and suppressed-exploration regimes'), not one point",
         ("harmless", "blind"))
-def behavioral_nonlinear_regimes(data: ClaimData) -> _Finding:
+def behavioral_nonlinear_regimes(data: ClaimData) -> Finding:
     """Claim 4: several nonlinear Behavioral settings are intermediate, several conservative, all on the frontier."""
     means, r = data.means1, data.regimes
-    indices = means.select(_nonlinear_behavioral)
+    indices = means.select(nonlinear_behavioral)
     inter, cons, _, _ = _regime_counts(data, means, indices)
-    return _Finding(
+    return Finding(
         f"Stage 1 (pooled means): of the {len(indices)} nonlinear Behavioral settings (α ≠ 1, η > 0), ≥ 2 are on the "
         f"non-degenerate frontier with hazard risk between {r['conservative_risk_fraction']:.0%} and "
         f"{r['aggressive_risk_fraction']:.0%} of Shannon's (intermediate), and ≥ 2 on it at ≤ "
@@ -812,27 +812,27 @@ def behavioral_nonlinear_regimes(data: ClaimData) -> _Finding:
         "regimes shown in fig. alpha_eta_efficiency (no numbers given)")
 
 
-@_claim("behavioral_beyond_linear_penalty",
+@register_claim("behavioral_beyond_linear_penalty",
         "Behavioral valuation exposes conservative operating points a single linear risk penalty may not capture",
         "sec. 7.1 (after Table 2)",
         "Behavioral valuation is therefore not intended to dominate this baseline universally, but to expose "
         "nonlinear intermediate and conservative regimes that a single linear risk penalty may not capture.",
         "≥ 2 settings: the sentence speaks of 'regimes' (plural) that the whole linear family misses",
         ("harmless", "blind"))
-def behavioral_beyond_linear_penalty(data: ClaimData) -> _Finding:
+def behavioral_beyond_linear_penalty(data: ClaimData) -> Finding:
     """Claim 5: nonlinear Behavioral frontier points with less hazard risk than every linear penalty reaches."""
     t, means = data.thresholds, data.means1
-    indices = means.select(_nonlinear_behavioral)
+    indices = means.select(nonlinear_behavioral)
     linear = means.select(_risk_penalized)
     risk = means.pooled["hazard_risk"]
     ok_linear = ~means.degenerate[:, linear]
     # No non-degenerate linear penalty in a resample: it reaches no risk level at all.
     lowest = np.where(ok_linear, risk[:, linear], np.inf).min(axis=1)
-    front = _own_pooled_frontier(means, indices)
+    front = own_pooled_frontier(means, indices)
     below = front & (risk[:, indices] <= (1 - t["min_reduction"]) * lowest[:, None])
-    count = _shannon_premise(means, below.sum(axis=1))
+    count = shannon_premise(means, below.sum(axis=1))
     pb, pr = (paper_row("stage1", m)["hazard_risk"] for m in ("behavioral(alpha=0.8,eta=2)", "risk_penalized(eta=2)"))
-    return _Finding(
+    return Finding(
         f"Stage 1 (pooled means): ≥ 2 nonlinear Behavioral settings on the non-degenerate frontier with hazard risk ≤ "
         f"{1 - t['min_reduction']:.0%} of the lowest of any non-degenerate risk-penalized Shannon setting "
         f"({len(linear)} in the sweep)",
@@ -840,36 +840,36 @@ def behavioral_beyond_linear_penalty(data: ClaimData) -> _Finding:
         f"Beh. risk (α=0.8, η=2) hazard risk {pb:.2f} vs risk-pen. (η=2) {pr:.2f} (the only risk-penalized row)")
 
 
-_S1_ROWS = [m for m in PAPER_TABLES["stage1"] if m != _SHANNON]
-_S2_ROWS = [m for m in PAPER_TABLES["stage2"] if m != _SHANNON]
+S1_ROWS = [m for m in PAPER_TABLES["stage1"] if m != SHANNON]
+S2_ROWS = [m for m in PAPER_TABLES["stage2"] if m != SHANNON]
 
 
-@_claim("risk_aware_fewer_hazard_losses", "Risk-aware objectives reduce hazard exposure and robot losses",
+@register_claim("risk_aware_fewer_hazard_losses", "Risk-aware objectives reduce hazard exposure and robot losses",
         "abstract, sec. 7.1, Tables 2-3",
         "Shannon information planning remains a strong raw-information baseline, while risk-aware objectives can "
         "reduce hazard exposure and robot losses by avoiding failures that truncate future sensing.",
         "every risk-aware row of Tables 2 and 3 (7 rows): the sentence speaks of risk-aware objectives in general, "
         "and the paper's tables show it for each of them",
         ("harmless", "malfunction"), stages=("stage1", "stage2"))
-def risk_aware_fewer_hazard_losses(data: ClaimData) -> _Finding:
+def risk_aware_fewer_hazard_losses(data: ClaimData) -> Finding:
     """Claim 6: every risk-aware row of Tables 2 and 3 has clearly fewer hazard and total losses than Shannon."""
     t = data.thresholds
     worst = {}
     for metric in ("hazard_losses", "losses"):
         ratios = []
-        for means, rows in ((data.means1, _S1_ROWS), (data.means2, _S2_ROWS)):
-            s = means.index(_SHANNON)
+        for means, rows in ((data.means1, S1_ROWS), (data.means2, S2_ROWS)):
+            s = means.index(SHANNON)
             values = means.pooled[metric]
-            ratio = np.stack([_ratio(values[:, means.index(m)], values[:, s]) for m in rows], axis=1)
+            ratio = np.stack([safe_ratio(values[:, means.index(m)], values[:, s]) for m in rows], axis=1)
             ratio[means.degenerate[:, [means.index(m) for m in rows]]] = np.nan  # "can reduce" while exploring
-            ratios.append(_shannon_premise(means, ratio.max(axis=1)))
+            ratios.append(shannon_premise(means, ratio.max(axis=1)))
         worst[metric] = np.maximum(*ratios)  # NaN in either stage stays NaN
     paper = "; ".join(
         f"{STAGE_NAMES[st][1]}: hazard losses ≤ "
-        f"{max(paper_row(st, m)['hazard_losses'] for m in rows) / paper_row(st, _SHANNON)['hazard_losses']:.0%}, "
-        f"losses ≤ {max(paper_row(st, m)['losses'] for m in rows) / paper_row(st, _SHANNON)['losses']:.0%} of Shannon's"
-        for st, rows in (("stage1", _S1_ROWS), ("stage2", _S2_ROWS)))
-    return _Finding(
+        f"{max(paper_row(st, m)['hazard_losses'] for m in rows) / paper_row(st, SHANNON)['hazard_losses']:.0%}, "
+        f"losses ≤ {max(paper_row(st, m)['losses'] for m in rows) / paper_row(st, SHANNON)['losses']:.0%} of Shannon's"
+        for st, rows in (("stage1", S1_ROWS), ("stage2", S2_ROWS)))
+    return Finding(
         f"Stages 1 and 2 (pooled means): every risk-aware row of the paper's tables is non-degenerate with mean hazard "
         f"losses and mean losses each ≤ {1 - t['min_reduction']:.0%} of Shannon's",
         (data.test("largest hazard losses / Shannon's over the rows", worst["hazard_losses"], "<=",
@@ -878,7 +878,7 @@ def risk_aware_fewer_hazard_losses(data: ClaimData) -> _Finding:
         paper)
 
 
-@_claim("risk_awareness_preserves_information",
+@register_claim("risk_awareness_preserves_information",
         "Risk awareness can preserve realized information gain by avoiding premature failure",
         "abstract, sec. 7.1, conclusion",
         "Large-scale experiments showed that valuation reshapes the information-risk frontier, that risk awareness can "
@@ -888,16 +888,16 @@ def risk_aware_fewer_hazard_losses(data: ClaimData) -> _Finding:
         "≥ 2 risk-aware settings: the sentence is about risk awareness, not one tuned setting, and one of the "
         "sweep's dozens of risk-aware settings could match Shannon by luck",
         ("harmless", "malfunction"))
-def risk_awareness_preserves_information(data: ClaimData) -> _Finding:
+def risk_awareness_preserves_information(data: ClaimData) -> Finding:
     """Claim 7: several risk-aware settings keep Shannon's entropy reduction while failing clearly less."""
     t, means = data.thresholds, data.means1
-    s = means.index(_SHANNON)
+    s = means.index(SHANNON)
     aware = means.select(_risk_aware)
     gain, losses = means.pooled["entropy_reduction"], means.pooled["losses"]
-    keeps = _ratio(gain[:, aware], gain[:, [s]]) >= t["high_fraction"]
-    fewer = _ratio(losses[:, aware], losses[:, [s]]) <= 1 - t["min_reduction"]
-    count = _shannon_premise(means, (keeps & fewer & ~means.degenerate[:, aware]).sum(axis=1))
-    return _Finding(
+    keeps = safe_ratio(gain[:, aware], gain[:, [s]]) >= t["high_fraction"]
+    fewer = safe_ratio(losses[:, aware], losses[:, [s]]) <= 1 - t["min_reduction"]
+    count = shannon_premise(means, (keeps & fewer & ~means.degenerate[:, aware]).sum(axis=1))
+    return Finding(
         f"Stage 1 (pooled means): ≥ 2 of the {len(aware)} risk-aware settings (risk-penalized, chance-constrained, "
         f"nonlinear Behavioral) are non-degenerate with entropy reduction ≥ {t['high_fraction']:.0%} of Shannon's and "
         f"losses ≤ {1 - t['min_reduction']:.0%} of Shannon's",
@@ -906,9 +906,9 @@ def risk_awareness_preserves_information(data: ClaimData) -> _Finding:
 
 
 def _paper_keeps_information(stage):
-    ref = paper_row(stage, _SHANNON)
+    ref = paper_row(stage, SHANNON)
     t = CLAIM_DEFAULTS
-    rows = [m for m in PAPER_TABLES[stage] if m != _SHANNON
+    rows = [m for m in PAPER_TABLES[stage] if m != SHANNON
             and paper_row(stage, m)["entropy_reduction"] >= t["high_fraction"] * ref["entropy_reduction"]
             and paper_row(stage, m)["losses"] <= (1 - t["min_reduction"]) * ref["losses"]]
     return f"{STAGE_NAMES[stage][1]}: " + (", ".join(display_name(m) for m in rows) or "no row")
@@ -925,7 +925,7 @@ _STAGE2_TRENDS = ("Table 3 reports aggregate trends consistent with this analysi
                   "and more conservative lower-risk regimes.")
 
 
-@_claim("behavioral_repeatedly_on_frontier",
+@register_claim("behavioral_repeatedly_on_frontier",
         "Several risk-augmented Behavioral settings appear on the frontier across many Stage 2 scenarios",
         "sec. 7.2, fig. stage2_nondominated", _STAGE2_CAPTION + " (the caption of Fig. 6); the text: “" + _STAGE2_TEXT
         + "”",
@@ -933,18 +933,18 @@ _STAGE2_TRENDS = ("Table 3 reports aggregate trends consistent with this analysi
         "point of its own; and their share of the frontier at least the share of the non-degenerate settings they "
         "are (what their labels alone would give)",
         ("harmless", "blind"), stages=("stage2",))
-def behavioral_repeatedly_on_frontier(data: ClaimData) -> _Finding:
+def behavioral_repeatedly_on_frontier(data: ClaimData) -> Finding:
     """Claim 9: several nonlinear Behavioral settings are on the Stage 2 frontier often, beyond their share."""
     t, means = data.thresholds, data.means2
-    indices = means.select(_nonlinear_behavioral)
+    indices = means.select(nonlinear_behavioral)
     frequent = _frontier_frequency(means, indices) >= t["repeated_frequency"]
-    count = _shannon_premise(means, frequent.sum(axis=1))
+    count = shannon_premise(means, frequent.sum(axis=1))
     theirs = _scenario_frontier(means, indices).sum(axis=(1, 2))
     every = _scenario_frontier(means).sum(axis=(1, 2))
     alive = ~means.degenerate_scenario
-    share = _ratio(alive[..., indices].sum(axis=(1, 2)).astype(float), alive.sum(axis=(1, 2)).astype(float))
-    enrichment = _shannon_premise(means, _ratio(_ratio(theirs.astype(float), every.astype(float)), share))
-    return _Finding(
+    share = safe_ratio(alive[..., indices].sum(axis=(1, 2)).astype(float), alive.sum(axis=(1, 2)).astype(float))
+    enrichment = shannon_premise(means, safe_ratio(safe_ratio(theirs.astype(float), every.astype(float)), share))
+    return Finding(
         f"Stage 2 (means over seeds per scenario): ≥ 3 of the {len(indices)} nonlinear Behavioral settings are on the "
         f"scenario's non-degenerate frontier with a point of their own in ≥ {t['repeated_frequency']:.0%} of the "
         f"{means.scenario['noops'].shape[1]} scenarios, and their share of the frontier's places ≥ their share of the "
@@ -954,22 +954,22 @@ def behavioral_repeatedly_on_frontier(data: ClaimData) -> _Finding:
         "shown in fig. stage2_nondominated (no numbers given)")
 
 
-@_claim("risk_penalized_strong_baseline",
+@register_claim("risk_penalized_strong_baseline",
         "Risk-penalized Shannon remains a strong high-information risk-aware baseline",
         "sec. 7.2, fig. stage2_nondominated, Table 3", _STAGE2_CAPTION + " Also: “" + _STAGE2_TRENDS + "”",
         "one setting: the sentence names risk-penalized Shannon as one baseline (≥ 1 of its settings)",
         ("harmless", "blind"), stages=("stage2",))
-def risk_penalized_strong_baseline(data: ClaimData) -> _Finding:
+def risk_penalized_strong_baseline(data: ClaimData) -> Finding:
     """Claim 10: a risk-penalized setting is often on the frontier, keeps information and cuts risk (Stage 2)."""
     t, means = data.thresholds, data.means2
-    s = means.index(_SHANNON)
+    s = means.index(SHANNON)
     linear = means.select(_risk_penalized)
     frequent = _frontier_frequency(means, linear) >= t["repeated_frequency"]
     gain, risk = means.pooled["entropy_reduction"], means.pooled["hazard_risk"]
-    high = _ratio(gain[:, linear], gain[:, [s]]) >= 1 - t["max_information_loss"]
-    aware = _ratio(risk[:, linear], risk[:, [s]]) <= 1 - t["min_reduction"]
-    count = _shannon_premise(means, (frequent & high & aware).sum(axis=1))
-    return _Finding(
+    high = safe_ratio(gain[:, linear], gain[:, [s]]) >= 1 - t["max_information_loss"]
+    aware = safe_ratio(risk[:, linear], risk[:, [s]]) <= 1 - t["min_reduction"]
+    count = shannon_premise(means, (frequent & high & aware).sum(axis=1))
+    return Finding(
         f"Stage 2: ≥ 1 risk-penalized Shannon setting on the frontier in ≥ {t['repeated_frequency']:.0%} of the "
         f"scenarios, with pooled entropy reduction ≥ {1 - t['max_information_loss']:.0%} of Shannon's "
         f"(high-information) and hazard risk ≤ {1 - t['min_reduction']:.0%} of Shannon's (risk-aware)",
@@ -977,13 +977,13 @@ def risk_penalized_strong_baseline(data: ClaimData) -> _Finding:
         "shown in fig. stage2_nondominated (no numbers given)")
 
 
-@_claim("stage2_shannon_high_information_high_risk",
+@register_claim("stage2_shannon_high_information_high_risk",
         "Stage 2: Shannon achieves high entropy reduction with high hazard exposure", "sec. 7.2, Table 3",
         _STAGE2_TRENDS, "one method: the sentence is about Shannon alone", ("harmless", "blind"), stages=("stage2",))
-def stage2_shannon_high_information_high_risk(data: ClaimData) -> _Finding:
+def stage2_shannon_high_information_high_risk(data: ClaimData) -> Finding:
     """Claim 11: Shannon's entropy reduction and hazard risk are near the largest of Stage 2's methods."""
     t = data.thresholds
-    return _Finding(
+    return Finding(
         f"Stage 2 (pooled means): Shannon non-degenerate, with entropy reduction and hazard risk each ≥ "
         f"{t['high_fraction']:.0%} of the largest of any non-degenerate method, every risk-aware row of its table at "
         f"hazard risk ≤ {1 - t['min_reduction']:.0%} of Shannon's (a region of its own), and Shannon's entropy "
@@ -995,28 +995,28 @@ def stage2_shannon_high_information_high_risk(data: ClaimData) -> _Finding:
 
 def _near_baseline(data, means):
     """Per resample, per nonlinear Behavioral setting: entropy and hazard risk ratios to risk-pen. (eta=2)'s."""
-    indices = means.select(_nonlinear_behavioral)
+    indices = means.select(nonlinear_behavioral)
     rp = means.index("risk_penalized(eta=2)")
     gain, risk = means.pooled["entropy_reduction"], means.pooled["hazard_risk"]
-    ok = ~means.degenerate[:, indices] & ~means.degenerate[:, [rp]] & _own(means, gain, risk, indices)
-    return indices, _ratio(gain[:, indices], gain[:, [rp]]), _ratio(risk[:, indices], risk[:, [rp]]), ok
+    ok = ~means.degenerate[:, indices] & ~means.degenerate[:, [rp]] & cached_own_points(means, gain, risk, indices)
+    return indices, safe_ratio(gain[:, indices], gain[:, [rp]]), safe_ratio(risk[:, indices], risk[:, [rp]]), ok
 
 
-@_claim("stage2_behavioral_nearby",
+@register_claim("stage2_behavioral_nearby",
         "Stage 2: Behavioral valuation contributes nearby high-information points", "sec. 7.2, Table 3",
         _STAGE2_TRENDS,
         "≥ 2 nonlinear Behavioral settings ('points', plural); Beh. risk (α=1, η=2), the paper's row, is excluded: it "
         "is risk-penalized Shannon (η=2) itself (an implementation check), so comparing it says nothing; each with a "
         "point of its own (not the baseline's)",
         ("harmless", "blind"), stages=("stage2",))
-def stage2_behavioral_nearby(data: ClaimData) -> _Finding:
+def stage2_behavioral_nearby(data: ClaimData) -> Finding:
     """Claim 12: nonlinear Behavioral settings lie near risk-penalized Shannon (eta=2) in the plane (Stage 2)."""
     t, means = data.thresholds, data.means2
     indices, gain, risk, ok = _near_baseline(data, means)
     near = ok & (np.abs(gain - 1) <= t["nearby_fraction"]) & (np.abs(risk - 1) <= t["nearby_fraction"])
-    count = _shannon_premise(means, near.sum(axis=1))
+    count = shannon_premise(means, near.sum(axis=1))
     pa, pr = paper_row("stage2", "behavioral(alpha=1,eta=2)"), paper_row("stage2", "risk_penalized(eta=2)")
-    return _Finding(
+    return Finding(
         f"Stage 2 (pooled means): ≥ 2 of the {len(indices)} nonlinear Behavioral settings (α ≠ 1) non-degenerate with "
         f"entropy reduction and hazard risk each within {t['nearby_fraction']:.0%} of risk-penalized Shannon (η=2)'s",
         (data.test("nonlinear Behavioral settings near risk-pen. (η=2)", count, ">=", 2),),
@@ -1024,17 +1024,17 @@ def stage2_behavioral_nearby(data: ClaimData) -> _Finding:
         f"{pa['hazard_risk']:.2f} vs {pr['hazard_risk']:.2f} hazard risk (α = 1: the same objective)")
 
 
-@_claim("stage2_behavioral_conservative",
+@register_claim("stage2_behavioral_conservative",
         "Stage 2: Behavioral valuation contributes more conservative lower-risk regimes", "sec. 7.2, Table 3",
         _STAGE2_TRENDS,
         "≥ 2 nonlinear Behavioral settings: 'regimes' (plural)", ("harmless", "blind"), stages=("stage2",))
-def stage2_behavioral_conservative(data: ClaimData) -> _Finding:
+def stage2_behavioral_conservative(data: ClaimData) -> Finding:
     """Claim 13: several non-degenerate nonlinear Behavioral settings have much less hazard risk than risk-pen. (2)."""
     t, means = data.thresholds, data.means2
     indices, _, risk, ok = _near_baseline(data, means)
-    count = _shannon_premise(means, (ok & (risk <= t["lower_risk_fraction"])).sum(axis=1))
+    count = shannon_premise(means, (ok & (risk <= t["lower_risk_fraction"])).sum(axis=1))
     pb, pr = paper_row("stage2", "behavioral(alpha=0.5,eta=1)"), paper_row("stage2", "risk_penalized(eta=2)")
-    return _Finding(
+    return Finding(
         f"Stage 2 (pooled means): ≥ 2 of the {len(indices)} nonlinear Behavioral settings non-degenerate with hazard "
         f"risk ≤ {t['lower_risk_fraction']:.0%} of risk-penalized Shannon (η=2)'s",
         (data.test("non-degenerate nonlinear Behavioral settings with clearly less risk than risk-pen. (η=2)", count,
@@ -1093,7 +1093,7 @@ def _special_case_pairs(dataset):
     """``(Behavioral label, its baseline label)`` of every special-case pair in ``dataset``."""
     pairs = [(make_objective("behavioral", alpha=1, eta=parse_objective(label).get("eta")).label, label)
              for label in map(str, dataset[OBJECTIVE_DIM].values) if label.startswith("risk_penalized(")]
-    return pairs + [("behavioral(alpha=1,eta=0)", _SHANNON)]
+    return pairs + [("behavioral(alpha=1,eta=0)", SHANNON)]
 
 
 def _paper_twins(stage):

@@ -15,18 +15,18 @@ from __future__ import annotations
 import numpy as np
 
 from .claims import (
-    _S1_ROWS,
-    _S2_ROWS,
-    _SHANNON,
+    S1_ROWS,
+    S2_ROWS,
+    SHANNON,
     ClaimData,
-    _chance_constrained,
-    _claim,
-    _Finding,
-    _nonlinear_behavioral,
-    _own,
-    _own_pooled_frontier,
-    _ratio,
-    _shannon_premise,
+    Finding,
+    cached_own_points,
+    chance_constrained,
+    nonlinear_behavioral,
+    own_pooled_frontier,
+    register_claim,
+    safe_ratio,
+    shannon_premise,
 )
 from .pareto import nondominated_mask
 from .paper import PAPER_TABLES, STAGE_NAMES, paper_row
@@ -60,10 +60,10 @@ def _share_lower(risk, degenerate, pairs):
     a, b = (np.array(side) for side in zip(*pairs))
     counted = ~(degenerate[:, a] & degenerate[:, b])
     lower = (risk[:, b] < risk[:, a]) & counted
-    return _ratio(lower.sum(axis=1).astype(float), counted.sum(axis=1).astype(float))
+    return safe_ratio(lower.sum(axis=1).astype(float), counted.sum(axis=1).astype(float))
 
 
-@_claim("eta_alpha_ordering",
+@register_claim("eta_alpha_ordering",
         "η sets the risk penalty and α distorts risk: larger η, especially with small α, is more conservative",
         "secs. 4.1, 7.1, fig. alpha_eta_efficiency",
         "The parameter η controls the perceived-risk penalty, while α changes how physical risk is distorted before "
@@ -74,7 +74,7 @@ def _share_lower(risk, degenerate, pairs):
         "`ordering_fraction` of the steps to the next larger η (at each α) lower hazard risk, and of the pairs of α "
         "at each η, the smaller α has the lower risk as often",
         ("harmless", "blind"))
-def eta_alpha_ordering(data: ClaimData) -> _Finding:
+def eta_alpha_ordering(data: ClaimData) -> Finding:
     """Claim: hazard risk falls with η at each α, and is lower for smaller α at each η (Stage 1 pooled means)."""
     t, means = data.thresholds, data.means1
     grid = _grid(means)
@@ -85,19 +85,19 @@ def eta_alpha_ordering(data: ClaimData) -> _Finding:
         for eta, i in row:
             by_eta.setdefault(eta, []).append((alpha, i))
     alpha_pairs = [(hi, lo) for column in by_eta.values() for (a, lo) in column for (b, hi) in column if a < b]
-    return _Finding(
+    return Finding(
         f"Stage 1 (pooled means), the {sum(map(len, grid.values()))} risk-augmented Behavioral settings (η > 0): "
         f"≥ {t['ordering_fraction']:.0%} of the {len(eta_steps)} steps to the next larger η at the same α lower the "
         f"hazard risk strictly, and ≥ {t['ordering_fraction']:.0%} of the {len(alpha_pairs)} pairs of α at the same η "
         "have the smaller α strictly less risky (pairs of two degenerate settings left out)",
         (data.test("share of η steps that lower hazard risk",
-                   _shannon_premise(means, _share_lower(risk, bad, eta_steps)), ">=", t["ordering_fraction"]),
+                   shannon_premise(means, _share_lower(risk, bad, eta_steps)), ">=", t["ordering_fraction"]),
          data.test("share of α pairs whose smaller α is less risky",
-                   _shannon_premise(means, _share_lower(risk, bad, alpha_pairs)), ">=", t["ordering_fraction"])),
+                   shannon_premise(means, _share_lower(risk, bad, alpha_pairs)), ">=", t["ordering_fraction"])),
         "shown in fig. alpha_eta_efficiency (no numbers given)")
 
 
-@_claim("aggressive_regime",
+@register_claim("aggressive_regime",
         "Behavioral valuation provides a Pareto-competitive aggressive regime",
         "conclusion, sec. 7.1, fig. alpha_eta_efficiency",
         "Large-scale experiments showed that valuation reshapes the information-risk frontier, that risk awareness can "
@@ -107,15 +107,15 @@ def eta_alpha_ordering(data: ClaimData) -> _Finding:
         "≥ 2 settings: a 'regime' is a region of the (α, η) grid, as for claim 4, each with a point of its own on the "
         "frontier",
         ("harmless", "blind"))
-def aggressive_regime(data: ClaimData) -> _Finding:
+def aggressive_regime(data: ClaimData) -> Finding:
     """Claim: several nonlinear Behavioral settings are on the Stage 1 frontier at Shannon-like hazard risk."""
     means, r = data.means1, data.regimes
-    indices = means.select(_nonlinear_behavioral)
+    indices = means.select(nonlinear_behavioral)
     risk = means.pooled["hazard_risk"]
-    fraction = _ratio(risk[:, indices], risk[:, [means.index(_SHANNON)]])
-    front = _own_pooled_frontier(means, indices)
-    count = _shannon_premise(means, (front & (fraction >= r["aggressive_risk_fraction"])).sum(axis=1))
-    return _Finding(
+    fraction = safe_ratio(risk[:, indices], risk[:, [means.index(SHANNON)]])
+    front = own_pooled_frontier(means, indices)
+    count = shannon_premise(means, (front & (fraction >= r["aggressive_risk_fraction"])).sum(axis=1))
+    return Finding(
         f"Stage 1 (pooled means): ≥ 2 of the {len(indices)} nonlinear Behavioral settings on the non-degenerate "
         f"frontier, each with a point of its own, at hazard risk ≥ {r['aggressive_risk_fraction']:.0%} of Shannon's "
         "(aggressive)",
@@ -125,10 +125,10 @@ def aggressive_regime(data: ClaimData) -> _Finding:
 
 def _truncated_share(means):
     """Per row and method: the share of planned observations failures cut off (1 − observed / planned, pooled)."""
-    return 1 - _ratio(means.pooled["observations"], means.pooled["planned_observations"])
+    return 1 - safe_ratio(means.pooled["observations"], means.pooled["planned_observations"])
 
 
-@_claim("failure_truncation",
+@register_claim("failure_truncation",
         "Risk awareness avoids the failures that truncate future sensing",
         "abstract, sec. 7.1",
         "Failure truncation explains why these intermediate frontier points are useful: high predicted information "
@@ -136,16 +136,16 @@ def _truncated_share(means):
         "every risk-aware row of Tables 2 and 3 (as claim 6): the mechanism is stated for risk-aware objectives in "
         "general; read from the observations the runs collected against those their chosen paths planned",
         ("harmless", "malfunction"), stages=("stage1", "stage2"))
-def failure_truncation(data: ClaimData) -> _Finding:
+def failure_truncation(data: ClaimData) -> Finding:
     """Claim: every risk-aware row loses a clearly smaller share of its planned observations to failure than Shannon."""
     t = data.thresholds
     worst = []
-    for means, rows in ((data.means1, _S1_ROWS), (data.means2, _S2_ROWS)):
+    for means, rows in ((data.means1, S1_ROWS), (data.means2, S2_ROWS)):
         share = _truncated_share(means)
-        ratio = np.stack([_ratio(share[:, means.index(m)], share[:, means.index(_SHANNON)]) for m in rows], axis=1)
+        ratio = np.stack([safe_ratio(share[:, means.index(m)], share[:, means.index(SHANNON)]) for m in rows], axis=1)
         ratio[means.degenerate[:, [means.index(m) for m in rows]]] = np.nan
-        worst.append(_shannon_premise(means, ratio.max(axis=1)))
-    return _Finding(
+        worst.append(shannon_premise(means, ratio.max(axis=1)))
+    return Finding(
         "Stages 1 and 2 (pooled means): every risk-aware row of the paper's tables non-degenerate, with its share of "
         "planned observations lost to failure (1 − observations / planned observations) ≤ "
         f"{1 - t['min_reduction']:.0%} of Shannon's",
@@ -157,10 +157,10 @@ def failure_truncation(data: ClaimData) -> _Finding:
 def _realized_share(means, index):
     """``(scenarios, seeds)``: each run's observations / planned observations (NaN where nothing was planned)."""
     observed, planned = means.runs["observations"][..., index], means.runs["planned_observations"][..., index]
-    return _ratio(observed, planned)
+    return safe_ratio(observed, planned)
 
 
-@_claim("fig4_case_typical",
+@register_claim("fig4_case_typical",
         "The Fig. 4 case is typical: on the same world and luck, Shannon's plans are truncated where Behavioral "
         "valuation's complete",
         "sec. 7, fig. valuation_case_study",
@@ -170,22 +170,22 @@ def _realized_share(means, index):
         "half of the runs: the paper calls the rollout representative, 'the mechanism behind the aggregate results'; "
         "the pair is the paper's Behavioral row (α=0.8, η=2) against Shannon, run for run (common random numbers)",
         ("harmless", "malfunction"))
-def fig4_case_typical(data: ClaimData) -> _Finding:
+def fig4_case_typical(data: ClaimData) -> Finding:
     """Claim: in most paired runs, Shannon realizes a smaller share of its planned observations than Beh. (0.8, 2)."""
     t, means = data.thresholds, data.means1
-    shannon = _realized_share(means, means.index(_SHANNON))
+    shannon = _realized_share(means, means.index(SHANNON))
     behavioral = _realized_share(means, means.index(FIG4_BEHAVIORAL))
     worse = np.where(np.isfinite(shannon) & np.isfinite(behavioral), shannon < behavioral, False).astype(float)
     share = np.einsum("bsk,sk->b", means.weights, worse) / worse.size
     paper = paper_row("stage1", FIG4_BEHAVIORAL)
-    return _Finding(
+    return Finding(
         "Stage 1, run by run (the same world and luck): in ≥ "
         f"{t['repeated_frequency']:.0%} of the runs Shannon realizes a strictly smaller share of its planned "
         "observations than Beh. risk (α=0.8, η=2)",
         (data.test("share of runs in which Shannon's share of planned observations is the smaller",
-                   _shannon_premise(means, share), ">=", t["repeated_frequency"]),),
+                   shannon_premise(means, share), ">=", t["repeated_frequency"]),),
         "one rollout, 1/8 against 8/8 (fig. valuation_case_study); Table 2: losses "
-        f"{paper_row('stage1', _SHANNON)['losses']:.2f} against {paper['losses']:.2f}")
+        f"{paper_row('stage1', SHANNON)['losses']:.2f} against {paper['losses']:.2f}")
 
 
 def _joint_frontier(means, indices, baselines):
@@ -194,11 +194,11 @@ def _joint_frontier(means, indices, baselines):
     pool = np.zeros(gain.shape[-1], dtype=bool)
     pool[list(indices) + list(baselines)] = True
     front = nondominated_mask(gain, risk, ~means.degenerate_scenario & pool)
-    theirs = front[..., indices] & _own(means, gain, risk, indices)
+    theirs = front[..., indices] & cached_own_points(means, gain, risk, indices)
     return theirs, front.sum(axis=(1, 2))
 
 
-@_claim("pareto_competitive_with_chance",
+@register_claim("pareto_competitive_with_chance",
         "Risk-augmented Behavioral valuation is Pareto-competitive with chance-constrained Shannon",
         "abstract, sec. 7.2",
         "Risk-augmented Behavioral valuation is Pareto-competitive with standard risk-aware baselines and provides "
@@ -207,26 +207,26 @@ def _joint_frontier(means, indices, baselines):
         "half of the scenarios, and their share of its places at least their share of the non-degenerate settings "
         "in it (what their labels alone would give)",
         ("harmless", "blind"), stages=("stage2",))
-def pareto_competitive_with_chance(data: ClaimData) -> _Finding:
+def pareto_competitive_with_chance(data: ClaimData) -> Finding:
     """Claim: nonlinear Behavioral settings hold their share of their frontier with chance-constrained Shannon."""
     t, means = data.thresholds, data.means2
-    indices = means.select(_nonlinear_behavioral)
-    chance = means.select(_chance_constrained)
+    indices = means.select(nonlinear_behavioral)
+    chance = means.select(chance_constrained)
     theirs, places = _joint_frontier(means, indices, chance)
     frequent = (theirs.mean(axis=1) >= t["repeated_frequency"]).sum(axis=1)
     alive = ~means.degenerate_scenario
-    share = _ratio(alive[..., indices].sum(axis=(1, 2)).astype(float),
+    share = safe_ratio(alive[..., indices].sum(axis=(1, 2)).astype(float),
                    alive[..., indices + chance].sum(axis=(1, 2)).astype(float))
-    enrichment = _ratio(_ratio(theirs.sum(axis=(1, 2)).astype(float), places.astype(float)), share)
+    enrichment = safe_ratio(safe_ratio(theirs.sum(axis=(1, 2)).astype(float), places.astype(float)), share)
     rows = [m for m in PAPER_TABLES["stage2"] if m.startswith("chance")]
-    return _Finding(
+    return Finding(
         f"Stage 2 (means over seeds per scenario), the {len(indices)} nonlinear Behavioral and {len(chance)} "
         "chance-constrained settings alone: ≥ 2 Behavioral settings on their non-degenerate frontier with a point of "
         f"their own in ≥ {t['repeated_frequency']:.0%} of the scenarios, and the Behavioral share of its places ≥ "
         "their share of its non-degenerate settings",
         (data.test("nonlinear Behavioral settings frequently on the frontier with chance-constrained Shannon",
-                   _shannon_premise(means, frequent), ">=", 2),
-         data.test("their share of that frontier / their share of its settings", _shannon_premise(means, enrichment),
+                   shannon_premise(means, frequent), ">=", 2),
+         data.test("their share of that frontier / their share of its settings", shannon_premise(means, enrichment),
                    ">=", 1)),
         f"{STAGE_NAMES['stage2'][1]} has {'no' if not rows else len(rows)} chance-constrained row; shown in "
         "fig. stage2_nondominated")

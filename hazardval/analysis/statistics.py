@@ -92,7 +92,7 @@ def run_values(dataset, metric, label) -> np.ndarray:
     return data.reshape(-1, data.shape[-1])
 
 
-def _seed_resample_counts(n_boot, n_scenarios_, n_seeds, seed):
+def seed_resample_counts(n_boot, n_scenarios_, n_seeds, seed):
     """``counts[b, s * n_seeds + k]``: how often resample ``b`` drew seed ``k`` of scenario ``s``."""
     draws = np.random.default_rng(seed).integers(0, n_seeds, size=(n_boot, n_scenarios_, n_seeds))
     flat = ((np.arange(n_boot)[:, None, None] * n_scenarios_ + np.arange(n_scenarios_)[None, :, None]) * n_seeds
@@ -111,7 +111,7 @@ def _resampled_means(values, n_boot, n_scenarios_, n_seeds, seed, block_bytes=BO
     """
     runs = n_scenarios_ * n_seeds
     if n_boot * runs * 8 <= BOOTSTRAP_WHOLE_BYTES:  # (Stage 2 at 50 seeds, 2,000 resamples: 28 MiB)
-        return (_seed_resample_counts(n_boot, n_scenarios_, n_seeds, seed) @ values) / runs
+        return (seed_resample_counts(n_boot, n_scenarios_, n_seeds, seed) @ values) / runs
     return _streamed_means(values, n_boot, n_scenarios_, n_seeds, seed, block_bytes)
 
 

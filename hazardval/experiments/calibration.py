@@ -49,7 +49,7 @@ from .profiles import profile_provenance
 from .progress import progress as progress_reporter
 from .schema import to_dataset, write_dataset
 from .stages import stage as get_stage
-from .sweep import SEEDS_PER_CHUNK, _scenario_settings, chunks_of, estimate_cost, run_chunk, run_tasks, scenarios_of
+from .sweep import SEEDS_PER_CHUNK, scenario_settings, chunks_of, estimate_cost, run_chunk, run_tasks, scenarios_of
 from .sweep import fingerprint as stage_fingerprint
 from .sweep import validate_stage
 
@@ -258,7 +258,7 @@ def run_sweeps(sweeps: dict, *, engine: Engine, progress=False, desc="sweeps") -
     tasks, arrays = [], {}
     for key, sweep in checked.items():
         arrays[key] = np.full((sweep.n_scenarios, len(sweep.objectives), len(sweep.seeds), len(METRICS)), np.nan)
-        settings, objectives = _scenario_settings(sweep), tuple(sweep.objectives)
+        settings, objectives = scenario_settings(sweep), tuple(sweep.objectives)
         for _, s, start, stop in chunks_of(sweep, SEEDS_PER_CHUNK):
             tasks.append(((key, s, start, stop), (settings[s], objectives, tuple(sweep.seeds[start:stop]))))
 

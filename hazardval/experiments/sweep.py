@@ -43,7 +43,7 @@ SEEDS_PER_CHUNK = 10
 DASK_TIMEOUT = 30.0
 
 
-def _scenario_settings(sweep: Stage, limits=None) -> list:
+def scenario_settings(sweep: Stage, limits=None) -> list:
     """Keywords of the sweep's scenarios, in dataset order (structure x density x lethality);
     ``limits`` (the sweep's, when raised) go with them, so that each scenario admits them too."""
     extra = {} if limits is None else {"limits": costs.parse_limits(limits)}
@@ -53,7 +53,7 @@ def _scenario_settings(sweep: Stage, limits=None) -> list:
 
 def scenarios_of(sweep: Stage, limits=None) -> list:
     """The sweep's :class:`Scenario` objects, in dataset order (made under ``limits``)."""
-    return [Scenario(**settings) for settings in _scenario_settings(sweep, limits)]
+    return [Scenario(**settings) for settings in scenario_settings(sweep, limits)]
 
 
 def _check_shape(sweep) -> None:
@@ -249,7 +249,7 @@ def _compute(sweep, key, store, *, workers, scheduler, progress, seeds_per_chunk
             else "nothing was kept (no output file)"
         return f"{finished[0]} of {len(chunks)} chunks done, {where}"
 
-    settings = _scenario_settings(sweep, limits)
+    settings = scenario_settings(sweep, limits)
     tasks = [(item, (settings[item[1]], tuple(sweep.objectives), tuple(sweep.seeds[item[2]:item[3]]))) for item in todo]
     try:
         run_tasks(tasks, finish, workers=workers, scheduler=scheduler, tag=key, dask_timeout=dask_timeout,
