@@ -4,7 +4,8 @@
 - every exception class the package defines derives from :class:`hazardval.HazardvalError`;
   input errors are ValueErrors, I/O, cluster and build errors are not;
 - ``import hazardval`` loads neither pandas, xarray, dask nor the analysis and book
-  layers, and the core runs without dask (slow tier: fresh interpreters).
+  layers, nor needs PyYAML (only the book imports it), and the core runs without dask's
+  cluster (slow tier: fresh interpreters).
 """
 
 from __future__ import annotations
@@ -13,9 +14,11 @@ import importlib
 import inspect
 import json
 import pkgutil
+import re
 import subprocess
 import sys
 import textwrap
+import tomllib
 from pathlib import Path
 
 import pandas as pd
@@ -174,10 +177,21 @@ def _fresh(code):
     return result.stdout
 
 
+def test_only_the_book_imports_pyyaml():
+    # PyYAML is the extra [book]'s (the _toc.yml, CITATION.cff); dask, a core dependency, requires it itself.
+    importers = sorted(str(p.relative_to(REPO)) for p in (REPO / "hazardval").rglob("*.py")
+                       if re.search(r"^\s*(import yaml|from yaml )", p.read_text(encoding="utf-8"), re.M))
+    assert importers and all(p.startswith("hazardval/book/") for p in importers), importers
+    extras = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
+    assert not any(d.lower().startswith("pyyaml") for d in extras["dependencies"])
+    assert any(d.lower().startswith("pyyaml") for d in extras["optional-dependencies"]["book"])
+
+
 @pytest.mark.slow  # a fresh interpreter
 def test_import_hazardval_is_light():
     out = _fresh("""
         import json, sys
+        sys.modules["yaml"] = None  # PyYAML not installed: importing it raises ImportError
         import hazardval as hv
         heavy = ("pandas", "xarray", "dask", "distributed", "hazardval.analysis", "hazardval.book",
                  "hazardval.experiments")
