@@ -7,7 +7,6 @@ Errors in arguments print one line naming the argument and exit with status 2; s
 from __future__ import annotations
 
 import functools
-import json
 import shlex
 import sys
 import time

@@ -21,7 +21,6 @@ import textwrap
 import tomllib
 from pathlib import Path
 
-import pandas as pd
 import pytest
 
 import hazardval as hv
