@@ -11,7 +11,6 @@ import numpy as np
 import pandas as pd
 from numba import njit
 
-from .._deprecated import renamed, renamed_keywords
 from ..errors import InputError
 from ..experiments.cost import BOOTSTRAP_BLOCK_BYTES, BOOTSTRAP_WHOLE_BYTES
 from ..experiments.schema import OBJECTIVE_DIM, SCENARIO_DIMS, scenario_parameters
@@ -35,9 +34,6 @@ def objective_labels(dataset, objectives=None) -> list:
     if missing:
         raise InputError(f"objectives must be in the dataset; missing {', '.join(missing)}")
     return labels
-
-
-method_labels = renamed(objective_labels, "method_labels")
 
 
 def n_scenarios(dataset) -> int:
@@ -96,7 +92,7 @@ def run_values(dataset, metric, label) -> np.ndarray:
     return data.reshape(-1, data.shape[-1])
 
 
-def _seed_resample_counts(n_boot, n_scenarios_, n_seeds, seed):
+def seed_resample_counts(n_boot, n_scenarios_, n_seeds, seed):
     """``counts[b, s * n_seeds + k]``: how often resample ``b`` drew seed ``k`` of scenario ``s``."""
     draws = np.random.default_rng(seed).integers(0, n_seeds, size=(n_boot, n_scenarios_, n_seeds))
     flat = ((np.arange(n_boot)[:, None, None] * n_scenarios_ + np.arange(n_scenarios_)[None, :, None]) * n_seeds
@@ -115,7 +111,7 @@ def _resampled_means(values, n_boot, n_scenarios_, n_seeds, seed, block_bytes=BO
     """
     runs = n_scenarios_ * n_seeds
     if n_boot * runs * 8 <= BOOTSTRAP_WHOLE_BYTES:  # (Stage 2 at 50 seeds, 2,000 resamples: 28 MiB)
-        return (_seed_resample_counts(n_boot, n_scenarios_, n_seeds, seed) @ values) / runs
+        return (seed_resample_counts(n_boot, n_scenarios_, n_seeds, seed) @ values) / runs
     return _streamed_means(values, n_boot, n_scenarios_, n_seeds, seed, block_bytes)
 
 
@@ -146,7 +142,6 @@ def _draw_sums(draws, values, out):
                     out[b, j] += values[row, j]
 
 
-@renamed_keywords(methods="objectives")
 def aggregate(dataset, objectives=None, metrics=PAPER_COLUMNS, *, confidence=0.95, n_boot=2000, seed=0):
     """Means over all runs (scenarios x seeds) per objective with bootstrap confidence intervals.
 
@@ -226,7 +221,7 @@ def pooled(dataset):
     """Means over all runs (every scenario and seed) as a one-scenario, one-seed dataset.
 
     The analysis functions (:func:`~hazardval.analysis.degenerate`,
-    :func:`~hazardval.analysis.nondominated`) then apply to the pooled means.
+    :func:`~hazardval.analysis.frontier_membership`) then apply to the pooled means.
     """
     dims = (*SCENARIO_DIMS, "seed")
     means = dataset.mean(dims, keep_attrs=True)

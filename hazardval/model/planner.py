@@ -86,8 +86,6 @@ SCRATCH_TYPE = types.NamedUniTuple(F1, 3, PlanScratch)
 #: per-cell gain it values (Behavioral with Prelec ``alpha``, ``beta``, or Shannon).
 BoundObjective = namedtuple("BoundObjective", "params penalty behavioral alpha beta")
 BOUND_OBJECTIVE_TYPE = types.NamedTuple((F1, RF1, types.boolean, types.float64, types.float64), BoundObjective)
-# The name before the rename: numba cache indexes written before it unpickle it (then recompile).
-Valuation = BoundObjective
 
 
 @dataclass(frozen=True)
@@ -349,11 +347,6 @@ def bind_objective(objective, scenario=None) -> BoundObjective:
     behavioral, alpha, beta = chosen.gain_kind
     # params stays writable: the score's compiled signature takes a plain array (a fresh copy here).
     return BoundObjective(params, _penalty(chosen.spec, tuple(params.tolist())), bool(behavioral), float(alpha), float(beta))
-
-
-def penalty_table(objective, scenario=None) -> np.ndarray:
-    """The tabulated penalty of an objective (see :func:`bind_objective`); read-only."""
-    return bind_objective(objective, scenario).penalty
 
 
 def plan_scratch(template: Template) -> PlanScratch:
