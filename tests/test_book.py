@@ -86,7 +86,7 @@ def test_quick_book_pdf_holds_every_figure_and_table(quick_book):
     for numbers in NUMBERS.values():
         for number in numbers:
             assert f"{number}." in text, number
-    assert 15 <= len(reader.pages) <= 35
+    assert 15 <= len(reader.pages) <= 45  # the claims chapter grew with its null models and controls
     assert 'href="hazardval-supplement.pdf"' in (html / "intro.html").read_text()
 
 
