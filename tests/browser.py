@@ -592,3 +592,87 @@ def control_changes_chart(html_dir, page, chart_id, selector, index, value, widt
         time.sleep(1.0)
         after = driver.execute_script(_CHART_TEXT_JS, chart_id)
     return before, after
+
+
+# --- the first screen and the tables' widths ------------------------------------------------
+
+_FIRST_SCREEN_JS = r"""
+const top = el => el.getBoundingClientRect().top + window.scrollY;
+const charts = [...document.querySelectorAll('.hazardval-vega')].filter(el => el.querySelector('svg.marks, canvas.marks'));
+const first = charts.length ? charts[0] : null;
+const main = document.querySelector('article.bd-article, main, body');
+const column = main.getBoundingClientRect().width;
+const tables = [...document.querySelectorAll('div.hazardval-table-box, div.cell_output table, article table')]
+  .filter(el => el.tagName !== 'TABLE' || !el.closest('div.hazardval-table-box'))
+  .map(el => {
+    const table = el.tagName === 'TABLE' ? el : el.querySelector('table');
+    if (!table) return null;
+    const box = el.getBoundingClientRect(), t = table.getBoundingClientRect();
+    let caption = '', p = el.previousElementSibling;
+    if (p) caption = p.innerText.slice(0, 60);
+    const scroller = el.tagName === 'TABLE' ? null : el;
+    const scrolls = scroller ? scroller.scrollWidth > scroller.clientWidth + 1 : false;
+    const overflowX = scroller ? getComputedStyle(scroller).overflowX : 'visible';
+    const cell = table.querySelector('tbody tr td:first-child, tbody tr th:first-child');
+    const sticky = cell ? getComputedStyle(cell).position === 'sticky' : false;
+    return {caption: caption, table: Math.round(t.width), box: Math.round(box.width), column: Math.round(column),
+            right: Math.round(t.right), column_right: Math.round(main.getBoundingClientRect().right),
+            scrolls: scrolls, overflow: overflowX, sticky: sticky};
+  }).filter(x => x);
+return {first_chart_top: first ? Math.round(top(first)) : null, first_chart: first ? first.id : null,
+        tables: tables, column: Math.round(column)};
+"""
+
+
+def layout_view(html_dir, pages, width=1400, height=900) -> dict:
+    """Per page at one window width: the top offset (CSS px from the page's top) of the first
+    drawn chart, and every table's width against its box and the column.
+
+    Returns
+    -------
+    dict
+        ``{page: {"first_chart_top": int or None, "first_chart": id, "column": px,
+        "tables": [{"caption", "table", "box", "column", "scrolls", "overflow", "sticky"}, ...]}}``.
+    """
+    found = {}
+    with serve_directory(html_dir) as base, chromium_driver(width=width, height=height) as driver:
+        for page in pages:
+            driver.set_window_size(width, height)
+            driver.get(base + page)
+            _settle(driver)
+            found[page] = driver.execute_script(_FIRST_SCREEN_JS)
+    return found
+
+
+def screenshots(html_dir, pages, shots_dir, widths=(1400, 390), height=900, segment=None) -> list[Path]:
+    """PNGs of ``pages`` at each width: the whole page (``<page>@<width>.png``), or with
+    ``segment`` (px) the page in consecutive screens of that height (``<page>@<width>-<k>.png``)."""
+    shots = Path(shots_dir)
+    shots.mkdir(parents=True, exist_ok=True)
+    written = []
+    with serve_directory(html_dir) as base, chromium_driver(width=widths[0], height=height) as driver:
+        for width in widths:
+            for page in pages:
+                driver.set_window_size(width, height)
+                driver.get(base + page)
+                _settle(driver)
+                full = int(driver.execute_script("return Math.max(document.body.scrollHeight, "
+                                                 "document.documentElement.scrollHeight);"))
+                name = Path(page).with_suffix("").as_posix().replace("/", "__")
+                if segment:
+                    driver.set_window_size(width, segment)
+                    time.sleep(0.8)
+                    inner = int(driver.execute_script("return window.innerHeight;"))
+                    for k, y in enumerate(range(0, full, inner)):
+                        driver.execute_script("window.scrollTo(0, arguments[0]);", y)
+                        time.sleep(0.3)
+                        shot = shots / f"{name}@{width}-{k}.png"
+                        driver.save_screenshot(str(shot))
+                        written.append(shot)
+                    continue
+                driver.set_window_size(width, min(max(full + 100, 600), 16000))
+                time.sleep(0.8)
+                shot = shots / f"{name}@{width}.png"
+                driver.save_screenshot(str(shot))
+                written.append(shot)
+    return written

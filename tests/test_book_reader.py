@@ -155,11 +155,13 @@ def test_computed_sentences_match_their_tables(reader):
     case = pages["02_case_study.html"]
     claimed = re.findall(r"(Shannon|Beh\. risk \([^)]*\)) observed (\d+/\d+) planned cells", case.text)
     assert len(claimed) == 2
+    # One column per objective (by the paper's names), one row per quantity.
     header, *rows = _table(case, "The two plans")
-    observed = {r[0]: r[header.index("observations")] for r in rows}
+    row = next(r for r in rows if r[0].startswith("observations"))
+    observed = dict(zip(header[1:], row[1:]))
     for name, k_of_n in claimed:
-        label = next(k for k in observed if k.startswith("shannon" if name == "Shannon" else "behavioral"))
-        assert observed[label] == k_of_n, (name, k_of_n, observed)
+        assert observed[name] == k_of_n, (name, k_of_n, observed)
+    assert not any("(alpha=" in cell for cell in header), header  # no raw objective label
 
 
 # --- the PDF supplement ------------------------------------------------------------------

@@ -131,15 +131,17 @@ def test_notebooks_run_in_order_and_write_their_datasets(tmp_path):
     out = nbformat.read(tmp_path / "03_stage1.ipynb", as_version=4)
     assert _outputs(out, "text/markdown").count("hazardval-vega") >= 2  # the frontier and the regime map (figures)
     assert "{download}`data/stage1.nc`" in "".join(c.source for c in out.cells if c.cell_type == "markdown")
-    text = _outputs(out, "text")
-    assert "272 runs = 2 scenario(s) x 68 objectives x 2 seeds, 40 deployments each" in text
+    text = _outputs(out, "text/plain")
+    assert "This build ran 272 runs: the clustered and frontier hazard structures at density 0.10" in text
+    assert "; the paper's 68 objectives (" in text and "; 2 seeds per scenario; 40 deployments of horizon" in text
     assert "never leave the base" in text
 
     # Stage 2.
     s2 = load_dataset(tmp_path / "data" / "stage2.nc")
     _check_dataset(s2, "stage2", seeds=1)
-    text = _outputs(nbformat.read(tmp_path / "04_stage2.ipynb", as_version=4), "text")
-    assert "720 runs = 36 scenario(s) x 20 objectives x 1 seeds" in text
+    text = _outputs(nbformat.read(tmp_path / "04_stage2.ipynb", as_version=4), "text/plain")
+    assert "This build ran 720 runs:" in text and "(36 scenarios); the paper's 20 objectives (" in text
+    assert "; 1 seed per scenario;" in text
 
     # The report: every claim tested, every setting stated, with the notebook's parameters.
     out = nbformat.read(tmp_path / "05_reproduction_report.ipynb", as_version=4)

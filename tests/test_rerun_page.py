@@ -27,8 +27,9 @@ import sweep_helpers as H
 REPO = Path(__file__).resolve().parents[1]
 RERUN = REPO / "book" / "rerun.md"
 #: What each question's page must then say (in its settings sentence).
-SAYS = {"density": "densities = [0.2]", "lethality": "lethalities = [0.9]", "seeds": "seeds = 7",
-        "horizon": "horizon = 8", "objective": "plus behavioral(alpha=0.7,eta=3)"}
+SAYS = {"density": "density: 0.20 (the paper: 0.10)", "lethality": "lethality: 0.90 (the paper: 0.50, 0.70, 0.90)",
+        "seeds": "seeds: 7 (the paper: 100)", "horizon": "planning horizon H: 8 (our default: 5)",
+        "objective": "It adds Beh. risk (α=0.7, η=3) to the paper's objectives."}
 
 
 def question_commands() -> dict:
@@ -85,7 +86,7 @@ def test_each_command_of_the_page_works_and_its_page_says_so(quick_book, capsys,
         assert f"running {other}" not in out
     page = quick_book / "book" / f"{name}.ipynb"
     assert provenance.page_failure(page) is None
-    sentence = next(line for line in _outputs(page).splitlines() if "with settings other than the paper's" in line)
+    sentence = next(line for line in _outputs(page).splitlines() if "It departs from the paper's" in line)
     assert SAYS[word] in sentence, sentence
     assert provenance.stale_pages(quick_book / "book", ["05_reproduction_report"]) == {}
 

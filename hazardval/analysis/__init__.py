@@ -43,7 +43,7 @@ from .claims import (
     implementation_checks,
     paper_claims,
 )
-from .comparison import compare_with_paper, format_comparison
+from .comparison import compare_with_paper, departures_from_paper, format_comparison
 from .frontier import (
     DEGENERACY_DEFAULTS,
     REGIME_DEFAULTS,
@@ -84,7 +84,7 @@ __all__ = [
     "SCENARIO_DIMS", "aggregate", "format_table", "n_scenarios", "objective_labels", "pooled",
     "recorded_parameters", "recorded_scenario", "run_values", "scenario_means",
     # comparison
-    "compare_with_paper", "format_comparison",
+    "compare_with_paper", "departures_from_paper", "format_comparison",
     # frontier
     "DEGENERACY_DEFAULTS", "REGIME_DEFAULTS", "SHANNON_LABELS", "behavioral_regimes", "degeneracy_thresholds",
     "degenerate", "family", "frontier_frequency", "frontier_membership", "noop_fraction", "nondominated",

@@ -74,3 +74,69 @@ def format_comparison(comparison, digits=2, confidence=0.95):
                 "Δ = ours − paper": f"{part['delta']:+.{digits}f}",
             })
     return pd.DataFrame(rows, index=pd.MultiIndex.from_tuples(index, names=["Objective", "Metric"]))
+
+
+def departures_from_paper(dataset, stage=None, *, include_seeds=False) -> list:
+    """The settings the paper states for a stage (its Table 1) that a sweep dataset does not share.
+
+    A comparison with the paper's Table 2 or 3 is like for like only when this is empty
+    (``include_seeds=False``): fewer seeds change the intervals, not what the numbers mean.
+
+    Parameters
+    ----------
+    dataset : xarray.Dataset
+        A Stage 1 or Stage 2 sweep.
+    stage : str, optional
+        ``stage1`` or ``stage2`` (default: the dataset's ``attrs['stage']``).
+    include_seeds : bool
+        Also list a seed count other than the paper's.
+
+    Returns
+    -------
+    list of dict
+        ``{"setting": words, "key": name, "paper": text, "ours": text}`` per departure, in
+        Table 1's order.
+    """
+    import json
+
+    from .paper import PAPER_SETTINGS
+
+    stage = stage or dataset.attrs.get("stage")
+    if stage not in PAPER_TABLES:
+        raise InputError(f"stage must be one of {', '.join(PAPER_TABLES)}; got {stage!r}")
+    design = PAPER_SETTINGS[stage]
+    params = json.loads(dataset.attrs.get("scenario_parameters", "{}"))
+    found = []
+
+    def values(items, digits=2):
+        return ", ".join(f"{float(v):.{digits}f}" for v in items)
+
+    def add(key, words_one, words_many, paper, ours):
+        if paper != ours:
+            found.append({"setting": words_many if "," in ours else words_one, "key": key, "paper": paper,
+                          "ours": ours})
+
+    grid = params.get("grid_size")
+    if grid is not None:
+        add("grid_size", "grid", "grid", f"{PAPER_SETTINGS['grid_size']}×{PAPER_SETTINGS['grid_size']}",
+            f"{int(grid)}×{int(grid)}")
+    structures = [str(s) for s in dataset["structure"].values]
+    names = design["structure_names"]
+    if names is not None:
+        add("structures", "hazard structure", "hazard structures", ", ".join(names), ", ".join(structures))
+    else:
+        add("structures", "hazard structures", "hazard structures", f"{design['structures']}", f"{len(structures)}")
+    add("densities", "density", "densities", values(design["densities"]), values(dataset["density"].values))
+    add("lethalities", "lethality", "lethalities", values(design["lethalities"]),
+        values(dataset["lethality"].values))
+    for key, words in (("p_tp", "sensor true-positive rate"), ("p_fp", "sensor false-positive rate"),
+                       ("malfunction", "malfunction probability")):
+        if key in params:
+            add(key, words, words, f"{PAPER_SETTINGS[key]:.2f}", f"{float(params[key]):.2f}")
+    deployments = params.get("deployments")
+    if deployments is not None:
+        add("deployments", "deployments per run", "deployments per run", f"{PAPER_SETTINGS['deployments']}",
+            f"{int(deployments)}")
+    if include_seeds:
+        add("seeds", "seeds", "seeds", f"{design['seeds']}", f"{dataset.sizes['seed']}")
+    return found

@@ -177,7 +177,21 @@ def comparison_cells(comparison):
     return cells
 
 
-def comparison_table(comparison, *, number, confidence=0.95):
+def departures_note(departures) -> str:
+    """The note beside Table 2 or 3 when this build's settings are not the paper's, e.g. "the
+    paper's numbers are for density 0.10; this build ran 0.20" (empty when they match)."""
+    if not departures:
+        return ""
+    paper = " and ".join(f"{d['setting']} {d['paper']}" for d in departures)
+    if len(departures) == 1:
+        ours = departures[0]["ours"]
+    else:
+        ours = " and ".join(f"{d['setting']} {d['ours']}" for d in departures)
+    return (f"the paper's numbers are for {paper}; this build ran {ours}, so the relative errors are not shown "
+            "(they compare like with like only at the paper's settings)")
+
+
+def comparison_table(comparison, *, number, confidence=0.95, dataset=None, n_boot=None):
     """Table 2 or 3, compact, from :func:`hazardval.analysis.compare_with_paper`.
 
     Parameters
@@ -188,6 +202,12 @@ def comparison_table(comparison, *, number, confidence=0.95):
         The paper's table.
     confidence : float
         Level of the intervals (for the caption).
+    dataset : xarray.Dataset, optional
+        The sweep the comparison comes from: when it departs from the settings the paper states
+        (:func:`hazardval.analysis.departures_from_paper`), a note beside the table says so and the
+        relative errors are left out.
+    n_boot : int, optional
+        Resamples of the intervals (stated beside the table).
 
     Returns
     -------
@@ -196,24 +216,36 @@ def comparison_table(comparison, *, number, confidence=0.95):
         interval on one line, the paper's number and the relative error in % below, the
         cell coloured by the size of that error.
     """
-    from ..analysis import COLUMN_TITLES, PAPER_COLUMNS
+    from ..analysis import COLUMN_TITLES, PAPER_COLUMNS, departures_from_paper
 
+    departures = departures_from_paper(dataset) if dataset is not None else []
     header = [["Method"] + [COLUMN_TITLES[m] for m in PAPER_COLUMNS]]
     body, errors = [], []
     for name, row in comparison_cells(comparison).items():
         cells = [name]
         for metric in PAPER_COLUMNS:
             ours, paper, error = row[metric]
+            if departures:
+                cells.append({"text": f"{ours}\npaper {paper}", "class": "compare"})
+                continue
             errors.append(error)
             shown = f"{error:+.0%}" if np.isfinite(error) else "—"
             cells.append({"text": f"{ours}\npaper {paper} · {shown}", "class": f"compare {error_class(error)}"})
         body.append(cells)
-    finite = np.abs(np.array([e for e in errors if np.isfinite(e)]))
-    bands = ", ".join(f"≤ {bound:.0%}" for bound, _ in ERROR_CLASSES)
-    notes = (f"Each cell: ours [{confidence:.0%} CI] over *paper · relative error* (ours − paper) / |paper|; "
-             f"colour by |relative error| ({bands}, more). Median |relative error| "
-             f"{np.median(finite):.0%} over {finite.size} cells; {int((finite <= 0.10).sum())} within 10%.\n\n"
-             f"{SHORT_LEGEND}")
+    within = "structure" if number == 2 else "scenario"
+    intervals = (f"{confidence:.0%} percentile-bootstrap intervals ({int(n_boot):,} resamples, each resampling the "
+                 f"seeds within every {within})" if n_boot else "stratified percentile-bootstrap intervals")
+    if departures:
+        notes = (f"Each cell: ours [{confidence:.0%} CI] over the paper's number. {SHORT_LEGEND}")
+        differs = f"**{departures_note(departures)}.** Our means over all runs with {intervals}."
+    else:
+        finite = np.abs(np.array([e for e in errors if np.isfinite(e)]))
+        bands = ", ".join(f"≤ {bound:.0%}" for bound, _ in ERROR_CLASSES)
+        notes = (f"Each cell: ours [{confidence:.0%} CI] over *paper · relative error* (ours − paper) / |paper|; "
+                 f"colour by |relative error| ({bands}, more). Median |relative error| "
+                 f"{np.median(finite):.0%} over {finite.size} cells; {int((finite <= 0.10).sum())} within 10%.\n\n"
+                 f"{SHORT_LEGEND}")
+        differs = (f"our means over all runs with {intervals} beside the paper's numbers (the paper reports means "
+                   "only).")
     return table(body, number=number, header=header, align=["left"] + ["right"] * len(PAPER_COLUMNS), notes=notes,
-                 differs="our means over all runs with stratified percentile-bootstrap intervals beside the paper's "
-                         "numbers (the paper reports means only).", name=f"table{number}", classes="compare-table")
+                 differs=differs, name=f"table{number}", classes="compare-table")

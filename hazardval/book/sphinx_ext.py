@@ -85,6 +85,51 @@ class FoldCodeCells(SphinxPostTransform):
                 hide = "Hide the settings"
             cell["hide_mode"] = "input"
             cell["prompt_show"], cell["prompt_hide"] = show, hide
+        move_settings_cells(self.document)
+
+
+def _settings_section(document):
+    """The page's first section whose title starts with "Settings" (None if it has none)."""
+    for section in document.findall(nodes.section):
+        title = section.next_node(nodes.title)
+        if title is not None and title.parent is section and title.astext().strip().startswith("Settings"):
+            return section
+    return None
+
+
+def move_settings_cells(document) -> int:
+    """Move the page's parameters cells (and papermill's injected one) into its Settings section.
+
+    They go at the end of the section's own text (before any subsection), in their order.
+    Only the display moves: the notebook, its execution and the PDF keep their order.
+
+    Returns
+    -------
+    int
+        The number of cells moved.
+    """
+    section = _settings_section(document)
+    if section is None:
+        return 0
+    cells = [c for c in document.findall(nodes.container)
+             if c.get("nb_element") == "cell_code" and set(c.get("classes", [])) & set(SETTINGS_TAGS)
+             and not _inside(c, section)]
+    if not cells:
+        return 0
+    position = next((i for i, child in enumerate(section.children) if isinstance(child, nodes.section)),
+                    len(section.children))
+    for offset, cell in enumerate(cells):
+        cell.parent.remove(cell)
+        section.insert(position + offset, cell)
+    return len(cells)
+
+
+def _inside(node, ancestor) -> bool:
+    while node is not None:
+        if node is ancestor:
+            return True
+        node = node.parent
+    return False
 
 
 def _on_build_finished(app, exc) -> None:

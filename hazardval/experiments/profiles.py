@@ -19,6 +19,8 @@ from pathlib import Path
 from ..errors import InputError
 
 PROFILES = ("spec", "calibrated")
+#: How the book's prose names each profile.
+PROFILE_WORDS = {"spec": "our defaults", "calibrated": "the calibrated settings"}
 
 
 @functools.lru_cache(maxsize=8)
@@ -51,12 +53,24 @@ def book_profile() -> str:
     return min(PROFILES, key=held_out_errors().get)  # the first of equals
 
 
-def profile_statement(profile=None) -> str:
-    """One paragraph for the top of a page: which profile it uses, why, and how to switch."""
-    chosen = profile or book_profile()
+def profile_statement(profile=None, *, chosen=None) -> str:
+    """One paragraph for a page: which reading of the unstated settings it uses, why, and how to
+    switch, the profiles named in the book's words (:data:`PROFILE_WORDS`).
+
+    Parameters
+    ----------
+    profile : str, optional
+        The profile a parameter chose (None: the book's, :func:`book_profile`).
+    chosen : str, optional
+        The profile the page's dataset records, when it is known (it wins over ``profile``).
+    """
+    used = chosen or profile or book_profile()
+    if used not in PROFILES:
+        raise InputError(f"profile must be one of {', '.join(map(repr, PROFILES))}; got {used!r}")
     errors = held_out_errors()
-    other = next(name for name in PROFILES if name != chosen)
-    why = (f"the book's choice: it fits the held-out Table 3 best ({chosen} {errors[chosen]:.1%} mean relative error, "
-           f"{other} {errors[other]:.1%}; see the calibration chapter)") if profile is None else "set by the parameter"
-    return (f"Profile: {chosen} ({why}). The other profile is one parameter away: "
-            f"profile = \"{other}\", e.g. hazardval reproduce --profile {other}.")
+    other = next(name for name in PROFILES if name != used)
+    why = (f"the book's choice: they fit the held-out Table 3 best, mean relative error {errors[used]:.1%} "
+           f"against {errors[other]:.1%} for {PROFILE_WORDS[other]}; see the calibration chapter"
+           ) if profile is None and used == book_profile() else "set by the page's parameter"
+    return (f"The settings the paper leaves unstated are {PROFILE_WORDS[used]} ({why}). "
+            f"To use {PROFILE_WORDS[other]} instead: `hazardval reproduce --profile {other}`.")
