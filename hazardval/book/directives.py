@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import html
 import json
+import re
 from pathlib import Path
 
 from docutils import nodes
@@ -46,12 +47,66 @@ def _cell(text, directive):
     return lines, int(cols), int(rows), classes
 
 
-def _row(cells, directive, align):
+#: Cell texts that are verdicts, and their class (a coloured grid in the HTML).
+VERDICTS = (("holds", "verdict-holds"), ("✓", "verdict-holds"), ("fails", "verdict-fails"),
+            ("✗", "verdict-fails"), ("does not hold", "verdict-fails"), ("?", "verdict-undecided"),
+            ("undecid", "verdict-undecided"))
+
+
+def verdict_class(text) -> str:
+    """The CSS class of a cell whose text is a verdict ("holds", "fails (...)", "undecidable",
+    "✓", "✗"), else ""."""
+    text = str(text).strip().lower()
+    for word, name in VERDICTS:
+        if text == word or text.startswith(word + " (") or (word == "undecid" and text.startswith(word)
+                                                             and len(text) < 40):
+            return name
+    return ""
+
+
+def many_short_columns(body, columns) -> bool:
+    """A table of many columns holding short values (a grid): its headers are set upright."""
+    cells = [c if not isinstance(c, (dict, list)) else (c.get("text", "") if isinstance(c, dict) else c[0])
+             for row in body for c in row[1:]]
+    if columns < 10 or not cells:
+        return False
+    return sorted(len(str(c)) for c in cells)[len(cells) // 2] <= 3
+
+
+#: Where a long header word may break (after these characters, outside math and code).
+_BREAK_AFTER = re.compile(r"(?<=[_=/])(?=\w)")
+_LONG_WORD = re.compile(r"\S{13,}")
+
+
+def breakable(text: str) -> str:
+    """``text`` with a zero-width break opportunity after ``_``, ``=`` and ``/`` inside words of
+    13 characters or more (a header such as ``hazard_strikes=every_visit`` then wraps), outside
+    ``$math$`` and ```code```."""
+    parts = re.split(r"(\$[^$]*\$|`[^`]*`)", str(text))
+    return "".join(p if p[:1] in ("$", "`") else _LONG_WORD.sub(lambda m: _BREAK_AFTER.sub("\u200b", m.group(0)), p)
+                   for p in parts)
+
+
+def _header_cell(cell):
+    """A cell (text, list or dict) with :func:`breakable` text."""
+    if isinstance(cell, dict):
+        return {**cell, "text": breakable(cell.get("text", ""))}
+    if isinstance(cell, list):
+        return [breakable(cell[0])] + list(cell[1:])
+    return breakable(cell)
+
+
+def _row(cells, directive, align, header=False):
     row = nodes.row()
     column = 0
     for text in cells:
+        text = _header_cell(text)  # long words may break after _ = / (headers and body alike)
         lines, cols, rows, classes = _cell(text, directive)
-        entry = nodes.entry(classes=classes)
+        plain = str(text.get("text", "") if isinstance(text, dict) else (text[0] if isinstance(text, list) else text))
+        verdict = verdict_class(plain)
+        # A token too long to break at a word boundary (a commit hash) may break anywhere in its cell.
+        long = ["long-token"] if re.search(r"[^\s\u200b]{30,}", re.sub(r"\$[^$]*\$", "", plain)) else []
+        entry = nodes.entry(classes=classes + ([verdict] if verdict else []) + long)
         if cols > 1:
             entry["morecols"] = cols - 1
         if rows > 1:
@@ -75,14 +130,15 @@ class HazardvalTable(SphinxDirective):
         spec = json.loads("\n".join(self.content))
         header, body, align = spec.get("header", []), spec["body"], spec.get("align")
         columns = sum(_cell(c, self)[1] for c in header[0]) if header else len(body[0])
-        table = nodes.table(classes=["hazardval-table"] + self.options.get("class", []))
+        grid = ["many-columns"] if many_short_columns(body, columns) else []
+        table = nodes.table(classes=["hazardval-table"] + self.options.get("class", []) + grid)
         group = nodes.tgroup(cols=columns)
         table += group
         for _ in range(columns):
             group += nodes.colspec(colwidth=1)
         if header:
             head = nodes.thead()
-            head.extend(_row(r, self, None) for r in header)
+            head.extend(_row(r, self, None, header=True) for r in header)
             group += head
         rows = nodes.tbody()
         rows.extend(_row(r, self, align) for r in body)

@@ -13,6 +13,7 @@ lives here.
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 
@@ -249,3 +250,55 @@ def comparison_table(comparison, *, number, confidence=0.95, dataset=None, n_boo
                    "only).")
     return table(body, number=number, header=header, align=["left"] + ["right"] * len(PAPER_COLUMNS), notes=notes,
                  differs=differs, name=f"table{number}", classes="compare-table")
+
+
+#: The paper's formulas as Table C1 quotes them in plain text, and as math (MyST ``$...$``).
+_FORMULAS = (
+    ("ζ = (x_t, x_{t+1}, …, x_{t+H}) ∈ Ω_H(x_t)", r"$\zeta = (x_t, x_{t+1}, \ldots, x_{t+H}) \in \Omega_H(x_t)$"),
+    ("V(ζ) ⊆ C", r"$V(\zeta) \subseteq \mathcal{C}$"),
+    ("ζ* ∈ argmax_{ζ ∈ Ω_H(x_t)} I_S(ζ; b_t) s.t. R(ζ; b_t) ≤ δ",
+     r"$\zeta^* \in \operatorname*{arg\,max}_{\zeta \in \Omega_H(x_t)} I_{\mathrm{S}}(\zeta; b_t)$ s.t. "
+     r"$R(\zeta; b_t) \le \delta$"),
+    ("b_t(c) = Pr(Z_c = 1 | h_t)", r"$b_t(c) = \Pr(Z_c = 1 \mid h_t)$"),
+    ("round(density · n²)", r"$\mathrm{round}(\text{density} \cdot n^2)$"),
+    ("R_fail", r"$R_{\mathrm{fail}}$"),
+    ("b₀·l", r"$b_0 \cdot l$"),
+    ("b·l", r"$b \cdot l$"),
+)
+_SUBSCRIPT = re.compile(r"(?<![\w$\\])([A-Za-zζΩ])_([A-Za-z0-9])(?![\w])")
+
+
+def formulas_as_math(text: str) -> str:
+    """Plain-text formulas of the readings (``Ω_H(x_t)``, ``R_fail``, ``x_t``) as MyST math."""
+    for plain, math in _FORMULAS:
+        text = text.replace(plain, math)
+    # A single symbol with a one-letter subscript outside the math already set (x_t, h_t).
+    parts = re.split(r"(\$[^$]*\$)", text)
+    return "".join(p if p.startswith("$") else _SUBSCRIPT.sub(lambda m: f"${m.group(1)}_{m.group(2)}$", p)
+                   for p in parts)
+
+
+def readings_cells(readings):
+    """Table C1 in two columns: the setting (its name, values, whether the search varies it, its
+    value under each profile) and the words (the paper's, quoted, and what they leave open).
+
+    Parameters
+    ----------
+    readings : pandas.DataFrame
+        :func:`hazardval.analysis.readings.readings_table` (indexed by setting).
+
+    Returns
+    -------
+    tuple
+        ``(header, body)`` for :func:`hazardval.book.figures.table`; formulas are math.
+    """
+    fixed = ("the paper's words", "left open (our words)", "values", "searched")
+    profiles = [c for c in readings.columns if c not in fixed]
+    body = []
+    for name, row in readings.iterrows():
+        setting = [f"**{name}**", f"values: {row['values']}", f"searched: {row['searched']}"]
+        setting += [f"{profile}: {row[profile]}" for profile in profiles]
+        words = [f"*The paper:* {formulas_as_math(str(row['the paper' + chr(39) + 's words']))}",
+                 f"*Left open:* {formulas_as_math(str(row['left open (our words)']))}"]
+        body.append(["\n".join(setting), "\n".join(words)])
+    return [["setting", "the paper's words, and what they leave open"]], body
