@@ -528,6 +528,24 @@ def preference_map_chart(grid, curve, *, title=None):
     return fit_single(chart, width=380, height=300, min_width=220, overhead=60)
 
 
+def _alpha_domain(values):
+    values = [float(v) for v in values]
+    return [min(values + [1.0]), max(values + [1.0])]
+
+
+def _thin_axis(values, *, most=8):
+    """An axis with at most ``most`` round ticks over ``values`` (labels never run into each other)."""
+    import math
+
+    import altair as alt
+
+    low, high = _alpha_domain(values)
+    span = max(high - low, 1e-9)
+    step = next(s for s in (0.05, 0.1, 0.2, 0.25, 0.5, 1.0, 2.0, 5.0, 10.0) if span / s <= most)
+    ticks = [round(k * step, 10) for k in range(math.ceil(low / step - 1e-9), math.floor(high / step + 1e-9) + 1)]
+    return alt.Axis(values=ticks, format="~g", labelOverlap="greedy", labelFlush=True)
+
+
 def switching_curve_chart(curve, *, eta_max=None, title=None):
     """Fig. 3(b): the switching boundary ``η*(α) = ΔB_α / ΔW_α`` (Eq. (17)).
 
@@ -541,7 +559,8 @@ def switching_curve_chart(curve, *, eta_max=None, title=None):
     top = float(eta_max if eta_max is not None else max(1.0, 1.1 * data["eta_star"].max()))
     data["eta_star_shown"] = data["eta_star"].clip(upper=top)
     data["top"] = top
-    x = alt.X("alpha:Q", title="Prelec curvature α")
+    x = alt.X("alpha:Q", title="Prelec curvature α", scale=alt.Scale(domain=_alpha_domain(data["alpha"]), nice=False),
+              axis=_thin_axis(data["alpha"]))
     y = alt.Y("eta_star_shown:Q", title="switching risk sensitivity η*(α)", scale=alt.Scale(domain=[0, top]))
     tip = [alt.Tooltip("alpha:Q", title="α", format=".2f"), alt.Tooltip("eta_star:Q", title="η*", format=".3f"),
            alt.Tooltip("dB:Q", title="ΔBα", format=".4f"), alt.Tooltip("dW:Q", title="ΔWα", format=".4f")]
@@ -640,13 +659,13 @@ def transformed_frontier_chart(points, lines, *, alpha=None, eta=None, eta_range
     return fit_single(chart, width=420, height=340, min_width=240, overhead=60)
 
 
-def case_study_chart(dataset, *, panel=200):
+def case_study_chart(dataset, *, panel=330):
     """Fig. 4: the case study from its dataset.
 
-    Three panels: the world's true hazards with the start; then, per objective, the
-    belief with the planned path (cells in order; filled: observed, hollow: not), the
-    true hazards and the failure cell. Titles give k/n observations, planned information
-    and risk.
+    Three panels, two side by side (each half the column; on a phone one above the other):
+    per objective, the belief with the planned path (cells in order; filled: observed,
+    hollow: not), the true hazards and the failure cell; then the world's true hazards with
+    the start. Titles give k/n observations, planned information and risk.
 
     Parameters
     ----------
@@ -666,7 +685,7 @@ def case_study_chart(dataset, *, panel=200):
     world = paths_on_belief_chart(np.asarray(hazards, dtype=float), start, None, title=alt.TitleParams(
         "World: the true hazards", subtitle=["unknown to the robot", "yellow: the start"], fontSize=12),
         value_title="true hazard (1: hazard)", scheme="reds")
-    panels = [world]
+    panels = []
     for i, label in enumerate(dataset["objective"].values):
         d = dataset.sel(objective=label)
         cells = [int(c) for c in d["path_cells"].values if c >= 0]
@@ -681,10 +700,11 @@ def case_study_chart(dataset, *, panel=200):
             dataset["belief"].values, start, cells, hazards=hazards, failure=int(d["failure_cell"]),
             observed=observed, color=_OBJECTIVE_COLORS[i % 6],
             title=alt.TitleParams(display_name(str(label)), subtitle=subtitle, fontSize=12)))
+    panels.append(world)
     title = alt.TitleParams(
         ["Same world, belief bₜ and start", f"seed {dataset.attrs['seed']}, deployment {dataset.attrs['deployment']}, "
          f"{n}×{n}"], subtitle=["filled circles: observed; hollow: not observed;", "red crosses: true hazards"])
-    return fit_grid(panels, panel=panel, height=panel, columns=(3, 2, 1), overhead=45, aspect=1,
+    return fit_grid(panels, panel=panel, height=panel, columns=(2, 1), overhead=45, aspect=1,
                     title=title).resolve_scale(color="independent")
 
 
@@ -754,20 +774,6 @@ def _positive_axis():
     return alt.Axis(labelExpr="datum.value < 0 ? '' : datum.label", gridOpacity=hidden, tickOpacity=hidden)
 
 
-def _callouts(shown, *, y_max, height, x_anchor=150, line_px=30):
-    """Label positions for the paper's objectives: a column in the empty upper left of the plot.
-
-    In an information-risk plot nothing lies above the frontier at low risk, so the
-    labels go there, one below the other in the order of their points' entropy, each
-    joined to its point by a leader line: labels cannot overlap one another or a marker.
-    """
-    shown = shown.sort_values("entropy_reduction", ascending=False).reset_index(drop=True)
-    step = y_max * line_px / height
-    shown["label_y"] = [y_max - (i + 0.5) * step for i in range(len(shown))]
-    shown["anchor_px"] = x_anchor
-    return shown
-
-
 def stage1_frontier(points, *, title=("Stage 1: filtered non-degenerate", "information-risk frontier"),
                     width=560, height=380):
     """Fig. 5(a): entropy reduction against hazard risk per objective, with the Pareto frontier.
@@ -786,8 +792,8 @@ def stage1_frontier(points, *, title=("Stage 1: filtered non-degenerate", "infor
     altair.LayerChart
         Points coloured by family (legend) and shaped by status (legend); degenerate
         objectives grey crosses, those at the same position drawn once with their count;
-        the frontier as a dashed line; the paper's Table 2 objectives drawn on top and
-        labelled in the empty upper left with leader lines. Click the family legend to
+        the frontier as a dashed line; the paper's Table 2 objectives drawn on top, numbered,
+        their names in the subtitle. Click the family legend to
         highlight a family, hover for numbers, drag/scroll to pan and zoom.
     """
     import altair as alt
@@ -827,22 +833,25 @@ def stage1_frontier(points, *, title=("Stage 1: filtered non-degenerate", "infor
         layers.append(marks.mark_text(align="left", dx=10, dy=-10, fontSize=11, color=DEGENERATE_COLOR).encode(
             text="text:N"))
     shown = data[data["paper"]].groupby(["entropy_reduction", "hazard_risk"], as_index=False).agg(
-        text=("name", "\n= ".join), family=("family", "first"), status=("status", "first"))
+        text=("name", " = ".join), family=("family", "first"), status=("status", "first"))
+    key = []
     if len(shown):
-        y_max = float(data["entropy_reduction"].max()) or 1.0
-        labels = _callouts(shown, y_max=y_max, height=height)
-        anchor = int(labels["anchor_px"].iloc[0])
-        layers.append(alt.Chart(labels).mark_rule(color="#555555", strokeWidth=0.8).encode(
-            x=x, x2=alt.value(anchor + 4), y=y, y2=alt.Y2("label_y:Q")))
-        # The paper's objectives on top of the cloud, outlined, so that none is buried.
+        # The paper's objectives, numbered from the most informative: a number beside each point (with
+        # a white halo, so that it reads over the cloud) and the names in the subtitle. Nothing to
+        # cross or to overlap, at any width.
+        labels = shown.sort_values("entropy_reduction", ascending=False).reset_index(drop=True)
+        labels["number"] = [str(i + 1) for i in range(len(labels))]
+        key = [f"{n}: {t}" for n, t in zip(labels["number"], labels["text"])]
         layers.append(alt.Chart(labels).mark_point(size=150, filled=True, stroke="black", strokeWidth=1.2).encode(
             x=x, y=y, color=family, shape=shape, tooltip=[alt.Tooltip("text:N", title="paper's Table 2 objective")]))
-        layers.append(alt.Chart(labels).mark_text(align="right", baseline="middle", fontSize=11,
-                                                  lineBreak="\n").encode(
-            x=alt.value(anchor), y=alt.Y("label_y:Q"), text="text:N"))
+        for stroke in ("white", None):
+            text = alt.Chart(labels).mark_text(align="right", baseline="bottom", dx=-7, dy=-5, fontSize=13,
+                                               fontWeight="bold", **({"stroke": stroke, "strokeWidth": 4}
+                                                                      if stroke else {"color": "black"}))
+            layers.append(text.encode(x=x, y=y, text="number:N"))
+    subtitle = ["dashed: the frontier; numbered: the paper's Table 2 objectives"] + key
     chart = alt.layer(*layers).properties(title=alt.TitleParams(
-        list(title) if not isinstance(title, str) else title,
-        subtitle=["dashed: the frontier;", "labelled: the paper's Table 2 objectives"])).interactive()
+        list(title) if not isinstance(title, str) else title, subtitle=subtitle)).interactive()
     return fit_single(chart, width=width, height=height, min_width=260, overhead=60)
 
 
