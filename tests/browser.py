@@ -676,3 +676,67 @@ def screenshots(html_dir, pages, shots_dir, widths=(1400, 390), height=900, segm
                 driver.save_screenshot(str(shot))
                 written.append(shot)
     return written
+
+
+# --- the explorer's sliders, dragged ----------------------------------------------------------
+
+_SLIDERS_JS = r"""
+const el = document.getElementById(arguments[0]);
+return [...el.querySelectorAll('input[type="range"]')].map(i => ({name: i.name, min: i.min, max: i.max,
+  step: i.step, value: i.value}));
+"""
+
+_PICK_RADIO_JS = r"""
+const el = document.getElementById(arguments[0]);
+const radio = [...el.querySelectorAll('input[type="radio"]')].find(r => r.value === arguments[1]);
+if (!radio) return false;
+radio.click();
+return true;
+"""
+
+
+def drag_sliders(html_dir, page, chart_id, drags, width=1400) -> list[dict]:
+    """Drag range sliders of a chart with the mouse and read the chart after each drag.
+
+    Parameters
+    ----------
+    drags : list of tuple
+        ``(family or None, slider name, fraction)``: choose that radio option first (if given),
+        then press the slider's thumb and drag it to ``fraction`` (0-1) of its track.
+
+    Returns
+    -------
+    list of dict
+        Per drag: ``{"sliders": [...] before, "after": [...] (name, min, max, step, value),
+        "before_text", "text"}`` (the chart's SVG text before and after).
+    """
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+
+    found = []
+    with serve_directory(html_dir) as base, chromium_driver(width=width) as driver:
+        driver.get(base + page)
+        _settle(driver)
+        for family, name, fraction in drags:
+            if family is not None:
+                assert driver.execute_script(_PICK_RADIO_JS, chart_id, family), family
+                time.sleep(0.6)
+            before = driver.execute_script(_SLIDERS_JS, chart_id)
+            before_text = driver.execute_script(_CHART_TEXT_JS, chart_id)
+            slider = driver.find_element(By.CSS_SELECTOR, f'#{chart_id} input[type="range"][name="{name}"]')
+            driver.execute_script("arguments[0].scrollIntoView({block: 'center'});", slider)
+            time.sleep(0.2)
+            box = driver.execute_script("const r = arguments[0].getBoundingClientRect(); return [r.width, r.height];",
+                                        slider)
+            value = next(s for s in before if s["name"] == name)
+            low, high = float(value["min"]), float(value["max"])
+            at = (float(value["value"]) - low) / (high - low) if high > low else 0.5
+            # Press the thumb where it is (offsets from the slider's centre), then drag along the track.
+            start = (at - 0.5) * (box[0] - 16)
+            end = (fraction - 0.5) * (box[0] - 16)
+            ActionChains(driver).move_to_element_with_offset(slider, int(start), 0).click_and_hold().move_by_offset(
+                int(end - start), 0).release().perform()
+            time.sleep(1.0)
+            found.append({"sliders": before, "after": driver.execute_script(_SLIDERS_JS, chart_id),
+                          "before_text": before_text, "text": driver.execute_script(_CHART_TEXT_JS, chart_id)})
+    return found

@@ -139,6 +139,34 @@ def with_denser_grid(dataset, alphas=None, etas=None, *, workers=None, scheduler
     return merged
 
 
+#: Slider steps tried, coarsest first: the grid's step is the coarsest that every value is a multiple of.
+_STEPS = (1.0, 0.5, 0.25, 0.1, 0.05, 0.01)
+#: A slider's range when the sweep has no value of its parameter (the slider then changes nothing).
+_EMPTY = {"values": [0.0], "min": 0.0, "max": 1.0, "step": 0.05}
+
+
+def slider_grid(values) -> dict:
+    """A slider over the values a sweep ran: ``{"values", "min", "max", "step"}``, all finite.
+
+    The step is the coarsest of :data:`_STEPS` of which every value's distance to the smallest is
+    a multiple, so that every run value is a position of the slider; the page snaps the slider to
+    the nearest run value (``usermeta.hazardval_snap``).
+    """
+    finite = sorted({round(float(v), 10) for v in values if v is not None and np.isfinite(float(v))})
+    if not finite:
+        return dict(_EMPTY)
+    low, high = finite[0], finite[-1]
+    if high == low:
+        return {"values": finite, "min": low, "max": low + 0.05, "step": 0.05}
+    step = next((s for s in _STEPS if all(abs((v - low) / s - round((v - low) / s)) < 1e-6 for v in finite)), 0.01)
+    return {"values": finite, "min": low, "max": high, "step": step}
+
+
+def snap(value, values) -> float:
+    """The run value nearest to ``value`` (the slider's initial position)."""
+    return min(values, key=lambda v: (abs(v - float(value)), v))
+
+
 def _choice_distance():
     # The distance of an objective of the chosen family to the sliders' values; the
     # smallest wins (α on a log scale, η scaled to the range of α).
@@ -170,17 +198,18 @@ def stage1_explorer(objectives, *, alpha=0.8, eta=2.0, delta=0.35, family="Behav
     data = objectives.copy()
     families = [f for f in FAMILY_COLORS if f in set(data["family"])]
     family = family if family in families else families[0]
-    alphas = [a for a in data["alpha"] if a is not None]
-    etas = [e for e in data["eta"] if e is not None]
-    deltas = [d for d in data["delta"] if d is not None]
+    grids = {key: slider_grid(data[key]) for key in ("alpha", "eta", "delta")}
+
+    def slider(name, key, value, label):
+        grid = grids[key]
+        return alt.param(name=name, value=snap(value, grid["values"]), bind=alt.binding_range(
+            min=grid["min"], max=grid["max"], step=grid["step"], name=label))
+
     pick_family = alt.param(name="family_pick", value=family,
                             bind=alt.binding_radio(options=families, name="objective family: "))
-    pick_alpha = alt.param(name="alpha_pick", value=alpha, bind=alt.binding_range(
-        min=min(alphas, default=0.1), max=max(alphas, default=3.0), step=0.05, name="α (Behavioral): "))
-    pick_eta = alt.param(name="eta_pick", value=eta, bind=alt.binding_range(
-        min=0, max=max(etas, default=8.0), step=0.25, name="η (Behavioral, risk-penalized): "))
-    pick_delta = alt.param(name="delta_pick", value=delta, bind=alt.binding_range(
-        min=min(deltas, default=0.0), max=max(deltas, default=1.0), step=0.05, name="δ (chance-constrained): "))
+    pick_alpha = slider("alpha_pick", "alpha", alpha, "α (Behavioral): ")
+    pick_eta = slider("eta_pick", "eta", eta, "η (Behavioral, risk-penalized): ")
+    pick_delta = slider("delta_pick", "delta", delta, "δ (chance-constrained): ")
     chosen = alt.Chart(data).transform_filter("datum.family == family_pick").transform_calculate(
         distance=_choice_distance()).transform_window(
         order="row_number()", sort=[alt.SortField("distance"), alt.SortField("label")]).transform_filter(
@@ -223,8 +252,12 @@ def stage1_explorer(objectives, *, alpha=0.8, eta=2.0, delta=0.35, family="Behav
             "The nearest objective of the sweep", subtitle="its means over all runs of this build"))
     # At least 300 px per panel: the metrics' two text columns must not run into each other on a phone
     # (the page scales the drawing down to the column there).
-    return fit_grid([plane, info], panel=panel, height=300, columns=(1,), overhead=200, min_width=300).add_params(
+    chart = fit_grid([plane, info], panel=panel, height=300, columns=(1,), overhead=200, min_width=300).add_params(
         pick_family, pick_alpha, pick_eta, pick_delta)
+    # The page's script snaps each slider to the values the sweep ran (charts.js, usermeta.hazardval_snap).
+    snaps = {name: grids[key]["values"] for name, key in (("alpha_pick", "alpha"), ("eta_pick", "eta"),
+                                                         ("delta_pick", "delta"))}
+    return chart.properties(usermeta={**chart.usermeta, "hazardval_snap": snaps})
 
 
 def stage2_explorer(membership, *, structure=None, density=None, lethality=None, panel=380):

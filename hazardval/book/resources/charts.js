@@ -7,6 +7,8 @@
  *   {mode: "grid", panel, height, columns: [4, 2, 1], overhead, gap, min_width, aspect}
  *       a flat concat of panels: the largest column count whose panels keep 3/4 of
  *       their desktop width is used, and the panels share the column width.
+ * A chart may also carry usermeta.hazardval_snap, {signal name: [values]}: its range
+ * sliders then stop only on those values (the grid a sweep ran), whatever the drag.
  * "overhead" is the width of axes and labels beside each plot area. The chart is drawn
  * again (only) when a window resize changes the layout. After a successful draw the
  * enclosing .hazardval-figure gets the class hazardval-drawn, which hides its static
@@ -65,6 +67,30 @@
     return Math.max(0, Math.ceil((drawnWidth - (columns - 1) * gap) / columns - chosen.width));
   }
 
+  // A slider of a snapped signal moves to the nearest value of its grid before Vega reads it:
+  // the listener sits on the slider's label, in the capture phase, so it runs first.
+  function snapSliders(el, spec) {
+    var snaps = (spec.usermeta || {}).hazardval_snap;
+    if (!snaps) { return; }
+    var inputs = el.querySelectorAll('input[type="range"]');
+    for (var k = 0; k < inputs.length; k++) {
+      (function (input) {
+        var values = snaps[input.name];
+        if (!values || !values.length || input.getAttribute("data-hazardval-snap")) { return; }
+        input.setAttribute("data-hazardval-snap", "1");
+        var nearest = function () {
+          var v = +input.value, best = values[0];
+          for (var i = 1; i < values.length; i++) {
+            if (Math.abs(values[i] - v) < Math.abs(best - v)) { best = values[i]; }
+          }
+          if (+input.value !== best) { input.value = best; }
+        };
+        input.parentElement.addEventListener("input", nearest, true);
+        input.parentElement.addEventListener("change", nearest, true);
+      })(inputs[k]);
+    }
+  }
+
   function draw(el, spec, options) {
     var fit = (spec.usermeta || {}).hazardval_fit;
     var current = null, view = null, passes = 0;
@@ -90,6 +116,7 @@
           render();
           return;
         }
+        snapSliders(el, spec);
         var figure = el.closest(".hazardval-figure");
         if (figure) { figure.classList.add("hazardval-drawn"); }
       }).catch(function (err) {
