@@ -27,7 +27,7 @@ import sweep_helpers as H
 REPO = Path(__file__).resolve().parents[1]
 RERUN = REPO / "book" / "rerun.md"
 #: What each question's page must then say (in its settings sentence).
-SAYS = {"density": "density: 0.20 (the paper: 0.10)", "lethality": "lethality: 0.90 (the paper: 0.50, 0.70, 0.90)",
+SAYS = {"density": "density: 0.2 (the paper: 0.1)", "lethality": "lethality: 0.9 (the paper: 0.5, 0.7, 0.9)",
         "seeds": "seeds: 7 (the paper: 100)", "horizon": "planning horizon H: 8 (our default: 5)",
         "objective": "It adds Beh. risk (α=0.7, η=3) to the paper's objectives."}
 

@@ -108,8 +108,8 @@ def departures_from_paper(dataset, stage=None, *, include_seeds=False) -> list:
     params = json.loads(dataset.attrs.get("scenario_parameters", "{}"))
     found = []
 
-    def values(items, digits=2):
-        return ", ".join(f"{float(v):.{digits}f}" for v in items)
+    def values(items):
+        return ", ".join(f"{float(v):g}" for v in items)  # as the paper writes them: 0.1, 0.05
 
     def add(key, words_one, words_many, paper, ours):
         if paper != ours:
@@ -132,7 +132,7 @@ def departures_from_paper(dataset, stage=None, *, include_seeds=False) -> list:
     for key, words in (("p_tp", "sensor true-positive rate"), ("p_fp", "sensor false-positive rate"),
                        ("malfunction", "malfunction probability")):
         if key in params:
-            add(key, words, words, f"{PAPER_SETTINGS[key]:.2f}", f"{float(params[key]):.2f}")
+            add(key, words, words, f"{PAPER_SETTINGS[key]:g}", f"{float(params[key]):g}")
     deployments = params.get("deployments")
     if deployments is not None:
         add("deployments", "deployments per run", "deployments per run", f"{PAPER_SETTINGS['deployments']}",
