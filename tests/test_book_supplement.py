@@ -71,7 +71,12 @@ def test_wide_tables_get_a_landscape_page_and_keep_8_pt():
     wide = {"header": [["m"] + [f"metric {k}" for k in range(6)]],
             "body": [["BR α=0.8, η=2"] + ["12.34 [11.91, 12.80]\npaper 10.00 · +23%"] * 6] * 4}
     source, landscape = pdf.table_source(wide)
-    assert "size: 8pt" in source and "auto" in source  # 8 pt, columns as wide as their text
+    # 8 pt on a portrait page (a landscape page of one table would stand nearly empty), the columns
+    # sharing the text width in proportion to their text, so that the cells wrap.
+    assert "size: 8pt" in source and not landscape and "13fr, 20fr" in source
+    grid = {"header": [["claim"] + [f"reading_{k}=value" for k in range(12)]], "body": [["a_claim"] + ["✓"] * 12] * 3}
+    source, landscape = pdf.table_source(grid)
+    assert not landscape and "rotate(-90deg" in source and 'fill: rgb("#e5f5e0")' in source  # upright headers
     too_wide = {"header": [[f"c{k}" for k in range(9)]], "body": [["a long cell with many words in it"] * 9]}
     source, landscape = pdf.table_source(too_wide)
     assert landscape and "fr" in source  # a landscape page, columns that wrap
@@ -135,8 +140,15 @@ def test_the_case_study_sentence_reads_its_dataset():
 
 
 def test_figure_width_in_the_pdf_follows_the_export():
-    assert pdf.figure_width(800) == "100%" and pdf.figure_width(None) == "100%"
-    assert pdf.figure_width(380) == "50%" and pdf.figure_width(100) == "45%"
+    # One scale for every figure (the text width over the full export width), capped by the text
+    # width and by the tallest figure the page takes: 12 px text prints at 7.6 pt.
+    full = pdf.TEXT_WIDTH_PT
+    assert pdf.figure_size(None) == full and pdf.figure_size(1200) == full
+    assert pdf.figure_size(380) == pytest.approx(full / 2, abs=0.2)
+    assert pdf.figure_size(760, 760) == pytest.approx(full, abs=0.2)
+    tall = pdf.figure_size(760, 2000)  # too tall at text width: narrower, so that it fits the page
+    assert tall * 2000 / 760 == pytest.approx(pdf.FIGURE_MAX_HEIGHT_PT, abs=1)
+    assert 12 * pdf.figure_size(760, 760) / 760 > pdf.MIN_FIGURE_TEXT_PT
 
 
 def test_relative_errors_are_coloured_by_size():

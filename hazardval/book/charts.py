@@ -199,7 +199,7 @@ def valuation_layers_chart(*, width=520, title=("The valuation layer is", "the o
                  alt.Tooltip("kind:N")])
     names = base.transform_calculate(cx="0.5").mark_text(fontWeight="bold", fontSize=12, dy=-7).encode(
         x=alt.X("cx:Q", scale=xs), y=alt.Y("ty:Q", scale=ys), text="name:N")
-    details = base.transform_calculate(cx="0.5").mark_text(fontSize=11, dy=8, color="#333333").encode(
+    details = base.transform_calculate(cx="0.5").mark_text(fontSize=12, dy=8, color="#333333").encode(
         x=alt.X("cx:Q", scale=xs), y=alt.Y("ty:Q", scale=ys), text="detail:N")
     chip = alt.Chart(objectives)
     chip_rects = chip.mark_rect(cornerRadius=4, stroke="#444444", strokeWidth=0.8).encode(
@@ -210,7 +210,7 @@ def valuation_layers_chart(*, width=520, title=("The valuation layer is", "the o
         tooltip=[alt.Tooltip("objective:N"), alt.Tooltip("eq:N", title="objective (equation)")])
     chip_name = chip.mark_text(fontSize=12, fontWeight="bold", dy=-8).encode(
         x=alt.X("tx:Q", scale=xs), y=alt.Y("ty:Q", scale=ys), text="objective:N")
-    chip_text = chip.mark_text(fontSize=11, dy=8).encode(x=alt.X("tx:Q", scale=xs), y=alt.Y("ty:Q", scale=ys),
+    chip_text = chip.mark_text(fontSize=12, dy=8).encode(x=alt.X("tx:Q", scale=xs), y=alt.Y("ty:Q", scale=ys),
                                                          text="eq:N")
     arrow_line = alt.Chart(arrows).mark_rule(strokeWidth=1.5).encode(
         x=alt.X("x:Q", scale=xs), y=alt.Y("y0:Q", scale=ys), y2="y1:Q")
@@ -659,7 +659,7 @@ def transformed_frontier_chart(points, lines, *, alpha=None, eta=None, eta_range
     return fit_single(chart, width=420, height=340, min_width=240, overhead=60)
 
 
-def case_study_chart(dataset, *, panel=330):
+def case_study_chart(dataset, *, panel=260):
     """Fig. 4: the case study from its dataset.
 
     Three panels, two side by side (each half the column; on a phone one above the other):
@@ -830,7 +830,7 @@ def stage1_frontier(points, *, title=("Stage 1: filtered non-degenerate", "infor
                                   alt.Tooltip("names:N", title="objectives"),
                                   alt.Tooltip("entropy_reduction:Q", format=".2f"),
                                   alt.Tooltip("hazard_risk:Q", format=".2f")]))
-        layers.append(marks.mark_text(align="left", dx=10, dy=-10, fontSize=11, color=DEGENERATE_COLOR).encode(
+        layers.append(marks.mark_text(align="left", dx=10, dy=-10, fontSize=12, color=DEGENERATE_COLOR).encode(
             text="text:N"))
     shown = data[data["paper"]].groupby(["entropy_reduction", "hazard_risk"], as_index=False).agg(
         text=("name", " = ".join), family=("family", "first"), status=("status", "first"))
@@ -913,7 +913,7 @@ def alpha_eta_regimes(regimes, *, title="Behavioral family: α-η regimes", cell
     regime = base.mark_rect(strokeWidth=1.5).encode(
         color=alt.Color("regime:N", scale=_regime_scale(), legend=_bottom_legend("regime", columns=2)),
         **highlight)
-    text = base.transform_filter("isValid(datum.information_per_risk)").mark_text(fontSize=11).encode(
+    text = base.transform_filter("isValid(datum.information_per_risk)").mark_text(fontSize=12).encode(
         text=alt.Text("information_per_risk:Q", format=".2f"),
         color=alt.condition("datum.regime == 'conservative' || datum.regime == 'aggressive'",
                             alt.value("white"), alt.value("black")))
@@ -938,7 +938,7 @@ def alpha_eta_regimes(regimes, *, title="Behavioral family: α-η regimes", cell
                     title=title).resolve_scale(color="independent", shape="independent")
 
 
-def stage2_frequency(membership, *, title=("Stage 2: frontier frequency", "across scenarios"), width=330):
+def stage2_frequency(membership, *, title=("Stage 2: frontier frequency", "across scenarios"), width=200):
     """Fig. 6: how often each objective is on the filtered non-degenerate frontier.
 
     Parameters
@@ -954,7 +954,8 @@ def stage2_frequency(membership, *, title=("Stage 2: frontier frequency", "acros
     altair.ConcatChart
         Bars of the frontier frequency over the scenarios chosen with the structure,
         density and lethality drop-downs (default: all 36), coloured by family (legend);
-        below, the breakdown by structure, by density and by lethality as one heat map.
+        beside it (below it on a phone), the breakdown by structure, by density and by
+        lethality as one heat map.
     """
     import altair as alt
     import pandas as pd
@@ -1007,5 +1008,7 @@ def stage2_frequency(membership, *, title=("Stage 2: frontier frequency", "acros
                  alt.Tooltip("frequency:Q", format=".0%"), alt.Tooltip("count:Q", title="on the frontier"),
                  alt.Tooltip("scenarios:Q")],
     ).properties(title=alt.TitleParams(["breakdown: frequency over the", "scenarios of each facet value"]))
-    return fit_grid([bars, heat], panel=width, height=18 * len(order), columns=(1,), overhead=190,
+    # Side by side where the column allows it (a desktop, the static export and the PDF), one above
+    # the other on a phone.
+    return fit_grid([bars, heat], panel=width, height=18 * len(order), columns=(2, 1), overhead=190,
                     min_width=110).resolve_scale(color="independent")

@@ -48,9 +48,10 @@ LEFT_OUT_SECTIONS = ("Provenance", "Data", "Settings", "The sweep")
 INTERACTION_WORDS = re.compile(r"\b(hover\w*|click\w*|drag\w*|slider\w*|buttons?|zoom\w*|scroll\w*|"
                                r"double-click\w*|drop-downs?|tooltips?)\b", re.I)
 #: Columns of a table beyond which it gets a landscape page when its text is wide.
-WIDE_COLUMNS = 6
+WIDE_COLUMNS = 9
 #: Fill colours of the error classes of Tables 2 and 3 (:data:`hazardval.book.paper_tables.ERROR_CLASSES`).
-CELL_FILLS = {"err-small": "#e5f5e0", "err-mid": "#fff7bc", "err-large": "#fdd0a2", "err-huge": "#fcbba1"}
+CELL_FILLS = {"err-small": "#e5f5e0", "err-mid": "#fff7bc", "err-large": "#fdd0a2", "err-huge": "#fcbba1",
+              "verdict-holds": "#e5f5e0", "verdict-fails": "#fcbba1", "verdict-undecided": "#f0f0f0"}
 
 
 class PdfBuildError(BuildError, RuntimeError):
@@ -82,11 +83,18 @@ def _cell_text(cell):
     return str(cell), 1, 1, ""
 
 
-def _typst_cell(cell, *, header=False):
+def _typst_cell(cell, *, header=False, upright=False):
+    from .directives import breakable, verdict_class
+
     text, cols, rows, classes = _cell_text(cell)
-    body = " \\ ".join(inline(line) for line in text.split("\n"))
+    # Long words (setting names) may break after _ = /, as in the HTML: a narrow column wraps them.
+    body = " \\ ".join(inline(breakable(line)) for line in text.split("\n"))
     if header:
         body = f"#strong[{body}]"
+        if upright:  # a grid's header, turned to read upwards, so that its columns stay narrow
+            body = f"#rotate(-90deg, reflow: true)[{body}]"
+    else:
+        classes = f"{classes} {verdict_class(text)}"
     options = []
     if cols > 1:
         options.append(f"colspan: {cols}")
@@ -121,9 +129,14 @@ def table_source(item) -> tuple[str, bool]:
             if span == 1 and at < columns:
                 widths[at] = max(widths[at], min(_plain_width(cell), 60))
             at += span
+    from .directives import many_short_columns
+
+    grid = many_short_columns(body, columns)  # many narrow columns: headers upright, the page portrait
+    if grid:
+        widths = [widths[0]] + [2] * (columns - 1)
     size = 8 if columns >= 6 else 9
     estimate = sum(widths) * size * 0.45 + columns * 6  # points, at about 0.45 em per character (digits)
-    landscape = columns >= WIDE_COLUMNS and estimate > 480
+    landscape = columns >= WIDE_COLUMNS and estimate > 480 and not grid
     fits = estimate <= (760 if landscape else 480)
     spec = ", ".join("auto" if fits else f"{max(w, 4)}fr" for w in widths)
     align = item.get("align") or []
@@ -131,21 +144,57 @@ def table_source(item) -> tuple[str, bool]:
     lines = [f"#text(size: {size}pt, table(columns: ({spec},)" + (f", align: ({aligns},)" if aligns else ""),
              ", fill: (x, y) => if y < " + str(len(header)) + " { luma(235) },"]
     if header:
-        lines.append("  table.header(" + ", ".join(_typst_cell(c, header=True) for row in header for c in row) + "),")
+        lines.append("  table.header(" + ", ".join(_typst_cell(c, header=True, upright=grid and k > 0)
+                                                   for row in header for k, c in enumerate(row)) + "),")
     for row in body:
         lines.append("  " + ", ".join(_typst_cell(c) for c in row) + ",")
     lines.append("))")
     return "\n".join(lines), landscape
 
 
-def figure_width(width_px) -> str:
-    """The printed width of a figure: the text width for a full-width export, else in
-    proportion to it (a narrow chart keeps its text at the size of the others)."""
+#: The PDF's text width and the tallest figure it prints (points; A4, 2 cm margins).
+TEXT_WIDTH_PT = 481.9
+FIGURE_MAX_HEIGHT_PT = 560.0
+#: The smallest text a figure may print (points).
+MIN_FIGURE_TEXT_PT = 7.0
+
+
+def figure_size(width_px, height_px=None) -> float:
+    """The printed width (points) of a figure exported ``width_px`` × ``height_px`` CSS pixels.
+
+    Every figure prints at one scale, the text width over :data:`~hazardval.book.figures.FULL_WIDTH_PX`
+    (so the charts' 12 px text prints at 7.6 pt), never wider than the text and never taller than
+    :data:`FIGURE_MAX_HEIGHT_PT`: a narrow chart keeps its text at the size of the others.
+    """
     from .figures import FULL_WIDTH_PX
 
-    if not width_px or width_px >= 0.8 * FULL_WIDTH_PX:
-        return "100%"
-    return f"{max(45, round(100 * float(width_px) / FULL_WIDTH_PX))}%"
+    if not width_px:
+        return TEXT_WIDTH_PT
+    scale = TEXT_WIDTH_PT / FULL_WIDTH_PX
+    width = min(TEXT_WIDTH_PT, float(width_px) * scale)
+    if height_px:
+        height = float(height_px) * width / float(width_px)
+        if height > FIGURE_MAX_HEIGHT_PT:
+            width *= FIGURE_MAX_HEIGHT_PT / height
+    return round(width, 1)
+
+
+def svg_size(path) -> tuple:
+    """``(width, height, smallest font size)`` of an SVG in CSS pixels (None where it does not say)."""
+    head = Path(path).read_text(encoding="utf-8", errors="replace")
+    width = re.search(r'<svg[^>]*\swidth="([0-9.]+)', head)
+    height = re.search(r'<svg[^>]*\sheight="([0-9.]+)', head)
+    fonts = [float(f) for f in re.findall(r'font-size[=:]\s*"?([0-9.]+)px', head)]
+    return (float(width.group(1)) if width else None, float(height.group(1)) if height else None,
+            min(fonts) if fonts else None)
+
+
+def figure_text_pt(path) -> float | None:
+    """The smallest text of a figure as printed (points), from its SVG and :func:`figure_size`."""
+    width, height, font = svg_size(path)
+    if not (width and font):
+        return None
+    return font * figure_size(width, height) / width
 
 
 def _caption(item):
@@ -227,8 +276,11 @@ class _Chapter:
         if not item.get("pdf", True):
             return  # an auxiliary item of the HTML page
         if item["kind"] == "figure":
-            self.emit(f'#item-figure("{self.image(item["image"])}", {_caption(item)}, '
-                      f'{figure_width(item.get("width_px"))})\n', item=True)
+            image = self.image(item["image"])
+            width, height, _ = svg_size(self.work / image) if image.endswith(".svg") else (item.get("width_px"), None,
+                                                                                           None)
+            self.emit(f'#item-figure("{image}", {_caption(item)}, {figure_size(width or item.get("width_px"), height)}pt)\n',
+                      item=True)
             return
         source, landscape = table_source(item)
         notes = f"[{_markup(item['notes'])}]" if item.get("notes") else "none"
@@ -487,7 +539,35 @@ def build_pdf(repo_root=".", *, book_dir="book", config="_config.yml", output_di
         first = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
         raise PdfBuildError(f"Typst could not typeset the supplement: {first}",
                             remedy=f"see {source}") from None
+    _drop_false_suspects(pdf)
     return pdf
+
+
+def _drop_false_suspects(pdf) -> bool:
+    """Remove ``/Suspects false`` from the catalog's ``/MarkInfo`` (its default value).
+
+    Typst writes it; poppler (``pdftotext``, ``pdfinfo``) reports "Syntax Error: Suspects object is
+    wrong type (boolean)" for any value but true. Without the key the PDF means the same.
+
+    Returns
+    -------
+    bool
+        True when the file was rewritten.
+    """
+    from pypdf import PdfReader, PdfWriter
+
+    reader = PdfReader(str(pdf))
+    mark = reader.trailer["/Root"].get("/MarkInfo")
+    mark = mark.get_object() if mark is not None else None
+    if mark is None or "/Suspects" not in mark or bool(getattr(mark["/Suspects"], "value", mark["/Suspects"])):
+        return False
+    writer = PdfWriter(clone_from=reader)
+    del writer._root_object["/MarkInfo"].get_object()["/Suspects"]
+    temporary = Path(pdf).with_suffix(".tmp.pdf")
+    with open(temporary, "wb") as handle:
+        writer.write(handle)
+    temporary.replace(pdf)
+    return True
 
 
 def publish_pdf(repo_root=".", html_dir=None, *, book_dir="book", output_dir=None, echo=print):

@@ -18,26 +18,28 @@
 #show raw: set text(size: 0.9em)
 #set table(stroke: 0.4pt + luma(170), inset: (x: 3pt, y: 2.5pt))
 
-// A figure: its static image (at most 60% of the page tall), the number and caption below.
+// A figure: its static image at the width hazardval.book.pdf.figure_size gives (one scale for
+// every figure, so that their text prints alike), the number and caption below; never split.
 #let item-figure(path, caption, width) = block(breakable: false, width: 100%, above: 1.2em, below: 1.4em)[
-  #align(center, layout(size => {
-    let img = image(path, width: width)
-    let natural = measure(img, width: size.width)
-    if natural.height > 0.6 * 25.7cm { image(path, height: 0.6 * 25.7cm) } else { img }
-  }))
+  #align(center, image(path, width: width))
   #v(0.3em)
   #set text(size: 9pt)
   #caption
 ]
 
-// A table: its caption above, the table, its notes below.
-#let item-table(caption, body, notes) = block(width: 100%, above: 1.2em, below: 1.4em)[
-  #set text(size: 9pt)
-  #caption
-  #v(0.2em)
-  #body
-  #if notes != none { v(0.2em); text(size: 8pt, notes) }
-]
+// A table: its caption above, the table, its notes below. A table that fits on a page is never
+// split: it moves whole to the next page; a longer one breaks between its rows.
+#let item-table(caption, body, notes) = context {
+  let content = [
+    #set text(size: 9pt)
+    #caption
+    #v(0.2em)
+    #body
+    #if notes != none { v(0.2em); text(size: 8pt, notes) }
+  ]
+  let tall = measure(block(width: page.width - 4cm, content)).height
+  block(width: 100%, above: 1.2em, below: 1.4em, breakable: tall > 0.85 * (page.height - 4.2cm), content)
+}
 
 // The title page.
 #page(numbering: none, header: none)[
