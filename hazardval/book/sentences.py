@@ -322,7 +322,7 @@ def degeneracy_sentence(*, min_entropy_reduction, min_max_distance, max_noop_fra
     """The test for a degenerate policy, by its meaning and its values (the page's thresholds)."""
     nats = "nat" if float(min_entropy_reduction) == 1 else "nats"
     cells = "cell" if float(min_max_distance) == 1 else "cells"
-    return (f"an objective is *degenerate* when, on {on}, it reduces the entropy by less than "
+    return (f"An objective is *degenerate* when, on {on}, it reduces the entropy by less than "
             f"{float(min_entropy_reduction):g} {nats} (near-zero exploration), stays within "
             f"{float(min_max_distance):g} {cells} of the base at its farthest (near-base behaviour), or stays put in "
             f"more than {float(max_noop_fraction):.0%} of its deployments (frequent no-ops)")
@@ -330,7 +330,7 @@ def degeneracy_sentence(*, min_entropy_reduction, min_max_distance, max_noop_fra
 
 def regime_sentence(*, aggressive_risk_fraction, conservative_risk_fraction) -> str:
     """The rule of the Behavioral regimes, by its meaning and its values."""
-    return (f"the regime is **suppressed** if the setting is degenerate, else **aggressive** if its hazard risk is at "
+    return (f"The regime is **suppressed** if the setting is degenerate, else **aggressive** if its hazard risk is at "
             f"least {float(aggressive_risk_fraction):.0%} of Shannon's ($\\rho \\ge {float(aggressive_risk_fraction):g}$), "
             f"**conservative** if it is at most {float(conservative_risk_fraction):.0%} of Shannon's "
             f"($\\rho \\le {float(conservative_risk_fraction):g}$), and **intermediate** otherwise")
