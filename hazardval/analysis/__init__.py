@@ -42,7 +42,7 @@ from .claims import (
     evaluate_claims,
     implementation_checks,
 )
-from .comparison import compare_with_paper
+from .comparison import compare_with_paper, departures_from_paper
 from .frontier import (
     DEGENERACY_DEFAULTS,
     REGIME_DEFAULTS,
@@ -81,7 +81,7 @@ __all__ = [
     "SCENARIO_DIMS", "aggregate", "format_table", "n_scenarios", "objective_labels", "pooled",
     "recorded_parameters", "recorded_scenario", "run_values", "scenario_means",
     # comparison
-    "compare_with_paper",
+    "compare_with_paper", "departures_from_paper",
     # frontier
     "DEGENERACY_DEFAULTS", "REGIME_DEFAULTS", "SHANNON_LABELS", "behavioral_regimes", "degeneracy_thresholds",
     "degenerate", "family", "frontier_frequency", "frontier_membership", "noop_fraction",
