@@ -162,7 +162,7 @@ def test_notebooks_run_in_order_and_write_their_datasets(tmp_path):
     linear, = [c for c in records if c.key == "linear_penalty_modest_loss"]
     assert [t.estimate for t in linear.tests] == pytest.approx(_plain_linear_penalty(s1))
     assert "Table S1. Our numbers against the paper's Tables 2 and 3" in text
-    assert "Table S2. The paper's claims: verdicts, null models and controls" in text
+    assert "Table S2. The paper's claims: verdicts and null models" in text
     assert f"Of {len(records)} claims, " in text and "Table S3. The power of the controls" in text
     settings = analysis.settings_table(s1, s2)
     assert "0.1 → 22" in settings.loc["Number of hazards", "ours"]  # Python's round(22.5) == 22
