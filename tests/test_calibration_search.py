@@ -70,6 +70,7 @@ def _plain_error(means):
     return float(np.mean(np.abs(means - paper) / paper))
 
 
+@pytest.mark.slow  # ~5 s with the JIT, minutes as plain Python: out of the pure-Python rerun
 def test_successive_halving_keeps_the_best_third_by_the_plain_oracle(halved):
     settings = calibration.design_points(HALVED["budget"], seed=0)
     first = [_plain_error(_plain_means(s, range(10))) for s in settings]
@@ -90,8 +91,9 @@ def test_successive_halving_keeps_the_best_third_by_the_plain_oracle(halved):
     assert halved.attrs["runs"] == (7 * 10 + 3 * 20 + 2 * 30) * 2 * len(calibration.RUN_OBJECTIVES)
 
 
-def test_every_result_records_its_environment(halved):
-    recorded = json.loads(halved.attrs["environment"])
+def test_every_result_records_its_environment():
+    tiny = calibrate(budget=2, seeds=1, batch=2, validate=1, workers=1, progress=False)
+    recorded = json.loads(tiny.attrs["environment"])
     assert recorded == environment()
     assert recorded["numpy"] == np.__version__ and recorded["python"] == ".".join(map(str, sys.version_info[:3]))
     assert recorded["numpy_simd_found"] == (" ".join(numpy_simd()["found"]) or "none")

@@ -48,6 +48,7 @@ def _sweep_like(n_scenarios, n_seeds, metrics=METRICS):
     return xr.Dataset(data, coords=coords)
 
 
+@pytest.mark.slow  # a 40,000-seed bootstrap: seconds with the JIT, minutes as plain Python
 def test_defect2_bootstrap_memory_does_not_grow_with_the_seeds():
     dataset = _sweep_like(2, 8000)  # 2,000 resamples of 16,000 runs: 256 MiB of counts each copy before
     aggregate(dataset, metrics=METRICS, n_boot=20)  # compile the kernel outside the measurement
