@@ -67,9 +67,16 @@ def test_a_terminal_gets_a_tqdm_bar():
         def isatty(self):
             return True
 
-    bar = P.progress(10, desc="x", stream=Terminal())
-    assert type(bar).__name__ == "tqdm"
+    terminal = Terminal()
+    bar = P.progress(10, desc="x", stream=terminal)
+    for _ in range(10):
+        bar.update(1)
     bar.close()
+    shown = terminal.getvalue()
+    # A terminal's bar redraws one line in place (carriage returns, no newline per update) and
+    # ends on the finished count; a log would get complete lines instead.
+    assert "\r" in shown and shown.count("\n") <= 1, repr(shown)
+    assert shown.rstrip().split("\r")[-1].startswith("x: 100%") and "10/10" in shown, repr(shown)
 
 
 CELL = textwrap.dedent("""
