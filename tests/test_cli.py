@@ -44,7 +44,8 @@ def test_help_of_every_command_shows_the_defaults(capsys, name):
     command = cli.cli.commands[name]
     ctx = click.Context(command, info_name=name, **command.context_settings)
     for param in command.params:
-        if (not isinstance(param, click.Option) or param.name == "help" or param.hidden  # hidden: a deprecated alias
+        assert not getattr(param, "hidden", False), f"{name}: hidden option {param.name} (no shims)"
+        if (not isinstance(param, click.Option) or param.name == "help"
                 or (param.is_flag and not param.secondary_opts)):
             continue  # an on/off flag is off unless given
         names, text = param.get_help_record(ctx)
