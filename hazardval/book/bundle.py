@@ -22,7 +22,6 @@ MAX_BYTES = 100 * 1024 ** 2
 MANIFEST = "MANIFEST.sha256"
 #: The repository's files the archive carries as they are.
 ROOT_FILES = ("requirements.lock", "CITATION.cff", "LICENSE", ".zenodo.json")
-_CHUNK = 1 << 20
 
 
 def _clean(text):
@@ -160,18 +159,6 @@ def archive_readme(version, files) -> str:
     return "\n".join(lines)
 
 
-def _copy_member(archive, name, path):
-    """Copy one file into the open ``archive`` as ``name``, returning its SHA-256 (read once)."""
-    digest = hashlib.sha256()
-    info = zipfile.ZipInfo.from_file(path, name)
-    info.compress_type = zipfile.ZIP_DEFLATED
-    with open(path, "rb") as source, archive.open(info, "w") as target:
-        while chunk := source.read(_CHUNK):
-            digest.update(chunk)
-            target.write(chunk)
-    return digest.hexdigest()
-
-
 def manifest_text(digests) -> str:
     """``sha256sum``'s format: ``<hex>  <name>`` per file, sorted by name."""
     return "".join(f"{digest}  {name}\n" for name, digest in sorted(digests.items()))
@@ -219,7 +206,9 @@ def write_bundle(root=".", out=None, *, version=None) -> dict:
             archive.writestr(f"{top}/README.md", readme)
             digests = {"README.md": hashlib.sha256(readme).hexdigest()}
             for name, path in files:
-                digests[name] = _copy_member(archive, f"{top}/{name}", path)
+                archive.write(path, f"{top}/{name}")
+                with open(path, "rb") as source:
+                    digests[name] = hashlib.file_digest(source, "sha256").hexdigest()
             archive.writestr(f"{top}/{MANIFEST}", manifest_text(digests))
 
     atomic_write(out, write)
@@ -255,18 +244,6 @@ def read_manifest(archive, path) -> tuple:
     return top, digests
 
 
-def _member_digest(archive, member, path):
-    """The SHA-256 of one member; a member that cannot be read (a damaged archive) is refused naming it."""
-    digest = hashlib.sha256()
-    try:
-        with archive.open(member) as source:
-            while chunk := source.read(_CHUNK):
-                digest.update(chunk)
-    except (zipfile.BadZipFile, zlib.error, EOFError, OSError) as error:
-        raise InputError(f"{path}: {member} cannot be read from the archive (damaged: {error})") from None
-    return digest.hexdigest()
-
-
 def check_bundle(path) -> dict:
     """Verify an archive against its manifest (the Python form of ``hazardval bundle --check``).
 
@@ -297,6 +274,11 @@ def check_bundle(path) -> dict:
         if extra:
             raise InputError(f"{path}: {extra[0]} is in the archive but not in {MANIFEST}")
         for name in sorted(digests):
-            if _member_digest(archive, f"{top}/{name}", path) != digests[name]:
+            try:
+                with archive.open(f"{top}/{name}") as member:
+                    digest = hashlib.file_digest(member, "sha256").hexdigest()
+            except (zipfile.BadZipFile, zlib.error, EOFError, OSError) as error:
+                raise InputError(f"{path}: {top}/{name} cannot be read from the archive (damaged: {error})") from None
+            if digest != digests[name]:
                 raise InputError(f"{path}: {name} does not match its SHA-256 in {MANIFEST} (tampered or damaged)")
     return {"files": len(digests), "top": top}

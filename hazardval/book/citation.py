@@ -7,7 +7,7 @@ reproduction: the companion's version, the commit and the datasets' fingerprints
 
 ``CITATION.cff`` is the one place where the maintainer fills in the authors and the
 repository URL (``repository-code``); the BibTeX entries and ``.zenodo.json``
-(:func:`zenodo_metadata`; ``python -m hazardval.book.citation`` rewrites it) derive from
+(:func:`zenodo_json`; ``python -m hazardval.book.citation`` rewrites it) derive from
 it, and :func:`unfilled` / :func:`citation_status` say what is still to be filled in.
 """
 
@@ -88,20 +88,22 @@ def _date_fields(reference):
     return {k: v for k, v in fields.items() if v}
 
 
-def _entry(kind, reference, extra=()):
+def _bibtex(kind, reference, fields) -> str:
+    """One BibTeX entry of ``reference`` (its authors, keyed by :func:`_key`) with ``fields``."""
     from pybtex.database import BibliographyData, Entry
 
-    title = _clean(reference["title"])
-    fields = {"title": f"{{{title}}}"}
+    entry = Entry(kind, fields=list(fields.items()), persons={"author": _persons(reference.get("authors"))})
+    key = _key(reference.get("authors") or [], _clean(reference["title"]))
+    return BibliographyData({key: entry}).to_string("bibtex").strip()
+
+
+def _entry(kind, reference, extra=()):
+    fields = {"title": f"{{{_clean(reference['title'])}}}"}
     for cff, bib in (("version", "version"), ("doi", "doi"), ("url", "url"), ("repository-code", "url"),
                      ("license", "license"), ("journal", "journal"), ("notes", "note")):
         if reference.get(cff) and bib not in fields:
             fields[bib] = _clean(reference[cff])
-    fields.update(_date_fields(reference))
-    fields.update(dict(extra))
-    entry = Entry(kind, fields=list(fields.items()), persons={"author": _persons(reference.get("authors"))})
-    data = BibliographyData({_key(reference.get("authors") or [], title): entry})
-    return data.to_string("bibtex").strip()
+    return _bibtex(kind, reference, {**fields, **_date_fields(reference), **dict(extra)})
 
 
 _BIBTEX_TYPES = {"unpublished": "unpublished", "article": "article", "conference-paper": "inproceedings",
@@ -119,8 +121,13 @@ def bibtex_entries(citation: dict) -> dict:
     Returns
     -------
     dict
-        ``{"paper": ..., "software": ...}``: the preferred citation (the paper) and the
-        software itself (``@software``, with its version and release date).
+        ``{"paper": ..., "software": ..., "classic": ...}``: the preferred citation (the paper),
+        the software itself (``@software``, with its version and release date), and the software
+        as a classic-BibTeX ``@misc`` entry (for ``ieeetr``, ``plain``, ...; keyed like the
+        ``@software`` one: use one of the two) with only the fields classic BibTeX knows
+        (:data:`CLASSIC_FIELDS`): ``howpublished`` is the repository URL in ``\\url{}`` once
+        ``repository-code`` is filled in, else "Computer software", and a ``note`` gives the
+        version, release date and license.
 
     Raises
     ------
@@ -131,41 +138,21 @@ def bibtex_entries(citation: dict) -> dict:
     if not paper:
         raise OutputError("citation file must have a preferred-citation (the paper)")
     kind = _BIBTEX_TYPES.get(paper.get("type", "article"), "misc")
-    return {"paper": _entry(kind, paper), "software": _entry("software", citation), "classic": classic_entry(citation)}
+    return {"paper": _entry(kind, paper), "software": _entry("software", citation), "classic": _classic(citation)}
 
 
-def classic_entry(citation: dict) -> str:
-    """The companion as a classic-BibTeX ``@misc`` entry (for ``ieeetr``, ``plain``, ...).
-
-    Only fields classic BibTeX knows (:data:`CLASSIC_FIELDS`): ``author``, ``title``,
-    ``howpublished`` (the repository URL in ``\\url{}`` once ``repository-code`` is filled in,
-    else "Computer software"), ``year`` and a ``note`` with the version, release date and
-    license.
-
-    Parameters
-    ----------
-    citation : dict
-        :func:`load_citation` output.
-
-    Returns
-    -------
-    str
-        The entry, keyed like the ``@software`` one (use one of the two).
-    """
-    from pybtex.database import BibliographyData, Entry
-
+def _classic(citation: dict) -> str:
     title = re.sub(r'"([^"]*)"', r"``\1''", _clean(citation["title"]))  # LaTeX quotes: '"' is no quote mark there
     url = citation.get("repository-code") or citation.get("url")
     note = ", ".join(filter(None, [f"version {_clean(citation['version'])}" if citation.get("version") else None,
                                    f"released {citation['date-released']}" if citation.get("date-released") else None,
                                    f"{_clean(citation['license'])} license" if citation.get("license") else None]))
     fields = {"title": f"{{{title}}}", "howpublished": f"\\url{{{_clean(url)}}}" if url else "Computer software"}
-    fields.update({k: v for k, v in _date_fields(citation).items() if k == "year"})
+    if "year" in _date_fields(citation):
+        fields["year"] = _date_fields(citation)["year"]
     if note:
         fields["note"] = note[0].upper() + note[1:]
-    entry = Entry("misc", fields=list(fields.items()), persons={"author": _persons(citation.get("authors"))})
-    data = BibliographyData({_key(citation.get("authors") or [], title): entry})
-    return data.to_string("bibtex").strip()
+    return _bibtex("misc", citation, fields)
 
 
 def unfilled(citation: dict) -> list:
@@ -193,8 +180,8 @@ def citation_status(citation: dict, file="CITATION.cff") -> str | None:
             f"and the archive of hazardval bundle follow from it.")
 
 
-def zenodo_metadata(citation: dict) -> dict:
-    """The ``.zenodo.json`` deposit metadata derived from ``CITATION.cff``.
+def zenodo_json(citation: dict) -> str:
+    """The text of ``.zenodo.json`` (the deposit metadata) derived from ``CITATION.cff``.
 
     Parameters
     ----------
@@ -203,10 +190,10 @@ def zenodo_metadata(citation: dict) -> dict:
 
     Returns
     -------
-    dict
-        Zenodo's fields: title, version, publication date, creators (the CFF authors),
-        license, keywords, description, and the repository as a related identifier once
-        ``repository-code`` is filled in.
+    str
+        Zenodo's fields as indented JSON ending in a newline: title, version, publication
+        date, creators (the CFF authors), license, keywords, description, and the repository
+        as a related identifier once ``repository-code`` is filled in.
     """
     creators = []
     for author in citation.get("authors") or []:
@@ -227,12 +214,7 @@ def zenodo_metadata(citation: dict) -> dict:
     if citation.get("repository-code"):
         meta["related_identifiers"] = [{"identifier": _clean(citation["repository-code"]),
                                         "relation": "isSupplementTo", "scheme": "url"}]
-    return {k: v for k, v in meta.items() if v}
-
-
-def zenodo_json(citation: dict) -> str:
-    """:func:`zenodo_metadata` as the text of ``.zenodo.json`` (indented, ending in a newline)."""
-    return json.dumps(zenodo_metadata(citation), indent=2, ensure_ascii=False) + "\n"
+    return json.dumps({k: v for k, v in meta.items() if v}, indent=2, ensure_ascii=False) + "\n"
 
 
 def find_citation_file(start=".") -> Path:
