@@ -35,22 +35,15 @@ from docutils.parsers.rst import directives
 from sphinx.util.docutils import SphinxDirective
 
 
-def _cell(text, directive):
-    """``(lines, colspan, rowspan, classes)`` of one cell given as text, ``[text, colspan, rowspan]``
-    or ``{"text": ..., "class": ...}``; each line of the text is a list of inline nodes."""
-    classes = []
-    if isinstance(text, dict):
-        classes = str(text.get("class", "")).split()
-        text, cols, rows = text.get("text", ""), text.get("cols", 1), text.get("rows", 1)
-    elif isinstance(text, list):
-        text, cols, rows = (text + [1, 1])[:3]
-    else:
-        cols, rows = 1, 1
-    lines = []
-    for line in str(text).split("\n"):
-        parsed, messages = directive.state.inline_text(line, directive.lineno)
-        lines.append(parsed + messages)
-    return lines, int(cols), int(rows), classes
+def cell_parts(cell):
+    """``(text, colspan, rowspan, classes)`` of one table cell given as text, ``[text, colspan, rowspan]``
+    or ``{"text": ..., "cols": ..., "rows": ..., "class": ...}``."""
+    if isinstance(cell, dict):
+        return str(cell.get("text", "")), int(cell.get("cols", 1)), int(cell.get("rows", 1)), str(cell.get("class", ""))
+    if isinstance(cell, list):
+        text, cols, rows = (list(cell) + [1, 1])[:3]
+        return str(text), int(cols), int(rows), ""
+    return str(cell), 1, 1, ""
 
 
 #: Cell texts that are verdicts, and their class (a coloured grid in the HTML).
@@ -72,8 +65,7 @@ def verdict_class(text) -> str:
 
 def many_short_columns(body, columns) -> bool:
     """A table of many columns holding short values (a grid): its headers are set upright."""
-    cells = [c if not isinstance(c, (dict, list)) else (c.get("text", "") if isinstance(c, dict) else c[0])
-             for row in body for c in row[1:]]
+    cells = [cell_parts(c)[0] for row in body for c in row[1:]]
     if columns < 10 or not cells:
         return False
     return sorted(len(str(c)) for c in cells)[len(cells) // 2] <= 3
@@ -93,34 +85,25 @@ def breakable(text: str) -> str:
                    for p in parts)
 
 
-def _header_cell(cell):
-    """A cell (text, list or dict) with :func:`breakable` text."""
-    if isinstance(cell, dict):
-        return {**cell, "text": breakable(cell.get("text", ""))}
-    if isinstance(cell, list):
-        return [breakable(cell[0])] + list(cell[1:])
-    return breakable(cell)
-
-
-def _row(cells, directive, align, header=False):
+def _row(cells, directive, align):
     row = nodes.row()
     column = 0
-    for text in cells:
-        text = _header_cell(text)  # long words may break after _ = / (headers and body alike)
-        lines, cols, rows, classes = _cell(text, directive)
-        plain = str(text.get("text", "") if isinstance(text, dict) else (text[0] if isinstance(text, list) else text))
-        verdict = verdict_class(plain)
+    for cell in cells:
+        text, cols, rows, classes = cell_parts(cell)
+        text = breakable(text)  # long words may break after _ = / (headers and body alike)
+        verdict = verdict_class(text)
         # A token too long to break at a word boundary (a commit hash) may break anywhere in its cell.
-        long = ["long-token"] if re.search(r"[^\s\u200b]{30,}", re.sub(r"\$[^$]*\$", "", plain)) else []
-        entry = nodes.entry(classes=classes + ([verdict] if verdict else []) + long)
+        long = ["long-token"] if re.search(r"[^\s\u200b]{30,}", re.sub(r"\$[^$]*\$", "", text)) else []
+        entry = nodes.entry(classes=classes.split() + ([verdict] if verdict else []) + long)
         if cols > 1:
             entry["morecols"] = cols - 1
         if rows > 1:
             entry["morerows"] = rows - 1
         if align and column < len(align) and align[column] != "left":
             entry["classes"].append(f"text-{align[column]}")
-        for content in lines:
-            entry += nodes.paragraph("", "", *content)
+        for line in text.split("\n"):  # each line a paragraph of MyST inline markup
+            parsed, messages = directive.state.inline_text(line, directive.lineno)
+            entry += nodes.paragraph("", "", *parsed, *messages)
         row += entry
         column += cols
     return row
@@ -135,7 +118,7 @@ class HazardvalTable(SphinxDirective):
     def run(self):
         spec = json.loads("\n".join(self.content))
         header, body, align = spec.get("header", []), spec["body"], spec.get("align")
-        columns = sum(_cell(c, self)[1] for c in header[0]) if header else len(body[0])
+        columns = sum(cell_parts(c)[1] for c in header[0]) if header else len(body[0])
         grid = ["many-columns"] if many_short_columns(body, columns) else []
         table = nodes.table(classes=["hazardval-table"] + self.options.get("class", []) + grid)
         group = nodes.tgroup(cols=columns)
@@ -144,7 +127,7 @@ class HazardvalTable(SphinxDirective):
             group += nodes.colspec(colwidth=1)
         if header:
             head = nodes.thead()
-            head.extend(_row(r, self, None, header=True) for r in header)
+            head.extend(_row(r, self, None) for r in header)
             group += head
         rows = nodes.tbody()
         rows.extend(_row(r, self, align) for r in body)

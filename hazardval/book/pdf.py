@@ -75,12 +75,9 @@ def _markup(text: str) -> str:
 
 
 def _cell_text(cell):
-    if isinstance(cell, dict):
-        return str(cell.get("text", "")), int(cell.get("cols", 1)), int(cell.get("rows", 1)), cell.get("class", "")
-    if isinstance(cell, list):
-        text, cols, rows = (list(cell) + [1, 1])[:3]
-        return str(text), int(cols), int(rows), ""
-    return str(cell), 1, 1, ""
+    from .directives import cell_parts
+
+    return cell_parts(cell)
 
 
 def _typst_cell(cell, *, header=False, upright=False):

@@ -336,12 +336,6 @@ def regime_sentence(*, aggressive_risk_fraction, conservative_risk_fraction) -> 
             f"($\\rho \\le {float(conservative_risk_fraction):g}$), and **intermediate** otherwise")
 
 
-def bootstrap_sentence(*, n_boot, confidence, within="structure") -> str:
-    """How the intervals were computed, by their meaning and values."""
-    return (f"{float(confidence):.0%} percentile-bootstrap intervals ({int(n_boot):,} resamples, each resampling the "
-            f"seeds within every {within})")
-
-
 def frontier_sentence(points) -> str:
     """Who is on the pooled frontier and how many objectives are degenerate, from the points drawn.
 

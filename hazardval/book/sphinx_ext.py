@@ -111,9 +111,10 @@ def move_settings_cells(document) -> int:
     section = _settings_section(document)
     if section is None:
         return 0
+    inside = {id(node) for node in section.findall(nodes.container)}
     cells = [c for c in document.findall(nodes.container)
              if c.get("nb_element") == "cell_code" and set(c.get("classes", [])) & set(SETTINGS_TAGS)
-             and not _inside(c, section)]
+             and id(c) not in inside]
     if not cells:
         return 0
     position = next((i for i, child in enumerate(section.children) if isinstance(child, nodes.section)),
@@ -122,14 +123,6 @@ def move_settings_cells(document) -> int:
         cell.parent.remove(cell)
         section.insert(position + offset, cell)
     return len(cells)
-
-
-def _inside(node, ancestor) -> bool:
-    while node is not None:
-        if node is ancestor:
-            return True
-        node = node.parent
-    return False
 
 
 def _on_build_finished(app, exc) -> None:

@@ -7,10 +7,6 @@ variable per metric. The objective dimension holds canonical objective labels su
 has no such parameter). The dimension must not be called ``method``, which
 ``Dataset.sel`` takes as its interpolation argument (``ds.sel(method="shannon")`` would
 silently select nothing).
-
-:func:`load_dataset` also reads the datasets of earlier formats: format 1 (dimension
-``method``, family coordinate ``objective``) and format 2 (dimension ``valuation``,
-family coordinate ``objective``).
 """
 
 from __future__ import annotations
