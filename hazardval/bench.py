@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import statistics
 import time
+import timeit
 
 import numpy as np
 
@@ -45,10 +46,7 @@ def _plan_batch(sets, gains, survival, n, start, score, valued, scratch):
 
 def _per_call(fn, repeat):
     fn()  # compile / warm up
-    start = time.perf_counter()
-    for _ in range(repeat):
-        fn()
-    return (time.perf_counter() - start) / repeat
+    return timeit.timeit(fn, number=repeat) / repeat
 
 
 def run_benchmark(seeds=20, reference_seeds=2, planner_decisions=50, out=print):

@@ -58,6 +58,13 @@ def test_markdown_blocks_leave_out_code_directives_and_labels():
     assert out[-1] == "- a\n- b\n"
 
 
+def test_markdown_blocks_follow_commonmark_lists_and_fences():
+    # A lazy continuation line stays in its item, a numbered list is numbered, and a directive whose
+    # fence holds no newline (a lead paragraph) is left out: as the HTML page shows them.
+    text = "- a\nruns on\n- b\n\n1. x\n2. y\n\n```{hazardval-headline}\n```\n\n> quoted *q*\n"
+    assert typst_markup.blocks(text) == ["- a runs on\n- b\n", "+ x\n+ y\n", "quoted #emph[q]\n"]
+
+
 def test_interaction_sentences_are_left_out_of_the_pdf():
     text = "Means over all runs. Hover for the numbers, click a legend entry. The frontier is dashed."
     assert pdf.without_interaction(text) == "Means over all runs. The frontier is dashed."

@@ -316,7 +316,7 @@ def notebook_chapter(path: Path, book_dir: Path, work: Path) -> list[str]:
                 lead = re.split(r"\n\s*\n", text[found.end():].strip() if found else text, maxsplit=2)
                 for paragraph in lead[:2]:
                     if paragraph.strip() and not paragraph.lstrip().startswith(("*", "-", "$$", "(")):
-                        chapter.out += blocks(without_interaction(paragraph.replace("\n", " ")))
+                        chapter.out += blocks(without_interaction(paragraph))
                 continue
             for heading in re.findall(r"^##\s+(.+)$", text, re.M):
                 chapter.heading(heading)

@@ -317,12 +317,12 @@ def display_equation(latex: str) -> str:
 
 
 def blocks(markdown: str, *, heading_offset: int = 0, skip_first_heading: bool = False) -> list[str]:
-    """Markdown blocks as Typst blocks.
+    """Markdown blocks as Typst blocks, parsed by markdown-it (MyST's parser, with its plugins).
 
     Parameters
     ----------
     markdown : str
-        Paragraphs, headings, bullet lists and ``$$`` display equations (MyST).
+        Paragraphs, headings, bullet and numbered lists and ``$$`` display equations (MyST).
     heading_offset : int
         Added to each heading's level (``#`` is level 1).
     skip_first_heading : bool
@@ -334,69 +334,52 @@ def blocks(markdown: str, *, heading_offset: int = 0, skip_first_heading: bool =
         One Typst block each; code fences, directives, pipe tables, labels
         (``(name)=``) and raw HTML are left out.
     """
-    out, paragraph, items = [], [], []
-    lines = markdown.splitlines()
-    skipped = not skip_first_heading
+    from markdown_it import MarkdownIt
+    from mdit_py_plugins.colon_fence import colon_fence_plugin
+    from mdit_py_plugins.dollarmath import dollarmath_plugin
+    from mdit_py_plugins.myst_blocks import myst_block_plugin
 
-    def flush():
-        if paragraph:
-            out.append(inline(" ".join(paragraph)) + "\n")
-            paragraph.clear()
-        if items:
-            out.append("".join(f"- {inline(item)}\n" for item in items))
-            items.clear()
-
-    k = 0
-    while k < len(lines):
-        line = lines[k]
-        stripped = line.strip()
-        if stripped.startswith(("```", ":::")):  # a code block or a directive: to its closing fence
-            flush()
-            fence = re.match(r"^[`:]+", stripped).group(0)
-            k += 1
-            while k < len(lines) and not lines[k].strip().startswith(fence):
-                k += 1
-            k += 1
-            continue
-        if stripped == "$$" or (stripped.startswith("$$") and not stripped.endswith("$$")):
-            flush()
-            body = [stripped[2:]]
-            k += 1
-            while k < len(lines) and not lines[k].strip().endswith("$$"):
-                body.append(lines[k])
-                k += 1
-            if k < len(lines):
-                body.append(lines[k].strip()[:-2])
-            latex = "\n".join(body).strip()
+    parser = MarkdownIt("commonmark").enable("table")
+    tokens = parser.use(dollarmath_plugin).use(colon_fence_plugin).use(myst_block_plugin).parse(markdown)
+    out, skipped, at = [], not skip_first_heading, 0
+    while at < len(tokens):
+        token = tokens[at]
+        if token.type == "heading_open" and token.level == 0:
+            if skipped:
+                out.append("=" * max(1, int(token.tag[1:]) + heading_offset) + " " + inline(tokens[at + 1].content)
+                           + "\n")
+            skipped = True
+        elif token.type == "paragraph_open":
+            out.append(inline(tokens[at + 1].content.replace("\n", " ")) + "\n")
+        elif token.type in ("bullet_list_open", "ordered_list_open"):
+            items, at = _list_items(tokens, at)
+            marker = "-" if token.type == "bullet_list_open" else "+"
+            out.append("".join(f"{marker} {inline(item)}\n" for item in items))
+        elif token.type in ("math_block", "math_block_label"):
+            latex = token.content.strip()
             try:
                 out.append(display_equation(latex))
             except UnsupportedMath:
                 out.append(f"#align(center, raw({_json(latex)}))\n")
-            k += 1
-            continue
-        heading = re.match(r"^(#{1,6})\s+(.*)$", stripped)
-        if heading:
-            flush()
-            if not skipped:
-                skipped = True
-            else:
-                level = len(heading.group(1)) + heading_offset
-                out.append("=" * max(1, level) + " " + inline(heading.group(2)) + "\n")
-        elif not stripped or re.match(r"^\(.*\)=$", stripped) or stripped.startswith(("|", "<")):
-            flush()
-        elif re.match(r"^[-*] ", stripped):
-            if paragraph:
-                flush()
-            items.append(stripped[2:])
-        elif items and line.startswith(("  ", "\t")):
-            items[-1] += " " + stripped
-        else:
-            if items:
-                flush()
-            paragraph.append(stripped)
-        k += 1
-    flush()
+        at += 1
     return out
+
+
+def _list_items(tokens, start):
+    """The items of the list opening at ``tokens[start]`` (a nested list runs on after its item's
+    text), and the index of the list's closing token."""
+    items, depth = [], 0
+    for at in range(start + 1, len(tokens)):
+        depth += tokens[at].nesting
+        if depth < 0:
+            return items, at
+        if tokens[at].type == "inline" and depth >= 2:
+            text = tokens[at].content.replace("\n", " ")
+            if depth == 2:
+                items.append(text)
+            elif items:
+                items[-1] += " " + text
+    return items, len(tokens)
 
 
 def _json(text):
