@@ -595,3 +595,12 @@ def test_a_datasets_identity_follows_its_values_and_result_attributes_not_its_ru
     again["losses"].values[0, 0, 0, 0, 0] += 1e-9
     write_dataset(again, tmp_path / "d.nc")
     assert dataset_identity(tmp_path / "d.nc") != base
+
+
+def test_git_commit_is_the_checked_out_commit_or_unknown(tmp_path):
+    from hazardval.experiments.environment import git_commit
+
+    repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    head = subprocess.run(["git", "-C", repo, "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
+    assert git_commit(repo) == head and re.fullmatch(r"[0-9a-f]{40}", head)
+    assert git_commit(tmp_path) == "unknown"  # no repository there

@@ -23,7 +23,6 @@ The entry points keep their signatures: :func:`build_pdf` (returns the PDF's pat
 
 from __future__ import annotations
 
-import ast
 import hashlib
 import json
 import re
@@ -338,21 +337,14 @@ def notebook_chapter(path: Path, book_dir: Path, work: Path) -> list[str]:
 
 def settings_of(path: Path) -> dict:
     """The settings of one executed notebook: its parameters cell, with papermill's injected values over it."""
-    notebook = json.loads(path.read_text(encoding="utf-8"))
+    from .sphinx_ext import assignments
+
+    cells = json.loads(path.read_text(encoding="utf-8")).get("cells", [])
     values = {}
     for tag in ("parameters", "injected-parameters"):
-        for cell in notebook.get("cells", []):
+        for cell in cells:
             if tag in cell.get("metadata", {}).get("tags", []):
-                source = _cell_source(cell)
-                try:
-                    tree = ast.parse(source)
-                except SyntaxError:
-                    continue
-                for statement in tree.body:
-                    target = statement.target if isinstance(statement, ast.AnnAssign) else (
-                        statement.targets[0] if isinstance(statement, ast.Assign) else None)
-                    if isinstance(target, ast.Name) and getattr(statement, "value", None) is not None:
-                        values[target.id] = ast.get_source_segment(source, statement.value) or ""
+                values.update(assignments(_cell_source(cell)))
     return values
 
 
@@ -377,12 +369,9 @@ def settings_appendix(pages: list[Path]) -> list[str]:
     return out
 
 
-def _file_digest(path: Path) -> str:
-    digest = hashlib.sha256()
+def _sha256(path: Path) -> str:
     with path.open("rb") as handle:
-        for block in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()[:16]
+        return hashlib.file_digest(handle, "sha256").hexdigest()
 
 
 def fingerprints(data_dir: Path) -> list[dict]:
@@ -396,7 +385,7 @@ def fingerprints(data_dir: Path) -> list[dict]:
         with xr.open_dataset(path) as dataset:
             rows.append({"file": path.name, "stage": str(dataset.attrs.get("stage", "")),
                          "fingerprint": str(dataset.attrs.get("fingerprint", "—")),
-                         "identity": dataset_identity(dataset), "sha256": _file_digest(path),
+                         "identity": dataset_identity(dataset), "sha256": _sha256(path)[:16],
                          "commit": str(dataset.attrs.get("git_commit", ""))})
     return rows
 
@@ -415,17 +404,10 @@ def fingerprint_appendix(rows) -> list[str]:
 
 
 def _commit(rows, repo_root) -> str:
-    commits = sorted({r["commit"] for r in rows if r["commit"]})
-    if commits:
-        return ", ".join(c[:12] for c in commits)
-    import subprocess
+    from ..experiments.environment import git_commit
 
-    try:
-        done = subprocess.run(["git", "-C", str(repo_root), "rev-parse", "HEAD"], capture_output=True, text=True,
-                              timeout=10)
-        return done.stdout.strip()[:12] or "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
+    commits = sorted({r["commit"] for r in rows if r["commit"]})
+    return ", ".join(c[:12] for c in commits) if commits else git_commit(repo_root)[:12]
 
 
 def _meta(repo_root, rows):
@@ -558,12 +540,11 @@ def _drop_false_suspects(pdf) -> bool:
     mark = mark.get_object() if mark is not None else None
     if mark is None or "/Suspects" not in mark or bool(getattr(mark["/Suspects"], "value", mark["/Suspects"])):
         return False
+    from ..experiments.files import atomic_write
+
     writer = PdfWriter(clone_from=reader)
     del writer._root_object["/MarkInfo"].get_object()["/Suspects"]
-    temporary = Path(pdf).with_suffix(".tmp.pdf")
-    with open(temporary, "wb") as handle:
-        writer.write(handle)
-    temporary.replace(pdf)
+    atomic_write(pdf, lambda temporary: writer.write(str(temporary)))
     return True
 
 

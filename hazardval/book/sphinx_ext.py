@@ -32,6 +32,24 @@ SHOW_CODE, HIDE_CODE = "Show code", "Hide code"
 SETTINGS_TAGS = ("tag_parameters", "tag_injected-parameters")
 
 
+def assignments(source: str) -> dict:
+    """``{name: source text of its value}`` of the top-level assignments (annotated or not) of a
+    cell's Python source; ``{}`` when it does not parse."""
+    import ast
+
+    try:
+        tree = ast.parse(source)
+    except SyntaxError:
+        return {}
+    values = {}
+    for statement in tree.body:
+        target = statement.target if isinstance(statement, ast.AnnAssign) else (
+            statement.targets[0] if isinstance(statement, ast.Assign) else None)
+        if isinstance(target, ast.Name) and statement.value is not None:
+            values[target.id] = ast.get_source_segment(source, statement.value) or ""
+    return values
+
+
 def settings_summary(source: str, *, limit: int = 8) -> str:
     """One line naming the values a parameters cell assigns, e.g. ``seeds 6, profile None, …``.
 
@@ -46,19 +64,7 @@ def settings_summary(source: str, *, limit: int = 8) -> str:
     -------
     str
     """
-    import ast
-
-    try:
-        tree = ast.parse(source)
-    except SyntaxError:
-        return ""
-    values = {}
-    for statement in tree.body:
-        target = statement.target if isinstance(statement, ast.AnnAssign) else (
-            statement.targets[0] if isinstance(statement, ast.Assign) and len(statement.targets) == 1 else None)
-        if isinstance(target, ast.Name) and statement.value is not None:
-            text = ast.get_source_segment(source, statement.value) or ""
-            values[target.id] = text if len(text) <= 24 else text[:21] + "…"
+    values = {name: text if len(text) <= 24 else text[:21] + "…" for name, text in assignments(source).items()}
     shown = [f"{name} = {text}" for name, text in list(values.items())[:limit]]
     more = len(values) - len(shown)
     return ", ".join(shown) + (f" and {more} more" if more > 0 else "")

@@ -16,7 +16,9 @@ from __future__ import annotations
 import functools
 import json
 import platform
+import subprocess
 from importlib import metadata
+from pathlib import Path
 
 #: The packages whose versions are recorded (the ones a result's numbers go through).
 PACKAGES = ("hazardval", "numpy", "numba", "llvmlite", "scipy", "xarray")
@@ -38,6 +40,16 @@ def _cpu_model() -> str:
     except OSError:
         pass
     return platform.processor() or platform.machine() or "unknown"
+
+
+def git_commit(folder=None) -> str:
+    """The commit checked out in ``folder`` (default: the repository of this package), or "unknown"."""
+    folder = folder or Path(__file__).resolve().parents[2]
+    try:
+        return subprocess.run(["git", "-C", str(folder), "rev-parse", "HEAD"], capture_output=True, text=True,
+                              timeout=10, check=True).stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):  # provenance is best effort
+        return "unknown"
 
 
 def numpy_simd() -> dict:

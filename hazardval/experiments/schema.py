@@ -15,7 +15,6 @@ import datetime
 import hashlib
 import json
 import platform
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +23,7 @@ from ..model.execution import METRIC_DESCRIPTIONS, METRIC_UNITS, METRICS
 from ..model.objectives import parse_objective
 from ..model.scenario import Scenario
 from ..errors import OutputError
-from .environment import environment_json
+from .environment import environment_json, git_commit
 from .files import atomic_write, describe
 
 #: The objective dimension (see the module docstring for why it is not ``method``).
@@ -90,7 +89,7 @@ def to_dataset(sweep, results: np.ndarray, *, fingerprint: str, command=None, ba
         "profile": sweep.profile,
         "format_version": FORMAT_VERSION,
         "hazardval_version": __version__,
-        "git_commit": _git_commit(),
+        "git_commit": git_commit(),
         "numpy_version": np.__version__,
         "numba_version": numba.__version__,
         "xarray_version": xr.__version__,
@@ -199,11 +198,3 @@ def load_dataset(path):
                           "content checksum", remedy=remedy)
     return dataset
 
-
-def _git_commit():
-    try:
-        root = Path(__file__).resolve().parents[2]
-        return subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True,
-                              timeout=5, check=True).stdout.strip()
-    except Exception:  # noqa: BLE001 - provenance is best effort
-        return "unknown"
