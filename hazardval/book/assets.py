@@ -47,6 +47,13 @@ _DEFAULT_EMBED_OPTIONS: dict[str, Any] = {
 # ---------------------------------------------------------------------------
 
 
+def altair_vl_version() -> str:
+    """The Vega-Lite version of the installed altair, in vl-convert's spelling (e.g. ``"v6_4"``)."""
+    from altair.utils._importers import vl_version_for_vl_convert
+
+    return vl_version_for_vl_convert()
+
+
 @functools.lru_cache(maxsize=4)
 def vega_bundle(vl_version: str | None = None) -> str:
     """Return the vega + vega-lite + vega-embed JavaScript bundle.
@@ -66,10 +73,7 @@ def vega_bundle(vl_version: str | None = None) -> str:
     """
     import vl_convert
 
-    if vl_version is None:
-        from altair.utils._importers import vl_version_for_vl_convert
-
-        vl_version = vl_version_for_vl_convert()
+    vl_version = vl_version or altair_vl_version()
     bundle = vl_convert.javascript_bundle(vl_version=vl_version)
     # The bundle is written for <script type="module">-like isolation: its
     # top-level ``const _`` etc. collide with Sphinx's globals (doctools.js

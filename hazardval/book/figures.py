@@ -58,12 +58,6 @@ class BookOutput:
         return self.text
 
 
-def _vl_version():
-    from altair.utils._importers import vl_version_for_vl_convert
-
-    return vl_version_for_vl_convert()
-
-
 def export_chart(chart, stem, *, scale=2.0):
     """Write ``stem.svg`` and ``stem.png`` of an altair chart with vl-convert, atomically.
 
@@ -83,13 +77,14 @@ def export_chart(chart, stem, *, scale=2.0):
     import vl_convert
 
     from ..experiments.files import atomic_write
+    from .assets import altair_vl_version
     from .charts import enable_theme
 
     enable_theme()  # the static export uses the book's theme, as the page does
     stem = Path(stem)
     stem.parent.mkdir(parents=True, exist_ok=True)
     spec = chart.to_dict()
-    version = _vl_version()
+    version = altair_vl_version()
     svg = vl_convert.vegalite_to_svg(spec, vl_version=version)
     png = vl_convert.vegalite_to_png(spec, vl_version=version, scale=scale)
     paths = {"svg": stem.with_suffix(".svg"), "png": stem.with_suffix(".png")}

@@ -256,7 +256,7 @@ class _Chapter:
         """The static SVG of a chart shown without :func:`hazardval.book.figures.figure`."""
         import vl_convert
 
-        from .figures import _vl_version
+        from .assets import altair_vl_version
 
         found = re.search(r"var spec = (\{.*?\});\n", html, re.S)
         if not found:
@@ -265,7 +265,7 @@ class _Chapter:
         spec = json.loads(found.group(1).replace("<\\/", "</").replace("<\\!--", "<!--"))
         target = self.work / "img" / f"{self.page}-chart{self.charts}.svg"
         target.parent.mkdir(parents=True, exist_ok=True)
-        target.write_text(vl_convert.vegalite_to_svg(spec, vl_version=_vl_version()), encoding="utf-8")
+        target.write_text(vl_convert.vegalite_to_svg(spec, vl_version=altair_vl_version()), encoding="utf-8")
         return f"img/{target.name}"
 
     def item(self, item):
