@@ -19,6 +19,12 @@ def statement(markdown: str):
     return BookOutput(f":::{{container}} {SENTENCE_CLASS}\n{markdown}\n:::\n", markdown)
 
 
+def _listed(words) -> str:
+    """``a``, ``a and b``, ``a, b and c``."""
+    words = list(words)
+    return ", ".join(words[:-1]) + " and " + words[-1] if len(words) > 1 else "".join(words)
+
+
 def _name(label):
     from ..analysis import display_name
 
@@ -210,14 +216,11 @@ def objectives_phrase(labels) -> str:
     others = [display_name(m.label) for m in parsed if m.family not in known]
     if others:
         parts.append(", ".join(others))
-    if len(parts) > 1:
-        return ", ".join(parts[:-1]) + " and " + parts[-1]
-    return parts[0] if parts else "no objective"
+    return _listed(parts) or "no objective"
 
 
 def _values_phrase(values, digits=2) -> str:
-    shown = [f"{float(v):.{digits}f}" for v in values]
-    return shown[0] if len(shown) == 1 else ", ".join(shown[:-1]) + " and " + shown[-1]
+    return _listed(f"{float(v):.{digits}f}" for v in values)
 
 
 def sweep_sentence(dataset) -> str:
@@ -238,8 +241,7 @@ def sweep_sentence(dataset) -> str:
     params = json.loads(dataset.attrs["scenario_parameters"])
     size = dataset_summary({"d": dataset})["d"]
     structures = [str(s) for s in dataset["structure"].values]
-    structure_words = (f"the {structures[0]} hazard structure" if len(structures) == 1 else
-                       f"the {', '.join(structures[:-1])} and {structures[-1]} hazard structures")
+    structure_words = f"the {_listed(structures)} hazard structure{'s' if len(structures) > 1 else ''}"
     densities, lethalities = dataset["density"].values, dataset["lethality"].values
     d_word = "density" if len(densities) == 1 else "densities"
     l_word = "lethality" if len(lethalities) == 1 else "lethalities"
@@ -384,9 +386,8 @@ def frequency_sentence(frequency) -> str:
     scenarios = int(ranked["scenarios"].max())
     top = ranked[ranked["frequency"] == ranked["frequency"].iloc[0]]
     names = [_name(str(label)) for label in top.index]
-    listed = names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
     verb = "is" if len(names) == 1 else "are"
-    text = (f"In this build {listed} {verb} on the frontier most often: in {int(top['count'].iloc[0])} of the "
+    text = (f"In this build {_listed(names)} {verb} on the frontier most often: in {int(top['count'].iloc[0])} of the "
             f"{scenarios} scenarios ({top['frequency'].iloc[0]:.0%})")
     rest = ranked.drop(top.index)
     if len(rest):
