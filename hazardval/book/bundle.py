@@ -205,10 +205,10 @@ def write_bundle(root=".", out=None, *, version=None) -> dict:
         with zipfile.ZipFile(temporary, "w", compression=zipfile.ZIP_DEFLATED) as archive:
             archive.writestr(f"{top}/README.md", readme)
             digests = {"README.md": hashlib.sha256(readme).hexdigest()}
-            for name, path in files:
-                archive.write(path, f"{top}/{name}")
-                with open(path, "rb") as source:
-                    digests[name] = hashlib.file_digest(source, "sha256").hexdigest()
+            for name, path in files:  # read once: the manifest is of the bytes archived (at most MAX_BYTES)
+                data = path.read_bytes()
+                archive.writestr(zipfile.ZipInfo.from_file(path, f"{top}/{name}"), data, zipfile.ZIP_DEFLATED)
+                digests[name] = hashlib.sha256(data).hexdigest()
             archive.writestr(f"{top}/{MANIFEST}", manifest_text(digests))
 
     atomic_write(out, write)
