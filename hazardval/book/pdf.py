@@ -205,14 +205,10 @@ def _caption(item):
 
 
 def _toc_files(book_dir: Path) -> list[str]:
-    import yaml
+    """The book's pages in the order of its table of contents (the root page first)."""
+    from sphinx_external_toc.parsing import parse_toc_yaml
 
-    toc = yaml.safe_load((book_dir / "_toc.yml").read_text(encoding="utf-8"))
-    files = [toc["root"]]
-    for part in toc.get("parts", []):
-        files += [chapter["file"] for chapter in part.get("chapters", [])]
-    files += [chapter["file"] for chapter in toc.get("chapters", [])]
-    return [str(Path(f).with_suffix("")) for f in files]
+    return list(parse_toc_yaml(book_dir / "_toc.yml"))
 
 
 def _cell_source(cell):
