@@ -17,8 +17,8 @@ Why Typst: the ``typst`` package (a wheel with the compiler inside, installed by
 page, where rinohtype needed 77-180 s for the Sphinx build of the whole book; nothing
 is fetched and no system package is needed.
 
-The entry points keep their signatures: :func:`build_pdf` (returns the PDF's path) and
-:func:`publish_pdf` (copies it beside the HTML pages, which link it).
+The entry points: :func:`build_pdf` (returns the PDF's path) and :func:`publish_pdf` (copies it
+beside the HTML pages, which link it).
 """
 
 from __future__ import annotations
@@ -472,7 +472,7 @@ def supplement_source(book_dir, work_dir, *, repo_root=".", data_dir="data") -> 
     return source
 
 
-def build_pdf(repo_root=".", *, book_dir="book", config="_config.yml", output_dir=None, timeout=1800) -> Path:
+def build_pdf(repo_root=".", *, book_dir="book", output_dir=None) -> Path:
     """Typeset the supplement with Typst from the executed book.
 
     Parameters
@@ -480,12 +480,8 @@ def build_pdf(repo_root=".", *, book_dir="book", config="_config.yml", output_di
     repo_root : path-like, default "."
     book_dir : path-like
         The executed book, relative to ``repo_root`` (or absolute).
-    config : path-like
-        Unused (kept for the callers: the PDF no longer goes through Sphinx).
     output_dir : path-like, optional
         Where ``_build/pdf/`` goes (default: ``book_dir``).
-    timeout : float
-        Unused (Typst runs in this process, in seconds).
 
     Returns
     -------
