@@ -147,9 +147,9 @@ def _classic(citation: dict) -> str:
     note = ", ".join(filter(None, [f"version {_clean(citation['version'])}" if citation.get("version") else None,
                                    f"released {citation['date-released']}" if citation.get("date-released") else None,
                                    f"{_clean(citation['license'])} license" if citation.get("license") else None]))
-    fields = {"title": f"{{{title}}}", "howpublished": f"\\url{{{_clean(url)}}}" if url else "Computer software"}
-    if "year" in _date_fields(citation):
-        fields["year"] = _date_fields(citation)["year"]
+    year = _date_fields(citation).get("year")
+    fields = {"title": f"{{{title}}}", "howpublished": f"\\url{{{_clean(url)}}}" if url else "Computer software",
+              **({"year": year} if year else {})}
     if note:
         fields["note"] = note[0].upper() + note[1:]
     return _bibtex("misc", citation, fields)
