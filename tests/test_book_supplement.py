@@ -165,3 +165,10 @@ def test_relative_errors_are_coloured_by_size():
     assert error_class(-0.2) == "err-mid" and error_class(0.5) == "err-large" and error_class(1.28) == "err-huge"
     assert np.isnan(relative_error(1, 0)) and error_class(float("nan")) == ""
     assert rounded(0.9583333333333334) == "0.96" and rounded(41.73) == "41.7" and rounded(13600.2) == "13600"
+
+
+def test_the_pdf_follows_the_table_of_contents_sections_included(tmp_path):
+    (tmp_path / "_toc.yml").write_text("format: jb-book\nroot: intro.md\nparts:\n  - caption: A\n    chapters:\n"
+                                       "      - file: model.ipynb\n        sections:\n          - file: sub/x\n"
+                                       "  - caption: B\n    chapters:\n      - file: cite\n")
+    assert pdf._toc_files(tmp_path) == ["intro", "model", "sub/x", "cite"]

@@ -208,7 +208,7 @@ def _toc_files(book_dir: Path) -> list[str]:
     """The book's pages in the order of its table of contents (the root page first)."""
     from sphinx_external_toc.parsing import parse_toc_yaml
 
-    return list(parse_toc_yaml(book_dir / "_toc.yml"))
+    return [str(Path(name).with_suffix("")) for name in parse_toc_yaml(book_dir / "_toc.yml")]
 
 
 def _cell_source(cell):
