@@ -211,14 +211,11 @@ def _toc_files(book_dir: Path) -> list[str]:
     return [str(Path(name).with_suffix("")) for name in parse_toc_yaml(book_dir / "_toc.yml")]
 
 
-def _cell_source(cell):
-    source = cell.get("source", "")
-    return "".join(source) if isinstance(source, list) else source
+def _cells(path: Path) -> list:
+    """The cells of a notebook, their sources and outputs as text (nbformat joins the stored lines)."""
+    import nbformat
 
-
-def _output_text(output, mime):
-    value = output.get("data", {}).get(mime)
-    return "".join(value) if isinstance(value, list) else value
+    return nbformat.read(path, as_version=4).cells
 
 
 class _Chapter:
@@ -298,12 +295,11 @@ def notebook_chapter(path: Path, book_dir: Path, work: Path) -> list[str]:
     """
     from .figures import ITEM_KEY
 
-    notebook = json.loads(path.read_text(encoding="utf-8"))
     chapter = _Chapter(work, book_dir, path.stem)
     title = None
-    for cell in notebook.get("cells", []):
+    for cell in _cells(path):
         if cell.get("cell_type") == "markdown":
-            text = _cell_source(cell)
+            text = cell.source
             if title is None:
                 found = re.search(r"^#\s+(.+)$", text, re.M)
                 title = found.group(1) if found else path.stem
@@ -320,7 +316,7 @@ def notebook_chapter(path: Path, book_dir: Path, work: Path) -> list[str]:
             continue
         for output in cell.get("outputs", []):
             item = output.get("metadata", {}).get(ITEM_KEY)
-            html = _output_text(output, "text/html") or ""
+            html = output.get("data", {}).get("text/html") or ""
             if item:
                 chapter.item(item)
             elif "hazardval-vega" in html:
@@ -335,12 +331,12 @@ def settings_of(path: Path) -> dict:
     """The settings of one executed notebook: its parameters cell, with papermill's injected values over it."""
     from .sphinx_ext import assignments
 
-    cells = json.loads(path.read_text(encoding="utf-8")).get("cells", [])
+    cells = _cells(path)
     values = {}
     for tag in ("parameters", "injected-parameters"):
         for cell in cells:
             if tag in cell.get("metadata", {}).get("tags", []):
-                values.update(assignments(_cell_source(cell)))
+                values.update(assignments(cell.source))
     return values
 
 
