@@ -291,8 +291,8 @@ def calibrate(budget, seeds, batch, sampler_seed, validate, out, workers, schedu
     Before any work the cost of every evaluation together is printed and checked against
     the limits; the output is locked while the calibration runs.
     """
-    from .experiments.calibration import calibrate as run_calibration
-    from .experiments.calibration import calibration_cost
+    from .study.calibration import calibrate as run_calibration
+    from .study.calibration import calibration_cost
 
     if validate > budget:  # before anything is made, the default results/ folder included
         raise click.BadParameter(f"must be at most --budget ({budget}); got {validate}", param_hint="--validate")
@@ -314,7 +314,7 @@ def calibrate(budget, seeds, batch, sampler_seed, validate, out, workers, schedu
                f"result on fresh seeds {float(best.validation_error):.3f}")
     click.echo(f"best setting: {dataset.attrs['best_setting']}")
     if write_profile:
-        from .experiments.calibration import Engine, profile_record, write_profile as write_record
+        from .study.calibration import Engine, profile_record, write_profile as write_record
 
         with Engine(workers, scheduler, tag="profile") as engine:
             record = profile_record(dataset, engine=engine)

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from hazardval.analysis import PAPER_TABLES
+from hazardval.paper import PAPER_TABLES
 from hazardval.experiments import VOLATILE_ATTRS
 
 #: The paper's five Stage 1 methods (the book's headline rows); test input only.

@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 import xarray as xr
 
-from hazardval import analysis
+from hazardval import analysis, paper
 from hazardval.errors import HazardvalError
 from hazardval.analysis import aggregate, compare_with_paper, degenerate, frontier_frequency, frontier_membership
 from hazardval.model.objectives import parse_objective
@@ -61,7 +61,7 @@ def test_aggregate_means_pool_scenarios_and_seeds():
                "risk_penalized(eta=2)": {"entropy_reduction": a * 2}}, structures=("clustered", "frontier"), seeds=3)
     table = aggregate(ds)
     assert list(table.index) == ["shannon", "risk_penalized(eta=2)"]
-    assert list(table.columns.get_level_values(0).unique()) == list(analysis.PAPER_COLUMNS)
+    assert list(table.columns.get_level_values(0).unique()) == list(paper.PAPER_COLUMNS)
     assert table.loc["shannon", ("entropy_reduction", "mean")] == pytest.approx(66 / 6)
     assert table.loc["risk_penalized(eta=2)", ("entropy_reduction", "mean")] == pytest.approx(132 / 6)
     assert table.loc["shannon", ("hazard_risk", "mean")] == 0.5
@@ -171,19 +171,19 @@ PAPER_STAGE2_BEH_05_1 = (31.81, 16.22, 21.60, 13.39, 4.83, 8.81)
 
 
 def test_paper_tables_match_the_spec():
-    assert analysis.PAPER_TABLES["stage1"]["shannon"] == PAPER_STAGE1_SHANNON
-    assert analysis.PAPER_TABLES["stage1"]["behavioral(alpha=0.8,eta=2)"] == PAPER_STAGE1_BEH_08
-    assert analysis.PAPER_TABLES["stage2"]["behavioral(alpha=0.5,eta=1)"] == PAPER_STAGE2_BEH_05_1
-    assert len(analysis.PAPER_TABLES["stage1"]) == 5 and len(analysis.PAPER_TABLES["stage2"]) == 4
+    assert paper.PAPER_TABLES["stage1"]["shannon"] == PAPER_STAGE1_SHANNON
+    assert paper.PAPER_TABLES["stage1"]["behavioral(alpha=0.8,eta=2)"] == PAPER_STAGE1_BEH_08
+    assert paper.PAPER_TABLES["stage2"]["behavioral(alpha=0.5,eta=1)"] == PAPER_STAGE2_BEH_05_1
+    assert len(paper.PAPER_TABLES["stage1"]) == 5 and len(paper.PAPER_TABLES["stage2"]) == 4
 
 
 def test_compare_with_paper_deltas():
-    ours = {m: float(10 + i) for i, m in enumerate(analysis.PAPER_COLUMNS)}  # 10, 11, ..., 15
+    ours = {m: float(10 + i) for i, m in enumerate(paper.PAPER_COLUMNS)}  # 10, 11, ..., 15
     ds = make({"behavioral(alpha=0.8,eta=2)": ours, "behavioral(alpha=0.5,eta=0)": {}, "shannon": {"losses": 20.0}})
     table = compare_with_paper(ds)
     # Only the paper's methods, in the paper's order.
     assert list(table.index) == ["shannon", "behavioral(alpha=0.8,eta=2)"]
-    for i, metric in enumerate(analysis.PAPER_COLUMNS):
+    for i, metric in enumerate(paper.PAPER_COLUMNS):
         row = table.loc["behavioral(alpha=0.8,eta=2)", metric]
         assert row["ours"] == 10 + i
         assert row["paper"] == PAPER_STAGE1_BEH_08[i]

@@ -191,7 +191,7 @@ def test_figure_without_number_needs_a_caption(tmp_path):
 
 
 def _comparison(paper_values, means, half):
-    from hazardval.analysis import PAPER_COLUMNS
+    from hazardval.paper import PAPER_COLUMNS
 
     rows = {}
     for label, p, m in zip(("shannon", "risk_penalized(eta=2)"), paper_values, means):

@@ -10,8 +10,9 @@ import xarray as xr
 
 import hazardval as hv
 from hazardval.experiments.checkpoint import CheckpointStore
-from hazardval.experiments import calibration, profiles, run_sweep, stage
-from hazardval.experiments.calibration import TABLE2, TABLE2_COLUMNS, calibrate, spec_setting
+from hazardval.study import calibration
+from hazardval.experiments import profiles, run_sweep, stage
+from hazardval.study.calibration import TABLE2, TABLE2_COLUMNS, calibrate, spec_setting
 
 SMALL = dict(budget=6, seeds=3, batch=3, validate=2)
 
@@ -131,7 +132,7 @@ def test_profiles_are_scenarios_and_recorded_in_the_stage():
 
 
 def test_every_searched_setting_has_the_papers_sentence():
-    from hazardval.analysis.readings import READING_NOTES, readings_table
+    from hazardval.study.readings import READING_NOTES, readings_table
 
     assert set(READING_NOTES) == set(calibration.search_space()) | set(calibration.COUNTERFACTUALS)
     table = readings_table({"spec": {}, "calibrated": profiles.profile_setting("calibrated")})

@@ -13,9 +13,10 @@ import numpy as np
 import pytest
 
 import hazardval as hv
-from hazardval.analysis.paper import PAPER_COLUMNS, PAPER_TABLES
-from hazardval.experiments import calibration, run_sweep, stage
-from hazardval.experiments.calibration import (
+from hazardval.paper import PAPER_COLUMNS, PAPER_TABLES
+from hazardval.study import calibration
+from hazardval.experiments import run_sweep, stage
+from hazardval.study.calibration import (
     COUNTERFACTUALS,
     SAME_RUNS,
     Engine,

@@ -14,8 +14,9 @@ import xarray as xr
 from scipy.stats import qmc
 
 import hazardval as hv
-from hazardval.experiments import calibration, run_sweep, stage
-from hazardval.experiments.calibration import TABLE2, TABLE2_COLUMNS, calibrate, search_space, spec_setting
+from hazardval.study import calibration
+from hazardval.experiments import run_sweep, stage
+from hazardval.study.calibration import TABLE2, TABLE2_COLUMNS, calibrate, search_space, spec_setting
 from hazardval.experiments.environment import environment, environment_differences, numpy_simd
 
 HALVED = dict(budget=7, seeds=30, batch=3, validate=2)  # rungs of 10 and 30 seeds: 7 settings, then 3
@@ -105,7 +106,7 @@ def test_every_result_records_its_environment():
 
 _SEARCH = """
 import sys
-from hazardval.experiments.calibration import calibrate
+from hazardval.study.calibration import calibrate
 calibrate(budget=24, seeds=30, batch=8, validate=3, workers=int(sys.argv[2]), progress=False, out=sys.argv[1])
 """
 

@@ -270,7 +270,9 @@ def test_claims_command_bad_paths_are_one_line(capsys, tmp_path):
 @pytest.fixture(scope="session")
 def controls():
     """Our defaults and every negative control at small seeds (Stage 1: 10, Stage 2: 5)."""
-    return analysis.report.control_sweeps(10, 5, workers=1)
+    from hazardval.study.controls import control_sweeps
+
+    return control_sweeps(10, 5, workers=1)
 
 
 @pytest.fixture(scope="session")

@@ -37,7 +37,7 @@ def test_the_spec_sliders_are_finite_and_hold_their_value():
 
 def test_dragging_each_slider_marks_a_run_objective_with_the_datasets_numbers(quick_book):
     browser.require_chromium()
-    from hazardval.analysis import display_name
+    from hazardval.paper import display_name
     from hazardval.book.paper_tables import rounded
     from hazardval.experiments import load_dataset
     from hazardval.model.objectives import make_objective

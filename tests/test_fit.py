@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hazardval.analysis import PAPER_TABLES
-from hazardval.analysis.fit import fit_summary, paper_cells, wide_cells
+from hazardval.paper import PAPER_TABLES
+from hazardval.study.fit import fit_summary, paper_cells, wide_cells
 from hazardval.experiments import run_sweep, stage
 
 METRICS = ("entropy_reduction", "hazard_risk", "total_risk", "losses", "hazard_losses", "malfunction_losses")

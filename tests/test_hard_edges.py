@@ -29,7 +29,8 @@ import pytest
 
 import hazardval as hv
 from hazardval.errors import ClusterError, HazardvalError
-from hazardval.experiments import calibration, files, run_sweep, stage
+from hazardval.study import calibration
+from hazardval.experiments import files, run_sweep, stage
 from hazardval.experiments import sweep as experiments
 from hazardval.experiments.cost import parse_limits
 from hazardval.model.objectives import parse_objective

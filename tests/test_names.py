@@ -213,7 +213,7 @@ def test_the_core_and_local_sweeps_run_without_distributed_or_scipy(tmp_path):
         import hazardval as hv
         from hazardval.errors import ClusterError, HazardvalError
         from hazardval.experiments import load_dataset, run_sweep, stage
-        from hazardval.experiments.calibration import calibrate
+        from hazardval.study.calibration import calibrate
 
         run = hv.simulate(hv.Scenario(grid_size=7, deployments=2), "shannon", 0)
         sweep = stage("stage1", seeds=2, objectives=["shannon"], scenario={{"grid_size": 7, "deployments": 2}})

@@ -8,9 +8,9 @@ import pytest
 import xarray as xr
 
 import hazardval as hv
-from hazardval.analysis import robustness
+from hazardval.study import robustness
 from hazardval.experiments import run_sweep, stage
-from hazardval.experiments.calibration import COUNTERFACTUALS, Engine, TABLE2, spec_setting
+from hazardval.study.calibration import COUNTERFACTUALS, Engine, TABLE2, spec_setting
 from hazardval.model.scenario import READINGS
 
 
@@ -61,7 +61,7 @@ def test_summary_counts_readings_only_and_undecided_apart():
 @pytest.mark.slow
 def test_the_matrix_is_the_claims_of_each_settings_own_sweeps():
     from hazardval.analysis import claim_data, evaluate_claims
-    from hazardval.analysis.fit import fit_summary
+    from hazardval.study.fit import fit_summary
 
     settings = pd.DataFrame({"kind": ["defaults", "single"], "changes": [{}, {"restart": "base"}]},
                             index=[robustness.DEFAULTS, "restart=base"])

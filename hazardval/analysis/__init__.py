@@ -2,8 +2,6 @@
 
 One concern per module, imported in this order (each reads only those above it):
 
-- :mod:`~hazardval.analysis.paper`: the paper's data (Tables 1-3: numbers, settings,
-  column and objective names);
 - :mod:`~hazardval.analysis.statistics`: means with stratified bootstrap intervals,
   scenario and pooled means, the readers of a sweep the other modules share;
 - :mod:`~hazardval.analysis.comparison`: our means beside the paper's tables;
@@ -16,14 +14,16 @@ One concern per module, imported in this order (each reads only those above it):
   recorded :class:`~hazardval.Scenario`) and the dataset summary;
 - :mod:`~hazardval.analysis.theory`: the theory figures (Prelec curves, candidate paths, switching);
 - :mod:`~hazardval.analysis.casestudy`: the case-study search;
-- :mod:`~hazardval.analysis.paths`: every candidate path of one decision as a table;
-- :mod:`~hazardval.analysis.fit`: per-cell errors of a sweep against the paper's tables.
+- :mod:`~hazardval.analysis.paths`: every candidate path of one decision as a table.
 
-Every public name of the first six is importable from here (``hazardval.analysis.X``).
+The paper's numbers are :mod:`hazardval.paper`, below this layer; what runs sweeps to analyse
+them (calibration, fit, robustness, the negative controls' sweeps) is :mod:`hazardval.study`, above it.
+
+Every public name of the first five is importable from here (``hazardval.analysis.X``).
 """
 
 from ..experiments.schema import SCENARIO_DIMS
-from . import casestudy, claims, comparison, fit, frontier, paper, pareto, paths, report, statistics, theory
+from . import casestudy, claims, comparison, frontier, pareto, paths, report, statistics, theory
 from .claims import (
     BOOTSTRAP_DEFAULTS,
     CLAIM_COLUMNS,
@@ -58,7 +58,6 @@ from .frontier import (
     regime_fractions,
     shannon_reference,
 )
-from .paper import COLUMN_TITLES, PAPER_COLUMNS, PAPER_SETTINGS, PAPER_TABLES, STAGE_NAMES, display_name, paper_row
 from .report import SETTINGS_TEMPLATE, dataset_summary, settings_markdown, settings_table
 from .statistics import (
     aggregate,
@@ -74,9 +73,7 @@ from .statistics import (
 
 __all__ = [
     # modules
-    "casestudy", "claims", "comparison", "fit", "frontier", "paper", "pareto", "paths", "report", "statistics", "theory",
-    # paper
-    "COLUMN_TITLES", "PAPER_COLUMNS", "PAPER_SETTINGS", "PAPER_TABLES", "STAGE_NAMES", "display_name", "paper_row",
+    "casestudy", "claims", "comparison", "frontier", "pareto", "paths", "report", "statistics", "theory",
     # statistics
     "SCENARIO_DIMS", "aggregate", "format_table", "n_scenarios", "objective_labels", "pooled",
     "recorded_parameters", "recorded_scenario", "run_values", "scenario_means",

@@ -45,7 +45,7 @@ from ..model.objectives import make_objective, parse_objective
 from ..model.validation import check_int, check_real
 from .frontier import (DEGENERACY_DEFAULTS, degeneracy_thresholds, recorded_degeneracy, recorded_regimes,
                        regime_fractions)
-from .paper import PAPER_COLUMNS, PAPER_TABLES, STAGE_NAMES, display_name, paper_row
+from ..paper import PAPER_COLUMNS, PAPER_TABLES, STAGE_NAMES, display_name, paper_row
 from .pareto import degenerate_mask, nondominated_mask
 from .statistics import seed_resample_counts, n_scenarios, recorded_parameters, run_values
 

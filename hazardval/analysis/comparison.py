@@ -1,6 +1,6 @@
 """Our means beside the paper's Tables 2 and 3.
 
-Apart from :mod:`~hazardval.analysis.paper` (the paper's numbers, which
+Apart from :mod:`~hazardval.paper` (the paper's numbers, which
 :mod:`~hazardval.analysis.statistics` also reads for its column order and names) so
 that the two modules do not import each other.
 """
@@ -11,7 +11,7 @@ import pandas as pd
 
 from ..errors import InputError
 from ..experiments.schema import OBJECTIVE_DIM
-from .paper import PAPER_COLUMNS, PAPER_TABLES
+from ..paper import PAPER_COLUMNS, PAPER_TABLES
 from .statistics import aggregate
 
 
@@ -76,7 +76,7 @@ def departures_from_paper(dataset, stage=None, *, include_seeds=False) -> list:
     """
     import json
 
-    from .paper import PAPER_SETTINGS
+    from ..paper import PAPER_SETTINGS
 
     stage = stage or dataset.attrs.get("stage")
     if stage not in PAPER_TABLES:

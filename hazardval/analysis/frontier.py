@@ -17,7 +17,7 @@ from ..errors import InputError
 from ..experiments.schema import OBJECTIVE_DIM, SCENARIO_DIMS
 from ..model.objectives import parse_objective
 from ..model.validation import check_real
-from .paper import PAPER_TABLES, display_name
+from ..paper import PAPER_TABLES, display_name
 from .pareto import degenerate_mask, nondominated_mask
 from .statistics import n_scenarios, pooled, recorded_parameters, scenario_means
 

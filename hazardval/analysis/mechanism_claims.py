@@ -29,7 +29,7 @@ from .claims import (
     shannon_premise,
 )
 from .pareto import nondominated_mask
-from .paper import PAPER_TABLES, STAGE_NAMES, paper_row
+from ..paper import PAPER_TABLES, STAGE_NAMES, paper_row
 
 #: The Behavioral setting of the paper's Fig. 4 (its Table 2 row).
 FIG4_BEHAVIORAL = "behavioral(alpha=0.8,eta=2)"

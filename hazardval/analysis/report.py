@@ -1,9 +1,9 @@
 """The report's text about the experiments: every setting (the paper's and ours), the datasets, and the
-claims under our defaults and under the negative controls (:func:`control_sweeps`, :func:`claims_matrix`).
+claims under our defaults and under the negative controls (:func:`claims_matrix`).
 
 :data:`SETTINGS_TEMPLATE` is the prose of :func:`settings_table`, one ``(setting, paper,
 ours)`` triple of :meth:`str.format` templates. The ``paper`` templates read
-:data:`~hazardval.analysis.PAPER_SETTINGS` (``{paper[...]}``) only. The ``ours``
+:data:`~hazardval.paper.PAPER_SETTINGS` (``{paper[...]}``) only. The ``ours``
 templates read the :class:`~hazardval.Scenario` the datasets record (``{scenario.field}``,
 its properties such as ``{scenario.effective_frontier_radius}``), the phrase of each of its
 readings of what the paper leaves unstated (``{reading[name]}``, from
@@ -29,7 +29,7 @@ from .frontier import (
     recorded_analysis,
     regime_fractions,
 )
-from .paper import PAPER_SETTINGS
+from ..paper import PAPER_SETTINGS
 from .statistics import n_scenarios, recorded_parameters, recorded_scenario
 
 #: The settings table's prose: ``(setting, paper template, ours template)`` per row (see the module docstring).
@@ -347,54 +347,13 @@ def dataset_summary(datasets) -> pd.DataFrame:
 
 
 # --------------------------------------------------------------------------- the claims under negative controls
-#: The column of our defaults in :func:`claims_matrix`.
-DEFAULTS_COLUMN = "our defaults"
-
-
-def control_sweeps(seeds_stage1=10, seeds_stage2=5, *, controls=None, defaults=True, workers=None,
-                   progress=False) -> dict:
-    """Stage 1 and Stage 2 sweeps under our defaults and under each negative control.
-
-    Parameters
-    ----------
-    seeds_stage1, seeds_stage2 : int
-        Seeds of every sweep (small is enough for the controls: their claims are
-        undefined or far from their margins).
-    controls : list of str, optional
-        Keys of :data:`~hazardval.analysis.claims.CONTROLS` (default: all).
-    defaults : bool, default True
-        Also sweep our defaults (at the same seeds).
-    workers, progress
-        As in :func:`hazardval.experiments.run_sweep`.
-
-    Returns
-    -------
-    dict
-        ``{setting: (stage1, stage2)}``: :data:`DEFAULTS_COLUMN` first, then each control's key.
-    """
-    from ..experiments.stages import stage
-    from ..experiments.sweep import run_sweep
-    from .claims import CONTROLS
-
-    seeds = {"stage1": check_int("seeds_stage1", seeds_stage1, low=2),
-             "stage2": check_int("seeds_stage2", seeds_stage2, low=2)}
-    keys = list(CONTROLS) if controls is None else list(controls)
-    unknown = [k for k in keys if k not in CONTROLS]
-    if unknown:
-        raise InputError(f"controls must be among ({', '.join(CONTROLS)}); got {', '.join(unknown)}")
-    changes = {**({DEFAULTS_COLUMN: {}} if defaults else {}), **{k: dict(CONTROLS[k].changes) for k in keys}}
-    return {name: tuple(run_sweep(stage(st, seeds=seeds[st], **change), workers=workers, progress=progress)
-                        for st in ("stage1", "stage2"))
-            for name, change in changes.items()}
-
-
 def claims_matrix(settings: dict, **options) -> pd.DataFrame:
     """Every claim's verdict under each setting (claims x settings).
 
     Parameters
     ----------
     settings : dict
-        ``{setting: (stage1, stage2)}``, e.g. :func:`control_sweeps`; a key of
+        ``{setting: (stage1, stage2)}``, e.g. :func:`hazardval.study.controls.control_sweeps`; a key of
         :data:`~hazardval.analysis.claims.CONTROLS` is shown by its title.
     **options
         Of :func:`~hazardval.analysis.claim_data`.

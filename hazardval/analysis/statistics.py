@@ -18,7 +18,7 @@ from ..experiments.stages import SCENARIO_KEYS
 from ..model.objectives import parse_objective
 from ..model.scenario import READINGS, Scenario
 from ..model.validation import check_int, check_real
-from .paper import COLUMN_TITLES, PAPER_COLUMNS, display_name
+from ..paper import COLUMN_TITLES, PAPER_COLUMNS, display_name
 
 
 def objective_labels(dataset, objectives=None) -> list:

@@ -144,7 +144,7 @@ def robustness_headline(matrix: pd.DataFrame, readings, can_fail) -> dict:
     ----------
     matrix : pandas.DataFrame
         Claims (index: keys) x settings, ``True``/``False``/``None``
-        (:func:`hazardval.analysis.robustness.design_verdicts`).
+        (:func:`hazardval.study.robustness.design_verdicts`).
     readings : list of str
         The columns that are readings (the counterfactuals apart).
     can_fail : dict
@@ -221,7 +221,7 @@ COUNTERFACTUAL_PREFIX = "counterfactual: "
 def matrix_file_frame(matrix: pd.DataFrame, kinds: dict, can_fail: dict) -> pd.DataFrame:
     """The claims x settings matrix as the calibration page writes it (``claims_robustness.csv``).
 
-    ``kinds`` maps each setting to its kind (:data:`hazardval.analysis.robustness.KINDS`); a
+    ``kinds`` maps each setting to its kind (:data:`hazardval.study.robustness.KINDS`); a
     counterfactual's column is prefixed :data:`COUNTERFACTUAL_PREFIX`; ``can_fail`` (per claim key)
     and the seeds (``matrix.attrs``) are two more columns.
     """

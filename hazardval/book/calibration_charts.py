@@ -1,7 +1,7 @@
 """Charts of the calibration chapter: the search, which reading moves which cell, the chance knife edge.
 
-Every chart takes the datasets or tables that :mod:`hazardval.experiments.calibration` and
-:mod:`hazardval.analysis.fit` produce; no model code lives here. They fit their column as
+Every chart takes the datasets or tables that :mod:`hazardval.study.calibration` and
+:mod:`hazardval.study.fit` produce; no model code lives here. They fit their column as
 the other charts do (:func:`hazardval.book.charts.fit_single` and
 :func:`~hazardval.book.charts.fit_grid`), with their legends below the plots.
 """
@@ -19,7 +19,7 @@ _SHORT = {"entropy_reduction": "entropy", "hazard_risk": "hazard risk", "total_r
 
 
 def _row_name(label):
-    from ..analysis import display_name
+    from ..paper import display_name
 
     return display_name(label)
 

@@ -270,7 +270,7 @@ def concept_chart(table, top=None, *, objectives=None, panel=240, height=210):
     import altair as alt
     import numpy as np
 
-    from ..analysis import display_name
+    from ..paper import display_name
     from ..analysis.theory import top_paths
 
     objectives = dict(objectives or table.attrs["objectives"])
@@ -419,7 +419,7 @@ def chosen_paths_chart(belief, start, paths, *, hazards=None, panel=220,
     """
     import altair as alt
 
-    from ..analysis import display_name
+    from ..paper import display_name
 
     panels = []
     for i, (label, cells) in enumerate(paths.items()):
@@ -674,7 +674,7 @@ def case_study_chart(dataset, *, panel=260):
     import altair as alt
     import numpy as np
 
-    from ..analysis import display_name
+    from ..paper import display_name
 
     start = int(dataset.attrs["start"])
     hazards = dataset["hazards"].values

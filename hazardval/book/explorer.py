@@ -55,7 +55,8 @@ def stage1_objectives(dataset, *, n_boot=2000, confidence=0.95, points=None, reg
     """
     import pandas as pd
 
-    from ..analysis import PAPER_TABLES, aggregate, behavioral_regimes, pooled_points
+    from ..analysis import aggregate, behavioral_regimes, pooled_points
+    from ..paper import PAPER_TABLES
 
     degeneracy = {k: v for k, v in thresholds.items() if k in ("min_entropy_reduction", "min_max_distance",
                                                                 "max_noop_fraction")}

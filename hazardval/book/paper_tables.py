@@ -78,7 +78,7 @@ def stage_design(dataset) -> dict:
 
 def _structures_named(dataset, stage) -> bool:
     """Whether the paper names the structures of ``stage`` and they are the dataset's (Stage 1: sec. 6.2)."""
-    from ..analysis.paper import PAPER_SETTINGS
+    from ..paper import PAPER_SETTINGS
 
     names = PAPER_SETTINGS[stage]["structure_names"]
     return names is not None and sorted(names) == sorted(map(str, dataset["structure"].values))
@@ -86,7 +86,7 @@ def _structures_named(dataset, stage) -> bool:
 
 def _structures_cell(dataset, stage) -> str:
     """This build's structures, named, and whether the paper names them."""
-    from ..analysis.paper import PAPER_SETTINGS
+    from ..paper import PAPER_SETTINGS
 
     ours = ", ".join(map(str, dataset["structure"].values))
     named = PAPER_SETTINGS[stage]["structure_names"]
@@ -137,7 +137,7 @@ ERROR_CLASSES = ((0.10, "err-small"), (0.25, "err-mid"), (0.50, "err-large"))
 
 def short_name(label) -> str:
     """A method's short name in Tables 2 and 3, e.g. ``BR α=0.8, η=2`` (legend: :data:`SHORT_LEGEND`)."""
-    from ..analysis import display_name
+    from ..paper import display_name
 
     name = display_name(label)
     for prefix, short in SHORT_NAMES:
@@ -185,7 +185,7 @@ def comparison_cells(comparison):
         Per method (short name, in the table's order) and metric: the text ``ours [low, high]``,
         the paper's number as text and the relative error (a float).
     """
-    from ..analysis import PAPER_COLUMNS
+    from ..paper import PAPER_COLUMNS
 
     cells = {}
     for label in comparison.index:
@@ -238,7 +238,8 @@ def comparison_table(comparison, *, number, confidence=0.95, dataset=None, n_boo
         interval on one line, the paper's number and the relative error in % below, the
         cell coloured by the size of that error.
     """
-    from ..analysis import COLUMN_TITLES, PAPER_COLUMNS, departures_from_paper
+    from ..analysis import departures_from_paper
+    from ..paper import COLUMN_TITLES, PAPER_COLUMNS
 
     departures = departures_from_paper(dataset) if dataset is not None else []
     header = [["Method"] + [COLUMN_TITLES[m] for m in PAPER_COLUMNS]]
@@ -306,7 +307,7 @@ def readings_cells(readings):
     Parameters
     ----------
     readings : pandas.DataFrame
-        :func:`hazardval.analysis.readings.readings_table` (indexed by setting).
+        :func:`hazardval.study.readings.readings_table` (indexed by setting).
 
     Returns
     -------

@@ -26,7 +26,7 @@ def _listed(words) -> str:
 
 
 def _name(label):
-    from ..analysis import display_name
+    from ..paper import display_name
 
     return display_name(label)
 
@@ -178,8 +178,8 @@ def objectives_phrase(labels) -> str:
     """The objectives of a sweep in the paper's words, e.g. "Shannon, the risk-augmented Behavioral
     family for α ∈ {…} and η ∈ {…} (η = 0: pure Behavioral IG), risk-penalized Shannon for η ∈ {…}
     and chance-constrained Shannon for δ ∈ {…}"."""
-    from ..analysis import display_name
-    from ..analysis.paper import parse_objective
+    from ..model.objectives import parse_objective
+    from ..paper import display_name
 
     parsed = [parse_objective(str(label)) for label in labels]
     parts = []

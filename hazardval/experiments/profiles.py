@@ -2,7 +2,7 @@
 
 - ``spec``: the SPEC's defaults (every :class:`hazardval.Scenario` default), tuned on one
   Stage 1 row.
-- ``calibrated``: the setting :func:`hazardval.experiments.calibration.calibrate` found to
+- ``calibrated``: the setting :func:`hazardval.study.calibration.calibrate` found to
   reproduce the paper's Table 2 best (Table 3 held out). It is stored with the command,
   the calibration's fingerprint and its errors in ``profiles/calibrated.json``.
 

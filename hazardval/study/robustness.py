@@ -4,14 +4,14 @@ The design, stated before any number:
 
 1. our defaults;
 2. each reading switched alone to each of its other values (a switch that is inert under
-   our defaults, :func:`hazardval.experiments.calibration.inert_readings`, is listed, not run:
+   our defaults, :func:`hazardval.study.calibration.inert_readings`, is listed, not run:
    its runs are our defaults' runs);
 3. the calibrated profile;
 4. the pairs among the readings that move Table 2 most: the ``pairs_of`` readings whose
    single switch changes Table 2's mean error most, two at a time, each at the value that
    moved it most;
 5. apart, as counterfactuals and not readings: each setting of
-   :data:`~hazardval.experiments.calibration.COUNTERFACTUALS` (they contradict Eq. (14)).
+   :data:`~hazardval.study.calibration.COUNTERFACTUALS` (they contradict Eq. (14)).
 
 Every setting meets the same worlds and luck (the random keys leave the readings out). For
 each: its Table 2 errors (Stage 1, the Table 2 objectives) and Table 3 errors (Stage 2) on seeds
@@ -26,7 +26,7 @@ import itertools
 import numpy as np
 import pandas as pd
 
-from ..experiments.calibration import (
+from .calibration import (
     COUNTERFACTUALS,
     TABLE2,
     TABLE2_COLUMNS,
@@ -41,7 +41,7 @@ from ..experiments.calibration import (
 from ..experiments.stages import stage
 from ..model.scenario import READINGS
 from ..model.validation import check_int
-from .claims import BOOTSTRAP_DEFAULTS
+from ..analysis.claims import BOOTSTRAP_DEFAULTS
 
 #: The label of our defaults in the design.
 DEFAULTS = "our defaults"
@@ -149,7 +149,7 @@ def design_verdicts(settings: pd.DataFrame, *, seeds_stage1=50, seeds_stage2=20,
         sweeps run under each setting, from ``first_seed`` on.
     n_boot, confidence
         The bootstrap of the claims' intervals (:func:`hazardval.analysis.claims.claim_data`).
-    engine : hazardval.experiments.calibration.Engine
+    engine : hazardval.study.calibration.Engine
         Where the runs go (every setting's sweeps share it).
     keep : tuple of str
         Settings whose ``(stage1, stage2)`` sweeps are returned too (e.g. our defaults', for
@@ -162,7 +162,7 @@ def design_verdicts(settings: pd.DataFrame, *, seeds_stage1=50, seeds_stage2=20,
         absent; rows in the claims' order, columns in the design's order), each setting's
         Table 3 mean relative error, and with ``keep`` the kept sweeps ``{label: (stage1, stage2)}``.
     """
-    from .claims import claim_data, evaluate_claims
+    from ..analysis.claims import claim_data, evaluate_claims
     from .fit import fit_summary
 
     seeds_stage1 = check_int("seeds_stage1", seeds_stage1, low=2)

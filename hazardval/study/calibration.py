@@ -4,7 +4,7 @@ A *setting* is one value for every reading of :data:`hazardval.model.scenario.RE
 (except the two that contradict the paper's Eq. (14), :data:`COUNTERFACTUALS`), the prior,
 and the structure shapes (our own knobs: the paper says nothing about shapes), shared by
 every method: no per-method knob. The search minimises the mean |relative error| of the 30
-cells of the paper's Table 2 (:data:`hazardval.analysis.paper.PAPER_TABLES`), measured on
+cells of the paper's Table 2 (:data:`hazardval.paper.PAPER_TABLES`), measured on
 Stage 1 runs of the five Table 2 methods. Table 3 and the case study are never seen by the
 search: they are the held-out check.
 
@@ -36,24 +36,24 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis.fit import fit_summary
-from ..analysis.paper import PAPER_COLUMNS, PAPER_TABLES
 from ..errors import HazardvalError
 from ..model.execution import METRICS
 from ..model.scenario import READINGS, Scenario
 from ..model.validation import check_int
-from .backends import local_pool
-from .checkpoint import CheckpointError, checkpointed
-from .files import atomic_write, check_writable
-from .profiles import profile_provenance
-from .progress import progress as progress_reporter
-from .schema import to_dataset, write_dataset
-from .stages import stage as get_stage
-from .sweep import SEEDS_PER_CHUNK, scenario_settings, chunks_of, estimate_cost, run_chunk, run_tasks, scenarios_of
-from .sweep import fingerprint as stage_fingerprint
-from .sweep import validate_stage
+from ..experiments.backends import local_pool
+from ..experiments.checkpoint import CheckpointError, checkpointed
+from ..experiments.files import atomic_write, check_writable
+from ..experiments.profiles import profile_provenance
+from ..experiments.progress import progress as progress_reporter
+from ..experiments.schema import to_dataset, write_dataset
+from ..experiments.stages import stage as get_stage
+from ..experiments.sweep import SEEDS_PER_CHUNK, scenario_settings, chunks_of, estimate_cost, run_chunk, run_tasks, scenarios_of
+from ..experiments.sweep import fingerprint as stage_fingerprint
+from ..experiments.sweep import validate_stage
+from ..paper import PAPER_COLUMNS, PAPER_TABLES
+from .fit import fit_summary
 
-#: The paper's Table 2 (Stage 1 means) and its columns: the one copy, in :mod:`hazardval.analysis.paper`.
+#: The paper's Table 2 (Stage 1 means) and its columns: the one copy, in :mod:`hazardval.paper`.
 TABLE2 = PAPER_TABLES["stage1"]
 TABLE2_COLUMNS = PAPER_COLUMNS
 #: Table 2 rows whose runs are bit-identical to another row's, so they are run once: Prelec
@@ -453,7 +453,7 @@ def calibration_dataset(settings: dict, sums: dict, rung_errors, validation: dic
     import xarray as xr
 
     from .. import __version__
-    from .environment import environment_json
+    from ..experiments.environment import environment_json
 
     trials = sorted(settings)
     rungs = rung_seeds(seeds)
@@ -573,7 +573,7 @@ class ProfileStatus:
 
 def profile_status(dataset, name="calibrated") -> ProfileStatus:
     """Whether ``dataset`` reproduces profile ``name``, what differs, and in which environment."""
-    from .environment import environment_differences
+    from ..experiments.environment import environment_differences
 
     provenance = profile_provenance(name)
     comparable = _arguments(dataset) == recorded_arguments(name)
@@ -584,7 +584,7 @@ def profile_status(dataset, name="calibrated") -> ProfileStatus:
 
 def status_line(status: ProfileStatus, name="calibrated") -> str:
     """One line on ``status``: reproduced, not comparable, or which settings and environment entries differ."""
-    from .environment import describe_differences
+    from ..experiments.environment import describe_differences
 
     command = profile_command(recorded_arguments(name))
     if not status.comparable:
@@ -662,7 +662,7 @@ def profile_record(dataset, *, command=None, engine: Engine, seeds_stage1=100, s
                 trial=dataset.attrs["best_trial"])), 4),
             "table2_mean_relative_error": {p: e["stage1"] for p, e in errors.items()},
             "table3_mean_relative_error": {p: e["stage2"] for p, e in errors.items()},
-            "measured_with": (f"hazardval.analysis.fit.fit_summary on Stage 1 (Table 2 methods) seeds {first}-"
+            "measured_with": (f"hazardval.study.fit.fit_summary on Stage 1 (Table 2 methods) seeds {first}-"
                               f"{first + seeds_stage1 - 1} and Stage 2 (Table 3 methods) seeds {first}-"
                               f"{first + seeds_stage2 - 1}, seeds neither the search nor its selection saw"),
             "note": ("setting leaves out the values equal to our defaults' and the inert readings; the shapes keep "

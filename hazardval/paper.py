@@ -7,7 +7,7 @@ qualitative claims.
 
 from __future__ import annotations
 
-from ..model.objectives import parse_objective
+from .model.objectives import parse_objective
 
 #: The paper's column order (Tables 2 and 3).
 PAPER_COLUMNS = ("entropy_reduction", "hazard_risk", "total_risk", "losses", "hazard_losses", "malfunction_losses")
