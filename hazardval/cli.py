@@ -200,7 +200,8 @@ def run(structure, density, lethality, seeds, objectives, assignments, workers, 
               "(default: any; the table names the dataset's profile).")
 def table(path, vs_paper, objectives, profile):
     """Print the aggregate table of a saved sweep dataset."""
-    from .analysis import COLUMN_TITLES, PAPER_COLUMNS, aggregate, compare_with_paper, display_name, format_table
+    from .analysis import aggregate, compare_with_paper, format_table
+    from .paper import COLUMN_TITLES, PAPER_COLUMNS, display_name
     from .experiments.schema import OBJECTIVE_DIM, load_dataset
 
     dataset = load_dataset(path)  # refuses a FIFO or any non-regular file before opening it
@@ -253,8 +254,8 @@ def claims(stage1, stage2, as_json, relabelings):
     sweep of the other stage, different seeds) is one line on stderr; the claims it concerns
     have their premise absent.
     """
-    from .analysis.claims import claim_data, claims_json, claims_text, input_problems
-    from .analysis.verdicts import claim_verdicts
+    from .analysis.claims import claim_data, input_problems
+    from .analysis.verdicts import claim_verdicts, claims_json, claims_text
 
     first, second = _read_sweep(stage1, "STAGE1.nc"), _read_sweep(stage2, "STAGE2.nc")
     for line in input_problems(first, second):

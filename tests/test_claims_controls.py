@@ -30,6 +30,24 @@ MECHANISMS = ("eta_alpha_ordering", "aggressive_regime", "failure_truncation", "
               "pareto_competitive_with_chance")
 
 
+def test_the_registry_holds_every_claim_whatever_module_is_imported_first():
+    """The mechanism claims register into claims.CLAIMS from their own module: importing only the
+    claims module (in a fresh interpreter) must still give every registered claim, in the paper's order."""
+    import pathlib
+    import re
+    import subprocess
+    import sys
+
+    package = pathlib.Path(analysis.__file__).parent
+    written = [key for name in ("claims.py", "mechanism_claims.py")
+               for key in re.findall(r'@register_claim\(\s*"(\w+)"', (package / name).read_text())]
+    assert len(written) == 17 and set(MECHANISMS) <= set(written)
+    for module in ("hazardval.analysis.claims", "hazardval.analysis.nulls", "hazardval.analysis.verdicts"):
+        found = subprocess.run([sys.executable, "-c", f"import {module}; from hazardval.analysis.claims import "
+                                "CLAIMS; print(' '.join(CLAIMS))"], capture_output=True, text=True, check=True)
+        assert found.stdout.split() == written, module
+
+
 def invoke(capsys, *args):
     """Run ``hazardval ARGS`` in this process: ``(status, stdout, stderr)``."""
     with pytest.raises(SystemExit) as done:

@@ -24,6 +24,9 @@ Every public name of the first five is importable from here (``hazardval.analysi
 
 from ..experiments.schema import SCENARIO_DIMS
 from . import casestudy, claims, comparison, frontier, pareto, paths, report, statistics, theory
+# The claims about mechanisms and regimes register into claims.CLAIMS after claims.py's own: importing
+# any module of this package runs this first, so the registry always holds every claim.
+from . import mechanism_claims  # noqa: F401
 from .claims import (
     BOOTSTRAP_DEFAULTS,
     CLAIM_COLUMNS,

@@ -1047,10 +1047,6 @@ def stage2_behavioral_conservative(data: ClaimData) -> Finding:
         f"({pb['hazard_risk'] / pr['hazard_risk']:.0%})")
 
 
-# The claims about mechanisms and regimes, registered after these (the module reads this one's helpers).
-from . import mechanism_claims  # noqa: E402,F401
-
-
 # --------------------------------------------------------------------------- all of them
 def evaluate_claims(data: ClaimData, keys=None) -> list:
     """The :class:`Claim` records of the registered claims ``keys`` (default all, in the paper's order)."""
@@ -1194,56 +1190,3 @@ def claims_markdown(claims) -> str:
             f"- *criterion:* {row['criterion']}\n- *needs:* {row['fraction']}\n"
             f"- *negative controls:* {row['controls']}\n- *ours:* {row['ours']}\n- *paper:* {row['paper']}\n")
     return "\n".join(blocks)
-
-
-# --------------------------------------------------------------------------- the command's output
-def _number(value):
-    """A float for JSON: None for NaN and infinities."""
-    return float(value) if math.isfinite(value) else None
-
-
-def claims_json(data: ClaimData, verdicts=None) -> str:
-    """Every claim and implementation check of ``data`` as JSON (the ``hazardval claims --json`` output).
-
-    Per claim: its verdict (with its null model), each test's statistic, interval and margin,
-    the null model with its p-value, and the controls with their verdicts
-    (:func:`hazardval.analysis.verdicts.verdict_record`). ``verdicts`` defaults to
-    :func:`~hazardval.analysis.verdicts.claim_verdicts` of ``data`` (data-level controls only).
-    """
-    import json
-
-    from .nulls import NULL_DEFAULTS
-    from .verdicts import claim_verdicts, verdict_record
-
-    verdicts = claim_verdicts(data) if verdicts is None else verdicts
-    checks = [{"key": k.key, "check": k.statement, "passed": k.passed, "compared": list(k.compared)}
-              for k in implementation_checks(data)]
-    return json.dumps({"confidence": data.confidence, "family_wise_level": NULL_DEFAULTS["alpha"],
-                       "multiplicity": "Holm over the claims with the relabeling null",
-                       "claims": [verdict_record(v) for v in verdicts], "implementation_checks": checks},
-                      ensure_ascii=False, indent=2)
-
-
-def claims_text(data: ClaimData, verdicts=None) -> str:
-    """Every claim's verdict with its criterion, interval, margin, null model and controls, then the checks apart."""
-    from .verdicts import claim_verdicts
-
-    verdicts = claim_verdicts(data) if verdicts is None else verdicts
-    finals = [v.final for v in verdicts]
-    lines = [f"{finals.count('holds')} of {len(verdicts)} claims hold beyond chance, "
-             f"{finals.count('holds, not beyond chance')} hold but not beyond chance, "
-             f"{finals.count('undecidable')} undecidable, {finals.count(PREMISE_ABSENT)} with their premise absent "
-             f"({data.confidence:.0%} bootstrap intervals over seeds; Holm over the claims)", ""]
-    for v in verdicts:
-        c, n = v.claim, v.null
-        null = (f"null (relabelings): clears in {n.relabelings_clearing} of {n.n_relabelings}, p = {n.p_value:.3g}, "
-                f"Holm p = {n.adjusted_p:.3g}" if n.null == "relabel"
-                else f"null (every objective Shannon's): {n.identical_verdict}")
-        lines += [f"{v.number}. {c.statement} ({c.where}): {v.final.upper()}",
-                  f"   criterion: {c.criterion}", f"   needs: {c.fraction}",
-                  *(f"   - {t.text()}" for t in c.tests), f"   {null}",
-                  "   controls: " + "; ".join(f"{title}: {verdict}" for title, verdict in v.controls.items()), ""]
-    lines.append("Implementation checks (identities of the code, not claims):")
-    for k in implementation_checks(data):
-        lines.append(f"- {k.statement}: {'passed' if k.passed else 'FAILED'} ({len(k.compared)} compared)")
-    return "\n".join(lines)

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from .claims import CLAIMS, CONTROLS, STATEMENTS, ClaimData, evaluate_claims
+from .claims import CLAIMS, CONTROLS, PREMISE_ABSENT, STATEMENTS, ClaimData, evaluate_claims, implementation_checks
 from .nulls import NULL_DEFAULTS, null_results, seed_shuffled
 
 #: The data-level controls: key -> title.
@@ -134,6 +134,49 @@ def verdict_record(v: Verdict) -> dict:
                            "identical_verdict": n.identical_verdict, "beats_null": n.beats_null},
             "controls": [{"control": title, "verdict": verdict} for title, verdict in v.controls.items()],
             "can_fail": v.can_fail}
+
+
+# --------------------------------------------------------------------------- the command's output
+def claims_json(data: ClaimData, verdicts=None) -> str:
+    """Every claim and implementation check of ``data`` as JSON (the ``hazardval claims --json`` output).
+
+    Per claim: its verdict (with its null model), each test's statistic, interval and margin,
+    the null model with its p-value, and the controls with their verdicts
+    (:func:`verdict_record`). ``verdicts`` defaults to
+    :func:`claim_verdicts` of ``data`` (data-level controls only).
+    """
+    import json
+
+    verdicts = claim_verdicts(data) if verdicts is None else verdicts
+    checks = [{"key": k.key, "check": k.statement, "passed": k.passed, "compared": list(k.compared)}
+              for k in implementation_checks(data)]
+    return json.dumps({"confidence": data.confidence, "family_wise_level": NULL_DEFAULTS["alpha"],
+                       "multiplicity": "Holm over the claims with the relabeling null",
+                       "claims": [verdict_record(v) for v in verdicts], "implementation_checks": checks},
+                      ensure_ascii=False, indent=2)
+
+
+def claims_text(data: ClaimData, verdicts=None) -> str:
+    """Every claim's verdict with its criterion, interval, margin, null model and controls, then the checks apart."""
+    verdicts = claim_verdicts(data) if verdicts is None else verdicts
+    finals = [v.final for v in verdicts]
+    lines = [f"{finals.count('holds')} of {len(verdicts)} claims hold beyond chance, "
+             f"{finals.count('holds, not beyond chance')} hold but not beyond chance, "
+             f"{finals.count('undecidable')} undecidable, {finals.count(PREMISE_ABSENT)} with their premise absent "
+             f"({data.confidence:.0%} bootstrap intervals over seeds; Holm over the claims)", ""]
+    for v in verdicts:
+        c, n = v.claim, v.null
+        null = (f"null (relabelings): clears in {n.relabelings_clearing} of {n.n_relabelings}, p = {n.p_value:.3g}, "
+                f"Holm p = {n.adjusted_p:.3g}" if n.null == "relabel"
+                else f"null (every objective Shannon's): {n.identical_verdict}")
+        lines += [f"{v.number}. {c.statement} ({c.where}): {v.final.upper()}",
+                  f"   criterion: {c.criterion}", f"   needs: {c.fraction}",
+                  *(f"   - {t.text()}" for t in c.tests), f"   {null}",
+                  "   controls: " + "; ".join(f"{title}: {verdict}" for title, verdict in v.controls.items()), ""]
+    lines.append("Implementation checks (identities of the code, not claims):")
+    for k in implementation_checks(data):
+        lines.append(f"- {k.statement}: {'passed' if k.passed else 'FAILED'} ({len(k.compared)} compared)")
+    return "\n".join(lines)
 
 
 # --------------------------------------------------------------------------- the headline
