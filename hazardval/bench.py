@@ -91,7 +91,7 @@ def run_benchmark(seeds=20, reference_seeds=2, planner_decisions=50, out=print):
             survival = np.array([1 - 0.7 * b.ravel() for b in beliefs])
 
             def decide():
-                _plan_batch(template.sets, gains, survival, n, (n // 2) * n + n // 2, chosen.spec.score, valued, scratch)
+                _plan_batch(template.sets, gains, survival, n, (n // 2) * n + n // 2, chosen.definition.score, valued, scratch)
 
             fast = _per_call(decide, 3) / planner_decisions * 1e3
             line = (f"  H={horizon} {connectivity}-conn {label:30s} {template.n_sets:7d} sets "

@@ -72,8 +72,8 @@ def _floats(ctx, param, text):
 
 
 _profile_option = click.option(
-    "--profile", type=click.Choice(PROFILES), default="spec", show_default=True,
-    help="The reading of the paper's unstated settings to start from: spec (our defaults) or calibrated (fitted to "
+    "--profile", type=click.Choice(PROFILES), default="defaults", show_default=True,
+    help="The reading of the paper's unstated settings to start from: defaults (our defaults) or calibrated (fitted to "
          "the paper's Table 2).")
 _workers_option = click.option("--workers", type=click.IntRange(min=1),
                                help="Local worker processes (default: all cores).")
@@ -207,7 +207,7 @@ def table(path, vs_paper, objectives, profile):
     dataset = load_dataset(path)  # refuses a FIFO or any non-regular file before opening it
     if OBJECTIVE_DIM not in dataset.dims:
         raise click.BadParameter(f"{path} is not a hazardval sweep dataset (no {OBJECTIVE_DIM} dimension)", param_hint="PATH")
-    made_under = dataset.attrs.get("profile", "spec")
+    made_under = dataset.attrs.get("profile", "defaults")
     if profile is not None and made_under != profile:
         raise click.BadParameter(f"{path} was made under profile {made_under!r}, not {profile!r}", param_hint="PATH")
     click.echo(f"profile: {made_under}")
@@ -308,9 +308,9 @@ def calibrate(budget, seeds, batch, sampler_seed, validate, out, workers, schedu
                               workers=workers, scheduler=scheduler, fresh=not resume, progress=progress,
                               command=_command(), limits=limits, report=_report)
     best = dataset.sel(trial=dataset.attrs["best_trial"])
-    spec = dataset.isel(trial=0)
+    defaults = dataset.isel(trial=0)
     click.echo(f"wrote {out} ({dataset.sizes['trial']} settings)")
-    click.echo(f"Table 2 mean |relative error| on the search's seeds: our defaults {float(spec.mean_relative_error):.3f}, "
+    click.echo(f"Table 2 mean |relative error| on the search's seeds: our defaults {float(defaults.mean_relative_error):.3f}, "
                f"result {float(best.mean_relative_error):.3f} (worst cell {float(best.max_relative_error):.3f}); "
                f"result on fresh seeds {float(best.validation_error):.3f}")
     click.echo(f"best setting: {dataset.attrs['best_setting']}")

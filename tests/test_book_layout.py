@@ -4,7 +4,7 @@
   within the first 900 px, after a lead of at most a few lines: the answer is on the first screen.
 - At 1400 px no table is wider than its box, which is the column; at 390 px every table
   fits its box or scrolls inside it (``overflow-x: auto``), its first column fixed (sticky).
-- No internal profile name ("Profile: spec") and no raw objective label in the visible text.
+- No internal profile name ("Profile: defaults") and no raw objective label in the visible text.
 """
 
 from __future__ import annotations
@@ -68,7 +68,7 @@ def test_no_internal_profile_name_or_raw_objective_label(quick_book):
     root, html = quick_book
     for report in browser.reader_view(html, [p for p in book_pages(root) if p[:2] in ("01", "02", "03", "04")],
                                       widths=(1400,)):
-        assert "Profile: spec" not in report.text, report.page
+        assert "Profile: defaults" not in report.text, report.page
         assert not re.search(r"\bspec\b", report.text.split("Provenance")[0]), report.page
         raw = RAW_LABEL.findall(report.text.split("\nProvenance\n")[0])
         assert not raw, (report.page, raw[:3])

@@ -12,7 +12,7 @@ import hazardval as hv
 from hazardval.experiments.checkpoint import CheckpointStore
 from hazardval.study import calibration
 from hazardval.experiments import profiles, run_sweep, stage
-from hazardval.study.calibration import TABLE2, TABLE2_COLUMNS, calibrate, spec_setting
+from hazardval.study.calibration import TABLE2, TABLE2_COLUMNS, calibrate, defaults_setting
 
 SMALL = dict(budget=6, seeds=3, batch=3, validate=2)
 
@@ -25,7 +25,7 @@ def small_run():
 def test_first_setting_is_the_spec_and_its_error_is_the_paper_comparison(small_run):
     ds = small_run
     first = ds.isel(trial=0)
-    for name, value in spec_setting().items():
+    for name, value in defaults_setting().items():
         assert str(first[name].values) == str(value) or float(first[name]) == pytest.approx(value), name
     # Independent: the same runs through the ordinary sweep, means by plain numpy, errors by hand.
     sweep = stage("stage1", seeds=3, objectives=list(TABLE2))
@@ -117,7 +117,7 @@ def test_bad_calibration_arguments_fail_in_one_line(bad, name):
 
 
 def test_profiles_are_scenarios_and_recorded_in_the_stage():
-    assert profiles.profile_setting("spec") == {}
+    assert profiles.profile_setting("defaults") == {}
     calibrated = profiles.profile_setting("calibrated")
     hv.Scenario(**calibrated)  # every key is a Scenario keyword with an allowed value
     assert set(calibrated) <= set(calibration.search_space())
@@ -135,10 +135,10 @@ def test_every_searched_setting_has_the_papers_sentence():
     from hazardval.study.readings import READING_NOTES, readings_table
 
     assert set(READING_NOTES) == set(calibration.search_space()) | set(calibration.COUNTERFACTUALS)
-    table = readings_table({"spec": {}, "calibrated": profiles.profile_setting("calibrated")})
+    table = readings_table({"defaults": {}, "calibrated": profiles.profile_setting("calibrated")})
     assert list(table.index) == list(READING_NOTES)
-    assert table.loc["start_in_path", "spec"] == "False"
-    assert table.loc["frontier_radius", "spec"] == "7.5"
+    assert table.loc["start_in_path", "defaults"] == "False"
+    assert table.loc["frontier_radius", "defaults"] == "7.5"
     assert table.loc["protected", "the paper's words"] == "the paper is silent"
     assert table.loc["chance_risk", "searched"].startswith("no: counterfactual")
     assert table.loc["infeasible", "searched"].startswith("where it can matter")
@@ -160,4 +160,4 @@ def test_setting_of_round_trips_the_searched_values(small_run):
         hv.Scenario(**setting)
         assert isinstance(setting["start_in_path"], bool) and isinstance(setting["n_clusters"], int)
         assert setting["prior"] in (0.5, "density")
-    assert calibration.setting_of(small_run, 0) == spec_setting()
+    assert calibration.setting_of(small_run, 0) == defaults_setting()

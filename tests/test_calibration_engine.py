@@ -26,7 +26,7 @@ from hazardval.study.calibration import (
     inert_readings,
     run_sweeps,
     search_space,
-    spec_setting,
+    defaults_setting,
 )
 from hazardval.experiments.sweep import run_chunk
 from hazardval.model.scenario import READINGS
@@ -62,15 +62,15 @@ def _runs(**changes):
 ])
 def test_inert_readings_are_inert_and_live_where_the_rule_says(name, value, live):
     inert_under = {"infeasible": {}, "prior_safe": {"protected": "base"}}[name]
-    assert name in inert_readings({**spec_setting(), **inert_under})
+    assert name in inert_readings({**defaults_setting(), **inert_under})
     np.testing.assert_array_equal(_runs(**inert_under), _runs(**inert_under, **{name: value}))
-    assert name not in inert_readings({**spec_setting(), **live})
+    assert name not in inert_readings({**defaults_setting(), **live})
     assert not np.array_equal(_runs(**live), _runs(**live, **{name: value}))
 
 
 def test_self_avoidance_matters_even_with_stays():
     # Without moving back, a set such as {N, S} (through the start) cannot be entered at all.
-    assert "self_avoiding" not in inert_readings(spec_setting())
+    assert "self_avoiding" not in inert_readings(defaults_setting())
     assert not np.array_equal(_runs(), _runs(self_avoiding=True))
 
 
@@ -81,7 +81,7 @@ def test_the_search_asks_no_counterfactual_and_no_inert_reading():
         setting = calibration.setting_of(ds, int(trial))
         hv.Scenario(**setting)
         for name in inert_readings(setting):
-            assert setting[name] == spec_setting()[name], (trial, name)
+            assert setting[name] == defaults_setting()[name], (trial, name)
     # The readings that are not inert under our defaults are explored.
     assert set(ds["restart"].values) == {"end", "base"} and set(ds["protected"].values) >= {"base_and_neighbours"}
 

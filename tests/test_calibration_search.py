@@ -16,7 +16,7 @@ from scipy.stats import qmc
 import hazardval as hv
 from hazardval.study import calibration
 from hazardval.experiments import run_sweep, stage
-from hazardval.study.calibration import TABLE2, TABLE2_COLUMNS, calibrate, search_space, spec_setting
+from hazardval.study.calibration import TABLE2, TABLE2_COLUMNS, calibrate, search_space, defaults_setting
 from hazardval.experiments.environment import environment, environment_differences, numpy_simd
 
 HALVED = dict(budget=7, seeds=30, batch=3, validate=2)  # rungs of 10 and 30 seeds: 7 settings, then 3
@@ -40,14 +40,14 @@ def test_the_rungs_and_their_sizes_by_hand():
 
 def test_the_design_is_our_defaults_then_the_seeded_sobol_points():
     settings = calibration.design_points(9, seed=4)
-    assert settings[0] == spec_setting()
+    assert settings[0] == defaults_setting()
     space = search_space()
     points = qmc.Sobol(len(space), scramble=True, rng=np.random.default_rng(4)).random(8)
     for setting, point in zip(settings[1:], points):
         inert = calibration.inert_readings(setting)
         for (name, choices), u in zip(space.items(), point):
             if name in inert:
-                assert setting[name] == spec_setting()[name], name
+                assert setting[name] == defaults_setting()[name], name
             elif choices[0] == "float":
                 assert setting[name] == choices[1] + u * (choices[2] - choices[1])
             elif choices[0] == "int":

@@ -185,7 +185,7 @@ def test_table_vs_paper(capsys, paper_dataset):
     ours = ds["hazard_risk"].sel({"objective": "behavioral(alpha=0.8,eta=2)"}).values.mean()
     assert f"{ours:6.2f} vs   9.49 ({ours - 9.49:+.2f})" in beh
     assert "Beh. IG" not in out  # not one of the paper's rows
-    assert out.splitlines()[0] == "profile: spec"  # the profile the dataset records
+    assert out.splitlines()[0] == "profile: defaults"  # the profile the dataset records
     assert len(out.strip().splitlines()) == 1 + 2 + 5
 
 
@@ -208,7 +208,7 @@ def test_table_plain_and_method_filter(capsys, paper_dataset):
 def test_table_refuses_a_dataset_of_another_profile(capsys, paper_dataset):
     path, _ = paper_dataset
     status, _, err = invoke(capsys, "table", str(path), "--profile", "calibrated")
-    assert status == 2 and "was made under profile 'spec', not 'calibrated'" in err
+    assert status == 2 and "was made under profile 'defaults', not 'calibrated'" in err
     H.one_line_error_text(err)
 
 

@@ -49,6 +49,6 @@ def test_summary_and_wide_layout(stage1):
     assert summary["max_relative_error"] == pytest.approx(cells["relative_error"].max())
     assert summary["mean_low"] <= summary["mean_high"]
     assert summary["outside"] == int(cells["outside"].sum())
-    wide = wide_cells({"spec": cells, "again": cells})
-    assert list(wide.columns.get_level_values(0).unique()) == ["paper", "spec", "again"]
+    wide = wide_cells({"defaults": cells, "again": cells})
+    assert list(wide.columns.get_level_values(0).unique()) == ["paper", "defaults", "again"]
     assert len(wide) == 30

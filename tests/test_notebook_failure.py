@@ -31,13 +31,13 @@ def test_every_failure_says_how_to_rerun_it_and_how_to_build_without_it(tmp_path
 
 
 def test_the_remedy_repeats_the_options_that_make_the_pages():
-    again = Again(quick=True, profile="spec", assignments={"06_calibration": {"budget": "8"},
+    again = Again(quick=True, profile="defaults", assignments={"06_calibration": {"budget": "8"},
                                                            "03_stage1": {"seeds": "2"}})
     remedy = failure_remedy(["06_calibration"], again)
     # --only keeps the failed page's own -p (another's is refused with --only); --skip keeps the others'.
-    assert ("rerun it after the fix: hazardval reproduce --only 06_calibration --quick --profile spec "
+    assert ("rerun it after the fix: hazardval reproduce --only 06_calibration --quick --profile defaults "
             "-p 06_calibration:budget=8;") in remedy
-    assert remedy.endswith("hazardval reproduce --skip 06_calibration --quick --profile spec -p 03_stage1:seeds=2")
+    assert remedy.endswith("hazardval reproduce --skip 06_calibration --quick --profile defaults -p 03_stage1:seeds=2")
     assert "them" in failure_remedy(["02_case_study", "06_calibration"])
     # Values given from Python are written as -p reads them.
     remedy = failure_remedy(["03_stage1"], Again(assignments={"03_stage1": {"seeds": 2, "objectives": ["a", "b"]}}))

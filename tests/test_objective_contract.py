@@ -53,11 +53,11 @@ def contract_methods(objectives=None):
     value of every parameter appears; case 0 leaves parameters with a default at it.
     """
     methods = {}
-    for name, spec in (objectives or hv.OBJECTIVES).items():
-        choices = {p: accepted_values(check, p) for p, check in spec.parameters.items()}
+    for name, family in (objectives or hv.OBJECTIVES).items():
+        choices = {p: accepted_values(check, p) for p, check in family.parameters.items()}
         for case in range(max([len(v) for v in choices.values()], default=1)):
             params = {p: values[(case + j) % len(values)] for j, (p, values) in enumerate(choices.items())
-                      if not (case == 0 and p in spec.defaults)}
+                      if not (case == 0 and p in family.defaults)}
             m = hv.make_objective(name, **params)
             methods.setdefault(m.label, m)
     return list(methods.values())
@@ -79,7 +79,7 @@ def objective_grid(m):
 
 def information_kind(m):
     """``(alpha, beta)`` of the entropy the objective values, as ``tests/naive.py`` takes it."""
-    return (m.get("alpha"), m.get("beta", 1.0)) if m.spec.information == "behavioral" else (None, 1.0)
+    return (m.get("alpha"), m.get("beta", 1.0)) if m.definition.information == "behavioral" else (None, 1.0)
 
 
 # --------------------------------------------------------------------------- the checks
@@ -110,7 +110,7 @@ def check_plan_matches_brute_force(m, cases=4):
     params = bind_parameters(m)
 
     def score(information, risk):
-        return m.spec.score(information, risk, params)
+        return m.definition.score(information, risk, params)
 
     for case in range(cases):
         n = int(rng.choice([3, 4, 5]))
@@ -172,9 +172,9 @@ def test_naive_has_an_independent_formula(m):
 
 def test_every_registered_objective_and_parameter_value_is_covered():
     assert {m.family for m in METHODS} == set(hv.OBJECTIVES)
-    for name, spec in hv.OBJECTIVES.items():
+    for name, family in hv.OBJECTIVES.items():
         ours = [m for m in METHODS if m.family == name]
-        for p, check in spec.parameters.items():
+        for p, check in family.parameters.items():
             assert {m.get(p) for m in ours} == set(accepted_values(check, p)), (name, p)
 
 

@@ -70,7 +70,7 @@ def test_the_readings_change_what_happens():
 @pytest.mark.parametrize("changes", [{}, {"start_in_path": True}, {"allow_stay": False}, {"self_avoiding": True},
                                      {"allow_stay": False, "self_avoiding": True},
                                      {"chance_risk": "total"}, {"chance_comparison": "<"}],
-                         ids=lambda c: ",".join(f"{k}={v}" for k, v in c.items()) or "spec")
+                         ids=lambda c: ",".join(f"{k}={v}" for k, v in c.items()) or "defaults")
 @pytest.mark.parametrize("label", LABELS + ["behavioral(alpha=0.5,eta=1)"])
 def test_planner_readings_match_brute_force(changes, label):
     rng = np.random.default_rng(7)
@@ -142,14 +142,14 @@ def test_protected_and_hazard_count_readings_of_the_world():
 def test_readings_default_to_the_spec_and_share_the_random_keys():
     """Readings at their defaults leave the canonical parameters as before; no reading changes the
     random keys (common random numbers across readings), but every reading changes the scenario."""
-    spec = hv.Scenario()
-    assert spec.readings == {name: default for name, (default, _) in READINGS.items()}
-    assert not set(READINGS) & set(spec.canonical_parameters())
+    defaults = hv.Scenario()
+    assert defaults.readings == {name: default for name, (default, _) in READINGS.items()}
+    assert not set(READINGS) & set(defaults.canonical_parameters())
     for changes in SINGLE:
-        other = spec.replace(**changes)
-        assert other.execution_key(3) == spec.execution_key(3) and other.world_key(3) == spec.world_key(3), changes
-        assert other != spec and set(changes) <= set(other.canonical_parameters()), changes
-    assert hv.Scenario(frontier_width=1.5).world_key(3) != spec.world_key(3)  # a shape is not a reading
+        other = defaults.replace(**changes)
+        assert other.execution_key(3) == defaults.execution_key(3) and other.world_key(3) == defaults.world_key(3), changes
+        assert other != defaults and set(changes) <= set(other.canonical_parameters()), changes
+    assert hv.Scenario(frontier_width=1.5).world_key(3) != defaults.world_key(3)  # a shape is not a reading
 
 
 @pytest.mark.parametrize("name", list(READINGS))

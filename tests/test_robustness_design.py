@@ -10,13 +10,13 @@ import xarray as xr
 import hazardval as hv
 from hazardval.study import robustness
 from hazardval.experiments import run_sweep, stage
-from hazardval.study.calibration import COUNTERFACTUALS, Engine, TABLE2, spec_setting
+from hazardval.study.calibration import COUNTERFACTUALS, Engine, TABLE2, defaults_setting
 from hazardval.model.scenario import READINGS
 
 
 def test_single_switches_are_every_other_value_of_every_reading_once():
     live, inert = robustness.single_switches()
-    defaults = spec_setting()
+    defaults = defaults_setting()
     expected = {f"{name}={value}" for name, (default, allowed) in READINGS.items() if name not in COUNTERFACTUALS
                 for value in allowed if value != default} | {"prior=density"}
     assert set(live) | set(inert) == expected and not set(live) & set(inert)

@@ -57,12 +57,12 @@ def test_prior_safe_zeroes_the_prior_of_the_protected_cells_only():
 
 
 def test_the_safe_cell_readings_keep_the_random_keys_and_defaults():
-    spec = hv.Scenario()
+    defaults = hv.Scenario()
     for changes in ({"prior_safe": "protected"}, {"protected": "none"}):
         other = hv.Scenario(**changes)
-        assert other != spec
-        assert other.world_key(5) == spec.world_key(5) and other.execution_key(5) == spec.execution_key(5)
-    assert "prior_safe" not in spec.canonical_parameters() and "protected" not in spec.canonical_parameters()
+        assert other != defaults
+        assert other.world_key(5) == defaults.world_key(5) and other.execution_key(5) == defaults.execution_key(5)
+    assert "prior_safe" not in defaults.canonical_parameters() and "protected" not in defaults.canonical_parameters()
 
 
 @pytest.mark.parametrize("changes", [{"prior_safe": "protected"}, {"protected": "none"},

@@ -726,7 +726,8 @@ REGIME_COLORS = {
 DEGENERATE_COLOR = "#7f7f7f"
 
 
-def _family_scale():
+def family_scale():
+    """The colour scale of the objective families (:data:`FAMILY_COLORS`), shared by every chart that colours by family."""
     import altair as alt
 
     return alt.Scale(domain=list(FAMILY_COLORS), range=list(FAMILY_COLORS.values()))
@@ -804,7 +805,7 @@ def stage1_frontier(points, *, title=("Stage 1: filtered non-degenerate", "infor
     y = alt.Y("entropy_reduction:Q", title="entropy reduction (nats)", scale=_padded(data["entropy_reduction"]),
               axis=_positive_axis())
     shapes = alt.Scale(domain=["on frontier", "dominated", "degenerate"], range=["diamond", "circle", "cross"])
-    family = alt.Color("family:N", scale=_family_scale(), legend=_bottom_legend(
+    family = alt.Color("family:N", scale=family_scale(), legend=_bottom_legend(
         "family", direction="vertical"))
     shape = alt.Shape("status:N", scale=shapes, legend=_bottom_legend("status", direction="vertical"))
     live = data[~data["degenerate"]]
@@ -978,7 +979,7 @@ def stage2_frequency(membership, *, title=("Stage 2: frontier frequency", "acros
         x=alt.X("frequency:Q", title=["fraction of the chosen", "scenarios on the frontier"],
                 scale=alt.Scale(domain=[0, 1]), axis=alt.Axis(format="%")),
         y=alt.Y("name:N", sort=order, title=None),
-        color=alt.Color("family:N", scale=_family_scale(), legend=_bottom_legend("family", direction="vertical")),
+        color=alt.Color("family:N", scale=family_scale(), legend=_bottom_legend("family", direction="vertical")),
         tooltip=[alt.Tooltip("name:N", title="objective"),
                  alt.Tooltip("frequency:Q", format=".0%"), alt.Tooltip("count:Q", title="on the frontier"),
                  alt.Tooltip("scenarios:Q"), alt.Tooltip("degenerate:Q", title="degenerate in"),

@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
-from .charts import DEGENERATE_COLOR, FAMILY_COLORS, _family_scale, fit_grid
+from .charts import DEGENERATE_COLOR, FAMILY_COLORS, family_scale, fit_grid
 from .paper_tables import rounded
 
 #: The metrics listed for the chosen objective, with their titles (Table 2's columns).
@@ -218,7 +218,7 @@ def stage1_explorer(objectives, *, alpha=0.8, eta=2.0, delta=0.35, family="Behav
     x = alt.X("hazard_risk:Q", title="expected hazard risk (Σ R over deployments)")
     y = alt.Y("entropy_reduction:Q", title="entropy reduction (nats)")
     cloud = alt.Chart(data).mark_point(filled=True, size=45, opacity=0.55).encode(
-        x=x, y=y, color=alt.Color("family:N", scale=_family_scale(),
+        x=x, y=y, color=alt.Color("family:N", scale=family_scale(),
                                   legend=alt.Legend(title="family", orient="bottom", direction="vertical")),
         shape=alt.Shape("status:N", scale=alt.Scale(domain=["on frontier", "dominated", "degenerate"],
                                                     range=["diamond", "circle", "cross"]),
@@ -305,7 +305,7 @@ def stage2_explorer(membership, *, structure=None, density=None, lethality=None,
     points = base.mark_point(filled=True, size=90).encode(
         x=x, y=y, shape=alt.Shape("status:N", scale=shapes, legend=alt.Legend(orient="bottom", title="status")),
         color=alt.condition("datum.degenerate", alt.value(DEGENERATE_COLOR), alt.Color(
-            "family:N", scale=_family_scale(), legend=alt.Legend(orient="bottom", direction="vertical",
+            "family:N", scale=family_scale(), legend=alt.Legend(orient="bottom", direction="vertical",
                                                                  title="family"))),
         opacity=alt.condition("datum.frontier", alt.value(1.0), alt.value(0.5)),
         tooltip=[alt.Tooltip("name:N", title="objective"), alt.Tooltip("status:N"),
@@ -318,7 +318,7 @@ def stage2_explorer(membership, *, structure=None, density=None, lethality=None,
         rank="row_number()", sort=[alt.SortField("hazard_risk")]).transform_calculate(
         text="datum.rank + '. ' + datum.name + '  (risk ' + format(datum.hazard_risk, '.2f') + ', entropy ' + "
              "format(datum.entropy_reduction, '.1f') + ')'").mark_text(align="left", fontSize=12, x=0).encode(
-        y=alt.Y("rank:O", axis=None), text="text:N", color=alt.Color("family:N", scale=_family_scale(),
+        y=alt.Y("rank:O", axis=None), text="text:N", color=alt.Color("family:N", scale=family_scale(),
                                                                      legend=None))
     side = listed.properties(view={"stroke": None}, title=alt.TitleParams(
         "On this scenario's frontier", subtitle="from the lowest to the highest hazard risk"))

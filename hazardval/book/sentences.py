@@ -300,7 +300,7 @@ def departures_sentence(dataset) -> str:
         if dropped:
             parts.append(f"It runs {len(paper) - len(dropped)} of the paper's {len(paper)} objectives.")
     stated = {d["key"] for d in found} | {"seeds", "structures", "densities", "lethalities", "objectives"}
-    profiled = set(profile_setting(str(dataset.attrs.get("profile") or "spec")))
+    profiled = set(profile_setting(str(dataset.attrs.get("profile") or "defaults")))
     other = {k: v for k, v in sweep_settings(dataset).items() if k not in stated and k not in profiled}
     if other:
         from ..model.scenario import Scenario

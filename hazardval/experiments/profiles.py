@@ -1,6 +1,6 @@
 """Named profiles: one reading of every setting the paper leaves unstated.
 
-- ``spec``: the SPEC's defaults (every :class:`hazardval.Scenario` default), tuned on one
+- ``defaults``: our defaults (every :class:`hazardval.Scenario` default), tuned on one
   Stage 1 row.
 - ``calibrated``: the setting :func:`hazardval.study.calibration.calibrate` found to
   reproduce the paper's Table 2 best (Table 3 held out). It is stored with the command,
@@ -18,22 +18,22 @@ from pathlib import Path
 
 from ..errors import InputError
 
-PROFILES = ("spec", "calibrated")
+PROFILES = ("defaults", "calibrated")
 #: How the book's prose names each profile.
-PROFILE_WORDS = {"spec": "our defaults", "calibrated": "the calibrated settings"}
+PROFILE_WORDS = {"defaults": "our defaults", "calibrated": "the calibrated settings"}
 
 
 @functools.lru_cache(maxsize=8)
 def _record(name: str) -> dict:
     if name not in PROFILES:
         raise InputError(f"profile must be one of {', '.join(map(repr, PROFILES))}; got {name!r}")
-    if name == "spec":
+    if name == "defaults":
         return {"setting": {}, "provenance": {"source": "our defaults"}}
     return json.loads((Path(__file__).resolve().parent / "profiles" / f"{name}.json").read_text())
 
 
 def profile_setting(name: str) -> dict:
-    """The Scenario keywords of profile ``name`` (``{}`` for ``spec``)."""
+    """The Scenario keywords of profile ``name`` (``{}`` for ``defaults``)."""
     return dict(_record(name)["setting"])
 
 

@@ -52,7 +52,7 @@ class Stage:
     objectives: tuple  # objective labels
     seeds: tuple
     scenario: dict = field(default_factory=dict)  # other Scenario keywords (grid_size, horizon, ...)
-    profile: str = "spec"  # the named reading of the paper's unstated settings the scenario starts from
+    profile: str = "defaults"  # the named reading of the paper's unstated settings the scenario starts from
 
     @property
     def n_scenarios(self) -> int:
@@ -113,7 +113,7 @@ STAGES = {
 }
 
 
-def stage(name: str, *, profile: str = "spec", **overrides) -> Stage:
+def stage(name: str, *, profile: str = "defaults", **overrides) -> Stage:
     """The stage ``'stage1'`` or ``'stage2'`` under a profile, with optional facet overrides.
 
     ``profile`` (:func:`hazardval.experiments.profiles.profile`) sets the readings and shapes
@@ -122,6 +122,6 @@ def stage(name: str, *, profile: str = "spec", **overrides) -> Stage:
     if name not in STAGES:
         raise InputError(f"stage must be one of {', '.join(map(repr, STAGES))}; got {name!r}")
     base = STAGES[name]
-    if profile != "spec":
+    if profile != "defaults":
         base = replace(base, scenario={**profile_setting(profile), **base.scenario}, profile=profile)
     return base.with_overrides(**overrides) if overrides else base

@@ -296,7 +296,7 @@ def _warm_up(tasks):
 
 
 def run_stage(name, *, data_dir="data", seeds=None, structures=None, densities=None, lethalities=None,
-              objectives=None, scenario=None, profile="spec", workers=None, scheduler=None, fresh=False, progress=False,
+              objectives=None, scenario=None, profile="defaults", workers=None, scheduler=None, fresh=False, progress=False,
               command=None, limits=None, analysis=None):
     """Run the stage ``name`` under ``profile`` with optional overrides into ``<data_dir>/<name>.nc``.
 

@@ -330,7 +330,7 @@ class _Runner:
 
     def _run_in_blocks(self, arrays, settings, metrics, trace):
         """One run as :func:`_run` makes it, :attr:`block` deployments per kernel call."""
-        score, sets, moves = self.objective.spec.score, self.template.sets, self.template.moves
+        score, sets, moves = self.objective.definition.score, self.template.sets, self.template.moves
         state = _initial_state(arrays, settings, self.valued)
         metrics[:] = 0.0
         position = settings.base
@@ -360,7 +360,7 @@ class _Runner:
         settings = run_settings(s, seed, keep_trace=keep_trace, keep_belief=keep_belief)
         if self.runs_per_call() == 0:
             return metrics, self._run_in_blocks(arrays, settings, metrics, trace), trace
-        belief = _run(self.objective.spec.score, arrays, settings, self.template.sets, self.template.moves, self.valued,
+        belief = _run(self.objective.definition.score, arrays, settings, self.template.sets, self.template.moves, self.valued,
                       metrics, trace)
         return metrics, belief, trace
 
@@ -426,7 +426,7 @@ def simulate_seeds(scenario: Scenario, objective, seeds, worlds=None) -> np.ndar
     out = np.empty((len(seeds), len(METRICS)))
     settings, lethality = run_settings(scenario, seeds[0]), frozen(lethality, np.float64)
     for i in range(0, len(seeds), batch):  # each seed's run is the same whatever the batch
-        _run_seeds(chosen.spec.score, hazards[i:i + batch], lethality, runner.prior, settings, keys[i:i + batch],
+        _run_seeds(chosen.definition.score, hazards[i:i + batch], lethality, runner.prior, settings, keys[i:i + batch],
                    runner.template.sets, runner.template.moves, runner.valued, out[i:i + batch])
     return out
 

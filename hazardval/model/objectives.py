@@ -174,12 +174,13 @@ class Objective:
     params: tuple  # ((name, value), ...) in the objective's declared order
 
     @property
-    def spec(self) -> ObjectiveFamily:
+    def definition(self) -> ObjectiveFamily:
+        """The registered :class:`ObjectiveFamily` of :attr:`family` (its score, parameters and defaults)."""
         return OBJECTIVES[self.family]
 
     @property
     def label(self) -> str:
-        shown = [(k, v) for k, v in self.params if not (k in self.spec.defaults and v == self.spec.defaults[k])]
+        shown = [(k, v) for k, v in self.params if not (k in self.definition.defaults and v == self.definition.defaults[k])]
         if not shown:
             return self.family
         return f"{self.family}(" + ",".join(f"{k}={_format_number(v)}" for k, v in shown) + ")"
@@ -193,7 +194,7 @@ class Objective:
     @property
     def gain_kind(self) -> tuple:
         """``(behavioral, alpha, beta)``: which per-cell gain the score receives."""
-        if self.spec.information == "behavioral":
+        if self.definition.information == "behavioral":
             return True, self.get("alpha"), self.get("beta", 1.0)
         return False, 1.0, 1.0
 
@@ -210,17 +211,17 @@ def make_objective(family, **params) -> Objective:
         return family
     if family not in OBJECTIVES:
         raise InputError(f"objective must be one of {', '.join(map(repr, OBJECTIVES))}; got {shown(family)}")
-    spec = OBJECTIVES[family]
-    unknown = set(params) - set(spec.parameters)
+    definition = OBJECTIVES[family]
+    unknown = set(params) - set(definition.parameters)
     if unknown:
-        allowed = ", ".join(spec.parameters) or "none"
+        allowed = ", ".join(definition.parameters) or "none"
         raise InputError(f"{family} parameters must be among ({allowed}); got {', '.join(sorted(unknown))}")
     values = []
-    for name, check in spec.parameters.items():
+    for name, check in definition.parameters.items():
         if name in params:
             values.append((name, check(name, params[name])))
-        elif name in spec.defaults:
-            values.append((name, float(spec.defaults[name])))
+        elif name in definition.defaults:
+            values.append((name, float(definition.defaults[name])))
         else:
             raise InputError(f"{family} requires parameter {name}")
     return Objective(family, tuple(values))
@@ -257,9 +258,9 @@ def parse_objective(label) -> Objective:
 def bind_parameters(chosen: Objective, scenario=None) -> np.ndarray:
     """The parameter array the objective's score receives under a scenario's readings."""
     values = tuple(v for _, v in chosen.params)
-    if chosen.spec.bind is None:
+    if chosen.definition.bind is None:
         return np.array(values, dtype=np.float64)
-    return np.ascontiguousarray(chosen.spec.bind(values, scenario), dtype=np.float64)
+    return np.ascontiguousarray(chosen.definition.bind(values, scenario), dtype=np.float64)
 
 
 def evaluate(objective, information, failure_risk):
@@ -274,5 +275,5 @@ def evaluate(objective, information, failure_risk):
     params = bind_parameters(chosen)
     out = np.empty(information.shape)
     for index in np.ndindex(information.shape):
-        out[index] = chosen.spec.score(float(information[index]), float(failure_risk[index]), params)
+        out[index] = chosen.definition.score(float(information[index]), float(failure_risk[index]), params)
     return out

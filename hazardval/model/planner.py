@@ -318,10 +318,10 @@ def _penalty_table(score, params, bins):
 
 
 @functools.lru_cache(maxsize=256)
-def _penalty(spec, params: tuple) -> np.ndarray:
+def _penalty(family, params: tuple) -> np.ndarray:
     # Keyed by the Objective record itself (identity), so a replaced objective never
     # meets the penalty table of the one it replaced.
-    score, array = spec.score, np.array(params, dtype=np.float64)
+    score, array = family.score, np.array(params, dtype=np.float64)
     table = _penalty_table(score, array, PENALTY_BINS)
     finite = table[np.isfinite(table)]
     separable = all(
@@ -330,7 +330,7 @@ def _penalty(spec, params: tuple) -> np.ndarray:
     )
     if (np.any(np.isnan(table)) or np.any(table == -np.inf) or np.any(finite < 0)
             or np.any(table != np.maximum.accumulate(table)) or not separable):
-        raise InputError(f"objective {spec.name} must have the form information - penalty(risk) "
+        raise InputError(f"objective {family.name} must have the form information - penalty(risk) "
                              "with a penalty >= 0 that does not decrease with the risk")
     table.setflags(write=False)
     return table
@@ -346,7 +346,7 @@ def bind_objective(objective, scenario=None) -> BoundObjective:
     params = bind_parameters(chosen, scenario)
     behavioral, alpha, beta = chosen.gain_kind
     # params stays writable: the score's compiled signature takes a plain array (a fresh copy here).
-    return BoundObjective(params, _penalty(chosen.spec, tuple(params.tolist())), bool(behavioral), float(alpha), float(beta))
+    return BoundObjective(params, _penalty(chosen.definition, tuple(params.tolist())), bool(behavioral), float(alpha), float(beta))
 
 
 def plan_scratch(template: Template) -> PlanScratch:
@@ -533,7 +533,7 @@ def plan(belief, lethality, start, objective, *, horizon=5, connectivity=4, p_tp
     cell_gains(np.ascontiguousarray(belief).ravel(), p_tp, p_fp, valued.behavioral, valued.alpha, valued.beta, gains)
     survival = 1.0 - belief.ravel() * lethality.ravel()
     scratch = plan_scratch(template)
-    node = choose_set(template.sets, gains, survival, n, start, start_in_path, parse_objective(objective).spec.score,
+    node = choose_set(template.sets, gains, survival, n, start, start_in_path, parse_objective(objective).definition.score,
                       valued, scratch)
     head = (start,) if start_in_path else ()
     if node < 0:

@@ -68,7 +68,7 @@ class Scenario:
         Moves besides ``stay``: the 4 or the 8 neighbours.
 
     The paper leaves the following readings unstated; each default is the SPEC's (the
-    ``spec`` profile) and :data:`READINGS` lists the alternatives.
+    ``defaults`` profile) and :data:`READINGS` lists the alternatives.
 
     start_in_path : bool, default False
         Whether the path's visited set ``V`` holds its start ``x_t`` (the paper writes a path

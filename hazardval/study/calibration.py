@@ -96,8 +96,8 @@ def is_range(choices) -> bool:
     return isinstance(choices[0], str) and choices[0] in ("int", "float")
 
 
-def spec_setting() -> dict:
-    """Our defaults' value of every searched setting (the ``spec`` profile)."""
+def defaults_setting() -> dict:
+    """Our defaults' value of every searched setting (the ``defaults`` profile)."""
     scenario = Scenario()
     return {name: getattr(scenario, name) if name != "frontier_radius" else scenario.effective_frontier_radius
             for name in search_space()}
@@ -114,7 +114,7 @@ def inert_readings(setting: dict) -> dict:
 
     The search never asks them (they keep our defaults' value), and the readings table marks them.
     """
-    get = {**spec_setting(), **setting}.get
+    get = {**defaults_setting(), **setting}.get
     out = {}
     if get("allow_stay") and not get("start_in_path") and get("chance_risk", "hazard") == "hazard":
         out["infeasible"] = "inert while stays are allowed and the start is not in V (the all-stay path is feasible)"
@@ -135,7 +135,7 @@ def design_points(budget: int, seed: int) -> list:
     """
     from scipy.stats import qmc
 
-    space, defaults = search_space(), spec_setting()
+    space, defaults = search_space(), defaults_setting()
     names = list(space)
     with warnings.catch_warnings():  # a budget that is not a power of 2 only loosens the design's balance
         warnings.simplefilter("ignore", UserWarning)
@@ -406,7 +406,7 @@ def calibration_cost(*, budget=512, seeds=100, validate=16, workers=None, schedu
     seeds = check_int("seeds", seeds, low=1, high=100_000)
     validate = check_int("validate", validate, low=1, high=budget)
     sweep = get_stage("stage1", seeds=_setting_seeds(budget, seeds, validate), objectives=list(TABLE2),
-                      scenario=spec_setting())
+                      scenario=defaults_setting())
     return estimate_cost(sweep, workers=workers, scheduler=scheduler, limits=limits)
 
 
@@ -638,12 +638,12 @@ def profile_record(dataset, *, command=None, engine: Engine, seeds_stage1=100, s
     compares); the errors are on seeds from :data:`UNSEEN_FIRST_SEED` for both profiles.
     """
     found = _jsonable(setting_of(dataset, dataset.attrs["best_trial"]))
-    defaults = spec_setting()
+    defaults = defaults_setting()
     inert = inert_readings(found)
     setting = {k: v for k, v in found.items() if k not in inert and json.dumps(v) != json.dumps(defaults[k])}
     arguments = _arguments(dataset)
     errors = {}
-    for profile, chosen in (("spec", {}), ("calibrated", setting)):
+    for profile, chosen in (("defaults", {}), ("calibrated", setting)):
         fits = unseen_fit(chosen, seeds_stage1=seeds_stage1, seeds_stage2=seeds_stage2, engine=engine)
         errors[profile] = {stage: round(fit_summary(ds, n_boot=1)["mean_relative_error"], 4)
                            for stage, ds in fits.items()}
@@ -683,7 +683,7 @@ def write_profile(record: dict, path) -> Path:
 DELTA_GRID = tuple(round(0.2 + 0.01 * i, 2) for i in range(41))
 
 
-def chance_delta_sweeps(profiles=("spec", "calibrated"), *, deltas=DELTA_GRID, seeds=100, engine: Engine,
+def chance_delta_sweeps(profiles=("defaults", "calibrated"), *, deltas=DELTA_GRID, seeds=100, engine: Engine,
                         progress=False) -> dict:
     """Stage 1 runs of ``chance_constrained(delta)`` for each delta of ``deltas``, per profile:
     ``{profile: dataset}``, all on one engine.

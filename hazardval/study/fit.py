@@ -71,7 +71,7 @@ def paper_cells(dataset, stage=None, *, confidence=0.95, n_boot=2000, seed=0) ->
                          "outside": not (low[i, j] <= reported <= high[i, j])})
     table = pd.DataFrame(rows)
     table.attrs.update({"stage": stage, "confidence": confidence, "n_boot": n_boot, "seed": seed,
-                        "profile": dataset.attrs.get("profile", "spec")})
+                        "profile": dataset.attrs.get("profile", "defaults")})
     return table
 
 
@@ -100,7 +100,7 @@ def fit_summary(dataset, stage=None, *, confidence=0.95, n_boot=2000, seed=0) ->
     worst = cells.loc[cells["relative_error"].idxmax()]
     return {
         "stage": stage,
-        "profile": dataset.attrs.get("profile", "spec"),
+        "profile": dataset.attrs.get("profile", "defaults"),
         "cells": len(cells),
         "mean_relative_error": float(cells["relative_error"].mean()),
         "mean_low": float(np.quantile(boot_error, tail)),

@@ -75,10 +75,10 @@ def readings_table(profiles: dict) -> pd.DataFrame:
         :data:`SILENT`); ``left open (our words)`` is ours; ``searched`` says ``yes``,
         ``counterfactual (contradicts Eq. (14))``, or when the reading is inert.
     """
-    from .calibration import COUNTERFACTUALS, inert_readings, is_range, search_space, spec_setting
+    from .calibration import COUNTERFACTUALS, inert_readings, is_range, search_space, defaults_setting
     from ..model.scenario import READINGS
 
-    defaults = spec_setting()
+    defaults = defaults_setting()
     space = search_space()
     rows = []
     for name, (sentence, open_question) in READING_NOTES.items():

@@ -35,7 +35,7 @@ from .calibration import (
     inert_readings,
     run_sweeps,
     search_space,
-    spec_setting,
+    defaults_setting,
     table2_cells,
 )
 from ..experiments.stages import stage
@@ -62,7 +62,7 @@ def single_switches() -> tuple:
         ``{label: changes}`` of the switches that can change a run, and ``{label: why}`` of
         those that are inert under our defaults' other readings.
     """
-    defaults = spec_setting()
+    defaults = defaults_setting()
     live, inert = {}, {}
     for name, choices in search_space().items():
         if name not in READINGS and name != "prior":
@@ -119,7 +119,7 @@ def strongest_pairs(effects, singles: dict, pairs_of=4) -> dict:
     out = {}
     for a, b in itertools.combinations(strongest, 2):
         changes = {a: moved[a][0], b: moved[b][0]}
-        if not set(changes) & set(inert_readings({**spec_setting(), **changes})):
+        if not set(changes) & set(inert_readings({**defaults_setting(), **changes})):
             out[_label(changes)] = changes
     return out
 
