@@ -389,9 +389,9 @@ def test_resume_loads_finished_chunks_and_computes_only_the_rest(tmp_path, monke
     calls = []
     real = experiments.run_chunk
 
-    def spy(scenario, methods, seeds):
+    def spy(scenario, methods, seeds, limits=None):
         calls.append((scenario["structure"], tuple(seeds)))
-        return real(scenario, methods, seeds)
+        return real(scenario, methods, seeds, limits)
 
     monkeypatch.setattr(experiments, "run_chunk", spy)
     resumed = run_sweep(sweep, out=out, workers=1, progress=False, seeds_per_chunk=3)

@@ -226,8 +226,9 @@ def test_defect4_scenario_with_a_huge_grid_is_refused_before_allocating(monkeypa
         return real_full(shape, *args, **kwargs)
 
     monkeypatch.setattr(np, "full", guarded)
+    huge = hv.Scenario(grid_size=30000)  # a value: no per-cell map exists yet
     with pytest.raises(HazardvalError) as error:
-        hv.Scenario(grid_size=30000)
+        hv.simulate(huge, "shannon", 0)
     message = error.value.one_line()
     assert "grid_size=30000" in message and "limits={'memory'" in message and "\n" not in message
     assert hv.Scenario(grid_size=9).grid_size == 9
@@ -267,11 +268,11 @@ _GATED_SWEEP = textwrap.dedent("""
     out, markers = sys.argv[1], Path(sys.argv[2])
     real = sweep.run_chunk
 
-    def gated(scenario, methods, seeds):
+    def gated(scenario, methods, seeds, limits=None):
         (markers / f"started-{scenario['structure']}-{seeds[0]}").touch()
         while not (markers / "go").exists():
             time.sleep(0.05)
-        return real(scenario, methods, seeds)
+        return real(scenario, methods, seeds, limits)
 
     sweep.run_chunk = gated
     main(["sweep", "stage1", "--seeds", "40", "--objective", "shannon", "--set", "grid_size=7",

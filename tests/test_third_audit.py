@@ -25,6 +25,7 @@ import pytest
 import xarray as xr
 
 import hazardval as hv
+from hazardval.model.scenario import check_scenario
 from hazardval.analysis import aggregate
 from hazardval.analysis import statistics
 from hazardval.errors import HazardvalError
@@ -97,8 +98,9 @@ def test_defect2_the_estimate_covers_the_intervals_of_the_printed_table():
 ])
 def test_defect3_api_refuses_what_the_command_line_refuses_at_once(settings, words):
     start = time.monotonic()
-    with pytest.raises(HazardvalError) as error:  # as hv.simulate(hv.Scenario(**settings), ...) is
-        hv.Scenario(**settings)
+    scenario = hv.Scenario(**settings)  # a value: its cost is checked by what runs it
+    with pytest.raises(HazardvalError) as error:
+        hv.simulate(scenario, "shannon", 0)
     assert time.monotonic() - start < 5
     line = error.value.one_line()
     assert "\n" not in line
@@ -107,8 +109,16 @@ def test_defect3_api_refuses_what_the_command_line_refuses_at_once(settings, wor
 
 
 def test_defect3_raised_limits_admit_the_scenario():
-    assert hv.Scenario(n_clusters=20_000, limits={"clusters": 20_000}).n_clusters == 20_000
-    assert hv.Scenario(deployments=2 * 10**8, limits={"deployments": "2e8"}).deployments == 2 * 10**8
+    crowded = hv.Scenario(grid_size=5, n_clusters=20_000, deployments=1, horizon=1)
+    with pytest.raises(HazardvalError, match="more than the limit clusters=10,000"):
+        hv.make_world(crowded, 0)
+    assert hv.make_world(crowded, 0, limits={"clusters": 20_000}).hazards.shape == (5, 5)
+    run = hv.simulate(crowded, "shannon", 0, limits={"clusters": 20_000})
+    assert np.array_equal(run.world.hazards, hv.make_world(crowded, 0, limits={"clusters": 20_000}).hazards)
+    long = hv.Scenario(deployments=2 * 10**8)
+    with pytest.raises(HazardvalError, match="deployments=200,000,000"):
+        check_scenario(long)
+    assert check_scenario(long, limits={"deployments": "2e8"}) is long
 
 
 def test_defect3_runs_cut_into_kernel_blocks_are_bit_identical(monkeypatch):

@@ -61,9 +61,8 @@ def _metric_attrs(name: str) -> dict:
     return {"long_name": METRIC_DESCRIPTIONS[name], "units": unit if unit == "nats" else "1", "quantity": unit}
 
 
-def to_dataset(sweep, results: np.ndarray, *, fingerprint: str, command=None, backend=None, limits=None):
-    """Assemble a sweep's results, ``(scenarios, objectives, seeds, METRICS)``, into the documented layout
-    (``limits``: those the sweep ran under, which its shared scenario settings must pass again)."""
+def to_dataset(sweep, results: np.ndarray, *, fingerprint: str, command=None, backend=None):
+    """Assemble a sweep's results, ``(scenarios, objectives, seeds, METRICS)``, into the documented layout."""
     import numba
     import xarray as xr
 
@@ -81,7 +80,7 @@ def to_dataset(sweep, results: np.ndarray, *, fingerprint: str, command=None, ba
         FAMILY: (OBJECTIVE_DIM, [m.family for m in objectives]),
         **{name: (OBJECTIVE_DIM, [m.get(name) for m in objectives]) for name in ("alpha", "eta", "delta", "beta")},
     }
-    params = {k: v for k, v in Scenario(**sweep.scenario, limits=limits).parameters().items() if k not in SCENARIO_DIMS}
+    params = {k: v for k, v in Scenario(**sweep.scenario).parameters().items() if k not in SCENARIO_DIMS}
     attrs = {
         "title": f"hazardval {sweep.name} sweep",
         "Conventions": "CF-1.10",

@@ -20,7 +20,7 @@ from .profiles import profile_setting
 FACETS = ("structures", "densities", "lethalities", "objectives", "seeds", "scenario")
 #: Scenario keywords a stage's ``scenario`` may set (the three facets have their own lists).
 SCENARIO_KEYS = tuple(f.name for f in Scenario.__dataclass_fields__.values()
-                      if f.init and f.name not in ("structure", "density", "lethality", "limits"))
+                      if f.init and f.name not in ("structure", "density", "lethality"))
 
 _ALPHAS_1 = (0.3, 0.5, 0.65, 0.8, 1.0, 1.25, 1.5, 2.0)
 _ETAS_1 = (0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0)

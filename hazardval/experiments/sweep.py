@@ -27,7 +27,7 @@ from ..errors import InputError
 from ..model.validation import check_int, check_real
 from ..model.execution import METRICS, simulate_seeds
 from ..model.objectives import parse_objective
-from ..model.scenario import Scenario
+from ..model.scenario import Scenario, check_scenario
 from . import cost as costs
 from .backends import run_dask, run_local
 from .checkpoint import CheckpointError, checkpointed  # noqa: F401 - CheckpointError re-exported
@@ -43,17 +43,15 @@ SEEDS_PER_CHUNK = 10
 DASK_TIMEOUT = 30.0
 
 
-def scenario_settings(sweep: Stage, limits=None) -> list:
-    """Keywords of the sweep's scenarios, in dataset order (structure x density x lethality);
-    ``limits`` (the sweep's, when raised) go with them, so that each scenario admits them too."""
-    extra = {} if limits is None else {"limits": costs.parse_limits(limits)}
-    return [dict(structure=structure, density=density, lethality=lethality, **sweep.scenario, **extra)
+def scenario_settings(sweep: Stage) -> list:
+    """Keywords of the sweep's scenarios, in dataset order (structure x density x lethality)."""
+    return [dict(structure=structure, density=density, lethality=lethality, **sweep.scenario)
             for structure, density, lethality in itertools.product(sweep.structures, sweep.densities, sweep.lethalities)]
 
 
-def scenarios_of(sweep: Stage, limits=None) -> list:
-    """The sweep's :class:`Scenario` objects, in dataset order (made under ``limits``)."""
-    return [Scenario(**settings) for settings in scenario_settings(sweep, limits)]
+def scenarios_of(sweep: Stage) -> list:
+    """The sweep's :class:`Scenario` objects, in dataset order."""
+    return [Scenario(**settings) for settings in scenario_settings(sweep)]
 
 
 def _check_shape(sweep) -> None:
@@ -67,7 +65,8 @@ def _check_shape(sweep) -> None:
 
 
 def validate_stage(sweep: Stage, limits=None) -> Stage:
-    """Check every facet before any work starts (one-line ``HazardvalError`` otherwise)."""
+    """Check every facet, and every scenario's cost against ``limits``, before any work starts
+    (one-line ``HazardvalError`` otherwise)."""
     _check_shape(sweep)
     for facet in ("structures", "densities", "lethalities", "objectives", "seeds"):
         values = getattr(sweep, facet)
@@ -78,7 +77,8 @@ def validate_stage(sweep: Stage, limits=None) -> Stage:
     labels = [parse_objective(m).label for m in sweep.objectives]
     if len(set(labels)) != len(labels):
         raise InputError(f"objectives must be distinct; got {list(sweep.objectives)}")
-    for scenario in scenarios_of(sweep, limits):  # validates every scenario parameter
+    for scenario in scenarios_of(sweep):  # validates every scenario parameter
+        check_scenario(scenario, limits)
         costs.check_world_weights(scenario)
     return sweep.with_overrides(objectives=labels)
 
@@ -100,7 +100,7 @@ def estimate_cost(sweep, *, workers=None, scheduler=None, seeds_per_chunk=SEEDS_
     costs.check_grid(grid, sweep.n_scenarios, limits)
     n_units = sweep.n_scenarios * len(sweep.seeds)
     processes = 1 if scheduler is not None else workers or max(1, min(os.cpu_count() or 1, n_units))
-    estimate = costs.estimate(scenarios_of(sweep, limits), len(sweep.objectives), len(sweep.seeds), processes=processes,
+    estimate = costs.estimate(scenarios_of(sweep), len(sweep.objectives), len(sweep.seeds), processes=processes,
                               seeds_per_chunk=seeds_per_chunk)
     return costs.check(estimate, limits)
 
@@ -136,17 +136,17 @@ def chunks_of(sweep: Stage, seeds_per_chunk: int = SEEDS_PER_CHUNK):
     return out
 
 
-def run_chunk(scenario_kwargs: dict, methods: tuple, seeds: tuple) -> np.ndarray:
+def run_chunk(scenario_kwargs: dict, methods: tuple, seeds: tuple, limits=None) -> np.ndarray:
     """Metrics of every method on a block of seeds: ``(methods, seeds, METRICS)``.
 
     A plain top-level function of plain arguments, so local processes and dask workers
-    can run it.
+    can run it; ``limits`` are the sweep's (:class:`~hazardval.experiments.cost.Limits`).
     """
     scenario = Scenario(**scenario_kwargs)
-    worlds = [make_world(scenario, seed) for seed in seeds]
+    worlds = [make_world(scenario, seed, limits=limits) for seed in seeds]
     out = np.empty((len(methods), len(seeds), len(METRICS)))
     for m, label in enumerate(methods):
-        out[m] = simulate_seeds(scenario, label, seeds, worlds)
+        out[m] = simulate_seeds(scenario, label, seeds, worlds, limits=limits)
     return out
 
 
@@ -209,7 +209,7 @@ def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, pro
     with contextlib.nullcontext() if out is None else checkpointed(out, key, fresh=fresh) as store:
         backend = f"dask {scheduler}" if scheduler else f"local, {workers or os.cpu_count()} worker(s)"
         dataset = to_dataset(sweep, _compute(sweep, key, store, **run), fingerprint=key, command=command,
-                             backend=backend, limits=limits)
+                             backend=backend)
         dataset.attrs.update(attrs or {})
         if store:
             write_dataset(dataset, out)
@@ -249,8 +249,10 @@ def _compute(sweep, key, store, *, workers, scheduler, progress, seeds_per_chunk
             else "nothing was kept (no output file)"
         return f"{finished[0]} of {len(chunks)} chunks done, {where}"
 
-    settings = scenario_settings(sweep, limits)
-    tasks = [(item, (settings[item[1]], tuple(sweep.objectives), tuple(sweep.seeds[item[2]:item[3]]))) for item in todo]
+    settings = scenario_settings(sweep)
+    limits = None if limits is None else costs.parse_limits(limits)  # None: each worker's own defaults
+    tasks = [(item, (settings[item[1]], tuple(sweep.objectives), tuple(sweep.seeds[item[2]:item[3]]), limits))
+             for item in todo]
     try:
         run_tasks(tasks, finish, workers=workers, scheduler=scheduler, tag=key, dask_timeout=dask_timeout,
                   describe=kept)

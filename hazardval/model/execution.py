@@ -365,7 +365,7 @@ class _Runner:
         return metrics, belief, trace
 
 
-def simulate(scenario: Scenario, objective, seed: int, *, trace: bool = False) -> RunResult:
+def simulate(scenario: Scenario, objective, seed: int, *, trace: bool = False, limits=None) -> RunResult:
     """Run one failure-truncated run of ``scenario.deployments`` deployments.
 
     Parameters
@@ -377,15 +377,18 @@ def simulate(scenario: Scenario, objective, seed: int, *, trace: bool = False) -
         Non-negative; picks the world and the execution draws (common to all methods).
     trace : bool, default False
         Also return the per-deployment trace as an :class:`xarray.Dataset`.
+    limits : dict, optional
+        Raised limits of what the run may cost, e.g. ``{"deployments": 2e8}``
+        (:class:`hazardval.model.limits.Limits`, checked before any work; default: its defaults).
 
     Returns
     -------
     RunResult
     """
-    scenario = check_scenario(scenario)
+    scenario = check_scenario(scenario, limits)
     chosen = parse_objective(objective)
     seed = check_int("seed", seed, low=0)
-    world = make_world(scenario, seed)
+    world = make_world(scenario, seed, limits=limits)
     metrics, belief, raw = _Runner(scenario, chosen).run(world, seed, keep_trace=trace, keep_belief=trace)
     n = scenario.grid_size
     return RunResult(
@@ -396,12 +399,13 @@ def simulate(scenario: Scenario, objective, seed: int, *, trace: bool = False) -
     )
 
 
-def simulate_seeds(scenario: Scenario, objective, seeds, worlds=None) -> np.ndarray:
+def simulate_seeds(scenario: Scenario, objective, seeds, worlds=None, *, limits=None) -> np.ndarray:
     """Metrics of many seeds for one method: a ``(len(seeds), len(METRICS))`` array.
 
-    ``worlds`` (one per seed) may be passed to share world generation across methods.
+    ``worlds`` (one per seed) may be passed to share world generation across methods;
+    ``limits`` are those of :func:`simulate`.
     """
-    scenario = check_scenario(scenario)
+    scenario = check_scenario(scenario, limits)
     chosen = parse_objective(objective)
     seeds = [check_int("seed", s, low=0) for s in seeds]
     if not seeds:
@@ -416,7 +420,7 @@ def simulate_seeds(scenario: Scenario, objective, seeds, worlds=None) -> np.ndar
                 raise InputError(f"worlds must be hazardval Worlds of this scenario's {shape[0]}x{shape[1]} grid")
     runner = _Runner(scenario, chosen)
     if worlds is None:
-        worlds = [make_world(scenario, seed) for seed in seeds]
+        worlds = [make_world(scenario, seed, limits=limits) for seed in seeds]
     hazards = frozen(np.stack([world.hazards.ravel() for world in worlds]))
     lethality = worlds[0].lethality.ravel()
     batch = runner.runs_per_call()

@@ -1,11 +1,13 @@
-"""What one scenario may cost, checked when it is made: the limits the command line and the API share.
+"""What one scenario may cost, checked before its work starts: the limits the command line and the API share.
 
 :class:`Limits` holds the limits (each can be raised: ``limits={"clusters": 2e4}`` in Python,
-``--limit clusters=20000`` on the command line); :func:`check_scenario_limits` refuses, in one
-line naming the parameter, a :class:`~hazardval.model.scenario.Scenario` whose path template,
-clusters or deployments per run exceed them, and :func:`check_maps` one whose per-cell maps
-would exceed the memory limit, before they exist. The cost of a whole sweep is
-:mod:`hazardval.experiments.cost`, which uses these.
+``--limit clusters=20000`` on the command line). They are not a parameter of the
+:class:`~hazardval.model.scenario.Scenario`: they travel beside it, as the ``limits`` of the
+functions that build its arrays (:func:`hazardval.simulate`, :func:`hazardval.make_world`, a
+sweep). :func:`check_scenario_limits` refuses, in one line naming the parameter, a scenario whose
+per-cell maps would exceed the memory limit (before they exist), or whose path template, clusters
+or deployments exceed theirs. The cost of a whole sweep is :mod:`hazardval.experiments.cost`,
+which uses these.
 """
 
 from __future__ import annotations
@@ -174,20 +176,23 @@ def clusters_message(clusters: int) -> str:
     return f"n_clusters={clusters:,} Gaussian blobs per world (each a pass over every cell of every world)"
 
 
-def check_scenario_limits(scenario) -> None:
-    """Refuse a scenario whose path template, clusters or deployments per run exceed its ``limits``.
+def check_scenario_limits(scenario, limits=None) -> None:
+    """Refuse a scenario whose per-cell maps, path template, clusters or deployments per run exceed ``limits``.
 
     Parameters
     ----------
     scenario : Scenario
-        Its parameters already checked one by one.
+        Its parameters already checked one by one (it is made).
+    limits : Limits, dict or list of "name=value", optional
+        Raised limits (default: :class:`Limits`' defaults).
 
     Raises
     ------
     LimitError
         One line naming the parameter, the limit and how to raise it.
     """
-    limits = parse_limits(scenario.limits)
+    limits = parse_limits(limits)
+    check_maps(scenario.grid_size, limits)
     sets = template_sets(scenario.horizon, scenario.connectivity)
     refuse_above(limits, "sets", sets, sets_message(sets, scenario.horizon, scenario.connectivity),
                  "lower horizon or connectivity")
@@ -199,8 +204,8 @@ def check_scenario_limits(scenario) -> None:
 
 
 def check_maps(grid_size, limits=None) -> int:
-    """Refuse, before it allocates them, a scenario whose per-cell maps exceed the memory limit
-    (:class:`LimitError`; its remedy names the scenario's ``limits=`` keyword)."""
+    """Refuse, before they are allocated, per-cell maps of a scenario that exceed the memory limit
+    (:class:`LimitError`; its remedy names the ``limits=`` keyword)."""
     return check_cells(grid_size, limits, BYTES_PER_SCENARIO_MAP_CELL, "for the scenario's per-cell maps",
                        more=" and far more to run it")
 

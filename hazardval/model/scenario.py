@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError, shown
-from .limits import check_maps, check_scenario_limits
+from .limits import check_scenario_limits
 from .validation import (
     check_choice,
     check_connectivity,
@@ -105,15 +105,13 @@ class Scenario:
         protected cell.
     prior : float, (n, n) array or 'density', default 0.5
         ``'density'`` sets the prior to the hazard density.
-    limits : dict, optional
-        Raised limits of what the scenario may use, e.g. ``{"memory": "64GiB"}`` or
-        ``{"deployments": 2e8, "clusters": 2e4, "sets": 2e7}``
-        (:class:`hazardval.model.limits.Limits`, the command line's ``--limit``; default:
-        half of this machine's memory, 100,000,000 deployments per run, 10,000 clusters,
-        5,000,000 path sets). The maps are checked before they exist; not a model parameter.
 
     Scenarios are values: array fields are stored as read-only copies, and ``==`` and
     ``hash`` compare the canonical parameters (two scenarios that behave the same are equal).
+    Making one allocates nothing per cell: a scalar lethality or prior becomes its map on
+    first use. What a scenario may cost (its maps' memory, its path template, clusters and
+    deployments) is not a parameter: the functions that do the work check it against their
+    ``limits`` (:func:`hazardval.model.limits.check_scenario_limits`).
     """
 
     grid_size: int = 15
@@ -146,16 +144,13 @@ class Scenario:
     hazard_count: str = "exact"
     protected: str = "base_and_neighbours"
     prior_safe: str = "base"
-    #: What the scenario may use (``{"memory": "64GiB"}``, see
-    #: :class:`hazardval.model.limits.Limits`); not a model parameter.
-    limits: dict | None = field(default=None, repr=False, compare=False)
     _lethality_map: np.ndarray = field(init=False, repr=False, compare=False)
     _prior_map: np.ndarray = field(init=False, repr=False, compare=False)
     _digests: dict = field(init=False, repr=False, compare=False)
     _default_base: bool = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        n = check_maps(self.grid_size, self.limits)  # before any per-cell array exists
+        n = check_int("grid_size", self.grid_size, low=3)
         base = (n // 2, n // 2) if self.base is None else self.base
         if (
             not isinstance(base, (tuple, list))
@@ -176,17 +171,18 @@ class Scenario:
                 f"density must leave room for the hazards: round(density * n * n) = {hazards} exceeds "
                 f"the {capacity} cells allowed (the protected cells hold none); got {shown(self.density)}"
             )
-        lethality = _read_only(check_map("lethality", self.lethality, n))
         prior_value = density if isinstance(self.prior, str) and self.prior == "density" else self.prior
         if isinstance(prior_value, str):
             raise InputError(f"prior must be a probability, an (n, n) array of them, or 'density'; got {shown(self.prior)}")
-        prior = check_map("prior", prior_value, n).copy()
-        prior[self.base] = 0.0
-        if readings["prior_safe"] == "protected":
-            for cell in protected_cells(n, self.base, readings["protected"]):
-                prior[cell] = 0.0
+        # A scalar map is kept as its value and becomes an array on first use (:attr:`lethality_map`,
+        # :attr:`prior_map`), so that making a scenario allocates nothing per cell; an array is
+        # checked and copied now.
+        lethality = (check_probability("lethality", self.lethality) if np.ndim(self.lethality) == 0
+                     else _read_only(check_map("lethality", self.lethality, n)))
+        prior = (check_probability("prior", prior_value) if np.ndim(prior_value) == 0
+                 else _read_only(_known_safe(check_map("prior", prior_value, n).copy(), self.base, readings)))
         object.__setattr__(self, "_lethality_map", lethality)
-        object.__setattr__(self, "_prior_map", _read_only(prior))
+        object.__setattr__(self, "_prior_map", prior)
         p_tp, p_fp = check_sensor(self.p_tp, self.p_fp)
         # Store scalars in one normal form (1 and 1.0 are the same scenario); arrays as read-only copies.
         normal = {
@@ -224,7 +220,6 @@ class Scenario:
         world = {k: luck[k] for k in self._WORLD_FIELDS if k in luck}
         object.__setattr__(self, "_digests", {"world": _canonical(world), "execution": _canonical(luck),
                                               "identity": _canonical(canonical)})
-        check_scenario_limits(self)  # its template, clusters and deployments, before any is used
 
     def __eq__(self, other):
         if not isinstance(other, Scenario):
@@ -251,11 +246,18 @@ class Scenario:
     @property
     def lethality_map(self) -> np.ndarray:
         """``l(c)`` as a read-only (n, n) array."""
+        if np.ndim(self._lethality_map) == 0:
+            full = np.full((self.grid_size, self.grid_size), self._lethality_map)
+            object.__setattr__(self, "_lethality_map", _read_only(full))
         return self._lethality_map
 
     @property
     def prior_map(self) -> np.ndarray:
-        """``b_0(c)`` as a read-only (n, n) array, 0 at the base."""
+        """``b_0(c)`` as a read-only (n, n) array, 0 at the base (and at the protected cells when
+        ``prior_safe='protected'``)."""
+        if np.ndim(self._prior_map) == 0:
+            full = np.full((self.grid_size, self.grid_size), self._prior_map)
+            object.__setattr__(self, "_prior_map", _read_only(_known_safe(full, self.base, self.readings)))
         return self._prior_map
 
     @property
@@ -289,12 +291,17 @@ class Scenario:
         for name, (default, _) in READINGS.items():
             if params[name] == default:
                 del params[name]
-        off_base = np.ones((self.grid_size, self.grid_size), dtype=bool)
-        off_base[self.base] = False  # the base's prior is always 0
-        if self.prior_safe == "protected":  # and so is the protected cells' under this reading
-            for cell in protected_cells(self.grid_size, self.base, self.protected):
-                off_base[cell] = False
-        for key, grid, cells in (("lethality", self._lethality_map, slice(None)), ("prior", self._prior_map, off_base)):
+        for key, grid in (("lethality", self._lethality_map), ("prior", self._prior_map)):
+            if np.ndim(grid) == 0:  # a scalar map not made yet: its value (off the known-safe cells, for the prior)
+                params[key] = float(grid)
+                continue
+            cells = slice(None)
+            if key == "prior":
+                cells = np.ones((self.grid_size, self.grid_size), dtype=bool)
+                cells[self.base] = False  # the base's prior is always 0
+                if self.prior_safe == "protected":  # and so is the protected cells' under this reading
+                    for cell in protected_cells(self.grid_size, self.base, self.protected):
+                        cells[cell] = False
             values = grid[cells].ravel()
             params[key] = float(values[0]) if np.all(values == values[0]) else grid.tolist()
         return params
@@ -303,7 +310,7 @@ class Scenario:
         """All parameters as JSON-friendly values (maps as nested lists)."""
         out = {}
         for f in dataclasses.fields(self):
-            if not f.init or f.name == "limits":
+            if not f.init:
                 continue
             value = getattr(self, f.name)
             if isinstance(value, np.ndarray):
@@ -337,10 +344,36 @@ def _key(digest: bytes, purpose: str, seed: int) -> np.uint64:
     return np.uint64(int.from_bytes(hashlib.blake2b(text, digest_size=8).digest(), "little"))
 
 
-def check_scenario(scenario) -> Scenario:
+def check_scenario(scenario, limits=None) -> Scenario:
+    """``scenario`` when it is a :class:`Scenario` whose cost stays within ``limits``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    limits : Limits, dict or list of "name=value", optional
+        Raised limits (:class:`hazardval.model.limits.Limits`, the command line's ``--limit``);
+        default: its defaults.
+
+    Raises
+    ------
+    InputError
+        Not a Scenario, or (:class:`~hazardval.model.limits.LimitError`) its maps, path
+        template, clusters or deployments exceed a limit: one line naming it and how to raise it.
+    """
     if not isinstance(scenario, Scenario):
         raise InputError(f"scenario must be a hazardval.Scenario; got {type(scenario).__name__}")
+    check_scenario_limits(scenario, limits)
     return scenario
+
+
+def _known_safe(prior: np.ndarray, base: tuple, readings: dict) -> np.ndarray:
+    """``prior`` (changed in place) with 0 at the cells the robot knows hold no hazard: the base, and
+    the protected cells when ``readings['prior_safe']`` is ``'protected'``."""
+    prior[base] = 0.0
+    if readings["prior_safe"] == "protected":
+        for cell in protected_cells(prior.shape[0], base, readings["protected"]):
+            prior[cell] = 0.0
+    return prior
 
 
 def protected_cells(grid_size: int, base: tuple, protected: str = "base_and_neighbours") -> list:

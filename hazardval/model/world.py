@@ -126,7 +126,7 @@ def _weighted_sample_without_replacement(weights, count, key):
     return chosen
 
 
-def make_world(scenario: Scenario, seed: int) -> World:
+def make_world(scenario: Scenario, seed: int, *, limits=None) -> World:
     """Draw the world of ``(scenario, seed)``.
 
     Parameters
@@ -134,12 +134,15 @@ def make_world(scenario: Scenario, seed: int) -> World:
     scenario : Scenario
     seed : int
         Non-negative seed; the same ``(scenario, seed)`` always gives the same world.
+    limits : dict, optional
+        Raised limits of what the scenario may cost (:class:`hazardval.model.limits.Limits`,
+        checked before any array is made; default: its defaults).
 
     Returns
     -------
     World
     """
-    weights = structure_weights(check_scenario(scenario), seed)
+    weights = structure_weights(check_scenario(scenario, limits), seed)
     n = scenario.grid_size
     key = scenario.world_key(seed)
     if scenario.hazard_count == "exact":
