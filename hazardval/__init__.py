@@ -8,9 +8,12 @@ Valuation for Hazardous Robotic Exploration". The subpackages follow the paper's
   (entropies, Prelec weighting, gains, risks), ``objectives`` (the valuation layer: a
   registry, one function per objective), ``planner`` (exact), ``execution``
   (failure-truncated runs), with the shared ``kernels`` and ``validation``;
+- :mod:`hazardval.paper`: the paper's reported numbers and stated settings, as data;
 - :mod:`hazardval.experiments`: the Stage 1 / Stage 2 sweeps (``stages``, ``sweep``) as datasets;
 - :mod:`hazardval.analysis`: tables, the paper comparison, degeneracy, the frontier, the
-  claims, the theory figures and the case study;
+  claims, the theory figures and the case study (it reads datasets);
+- :mod:`hazardval.study`: calibration, fit, robustness and the negative controls' sweeps
+  (it runs sweeps and analyses them);
 - :mod:`hazardval.book`: charts, the offline book assets, the Sphinx extension, the build, ``reproduce``;
 - :mod:`hazardval.reference` (a plain NumPy version of the model) and :mod:`hazardval.bench`.
 
