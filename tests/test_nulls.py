@@ -268,3 +268,25 @@ def test_the_headline_directive_states_the_matrix_file_at_build_time(tmp_path):
     page = (tmp_path / "out" / "index.html").read_text()
     assert "1 of 2 claims holds under every one of the 1 readings we tried" in page
     assert 'href="#claims-readings"' in page  # the matrix, one click away
+
+
+def test_the_pdf_chapter_opens_with_the_headline_the_html_shows(tmp_path):
+    import nbformat
+
+    from hazardval.book import pdf
+
+    keys = list(CLAIMS)[:2]
+    matrix = pd.DataFrame({"our defaults": [True, False], "prior=density": [True, True]}, index=keys).astype(object)
+    matrix.attrs.update(seeds_stage1=50, seeds_stage2=20)
+    (tmp_path / "data").mkdir()
+    verdicts.matrix_file_frame(matrix, {"our defaults": "defaults", "prior=density": "single"},
+                               {keys[0]: True}).to_csv(tmp_path / "data" / "claims_robustness.csv")
+    page = tmp_path / "05_report.ipynb"
+    nbformat.write(nbformat.v4.new_notebook(cells=[nbformat.v4.new_markdown_cell(
+        "# Report\n\n```{hazardval-headline}\n```\n\nThe lead's second paragraph.")]), page)
+    chapter = "".join(pdf.notebook_chapter(page, tmp_path, tmp_path / "work"))
+    # Claim 1 alone holds under both readings and can fail (worked by hand, as above); no fence is left raw.
+    assert "1 of 2 claims holds under every one of the 2 readings we tried; it can fail" in chapter
+    assert "hazardval-headline" not in chapter and "The lead's second paragraph." in chapter
+    (tmp_path / "data" / "claims_robustness.csv").unlink()
+    assert "which this build has not run" in "".join(pdf.notebook_chapter(page, tmp_path, tmp_path / "work"))

@@ -277,6 +277,20 @@ class _Chapter:
         self.emit(f"#page(flipped: true)[\n{block}]\n" if landscape else block, item=True)
 
 
+#: The page's robustness headline, a directive the HTML build fills in (:mod:`hazardval.book.directives`).
+HEADLINE_FENCE = re.compile(r"```\{hazardval-headline\}\s*```")
+
+
+def robustness_headline(book_dir: Path) -> str:
+    """The headline sentence the HTML page shows, from the calibration page's claims × readings matrix."""
+    from ..analysis.verdicts import headline_from_csv
+
+    path = book_dir / "data" / "claims_robustness.csv"
+    if not path.is_file():
+        return "The robustness headline is computed by the calibration page, which this build has not run."
+    return headline_from_csv(path)
+
+
 def notebook_chapter(path: Path, book_dir: Path, work: Path) -> list[str]:
     """The Typst blocks of one executed notebook: title, lead, and each section's items.
 
@@ -306,7 +320,9 @@ def notebook_chapter(path: Path, book_dir: Path, work: Path) -> list[str]:
                 chapter.out.append("= " + inline(title) + "\n")
                 lead = re.split(r"\n\s*\n", text[found.end():].strip() if found else text, maxsplit=2)
                 for paragraph in lead[:2]:
-                    if paragraph.strip() and not paragraph.lstrip().startswith(("*", "-", "$$", "(")):
+                    if HEADLINE_FENCE.fullmatch(paragraph.strip()):
+                        chapter.out += blocks(robustness_headline(book_dir))
+                    elif paragraph.strip() and not paragraph.lstrip().startswith(("*", "-", "$$", "(")):
                         chapter.out += blocks(without_interaction(paragraph))
                 continue
             for heading in re.findall(r"^##\s+(.+)$", text, re.M):
