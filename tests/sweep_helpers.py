@@ -157,3 +157,20 @@ def dask_processes(tmp_path: Path, n_workers: int = 2, timeout: float = 60.0):
 
 def _logs(folder: Path) -> str:
     return "\n".join(f"--- {p.name}\n{p.read_text(errors='replace')[-2000:]}" for p in sorted(folder.glob("*.log")))
+
+
+def parameters_cell(path) -> dict:
+    """``{name: (annotation as written, default as written)}`` of a notebook's papermill parameters cell;
+    every statement of the cell must be ``name: type = default``."""
+    import ast
+
+    import nbformat
+
+    cells = [c.source for c in nbformat.read(str(path), as_version=4).cells
+             if c.cell_type == "code" and "parameters" in c.metadata.get("tags", [])]
+    assert len(cells) == 1, path
+    out = {}
+    for node in ast.parse(cells[0]).body:
+        assert isinstance(node, ast.AnnAssign) and node.value is not None, ast.unparse(node)
+        out[node.target.id] = (ast.unparse(node.annotation), ast.get_source_segment(cells[0], node.value))
+    return out

@@ -56,7 +56,7 @@ def test_no_deprecation_shim_is_left():
 
 def test_analysis_speaks_of_objectives():
     from hazardval import analysis
-    from hazardval.book import parameters as P
+    from hazardval.book.reproduce import PAGES
     from test_analysis import make
 
     ds = make({"shannon": {}, "risk_penalized(eta=1)": {}})
@@ -69,7 +69,7 @@ def test_analysis_speaks_of_objectives():
     assert not hasattr(analysis, "method_labels")
     for notebook, new_key in (("02_case_study", "shannon_objective"), ("02_case_study", "behavioral_objective"),
                               ("01_theory", "source_objective")):
-        assert new_key in P.declared(P.notebook_cell(REPO / "notebooks" / f"{notebook}.ipynb"))
+        assert new_key in PAGES[notebook].kinds()
 
 
 def test_stage_facet_objectives():
@@ -80,10 +80,10 @@ def test_stage_facet_objectives():
 
 
 def test_the_sweep_notebooks_take_objectives():
-    from hazardval.book import parameters as P
+    from hazardval.book.reproduce import PAGES
 
     for name in ("01_theory", "03_stage1", "04_stage2"):
-        declared = P.declared(P.notebook_cell(REPO / "notebooks" / f"{name}.ipynb"))
+        declared = PAGES[name].kinds()
         assert "objectives" in declared and "methods" not in declared, name
 
 

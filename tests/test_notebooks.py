@@ -19,13 +19,13 @@ import pytest
 from hazardval import analysis
 from hazardval.book import reproduce as rp
 from hazardval.errors import InputError
-from hazardval.book.parameters import declared, notebook_cell
 from hazardval.analysis import DEGENERACY_DEFAULTS
 from hazardval.cli import main
 from hazardval.experiments import load_dataset
 from hazardval.experiments.stages import stage
 
 from naive import METRICS  # tests/naive.py: the independent restatement of the metrics
+import sweep_helpers as H
 
 REPO = Path(__file__).resolve().parents[1]
 NOTEBOOKS = REPO / "notebooks"
@@ -54,8 +54,7 @@ def test_notebook_is_stored_clean_with_parameters(name):
 def test_sweep_notebook_parameters_state_the_defaults(name):
     nb = nbformat.read(NOTEBOOKS / f"{name}.ipynb", as_version=4)
     code = [c for c in nb.cells if c.cell_type == "code"]
-    cell = notebook_cell(NOTEBOOKS / f"{name}.ipynb")
-    params = {key: p.default_source for key, p in declared(cell).items()}  # defaults as written
+    params = {key: default for key, (_, default) in H.parameters_cell(NOTEBOOKS / f"{name}.ipynb").items()}
     assert params["data_dir"] == '"data"'
     source = "".join(c.source for c in code)
     if name == "05_reproduction_report":
@@ -66,7 +65,7 @@ def test_sweep_notebook_parameters_state_the_defaults(name):
         assert float(params[key]) == value, key  # the book states the analysis defaults
     assert (params["n_boot"], params["confidence"]) == ("2000", "0.95")
     # The sweep notebooks call the library, no setup code of their own, and record their analysis.
-    assert f'run_stage("{name.split("_")[1]}", data_dir=data_dir,' in source
+    assert "run_stage(page.sweep, data_dir=data_dir," in source  # the sweep the parameters check made
     assert "analysis=analysis)" in source
     assert "run_sweep" not in source
 

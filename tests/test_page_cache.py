@@ -240,7 +240,7 @@ def test_build_refuses_a_failed_page_in_one_line_and_keeps_the_last_good_book(tm
     page = root / "book" / "03_stage1.ipynb"
     notebook = nbformat.read(str(page), as_version=4)
     notebook.metadata["papermill"]["exception"] = True
-    check = next(i for i, c in enumerate(notebook.cells) if "check_notebook" in c.source)
+    check = next(i for i, c in enumerate(notebook.cells) if "from_names(globals())" in c.source)
     notebook.cells[check].outputs = [nbformat.v4.new_output(
         "error", ename="InputError", evalue="notebook 03_stage1 has no parameter 'seed'; allowed: seeds, ...",
         traceback=[])]

@@ -1,9 +1,10 @@
-"""Notebook parameters: typed parsing without YAML guessing, checked in the parent before any
-kernel starts and again by each notebook's own first cell (issue 8 item 9)."""
+"""Notebook parameters: declared once (hazardval.book.pipeline), typed parsing without YAML guessing,
+checked where they enter: in the parent before any kernel starts, or in a plain papermill run's first cell."""
 
 from __future__ import annotations
 
 import shutil
+from typing import Optional
 import subprocess
 import sys
 import time
@@ -59,18 +60,36 @@ def test_malformed_text_is_one_line_naming_the_parameter(text, kind):
 
 
 @pytest.mark.parametrize("name", rp.NOTEBOOKS)
-def test_every_parameter_is_declared_with_a_type_and_its_default_fits(name):
-    source = P.notebook_cell(NOTEBOOKS / f"{name}.ipynb")
-    assert source.startswith(P.MARKER)
-    declared = P.declared(source)
-    assert declared
-    values = {key: p.default for key, p in declared.items()}
-    assert P.check_notebook_values(name, declared, values) == values  # the defaults pass every check
+def test_each_parameters_cell_is_the_declaration_and_its_defaults_pass_every_check(name):
+    page = rp.PAGES[name]
+    cell = H.parameters_cell(NOTEBOOKS / f"{name}.ipynb")
+    assert list(cell) == list(page.kinds())  # the same names, in the same order
+    for key, (annotation, default) in cell.items():
+        assert annotation == page.__annotations__[key], key  # the same type, as written
+        # the same default: the cell's evaluated as the kernel does
+        assert eval(default, {"list": list, "range": range}) == getattr(page(), key), key  # noqa: S307
+    assert page().values() == {key: eval(d, {"list": list, "range": range}) for key, (_, d) in cell.items()}
 
 
-def test_a_parameter_without_annotation_is_a_notebook_bug():
-    with pytest.raises(ValueError, match="needs a type annotation"):
-        P.declared("x: int = 1\ny = 2\n")
+@pytest.mark.parametrize("annotation, kind", [
+    (int, INT), (Optional[int], OPT_INT), (list[str], STRS), (Optional[list[float]], P.Kind("list", "float", True)),
+    (dict, DICT), (bool, BOOL),
+])
+def test_a_declared_type_is_its_kind(annotation, kind):
+    assert P.kind_of(annotation) == kind
+
+
+def test_a_page_is_checked_when_made_and_names_its_notebook():
+    from hazardval.book.pipeline import Stage1Parameters, TheoryParameters
+
+    with pytest.raises(HazardvalError, match=r"^notebook 03_stage1: parameter seeds must be an integer or null; "
+                                             r"got 2\.5$"):
+        Stage1Parameters(seeds=2.5)
+    with pytest.raises(HazardvalError, match="notebook 01_theory: .*grid_size=30000"):
+        TheoryParameters(grid_size=30000)
+    page = Stage1Parameters(seeds=2, densities=[0.2])
+    assert page.sweep.stage.densities == (0.2,) and list(page.sweep.stage.seeds) == [0, 1]
+    assert page.non_default() == {"seeds": 2, "densities": [0.2]}
 
 
 # --------------------------------------------------------------------------- before any kernel
@@ -148,6 +167,6 @@ def test_plain_papermill_stops_in_the_check_cell(tmp_path, args, words):
     assert time.monotonic() - start < 120  # no sweep ran
     assert result.returncode != 0
     source, error = _error_cell(output)
-    assert source.startswith("from hazardval.book.parameters import check_notebook")
+    assert source.startswith("from hazardval.book.pipeline import Stage1Parameters")
     assert error["ename"] == "InputError" and words in error["evalue"], error["evalue"]
     assert not (tmp_path / "data").exists()

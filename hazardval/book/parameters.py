@@ -1,44 +1,42 @@
-"""Notebook parameters: declared with types, parsed without guessing, checked twice.
+"""Notebook parameters: typed by :mod:`hazardval.book.pipeline`, parsed without guessing, checked once.
 
-Each notebook's ``parameters`` cell starts with :data:`MARKER` and declares every
-parameter with a type annotation and a default, e.g. ``seeds: Optional[int] = None``.
+Each notebook's parameters are one frozen dataclass of :mod:`hazardval.book.pipeline`, a :class:`Page`:
+making one checks every value (its type, its range, and what the notebook builds from them: a stage,
+a scenario, their cost), so a value is checked where it enters and then travels as the object:
 
 * ``hazardval reproduce -p NOTEBOOK:KEY=VALUE`` parses ``VALUE`` by the declared type
   (:func:`parse_text`), in the parent process, before any kernel starts: ``010`` is
   refused for an int and stays the string ``"010"`` for a str, ``no`` is not False,
-  ``1e3`` is not an int; nothing is YAML. :func:`check_notebook_values` then checks the values
-  (ranges, and what each notebook builds from them: a stage, a scenario, their cost).
-* The cell after the parameters cell calls :func:`check_notebook`, so the same checks
-  run in the kernel whatever started it: a misspelt or ill-typed parameter given to plain
-  ``papermill`` stops the notebook there, before any work.
+  ``1e3`` is not an int; nothing is YAML (:meth:`Page.from_text`).
+* In the kernel, the cell after papermill's parameters makes the page's object from the names
+  papermill injected (:meth:`Page.from_names`): a misspelt or ill-typed parameter given to plain
+  ``papermill`` stops the notebook there, before any work. A stage notebook's object holds its
+  sweep, checked (:attr:`Page.sweep`), which the notebook runs without checking it again.
 
-Annotations understood: ``int``, ``float``, ``bool``, ``str``, ``dict``, ``list[T]``
-for those scalars, and ``Optional[T]`` (or ``T | None``). The notebooks write
-``Optional[T]``: papermill's own parameter reader does not understand ``|``.
+Types understood: ``int``, ``float``, ``bool``, ``str``, ``dict``, ``list[T]`` for those
+scalars, and ``Optional[T]``.
 """
 
 from __future__ import annotations
 
 import ast
+import dataclasses
 import json
 import math
 import re
+import typing
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import HazardvalError, InputError, shown
 from ..experiments import cost
 from ..experiments.profiles import PROFILES, book_profile
-from ..experiments.stages import STAGES, stage
-from ..experiments.sweep import estimate_cost, validate_stage
+from ..experiments.stages import STAGES
+from ..experiments.stages import stage as stage_of
+from ..experiments.sweep import check_sweep
 from ..model.objectives import parse_objective
 from ..model.scenario import Scenario
 from ..model.validation import parse_number
-
-#: First line of every notebook's parameters cell (how the kernel-side check finds it).
-MARKER = "# Page parameters"
-#: First line of the cell papermill injects after the parameters cell.
-INJECTED_MARKER = "# Parameters"
 
 
 # --------------------------------------------------------------------------- types
@@ -60,60 +58,14 @@ class Kind:
 _SCALARS = ("int", "float", "bool", "str")
 
 
-def parse_annotation(node) -> Kind:
-    """The :class:`Kind` of an annotation's AST (raises ValueError for anything else)."""
-    text = ast.unparse(node)
-    optional = re.fullmatch(r"Optional\[(.+)\]|(.+) \| None|None \| (.+)", text)
-    inner = next(group for group in optional.groups() if group) if optional else text
-    plain = re.fullmatch(r"(int|float|bool|str|dict)|list\[(int|float|bool|str)\]", inner)
-    if plain is None:
-        raise ValueError(f"unsupported parameter annotation {text!r}")
-    return Kind(plain[1] or "list", plain[2], optional=optional is not None)
-
-
-@dataclass(frozen=True)
-class Parameter:
-    """One declared parameter: its name, :class:`Kind` and default as written in the cell."""
-
-    name: str
-    kind: Kind
-    default_source: str
-
-    @property
-    def default(self):
-        """The default's value (a literal, or ``list(range(N))``)."""
-        try:
-            return ast.literal_eval(self.default_source)
-        except ValueError:
-            # our own cell (a default such as range(5)), evaluated without builtins
-            return eval(self.default_source, {"__builtins__": {}, "list": list, "range": range})  # noqa: S307
-
-
-def declared(source: str) -> dict:
-    """``{name: Parameter}`` of a parameters cell's source, in order.
-
-    Raises
-    ------
-    ValueError
-        A parameter without a supported type annotation (a bug of the notebook).
-    """
-    out = {}
-    for node in ast.parse(source).body:
-        if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name) and node.value is not None:
-            out[node.target.id] = Parameter(node.target.id, parse_annotation(node.annotation),
-                                            ast.get_source_segment(source, node.value))
-        elif isinstance(node, (ast.Assign, ast.AugAssign, ast.AnnAssign)):
-            raise ValueError(f"parameter {ast.unparse(node).split('=')[0].strip()} needs a type annotation "
-                             "(name: type = default)")
-    return out
-
-
-def notebook_cell(path) -> str:
-    """The source of the ``parameters``-tagged cell of a notebook file."""
-    import nbformat
-
-    return next((cell.source for cell in nbformat.read(str(path), as_version=4).cells
-                 if cell.cell_type == "code" and "parameters" in cell.get("metadata", {}).get("tags", [])), "")
+def kind_of(annotation) -> Kind:
+    """The :class:`Kind` of a declared type (``int``, ``list[float]``, ``Optional[dict]``...)."""
+    args = [arg for arg in typing.get_args(annotation) if arg is not type(None)]
+    optional = typing.get_origin(annotation) is typing.Union
+    inner = args[0] if optional else annotation
+    if typing.get_origin(inner) is list:
+        return Kind("list", typing.get_args(inner)[0].__name__, optional)
+    return Kind(inner.__name__, None, optional)
 
 
 # --------------------------------------------------------------------------- text -> value
@@ -322,13 +274,8 @@ def _check_ranges(name, value):
 
 
 # --------------------------------------------------------------------------- what each notebook builds
-#: The stage each sweep notebook runs.
-STAGE_NOTEBOOKS = {"03_stage1": "stage1", "04_stage2": "stage2"}
-
-
-def stage_arguments(notebook, values) -> dict:
-    """The keywords of :func:`hazardval.experiments.run_stage` (and of
-    :func:`hazardval.experiments.stages.stage`) that a stage notebook's parameters give.
+def stage_arguments(page) -> dict:
+    """The keywords of :func:`hazardval.experiments.stages.stage` that a stage notebook's parameters give.
 
     ``None`` keeps the stage's own facet; ``extra_objectives`` are added to the stage's
     objectives (or to the ``objectives`` given); ``deployments`` goes into the scenario.
@@ -339,150 +286,137 @@ def stage_arguments(notebook, values) -> dict:
         ``scenario`` sets a facet (the message names the parameter to use instead), or
         ``deployments`` twice.
     """
-    scenario = dict(values.get("scenario") or {})
+    scenario = dict(page.scenario)
     for key, facet in (("structure", "structures"), ("density", "densities"), ("lethality", "lethalities")):
         if key in scenario:
             raise InputError(f"parameter scenario must not set {key!r}; use the parameter {facet}, e.g. "
-                             f"-p {notebook}:{facet}=[{scenario[key]!r}]".replace("'", '"'))
-    if values.get("deployments") is not None:
+                             f"-p {page.notebook}:{facet}=[{scenario[key]!r}]".replace("'", '"'))
+    if page.deployments is not None:
         if "deployments" in scenario:
             raise InputError("set deployments once: the parameter deployments or scenario's, not both")
-        scenario["deployments"] = values["deployments"]
-    out = {key: values[key] for key in ("seeds", "structures", "densities", "lethalities")
-           if values.get(key) is not None}
-    objectives = values.get("objectives")
-    if values.get("extra_objectives"):
-        base = objectives if objectives is not None else STAGES[STAGE_NOTEBOOKS[notebook]].objectives
-        objectives = [*base, *values["extra_objectives"]]
+        scenario["deployments"] = page.deployments
+    out = {key: getattr(page, key) for key in ("seeds", "structures", "densities", "lethalities")
+           if getattr(page, key) is not None}
+    objectives = page.objectives
+    if page.extra_objectives:
+        objectives = [*(objectives if objectives is not None else STAGES[page.stage].objectives),
+                      *page.extra_objectives]
     if objectives is not None:
         out["objectives"] = list(objectives)
     if scenario:
         out["scenario"] = scenario
-    out["profile"] = values.get("profile") or book_profile()
     return out
 
 
-def _check_builds(notebook, values):
-    """The checks of the CLI on what ``notebook`` builds: its stage or its scenario, then their cost."""
-    if notebook in STAGE_NOTEBOOKS:
-        sweep = stage(STAGE_NOTEBOOKS[notebook], **stage_arguments(notebook, values))
-        estimate_cost(sweep, workers=values.get("workers"), scheduler=values.get("scheduler"),
-                      limits=values.get("limits") or None)
-        validate_stage(sweep, values.get("limits") or None)
-    elif notebook in ("01_theory", "02_case_study"):
-        settings = dict(grid_size=values["grid_size"], structure=values["structure"], density=values["density"],
-                        lethality=values["lethality"], horizon=values["horizon"], deployments=values["deployments"],
-                        **values.get("scenario_options", {}))
-        cost.check_grid(settings["grid_size"], 1, None)  # before the scenario allocates its maps
-        scenario = Scenario(**settings)
-        cost.check_world_weights(scenario)
-        n_seeds = len(values.get("seeds") or values.get("concept_seeds") or [0])
-        labels = [m for key in ("objectives", "shannon_objective", "behavioral_objective", "source_objective")
-                  if key in values for m in (values[key] if isinstance(values[key], list) else [values[key]])]
-        for label in labels:
-            parse_objective(label)
-        cost.check(cost.estimate([scenario], max(len(labels), 1), n_seeds), None)
+def _check_scenario(values):
+    """The checks of a page that builds one scenario (theory, case study): the scenario, its objectives, their cost."""
+    settings = dict(grid_size=values["grid_size"], structure=values["structure"], density=values["density"],
+                    lethality=values["lethality"], horizon=values["horizon"], deployments=values["deployments"],
+                    **values.get("scenario_options", {}))
+    cost.check_grid(settings["grid_size"], 1, None)  # before the scenario allocates its maps
+    scenario = Scenario(**settings)
+    cost.check_world_weights(scenario)
+    n_seeds = len(values.get("seeds") or values.get("concept_seeds") or [0])
+    labels = [m for key in ("objectives", "shannon_objective", "behavioral_objective", "source_objective")
+              if key in values for m in (values[key] if isinstance(values[key], list) else [values[key]])]
+    for label in labels:
+        parse_objective(label)
+    cost.check(cost.estimate([scenario], max(len(labels), 1), n_seeds), None)
 
 
-def check_notebook_values(notebook, parameters: dict, values: dict, *, limit_hint=None, book_dir=None) -> dict:
-    """Check a notebook's complete parameter values (defaults merged with the given ones).
+# --------------------------------------------------------------------------- the parameter objects
+class Text(str):
+    """A parameter value as typed on the command line (parsed by the declared type)."""
 
-    Parameters
-    ----------
-    notebook : str
-        The notebook's name (for the messages and its own checks).
-    parameters : dict
-        ``{name: Parameter}`` (see :func:`declared`).
-    values : dict
-        ``{name: value}`` for every declared parameter.
-    limit_hint : str, optional
-        How a cost message tells the caller to raise a limit.
-    book_dir : path, optional
-        The book folder the path parameters must resolve inside (see :func:`check_book_folder`).
+
+#: What papermill injects: JSON values (how :meth:`Page.from_names` tells an injected name from the kernel's own).
+_INJECTED = (bool, int, float, str, list, dict, type(None))
+
+
+@dataclass(frozen=True)
+class Page:
+    """A notebook's parameters, checked when made (the base of the classes of :mod:`hazardval.book.pipeline`).
+
+    Class keywords: ``notebook`` (its name) and, for a sweep notebook, ``stage`` (the stage it runs).
 
     Raises
     ------
     HazardvalError
-        One line naming the notebook and the parameter.
+        One line naming the notebook and the parameter: a value of the wrong type, out of range,
+        or a stage or scenario that would fail or cost too much.
     """
-    checked = {}
-    try:
-        for name, parameter in parameters.items():
-            checked[name] = check_type(name, values[name], parameter.kind)
-            _check_ranges(name, checked[name])
-            if name in PATH_PARAMETERS and isinstance(checked[name], str):
-                check_book_folder(name, checked[name], book_dir)
-        _check_builds(notebook, checked)
-    except cost.LimitError as error:  # the remedy is data: said here in the caller's form
-        fix = "" if "limits" not in parameters else "; or raise the limit with " + (
-            limit_hint or "limits={{'{name}': '{value}'}}").format(name=error.limit, value=error.needed)
-        raise InputError(f"notebook {notebook}: {str(error).splitlines()[0]}{fix}") from None
-    except HazardvalError as error:
-        raise InputError(f"notebook {notebook}: {str(error).splitlines()[0]}") from None
-    return checked
 
+    notebook: typing.ClassVar[str] = ""
+    stage: typing.ClassVar[str | None] = None
 
-# --------------------------------------------------------------------------- in the kernel
-@dataclass(frozen=True)
-class PageParameters:
-    """A notebook's parameter values as checked in its kernel."""
+    def __init_subclass__(cls, notebook="", stage=None, **kwargs):
+        super().__init_subclass__(**kwargs)
+        cls.notebook, cls.stage = notebook, stage
 
-    notebook: str
-    values: dict
-    defaults: dict
+    @classmethod
+    def kinds(cls) -> dict:
+        """``{name: Kind}`` of the declared parameters, in order."""
+        hints = typing.get_type_hints(cls)
+        return {f.name: kind_of(hints[f.name]) for f in dataclasses.fields(cls)}
+
+    def __post_init__(self):
+        try:
+            for name, kind in self.kinds().items():
+                check_type(name, getattr(self, name), kind)
+                _check_ranges(name, getattr(self, name))
+                if name in PATH_PARAMETERS:
+                    check_book_folder(name, getattr(self, name))
+            if self.stage:
+                sweep = stage_of(self.stage, profile=self.profile or book_profile(), **stage_arguments(self))
+                # the sweep, checked once: the notebook runs it (hazardval.experiments.run_stage) as it is
+                object.__setattr__(self, "sweep", check_sweep(sweep, workers=self.workers, scheduler=self.scheduler,
+                                                              limits=self.limits or None))
+            elif "grid_size" in self.kinds():
+                _check_scenario(self.values())
+        except cost.LimitError as error:  # the remedy is data: said here in the caller's form
+            fix = "" if not hasattr(self, "limits") else (
+                f"; or raise the limit with -p {self.notebook}:limits={{\"{error.limit}\": \"{error.needed}\"}}")
+            raise InputError(f"notebook {self.notebook}: {str(error).splitlines()[0]}{fix}") from None
+        except HazardvalError as error:
+            raise InputError(f"notebook {self.notebook}: {str(error).splitlines()[0]}") from None
+
+    @classmethod
+    def from_text(cls, given: dict, book_dir=None):
+        """The page made of ``{name: value}`` where a value may be text of ``-p`` (parsed by the declared type);
+        its path parameters must resolve inside ``book_dir`` (see :func:`check_book_folder`)."""
+        kinds = cls.kinds()
+        unknown = [name for name in given if name not in kinds]
+        if unknown:
+            raise InputError(f"notebook {cls.notebook} has no parameter {unknown[0]!r}; allowed: {', '.join(kinds)}")
+        page = cls(**{name: parse_text(name, value, kinds[name], notebook=cls.notebook)
+                      if isinstance(value, Text) or (isinstance(value, str) and kinds[name].base != "str")
+                      else value for name, value in given.items()})
+        for name in PATH_PARAMETERS:
+            if name in kinds and book_dir is not None:
+                check_book_folder(name, getattr(page, name), book_dir)
+        return page
+
+    @classmethod
+    def from_names(cls, namespace):
+        """The page made of a running notebook's names (its ``globals()``): the defaults of its parameters
+        cell with what papermill injected. A JSON value not declared (a misspelt name) is refused."""
+        hidden = getattr(namespace.get("get_ipython", lambda: None)(), "user_ns_hidden", {})
+        kinds = cls.kinds()
+        unknown = [name for name, value in namespace.items() if name not in kinds and not name.startswith("_")
+                   and name not in hidden and isinstance(value, _INJECTED)]
+        if unknown:
+            raise InputError(f"notebook {cls.notebook} has no parameter {unknown[0]!r}; allowed: {', '.join(kinds)}")
+        missing = [name for name in kinds if name not in namespace]
+        if missing:
+            raise InputError(f"notebook {cls.notebook}: parameter {missing[0]} is not defined; run the parameters cell")
+        return cls(**{name: namespace[name] for name in kinds})
+
+    def values(self) -> dict:
+        """``{name: value}`` of every parameter."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 
     def non_default(self) -> dict:
         """The parameters whose value differs from the notebook's default."""
-        return {k: v for k, v in self.values.items() if v != self.defaults.get(k)}
-
-    def stage_arguments(self) -> dict:
-        """The stage notebook's facets for :func:`hazardval.experiments.run_stage` (see :func:`stage_arguments`)."""
-        return stage_arguments(self.notebook, self.values)
-
-
-def _declared_and_injected(namespace, notebook):
-    """The parameters cell's and papermill's injected cell's sources, from IPython's input
-    history (the cells this kernel ran), else from the repository's notebook file."""
-    history = namespace.get("In")
-    if isinstance(history, list):
-        injected = ""
-        for source in reversed(history[:-1]):  # the last entry is the calling cell
-            if source.startswith(INJECTED_MARKER + "\n") and not injected:
-                injected = source
-            elif source.startswith(MARKER):
-                return source, injected
-    path = Path(__file__).resolve().parents[2] / "notebooks" / f"{notebook}.ipynb"
-    return (notebook_cell(path) if path.is_file() else ""), ""
-
-
-def check_notebook(namespace, notebook) -> PageParameters:
-    """Check a running notebook's parameters (the call of the cell after the parameters cell).
-
-    Parameters
-    ----------
-    namespace : dict
-        The notebook's ``globals()``.
-    notebook : str
-        The notebook's name.
-
-    Returns
-    -------
-    PageParameters
-
-    Raises
-    ------
-    HazardvalError
-        An unknown parameter (e.g. misspelt on papermill's command line), a value of the
-        wrong type, out of range, or a stage or scenario that would fail or cost too much.
-    """
-    source, injected = _declared_and_injected(namespace, notebook)
-    parameters = declared(source)
-    unknown = [target.id for node in ast.parse(injected).body if isinstance(node, ast.Assign)
-               for target in node.targets if isinstance(target, ast.Name) and target.id not in parameters]
-    if unknown:
-        raise InputError(f"notebook {notebook} has no parameter {unknown[0]!r}; allowed: {', '.join(parameters)}")
-    missing = [name for name in parameters if name not in namespace]
-    if missing:
-        raise InputError(f"notebook {notebook}: parameter {missing[0]} is not defined; run the parameters cell")
-    checked = check_notebook_values(notebook, parameters, {name: namespace[name] for name in parameters})
-    return PageParameters(notebook, checked, {name: p.default for name, p in parameters.items()})
+        defaults = {f.name: f.default if f.default_factory is dataclasses.MISSING else f.default_factory()
+                    for f in dataclasses.fields(self)}
+        return {k: v for k, v in self.values().items() if v != defaults[k]}

@@ -47,37 +47,23 @@ from pathlib import Path
 
 from ..errors import BuildError, InputError
 from ..experiments.progress import NOTEBOOK_ENV
-from . import parameters as P
+from .parameters import Text
+from .pipeline import PIPELINE
 from .build import publish  # build.run_build and build.finish_publish are looked up when called (tests replace them)
 from .provenance import (book_digest, dataset_identity, failed_cell, page_failure, page_key, record_key, recorded_key,
                          refresh_prose, stale_pages)
 
 
-#: The book's notebooks, in the order they run.
-NOTEBOOKS = ("01_theory", "02_case_study", "03_stage1", "04_stage2", "05_reproduction_report", "06_calibration",
-             "07_explorer")
-
-#: Parameters of ``--quick`` (what CI runs): few seeds, same code paths.
-#: The other notebooks run at their defaults (the case study takes a few seconds at them).
-QUICK_PARAMETERS = {
-    "03_stage1": {"seeds": 6},
-    "04_stage2": {"seeds": 3},
-    "06_calibration": {"budget": 8, "seeds": 4, "batch": 4, "validate": 2, "stage1_seeds": 6, "stage2_seeds": 3,
-                       "case_seeds": 10, "effects_seeds": 4, "delta_seeds": 4, "robustness_settings": 2, "robustness_seeds_stage1": 3,
-                       "robustness_seeds_stage2": 2, "n_boot": 200},
-    "07_explorer": {"n_boot": 200},
-}
+#: The book's notebooks in the order they run, their ``--quick`` values and the datasets they write and read
+#: (declared in :mod:`hazardval.book.pipeline`).
+PAGES = {notebook.name: notebook.parameters for notebook in PIPELINE}
+NOTEBOOKS = tuple(PAGES)
+QUICK_PARAMETERS = {notebook.name: notebook.quick for notebook in PIPELINE if notebook.quick}
+WRITES = {notebook.name: notebook.writes for notebook in PIPELINE if notebook.writes}
+READS = {notebook.name: notebook.reads for notebook in PIPELINE if notebook.reads}
 
 #: Parameters the command itself passes to every notebook that has them.
 ENGINE_PARAMETERS = ("workers", "scheduler", "profile")
-
-#: Datasets each notebook writes and reads, relative to its ``data_dir`` parameter.
-WRITES = {"01_theory": ("theory.nc",), "02_case_study": ("case_study.nc",), "03_stage1": ("stage1.nc",),
-          "04_stage2": ("stage2.nc",),
-          "06_calibration": ("calibration.nc", "calibration_spec_stage1.nc", "calibration_spec_stage2.nc",
-                             "calibration_calibrated_stage1.nc", "calibration_calibrated_stage2.nc",
-                             "calibration_effects.nc", "claims_robustness.csv")}
-READS = {"05_reproduction_report": ("stage1.nc", "stage2.nc"), "07_explorer": ("stage1.nc", "stage2.nc")}
 
 #: The staging copy of ``book/`` (in the repository root), and the lock of a run.
 STAGING = ".book-staging"
@@ -107,10 +93,6 @@ class NotebookFailed(BuildError):
                          f"{note})", remedy=remedy)
 
 
-class Text(str):
-    """A parameter value as typed on the command line (parsed by the declared type)."""
-
-
 # --------------------------------------------------------------------------- parameters
 
 
@@ -134,21 +116,6 @@ def parse_assignments(items) -> dict:
             raise InputError(f"-p names an unknown notebook {name!r}; allowed: {', '.join(NOTEBOOKS)}")
         out.setdefault(name, {})[key] = Text(value)
     return out
-
-
-def _typed(name, key, value, parameter):
-    if isinstance(value, Text) or (isinstance(value, str) and parameter.kind.base != "str"):
-        return P.parse_text(key, value, parameter.kind, notebook=name)
-    return P.check_type(key, value, parameter.kind, notebook=name)
-
-
-def _typed_values(name, params, declared, book_dir=None):
-    """The given parameters of one notebook, parsed and checked with its defaults (its paths inside ``book_dir``)."""
-    given = {key: _typed(name, key, value, declared[key]) for key, value in params.items()}
-    values = {key: p.default for key, p in declared.items()} | given
-    P.check_notebook_values(name, declared, values, limit_hint="-p " + name + ':limits={{"{name}": "{value}"}}',
-                            book_dir=book_dir)
-    return given, values
 
 
 def _data(name, values, table):
@@ -274,27 +241,23 @@ def make_plan(notebooks_dir, *, quick=False, workers=None, scheduler=None, profi
         if name in skip:
             raise InputError(f"-p sets parameters of {name}, which --skip leaves out")
     base = {name: dict(QUICK_PARAMETERS.get(name, {})) if quick else {} for name in NOTEBOOKS}
-    declared = {}
     for name in NOTEBOOKS:  # every name before any value; the engine's go only to the notebooks that have them
-        path = Path(notebooks_dir) / f"{name}.ipynb"
-        if not path.is_file():
-            raise InputError(f"notebook {name} not found: {path} is missing")
-        declared[name] = P.declared(P.notebook_cell(path))
-        unknown = [key for key in {**base[name], **assignments.get(name, {})} if key not in declared[name]]
+        if not (Path(notebooks_dir) / f"{name}.ipynb").is_file():
+            raise InputError(f"notebook {name} not found: {Path(notebooks_dir) / f'{name}.ipynb'} is missing")
+        unknown = [key for key in {**base[name], **assignments.get(name, {})} if key not in PAGES[name].kinds()]
         if unknown:
             raise InputError(f"notebook {name} has no parameter {unknown[0]!r}; allowed: "
-                             f"{', '.join(declared[name]) or 'none'}")
+                             f"{', '.join(PAGES[name].kinds()) or 'none'}")
     engine = {key: value for key, value in zip(ENGINE_PARAMETERS, (workers, scheduler, profile)) if value is not None}
-    requested = {name: {**base[name], **{k: v for k, v in engine.items() if k in declared[name]},
+    requested = {name: {**base[name], **{k: v for k, v in engine.items() if k in PAGES[name].kinds()},
                         **assignments.get(name, {})} for name in NOTEBOOKS}
-    typed = {name: _typed_values(name, requested[name], declared[name], book_dir) for name in NOTEBOOKS}
-    values = {name: v for name, (_, v) in typed.items()}
+    pages = {name: PAGES[name].from_text(requested[name], book_dir) for name in NOTEBOOKS}
+    values = {name: page.values() for name, page in pages.items()}
     out = left_out(skip, values, book_dir)
     chosen = [n for n in NOTEBOOKS if (not only or n in only) and n not in out]
     names, added, skipped = _dependents(chosen, values, book_dir, exclude=out)
-    return ReproducePlan(runs=[(name, typed[name][0]) for name in names],
-                         values={name: typed[name][1] for name in names}, added=added, skipped=skipped,
-                         left_out=out)
+    return ReproducePlan(runs=[(name, {key: values[name][key] for key in requested[name]}) for name in names],
+                         values={name: values[name] for name in names}, added=added, skipped=skipped, left_out=out)
 
 
 def check_prerequisites(plan, book_dir, *, build=True):

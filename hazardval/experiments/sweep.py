@@ -19,6 +19,7 @@ import hashlib
 import itertools
 import json
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -105,6 +106,25 @@ def estimate_cost(sweep, *, workers=None, scheduler=None, seeds_per_chunk=SEEDS_
     return costs.check(estimate, limits)
 
 
+@dataclass(frozen=True)
+class CheckedSweep:
+    """A sweep checked before any work (:func:`check_sweep`): :func:`run_sweep` and :func:`run_stage` run it as
+    it is, without checking it again."""
+
+    stage: Stage
+    estimate: costs.Estimate
+    limits: dict | None = None
+
+
+def check_sweep(sweep, *, workers=None, scheduler=None, seeds_per_chunk=SEEDS_PER_CHUNK, limits=None) -> CheckedSweep:
+    """The sweep (a :class:`Stage` or a stage's name) checked: its cost (:func:`estimate_cost`) and every facet
+    (:func:`validate_stage`)."""
+    sweep = get_stage(sweep) if isinstance(sweep, str) else sweep
+    estimate = estimate_cost(sweep, workers=workers, scheduler=scheduler, seeds_per_chunk=seeds_per_chunk,
+                             limits=limits)
+    return CheckedSweep(validate_stage(sweep, limits), estimate, limits)
+
+
 def fingerprint(sweep: Stage) -> str:
     """Hash of everything that determines the sweep's numbers.
 
@@ -157,8 +177,9 @@ def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, pro
 
     Parameters
     ----------
-    sweep : Stage or {'stage1', 'stage2'}
-        The sweep definition (see :func:`hazardval.experiments.stages.stage` for overrides).
+    sweep : Stage, {'stage1', 'stage2'} or CheckedSweep
+        The sweep definition (see :func:`hazardval.experiments.stages.stage` for overrides); a
+        :class:`CheckedSweep` runs as it is (with its own ``limits``).
     out : path, optional
         netCDF file to write (atomically); a regular file or a new path. Checkpoints go to
         ``<out>.partial/``; without ``out`` nothing is checkpointed.
@@ -192,16 +213,16 @@ def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, pro
         an unusable output, a locked output, a foreign or changed checkpoint, a full disk,
         a failed dask cluster.
     """
-    sweep = get_stage(sweep) if isinstance(sweep, str) else sweep
     seeds_per_chunk = check_int("seeds_per_chunk", seeds_per_chunk, low=1)
     if workers is not None:
         workers = check_int("workers", workers, low=1)
     if scheduler is not None and (not isinstance(scheduler, str) or "://" not in scheduler):
         raise InputError(f"scheduler must be an address like tcp://host:port; got {scheduler!r}")
     dask_timeout = check_real("dask_timeout", dask_timeout, low=0, low_open=True)
-    estimate = estimate_cost(sweep, workers=workers, scheduler=scheduler, seeds_per_chunk=seeds_per_chunk,
-                             limits=limits)
-    sweep = validate_stage(sweep, limits)
+    if not isinstance(sweep, CheckedSweep):
+        sweep = check_sweep(sweep, workers=workers, scheduler=scheduler, seeds_per_chunk=seeds_per_chunk,
+                            limits=limits)
+    sweep, estimate, limits = sweep.stage, sweep.estimate, sweep.limits
     run = dict(workers=workers, scheduler=scheduler, progress=progress, seeds_per_chunk=seeds_per_chunk,
                dask_timeout=dask_timeout, report=report and (lambda: report(estimate.summary())), limits=limits)
     key = fingerprint(sweep)
@@ -300,7 +321,9 @@ def _warm_up(tasks):
 def run_stage(name, *, data_dir="data", seeds=None, structures=None, densities=None, lethalities=None,
               objectives=None, scenario=None, profile="defaults", workers=None, scheduler=None, fresh=False, progress=False,
               command=None, limits=None, analysis=None):
-    """Run the stage ``name`` under ``profile`` with optional overrides into ``<data_dir>/<name>.nc``.
+    """Run the stage ``name`` under ``profile`` with optional overrides into ``<data_dir>/<name>.nc``; ``name``
+    may instead be a :class:`CheckedSweep` (a notebook's, :attr:`hazardval.book.parameters.Page.sweep`), run as
+    it is.
 
     ``None`` (or an empty ``scenario``) keeps the stage's own value; this is the call
     the sweep notebooks make with their parameters.
@@ -320,14 +343,17 @@ def run_stage(name, *, data_dir="data", seeds=None, structures=None, densities=N
     -------
     xarray.Dataset
     """
-    if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool):
-        check_int("seeds", seeds, low=1)
     facets = {"seeds": seeds, "structures": structures, "densities": densities,
               "lethalities": lethalities, "objectives": objectives}
     overrides = {key: value for key, value in facets.items() if value is not None}
     if scenario:
         overrides["scenario"] = dict(scenario)
-    sweep = get_stage(name, profile=profile, **overrides)
+    if isinstance(name, CheckedSweep):  # checked already (a notebook's parameters): run as it is
+        sweep, name, profile = name, name.stage.name, name.stage.profile
+    else:
+        if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool):
+            check_int("seeds", seeds, low=1)
+        sweep = get_stage(name, profile=profile, **overrides)
     attrs = {ANALYSIS_ATTR: json.dumps(dict(analysis), sort_keys=True)} if analysis else None
     folder = Path(data_dir)
     folder.mkdir(parents=True, exist_ok=True)
