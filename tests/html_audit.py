@@ -169,7 +169,7 @@ def remote_references(
     Parameters
     ----------
     html_dir : path-like
-        The built HTML directory (e.g. returned by :func:`build_book`).
+        The built HTML directory (e.g. returned by :func:`hazardval.book.build.run_build`).
     ignore : iterable of str, default KNOWN_HARMLESS
         Substrings; references whose URL contains one of them are dropped.
         Pass ``()`` to see everything.

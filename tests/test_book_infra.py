@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 
 from hazardval import book as hb
+from hazardval.book.build import run_build
 
 import browser  # tests/browser.py
 from html_audit import remote_references  # tests/html_audit.py
@@ -87,8 +88,8 @@ def built_book(tmp_path_factory):
         root = _make_book(tmp_path_factory.mktemp("book_src"), mp)
     finally:
         mp.undo()
-    html = hb.build_book(root, output_dir=tmp_path_factory.mktemp("book_out"))
-    return html
+    return run_build(root, source_dir=root / "book", config=root / "_config.yml",
+                     output_base=tmp_path_factory.mktemp("book_out"))
 
 
 # --------------------------------------------------------------------------
@@ -169,7 +170,7 @@ def test_build_fails_on_warning(tmp_path):
     (root / "book" / "_toc.yml").write_text("format: jb-book\nroot: intro\n")
     (root / "book" / "intro.md").write_text("# T\n\nSee {ref}`no-such-label`.\n")
     with pytest.raises(hb.BookBuildError, match="no-such-label"):
-        hb.build_book(root, output_dir=tmp_path / "out")
+        run_build(root, source_dir=root / "book", config=root / "_config.yml", output_base=tmp_path / "out")
 
 
 @pytest.mark.slow

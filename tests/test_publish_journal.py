@@ -131,18 +131,6 @@ def test_finishing_can_itself_be_killed_and_rerun(tmp_path, monkeypatch):
     assert _tree(tmp_path / "book") == EXPECTED
 
 
-def test_a_build_left_hidden_by_an_older_version_is_put_back(tmp_path):
-    book = tmp_path / "book"
-    (book / "._build.old-1234" / "html").mkdir(parents=True)
-    (book / "._build.old-1234" / "html" / "index.html").write_text("last good html")
-    B.finish_publish(tmp_path)
-    assert _tree(book) == {"_build/html/index.html": "last good html"}
-    # beside a current build, the hidden one is only removed
-    (book / "._build.old-99").mkdir()
-    B.finish_publish(tmp_path)
-    assert sorted(p.name for p in book.iterdir()) == ["_build"]
-
-
 def _children(pid):
     found = []
     for entry in Path("/proc").iterdir():

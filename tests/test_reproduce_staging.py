@@ -23,7 +23,7 @@ import pytest
 
 from hazardval.book import provenance
 from hazardval.book import reproduce as rp
-from hazardval.book.build import BookBuildError, build_book
+from hazardval.book.build import BookBuildError
 from hazardval.cli import main
 from hazardval.experiments import run_sweep
 from hazardval.experiments.stages import stage
@@ -186,7 +186,7 @@ def test_a_failed_build_leaves_the_previous_html(tmp_path):
     (old / "index.html").write_text("the last good book")
     (root / "book" / "_toc.yml").write_text("format: jb-book\nroot: intro\nchapters:\n  - file: no_such_page\n")
     with pytest.raises(BookBuildError):
-        build_book(root)
+        rp.build_existing(root, skip=rp.NOTEBOOKS, echo=lambda line: None)
     assert (old / "index.html").read_text() == "the last good book"
     assert sorted(p.name for p in root.iterdir()) == ["_config.yml", "book", "notebooks"]  # no staging left
     assert sorted(p.name for p in (root / "book" / "_build").iterdir()) == ["html"]

@@ -24,9 +24,9 @@ from .assets import (
     vega_bundle,
     write_static_assets,
 )
-from .build import BookBuildError, build_book
+from .build import BookBuildError
 
 __all__ = [
-    "BookBuildError", "CHART_CLASS", "MATHJAX_PATH", "RENDERER_NAME", "VEGA_BUNDLE_PATH", "build_book",
+    "BookBuildError", "CHART_CLASS", "MATHJAX_PATH", "RENDERER_NAME", "VEGA_BUNDLE_PATH",
     "enable_offline_altair", "mathjax_source_dir", "offline_chart_html", "vega_bundle", "write_static_assets",
 ]

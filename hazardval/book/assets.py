@@ -190,7 +190,7 @@ _CHART_TEMPLATE = """\
     if (typeof window.vegaEmbed !== "function") {{
       el.innerHTML = '<p style="color:#b00">Chart not shown: the offline Vega ' +
         'bundle (_static/{bundle}) is not loaded on this page. Build the ' +
-        'book with hazardval.book.build_book.</p>';
+        'book with: hazardval build.</p>';
       return;
     }}
     if (typeof window.hazardvalDraw === "function") {{

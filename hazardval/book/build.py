@@ -1,8 +1,7 @@
 """Building the Jupyter Book (v1) to HTML, and publishing results so that a kill cannot tear them.
 
 :func:`run_build` runs ``jupyter-book build`` into a given output folder (the build dies
-with its caller: no orphan survives a SIGKILL). :func:`build_book` builds into a fresh
-staging folder and publishes it as ``<book>/_build`` only on success.
+with its caller: no orphan survives a SIGKILL); the caller publishes what it built.
 
 :func:`publish` moves results into place under a journal: the moves are written to
 :data:`JOURNAL` first and then made; a run killed in between leaves the journal, and the
@@ -21,7 +20,6 @@ import re
 import shutil
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -32,49 +30,6 @@ from ..experiments.files import atomic_write
 
 class BookBuildError(BuildError, RuntimeError):
     """Raised when ``jupyter-book build`` fails (including warnings with ``-W``)."""
-
-
-def build_book(repo_root=".", *, book_dir="book", config="_config.yml", output_dir=None, record=None,
-               **options) -> Path:
-    """Build the Jupyter Book to HTML in a staging folder, then swap it in; return the HTML directory.
-
-    A failed build leaves the previous ``<output_dir>/_build`` as it was. Notebooks are not
-    executed (``execute_notebooks: off`` in ``_config.yml``).
-
-    Parameters
-    ----------
-    repo_root : path-like, default "."
-        Repository root; ``book_dir`` and ``config`` are relative to it.
-    book_dir : path-like, default "book"
-        Folder with ``_toc.yml`` and the pages.
-    config : path-like, default "_config.yml"
-        The Jupyter Book configuration file.
-    output_dir : path-like, optional
-        Where ``_build/`` goes; default ``book_dir`` (``book/_build/html``).
-    record : dict, optional
-        Written beside the HTML (:func:`build_record`).
-    **options
-        ``warnings_as_errors``, ``keep_going``, ``all_pages``, ``timeout``, ``quiet``:
-        see :func:`run_build`.
-
-    Raises
-    ------
-    BookBuildError
-        If the build fails or produces no ``index.html``; the message contains
-        the warnings and the tail of the build log.
-    """
-    root = Path(repo_root).resolve()
-    target = (Path(output_dir).resolve() if output_dir is not None else (root / book_dir).resolve()) / "_build"
-    target.parent.mkdir(parents=True, exist_ok=True)
-    # Outside the book's source folder (Sphinx scans it), on the same filesystem as the target.
-    beside = root if root in target.parents and target.parent != root else target.parent
-    with tempfile.TemporaryDirectory(prefix=".build-staging-", dir=beside, ignore_cleanup_errors=True) as staging:
-        staging = Path(staging)
-        run_build(root, source_dir=root / book_dir, config=root / config, output_base=staging, **options)
-        if record is not None:
-            (staging / "_build" / RECORD).write_text(json.dumps(record))
-        publish(beside, [(staging / "_build", target)])
-    return target / "html"
 
 
 #: The journal of a publish in progress (in the repository root; see :func:`publish`).
@@ -105,15 +60,10 @@ def _inside(root, path) -> str:
 
 
 def _journal_path(root, text) -> Path:
-    """A path of the journal of ``root``: relative to it (absolute inside it, as older versions wrote them)."""
+    """A path of the journal of ``root``, relative to it (one outside it is refused: a journal copied from another
+    checkout)."""
     path = Path(text)
-    if path.is_absolute():
-        try:
-            path = Path(os.path.abspath(path)).relative_to(os.path.abspath(root))
-        except ValueError:
-            raise OutputError(f"the publish journal {Path(root) / JOURNAL} names {text}, outside this checkout (it "
-                              "was copied from another)", remedy="delete the journal and run the command again") from None
-    if ".." in path.parts:
+    if path.is_absolute() or ".." in path.parts:
         raise OutputError(f"the publish journal {Path(root) / JOURNAL} names {text}, outside this checkout",
                           remedy="delete the journal and run the command again")
     return Path(root) / path
@@ -123,14 +73,8 @@ def finish_publish(root) -> bool:
     """Finish the publish a killed run left in ``root`` (its journal); True if there was one.
 
     Each step is checked before it is made, so this can itself be killed and rerun.
-    Also puts back a ``_build`` folder that an older version left hidden mid-swap.
     """
     root = Path(root)
-    hidden = sorted((root / "book").glob("._build.old-*"))
-    if hidden and not (root / "book" / "_build").exists():
-        os.replace(hidden.pop(), root / "book" / "_build")
-    for folder in hidden:
-        shutil.rmtree(folder, ignore_errors=True)
     journal = root / JOURNAL
     if not journal.is_file():
         return False
