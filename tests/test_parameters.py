@@ -4,6 +4,7 @@ checked where they enter: in the parent before any kernel starts, or in a plain 
 from __future__ import annotations
 
 import shutil
+import types
 from typing import Optional
 import subprocess
 import sys
@@ -170,3 +171,28 @@ def test_plain_papermill_stops_in_the_check_cell(tmp_path, args, words):
     assert source.startswith("from hazardval.book.pipeline import Stage1Parameters")
     assert error["ename"] == "InputError" and words in error["evalue"], error["evalue"]
     assert not (tmp_path / "data").exists()
+
+
+def test_the_pipeline_runs_every_writer_before_its_readers():
+    from hazardval.book.pipeline import PIPELINE
+
+    for at, notebook in enumerate(PIPELINE):
+        for path in notebook.reads:
+            writers = [n.name for n in PIPELINE if path in n.writes]
+            assert len(writers) == 1 and writers[0] in [n.name for n in PIPELINE[:at]], (notebook.name, path)
+
+
+def test_a_page_is_made_from_the_names_papermill_injected_and_refuses_a_misspelt_one():
+    from hazardval.book.pipeline import ExplorerParameters
+
+    kernel = types.SimpleNamespace(user_ns_hidden={"In": [], "Out": {}})  # IPython's own names
+    names = {**ExplorerParameters().values(), "get_ipython": lambda: kernel, "In": [], "Out": {}, "_i3": "x",
+             "np": __import__("numpy"), "n_boot": 300}
+    assert ExplorerParameters.from_names(names).non_default() == {"n_boot": 300}
+    with pytest.raises(HazardvalError, match=r"^notebook 07_explorer has no parameter 'nboot'; allowed: data_dir, "):
+        ExplorerParameters.from_names({**names, "nboot": 300})
+    with pytest.raises(HazardvalError, match="parameter n_boot must be at least 1; got 0"):
+        ExplorerParameters.from_names({**names, "n_boot": 0})
+    del names["confidence"]
+    with pytest.raises(HazardvalError, match="parameter confidence is not defined"):
+        ExplorerParameters.from_names(names)

@@ -6,7 +6,8 @@
 - :mod:`~hazardval.book.build`: ``jupyter-book build`` as a function;
 - :mod:`~hazardval.book.reproduce`: what the ``hazardval reproduce`` and ``hazardval build`` commands do
   (papermill in a staging copy of ``book/``, then the build);
-- :mod:`~hazardval.book.parameters`: the notebooks' typed parameters and their checks;
+- :mod:`~hazardval.book.pipeline`: every notebook, its parameters, the datasets it reads and writes;
+- :mod:`~hazardval.book.parameters`: how those parameters are parsed and checked;
 - :mod:`~hazardval.book.provenance`: what each page used, and which pages are stale.
 
 Importing this package stays cheap (it is loaded by Sphinx): altair, vl-convert and papermill

@@ -140,8 +140,8 @@ def page_provenance(page, *, read=(), written=()) -> Provenance:
 
     Parameters
     ----------
-    page : hazardval.book.parameters.PageParameters
-        What the notebook's parameter check returned.
+    page : hazardval.book.parameters.Page
+        The notebook's parameters (the object its first cell made).
     read, written : sequence of path-like
         The dataset files the page read / wrote, relative to the working directory (the
         book folder); each is read back, so the page records what is on disk.

@@ -1,34 +1,21 @@
-"""Reproduce the paper: run the book's notebooks whose pages are out of date, then build the book.
+"""Reproduce the paper: run the notebooks of :mod:`hazardval.book.pipeline` whose pages are out of date, then
+build the book (``hazardval reproduce``: :func:`reproduce_book`; ``hazardval build``: :func:`build_existing`).
 
-* :func:`reproduce_book` (the command ``hazardval reproduce``, :mod:`hazardval.cli`) first parses
-  and checks every ``-p`` value by its declared type (:mod:`hazardval.book.parameters`),
-  adds the readers of a dataset the run rewrites, and refuses a book left incomplete or stale.
-* A page whose content key (:func:`hazardval.book.provenance.page_key`: notebook source,
-  parameters, the package's code, the datasets it reads) is unchanged, that is no failed run
-  and whose datasets are still the ones it used is not executed again; the HTML and the PDF
-  are rebuilt only when :func:`hazardval.book.provenance.book_digest` changes.
-* The notebooks run under papermill in a staging copy of ``book/`` (``.book-staging/``: their
-  working directory, which also holds the kernel's connection file and sockets), and the book
-  is built from the copy. The new pages, datasets and HTML are moved into ``book/`` under a
-  journal that the next run finishes if this one is killed (:func:`hazardval.book.build.publish`).
-* A failing notebook does not sink the others. Its executed copy is kept as
-  ``book/NN.failed.ipynb`` beside the last good ``book/NN.ipynb``, which is unchanged, and its
-  sweeps' checkpoints are kept for a resume; what it began to write is not published. The
-  notebooks that read a dataset it would have written (:data:`READS`, :data:`WRITES`) are not
-  run (the run says so); the others still run. The pages that succeeded are published with
-  every dataset they wrote, the book is not built, and the run ends with the notebook's name,
-  cell and error, and the remedy: rerun it after the fix (``--only NN``) or build the book
-  without it (``--skip NN``). Their page keys make the next run execute only the failed page
-  and the pages that read it.
-* ``--skip NN`` leaves a notebook out of the run and of the book, with the notebooks that
-  read what it writes when that is not in ``book/`` (:func:`left_out`); the book is built from
-  a generated source (:func:`hazardval.book.leave_out.book_without`: its own ``_toc.yml``
-  without them, and a note under the intro page's title naming each one and why).
-* ``--no-pdf`` (or a failed typesetting) keeps the PDF of the last build, with its own key in
-  the build record, so a later run that may typeset sees it stale (:func:`_carry_pdf`).
-* :func:`build_existing` (the command ``hazardval build``) builds the HTML (and
-  PDF) from the executed notebooks already in ``book/`` (e.g. after plain ``papermill``
-  runs), refusing missing, failed or stale pages (``--skip`` leaves pages out there too).
+* The ``-p`` values are parsed and checked by the declared types before any work (:func:`make_plan`); the
+  readers of a dataset the run rewrites are added, and a book left incomplete or stale is refused.
+* A page whose content key (:func:`hazardval.book.provenance.page_key`) is unchanged, that is no failed run and
+  whose datasets are still the ones it used is not executed again (a markdown edit is copied into it); the HTML
+  and the PDF are rebuilt only when :func:`hazardval.book.provenance.book_digest` changes.
+* The notebooks run under papermill in a staging copy of ``book/`` (:class:`Staging`), and the book is built
+  from the copy; the new pages, datasets and HTML are moved into ``book/`` under a journal that the next run
+  finishes if this one is killed (:func:`hazardval.book.build.publish`).
+* A failing notebook does not sink the others: it is kept as ``book/NN.failed.ipynb`` beside the last good
+  page, with its sweeps' checkpoints; what it began to write is not published, and its readers are not run.
+  The good pages are published, the book is not built, and the run ends with one line naming the notebook,
+  cell and error, and the remedy (``--only NN`` after the fix, or ``--skip NN``).
+* ``--skip NN`` leaves a page out of the run and of the book, with the readers of what it writes when that is
+  not in ``book/`` (:func:`left_out`; the book is built from :func:`hazardval.book.leave_out.book_without`).
+* ``--no-pdf`` (or a failed typesetting) keeps the PDF of the last build, with its own key (:func:`_carry_pdf`).
 """
 
 from __future__ import annotations
