@@ -144,7 +144,7 @@ def sweep(stage, seeds, workers, scheduler, out, resume, progress, profile, limi
     """
     from .analysis import aggregate, format_table
     from .experiments.stages import stage as get_stage
-    from .experiments.sweep import estimate_cost, run_sweep, validate_stage
+    from .experiments.sweep import check_sweep, run_sweep
 
     if not all(m.strip() for m in objectives):
         raise click.BadParameter("expected an objective label; got an empty one", param_hint="--objective")
@@ -152,10 +152,9 @@ def sweep(stage, seeds, workers, scheduler, out, resume, progress, profile, limi
                   objectives=objectives or None, scenario=assignments or None)
     definition = get_stage(stage, profile=profile, **{k: v for k, v in facets.items() if v is not None})
     # Every check before the default folder is made: a refused sweep creates nothing.
-    estimate_cost(definition, workers=workers, scheduler=scheduler, limits=limits)
-    validate_stage(definition, limits)
+    checked = check_sweep(definition, workers=workers, scheduler=scheduler, limits=limits)
     out = _output(out, f"{stage}.nc")
-    dataset = run_sweep(definition, out=out, workers=workers, scheduler=scheduler, fresh=not resume,
+    dataset = run_sweep(checked, out=out, workers=workers, scheduler=scheduler, fresh=not resume,
                         progress=progress, command=_command(), limits=limits, dask_timeout=dask_timeout,
                         report=_report)
     click.echo(f"wrote {out} ({definition.n_runs} runs)")

@@ -49,7 +49,7 @@ class Stage:
     structures: tuple
     densities: tuple
     lethalities: tuple
-    objectives: tuple  # objective labels
+    objectives: tuple  # objective labels (Objectives once validated)
     seeds: tuple
     scenario: dict = field(default_factory=dict)  # other Scenario keywords (grid_size, horizon, ...)
     profile: str = "defaults"  # the named reading of the paper's unstated settings the scenario starts from

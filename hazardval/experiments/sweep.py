@@ -67,7 +67,8 @@ def _check_shape(sweep) -> None:
 
 def validate_stage(sweep: Stage, limits=None) -> Stage:
     """Check every facet, and every scenario's cost against ``limits``, before any work starts
-    (one-line ``HazardvalError`` otherwise)."""
+    (one-line ``HazardvalError`` otherwise); the stage returned holds its objectives parsed
+    (:class:`~hazardval.model.objectives.Objective`)."""
     _check_shape(sweep)
     for facet in ("structures", "densities", "lethalities", "objectives", "seeds"):
         values = getattr(sweep, facet)
@@ -75,13 +76,13 @@ def validate_stage(sweep: Stage, limits=None) -> Stage:
             raise InputError(f"{facet} must not repeat values; got {list(values)}")
     for seed in sweep.seeds:
         check_int("seeds", seed, low=0)
-    labels = [parse_objective(m).label for m in sweep.objectives]
-    if len(set(labels)) != len(labels):
+    objectives = [parse_objective(m) for m in sweep.objectives]
+    if len({m.label for m in objectives}) != len(objectives):
         raise InputError(f"objectives must be distinct; got {list(sweep.objectives)}")
     for scenario in scenarios_of(sweep):  # validates every scenario parameter
         check_scenario(scenario, limits)
         costs.check_world_weights(scenario)
-    return sweep.with_overrides(objectives=labels)
+    return sweep.with_overrides(objectives=objectives)  # parsed once: they travel to the workers as Objectives
 
 
 def estimate_cost(sweep, *, workers=None, scheduler=None, seeds_per_chunk=SEEDS_PER_CHUNK, limits=None):
