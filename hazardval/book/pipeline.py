@@ -10,7 +10,7 @@ Each notebook, in the order :func:`hazardval.book.reproduce.reproduce_book` runs
 * the datasets it writes and reads, relative to its ``data_dir`` parameter: a page is rerun
   when what it reads changed, and a notebook that rewrites a dataset brings its readers along.
 
-After the notebooks, the book (:data:`BOOK`) is built from the executed pages in ``book/``.
+After the notebooks, the book is built from the executed pages in ``book/`` (:data:`BOOK_CONFIG`).
 
 The notebooks' papermill parameter cells repeat these names, types and defaults for readers who
 rerun one with ``papermill -p``; a test checks each cell against its class here.
@@ -240,5 +240,9 @@ PIPELINE = (
     Notebook("07_explorer", ExplorerParameters, quick={"n_boot": 200}, reads=("stage1.nc", "stage2.nc")),
 )
 
-#: The book, built at the end (warnings are errors) from the executed pages: its sources and configuration.
-BOOK = {"pages": "book", "config": "_config.yml"}
+#: The parameters ``hazardval reproduce --workers/--scheduler/--profile`` pass to every notebook that has them.
+ENGINE_PARAMETERS = ("workers", "scheduler", "profile")
+
+#: The last step: the book built (warnings are errors) from the executed pages in ``book/`` with this
+#: configuration, then its PDF supplement typeset.
+BOOK_CONFIG = "_config.yml"

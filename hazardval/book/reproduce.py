@@ -35,7 +35,7 @@ from pathlib import Path
 from ..errors import BuildError, InputError
 from ..experiments.progress import NOTEBOOK_ENV
 from .parameters import Text
-from .pipeline import PIPELINE
+from .pipeline import BOOK_CONFIG, ENGINE_PARAMETERS, PIPELINE
 from .build import publish  # build.run_build and build.finish_publish are looked up when called (tests replace them)
 from .provenance import (book_digest, dataset_identity, failed_cell, page_failure, page_key, record_key, recorded_key,
                          refresh_prose, stale_pages)
@@ -48,9 +48,6 @@ NOTEBOOKS = tuple(PAGES)
 QUICK_PARAMETERS = {notebook.name: notebook.quick for notebook in PIPELINE if notebook.quick}
 WRITES = {notebook.name: notebook.writes for notebook in PIPELINE if notebook.writes}
 READS = {notebook.name: notebook.reads for notebook in PIPELINE if notebook.reads}
-
-#: Parameters the command itself passes to every notebook that has them.
-ENGINE_PARAMETERS = ("workers", "scheduler", "profile")
 
 #: The staging copy of ``book/`` (in the repository root), and the lock of a run.
 STAGING = ".book-staging"
@@ -481,7 +478,7 @@ def reproduce_book(root=".", *, quick=False, workers=None, scheduler=None, profi
     """
     check_skip(skip, only)
     root = Path(root).resolve()
-    with _locked_book(root, ("notebooks/", "book/", "_config.yml"), echo) as book_dir:
+    with _locked_book(root, ("notebooks/", "book/", BOOK_CONFIG), echo) as book_dir:
         plan = make_plan(root / "notebooks", quick=quick, workers=workers, scheduler=scheduler, profile=profile,
                          only=only, assignments=assignments, book_dir=book_dir, skip=skip)
         _echo_plan(plan, skip, echo)
@@ -633,7 +630,7 @@ def _book_steps(root, source, out, pdf, force, echo, seconds):
     from .pdf import PDF_NAME, publish_pdf
 
     book_build, new_build = root / "book" / "_build", out / "_build"
-    key = book_digest(source, root / "_config.yml")
+    key = book_digest(source, root / BOOK_CONFIG)
     record = build_record(book_build)
     rebuild = force or record.get("html") != key
     typeset = pdf is True or (pdf is None and (rebuild or record.get("pdf") != key))
@@ -645,7 +642,7 @@ def _book_steps(root, source, out, pdf, force, echo, seconds):
     else:
         echo("building the book (warnings are errors)")
         t0 = time.perf_counter()
-        run_build(root, source_dir=source, config=root / "_config.yml", output_base=out)
+        run_build(root, source_dir=source, config=root / BOOK_CONFIG, output_base=out)
         seconds["build"] = time.perf_counter() - t0
     made = None
     (new_build / "html").mkdir(parents=True, exist_ok=True)
@@ -697,7 +694,7 @@ def build_existing(root=".", *, allow_stale=False, pdf=None, force=False, echo=p
     """
     check_skip(skip)
     root = Path(root).resolve()
-    with _locked_book(root, ("book/", "_config.yml"), echo) as book_dir:
+    with _locked_book(root, ("book/", BOOK_CONFIG), echo) as book_dir:
         out_pages = left_out(skip, {}, book_dir)
         for name, why in out_pages.items():
             echo(f"leaving out {name}: {why}")
