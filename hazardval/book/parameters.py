@@ -339,6 +339,12 @@ class Page:
 
     Class keywords: ``notebook`` (its name) and, for a sweep notebook, ``stage`` (the stage it runs).
 
+    Attributes
+    ----------
+    sweep : hazardval.experiments.sweep.CheckedSweep
+        A sweep notebook's stage with these parameters, checked (its cost and facets): the notebook
+        runs it with :func:`hazardval.experiments.run_stage`, which does not check it again.
+
     Raises
     ------
     HazardvalError
