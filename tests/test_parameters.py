@@ -196,3 +196,30 @@ def test_a_page_is_made_from_the_names_papermill_injected_and_refuses_a_misspelt
     del names["confidence"]
     with pytest.raises(HazardvalError, match="parameter confidence is not defined"):
         ExplorerParameters.from_names(names)
+
+
+def test_a_stage_page_runs_the_sweep_it_checked_without_checking_or_parsing_again(tmp_path, monkeypatch):
+    from hazardval.book.pipeline import Stage1Parameters
+    from hazardval.experiments import sweep as S
+    from hazardval.model import objectives as O
+
+    facets = dict(seeds=2, structures=["uniform"], densities=[0.1], lethalities=[0.7], scenario=H.TINY,
+                  objectives=["shannon", "behavioral(alpha=0.8,eta=2)"])
+    calls = []
+    for name in ("estimate_cost", "validate_stage"):
+        real = getattr(S, name)
+        monkeypatch.setattr(S, name, lambda *a, _real=real, _name=name, **k: calls.append(_name) or _real(*a, **k))
+    parsed = []
+    real_parse = O.parse_objective
+    counting = lambda label: (parsed.append(label) if isinstance(label, str) else None) or real_parse(label)  # noqa: E731
+    for module in (S, O, __import__("hazardval.experiments.schema", fromlist=["x"]),
+                   __import__("hazardval.model.execution", fromlist=["x"])):
+        monkeypatch.setattr(module, "parse_objective", counting)
+    page = Stage1Parameters(**facets)
+    assert calls == ["estimate_cost", "validate_stage"] and parsed == facets["objectives"]  # checked and parsed once
+    calls.clear(), parsed.clear()
+    ran = S.run_stage(page.sweep, data_dir=tmp_path / "a", workers=1)
+    assert calls == [] and parsed == []  # the sweep runs as checked: no check, no label parsed again
+    monkeypatch.undo()
+    reference = S.run_stage("stage1", data_dir=tmp_path / "b", workers=1, profile=page.sweep.stage.profile, **facets)
+    H.assert_same_dataset(ran, reference)
