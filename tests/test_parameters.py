@@ -65,8 +65,9 @@ def test_each_parameters_cell_is_the_declaration_and_its_defaults_pass_every_che
     page = rp.PAGES[name]
     cell = H.parameters_cell(NOTEBOOKS / f"{name}.ipynb")
     assert list(cell) == list(page.kinds())  # the same names, in the same order
+    written = {k: v for c in reversed(page.__mro__) for k, v in vars(c).get("__annotations__", {}).items()}
     for key, (annotation, default) in cell.items():
-        assert annotation == page.__annotations__[key], key  # the same type, as written
+        assert annotation == written[key], key  # the same type, as written
         # the same default: the cell's evaluated as the kernel does
         assert eval(default, {"list": list, "range": range}) == getattr(page(), key), key  # noqa: S307
     assert page().values() == {key: eval(d, {"list": list, "range": range}) for key, (_, d) in cell.items()}

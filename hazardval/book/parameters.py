@@ -377,7 +377,7 @@ class Page:
                 # the sweep, checked once: the notebook runs it (hazardval.experiments.run_stage) as it is
                 object.__setattr__(self, "sweep", check_sweep(sweep, workers=self.workers, scheduler=self.scheduler,
                                                               limits=self.limits or None))
-            elif "grid_size" in self.kinds():
+            elif "grid_size" in self.kinds():  # a world page (pipeline.WorldParameters)
                 _check_scenario(self.values())
         except cost.LimitError as error:  # the remedy is data: said here in the caller's form
             fix = "" if not hasattr(self, "limits") else (

@@ -31,15 +31,21 @@ def _(value):
 
 
 @dataclass(frozen=True)
-class TheoryParameters(Page, notebook="01_theory"):
-    # World and run providing the belief (our defaults unless changed)
+class WorldParameters(Page):
+    """The parameters of a notebook that runs one scenario (the theory and the case study)."""
+
     grid_size: int = 15
     structure: str = "clustered"
     density: float = 0.10
     lethality: float = 0.7
     horizon: int = 5
     deployments: int = 40
-    scenario_options: dict = _({})
+    scenario_options: dict = _({})  # any other Scenario setting
+
+
+@dataclass(frozen=True)
+class TheoryParameters(WorldParameters, notebook="01_theory"):
+    # The world and run providing the belief are those above (our defaults unless changed)
     source_objective: str = "shannon"          # whose run provides the belief
     concept_seeds: list[int] = _(list(range(10)))    # searched for the decision where the objectives disagree most
     concept_deployments: Optional[int] = None         # None: all deployments
@@ -70,14 +76,8 @@ class TheoryParameters(Page, notebook="01_theory"):
 
 
 @dataclass(frozen=True)
-class CaseStudyParameters(Page, notebook="02_case_study"):
-    grid_size: int = 15
-    structure: str = "clustered"
-    density: float = 0.10
-    lethality: float = 0.7
+class CaseStudyParameters(WorldParameters, notebook="02_case_study"):
     horizon: int = 8
-    deployments: int = 40
-    scenario_options: dict = _({})
 
     shannon_objective: str = "shannon"
     behavioral_objective: str = "behavioral(alpha=0.8,eta=2)"
@@ -93,9 +93,11 @@ class CaseStudyParameters(Page, notebook="02_case_study"):
 
 
 @dataclass(frozen=True)
-class Stage1Parameters(Page, notebook="03_stage1", stage="stage1"):
-    # What the sweep runs (None: the paper's Stage 1):
-    seeds: Optional[int] = None  # seeds 0..N-1 per scenario (None: the paper's 100)
+class SweepParameters(Page):
+    """The parameters of a sweep notebook (Stage 1 and Stage 2)."""
+
+    # What the sweep runs (None: the paper's stage):
+    seeds: Optional[int] = None  # seeds 0..N-1 per scenario (None: the paper's 100 in Stage 1, 50 in Stage 2)
     structures: Optional[list[str]] = None  # hazard structures, e.g. ["clustered"]
     densities: Optional[list[float]] = None  # hazard densities, e.g. [0.2]
     lethalities: Optional[list[float]] = None  # lethalities, e.g. [0.9]
@@ -122,40 +124,17 @@ class Stage1Parameters(Page, notebook="03_stage1", stage="stage1"):
     min_max_distance: float = 2.0  # mean farthest distance from the base below this (cells) -> near-base behaviour
     max_noop_fraction: float = 0.5  # more than this fraction of no-op deployments -> frequent no-ops
 
+
+@dataclass(frozen=True)
+class Stage1Parameters(SweepParameters, notebook="03_stage1", stage="stage1"):
     # Regimes of the Behavioral family (fraction of Shannon's mean hazard risk):
     aggressive_risk_fraction: float = 0.9  # hazard risk at least this fraction of Shannon's -> aggressive
     conservative_risk_fraction: float = 0.6  # hazard risk at most this fraction of Shannon's -> conservative
 
 
 @dataclass(frozen=True)
-class Stage2Parameters(Page, notebook="04_stage2", stage="stage2"):
-    # What the sweep runs (None: the paper's Stage 2):
-    seeds: Optional[int] = None  # seeds 0..N-1 per scenario (None: the paper's 50)
-    structures: Optional[list[str]] = None  # hazard structures, e.g. ["clustered"]
-    densities: Optional[list[float]] = None  # hazard densities, e.g. [0.2]
-    lethalities: Optional[list[float]] = None  # lethalities, e.g. [0.9]
-    objectives: Optional[list[str]] = None  # objective labels, e.g. ["shannon", "risk_penalized"]
-    extra_objectives: list[str] = _([])  # labels added to the paper's objectives (or to the objectives given)
-    deployments: Optional[int] = None  # deployments per run (None: the paper's 40)
-    scenario: dict = _({})  # any other Scenario setting, e.g. {"grid_size": 21, "horizon": 8} (empty: our defaults)
-    profile: Optional[str] = None  # "spec" or "calibrated" (None: the book's, hazardval.experiments.profiles.book_profile())
-    limits: dict = _({})  # raised cost limits, e.g. {"memory": "16GiB", "sets": 20000000} (empty: the defaults)
-
-    # How it runs (not part of the results):
-    workers: Optional[int] = None  # local worker processes (None: all cores)
-    scheduler: Optional[str] = None  # address of an existing dask scheduler, e.g. "tcp://127.0.0.1:8786" (None: run locally)
-    data_dir: str = "data"  # folder for the dataset, relative to the book folder (created if missing)
-    fresh: bool = False  # discard the checkpoint of an interrupted sweep instead of resuming from it
-    progress: bool = False  # also show the sweep's progress bar in the notebook output
-
-    # The analysis:
-    n_boot: int = 2000  # bootstrap resamples of the confidence intervals (seeds resampled within each scenario)
-    confidence: float = 0.95  # level of the percentile-bootstrap confidence intervals
-
-    # Degenerate policies (paper sec. 6.2 names the criteria, not the numbers):
-    min_entropy_reduction: float = 1.0  # mean entropy reduction below this (nats) -> near-zero exploration
-    min_max_distance: float = 2.0  # mean farthest distance from the base below this (cells) -> near-base behaviour
-    max_noop_fraction: float = 0.5  # more than this fraction of no-op deployments -> frequent no-ops
+class Stage2Parameters(SweepParameters, notebook="04_stage2", stage="stage2"):
+    """Stage 2: the sweep parameters, no more."""
 
 
 @dataclass(frozen=True)
