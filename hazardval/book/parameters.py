@@ -399,7 +399,10 @@ class Page:
                       else value for name, value in given.items()})
         for name in PATH_PARAMETERS:
             if name in kinds and book_dir is not None:
-                check_book_folder(name, getattr(page, name), book_dir)
+                try:
+                    check_book_folder(name, getattr(page, name), book_dir)
+                except InputError as error:
+                    raise InputError(f"notebook {cls.notebook}: {error}") from None
         return page
 
     @classmethod
