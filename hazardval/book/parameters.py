@@ -308,8 +308,9 @@ def stage_arguments(page) -> dict:
     return out
 
 
-def _check_scenario(values):
-    """The checks of a page that builds one scenario (theory, case study): the scenario, its objectives, their cost."""
+def check_world(values):
+    """Check what a page that runs one scenario (theory, case study) builds from its ``values``: the scenario,
+    its objectives and their cost."""
     settings = dict(grid_size=values["grid_size"], structure=values["structure"], density=values["density"],
                     lethality=values["lethality"], horizon=values["horizon"], deployments=values["deployments"],
                     **values.get("scenario_options", {}))
@@ -337,7 +338,9 @@ _INJECTED = (bool, int, float, str, list, dict, type(None))
 class Page:
     """A notebook's parameters, checked when made (the base of the classes of :mod:`hazardval.book.pipeline`).
 
-    Class keywords: ``notebook`` (its name) and, for a sweep notebook, ``stage`` (the stage it runs).
+    Class keywords: ``notebook`` (its name); for a sweep notebook, ``stage`` (the stage it runs, whose sweep is
+    made and checked); else ``builds``, a function that checks what the notebook builds from its values (e.g.
+    :func:`check_world`), inherited by subclasses.
 
     Attributes
     ----------
@@ -354,10 +357,13 @@ class Page:
 
     notebook: typing.ClassVar[str] = ""
     stage: typing.ClassVar[str | None] = None
+    builds: typing.ClassVar = None
 
-    def __init_subclass__(cls, notebook="", stage=None, **kwargs):
+    def __init_subclass__(cls, notebook="", stage=None, builds=None, **kwargs):
         super().__init_subclass__(**kwargs)
         cls.notebook, cls.stage = notebook, stage
+        if builds is not None:
+            cls.builds = staticmethod(builds)
 
     @classmethod
     def kinds(cls) -> dict:
@@ -377,8 +383,8 @@ class Page:
                 # the sweep, checked once: the notebook runs it (hazardval.experiments.run_stage) as it is
                 object.__setattr__(self, "sweep", check_sweep(sweep, workers=self.workers, scheduler=self.scheduler,
                                                               limits=self.limits or None))
-            elif "grid_size" in self.kinds():  # a world page (pipeline.WorldParameters)
-                _check_scenario(self.values())
+            elif self.builds is not None:
+                self.builds(self.values())
         except cost.LimitError as error:  # the remedy is data: said here in the caller's form
             fix = "" if not hasattr(self, "limits") else (
                 f"; or raise the limit with -p {self.notebook}:limits={{\"{error.limit}\": \"{error.needed}\"}}")

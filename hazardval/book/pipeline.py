@@ -22,7 +22,7 @@ import copy
 from dataclasses import dataclass, field
 from typing import Optional
 
-from .parameters import Page
+from .parameters import Page, check_world
 
 
 def _(value):
@@ -31,7 +31,7 @@ def _(value):
 
 
 @dataclass(frozen=True)
-class WorldParameters(Page):
+class WorldParameters(Page, builds=check_world):
     """The parameters of a notebook that runs one scenario (the theory and the case study)."""
 
     grid_size: int = 15
