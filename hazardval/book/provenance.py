@@ -135,19 +135,27 @@ class Provenance:
                                "environment": self.environment}})
 
 
-def page_provenance(page, *, read=(), written=()) -> Provenance:
+def page_provenance(page, *, read=None, written=None) -> Provenance:
     """The provenance of a page: call it in the notebook's last cell.
 
     Parameters
     ----------
     page : hazardval.book.parameters.Page
         The notebook's parameters (the object its first cell made).
-    read, written : sequence of path-like
+    read, written : sequence of path-like, optional
         The dataset files the page read / wrote, relative to the working directory (the
-        book folder); each is read back, so the page records what is on disk.
+        book folder); each is read back, so the page records what is on disk. Default:
+        the netCDF datasets :mod:`hazardval.book.pipeline` declares for the notebook, in its ``data_dir``.
     """
+    from .pipeline import PIPELINE
+
+    declared = next((n for n in PIPELINE if n.name == page.notebook), None)
+    if declared is not None:
+        folder = Path(page.data_dir)
+        read = [folder / f for f in declared.reads if f.endswith(".nc")] if read is None else read
+        written = [folder / f for f in declared.writes if f.endswith(".nc")] if written is None else written
     datasets = {}
-    for role, paths in (("read", read), ("written", written)):
+    for role, paths in (("read", read or ()), ("written", written or ())):
         for path in paths:
             dataset = _load(path)
             datasets[str(path)] = {"role": role, "identity": dataset_identity(dataset),
