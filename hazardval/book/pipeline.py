@@ -105,7 +105,7 @@ class SweepParameters(Page):
     extra_objectives: list[str] = _([])  # labels added to the paper's objectives (or to the objectives given)
     deployments: Optional[int] = None  # deployments per run (None: the paper's 40)
     scenario: dict = _({})  # any other Scenario setting, e.g. {"grid_size": 21, "horizon": 8} (empty: our defaults)
-    profile: Optional[str] = None  # "spec" or "calibrated" (None: the book's, hazardval.experiments.profiles.book_profile())
+    profile: Optional[str] = None  # "defaults" or "calibrated" (None: the book's, hazardval.experiments.profiles.book_profile())
     limits: dict = _({})  # raised cost limits, e.g. {"memory": "16GiB", "sets": 20000000} (empty: the defaults)
 
     # How it runs (not part of the results):
