@@ -213,7 +213,7 @@ PIPELINE = (
              quick={"budget": 8, "seeds": 4, "batch": 4, "validate": 2, "stage1_seeds": 6, "stage2_seeds": 3,
                     "case_seeds": 10, "effects_seeds": 4, "delta_seeds": 4, "robustness_settings": 2,
                     "robustness_seeds_stage1": 3, "robustness_seeds_stage2": 2, "n_boot": 200},
-             writes=("calibration.nc", "calibration_spec_stage1.nc", "calibration_spec_stage2.nc",
+             writes=("calibration.nc", "calibration_defaults_stage1.nc", "calibration_defaults_stage2.nc",
                      "calibration_calibrated_stage1.nc", "calibration_calibrated_stage2.nc", "calibration_effects.nc",
                      "claims_robustness.csv")),
     Notebook("07_explorer", ExplorerParameters, quick={"n_boot": 200}, reads=("stage1.nc", "stage2.nc")),
