@@ -8,6 +8,8 @@ authors, the Table 2/3 flags against a direct restatement of "outside the interv
 
 from __future__ import annotations
 
+import json
+
 import re
 from pathlib import Path
 
@@ -275,3 +277,14 @@ def test_table_1_says_same_for_structures_only_where_the_paper_names_them():
     # Sec. 6.2 names Stage 1's two (clustered, frontier); the paper names none of Stage 2's four.
     assert row == ["Hazard structures", "2", "same", "4",
                    "4 (clustered, frontier, uniform, gradient; the paper names none)"]
+
+
+def test_a_table_with_a_two_level_index_shows_its_rows_as_read_not_as_tuples():
+    frame = pd.DataFrame({"within": ["4 of 6", "1 of 6"]}, index=pd.MultiIndex.from_tuples(
+        [("Table 2", "Shannon"), ("Table 3", "Risk-pen. Shannon (η=2)")], names=["table", "row"]))
+    item = figures.table(frame, caption="A test table.").item
+    # what the HTML table and the PDF both draw from
+    assert [row[0] for row in item["body"]] == ["Table 2 · Shannon", "Table 3 · Risk-pen. Shannon (η=2)"]
+    assert item["header"][0][0] == "table · row"
+    shown = figures.table(frame, caption="A test table.")
+    assert "('" not in json.dumps(item, ensure_ascii=False) and "('" not in shown.markdown + shown.text

@@ -185,6 +185,11 @@ def figure(chart, name, *, number=None, panels=None, caption=None, differs=None,
     return BookOutput(markdown, f"{title or name}: {rel}/{name}.svg", item)
 
 
+def _label(key) -> str:
+    """A row or column label as a reader reads it: the levels of a MultiIndex key joined by " · "."""
+    return " · ".join(str(k) for k in key) if isinstance(key, tuple) else str(key)
+
+
 def table(rows, *, number=None, caption=None, differs=None, header=None, align=None, label=None, notes=None,
           name=None, pdf=True, classes=None):
     """Show a table in the book: the paper's number and caption, the table in a labelled box.
@@ -226,8 +231,9 @@ def table(rows, *, number=None, caption=None, differs=None, header=None, align=N
 
     if isinstance(rows, pd.DataFrame):
         frame = rows
-        body = [[str(i)] + [str(v) for v in r] for i, r in zip(frame.index, frame.itertuples(index=False))]
-        header = header or [[frame.index.name or ""] + [str(c) for c in frame.columns]]
+        body = [[_label(i)] + [str(v) for v in r] for i, r in zip(frame.index, frame.itertuples(index=False))]
+        header = header or [[_label(tuple(n for n in frame.index.names if n)) or ""]
+                            + [_label(c) for c in frame.columns]]
     else:
         body = [[v if isinstance(v, dict) else str(v) for v in r] for r in rows]
     if number is not None:
