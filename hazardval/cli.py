@@ -399,7 +399,10 @@ def reproduce(quick, workers, scheduler, only, parameters, profile, skip, build,
         click.echo(f"  {name:<24s} {value:8.1f} s")
     where = f"; book in {result['html']}" if result["html"] else ""
     where += f"; PDF {result['pdf']}" if result.get("pdf") else ""
-    ran = f"{len(result['ran'])} notebook(s) executed" if result["ran"] else "no notebook executed"
+    executed = len(result["ran"]) - len(result.get("refreshed", ()))
+    ran = f"{executed} notebook(s) executed" if executed else "no notebook executed"
+    if result.get("refreshed"):
+        ran += f", the prose of {len(result['refreshed'])} page(s) refreshed"
     click.echo(f"reproduced in {result['total']:.1f} s ({ran}){where}")
 
 

@@ -200,6 +200,8 @@ def test_a_markdown_edit_is_published_without_executing_the_page(tmp_path, capsy
     fakes.executed.clear()
     out = _reproduce(capsys, root)
     assert fakes.executed == [] and "03_stage1: code up to date" in out and "prose refreshed" in out
+    # the summary line counts what ran: nothing executed, one page's prose refreshed
+    assert "(no notebook executed, the prose of 1 page(s) refreshed)" in out
     assert len(fakes.builds) == 2  # the page changed: the HTML is built again
     published = nbformat.read(str(page), as_version=4)
     assert "A sentence added by hand." in "".join(c.source for c in published.cells if c.cell_type == "markdown")

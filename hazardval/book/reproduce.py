@@ -523,8 +523,9 @@ def _waits_for(name, plan, lost):
 
 def _run_pages(root, plan, staging, force, progress, echo):
     """Execute, in order, the planned notebooks whose page key changed; a failed one does not stop the others,
-    only those that read what it would have written. Return ``(seconds, failures, not_run)``."""
-    book_dir, seconds, failed, not_run = root / "book", {}, {}, {}
+    only those that read what it would have written. Return ``(seconds, failures, not_run, refreshed)``: the
+    pages in ``seconds`` are published; those of ``refreshed`` took their new prose without executing."""
+    book_dir, seconds, failed, not_run, refreshed = root / "book", {}, {}, {}, []
     for name, params in plan.runs:
         waits = _waits_for(name, plan, [*failed, *not_run])
         if waits:
@@ -541,6 +542,7 @@ def _run_pages(root, plan, staging, force, progress, echo):
                 and page_failure(page) is None and not stale_pages(book_dir, [name])):
             if _prose_refreshed(root, name, staging):
                 seconds[name] = 0.0  # published as a page that ran: its prose is new, its outputs are not
+                refreshed.append(name)
                 echo(f"{name}: code up to date (key {key[:12]}); its prose refreshed from the notebook")
             else:
                 echo(f"{name}: up to date (key {key[:12]})")
@@ -562,7 +564,7 @@ def _run_pages(root, plan, staging, force, progress, echo):
             continue
         record_key(output, key)
         seconds[name] = time.perf_counter() - t0
-    return seconds, failed, not_run
+    return seconds, failed, not_run, refreshed
 
 
 def _prose_refreshed(root, name, staging) -> bool:
@@ -599,7 +601,7 @@ def _page_moves(plan, staging, book_dir, ran, failed, not_run):
 def _reproduce_staged(root, plan, staging, build, pdf, force, progress, echo):
     """Execute the planned notebooks whose page key changed, build (when none failed), and publish."""
     book_dir = root / "book"
-    seconds, failed, not_run = _run_pages(root, plan, staging, force, progress, echo)
+    seconds, failed, not_run, refreshed = _run_pages(root, plan, staging, force, progress, echo)
     ran = list(seconds)
     moves, removals = _page_moves(plan, staging, book_dir, ran, failed, not_run)
     html = made = None
@@ -619,8 +621,8 @@ def _reproduce_staged(root, plan, staging, build, pdf, force, progress, echo):
     publish(root, moves, removals)
     if failed and ran:
         echo(f"published the pages that succeeded: {', '.join(ran)}")
-    return {"seconds": seconds, "ran": ran, "html": html, "pdf": made, "failed": list(failed.values()),
-            "not_run": list(not_run)}
+    return {"seconds": seconds, "ran": ran, "refreshed": refreshed, "html": html, "pdf": made,
+            "failed": list(failed.values()), "not_run": list(not_run)}
 
 
 def _book_steps(root, source, out, pdf, force, echo, seconds):
