@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import InputError
 from .charts import DEGENERATE_COLOR, FAMILY_COLORS, family_scale, fit_grid
 from .paper_tables import rounded
 
@@ -105,39 +104,16 @@ def with_denser_grid(dataset, alphas=None, etas=None, *, workers=None, scheduler
     xarray.Dataset
         The sweep's runs and the new ones, along the objectives.
     """
-    import xarray as xr
-
-    from ..analysis.statistics import recorded_parameters
-    from ..experiments import run_sweep, stage
-    from ..experiments.schema import OBJECTIVE_DIM
+    from ..experiments.beside import run_beside
     from ..model.objectives import make_objective
 
     if not alphas and not etas:
         return dataset
-    have = set(map(str, dataset[OBJECTIVE_DIM].values))
     alphas = alphas or sorted({float(a) for a in dataset["alpha"].values if np.isfinite(a)})
     etas = etas or sorted({float(e) for e in dataset["eta"].values if np.isfinite(e)})
     wanted = [make_objective("behavioral", alpha=a, eta=e).label for a in alphas for e in etas]
-    missing = [label for label in wanted if label not in have]
-    if not missing:
-        return dataset
-    # The new runs meet exactly the sweep's scenarios: its recorded settings and its facets,
-    # not the stage's defaults (a rerun with another horizon or density stays one scenario set).
-    recorded = recorded_parameters(dataset)
-    facets = {"structure", "density", "lethality"}
-    definition = stage(str(dataset.attrs.get("stage", "stage1")), objectives=missing,
-                       seeds=tuple(int(s) for s in dataset["seed"].values),
-                       structures=[str(s) for s in dataset["structure"].values],
-                       densities=[float(d) for d in dataset["density"].values],
-                       lethalities=[float(v) for v in dataset["lethality"].values],
-                       scenario={key: value for key, value in recorded.items() if key not in facets})
-    extra = run_sweep(definition, workers=workers, scheduler=scheduler, progress=progress)
-    if recorded_parameters(extra) != recorded:
-        raise InputError("the explorer's extra (alpha, eta) runs would not share the sweep's scenario settings; "
-                         "rerun 03_stage1 with the wanted objectives instead")
-    merged = xr.concat([dataset, extra], dim=OBJECTIVE_DIM, data_vars="minimal", coords="minimal",
-                       compat="override", join="override", combine_attrs="override")
-    return merged
+    return run_beside(dataset, wanted, workers=workers, scheduler=scheduler, progress=progress,
+                      what="the explorer's extra (alpha, eta) runs")
 
 
 #: Slider steps tried, coarsest first: the grid's step is the coarsest that every value is a multiple of.

@@ -45,13 +45,25 @@ def die_with_parent(parent_pid: int) -> None:
 
 def local_pool(workers):
     """A pool of ``workers`` processes that die with this one (forked, on Linux, when the first
-    task is submitted: they share what this process compiled and built before)."""
+    task is submitted: they share what this process compiled and built before) and that hold the
+    objectives this process registered from files (:mod:`hazardval.model.objective_files`)."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
+    from ..model.objective_files import loaded_files
+
     context = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
-    return ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=die_with_parent,
-                               initargs=(os.getpid(),))
+    return ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=start_worker,
+                               initargs=(os.getpid(), loaded_files()))
+
+
+def start_worker(parent_pid: int, objective_files=()) -> None:
+    """A local worker's start: die with the parent, then load the objective files the parent loaded
+    (a spawned worker starts without them; a forked one has them and loads nothing)."""
+    from ..model.objective_files import load_in_worker
+
+    die_with_parent(parent_pid)
+    load_in_worker(objective_files)
 
 
 def run_local(tasks, workers, finish, function, pool=None):

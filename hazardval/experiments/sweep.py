@@ -27,6 +27,7 @@ import numpy as np
 from ..errors import InputError
 from ..model.validation import check_int, check_real
 from ..model.execution import METRICS, simulate_seeds
+from ..model.objective_files import refuse_on_dask
 from ..model.objectives import parse_objective
 from ..model.scenario import Scenario, check_scenario
 from . import cost as costs
@@ -224,6 +225,8 @@ def run_sweep(sweep, *, out=None, workers=None, scheduler=None, fresh=False, pro
         sweep = check_sweep(sweep, workers=workers, scheduler=scheduler, seeds_per_chunk=seeds_per_chunk,
                             limits=limits)
     sweep, estimate, limits = sweep.stage, sweep.estimate, sweep.limits
+    if scheduler is not None:
+        refuse_on_dask(sweep.objectives, scheduler)
     run = dict(workers=workers, scheduler=scheduler, progress=progress, seeds_per_chunk=seeds_per_chunk,
                dask_timeout=dask_timeout, report=report and (lambda: report(estimate.summary())), limits=limits)
     key = fingerprint(sweep)

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numba import njit, types
+from numba.core.errors import NumbaError
 
 from ..errors import InputError, shown
 from .kernels import prelec
@@ -92,9 +93,13 @@ def register(name, *, information, parameters=None, defaults=None, bind=None, re
 
     def decorator(score):
         try:
-            compiled = njit(SCORE_SIGNATURE, cache=True)(score)
-        except RuntimeError:  # no file to cache next to (e.g. code given to python -c)
-            compiled = njit(SCORE_SIGNATURE)(score)
+            try:
+                compiled = njit(SCORE_SIGNATURE, cache=True)(score)
+            except RuntimeError:  # no file to cache next to (e.g. code given to python -c)
+                compiled = njit(SCORE_SIGNATURE)(score)
+        except NumbaError as error:  # compiled here, with the fixed signature: refused before any sweep
+            raise InputError(f"objective {name}: its score does not compile under numba ({_numba_reason(error)})") \
+                from None
         OBJECTIVES[name] = ObjectiveFamily(
             name=name,
             score=compiled,
@@ -106,6 +111,14 @@ def register(name, *, information, parameters=None, defaults=None, bind=None, re
         return compiled
 
     return decorator
+
+
+def _numba_reason(error) -> str:
+    """The line of a numba error that says what went wrong (its first lines name the compiler's step)."""
+    lines = [line.strip() for line in str(error).splitlines() if line.strip()]
+    telling = [line for line in lines if not line.startswith(("Failed in", "During:", "File ", "^", "-", ">"))
+               and "<source" not in line]
+    return re.sub(r"\x1b\[[0-9;]*m", "", (telling or lines or [type(error).__name__])[0])
 
 
 @register("shannon", information="shannon")

@@ -1,0 +1,118 @@
+"""Objectives registered from a Python file of the user's (the book's chapter "Bring your own objective").
+
+:func:`load_objective_file` imports a ``.py`` file that calls :func:`hazardval.register`, once
+per process, and records which families it registered. Local worker processes load the
+same files before their first task (:func:`load_in_worker`, the pool's initializer in
+:mod:`hazardval.experiments.backends`); :func:`file_families` tells a dask run which
+objectives its workers would lack.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import sys
+from pathlib import Path
+
+from ..errors import HazardvalError, InputError, shown
+from .objectives import OBJECTIVES
+
+#: The files loaded in this process: resolved path -> the families the file registered.
+LOADED: dict[str, tuple] = {}
+
+#: Where the worked example lives (the chapter's default ``objective_file``).
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "quadratic_penalty.py"
+
+
+def check_objective_file(value, name="objective_file") -> Path:
+    """The resolved path of ``value``: an existing, readable ``.py`` file (a one-line InputError otherwise)."""
+    if not isinstance(value, (str, Path)) or not str(value).strip():
+        raise InputError(f"parameter {name} must be the path of a .py file; got {shown(value)}")
+    path = Path(value).expanduser()
+    problem = ("is not a .py file" if path.suffix != ".py" else "does not exist" if not path.exists()
+               else "is not a regular file" if not path.is_file() else None)
+    if problem is None:
+        try:
+            with path.open("rb") as handle:
+                handle.read(1)
+        except OSError as error:
+            problem = f"cannot be read ({error.strerror or type(error).__name__})"
+    if problem:
+        raise InputError(f"parameter {name}: {shown(str(value))} {problem}")
+    return path.resolve()
+
+
+def load_objective_file(value, name="objective_file") -> tuple:
+    """Import the file ``value`` (once per process) and return the objective families it registered.
+
+    Parameters
+    ----------
+    value : str or pathlib.Path
+        A ``.py`` file that registers objectives with :func:`hazardval.register`.
+    name : str
+        The parameter named in the messages.
+
+    Returns
+    -------
+    tuple of str
+        The families the file registered (or replaced).
+
+    Raises
+    ------
+    InputError
+        One line: the file is missing, unreadable or no ``.py`` file; importing it raised (the
+        file and the exception named); a score that does not compile (named by
+        :func:`hazardval.register`); or it registers nothing.
+    """
+    path = check_objective_file(value, name)
+    key = str(path)
+    if key in LOADED:
+        return LOADED[key]
+    before = dict(OBJECTIVES)
+    module_name = "hazardval_objective_file_" + hashlib.blake2b(key.encode(), digest_size=6).hexdigest()
+    spec = importlib.util.spec_from_file_location(module_name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[module_name] = module  # numba's cache and pickling find the score's module by name
+    try:
+        spec.loader.exec_module(module)
+    except HazardvalError as error:  # hazardval's own one line (e.g. a score numba refused): the file in front
+        sys.modules.pop(module_name, None)
+        raise InputError(f"{name} {path.name}: {str(error).splitlines()[0]}") from None
+    except BaseException as error:  # noqa: BLE001 - whatever the user's code raises, said in one line
+        sys.modules.pop(module_name, None)
+        first = (str(error).strip().splitlines() or [""])[0]
+        raise InputError(f"{name} {path.name} raised on import: {type(error).__name__}: {first}") from None
+    families = tuple(family for family, record in OBJECTIVES.items() if before.get(family) is not record)
+    if not families:
+        raise InputError(f"{name} {path.name} registers no objective (call hazardval.register in it)")
+    LOADED[key] = families
+    return families
+
+
+def loaded_files() -> tuple:
+    """The files loaded in this process, in load order (what a worker process must load too)."""
+    return tuple(LOADED)
+
+
+def load_in_worker(paths) -> None:
+    """Load ``paths`` in a worker process (a forked worker has them already: nothing is done twice)."""
+    for path in paths:
+        load_objective_file(path)
+
+
+def file_families() -> dict:
+    """``{family: file}``: the objective families registered from files in this process."""
+    return {family: Path(path).name for path, families in LOADED.items() for family in families}
+
+
+def refuse_on_dask(labels, scheduler) -> None:
+    """Refuse, in one line, objectives registered from a file on a dask cluster (its workers never loaded it)."""
+    from .objectives import parse_objective
+
+    families = file_families()
+    for label in labels:
+        chosen = parse_objective(label)
+        if chosen.family in families:
+            raise InputError(f"objective {chosen.label} is registered from the file {families[chosen.family]}, "
+                             f"which the dask workers of {scheduler} do not load; run it with local workers "
+                             "(no scheduler)")
