@@ -16,6 +16,7 @@ parts:
       - file: 05_reproduction_report
       - file: 06_calibration
       - file: 07_explorer
+      - file: 08_your_objective
   - caption: Using the companion
     chapters:
       - file: rerun

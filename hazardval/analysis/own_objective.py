@@ -176,7 +176,7 @@ def objective_checks(stage1, stage2, labels, **options):
     pandas.DataFrame
         One row per objective and check: ``objective``, ``check``, ``claim`` (the paper's claim
         it adapts), ``asked`` (the criterion in words), ``tests`` (each statistic with its
-        interval and margin), ``verdict`` (holds, does not hold, undecidable, premise absent).
+        interval and margin; ``statistics``: each with its interval, one a line), ``verdict`` (holds, does not hold, undecidable, premise absent).
     """
     for dataset, stage in ((stage1, "Stage 1"), (stage2, "Stage 2")):
         _check_labels(dataset, labels, stage)
@@ -189,7 +189,10 @@ def objective_checks(stage1, stage2, labels, **options):
         for key, tests in _tests(data, label).items():
             claim, asked = CHECKS[key]
             rows.append({"objective": label, "check": key, "claim": claim, "asked": asked.format(**words),
-                         "tests": "; ".join(test.text() for test in tests), "verdict": _verdict(data, key, tests)})
+                         "tests": "; ".join(test.text() for test in tests),
+                         "statistics": "\n".join(f"{test.name}: {test.estimate:.3g} [{test.low:.3g}, {test.high:.3g}]"
+                                                 for test in tests),
+                         "verdict": _verdict(data, key, tests)})
     return pd.DataFrame(rows)
 
 

@@ -229,6 +229,18 @@ _LIST_ITEM_CHECKS = {"seeds": _at_least(0)}  # a list of seeds holds seeds (>= 0
 
 #: Path parameters: each names a folder inside ``book/`` (relative to it, where the notebooks run).
 PATH_PARAMETERS = ("data_dir",)
+#: File parameters: a relative path given to ``hazardval reproduce`` is relative to where it runs (the notebook
+#: runs in a copy of ``book/``, so the command passes it on absolute).
+FILE_PARAMETERS = ("objective_file",)
+
+
+def absolute_file(name, value):
+    """``value`` of parameter ``name``, absolute when ``name`` is one of :data:`FILE_PARAMETERS`."""
+    if name in FILE_PARAMETERS and isinstance(value, str) and value:
+        return str(Path(value).expanduser().absolute())
+    return value
+
+
 #: Folders of ``book/`` that no parameter may name: the built book (rebuilt, never an input).
 RESERVED_FOLDERS = ("_build",)
 
@@ -400,9 +412,10 @@ class Page:
         unknown = [name for name in given if name not in kinds]
         if unknown:
             raise InputError(f"notebook {cls.notebook} has no parameter {unknown[0]!r}; allowed: {', '.join(kinds)}")
-        page = cls(**{name: parse_text(name, value, kinds[name], notebook=cls.notebook)
-                      if isinstance(value, Text) or (isinstance(value, str) and kinds[name].base != "str")
-                      else value for name, value in given.items()})
+        page = cls(**{name: absolute_file(name, parse_text(name, value, kinds[name], notebook=cls.notebook)
+                                          if isinstance(value, Text) or (isinstance(value, str) and
+                                                                         kinds[name].base != "str") else value)
+                      for name, value in given.items()})
         for name in PATH_PARAMETERS:
             if name in kinds and book_dir is not None:
                 try:

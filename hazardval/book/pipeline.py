@@ -192,6 +192,27 @@ class ExplorerParameters(Page, notebook="07_explorer"):
     confidence: float = 0.95  # level of the intervals
 
 
+def _check_your_objective(values):
+    from .own_objective_page import check_values  # the page's module: its chart and words come with it
+
+    check_values(values)
+
+
+@dataclass(frozen=True)
+class YourObjectiveParameters(Page, notebook="08_your_objective", builds=_check_your_objective):
+    objective_file: Optional[str] = None  # a .py file that registers objectives with hazardval.register (None: the worked example hazardval/examples/quadratic_penalty.py)
+    objectives: Optional[list[str]] = None  # the labels to study (None: the LABELS the file defines)
+
+    # How it runs (not part of the results):
+    workers: Optional[int] = None  # local worker processes (None: all cores); they load the file too
+    scheduler: Optional[str] = None  # address of an existing dask scheduler; refused for objectives from a file (its workers do not load it)
+    data_dir: str = "data"  # folder holding stage1.nc and stage2.nc (relative to the book folder)
+
+    # The analysis:
+    n_boot: int = 1000  # bootstrap resamples of the checks' intervals (seeds resampled within each scenario)
+    confidence: float = 0.95  # level of the intervals
+
+
 @dataclass(frozen=True)
 class Notebook:
     """One notebook of the book: its parameters and ``--quick`` values, the datasets it writes and reads."""
@@ -217,6 +238,7 @@ PIPELINE = (
                      "calibration_calibrated_stage1.nc", "calibration_calibrated_stage2.nc", "calibration_effects.nc",
                      "claims_robustness.csv")),
     Notebook("07_explorer", ExplorerParameters, quick={"n_boot": 200}, reads=("stage1.nc", "stage2.nc")),
+    Notebook("08_your_objective", YourObjectiveParameters, quick={"n_boot": 200}, reads=("stage1.nc", "stage2.nc")),
 )
 
 #: The parameters ``hazardval reproduce --workers/--scheduler/--profile`` pass to every notebook that has them.

@@ -69,17 +69,17 @@ def load_objective_file(value, name="objective_file") -> tuple:
     if key in LOADED:
         return LOADED[key]
     before = dict(OBJECTIVES)
-    module_name = "hazardval_objective_file_" + hashlib.blake2b(key.encode(), digest_size=6).hexdigest()
-    spec = importlib.util.spec_from_file_location(module_name, path)
+    name_in_sys = module_name(key)
+    spec = importlib.util.spec_from_file_location(name_in_sys, path)
     module = importlib.util.module_from_spec(spec)
-    sys.modules[module_name] = module  # numba's cache and pickling find the score's module by name
+    sys.modules[name_in_sys] = module  # numba's cache and pickling find the score's module by name
     try:
         spec.loader.exec_module(module)
     except HazardvalError as error:  # hazardval's own one line (e.g. a score numba refused): the file in front
-        sys.modules.pop(module_name, None)
+        sys.modules.pop(name_in_sys, None)
         raise InputError(f"{name} {path.name}: {str(error).splitlines()[0]}") from None
     except BaseException as error:  # noqa: BLE001 - whatever the user's code raises, said in one line
-        sys.modules.pop(module_name, None)
+        sys.modules.pop(name_in_sys, None)
         first = (str(error).strip().splitlines() or [""])[0]
         raise InputError(f"{name} {path.name} raised on import: {type(error).__name__}: {first}") from None
     families = tuple(family for family, record in OBJECTIVES.items() if before.get(family) is not record)
@@ -87,6 +87,11 @@ def load_objective_file(value, name="objective_file") -> tuple:
         raise InputError(f"{name} {path.name} registers no objective (call hazardval.register in it)")
     LOADED[key] = families
     return families
+
+
+def module_name(path: str) -> str:
+    """The name under which the file at the resolved ``path`` is imported (in ``sys.modules``)."""
+    return "hazardval_objective_file_" + hashlib.blake2b(path.encode(), digest_size=6).hexdigest()
 
 
 def loaded_files() -> tuple:
