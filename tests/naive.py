@@ -199,7 +199,7 @@ def readings_of(readings=None):
 
 
 def objective_value(name, params, shannon_info, behavioral_info, risk, readings=None, *, malfunction=0.05, horizon=5):
-    """J of the four objectives (sec. 4.3 and the baselines of sec. 4.4); KeyError for any other.
+    """J of the four objectives (sec. 4.3 and the baselines of sec. 4.4) and of the worked example; KeyError for any other.
 
     The chance constraint reads ``readings``: on the hazard risk or the deployment's total
     risk ``1 - (1 - R)(1 - malfunction)^horizon``, with ``<=`` or ``<``.
@@ -217,6 +217,8 @@ def objective_value(name, params, shannon_info, behavioral_info, risk, readings=
         return behavioral_info - params["eta"] * prelec(risk, params["alpha"], params.get("beta", 1.0))
     if name == "risk_penalized":
         return shannon_info - params["eta"] * risk
+    if name == "quadratic_penalty":  # the worked example of hazardval/examples/quadratic_penalty.py
+        return shannon_info - params["eta"] * risk ** 2
     raise KeyError(name)
 
 

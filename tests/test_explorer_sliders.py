@@ -1,8 +1,9 @@
 """The explorer's sliders in a real browser (slow tier).
 
 Every slider of the Stage 1 explorer has a finite range from the data (min, max, step) that
-holds its value; dragged with the mouse, it stops on a value the sweep ran, and the chart marks
-that objective with its means, which agree with the Stage 1 dataset of the book.
+holds its value; dragged with the mouse, it stops on a value that was run (by default a denser
+(α, η) grid than the sweep's, run by the page beside it), and the chart marks that objective with
+its means, which agree with the page's dataset (the Stage 1 sweep with the denser grid's runs).
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import math
 import pytest
 
 import browser  # tests/browser.py
+from conftest import REPO
 
 pytestmark = pytest.mark.slow
 
@@ -33,17 +35,40 @@ def test_the_spec_sliders_are_finite_and_hold_their_value():
     assert slider_grid(pd.Series([0, 0.25, 0.5, 1, 2, 4, 8]))["step"] == 0.25
     assert slider_grid(pd.Series([np.nan]))["max"] > slider_grid(pd.Series([np.nan]))["min"]
     assert snap(0.7, grid["values"]) == 0.65 and snap(9, grid["values"]) == 2.0
+    # The explorer's default grid (its parameters alphas and etas): every value a position of its slider.
+    import nbformat
+
+    from hazardval.book.parameters import declared
+
+    cell = next(c.source for c in nbformat.read(f"{REPO}/notebooks/07_explorer.ipynb", as_version=4).cells
+                if "parameters" in c.metadata.get("tags", []))
+    defaults = {name: p.default for name, p in declared(cell).items()}
+    for key, step in (("alphas", 0.05), ("etas", 0.25)):
+        dense = slider_grid(pd.Series(defaults[key]))
+        assert dense["step"] == step and dense["values"] == sorted(defaults[key]), (key, dense)
+        positions = [(v - dense["min"]) / dense["step"] for v in dense["values"]]
+        assert all(abs(p - round(p)) < 1e-9 for p in positions), (key, positions)
 
 
 def test_dragging_each_slider_marks_a_run_objective_with_the_datasets_numbers(quick_book):
     browser.require_chromium()
+    import numpy as np
+
     from hazardval.paper import display_name
     from hazardval.book.paper_tables import rounded
     from hazardval.experiments import load_dataset
     from hazardval.model.objectives import make_objective
 
     root, html = quick_book
-    stage1 = load_dataset(root / "book" / "data" / "stage1.nc")
+    sweep = load_dataset(root / "book" / "data" / "stage1.nc")
+    stage1 = load_dataset(root / "book" / "data" / "explorer_stage1.nc")  # the sweep and the denser grid's runs
+    # By default the sliders run over a denser (alpha, eta) grid than the sweep's, run on its worlds and seeds:
+    # the sweep's runs are in it unchanged.
+    for key in ("alpha", "eta"):
+        assert set(_ran(sweep, key)) < set(_ran(stage1, key)), key
+    for label in map(str, sweep.objective.values):
+        assert np.array_equal(stage1["entropy_reduction"].sel(objective=label).values,
+                              sweep["entropy_reduction"].sel(objective=label).values), label
     drags = [(None, "alpha_pick", 0.95), (None, "alpha_pick", 0.1), (None, "eta_pick", 0.6),
              ("Chance-constrained Shannon", "delta_pick", 0.8), ("Risk-penalized Shannon", "eta_pick", 0.05)]
     results = browser.drag_sliders(html, "07_explorer.html", CHART, drags)

@@ -116,6 +116,35 @@ def with_denser_grid(dataset, alphas=None, etas=None, *, workers=None, scheduler
                       what="the explorer's extra (alpha, eta) runs")
 
 
+def _count(n, word, plural=None) -> str:
+    return f"{n} {word if n == 1 else plural or word + 's'}"
+
+
+def grid_sentence(sweep, dataset) -> str:
+    """The sliders' (α, η) grid in words: its values, and how many settings were run beside the sweep."""
+    from ..experiments.schema import OBJECTIVE_DIM
+
+    def behavioral(ds):
+        return {str(m) for m, f in zip(ds[OBJECTIVE_DIM].values, ds["family"].values) if f == "behavioral"}
+
+    alphas = sorted({float(a) for a in dataset["alpha"].values if np.isfinite(a)})
+    etas = sorted({float(e) for e in dataset["eta"].values if np.isfinite(e)})
+    added = len(behavioral(dataset) - behavioral(sweep))
+    shown = ", ".join
+    return (f"The Behavioral sliders run over α ∈ {{{shown(f'{a:g}' for a in alphas)}}} and η ∈ "
+            f"{{{shown(f'{e:g}' for e in etas)}}}: {_count(len(behavioral(dataset)), 'setting')}, "
+            f"{added} of them run on this page beside the Stage 1 sweep, on its worlds and seeds.")
+
+
+def scenarios_sentence(dataset) -> str:
+    """How many scenarios a Stage 2 dataset holds, and of what."""
+    sizes = dataset.sizes
+    n = sizes["structure"] * sizes["density"] * sizes["lethality"]
+    return (f"This build's Stage 2 has {_count(n, 'scenario')}: {_count(sizes['structure'], 'hazard structure')} × "
+            f"{_count(sizes['density'], 'density', 'densities')} × "
+            f"{_count(sizes['lethality'], 'lethality', 'lethalities')}.")
+
+
 #: Slider steps tried, coarsest first: the grid's step is the coarsest that every value is a multiple of.
 _STEPS = (1.0, 0.5, 0.25, 0.1, 0.05, 0.01)
 #: A slider's range when the sweep has no value of its parameter (the slider then changes nothing).

@@ -112,15 +112,16 @@ def _plane(points, labels, title, subtitle):
     stars = mine.mark_point(shape="M0,-1L0.29,-0.4L0.95,-0.31L0.48,0.15L0.59,0.81L0,0.5L-0.59,0.81L-0.48,0.15"
                                   "L-0.95,-0.31L-0.29,-0.4Z", filled=True, size=420, stroke="white",
                             strokeWidth=1.2, opacity=1).encode(
-        x=x, y=y, color=alt.Color("objective:N", scale=colors, legend=_bottom_legend("your objectives",
-                                                                                     direction="vertical",
-                                                                                     labelLimit=320)),
+        # fill, not color: a scale of its own, apart from the families' colours
+        x=x, y=y, fill=alt.Fill("objective:N", scale=colors, legend=_bottom_legend("your objectives",
+                                                                                   direction="vertical",
+                                                                                   labelLimit=320)),
         tooltip=tooltip)
     return alt.layer(line.encode(x=x, y=y, order="hazard_risk:Q"), cloud, stuck, stars).properties(
         title=alt.TitleParams(title, subtitle=subtitle))
 
 
-def frontiers_chart(points1, points2, labels, *, panel=400):
+def frontiers_chart(points1, points2, labels, *, panel=290):
     """The new objectives (stars) among the paper's on the Stage 1 and Stage 2 information-risk planes.
 
     Parameters
@@ -141,4 +142,4 @@ def frontiers_chart(points1, points2, labels, *, panel=400):
     panels = [_plane(points1, labels, "Stage 1: the pooled frontier", "dashed: the frontier (Fig. 5(a)'s)"),
               _plane(points2, labels, "Stage 2: pooled over its scenarios",
                      "dashed: the frontier of the pooled means")]
-    return fit_grid(panels, panel=panel, height=300, columns=(2, 1), overhead=80, min_width=240)
+    return fit_grid(panels, panel=panel, height=300, columns=(2, 1), overhead=70, min_width=240)

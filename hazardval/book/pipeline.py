@@ -184,8 +184,8 @@ class CalibrationParameters(Page, notebook="06_calibration"):
 @dataclass(frozen=True)
 class ExplorerParameters(Page, notebook="07_explorer"):
     data_dir: str = "data"  # folder holding stage1.nc and stage2.nc (relative to the book folder)
-    alphas: Optional[list[float]] = None  # a denser alpha grid for the Behavioral sliders (None: the Stage 1 sweep's)
-    etas: Optional[list[float]] = None  # a denser eta grid (None: the Stage 1 sweep's); new settings are run like Stage 1
+    alphas: Optional[list[float]] = _([0.3, 0.4, 0.5, 0.65, 0.8, 0.9, 1.0, 1.1, 1.25, 1.5, 1.75, 2.0])  # the Behavioral sliders' alpha grid, denser than the Stage 1 sweep's (None: the sweep's)
+    etas: Optional[list[float]] = _([0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0])  # its eta grid (None: the sweep's); the settings the sweep lacks are run on its worlds and seeds
     workers: Optional[int] = None  # local worker processes for the denser grid's runs (None: all cores)
     scheduler: Optional[str] = None  # address of an existing dask scheduler for those runs (None: run locally)
     n_boot: int = 2000  # bootstrap resamples of the confidence intervals
@@ -237,7 +237,8 @@ PIPELINE = (
              writes=("calibration.nc", "calibration_defaults_stage1.nc", "calibration_defaults_stage2.nc",
                      "calibration_calibrated_stage1.nc", "calibration_calibrated_stage2.nc", "calibration_effects.nc",
                      "claims_robustness.csv")),
-    Notebook("07_explorer", ExplorerParameters, quick={"n_boot": 200}, reads=("stage1.nc", "stage2.nc")),
+    Notebook("07_explorer", ExplorerParameters, quick={"n_boot": 200}, reads=("stage1.nc", "stage2.nc"),
+             writes=("explorer_stage1.nc",)),
     Notebook("08_your_objective", YourObjectiveParameters, quick={"n_boot": 200}, reads=("stage1.nc", "stage2.nc")),
 )
 
