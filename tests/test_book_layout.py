@@ -1,6 +1,6 @@
 """The first screen and the tables of the quick book, in headless Chromium (slow tier).
 
-- At 1400×900 the first chart of the theory, case-study, Stage 1 and Stage 2 pages starts
+- At 1400×900 the first chart of the theory, case-study, Stage 1, Stage 2 and own-objective pages starts
   within the first 900 px, after a lead of at most a few lines: the answer is on the first screen.
 - At 1400 px no table is wider than its box, which is the column; at 390 px every table
   fits its box or scrolls inside it (``overflow-x: auto``), its first column fixed (sticky).
@@ -19,7 +19,7 @@ from conftest import book_pages
 pytestmark = pytest.mark.slow
 
 #: The results pages whose first screen must show their main figure.
-RESULTS = ("01_theory.html", "02_case_study.html", "03_stage1.html", "04_stage2.html")
+RESULTS = ("01_theory.html", "02_case_study.html", "03_stage1.html", "04_stage2.html", "08_your_objective.html")
 #: A raw objective label (the paper's names read "Beh. risk (α=0.8, η=2)").
 RAW_LABEL = re.compile(r"\b(?:behavioral|risk_penalized|chance_constrained)\((?:alpha|eta|delta)=")
 
@@ -66,7 +66,7 @@ def test_tables_scroll_in_their_own_box_with_a_fixed_first_column_at_390(phone):
 def test_no_internal_profile_name_or_raw_objective_label(quick_book):
     browser.require_chromium()
     root, html = quick_book
-    for report in browser.reader_view(html, [p for p in book_pages(root) if p[:2] in ("01", "02", "03", "04")],
+    for report in browser.reader_view(html, [p for p in book_pages(root) if p[:2] in ("01", "02", "03", "04", "08")],
                                       widths=(1400,)):
         assert "Profile: defaults" not in report.text, report.page
         assert not re.search(r"\bspec\b", report.text.split("Provenance")[0]), report.page

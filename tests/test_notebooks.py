@@ -191,7 +191,8 @@ def test_unknown_parameter_is_refused_before_any_work():
     assert message.startswith("notebook 03_stage1 has no parameter 'seed'; allowed: seeds, structures, densities")
     plan = rp.make_plan(NOTEBOOKS, quick=True, workers=2, only=["03_stage1", "05_reproduction_report"]).runs
     assert plan == [("03_stage1", {"seeds": 6, "workers": 2}), ("05_reproduction_report", {"workers": 2}),
-                    ("07_explorer", {"n_boot": 200, "workers": 2})]  # the readers of stage1.nc come along
+                    ("07_explorer", {"n_boot": 200, "workers": 2}),
+                    ("08_your_objective", {"n_boot": 200, "workers": 2})]  # the readers of stage1.nc come along
 
 
 def test_cli_unknown_parameter_exits_2(tmp_path, capsys):

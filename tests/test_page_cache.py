@@ -117,7 +117,7 @@ def test_each_page_records_its_key_and_one_parameter_reruns_its_page_and_readers
     assert all(keys.values()) and len(set(keys.values())) == len(keys)
     fakes.executed.clear()
     _reproduce(capsys, root, "-p", "04_stage2:seeds=2")
-    assert fakes.executed == ["04_stage2", "05_reproduction_report", "07_explorer"]  # the readers of stage2.nc
+    assert fakes.executed == ["04_stage2", "05_reproduction_report", "07_explorer", "08_your_objective"]  # the readers of stage2.nc
     assert len(fakes.builds) == 2 and len(fakes.pdfs) == 2  # a page the PDF holds changed
     # The workers are how a page runs, not what it shows: no rerun.
     fakes.executed.clear()
@@ -125,7 +125,7 @@ def test_each_page_records_its_key_and_one_parameter_reruns_its_page_and_readers
     assert fakes.executed == []
     # Back to the default: Stage 2's key is its first one again, and it reruns with its reader.
     _reproduce(capsys, root)
-    assert fakes.executed == ["04_stage2", "05_reproduction_report", "07_explorer"]
+    assert fakes.executed == ["04_stage2", "05_reproduction_report", "07_explorer", "08_your_objective"]
     assert provenance.recorded_key(root / "book" / "04_stage2.ipynb") == keys["04_stage2"]
 
 
@@ -332,12 +332,13 @@ def test_the_readers_of_a_failed_page_are_not_run_and_run_after_the_fix(tmp_path
     assert ("not running 05_reproduction_report: it reads data/stage2.nc, which 04_stage2 would have written "
             "(04_stage2 failed)") in out
     assert "not running 07_explorer: it reads data/stage2.nc" in out
+    assert "not running 08_your_objective: it reads data/stage2.nc" in out
     H.one_line_error_text(err, "notebook 04_stage2 failed", "hazardval reproduce --only 04_stage2",
                           "hazardval reproduce --skip 04_stage2")
     assert (root / "book" / "data" / "stage1.nc").is_file() and not (root / "book" / "data" / "stage2.nc").exists()
     fakes.fail, fakes.executed = set(), []
     _reproduce(capsys, root)
-    assert fakes.executed == ["04_stage2", "05_reproduction_report", "07_explorer"]
+    assert fakes.executed == ["04_stage2", "05_reproduction_report", "07_explorer", "08_your_objective"]
 
 
 def test_two_failed_pages_are_named_in_the_one_line_and_in_its_remedy(tmp_path, capsys, monkeypatch):
@@ -385,18 +386,19 @@ def test_skip_takes_along_the_readers_whose_data_is_missing_only(tmp_path, capsy
     out = _reproduce(capsys, root, "--skip", "03_stage1")
     assert fakes.executed == ["01_theory", "02_case_study", "04_stage2", "06_calibration"]
     assert "leaving out 05_reproduction_report too: it reads data/stage1.nc, which 03_stage1 writes" in out
-    assert "leaving out 07_explorer too" in out
+    assert "leaving out 07_explorer too" in out and "leaving out 08_your_objective too" in out
     chapters = _chapters(fakes.sources[0][0])
-    assert not {"03_stage1", "05_reproduction_report", "07_explorer"} & set(chapters)
-    for name in ("03_stage1", "05_reproduction_report", "07_explorer"):
+    assert not {"03_stage1", "05_reproduction_report", "07_explorer", "08_your_objective"} & set(chapters)
+    for name in ("03_stage1", "05_reproduction_report", "07_explorer", "08_your_objective"):
         assert f"This build leaves out {name}" in fakes.sources[0][1]
     # With Stage 1's data in book/, its readers run (and are built) though Stage 1 itself is left out.
     _reproduce(capsys, root)
     fakes.executed.clear()
     _reproduce(capsys, root, "--skip", "03_stage1", "-p", "04_stage2:seeds=2")
-    assert fakes.executed == ["04_stage2", "05_reproduction_report", "07_explorer"]
+    assert fakes.executed == ["04_stage2", "05_reproduction_report", "07_explorer", "08_your_objective"]
     chapters = _chapters(fakes.sources[-1][0])
     assert "03_stage1" not in chapters and "05_reproduction_report" in chapters and "07_explorer" in chapters
+    assert "08_your_objective" in chapters
 
 
 def test_a_bad_skip_is_one_line_before_any_work(tmp_path, capsys, monkeypatch):

@@ -71,12 +71,14 @@ def _invoke(capsys, *args):
 # --------------------------------------------------------------------------- before any work
 def test_a_rerun_notebook_brings_its_readers_along():
     plan = rp.make_plan(NOTEBOOKS, only=["04_stage2"])
-    assert [name for name, _ in plan.runs] == ["04_stage2", "05_reproduction_report", "07_explorer"]
-    assert plan.added == {"05_reproduction_report": ["data/stage2.nc"], "07_explorer": ["data/stage2.nc"]}
+    assert [name for name, _ in plan.runs] == ["04_stage2", "05_reproduction_report", "07_explorer", "08_your_objective"]
+    assert plan.added == {"05_reproduction_report": ["data/stage2.nc"], "07_explorer": ["data/stage2.nc"],
+                          "08_your_objective": ["data/stage2.nc"]}
     # ... unless the reader lacks another input: then it is named, not run.
     plan = rp.make_plan(NOTEBOOKS, only=["04_stage2"], book_dir=REPO / "no-such-book")
     assert [name for name, _ in plan.runs] == ["04_stage2"]
-    assert plan.skipped == {"05_reproduction_report": ["data/stage1.nc"], "07_explorer": ["data/stage1.nc"]}
+    assert plan.skipped == {"05_reproduction_report": ["data/stage1.nc"], "07_explorer": ["data/stage1.nc"],
+                            "08_your_objective": ["data/stage1.nc"]}
 
 
 def test_a_missing_page_is_refused_before_any_work(tmp_path, capsys, monkeypatch):
@@ -333,13 +335,14 @@ def test_skip_leaves_pages_out_of_the_plan_with_the_readers_that_lack_its_data(t
     plan = rp.make_plan(NOTEBOOKS, skip=["04_stage2"], book_dir=tmp_path)
     assert [name for name, _ in plan.runs] == ["01_theory", "02_case_study", "03_stage1", "06_calibration"]
     assert plan.left_out["07_explorer"] == "it reads data/stage2.nc, which 04_stage2 writes and which is not in book/"
+    assert plan.left_out["08_your_objective"] == plan.left_out["07_explorer"]
     # ... with it there, they run.
     _tiny_data(tmp_path)
     plan = rp.make_plan(NOTEBOOKS, skip=["04_stage2"], book_dir=tmp_path)
     assert list(plan.left_out) == ["04_stage2"] and "07_explorer" in plan.values
     # A skipped reader is not brought along by a rerun writer.
     plan = rp.make_plan(NOTEBOOKS, only=["04_stage2"], skip=["05_reproduction_report"], book_dir=tmp_path)
-    assert [name for name, _ in plan.runs] == ["04_stage2", "07_explorer"]
+    assert [name for name, _ in plan.runs] == ["04_stage2", "07_explorer", "08_your_objective"]
 
 
 def test_a_book_without_some_pages_has_its_own_toc_links_and_note(tmp_path):
