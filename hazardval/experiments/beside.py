@@ -35,8 +35,7 @@ def run_beside(dataset, labels, *, workers=None, scheduler=None, progress=False,
     """
     import xarray as xr
 
-    from ..analysis.statistics import recorded_parameters
-    from .schema import OBJECTIVE_DIM
+    from .schema import OBJECTIVE_DIM, scenario_parameters
     from .stages import stage
     from .sweep import run_sweep
 
@@ -46,7 +45,7 @@ def run_beside(dataset, labels, *, workers=None, scheduler=None, progress=False,
         return dataset
     # The new runs meet exactly the sweep's scenarios: its recorded settings and its facets,
     # not the stage's defaults (a rerun with another horizon or density stays one scenario set).
-    recorded = recorded_parameters(dataset)
+    recorded = scenario_parameters(dataset)
     facets = {"structure", "density", "lethality"}
     definition = stage(str(dataset.attrs.get("stage", "stage1")), objectives=missing,
                        seeds=tuple(int(s) for s in dataset["seed"].values),
@@ -55,7 +54,7 @@ def run_beside(dataset, labels, *, workers=None, scheduler=None, progress=False,
                        lethalities=[float(v) for v in dataset["lethality"].values],
                        scenario={key: value for key, value in recorded.items() if key not in facets})
     extra = run_sweep(definition, workers=workers, scheduler=scheduler, progress=progress)
-    if recorded_parameters(extra) != recorded:
+    if scenario_parameters(extra) != recorded:
         raise InputError(f"{what} would not share the sweep's scenario settings; rerun its stage with them instead")
     return xr.concat([dataset, extra], dim=OBJECTIVE_DIM, data_vars="minimal", coords="minimal",
                      compat="override", join="override", combine_attrs="override")
