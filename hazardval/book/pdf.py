@@ -125,6 +125,14 @@ def table_source(item) -> tuple[str, bool]:
             if span == 1 and at < columns:
                 widths[at] = max(widths[at], min(_plain_width(cell), 60))
             at += span
+    for row in header:  # a header wraps between its words, never inside one (bold: a little wider)
+        at = 0
+        for cell in row:
+            text, span = _cell_text(cell)[0], _cell_text(cell)[1]
+            if span == 1 and at < columns:
+                words = str(text).replace("\n", " ").split()
+                widths[at] = max(widths[at], max((len(w) for w in words), default=0) + 3)
+            at += span
     from .directives import many_short_columns
 
     grid = many_short_columns(body, columns)  # many narrow columns: headers upright, the page portrait
