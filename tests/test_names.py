@@ -117,7 +117,9 @@ def _all_modules():
 
     out = [hazardval]
     for info in pkgutil.walk_packages(hazardval.__path__, "hazardval."):
-        if info.name.endswith("__main__"):
+        # hazardval.examples holds objective files: importing one registers its objective for the whole process
+        # (tests/test_own_objective.py loads and checks them, and undoes the registration).
+        if info.name.endswith("__main__") or info.name.startswith("hazardval.examples."):
             continue
         out.append(importlib.import_module(info.name))
     return out

@@ -53,19 +53,12 @@ def tail_penalty(information, failure_risk, params):
 @pytest.fixture(autouse=True)
 def restored_registry():
     """Each test's registrations are undone after it (the registry is global to the process)."""
-    objectives, loaded, modules = dict(hv.OBJECTIVES), dict(objective_files.LOADED), set(sys.modules)
-    yield
-    hv.OBJECTIVES.clear()
-    hv.OBJECTIVES.update(objectives)
-    objective_files.LOADED.clear()
-    objective_files.LOADED.update(loaded)
-    for name in set(sys.modules) - modules:
-        if name.startswith("hazardval_objective_file_"):
-            del sys.modules[name]
+    with objective_files.registry_kept():
+        yield
 
 
 def _chosen(objective_file=None, objectives=None, scheduler=None):
-    from hazardval.book.own_objective import chosen_objectives
+    from hazardval.book.own_objective_page import chosen_objectives
 
     return chosen_objectives(objective_file, objectives, scheduler)
 
@@ -249,9 +242,23 @@ def test_objectives_run_beside_a_sweep_are_bit_identical_to_one_joint_sweep(name
 # --------------------------------------------------------------------------- the built page
 @pytest.mark.slow
 def test_the_quick_books_page_shows_the_worked_examples_objectives(quick_book):
+    import html as markup
+    import re
+
     root, html = quick_book
-    page = (html / f"{NOTEBOOK}.html").read_text()
+    page = markup.unescape(re.sub(r"<[^>]+>", "", (html / f"{NOTEBOOK}.html").read_text()))  # the text read
     for label in LABELS:
         assert label in page
-    assert "hazardval reproduce --only 08_your_objective" in page
+    assert ("hazardval reproduce --only 08_your_objective -p '08_your_objective:objective_file=my.py' "
+            """-p '08_your_objective:objectives=["my_penalty(eta=3)"]'""") in page
     assert "hazardval/examples/quadratic_penalty.py" in page
+
+
+def test_the_commands_check_leaves_the_registry_as_it_was():
+    """The command checks the page's file in its own process; the objectives are the kernel's to register."""
+    from hazardval.book import reproduce
+
+    before = dict(hv.OBJECTIVES)
+    plan = reproduce.make_plan(Path(__file__).resolve().parents[1] / "notebooks", only=[NOTEBOOK])
+    assert [name for name, _ in plan.runs] == [NOTEBOOK]
+    assert hv.OBJECTIVES == before

@@ -9,6 +9,7 @@ objectives its workers would lack.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import importlib.util
 import sys
@@ -68,21 +69,26 @@ def load_objective_file(value, name="objective_file") -> tuple:
     key = str(path)
     if key in LOADED:
         return LOADED[key]
-    before = dict(OBJECTIVES)
     name_in_sys = module_name(key)
-    spec = importlib.util.spec_from_file_location(name_in_sys, path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name_in_sys] = module  # numba's cache and pickling find the score's module by name
-    try:
-        spec.loader.exec_module(module)
-    except HazardvalError as error:  # hazardval's own one line (e.g. a score numba refused): the file in front
-        sys.modules.pop(name_in_sys, None)
-        raise InputError(f"{name} {path.name}: {str(error).splitlines()[0]}") from None
-    except BaseException as error:  # noqa: BLE001 - whatever the user's code raises, said in one line
-        sys.modules.pop(name_in_sys, None)
-        first = (str(error).strip().splitlines() or [""])[0]
-        raise InputError(f"{name} {path.name} raised on import: {type(error).__name__}: {first}") from None
-    families = tuple(family for family, record in OBJECTIVES.items() if before.get(family) is not record)
+    if name_in_sys not in sys.modules:  # a file of the package (the worked example) may be imported already
+        try:
+            if name_in_sys.startswith("hazardval."):
+                importlib.import_module(name_in_sys)
+            else:
+                spec = importlib.util.spec_from_file_location(name_in_sys, path)
+                module = importlib.util.module_from_spec(spec)
+                sys.modules[name_in_sys] = module  # numba's cache and pickling find the score's module by name
+                spec.loader.exec_module(module)
+        except HazardvalError as error:  # hazardval's own one line (e.g. a score numba refused): the file in front
+            sys.modules.pop(name_in_sys, None)
+            raise InputError(f"{name} {path.name}: {str(error).splitlines()[0]}") from None
+        except BaseException as error:  # noqa: BLE001 - whatever the user's code raises, said in one line
+            sys.modules.pop(name_in_sys, None)
+            first = (str(error).strip().splitlines() or [""])[0]
+            raise InputError(f"{name} {path.name} raised on import: {type(error).__name__}: {first}") from None
+    # The file's families: those whose score it defines.
+    families = tuple(family for family, record in OBJECTIVES.items()
+                     if getattr(getattr(record.score, "py_func", None), "__module__", None) == name_in_sys)
     if not families:
         raise InputError(f"{name} {path.name} registers no objective (call hazardval.register in it)")
     LOADED[key] = families
@@ -90,7 +96,11 @@ def load_objective_file(value, name="objective_file") -> tuple:
 
 
 def module_name(path: str) -> str:
-    """The name under which the file at the resolved ``path`` is imported (in ``sys.modules``)."""
+    """The name under which the file at the resolved ``path`` is imported (in ``sys.modules``): its module's for a
+    file of the package, else one made from the path (the same in every process, as numba's cache needs)."""
+    package = Path(__file__).resolve().parents[1]
+    if Path(path).is_relative_to(package):
+        return ".".join(Path(path).relative_to(package.parent).with_suffix("").parts)
     return "hazardval_objective_file_" + hashlib.blake2b(path.encode(), digest_size=6).hexdigest()
 
 
@@ -121,3 +131,19 @@ def refuse_on_dask(labels, scheduler) -> None:
             raise InputError(f"objective {chosen.label} is registered from the file {families[chosen.family]}, "
                              f"which the dask workers of {scheduler} do not load; run it with local workers "
                              "(no scheduler)")
+
+
+@contextlib.contextmanager
+def registry_kept():
+    """Undo, on leaving, what loading objective files registered: a check that leaves no trace in the process."""
+    objectives, loaded, modules = dict(OBJECTIVES), dict(LOADED), set(sys.modules)
+    try:
+        yield
+    finally:
+        OBJECTIVES.clear()
+        OBJECTIVES.update(objectives)
+        LOADED.clear()
+        LOADED.update(loaded)
+        for name in set(sys.modules) - modules:
+            if name.startswith(("hazardval_objective_file_", "hazardval.examples.")):
+                del sys.modules[name]

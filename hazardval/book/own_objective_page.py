@@ -1,4 +1,4 @@
-"""The chapter "Bring your own objective" (``notebooks/08_your_objective.ipynb``): its checks, chart and words.
+"""The page "Bring your own objective" (``notebooks/08_your_objective.ipynb``): its checks, chart and words.
 
 :func:`chosen_objectives` loads the page's ``objective_file`` and checks its ``objectives``
 (one line naming the parameter, before any sweep; :func:`hazardval.book.parameters.check_notebook_values`
@@ -12,7 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import HazardvalError, InputError
-from ..model.objective_files import EXAMPLE, LOADED, load_objective_file, refuse_on_dask
+from ..model.objective_files import EXAMPLE, LOADED, load_objective_file, refuse_on_dask, registry_kept
 from ..model.objectives import OBJECTIVES, parse_objective
 from .charts import DEGENERATE_COLOR, _bottom_legend, _family_scale, fit_grid
 
@@ -66,8 +66,13 @@ def _module_of(path):
 
 
 def check_values(values) -> None:
-    """The page's checks of :func:`hazardval.book.parameters.check_notebook_values` (what it builds)."""
-    chosen_objectives(values.get("objective_file"), values.get("objectives"), values.get("scheduler"))
+    """The page's checks of :func:`hazardval.book.parameters.check_notebook_values` (what it builds).
+
+    What the file registers is undone afterwards: the command checks in its own process, and the
+    notebook registers the file's objectives when it loads it (:func:`chosen_objectives`).
+    """
+    with registry_kept():
+        chosen_objectives(values.get("objective_file"), values.get("objectives"), values.get("scheduler"))
 
 
 def file_name(objective_file=None) -> str:
