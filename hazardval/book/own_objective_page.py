@@ -14,7 +14,7 @@ from pathlib import Path
 from ..errors import HazardvalError, InputError
 from ..model.objective_files import EXAMPLE, LOADED, load_objective_file, refuse_on_dask, registry_kept
 from ..model.objectives import OBJECTIVES, parse_objective
-from .charts import DEGENERATE_COLOR, _bottom_legend, _family_scale, fit_grid
+from .charts import DEGENERATE_COLOR, family_scale, fit_grid
 
 #: The notebook's name.
 NOTEBOOK = "08_your_objective"
@@ -94,6 +94,12 @@ def lead_sentence(labels, objective_file=None) -> str:
             f"points are the paper's objectives of this build.")
 
 
+def intervals_sentence(*, n_boot, confidence) -> str:
+    """How the checks' intervals were computed, by their meaning and values."""
+    return (f"The checks' intervals are {float(confidence):.0%} percentile-bootstrap intervals ({int(n_boot):,} "
+            "resamples, each resampling the seeds within every scenario, the same draws for every objective).")
+
+
 def _plane(points, labels, title, subtitle):
     import altair as alt
 
@@ -108,8 +114,8 @@ def _plane(points, labels, title, subtitle):
     line = base.transform_filter("datum.frontier").mark_line(color="black", strokeDash=[6, 3], strokeWidth=1.3)
     paper = base.transform_filter("!datum.mine")
     cloud = paper.transform_filter("!datum.degenerate").mark_point(filled=True, size=50, opacity=0.6).encode(
-        x=x, y=y, color=alt.Color("family:N", scale=_family_scale(), legend=_bottom_legend(
-            "the paper's objectives", direction="vertical")), tooltip=tooltip)
+        x=x, y=y, color=alt.Color("family:N", scale=family_scale(), legend=alt.Legend(
+            title="the paper's objectives", orient="bottom", direction="vertical")), tooltip=tooltip)
     stuck = paper.transform_filter("datum.degenerate").mark_point(shape="cross", size=60, color=DEGENERATE_COLOR,
                                                                   opacity=0.6).encode(x=x, y=y, tooltip=tooltip)
     colors = alt.Scale(domain=list(labels), range=list(MARK_COLORS[:len(labels)]))
@@ -118,9 +124,8 @@ def _plane(points, labels, title, subtitle):
                                   "L-0.95,-0.31L-0.29,-0.4Z", filled=True, size=420, stroke="white",
                             strokeWidth=1.2, opacity=1).encode(
         # fill, not color: a scale of its own, apart from the families' colours
-        x=x, y=y, fill=alt.Fill("objective:N", scale=colors, legend=_bottom_legend("your objectives",
-                                                                                   direction="vertical",
-                                                                                   labelLimit=320)),
+        x=x, y=y, fill=alt.Fill("objective:N", scale=colors, legend=alt.Legend(title="your objectives", orient="bottom",
+                                                                             direction="vertical", labelLimit=320)),
         tooltip=tooltip)
     return alt.layer(line.encode(x=x, y=y, order="hazard_risk:Q"), cloud, stuck, stars).properties(
         title=alt.TitleParams(title, subtitle=subtitle))
