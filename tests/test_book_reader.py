@@ -216,5 +216,5 @@ def test_pdf_title_page_and_length(pdf_text):
     assert "When Information is Worth the Risk" in first and __version__ in first and "Commit" in first
     assert "Contents" in reader.pages[1].extract_text()
     assert "Dataset fingerprints" in text and "Settings of this build" in text
-    assert 15 <= len(reader.pages) <= 35, len(reader.pages)
+    assert 15 <= len(reader.pages) <= 40, len(reader.pages)  # eight chapters, two appendices
     print(f"PDF supplement: {len(reader.pages)} pages")

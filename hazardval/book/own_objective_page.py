@@ -94,6 +94,17 @@ def lead_sentence(labels, objective_file=None) -> str:
             f"points are the paper's objectives of this build.")
 
 
+def shown_name(label) -> str:
+    """A new objective's name in a chart: its label in words, e.g. ``quadratic penalty (η=2)``."""
+    chosen = parse_objective(label)
+    values = ", ".join(f"{GREEK.get(key, key)}={value:g}" for key, value in chosen.params)
+    return chosen.family.replace("_", " ") + (f" ({values})" if values else "")
+
+
+#: Parameter names written as the paper writes them.
+GREEK = {"alpha": "α", "beta": "β", "eta": "η", "delta": "δ"}
+
+
 def intervals_sentence(*, n_boot, confidence) -> str:
     """How the checks' intervals were computed, by their meaning and values."""
     return (f"The checks' intervals are {float(confidence):.0%} percentile-bootstrap intervals ({int(n_boot):,} "
@@ -106,6 +117,7 @@ def _plane(points, labels, title, subtitle):
     data = points.reset_index()[["objective", "name", "family", "status", "degenerate", "frontier",
                                  "entropy_reduction", "hazard_risk"]].copy()
     data["mine"] = data["objective"].isin(labels)
+    data.loc[data["mine"], "name"] = data.loc[data["mine"], "objective"].map(shown_name)
     x = alt.X("hazard_risk:Q", title="expected hazard risk (Σ R over deployments)")
     y = alt.Y("entropy_reduction:Q", title="entropy reduction (nats)")
     tooltip = [alt.Tooltip("name:N", title="objective"), alt.Tooltip("status:N"),
@@ -118,13 +130,13 @@ def _plane(points, labels, title, subtitle):
             title="the paper's objectives", orient="bottom", direction="vertical")), tooltip=tooltip)
     stuck = paper.transform_filter("datum.degenerate").mark_point(shape="cross", size=60, color=DEGENERATE_COLOR,
                                                                   opacity=0.6).encode(x=x, y=y, tooltip=tooltip)
-    colors = alt.Scale(domain=list(labels), range=list(MARK_COLORS[:len(labels)]))
+    colors = alt.Scale(domain=[shown_name(label) for label in labels], range=list(MARK_COLORS[:len(labels)]))
     mine = base.transform_filter("datum.mine")
     stars = mine.mark_point(shape="M0,-1L0.29,-0.4L0.95,-0.31L0.48,0.15L0.59,0.81L0,0.5L-0.59,0.81L-0.48,0.15"
                                   "L-0.95,-0.31L-0.29,-0.4Z", filled=True, size=420, stroke="white",
                             strokeWidth=1.2, opacity=1).encode(
         # fill, not color: a scale of its own, apart from the families' colours
-        x=x, y=y, fill=alt.Fill("objective:N", scale=colors, legend=alt.Legend(title="your objectives", orient="bottom",
+        x=x, y=y, fill=alt.Fill("name:N", scale=colors, legend=alt.Legend(title="your objectives", orient="bottom",
                                                                              direction="vertical", labelLimit=320)),
         tooltip=tooltip)
     return alt.layer(line.encode(x=x, y=y, order="hazard_risk:Q"), cloud, stuck, stars).properties(
