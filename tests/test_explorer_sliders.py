@@ -13,7 +13,6 @@ import math
 import pytest
 
 import browser  # tests/browser.py
-from conftest import REPO
 
 pytestmark = pytest.mark.slow
 
@@ -36,13 +35,9 @@ def test_the_spec_sliders_are_finite_and_hold_their_value():
     assert slider_grid(pd.Series([np.nan]))["max"] > slider_grid(pd.Series([np.nan]))["min"]
     assert snap(0.7, grid["values"]) == 0.65 and snap(9, grid["values"]) == 2.0
     # The explorer's default grid (its parameters alphas and etas): every value a position of its slider.
-    import nbformat
+    from hazardval.book.pipeline import ExplorerParameters
 
-    from hazardval.book.parameters import declared
-
-    cell = next(c.source for c in nbformat.read(f"{REPO}/notebooks/07_explorer.ipynb", as_version=4).cells
-                if "parameters" in c.metadata.get("tags", []))
-    defaults = {name: p.default for name, p in declared(cell).items()}
+    defaults = ExplorerParameters().values()
     for key, step in (("alphas", 0.05), ("etas", 0.25)):
         dense = slider_grid(pd.Series(defaults[key]))
         assert dense["step"] == step and dense["values"] == sorted(defaults[key]), (key, dense)
