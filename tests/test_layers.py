@@ -19,7 +19,8 @@ PACKAGE = Path(__file__).resolve().parents[1] / "hazardval"
 
 #: Layer of each top-level part of the package (a module's first dotted name below ``hazardval``).
 LAYERS = {"errors": 0, "model": 1, "paper": 2, "reference": 2, "__init__": 2, "experiments": 3,
-          "analysis": 4, "study": 5, "bench": 5, "book": 6, "cli": 7}
+          "analysis": 4, "study": 5, "bench": 5, "book": 6, "cli": 7,
+          "examples": 3}  # objective files a user copies: they import hazardval and register (loaded, never imported)
 
 
 def part_of(module: str) -> str:
