@@ -466,3 +466,27 @@ def test_no_pdf_keeps_the_pdf_of_the_last_build_and_its_link(tmp_path, capsys, m
     (root / "book" / "intro.md").write_text("# intro, once more\n")
     _reproduce(capsys, root, "--no-pdf")
     assert not pdf.exists() and build_record(root / "book" / "_build")["pdf"] is None
+
+
+def test_an_edit_of_the_objective_file_reruns_its_page_under_the_same_path(tmp_path, capsys, monkeypatch):
+    from hazardval.model import objective_files
+
+    fakes = Fakes(monkeypatch)
+    root = _root(tmp_path)
+    mine = tmp_path / "mine.py"
+    source = ("import hazardval\nfrom hazardval.model.objectives import nonnegative\n\n"
+              "@hazardval.register('mine_penalty', information='shannon', parameters={'eta': nonnegative})\n"
+              "def mine_penalty(information, failure_risk, params):\n"
+              "    return information - params[0] * failure_risk POWER\n")
+    mine.write_text(source.replace(" POWER", ""))
+    chosen = ["-p", f"08_your_objective:objective_file={mine}", "-p", '08_your_objective:objectives=["mine_penalty(eta=3)"]']
+    with objective_files.registry_kept():
+        _reproduce(capsys, root)
+        fakes.executed.clear()
+        _reproduce(capsys, root, *chosen)
+        assert fakes.executed == ["08_your_objective"]
+        _reproduce(capsys, root, *chosen)
+        assert fakes.executed == ["08_your_objective"]  # the same file, unchanged: up to date
+        mine.write_text(source.replace(" POWER", " ** 3"))  # a new score under the same path
+        _reproduce(capsys, root, *chosen)
+        assert fakes.executed == ["08_your_objective"] * 2

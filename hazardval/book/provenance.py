@@ -275,6 +275,19 @@ def refresh_prose(executed, source, output=None) -> bool:
     return changed
 
 
+def file_inputs(values) -> dict:
+    """``{path: content digest}`` of the files the page's file parameters name (e.g. ``objective_file``).
+
+    A page reads such a file as it reads a dataset: an edit of the file, under the same path, must
+    make the page run again.
+    """
+    from .parameters import FILE_PARAMETERS
+
+    named = [values.get(name) for name in FILE_PARAMETERS]
+    return {str(path): "sha256:" + hashlib.sha256(Path(path).read_bytes()).hexdigest()
+            for path in named if isinstance(path, str) and path and Path(path).is_file()}
+
+
 def page_key(source, values, inputs) -> str:
     """The content key of a page: what its notebook computes depends on nothing else.
 

@@ -37,8 +37,8 @@ from ..experiments.progress import NOTEBOOK_ENV
 from .parameters import Text
 from .pipeline import BOOK_CONFIG, ENGINE_PARAMETERS, PIPELINE
 from .build import publish  # build.run_build and build.finish_publish are looked up when called (tests replace them)
-from .provenance import (book_digest, dataset_identity, failed_cell, page_failure, page_key, record_key, recorded_key,
-                         refresh_prose, stale_pages)
+from .provenance import (book_digest, dataset_identity, failed_cell, file_inputs, page_failure, page_key, record_key,
+                         recorded_key, refresh_prose, stale_pages)
 
 
 #: The book's notebooks in the order they run, their ``--quick`` values and the datasets they write and read
@@ -536,6 +536,7 @@ def _run_pages(root, plan, staging, force, progress, echo):
         where = staging.copy if staging.copy.is_dir() else book_dir
         inputs = {path: dataset_identity(where / path) for path in _data(name, plan.values[name], READS)
                   if (where / path).is_file()}
+        inputs.update(file_inputs(plan.values[name]))
         key = page_key(root / "notebooks" / f"{name}.ipynb", plan.values[name], inputs)
         page = book_dir / f"{name}.ipynb"
         if ((not force or name in plan.added) and page.is_file() and recorded_key(page) == key
