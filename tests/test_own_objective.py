@@ -81,17 +81,20 @@ def test_a_missing_file_a_non_python_file_and_a_folder_are_refused_in_one_line(t
         assert line.startswith("parameter objective_file:") and path.name in line and words in line, line
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root reads any file")
-def test_an_unreadable_file_is_refused_in_one_line(tmp_path):
+def test_an_unreadable_file_is_refused_in_one_line(tmp_path, monkeypatch):
     path = tmp_path / "secret.py"
     path.write_text("x = 1\n")
-    path.chmod(0)
-    try:
-        with pytest.raises(InputError) as error:
-            _chosen(str(path))
-    finally:
-        path.chmod(0o600)
-    assert "cannot be read" in _one_line(error)
+    opened = Path.open
+
+    def refused(self, *args, **kwargs):  # root reads a file of mode 000, so the refusal is the operating system's
+        if self == path:
+            raise PermissionError(13, "Permission denied", str(self))
+        return opened(self, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "open", refused)
+    with pytest.raises(InputError) as error:
+        _chosen(str(path))
+    assert "cannot be read (Permission denied)" in _one_line(error) and "secret.py" in _one_line(error)
 
 
 def test_a_file_that_raises_on_import_is_named_with_its_exception(tmp_path):
