@@ -87,7 +87,7 @@ def lead_sentence(labels, objective_file=None) -> str:
     source = Path(EXAMPLE if objective_file is None else objective_file).expanduser().resolve()
     families = LOADED.get(str(source), ())
     origin = ("the worked example shipped with the package" if objective_file is None else "your file")
-    names = ", ".join(f"**{label}**" for label in labels)
+    names = ", ".join(f"**{shown_name(label)}** (`{label}`)" for label in labels)
     kind = "objective" if len(labels) == 1 else "objectives"
     return (f"Here: the {kind} {names}, from {origin} (`{file_name(objective_file)}`, which registers the "
             f"famil{'y' if len(families) == 1 else 'ies'} {', '.join(families)}), marked with stars; the other "
