@@ -20,6 +20,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
+import numba
 import pytest
 
 import hazardval as hv
@@ -120,6 +121,9 @@ def test_a_label_not_registered_lists_the_registered_objectives():
 
 
 def test_a_score_numba_cannot_compile_is_refused_at_registration(tmp_path):
+    if numba.config.DISABLE_JIT:
+        pytest.skip("NUMBA_DISABLE_JIT=1 compiles nothing, so no score can fail to compile here; "
+                    "the JIT-on tiers run this test")
     path = tmp_path / "typo.py"
     path.write_text("import hazardval\n\n@hazardval.register('typo_score', information='shannon')\n"
                     "def typo_score(information, failure_risk, params):\n"

@@ -86,9 +86,10 @@ def load_objective_file(value, name="objective_file") -> tuple:
             sys.modules.pop(name_in_sys, None)
             first = (str(error).strip().splitlines() or [""])[0]
             raise InputError(f"{name} {path.name} raised on import: {type(error).__name__}: {first}") from None
-    # The file's families: those whose score it defines.
+    # The file's families: those whose score it defines (a numba dispatcher's py_func; the function itself
+    # when the JIT is off).
     families = tuple(family for family, record in OBJECTIVES.items()
-                     if getattr(getattr(record.score, "py_func", None), "__module__", None) == name_in_sys)
+                     if getattr(getattr(record.score, "py_func", record.score), "__module__", None) == name_in_sys)
     if not families:
         raise InputError(f"{name} {path.name} registers no objective (call hazardval.register in it)")
     LOADED[key] = families
