@@ -781,7 +781,7 @@ def linear_penalty_modest_loss(data: ClaimData) -> Finding:
         f"{1 - pp['entropy_reduction'] / paper['entropy_reduction']:.1%} lower")
 
 
-def _regime_counts(data, means, indices):
+def regime_counts(data, means, indices):
     """Per resample: how many of ``indices`` are intermediate and conservative, non-degenerate and on the frontier."""
     s = means.index(SHANNON)
     risk = means.pooled["hazard_risk"]
@@ -805,7 +805,7 @@ def behavioral_nonlinear_regimes(data: ClaimData) -> Finding:
     """Claim 4: several nonlinear Behavioral settings are intermediate, several conservative, all on the frontier."""
     means, r = data.means1, data.regimes
     indices = means.select(nonlinear_behavioral)
-    inter, cons, _, _ = _regime_counts(data, means, indices)
+    inter, cons, _, _ = regime_counts(data, means, indices)
     return Finding(
         f"Stage 1 (pooled means): of the {len(indices)} nonlinear Behavioral settings (α ≠ 1, η > 0), ≥ 2 are on the "
         f"non-degenerate frontier with hazard risk between {r['conservative_risk_fraction']:.0%} and "

@@ -23,7 +23,7 @@ from .claims import (
     cached_own_points,
     chance_constrained,
     nonlinear_behavioral,
-    own_pooled_frontier,
+    regime_counts,
     register_claim,
     safe_ratio,
     shannon_premise,
@@ -111,9 +111,7 @@ def aggressive_regime(data: ClaimData) -> Finding:
     """Claim: several nonlinear Behavioral settings are on the Stage 1 frontier at Shannon-like hazard risk."""
     means, r = data.means1, data.regimes
     indices = means.select(nonlinear_behavioral)
-    risk = means.pooled["hazard_risk"]
-    fraction = safe_ratio(risk[:, indices], risk[:, [means.index(SHANNON)]])
-    front = own_pooled_frontier(means, indices)
+    _, _, front, fraction = regime_counts(data, means, indices)  # the frontier and risk fractions of claim 4
     count = shannon_premise(means, (front & (fraction >= r["aggressive_risk_fraction"])).sum(axis=1))
     return Finding(
         f"Stage 1 (pooled means): ≥ 2 of the {len(indices)} nonlinear Behavioral settings on the non-degenerate "
