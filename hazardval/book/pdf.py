@@ -23,7 +23,6 @@ beside the HTML pages, which link it).
 
 from __future__ import annotations
 
-import hashlib
 import json
 import re
 import shutil
@@ -32,6 +31,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from ..errors import BuildError
+from ..experiments.files import sha256_of
 from .typst_markup import blocks, escape, inline
 
 #: File name (without suffix) of the PDF.
@@ -385,11 +385,6 @@ def settings_appendix(pages: list[Path]) -> list[str]:
     return out
 
 
-def _sha256(path: Path) -> str:
-    with path.open("rb") as handle:
-        return hashlib.file_digest(handle, "sha256").hexdigest()
-
-
 def fingerprints(data_dir: Path) -> list[dict]:
     """Per dataset of the build: file, stage, sweep fingerprint, identity and the file's SHA-256 (16 hex)."""
     import xarray as xr
@@ -401,7 +396,7 @@ def fingerprints(data_dir: Path) -> list[dict]:
         with xr.open_dataset(path) as dataset:
             rows.append({"file": path.name, "stage": str(dataset.attrs.get("stage", "")),
                          "fingerprint": str(dataset.attrs.get("fingerprint", "—")),
-                         "identity": dataset_identity(dataset), "sha256": _sha256(path)[:16],
+                         "identity": dataset_identity(dataset), "sha256": sha256_of(path)[:16],
                          "commit": str(dataset.attrs.get("git_commit", ""))})
     return rows
 

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from ..experiments.schema import (ANALYSIS_ATTR, OBJECTIVE_DIM, VOLATILE_ATTRS, content_checksum, load_dataset,
                                   scenario_parameters)
+from ..experiments.files import sha256_of
 from ..experiments.stages import STAGES
 from ..model.scenario import Scenario
 
@@ -284,7 +285,7 @@ def file_inputs(values) -> dict:
     from .parameters import FILE_PARAMETERS
 
     named = [values.get(name) for name in FILE_PARAMETERS]
-    return {str(path): "sha256:" + hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    return {str(path): "sha256:" + sha256_of(path)
             for path in named if isinstance(path, str) and path and Path(path).is_file()}
 
 

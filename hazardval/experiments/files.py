@@ -10,6 +10,7 @@ and turns a full disk or another I/O error into one line (:class:`WriteError`);
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import os
 import secrets
 import stat
@@ -29,6 +30,12 @@ class LockedError(OutputError):
 
 _KINDS = {stat.S_IFREG: None, stat.S_IFLNK: "a symbolic link", stat.S_IFDIR: "a folder", stat.S_IFIFO: "a FIFO",
           stat.S_IFCHR: "a character device", stat.S_IFBLK: "a block device", stat.S_IFSOCK: "a socket"}
+
+
+def sha256_of(path) -> str:
+    """The hex SHA-256 of the file at ``path``, read in chunks."""
+    with Path(path).open("rb") as handle:
+        return hashlib.file_digest(handle, "sha256").hexdigest()
 
 
 def describe(path) -> str | None:
