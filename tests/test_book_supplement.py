@@ -89,6 +89,26 @@ def test_wide_tables_get_a_landscape_page_and_keep_8_pt():
     assert landscape and "fr" in source  # a landscape page, columns that wrap
 
 
+def test_a_narrow_column_keeps_its_longest_word_whole(tmp_path):
+    # A claims table: long criteria and a short verdict column. Shared in proportion to the longest lines
+    # alone, the verdict column was narrower than "undecidable", which Typst then hyphenated.
+    typst = pytest.importorskip("typst")
+    from pypdf import PdfReader
+
+    long = "the Behavioral family reduces hazard risk by at least 10% against Shannon in most scenarios"
+    table = {"header": [["claim", "criterion", "evidence", "verdict"]],
+             "body": [["claim 1", long, long + " (bootstrap interval, permutation p-value)", "undecidable"],
+                      ["claim 2", long, long, "holds"]]}
+    source, landscape = pdf.table_source(table)
+    assert not landscape and "auto" not in source  # the text does not fit: the columns share the width
+    document = tmp_path / "table.typ"
+    document.write_text('#set page(paper: "a4", margin: 2cm)\n#set text(lang: "en")\n#set par(justify: true)\n'
+                        + source, encoding="utf-8")
+    typst.compile(str(document), output=str(tmp_path / "table.pdf"))
+    text = PdfReader(tmp_path / "table.pdf").pages[0].extract_text()
+    assert "undecidable" in text and "holds" in text
+
+
 def test_cells_keep_their_colour_and_lines():
     cell = pdf._typst_cell({"text": "1.0 [0.9, 1.1]\npaper 1.2 · −17%", "class": "compare err-mid"})
     assert cell.startswith('table.cell(fill: rgb("#fff7bc"))[') and " \\ " in cell

@@ -108,22 +108,52 @@ def _plain_width(cell) -> int:
     return max((len(line) for line in text.split("\n")), default=0)
 
 
+#: Width of a letter of a word, in em, for a column's minimum (letters run wider than the 0.45 em of digits).
+WORD_EM = 0.56
+
+
+def _longest_word(cell) -> int:
+    """The longest run of a cell's text that cannot wrap (Typst breaks at spaces; long words also after _ = /)."""
+    text = re.sub(r"\$[^$]*\$", "xxxx", re.sub(r"[*`]", "", _cell_text(cell)[0]))
+    return max((len(word) for word in re.split(r"[\s_=/]+", text)), default=0)
+
+
+def _shares(widths, minima, capacity):
+    """Column widths (characters) in proportion to ``widths`` filling ``capacity``, none under its minimum: a
+    column whose share would cut its longest word gets that word's width, the others share the rest."""
+    fixed = {}
+    while True:
+        free = [k for k in range(len(widths)) if k not in fixed]
+        room = capacity - sum(fixed.values())
+        total = sum(widths[k] for k in free) or 1
+        short = [k for k in free if widths[k] * room / total < minima[k]]
+        if not short or len(short) == len(free):
+            break
+        fixed.update({k: minima[k] for k in short})
+    if not fixed:
+        return widths  # the text's own proportions
+    return [round(fixed[k], 1) if k in fixed else round(widths[k] * room / total, 1) for k in range(len(widths))]
+
+
 def table_source(item) -> tuple[str, bool]:
     """A table item as Typst: ``(source, landscape)``.
 
     Columns get widths from their longest line; a table of more than :data:`WIDE_COLUMNS`
-    columns whose text does not fit the portrait text width gets a landscape page.
+    columns whose text does not fit the portrait text width gets a landscape page. When the
+    text does not fit, the columns share the width in proportion to their longest lines, but
+    none narrower than its longest word (a verdict such as "undecidable" is never hyphenated).
     Body text is 8 pt in tables of 6 columns or more, else 9 pt.
     """
     header, body = item.get("header") or [], item.get("body") or []
     columns = sum(_cell_text(c)[1] for c in header[0]) if header else max((len(r) for r in body), default=1)
-    widths = [1] * columns
+    widths, minima = [1] * columns, [1] * columns
     for row in body:
         at = 0
         for cell in row:
             span = _cell_text(cell)[1]
             if span == 1 and at < columns:
                 widths[at] = max(widths[at], min(_plain_width(cell), 60))
+                minima[at] = max(minima[at], _longest_word(cell) * WORD_EM / 0.45)
             at += span
     for row in header:  # a header wraps between its words, never inside one (bold: a little wider)
         at = 0
@@ -132,6 +162,7 @@ def table_source(item) -> tuple[str, bool]:
             if span == 1 and at < columns:
                 words = str(text).replace("\n", " ").split()
                 widths[at] = max(widths[at], max((len(w) for w in words), default=0) + 3)
+                minima[at] = max(minima[at], (max((len(w) for w in words), default=0) + 1) * WORD_EM / 0.45)
             at += span
     from .directives import many_short_columns
 
@@ -142,7 +173,10 @@ def table_source(item) -> tuple[str, bool]:
     estimate = sum(widths) * size * 0.45 + columns * 6  # points, at about 0.45 em per character (digits)
     landscape = columns >= WIDE_COLUMNS and estimate > 480 and not grid
     fits = estimate <= (760 if landscape else 480)
-    spec = ", ".join("auto" if fits else f"{max(w, 4)}fr" for w in widths)
+    if not fits and not grid:  # the characters that fit beside the cells' insets, at about 0.45 em each
+        capacity = ((760 if landscape else 480) - columns * 6) / (size * 0.45)
+        widths = _shares([max(w, 4) for w in widths], minima, capacity)
+    spec = ", ".join("auto" if fits else f"{max(w, 4):g}fr" for w in widths)
     align = item.get("align") or []
     aligns = ", ".join({"right": "right", "center": "center"}.get(a, "left") for a in align) if align else ""
     lines = [f"#text(size: {size}pt, table(columns: ({spec},)" + (f", align: ({aligns},)" if aligns else ""),

@@ -17,6 +17,9 @@
 #show heading.where(level: 2): it => { v(0.3em); text(size: 11.5pt, it); v(0.1em) }
 #show raw: set text(size: 0.9em)
 #set table(stroke: 0.4pt + luma(170), inset: (x: 3pt, y: 2.5pt))
+// Cells wrap between words, ragged: justified narrow columns spread a cell's words apart and hyphenate them.
+#show table: set par(justify: false)
+#show table: set text(hyphenate: false)
 
 // A figure: its static image at the width hazardval.book.pdf.figure_size gives (one scale for
 // every figure, so that their text prints alike), the number and caption below; never split.
