@@ -385,27 +385,6 @@ def claims_matrix(settings: dict, **options) -> pd.DataFrame:
     return table
 
 
-def _tally(verdicts):
-    return (f"holding {sum(v is True for v in verdicts)}, not holding {sum(v is False for v in verdicts)}, "
-            f"undecidable {sum(v is None for v in verdicts)}")
-
-
-def matrix_summary(matrix: pd.DataFrame) -> str:
-    """What :func:`claims_matrix` shows, in sentences computed from it."""
-    holds = matrix.attrs["holds"]
-    first = next(iter(holds))
-    verdicts = holds[first]
-    lines = [f"Under {first}, of {len(verdicts)} claims: {_tally(verdicts)}."]
-    broken = [str(number) for number, ok in matrix["controls fail"].items() if not ok]
-    lines.append("Every claim fails, is undecidable or has its premise absent under each negative control it names."
-                 if not broken else
-                 f"Claims {', '.join(broken)} still hold under a negative control they name.")
-    for title, values in holds.items():
-        if title != first:
-            lines.append(f"Under {title}: {_tally(values)}.")
-    return " ".join(lines)
-
-
 def differences_markdown(records) -> str:
     """The claims that do not hold (or are undecidable) on these datasets, with our numbers, as Markdown.
 

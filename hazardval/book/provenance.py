@@ -72,27 +72,6 @@ def sweep_settings(dataset) -> dict:
     return out
 
 
-def settings_sentence(dataset) -> str:
-    """One sentence saying how a stage dataset's settings differ from its stage's, read from
-    the dataset itself (what the page shows, whatever parameters were asked for)."""
-    dataset = _load(dataset)
-    name = dataset.attrs.get("stage")
-    label = {"stage1": "Stage 1", "stage2": "Stage 2"}.get(name, "This sweep")
-    settings = sweep_settings(dataset)
-    if not settings:
-        return f"{label} at the paper's settings (with our defaults for those it leaves unstated)."
-    parts = []
-    for key, value in settings.items():
-        if key == "objectives":
-            ours, stage = [str(v) for v in value], list(STAGES[name].objectives)
-            added, kept = [v for v in ours if v not in stage], [v for v in ours if v in stage]
-            text = f"objectives: {len(kept)} of the paper's {len(stage)}"
-            parts.append(text + (f", plus {', '.join(added)}" if added else ""))
-        else:
-            parts.append(f"{key} = {_shown(value)}")
-    return f"{label} with settings other than the paper's: {'; '.join(parts)}."
-
-
 def analysis_settings(dataset) -> dict:
     """The analysis parameters a stage notebook recorded with its dataset (or {})."""
     text = _load(dataset).attrs.get(ANALYSIS_ATTR)
