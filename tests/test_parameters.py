@@ -17,7 +17,8 @@ import pytest
 from hazardval.book import parameters as P
 from hazardval.book import reproduce as rp
 from hazardval.cli import main
-from hazardval.errors import HazardvalError, shown
+from hazardval.book.pipeline import ReportParameters
+from hazardval.errors import HazardvalError, InputError, shown
 
 import sweep_helpers as H
 
@@ -110,6 +111,9 @@ def test_a_page_is_checked_when_made_and_names_its_notebook():
     ("03_stage1:data_dir=/tmp", ["data_dir must be a folder inside book/"]),
     ("01_theory:grid_size=30000", ["grid_size=30000", "use a smaller grid"]),
     ("02_case_study:seeds=-2", ["parameter seeds must be at least 0"]),
+    # seeds the report's control sweeps and the calibration's robustness sweeps refuse (they failed in a cell)
+    ("05_reproduction_report:stage2_seeds=1", ["parameter stage2_seeds must be an integer >= 2; got 1"]),
+    ("06_calibration:robustness_seeds_stage1=1", ["parameter robustness_seeds_stage1 must be at least 2; got 1"]),
 ])
 def test_bad_values_fail_in_the_parent_before_any_kernel(tmp_path, capsys, monkeypatch, item, words):
     def no_kernel(*args, **kwargs):
@@ -130,6 +134,18 @@ def test_bad_values_fail_in_the_parent_before_any_kernel(tmp_path, capsys, monke
     assert "YAML" not in line
     assert sorted(p.name for p in root.iterdir()) == ["_config.yml", "book", "notebooks"]
     assert list((root / "book").iterdir()) == []
+
+
+def test_the_seed_counts_a_page_refuses_are_those_its_sweeps_refuse():
+    # The page's rule is the functions' own: one seed fails in them (deep in a cell, before the check).
+    from hazardval.study.controls import control_sweeps
+    from hazardval.study.robustness import design_verdicts
+
+    with pytest.raises(InputError, match="seeds_stage2 must be an integer >= 2"):
+        control_sweeps(2, 1)
+    with pytest.raises(InputError, match="seeds_stage1 must be an integer >= 2"):
+        design_verdicts(None, seeds_stage1=1, engine=None)
+    assert ReportParameters(stage1_seeds=2, stage2_seeds=2).stage2_seeds == 2
 
 
 def test_the_same_values_pass_through_typed(tmp_path):

@@ -197,6 +197,10 @@ def test_a_failed_build_leaves_the_previous_html(tmp_path):
 # --------------------------------------------------------------------------- real notebooks
 TINY = ["-p", "03_stage1:seeds=1", "-p", "03_stage1:workers=1", "-p", "03_stage1:n_boot=50",
         "-p", "04_stage2:seeds=1", "-p", "04_stage2:workers=1", "-p", "04_stage2:n_boot=60"]
+#: The report at its smallest (its control sweeps and null model), then the pages these tests do not read
+#: (the explorer and the own-objective chapter, readers of the stages) left out: they would only add minutes.
+SMALL_REPORT = ["-p", "05_reproduction_report:stage1_seeds=2", "-p", "05_reproduction_report:stage2_seeds=2",
+                "-p", "05_reproduction_report:relabelings=19", "--skip", "07_explorer", "--skip", "08_your_objective"]
 
 
 def _text(notebook_path):
@@ -210,7 +214,8 @@ def test_rerunning_stage2_reruns_the_report_and_every_page_states_its_data(tmp_p
     root = _mini_root(tmp_path)
     book = root / "book"
     status, _, err = _invoke(capsys, "reproduce", "--root", str(root), "--no-build", "--no-progress",
-                             "--only", "03_stage1", "--only", "04_stage2", "--only", "05_reproduction_report", *TINY)
+                             "--only", "03_stage1", "--only", "04_stage2", "--only", "05_reproduction_report", *TINY,
+                             *SMALL_REPORT)
     assert status == 0, err
     report = _text(book / "05_reproduction_report.ipynb")
     # The report reads what each stage recorded: the bootstrap of each (50 and 60 resamples).
@@ -220,7 +225,7 @@ def test_rerunning_stage2_reruns_the_report_and_every_page_states_its_data(tmp_p
     # Stage 2 alone, with another horizon: the report is rerun with it and says so per stage.
     status, out, err = _invoke(capsys, "reproduce", "--root", str(root), "--no-build", "--no-progress",
                                "--only", "04_stage2", "-p", "04_stage2:seeds=1", "-p", "04_stage2:workers=1",
-                               "-p", '04_stage2:scenario={"horizon": 3}')
+                               "-p", '04_stage2:scenario={"horizon": 3}', *SMALL_REPORT[-4:])
     assert status == 0, err
     assert "also running 05_reproduction_report: it reads data/stage2.nc" in out
     report = _text(book / "05_reproduction_report.ipynb")

@@ -47,9 +47,13 @@ def test_the_page_answers_each_common_question_with_one_command():
         assert " --only " in command and " -p " in command
 
 
+#: The readers of the stages that no command here checks, left out of each run (they would add half a minute each).
+NOT_CHECKED = ["--skip", "07_explorer", "--skip", "08_your_objective"]
+
+
 def _reproduce(capsys, root, argv):
     with pytest.raises(SystemExit) as done:
-        main(argv[1:] + ["--root", str(root), "--quick", "--no-build", "--no-progress"])
+        main(argv[1:] + ["--root", str(root), "--quick", "--no-build", "--no-progress", *NOT_CHECKED])
     captured = capsys.readouterr()
     assert done.value.code == 0, captured.err
     return captured.out
@@ -69,12 +73,13 @@ def quick_book(tmp_path_factory):
     shutil.copy2(REPO / "_config.yml", root / "_config.yml")
     with pytest.raises(SystemExit) as done:
         main(["reproduce", "--root", str(root), "--quick", "--no-build", "--no-progress", "--only", "03_stage1",
-              "--only", "04_stage2", "--only", "05_reproduction_report"])
+              "--only", "04_stage2", "--only", "05_reproduction_report", *NOT_CHECKED])
     assert done.value.code == 0
     return root
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("rerun_page")  # one worker builds this module's book once
 @pytest.mark.parametrize("word", list(SAYS))
 def test_each_command_of_the_page_works_and_its_page_says_so(quick_book, capsys, word):
     question, command = next((q, c) for q, c in question_commands().items() if word in q)
@@ -92,6 +97,7 @@ def test_each_command_of_the_page_works_and_its_page_says_so(quick_book, capsys,
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("rerun_page")
 def test_a_misspelt_plain_papermill_run_cannot_reach_the_built_book(quick_book, capsys):
     book = quick_book / "book"
     good = (book / "03_stage1.ipynb").read_bytes()

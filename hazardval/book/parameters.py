@@ -206,8 +206,10 @@ def _at_least(low):
 RANGE_CHECKS = {
     **dict.fromkeys(("seeds", "workers", "n_boot", "top_k", "concept_deployments", "deployments", "budget", "batch",
                      "validate", "stage1_seeds", "stage2_seeds", "case_seeds", "effects_seeds", "delta_seeds",
-                     "robustness_settings", "robustness_seeds_stage1", "robustness_seeds_stage2", "relabelings"),
+                     "robustness_settings", "relabelings"),
                     _at_least(1)),
+    # the robustness sweeps' claims resample seeds within a scenario (hazardval.study.robustness.design_verdicts)
+    **dict.fromkeys(("robustness_seeds_stage1", "robustness_seeds_stage2"), _at_least(2)),
     **dict.fromkeys(("show_candidates", "concept_seeds", "min_shannon_observations", "sampler_seed",
                      "min_behavioral_observations"), _at_least(0)),
     "prelec_points": _at_least(2),

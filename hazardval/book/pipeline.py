@@ -137,8 +137,14 @@ class Stage2Parameters(SweepParameters, notebook="04_stage2", stage="stage2"):
     """Stage 2: the sweep parameters, no more."""
 
 
+def _check_report(values):
+    from ..study.controls import check_control_seeds  # the control sweeps' own rule, named by the page's parameters
+
+    check_control_seeds(values["stage1_seeds"], values["stage2_seeds"], names=("parameter stage1_seeds", "parameter stage2_seeds"))
+
+
 @dataclass(frozen=True)
-class ReportParameters(Page, notebook="05_reproduction_report"):
+class ReportParameters(Page, notebook="05_reproduction_report", builds=_check_report):
     data_dir: str = "data"  # folder holding stage1.nc and stage2.nc (relative to the book folder)
     # (The bootstrap, degeneracy and regime settings are read from what the Stage 1 and Stage 2
     # notebooks recorded in their datasets.)

@@ -18,6 +18,12 @@ from ..model.validation import check_int
 DEFAULTS_COLUMN = "our defaults"
 
 
+def check_control_seeds(seeds_stage1, seeds_stage2, *, names=("seeds_stage1", "seeds_stage2")) -> tuple:
+    """The seeds of the control sweeps, each at least 2 (the claims' bootstrap resamples seeds within a
+    scenario); ``names`` are the parameters the one-line error names."""
+    return tuple(check_int(name, value, low=2) for name, value in zip(names, (seeds_stage1, seeds_stage2)))
+
+
 def control_sweeps(seeds_stage1=10, seeds_stage2=5, *, controls=None, defaults=True, workers=None,
                    progress=False) -> dict:
     """Stage 1 and Stage 2 sweeps under our defaults and under each negative control.
@@ -39,8 +45,7 @@ def control_sweeps(seeds_stage1=10, seeds_stage2=5, *, controls=None, defaults=T
     dict
         ``{setting: (stage1, stage2)}``: :data:`DEFAULTS_COLUMN` first, then each control's key.
     """
-    seeds = {"stage1": check_int("seeds_stage1", seeds_stage1, low=2),
-             "stage2": check_int("seeds_stage2", seeds_stage2, low=2)}
+    seeds = dict(zip(("stage1", "stage2"), check_control_seeds(seeds_stage1, seeds_stage2)))
     keys = list(CONTROLS) if controls is None else list(controls)
     unknown = [k for k in keys if k not in CONTROLS]
     if unknown:
