@@ -114,6 +114,26 @@ def test_a_page_is_checked_when_made_and_names_its_notebook():
     # seeds the report's control sweeps and the calibration's robustness sweeps refuse (they failed in a cell)
     ("05_reproduction_report:stage2_seeds=1", ["parameter stage2_seeds must be an integer >= 2; got 1"]),
     ("06_calibration:robustness_seeds_stage1=1", ["parameter robustness_seeds_stage1 must be at least 2; got 1"]),
+    # each value below passed the check and then failed in a cell (a probe of every page's edge values)
+    ("05_reproduction_report:high_fraction=2", ["high_fraction must be in [0.0, 1.0]; got 2.0"]),
+    ("05_reproduction_report:min_reduction=-1", ["min_reduction must be in [0.0, 1.0]; got -1.0"]),
+    ("01_theory:prelec_alphas=[0]", ["prelec_alphas[0] must be in (0.0, inf); got 0.0"]),
+    ("01_theory:alpha_min=0", ["alpha_min must be in (0.0, inf); got 0.0"]),
+    ("01_theory:alpha_max=0.1", ["alpha_max must be in [0.2, inf); got 0.1"]),
+    ("01_theory:eta_max=0", ["eta_max must be in (0.0, inf); got 0.0"]),
+    ("01_theory:eta_min=9", ["eta_max must be in [9.0, inf); got 8.0"]),
+    ("01_theory:frontier_alphas=[0]", ["frontier_alphas[0] must be in (0.0, inf)"]),
+    ("01_theory:frontier_etas=[-1]", ["frontier_etas[0] must be in [0.0, inf); got -1.0"]),
+    ("01_theory:concept_deployments=41", ["concept_deployments must be an integer <= 40; got 41"]),
+    ("02_case_study:shannon_causes=foo", ["shannon_causes must hold causes among hazard, malfunction, both"]),
+    ("02_case_study:sources=foo", ["objective must be one of", "got 'foo'"]),
+    ("03_stage1:conservative_risk_fraction=0.95", ["conservative_risk_fraction must be in (0, "
+                                                   "aggressive_risk_fraction); got 0.95"]),
+    ("03_stage1:objectives=behavioral(alpha=0.8,eta=2),risk_penalized(eta=2)",
+     ["objectives must include the risk reference of Fig. 5(b), shannon or behavioral(alpha=1,eta=0)"]),
+    ("03_stage1:objectives=shannon,risk_penalized(eta=2)",
+     ["objectives must include a Behavioral objective with beta = 1"]),
+    ("06_calibration:budget=1", ["validate must be an integer <= 1; got 16"]),
 ])
 def test_bad_values_fail_in_the_parent_before_any_kernel(tmp_path, capsys, monkeypatch, item, words):
     def no_kernel(*args, **kwargs):

@@ -67,6 +67,17 @@ def test_concept_decision_plans_with_the_scenario_readings():
         assert p.cells[0] == found["start"] and "stay" not in p.actions
 
 
+def test_a_deployment_count_is_the_first_deployments():
+    # The theory page's concept_deployments is a count: the first N deployments (every value failed before).
+    scenario = hv.Scenario(grid_size=9, deployments=6)
+    by_count = casestudy.find_concept_decision(scenario, METHODS[:2], [0], deployments=3)
+    by_index = casestudy.find_concept_decision(scenario, METHODS[:2], [0], deployments=[0, 1, 2])
+    assert (by_count["seed"], by_count["deployment"], by_count["searched"]) == \
+        (by_index["seed"], by_index["deployment"], by_index["searched"]) and by_count["searched"] == 3
+    with pytest.raises(hv.InputError, match="deployments must be an integer <= 6; got 7"):
+        casestudy.find_concept_decision(scenario, METHODS[:2], [0], deployments=7)
+
+
 def test_top_paths_are_sorted_and_distinct(decision):
     _, _, table = decision
     top = theory.top_paths(table, 3)

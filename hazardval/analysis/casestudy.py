@@ -54,10 +54,13 @@ def _labels(name, values):
     return values
 
 
-def _deployments(scenario, deployments):
+def check_deployments(scenario, deployments, name="deployments") -> list:
+    """All of the scenario's deployments (None), the first ``N`` (a count), or the ones given (their indices)."""
     if deployments is None:
         return list(range(scenario.deployments))
-    return _ints("deployments", deployments, low=0, high=scenario.deployments - 1)
+    if isinstance(deployments, (int, np.integer)) and not isinstance(deployments, bool):
+        return list(range(check_int(name, deployments, low=1, high=scenario.deployments)))
+    return _ints(name, deployments, low=0, high=scenario.deployments - 1)
 
 
 def _plan(scenario, belief, lethality, start, chosen):
@@ -102,8 +105,8 @@ def find_concept_decision(scenario: Scenario, objectives, seeds, *, source="shan
     seeds : sequence of int
     source : str or Objective, default ``"shannon"``
         The objective whose runs provide the beliefs.
-    deployments : sequence of int, optional
-        Deployments to consider (default all).
+    deployments : int or sequence of int, optional
+        Deployments to consider: the first ``N`` (a count) or their indices (default all).
 
     Returns
     -------
@@ -116,7 +119,7 @@ def find_concept_decision(scenario: Scenario, objectives, seeds, *, source="shan
     objectives = [parse_objective(m) for m in _labels("objectives", objectives)]
     source = parse_objective(source)
     seeds = _ints("seeds", seeds, low=0)
-    deployments = _deployments(scenario, deployments)
+    deployments = check_deployments(scenario, deployments)
     best, searched = _most_distinct(scenario, objectives, source, seeds, deployments)
     if best is None:
         raise CaseStudyNotFound("find_concept_decision: no seeds or deployments to search")
@@ -147,7 +150,7 @@ def _search(scenario, shannon_objective, behavioral_objective, seeds, sources, d
     seeds = _ints("seeds", seeds, low=0)
     sources = [parse_objective({"shannon": shannon_objective, "behavioral": behavioral_objective}.get(s, s))
                for s in _labels("sources", sources)]
-    deployments = _deployments(scenario, deployments)
+    deployments = check_deployments(scenario, deployments)
     rows, decisions = [], {}
     for seed in seeds:
         for source in sources:
@@ -291,6 +294,32 @@ def _failure_cell(positions, outcome):
     return int(positions[outcome["steps"]])
 
 
+def case_search_criteria(scenario, shannon_objective, behavioral_objective, seeds, *, sources=("shannon",),
+                         deployments=None, max_shannon_fraction=0.25, min_shannon_observations=0,
+                         shannon_causes=("hazard", "both"), min_behavioral_observations=None) -> dict:
+    """The arguments of :func:`find_case_study`, checked (before any run: the case-study page checks its
+    parameters with it), in its order; ``sources`` parsed into objectives."""
+    scenario = check_scenario(scenario)
+    shannon_objective = parse_objective(shannon_objective)
+    behavioral_objective = parse_objective(behavioral_objective)
+    shannon_causes = _labels("shannon_causes", shannon_causes)
+    for cause in shannon_causes:
+        if cause not in FAILURE_CAUSES:
+            raise InputError(f"shannon_causes must hold causes among {', '.join(FAILURE_CAUSES)}; got {cause!r}")
+    if min_behavioral_observations is None:
+        min_behavioral_observations = max(1, scenario.horizon - 1)
+    named = {"shannon": shannon_objective, "behavioral": behavioral_objective}
+    return {"scenario": scenario, "shannon_objective": shannon_objective,
+            "behavioral_objective": behavioral_objective, "seeds": _ints("seeds", seeds, low=0),
+            "sources": [parse_objective(named.get(s, s)) for s in _labels("sources", sources)],
+            "deployments": check_deployments(scenario, deployments),
+            "max_shannon_fraction": check_real("max_shannon_fraction", max_shannon_fraction, low=0.0, high=1.0),
+            "min_shannon_observations": check_int("min_shannon_observations", min_shannon_observations, low=0),
+            "shannon_causes": shannon_causes,
+            "min_behavioral_observations": check_int("min_behavioral_observations", min_behavioral_observations,
+                                                     low=0)}
+
+
 def find_case_study(scenario: Scenario, shannon_objective, behavioral_objective, seeds, *, sources=("shannon",),
                     deployments=None, max_shannon_fraction=0.25, min_shannon_observations=0,
                     shannon_causes=("hazard", "both"), min_behavioral_observations=None):
@@ -333,21 +362,12 @@ def find_case_study(scenario: Scenario, shannon_objective, behavioral_objective,
     CaseStudyNotFound
         No decision qualifies; the message says what was searched and how close it came.
     """
-    scenario = check_scenario(scenario)
-    shannon_objective = parse_objective(shannon_objective)
-    behavioral_objective = parse_objective(behavioral_objective)
-    seeds = _ints("seeds", seeds, low=0)
-    max_shannon_fraction = check_real("max_shannon_fraction", max_shannon_fraction, low=0.0, high=1.0)
-    min_shannon_observations = check_int("min_shannon_observations", min_shannon_observations, low=0)
-    shannon_causes = _labels("shannon_causes", shannon_causes)
-    for cause in shannon_causes:
-        if cause not in FAILURE_CAUSES:
-            raise InputError(f"shannon_causes must hold causes among {', '.join(FAILURE_CAUSES)}; got {cause!r}")
-    if min_behavioral_observations is None:
-        min_behavioral_observations = max(1, scenario.horizon - 1)
-    min_behavioral_observations = check_int("min_behavioral_observations", min_behavioral_observations, low=0)
-    sources = _labels("sources", sources)
-    deployments = _deployments(scenario, deployments)
+    criteria = case_search_criteria(
+        scenario, shannon_objective, behavioral_objective, seeds, sources=sources, deployments=deployments,
+        max_shannon_fraction=max_shannon_fraction, min_shannon_observations=min_shannon_observations,
+        shannon_causes=shannon_causes, min_behavioral_observations=min_behavioral_observations)
+    (scenario, shannon_objective, behavioral_objective, seeds, sources, deployments, max_shannon_fraction,
+     min_shannon_observations, shannon_causes, min_behavioral_observations) = criteria.values()
     table, decisions = _search(scenario, shannon_objective, behavioral_objective, seeds, sources, deployments)
     if table.empty:
         raise CaseStudyNotFound("find_case_study: no seeds or deployments to search")

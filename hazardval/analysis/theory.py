@@ -114,8 +114,36 @@ def _reals(name, values, *, low=None, low_open=False):
                                  low_open=low_open), dtype=np.float64)
 
 
-def _alphas(values, name="alphas"):
+def check_alphas(values, name="alphas") -> np.ndarray:
+    """Prelec exponents: one number or a non-empty sequence, each in (0, inf)."""
     return _reals(name, values, low=0.0, low_open=True)
+
+
+def check_etas(values, name="etas") -> np.ndarray:
+    """Risk sensitivities: one number or a non-empty sequence, each in [0, inf)."""
+    return _reals(name, values, low=0.0)
+
+
+def alpha_eta_grid(alpha_min, alpha_max, alpha_step, eta_min, eta_max, eta_step) -> tuple:
+    """The alpha x eta grid of the preference map and the switching curve, ends included.
+
+    Checked by the rules of :func:`select_pair` and :func:`preference_grid`, which read it:
+    ``0 < alpha_min <= alpha_max``, ``0 <= eta_min <= eta_max``, ``eta_max > 0``, steps > 0.
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        The alphas and the etas (rounded to 10 decimals, so that 0.1 + 0.2 is 0.3).
+    """
+    alpha_min = check_real("alpha_min", alpha_min, low=0.0, low_open=True)
+    alpha_max = check_real("alpha_max", alpha_max, low=alpha_min)
+    eta_min = check_real("eta_min", eta_min, low=0.0)
+    eta_max = check_real("eta_max", eta_max, low=eta_min, low_open=eta_min == 0.0)
+    alpha_step = check_real("alpha_step", alpha_step, low=0.0, low_open=True)
+    eta_step = check_real("eta_step", eta_step, low=0.0, low_open=True)
+    alphas = np.round(np.arange(alpha_min, alpha_max + alpha_step / 2, alpha_step), 10)
+    etas = np.round(np.arange(eta_min, eta_max + eta_step / 2, eta_step), 10)
+    return check_alphas(alphas), check_etas(etas)
 
 
 def rank_paths(belief, lethality, start, objectives, *, horizon=5, connectivity=4, p_tp=0.9, p_fp=0.05):
@@ -227,7 +255,7 @@ def prelec_curves(alphas, *, beta=1.0, points=201):
     """
     import pandas as pd
 
-    alphas = _alphas(alphas)
+    alphas = check_alphas(alphas)
     beta = check_real("beta", beta, low=0.0, low_open=True)
     points = check_int("points", points, low=2)
     p = np.linspace(0.0, 1.0, points)
@@ -270,7 +298,7 @@ def pair_values(belief, lethality, cells1, cells2, alphas, *, beta=1.0, p_tp=0.9
     """
     import pandas as pd
 
-    alphas = _alphas(alphas)
+    alphas = check_alphas(alphas)
     beta = check_real("beta", beta, low=0.0, low_open=True)
     belief = np.asarray(belief, dtype=np.float64)
     cells = [np.unique(np.asarray(c, dtype=np.int64)) for c in (cells1, cells2)]
@@ -304,10 +332,10 @@ def preference_grid(belief, lethality, cells1, cells2, alphas, etas, *, beta=1.0
     """
     import xarray as xr
 
-    etas = _reals("etas", etas, low=0.0)
+    etas = check_etas(etas)
     if terms is None:
         terms = pair_values(belief, lethality, cells1, cells2, alphas, beta=beta, p_tp=p_tp, p_fp=p_fp)
-    elif not np.array_equal(terms["alpha"].to_numpy(dtype=np.float64), _alphas(alphas)):
+    elif not np.array_equal(terms["alpha"].to_numpy(dtype=np.float64), check_alphas(alphas)):
         raise InputError("terms must be the pair_values table of these alphas (its alpha column differs)")
     values = terms["dB"].to_numpy()[:, None] - etas[None, :] * terms["dW"].to_numpy()[:, None]
     return xr.DataArray(values, dims=("alpha", "eta"),
@@ -388,7 +416,7 @@ def select_pair(belief, lethality, table, alphas, *, beta=1.0, p_tp=None, p_fp=N
         ``path1``, ``path2`` (row ids), ``cells1``, ``cells2``, ``inside`` (count of
         alphas), ``nonmonotone`` (bool), ``spread``.
     """
-    alphas = _alphas(alphas)
+    alphas = check_alphas(alphas)
     beta = check_real("beta", beta, low=0.0, low_open=True)
     eta_max = check_real("eta_max", eta_max, low=0.0, low_open=True)
     for column in ("path", "cells", "sequence_rank", "failure_risk", information):
@@ -519,7 +547,7 @@ def supporting_lines(points, etas):
     """
     import pandas as pd
 
-    etas = _reals("etas", etas, low=0.0)
+    etas = check_etas(etas)
     if len(points) == 0:
         raise InputError("points must not be empty")
     rows = []
@@ -547,8 +575,8 @@ def transformed_set(belief, lethality, start, alphas, etas, *, beta=1.0, horizon
     """
     import pandas as pd
 
-    alphas = _alphas(alphas)
-    etas = _reals("etas", etas, low=0.0)
+    alphas = check_alphas(alphas)
+    etas = check_etas(etas)
     beta = check_real("beta", beta, low=0.0, low_open=True)
     table = candidate_paths(belief, lethality, start, horizon=horizon, connectivity=connectivity, p_tp=p_tp,
                             p_fp=p_fp, behavioral=[(alpha, beta) for alpha in alphas])

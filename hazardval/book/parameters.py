@@ -34,8 +34,6 @@ from ..experiments.profiles import PROFILES, book_profile
 from ..experiments.stages import STAGES
 from ..experiments.stages import stage as stage_of
 from ..experiments.sweep import check_sweep
-from ..model.objectives import parse_objective
-from ..model.scenario import Scenario
 from ..model.validation import parse_number
 
 
@@ -322,23 +320,6 @@ def stage_arguments(page) -> dict:
     return out
 
 
-def check_world(values):
-    """Check what a page that runs one scenario (theory, case study) builds from its ``values``: the scenario,
-    its objectives and their cost."""
-    settings = dict(grid_size=values["grid_size"], structure=values["structure"], density=values["density"],
-                    lethality=values["lethality"], horizon=values["horizon"], deployments=values["deployments"],
-                    **values.get("scenario_options", {}))
-    cost.check_grid(settings["grid_size"], 1, None)  # before the scenario allocates its maps
-    scenario = Scenario(**settings)
-    cost.check_world_weights(scenario)
-    n_seeds = len(values.get("seeds") or values.get("concept_seeds") or [0])
-    labels = [m for key in ("objectives", "shannon_objective", "behavioral_objective", "source_objective")
-              if key in values for m in (values[key] if isinstance(values[key], list) else [values[key]])]
-    for label in labels:
-        parse_objective(label)
-    cost.check(cost.estimate([scenario], max(len(labels), 1), n_seeds), None)
-
-
 # --------------------------------------------------------------------------- the parameter objects
 class Text(str):
     """A parameter value as typed on the command line (parsed by the declared type)."""
@@ -353,8 +334,8 @@ class Page:
     """A notebook's parameters, checked when made (the base of the classes of :mod:`hazardval.book.pipeline`).
 
     Class keywords: ``notebook`` (its name); for a sweep notebook, ``stage`` (the stage it runs, whose sweep is
-    made and checked); else ``builds``, a function that checks what the notebook builds from its values (e.g.
-    :func:`check_world`), inherited by subclasses.
+    made and checked); ``builds``, a function of the page that checks what the notebook builds from its values
+    by the rules of the functions it calls (:mod:`hazardval.book.page_checks`), inherited by subclasses.
 
     Attributes
     ----------
@@ -397,8 +378,8 @@ class Page:
                 # the sweep, checked once: the notebook runs it (hazardval.experiments.run_stage) as it is
                 object.__setattr__(self, "sweep", check_sweep(sweep, workers=self.workers, scheduler=self.scheduler,
                                                               limits=self.limits or None))
-            elif self.builds is not None:
-                self.builds(self.values())
+            if self.builds is not None:
+                self.builds(self)
         except cost.LimitError as error:  # the remedy is data: said here in the caller's form
             fix = "" if not hasattr(self, "limits") else (
                 f"; or raise the limit with -p {self.notebook}:limits={{\"{error.limit}\": \"{error.needed}\"}}")

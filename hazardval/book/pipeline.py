@@ -22,7 +22,8 @@ import copy
 from dataclasses import dataclass, field
 from typing import Optional
 
-from .parameters import Page, check_world
+from . import page_checks
+from .parameters import Page
 
 
 def _(value):
@@ -31,7 +32,7 @@ def _(value):
 
 
 @dataclass(frozen=True)
-class WorldParameters(Page, builds=check_world):
+class WorldParameters(Page, builds=page_checks.world):
     """The parameters of a notebook that runs one scenario (the theory and the case study)."""
 
     grid_size: int = 15
@@ -44,7 +45,7 @@ class WorldParameters(Page, builds=check_world):
 
 
 @dataclass(frozen=True)
-class TheoryParameters(WorldParameters, notebook="01_theory"):
+class TheoryParameters(WorldParameters, notebook="01_theory", builds=page_checks.theory):
     # The world and run providing the belief are those above (our defaults unless changed)
     source_objective: str = "shannon"          # whose run provides the belief
     concept_seeds: list[int] = _(list(range(10)))    # searched for the decision where the objectives disagree most
@@ -76,7 +77,7 @@ class TheoryParameters(WorldParameters, notebook="01_theory"):
 
 
 @dataclass(frozen=True)
-class CaseStudyParameters(WorldParameters, notebook="02_case_study"):
+class CaseStudyParameters(WorldParameters, notebook="02_case_study", builds=page_checks.case_study):
     horizon: int = 8
 
     shannon_objective: str = "shannon"
@@ -93,7 +94,7 @@ class CaseStudyParameters(WorldParameters, notebook="02_case_study"):
 
 
 @dataclass(frozen=True)
-class SweepParameters(Page):
+class SweepParameters(Page, builds=page_checks.stage):
     """The parameters of a sweep notebook (Stage 1 and Stage 2)."""
 
     # What the sweep runs (None: the paper's stage):
@@ -137,14 +138,8 @@ class Stage2Parameters(SweepParameters, notebook="04_stage2", stage="stage2"):
     """Stage 2: the sweep parameters, no more."""
 
 
-def _check_report(values):
-    from ..study.controls import check_control_seeds  # the control sweeps' own rule, named by the page's parameters
-
-    check_control_seeds(values["stage1_seeds"], values["stage2_seeds"], names=("parameter stage1_seeds", "parameter stage2_seeds"))
-
-
 @dataclass(frozen=True)
-class ReportParameters(Page, notebook="05_reproduction_report", builds=_check_report):
+class ReportParameters(Page, notebook="05_reproduction_report", builds=page_checks.report):
     data_dir: str = "data"  # folder holding stage1.nc and stage2.nc (relative to the book folder)
     # (The bootstrap, degeneracy and regime settings are read from what the Stage 1 and Stage 2
     # notebooks recorded in their datasets.)
@@ -164,7 +159,7 @@ class ReportParameters(Page, notebook="05_reproduction_report", builds=_check_re
 
 
 @dataclass(frozen=True)
-class CalibrationParameters(Page, notebook="06_calibration"):
+class CalibrationParameters(Page, notebook="06_calibration", builds=page_checks.calibration):
     budget: int = 512  # settings the search evaluates (our defaults, then a scrambled Sobol design)
     seeds: int = 100  # seeds per structure of the last successive-halving rung (Stage 1 has 100)
     batch: int = 32  # settings evaluated together, checkpointed after each batch (does not change the result)
@@ -198,14 +193,8 @@ class ExplorerParameters(Page, notebook="07_explorer"):
     confidence: float = 0.95  # level of the intervals
 
 
-def _check_your_objective(values):
-    from .own_objective_page import check_values  # the page's module: its chart and words come with it
-
-    check_values(values)
-
-
 @dataclass(frozen=True)
-class YourObjectiveParameters(Page, notebook="08_your_objective", builds=_check_your_objective):
+class YourObjectiveParameters(Page, notebook="08_your_objective", builds=page_checks.your_objective):
     objective_file: Optional[str] = None  # a .py file that registers objectives with hazardval.register (None: the worked example hazardval/examples/quadratic_penalty.py)
     objectives: Optional[list[str]] = None  # the labels to study (None: the LABELS the file defines)
 
