@@ -247,10 +247,16 @@ def test_a_failing_notebook_leaves_book_unchanged_and_names_the_cell(tmp_path, c
     assert status == 0, err
     good_page = (book / "03_stage1.ipynb").read_bytes()
     good_data = (book / "data" / "stage1.nc").read_bytes()
-    # Two methods, neither Behavioral: the sweep runs, a later cell fails.
+    # A cell after the sweep raises (every bad parameter value is refused before any kernel, so the
+    # notebook itself is made to fail): the sweep runs, a later cell fails.
+    source_notebook = root / "notebooks" / "03_stage1.ipynb"
+    original = source_notebook.read_bytes()
+    broken = nbformat.read(str(source_notebook), as_version=4)
+    late = next(c for c in broken.cells if c.cell_type == "code" and "behavioral_regimes(" in c.source)
+    late.source = "raise RuntimeError('a later cell fails')\n" + late.source
+    nbformat.write(broken, str(source_notebook))
     status, _, err = _invoke(capsys, "reproduce", "--root", str(root), "--no-build", "--no-progress",
-                             "--only", "03_stage1", "-p", "03_stage1:seeds=1", "-p", "03_stage1:workers=1",
-                             "-p", "03_stage1:objectives=shannon,risk_penalized(eta=2)")
+                             "--only", "03_stage1", *TINY[:6])
     assert status == 2
     line = H.one_line_error_text(err, "notebook 03_stage1 failed in cell", "03_stage1.failed.ipynb",
                                  "03_stage1.ipynb is unchanged")
@@ -260,10 +266,11 @@ def test_a_failing_notebook_leaves_book_unchanged_and_names_the_cell(tmp_path, c
     # The named cell is the one that raised, found here by its source.
     failed = nbformat.read(str(book / "03_stage1.failed.ipynb"), as_version=4)
     raised = next(c for c in failed.cells if any(o.get("output_type") == "error" for o in c.get("outputs", [])))
-    source = [c.source for c in nbformat.read(str(NOTEBOOKS / "03_stage1.ipynb"), as_version=4).cells]
+    source = [c.source for c in nbformat.read(str(source_notebook), as_version=4).cells]
     index = source.index(raised.source)
-    assert f"failed in cell {index} ({raised.source.splitlines()[0]!r})" in line
-    # A later good run replaces the page and removes the failed copy.
+    assert f"failed in cell {index} ({raised.source.splitlines()[0]!r})" in line and "a later cell fails" in line
+    # After the fix, a good run replaces the page and removes the failed copy.
+    source_notebook.write_bytes(original)
     status, _, err = _invoke(capsys, "reproduce", "--root", str(root), "--no-build", "--no-progress",
                              "--only", "03_stage1", *TINY[:6])
     assert status == 0, err
