@@ -55,6 +55,24 @@ def pytest_configure(config):
         config.addinivalue_line("filterwarnings", "ignore:overflow encountered:RuntimeWarning")
 
 
+@pytest.fixture(scope="session", autouse=True)
+def dask_scratch(tmp_path_factory):
+    """Dask's scratch folders in this run's temporary folder, not in ``/tmp/dask-scratch-space``: a
+    scheduler or worker a test kills cannot remove its own, and the run must leave nothing behind.
+    Processes a test starts (``dask scheduler``, ``dask worker``) read it from the environment."""
+    import dask
+
+    folder = tmp_path_factory.mktemp("dask-scratch")
+    before = os.environ.get("DASK_TEMPORARY_DIRECTORY")
+    os.environ["DASK_TEMPORARY_DIRECTORY"] = str(folder)
+    with dask.config.set({"temporary-directory": str(folder)}):
+        yield folder
+    if before is None:
+        os.environ.pop("DASK_TEMPORARY_DIRECTORY", None)
+    else:
+        os.environ["DASK_TEMPORARY_DIRECTORY"] = before
+
+
 @pytest.fixture(scope="session")
 def jit_disabled():
     return JIT_DISABLED

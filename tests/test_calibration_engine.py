@@ -237,8 +237,11 @@ def test_the_engine_keeps_one_pool_of_workers_for_every_batch_and_closes_it(monk
             batches.append(set(pids.values()))
         pool = engine._pool
         workers = list(pool._processes.values())
-    assert os.getpid() not in batches[0] and len(batches[0] | batches[1] | batches[2]) <= 2
-    assert batches[1] <= batches[0] | batches[2] and batches[2] <= batches[0] | batches[1]
+    # Every batch ran in the processes of the one pool (under load one worker may take a whole batch,
+    # so batches need not share a process with each other: they must share the pool).
+    pool_pids = {process.pid for process in workers}
+    assert len(pool_pids) <= 2 and os.getpid() not in pool_pids
+    assert all(batch and batch <= pool_pids for batch in batches)
     for process in workers:
         process.join(timeout=60)
         assert not process.is_alive()
