@@ -296,9 +296,10 @@ def _failure_cell(positions, outcome):
 
 def case_search_criteria(scenario, shannon_objective, behavioral_objective, seeds, *, sources=("shannon",),
                          deployments=None, max_shannon_fraction=0.25, min_shannon_observations=0,
-                         shannon_causes=("hazard", "both"), min_behavioral_observations=None) -> dict:
-    """The arguments of :func:`find_case_study`, checked (before any run: the case-study page checks its
-    parameters with it), in its order; ``sources`` parsed into objectives."""
+                         shannon_causes=("hazard", "both"), min_behavioral_observations=None) -> tuple:
+    """The arguments of :func:`find_case_study`, checked, in its order (``scenario`` to
+    ``min_behavioral_observations``); ``sources`` parsed into objectives. The case-study page checks its
+    parameters with it, before any run."""
     scenario = check_scenario(scenario)
     shannon_objective = parse_objective(shannon_objective)
     behavioral_objective = parse_objective(behavioral_objective)
@@ -309,15 +310,12 @@ def case_search_criteria(scenario, shannon_objective, behavioral_objective, seed
     if min_behavioral_observations is None:
         min_behavioral_observations = max(1, scenario.horizon - 1)
     named = {"shannon": shannon_objective, "behavioral": behavioral_objective}
-    return {"scenario": scenario, "shannon_objective": shannon_objective,
-            "behavioral_objective": behavioral_objective, "seeds": _ints("seeds", seeds, low=0),
-            "sources": [parse_objective(named.get(s, s)) for s in _labels("sources", sources)],
-            "deployments": check_deployments(scenario, deployments),
-            "max_shannon_fraction": check_real("max_shannon_fraction", max_shannon_fraction, low=0.0, high=1.0),
-            "min_shannon_observations": check_int("min_shannon_observations", min_shannon_observations, low=0),
-            "shannon_causes": shannon_causes,
-            "min_behavioral_observations": check_int("min_behavioral_observations", min_behavioral_observations,
-                                                     low=0)}
+    return (scenario, shannon_objective, behavioral_objective, _ints("seeds", seeds, low=0),
+            [parse_objective(named.get(s, s)) for s in _labels("sources", sources)],
+            check_deployments(scenario, deployments),
+            check_real("max_shannon_fraction", max_shannon_fraction, low=0.0, high=1.0),
+            check_int("min_shannon_observations", min_shannon_observations, low=0), shannon_causes,
+            check_int("min_behavioral_observations", min_behavioral_observations, low=0))
 
 
 def find_case_study(scenario: Scenario, shannon_objective, behavioral_objective, seeds, *, sources=("shannon",),
@@ -362,12 +360,11 @@ def find_case_study(scenario: Scenario, shannon_objective, behavioral_objective,
     CaseStudyNotFound
         No decision qualifies; the message says what was searched and how close it came.
     """
-    criteria = case_search_criteria(
+    (scenario, shannon_objective, behavioral_objective, seeds, sources, deployments, max_shannon_fraction,
+     min_shannon_observations, shannon_causes, min_behavioral_observations) = case_search_criteria(
         scenario, shannon_objective, behavioral_objective, seeds, sources=sources, deployments=deployments,
         max_shannon_fraction=max_shannon_fraction, min_shannon_observations=min_shannon_observations,
         shannon_causes=shannon_causes, min_behavioral_observations=min_behavioral_observations)
-    (scenario, shannon_objective, behavioral_objective, seeds, sources, deployments, max_shannon_fraction,
-     min_shannon_observations, shannon_causes, min_behavioral_observations) = criteria.values()
     table, decisions = _search(scenario, shannon_objective, behavioral_objective, seeds, sources, deployments)
     if table.empty:
         raise CaseStudyNotFound("find_case_study: no seeds or deployments to search")

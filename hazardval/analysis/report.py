@@ -17,7 +17,6 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..errors import InputError
 from ..experiments.schema import OBJECTIVE_DIM
 from ..model.planner import TIE_TOLERANCE, action_names
 from ..model.scenario import READINGS

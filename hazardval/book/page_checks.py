@@ -77,13 +77,10 @@ def stage(page) -> None:
 
 def report(page) -> None:
     """05_reproduction_report: the claims' margins and the control sweeps' seeds."""
-    from ..analysis.claims import claim_thresholds
+    from ..analysis.claims import CLAIM_DEFAULTS, claim_thresholds
     from ..study.controls import check_control_seeds
 
-    claim_thresholds(**{name: getattr(page, name) for name in ("high_fraction", "min_reduction",
-                                                               "max_information_loss", "repeated_frequency",
-                                                               "nearby_fraction", "lower_risk_fraction",
-                                                               "ordering_fraction")})
+    claim_thresholds(**{name: getattr(page, name) for name in CLAIM_DEFAULTS})  # the page has every margin
     check_control_seeds(page.stage1_seeds, page.stage2_seeds, names=("parameter stage1_seeds",
                                                                      "parameter stage2_seeds"))
 

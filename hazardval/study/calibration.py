@@ -307,12 +307,12 @@ def _key(budget, seeds, seed, validate) -> str:
     return hashlib.blake2b(payload.encode(), digest_size=16).hexdigest()
 
 
-def search_arguments(budget, validate, seeds, batch, seed) -> dict:
-    """The search's sizes of :func:`calibrate`, checked (the calibration page checks its parameters with it)."""
+def search_arguments(budget, validate, seeds, batch, seed) -> tuple:
+    """``(budget, validate, seeds, batch, seed)`` of :func:`calibrate`, checked (the calibration page checks
+    its parameters with it)."""
     budget = check_int("budget", budget, low=1, high=100_000)
-    return {"budget": budget, "validate": check_int("validate", validate, low=1, high=budget),
-            "seeds": check_int("seeds", seeds, low=1, high=100_000), "batch": check_int("batch", batch, low=1, high=1024),
-            "seed": check_int("seed", seed, low=0, high=2**63 - 1)}
+    return (budget, check_int("validate", validate, low=1, high=budget), check_int("seeds", seeds, low=1, high=100_000),
+            check_int("batch", batch, low=1, high=1024), check_int("seed", seed, low=0, high=2**63 - 1))
 
 
 def calibrate(*, budget=512, seeds=100, batch=32, seed=0, validate=16, out=None, workers=None, scheduler=None,
@@ -363,7 +363,7 @@ def calibrate(*, budget=512, seeds=100, batch=32, seed=0, validate=16, out=None,
     except ImportError:
         raise HazardvalError("the calibration search needs scipy, which is not installed",
                              remedy="pip install 'hazardval[calibrate]'") from None
-    budget, validate, seeds, batch, seed = search_arguments(budget, validate, seeds, batch, seed).values()
+    budget, validate, seeds, batch, seed = search_arguments(budget, validate, seeds, batch, seed)
     estimate = calibration_cost(budget=budget, seeds=seeds, validate=validate, workers=workers,
                                 scheduler=scheduler, limits=limits)
     key = _key(budget, seeds, seed, validate)
